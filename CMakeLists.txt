@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(closeup LANGUAGES CXX C)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(CLOSEUP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(CLOSEUP_TESTS "Build the GoogleTest suite" ON)
+option(CLOSEUP_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+# Warnings for our own code only; -ffp-contract=off so host-side float maths
+# (the shared kernel functions compiled as C++) repeats exactly.
+add_library(closeup_warnings INTERFACE)
+target_compile_options(closeup_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter
+                       -ffp-contract=off)
+if(CLOSEUP_SANITIZE)
+  target_compile_options(closeup_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(closeup_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+find_package(OpenCL REQUIRED)
+find_package(PkgConfig REQUIRED)
+# OIIO's exported CMake target names /usr/include/opencv4 (absent without
+# OpenCV): use its pkg-config file instead.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+find_package(box2d REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+# niftilib's CMake config points at wrong paths on Debian 12: find it directly.
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+add_library(closeup_nifti INTERFACE)
+target_include_directories(closeup_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(closeup_nifti INTERFACE ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} ZLIB::ZLIB m)
+
+# Kernel sources are embedded in the binary so build/closeup runs from any
+# directory; the runtime resolves their #include "shared/..." from the same table.
+file(GLOB CLOSEUP_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl
+     ${CMAKE_SOURCE_DIR}/kernels/shared/*.h)
+
+
+include_directories(${CMAKE_SOURCE_DIR})
+
+add_subdirectory(layout)
+add_subdirectory(host)
+add_subdirectory(bench)
+if(CLOSEUP_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

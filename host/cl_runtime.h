@@ -1,0 +1,106 @@
+// OpenCL runtime: device choice, program build and cache, checked calls.
+// Every cl* call goes through cl_check(), which throws Error carrying the
+// call, the error's name and, for builds, the build log.
+#pragma once
+
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace closeup {
+
+const char* cl_error_name(cl_int code);
+void cl_check(cl_int code, const char* call);
+#define CLOSEUP_CL(call) ::closeup::cl_check((call), #call)
+
+// Shared-ownership handles that release on last use.
+template <class T, cl_int (*Release)(T), cl_int (*Retain)(T)>
+class ClHandle {
+ public:
+  ClHandle() = default;
+  explicit ClHandle(T h) : h_(h) {}  // takes ownership
+  ClHandle(const ClHandle& o) : h_(o.h_) { if (h_) Retain(h_); }
+  ClHandle(ClHandle&& o) noexcept : h_(o.h_) { o.h_ = nullptr; }
+  ClHandle& operator=(ClHandle o) noexcept { std::swap(h_, o.h_); return *this; }
+  ~ClHandle() { if (h_) Release(h_); }
+  T get() const { return h_; }
+  explicit operator bool() const { return h_ != nullptr; }
+ private:
+  T h_ = nullptr;
+};
+using ClMem = ClHandle<cl_mem, clReleaseMemObject, clRetainMemObject>;
+using ClKernel = ClHandle<cl_kernel, clReleaseKernel, clRetainKernel>;
+using ClProgram = ClHandle<cl_program, clReleaseProgram, clRetainProgram>;
+using ClQueue = ClHandle<cl_command_queue, clReleaseCommandQueue, clRetainCommandQueue>;
+using ClContextHandle = ClHandle<cl_context, clReleaseContext, clRetainContext>;
+using ClEvent = ClHandle<cl_event, clReleaseEvent, clRetainEvent>;
+
+struct DeviceInfo {
+  int platform_index = 0, device_index = 0;
+  std::string platform, name, version;
+  bool is_gpu = false, is_cpu = false;
+  cl_uint compute_units = 0;
+  size_t global_mem = 0, max_alloc = 0, max_work_group = 0;
+  size_t image2d_max_width = 0, image2d_max_height = 0;
+  bool fp64 = false, gl_sharing = false;
+};
+
+// All devices of all platforms, in platform/device order.
+std::vector<DeviceInfo> list_devices();
+
+// Chooses a device from "cpu", "gpu", "P:D" or "" (= $CLOSEUP_DEVICE, else a
+// GPU when one exists, else the CPU). Throws Error naming what was asked.
+DeviceInfo choose_device(const std::string& spec);
+
+class ClContext {
+ public:
+  explicit ClContext(const std::string& device_spec = "");
+  const DeviceInfo& info() const { return info_; }
+  cl_context context() const { return context_.get(); }
+  cl_command_queue queue() const { return queue_.get(); }
+  cl_device_id device() const { return device_; }
+
+  // Builds kernels/<file> (embedded) with `options`; cached by a hash of
+  // device, options and the expanded source. Throws with the build log.
+  cl_program program(const std::string& file, const std::string& options);
+  ClKernel kernel(const std::string& file, const std::string& options, const char* name);
+
+  ClMem buffer(cl_mem_flags flags, size_t bytes, const void* host = nullptr);
+  void write(const ClMem& buf, size_t bytes, const void* data, size_t offset = 0);
+  void read(const ClMem& buf, size_t bytes, void* data, size_t offset = 0);
+  void finish();
+
+ private:
+  DeviceInfo info_;
+  cl_device_id device_ = nullptr;
+  ClContextHandle context_;
+  ClQueue queue_;
+  std::map<std::string, ClProgram> programs_;
+};
+
+// The kernel file with its #include "shared/..." lines expanded (once each).
+std::string kernel_source(const std::string& file);
+
+template <class T>
+void set_arg(cl_kernel k, cl_uint index, const T& value) {
+  CLOSEUP_CL(clSetKernelArg(k, index, sizeof(T), &value));
+}
+inline void set_arg(cl_kernel k, cl_uint index, const ClMem& m) {
+  cl_mem h = m.get();
+  CLOSEUP_CL(clSetKernelArg(k, index, sizeof(cl_mem), &h));
+}
+template <class... Args>
+void set_args(cl_kernel k, const Args&... args) {
+  cl_uint i = 0;
+  (set_arg(k, i++, args), ...);
+}
+
+// Enqueues a 2D range (global rounded up to local) and waits for it.
+void run_2d(ClContext& cl, cl_kernel k, size_t gx, size_t gy, size_t lx, size_t ly);
+
+}  // namespace closeup

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages closeup builds, tests and runs with.
+# Idempotent: packages already present are not touched, and apt is not asked
+# anything when nothing is missing. Needs root (or sudo) only to install.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo
+  libglfw3-dev libglm-dev libbox2d-dev
+  libopenimageio-dev openimageio-tools fonts-dejavu-core
+  libnifti-dev libnifti2-dev zlib1g-dev libbz2-dev
+  nlohmann-json3-dev libgdcm-dev libgdcm-tools libteem-dev libimgui-dev
+  libgtest-dev googletest
+  xvfb xauth libgl1-mesa-dev libgl1-mesa-dri
+  clang libclang-rt-14-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# Configure and build (Release, tests on). Re-running only rebuilds what changed.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build -j"$(nproc)"

@@ -1,0 +1,14 @@
+find_package(GTest REQUIRED)
+
+# One executable per area, each run as one ctest entry with its own PoCL
+# kernel cache (PoCL's cache can break when processes share it).
+function(closeup_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE closeup_host GTest::gtest_main)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name};CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    TIMEOUT 900)
+endfunction()
+
+closeup_test(volume_test volume_test.cpp)

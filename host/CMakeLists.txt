@@ -11,6 +11,11 @@ add_library(closeup_host STATIC
   error.cpp
   volume.cpp
   cl_runtime.cpp
+  camera.cpp
+  device_volumes.cpp
+  overview_pass.cpp
+  param_layout.cpp
+  image_io.cpp
   ${CLOSEUP_KERNEL_CPP}
 )
 target_link_libraries(closeup_host PUBLIC closeup_warnings OpenCL::OpenCL PkgConfig::OIIO closeup_nifti

@@ -2,9 +2,13 @@ find_package(GTest REQUIRED)
 
 # One executable per area, each run as one ctest entry with its own PoCL
 # kernel cache (PoCL's cache can break when processes share it).
+# The double-precision CPU reference of every pass.
+add_library(closeup_reference STATIC reference/overview_reference.cpp)
+target_link_libraries(closeup_reference PUBLIC closeup_host)
+
 function(closeup_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE closeup_host GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE closeup_host closeup_reference GTest::gtest_main)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES
     ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name};CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
@@ -12,3 +16,4 @@ function(closeup_test name)
 endfunction()
 
 closeup_test(volume_test volume_test.cpp)
+closeup_test(overview_test overview_test.cpp)

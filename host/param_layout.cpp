@@ -1,0 +1,19 @@
+// The parameter structs are written once in kernels/shared/params.h; these
+// checks pin the layout the kernels see (tests/param_layout_test.cpp has a
+// kernel report its own sizeof/offsetof and compares with the host's).
+#include <cstddef>
+
+#include "kernels/shared/params.h"
+
+static_assert(sizeof(cu_float4) == 16 && alignof(cu_float4) == 16);
+static_assert(sizeof(CuVolume) == 112);
+static_assert(offsetof(CuVolume, dims) == 48);
+static_assert(offsetof(CuVolume, brick_dims) == 64);
+static_assert(offsetof(CuVolume, voxel_offset) == 80);
+static_assert(offsetof(CuVolume, value_scale) == 88);
+static_assert(offsetof(CuVolume, min_spacing_mm) == 96);
+static_assert(sizeof(CuOverview) == 112);
+static_assert(offsetof(CuOverview, image) == 64);
+static_assert(offsetof(CuOverview, pixel_mm) == 80);
+static_assert(offsetof(CuOverview, lut) == 100);
+static_assert(offsetof(CuOverview, skip_floor) == 104);

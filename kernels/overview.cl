@@ -1,0 +1,225 @@
+// Overview pass: MIP of one volume with volume-coordinate output
+// (DESIGN.md "One frame", step 1). One work-item casts a packet of
+// PACKET_W x PACKET_H rays in lockstep with vector types: PoCL does not
+// vectorise a data-dependent ray loop across work-items, so on CPUs the
+// packet is what fills the SIMD lanes. PACKET=1 (GPUs) is one ray per item.
+//
+// Every ray samples the lattice t = k * dt. Bricks whose max (with apron)
+// cannot raise the running max are skipped for the whole packet, so skipping
+// never changes a result; for colour-only frames the threshold is raised to
+// the window's low end (skip_floor), which changes only values below it.
+
+#include "shared/params.h"
+#include "shared/ray.h"
+#include "shared/sampling.h"
+#include "shared/lut.h"
+
+#ifndef PACKET
+#define PACKET 1
+#endif
+// BRICK_SKIP=0 marches every sample (tests check that skipping changes nothing).
+#ifndef BRICK_SKIP
+#define BRICK_SKIP 1
+#endif
+
+#if PACKET == 16
+#define PACKET_W 4
+#define PACKET_H 4
+typedef float16 realv;
+typedef int16 intv;
+#define LOADF(p) vload16(0, p)
+#define LOADI(p) vload16(0, p)
+#define STOREF(v, p) vstore16(v, 0, p)
+#define STOREI(v, p) vstore16(v, 0, p)
+#define ALL(m) all(m)
+#define TO_INT(v) convert_int16(v)
+#define TO_REAL(v) convert_float16(v)
+CU_FN float hmin(float16 v) {
+  float8 a = fmin(v.lo, v.hi);
+  float4 b = fmin(a.lo, a.hi);
+  float2 c = fmin(b.lo, b.hi);
+  return fmin(c.x, c.y);
+}
+#elif PACKET == 1
+#define PACKET_W 1
+#define PACKET_H 1
+typedef float realv;
+typedef int intv;
+#define LOADF(p) (*(p))
+#define LOADI(p) (*(p))
+#define STOREF(v, p) (*(p) = (v))
+#define STOREI(v, p) (*(p) = (v))
+#define ALL(m) (m)
+#define TO_INT(v) ((int)(v))
+#define TO_REAL(v) ((float)(v))
+CU_FN float hmin(float v) { return v; }
+#else
+#error "PACKET must be 1 or 16"
+#endif
+
+#define LANES (PACKET_W * PACKET_H)
+#define BRICK 16
+#define BRICK_SHIFT 4
+
+__kernel void overview(__global const CuOverview* cam_in, __global const CuVolume* volumes,
+                       __global const ushort* voxels, __global const ushort2* bricks,
+                       __global float* out_value, __global float4* out_position,
+                       __global uchar4* out_rgba) {
+  const CuOverview cam = *cam_in;
+  const CuVolume vol = volumes[cam.image.w];
+  const int W = cam.image.x, H = cam.image.y;
+  const int px0 = (int)get_global_id(0) * PACKET_W, py0 = (int)get_global_id(1) * PACKET_H;
+  if (px0 >= W || py0 >= H) return;
+
+  const float3 c = cu_xyz(cam.center), right = cu_xyz(cam.right), up = cu_xyz(cam.up),
+               fwd = cu_xyz(cam.forward);
+  const float3 eye = c - fwd * cam.eye_distance_mm;
+  const float dt = cam.step_mm;
+  const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
+  __global const ushort* vox = voxels + vol.voxel_offset;
+  __global const ushort2* brk = bricks + vol.brick_offset;
+  const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
+
+  // Per-lane ray set-up (scalar; cheap next to the march).
+  float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
+  int k0a[LANES], k1a[LANES];
+  int kmin = 0x7fffffff, kmax = -0x7fffffff;
+  for (int l = 0; l < LANES; ++l) {
+    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    const float3 p = image_plane_point(c, right, up, W, H, cam.pixel_mm, min(px, W - 1), min(py, H - 1));
+    float3 o = p, d = fwd;
+    float tmin = -INFINITY;
+    if (cam.image.z) {
+      o = eye;
+      d = normalize(p - eye);
+      tmin = 0.0f;
+    }
+    const float3 oi = affine_point(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], o);
+    const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], d);
+    ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
+    dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
+    float t0, t1;
+    int k0 = 1, k1 = 0;  // empty
+    if (px < W && py < H && ray_index_box(oi, di, nx, ny, nz, tmin, INFINITY, &t0, &t1)) {
+      k0 = lattice_first(t0, dt);
+      k1 = lattice_last(t1, dt);
+    }
+    k0a[l] = k0;
+    k1a[l] = k1;
+    if (k0 <= k1) {
+      kmin = min(kmin, k0);
+      kmax = max(kmax, k1);
+    }
+  }
+
+  const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
+  const realv dir_x = LOADF(dx), dir_y = LOADF(dy), dir_z = LOADF(dz);
+  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
+
+  realv vmax = (realv)(-INFINITY);
+  intv kbest = (intv)(0x7fffffff);
+  int bidx[LANES], base[LANES], offx[LANES], offy[LANES], offz[LANES];
+  float bmax[LANES], c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
+      c011[LANES], c111[LANES];
+
+  for (int k = kmin; k <= kmax;) {
+    const intv active = (k0v <= (intv)k) & ((intv)k <= k1v);
+    const realv t = (realv)((float)k * dt);
+    const realv qx = clamp(vox_x + dir_x * t, (realv)0.0f, hi_x);
+    const realv qy = clamp(vox_y + dir_y * t, (realv)0.0f, hi_y);
+    const realv qz = clamp(vox_z + dir_z * t, (realv)0.0f, hi_z);
+    const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
+    const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
+
+    // Brick test for the whole packet.
+    STOREI((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT)), bidx);
+    for (int l = 0; l < LANES; ++l) bmax[l] = (float)brk[bidx[l]].y;
+    const realv threshold = fmax(vmax, (realv)cam.skip_floor);
+    const intv skip = (LOADF(bmax) <= threshold) | (!active);
+    if (BRICK_SKIP && ALL(skip)) {
+      // Leave the bricks: the nearest brick exit over the active lanes.
+      const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
+      const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
+      const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
+                                     dir_x > 0.0f),
+                              (realv)INFINITY, dir_x == 0.0f);
+      const realv ey = select(select((TO_REAL(by * BRICK) - py) / dir_y, (TO_REAL((by + 1) * BRICK) - py) / dir_y,
+                                     dir_y > 0.0f),
+                              (realv)INFINITY, dir_y == 0.0f);
+      const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
+                                     dir_z > 0.0f),
+                              (realv)INFINITY, dir_z == 0.0f);
+      // Lanes that have not started yet stop the jump at their first sample.
+      const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v),
+                                t + fmin(ex, fmin(ey, ez)), active);
+      const float t_exit = hmin(ex_t);
+      // One sample back from the exit guards against rounding at the
+      // boundary; at least one step of progress guards against a stall.
+      const float kn = fmin(ceil(t_exit / dt) - 1.0f, (float)kmax + 1.0f);
+      k = max(k + 1, (int)kn);
+      continue;
+    }
+
+    // Trilinear gather, lane by lane; the lerps are vector maths.
+    const intv sx = select((intv)0, (intv)1, ix < (intv)(nx - 1));
+    const intv sy = select((intv)0, (intv)nx, iy < (intv)(ny - 1));
+    const intv sz = select((intv)0, (intv)(nx * ny), iz < (intv)(nz - 1));
+    STOREI(ix + nx * (iy + ny * iz), base);
+    STOREI(sx, offx);
+    STOREI(sy, offy);
+    STOREI(sz, offz);
+    for (int l = 0; l < LANES; ++l) {
+      const int b = base[l], ox1 = offx[l], y1 = offy[l], z1 = offz[l];
+      c000[l] = (float)vox[b];
+      c100[l] = (float)vox[b + ox1];
+      c010[l] = (float)vox[b + y1];
+      c110[l] = (float)vox[b + y1 + ox1];
+      c001[l] = (float)vox[b + z1];
+      c101[l] = (float)vox[b + z1 + ox1];
+      c011[l] = (float)vox[b + z1 + y1];
+      c111[l] = (float)vox[b + z1 + y1 + ox1];
+    }
+    const realv wx = qx - fx, wy = qy - fy, wz = qz - fz;
+    const realv e00 = mix(LOADF(c000), LOADF(c100), wx), e10 = mix(LOADF(c010), LOADF(c110), wx);
+    const realv e01 = mix(LOADF(c001), LOADF(c101), wx), e11 = mix(LOADF(c011), LOADF(c111), wx);
+    const realv v = mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
+
+    const intv better = active & (v > vmax);
+    vmax = select(vmax, v, better);
+    kbest = select(kbest, (intv)k, better);
+    ++k;
+  }
+
+  float vmax_a[LANES];
+  int kbest_a[LANES];
+  STOREF(vmax, vmax_a);
+  STOREI(kbest, kbest_a);
+  for (int l = 0; l < LANES; ++l) {
+    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    if (px >= W || py >= H) continue;
+    const int o = py * W + px;
+    if (k0a[l] > k1a[l]) {
+      out_value[o] = NAN;
+      out_position[o] = (float4)(NAN, NAN, NAN, NAN);
+      out_rgba[o] = (uchar4)(0, 0, 0, 0);
+      continue;
+    }
+    // The ray met the box: its max is the max of its samples (colour-only
+    // frames may have skipped everything below the floor: value = floor).
+    const bool found = kbest_a[l] != 0x7fffffff;
+    const float stored = found ? vmax_a[l] : cam.skip_floor;
+    const float value = vol.value_offset + vol.value_scale * stored;
+    const float3 p = image_plane_point(c, right, up, W, H, cam.pixel_mm, px, py);
+    float3 o3 = p, d3 = fwd;
+    if (cam.image.z) {
+      o3 = eye;
+      d3 = normalize(p - eye);
+    }
+    const float3 pos = o3 + d3 * ((float)kbest_a[l] * dt);
+    out_value[o] = found ? value : NAN;
+    out_position[o] = found ? (float4)(pos, dot(pos - c, fwd)) : (float4)(NAN, NAN, NAN, NAN);
+    const float3 rgb = lut_rgb(cam.lut, window_unit(value, cam.window_lo, cam.window_hi));
+    out_rgba[o] = convert_uchar4_sat_rte((float4)(rgb * 255.0f, 255.0f));
+  }
+}

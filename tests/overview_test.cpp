@@ -1,0 +1,212 @@
+// The overview kernel on PoCL against the double-precision reference and
+// against phantoms with known answers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "host/camera.h"
+#include "host/device_volumes.h"
+#include "host/overview_pass.h"
+#include "tests/reference/overview_reference.h"
+#include "tests/test_device.h"
+
+namespace closeup {
+namespace {
+
+// A uniform ball of value `v` (radius r voxels) in a box of n^3 voxels of
+// spacing sp, centred at the origin; background 0.
+Volume ball_volume(int n, double sp, double r, float v) {
+  std::vector<float> data(size_t(n) * n * n);
+  const double c = (n - 1) / 2.0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double d = std::sqrt((i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c));
+        data[(size_t(k) * n + j) * n + i] = d <= r ? v : 0.0f;
+      }
+  glm::dmat4 a(sp);
+  a[3] = glm::dvec4(-c * sp, -c * sp, -c * sp, 1.0);
+  return make_volume<float>("ball", Modality::PT, {n, n, n}, a, data.data());
+}
+
+TEST(Overview, UniformBallIsItsValueInsideItsOutlineAndNaNOffTheBox) {
+  ClContext& cl = test_context();
+  const Volume vol = ball_volume(40, 2.0, 12.0, 7.5f);
+  DeviceVolumes dv(cl, {&vol});
+  OverviewSettings s;
+  s.fov_mm = 200.0;  // the box (80 mm) is well inside the image
+  for (int packet : {1, 16}) {
+    OverviewPass pass(cl, packet);
+    const OverviewCamera cam = make_overview_camera(s, vol, 64, 64);
+    pass.run(cam, dv, OverviewRequest{});
+    const OverviewImage img = pass.read();
+    int inside = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        glm::dvec3 o, d;
+        cam.pixel_ray(x, y, o, d);
+        // Distance of the ray from the ball centre (the origin), in mm.
+        const double dist = glm::length(o - d * glm::dot(o, d));
+        const float v = img.value[size_t(y) * 64 + x];
+        if (dist < (12.0 - 1.0) * 2.0) {
+          EXPECT_NEAR(v, 7.5, 7.5 * 1e-4) << x << "," << y;
+          ++inside;
+        } else if (std::fabs(o.x) > 41.0 || std::fabs(o.z) > 41.0) {
+          EXPECT_TRUE(std::isnan(v)) << x << "," << y;
+          EXPECT_EQ(img.rgba[4 * (size_t(y) * 64 + x) + 3], 0);
+        }
+      }
+    EXPECT_GT(inside, 50);
+  }
+}
+
+
+// Smooth, non-symmetric content (a few Gaussian blobs) on an oblique,
+// anisotropic grid, so rays cross voxels at every angle.
+Volume blob_volume(glm::ivec3 n, const glm::dmat4& affine, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  struct Blob { glm::dvec3 c; double s, a; };
+  std::vector<Blob> blobs;
+  for (int b = 0; b < 6; ++b)
+    blobs.push_back({glm::dvec3(u(rng) * n.x, u(rng) * n.y, u(rng) * n.z), 1.5 + 3.0 * u(rng), 50 + 950 * u(rng)});
+  std::vector<float> data(size_t(n.x) * n.y * n.z);
+  for (int k = 0; k < n.z; ++k)
+    for (int j = 0; j < n.y; ++j)
+      for (int i = 0; i < n.x; ++i) {
+        double v = 0;
+        for (const Blob& b : blobs) {
+          const glm::dvec3 d = glm::dvec3(i, j, k) - b.c;
+          v += b.a * std::exp(-glm::dot(d, d) / (2 * b.s * b.s));
+        }
+        data[(size_t(k) * n.y + j) * n.x + i] = float(v);
+      }
+  return make_volume<float>("blobs", Modality::PT, n, affine, data.data());
+}
+
+glm::dmat4 oblique_affine(glm::dvec3 spacing, double angle_deg, glm::dvec3 origin) {
+  const double a = glm::radians(angle_deg);
+  glm::dmat3 r(1.0);
+  r[0] = glm::normalize(glm::dvec3(std::cos(a), std::sin(a), 0.2));
+  r[1] = glm::normalize(glm::cross(glm::dvec3(0.1, 0.3, 1.0), r[0]));
+  r[2] = glm::cross(r[0], r[1]);
+  glm::dmat4 m(1.0);
+  for (int c = 0; c < 3; ++c) m[c] = glm::dvec4(r[c] * spacing[c], 0.0);
+  m[3] = glm::dvec4(origin, 1.0);
+  return m;
+}
+
+struct Comparison {
+  int compared = 0, value_fail = 0, pos_fail = 0, miss_mismatch = 0;
+  double max_err = 0;
+};
+
+// Kernel vs reference: values within tol (data units) on all but a small
+// fraction of pixels (rays that graze the box may gain or lose the one
+// sample at its face through float rounding of the entry point), and every
+// reported position holds the reported value and lies on the pixel's ray.
+Comparison compare(const Volume& vol, const OverviewImage& img, const reference::RefCamera& rc,
+                   const OverviewCamera& cam, double step, double tol) {
+  Comparison c;
+  const auto ref = reference::reference_overview(vol, rc, step);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const size_t i = size_t(y) * img.width + x;
+      const double kv = img.value[i], rv = ref[i].value;
+      if (std::isnan(kv) != std::isnan(rv)) {
+        ++c.miss_mismatch;
+        continue;
+      }
+      if (std::isnan(kv)) continue;
+      ++c.compared;
+      const double err = std::fabs(kv - rv);
+      c.max_err = std::max(c.max_err, err);
+      if (err > tol) ++c.value_fail;
+      const glm::dvec3 p(img.position[i]);
+      glm::dvec3 o, d;
+      cam.pixel_ray(x, y, o, d);
+      const glm::dvec3 w2i_p(vol.world_to_voxel() * glm::dvec4(p, 1.0));
+      const double at_p = vol.sample_index(w2i_p);
+      const double off_ray = glm::length((p - o) - d * glm::dot(p - o, d));
+      const double depth_err = std::fabs(img.position[i].w - glm::dot(p - cam.center, cam.forward));
+      if (std::fabs(at_p - kv) > tol || off_ray > 1e-3 * cam.fov_mm || depth_err > 1e-4 * cam.fov_mm) ++c.pos_fail;
+    }
+  return c;
+}
+
+TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
+  ClContext& cl = test_context();
+  const Volume vol = blob_volume({26, 21, 17}, oblique_affine({1.7, 2.1, 3.2}, 23.0, {-20, 15, -30}), 7);
+  DeviceVolumes dv(cl, {&vol});
+  const double range = vol.max_value() - vol.min_value();
+  const double tol = 1e-4 * range;
+  std::mt19937 rng(1234);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  OverviewPass p1(cl, 1), p16(cl, 16);
+  for (int trial = 0; trial < 12; ++trial) {
+    OverviewSettings s;
+    s.view = View(trial % 6);
+    s.azimuth_deg = trial < 6 ? 0.0 : 360.0 * u(rng);
+    s.elevation_deg = trial < 6 ? 0.0 : 170.0 * u(rng) - 85.0;
+    s.perspective = trial % 3 == 2;
+    s.step = 0.3 + 0.7 * u(rng);
+    const Box3 box = vol.world_bounds();
+    s.fov_mm = box.diagonal() * (0.6 + 0.8 * u(rng));
+    s.center_mm = box.center() + glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 10.0;
+    const int w = 37 + trial, h = 29 + 2 * trial;  // not multiples of the packet
+    const OverviewCamera cam = make_overview_camera(s, vol, w, h);
+    const auto rc = reference::reference_camera(s, vol, w, h);
+    for (OverviewPass* pass : {&p1, &p16}) {
+      OverviewRequest req;
+      req.step = s.step;
+      pass->run(cam, dv, req);
+      const OverviewImage img = pass->read();
+      const Comparison c = compare(vol, img, rc, cam, s.step, tol);
+      SCOPED_TRACE("trial " + std::to_string(trial) + " packet " + std::to_string(pass->packet()));
+      EXPECT_GT(c.compared, w * h / 10);
+      EXPECT_LE(c.miss_mismatch, w * h / 200 + 1);
+      EXPECT_LE(c.value_fail, c.compared / 200 + 1) << "max err " << c.max_err;
+      EXPECT_LE(c.pos_fail, c.compared / 200 + 1);
+    }
+  }
+}
+
+// The camera conventions: host/camera.cpp against the reference's own
+// derivation, and the DESIGN.md table's "image right is".
+TEST(Overview, CameraMatchesConventions) {
+  const Volume vol = ball_volume(8, 1.0, 2.0, 1.0f);
+  const struct { View v; glm::dvec3 right; } table[] = {
+      {View::Anterior, {-1, 0, 0}}, {View::Posterior, {1, 0, 0}}, {View::Left, {0, 1, 0}},
+      {View::Right, {0, -1, 0}}, {View::Superior, {1, 0, 0}}, {View::Inferior, {-1, 0, 0}}};
+  // "left" view: image right is posterior (-y). forward (1,0,0) x up (0,0,1) = (0,-1,0).
+  for (const auto& row : table) {
+    OverviewSettings s;
+    s.view = row.v;
+    const OverviewCamera cam = make_overview_camera(s, vol, 10, 10);
+    const glm::dvec3 expect = row.v == View::Left ? glm::dvec3(0, -1, 0) : row.v == View::Right ? glm::dvec3(0, 1, 0) : row.right;
+    EXPECT_NEAR(glm::length(cam.right - expect), 0.0, 1e-12) << int(row.v);
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-180.0, 180.0);
+  for (int i = 0; i < 20; ++i) {
+    OverviewSettings s;
+    s.view = View(i % 6);
+    s.azimuth_deg = u(rng);
+    s.elevation_deg = u(rng) / 2;
+    const OverviewCamera cam = make_overview_camera(s, vol, 30, 20);
+    const auto rc = reference::reference_camera(s, vol, 30, 20);
+    EXPECT_NEAR(glm::length(cam.forward - rc.forward), 0.0, 1e-12);
+    EXPECT_NEAR(glm::length(cam.up - rc.up), 0.0, 1e-12);
+    EXPECT_NEAR(glm::length(cam.right - rc.right), 0.0, 1e-12);
+    EXPECT_NEAR(cam.pixel_mm, rc.pixel_mm, 1e-12);
+    // A point projects to the pixel whose ray passes through it.
+    glm::dvec3 o, d;
+    cam.pixel_ray(7, 11, o, d);
+    const glm::dvec2 p = cam.project(o + d * 3.0);
+    EXPECT_NEAR(p.x, 7.5, 1e-9);
+    EXPECT_NEAR(p.y, 11.5, 1e-9);
+  }
+}
+}  // namespace
+}  // namespace closeup

@@ -1,0 +1,27 @@
+// The OpenCL device every kernel test runs on: $CLOSEUP_DEVICE, else the
+// default choice (PoCL's CPU device here). No device is a hard failure, never
+// a skip: CI must not pass without running the kernels.
+#pragma once
+
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "host/cl_runtime.h"
+
+namespace closeup {
+
+inline ClContext& test_context() {
+  static std::unique_ptr<ClContext> cl;
+  if (!cl) {
+    try {
+      cl = std::make_unique<ClContext>("");
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << "no OpenCL device for the kernel tests: " << e.what();
+      throw;
+    }
+  }
+  return *cl;
+}
+
+}  // namespace closeup

@@ -11,6 +11,7 @@ endif()
 option(CLOSEUP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(CLOSEUP_TESTS "Build the GoogleTest suite" ON)
 option(CLOSEUP_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(CLOSEUP_DEV_SKIP_MISSING "Leave out tests whose sources are missing (shared dev checkouts)" OFF)
 
 # Warnings for our own code only; -ffp-contract=off so host-side float maths
 # (the shared kernel functions compiled as C++) repeats exactly.

@@ -7,6 +7,16 @@ add_library(closeup_reference STATIC reference/overview_reference.cpp)
 target_link_libraries(closeup_reference PUBLIC closeup_host)
 
 function(closeup_test name)
+  # Development only: several people share one checkout, so a test whose
+  # sources are not written yet can be left out (OFF in CI and by default).
+  if(CLOSEUP_DEV_SKIP_MISSING)
+    foreach(src ${ARGN})
+      if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${src})
+        message(STATUS "skipping ${name}: ${src} missing")
+        return()
+      endif()
+    endforeach()
+  endif()
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE closeup_host closeup_reference GTest::gtest_main)
   add_test(NAME ${name} COMMAND ${name})
@@ -17,3 +27,6 @@ endfunction()
 
 closeup_test(volume_test volume_test.cpp)
 closeup_test(overview_test overview_test.cpp)
+closeup_test(nifti_io_test nifti_io_test.cpp)
+closeup_test(session_test session_test.cpp)
+closeup_test(phantom_test phantom_test.cpp)

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "host/camera.h"
+#include "host/error.h"
 #include "host/device_volumes.h"
 #include "host/overview_pass.h"
 #include "tests/reference/overview_reference.h"
@@ -206,6 +207,169 @@ TEST(Overview, CameraMatchesConventions) {
     const glm::dvec2 p = cam.project(o + d * 3.0);
     EXPECT_NEAR(p.x, 7.5, 1e-9);
     EXPECT_NEAR(p.y, 11.5, 1e-9);
+  }
+}
+
+OverviewImage render(ClContext& cl, const Volume& vol, const OverviewSettings& s, int w, int h, int packet,
+                     bool skip = true, bool raw = true, glm::dvec2 window = {0, 1}) {
+  DeviceVolumes dv(cl, {&vol});
+  OverviewPass pass(cl, packet, skip);
+  OverviewRequest req;
+  req.step = s.step;
+  req.raw = raw;
+  req.window = window;
+  pass.run(make_overview_camera(s, vol, w, h), dv, req);
+  return pass.read();
+}
+
+// Axis-parallel rays through an axis-aligned grid, with the image centred on
+// voxel centres: every ray runs exactly along a voxel column, so its max is
+// the max of that column's voxels.
+TEST(Overview, AxisAlignedRaysGiveColumnMaxima) {
+  ClContext& cl = test_context();
+  const glm::ivec3 n(12, 10, 9);
+  std::vector<int16_t> raw(size_t(n.x) * n.y * n.z);
+  for (size_t i = 0; i < raw.size(); ++i) raw[i] = int16_t((i * 7919) % 1000 - 300);
+  const Volume vol = make_volume<int16_t>("grid", Modality::CT, n, glm::dmat4(1.0), raw.data());
+  for (int packet : {1, 16}) {
+    OverviewSettings s;
+    s.view = View::Anterior;  // rays along -y; image right = -x, up = +z
+    s.center_mm = glm::dvec3(5.5, 4.5, 4.0);  // between voxel centres for even counts: pixel centres land on voxels
+    s.fov_mm = 12.0;  // 1 mm pixels, 12 px wide = the volume's x extent
+    const OverviewImage img = render(cl, vol, s, 12, 9, packet);
+    for (int py = 0; py < 9; ++py)
+      for (int px = 0; px < 12; ++px) {
+        const int i = 11 - px, k = 8 - py;  // right = -x, rows down = -z
+        double m = -1e9;
+        for (int j = 0; j < n.y; ++j) m = std::max(m, vol.value(i, j, k));
+        EXPECT_NEAR(img.value[size_t(py) * 12 + px], m, 1e-3) << px << "," << py << " packet " << packet;
+      }
+  }
+}
+
+// A camera direction lying in a face plane: rays along +z through the
+// planes x = -0.5 and x = 3.5 (the box's faces) are inside, boundaries
+// included; rays beyond them miss.
+TEST(Overview, RaysInAFacePlaneAreInside) {
+  ClContext& cl = test_context();
+  std::vector<uint8_t> raw(64, 10);
+  const Volume vol = make_volume<uint8_t>("cube", Modality::Other, {4, 4, 4}, glm::dmat4(1.0), raw.data());
+  OverviewSettings s;
+  s.view = View::Inferior;  // forward +z, up +y, right = -x
+  s.fov_mm = 8.0;           // 1 mm pixels: pixel px has x = -(px + 0.5 - 4) = 3.5 - px
+  s.center_mm = glm::dvec3(0.0, 1.5, 1.5);
+  for (int packet : {1, 16}) {
+    const OverviewImage img = render(cl, vol, s, 8, 1, packet);
+    for (int px = 0; px < 8; ++px) {
+      const double x = 3.5 - px;
+      const float v = img.value[size_t(px)];
+      if (x >= -0.5)
+        EXPECT_NEAR(v, 10.0, 1e-4) << "x " << x;
+      else
+        EXPECT_TRUE(std::isnan(v)) << "x " << x;
+    }
+  }
+}
+
+// A 1-voxel-thick volume seen edge-on and face-on, and a constant volume.
+TEST(Overview, ThinAndConstantVolumes) {
+  ClContext& cl = test_context();
+  std::vector<float> slab(20 * 20);
+  for (int i = 0; i < 400; ++i) slab[size_t(i)] = float(i % 20) * 2.0f + float(i / 20) * 0.5f;
+  const Volume thin = make_volume<float>("thin", Modality::Other, {20, 20, 1}, glm::dmat4(1.0), slab.data());
+  for (int packet : {1, 16}) {
+    for (View v : {View::Superior, View::Anterior, View::Left}) {
+      OverviewSettings s;
+      s.view = v;
+      s.step = 0.25;
+      // 25 px: the middle row's rays run through the slab's mid-plane edge-on.
+      const OverviewImage img = render(cl, thin, s, 25, 25, packet);
+      const auto rc = reference::reference_camera(s, thin, 25, 25);
+      const auto ref = reference::reference_overview(thin, rc, 0.25);
+      int hits = 0;
+      for (size_t i = 0; i < ref.size(); ++i) {
+        if (std::isnan(ref[i].value)) continue;
+        ++hits;
+        EXPECT_NEAR(img.value[i], ref[i].value, 1e-3) << "view " << int(v) << " px " << i;
+      }
+      EXPECT_GT(hits, 10);
+    }
+  }
+  std::vector<float> flat(8 * 8 * 8, 3.25f);
+  const Volume constant = make_volume<float>("flat", Modality::Other, {8, 8, 8}, glm::dmat4(1.0), flat.data());
+  OverviewSettings s;
+  s.azimuth_deg = 33;
+  s.elevation_deg = 21;
+  const OverviewImage img = render(cl, constant, s, 16, 16, 16);
+  int hits = 0;
+  for (float v : img.value)
+    if (!std::isnan(v)) {
+      EXPECT_NEAR(v, 3.25, 1e-5);
+      ++hits;
+    }
+  EXPECT_GT(hits, 50);
+}
+
+// NaN and Inf voxels never raise the MIP: they are counted, warned about and
+// stored as the volume's minimum.
+TEST(Overview, NonFiniteVoxelsAreIgnored) {
+  ClContext& cl = test_context();
+  std::vector<float> data(10 * 10 * 10, 1.0f);
+  data[22] = NAN;
+  data[23] = INFINITY;
+  data[24] = -INFINITY;
+  for (int k = 4; k < 7; ++k)
+    for (int j = 4; j < 7; ++j)
+      for (int i = 4; i < 7; ++i) data[size_t(k * 100 + j * 10 + i)] = 4.0f;
+  static int warnings = 0;
+  warnings = 0;
+  auto old = set_warning_sink([](const std::string&) { ++warnings; });
+  const Volume vol = make_volume<float>("nan", Modality::PT, {10, 10, 10}, glm::dmat4(1.0), data.data());
+  set_warning_sink(old);
+  EXPECT_EQ(vol.nonfinite_voxels, 3u);
+  EXPECT_EQ(warnings, 1);
+  EXPECT_NEAR(vol.max_value(), 4.0, 1e-9);
+  OverviewSettings s;
+  const OverviewImage img = render(cl, vol, s, 20, 20, 16);
+  float m = -1;
+  for (float v : img.value)
+    if (!std::isnan(v)) {
+      EXPECT_TRUE(std::isfinite(v));
+      EXPECT_LE(v, 4.0f + 1e-4f);
+      m = std::max(m, v);
+    }
+  EXPECT_NEAR(m, 4.0, 1e-3);
+}
+
+// Brick skipping (running max, and the window floor for colour-only
+// frames) must not change a result: compare with a kernel that marches every
+// sample. Same samples, same arithmetic, so the outputs are identical.
+TEST(Overview, BrickSkippingChangesNothing) {
+  ClContext& cl = test_context();
+  const Volume vol = blob_volume({70, 60, 50}, oblique_affine({1.0, 1.0, 2.0}, 10.0, {0, 0, 0}), 99);
+  const double lo = vol.min_value() + 0.4 * (vol.max_value() - vol.min_value());
+  for (int packet : {1, 16}) {
+    OverviewSettings s;
+    s.azimuth_deg = 30;
+    s.elevation_deg = 20;
+    s.perspective = packet == 1;
+    const OverviewImage a = render(cl, vol, s, 64, 48, packet, true, true, {lo, vol.max_value()});
+    const OverviewImage b = render(cl, vol, s, 64, 48, packet, false, true, {lo, vol.max_value()});
+    const OverviewImage c = render(cl, vol, s, 64, 48, packet, true, false, {lo, vol.max_value()});
+    int n = 0;
+    for (size_t i = 0; i < a.value.size(); ++i) {
+      if (std::isnan(b.value[i])) {
+        EXPECT_TRUE(std::isnan(a.value[i]));
+        continue;
+      }
+      ++n;
+      EXPECT_EQ(a.value[i], b.value[i]) << i;
+      EXPECT_EQ(a.position[i].x, b.position[i].x) << i;
+      EXPECT_EQ(a.position[i].w, b.position[i].w) << i;
+    }
+    EXPECT_GT(n, 1000);
+    EXPECT_EQ(a.rgba, b.rgba);
+    EXPECT_EQ(a.rgba, c.rgba);  // colour-only: floor skipping keeps every colour
   }
 }
 }  // namespace

@@ -50,6 +50,10 @@ include_directories(${CMAKE_SOURCE_DIR})
 
 add_subdirectory(layout)
 add_subdirectory(host)
+# The double-precision CPU reference of every pass: tests compare kernels
+# with it, benchmarks report their error against it.
+add_library(closeup_reference STATIC tests/reference/overview_reference.cpp tests/reference/closeup_reference.cpp)
+target_link_libraries(closeup_reference PUBLIC closeup_host)
 add_subdirectory(bench)
 if(CLOSEUP_TESTS)
   enable_testing()

@@ -1,2 +1,3 @@
-#include <cstdio>
-int main() { return 0; }
+#include "host/cli.h"
+
+int main(int argc, char** argv) { return closeup::run_cli(argc, argv); }

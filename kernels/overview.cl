@@ -21,6 +21,10 @@
 #ifndef BRICK_SKIP
 #define BRICK_SKIP 1
 #endif
+// VOXEL_PAIRS=1 loads x-neighbours two at a time (faster on CPUs).
+#ifndef VOXEL_PAIRS
+#define VOXEL_PAIRS 0
+#endif
 
 #if PACKET == 16
 #define PACKET_W 4
@@ -123,24 +127,29 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
   float bmax[LANES], c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
       c011[LANES], c111[LANES];
 
+  // Samples up to k_same lie in bricks already found not skippable: the
+  // brick test runs once per brick crossing of the packet, not per sample.
+  int k_same = kmin - 1;
   for (int k = kmin; k <= kmax;) {
     const intv active = (k0v <= (intv)k) & ((intv)k <= k1v);
     const realv t = (realv)((float)k * dt);
-    const realv qx = clamp(vox_x + dir_x * t, (realv)0.0f, hi_x);
-    const realv qy = clamp(vox_y + dir_y * t, (realv)0.0f, hi_y);
-    const realv qz = clamp(vox_z + dir_z * t, (realv)0.0f, hi_z);
+    const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
+    const realv qx = clamp(px, (realv)0.0f, hi_x);
+    const realv qy = clamp(py, (realv)0.0f, hi_y);
+    const realv qz = clamp(pz, (realv)0.0f, hi_z);
     const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
     const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
 
-    // Brick test for the whole packet.
-    STOREI((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT)), bidx);
-    for (int l = 0; l < LANES; ++l) bmax[l] = (float)brk[bidx[l]].y;
-    const realv threshold = fmax(vmax, (realv)cam.skip_floor);
-    const intv skip = (LOADF(bmax) <= threshold) | (!active);
-    if (BRICK_SKIP && ALL(skip)) {
-      // Leave the bricks: the nearest brick exit over the active lanes.
+#if BRICK_SKIP
+    if (k > k_same) {
+      // Brick test for the whole packet.
       const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
-      const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
+      STOREI(bx + bnx * (by + bny * bz), bidx);
+      for (int l = 0; l < LANES; ++l) bmax[l] = (float)brk[bidx[l]].y;
+      const realv threshold = fmax(vmax, (realv)cam.skip_floor);
+      const intv skip = (LOADF(bmax) <= threshold) | (!active);
+      // The nearest brick exit over the active lanes; lanes that have not
+      // started yet stop it at their first sample.
       const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
                                      dir_x > 0.0f),
                               (realv)INFINITY, dir_x == 0.0f);
@@ -150,16 +159,18 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
       const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
                                      dir_z > 0.0f),
                               (realv)INFINITY, dir_z == 0.0f);
-      // Lanes that have not started yet stop the jump at their first sample.
       const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v),
                                 t + fmin(ex, fmin(ey, ez)), active);
-      const float t_exit = hmin(ex_t);
-      // One sample back from the exit guards against rounding at the
-      // boundary; at least one step of progress guards against a stall.
-      const float kn = fmin(ceil(t_exit / dt) - 1.0f, (float)kmax + 1.0f);
-      k = max(k + 1, (int)kn);
-      continue;
+      // The last sample before the exit, one back to absorb rounding at
+      // the boundary.
+      const int kn = (int)fmin(ceil(hmin(ex_t) / dt) - 1.0f, (float)kmax + 1.0f);
+      if (ALL(skip)) {
+        k = max(k + 1, kn);  // at least one step: no stall
+        continue;
+      }
+      k_same = kn;
     }
+#endif
 
     // Trilinear gather, lane by lane; the lerps are vector maths.
     const intv sx = select((intv)0, (intv)1, ix < (intv)(nx - 1));
@@ -170,15 +181,26 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     STOREI(sy, offy);
     STOREI(sz, offz);
     for (int l = 0; l < LANES; ++l) {
-      const int b = base[l], ox1 = offx[l], y1 = offy[l], z1 = offz[l];
+      const int b = base[l], x1 = offx[l], y1 = offy[l], z1 = offz[l];
+#if VOXEL_PAIRS
+      // One load for each pair of x-neighbours (the pool has a spare
+      // element at its end, so b + 1 is always readable).
+      const ushort2 p00 = vload2(0, vox + b), p10 = vload2(0, vox + b + y1);
+      const ushort2 p01 = vload2(0, vox + b + z1), p11 = vload2(0, vox + b + z1 + y1);
+      c000[l] = (float)p00.x; c100[l] = (float)(x1 ? p00.y : p00.x);
+      c010[l] = (float)p10.x; c110[l] = (float)(x1 ? p10.y : p10.x);
+      c001[l] = (float)p01.x; c101[l] = (float)(x1 ? p01.y : p01.x);
+      c011[l] = (float)p11.x; c111[l] = (float)(x1 ? p11.y : p11.x);
+#else
       c000[l] = (float)vox[b];
-      c100[l] = (float)vox[b + ox1];
+      c100[l] = (float)vox[b + x1];
       c010[l] = (float)vox[b + y1];
-      c110[l] = (float)vox[b + y1 + ox1];
+      c110[l] = (float)vox[b + y1 + x1];
       c001[l] = (float)vox[b + z1];
-      c101[l] = (float)vox[b + z1 + ox1];
+      c101[l] = (float)vox[b + z1 + x1];
       c011[l] = (float)vox[b + z1 + y1];
-      c111[l] = (float)vox[b + z1 + y1 + ox1];
+      c111[l] = (float)vox[b + z1 + y1 + x1];
+#endif
     }
     const realv wx = qx - fx, wy = qy - fy, wz = qz - fz;
     const realv e00 = mix(LOADF(c000), LOADF(c100), wx), e10 = mix(LOADF(c010), LOADF(c110), wx);

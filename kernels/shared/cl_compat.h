@@ -52,6 +52,8 @@ using std::fabs;
 using std::floor;
 using std::fmax;
 using std::fmin;
+using std::exp;
+using std::pow;
 using std::sqrt;
 CU_FN float clamp(float v, float lo, float hi) { return std::fmin(std::fmax(v, lo), hi); }
 CU_FN int clamp(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }

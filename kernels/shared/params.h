@@ -38,4 +38,47 @@ typedef struct CuOverview {
   int pad0;
 } CuOverview;
 
+
+// How a volume is shown wherever it appears; one per volume, parallel to
+// the CuVolume array. Transfer functions are 256-entry RGBA tables over
+// [tf_lo, tf_hi] in data units, alpha per millimetre of ray.
+typedef struct CuStyle {
+  float window_lo, window_hi;   // data units
+  int lut;                      // CuLut when shown alone (slice, MIP)
+  int fused_lut;                // CuLut when blended over another volume
+  float tf_lo, tf_hi;           // data range of the TF table
+  int tf_offset;                // first of its CU_TF_ENTRIES entries in the TF pool
+  int modality;                 // CuModality
+} CuStyle;
+
+#define CU_TF_ENTRIES 256
+enum CuModality { CU_MOD_CT = 0, CU_MOD_PT = 1, CU_MOD_MR = 2, CU_MOD_OTHER = 3 };
+enum CuKind { CU_KIND_2D = 0, CU_KIND_3D = 1 };
+enum CuStyle3D { CU_3D_MIP = 0, CU_3D_DVR = 1, CU_3D_ISO = 2, CU_3D_FUSION = 3, CU_3D_PET_CT = 4, CU_3D_GHOSTING = 5 };
+enum CuStyle2D { CU_2D_SLICE = 0, CU_2D_MIP = 1, CU_2D_MEAN = 2, CU_2D_FUSED = 3 };
+#define CU_MAX_CLOSEUP_VOLUMES 4
+
+// One closeup's volume and screen domains (DESIGN.md "3D closeup", "2D
+// closeup"), in the one parameter buffer the closeup pass indexes by ID.
+typedef struct CuCloseup {
+  cu_float4 center;             // xyz: volume-domain centre (world mm); w: size_mm (3D diameter, 2D width)
+  cu_float4 right, up, forward; // xyz: world axes; 3D: camera (forward into the screen); 2D: plane axes, forward = normal
+  cu_float4 screen;             // xy: screen centre (px); z: 3D radius / 2D width (px); w: 2D height (px)
+  cu_int4 volumes;              // indices into the volume arrays, -1 = none (the first is the primary)
+  cu_int4 kind;                 // x: CuKind, y: CuStyle3D / CuStyle2D, z: volume count, w: 0
+  float mm_per_px;              // k: 3D d / (2 r), 2D d / w
+  float step_mm;                // sample spacing along rays and across slabs
+  float thickness_mm;           // 2D slab thickness (0: one sample)
+  float iso_value;              // 3D iso: data units of the primary volume
+  float opacity_cutoff;         // early ray termination (DVR styles)
+  float ghost_context;          // ghosting: opacity scale of the context (CT)
+  float pad0, pad1;
+} CuCloseup;
+
+// Frame-wide values of the closeup pass.
+typedef struct CuFrame {
+  cu_int4 image;                // width, height (px), closeup count, tile count
+  cu_float4 background;         // rgb: closeup background, a: unused
+} CuFrame;
+
 #endif

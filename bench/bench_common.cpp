@@ -1,0 +1,49 @@
+#include "bench/bench_common.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "host/error.h"
+
+namespace closeup::bench {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
+
+CsvWriter::CsvWriter(const std::string& path, const std::string& header) : path_(path) {
+  text_ = header + "\n";
+}
+
+void CsvWriter::row(const std::vector<std::string>& cells) {
+  for (size_t i = 0; i < cells.size(); ++i) text_ += (i ? "," : "") + cells[i];
+  text_ += "\n";
+}
+
+CsvWriter::~CsvWriter() {
+  if (path_.empty()) return;
+  const std::string tmp = path_ + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << text_;
+    if (!f) {
+      std::fprintf(stderr, "closeup-bench: warning: cannot write %s\n", path_.c_str());
+      return;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path_, ec);
+}
+
+}  // namespace closeup::bench

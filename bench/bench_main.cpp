@@ -1,0 +1,34 @@
+// closeup-bench: compute benchmarks that print figures and save CSV.
+//   closeup-bench overview [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]
+#include <cstdio>
+#include <string>
+
+#include "bench/bench_common.h"
+#include "host/cli_args.h"
+#include "host/error.h"
+
+int main(int argc, char** argv) {
+  using namespace closeup;
+  try {
+    if (argc < 2) {
+      std::fprintf(stderr, "usage: closeup-bench overview [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]\n");
+      return 2;
+    }
+    const std::string what = argv[1];
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "csv"}, {"quick"});
+    bench::Options opt;
+    if (auto v = a.number("size")) opt.size = int(*v);
+    if (auto v = a.number("runs")) opt.runs = int(*v);
+    if (auto v = a.number("scale")) opt.scale = *v;
+    opt.device = a.get("device").value_or("");
+    opt.csv = a.get("csv").value_or("");
+    opt.quick = a.has("quick");
+    if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
+    if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");
+    if (what == "overview") return bench::bench_overview(opt);
+    throw Error("unknown benchmark '" + what + "' (overview)");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
+    return 1;
+  }
+}

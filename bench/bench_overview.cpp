@@ -1,0 +1,145 @@
+// closeup-bench overview: the overview MIP on the phantom's CT and PET at
+// full size, after warm-up, median of several runs; prints ms per frame,
+// samples per second and the error against the double-precision reference
+// for each variant (packet width, brick skipping, colour-only floor).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bench/bench_common.h"
+#include "host/camera.h"
+#include "host/device_volumes.h"
+#include "host/display.h"
+#include "host/overview_pass.h"
+#include "host/phantom.h"
+#include "tests/reference/overview_reference.h"
+
+namespace closeup::bench {
+
+namespace {
+
+struct Variant {
+  const char* name;
+  int packet;
+  bool skip, raw;
+};
+
+// 99th-percentile and max error (percent of the data range) of the kernel's
+// values against the reference over a fixed random subset of pixels.
+void error_vs_reference(const Volume& vol, const OverviewSettings& s, const OverviewImage& img, double& p99,
+                        double& max_err) {
+  const auto rc = reference::reference_camera(s, vol, img.width, img.height);
+  std::mt19937 rng(42);
+  std::uniform_int_distribution<int> ux(0, img.width - 1), uy(0, img.height - 1);
+  const double range = vol.max_value() - vol.min_value();
+  std::vector<double> errs;
+  for (int i = 0; i < 3000; ++i) {
+    const int x = ux(rng), y = uy(rng);
+    const auto r = reference::reference_pixel(vol, rc, s.step, x, y);
+    const float v = img.value[size_t(y) * img.width + x];
+    if (std::isnan(r.value) && std::isnan(v)) continue;
+    if (std::isnan(r.value) != std::isnan(v)) {
+      errs.push_back(100.0);
+      continue;
+    }
+    errs.push_back(100.0 * std::fabs(v - r.value) / range);
+  }
+  std::sort(errs.begin(), errs.end());
+  p99 = errs.empty() ? 0 : errs[size_t(0.99 * double(errs.size() - 1))];
+  max_err = errs.empty() ? 0 : errs.back();
+}
+
+// Exact count of lattice samples the rays take (without skipping).
+double lattice_samples(const Volume& vol, const OverviewCamera& cam, double step) {
+  const glm::dmat4 w2i = vol.world_to_voxel();
+  const double dt = step * vol.min_spacing();
+  double total = 0;
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      glm::dvec3 o, d;
+      cam.pixel_ray(x, y, o, d);
+      const glm::dvec3 oi(w2i * glm::dvec4(o, 1)), di(w2i * glm::dvec4(d, 0));
+      double t0 = cam.perspective ? 0 : -1e300, t1 = 1e300;
+      bool hit = true;
+      for (int a = 0; a < 3 && hit; ++a) {
+        const double lo = -0.5, hi = vol.dims[a] - 0.5;
+        if (di[a] == 0) {
+          hit = oi[a] >= lo && oi[a] <= hi;
+          continue;
+        }
+        double ta = (lo - oi[a]) / di[a], tb = (hi - oi[a]) / di[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+      }
+      if (hit && t0 <= t1) total += std::max(0.0, std::floor(t1 / dt) - std::ceil(t0 / dt) + 1);
+    }
+  return total;
+}
+
+}  // namespace
+
+int bench_overview(const Options& opt) {
+  const Phantom ph = make_phantom(opt.scale);
+  ClContext cl(opt.device);
+  std::printf("overview MIP on %s; %dx%d, oblique view (azimuth 30, elevation 20), step 0.5, %d runs (median)\n",
+              cl.info().name.c_str(), opt.size, opt.size, opt.runs);
+  std::printf("%-4s %-12s %-26s %10s %12s %10s %10s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
+              "p99 err %", "max err %");
+  CsvWriter csv(opt.csv, "volume,variant,packet,skip,raw,size,ms_median,ms_min,msamples_per_s,p99_err_pct,max_err_pct");
+  const Variant variants[] = {{"packet16 skip window-floor", 16, true, false},
+                              {"packet16 skip raw", 16, true, true},
+                              {"packet16 no-skip raw", 16, false, true},
+                              {"packet1 skip raw", 1, true, true}};
+  for (const Volume* vol : {&ph.ct, &ph.pet}) {
+    OverviewSettings s;
+    s.azimuth_deg = 30;
+    s.elevation_deg = 20;
+    s.step = 0.5;
+    const OverviewCamera cam = make_overview_camera(s, *vol, opt.size, opt.size);
+    DeviceVolumes dv(cl, {vol});
+    const double samples = lattice_samples(*vol, cam, s.step);
+    const glm::dvec2 window = vol->modality == Modality::CT ? glm::dvec2(100.0, 1500.0) : data_window(*vol);
+    for (const Variant& v : variants) {
+      if (opt.quick && v.packet == 1 && !cl.info().is_gpu) continue;
+      OverviewPass pass(cl, cl.info().is_gpu && v.packet == 16 ? 1 : v.packet, v.skip);
+      OverviewRequest req;
+      req.step = s.step;
+      req.window = window;
+      req.raw = v.raw;
+      pass.run(cam, dv, req);  // warm-up: PoCL compiles per local size on first enqueue
+      std::vector<double> ms;
+      for (int r = 0; r < opt.runs; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        pass.run(cam, dv, req);
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      }
+      const OverviewImage img = pass.read();
+      double p99 = 0, max_err = 0;
+      if (v.raw) error_vs_reference(*vol, s, img, p99, max_err);
+      const double med = median(ms);
+      char dims[32];
+      std::snprintf(dims, sizeof dims, "%dx%dx%d", vol->dims.x, vol->dims.y, vol->dims.z);
+      const char* name = modality_name(vol->modality);
+      if (v.raw)
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f\n", name, dims, v.name, med,
+                    samples / (med * 1e3), p99, max_err);
+      else
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s\n", name, dims, v.name, med, samples / (med * 1e3),
+                    "(colour)", "(colour)");
+      csv.row({name, v.name, std::to_string(pass.packet()), v.skip ? "1" : "0", v.raw ? "1" : "0",
+               std::to_string(opt.size), fmt(med), fmt(*std::min_element(ms.begin(), ms.end())),
+               fmt(samples / (med * 1e3)), fmt(p99), fmt(max_err)});
+    }
+  }
+  std::printf("Msamples/s counts every lattice sample of every ray (skipped ones included).\n");
+  if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
+  return 0;
+}
+
+}  // namespace closeup::bench

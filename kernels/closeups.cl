@@ -1,0 +1,407 @@
+// Closeup pass: every closeup, 2D and 3D, in one dispatch over the 16x16
+// tiles they cover (DESIGN.md "One frame", step 2). Each work-item reads its
+// pixel's closeup ID, fetches that closeup's parameters from the one
+// parameter buffer, builds its ray (3D: through the spherical volume domain,
+// analytically) or slice point (2D), and runs the closeup's style on its
+// volumes, each sampled through its own affine. Styles are branches of this
+// one kernel.
+
+#include "shared/params.h"
+#include "shared/ray.h"
+#include "shared/sampling.h"
+#include "shared/lut.h"
+#include "shared/classify.h"
+
+#define BRICK 16
+#define BRICK_SHIFT 4
+#ifndef BRICK_SKIP
+#define BRICK_SKIP 1
+#endif
+
+// A ray through one volume, in that volume's index space.
+typedef struct {
+  float3 o, d;
+} IndexRay;
+
+IndexRay index_ray(const CuVolume* v, float3 o, float3 d) {
+  IndexRay r;
+  r.o = affine_point(v->world_to_index[0], v->world_to_index[1], v->world_to_index[2], o);
+  r.d = affine_vector(v->world_to_index[0], v->world_to_index[1], v->world_to_index[2], d);
+  return r;
+}
+
+float value_at(const CuVolume* v, __global const ushort* voxels, float3 p) {
+  return v->value_offset +
+         v->value_scale * sample_stored(voxels + v->voxel_offset, v->dims.x, v->dims.y, v->dims.z, p);
+}
+
+float4 tf_lookup(__global const float4* tf, const CuStyle* s, float value) {
+  const float x = tf_coord(value, s->tf_lo, s->tf_hi, CU_TF_ENTRIES);
+  const int i = min((int)x, CU_TF_ENTRIES - 2);
+  const float w = x - (float)i;
+  return mix(tf[s->tf_offset + i], tf[s->tf_offset + i + 1], w);
+}
+
+// True when the TF is fully transparent over the data range [lo, hi]: the
+// prefix count of non-transparent entries does not grow across it.
+bool tf_transparent(__global const float* prefix, const CuStyle* s, float lo, float hi) {
+  const int a = (int)tf_coord(lo, s->tf_lo, s->tf_hi, CU_TF_ENTRIES);
+  const int b = min((int)tf_coord(hi, s->tf_lo, s->tf_hi, CU_TF_ENTRIES) + 1, CU_TF_ENTRIES - 1);
+  // Each table has CU_TF_ENTRIES + 1 prefix counts: prefix[i] counts the
+  // entries before i with non-zero opacity.
+  const int base = (s->tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
+  return prefix[base + b + 1] - prefix[base + a] == 0.0f;
+}
+
+// Brick of index point p: its stored min/max and the ray parameter where the
+// ray leaves it.
+typedef struct {
+  float lo, hi;     // physical values
+  float t_exit;
+} BrickVisit;
+
+BrickVisit visit_brick(const CuVolume* v, __global const ushort2* bricks, IndexRay r, float t) {
+  const float3 p = r.o + r.d * t;
+  const int bx = (int)clamp(p.x, 0.0f, (float)(v->dims.x - 1)) >> BRICK_SHIFT;
+  const int by = (int)clamp(p.y, 0.0f, (float)(v->dims.y - 1)) >> BRICK_SHIFT;
+  const int bz = (int)clamp(p.z, 0.0f, (float)(v->dims.z - 1)) >> BRICK_SHIFT;
+  const ushort2 mm = bricks[v->brick_offset + (bz * v->brick_dims.y + by) * v->brick_dims.x + bx];
+  BrickVisit b;
+  b.lo = v->value_offset + v->value_scale * (float)mm.x;
+  b.hi = v->value_offset + v->value_scale * (float)mm.y;
+  float e = INFINITY;
+  if (r.d.x > 0.0f) e = fmin(e, ((float)((bx + 1) * BRICK) - p.x) / r.d.x);
+  if (r.d.x < 0.0f) e = fmin(e, ((float)(bx * BRICK) - p.x) / r.d.x);
+  if (r.d.y > 0.0f) e = fmin(e, ((float)((by + 1) * BRICK) - p.y) / r.d.y);
+  if (r.d.y < 0.0f) e = fmin(e, ((float)(by * BRICK) - p.y) / r.d.y);
+  if (r.d.z > 0.0f) e = fmin(e, ((float)((bz + 1) * BRICK) - p.z) / r.d.z);
+  if (r.d.z < 0.0f) e = fmin(e, ((float)(bz * BRICK) - p.z) / r.d.z);
+  b.t_exit = t + e;
+  return b;
+}
+
+// Premultiplied colour of one classified sample of volume slot j for a
+// multi-volume style at sample values vals[].
+float4 classify_multi(int style, int n, const CuStyle* st, __global const float4* tf, const float* vals,
+                      float ghost_context, float dt) {
+  if (style == CU_3D_PET_CT) {
+    // CT classified by its TF, its opacity scaled by the PET uptake.
+    int ct = -1, pt = -1;
+    for (int j = 0; j < n; ++j) {
+      if (st[j].modality == CU_MOD_PT && pt < 0) pt = j;
+      else if (ct < 0) ct = j;
+    }
+    if (ct < 0) ct = 0;
+    const float4 c = tf_lookup(tf, &st[ct], vals[ct]);
+    const float m = pt >= 0 ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 1.0f;
+    const float a = opacity_for_step(c.w * m, dt);
+    return (float4)(c.xyz * a, a);
+  }
+  // Fusion and ghosting: every volume by its own TF; ghosting keeps the
+  // context (everything but PET) faint.
+  float keep = 1.0f;
+  float3 sum = (float3)(0.0f);
+  float asum = 0.0f;
+  for (int j = 0; j < n; ++j) {
+    const float4 c = tf_lookup(tf, &st[j], vals[j]);
+    float a = opacity_for_step(c.w, dt);
+    if (style == CU_3D_GHOSTING && st[j].modality != CU_MOD_PT) a *= ghost_context;
+    keep *= 1.0f - a;
+    sum += c.xyz * a;
+    asum += a;
+  }
+  const float a = 1.0f - keep;
+  return asum > 0.0f ? (float4)(sum * (a / asum), a) : (float4)(0.0f);
+}
+
+float4 shade_iso(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, int n, const CuVolume* vols,
+                 const CuStyle* styles, __global const ushort* voxels, __global const float4* tf, float3 pw,
+                 float3 pi) {
+  // Central differences in index space, mapped to a world normal by the
+  // transpose of world_to_index.
+  const float gx = value_at(v, voxels, pi + (float3)(1, 0, 0)) - value_at(v, voxels, pi - (float3)(1, 0, 0));
+  const float gy = value_at(v, voxels, pi + (float3)(0, 1, 0)) - value_at(v, voxels, pi - (float3)(0, 1, 0));
+  const float gz = value_at(v, voxels, pi + (float3)(0, 0, 1)) - value_at(v, voxels, pi - (float3)(0, 0, 1));
+  const float3 g = v->world_to_index[0].xyz * gx + v->world_to_index[1].xyz * gy + v->world_to_index[2].xyz * gz;
+  const float3 view = -cu->forward.xyz;
+  const float gl = length(g);
+  const float3 nrm = gl > 0.0f ? g / gl : view;
+  const float ndv = fabs(dot(nrm, view));  // headlight, two-sided
+  float3 base = (float3)(0.92f, 0.88f, 0.80f);
+  if (n > 1) {
+    // Colour the surface by the second volume (for example PET on a CT
+    // surface) through its fused LUT.
+    const float3 q = affine_point(vols[1].world_to_index[0], vols[1].world_to_index[1], vols[1].world_to_index[2], pw);
+    const float u = window_unit(value_at(&vols[1], voxels, q), styles[1].window_lo, styles[1].window_hi);
+    base = mix(base, lut_rgb(styles[1].fused_lut, u), u);
+  }
+  const float3 rgb = base * (0.2f + 0.7f * ndv) + (float3)(0.25f * pow(ndv, 32.0f));
+  return (float4)(clamp(rgb, 0.0f, 1.0f), 1.0f);
+}
+
+float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
+                 __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
+                 __global const float* tf_prefix, float dx, float dy_up) {
+  const float k = cu->mm_per_px;
+  const float3 c = cu->center.xyz, right = cu->right.xyz, up = cu->up.xyz, fwd = cu->forward.xyz;
+  const float3 o = c + right * (dx * k) + up * (dy_up * k);
+  // The analytic sphere entry/exit: chord of the volume domain's sphere.
+  const float R = 0.5f * cu->center.w;
+  const float rho2 = (dx * dx + dy_up * dy_up) * k * k;
+  if (rho2 > R * R) return (float4)(0.0f);
+  const float chord = sqrt(R * R - rho2);  // half the chord length
+  const float dt = cu->step_mm;
+  const int style = cu->kind.y;
+
+  IndexRay rays[CU_MAX_CLOSEUP_VOLUMES];
+  float t0 = -chord, t1 = chord;
+  for (int j = 0; j < n; ++j) {
+    rays[j] = index_ray(&vols[j], o, fwd);
+    // Single-volume styles stop at the primary volume's box; multi-volume
+    // styles march the union of their boxes (each volume clamps at its edge).
+  }
+  float b0, b1;
+  if (!ray_index_box(rays[0].o, rays[0].d, vols[0].dims.x, vols[0].dims.y, vols[0].dims.z, t0, t1, &b0, &b1) &&
+      (style == CU_3D_MIP || style == CU_3D_DVR || style == CU_3D_ISO || n == 1))
+    return (float4)(0.0f);
+  if (style == CU_3D_MIP || style == CU_3D_DVR || style == CU_3D_ISO || n == 1) {
+    t0 = b0;
+    t1 = b1;
+  }
+  const int k0 = lattice_first(t0, dt), k1 = lattice_last(t1, dt);
+  const CuVolume* v = &vols[0];
+  const CuStyle* st = &styles[0];
+  const float cutoff = cu->opacity_cutoff;
+
+  if (style == CU_3D_MIP) {
+    float best = -INFINITY;
+    int k_same = k0 - 1;
+    for (int kk = k0; kk <= k1;) {
+      const float t = (float)kk * dt;
+#if BRICK_SKIP
+      if (kk > k_same) {
+        const BrickVisit b = visit_brick(v, bricks, rays[0], t);
+        const int kn = (int)fmin(ceil(b.t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+        if (b.hi <= best) {
+          kk = max(kk + 1, kn);
+          continue;
+        }
+        k_same = kn;
+      }
+#endif
+      best = fmax(best, value_at(v, voxels, rays[0].o + rays[0].d * t));
+      ++kk;
+    }
+    if (best == -INFINITY) return (float4)(0.0f);
+    const float3 rgb = lut_rgb(st->lut, window_unit(best, st->window_lo, st->window_hi));
+    return (float4)(rgb, 1.0f);
+  }
+
+  if (style == CU_3D_ISO) {
+    const float iso = cu->iso_value;
+    float prev = 0.0f, t_prev = 0.0f;
+    bool have_prev = false;
+    int k_same = k0 - 1;
+    for (int kk = k0; kk <= k1;) {
+      const float t = (float)kk * dt;
+#if BRICK_SKIP
+      if (kk > k_same) {
+        const BrickVisit b = visit_brick(v, bricks, rays[0], t);
+        const int kn = (int)fmin(ceil(b.t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+        // A brick entirely below (or above) the iso value holds no crossing;
+        // the crossing test below still compares across skipped bricks.
+        if ((b.hi < iso || b.lo > iso) && have_prev && ((prev < iso) == (b.hi < iso))) {
+          kk = max(kk + 1, kn);
+          continue;
+        }
+        k_same = kn;
+      }
+#endif
+      const float val = value_at(v, voxels, rays[0].o + rays[0].d * t);
+      if (have_prev && (prev < iso) != (val < iso)) {
+        // Refine the crossing by bisection between the two samples.
+        float ta = t_prev, tb = t, va = prev;
+        for (int it = 0; it < 8; ++it) {
+          const float tm = 0.5f * (ta + tb);
+          const float vm = value_at(v, voxels, rays[0].o + rays[0].d * tm);
+          if ((va < iso) == (vm < iso)) {
+            ta = tm;
+            va = vm;
+          } else {
+            tb = tm;
+          }
+        }
+        const float th = 0.5f * (ta + tb);
+        return shade_iso(cu, v, st, n, vols, styles, voxels, tf, o + fwd * th, rays[0].o + rays[0].d * th);
+      }
+      prev = val;
+      t_prev = t;
+      have_prev = true;
+      ++kk;
+    }
+    return (float4)(0.0f);
+  }
+
+  // Emission-absorption styles, front to back with early termination.
+  float4 acc = (float4)(0.0f);
+  int k_same = k0 - 1;
+  for (int kk = k0; kk <= k1;) {
+    const float t = (float)kk * dt;
+#if BRICK_SKIP
+    if (kk > k_same) {
+      // Skip where every volume's TF is transparent over its brick; for
+      // PET-modulated CT, where the CT is transparent or the PET lies at or
+      // below its window (modulation 0).
+      bool transparent = true;
+      float t_exit = INFINITY;
+      if (style == CU_3D_PET_CT && n > 1) {
+        int ct = -1, pt = -1;
+        for (int j = 0; j < n; ++j) {
+          if (styles[j].modality == CU_MOD_PT && pt < 0) pt = j;
+          else if (ct < 0) ct = j;
+        }
+        if (ct < 0) ct = 0;
+        const BrickVisit bc = visit_brick(&vols[ct], bricks, rays[ct], t);
+        t_exit = bc.t_exit;
+        transparent = tf_transparent(tf_prefix, &styles[ct], bc.lo, bc.hi);
+        if (pt >= 0) {
+          const BrickVisit bp = visit_brick(&vols[pt], bricks, rays[pt], t);
+          t_exit = fmin(t_exit, bp.t_exit);
+          transparent = transparent || bp.hi <= styles[pt].window_lo;
+        }
+      } else {
+        const int used = style == CU_3D_DVR ? 1 : n;
+        for (int j = 0; j < used; ++j) {
+          const BrickVisit b = visit_brick(&vols[j], bricks, rays[j], t);
+          t_exit = fmin(t_exit, b.t_exit);
+          transparent = transparent && tf_transparent(tf_prefix, &styles[j], b.lo, b.hi);
+        }
+      }
+      const int kn = (int)fmin(ceil(t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+      if (transparent) {
+        kk = max(kk + 1, kn);
+        continue;
+      }
+      k_same = kn;
+    }
+#endif
+    float4 s;
+    if (style == CU_3D_DVR || n == 1) {
+      const float4 c = tf_lookup(tf, st, value_at(v, voxels, rays[0].o + rays[0].d * t));
+      const float a = opacity_for_step(c.w, dt);
+      s = (float4)(c.xyz * a, a);
+    } else {
+      float vals[CU_MAX_CLOSEUP_VOLUMES];
+      for (int j = 0; j < n; ++j) vals[j] = value_at(&vols[j], voxels, rays[j].o + rays[j].d * t);
+      s = classify_multi(style, n, styles, tf, vals, cu->ghost_context, dt);
+    }
+    acc += (1.0f - acc.w) * s;
+    if (acc.w >= cutoff) break;
+    ++kk;
+  }
+  return acc;
+}
+
+float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
+                 __global const ushort* voxels, float dx, float dy_up) {
+  const float k = cu->mm_per_px;
+  const float3 p = cu->center.xyz + cu->right.xyz * (dx * k) + cu->up.xyz * (dy_up * k);
+  const float3 nrm = cu->forward.xyz;
+  const int style = cu->kind.y;
+  // Slab samples at offsets j * step, |j * step| <= thickness / 2.
+  const int half_n = cu->thickness_mm > 0.0f ? (int)floor(0.5f * cu->thickness_mm / cu->step_mm + 1e-4f) : 0;
+  float agg[CU_MAX_CLOSEUP_VOLUMES];
+  bool inside[CU_MAX_CLOSEUP_VOLUMES];
+  for (int j = 0; j < n; ++j) {
+    const bool use_max = style == CU_2D_MIP || (style == CU_2D_FUSED && styles[j].modality == CU_MOD_PT);
+    float m = use_max ? -INFINITY : 0.0f;
+    int count = 0;
+    for (int s = -half_n; s <= half_n; ++s) {
+      const float3 q = p + nrm * ((float)s * cu->step_mm);
+      const float3 qi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], q);
+      // Outside the volume's box a slice shows nothing of it.
+      if (qi.x < -0.5f || qi.y < -0.5f || qi.z < -0.5f || qi.x > (float)vols[j].dims.x - 0.5f ||
+          qi.y > (float)vols[j].dims.y - 0.5f || qi.z > (float)vols[j].dims.z - 0.5f)
+        continue;
+      const float val = value_at(&vols[j], voxels, qi);
+      m = use_max ? fmax(m, val) : m + val;
+      ++count;
+    }
+    inside[j] = count > 0;
+    agg[j] = use_max ? m : (count > 0 ? m / (float)count : 0.0f);
+  }
+  if (style != CU_2D_FUSED || n == 1) {
+    if (!inside[0]) return (float4)(0.0f);
+    const int lut = style == CU_2D_FUSED ? styles[0].fused_lut : styles[0].lut;
+    return (float4)(lut_rgb(lut, window_unit(agg[0], styles[0].window_lo, styles[0].window_hi)), 1.0f);
+  }
+  // Fused: the anatomy in grey, PET through its fused LUT on top with an
+  // opacity that grows with the uptake.
+  int base = -1, pt = -1;
+  for (int j = 0; j < n; ++j) {
+    if (styles[j].modality == CU_MOD_PT && pt < 0) pt = j;
+    else if (base < 0) base = j;
+  }
+  float3 rgb = (float3)(0.0f);
+  float alpha = 0.0f;
+  if (base >= 0 && inside[base]) {
+    const float u = window_unit(agg[base], styles[base].window_lo, styles[base].window_hi);
+    rgb = (float3)(u);
+    alpha = 1.0f;
+  }
+  if (pt >= 0 && inside[pt]) {
+    const float u = window_unit(agg[pt], styles[pt].window_lo, styles[pt].window_hi);
+    rgb = mix(rgb, lut_rgb(styles[pt].fused_lut, u), u);
+    alpha = fmax(alpha, u);
+  }
+  if (alpha <= 0.0f) return (float4)(0.0f);
+  return (float4)(rgb, 1.0f);
+}
+
+// Which closeup covers each pixel: the last in the list wins (it is drawn on
+// top). The same buffer answers picking.
+__kernel void closeup_ids(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
+                          __global int* ids) {
+  const CuFrame frame = *frame_in;
+  const int px = (int)get_global_id(0), py = (int)get_global_id(1);
+  if (px >= frame.image.x || py >= frame.image.y) return;
+  int id = -1;
+  for (int i = 0; i < frame.image.z; ++i) {
+    const CuCloseup cu = closeups[i];
+    const float dx = (float)px + 0.5f - cu.screen.x, dy = cu.screen.y - ((float)py + 0.5f);
+    const bool in = cu.kind.x == CU_KIND_3D ? dx * dx + dy * dy <= cu.screen.z * cu.screen.z
+                                            : fabs(dx) <= 0.5f * cu.screen.z && fabs(dy) <= 0.5f * cu.screen.w;
+    if (in) id = i;
+  }
+  ids[py * frame.image.x + px] = id;
+}
+
+__kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
+                       __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
+                       __global const CuStyle* styles_in, __global const ushort* voxels,
+                       __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
+                       __global float4* out) {
+  const CuFrame frame = *frame_in;
+  const int2 tile = tiles[get_group_id(0)];
+  const int px = tile.x * 16 + (int)get_local_id(0), py = tile.y * 16 + (int)get_local_id(1);
+  if (px >= frame.image.x || py >= frame.image.y) return;
+  const int o = py * frame.image.x + px;
+  const int id = ids[o];
+  if (id < 0) return;
+  const CuCloseup cu = closeups[id];
+  const int n = cu.kind.z;
+  CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
+  CuStyle styles[CU_MAX_CLOSEUP_VOLUMES];
+  for (int j = 0; j < n; ++j) {
+    const int vi = j == 0 ? cu.volumes.x : j == 1 ? cu.volumes.y : j == 2 ? cu.volumes.z : cu.volumes.w;
+    vols[j] = volumes[vi];
+    styles[j] = styles_in[vi];
+  }
+  const float dx = (float)px + 0.5f - cu.screen.x, dy_up = cu.screen.y - ((float)py + 0.5f);
+  const float4 c = cu.kind.x == CU_KIND_3D
+                       ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, dx, dy_up)
+                       : render_2d(&cu, n, vols, styles, voxels, dx, dy_up);
+  // Premultiplied content over the closeup's own background: a closeup is
+  // an opaque window.
+  out[o] = (float4)(c.xyz + (1.0f - c.w) * frame.background.xyz, 1.0f);
+}

@@ -1,0 +1,238 @@
+#include "tests/reference/closeup_reference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "host/closeup_geometry.h"
+
+namespace closeup::reference {
+
+namespace {
+
+struct Ref {
+  const Volume* v;
+  const ShownVolume* s;
+  glm::dmat4 w2i;
+  double value(glm::dvec3 world) const { return v->sample_index(glm::dvec3(w2i * glm::dvec4(world, 1.0))); }
+  bool inside(glm::dvec3 world) const {
+    const glm::dvec3 q(w2i * glm::dvec4(world, 1.0));
+    for (int a = 0; a < 3; ++a)
+      if (q[a] < -0.5 || q[a] > v->dims[a] - 0.5) return false;
+    return true;
+  }
+};
+
+double unit(double v, glm::dvec2 w) {
+  if (w.y > w.x) return std::clamp((v - w.x) / (w.y - w.x), 0.0, 1.0);
+  return v >= w.y ? 1.0 : 0.0;
+}
+
+glm::dvec3 lut(Lut l, double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  auto c = [](double x) { return std::clamp(x, 0.0, 1.0); };
+  switch (l) {
+    case Lut::InvertedGray: return glm::dvec3(1 - t);
+    case Lut::Hot: return {c(3 * t), c(3 * t - 1), c(3 * t - 2)};
+    case Lut::Rainbow: return {c(std::min(4 * t - 2, 1.0)), c(std::min(4 * t, 4 - 4 * t)), c(std::min(2 - 4 * t, 1.0))};
+    default: return glm::dvec3(t);
+  }
+}
+
+glm::dvec4 tf(const ShownVolume& s, double v) {
+  const int n = int(s.tf.entries.size());
+  const double u = s.tf.hi > s.tf.lo ? std::clamp((v - s.tf.lo) / (s.tf.hi - s.tf.lo), 0.0, 1.0) : 0.0;
+  const double x = u * (n - 1);
+  const int i = std::min(int(x), n - 2);
+  const double w = x - i;
+  return glm::dvec4(s.tf.entries[size_t(i)]) * (1 - w) + glm::dvec4(s.tf.entries[size_t(i) + 1]) * w;
+}
+
+double step_opacity(double a, double dt) { return a >= 1 ? 1.0 : 1.0 - std::pow(1.0 - std::clamp(a, 0.0, 1.0), dt); }
+
+// Slot of the first PET volume and of the first other one.
+void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
+  base = pt = -1;
+  for (int j = 0; j < int(r.size()); ++j) {
+    if (r[size_t(j)].s->modality == Modality::PT && pt < 0) pt = j;
+    else if (base < 0) base = j;
+  }
+}
+
+glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, double dx, double dy) {
+  const CloseupAxes ax = closeup_axes(c);
+  const double k = closeup_mm_per_px(c);
+  const glm::dvec3 o = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
+  const double R = 0.5 * c.size_mm, rho2 = (dx * dx + dy * dy) * k * k;
+  if (rho2 > R * R) return glm::dvec4(0);
+  const double half = std::sqrt(R * R - rho2);
+  double t0 = -half, t1 = half;
+  const bool single = c.style3d == Style3D::Mip || c.style3d == Style3D::Dvr || c.style3d == Style3D::Iso || r.size() == 1;
+  if (single) {  // clip to the primary volume's box
+    const glm::dvec3 oi(r[0].w2i * glm::dvec4(o, 1)), di(r[0].w2i * glm::dvec4(ax.forward, 0));
+    for (int a = 0; a < 3; ++a) {
+      const double lo = -0.5, hi = r[0].v->dims[a] - 0.5;
+      if (di[a] == 0) {
+        if (oi[a] < lo || oi[a] > hi) return glm::dvec4(0);
+        continue;
+      }
+      double ta = (lo - oi[a]) / di[a], tb = (hi - oi[a]) / di[a];
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+    }
+    if (t0 > t1) return glm::dvec4(0);
+  }
+  const long k0 = long(std::ceil(t0 / dt)), k1 = long(std::floor(t1 / dt));
+  auto at = [&](size_t j, double t) { return r[j].value(o + ax.forward * t); };
+
+  if (c.style3d == Style3D::Mip) {
+    double best = -std::numeric_limits<double>::infinity();
+    for (long kk = k0; kk <= k1; ++kk) best = std::max(best, at(0, kk * dt));
+    if (!std::isfinite(best)) return glm::dvec4(0);
+    return glm::dvec4(lut(r[0].s->lut, unit(best, r[0].s->window)), 1);
+  }
+  if (c.style3d == Style3D::Iso) {
+    const double iso = c.iso_value.value_or(0.5 * (r[0].s->window.x + r[0].s->window.y));
+    for (long kk = k0 + 1; kk <= k1; ++kk) {
+      const double va = at(0, (kk - 1) * dt), vb = at(0, kk * dt);
+      if ((va < iso) == (vb < iso)) continue;
+      double ta = (kk - 1) * dt, tb = kk * dt, fa = va;
+      for (int it = 0; it < 30; ++it) {
+        const double tm = 0.5 * (ta + tb), vm = at(0, tm);
+        if ((fa < iso) == (vm < iso)) ta = tm, fa = vm;
+        else tb = tm;
+      }
+      const double th = 0.5 * (ta + tb);
+      const glm::dvec3 pw = o + ax.forward * th;
+      const glm::dvec3 pi(r[0].w2i * glm::dvec4(pw, 1));
+      glm::dvec3 gi;
+      for (int a = 0; a < 3; ++a) {
+        glm::dvec3 e(0);
+        e[a] = 1;
+        gi[a] = r[0].v->sample_index(pi + e) - r[0].v->sample_index(pi - e);
+      }
+      // world gradient = (world_to_index 3x3)^T * index gradient
+      const glm::dvec3 g = glm::transpose(glm::dmat3(r[0].w2i)) * gi;
+      const glm::dvec3 view = -ax.forward;
+      const glm::dvec3 n = glm::length(g) > 0 ? glm::normalize(g) : view;
+      const double ndv = std::fabs(glm::dot(n, view));
+      glm::dvec3 base(0.92, 0.88, 0.80);
+      if (r.size() > 1) {
+        const double u = unit(r[1].value(pw), r[1].s->window);
+        base = base * (1 - u) + lut(r[1].s->fused_lut, u) * u;
+      }
+      return glm::dvec4(glm::clamp(base * (0.2 + 0.7 * ndv) + glm::dvec3(0.25 * std::pow(ndv, 32.0)), 0.0, 1.0), 1);
+    }
+    return glm::dvec4(0);
+  }
+  glm::dvec4 acc(0);
+  for (long kk = k0; kk <= k1; ++kk) {
+    const double t = kk * dt;
+    glm::dvec4 s(0);
+    if (c.style3d == Style3D::Dvr || r.size() == 1) {
+      const glm::dvec4 e = tf(*r[0].s, at(0, t));
+      const double a = step_opacity(e.w, dt);
+      s = glm::dvec4(glm::dvec3(e) * a, a);
+    } else if (c.style3d == Style3D::PetModulatedCt) {
+      int base, pt;
+      split_pet(r, base, pt);
+      if (base < 0) base = 0;
+      const glm::dvec4 e = tf(*r[size_t(base)].s, at(size_t(base), t));
+      const double m = pt >= 0 ? unit(at(size_t(pt), t), r[size_t(pt)].s->window) : 1.0;
+      const double a = step_opacity(e.w * m, dt);
+      s = glm::dvec4(glm::dvec3(e) * a, a);
+    } else {
+      double keep = 1, asum = 0;
+      glm::dvec3 sum(0);
+      for (size_t j = 0; j < r.size(); ++j) {
+        const glm::dvec4 e = tf(*r[j].s, at(j, t));
+        double a = step_opacity(e.w, dt);
+        if (c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT) a *= kGhostContext;
+        keep *= 1 - a;
+        sum += glm::dvec3(e) * a;
+        asum += a;
+      }
+      const double a = 1 - keep;
+      s = asum > 0 ? glm::dvec4(sum * (a / asum), a) : glm::dvec4(0);
+    }
+    acc += (1 - acc.w) * s;
+    if (acc.w >= kOpacityCutoff) break;
+  }
+  return acc;
+}
+
+glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, double dx, double dy) {
+  const CloseupAxes ax = closeup_axes(c);
+  const double k = closeup_mm_per_px(c);
+  const glm::dvec3 p = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
+  const int half_n = c.thickness_mm > 0 ? int(std::floor(0.5 * c.thickness_mm / step + 1e-4)) : 0;
+  std::vector<double> agg(r.size());
+  std::vector<bool> inside(r.size());
+  for (size_t j = 0; j < r.size(); ++j) {
+    const bool use_max = c.style2d == Style2D::Mip || (c.style2d == Style2D::Fused && r[j].s->modality == Modality::PT);
+    double m = use_max ? -1e300 : 0.0;
+    int count = 0;
+    for (int s = -half_n; s <= half_n; ++s) {
+      const glm::dvec3 q = p + ax.forward * (s * step);
+      if (!r[j].inside(q)) continue;
+      const double v = r[j].value(q);
+      m = use_max ? std::max(m, v) : m + v;
+      ++count;
+    }
+    inside[j] = count > 0;
+    agg[j] = use_max ? m : (count ? m / count : 0.0);
+  }
+  if (c.style2d != Style2D::Fused || r.size() == 1) {
+    if (!inside[0]) return glm::dvec4(0);
+    const Lut l = c.style2d == Style2D::Fused ? r[0].s->fused_lut : r[0].s->lut;
+    return glm::dvec4(lut(l, unit(agg[0], r[0].s->window)), 1);
+  }
+  int base, pt;
+  split_pet(r, base, pt);
+  glm::dvec3 rgb(0);
+  double alpha = 0;
+  if (base >= 0 && inside[size_t(base)]) {
+    rgb = glm::dvec3(unit(agg[size_t(base)], r[size_t(base)].s->window));
+    alpha = 1;
+  }
+  if (pt >= 0 && inside[size_t(pt)]) {
+    const double u = unit(agg[size_t(pt)], r[size_t(pt)].s->window);
+    rgb = rgb * (1 - u) + lut(r[size_t(pt)].s->fused_lut, u) * u;
+    alpha = std::max(alpha, u);
+  }
+  if (alpha <= 0) return glm::dvec4(0);
+  return glm::dvec4(rgb, 1);
+}
+
+}  // namespace
+
+int closeup_id(const std::vector<Closeup>& cs, int px, int py) {
+  int id = -1;
+  for (size_t i = 0; i < cs.size(); ++i) {
+    const Closeup& c = cs[i];
+    const double dx = px + 0.5 - c.center_px->x, dy = c.center_px->y - (py + 0.5);
+    const bool in = c.kind == CloseupKind::Volume3D
+                        ? dx * dx + dy * dy <= *c.radius_px * *c.radius_px
+                        : std::fabs(dx) <= 0.5 * c.size_px->x && std::fabs(dy) <= 0.5 * c.size_px->y;
+    if (in) id = int(i);
+  }
+  return id;
+}
+
+glm::dvec4 closeup_pixel(const Closeup& c, const std::vector<const Volume*>& vols,
+                         const std::vector<const ShownVolume*>& shown, double step, int px, int py,
+                         glm::dvec3 background) {
+  std::vector<Ref> r;
+  double min_spacing = 1e300;
+  for (size_t j = 0; j < vols.size(); ++j) {
+    r.push_back({vols[j], shown[j], glm::inverse(vols[j]->voxel_to_world())});
+    min_spacing = std::min(min_spacing, vols[j]->min_spacing());
+  }
+  const double dt = step * min_spacing;
+  const double dx = px + 0.5 - c.center_px->x, dy = c.center_px->y - (py + 0.5);
+  const glm::dvec4 col = c.kind == CloseupKind::Volume3D ? render3d(c, r, dt, dx, dy) : render2d(c, r, dt, dx, dy);
+  return glm::dvec4(glm::dvec3(col) + (1 - col.w) * background, 1);
+}
+
+}  // namespace closeup::reference

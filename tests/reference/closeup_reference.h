@@ -1,0 +1,27 @@
+// Double-precision CPU reference of the closeup pass: the same conventions
+// (DESIGN.md "3D closeup", "2D closeup") and style definitions as
+// kernels/closeups.cl, without any skipping or early termination shortcut
+// other than the style's own opacity cut-off.
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "host/closeup_pass.h"
+#include "host/scene.h"
+#include "host/volume.h"
+
+namespace closeup::reference {
+
+// Colour (rgb, opaque) of closeup `c` at pixel (px, py); `vols` and `shown`
+// are the closeup's volumes, primary first. Returns alpha 0 when the pixel
+// lies outside its screen domain.
+glm::dvec4 closeup_pixel(const Closeup& c, const std::vector<const Volume*>& vols,
+                         const std::vector<const ShownVolume*>& shown, double step, int px, int py,
+                         glm::dvec3 background);
+
+// Which closeup covers the pixel (last wins), -1 for none.
+int closeup_id(const std::vector<Closeup>& cs, int px, int py);
+
+}  // namespace closeup::reference

@@ -12,7 +12,9 @@ int default_packet(const DeviceInfo& d) { return d.is_cpu ? 16 : 1; }
 OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip) : cl_(cl), packet_(packet) {
   if (packet != 1 && packet != 16) throw Error("overview packet width must be 1 or 16");
   kernel_ = cl.kernel("overview.cl",
-                      "-DPACKET=" + std::to_string(packet) + " -DBRICK_SKIP=" + (brick_skip ? "1" : "0"),
+                      // Paired voxel loads go with packets: both are the CPU path.
+                      "-DPACKET=" + std::to_string(packet) + " -DBRICK_SKIP=" + (brick_skip ? "1" : "0") +
+                          " -DVOXEL_PAIRS=" + (packet == 16 ? "1" : "0"),
                       "overview");
   params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
 }

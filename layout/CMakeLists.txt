@@ -1,8 +1,12 @@
-# Screen domain: Box2D force layout, fans, shadows. Plain C++, no OpenCL, no GL.
-set(CLOSEUP_LAYOUT_SOURCES
+# Screen domain: Box2D force layout, importance to size, fans, shadows,
+# quality figures. Plain C++ (Box2D, GLM); no OpenCL, no GL, nothing from host/.
+add_library(closeup_layout STATIC
+  geometry.cpp
+  layout.cpp
+  fan.cpp
+  shadow.cpp
+  quality.cpp
+  layout_session.cpp
+  scenes.cpp
 )
-if(CLOSEUP_LAYOUT_SOURCES)
-  add_library(closeup_layout STATIC ${CLOSEUP_LAYOUT_SOURCES})
-else()
-  add_library(closeup_layout INTERFACE)
-endif()
+target_link_libraries(closeup_layout PRIVATE closeup_warnings box2d::box2d)

@@ -2,10 +2,6 @@ find_package(GTest REQUIRED)
 
 # One executable per area, each run as one ctest entry with its own PoCL
 # kernel cache (PoCL's cache can break when processes share it).
-# The double-precision CPU reference of every pass.
-add_library(closeup_reference STATIC reference/overview_reference.cpp)
-target_link_libraries(closeup_reference PUBLIC closeup_host)
-
 function(closeup_test name)
   # Development only: several people share one checkout, so a test whose
   # sources are not written yet can be left out (OFF in CI and by default).
@@ -27,6 +23,10 @@ endfunction()
 
 closeup_test(volume_test volume_test.cpp)
 closeup_test(overview_test overview_test.cpp)
+closeup_test(closeups_test closeups_test.cpp)
 closeup_test(nifti_io_test nifti_io_test.cpp)
 closeup_test(session_test session_test.cpp)
 closeup_test(phantom_test phantom_test.cpp)
+closeup_test(nrrd_io_test nrrd_io_test.cpp)
+closeup_test(transform_io_test transform_io_test.cpp)
+closeup_test(dicom_io_test dicom_io_test.cpp)

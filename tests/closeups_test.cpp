@@ -165,5 +165,282 @@ TEST(Closeups, EveryStyleMatchesTheReference) {
   }
 }
 
+
+// Runs the pass for closeups over a list of volumes shown in gray over
+// their [min, max] (so a colour is a value) and returns the float colours.
+struct PassOutput {
+  std::vector<int> ids;
+  std::vector<glm::vec4> rgba;
+};
+std::vector<ShownVolume> gray_over_range(const std::vector<const Volume*>& vols) {
+  std::vector<ShownVolume> shown;
+  for (const Volume* v : vols) {
+    ShownVolume s;
+    s.modality = v->modality;
+    s.window = {v->min_value(), v->max_value()};
+    s.tf = make_tf_table(default_tf(v->modality, s.window));
+    shown.push_back(s);
+  }
+  return shown;
+}
+PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const std::vector<ShownVolume>& shown,
+             const std::vector<Closeup>& cs, const std::vector<std::vector<int>>& sets, int w, int h, double step,
+             bool skip = true) {
+  DeviceVolumes dv(cl, vols);
+  std::vector<CuCloseup> cus;
+  for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], sets[i], dv, shown, step));
+  CloseupPass pass(cl, skip);
+  pass.run(cus, dv, shown, w, h);
+  return {pass.read_ids(), pass.read_rgba()};
+}
+double as_value(const glm::vec4& c, const ShownVolume& s) { return s.window.x + c.x * (s.window.y - s.window.x); }
+
+Volume ball(int n, double sp, double r, float v, glm::dvec3 shift = glm::dvec3(0)) {
+  std::vector<float> d(size_t(n) * n * n);
+  const double c = (n - 1) / 2.0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double dd = glm::length(glm::dvec3(i, j, k) - glm::dvec3(c) - shift);
+        d[(size_t(k) * n + j) * n + i] = dd <= r ? v : 0.0f;
+      }
+  glm::dmat4 a(sp);
+  a[3] = glm::dvec4(-c * sp, -c * sp, -c * sp, 1.0);
+  return make_volume<float>("ball", Modality::PT, {n, n, n}, a, d.data());
+}
+
+// A 3D MIP closeup with the overview's rotation at magnification 1 (and the
+// overview's centre, so both sample the same lattice) shows the overview's
+// values inside its sphere's footprint when the sphere holds the content.
+TEST(Closeups, MipAtMagnificationOneShowsTheOverview) {
+  ClContext& cl = test_context();
+  const Volume vol = ball(40, 2.0, 10.0, 5.0f, glm::dvec3(2, -1, 3));
+  OverviewSettings os;
+  os.azimuth_deg = 25;
+  os.elevation_deg = 15;
+  const int W = 80, H = 80;
+  const OverviewCamera cam = make_overview_camera(os, vol, W, H);
+  DeviceVolumes dv(cl, {&vol});
+  OverviewPass op(cl, 16);
+  OverviewRequest req;
+  op.run(cam, dv, req);
+  const OverviewImage ov = op.read();
+
+  Closeup c;
+  c.kind = CloseupKind::Volume3D;
+  c.style3d = Style3D::Mip;
+  c.center_mm = cam.center;
+  c.rotation = overview_rotation(os);
+  // The sphere's diameter is the box diagonal (the default field of view):
+  // it holds the whole volume, so its chords see all the overview sees.
+  c.radius_px = 40;
+  c.size_mm = 2 * 40 * cam.pixel_mm;  // k = s: magnification 1
+  c.center_px = glm::dvec2(W / 2.0, H / 2.0);
+  const auto shown = gray_over_range({&vol});
+  const PassOutput r = run_pass(cl, {&vol}, shown, {c}, {{0}}, W, H, 0.5);
+  EXPECT_NEAR(closeup_magnification(c, cam), 1.0, 1e-12);
+  int n = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t o = size_t(y) * W + x;
+      if (r.ids[o] != 0) continue;
+      if (std::isnan(ov.value[o])) {  // off the volume: the closeup shows its background
+        EXPECT_NEAR(r.rgba[o].x, kBackground.x, 1e-6);
+        continue;
+      }
+      ++n;
+      EXPECT_NEAR(as_value(r.rgba[o], shown[0]), ov.value[o], 1e-3 * 5.0) << x << "," << y;
+    }
+  EXPECT_GT(n, 2500);
+}
+
+// A uniform ball at the centre of a 3D MIP closeup looks the same from every
+// rotation: a disc of its value.
+TEST(Closeups, RotatingABallLeavesTheMipUnchanged) {
+  ClContext& cl = test_context();
+  const Volume vol = ball(32, 1.0, 8.0, 3.0f);
+  const auto shown = gray_over_range({&vol});
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<glm::vec4> first;
+  for (int i = 0; i < 5; ++i) {
+    Closeup c;
+    c.kind = CloseupKind::Volume3D;
+    c.center_mm = glm::dvec3(0.0);
+    c.size_mm = 30;
+    c.radius_px = 20;
+    c.center_px = glm::dvec2(32, 32);
+    c.rotation = i == 0 ? glm::dvec4(1, 0, 0, 0) : glm::dvec4(u(rng), u(rng), u(rng), u(rng));
+    const PassOutput r = run_pass(cl, {&vol}, shown, {c}, {{0}}, 64, 64, 0.5);
+    if (i == 0) {
+      first = r.rgba;
+      continue;
+    }
+    // k = 30 / 40 = 0.75 mm per px: the ball's outline is a circle of
+    // 8 / 0.75 px. Away from its voxelised rim (2 px either side) the image
+    // must not change at all.
+    int compared = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 64; ++x) {
+        const double rpx = std::hypot(x + 0.5 - 32, y + 0.5 - 32);
+        if (std::fabs(rpx - 8.0 / 0.75) < 2.0) continue;
+        const size_t o = size_t(y) * 64 + x;
+        EXPECT_NEAR(first[o].x, r.rgba[o].x, 1e-3) << "rotation " << i << " at " << x << "," << y;
+        ++compared;
+      }
+    EXPECT_GT(compared, 3500);
+  }
+}
+
+// A 2D axial slice through voxel centres shows exactly that slice's values
+// at voxel centres, and a slab MIP equals the max of its single slices.
+TEST(Closeups, AxialSliceShowsVoxelValuesAndSlabMipIsTheMaxOfSlices) {
+  ClContext& cl = test_context();
+  const glm::ivec3 n(24, 20, 16);
+  std::vector<int16_t> raw(size_t(n.x) * n.y * n.z);
+  for (size_t i = 0; i < raw.size(); ++i) raw[i] = int16_t((i * 2654435761u) % 2000 - 1000);
+  glm::dmat4 a(1.0);
+  a[0][0] = 2.0;  // 2 mm voxels along x, 1 mm along y, 3 mm along z
+  a[2][2] = 3.0;
+  const Volume vol = make_volume<int16_t>("ct", Modality::CT, n, a, raw.data());
+  const auto shown = gray_over_range({&vol});
+  Closeup c;
+  c.kind = CloseupKind::Slice2D;
+  c.style2d = Style2D::Slice;
+  c.alignment = Alignment::Axial;  // right = -x, up = +y
+  c.center_mm = glm::dvec3(23.0, 10.0, 3.0 * 7);  // plane z = slice 7
+  c.size_px = glm::dvec2(24, 20);
+  c.size_mm = 48;                                // 2 mm per px: one pixel per voxel along x
+  c.center_px = glm::dvec2(12, 10);
+  // y: 1 mm voxels but 2 mm pixels: pixel centres hit every other voxel row.
+  const PassOutput r = run_pass(cl, {&vol}, shown, {c}, {{0}}, 24, 20, 0.5);
+  int checked = 0;
+  for (int py = 0; py < 20; ++py)
+    for (int px = 0; px < 24; ++px) {
+      // Pixel offset -> world (right = -x, up = +y, 2 mm per px).
+      const double x = 23.0 - (px + 0.5 - 12) * 2.0, y = 10.0 + (10 - py - 0.5) * 2.0;
+      const int i = int(std::lround(x / 2.0)), j = int(std::lround(y));
+      if (std::fabs(x / 2.0 - i) > 1e-9 || std::fabs(y - j) > 1e-9 || i < 0 || i >= n.x || j < 0 || j >= n.y) continue;
+      ++checked;
+      EXPECT_NEAR(as_value(r.rgba[size_t(py) * 24 + px], shown[0]), vol.value(i, j, 7), 2000 * 1e-5);
+    }
+  EXPECT_GT(checked, 100);
+
+  // Slab MIP over 4 slab samples either side vs the max of single slices.
+  Closeup slab = c;
+  slab.style2d = Style2D::Mip;
+  const double step = 0.5;               // units of the smallest spacing (1 mm)
+  slab.thickness_mm = 4.0;               // samples at -2, -1.5, ..., +2 mm
+  const PassOutput rs = run_pass(cl, {&vol}, shown, {slab}, {{0}}, 24, 20, step);
+  std::vector<float> mx(24 * 20, -1e9f);
+  for (int s = -4; s <= 4; ++s) {
+    Closeup one = c;
+    one.center_mm.z += s * 0.5;
+    const PassOutput r1 = run_pass(cl, {&vol}, shown, {one}, {{0}}, 24, 20, step);
+    for (size_t o = 0; o < mx.size(); ++o) mx[o] = std::max(mx[o], r1.rgba[o].x);
+  }
+  for (size_t o = 0; o < mx.size(); ++o) EXPECT_NEAR(rs.rgba[o].x, mx[o], 1e-6) << o;
+}
+
+// DVR of a uniform block with constant colour c and opacity a per mm: a ray
+// that samples n points at spacing dt accumulates 1 - (1 - a)^(n dt); the
+// chord of the sphere is 2 sqrt(R^2 - rho^2), so n dt = chord within dt.
+TEST(Closeups, DvrOfAUniformBlockMatchesTheClosedForm) {
+  ClContext& cl = test_context();
+  std::vector<float> d(40 * 40 * 40, 100.0f);
+  glm::dmat4 aff(1.0);
+  aff[3] = glm::dvec4(-19.5, -19.5, -19.5, 1);
+  const Volume vol = make_volume<float>("block", Modality::Other, {40, 40, 40}, aff, d.data());
+  ShownVolume s;
+  s.modality = Modality::Other;
+  s.window = {0, 200};
+  const double a = 0.03;
+  s.tf = make_tf_table({{0, 0.2f, 0.6f, 1.0f, float(a)}, {200, 0.2f, 0.6f, 1.0f, float(a)}});
+  Closeup c;
+  c.kind = CloseupKind::Volume3D;
+  c.style3d = Style3D::Dvr;
+  c.center_mm = glm::dvec3(0.0);
+  c.size_mm = 30;  // sphere inside the block
+  c.radius_px = 15;
+  c.center_px = glm::dvec2(16, 16);
+  const double step = 0.25, dt = 0.25;
+  const PassOutput r = run_pass(cl, {&vol}, {s}, {c}, {{0}}, 32, 32, step);
+  int n = 0;
+  for (int py = 0; py < 32; ++py)
+    for (int px = 0; px < 32; ++px) {
+      const double dx = px + 0.5 - 16, dy = 16 - (py + 0.5);
+      const double rho = std::sqrt(dx * dx + dy * dy) * 1.0;  // k = 30 / 30 = 1 mm per px
+      if (rho >= 14.0) continue;
+      const double chord = 2 * std::sqrt(15.0 * 15.0 - rho * rho);
+      const double lo = std::min(0.99, 1 - std::pow(1 - a, chord - dt)), hi = 1 - std::pow(1 - a, chord + dt);
+      // Red channel: 0.2 * A + (1 - A) * background.r; solve for A.
+      const double A = (r.rgba[size_t(py) * 32 + px].x - kBackground.x) / (0.2 - kBackground.x);
+      EXPECT_GE(A, lo - 1e-4) << px << "," << py;
+      EXPECT_LE(A, std::min(hi, 0.99 + 0.03) + 1e-4) << px << "," << py;
+      ++n;
+    }
+  EXPECT_GT(n, 400);
+}
+
+// Two volumes of different grids and orientations holding the same linear
+// function of world position (which trilinear interpolation reproduces)
+// show the same values in the same 2D closeup: each is sampled through its
+// own affine.
+TEST(Closeups, VolumesWithDifferentAffinesSampleTheSameWorldPoint) {
+  ClContext& cl = test_context();
+  auto f = [](glm::dvec3 w) { return 500.0 + 3.0 * w.x - 2.0 * w.y + 1.5 * w.z; };
+  const glm::ivec3 na(30, 30, 30), nb(13, 11, 12);
+  const Volume va = sample_grid<float>("A", Modality::Other, na, grid_affine({1.2, 1.2, 1.2}, 0, 0, {0, 0, 0}, na), f);
+  const Volume vb = sample_grid<float>("B", Modality::Other, nb, grid_affine({3.5, 3.9, 3.3}, 33, 17, {1, 1, -1}, nb), f);
+  std::vector<ShownVolume> shown = gray_over_range({&va, &vb});
+  shown[1].window = shown[0].window;
+  Closeup c;
+  c.kind = CloseupKind::Slice2D;
+  c.alignment = Alignment::Oblique;
+  c.normal = glm::normalize(glm::dvec3(0.3, -0.5, 0.8));
+  c.center_mm = glm::dvec3(1, -1, 0.5);
+  c.size_mm = 14;
+  c.size_px = glm::dvec2(28, 28);
+  c.center_px = glm::dvec2(16, 16);
+  const PassOutput ra = run_pass(cl, {&va, &vb}, shown, {c}, {{0}}, 32, 32, 0.5);
+  const PassOutput rb = run_pass(cl, {&va, &vb}, shown, {c}, {{1}}, 32, 32, 0.5);
+  const CloseupAxes ax = closeup_axes(c);
+  int n = 0;
+  for (int py = 0; py < 32; ++py)
+    for (int px = 0; px < 32; ++px) {
+      const size_t o = size_t(py) * 32 + px;
+      if (ra.ids[o] != 0) continue;
+      const glm::dvec3 p = c.center_mm + ax.right * ((px + 0.5 - 16) * 0.5) + ax.up * ((16 - py - 0.5) * 0.5);
+      const double range = shown[0].window.y - shown[0].window.x;
+      EXPECT_NEAR(as_value(ra.rgba[o], shown[0]), f(p), 1e-4 * range);
+      EXPECT_NEAR(as_value(rb.rgba[o], shown[1]), f(p), 1e-4 * range);
+      ++n;
+    }
+  EXPECT_GT(n, 600);
+}
+
+// Brick skipping (transparent bricks in DVR-like styles, bricks that cannot
+// hold the iso value, bricks below the running max) changes nothing.
+TEST(Closeups, BrickSkippingChangesNothing) {
+  ClContext& cl = test_context();
+  Fixture fx;
+  std::mt19937 rng(77);
+  for (int style = 0; style < 6; ++style) {
+    std::vector<Closeup> cs;
+    std::vector<std::vector<int>> sets;
+    for (int i = 0; i < 3; ++i) {
+      cs.push_back(random_closeup(rng, true, style, 80));
+      sets.push_back({0, 1});
+    }
+    DeviceVolumes dv(cl, {&fx.ct, &fx.pt});
+    const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true);
+    const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false);
+    double max_diff = 0;
+    for (size_t o = 0; o < a.rgba.size(); ++o) max_diff = std::max(max_diff, double(glm::length(a.rgba[o] - b.rgba[o])));
+    // Iso refines from the samples either side of a crossing, which may lie
+    // across a skipped brick: allow a small change there, none elsewhere.
+    EXPECT_LE(max_diff, style == int(Style3D::Iso) ? 0.05 : 0.0) << style3d_name(Style3D(style));
+  }
+}
 }  // namespace
 }  // namespace closeup

@@ -1,0 +1,84 @@
+#include "layout/fan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace closeup::layout {
+
+namespace {
+
+Fan hidden(glm::dvec2 anchor) {
+  Fan f;
+  f.visible = false;
+  f.anchor_px = f.p0 = f.p1 = anchor;
+  return f;
+}
+
+double cross(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
+
+}  // namespace
+
+Fan fan_for_circle(glm::dvec2 center, double r, glm::dvec2 anchor) {
+  if (!(r > 0.0) || !std::isfinite(r)) return hidden(anchor);
+  const glm::dvec2 a = anchor - center;
+  const double d = std::hypot(a.x, a.y);
+  if (!(d > r) || !std::isfinite(d)) return hidden(anchor);  // inside or on the circle
+  const double q = r / d;
+  const double s = q * std::sqrt((d - r) * (d + r)) / d;
+  const glm::dvec2 along = a * (q * q);
+  const glm::dvec2 across(a.y * s, -a.x * s);
+  Fan f;
+  f.visible = true;
+  f.anchor_px = anchor;
+  f.p0 = center + along + across;
+  f.p1 = center + along - across;
+  return f;
+}
+
+Fan fan_for_rect(glm::dvec2 center, glm::dvec2 size, glm::dvec2 anchor) {
+  const glm::dvec2 h = 0.5 * size;
+  if (!(h.x > 0.0 && h.y > 0.0)) return hidden(anchor);
+  const glm::dvec2 rel = anchor - center;
+  if (std::abs(rel.x) <= h.x && std::abs(rel.y) <= h.y) return hidden(anchor);  // inside or on
+  const glm::dvec2 dir = center - anchor;
+  const glm::dvec2 corners[4] = {center + glm::dvec2(-h.x, -h.y), center + glm::dvec2(h.x, -h.y),
+                                 center + glm::dvec2(h.x, h.y), center + glm::dvec2(-h.x, h.y)};
+  // Seen from outside, all corners lie within less than half a turn of the
+  // direction to the centre, so the angle relative to it orders them.
+  double amax = -std::numeric_limits<double>::infinity(), amin = -amax;
+  Fan f;
+  f.visible = true;
+  f.anchor_px = anchor;
+  for (const glm::dvec2& c : corners) {
+    const glm::dvec2 v = c - anchor;
+    const double ang = std::atan2(cross(dir, v), glm::dot(dir, v));
+    if (ang > amax) {
+      amax = ang;
+      f.p0 = c;
+    }
+    if (ang < amin) {
+      amin = ang;
+      f.p1 = c;
+    }
+  }
+  return f;
+}
+
+Fan fan_for(const Outline& o, glm::dvec2 anchor) {
+  return o.shape == Shape::Circle ? fan_for_circle(o.center_px, o.radius_px, anchor)
+                                  : fan_for_rect(o.center_px, 2.0 * o.half_px, anchor);
+}
+
+double fan_signed_distance(const Fan& fan, glm::dvec2 p) {
+  if (!fan.visible) return std::numeric_limits<double>::infinity();
+  const glm::dvec2 tri[3] = {fan.anchor_px, fan.p0, fan.p1};
+  return signed_distance_convex_any(tri, 3, p);
+}
+
+double fan_coverage(const Fan& fan, glm::dvec2 p) {
+  if (!fan.visible) return 0.0;
+  return std::clamp(0.5 - fan_signed_distance(fan, p), 0.0, 1.0);
+}
+
+}  // namespace closeup::layout

@@ -1,0 +1,572 @@
+// The paper's force model (3.2) on Box2D 2.4: closeups are dynamic bodies in
+// a zero-gravity world, the image border and the overview silhouette are
+// static chains, and each step applies the centering, distribution and
+// anchor forces. A double-precision separation pass afterwards turns Box2D's
+// "almost" (contacts rest a linear slop deep) into "never overlapping".
+#include "layout/layout.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <box2d/box2d.h>
+
+#include "layout/layout_internal.h"
+
+namespace closeup::layout {
+
+namespace {
+
+constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
+
+[[noreturn]] void bad(const std::string& field, const std::string& why) {
+  throw std::invalid_argument("layout: " + field + ": " + why);
+}
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+bool finite2(glm::dvec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+
+void validate(const Input& in) {
+  if (in.width <= 0 || in.height <= 0)
+    bad("image size", "must be positive, got " + std::to_string(in.width) + "x" +
+                          std::to_string(in.height));
+  const Params& p = in.params;
+  if (!(p.min_size_frac > 0.0 && p.min_size_frac <= p.max_size_frac && p.max_size_frac <= 1.0))
+    bad("params.min_size_frac/max_size_frac", "need 0 < min <= max <= 1, got " +
+                                                  num(p.min_size_frac) + ", " + num(p.max_size_frac));
+  if (!(p.max_fill > 0.0 && p.max_fill <= 1.0)) bad("params.max_fill", "must be in (0, 1], got " + num(p.max_fill));
+  for (auto [name, v] : {std::pair{"c_c", p.c_c}, {"c_d", p.c_d}, {"c_a", p.c_a},
+                         {"distribution_range_frac", p.distribution_range_frac},
+                         {"anchor_taper_radii", p.anchor_taper_radii}, {"damping", p.damping},
+                         {"settle_energy", p.settle_energy},
+                         {"separation_margin_px", p.separation_margin_px}})
+    if (!(std::isfinite(v) && v >= 0.0)) bad(std::string("params.") + name, "must be finite and >= 0, got " + num(v));
+  if (!(p.cool_rate > 0.0 && p.cool_rate <= 1.0)) bad("params.cool_rate", "must be in (0, 1], got " + num(p.cool_rate));
+  if (!(p.min_temperature > 0.0 && p.min_temperature <= 1.0))
+    bad("params.min_temperature", "must be in (0, 1], got " + num(p.min_temperature));
+  if (!(p.time_step_s > 0.0 && p.time_step_s <= 1.0))
+    bad("params.time_step_s", "must be in (0, 1], got " + num(p.time_step_s));
+  if (p.velocity_iterations < 1 || p.position_iterations < 1 || p.min_steps < 0 || p.cool_after_steps < 0 ||
+      p.max_steps < 0 || p.settle_window < 1)
+    bad("params", "iteration and step counts must be positive");
+  for (std::size_t i = 0; i < in.overview_hull.size(); ++i)
+    if (!finite2(in.overview_hull[i])) bad("overview_hull[" + std::to_string(i) + "]", "not finite");
+  for (std::size_t i = 0; i < in.items.size(); ++i) {
+    const Item& it = in.items[i];
+    const std::string f = "items[" + std::to_string(i) + "].";
+    if (!finite2(it.anchor_px)) bad(f + "anchor_px", "not finite");
+    if (!(it.importance > 0.0 && it.importance <= 1.0))
+      bad(f + "importance", "must be in (0, 1], got " + num(it.importance));
+    if (it.shape == Shape::Rect && !(std::isfinite(it.aspect) && it.aspect > 0.0))
+      bad(f + "aspect", "must be finite and > 0, got " + num(it.aspect));
+    if (it.fixed_size) {
+      if (it.shape == Shape::Circle && !(std::isfinite(it.radius_px) && it.radius_px > 0.0))
+        bad(f + "radius_px", "fixed size must be finite and > 0, got " + num(it.radius_px));
+      if (it.shape == Shape::Rect && !(finite2(it.size_px) && it.size_px.x > 0.0 && it.size_px.y > 0.0))
+        bad(f + "size_px", "fixed size must be finite and > 0, got " + num(it.size_px.x) + "x" +
+                               num(it.size_px.y));
+    }
+    if ((it.has_position || it.pinned) && !finite2(it.center_px)) bad(f + "center_px", "not finite");
+  }
+}
+
+// Area of the convex polygon clipped to the image (Sutherland-Hodgman).
+double area_inside_image(std::vector<glm::dvec2> poly, int w, int h) {
+  auto clip = [&](auto inside, auto cut) {
+    std::vector<glm::dvec2> out;
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+      if (inside(b)) {
+        if (!inside(a)) out.push_back(cut(a, b));
+        out.push_back(b);
+      } else if (inside(a)) {
+        out.push_back(cut(a, b));
+      }
+    }
+    poly = std::move(out);
+  };
+  auto cut_x = [](double x) {
+    return [x](glm::dvec2 a, glm::dvec2 b) { return a + (b - a) * ((x - a.x) / (b.x - a.x)); };
+  };
+  auto cut_y = [](double y) {
+    return [y](glm::dvec2 a, glm::dvec2 b) { return a + (b - a) * ((y - a.y) / (b.y - a.y)); };
+  };
+  clip([](glm::dvec2 p) { return p.x >= 0.0; }, cut_x(0.0));
+  clip([w](glm::dvec2 p) { return p.x <= w; }, cut_x(w));
+  clip([](glm::dvec2 p) { return p.y >= 0.0; }, cut_y(0.0));
+  clip([h](glm::dvec2 p) { return p.y <= h; }, cut_y(h));
+  return poly.size() >= 3 ? std::abs(signed_area(poly)) : 0.0;
+}
+
+// Deterministic unit direction for the unordered pair (a, b), oriented from
+// a to b: used where two centres coincide.
+glm::dvec2 pair_fallback(std::size_t a, std::size_t b) {
+  const std::size_t lo = std::min(a, b), hi = std::max(a, b);
+  const double ang = kGoldenAngle * double(lo * 31 + hi * 17 + 1);
+  const glm::dvec2 d(std::cos(ang), std::sin(ang));
+  return a < b ? d : -d;
+}
+
+// Distance from p along unit u to the border of the convex polygon
+// (positive area) that contains p; 0 when p is not inside.
+double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u) {
+  double t = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+    const glm::dvec2 n(b.y - a.y, a.x - b.x);  // outward
+    const double dn = glm::dot(n, u);
+    if (dn > 0.0) t = std::min(t, std::max(glm::dot(n, a - p) / dn, 0.0));
+  }
+  return std::isfinite(t) ? t : 0.0;
+}
+
+// Where a closeup without a position starts: at its anchor when that lies
+// outside the overview silhouette, else halfway between silhouette and image
+// border on the ray from the silhouette's centre through the anchor.
+glm::dvec2 initial_position(const Item& it, std::size_t index, const std::vector<glm::dvec2>& hull,
+                            int w, int h) {
+  if (hull.empty() || distance_to_convex(hull, it.anchor_px).distance_px > 0.0) return it.anchor_px;
+  glm::dvec2 g(0.0);
+  for (const glm::dvec2& v : hull) g += v;
+  g /= double(hull.size());
+  glm::dvec2 u = it.anchor_px - g;
+  const double len = glm::length(u);
+  if (len > 1.0) {  // an anchor (almost) at the centre has no direction: spread by index
+    u /= len;
+  } else {
+    const double ang = kGoldenAngle * double(index);
+    u = {std::cos(ang), std::sin(ang)};
+  }
+  const double t_hull = exit_distance(hull, g, u);
+  const std::vector<glm::dvec2> image = {{0.0, 0.0}, {double(w), 0.0}, {double(w), double(h)}, {0.0, double(h)}};
+  const double t_image = exit_distance(image, glm::clamp(g, glm::dvec2(0.0), glm::dvec2(w, h)), u);
+  return g + u * (0.5 * (t_hull + std::max(t_image, t_hull)));
+}
+
+// Characteristic radius of an outline (for tapers and jitter), px.
+double rho(const Outline& o) {
+  return o.shape == Shape::Circle ? o.radius_px : std::sqrt(o.half_px.x * o.half_px.y);
+}
+
+// The image border's side of the centering force: the smallest gap to the
+// four edges, and their inward normals blended by softmin weights. The
+// nearest edge alone would flip the normal on the image diagonals, and a
+// closeup in a corner would chatter between the two edges' pushes.
+Gap image_border_push(const Outline& o, int w, int h, double diag) {
+  const glm::dvec2 he = half_extent(o), c = o.center_px;
+  const double gaps[4] = {c.x - he.x, w - c.x - he.x, c.y - he.y, h - c.y - he.y};
+  const glm::dvec2 normals[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+  const double g_min = std::min({gaps[0], gaps[1], gaps[2], gaps[3]});
+  const double lambda = 0.02 * diag;
+  glm::dvec2 n(0.0);
+  double sum = 0.0;
+  for (int e = 0; e < 4; ++e) {
+    const double wgt = std::exp(-(gaps[e] - g_min) / lambda);
+    n += wgt * normals[e];
+    sum += wgt;
+  }
+  // Unit length wherever the edges do not cancel (a corner gives the
+  // diagonal), shorter only where opposite edges are about equally near.
+  return Gap{g_min, n / std::max(glm::length(n), 0.5 * sum)};
+}
+
+// The paper's three forces on closeup j (px/s^2; unit mass).
+glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::vector<Item>& items,
+                     const std::vector<glm::dvec2>& hull, int w, int h, double diag,
+                     const Params& p) {
+  glm::dvec2 f(0.0);
+  const Outline& oj = o[j];
+  // Centering F_c = c_c N from both borders, each weighted by how near it is
+  // relative to the other: the sum vanishes halfway between them.
+  if (!hull.empty()) {
+    const Gap gi = image_border_push(oj, w, h, diag);
+    const Gap go = gap_to_convex(oj, hull);
+    glm::dvec2 fc;
+    if (go.distance_px <= 0.0) {
+      fc = go.normal;
+    } else if (gi.distance_px <= 0.0) {
+      fc = gi.normal;
+    } else {
+      const double s = gi.distance_px + go.distance_px;
+      fc = gi.normal * (go.distance_px / s) + go.normal * (gi.distance_px / s);
+    }
+    f += p.c_c * diag * fc;
+  }
+  // Distribution F_d(cu_k, cu_j) = c_d i_k V_kj / |V_kj| from adjacent k.
+  const double range = p.distribution_range_frac * diag;
+  for (std::size_t k = 0; k < o.size(); ++k) {
+    if (k == j) continue;
+    const Gap g = gap_between(o[k], oj, pair_fallback(k, j));
+    if (g.distance_px >= range) continue;
+    const double taper = g.distance_px <= 0.0 ? 1.0 : 1.0 - g.distance_px / range;
+    f += p.c_d * diag * items[k].importance * taper * g.normal;
+  }
+  // Anchor F_a = c_a i_j (anchor - centre) / |anchor - centre|, tapered
+  // near the anchor so a closeup that reaches it comes to rest.
+  const glm::dvec2 d = items[j].anchor_px - oj.center_px;
+  const double len = glm::length(d);
+  if (len > 0.0) {
+    const double taper_px = p.anchor_taper_radii * rho(oj);
+    const double taper = taper_px > 0.0 ? std::min(1.0, len / taper_px) : 1.0;
+    f += p.c_a * diag * items[j].importance * taper * (d / len);
+  }
+  return f;
+}
+
+// Pushes overlapping pairs apart in double precision, then shrinks the
+// movable closeups by a common factor while that is not enough. Ends with
+// every pair at least `margin` apart (or touching, at worst) and all inside
+// the image.
+void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, int h, double margin) {
+  const std::size_t n = o.size();
+  std::vector<bool> movable(n);
+  for (std::size_t i = 0; i < n; ++i) movable[i] = !items[i].pinned;
+  // Two pinned closeups that overlap: the less important one (the later one
+  // on ties) gives way.
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j)
+      if (!movable[i] && !movable[j] && gap_between(o[i], o[j]).distance_px < 0.0)
+        movable[items[j].importance <= items[i].importance ? j : i] = true;
+  std::vector<double> mobility(n);
+  for (std::size_t i = 0; i < n; ++i) mobility[i] = movable[i] ? 1.0 / items[i].importance : 0.0;
+
+  auto clamp_all = [&] {
+    for (std::size_t i = 0; i < n; ++i) clamp_into_image(o[i], w, h);
+  };
+  auto all_clear = [&] {
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j)
+        if (gap_between(o[i], o[j], pair_fallback(i, j)).distance_px < 0.0) return false;
+    return true;
+  };
+  const int max_rounds = 400, max_iters = 200;
+  for (int round = 0;; ++round) {
+    clamp_all();
+    for (int iter = 0; iter < max_iters; ++iter) {
+      bool moved = false;
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = i + 1; j < n; ++j) {
+          const Gap g = gap_between(o[i], o[j], pair_fallback(i, j));
+          if (g.distance_px >= margin) continue;
+          const double m = mobility[i] + mobility[j];
+          if (m <= 0.0) continue;
+          // Slightly more than needed, so rounding cannot leave a sliver.
+          const double need = (margin - g.distance_px) * (1.0 + 1e-9) + 1e-9;
+          o[i].center_px -= g.normal * (need * mobility[i] / m);
+          o[j].center_px += g.normal * (need * mobility[j] / m);
+          clamp_into_image(o[i], w, h);
+          clamp_into_image(o[j], w, h);
+          moved = true;
+        }
+      if (!moved) break;
+    }
+    if (all_clear()) return;
+    if (round == max_rounds) {
+      // Unreachable in practice (sizes are ~1e-18 of their start by now):
+      // collapse whatever still overlaps to a point rather than fail.
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = 0; j < n; ++j)
+          if (i != j && movable[i] && gap_between(o[i], o[j]).distance_px < 0.0) {
+            o[i].radius_px = 0.0;
+            o[i].half_px = glm::dvec2(0.0);
+          }
+      return;
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (movable[i]) {
+        o[i].radius_px *= 0.9;
+        o[i].half_px *= 0.9;
+      }
+  }
+}
+
+}  // namespace
+
+double size_for_importance(double importance, int width, int height, const Params& p) {
+  const double base = std::min(width, height);
+  const double i = std::clamp(importance, 0.0, 1.0);
+  return base * (p.min_size_frac + (p.max_size_frac - p.min_size_frac) * i);
+}
+
+Item sized(const Item& item, int width, int height, const Params& p) {
+  Item it = item;
+  if (it.fixed_size) {
+    if (it.shape == Shape::Circle) it.size_px = glm::dvec2(2.0 * it.radius_px);
+    return it;
+  }
+  const double d = size_for_importance(it.importance, width, height, p);
+  if (it.shape == Shape::Circle) {
+    it.radius_px = 0.5 * d;
+    it.size_px = glm::dvec2(d);
+  } else {
+    // Same area as the circle: w h = pi d^2 / 4 with w / h = aspect.
+    const double a = std::numbers::pi * d * d / 4.0;
+    it.size_px = {std::sqrt(a * it.aspect), std::sqrt(a / it.aspect)};
+    it.radius_px = 0.5 * std::min(it.size_px.x, it.size_px.y);
+  }
+  return it;
+}
+
+Outline outline_of(const Item& item) {
+  Outline o;
+  o.shape = item.shape;
+  o.center_px = item.center_px;
+  o.radius_px = item.shape == Shape::Circle ? item.radius_px : 0.0;
+  o.half_px = item.shape == Shape::Rect ? 0.5 * item.size_px : glm::dvec2(0.0);
+  return o;
+}
+
+Result run_layout(const Input& in) { return detail::run_layout(in, {}); }
+
+Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_from) {
+  const auto t_start = std::chrono::steady_clock::now();
+  validate(in);
+  if (!sweep_from.empty() && sweep_from.size() != in.items.size())
+    bad("sweep_from", "needs one entry per item");
+  const Params& p = in.params;
+  const int w = in.width, h = in.height;
+  const double diag = std::hypot(double(w), double(h));
+  const std::size_t n = in.items.size();
+  const std::vector<glm::dvec2> hull = convex_hull(in.overview_hull);
+
+  Result res;
+  res.items.resize(n);
+  std::vector<Outline> o(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    res.items[i] = sized(in.items[i], w, h, p);
+    o[i] = outline_of(res.items[i]);
+    o[i].center_px = glm::dvec2(0.5 * w, 0.5 * h);
+    clamp_into_image(o[i], w, h);  // no closeup larger than the image
+  }
+
+  // Crowding: shrink the unpinned closeups by one factor when they would
+  // cover more than max_fill of the free area.
+  double free_area = w * double(h) - (hull.empty() ? 0.0 : area_inside_image(hull, w, h));
+  free_area = std::max(free_area, 0.25 * w * double(h));
+  double pinned_area = 0.0, wanted = 0.0;
+  for (std::size_t i = 0; i < n; ++i) (in.items[i].pinned ? pinned_area : wanted) += area(o[i]);
+  free_area = std::max(free_area - pinned_area, 0.05 * w * double(h));
+  if (wanted > p.max_fill * free_area) {
+    res.fit_scale = std::sqrt(p.max_fill * free_area / wanted);
+    for (std::size_t i = 0; i < n; ++i)
+      if (!in.items[i].pinned) {
+        o[i].radius_px *= res.fit_scale;
+        o[i].half_px *= res.fit_scale;
+      }
+  }
+
+  // Start positions: current ones where known (coherence). A new closeup
+  // starts at the spot nearest to its start point (on a golden-angle spiral
+  // around it) that is free of the overview and of the closeups that already
+  // had positions, so it slots into a gap instead of landing on them and
+  // shoving them away; with no free spot, the least overlapping. New
+  // closeups among themselves only avoid coinciding: the physics sorts them.
+  std::vector<bool> placed(n, false);
+  for (std::size_t i = 0; i < n; ++i)
+    if (in.items[i].pinned || in.items[i].has_position) {
+      o[i].center_px = in.items[i].center_px;
+      clamp_into_image(o[i], w, h);
+      placed[i] = true;
+    }
+  const std::vector<bool> given = placed;
+  // More important closeups take the spots nearest their start first: in a
+  // jam nobody passes through the others, so start order decides who ends
+  // nearest the anchor.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!placed[i]) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return in.items[a].importance > in.items[b].importance;
+  });
+  for (const std::size_t i : order) {
+    const glm::dvec2 start = initial_position(in.items[i], i, hull, w, h);
+    const double step = 0.5 * std::max(rho(o[i]), 1.0);
+    double best_score = std::numeric_limits<double>::infinity();
+    glm::dvec2 best = start;
+    for (int k = 0; k <= 400; ++k) {
+      const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
+      // Score: px of overlap with the placed closeups and with the
+      // overview, plus a fiftieth of the distance from the start point.
+      if (0.02 * rad >= best_score) break;  // no later candidate can win
+      Outline cand = o[i];
+      cand.center_px = start + rad * glm::dvec2(std::cos(ang), std::sin(ang));
+      clamp_into_image(cand, w, h);
+      double score = 0.02 * glm::distance(cand.center_px, start);
+      if (!hull.empty()) score += std::max(0.0, -gap_to_convex(cand, hull).distance_px);
+      for (std::size_t j = 0; j < n; ++j)
+        if (given[j]) score += std::max(0.0, -gap_between(cand, o[j]).distance_px);
+      // Coincident centres would leave the contact normal undefined.
+      for (std::size_t j = 0; j < n; ++j)
+        if (placed[j] && glm::distance(cand.center_px, o[j].center_px) < 1.0) score += 1.0;
+      if (score < best_score) {
+        best_score = score;
+        best = cand.center_px;
+      }
+    }
+    o[i].center_px = best;
+    placed[i] = true;
+  }
+
+  // --- physics --------------------------------------------------------------
+  // World units: the image's longer side is 40 m, well inside the range
+  // Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
+  const double k = 40.0 / std::max(w, h);
+  auto to_world = [k](glm::dvec2 v) { return b2Vec2(float(v.x * k), float(v.y * k)); };
+  auto to_px = [k](b2Vec2 v) { return glm::dvec2(double(v.x) / k, double(v.y) / k); };
+
+  std::size_t dynamic_count = 0;
+  for (std::size_t i = 0; i < n; ++i) dynamic_count += in.items[i].pinned ? 0 : 1;
+
+  if (dynamic_count > 0 && p.max_steps > 0) {
+    auto world = std::make_unique<b2World>(b2Vec2(0.0f, 0.0f));
+    {
+      b2BodyDef bd;  // static
+      b2Body* border = world->CreateBody(&bd);
+      b2FixtureDef fd;
+      fd.friction = 0.0f;
+      fd.restitution = 0.0f;
+      // Image border: reversed order (negative area) so the chain's
+      // one-sided normals point into the image.
+      const b2Vec2 image[4] = {to_world({0, 0}), to_world({0, double(h)}),
+                               to_world({double(w), double(h)}), to_world({double(w), 0})};
+      b2ChainShape image_chain;
+      image_chain.CreateLoop(image, 4);
+      fd.shape = &image_chain;
+      border->CreateFixture(&fd);
+      // Overview silhouette: positive area so its normals point outwards; a
+      // closeup whose centre is inside passes out freely and cannot re-enter.
+      if (!hull.empty()) {
+        std::vector<b2Vec2> hv;
+        for (const glm::dvec2& v : hull) hv.push_back(to_world(v));
+        b2ChainShape hull_chain;
+        hull_chain.CreateLoop(hv.data(), int(hv.size()));
+        fd.shape = &hull_chain;
+        border->CreateFixture(&fd);
+      }
+    }
+    const float min_extent = 4.0f * b2_linearSlop;
+    std::vector<b2Body*> body(n);
+    std::vector<int> sweep_steps(n, 0);
+    int sweep_total = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Item& it = in.items[i];
+      b2BodyDef bd;
+      bd.type = it.pinned ? b2_kinematicBody : b2_dynamicBody;
+      bd.fixedRotation = true;  // rectangles stay axis-aligned
+      bd.allowSleep = false;
+      bd.linearDamping = float(p.damping);
+      glm::dvec2 start = o[i].center_px;
+      if (it.pinned && !sweep_from.empty() && finite2(sweep_from[i])) {
+        const double dist = glm::distance(sweep_from[i], o[i].center_px);
+        // At most a fifth of the closeup's size per step, so it pushes the
+        // others rather than tunnelling into them.
+        const double per_step = std::max(0.2 * rho(o[i]), 1.0);
+        sweep_steps[i] = int(std::ceil(dist / per_step));
+        if (sweep_steps[i] > 0) start = sweep_from[i];
+        sweep_total = std::max(sweep_total, sweep_steps[i]);
+      }
+      bd.position = to_world(start);
+      body[i] = world->CreateBody(&bd);
+      b2FixtureDef fd;
+      fd.friction = 0.0f;
+      fd.restitution = 0.0f;
+      fd.density = 1.0f;
+      b2CircleShape circle;
+      b2PolygonShape box;
+      if (o[i].shape == Shape::Circle) {
+        circle.m_radius = std::max(float(o[i].radius_px * k), min_extent);
+        fd.shape = &circle;
+      } else {
+        box.SetAsBox(std::max(float(o[i].half_px.x * k), min_extent),
+                     std::max(float(o[i].half_px.y * k), min_extent));
+        fd.shape = &box;
+      }
+      body[i]->CreateFixture(&fd);
+      if (!it.pinned) {
+        b2MassData md;
+        md.mass = 1.0f;  // unit mass: the forces are the accelerations
+        md.center = b2Vec2(0.0f, 0.0f);
+        md.I = 1.0f;
+        body[i]->SetMassData(&md);
+      }
+      if (sweep_steps[i] > 0) {
+        const glm::dvec2 v = (o[i].center_px - sweep_from[i]) / (sweep_steps[i] * p.time_step_s);
+        body[i]->SetLinearVelocity(b2Vec2(float(v.x * k), float(v.y * k)));
+      }
+    }
+
+    int calm = 0;
+    std::vector<Outline> now = o;
+    double temperature = 1.0;
+    for (int step = 0; step < p.max_steps; ++step) {
+      // Some crowded scenes have no resting state (the distribution force is
+      // not reciprocal when importances differ, and bodies pressed into
+      // contacts by constant forces jitter): fading all forces by one factor
+      // keeps their balance and lets that motion die out.
+      if (step >= std::max(p.cool_after_steps, sweep_total))
+        temperature = std::max(temperature * p.cool_rate, p.min_temperature);
+      for (std::size_t i = 0; i < n; ++i) {
+        now[i].center_px = in.items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
+                                                                           : to_px(body[i]->GetPosition());
+        if (in.items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
+          body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+          body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
+        }
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        if (in.items[i].pinned) continue;
+        const glm::dvec2 f = temperature * forces_on(i, now, in.items, hull, w, h, diag, p);
+        body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), true);
+      }
+      world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
+      res.steps = step + 1;
+      double energy = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (in.items[i].pinned) continue;
+        const b2Vec2 v = body[i]->GetLinearVelocity();
+        const double vx = v.x / k / diag, vy = v.y / k / diag;  // diagonals per second
+        energy += 0.5 * (vx * vx + vy * vy);
+      }
+      energy /= double(dynamic_count);
+      calm = energy < p.settle_energy ? calm + 1 : 0;
+      if (step + 1 >= std::max(p.min_steps, sweep_total) && calm >= p.settle_window) {
+        res.settled = true;
+        break;
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      if (!in.items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+  } else {
+    res.settled = true;
+  }
+
+  separate(o, in.items, w, h, p.separation_margin_px);
+
+  for (std::size_t i = 0; i < n; ++i) {
+    Item& it = res.items[i];
+    it.center_px = o[i].center_px;
+    it.has_position = true;
+    if (it.shape == Shape::Circle) {
+      it.radius_px = o[i].radius_px;
+      it.size_px = glm::dvec2(2.0 * o[i].radius_px);
+    } else {
+      it.size_px = 2.0 * o[i].half_px;
+      it.radius_px = std::min(o[i].half_px.x, o[i].half_px.y);
+    }
+  }
+  res.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  return res;
+}
+
+}  // namespace closeup::layout

@@ -1,0 +1,120 @@
+// Closeup layout (paper 3.2): importance to size, and the force model that
+// places closeups between the image border and the overview rendering, near
+// their anchors, without overlaps. Box2D runs it; none of its types appear
+// here. Plain structs in, plain structs out.
+//
+// Units: pixels (px), x right, y down, as in DESIGN.md; time in seconds of
+// simulated time (the physics' fixed step), not wall-clock.
+//
+// Bad input (non-finite numbers, importance outside (0, 1], non-positive
+// sizes, empty image) throws std::invalid_argument with one line naming the
+// field, e.g. "layout: items[3].importance: must be in (0, 1], got 1.5".
+#pragma once
+
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "layout/geometry.h"
+
+namespace closeup::layout {
+
+// One closeup's screen domain, as the layout sees it.
+struct Item {
+  Shape shape = Shape::Circle;   // Circle: 3D closeup; Rect: 2D closeup
+  glm::dvec2 anchor_px{0.0};     // the anchor's projection in the overview, px
+  double importance = 0.5;       // (0, 1]: sets the size and weights the forces
+  double aspect = 1.0;           // Rect: width / height of the shown section (> 0); Circle: unused
+  // false: the size follows the importance (size_for_importance);
+  // true: radius_px / size_px below are the wanted size (set by a resize).
+  bool fixed_size = false;
+  double radius_px = 0.0;        // Circle radius, px: input when fixed_size, output always
+  glm::dvec2 size_px{0.0};       // Rect width, height, px: input when fixed_size, output always
+  glm::dvec2 center_px{0.0};     // centre, px: input when has_position or pinned, output always
+  bool has_position = false;     // start from center_px (coherence); false: start near the anchor
+  bool pinned = false;           // placed by hand: stays at center_px (clamped into the image)
+  int id = -1;                   // caller's tag, passed through unchanged
+};
+
+struct Params {
+  // Importance to size: the diameter of a circle goes linearly from
+  // min_size_frac (importance -> 0) to max_size_frac (importance 1) times
+  // min(width, height); a rectangle of the same importance has the same area.
+  double min_size_frac = 0.08;
+  double max_size_frac = 0.24;
+  // When the wanted closeups (not pinned) cover more than this fraction of
+  // the free area (image minus overview hull, at least a quarter of the
+  // image), all of them shrink by one common factor before the physics.
+  double max_fill = 0.45;
+
+  // The paper's force constants. Closeups have unit mass, so forces are
+  // accelerations; each constant is in px/s^2 per px of image diagonal, so
+  // the layout scales with the image (the paper makes c_a proportional to
+  // the image size; we do the same for c_c and c_d).
+  double c_c = 5.0;   // centering: halfway between image border and overview border
+  double c_d = 1.5;   // distribution: repulsion between adjacent closeups, times i_k
+  double c_a = 2.0;   // anchor attraction, times i_k
+  // Closeups closer than this (border to border, fraction of the diagonal)
+  // are adjacent; the distribution force tapers linearly to 0 there.
+  double distribution_range_frac = 0.08;
+  // The anchor force tapers linearly to 0 within this many closeup radii of
+  // the anchor, so a closeup that reaches its anchor rests instead of jittering.
+  double anchor_taper_radii = 0.5;
+  double damping = 4.0;  // linear damping, 1/s
+
+  // Simulation: fixed step and iteration counts (determinism).
+  double time_step_s = 1.0 / 60.0;
+  int velocity_iterations = 20;
+  int position_iterations = 8;
+  // After cool_after_steps all forces fade by cool_rate per step, down to
+  // min_temperature of their strength: the equilibrium stays, but the
+  // contact jitter of bodies pressed together dies out and the motion settles.
+  int cool_after_steps = 600;
+  double cool_rate = 0.985;
+  double min_temperature = 0.01;
+  int min_steps = 20;
+  int max_steps = 2000;
+  // Settled when the mean kinetic energy per closeup, 0.5 v^2 with v in
+  // image diagonals per second, stays below this for settle_window steps.
+  double settle_energy = 2e-7;
+  int settle_window = 10;
+
+  // Final separation: every pair ends at least this far apart, px.
+  double separation_margin_px = 0.01;
+};
+
+struct Input {
+  int width = 0, height = 0;  // image size, px (> 0)
+  // Convex polygon of the overview foreground (px), e.g. convex_hull_of_mask
+  // of the overview alpha; any point set is accepted (its convex hull is
+  // used). Empty: no overview border, no centering force.
+  std::vector<glm::dvec2> overview_hull;
+  std::vector<Item> items;  // processed in this order (determinism)
+  Params params;
+};
+
+struct Result {
+  std::vector<Item> items;  // same order as the input; sizes and centres filled, has_position set
+  double fit_scale = 1.0;   // common factor the crowding checks applied to unpinned sizes (<= 1)
+  int steps = 0;            // physics steps run
+  bool settled = false;     // motion fell below settle_energy before max_steps
+  double ms = 0.0;          // wall-clock time of run_layout, ms (measurement only)
+};
+
+// Diameter (px) of a circle closeup of this importance in a width x height
+// image: min + (max - min) * importance, monotone increasing.
+double size_for_importance(double importance, int width, int height, const Params& p = {});
+// The wanted screen size of an item (ignores position): radius for circles,
+// (w, h) with w / h = aspect and the circle's area for rectangles.
+Item sized(const Item& item, int width, int height, const Params& p = {});
+// The item's outline (shape, centre, radius or half size).
+Outline outline_of(const Item& item);
+
+// The force layout. Deterministic: the same Input gives the same Result
+// (bit for bit, apart from `ms`) on every run of the same binary.
+// Guarantees: no two closeups overlap (every gap >= separation_margin_px up
+// to rounding), all lie inside the image, nothing is NaN. Where the
+// physics cannot make room, unpinned closeups shrink by a common factor.
+Result run_layout(const Input& in);
+
+}  // namespace closeup::layout

@@ -1,0 +1,387 @@
+// The force layout (paper 3.2), its interaction API (3.3) and its quality
+// figures: no overlaps, nothing outside the image, no NaN, deterministic,
+// coherent, importance-weighted, pinned closeups stay.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "layout/layout.h"
+#include "layout/layout_session.h"
+#include "layout/quality.h"
+#include "layout/scenes.h"
+
+namespace closeup::layout {
+namespace {
+
+bool finite(glm::dvec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+
+// The guarantees every layout must meet, whatever the scene.
+void expect_valid(const Input& in, const Result& r, const std::string& what) {
+  ASSERT_EQ(r.items.size(), in.items.size()) << what;
+  for (std::size_t i = 0; i < r.items.size(); ++i) {
+    const Item& it = r.items[i];
+    ASSERT_TRUE(finite(it.center_px) && std::isfinite(it.radius_px) && finite(it.size_px))
+        << what << " item " << i;
+    EXPECT_TRUE(it.has_position);
+    EXPECT_EQ(it.id, in.items[i].id);
+    EXPECT_GE(gap_to_image(outline_of(it), in.width, in.height).distance_px, -1e-9)
+        << what << " item " << i << " leaves the image";
+  }
+  const Quality q = measure(r, in.width, in.height);
+  EXPECT_EQ(q.outside_image, 0) << what;
+  EXPECT_EQ(q.overlap_area_px2, 0.0) << what;
+  if (r.items.size() >= 2) {
+    EXPECT_GE(q.min_gap_px, 0.0) << what;
+  }
+}
+
+std::uint64_t hash_positions(const Result& r) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the bits
+  auto mix = [&](double v) {
+    std::uint64_t b;
+    std::memcpy(&b, &v, sizeof b);
+    for (int k = 0; k < 8; ++k) {
+      h ^= (b >> (8 * k)) & 0xff;
+      h *= 1099511628211ull;
+    }
+  };
+  for (const Item& it : r.items) {
+    mix(it.center_px.x);
+    mix(it.center_px.y);
+    mix(it.radius_px);
+    mix(it.size_px.x);
+    mix(it.size_px.y);
+  }
+  return h;
+}
+
+TEST(LayoutSize, ImportanceMapsMonotonicallyBetweenMinAndMax) {
+  const Params p;
+  EXPECT_NEAR(size_for_importance(0.0, 1024, 768, p), p.min_size_frac * 768, 1e-12);
+  EXPECT_NEAR(size_for_importance(1.0, 1024, 768, p), p.max_size_frac * 768, 1e-12);
+  double prev = 0.0;
+  for (int k = 1; k <= 100; ++k) {
+    const double s = size_for_importance(k / 100.0, 1024, 768, p);
+    EXPECT_GT(s, prev);
+    prev = s;
+  }
+  // Sizes scale with the image.
+  EXPECT_NEAR(size_for_importance(0.5, 2048, 1536, p), 2.0 * size_for_importance(0.5, 1024, 768, p), 1e-9);
+  // A rectangle has the circle's area and the requested aspect.
+  Item c, r;
+  c.importance = r.importance = 0.7;
+  r.shape = Shape::Rect;
+  r.aspect = 1.6;
+  c = sized(c, 1024, 1024, p);
+  r = sized(r, 1024, 1024, p);
+  EXPECT_NEAR(r.size_px.x * r.size_px.y, std::numbers::pi * c.radius_px * c.radius_px, 1e-9);
+  EXPECT_NEAR(r.size_px.x / r.size_px.y, 1.6, 1e-12);
+  // A fixed size is kept.
+  Item f;
+  f.fixed_size = true;
+  f.radius_px = 33.0;
+  EXPECT_EQ(sized(f, 1024, 1024, p).radius_px, 33.0);
+}
+
+TEST(Layout, RandomScenesOfOneToFortyNeverOverlapNorLeaveTheImage) {
+  for (int n = 1; n <= 40; ++n) {
+    const bool body = n % 2 == 1;  // alternate: with and without an overview silhouette
+    Scene s = body_scene(n, 1000 + n, 512, 512, body);
+    const Result r = run_layout(s.input);
+    expect_valid(s.input, r, "n=" + std::to_string(n) + (body ? " body" : " no body"));
+  }
+}
+
+TEST(Layout, AllAnchorsAtOnePoint) {
+  for (const bool body : {true, false}) {
+    Scene s = body_scene(24, 5, 512, 512, body);
+    for (Item& it : s.input.items) it.anchor_px = {256.0, 256.0};
+    const Result r = run_layout(s.input);
+    expect_valid(s.input, r, body ? "body" : "no body");
+    // They spread out: no two centres coincide.
+    for (std::size_t i = 0; i < r.items.size(); ++i)
+      for (std::size_t j = i + 1; j < r.items.size(); ++j)
+        EXPECT_GT(glm::distance(r.items[i].center_px, r.items[j].center_px), 1.0);
+  }
+}
+
+TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
+  Scene s = body_scene(30, 8, 400, 300, true);
+  for (Item& it : s.input.items) {
+    it.fixed_size = true;
+    it.radius_px = 150.0;  // each alone nearly fills the image
+    it.size_px = {260.0, 220.0};
+  }
+  const Result r = run_layout(s.input);
+  expect_valid(s.input, r, "oversized");
+  EXPECT_LT(r.fit_scale, 0.5);
+  for (const Item& it : r.items) {
+    EXPECT_GT(it.shape == Shape::Circle ? it.radius_px : it.size_px.x, 0.5) << "collapsed";
+    EXPECT_LT(it.shape == Shape::Circle ? it.radius_px : it.size_px.x, 150.0);
+  }
+  // Degenerate input: everything at one anchor, no steps at all, the
+  // separation pass alone must make room.
+  Scene t = body_scene(12, 2, 300, 300, false);
+  for (Item& it : t.input.items) {
+    it.anchor_px = {150.0, 150.0};
+    it.center_px = {150.0, 150.0};
+    it.has_position = true;
+  }
+  t.input.params.max_steps = 0;
+  expect_valid(t.input, run_layout(t.input), "coincident, no physics");
+}
+
+TEST(Layout, DeterministicBitForBit) {
+  Scene s = body_scene(24, 42);
+  const Result a = run_layout(s.input);
+  const Result b = run_layout(s.input);
+  EXPECT_EQ(hash_positions(a), hash_positions(b));
+  EXPECT_EQ(a.steps, b.steps);
+  // The same through the interaction API.
+  LayoutSession session(s.input.width, s.input.height);
+  session.set_overview_hull(s.input.overview_hull);
+  for (const Item& it : s.input.items) session.add(it);
+  const Result c = session.relayout();
+  EXPECT_EQ(hash_positions(a), hash_positions(c));
+  // And a different scene hashes differently (the hash sees the positions).
+  EXPECT_NE(hash_positions(a), hash_positions(run_layout(body_scene(24, 43).input)));
+}
+
+TEST(Layout, SettlesHalfwayBetweenImageBorderAndOverview) {
+  // One closeup, no anchor pull: the centering force alone puts it halfway
+  // between the overview's right edge (x = 562) and the image border (x = 1024).
+  Input in;
+  in.width = 1024;
+  in.height = 512;
+  in.overview_hull = {{462.0, 20.0}, {562.0, 20.0}, {562.0, 492.0}, {462.0, 492.0}};
+  in.params.c_a = 0.0;
+  Item it;
+  it.anchor_px = {700.0, 256.0};
+  it.fixed_size = true;
+  it.radius_px = 50.0;
+  in.items = {it};
+  const Result r = run_layout(in);
+  EXPECT_TRUE(r.settled);
+  const Outline o = outline_of(r.items[0]);
+  const double to_overview = o.center_px.x - o.radius_px - 562.0;
+  const double to_border = 1024.0 - o.center_px.x - o.radius_px;
+  EXPECT_NEAR(to_overview, to_border, 2.0);  // px; Box2D float precision and settle threshold
+}
+
+TEST(Layout, AddingOneCloseupMovesTheOthersLittle) {
+  double coherent_sum = 0.0, scratch_sum = 0.0;
+  for (const int n : {12, 24}) {
+    for (const std::uint64_t seed : {1u, 2u, 3u}) {
+      Scene s = body_scene(n + 1, seed);
+      const Item extra = s.input.items.back();
+      s.input.items.pop_back();
+      const Result before = run_layout(s.input);
+      // Coherent: the others start where they are.
+      Input add = s.input;
+      add.items = before.items;
+      add.items.push_back(extra);
+      const Result coherent = run_layout(add);
+      expect_valid(add, coherent, "after adding");
+      const double moved = mean_displacement(before.items, coherent.items);
+      const double diag = std::hypot(1024.0, 1024.0);
+      EXPECT_LT(moved, 0.04 * diag) << "n=" << n << " seed=" << seed;
+      // From scratch, for comparison.
+      Input fresh = s.input;
+      fresh.items.push_back(extra);
+      scratch_sum += mean_displacement(before.items, run_layout(fresh).items);
+      coherent_sum += moved;
+      // Re-running an unchanged layout moves nothing visible.
+      Input again = s.input;
+      again.items = before.items;
+      EXPECT_LT(mean_displacement(before.items, run_layout(again).items), 1.0);
+    }
+  }
+  EXPECT_LT(coherent_sum, 0.6 * scratch_sum);
+}
+
+TEST(Layout, MoreImportantCloseupsEndNearerTheirAnchorsWhenCrowded) {
+  for (const bool body : {false, true}) {
+    // 16 equal closeups (so only the forces differ) with one shared anchor.
+    Input in;
+    in.width = in.height = 512;
+    if (body)
+      for (int k = 0; k < 64; ++k) {
+        const double t = k * 2.0 * std::numbers::pi / 64.0;
+        in.overview_hull.push_back(glm::dvec2(256.0, 256.0) + glm::dvec2(100.0 * std::cos(t), 180.0 * std::sin(t)));
+      }
+    for (int i = 0; i < 16; ++i) {
+      Item it;
+      it.anchor_px = {256.0, 256.0};
+      it.importance = 0.1 + 0.9 * ((i * 7) % 16) / 15.0;  // shuffled
+      it.fixed_size = true;
+      it.radius_px = 45.0;
+      in.items.push_back(it);
+    }
+    const Result r = run_layout(in);
+    expect_valid(in, r, "crowd");
+    double hi = 0.0, lo = 0.0;
+    for (const Item& it : r.items) (it.importance > 0.55 ? hi : lo) += glm::distance(it.anchor_px, it.center_px);
+    EXPECT_LT(hi, 0.9 * lo) << (body ? "with body" : "without body");
+    // The most important one is nearer than the least important one.
+    const Item* most = &r.items[0];
+    const Item* least = &r.items[0];
+    for (const Item& it : r.items) {
+      if (it.importance > most->importance) most = &it;
+      if (it.importance < least->importance) least = &it;
+    }
+    EXPECT_LT(glm::distance(most->anchor_px, most->center_px), glm::distance(least->anchor_px, least->center_px));
+  }
+}
+
+TEST(Layout, PinnedCloseupsStayWhereTheyWerePut) {
+  Scene s = body_scene(16, 4);
+  s.input.items[3].pinned = true;
+  s.input.items[3].center_px = {120.0, 130.0};
+  s.input.items[9].pinned = true;
+  s.input.items[9].center_px = {900.0, 880.0};
+  const Result r = run_layout(s.input);
+  expect_valid(s.input, r, "pinned");
+  EXPECT_EQ(r.items[3].center_px, glm::dvec2(120.0, 130.0));
+  EXPECT_EQ(r.items[9].center_px, glm::dvec2(900.0, 880.0));
+  EXPECT_TRUE(r.items[3].pinned);
+}
+
+TEST(Layout, BadInputIsOneClearError) {
+  auto message = [](const Input& in) {
+    try {
+      run_layout(in);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Scene s = body_scene(3, 1, 256, 256);
+  Input in = s.input;
+  in.items[1].importance = 1.5;
+  EXPECT_NE(message(in).find("items[1].importance"), std::string::npos) << message(in);
+  in = s.input;
+  in.items[2].anchor_px.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(message(in).find("items[2].anchor_px"), std::string::npos);
+  in = s.input;
+  in.width = 0;
+  EXPECT_NE(message(in).find("image size"), std::string::npos);
+  in = s.input;
+  in.items[0].fixed_size = true;
+  in.items[0].radius_px = 0.0;
+  in.items[0].shape = Shape::Circle;
+  EXPECT_NE(message(in).find("items[0].radius_px"), std::string::npos);
+  in = s.input;
+  in.items[0].shape = Shape::Rect;
+  in.items[0].aspect = -1.0;
+  EXPECT_NE(message(in).find("items[0].aspect"), std::string::npos);
+  // No items at all is fine.
+  in = s.input;
+  in.items.clear();
+  EXPECT_TRUE(run_layout(in).items.empty());
+}
+
+TEST(LayoutSession, MovePushesTheOthersAsideAndPins) {
+  Scene s = body_scene(14, 6);
+  LayoutSession session(s.input.width, s.input.height);
+  session.set_overview_hull(s.input.overview_hull);
+  std::vector<LayoutSession::Handle> h;
+  for (const Item& it : s.input.items) h.push_back(session.add(it));
+  const Result before = session.relayout();
+  // Drag closeup 0 onto closeup 5's place.
+  const glm::dvec2 target = session.item(h[5]).center_px;
+  session.move(h[0], target);
+  const Result& after = session.relayout();
+  expect_valid(s.input, after, "after move");
+  EXPECT_EQ(after.items[0].center_px, target);
+  EXPECT_TRUE(session.item(h[0]).pinned);
+  EXPECT_GT(glm::distance(after.items[5].center_px, target), 1.0);  // pushed aside
+  // Unpinned, it may move again; pinned, a relayout keeps it.
+  const Result& again = session.relayout();
+  EXPECT_EQ(again.items[0].center_px, target);
+  session.pin(h[0], false);
+  EXPECT_FALSE(session.item(h[0]).pinned);
+  (void)before;
+}
+
+TEST(LayoutSession, ResizeImportanceRemoveAndHandles) {
+  Scene s = body_scene(8, 12, 800, 600);
+  LayoutSession session(800, 600);
+  session.set_overview_hull(s.input.overview_hull);
+  std::vector<LayoutSession::Handle> h;
+  for (const Item& it : s.input.items) h.push_back(session.add(it));
+  session.relayout();
+  const Item c0 = session.result().items[2];
+  session.resize(h[2], 0.5);
+  EXPECT_TRUE(session.item(h[2]).fixed_size);
+  const Result& r1 = session.relayout();
+  expect_valid(s.input, r1, "after resize");
+  EXPECT_NEAR(r1.items[2].size_px.x, 0.5 * c0.size_px.x, 1e-9 * c0.size_px.x);
+  // Importance: size follows it again, larger for more importance.
+  session.set_importance(h[2], 1.0);
+  const double big = session.relayout().items[2].size_px.x;
+  session.set_importance(h[2], 0.2);
+  const double small = session.relayout().items[2].size_px.x;
+  EXPECT_GT(big, small);
+  // Remove keeps the other handles valid and in order.
+  session.remove(h[4]);
+  EXPECT_FALSE(session.contains(h[4]));
+  const std::vector<LayoutSession::Handle> left = session.handles();
+  ASSERT_EQ(left.size(), 7u);
+  EXPECT_EQ(left[4], h[5]);
+  const Result& r2 = session.relayout();
+  EXPECT_EQ(r2.items[4].id, h[5]);
+  EXPECT_THROW(session.move(h[4], {1.0, 1.0}), std::invalid_argument);
+  EXPECT_THROW(session.resize(h[1], 0.0), std::invalid_argument);
+  session.set_importance(h[1], 2.0);  // invalid: reported by the next relayout, naming the field
+  EXPECT_THROW(session.relayout(), std::invalid_argument);
+}
+
+TEST(LayoutQuality, FiguresOfAKnownLayout) {
+  // Two circles overlapping by a known lens, one rectangle half outside,
+  // fans whose axes cross.
+  std::vector<Item> items(3);
+  items[0].center_px = {100.0, 100.0};
+  items[0].radius_px = 20.0;
+  items[0].anchor_px = {200.0, 200.0};
+  items[1].center_px = {120.0, 100.0};
+  items[1].radius_px = 20.0;
+  items[1].anchor_px = {20.0, 200.0};
+  items[2].shape = Shape::Rect;
+  items[2].center_px = {300.0, 5.0};
+  items[2].size_px = {40.0, 30.0};
+  items[2].anchor_px = {300.0, 100.0};
+  // Mask: top half of a 400x300 image is foreground.
+  std::vector<std::uint8_t> alpha(400 * 300, 0);
+  for (int y = 0; y < 150; ++y)
+    for (int x = 0; x < 400; ++x) alpha[y * 400 + x] = 255;
+  const Quality q = measure(items, 400, 300, alpha.data(), 0);
+  // Lens of two r = 20 circles 20 apart: r^2 (2 pi / 3 - sqrt(3) / 2).
+  EXPECT_NEAR(q.overlap_area_px2, 400.0 * (2.0 * std::numbers::pi / 3.0 - std::sqrt(3.0) / 2.0), 1e-9);
+  EXPECT_NEAR(q.min_gap_px, -20.0, 1e-12);
+  EXPECT_EQ(q.outside_image, 1);
+  EXPECT_EQ(q.crossing_fans, 1);
+  EXPECT_NEAR(q.max_anchor_distance_px, std::hypot(100.0, 100.0), 1e-9);
+  EXPECT_NEAR(q.mean_anchor_distance_px, (2.0 * std::hypot(100.0, 100.0) + 95.0) / 3.0, 1e-9);
+  EXPECT_EQ(q.foreground_fraction, 1.0);  // everything lies in the top half
+  // Moving the second circle to the bottom half halves nothing exactly, but
+  // makes part of the closeup area background.
+  items[1].center_px = {120.0, 250.0};
+  const Quality q2 = measure(items, 400, 300, alpha.data(), 0);
+  EXPECT_EQ(q2.overlap_area_px2, 0.0);
+  EXPECT_LT(q2.foreground_fraction, 0.8);
+  EXPECT_GT(q2.foreground_fraction, 0.4);
+  // Coherence figure: matched by id.
+  std::vector<Item> before = items, after = items;
+  for (int i = 0; i < 3; ++i) before[i].id = after[i].id = i;
+  after[1].center_px += glm::dvec2(3.0, 4.0);
+  EXPECT_NEAR(mean_displacement(before, after), 5.0 / 3.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace closeup::layout

@@ -1,0 +1,302 @@
+// The built-in phantom: grids, determinism, tissue values in all three
+// modalities at the same world points, lesion uptake against the blurred
+// sphere's analytic value, and the RAS+ left/right convention.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "host/error.h"
+#include "host/phantom.h"
+
+namespace closeup {
+namespace {
+
+// Generated once per process: full size (the paper's data set) and a small
+// scale for the checks that don't need fine voxels.
+const Phantom& full() {
+  static const Phantom p = make_phantom(1.0);
+  return p;
+}
+const Phantom& small() {
+  static const Phantom p = make_phantom(0.25);
+  return p;
+}
+
+// Physical value at a world point (trilinear, clamped), as every sampler
+// reads it: through the volume's own inverse affine.
+double at(const Volume& v, glm::dvec3 world) {
+  return v.sample_index(glm::dvec3(v.world_to_voxel() * glm::dvec4(world, 1.0)));
+}
+double suv_at(const Phantom& p, glm::dvec3 world) { return at(p.pet, world) * p.pet.suv_factor; }
+glm::dvec3 organ(const char* name) { return phantom_organ_center_mm(name); }
+
+uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
+  const auto* b = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 0x100000001B3ull;
+  return h;
+}
+// Hash of everything a renderer reads from a volume.
+uint64_t hash_volume(const Volume& v) {
+  uint64_t h = 0xCBF29CE484222325ull;
+  h = fnv1a(h, &v.dims, sizeof v.dims);
+  h = fnv1a(h, &v.index_to_world, sizeof v.index_to_world);
+  h = fnv1a(h, &v.value_scale, sizeof v.value_scale);
+  h = fnv1a(h, &v.value_offset, sizeof v.value_offset);
+  h = fnv1a(h, &v.suv_factor, sizeof v.suv_factor);
+  h = fnv1a(h, v.stored.data(), v.stored.size() * sizeof v.stored[0]);
+  return h;
+}
+
+void expect_grid(const PhantomGrid& g, glm::ivec3 dims, glm::dvec3 spacing, const char* what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(g.dims, dims);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(glm::length(glm::dvec3(g.index_to_world[a])), spacing[a], 1e-9);
+}
+
+TEST(PhantomGrids, PaperSizesAtScaleOne) {
+  const PhantomGrids g = phantom_grids(1.0);
+  expect_grid(g.ct, {512, 512, 162}, {500.0 / 512, 500.0 / 512, 3.0}, "CT");
+  expect_grid(g.pet, {128, 128, 162}, {500.0 / 128, 500.0 / 128, 3.0}, "PET");
+  expect_grid(g.mr, {256, 256, 120}, {1.5, 1.5, 3.0}, "MR");
+  // CT and PET are axis-aligned with the spacing on the diagonal.
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r)
+      if (c != r) {
+        EXPECT_EQ(g.ct.index_to_world[c][r], 0.0);
+        EXPECT_EQ(g.pet.index_to_world[c][r], 0.0);
+      }
+  // The generated volumes have exactly these grids.
+  EXPECT_EQ(full().ct.dims, g.ct.dims);
+  EXPECT_EQ(full().pet.dims, g.pet.dims);
+  EXPECT_EQ(full().mr.dims, g.mr.dims);
+  EXPECT_EQ(full().ct.index_to_world, g.ct.index_to_world);
+  EXPECT_EQ(full().mr.index_to_world, g.mr.index_to_world);
+  // CT and PET cover the same box around the origin, as one scanner would.
+  const Box3 ct = full().ct.world_bounds(), pet = full().pet.world_bounds();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(ct.lo[a], pet.lo[a], 1e-9);
+    EXPECT_NEAR(ct.hi[a], pet.hi[a], 1e-9);
+  }
+  EXPECT_NEAR(ct.lo.x, -250, 1e-9);
+  EXPECT_NEAR(ct.hi.z, 243, 1e-9);
+}
+
+TEST(PhantomGrids, SmallScaleKeepsThePatientInMillimetres) {
+  const PhantomGrids g1 = phantom_grids(1.0), g = phantom_grids(0.25);
+  // round(162 * 0.25) = round(40.5) = 41.
+  expect_grid(g.ct, {128, 128, 41}, {500.0 / 128, 500.0 / 128, 486.0 / 41}, "CT");
+  expect_grid(g.pet, {32, 32, 41}, {500.0 / 32, 500.0 / 32, 486.0 / 41}, "PET");
+  expect_grid(g.mr, {64, 64, 30}, {6.0, 6.0, 12.0}, "MR");
+  EXPECT_EQ(small().ct.dims, g.ct.dims);
+  EXPECT_EQ(small().pet.dims, g.pet.dims);
+  EXPECT_EQ(small().mr.dims, g.mr.dims);
+  const Box3 b1 = full().mr.world_bounds(), b = small().mr.world_bounds();
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(b.lo[a], b1.lo[a], 1e-9);
+    EXPECT_NEAR(b.hi[a], b1.hi[a], 1e-9);
+  }
+  (void)g1;
+}
+
+TEST(PhantomGrids, RejectsBadScales) {
+  EXPECT_THROW(phantom_grids(0.0), Error);
+  EXPECT_THROW(phantom_grids(-1.0), Error);
+  EXPECT_THROW(phantom_grids(2.5), Error);
+  EXPECT_THROW(phantom_grids(std::numeric_limits<double>::quiet_NaN()), Error);
+  EXPECT_THROW(make_phantom(0.0), Error);
+  EXPECT_THROW(phantom_organ_center_mm("appendix"), Error);
+}
+
+TEST(Phantom, IsDeterministicBitForBit) {
+  const Phantom again = make_phantom(0.25);
+  EXPECT_EQ(hash_volume(again.ct), hash_volume(small().ct));
+  EXPECT_EQ(hash_volume(again.pet), hash_volume(small().pet));
+  EXPECT_EQ(hash_volume(again.mr), hash_volume(small().mr));
+  EXPECT_EQ(again.ct.stored, small().ct.stored);
+  EXPECT_EQ(again.pet.stored, small().pet.stored);
+  EXPECT_EQ(again.mr.stored, small().mr.stored);
+  // The noise is a hash of the voxel, not a constant: neighbouring PET
+  // voxels in the bladder differ.
+  const Volume& pet = full().pet;
+  const glm::ivec3 b(glm::round(glm::dvec3(pet.world_to_voxel() * glm::dvec4(phantom_bladder_center_mm(), 1))));
+  EXPECT_NE(pet.stored[pet.index(b.x, b.y, b.z)], pet.stored[pet.index(b.x + 1, b.y, b.z)]);
+}
+
+TEST(Phantom, ModalitiesUnitsAndSuvFactor) {
+  const Phantom& p = full();
+  EXPECT_EQ(p.ct.modality, Modality::CT);
+  EXPECT_EQ(p.ct.units, "HU");
+  // int16 source with a range of 2000 HU: stored exactly, integer HU.
+  EXPECT_EQ(p.ct.value_scale, 1.0);
+  EXPECT_EQ(p.ct.value_offset, std::round(p.ct.value_offset));
+  EXPECT_EQ(p.ct.min_value(), -1000.0);
+  EXPECT_EQ(p.ct.max_value(), 1000.0);
+  EXPECT_EQ(p.pet.modality, Modality::PT);
+  EXPECT_EQ(p.pet.units, "Bq/ml");
+  EXPECT_EQ(p.mr.modality, Modality::MR);
+  EXPECT_DOUBLE_EQ(p.patient_weight_kg, 75.0);
+  EXPECT_DOUBLE_EQ(p.injected_dose_bq, 370e6);
+  EXPECT_NEAR(p.pet.suv_factor, 75000.0 / 370e6, 1e-15);
+  // The hottest spot is the bladder (SUV 40, 5% noise of at most 3.5 sigma).
+  const double max_suv = p.pet.max_value() * p.pet.suv_factor;
+  EXPECT_GT(max_suv, 36.0);
+  EXPECT_LT(max_suv, 48.0);
+  EXPECT_GE(p.pet.min_value(), 0.0);
+}
+
+// Fraction of an isotropic 3D Gaussian (sigma) inside a sphere of radius R
+// about its centre: the value at the centre of a uniform sphere of value 1
+// after the blur. P(chi_3 <= x) = erf(x / sqrt 2) - sqrt(2 / pi) x exp(-x^2 / 2).
+double blurred_sphere_centre(double R, double sigma) {
+  const double x = R / sigma;
+  return std::erf(x / std::sqrt(2.0)) - std::sqrt(2.0 / M_PI) * x * std::exp(-0.5 * x * x);
+}
+
+TEST(Phantom, LesionUptakeMatchesTheBlurredSphere) {
+  const Phantom& p = full();
+  ASSERT_EQ(p.lesions.size(), 4u);
+  // Effective blur: the PSF plus the voxel's box average (variance h^2/12
+  // per axis, averaged over the three axes).
+  const glm::dvec3 h = p.pet.spacing();
+  const double sigma_psf = kPhantomPetFwhmMm / (2 * std::sqrt(2 * std::log(2.0)));
+  const double sigma = std::sqrt(sigma_psf * sigma_psf + glm::dot(h, h) / 3 / 12);
+  for (const Lesion& l : p.lesions) {
+    SCOPED_TRACE(l.name);
+    // Local background: above and below the lesion, clear of its blur.
+    const glm::dvec3 dz(0, 0, l.radius_mm + 12);
+    const double bg = 0.5 * (suv_at(p, l.center_mm + dz) + suv_at(p, l.center_mm - dz));
+    EXPECT_LT(bg, 2.0);
+    const double expected = bg + (l.suv - bg) * blurred_sphere_centre(l.radius_mm, sigma);
+    // 5% noise, trilinear sampling between voxel centres 3.9 mm apart and
+    // the approximate background: 12% of the lesion's SUV.
+    EXPECT_NEAR(suv_at(p, l.center_mm), expected, 0.12 * l.suv);
+    EXPECT_GT(suv_at(p, l.center_mm), 2 * bg);
+  }
+}
+
+TEST(Phantom, LesionsFollowFigure1AndTheBladderCase) {
+  const std::vector<Lesion> lesions = phantom_lesions();
+  ASSERT_EQ(lesions.size(), 4u);
+  const char* names[] = {"throat", "chest", "abdomen", "bladder_adjacent"};
+  for (size_t n = 0; n < 3; ++n) {
+    SCOPED_TRACE(names[n]);
+    EXPECT_EQ(lesions[n].name, names[n]);
+    EXPECT_GE(lesions[n].radius_mm, 8.0);
+    EXPECT_LE(lesions[n].radius_mm, 15.0);
+    EXPECT_GE(lesions[n].suv, 8.0);
+    EXPECT_LE(lesions[n].suv, 15.0);
+  }
+  // Throat above chest above abdomen (superior = +z).
+  EXPECT_GT(lesions[0].center_mm.z, lesions[1].center_mm.z);
+  EXPECT_GT(lesions[1].center_mm.z, lesions[2].center_mm.z);
+  // The chest tumour sits in lung: its CT surroundings are lung.
+  EXPECT_LT(at(full().ct, lesions[1].center_mm + glm::dvec3(0, 0, lesions[1].radius_mm + 8)), -700.0);
+
+  const Lesion& spot = lesions[3];
+  EXPECT_EQ(spot.name, names[3]);
+  EXPECT_LE(spot.radius_mm, 6.0);
+  EXPECT_NEAR(spot.suv, 6.0, 1.0);
+  // Walk from the spot towards the bladder centre until the PET reaches half
+  // the bladder's uptake: the gap from the spot's edge is under 2 cm.
+  const Phantom& p = full();
+  const glm::dvec3 dir = glm::normalize(phantom_bladder_center_mm() - spot.center_mm);
+  double t = 0;
+  while (t < 100 && suv_at(p, spot.center_mm + dir * t) < 20.0) t += 0.5;
+  EXPECT_LT(t - spot.radius_mm, 20.0);
+  EXPECT_GT(t - spot.radius_mm, 0.0);
+}
+
+TEST(Phantom, CtTissueValues) {
+  for (const Phantom* p : {&full(), &small()}) {
+    SCOPED_TRACE(p == &full() ? "scale 1" : "scale 0.25");
+    const Volume& ct = p->ct;
+    EXPECT_EQ(at(ct, {240, 240, 200}), -1000.0);   // air outside the body
+    EXPECT_EQ(at(ct, {-240, -240, -200}), -1000.0);
+    for (const char* lung : {"lung_right", "lung_left"}) {
+      EXPECT_GE(at(ct, organ(lung)), -900.0) << lung;
+      EXPECT_LE(at(ct, organ(lung)), -800.0) << lung;
+    }
+    EXPECT_NEAR(at(ct, organ("liver")), 60.0, 10.0);
+    EXPECT_NEAR(at(ct, organ("bladder")), 10.0, 10.0);
+    EXPECT_NEAR(at(ct, organ("soft_tissue")), 40.0, 10.0);
+    EXPECT_NEAR(at(ct, organ("brain")), 35.0, 10.0);
+    EXPECT_NEAR(at(ct, organ("heart")), 50.0, 10.0);
+    EXPECT_NEAR(at(ct, organ("kidney_left")), 35.0, 10.0);
+  }
+  // Thin structures need the fine grid.
+  const Volume& ct = full().ct;
+  EXPECT_GE(at(ct, organ("vertebra")), 650.0);
+  EXPECT_LE(at(ct, organ("vertebra")), 1000.0);
+  EXPECT_GE(at(ct, organ("skull")), 900.0);
+  EXPECT_NEAR(at(ct, organ("fat")), -100.0, 15.0);
+}
+
+TEST(Phantom, PetOrganUptake) {
+  const Phantom& p = full();
+  EXPECT_NEAR(suv_at(p, organ("brain")), 7.0, 1.0);
+  EXPECT_NEAR(suv_at(p, organ("liver")), 2.5, 0.4);
+  EXPECT_NEAR(suv_at(p, organ("kidney_right")), 4.0, 0.6);
+  EXPECT_NEAR(suv_at(p, organ("bladder")), 40.0, 6.0);
+  EXPECT_NEAR(suv_at(p, organ("soft_tissue")), 0.9, 0.2);
+  // Myocardium: the heart's left wall, 6 mm inside its 12 mm rim.
+  EXPECT_NEAR(suv_at(p, organ("heart") + glm::dvec3(-44, 0, 0)), 4.5, 1.2);
+}
+
+TEST(Phantom, MrGridIsRotatedAndShowsTheSamePatient) {
+  const glm::dmat4& m = full().mr.index_to_world;
+  glm::dmat3 r;
+  for (int c = 0; c < 3; ++c) r[c] = glm::normalize(glm::dvec3(m[c]));
+  // A rotation (orthonormal, right-handed) that is not axis-aligned.
+  const glm::dmat3 rtr = glm::transpose(r) * r;
+  for (int c = 0; c < 3; ++c)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(rtr[c][k], c == k ? 1.0 : 0.0, 1e-12);
+  EXPECT_NEAR(glm::determinant(r), 1.0, 1e-12);
+  double off = 0;
+  for (int c = 0; c < 3; ++c)
+    for (int k = 0; k < 3; ++k)
+      if (c != k) off = std::max(off, std::fabs(r[c][k]));
+  EXPECT_GT(off, std::sin(glm::radians(5.0)));
+
+  // The same world points are the same tissues in CT, PET and MR.
+  for (const Phantom* p : {&full(), &small()}) {
+    SCOPED_TRACE(p == &full() ? "scale 1" : "scale 0.25");
+    const double mr_soft = at(p->mr, organ("soft_tissue"));
+    EXPECT_NEAR(mr_soft, 450.0, 60.0);
+    // Bladder: urine is water-dense on CT, hottest on PET, dark on T1.
+    EXPECT_NEAR(at(p->ct, organ("bladder")), 10.0, 10.0);
+    EXPECT_GT(suv_at(*p, organ("bladder")), 25.0);
+    EXPECT_LT(at(p->mr, organ("bladder")), 0.4 * mr_soft);
+    // Liver: 60 HU, SUV 2.5, a little brighter than muscle on T1.
+    EXPECT_NEAR(at(p->ct, organ("liver")), 60.0, 10.0);
+    EXPECT_NEAR(suv_at(*p, organ("liver")), 2.5, 0.5);
+    EXPECT_GT(at(p->mr, organ("liver")), 1.15 * mr_soft);
+    // Lung is dark on T1; fat is the brightest tissue.
+    EXPECT_LT(at(p->mr, organ("lung_right")), 0.2 * mr_soft);
+  }
+  EXPECT_GT(at(full().mr, organ("fat")), 1.6 * at(full().mr, organ("soft_tissue")));
+  EXPECT_LT(at(full().mr, organ("vertebra") + glm::dvec3(0, 17, 0)), 200.0);  // dark cortex
+}
+
+TEST(Phantom, PatientRightIsWorldPlusX) {
+  // DESIGN.md: world is RAS+, +x patient right; the anterior view looks
+  // along (0,-1,0) with up (0,0,1), so image right = forward x up is
+  // patient left and the liver (patient right) shows on the image left.
+  const glm::dvec3 liver = organ("liver"), heart = organ("heart");
+  EXPECT_GT(liver.x, 30.0);
+  EXPECT_LT(heart.x, -10.0);
+  const glm::dvec3 image_right = glm::cross(glm::dvec3(0, -1, 0), glm::dvec3(0, 0, 1));
+  EXPECT_LT(glm::dot(image_right, liver), 0.0);
+  // The data agree: the liver is there, and its mirror image is not liver.
+  const Volume& ct = full().ct;
+  EXPECT_NEAR(at(ct, liver), 60.0, 5.0);
+  EXPECT_GT(std::fabs(at(ct, {-liver.x, liver.y, liver.z}) - 60.0), 20.0);
+  // The myocardium is hot on the patient's left, lung on the right.
+  const glm::dvec3 wall = heart + glm::dvec3(-44, 0, 0);
+  EXPECT_GT(suv_at(full(), wall), 3.0);
+  EXPECT_LT(suv_at(full(), {-wall.x, wall.y, wall.z}), 1.5);
+}
+
+}  // namespace
+}  // namespace closeup

@@ -29,6 +29,8 @@ add_library(closeup_host STATIC
   closeup_geometry.cpp
   transfer_function.cpp
   closeup_pass.cpp
+  text_overlay.cpp
+  frame.cpp
   cli_args.cpp
   cli.cpp
   ${CLOSEUP_KERNEL_CPP}

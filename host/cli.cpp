@@ -21,6 +21,9 @@
 #include "host/phantom.h"
 #include "host/scene.h"
 #include "host/volume_io.h"
+#include "host/frame.h"
+#include "host/session.h"
+#include "layout/quality.h"
 
 namespace closeup {
 
@@ -32,7 +35,12 @@ const char* kUsage = R"(usage: closeup COMMAND [options]
 
 commands:
   demo [--out DIR] [--device D]
-      Renders the built-in phantom's PET MIP into DIR (default out/).
+      Renders the paper's Figure-1 scene on the built-in phantom into DIR
+      (default out/): demo.png, demo.session.json, raw outputs, the phantom.
+  render SESSION.json --out IMAGE [--raw-out DIR] [--save-session OUT.json]
+      Renders a session (the interactive report), laying out its closeups.
+  layout SESSION.json [--out OUT.json] [--report]
+      Runs the closeup layout alone and writes the session with screen domains.
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
          [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI]
@@ -74,19 +82,6 @@ Modality guess_modality(const std::string& name) {
   return Modality::Other;
 }
 
-struct OverviewOutputs {
-  std::string image, raw_dir;
-};
-
-// The overview image as shown: where rays miss, the LUT's own background
-// colour (so an inverted-gray MIP is white around the body).
-std::vector<uint8_t> shown_rgba(const OverviewImage& img, Lut lut) {
-  std::vector<uint8_t> out = img.rgba;
-  const uint8_t bg = lut == Lut::InvertedGray ? 255 : 0;
-  for (size_t i = 0; i < out.size(); i += 4)
-    if (out[i + 3] == 0) out[i] = out[i + 1] = out[i + 2] = bg, out[i + 3] = 255;
-  return out;
-}
 
 void write_raw_outputs(const std::string& dir, const OverviewImage& img) {
   ensure_directory(dir);
@@ -103,51 +98,81 @@ void write_raw_outputs(const std::string& dir, const OverviewImage& img) {
   write_float_image((fs::path(dir) / "overview_depth.exr").string(), img.width, img.height, 1, depth.data());
 }
 
-// Renders the overview of `ref` and writes the image and raw outputs.
-OverviewImage render_overview(ClContext& cl, const Volume& ref, const OverviewSettings& s, int w, int h,
-                              const OverviewOutputs& out) {
-  const OverviewCamera cam = make_overview_camera(s, ref, w, h);
-  DeviceVolumes dv(cl, {&ref});
-  OverviewPass pass(cl, default_packet(cl.info()));
-  OverviewRequest req;
-  req.step = s.step;
-  req.window = s.window ? *s.window : data_window(ref);
-  req.lut = s.lut ? *s.lut : (ref.modality == Modality::PT ? Lut::InvertedGray : Lut::Gray);
-  req.raw = !out.raw_dir.empty();
-  pass.run(cam, dv, req);
-  OverviewImage img = pass.read();
-  const auto rgba = shown_rgba(img, req.lut);
-  write_rgba8(out.image, w, h, rgba.data());
-  if (!out.raw_dir.empty()) write_raw_outputs(out.raw_dir, img);
-  return img;
+void write_closeup_raw(const std::string& dir, const Frame& f, const std::vector<glm::vec4>& rgba, int w, int h) {
+  std::vector<float> id(f.ids.size());
+  for (size_t i = 0; i < id.size(); ++i) id[i] = float(f.ids[i]);
+  write_float_image((fs::path(dir) / "closeup_id.exr").string(), w, h, 1, id.data());
+  write_float_image((fs::path(dir) / "closeups_rgba.exr").string(), w, h, 4, &rgba[0].x);
+}
+
+struct RenderOutputs {
+  std::string image, raw_dir, session;
+};
+
+// Renders the scene's frame and writes what was asked for.
+Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
+  const SceneVolumes vols = load_scene_volumes(scene);
+  FrameRenderer fr(cl);
+  Frame f = fr.render(scene, vols);
+  write_rgba8(out.image, scene.image.width, scene.image.height, f.rgba.data());
+  if (!out.raw_dir.empty()) {
+    write_raw_outputs(out.raw_dir, fr.overview());
+    write_closeup_raw(out.raw_dir, f, fr.closeup_rgba(), scene.image.width, scene.image.height);
+  }
+  if (!out.session.empty()) {
+    Scene laid = scene;
+    laid.closeups = f.closeups;
+    save_session(laid, out.session);
+  }
+  return f;
+}
+
+void print_quality(const Frame& f, size_t n) {
+  const layout::Quality& q = f.quality;
+  std::printf("layout of %zu closeups: overlap %.2f px^2, outside image %d, anchor distance mean %.1f px max %.1f px, "
+              "on overview foreground %.1f%%, crossing fans %d, layout %.1f ms\n",
+              n, q.overlap_area_px2, q.outside_image, q.mean_anchor_distance_px, q.max_anchor_distance_px,
+              100.0 * q.foreground_fraction, q.crossing_fans, q.layout_ms);
 }
 
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
-             "window", "lut", "out", "raw-out", "device"},
+             "window", "lut", "out", "raw-out", "device", "save-session"},
             {"perspective"}, {"volume"});
-  if (!a.positional().empty()) throw Error("unexpected argument '" + a.positional()[0] + "'");
-  const auto specs = a.all("volume");
-  if (specs.empty()) throw Error("render needs at least one --volume NAME=PATH");
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
-  const auto reference = a.get("reference");
-  if (!reference) throw Error("render needs --reference NAME (one of the --volume names)");
-
-  std::map<std::string, std::string> paths;
-  for (const auto& spec : specs) {
-    const auto eq = spec.find('=');
-    if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
-      throw Error("--volume '" + spec + "' must be NAME=PATH");
-    const std::string name = spec.substr(0, eq);
-    if (paths.count(name)) throw Error("--volume name '" + name + "' given twice");
-    paths[name] = spec.substr(eq + 1);
+  Scene scene;
+  if (!a.positional().empty()) {
+    if (a.positional().size() > 1) throw Error("unexpected argument '" + a.positional()[1] + "'");
+    if (a.has("volume") || a.has("reference")) throw Error("give either SESSION.json or --volume/--reference, not both");
+    scene = load_session(a.positional()[0]);
+  } else {
+    const auto specs = a.all("volume");
+    if (specs.empty()) throw Error("render needs SESSION.json or at least one --volume NAME=PATH");
+    const auto reference = a.get("reference");
+    if (!reference) throw Error("render needs --reference NAME (one of the --volume names)");
+    for (const auto& spec : specs) {
+      const auto eq = spec.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+        throw Error("--volume '" + spec + "' must be NAME=PATH");
+      VolumeStyle v;
+      v.name = spec.substr(0, eq);
+      v.path = v.resolved_path = spec.substr(eq + 1);
+      if (find_volume(scene, v.name)) throw Error("--volume name '" + v.name + "' given twice");
+      v.modality = guess_modality(v.name);
+      scene.volumes.push_back(v);
+    }
+    if (!find_volume(scene, *reference)) throw Error("--reference '" + *reference + "' names no --volume");
+    scene.overview.reference = *reference;
+    // The file's own modality tag wins over the name's guess.
+    for (VolumeStyle& v : scene.volumes)
+      if (v.name == *reference) {
+        const Volume probe = load_volume(v.path, v.name);
+        if (probe.modality != Modality::Other) v.modality = probe.modality;
+      }
   }
-  if (!paths.count(*reference)) throw Error("--reference '" + *reference + "' names no --volume");
-
-  OverviewSettings s;
-  s.reference = *reference;
+  OverviewSettings& s = scene.overview;
   if (auto v = a.get("view")) s.view = parse_view(*v);
   if (auto v = a.get("lut")) s.lut = parse_lut(*v);
   if (auto v = a.number("azimuth")) s.azimuth_deg = *v;
@@ -165,39 +190,138 @@ int cmd_render(int argc, char** argv) {
     if (!(v->y > v->x)) throw Error("--window LO,HI needs LO < HI");
     s.window = *v;
   }
-  s.perspective = a.has("perspective");
-  glm::ivec2 size(1024, 1024);
-  if (auto v = a.size("size")) size = *v;
-  if (size.x <= 0 || size.y <= 0) throw Error("--size must be at least 1x1");
-
-  // Only the volumes a view uses are loaded and uploaded: the overview shows
-  // the reference alone.
-  const std::string& path = paths[*reference];
-  Volume ref = load_volume(path, *reference);
-  if (ref.modality == Modality::Other) ref.modality = guess_modality(*reference);
+  if (a.has("perspective")) s.perspective = true;
+  if (auto v = a.size("size")) {
+    if (v->x <= 0 || v->y <= 0) throw Error("--size must be at least 1x1");
+    scene.image.width = v->x;
+    scene.image.height = v->y;
+  }
   ClContext cl(a.get("device").value_or(""));
-  render_overview(cl, ref, s, size.x, size.y, {*out, a.get("raw-out").value_or("")});
+  const Frame f = render_scene(cl, scene, {*out, a.get("raw-out").value_or(""), a.get("save-session").value_or("")});
   std::printf("wrote %s\n", out->c_str());
-  if (auto r = a.get("raw-out")) std::printf("wrote %s/overview_{value,position,depth}.exr\n", r->c_str());
+  if (auto r = a.get("raw-out")) std::printf("wrote %s/{overview_value,overview_position,overview_depth,closeup_id,closeups_rgba}.exr\n", r->c_str());
+  if (auto r = a.get("save-session")) std::printf("wrote %s\n", r->c_str());
+  if (!scene.closeups.empty()) print_quality(f, scene.closeups.size());
   return 0;
+}
+
+int cmd_layout(int argc, char** argv) {
+  CliArgs a(argc, argv, 2, {"out", "device"}, {"report"});
+  if (a.positional().size() != 1) throw Error("layout needs one SESSION.json");
+  const auto out = a.get("out");
+  if (!out && !a.has("report")) throw Error("layout needs --out OUT.json or --report");
+  Scene scene = load_session(a.positional()[0]);
+  // The layout needs the anchors' projections and the overview silhouette:
+  // the overview (reference volume only) is cast, the closeups are too.
+  ClContext cl(a.get("device").value_or(""));
+  const SceneVolumes vols = load_scene_volumes(scene);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(scene, vols);
+  if (out) {
+    Scene laid = scene;
+    laid.closeups = f.closeups;
+    save_session(laid, *out);
+    std::printf("wrote %s\n", out->c_str());
+  }
+  if (a.has("report")) print_quality(f, scene.closeups.size());
+  return 0;
+}
+
+// The paper's Figure-1 scene on the phantom: a PET MIP overview with closeups
+// on the three tumours and the spot beside the bladder.
+Scene figure1_scene(const Phantom& ph, const std::string& ct, const std::string& pet, const std::string& mr) {
+  Scene s;
+  auto vol = [](const std::string& name, const std::string& path, Modality m) {
+    VolumeStyle v;
+    v.name = name;
+    v.path = v.resolved_path = path;
+    v.modality = m;
+    fill_style_defaults(v);
+    return v;
+  };
+  s.volumes = {vol("CT", ct, Modality::CT), vol("PET", pet, Modality::PT), vol("MR", mr, Modality::MR)};
+  s.image = {1024, 1024};
+  s.overview.reference = "PET";
+  const glm::dvec4 q = overview_rotation(s.overview);
+  auto lesion = [&](const std::string& name) {
+    for (const Lesion& l : ph.lesions)
+      if (l.name == name) return l;
+    throw Error("phantom has no lesion '" + name + "'");
+  };
+  Closeup throat;
+  throat.kind = CloseupKind::Volume3D;
+  throat.volumes = {"CT", "PET"};
+  throat.style3d = Style3D::Ghosting;
+  throat.center_mm = lesion("throat").center_mm;
+  throat.size_mm = 70;
+  throat.rotation = q;
+  throat.importance = 0.8;
+  throat.annotation = "throat: hot nodule";
+  Closeup chest;
+  chest.kind = CloseupKind::Slice2D;
+  chest.volumes = {"CT", "PET"};
+  chest.style2d = Style2D::Fused;
+  chest.alignment = Alignment::Axial;
+  chest.normal = alignment_normal(Alignment::Axial);
+  chest.center_mm = lesion("chest").center_mm;
+  chest.size_mm = 110;
+  chest.importance = 0.9;
+  chest.annotation = "right lung mass";
+  Closeup abdomen;
+  abdomen.kind = CloseupKind::Volume3D;
+  abdomen.volumes = {"CT", "PET"};
+  abdomen.style3d = Style3D::PetModulatedCt;
+  abdomen.center_mm = lesion("abdomen").center_mm;
+  abdomen.size_mm = 60;
+  abdomen.rotation = q;
+  abdomen.importance = 0.7;
+  Closeup bladder;
+  bladder.kind = CloseupKind::Volume3D;
+  bladder.volumes = {"PET"};
+  bladder.style3d = Style3D::Mip;
+  bladder.center_mm = 0.5 * (lesion("bladder_adjacent").center_mm + phantom_bladder_center_mm());
+  bladder.size_mm = 80;
+  bladder.rotation = q;
+  bladder.importance = 0.5;
+  bladder.annotation = "spot beside bladder";
+  Closeup mri;
+  mri.kind = CloseupKind::Slice2D;
+  mri.volumes = {"MR"};
+  mri.style2d = Style2D::Slice;
+  mri.alignment = Alignment::Coronal;
+  mri.normal = alignment_normal(Alignment::Coronal);
+  mri.center_mm = lesion("abdomen").center_mm;
+  mri.size_mm = 90;
+  mri.importance = 0.6;
+  s.closeups = {throat, chest, abdomen, bladder, mri};
+  return s;
 }
 
 int cmd_demo(int argc, char** argv) {
   CliArgs a(argc, argv, 2, {"out", "device"}, {});
   const std::string dir = a.get("out").value_or("out");
-  ensure_directory(dir);
+  const std::string data = (fs::path(dir) / "data").string();
+  ensure_directory(data);
   const auto t0 = std::chrono::steady_clock::now();
   const Phantom ph = make_phantom(1.0);
+  // The session refers to files: write the phantom next to it so the report reopens.
+  const std::string ct = (fs::path(data) / "ct.nii").string(), pet = (fs::path(data) / "pet.nii").string(),
+                    mr = (fs::path(data) / "mr.nii").string();
+  save_nifti(ph.ct, ct);
+  save_nifti(ph.pet, pet);
+  save_nifti(ph.mr, mr);
+  Scene scene = figure1_scene(ph, fs::absolute(ct).string(), fs::absolute(pet).string(), fs::absolute(mr).string());
   ClContext cl(a.get("device").value_or(""));
-  OverviewSettings s;
-  s.reference = "PET";
   const std::string image = (fs::path(dir) / "demo.png").string();
   const std::string raw = (fs::path(dir) / "raw").string();
-  render_overview(cl, ph.pet, s, 1024, 1024, {image, raw});
+  const std::string session = (fs::path(dir) / "demo.session.json").string();
+  const Frame f = render_scene(cl, scene, {image, raw, session});
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::printf("closeup demo on %s (%.0f ms)\n", cl.info().name.c_str(), ms);
   std::printf("wrote %s\n", image.c_str());
-  std::printf("wrote %s/overview_{value,position,depth}.exr\n", raw.c_str());
+  std::printf("wrote %s (reopen: closeup render %s --out again.png)\n", session.c_str(), session.c_str());
+  std::printf("wrote %s/{overview_value,overview_position,overview_depth,closeup_id,closeups_rgba}.exr\n", raw.c_str());
+  print_quality(f, scene.closeups.size());
   return 0;
 }
 
@@ -234,6 +358,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "render") return cmd_render(argc, argv);
     if (cmd == "demo") return cmd_demo(argc, argv);
     if (cmd == "phantom") return cmd_phantom(argc, argv);
+    if (cmd == "layout") return cmd_layout(argc, argv);
     throw Error("unknown command '" + cmd + "' (see 'closeup help')");
   } catch (const Error& e) {
     std::fprintf(stderr, "closeup: error: %s\n", e.what());

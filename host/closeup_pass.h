@@ -24,7 +24,7 @@ struct ShownVolume {
 
 constexpr int kTile = 16;            // tile edge (px) = work-group edge
 constexpr float kOpacityCutoff = 0.99f;
-constexpr float kGhostContext = 0.12f;
+constexpr float kGhostContext = 0.3f;  // ghosting: opacity scale of the context
 
 // The parameter-buffer entry of one closeup (screen domain must be set).
 // `device_volumes` are the device indices of its volumes, primary first.

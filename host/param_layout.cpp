@@ -26,3 +26,7 @@ static_assert(offsetof(CuCloseup, kind) == 96);
 static_assert(offsetof(CuCloseup, mm_per_px) == 112);
 static_assert(offsetof(CuCloseup, ghost_context) == 132);
 static_assert(sizeof(CuFrame) == 32);
+static_assert(sizeof(CuDecoration) == 112);
+static_assert(offsetof(CuDecoration, shape) == 80);
+static_assert(offsetof(CuDecoration, shadow_band_px) == 96);
+static_assert(sizeof(CuComposite) == 64);

@@ -94,8 +94,9 @@ float4 classify_multi(int style, int n, const CuStyle* st, __global const float4
     if (ct < 0) ct = 0;
     const float4 c = tf_lookup(tf, &st[ct], vals[ct]);
     const float m = pt >= 0 ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 1.0f;
-    const float a = opacity_for_step(c.w * m, dt);
-    return (float4)(c.xyz * a, a);
+    const float a = opacity_for_step(pet_modulated_alpha(c.w, m), dt);
+    const float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
+    return (float4)(rgb * a, a);
   }
   // Fusion and ghosting: every volume by its own TF; ghosting keeps the
   // context (everything but PET) faint.

@@ -58,7 +58,7 @@ void validate(const Input& in) {
   if (!(p.time_step_s > 0.0 && p.time_step_s <= 1.0))
     bad("params.time_step_s", "must be in (0, 1], got " + num(p.time_step_s));
   if (p.velocity_iterations < 1 || p.position_iterations < 1 || p.min_steps < 0 || p.cool_after_steps < 0 ||
-      p.max_steps < 0 || p.settle_window < 1)
+      p.max_steps < 0 || p.settle_window < 1 || p.max_reliefs < 0)
     bad("params", "iteration and step counts must be positive");
   for (std::size_t i = 0; i < in.overview_hull.size(); ++i)
     if (!finite2(in.overview_hull[i])) bad("overview_hull[" + std::to_string(i) + "]", "not finite");
@@ -78,6 +78,7 @@ void validate(const Input& in) {
                                num(it.size_px.y));
     }
     if ((it.has_position || it.pinned) && !finite2(it.center_px)) bad(f + "center_px", "not finite");
+    if (!(it.squeeze > 0.0 && it.squeeze <= 1.0)) bad(f + "squeeze", "must be in (0, 1], got " + num(it.squeeze));
   }
 }
 
@@ -365,6 +366,14 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
         o[i].half_px *= res.fit_scale;
       }
   }
+  // The size each closeup would have without jams; a re-layout starts from
+  // the squeeze the last one left (coherence).
+  std::vector<Outline> unsqueezed = o;
+  for (std::size_t i = 0; i < n; ++i)
+    if (in.items[i].has_position && !in.items[i].pinned) {
+      o[i].radius_px *= in.items[i].squeeze;
+      o[i].half_px *= in.items[i].squeeze;
+    }
 
   // Start positions: current ones where known (coherence). A new closeup
   // starts at the spot nearest to its start point (on a golden-angle spiral
@@ -455,8 +464,35 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
         border->CreateFixture(&fd);
       }
     }
-    const float min_extent = 4.0f * b2_linearSlop;
     std::vector<b2Body*> body(n);
+    // (Re)builds body i's shape from o[i]; unit mass for dynamic bodies, so
+    // the forces are the accelerations.
+    auto shape_body = [&](std::size_t i) {
+      const float min_extent = 4.0f * b2_linearSlop;
+      if (b2Fixture* old = body[i]->GetFixtureList()) body[i]->DestroyFixture(old);
+      b2FixtureDef fd;
+      fd.friction = 0.0f;
+      fd.restitution = 0.0f;
+      fd.density = 1.0f;
+      b2CircleShape circle;
+      b2PolygonShape box;
+      if (o[i].shape == Shape::Circle) {
+        circle.m_radius = std::max(float(o[i].radius_px * k), min_extent);
+        fd.shape = &circle;
+      } else {
+        box.SetAsBox(std::max(float(o[i].half_px.x * k), min_extent),
+                     std::max(float(o[i].half_px.y * k), min_extent));
+        fd.shape = &box;
+      }
+      body[i]->CreateFixture(&fd);
+      if (body[i]->GetType() == b2_dynamicBody) {
+        b2MassData md;
+        md.mass = 1.0f;
+        md.center = b2Vec2(0.0f, 0.0f);
+        md.I = 1.0f;
+        body[i]->SetMassData(&md);
+      }
+    };
     std::vector<int> sweep_steps(n, 0);
     int sweep_total = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -478,75 +514,88 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       }
       bd.position = to_world(start);
       body[i] = world->CreateBody(&bd);
-      b2FixtureDef fd;
-      fd.friction = 0.0f;
-      fd.restitution = 0.0f;
-      fd.density = 1.0f;
-      b2CircleShape circle;
-      b2PolygonShape box;
-      if (o[i].shape == Shape::Circle) {
-        circle.m_radius = std::max(float(o[i].radius_px * k), min_extent);
-        fd.shape = &circle;
-      } else {
-        box.SetAsBox(std::max(float(o[i].half_px.x * k), min_extent),
-                     std::max(float(o[i].half_px.y * k), min_extent));
-        fd.shape = &box;
-      }
-      body[i]->CreateFixture(&fd);
-      if (!it.pinned) {
-        b2MassData md;
-        md.mass = 1.0f;  // unit mass: the forces are the accelerations
-        md.center = b2Vec2(0.0f, 0.0f);
-        md.I = 1.0f;
-        body[i]->SetMassData(&md);
-      }
+      shape_body(i);
       if (sweep_steps[i] > 0) {
         const glm::dvec2 v = (o[i].center_px - sweep_from[i]) / (sweep_steps[i] * p.time_step_s);
         body[i]->SetLinearVelocity(b2Vec2(float(v.x * k), float(v.y * k)));
       }
     }
 
-    int calm = 0;
+    // Runs the force model from the current state for up to `budget` steps
+    // or until it settles; returns whether it settled.
     std::vector<Outline> now = o;
-    double temperature = 1.0;
-    for (int step = 0; step < p.max_steps; ++step) {
-      // Some crowded scenes have no resting state (the distribution force is
-      // not reciprocal when importances differ, and bodies pressed into
-      // contacts by constant forces jitter): fading all forces by one factor
-      // keeps their balance and lets that motion die out.
-      if (step >= std::max(p.cool_after_steps, sweep_total))
-        temperature = std::max(temperature * p.cool_rate, p.min_temperature);
-      for (std::size_t i = 0; i < n; ++i) {
-        now[i].center_px = in.items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
-                                                                           : to_px(body[i]->GetPosition());
-        if (in.items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
-          body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
-          body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
+    auto simulate = [&](int budget, int cool_after) {
+      int calm = 0;
+      double temperature = 1.0;
+      for (int s = 0; s < budget; ++s) {
+        const int step = res.steps;  // global: hand moves run over the first steps
+        // Some crowded scenes have no resting state (the distribution force
+        // is not reciprocal when importances differ, and bodies pressed into
+        // contacts by constant forces jitter): fading all forces by one
+        // factor keeps their balance and lets that motion die out.
+        if (s >= cool_after && step >= sweep_total)
+          temperature = std::max(temperature * p.cool_rate, p.min_temperature);
+        for (std::size_t i = 0; i < n; ++i) {
+          now[i].center_px = in.items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
+                                                                             : to_px(body[i]->GetPosition());
+          if (in.items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
+            body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+            body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
+          }
         }
+        for (std::size_t i = 0; i < n; ++i) {
+          if (in.items[i].pinned) continue;
+          const glm::dvec2 f = temperature * forces_on(i, now, in.items, hull, w, h, diag, p);
+          body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), true);
+        }
+        world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
+        ++res.steps;
+        double energy = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (in.items[i].pinned) continue;
+          const b2Vec2 v = body[i]->GetLinearVelocity();
+          const double vx = v.x / k / diag, vy = v.y / k / diag;  // diagonals per second
+          energy += 0.5 * (vx * vx + vy * vy);
+        }
+        energy /= double(dynamic_count);
+        calm = energy < p.settle_energy ? calm + 1 : 0;
+        if (s + 1 >= p.min_steps && res.steps >= sweep_total && calm >= p.settle_window) return true;
       }
-      for (std::size_t i = 0; i < n; ++i) {
-        if (in.items[i].pinned) continue;
-        const glm::dvec2 f = temperature * forces_on(i, now, in.items, hull, w, h, diag, p);
-        body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), true);
-      }
-      world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
-      res.steps = step + 1;
-      double energy = 0.0;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (in.items[i].pinned) continue;
-        const b2Vec2 v = body[i]->GetLinearVelocity();
-        const double vx = v.x / k / diag, vy = v.y / k / diag;  // diagonals per second
-        energy += 0.5 * (vx * vx + vy * vy);
-      }
-      energy /= double(dynamic_count);
-      calm = energy < p.settle_energy ? calm + 1 : 0;
-      if (step + 1 >= std::max(p.min_steps, sweep_total) && calm >= p.settle_window) {
-        res.settled = true;
-        break;
-      }
-    }
+      return false;
+    };
+
+    res.settled = simulate(p.max_steps, p.cool_after_steps);
     for (std::size_t i = 0; i < n; ++i)
       if (!in.items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+    // Jams: where closeups are squeezed between the borders and each other,
+    // Box2D settles with them pressed deep into one another. Shrink the less
+    // important closeup of each such pair (most important last) and let the
+    // physics go on, so the layout it ends with is one it can hold and a
+    // re-layout from it stays put.
+    const double jam_px = 0.04 / k;  // 8 Box2D slops: ~1 px at 1024 px
+    const int relief_steps = std::max(200, p.max_steps / 4);
+    for (int relief = 0; relief < p.max_reliefs; ++relief) {
+      std::vector<bool> shrink(n, false);
+      bool any = false;
+      for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t j = i + 1; j < n; ++j) {
+          if (in.items[i].pinned && in.items[j].pinned) continue;
+          if (gap_between(o[i], o[j]).distance_px >= -jam_px) continue;
+          std::size_t v = in.items[j].importance <= in.items[i].importance ? j : i;
+          if (in.items[v].pinned) v = v == i ? j : i;
+          shrink[v] = any = true;
+        }
+      if (!any) break;
+      for (std::size_t i = 0; i < n; ++i)
+        if (shrink[i]) {
+          o[i].radius_px *= 0.92;
+          o[i].half_px *= 0.92;
+          shape_body(i);
+        }
+      res.settled = simulate(relief_steps, relief_steps / 2);
+      for (std::size_t i = 0; i < n; ++i)
+        if (!in.items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+    }
   } else {
     res.settled = true;
   }
@@ -557,6 +606,8 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     Item& it = res.items[i];
     it.center_px = o[i].center_px;
     it.has_position = true;
+    const double full = rho(unsqueezed[i]);
+    it.squeeze = full > 0.0 ? std::clamp(rho(o[i]) / full, 1e-9, 1.0) : 1.0;
     if (it.shape == Shape::Circle) {
       it.radius_px = o[i].radius_px;
       it.size_px = glm::dvec2(2.0 * o[i].radius_px);

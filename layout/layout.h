@@ -33,6 +33,11 @@ struct Item {
   glm::dvec2 center_px{0.0};     // centre, px: input when has_position or pinned, output always
   bool has_position = false;     // start from center_px (coherence); false: start near the anchor
   bool pinned = false;           // placed by hand: stays at center_px (clamped into the image)
+  // (0, 1]: how much smaller than its wanted size (after the common crowding
+  // factor) the layout had to make this closeup to relieve a jam. Output; an
+  // input with has_position starts from it, so a re-layout stays where the
+  // last one ended. LayoutSession resets it to 1 when size or importance change.
+  double squeeze = 1.0;
   int id = -1;                   // caller's tag, passed through unchanged
 };
 
@@ -78,6 +83,11 @@ struct Params {
   // image diagonals per second, stays below this for settle_window steps.
   double settle_energy = 2e-7;
   int settle_window = 10;
+
+  // Jams: closeups that the physics leaves more than ~1 px (at 1024 px)
+  // deep in one another are squeezed; the less important of each such pair
+  // shrinks by 8% and the physics goes on, at most this many times.
+  int max_reliefs = 8;
 
   // Final separation: every pair ends at least this far apart, px.
   double separation_margin_px = 0.01;

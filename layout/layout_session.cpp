@@ -79,12 +79,14 @@ void LayoutSession::resize(Handle h, double scale) {
   it.radius_px = now.radius_px * scale;
   it.size_px = now.size_px * scale;
   it.fixed_size = true;
+  it.squeeze = 1.0;
 }
 
 void LayoutSession::set_importance(Handle h, double importance) {
   Item& it = items_[checked(h)];
   it.importance = importance;  // validated by the layout
   it.fixed_size = false;
+  it.squeeze = 1.0;
 }
 
 void LayoutSession::set_anchor(Handle h, glm::dvec2 anchor_px) { items_[checked(h)].anchor_px = anchor_px; }
@@ -106,6 +108,7 @@ const Result& LayoutSession::relayout() {
   for (std::size_t i = 0; i < items_.size(); ++i) {
     items_[i].center_px = result_.items[i].center_px;
     items_[i].has_position = true;
+    items_[i].squeeze = result_.items[i].squeeze;
     sweep_from_[i] = kNoSweep;
   }
   return result_;

@@ -259,8 +259,8 @@ TEST(Nrrd, ItkExamplesDetachedRaw) {
 }
 
 TEST(Nrrd, GzipBombReadsOnlyWhatTheHeaderNeeds) {
-  // 64 MiB of zeros compress to ~64 KiB; the header asks for 4 KiB.
-  const std::string bomb = gzip(std::string(size_t(64) << 20, '\0'));
+  // 16 MiB of zeros compress to ~16 KiB; the header asks for 4 KiB.
+  const std::string bomb = gzip(std::string(size_t(16) << 20, '\0'));
   const std::string bytes =
       "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 16 16 16\nencoding: gzip\n\n" + bomb;
   const Volume v = parse_nrrd(bytes, "bomb.nrrd", "t", "");

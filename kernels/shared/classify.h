@@ -20,4 +20,12 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
   return a >= 1.0f ? 1.0f : 1.0f - pow(1.0f - a, dt_mm);
 }
 
+// PET-modulated CT (paper section 5): the CT's opacity per mm scaled by the
+// squared PET uptake u in [0, 1] (after the PET window) and a gain, so
+// high-uptake tissue turns opaque while low-uptake context stays faint.
+#define CU_PET_MODULATION_GAIN 40.0f
+CU_FN float pet_modulated_alpha(float ct_alpha_per_mm, float u) {
+  return fmin(1.0f, ct_alpha_per_mm * CU_PET_MODULATION_GAIN * u * u);
+}
+
 #endif

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "host/closeup_geometry.h"
+#include "kernels/shared/classify.h"
 
 namespace closeup::reference {
 
@@ -140,8 +141,9 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       if (base < 0) base = 0;
       const glm::dvec4 e = tf(*r[size_t(base)].s, at(size_t(base), t));
       const double m = pt >= 0 ? unit(at(size_t(pt), t), r[size_t(pt)].s->window) : 1.0;
-      const double a = step_opacity(e.w * m, dt);
-      s = glm::dvec4(glm::dvec3(e) * a, a);
+      const double a = step_opacity(std::min(1.0, e.w * CU_PET_MODULATION_GAIN * m * m), dt);
+      const glm::dvec3 rgb = glm::dvec3(e) * (1 - m) + lut(r[size_t(pt >= 0 ? pt : base)].s->fused_lut, m) * m;
+      s = glm::dvec4(rgb * a, a);
     } else {
       double keep = 1, asum = 0;
       glm::dvec3 sum(0);

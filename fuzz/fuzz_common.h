@@ -1,0 +1,28 @@
+// Shared set-up of the libFuzzer targets: warnings are dropped (they are
+// expected on hostile input) and the host memory limit is lowered so that a
+// header claiming a large-but-valid volume is refused instead of exhausting
+// the fuzzer's RSS limit.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "host/error.h"
+#include "host/volume_io.h"
+
+namespace closeup::fuzz {
+
+inline void drop_warning(const std::string&) {}
+
+inline void init() {
+  set_warning_sink(drop_warning);
+  set_volume_memory_limit(size_t(64) << 20);
+}
+
+}  // namespace closeup::fuzz
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  closeup::fuzz::init();
+  return 0;
+}

@@ -1,0 +1,29 @@
+// Text runs rasterised with OpenImageIO/FreeType into a coverage layer the
+// composite pass blends: channel 0 a dark halo, channel 1 the glyphs.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+namespace closeup {
+
+// The font every label uses (fonts-dejavu-core); OIIO has no default font.
+const char* label_font_path();
+
+struct TextRun {
+  std::string text;         // may hold '\n' for several lines
+  glm::dvec2 origin_px;     // top-left corner of the text box
+  int font_px = 14;
+};
+
+// Size (w, h) in px of a run's text box.
+glm::ivec2 text_box(const std::string& text, int font_px);
+
+// W x H x 2 bytes (halo, glyph), rows top to bottom. Throws Error when the
+// font cannot be loaded.
+std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs);
+
+}  // namespace closeup

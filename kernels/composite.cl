@@ -1,0 +1,74 @@
+// Composite pass (DESIGN.md "One frame", step 3): overview, shadows, fans,
+// closeup content, borders, anchor markers and text, in that order, each
+// shape evaluated analytically per pixel from the parameter buffer with a
+// one-pixel anti-aliased edge. Writes RGBA8: the exported image and the
+// viewer's texture are these very pixels.
+
+#include "shared/params.h"
+#include "shared/decorations.h"
+
+float sd_outline(float4 o, int circle, float px, float py) {
+  return circle ? sd_circle(px, py, o.x, o.y, o.z) : sd_box(px, py, o.x, o.y, o.z, o.w);
+}
+
+__kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
+                        __global const uchar4* overview, __global const int* ids,
+                        __global const float4* closeups, __global const uchar2* text,
+                        __global uchar4* out) {
+  const CuComposite comp = *comp_in;
+  const int x = (int)get_global_id(0), y = (int)get_global_id(1);
+  if (x >= comp.image.x || y >= comp.image.y) return;
+  const int o = y * comp.image.x + x;
+  const float px = (float)x + 0.5f, py = (float)y + 0.5f;
+  const int n = comp.image.z;
+
+  // 1. Overview, over the LUT's background where rays missed.
+  const uchar4 ov = overview[o];
+  const float oa = (float)ov.w / 255.0f;
+  float3 rgb = mix(comp.background.xyz, convert_float3(ov.xyz) / 255.0f, oa);
+
+  // 2. Shadows (soft: alpha falls linearly across the visible band).
+  for (int i = 0; i < n; ++i) {
+    const CuDecoration d = decos[i];
+    const float sd = sd_outline(d.shadow, d.shape.x, px, py);
+    if (sd >= 0.0f) continue;
+    const float a = d.shadow_alpha * clamp(-sd / fmax(d.shadow_band_px, 1e-3f), 0.0f, 1.0f);
+    rgb = mix(rgb, (float3)(0.0f), a);
+  }
+  // 3. Fans.
+  for (int i = 0; i < n; ++i) {
+    const CuDecoration d = decos[i];
+    if (d.fan_b.z == 0.0f) continue;
+    const float sd = sd_triangle(px, py, d.fan_a.x, d.fan_a.y, d.fan_a.z, d.fan_a.w, d.fan_b.x, d.fan_b.y);
+    rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * coverage(sd));
+  }
+  // 4. Closeup content (the closeup pass wrote it where the ID is set);
+  //    anti-aliased against the outline of the closeup on top.
+  const int id = ids[o];
+  if (id >= 0) {
+    const CuDecoration d = decos[id];
+    const float sd = sd_outline(d.outline, d.shape.x, px, py);
+    rgb = mix(rgb, closeups[o].xyz, coverage(sd));
+  }
+  // 5. Borders, and 6. anchor markers (a dot with a dark ring).
+  for (int i = 0; i < n; ++i) {
+    const CuDecoration d = decos[i];
+    const float sd = sd_outline(d.outline, d.shape.x, px, py);
+    // A band of border_px centred on the outline.
+    const float b = coverage(fabs(sd) - 0.5f * d.border_px);
+    // Only where this closeup is on top, or outside every closeup.
+    if (b > 0.0f && (id < 0 || id <= i)) rgb = mix(rgb, d.border_rgba.xyz, d.border_rgba.w * b);
+  }
+  for (int i = 0; i < n; ++i) {
+    const CuDecoration d = decos[i];
+    const float sd = sd_circle(px, py, d.fan_a.x, d.fan_a.y, d.marker_px);
+    rgb = mix(rgb, (float3)(0.05f), coverage(sd - 1.0f));
+    rgb = mix(rgb, d.border_rgba.xyz, coverage(sd));
+  }
+  // 7. Text: coverage rasterised on the host (OpenImageIO + FreeType), x a
+  //    dark halo that keeps it readable on any background, y the glyphs.
+  const uchar2 t = text[o];
+  rgb = mix(rgb, (float3)(0.0f), 0.75f * (float)t.x / 255.0f);
+  rgb = mix(rgb, comp.text_rgba.xyz, comp.text_rgba.w * (float)t.y / 255.0f);
+  out[o] = convert_uchar4_sat_rte((float4)(rgb * 255.0f, 255.0f));
+}

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (fuzz/) with clang-14 in build-fuzz and runs
+# each for N seconds (default 60): `scripts/fuzz.sh [SECONDS] [TARGET...]`.
+# Seeds: the committed hostile corpus (tests/data/hostile) and the real
+# Debian test data (python3-pydicom, insighttoolkit5-examples, mricron-data).
+# Fails (exit 1) on any finding: a crash, sanitizer report, leak, timeout or
+# out-of-memory; the input that caused it is kept in build-fuzz/findings/.
+set -euo pipefail
+
+seconds=${1:-60}
+shift || true
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=$root/build-fuzz
+jobs=$(nproc)
+
+mkdir -p "$build"
+CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCLOSEUP_FUZZ=ON -DCLOSEUP_TESTS=OFF >"$build/configure.log" 2>&1 || { cat "$build/configure.log"; exit 1; }
+
+all=(nrrd_fuzz dicom_fuzz dicom_assembly_fuzz transform_fuzz nifti_fuzz session_fuzz)
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then
+  for t in "${all[@]}"; do
+    # Targets whose sources do not exist yet are left out by fuzz/CMakeLists.txt.
+    if grep -q "^$t:" <(cmake --build "$build" --target help 2>/dev/null | sed 's/^\.\.\. //; s/$/:/'); then
+      targets+=("$t")
+    else
+      echo "fuzz: $t not configured (its sources are missing), skipped"
+    fi
+  done
+fi
+cmake --build "$build" --target "${targets[@]}" -j"$jobs"
+
+# Seed corpora, rebuilt every run from the files in the tree and on the system.
+pydicom=/usr/lib/python3/dist-packages/pydicom/data/test_files
+itk=/usr/share/doc/insighttoolkit5-examples/examples/Data
+seeds=$build/seeds
+rm -rf "$seeds"
+mkdir -p "$seeds"/{nrrd_fuzz,dicom_fuzz,dicom_assembly_fuzz,transform_fuzz,nifti_fuzz,session_fuzz}
+hostile=$root/tests/data/hostile
+cp "$hostile"/nrrd_*.nrrd "$seeds/nrrd_fuzz/"
+for h in "$itk"/*.nhdr; do
+  [ -f "$h" ] || continue
+  raw=$itk/$(sed -n 's/^data file: //p' "$h")
+  [ -f "$raw" ] || continue
+  # Attached copies (the in-memory fuzzer has no detached files): header, blank line, data.
+  { grep -v '^data file:' "$h"; echo; head -c 4096 "$raw"; } >"$seeds/nrrd_fuzz/$(basename "$h" .nhdr).nrrd"
+done
+printf 'NRRD0004\ntype: short\ndimension: 3\nspace: left-posterior-superior\nsizes: 4 3 2\nspace directions: (0,1.5,0) (-2,0,0) (0,0,3)\nendian: big\nencoding: gzip\nspace origin: (10,-20,30)\n\n' >"$seeds/nrrd_fuzz/gz.nrrd"
+head -c 48 /dev/zero | gzip -c >>"$seeds/nrrd_fuzz/gz.nrrd"
+printf 'NRRD0005\ntype: float\ndimension: 3\nsizes: 2 2 2\nspacings: 1 2 NaN\nencoding: bzip2\nendian: little\nbyte skip: 4\n\n' >"$seeds/nrrd_fuzz/bz2.nrrd"
+head -c 36 /dev/zero | bzip2 -c >>"$seeds/nrrd_fuzz/bz2.nrrd"
+printf 'NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\nline skip: 1\n\nskipped\n1 2 3 4 5 6 7 8\n' >"$seeds/nrrd_fuzz/ascii.nrrd"
+
+if [ -d "$pydicom" ]; then
+  for f in MR_small.dcm MR_small_implicit.dcm MR_small_bigendian.dcm MR_small_RLE.dcm MR_small_jpeg_ls_lossless.dcm \
+           MR_small_jp2klossless.dcm CT_small.dcm JPEG2000.dcm image_dfl.dcm no_meta.dcm; do
+    [ -f "$pydicom/$f" ] && cp "$pydicom/$f" "$seeds/dicom_fuzz/$f"
+  done
+  ct5n=("$pydicom"/dicomdirtests/98892001/CT5N/*)
+  {
+    for i in "${!ct5n[@]}"; do
+      [ "$i" -gt 0 ] && printf -- '--closeup-next-file--\n'
+      cat "${ct5n[$i]}"
+    done
+  } >"$seeds/dicom_fuzz/ct5n_series"
+fi
+cp "$hostile"/dicom_*.dcm "$seeds/dicom_fuzz/"
+head -c 512 /dev/urandom >"$seeds/dicom_assembly_fuzz/random"
+cp "$hostile"/transform_* "$seeds/transform_fuzz/"
+[ -f "$itk/IdentityTransform.tfm" ] && cp "$itk/IdentityTransform.tfm" "$seeds/transform_fuzz/"
+printf '1 0 0 10\n0 1 0 20\n0 0 1 30\n0 0 0 1\n' >"$seeds/transform_fuzz/plain.txt"
+printf '#Insight Transform File V1.0\n#Transform 0\nTransform: CompositeTransform_double_3_3\n#Transform 1\nTransform: Euler3DTransform_double_3_3\nParameters: 0.1 0.2 0.3 1 2 3\nFixedParameters: 1 2 3 0\n#Transform 2\nTransform: VersorRigid3DTransform_double_3_3\nParameters: 0 0 0.5 1 2 3\nFixedParameters: 0 0 0\n' >"$seeds/transform_fuzz/composite.tfm"
+# NIfTI seeds: first byte 0 = plain .nii, 1 = .nii.gz (see fuzz/nifti_fuzz.cpp).
+for f in /usr/share/mricron/templates/JHU-WhiteMatter-labels-2mm.nii.gz "$itk"/KmeansTest_T1UCharRaw.nii.gz; do
+  [ -f "$f" ] || continue
+  { printf '\x01'; cat "$f"; } >"$seeds/nifti_fuzz/$(basename "$f")"
+  { printf '\x00'; (gzip -dc "$f" 2>/dev/null || true) | head -c 65536; } >"$seeds/nifti_fuzz/$(basename "$f" .gz)"
+done
+for f in "$root"/tests/data/*.json "$root"/examples/*.json; do
+  [ -f "$f" ] && cp "$f" "$seeds/session_fuzz/"
+done
+printf '{"closeup_session": 1, "volumes": [{"name": "ct", "path": "ct.nii.gz", "modality": "CT"}], "closeups": [{"kind": "3d", "volumes": ["ct"], "center_mm": [0, 0, 0], "size_mm": 50, "rotation": [1, 0, 0, 0]}]}\n' \
+  >"$seeds/session_fuzz/minimal.json"
+
+status=0
+mkdir -p "$build/findings"
+for t in "${targets[@]}"; do
+  corpus=$build/corpus/$t
+  mkdir -p "$corpus"
+  log=$build/$t.log
+  echo "fuzz: $t for ${seconds}s"
+  set +e
+  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    -print_final_stats=1 -artifact_prefix="$build/findings/$t-" "$corpus" "$seeds/$t" >"$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  if [ $rc -ne 0 ]; then
+    echo "fuzz: $t FAILED (exit $rc) after ${runs:-?} runs; see $log and $build/findings/"
+    grep -m1 -E 'ERROR: |runtime error|Assertion|deadly signal|out-of-memory|timeout' "$log" || tail -20 "$log"
+    status=1
+  else
+    echo "fuzz: $t ok, ${runs:-?} runs in ${seconds}s, corpus $(ls "$corpus" | wc -l) inputs"
+  fi
+done
+exit $status

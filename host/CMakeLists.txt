@@ -31,6 +31,7 @@ add_library(closeup_host STATIC
   closeup_pass.cpp
   text_overlay.cpp
   frame.cpp
+  demo_scene.cpp
   cli_args.cpp
   cli.cpp
   ${CLOSEUP_KERNEL_CPP}

@@ -103,17 +103,21 @@ class Walker {
       bool meta = false;
       little_ = true;
       explicit_ = true;
+      size_t meta_end = 0;  // from the group length (0002,0000), when given
       while (pos + 8 <= b_.size() && u16(pos) == 0x0002) {
         meta = true;
         const size_t start = pos;
         const uint16_t elem = u16(pos + 2);
         pos = element(pos, b_.size(), 0, false);
+        if (elem == 0x0000 && pos - start == 12) meta_end = pos + u32(start + 8);
+        if (meta_end != 0 && pos > meta_end) fail("file meta group is longer than its group length", start);
         if (elem == 0x0010) {
           const size_t hdr = is_long_vr(b_.substr(start + 4, 2)) ? 12 : 8;
           ts = std::string(b_.substr(start + hdr, pos - start - hdr));
           while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
         }
       }
+      if (meta_end != 0 && pos != meta_end) fail("file meta group length does not match its elements", pos);
       if (meta) {
         if (ts == "1.2.840.10008.1.2.1.99") return "";  // deflated: GDCM inflates it
         explicit_ = ts != "1.2.840.10008.1.2";
@@ -127,7 +131,16 @@ class Walker {
         explicit_ = is_vr(b_.substr(pos + 4, 2));
       }
       while (pos < b_.size()) {
-        if (header_only && pos + 4 <= b_.size() && u16(pos) == 0x7fe0 && u16(pos + 2) == 0x0010) break;
+        if (header_only && pos + 4 <= b_.size() && u16(pos) == 0x7fe0 && u16(pos + 2) == 0x0010) {
+          // GDCM still reads this element's tag, VR and length: check those.
+          if (b_.size() - pos < 12) fail("truncated element header", pos);
+          if (explicit_) {
+            if (!is_vr(b_.substr(pos + 4, 2)) || !is_long_vr(b_.substr(pos + 4, 2)))
+              fail("malformed value representation", pos + 4);
+            if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
+          }
+          break;
+        }
         pos = element(pos, b_.size(), 0, false);
       }
       return "";
@@ -148,8 +161,15 @@ class Walker {
     const uint32_t a = uint8_t(b_[p]), c = uint8_t(b_[p + 1]), d = uint8_t(b_[p + 2]), e = uint8_t(b_[p + 3]);
     return little_ ? (a | (c << 8) | (d << 16) | (e << 24)) : ((a << 24) | (c << 16) | (d << 8) | e);
   }
+  // The value representations of PS3.5 6.2 (GDCM has fallback parsers with
+  // asserts for anything else).
   static bool is_vr(std::string_view v) {
-    return v.size() == 2 && v[0] >= 'A' && v[0] <= 'Z' && v[1] >= 'A' && v[1] <= 'Z';
+    static const char* const vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
+                                      "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
+                                      "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    for (const char* r : vrs)
+      if (v == r) return true;
+    return false;
   }
   static bool is_long_vr(std::string_view v) {
     static const char* const long_vrs[] = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "UC", "UR", "OV", "SV", "UV"};
@@ -175,6 +195,7 @@ class Walker {
       if (!is_vr(vr)) fail("malformed value representation", pos + 4);
       if (is_long_vr(vr)) {
         if (end - pos < 12) fail("truncated element header", pos);
+        if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
         header = 12;
         len = u32(pos + 8);
       } else {

@@ -5,6 +5,7 @@
 # Debian test data (python3-pydicom, insighttoolkit5-examples, mricron-data).
 # Fails (exit 1) on any finding: a crash, sanitizer report, leak, timeout or
 # out-of-memory; the input that caused it is kept in build-fuzz/findings/.
+# Leaks inside GDCM's decoders on corrupt data are suppressed (fuzz/lsan.supp).
 set -euo pipefail
 
 seconds=${1:-60}
@@ -91,7 +92,7 @@ for t in "${targets[@]}"; do
   log=$build/$t.log
   echo "fuzz: $t for ${seconds}s"
   set +e
-  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
     -print_final_stats=1 -artifact_prefix="$build/findings/$t-" "$corpus" "$seeds/$t" >"$log" 2>&1
   rc=$?

@@ -1,0 +1,412 @@
+// The closeup program as a user meets it: build/closeup runs as a child
+// process (posix_spawn, stdout and stderr to files) on small inputs written at
+// test time. Every bad input must give exactly one line on stderr, starting
+// with "closeup: error: " and naming what was wrong, and a non-zero exit, never
+// a signal; good inputs must exit 0 and write what they promise.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "host/image_io.h"
+#include "host/nifti_io.h"
+#include "host/phantom.h"
+#include "host/volume.h"
+
+#ifndef CLOSEUP_BINARY
+#error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
+#endif
+
+extern char** environ;
+
+namespace closeup {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream f(p, std::ios::binary | std::ios::trunc);
+  f << text;
+  ASSERT_TRUE(f.good()) << p;
+}
+
+struct RunResult {
+  bool exited = false;    // ended by exit(), not by a signal
+  int exit_code = -1;
+  int signal = 0;         // the signal that ended it, when !exited
+  std::string out, err;
+};
+
+// Runs build/closeup with `args` (no shell), stdout and stderr captured in
+// files under `dir`. The child inherits the environment (POCL_CACHE_DIR).
+RunResult run_closeup(const fs::path& dir, const std::vector<std::string>& args) {
+  static int counter = 0;
+  const std::string tag = std::to_string(counter++);
+  const fs::path out_path = dir / ("stdout_" + tag + ".txt"), err_path = dir / ("stderr_" + tag + ".txt");
+  std::vector<std::string> argv_s{CLOSEUP_BINARY};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& s : argv_s) argv.push_back(s.data());
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  RunResult r;
+  if (rc != 0) {
+    ADD_FAILURE() << "posix_spawn " << argv[0] << ": " << std::strerror(rc);
+    return r;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) {
+      ADD_FAILURE() << "waitpid: " << std::strerror(errno);
+      return r;
+    }
+  }
+  r.exited = WIFEXITED(status);
+  if (r.exited) r.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  r.out = read_text(out_path);
+  r.err = read_text(err_path);
+  return r;
+}
+
+std::string describe(const std::vector<std::string>& args, const RunResult& r) {
+  std::string cmd = "closeup";
+  for (const auto& a : args) cmd += " " + a;
+  return cmd + "\n  exited " + (r.exited ? std::to_string(r.exit_code) : "by signal " + std::to_string(r.signal)) +
+         "\n  stderr: [" + r.err + "]\n  stdout: [" + r.out + "]";
+}
+
+// The contract for bad input: an ordinary non-zero exit and exactly one
+// stderr line "closeup: error: ..." that contains every one of `names`.
+void expect_one_error(const fs::path& dir, const std::vector<std::string>& args,
+                      const std::vector<std::string>& names) {
+  const RunResult r = run_closeup(dir, args);
+  const std::string what = describe(args, r);
+  EXPECT_TRUE(r.exited) << what;
+  EXPECT_NE(r.exit_code, 0) << what;
+  ASSERT_FALSE(r.err.empty()) << what;
+  EXPECT_EQ(r.err.back(), '\n') << what;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "more than one line\n" << what;
+  EXPECT_EQ(r.err.rfind("closeup: error: ", 0), 0u) << what;
+  for (const std::string& n : names) EXPECT_NE(r.err.find(n), std::string::npos) << "no '" << n << "' in\n" << what;
+}
+
+// A good run: exit 0 and nothing on stderr.
+RunResult expect_success(const fs::path& dir, const std::vector<std::string>& args) {
+  RunResult r = run_closeup(dir, args);
+  const std::string what = describe(args, r);
+  EXPECT_TRUE(r.exited) << what;
+  EXPECT_EQ(r.exit_code, 0) << what;
+  EXPECT_EQ(r.err, "") << what;
+  return r;
+}
+
+// A tiny valid volume (4x3x2 voxels, 2 mm spacing) for the file-error cases.
+Volume tiny_volume() {
+  std::vector<uint16_t> v(4 * 3 * 2);
+  for (size_t i = 0; i < v.size(); ++i) v[i] = uint16_t(10 * i);
+  glm::dmat4 a(2.0);
+  a[3] = glm::dvec4(-4, -3, -2, 1);
+  return make_volume("tiny", Modality::PT, {4, 3, 2}, a, v.data());
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  // One PET phantom (scale 0.125: 16x16x20 voxels) for every test.
+  static void SetUpTestSuite() {
+    root_ = new fs::path(fs::path(::testing::TempDir()) / ("closeup_cli_" + std::to_string(getpid())));
+    fs::remove_all(*root_);
+    fs::create_directories(*root_);
+    pet_ = new Volume(make_phantom(0.125).pet);
+    pet_path_ = new std::string((*root_ / "pet.nii").string());
+    save_nifti(*pet_, *pet_path_);
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(*root_, ec);
+    delete root_;
+    delete pet_;
+    delete pet_path_;
+  }
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = *root_ / info->name();
+    fs::create_directories(dir_);
+  }
+  void error(const std::vector<std::string>& args, const std::vector<std::string>& names) {
+    expect_one_error(dir_, args, names);
+  }
+  std::string file(const std::string& name) const { return (dir_ / name).string(); }
+  // "PET=<phantom pet>" for --volume.
+  static std::string pet_spec() { return "PET=" + *pet_path_; }
+  // A valid render command line with `extra` options added.
+  std::vector<std::string> render_args(std::vector<std::string> extra) const {
+    std::vector<std::string> a{"render", "--volume", pet_spec(), "--reference", "PET", "--out", file("a.png")};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+
+  // A session with one PET volume, one 3D MIP closeup on the chest lesion and
+  // one axial 2D slice, 64x48 px.
+  std::string session_json(const std::string& pet_path, const std::string& importance = "0.8") const {
+    nlohmann::json j;
+    j["closeup_session"] = 1;
+    j["volumes"] = {{{"name", "PET"}, {"path", pet_path}, {"modality", "PT"}}};
+    j["image"] = {{"width", 64}, {"height", 48}};
+    j["overview"] = {{"reference", "PET"}};
+    j["closeups"] = nlohmann::json::array();
+    j["closeups"].push_back(nlohmann::json::parse(R"({"kind": "3d", "volumes": ["PET"], "style": "mip",
+        "center_mm": [0, 0, 0], "size_mm": 80})"));
+    j["closeups"][0]["importance"] = nlohmann::json::parse(importance);
+    j["closeups"].push_back(nlohmann::json::parse(R"({"kind": "2d", "volumes": ["PET"], "style": "slice",
+        "alignment": "axial", "center_mm": [0, 0, -40], "size_mm": 100, "importance": 0.5})"));
+    return j.dump(2);
+  }
+
+  static fs::path* root_;
+  static Volume* pet_;
+  static std::string* pet_path_;
+  fs::path dir_;
+};
+
+fs::path* Cli::root_ = nullptr;
+Volume* Cli::pet_ = nullptr;
+std::string* Cli::pet_path_ = nullptr;
+
+// ---- bad input: files ---------------------------------------------------------
+
+TEST_F(Cli, MissingVolumeFile) {
+  const std::string missing = file("no_such.nii");
+  error({"render", "--volume", "PET=" + missing, "--reference", "PET", "--out", file("a.png")}, {missing});
+}
+
+TEST_F(Cli, DirectoryAsNifti) {
+  const std::string d = file("folder.nii");
+  fs::create_directories(d);
+  error({"render", "--volume", "PET=" + d, "--reference", "PET", "--out", file("a.png")}, {d});
+}
+
+TEST_F(Cli, TruncatedNifti) {
+  const std::string p = file("cut.nii");
+  save_nifti(tiny_volume(), p);
+  const auto full = fs::file_size(p);
+  ASSERT_GT(full, 540u + 16u);
+  // Header complete, voxel data cut short; then the header itself cut short.
+  fs::resize_file(p, full - 16);
+  error({"render", "--volume", "PET=" + p, "--reference", "PET", "--out", file("a.png")}, {p});
+  fs::resize_file(p, 200);
+  error({"render", "--volume", "PET=" + p, "--reference", "PET", "--out", file("a.png")}, {p});
+}
+
+TEST_F(Cli, TextFileAsNifti) {
+  const std::string p = file("notes.nii");
+  write_text(p, "this is not a NIfTI file, just some text that is long enough to fill a header or two. "
+                "It goes on for a while so that a 348-byte read does not simply stop at the end of the "
+                "file but sees text where the header fields should be: sizeof_hdr, dim, datatype and "
+                "the magic string that every NIfTI-1 file carries at offset 344 of its header block.\n");
+  error({"render", "--volume", "PET=" + p, "--reference", "PET", "--out", file("a.png")}, {p});
+}
+
+TEST_F(Cli, SingularSform) {
+  NiftiRawSpec spec;
+  spec.dims = {4, 3, 2};
+  spec.set_voxels(std::vector<uint16_t>(24, 7));
+  spec.sform_code = 1;
+  spec.sform = glm::dmat4(2.0);
+  spec.sform[1] = glm::dvec4(0.0);  // j column zero: no inverse
+  const std::string p = file("singular.nii");
+  write_nifti_raw(p, spec);
+  error({"render", "--volume", "PET=" + p, "--reference", "PET", "--out", file("a.png")}, {p});
+}
+
+// ---- bad input: options -------------------------------------------------------
+
+TEST_F(Cli, UnknownViewAndLut) {
+  error(render_args({"--view", "sideways"}), {"sideways"});
+  error(render_args({"--lut", "plasma"}), {"plasma"});
+}
+
+TEST_F(Cli, ReferenceNamesNoVolume) {
+  error({"render", "--volume", pet_spec(), "--reference", "CT", "--out", file("a.png")}, {"--reference", "'CT'"});
+}
+
+TEST_F(Cli, VolumeWithoutEquals) {
+  error({"render", "--volume", *pet_path_, "--reference", "PET", "--out", file("a.png")}, {"--volume", *pet_path_});
+}
+
+TEST_F(Cli, ZeroImageSize) {
+  error(render_args({"--size", "0x10"}), {"--size"});
+  error(render_args({"--size", "0x0"}), {"--size"});
+  error(render_args({"--size", "64"}), {"--size", "'64'"});
+  error(render_args({"--size", "-4x8"}), {"--size", "-4x8"});
+}
+
+// Beyond what the device can hold: refused with a message, before anything is
+// allocated (100000^2 px would be 160 GB of overview buffers).
+TEST_F(Cli, ImageSizeBeyondDeviceLimits) {
+  error(render_args({"--size", "100000x100000"}), {"100000x100000"});
+}
+
+TEST_F(Cli, BadNumbers) {
+  error(render_args({"--azimuth", "north"}), {"--azimuth", "north"});
+  error(render_args({"--azimuth", "nan"}), {"--azimuth", "nan"});
+  error(render_args({"--window", "5,5"}), {"--window"});
+  error(render_args({"--window", "9,2"}), {"--window"});
+  error(render_args({"--window", "1"}), {"--window", "'1'"});
+  error(render_args({"--fov-mm", "0"}), {"--fov-mm"});
+}
+
+TEST_F(Cli, UnknownOptionAndCommand) {
+  error(render_args({"--colour", "red"}), {"--colour"});
+  error({"paint", "--out", file("a.png")}, {"'paint'"});
+  error(render_args({"--out"}), {"--out"});  // a valued option without its value
+}
+
+TEST_F(Cli, LayoutWithoutArguments) { error({"layout"}, {"layout", "SESSION.json"}); }
+
+// ---- bad input: session files -------------------------------------------------
+
+TEST_F(Cli, MalformedSessionJson) {
+  const std::string s = file("bad.json");
+  write_text(s, "{\"closeup_session\": 1, \"volumes\": [\n");
+  error({"render", s, "--out", file("a.png")}, {s});
+  error({"layout", s, "--report"}, {s});
+}
+
+TEST_F(Cli, SessionWithMissingVolumeFile) {
+  const std::string s = file("missing.json"), missing = file("gone.nii");
+  write_text(s, session_json(missing));
+  error({"render", s, "--out", file("a.png")}, {s, "gone.nii"});
+}
+
+TEST_F(Cli, SessionValueOutOfRange) {
+  const std::string s = file("range.json");
+  write_text(s, session_json(*pet_path_, "2"));
+  error({"render", s, "--out", file("a.png")}, {s, "closeups[0].importance"});
+}
+
+// ---- good input ---------------------------------------------------------------
+
+TEST_F(Cli, DevicesListsAtLeastOne) {
+  const RunResult r = expect_success(dir_, {"devices"});
+  // Each device starts with "P:D  name".
+  EXPECT_NE(r.out.find("0:0  "), std::string::npos) << r.out;
+}
+
+// The overview of a view wider than the volume: NaN exactly where the ray
+// misses the volume's box, data values everywhere else.
+TEST_F(Cli, RenderOverviewWritesImageAndRawOutputs) {
+  const int W = 64, H = 48;
+  const Box3 box = pet_->world_bounds();
+  const glm::dvec3 ext = box.hi - box.lo;
+  const double fov = 2.0 * std::max(ext.x, ext.z);
+  const std::string raw = file("raw");
+  expect_success(dir_, render_args({"--size", "64x48", "--fov-mm", std::to_string(fov), "--raw-out", raw}));
+
+  int w = 0, h = 0, c = 0;
+  const std::vector<float> png = read_float_image(file("a.png"), w, h, c);
+  EXPECT_EQ(w, W);
+  EXPECT_EQ(h, H);
+  EXPECT_EQ(c, 4);
+  for (const char* name : {"overview_value.exr", "overview_position.exr", "overview_depth.exr", "closeup_id.exr",
+                           "closeups_rgba.exr"})
+    EXPECT_TRUE(fs::is_regular_file(fs::path(raw) / name)) << name;
+
+  const std::vector<float> value = read_float_image((fs::path(raw) / "overview_value.exr").string(), w, h, c);
+  ASSERT_EQ(w, W);
+  ASSERT_EQ(h, H);
+  ASSERT_EQ(c, 1);
+  const std::vector<float> pos = read_float_image((fs::path(raw) / "overview_position.exr").string(), w, h, c);
+  ASSERT_EQ(c, 3);
+  ASSERT_EQ(pos.size(), size_t(W) * H * 3);
+
+  // Anterior view (DESIGN.md): forward (0,-1,0), up (0,0,1), right (-1,0,0),
+  // centred on the box; a ray hits the box when its (x, z) lies inside it.
+  const double s = fov / W;
+  const glm::dvec3 ctr = box.center();
+  // Range of the data; the float image and trilinear weights allow a tiny slack.
+  const double lo = pet_->min_value(), hi = pet_->max_value(), slack = 1e-5 * (hi - lo) + 1e-6;
+  // Pixel centres closer than this to the box outline are not judged.
+  const double edge_mm = 1e-3;
+  int hits = 0, misses = 0;
+  for (int py = 0; py < H; ++py)
+    for (int px = 0; px < W; ++px) {
+      const double x = ctr.x - (px + 0.5 - W / 2.0) * s, z = ctr.z + (H / 2.0 - py - 0.5) * s;
+      const double dx = std::min(x - box.lo.x, box.hi.x - x), dz = std::min(z - box.lo.z, box.hi.z - z);
+      if (std::abs(dx) < edge_mm || std::abs(dz) < edge_mm) continue;
+      const bool inside = dx > 0 && dz > 0;
+      const size_t i = size_t(py) * W + px;
+      const float v = value[i];
+      if (inside) {
+        ++hits;
+        ASSERT_TRUE(std::isfinite(v)) << "pixel " << px << "," << py << " should hit the volume";
+        EXPECT_GE(v, lo - slack) << px << "," << py;
+        EXPECT_LE(v, hi + slack) << px << "," << py;
+        EXPECT_TRUE(std::isfinite(pos[3 * i])) << px << "," << py;
+      } else {
+        ++misses;
+        EXPECT_TRUE(std::isnan(v)) << "pixel " << px << "," << py << " misses the volume but has " << v;
+        EXPECT_TRUE(std::isnan(pos[3 * i])) << px << "," << py;
+      }
+    }
+  // The view is twice the volume's width: about a quarter of it hits.
+  EXPECT_GT(hits, W * H / 8);
+  EXPECT_GT(misses, W * H / 2);
+  for (int corner : {0, W - 1, (H - 1) * W, H * W - 1}) EXPECT_TRUE(std::isnan(value[size_t(corner)])) << corner;
+}
+
+TEST_F(Cli, RenderSessionLayoutAndSaveSession) {
+  const std::string s = file("s.json"), saved = file("saved.json"), laid = file("laid.json");
+  write_text(s, session_json(*pet_path_));
+  const RunResult r = expect_success(dir_, {"render", s, "--out", file("a.png"), "--save-session", saved});
+  EXPECT_NE(r.out.find("layout of 2 closeups"), std::string::npos) << r.out;
+  int w = 0, h = 0, c = 0;
+  read_float_image(file("a.png"), w, h, c);
+  EXPECT_EQ(w, 64);
+  EXPECT_EQ(h, 48);
+
+  // The saved session has every closeup laid out: a centre inside the image.
+  const nlohmann::json j = nlohmann::json::parse(read_text(saved));
+  ASSERT_EQ(j.at("closeups").size(), 2u);
+  for (const auto& cu : j.at("closeups")) {
+    ASSERT_TRUE(cu.contains("center_px")) << cu.dump();
+    const auto& cp = cu.at("center_px");
+    ASSERT_EQ(cp.size(), 2u);
+    EXPECT_GE(cp[0].get<double>(), 0.0);
+    EXPECT_LE(cp[0].get<double>(), 64.0);
+    EXPECT_GE(cp[1].get<double>(), 0.0);
+    EXPECT_LE(cp[1].get<double>(), 48.0);
+  }
+
+  const RunResult l = expect_success(dir_, {"layout", s, "--out", laid, "--report"});
+  EXPECT_NE(l.out.find("\nlayout of 2 closeups"), std::string::npos) << l.out;
+  EXPECT_TRUE(nlohmann::json::parse(read_text(laid)).at("closeups").at(0).contains("center_px"));
+}
+
+}  // namespace
+}  // namespace closeup

@@ -1,0 +1,176 @@
+// The whole frame: the composite's shadows and fans against the layout's
+// double-precision geometry, dirty tracking, and an image regression of the
+// Figure-1 composite with thresholds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+#include "host/demo_scene.h"
+#include "host/frame.h"
+#include "host/image_io.h"
+#include "host/phantom.h"
+#include "layout/fan.h"
+#include "layout/shadow.h"
+#include "tests/test_device.h"
+
+#include <OpenImageIO/imageio.h>
+
+namespace closeup {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The composite kernel alone: a white overview, one decoration with a
+// shadow and a fan, no closeup content, no border, no marker, no text.
+TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
+  ClContext& cl = test_context();
+  const int W = 160, H = 120;
+  layout::Outline o;
+  o.shape = layout::Shape::Circle;
+  o.center_px = {110, 60};
+  o.radius_px = 20;
+  const glm::dvec2 anchor(20, 30);
+  const layout::Fan fan = layout::fan_for(o, anchor);
+  const layout::Shadow sh = layout::shadow_for(o, anchor, 0.3);
+  const layout::Outline so = layout::shadow_outline(o, sh);
+  ASSERT_TRUE(fan.visible);
+  CuDecoration d{};
+  d.outline = cu_float4{float(o.center_px.x), float(o.center_px.y), float(o.radius_px), 0};
+  d.shadow = cu_float4{float(so.center_px.x), float(so.center_px.y), float(so.radius_px), 0};
+  d.fan_a = cu_float4{float(anchor.x), float(anchor.y), float(fan.p0.x), float(fan.p0.y)};
+  d.fan_b = cu_float4{float(fan.p1.x), float(fan.p1.y), 1, 0};
+  d.border_rgba = cu_float4{0, 0, 0, 0};
+  d.shape = cu_int4{CU_KIND_3D, 0, 0, 0};
+  d.shadow_band_px = float(sh.band_px);
+  d.shadow_alpha = 0.5f;
+  d.border_px = 0;
+  d.marker_px = -10;  // no marker
+  CuComposite c{};
+  c.image = cu_int4{W, H, 1, 0};
+  c.background = cu_float4{1, 1, 1, 1};
+  c.fan_rgba = cu_float4{0.2f, 0.4f, 0.8f, 0.5f};
+  c.text_rgba = cu_float4{1, 1, 1, 1};
+  const size_t n = size_t(W) * H;
+  std::vector<cl_uchar4> ov(n, cl_uchar4{{255, 255, 255, 255}});
+  std::vector<int> ids(n, -1);
+  std::vector<glm::vec4> content(n, glm::vec4(0));
+  std::vector<uint8_t> text(n * 2, 0);
+  ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c), bd = cl.buffer(CL_MEM_READ_ONLY, sizeof d, &d);
+  ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data()), bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
+  ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data()), bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
+  ClMem out = cl.buffer(CL_MEM_WRITE_ONLY, n * 4);
+  ClKernel k = cl.kernel("composite.cl", "", "composite");
+  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
+  run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
+  std::vector<uint8_t> rgba(n * 4);
+  cl.read(out, n * 4, rgba.data());
+  int shadowed = 0, fanned = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const glm::dvec2 p(x + 0.5, y + 0.5);
+      double r = 1, g = 1, b = 1;
+      const double sa = 0.5 * layout::shadow_alpha(o, sh, p);
+      r *= 1 - sa, g *= 1 - sa, b *= 1 - sa;
+      const double fa = 0.5 * layout::fan_coverage(fan, p);
+      r += (0.2 - r) * fa, g += (0.4 - g) * fa, b += (0.8 - b) * fa;
+      const uint8_t* px = &rgba[4 * (size_t(y) * W + x)];
+      EXPECT_NEAR(px[0], r * 255, 2.0) << x << "," << y;
+      EXPECT_NEAR(px[2], b * 255, 2.0) << x << "," << y;
+      shadowed += sa > 0.05;
+      fanned += fa > 0.05;
+    }
+  EXPECT_GT(shadowed, 200);
+  EXPECT_GT(fanned, 500);
+}
+
+struct PhantomScene {
+  Phantom ph = make_phantom(0.25);
+  Scene scene;
+  SceneVolumes vols;
+  PhantomScene() {
+    scene = figure1_scene(ph, "ct.nii", "pet.nii", "mr.nii");
+    scene.image = {256, 256};
+    vols.by_index.resize(3);
+    vols.by_index[0] = std::make_unique<Volume>(ph.ct);
+    vols.by_index[1] = std::make_unique<Volume>(ph.pet);
+    vols.by_index[2] = std::make_unique<Volume>(ph.mr);
+  }
+};
+
+// An unchanged frame dispatches nothing; a closeup edit re-casts the
+// closeups but not the overview.
+TEST(Frame, DirtyTrackingSkipsWhatDidNotChange) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame a = fr.render(ps.scene, ps.vols);
+  EXPECT_TRUE(a.timings.overview_cast);
+  EXPECT_TRUE(a.timings.closeups_cast);
+  const Frame b = fr.render(ps.scene, ps.vols);
+  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_FALSE(b.timings.closeups_cast);
+  EXPECT_EQ(a.rgba, b.rgba);
+  ps.scene.closeups[0].size_mm *= 0.5;  // magnify the first closeup
+  const Frame c = fr.render(ps.scene, ps.vols);
+  EXPECT_FALSE(c.timings.overview_cast);
+  EXPECT_TRUE(c.timings.closeups_cast);
+  EXPECT_NE(a.rgba, c.rgba);
+  ps.scene.overview.azimuth_deg = 20;
+  const Frame d = fr.render(ps.scene, ps.vols);
+  EXPECT_TRUE(d.timings.overview_cast);
+}
+
+// Layout guarantees hold on the demo scene: no overlap, all inside.
+TEST(Frame, DemoLayoutHasNoOverlapAndStaysInside) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  EXPECT_LE(f.quality.overlap_area_px2, 1e-6);
+  EXPECT_EQ(f.quality.outside_image, 0);
+  for (const Closeup& c : f.closeups) EXPECT_TRUE(c.center_px.has_value());
+}
+
+// Image regression of the Figure-1 composite (phantom at 1/4 scale, 256^2):
+// a pixel fails when a channel differs by more than 8/255; at most 0.5% of
+// the pixels may fail, and none by more than 96/255. On failure the diff
+// image is written next to the test binary. CLOSEUP_UPDATE_GOLDEN=1 rewrites
+// the golden image.
+TEST(Frame, Figure1CompositeMatchesTheGoldenImage) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  const char* src = std::getenv("CLOSEUP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr) << "CLOSEUP_SOURCE_DIR must name the source tree (ctest sets it)";
+  const std::string golden = (fs::path(src) / "tests/data/golden/figure1_256.png").string();
+  if (const char* up = std::getenv("CLOSEUP_UPDATE_GOLDEN"); up && std::string(up) == "1") {
+    ensure_directory(fs::path(golden).parent_path().string());
+    write_rgba8(golden, 256, 256, f.rgba.data());
+  }
+  auto in = OIIO::ImageInput::open(golden);
+  ASSERT_TRUE(in) << "missing golden image " << golden;
+  std::vector<uint8_t> ref(256 * 256 * 4);
+  ASSERT_EQ(in->spec().width, 256);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, ref.data()));
+  int fails = 0, worst = 0;
+  std::vector<uint8_t> diff(256 * 256 * 4, 255);
+  for (size_t i = 0; i < 256 * 256; ++i) {
+    int m = 0;
+    for (int ch = 0; ch < 3; ++ch) m = std::max(m, std::abs(int(ref[4 * i + ch]) - int(f.rgba[4 * i + ch])));
+    worst = std::max(worst, m);
+    if (m > 8) ++fails;
+    diff[4 * i] = diff[4 * i + 1] = diff[4 * i + 2] = uint8_t(255 - std::min(255, m * 4));
+  }
+  if (fails > 256 * 256 / 200 || worst > 96) {
+    write_rgba8("figure1_diff.png", 256, 256, diff.data());
+    write_rgba8("figure1_actual.png", 256, 256, f.rgba.data());
+  }
+  EXPECT_LE(fails, 256 * 256 / 200) << "worst channel difference " << worst;
+  EXPECT_LE(worst, 96);
+}
+
+}  // namespace
+}  // namespace closeup

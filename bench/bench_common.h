@@ -2,8 +2,12 @@
 // temporary file and renamed when complete).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "host/frame.h"
+#include "host/phantom.h"
 
 namespace closeup::bench {
 
@@ -30,5 +34,18 @@ class CsvWriter {
 };
 
 int bench_overview(const Options& opt);
+int bench_closeups(const Options& opt);
+int bench_layout(const Options& opt);
+
+// Whole frames of the phantom (overview + closeups + composite), every
+// pass re-run each time.
+struct PhantomFrame {
+  explicit PhantomFrame(const Phantom& ph);
+  double frame_ms(ClContext& cl, const std::vector<Closeup>& closeups, const std::vector<std::string>& volumes,
+                  int size, int runs);
+  Scene scene;
+  SceneVolumes vols;
+  std::unique_ptr<FrameRenderer> renderer;
+};
 
 }  // namespace closeup::bench

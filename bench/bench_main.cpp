@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   using namespace closeup;
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]\n");
       return 2;
     }
     const std::string what = argv[1];
@@ -26,7 +26,9 @@ int main(int argc, char** argv) {
     if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
     if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");
     if (what == "overview") return bench::bench_overview(opt);
-    throw Error("unknown benchmark '" + what + "' (overview)");
+    if (what == "closeups") return bench::bench_closeups(opt);
+    if (what == "layout") return bench::bench_layout(opt);
+    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
     return 1;

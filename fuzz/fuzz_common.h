@@ -17,7 +17,7 @@ inline void drop_warning(const std::string&) {}
 
 inline void init() {
   set_warning_sink(drop_warning);
-  set_volume_memory_limit(size_t(64) << 20);
+  set_volume_memory_limit(size_t(16) << 20);
 }
 
 }  // namespace closeup::fuzz

@@ -106,12 +106,30 @@ void write_closeup_raw(const std::string& dir, const Frame& f, const std::vector
   write_float_image((fs::path(dir) / "closeups_rgba.exr").string(), w, h, 4, &rgba[0].x);
 }
 
+// Refuses an image size the device cannot hold before anything is uploaded or
+// allocated. Per pixel, one frame keeps on the device the overview (value,
+// position, colour: 24 B), the closeups (ID, colour: 20 B) and the composite
+// (text, output: 6 B), and on the host about 70 B more for the read-backs and
+// exports; a CPU device's memory is the host's, so there both count.
+void check_frame_fits(const DeviceInfo& d, int width, int height) {
+  const std::string size = std::to_string(width) + "x" + std::to_string(height);
+  if (size_t(width) > d.image2d_max_width || size_t(height) > d.image2d_max_height)
+    throw Error("image size " + size + " exceeds the device's limits (" + std::to_string(d.image2d_max_width) + "x" +
+                std::to_string(d.image2d_max_height) + ")");
+  const double px = double(width) * height;
+  const double need = px * (d.is_cpu ? 50.0 + 70.0 : 50.0);
+  if (px * 16 > double(d.max_alloc) || need > double(d.global_mem))
+    throw Error("image size " + size + " exceeds the device's limits (a frame needs about " +
+                mib(size_t(need)) + ", " + d.name + " has " + mib(d.global_mem) + ")");
+}
+
 struct RenderOutputs {
   std::string image, raw_dir, session;
 };
 
 // Renders the scene's frame and writes what was asked for.
 Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
+  check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   const SceneVolumes vols = load_scene_volumes(scene);
   FrameRenderer fr(cl);
   Frame f = fr.render(scene, vols);
@@ -161,6 +179,10 @@ int cmd_render(int argc, char** argv) {
       v.name = spec.substr(0, eq);
       v.path = v.resolved_path = spec.substr(eq + 1);
       if (find_volume(scene, v.name)) throw Error("--volume name '" + v.name + "' given twice");
+      // Volumes that no view uses are never loaded: check them all here, as
+      // load_session does, so a mistyped path is not silently ignored.
+      std::error_code ec;
+      if (!fs::exists(v.path, ec)) throw Error(v.path + ": no such file or directory");
       v.modality = guess_modality(v.name);
       scene.volumes.push_back(v);
     }
@@ -188,12 +210,12 @@ int cmd_render(int argc, char** argv) {
     s.step = *v;
   }
   if (auto v = a.pair("window")) {
-    if (!(v->y > v->x)) throw Error("--window LO,HI needs LO < HI");
+    if (!(v->y > v->x)) throw Error("--window '" + *a.get("window") + "' needs LO < HI");
     s.window = *v;
   }
   if (a.has("perspective")) s.perspective = true;
   if (auto v = a.size("size")) {
-    if (v->x <= 0 || v->y <= 0) throw Error("--size must be at least 1x1");
+    if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *a.get("size") + "' must be at least 1x1");
     scene.image.width = v->x;
     scene.image.height = v->y;
   }
@@ -215,6 +237,7 @@ int cmd_layout(int argc, char** argv) {
   // The layout needs the anchors' projections and the overview silhouette:
   // the overview (reference volume only) is cast, the closeups are too.
   ClContext cl(a.get("device").value_or(""));
+  check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   const SceneVolumes vols = load_scene_volumes(scene);
   FrameRenderer fr(cl);
   const Frame f = fr.render(scene, vols);

@@ -6,6 +6,7 @@
 #include <gdcmReader.h>
 #include <gdcmSequenceOfItems.h>
 #include <gdcmTrace.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -119,7 +120,20 @@ class Walker {
       }
       if (meta_end != 0 && pos != meta_end) fail("file meta group length does not match its elements", pos);
       if (meta) {
-        if (ts == "1.2.840.10008.1.2.1.99") return "";  // deflated: GDCM inflates it
+        if (ts == "1.2.840.10008.1.2.1.99") {
+          // Deflated: walk what GDCM will inflate (zlib gives GDCM the same
+          // bytes), capped like every volume allocation.
+          const std::string inflated = inflate_raw(b_.substr(pos));
+          Walker inner(inflated);
+          inner.explicit_ = true;
+          inner.little_ = true;
+          size_t p = 0;
+          while (p < inflated.size()) {
+            if (header_only && inner.pixel_data_at(p)) return "";
+            p = inner.element(p, inflated.size(), 0, false);
+          }
+          return "";
+        }
         explicit_ = ts != "1.2.840.10008.1.2";
         little_ = ts != "1.2.840.10008.1.2.2";
       } else {
@@ -131,16 +145,7 @@ class Walker {
         explicit_ = is_vr(b_.substr(pos + 4, 2));
       }
       while (pos < b_.size()) {
-        if (header_only && pos + 4 <= b_.size() && u16(pos) == 0x7fe0 && u16(pos + 2) == 0x0010) {
-          // GDCM still reads this element's tag, VR and length: check those.
-          if (b_.size() - pos < 12) fail("truncated element header", pos);
-          if (explicit_) {
-            if (!is_vr(b_.substr(pos + 4, 2)) || !is_long_vr(b_.substr(pos + 4, 2)))
-              fail("malformed value representation", pos + 4);
-            if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
-          }
-          break;
-        }
+        if (header_only && pixel_data_at(pos)) break;
         pos = element(pos, b_.size(), 0, false);
       }
       return "";
@@ -177,6 +182,57 @@ class Walker {
       if (v == l) return true;
     return false;
   }
+  // True at a top-level PixelData element; its tag, VR and length (which
+  // GDCM reads even when it stops there) are checked, its value is not.
+  bool pixel_data_at(size_t pos) const {
+    if (b_.size() - pos < 4 || u16(pos) != 0x7fe0 || u16(pos + 2) != 0x0010) return false;
+    if (b_.size() - pos < 12) fail("truncated element header", pos);
+    if (explicit_) {
+      if (!is_vr(b_.substr(pos + 4, 2)) || !is_long_vr(b_.substr(pos + 4, 2)))
+        fail("malformed value representation", pos + 4);
+      if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
+    }
+    return true;
+  }
+
+  static std::string inflate_raw(std::string_view in) {
+    z_stream zs{};
+    if (inflateInit2(&zs, -15) != Z_OK) fail("cannot inflate the deflated data set", 0);
+    const size_t cap = volume_memory_limit();
+    std::string out(std::min<size_t>(cap, std::max<size_t>(in.size() * 4, 4096)), '\0');
+    size_t in_pos = 0, out_pos = 0;
+    int ret = Z_OK;
+    while (ret != Z_STREAM_END) {
+      if (out_pos == out.size()) {
+        if (out.size() >= cap) {
+          inflateEnd(&zs);
+          fail("deflated data set inflates past the memory limit", 0);
+        }
+        out.resize(std::min(cap, out.size() * 2));
+      }
+      const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
+      const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
+      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
+      zs.avail_in = in_chunk;
+      zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
+      zs.avail_out = out_chunk;
+      ret = inflate(&zs, Z_NO_FLUSH);
+      in_pos += in_chunk - zs.avail_in;
+      out_pos += out_chunk - zs.avail_out;
+      if (ret != Z_OK && ret != Z_STREAM_END) {
+        inflateEnd(&zs);
+        fail("deflated data set is corrupt", in_pos);
+      }
+      if (ret == Z_OK && in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
+        inflateEnd(&zs);
+        fail("deflated data set is truncated", in_pos);
+      }
+    }
+    inflateEnd(&zs);
+    out.resize(out_pos);
+    return out;
+  }
+
   [[noreturn]] static void fail(const std::string& why, size_t pos) {
     throw why + " at byte " + std::to_string(pos);
   }

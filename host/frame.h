@@ -55,6 +55,11 @@ class FrameRenderer {
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   const OverviewImage& overview() const { return overview_image_; }
+  // Forgets what was cast: the next frame re-runs every pass (benchmarks).
+  void invalidate() {
+    overview_key_.clear();
+    closeups_key_.clear();
+  }
   // The closeup pass's float colours of the last frame (raw output).
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
 

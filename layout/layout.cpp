@@ -339,7 +339,10 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   const int w = in.width, h = in.height;
   const double diag = std::hypot(double(w), double(h));
   const std::size_t n = in.items.size();
-  const std::vector<glm::dvec2> hull = convex_hull(in.overview_hull);
+  // Box2D's scale (see the physics below): the image's longer side is 40 m.
+  const double k = 40.0 / std::max(w, h);
+  // Chain vertices must be more than Box2D's slop apart.
+  const std::vector<glm::dvec2> hull = convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k));
 
   Result res;
   res.items.resize(n);
@@ -428,9 +431,8 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   }
 
   // --- physics --------------------------------------------------------------
-  // World units: the image's longer side is 40 m, well inside the range
-  // Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
-  const double k = 40.0 / std::max(w, h);
+  // World units: the image's longer side is 40 m (k m per px), well inside
+  // the range Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
   auto to_world = [k](glm::dvec2 v) { return b2Vec2(float(v.x * k), float(v.y * k)); };
   auto to_px = [k](b2Vec2 v) { return glm::dvec2(double(v.x) / k, double(v.y) / k); };
 

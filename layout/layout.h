@@ -6,6 +6,35 @@
 // Units: pixels (px), x right, y down, as in DESIGN.md; time in seconds of
 // simulated time (the physics' fixed step), not wall-clock.
 //
+// The model, step by step (run_layout):
+//  1. Sizes from importance (or fixed by hand); if the unpinned closeups
+//     would cover more than max_fill of the free area, all of them shrink by
+//     one factor (Result::fit_scale).
+//  2. Start: where a closeup already is (has_position, pinned); a new one
+//     starts on the ray from the silhouette's centre through its anchor,
+//     halfway between silhouette and image border, moved to the nearest spot
+//     free of the silhouette and of the closeups already placed; new ones
+//     take their spots in order of importance.
+//  3. Physics: the image border and the silhouette are static one-sided
+//     chains (a closeup can leave the body but not enter it); each step
+//     applies, in item order,
+//       F_c = c_c (N_img g_ov + N_ov g_img) / (g_img + g_ov)  (zero halfway:
+//             g = border-to-border gaps, N = the borders' normals; the four
+//             image edges' normals blended by softmin so corners don't flip),
+//       F_d = c_d i_k V_kj/|V_kj| from every closeup k closer than
+//             distribution_range (tapering to 0 there),
+//       F_a = c_a i (anchor - centre)/|anchor - centre| (tapered within
+//             anchor_taper_radii of the anchor),
+//     until the kinetic energy stays below settle_energy or max_steps; after
+//     cool_after_steps the forces fade so that jitter dies out.
+//  4. Jams (pairs pressed more than ~1 px into each other): the less
+//     important closeup shrinks by 8% and the physics goes on (max_reliefs).
+//  5. A double-precision separation pass pushes remaining overlaps apart
+//     (less important closeups move more, pinned ones not) and, only if that
+//     cannot work, shrinks all unpinned closeups by a common factor. It
+//     ignores the silhouette: where space runs out, closeups may cover the
+//     body rather than each other.
+//
 // Bad input (non-finite numbers, importance outside (0, 1], non-positive
 // sizes, empty image) throws std::invalid_argument with one line naming the
 // field, e.g. "layout: items[3].importance: must be in (0, 1], got 1.5".
@@ -28,11 +57,13 @@ struct Item {
   // false: the size follows the importance (size_for_importance);
   // true: radius_px / size_px below are the wanted size (set by a resize).
   bool fixed_size = false;
-  double radius_px = 0.0;        // Circle radius, px: input when fixed_size, output always
+  double radius_px = 0.0;        // Circle radius, px: input when fixed_size, output always (Rect: half the smaller side)
   glm::dvec2 size_px{0.0};       // Rect width, height, px: input when fixed_size, output always
   glm::dvec2 center_px{0.0};     // centre, px: input when has_position or pinned, output always
   bool has_position = false;     // start from center_px (coherence); false: start near the anchor
-  bool pinned = false;           // placed by hand: stays at center_px (clamped into the image)
+  // Placed by hand: stays at center_px (clamped into the image); of two
+  // pinned closeups that overlap, the less important one gives way.
+  bool pinned = false;
   // (0, 1]: how much smaller than its wanted size (after the common crowding
   // factor) the layout had to make this closeup to relieve a jam. Output; an
   // input with has_position starts from it, so a re-layout stays where the
@@ -78,7 +109,7 @@ struct Params {
   double cool_rate = 0.985;
   double min_temperature = 0.01;
   int min_steps = 20;
-  int max_steps = 2000;
+  int max_steps = 2000;  // main run; each jam relief may run max(200, max_steps / 4) more
   // Settled when the mean kinetic energy per closeup, 0.5 v^2 with v in
   // image diagonals per second, stays below this for settle_window steps.
   double settle_energy = 2e-7;
@@ -106,7 +137,7 @@ struct Input {
 struct Result {
   std::vector<Item> items;  // same order as the input; sizes and centres filled, has_position set
   double fit_scale = 1.0;   // common factor the crowding checks applied to unpinned sizes (<= 1)
-  int steps = 0;            // physics steps run
+  int steps = 0;            // physics steps run, jam reliefs included
   bool settled = false;     // motion fell below settle_energy before max_steps
   double ms = 0.0;          // wall-clock time of run_layout, ms (measurement only)
 };

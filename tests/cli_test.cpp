@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -20,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "host/cl_runtime.h"
 #include "host/image_io.h"
 #include "host/nifti_io.h"
 #include "host/phantom.h"
@@ -205,6 +207,14 @@ TEST_F(Cli, MissingVolumeFile) {
   error({"render", "--volume", "PET=" + missing, "--reference", "PET", "--out", file("a.png")}, {missing});
 }
 
+// A volume that no view shows is never loaded; its path must still exist.
+TEST_F(Cli, MissingUnusedVolumeFile) {
+  const std::string missing = file("ct_missing.nii");
+  error({"render", "--volume", pet_spec(), "--volume", "CT=" + missing, "--reference", "PET", "--size", "8x8",
+         "--out", file("a.png")},
+        {missing});
+}
+
 TEST_F(Cli, DirectoryAsNifti) {
   const std::string d = file("folder.nii");
   fs::create_directories(d);
@@ -260,8 +270,8 @@ TEST_F(Cli, VolumeWithoutEquals) {
 }
 
 TEST_F(Cli, ZeroImageSize) {
-  error(render_args({"--size", "0x10"}), {"--size"});
-  error(render_args({"--size", "0x0"}), {"--size"});
+  error(render_args({"--size", "0x10"}), {"--size", "0x10"});
+  error(render_args({"--size", "0x0"}), {"--size", "0x0"});
   error(render_args({"--size", "64"}), {"--size", "'64'"});
   error(render_args({"--size", "-4x8"}), {"--size", "-4x8"});
 }
@@ -270,13 +280,24 @@ TEST_F(Cli, ZeroImageSize) {
 // allocated (100000^2 px would be 160 GB of overview buffers).
 TEST_F(Cli, ImageSizeBeyondDeviceLimits) {
   error(render_args({"--size", "100000x100000"}), {"100000x100000"});
+  // The largest 2D image the device takes, where one frame's buffers (about
+  // 50 B/px on the device, as much again on the host) exceed its memory, as
+  // on PoCL (16384^2 px: 13 GiB device + 18 GiB host > 22 GiB).
+  const DeviceInfo d = choose_device("");
+  const int w = int(std::min<size_t>(d.image2d_max_width, 1 << 20));
+  const int h = int(std::min<size_t>(d.image2d_max_height, 1 << 20));
+  const double frame_bytes = double(w) * h * (d.is_cpu ? 120.0 : 50.0);
+  if (frame_bytes > double(d.global_mem)) {
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    error(render_args({"--size", size}), {size});
+  }
 }
 
 TEST_F(Cli, BadNumbers) {
   error(render_args({"--azimuth", "north"}), {"--azimuth", "north"});
   error(render_args({"--azimuth", "nan"}), {"--azimuth", "nan"});
-  error(render_args({"--window", "5,5"}), {"--window"});
-  error(render_args({"--window", "9,2"}), {"--window"});
+  error(render_args({"--window", "5,5"}), {"--window", "5,5"});
+  error(render_args({"--window", "9,2"}), {"--window", "9,2"});
   error(render_args({"--window", "1"}), {"--window", "'1'"});
   error(render_args({"--fov-mm", "0"}), {"--fov-mm"});
 }

@@ -1,0 +1,165 @@
+// closeup-bench closeups: the paper's Table 1 — 1, 2, 4, 8, 16 3D closeups
+// of the largest size that fits a 1024x1024 image, over the phantom's CT
+// (512x512x162) and PET (128x128x162) — per style, printing ms per frame for
+// the closeup pass alone and for the whole frame (overview + closeups +
+// composite), plus the error of a few pixels against the reference.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bench/bench_common.h"
+#include "host/closeup_geometry.h"
+#include "host/closeup_pass.h"
+#include "host/demo_scene.h"
+#include "host/device_volumes.h"
+#include "host/display.h"
+#include "host/frame.h"
+#include "host/phantom.h"
+#include "host/transfer_function.h"
+#include "tests/reference/closeup_reference.h"
+
+namespace closeup::bench {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// n closeups on a ceil(sqrt(n)) grid, each of the largest radius its cell
+// allows, their volume domains spread over the body.
+std::vector<Closeup> grid_closeups(int n, int size, Style3D style, const std::vector<std::string>& vols,
+                                   const Phantom& ph, double domain_mm, double radius_px) {
+  const int k = int(std::ceil(std::sqrt(double(n))));
+  const double cell = double(size) / k;
+  const double r = radius_px > 0 ? radius_px : 0.5 * cell - 1.0;
+  std::vector<Closeup> out;
+  const std::vector<Lesion>& les = ph.lesions;
+  for (int i = 0; i < n; ++i) {
+    Closeup c;
+    c.kind = CloseupKind::Volume3D;
+    c.style3d = style;
+    c.volumes = vols;
+    const Lesion& l = les[size_t(i) % les.size()];
+    c.center_mm = l.center_mm + glm::dvec3((i / int(les.size())) * 7.0, 0, -(i / int(les.size())) * 5.0);
+    c.size_mm = domain_mm;
+    c.rotation = glm::normalize(glm::dvec4(1.0, 0.1 * i, 0.05 * i, 0.2));
+    c.center_px = glm::dvec2((i % k + 0.5) * cell, (i / k + 0.5) * cell);
+    c.radius_px = r;
+    c.iso_value = 300.0;
+    out.push_back(c);
+  }
+  return out;
+}
+}  // namespace
+
+int bench_closeups(const Options& opt) {
+  const Phantom ph = make_phantom(opt.scale);
+  ClContext cl(opt.device);
+  std::printf("closeups (Table 1) on %s; %dx%d, CT %dx%dx%d + PET %dx%dx%d, step 0.5, %d runs (median)\n",
+              cl.info().name.c_str(), opt.size, opt.size, ph.ct.dims.x, ph.ct.dims.y, ph.ct.dims.z, ph.pet.dims.x,
+              ph.pet.dims.y, ph.pet.dims.z, opt.runs);
+  DeviceVolumes dv(cl, {&ph.ct, &ph.pet});
+  std::vector<ShownVolume> shown(2);
+  shown[0].modality = Modality::CT;
+  shown[0].window = {-160, 240};
+  shown[0].tf = make_tf_table(default_tf(Modality::CT, shown[0].window));
+  shown[1].modality = Modality::PT;
+  shown[1].window = data_window(ph.pet);
+  shown[1].lut = Lut::InvertedGray;
+  shown[1].fused_lut = Lut::Hot;
+  shown[1].tf = make_tf_table(default_tf(Modality::PT, shown[1].window));
+  CloseupPass pass(cl);
+  CsvWriter csv(opt.csv, "table,closeups,style,radius_px,domain_mm,closeup_ms,frame_ms,fps,tiles,max_err");
+
+  // The whole frame, through the frame renderer (overview re-cast each run).
+  PhantomFrame pf(ph);
+  struct StyleCase {
+    Style3D style;
+    std::vector<std::string> names;
+    std::vector<int> dev;
+  };
+  const StyleCase cases[] = {{Style3D::Mip, {"CT"}, {0}},
+                             {Style3D::Dvr, {"CT"}, {0}},
+                             {Style3D::Iso, {"CT"}, {0}},
+                             {Style3D::Fusion, {"CT", "PET"}, {0, 1}},
+                             {Style3D::PetModulatedCt, {"CT", "PET"}, {0, 1}},
+                             {Style3D::Ghosting, {"CT", "PET"}, {0, 1}}};
+  auto run_case = [&](const char* table, int n, const StyleCase& sc, double domain_mm, double radius) {
+    const auto cs = grid_closeups(n, opt.size, sc.style, sc.names, ph, domain_mm, radius);
+    std::vector<CuCloseup> cus;
+    for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+    pass.run(cus, dv, shown, opt.size, opt.size);  // warm-up
+    std::vector<double> ms;
+    for (int r = 0; r < opt.runs; ++r) {
+      const auto t0 = Clock::now();
+      pass.run(cus, dv, shown, opt.size, opt.size);
+      ms.push_back(ms_since(t0));
+    }
+    // Error of a sample of pixels against the double-precision reference.
+    const auto rgba = pass.read_rgba();
+    const auto ids = pass.read_ids();
+    double max_err = 0;
+    for (int i = 0; i < 200; ++i) {
+      const int x = int((i * 7919) % opt.size), y = int((i * 104729) % opt.size);
+      const int id = ids[size_t(y) * opt.size + x];
+      if (id < 0) continue;
+      std::vector<const Volume*> vols;
+      std::vector<const ShownVolume*> sh;
+      for (int d : sc.dev) {
+        vols.push_back(d == 0 ? &ph.ct : &ph.pet);
+        sh.push_back(&shown[size_t(d)]);
+      }
+      const glm::dvec4 ref =
+          reference::closeup_pixel(cs[size_t(id)], vols, sh, 0.5, x, y, glm::dvec3(0.06, 0.06, 0.07));
+      max_err = std::max(max_err, glm::length(glm::dvec3(ref) - glm::dvec3(rgba[size_t(y) * opt.size + x])));
+    }
+    const double frame = pf.frame_ms(cl, cs, sc.names, opt.size, opt.runs);
+    const double med = median(ms);
+    std::printf("%-6s %3d  %-17s r=%4.0f  %6.1f mm  closeups %8.1f ms  frame %8.1f ms (%5.1f fps)  tiles %5zu  max err %.4f\n",
+                table, n, style3d_name(sc.style), cs[0].radius_px.value(), domain_mm, med, frame, 1000.0 / frame,
+                pass.tile_count(), max_err);
+    csv.row({table, std::to_string(n), style3d_name(sc.style), fmt(cs[0].radius_px.value()), fmt(domain_mm), fmt(med),
+             fmt(frame), fmt(1000.0 / frame), std::to_string(pass.tile_count()), fmt(max_err)});
+  };
+  // Table 1: largest closeups that fit, domains of 100 mm.
+  for (const StyleCase& sc : cases)
+    for (int n : {1, 2, 4, 8, 16}) {
+      if (opt.quick && n != 16 && n != 1) continue;
+      run_case("table1", n, sc, 100.0, 0.0);
+    }
+  // The CPU target: 16 closeups of radius 120 px over 64^3-voxel domains.
+  for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
+  if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
+  return 0;
+}
+
+PhantomFrame::PhantomFrame(const Phantom& ph) {
+  scene = figure1_scene(ph, "ct", "pet", "mr");
+  vols.by_index.resize(3);
+  vols.by_index[0] = std::make_unique<Volume>(ph.ct);
+  vols.by_index[1] = std::make_unique<Volume>(ph.pet);
+}
+
+double PhantomFrame::frame_ms(ClContext& cl, const std::vector<Closeup>& cs, const std::vector<std::string>& names,
+                              int size, int runs) {
+  Scene s = scene;
+  s.image = {size, size};
+  s.closeups = cs;
+  for (Closeup& c : s.closeups) c.volumes = names;
+  if (!renderer) renderer = std::make_unique<FrameRenderer>(cl);
+  FrameOptions fo;
+  fo.run_layout = false;
+  renderer->render(s, vols, fo);  // warm-up and upload
+  std::vector<double> ms;
+  for (int r = 0; r < runs; ++r) {
+    renderer->invalidate();
+    const auto t0 = Clock::now();
+    renderer->render(s, vols, fo);
+    ms.push_back(ms_since(t0));
+  }
+  return median(ms);
+}
+
+}  // namespace closeup::bench

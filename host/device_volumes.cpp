@@ -1,10 +1,12 @@
 #include "host/device_volumes.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <sstream>
 
 #include "host/error.h"
+#include "kernels/shared/sampling.h"
 
 namespace closeup {
 
@@ -36,7 +38,7 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   size_t nvox = 0, nbricks = 0;
   for (const Volume* v : volumes) {
     cu_.push_back(to_cu_volume(*v, cl_uint(nvox), cl_uint(nbricks)));
-    nvox += v->voxel_count();
+    nvox += v->bricks.min.size() * CU_BRICK_VOXELS;  // bricked, with aprons
     nbricks += v->bricks.min.size();
     if (nvox > std::numeric_limits<cl_uint>::max() - 1)
       throw Error("volumes hold more than 2^32 voxels together; the device pool indexes 32 bits");
@@ -56,8 +58,25 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   std::vector<uint16_t> br(nbricks * 2 + 2, 0);
   size_t vo = 0, bo = 0;
   for (const Volume* v : volumes) {
-    std::memcpy(vox.data() + vo, v->stored.data(), v->stored.size() * sizeof(uint16_t));
-    vo += v->stored.size();
+    // Brick by brick, each 17^3 with its high-side apron clamped to the edge
+    // (kernels/shared/sampling.h).
+    const glm::ivec3 nb = v->bricks.dims;
+    uint16_t* dst = vox.data() + vo;
+    for (int bz = 0; bz < nb.z; ++bz)
+      for (int by = 0; by < nb.y; ++by)
+        for (int bx = 0; bx < nb.x; ++bx) {
+          uint16_t* brick = dst + size_t((bz * nb.y + by) * nb.x + bx) * CU_BRICK_VOXELS;
+          for (int lz = 0; lz < CU_BRICK_STORED; ++lz) {
+            const int k = std::min(bz * CU_BRICK + lz, v->dims.z - 1);
+            for (int ly = 0; ly < CU_BRICK_STORED; ++ly) {
+              const int j = std::min(by * CU_BRICK + ly, v->dims.y - 1);
+              const uint16_t* row = &v->stored[v->index(0, j, k)];
+              uint16_t* out = brick + (lz * CU_BRICK_STORED + ly) * CU_BRICK_STORED;
+              for (int lx = 0; lx < CU_BRICK_STORED; ++lx) out[lx] = row[std::min(bx * CU_BRICK + lx, v->dims.x - 1)];
+            }
+          }
+        }
+    vo += v->bricks.min.size() * CU_BRICK_VOXELS;
     for (size_t i = 0; i < v->bricks.min.size(); ++i) {
       br[2 * (bo + i)] = v->bricks.min[i];
       br[2 * (bo + i) + 1] = v->bricks.max[i];

@@ -32,7 +32,8 @@ IndexRay index_ray(const CuVolume* v, float3 o, float3 d) {
 
 float value_at(const CuVolume* v, __global const ushort* voxels, float3 p) {
   return v->value_offset +
-         v->value_scale * sample_stored(voxels + v->voxel_offset, v->dims.x, v->dims.y, v->dims.z, p);
+         v->value_scale * sample_stored(voxels + v->voxel_offset, v->dims.x, v->dims.y, v->dims.z, v->brick_dims.x,
+                                         v->brick_dims.y, p);
 }
 
 float4 tf_lookup(__global const float4* tf, const CuStyle* s, float value) {

@@ -21,7 +21,8 @@
 #ifndef BRICK_SKIP
 #define BRICK_SKIP 1
 #endif
-// VOXEL_PAIRS=1 loads x-neighbours two at a time (faster on CPUs).
+// VOXEL_PAIRS=1 (with PACKET=16) loads x-neighbours two at a time as one
+// unaligned 32-bit gather: CPUs only.
 #ifndef VOXEL_PAIRS
 #define VOXEL_PAIRS 0
 #endif
@@ -62,6 +63,22 @@ CU_FN float hmin(float v) { return v; }
 #endif
 
 #define LANES (PACKET_W * PACKET_H)
+
+#if PACKET == 16
+#define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
+#define GATHER_PAIRS(I)                                                                                  \
+  (uint16)(PAIR_AT((I).s0), PAIR_AT((I).s1), PAIR_AT((I).s2), PAIR_AT((I).s3), PAIR_AT((I).s4),         \
+           PAIR_AT((I).s5), PAIR_AT((I).s6), PAIR_AT((I).s7), PAIR_AT((I).s8), PAIR_AT((I).s9),         \
+           PAIR_AT((I).sa), PAIR_AT((I).sb), PAIR_AT((I).sc), PAIR_AT((I).sd), PAIR_AT((I).se),         \
+           PAIR_AT((I).sf))
+#define BM(i) (float)brk[i].y
+#define GATHER_BRICK_MAX(I)                                                                                 \
+  (float16)(BM((I).s0), BM((I).s1), BM((I).s2), BM((I).s3), BM((I).s4), BM((I).s5), BM((I).s6), BM((I).s7), \
+            BM((I).s8), BM((I).s9), BM((I).sa), BM((I).sb), BM((I).sc), BM((I).sd), BM((I).se), BM((I).sf))
+#else
+#define GATHER_BRICK_MAX(I) ((float)brk[I].y)
+#endif
+
 #define BRICK 16
 #define BRICK_SHIFT 4
 
@@ -123,8 +140,8 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
 
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(0x7fffffff);
-  int bidx[LANES], base[LANES], offx[LANES], offy[LANES], offz[LANES];
-  float bmax[LANES], c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
+  int base[LANES];
+  float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
       c011[LANES], c111[LANES];
 
   // Samples up to k_same lie in bricks already found not skippable: the
@@ -144,10 +161,9 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     if (k > k_same) {
       // Brick test for the whole packet.
       const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
-      STOREI(bx + bnx * (by + bny * bz), bidx);
-      for (int l = 0; l < LANES; ++l) bmax[l] = (float)brk[bidx[l]].y;
+      const realv brick_max = GATHER_BRICK_MAX(bx + bnx * (by + bny * bz));
       const realv threshold = fmax(vmax, (realv)cam.skip_floor);
-      const intv skip = (LOADF(bmax) <= threshold) | (!active);
+      const intv skip = (brick_max <= threshold) | (!active);
       // The nearest brick exit over the active lanes; lanes that have not
       // started yet stop it at their first sample.
       const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
@@ -172,39 +188,41 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     }
 #endif
 
-    // Trilinear gather, lane by lane; the lerps are vector maths.
-    const intv sx = select((intv)0, (intv)1, ix < (intv)(nx - 1));
-    const intv sy = select((intv)0, (intv)nx, iy < (intv)(ny - 1));
-    const intv sz = select((intv)0, (intv)(nx * ny), iz < (intv)(nz - 1));
-    STOREI(ix + nx * (iy + ny * iz), base);
-    STOREI(sx, offx);
-    STOREI(sy, offy);
-    STOREI(sz, offz);
-    for (int l = 0; l < LANES; ++l) {
-      const int b = base[l], x1 = offx[l], y1 = offy[l], z1 = offz[l];
-#if VOXEL_PAIRS
-      // One load for each pair of x-neighbours (the pool has a spare
-      // element at its end, so b + 1 is always readable).
-      const ushort2 p00 = vload2(0, vox + b), p10 = vload2(0, vox + b + y1);
-      const ushort2 p01 = vload2(0, vox + b + z1), p11 = vload2(0, vox + b + z1 + y1);
-      c000[l] = (float)p00.x; c100[l] = (float)(x1 ? p00.y : p00.x);
-      c010[l] = (float)p10.x; c110[l] = (float)(x1 ? p10.y : p10.x);
-      c001[l] = (float)p01.x; c101[l] = (float)(x1 ? p01.y : p01.x);
-      c011[l] = (float)p11.x; c111[l] = (float)(x1 ? p11.y : p11.x);
+    // Trilinear gather from the bricked layout (shared/sampling.h): the
+    // cell's corners sit at fixed offsets inside one 17^3 brick.
+    const intv b0 = (((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT))) * CU_BRICK_VOXELS) +
+                    (ix & (BRICK - 1)) + CU_BRICK_STORED * ((iy & (BRICK - 1)) + CU_BRICK_STORED * (iz & (BRICK - 1)));
+    const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+#if VOXEL_PAIRS && PACKET == 16
+    // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
+    // sixteen of them form one vector gather. Unaligned 32-bit loads are
+    // fine on CPUs but not portable OpenCL, hence the define. The pool has a
+    // spare element at its end, so b + 1 is always readable.
+    const uint16 q00 = GATHER_PAIRS(b0), q10 = GATHER_PAIRS(b0 + dy1), q01 = GATHER_PAIRS(b0 + dz1),
+                 q11 = GATHER_PAIRS(b0 + dz1 + dy1);
+    const realv v000 = convert_float16(q00 & 0xffffu), v100 = convert_float16(q00 >> 16);
+    const realv v010 = convert_float16(q10 & 0xffffu), v110 = convert_float16(q10 >> 16);
+    const realv v001 = convert_float16(q01 & 0xffffu), v101 = convert_float16(q01 >> 16);
+    const realv v011 = convert_float16(q11 & 0xffffu), v111 = convert_float16(q11 >> 16);
 #else
+    STOREI(b0, base);
+    for (int l = 0; l < LANES; ++l) {
+      const int b = base[l];
       c000[l] = (float)vox[b];
-      c100[l] = (float)vox[b + x1];
-      c010[l] = (float)vox[b + y1];
-      c110[l] = (float)vox[b + y1 + x1];
-      c001[l] = (float)vox[b + z1];
-      c101[l] = (float)vox[b + z1 + x1];
-      c011[l] = (float)vox[b + z1 + y1];
-      c111[l] = (float)vox[b + z1 + y1 + x1];
-#endif
+      c100[l] = (float)vox[b + 1];
+      c010[l] = (float)vox[b + dy1];
+      c110[l] = (float)vox[b + dy1 + 1];
+      c001[l] = (float)vox[b + dz1];
+      c101[l] = (float)vox[b + dz1 + 1];
+      c011[l] = (float)vox[b + dz1 + dy1];
+      c111[l] = (float)vox[b + dz1 + dy1 + 1];
     }
+    const realv v000 = LOADF(c000), v100 = LOADF(c100), v010 = LOADF(c010), v110 = LOADF(c110);
+    const realv v001 = LOADF(c001), v101 = LOADF(c101), v011 = LOADF(c011), v111 = LOADF(c111);
+#endif
     const realv wx = qx - fx, wy = qy - fy, wz = qz - fz;
-    const realv e00 = mix(LOADF(c000), LOADF(c100), wx), e10 = mix(LOADF(c010), LOADF(c110), wx);
-    const realv e01 = mix(LOADF(c001), LOADF(c101), wx), e11 = mix(LOADF(c011), LOADF(c111), wx);
+    const realv e00 = mix(v000, v100, wx), e10 = mix(v010, v110, wx);
+    const realv e01 = mix(v001, v101, wx), e11 = mix(v011, v111, wx);
     const realv v = mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
 
     const intv better = active & (v > vmax);

@@ -1,26 +1,44 @@
 // Trilinear sampling in index space, clamped to the edge voxels (DESIGN.md),
 // of 16-bit stored values. Returns stored units; the caller maps to physical
 // values (the mapping is affine, so it commutes with interpolation).
+//
+// Device layout: voxels are stored brick by brick (16^3 bricks, x fastest
+// inside a brick, bricks x fastest), each brick with a one-voxel apron on
+// its high side holding the next voxel, clamped to the volume's edge. All
+// eight corners of a trilinear cell then lie in one 17^3 block at fixed
+// offsets, so an oblique ray's samples stay within a few kilobytes and no
+// edge test is needed per sample.
 #ifndef CLOSEUP_SAMPLING_H
 #define CLOSEUP_SAMPLING_H
 
 #include "cl_compat.h"
 
-CU_FN float sample_stored(CU_GLOBAL const ushort* vox, int nx, int ny, int nz, float3 p) {
+#define CU_BRICK_SHIFT 4
+#define CU_BRICK 16
+#define CU_BRICK_STORED 17
+#define CU_BRICK_VOXELS (CU_BRICK_STORED * CU_BRICK_STORED * CU_BRICK_STORED)
+
+// Offset in the bricked layout of voxel (i, j, k) (0 <= i < nx, ...), given
+// the bricks per axis (bnx, bny).
+CU_FN int bricked_offset(int i, int j, int k, int bnx, int bny) {
+  const int brick = (i >> CU_BRICK_SHIFT) + bnx * ((j >> CU_BRICK_SHIFT) + bny * (k >> CU_BRICK_SHIFT));
+  const int inner = (i & (CU_BRICK - 1)) +
+                    CU_BRICK_STORED * ((j & (CU_BRICK - 1)) + CU_BRICK_STORED * (k & (CU_BRICK - 1)));
+  return brick * CU_BRICK_VOXELS + inner;
+}
+
+CU_FN float sample_stored(CU_GLOBAL const ushort* vox, int nx, int ny, int nz, int bnx, int bny, float3 p) {
   const float px = clamp(p.x, 0.0f, (float)(nx - 1));
   const float py = clamp(p.y, 0.0f, (float)(ny - 1));
   const float pz = clamp(p.z, 0.0f, (float)(nz - 1));
   const float fx = floor(px), fy = floor(py), fz = floor(pz);
-  const int ix = (int)fx, iy = (int)fy, iz = (int)fz;
-  const int dx = ix < nx - 1 ? 1 : 0;
-  const int dy = iy < ny - 1 ? nx : 0;
-  const int dz = iz < nz - 1 ? nx * ny : 0;
+  const int b = bricked_offset((int)fx, (int)fy, (int)fz, bnx, bny);
+  const int dy = CU_BRICK_STORED, dz = CU_BRICK_STORED * CU_BRICK_STORED;
   const float wx = px - fx, wy = py - fy, wz = pz - fz;
-  const int b = (iz * ny + iy) * nx + ix;
-  const float c00 = mix((float)vox[b], (float)vox[b + dx], wx);
-  const float c10 = mix((float)vox[b + dy], (float)vox[b + dy + dx], wx);
-  const float c01 = mix((float)vox[b + dz], (float)vox[b + dz + dx], wx);
-  const float c11 = mix((float)vox[b + dz + dy], (float)vox[b + dz + dy + dx], wx);
+  const float c00 = mix((float)vox[b], (float)vox[b + 1], wx);
+  const float c10 = mix((float)vox[b + dy], (float)vox[b + dy + 1], wx);
+  const float c01 = mix((float)vox[b + dz], (float)vox[b + dz + 1], wx);
+  const float c11 = mix((float)vox[b + dz + dy], (float)vox[b + dz + dy + 1], wx);
   return mix(mix(c00, c10, wy), mix(c01, c11, wy), wz);
 }
 

@@ -17,12 +17,7 @@ void named_view_axes(View v, glm::dvec3& forward, glm::dvec3& up) {
   }
 }
 
-OverviewCamera make_overview_camera(const OverviewSettings& s, const Volume& reference, int width, int height) {
-  if (width <= 0 || height <= 0)
-    throw Error("image size " + std::to_string(width) + "x" + std::to_string(height) + " must be at least 1x1");
-  OverviewCamera c;
-  c.width = width;
-  c.height = height;
+void overview_axes(const OverviewSettings& s, glm::dvec3& forward, glm::dvec3& up, glm::dvec3& right) {
   glm::dvec3 f, u;
   named_view_axes(s.view, f, u);
   // Azimuth: counter-clockwise about world +z seen from above.
@@ -34,11 +29,18 @@ OverviewCamera make_overview_camera(const OverviewSettings& s, const Volume& ref
   u = rot_z(u);
   // Elevation: tilt about the rotated right axis; positive looks down.
   const double e = glm::radians(s.elevation_deg);
-  const glm::dvec3 f2 = std::cos(e) * f - std::sin(e) * u;
-  const glm::dvec3 u2 = std::sin(e) * f + std::cos(e) * u;
-  c.forward = glm::normalize(f2);
-  c.up = glm::normalize(u2);
-  c.right = glm::normalize(glm::cross(c.forward, c.up));
+  forward = glm::normalize(std::cos(e) * f - std::sin(e) * u);
+  up = glm::normalize(std::sin(e) * f + std::cos(e) * u);
+  right = glm::normalize(glm::cross(forward, up));
+}
+
+OverviewCamera make_overview_camera(const OverviewSettings& s, const Volume& reference, int width, int height) {
+  if (width <= 0 || height <= 0)
+    throw Error("image size " + std::to_string(width) + "x" + std::to_string(height) + " must be at least 1x1");
+  OverviewCamera c;
+  c.width = width;
+  c.height = height;
+  overview_axes(s, c.forward, c.up, c.right);
   const Box3 box = reference.world_bounds();
   c.center = s.center_mm ? *s.center_mm : box.center();
   c.fov_mm = s.fov_mm ? *s.fov_mm : box.diagonal();

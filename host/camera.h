@@ -33,6 +33,8 @@ struct OverviewCamera {
 
 // forward and up of a named view (DESIGN.md table).
 void named_view_axes(View v, glm::dvec3& forward, glm::dvec3& up);
+// The overview's unit axes after azimuth and elevation (DESIGN.md).
+void overview_axes(const OverviewSettings& s, glm::dvec3& forward, glm::dvec3& up, glm::dvec3& right);
 
 // Throws Error for an image size of zero.
 OverviewCamera make_overview_camera(const OverviewSettings& s, const Volume& reference, int width, int height);

@@ -1,16 +1,19 @@
 #include "host/dicom_io.h"
 
-#include <gdcmDataSet.h>
+#include <gdcmDataElement.h>
+#include <gdcmFragment.h>
 #include <gdcmImage.h>
-#include <gdcmImageReader.h>
-#include <gdcmReader.h>
-#include <gdcmSequenceOfItems.h>
+#include <gdcmPhotometricInterpretation.h>
+#include <gdcmPixelFormat.h>
+#include <gdcmSequenceOfFragments.h>
 #include <gdcmTrace.h>
+#include <gdcmTransferSyntax.h>
 #include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -20,9 +23,8 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
-#include <streambuf>
-#include <tuple>
 #include <string_view>
+#include <tuple>
 
 #include "host/error.h"
 #include "host/volume_io.h"
@@ -35,10 +37,10 @@ namespace {
 
 constexpr int kMaxScanDepth = 8;
 constexpr size_t kMaxScanFiles = 100000;
+constexpr int kMaxNesting = 32;
 
 // ---------------------------------------------------------------------------
-// Sources: a file on disk or bytes in memory, read whole into memory so the
-// structure check below sees every byte GDCM will.
+// Sources: a file on disk or bytes in memory.
 
 struct Source {
   std::string name;             // for messages
@@ -59,115 +61,157 @@ std::string read_file(const std::string& path) {
   return bytes;
 }
 
-// A read-only istream over memory without copying it; GDCM seeks.
-class MemoryBuf : public std::streambuf {
- public:
-  MemoryBuf(const char* p, size_t n) {
-    char* b = const_cast<char*>(p);
-    setg(b, b, b + n);
-  }
+// ---------------------------------------------------------------------------
+// Parsing. The data set structure is read here, not by GDCM: the Debian GDCM
+// is built with assertions and has fallback parsers for broken files that
+// abort or allocate whatever length a header claims. This reader checks
+// every length against the bytes that remain, nests at most 32 deep, and
+// records only the elements the loader reads. GDCM is used for what it is
+// good at: decoding compressed pixel data (JPEG, JPEG-LS, JPEG 2000, RLE).
 
- protected:
-  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode which) override {
-    if (!(which & std::ios_base::in)) return pos_type(off_type(-1));
-    off_type base = dir == std::ios_base::beg ? 0 : dir == std::ios_base::cur ? gptr() - eback() : egptr() - eback();
-    const off_type target = base + off;
-    if (target < 0 || target > egptr() - eback()) return pos_type(off_type(-1));
-    setg(eback(), eback() + target, egptr());
-    return pos_type(target);
-  }
-  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
-    return seekoff(off_type(pos), std::ios_base::beg, which);
-  }
+constexpr uint32_t tag(uint16_t g, uint16_t e) { return (uint32_t(g) << 16) | e; }
+
+struct Element {
+  std::string vr;      // two letters; empty in implicit VR
+  size_t offset = 0;   // of the value in DicomFile::bytes
+  size_t length = 0;
+};
+using ElementMap = std::map<uint32_t, Element>;
+
+struct Fragment {
+  size_t offset = 0, length = 0;
 };
 
-// ---------------------------------------------------------------------------
-// Structure check. GDCM allocates every element at the length its header
-// claims before reading it, and recurses into nested sequences without a
-// limit. Walking the element headers first (lengths within the bytes that
-// remain, nesting at most 32 deep) bounds what GDCM can allocate by the file
-// size. Deflated data sets cannot be walked without inflating and are
-// passed on as they are.
+struct DicomFile {
+  std::string bytes;             // the file; a deflated data set is replaced by its inflated bytes
+  std::string transfer_syntax;   // (0002,0010); empty without file meta
+  bool little = true, explicit_vr = true;
+  ElementMap top;                // the top-level data set
+  ElementMap radiopharmaceutical;  // first item of (0054,0016)
+  bool has_pixels = false, encapsulated = false;
+  size_t pixel_offset = 0, pixel_length = 0;  // native PixelData
+  std::vector<Fragment> fragments;            // encapsulated, after the basic offset table
+  std::string pixel_problem;     // a broken PixelData element: an Error when the slice is decoded
+};
 
-class Walker {
+std::string hex4(uint16_t v) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "%04X", v);
+  return buf;
+}
+
+// Inflates a deflated data set (raw deflate, PS3.5 A.5), refusing to grow past
+// the memory limit.
+std::string inflate_raw(std::string_view in) {
+  z_stream zs{};
+  if (inflateInit2(&zs, -15) != Z_OK) throw std::string("cannot inflate the deflated data set");
+  const size_t cap = volume_memory_limit();
+  std::string out(std::min<size_t>(cap, std::max<size_t>(in.size() * 4, 4096)), '\0');
+  size_t in_pos = 0, out_pos = 0;
+  std::string problem;
+  while (true) {
+    if (out_pos == out.size()) {
+      if (out.size() >= cap) {
+        problem = "the deflated data set inflates past the memory limit";
+        break;
+      }
+      out.resize(std::min(cap, out.size() * 2));
+    }
+    const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
+    const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
+    zs.avail_in = in_chunk;
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
+    zs.avail_out = out_chunk;
+    const int ret = inflate(&zs, Z_NO_FLUSH);
+    in_pos += in_chunk - zs.avail_in;
+    out_pos += out_chunk - zs.avail_out;
+    if (ret == Z_STREAM_END) break;
+    if (ret != Z_OK && ret != Z_BUF_ERROR) {
+      problem = "the deflated data set is corrupt";
+      break;
+    }
+    if (in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
+      problem = "the deflated data set is truncated";
+      break;
+    }
+  }
+  inflateEnd(&zs);
+  if (!problem.empty()) throw problem;
+  out.resize(out_pos);
+  return out;
+}
+
+class Parser {
  public:
-  explicit Walker(std::string_view b) : b_(b) {}
+  explicit Parser(DicomFile& f) : f_(f) {}
 
-  // Empty when fine, else why not. With header_only, the walk stops at the
-  // top-level PixelData element (what gdcm::Reader::ReadUpToTag reads).
-  std::string check(bool header_only) {
-    try {
-      size_t pos = 0;
-      if (b_.size() >= 132 && b_.substr(128, 4) == "DICM") pos = 132;
-      // File meta group 0002: always explicit VR little endian.
-      std::string ts;
-      bool meta = false;
-      little_ = true;
-      explicit_ = true;
-      size_t meta_end = 0;  // from the group length (0002,0000), when given
-      while (pos + 8 <= b_.size() && u16(pos) == 0x0002) {
-        meta = true;
-        const size_t start = pos;
-        const uint16_t elem = u16(pos + 2);
-        pos = element(pos, b_.size(), 0, false);
-        if (elem == 0x0000 && pos - start == 12) meta_end = pos + u32(start + 8);
-        if (meta_end != 0 && pos > meta_end) fail("file meta group is longer than its group length", start);
-        if (elem == 0x0010) {
-          const size_t hdr = is_long_vr(b_.substr(start + 4, 2)) ? 12 : 8;
-          ts = std::string(b_.substr(start + hdr, pos - start - hdr));
-          while (!ts.empty() && (ts.back() == '\0' || ts.back() == ' ')) ts.pop_back();
-        }
+  // Throws a message (std::string) when the structure is broken.
+  void parse() {
+    size_t pos = 0;
+    const std::string_view b = f_.bytes;
+    if (b.size() >= 132 && b.substr(128, 4) == "DICM") pos = 132;
+    // File meta group 0002: explicit VR little endian, whatever follows.
+    bool meta = false;
+    size_t meta_end = 0;
+    Ctx mctx{true, true, nullptr};
+    while (pos + 8 <= b.size() && u16(pos, true) == 0x0002) {
+      meta = true;
+      const size_t start = pos;
+      const uint16_t e = u16(pos + 2, true);
+      Element el;
+      pos = element(pos, b.size(), 0, mctx, &el);
+      if (e == 0x0000 && el.length == 4) meta_end = pos + u32(el.offset, true);
+      if (e == 0x0010) f_.transfer_syntax = trimmed(el);
+      if (meta_end != 0 && pos > meta_end) fail("file meta group is longer than its group length", start);
+    }
+    if (meta_end != 0 && pos != meta_end) fail("file meta group length does not match its elements", pos);
+    const std::string& ts = f_.transfer_syntax;
+    if (meta) {
+      f_.explicit_vr = ts != "1.2.840.10008.1.2";
+      f_.little = ts != "1.2.840.10008.1.2.2";
+      if (ts == "1.2.840.10008.1.2.1.99") {
+        f_.bytes = f_.bytes.substr(0, pos) + inflate_raw(std::string_view(f_.bytes).substr(pos));
       }
-      if (meta_end != 0 && pos != meta_end) fail("file meta group length does not match its elements", pos);
-      if (meta) {
-        if (ts == "1.2.840.10008.1.2.1.99") {
-          // Deflated: walk what GDCM will inflate (zlib gives GDCM the same
-          // bytes), capped like every volume allocation.
-          const std::string inflated = inflate_raw(b_.substr(pos));
-          Walker inner(inflated);
-          inner.explicit_ = true;
-          inner.little_ = true;
-          size_t p = 0;
-          while (p < inflated.size()) {
-            if (header_only && inner.pixel_data_at(p)) return "";
-            p = inner.element(p, inflated.size(), 0, false);
-          }
-          return "";
-        }
-        explicit_ = ts != "1.2.840.10008.1.2";
-        little_ = ts != "1.2.840.10008.1.2.2";
-      } else {
-        // No meta: guess as GDCM does, from the first element.
-        if (pos + 8 > b_.size()) return "file is too short for a DICOM data set";
-        const uint16_t g = u16(pos);
-        const uint16_t swapped = uint16_t((g >> 8) | (g << 8));
-        if (g > 0x00ff && swapped <= 0x00ff) little_ = false;
-        explicit_ = is_vr(b_.substr(pos + 4, 2));
-      }
-      while (pos < b_.size()) {
-        if (header_only && pixel_data_at(pos)) break;
-        pos = element(pos, b_.size(), 0, false);
-      }
-      return "";
-    } catch (const std::string& why) {
-      return why;
+    } else {
+      // No file meta (ACR-NEMA style): the byte order from the first group
+      // number, explicit VR when a VR follows the tag.
+      if (b.size() - pos < 8) fail("too short for a DICOM data set", pos);
+      const uint16_t le = u16(pos, true), be = u16(pos, false);
+      if (le <= 0x0010) f_.little = true;
+      else if (be <= 0x0010) f_.little = false;
+      else fail("not a DICOM file", pos);
+      f_.explicit_vr = is_vr(std::string_view(f_.bytes).substr(pos + 4, 2));
+    }
+    Ctx top{f_.little, f_.explicit_vr, &f_.top};
+    const size_t end = f_.bytes.size();
+    while (pos < end) {
+      pos = element(pos, end, 0, top, nullptr);
+      if (f_.has_pixels) break;  // what follows the pixels (padding, signatures) is not read
     }
   }
 
  private:
-  std::string_view b_;
-  bool little_ = true, explicit_ = true;
+  struct Ctx {
+    bool little, expl;
+    ElementMap* record;  // where this level's elements go (nullptr: nowhere)
+  };
+  DicomFile& f_;
 
-  uint16_t u16(size_t p) const {
-    const auto a = uint8_t(b_[p]), c = uint8_t(b_[p + 1]);
-    return little_ ? uint16_t(a | (c << 8)) : uint16_t((a << 8) | c);
+  uint16_t u16(size_t p, bool little) const {
+    const auto a = uint8_t(f_.bytes[p]), c = uint8_t(f_.bytes[p + 1]);
+    return little ? uint16_t(a | (c << 8)) : uint16_t((a << 8) | c);
   }
-  uint32_t u32(size_t p) const {
-    const uint32_t a = uint8_t(b_[p]), c = uint8_t(b_[p + 1]), d = uint8_t(b_[p + 2]), e = uint8_t(b_[p + 3]);
-    return little_ ? (a | (c << 8) | (d << 16) | (e << 24)) : ((a << 24) | (c << 16) | (d << 8) | e);
+  uint32_t u32(size_t p, bool little) const {
+    const uint32_t a = uint8_t(f_.bytes[p]), c = uint8_t(f_.bytes[p + 1]), d = uint8_t(f_.bytes[p + 2]),
+                   e = uint8_t(f_.bytes[p + 3]);
+    return little ? (a | (c << 8) | (d << 16) | (e << 24)) : ((a << 24) | (c << 16) | (d << 8) | e);
   }
-  // The value representations of PS3.5 6.2 (GDCM has fallback parsers with
-  // asserts for anything else).
+  std::string trimmed(const Element& el) const {
+    std::string s = f_.bytes.substr(el.offset, el.length);
+    while (!s.empty() && (s.back() == '\0' || s.back() == ' ')) s.pop_back();
+    return s;
+  }
   static bool is_vr(std::string_view v) {
     static const char* const vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
                                       "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
@@ -177,167 +221,152 @@ class Walker {
     return false;
   }
   static bool is_long_vr(std::string_view v) {
-    static const char* const long_vrs[] = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD", "OL", "UC", "UR", "OV", "SV", "UV"};
+    static const char* const long_vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
     for (const char* l : long_vrs)
       if (v == l) return true;
     return false;
   }
-  // True at a top-level PixelData element; its tag, VR and length (which
-  // GDCM reads even when it stops there) are checked, its value is not.
-  bool pixel_data_at(size_t pos) const {
-    if (b_.size() - pos < 4 || u16(pos) != 0x7fe0 || u16(pos + 2) != 0x0010) return false;
-    if (b_.size() - pos < 12) fail("truncated element header", pos);
-    if (explicit_) {
-      if (!is_vr(b_.substr(pos + 4, 2)) || !is_long_vr(b_.substr(pos + 4, 2)))
-        fail("malformed value representation", pos + 4);
-      if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
-    }
-    return true;
-  }
-
-  static std::string inflate_raw(std::string_view in) {
-    z_stream zs{};
-    if (inflateInit2(&zs, -15) != Z_OK) fail("cannot inflate the deflated data set", 0);
-    const size_t cap = volume_memory_limit();
-    std::string out(std::min<size_t>(cap, std::max<size_t>(in.size() * 4, 4096)), '\0');
-    size_t in_pos = 0, out_pos = 0;
-    int ret = Z_OK;
-    while (ret != Z_STREAM_END) {
-      if (out_pos == out.size()) {
-        if (out.size() >= cap) {
-          inflateEnd(&zs);
-          fail("deflated data set inflates past the memory limit", 0);
-        }
-        out.resize(std::min(cap, out.size() * 2));
-      }
-      const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
-      const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
-      zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
-      zs.avail_in = in_chunk;
-      zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
-      zs.avail_out = out_chunk;
-      ret = inflate(&zs, Z_NO_FLUSH);
-      in_pos += in_chunk - zs.avail_in;
-      out_pos += out_chunk - zs.avail_out;
-      if (ret != Z_OK && ret != Z_STREAM_END) {
-        inflateEnd(&zs);
-        fail("deflated data set is corrupt", in_pos);
-      }
-      if (ret == Z_OK && in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
-        inflateEnd(&zs);
-        fail("deflated data set is truncated", in_pos);
-      }
-    }
-    inflateEnd(&zs);
-    out.resize(out_pos);
-    return out;
-  }
-
   [[noreturn]] static void fail(const std::string& why, size_t pos) {
     throw why + " at byte " + std::to_string(pos);
   }
 
-  // One element at pos (within [pos, end)); returns the position after it.
-  size_t element(size_t pos, size_t end, int depth, bool implicit_here) {
-    if (depth > 32) fail("sequences nested more than 32 deep", pos);
+  // One element at pos within [pos, end); returns the position after it.
+  size_t element(size_t pos, size_t end, int depth, const Ctx& ctx, Element* out) {
+    if (depth > kMaxNesting) fail("sequences nested more than 32 deep", pos);
     if (end - pos < 8) fail("truncated element header", pos);
-    const uint16_t group = u16(pos), elem = u16(pos + 2);
-    const bool expl = explicit_ && !implicit_here && group != 0xfffe;
+    const uint16_t group = u16(pos, ctx.little), elem = u16(pos + 2, ctx.little);
+    if (group == 0xfffe) fail("item tag (FFFE," + hex4(elem) + ") outside a sequence", pos);
+    Element el;
     size_t header = 8;
     uint32_t len;
-    std::string_view vr;
-    if (expl) {
-      vr = b_.substr(pos + 4, 2);
-      if (!is_vr(vr)) fail("malformed value representation", pos + 4);
-      if (is_long_vr(vr)) {
+    if (ctx.expl) {
+      el.vr = f_.bytes.substr(pos + 4, 2);
+      if (!is_vr(el.vr)) fail("malformed value representation of (" + hex4(group) + "," + hex4(elem) + ")", pos + 4);
+      if (is_long_vr(el.vr)) {
         if (end - pos < 12) fail("truncated element header", pos);
-        if (b_[pos + 6] != 0 || b_[pos + 7] != 0) fail("reserved bytes are not zero", pos + 6);
         header = 12;
-        len = u32(pos + 8);
+        len = u32(pos + 8, ctx.little);
       } else {
-        len = u16(pos + 6);
+        len = u16(pos + 6, ctx.little);
       }
     } else {
-      len = u32(pos + 4);
+      len = u32(pos + 4, ctx.little);
     }
     const size_t value = pos + header;
+    const bool top_pixels = ctx.record == &f_.top && group == 0x7fe0 && elem == 0x0010;
+    el.offset = value;
     if (len == 0xffffffffu) {
-      // Undefined length: a sequence, or encapsulated pixel data (fragments,
-      // not data sets). UN content is implicit VR little endian.
-      const bool pixels = group == 0x7fe0 && elem == 0x0010;
-      return items(value, end, depth + 1, pixels, implicit_here || vr == "UN");
+      if (top_pixels) return pixel_fragments(value, end, ctx);
+      // A sequence of undefined length; UN content is implicit VR little endian (CP-246).
+      Ctx inner{el.vr == "UN" ? true : ctx.little, el.vr == "UN" ? false : ctx.expl, nullptr};
+      const size_t after = items(value, end, depth + 1, inner, ctx.record == &f_.top && group == 0x0054 && elem == 0x0016);
+      el.length = 0;
+      if (ctx.record) ctx.record->emplace(tag(group, elem), el);
+      return after;
     }
-    if (len > end - value)
-      fail("element (" + hex(group) + "," + hex(elem) + ") claims " + std::to_string(len) + " bytes, " +
+    if (len > end - value) {
+      if (top_pixels) {
+        f_.has_pixels = true;
+        f_.pixel_problem = "PixelData (7FE0,0010) claims " + std::to_string(len) + " bytes, " +
+                           std::to_string(end - value) + " remain";
+        return end;
+      }
+      fail("element (" + hex4(group) + "," + hex4(elem) + ") claims " + std::to_string(len) + " bytes, " +
                std::to_string(end - value) + " remain",
            pos);
-    const bool starts_with_item = len >= 8 && u16(value) == 0xfffe && u16(value + 2) == 0xe000;
-    if (vr == "SQ" || (!expl && starts_with_item)) items(value, value + len, depth + 1, false, implicit_here);
+    }
+    el.length = len;
+    if (top_pixels) {
+      f_.has_pixels = true;
+      f_.pixel_offset = value;
+      f_.pixel_length = len;
+    } else {
+      const bool starts_with_item = len >= 8 && u16(value, ctx.little) == 0xfffe && u16(value + 2, ctx.little) == 0xe000;
+      if (el.vr == "SQ" || (!ctx.expl && starts_with_item))
+        items(value, value + len, depth + 1, Ctx{ctx.little, ctx.expl, nullptr},
+              ctx.record == &f_.top && group == 0x0054 && elem == 0x0016);
+    }
+    if (ctx.record) ctx.record->emplace(tag(group, elem), el);
+    if (out) *out = el;
     return value + len;
   }
 
-  // Items of a sequence from pos up to its delimiter or `end`.
-  size_t items(size_t pos, size_t end, int depth, bool fragments, bool implicit_here) {
-    if (depth > 32) fail("sequences nested more than 32 deep", pos);
+  // The items of a sequence from pos to its delimiter (undefined length) or
+  // to `end`. With `keep_first`, the first item's elements are recorded as the
+  // radiopharmaceutical item.
+  size_t items(size_t pos, size_t end, int depth, Ctx ctx, bool keep_first) {
+    if (depth > kMaxNesting) fail("sequences nested more than 32 deep", pos);
+    bool first = true;
     while (pos < end) {
       if (end - pos < 8) fail("truncated item header", pos);
-      const uint16_t group = u16(pos), elem = u16(pos + 2);
-      const uint32_t len = u32(pos + 4);
-      if (group != 0xfffe) fail("expected an item tag", pos);
+      const uint16_t group = u16(pos, ctx.little), elem = u16(pos + 2, ctx.little);
+      const uint32_t len = u32(pos + 4, ctx.little);
+      if (group != 0xfffe || (elem != 0xe000 && elem != 0xe0dd)) fail("expected an item tag", pos);
       if (elem == 0xe0dd) return pos + 8;  // sequence delimiter
-      if (elem != 0xe000) fail("expected an item tag", pos);
+      Ctx item = ctx;
+      item.record = (keep_first && first) ? &f_.radiopharmaceutical : nullptr;
+      first = false;
       size_t value = pos + 8;
       if (len == 0xffffffffu) {
-        if (fragments) fail("pixel data fragment of undefined length", pos);
-        // Elements up to the item delimiter (FFFE,E00D).
-        while (true) {
+        while (true) {  // elements up to the item delimiter (FFFE,E00D)
           if (end - value < 8) fail("item without delimiter", value);
-          if (u16(value) == 0xfffe && u16(value + 2) == 0xe00d) {
+          if (u16(value, ctx.little) == 0xfffe && u16(value + 2, ctx.little) == 0xe00d) {
             value += 8;
             break;
           }
-          value = element(value, end, depth + 1, implicit_here);
+          value = element(value, end, depth + 1, item, nullptr);
         }
         pos = value;
       } else {
         if (len > end - value) fail("item claims " + std::to_string(len) + " bytes", pos);
-        if (!fragments) {
-          size_t p = value;
-          while (p < value + len) p = element(p, value + len, depth + 1, implicit_here);
-        }
+        size_t p = value;
+        while (p < value + len) p = element(p, value + len, depth + 1, item, nullptr);
         pos = value + len;
       }
     }
     return pos;
   }
 
-  static std::string hex(uint16_t v) {
-    char buf[8];
-    std::snprintf(buf, sizeof buf, "%04x", v);
-    return buf;
+  // Encapsulated PixelData: the basic offset table item, then one item per
+  // fragment, then the sequence delimiter. A broken structure here is the
+  // pixel data's problem, not the header's.
+  size_t pixel_fragments(size_t pos, size_t end, const Ctx& ctx) {
+    f_.has_pixels = true;
+    f_.encapsulated = true;
+    bool offset_table = true;
+    while (true) {
+      if (end - pos < 8) {
+        f_.pixel_problem = "PixelData (7FE0,0010) fragments end without a sequence delimiter";
+        return end;
+      }
+      const uint16_t group = u16(pos, ctx.little), elem = u16(pos + 2, ctx.little);
+      const uint32_t len = u32(pos + 4, ctx.little);
+      if (group == 0xfffe && elem == 0xe0dd) return pos + 8;
+      if (group != 0xfffe || elem != 0xe000) {
+        f_.pixel_problem = "PixelData (7FE0,0010): expected a fragment item at byte " + std::to_string(pos);
+        return end;
+      }
+      if (len > end - pos - 8) {
+        f_.pixel_problem = "PixelData (7FE0,0010) fragment claims " + std::to_string(len) + " bytes, " +
+                           std::to_string(end - pos - 8) + " remain";
+        return end;
+      }
+      if (!offset_table) f_.fragments.push_back(Fragment{pos + 8, len});
+      if (f_.fragments.size() > 1000000) {
+        f_.pixel_problem = "PixelData (7FE0,0010) has more than a million fragments";
+        return end;
+      }
+      offset_table = false;
+      pos += 8 + len;
+    }
   }
 };
 
-// ---------------------------------------------------------------------------
-// Tag access.
-
-void quiet_gdcm() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    // GDCM reports problems on stderr; ours go through Error and warn.
-    gdcm::Trace::SetDebug(false);
-    gdcm::Trace::SetWarning(false);
-    gdcm::Trace::SetError(false);
-  });
-}
-
-std::string tag_string(const gdcm::DataSet& ds, uint16_t g, uint16_t e) {
-  const gdcm::Tag t(g, e);
-  if (!ds.FindDataElement(t)) return "";
-  const gdcm::DataElement& de = ds.GetDataElement(t);
-  const gdcm::ByteValue* bv = de.GetByteValue();
-  if (!bv || !bv->GetPointer()) return "";
-  std::string s(bv->GetPointer(), bv->GetLength());
+// Value access on a parsed file.
+std::string value_string(const DicomFile& f, const ElementMap& m, uint32_t t) {
+  const auto it = m.find(t);
+  if (it == m.end()) return "";
+  std::string s = f.bytes.substr(it->second.offset, it->second.length);
   const size_t nul = s.find('\0');
   if (nul != std::string::npos) s.resize(nul);
   while (!s.empty() && std::isspace((unsigned char)s.back())) s.pop_back();
@@ -346,30 +375,30 @@ std::string tag_string(const gdcm::DataSet& ds, uint16_t g, uint16_t e) {
   return s.substr(a);
 }
 
-std::optional<int> tag_us(const gdcm::DataSet& ds, uint16_t g, uint16_t e) {
-  const gdcm::Tag t(g, e);
-  if (!ds.FindDataElement(t)) return std::nullopt;
-  const gdcm::ByteValue* bv = ds.GetDataElement(t).GetByteValue();
-  if (!bv || !bv->GetPointer() || bv->GetLength() < 2) return std::nullopt;
-  uint16_t v;
-  std::memcpy(&v, bv->GetPointer(), 2);  // GDCM holds binary values in host order
-  return int(v);
+std::optional<int> value_us(const DicomFile& f, const ElementMap& m, uint32_t t) {
+  const auto it = m.find(t);
+  if (it == m.end() || it->second.length < 2) return std::nullopt;
+  const auto a = uint8_t(f.bytes[it->second.offset]), b = uint8_t(f.bytes[it->second.offset + 1]);
+  return f.little ? int(a | (b << 8)) : int((a << 8) | b);
 }
 
-std::string tag_name(uint16_t g, uint16_t e, const char* name) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "%s (%04X,%04X)", name, g, e);
-  return buf;
+std::string tag_name(uint32_t t, const char* name) {
+  return std::string(name) + " (" + hex4(uint16_t(t >> 16)) + "," + hex4(uint16_t(t & 0xffff)) + ")";
 }
 
-// Decimal strings "a\b\c". Empty optional when the tag is absent; throws a
-// message when present but malformed.
-std::optional<std::vector<double>> tag_ds(const gdcm::DataSet& ds, uint16_t g, uint16_t e, const char* name,
-                                          size_t count) {
-  const std::string s = tag_string(ds, g, e);
+// Decimal strings "a\b\c". Empty optional when absent; throws a message when
+// present but not `count` numbers.
+std::optional<std::vector<double>> value_ds(const DicomFile& f, uint32_t t, const char* name, size_t count) {
+  const std::string s = value_string(f, f.top, t);
   if (s.empty()) return std::nullopt;
   std::vector<double> v;
   size_t start = 0;
+  auto bad = [&] {
+    std::string shown = s.substr(0, 60);
+    for (char& c : shown)
+      if ((unsigned char)c < 0x20 || (unsigned char)c > 0x7e) c = '?';
+    return tag_name(t, name) + ": '" + shown + "' is not " + std::to_string(count) + " numbers";
+  };
   while (v.size() <= count) {
     const size_t b = s.find('\\', start);
     std::string part = s.substr(start, b == std::string::npos ? std::string::npos : b - start);
@@ -377,14 +406,12 @@ std::optional<std::vector<double>> tag_ds(const gdcm::DataSet& ds, uint16_t g, u
     while (!part.empty() && part.front() == ' ') part.erase(part.begin());
     char* end = nullptr;
     const double d = std::strtod(part.c_str(), &end);
-    if (part.empty() || end != part.c_str() + part.size())
-      throw tag_name(g, e, name) + ": '" + s.substr(0, 60) + "' is not " + std::to_string(count) + " numbers";
+    if (part.empty() || end != part.c_str() + part.size()) throw bad();
     v.push_back(d);
     if (b == std::string::npos) break;
     start = b + 1;
   }
-  if (v.size() != count)
-    throw tag_name(g, e, name) + ": '" + s.substr(0, 60) + "' is not " + std::to_string(count) + " numbers";
+  if (v.size() != count) throw bad();
   return v;
 }
 
@@ -394,221 +421,213 @@ struct ParsedSlice {
   SliceHeader h;
   std::string problem;
   size_t source_index = 0;
+  int bits_stored = 0, high_bit = 0, pixel_representation = 0;
+  std::string photometric;
 };
 
-std::optional<ParsedSlice> parse_slice(const gdcm::DataSet& ds, const std::string& source) {
+std::optional<ParsedSlice> parse_slice(const DicomFile& f, const std::string& source) {
   ParsedSlice p;
   SliceHeader& h = p.h;
   h.source = source;
-  h.series_uid = tag_string(ds, 0x0020, 0x000e);
-  const auto rows = tag_us(ds, 0x0028, 0x0010), cols = tag_us(ds, 0x0028, 0x0011);
-  if (h.series_uid.empty() || !rows || !cols) return std::nullopt;  // not an image (DICOMDIR, SR, ...)
+  h.series_uid = value_string(f, f.top, tag(0x0020, 0x000e));
+  const auto rows = value_us(f, f.top, tag(0x0028, 0x0010)), cols = value_us(f, f.top, tag(0x0028, 0x0011));
+  if (h.series_uid.empty() || !rows || !cols || !f.has_pixels) return std::nullopt;  // not an image
   h.rows = *rows;
   h.columns = *cols;
-  h.modality = tag_string(ds, 0x0008, 0x0060);
-  h.description = tag_string(ds, 0x0008, 0x103e);
-  h.bits_allocated = tag_us(ds, 0x0028, 0x0100).value_or(0);
-  h.samples_per_pixel = tag_us(ds, 0x0028, 0x0002).value_or(1);
+  h.modality = value_string(f, f.top, tag(0x0008, 0x0060));
+  h.description = value_string(f, f.top, tag(0x0008, 0x103e));
+  h.bits_allocated = value_us(f, f.top, tag(0x0028, 0x0100)).value_or(0);
+  h.samples_per_pixel = value_us(f, f.top, tag(0x0028, 0x0002)).value_or(1);
+  p.bits_stored = value_us(f, f.top, tag(0x0028, 0x0101)).value_or(h.bits_allocated);
+  p.high_bit = value_us(f, f.top, tag(0x0028, 0x0102)).value_or(p.bits_stored - 1);
+  p.pixel_representation = value_us(f, f.top, tag(0x0028, 0x0103)).value_or(0);
+  p.photometric = value_string(f, f.top, tag(0x0028, 0x0004));
   try {
-    const std::string frames = tag_string(ds, 0x0028, 0x0008);
+    const std::string frames = value_string(f, f.top, tag(0x0028, 0x0008));
     if (!frames.empty()) {
       char* end = nullptr;
-      const long f = std::strtol(frames.c_str(), &end, 10);
-      if (end != frames.c_str() + frames.size() || f < 1 || f > (1 << 20))
-        throw tag_name(0x0028, 0x0008, "NumberOfFrames") + ": '" + frames.substr(0, 20) + "' is not a frame count";
-      h.frames = int(f);
+      const long n = std::strtol(frames.c_str(), &end, 10);
+      if (end != frames.c_str() + frames.size() || n < 1 || n > (1 << 20))
+        throw tag_name(tag(0x0028, 0x0008), "NumberOfFrames") + ": not a frame count";
+      h.frames = int(n);
     }
-    if (const auto v = tag_ds(ds, 0x0020, 0x0032, "ImagePositionPatient", 3)) {
+    if (const auto v = value_ds(f, tag(0x0020, 0x0032), "ImagePositionPatient", 3)) {
       h.has_position = true;
       h.position = {(*v)[0], (*v)[1], (*v)[2]};
     }
-    if (const auto v = tag_ds(ds, 0x0020, 0x0037, "ImageOrientationPatient", 6)) {
+    if (const auto v = value_ds(f, tag(0x0020, 0x0037), "ImageOrientationPatient", 6)) {
       h.has_orientation = true;
       h.row_dir = {(*v)[0], (*v)[1], (*v)[2]};
       h.col_dir = {(*v)[3], (*v)[4], (*v)[5]};
     }
-    if (const auto v = tag_ds(ds, 0x0028, 0x0030, "PixelSpacing", 2)) {
+    if (const auto v = value_ds(f, tag(0x0028, 0x0030), "PixelSpacing", 2)) {
       h.has_spacing = true;
       h.pixel_spacing = {(*v)[0], (*v)[1]};
     }
-    if (const auto v = tag_ds(ds, 0x0018, 0x0050, "SliceThickness", 1)) h.slice_thickness = (*v)[0];
-    if (const auto v = tag_ds(ds, 0x0018, 0x0088, "SpacingBetweenSlices", 1)) h.spacing_between_slices = (*v)[0];
-    if (const auto v = tag_ds(ds, 0x0028, 0x1053, "RescaleSlope", 1)) h.slope = (*v)[0];
-    if (const auto v = tag_ds(ds, 0x0028, 0x1052, "RescaleIntercept", 1)) h.intercept = (*v)[0];
+    if (const auto v = value_ds(f, tag(0x0018, 0x0050), "SliceThickness", 1)) h.slice_thickness = (*v)[0];
+    if (const auto v = value_ds(f, tag(0x0018, 0x0088), "SpacingBetweenSlices", 1)) h.spacing_between_slices = (*v)[0];
+    if (const auto v = value_ds(f, tag(0x0028, 0x1053), "RescaleSlope", 1)) h.slope = (*v)[0];
+    if (const auto v = value_ds(f, tag(0x0028, 0x1052), "RescaleIntercept", 1)) h.intercept = (*v)[0];
   } catch (const std::string& why) {
     p.problem = why;
   }
   PetTags& pet = h.pet;
-  pet.units = tag_string(ds, 0x0054, 0x1001);
-  pet.corrected_image = tag_string(ds, 0x0028, 0x0051);
-  pet.decay_correction = tag_string(ds, 0x0054, 0x1102);
-  pet.patient_weight = tag_string(ds, 0x0010, 0x1030);
-  pet.series_date = tag_string(ds, 0x0008, 0x0021);
-  pet.series_time = tag_string(ds, 0x0008, 0x0031);
-  pet.acquisition_date = tag_string(ds, 0x0008, 0x0022);
-  pet.acquisition_time = tag_string(ds, 0x0008, 0x0032);
-  if (h.modality == "PT") {
-    const gdcm::Tag seq_tag(0x0054, 0x0016);
-    if (ds.FindDataElement(seq_tag)) {
-      const gdcm::SmartPointer<gdcm::SequenceOfItems> sq = ds.GetDataElement(seq_tag).GetValueAsSQ();
-      if (sq && sq->GetNumberOfItems() > 0) {
-        const gdcm::DataSet& item = sq->GetItem(1).GetNestedDataSet();
-        pet.total_dose = tag_string(item, 0x0018, 0x1074);
-        pet.half_life = tag_string(item, 0x0018, 0x1075);
-        pet.injection_datetime = tag_string(item, 0x0018, 0x1078);
-        pet.injection_time = tag_string(item, 0x0018, 0x1072);
-      }
-    }
-  }
+  pet.units = value_string(f, f.top, tag(0x0054, 0x1001));
+  pet.corrected_image = value_string(f, f.top, tag(0x0028, 0x0051));
+  pet.decay_correction = value_string(f, f.top, tag(0x0054, 0x1102));
+  pet.patient_weight = value_string(f, f.top, tag(0x0010, 0x1030));
+  pet.series_date = value_string(f, f.top, tag(0x0008, 0x0021));
+  pet.series_time = value_string(f, f.top, tag(0x0008, 0x0031));
+  pet.acquisition_date = value_string(f, f.top, tag(0x0008, 0x0022));
+  pet.acquisition_time = value_string(f, f.top, tag(0x0008, 0x0032));
+  const ElementMap& rp = f.radiopharmaceutical;
+  pet.total_dose = value_string(f, rp, tag(0x0018, 0x1074));
+  pet.half_life = value_string(f, rp, tag(0x0018, 0x1075));
+  pet.injection_datetime = value_string(f, rp, tag(0x0018, 0x1078));
+  pet.injection_time = value_string(f, rp, tag(0x0018, 0x1072));
   return p;
 }
 
-// Reads a source's header (up to the pixel data). nullopt: not a DICOM image.
-// `unreadable` is set when the file claims to be DICOM ("DICM") but is broken.
-std::optional<ParsedSlice> read_header(const Source& s, std::string& unreadable) {
-  std::string owned;
-  const std::string* bytes = s.memory;
-  if (!bytes) {
-    owned = read_file(s.path);
-    bytes = &owned;
-  }
-  const bool claims_dicom = bytes->size() >= 132 && bytes->compare(128, 4, "DICM") == 0;
-  const std::string bad = Walker(*bytes).check(true);
-  if (!bad.empty()) {
-    if (claims_dicom) unreadable = bad;
-    return std::nullopt;
-  }
+// Reads and parses a source. nullopt for a file that is not DICOM or is
+// broken before its pixel data; `unreadable` says why when the file claims
+// to be DICOM ("DICM" at byte 128).
+std::optional<DicomFile> read_dicom(const Source& s, std::string& unreadable) {
+  DicomFile f;
+  f.bytes = s.memory ? *s.memory : read_file(s.path);
+  const bool claims_dicom = f.bytes.size() >= 132 && f.bytes.compare(128, 4, "DICM") == 0;
   try {
-    MemoryBuf buf(bytes->data(), bytes->size());
-    std::istream in(&buf);
-    gdcm::Reader reader;
-    reader.SetStream(in);
-    // PixelData in the skip set: GDCM stops at its header without reading
-    // (and allocating) the pixels.
-    const gdcm::Tag pixel_data(0x7fe0, 0x0010);
-    if (!reader.ReadUpToTag(pixel_data, {pixel_data})) {
-      if (claims_dicom) unreadable = "GDCM cannot parse its header";
-      return std::nullopt;
-    }
-    return parse_slice(reader.GetFile().GetDataSet(), s.name);
-  } catch (const std::exception& e) {
-    if (claims_dicom) unreadable = std::string("GDCM cannot parse its header (") + e.what() + ")";
+    Parser(f).parse();
+  } catch (const std::string& why) {
+    if (claims_dicom) unreadable = why;
     return std::nullopt;
   }
+  return f;
+}
+
+std::optional<ParsedSlice> read_header(const Source& s, std::string& unreadable) {
+  const std::optional<DicomFile> f = read_dicom(s, unreadable);
+  if (!f) return std::nullopt;
+  return parse_slice(*f, s.name);
 }
 
 // ---------------------------------------------------------------------------
 // Pixel data.
 
+void quiet_gdcm() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    // GDCM reports codec problems on stderr; ours go through Error and warn.
+    gdcm::Trace::SetDebug(false);
+    gdcm::Trace::SetWarning(false);
+    gdcm::Trace::SetError(false);
+  });
+}
+
 struct DecodedSlice {
-  std::vector<char> buffer;
-  gdcm::PixelFormat::ScalarType type = gdcm::PixelFormat::UNKNOWN;
+  std::vector<char> buffer;  // rows x columns samples of pixel_size bytes, host byte order
   int pixel_size = 0, bits_stored = 0, high_bit = 0;
   bool is_signed = false;
 };
 
-DecodedSlice decode_slice(const Source& s, const SliceHeader& h) {
-  std::string owned;
-  const std::string* bytes = s.memory;
-  if (!bytes) {
-    owned = read_file(s.path);
-    bytes = &owned;
-  }
-  const std::string bad = Walker(*bytes).check(false);
-  if (!bad.empty()) throw Error(s.name + ": " + bad);
+DecodedSlice decode_slice(const Source& s, const ParsedSlice& p) {
+  std::string unreadable;
+  const std::optional<DicomFile> parsed = read_dicom(s, unreadable);
+  if (!parsed) throw Error(s.name + ": " + (unreadable.empty() ? "not a DICOM file" : unreadable));
+  const DicomFile& f = *parsed;
+  const SliceHeader& h = p.h;
+  if (!f.pixel_problem.empty()) throw Error(s.name + ": " + f.pixel_problem);
+  const std::string px = "PixelData (7FE0,0010): ";
+  if (p.bits_stored < 1 || p.bits_stored > h.bits_allocated || p.high_bit < p.bits_stored - 1 ||
+      p.high_bit >= h.bits_allocated)
+    throw Error(s.name + ": BitsStored/HighBit (0028,0101/0102): " + std::to_string(p.bits_stored) + "/" +
+                std::to_string(p.high_bit) + " do not fit BitsAllocated " + std::to_string(h.bits_allocated));
+  if (p.pixel_representation != 0 && p.pixel_representation != 1)
+    throw Error(s.name + ": PixelRepresentation (0028,0103): " + std::to_string(p.pixel_representation));
+  if (!p.photometric.empty() && p.photometric != "MONOCHROME1" && p.photometric != "MONOCHROME2")
+    throw Error(s.name + ": PhotometricInterpretation (0028,0004): '" + p.photometric.substr(0, 20) +
+                "' (colour images are not volumes)");
   DecodedSlice d;
+  d.pixel_size = h.bits_allocated / 8;
+  d.bits_stored = p.bits_stored;
+  d.high_bit = p.high_bit;
+  d.is_signed = p.pixel_representation == 1;
+  const size_t need = size_t(h.rows) * size_t(h.columns) * size_t(d.pixel_size);
+  if (!f.encapsulated) {
+    if (f.pixel_length < need)
+      throw Error(s.name + ": " + px + "holds " + std::to_string(f.pixel_length) + " bytes, a " +
+                  std::to_string(h.columns) + "x" + std::to_string(h.rows) + " image needs " + std::to_string(need));
+    d.buffer.assign(f.bytes.begin() + long(f.pixel_offset), f.bytes.begin() + long(f.pixel_offset + need));
+    if (!f.little && d.pixel_size > 1)
+      for (size_t i = 0; i < need; i += size_t(d.pixel_size)) std::reverse(&d.buffer[i], &d.buffer[i] + d.pixel_size);
+    return d;
+  }
+  // Compressed: GDCM decodes the fragments of a bitmap built here from the
+  // checked header, so none of the file's structure reaches GDCM's parser.
+  quiet_gdcm();
+  const gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::GetTSType(f.transfer_syntax.c_str());
+  if (ts == gdcm::TransferSyntax::TS_END || !gdcm::TransferSyntax(ts).IsEncapsulated())
+    throw Error(s.name + ": TransferSyntaxUID (0002,0010): '" + f.transfer_syntax.substr(0, 64) +
+                "' is not a compressed transfer syntax GDCM decodes");
+  if (f.fragments.empty()) throw Error(s.name + ": " + px + "no compressed data");
   try {
-    MemoryBuf buf(bytes->data(), bytes->size());
-    std::istream in(&buf);
-    gdcm::ImageReader reader;
-    reader.SetStream(in);
-    if (!reader.Read()) throw Error(s.name + ": PixelData (7FE0,0010): GDCM cannot read the image");
-    const gdcm::Image& img = reader.GetImage();
-    const gdcm::PixelFormat& pf = img.GetPixelFormat();
-    if (pf.GetSamplesPerPixel() != 1)
-      throw Error(s.name + ": SamplesPerPixel (0028,0002): " + std::to_string(pf.GetSamplesPerPixel()) +
-                  " (colour images are not volumes)");
-    const unsigned ndim = img.GetNumberOfDimensions();
-    const unsigned cols = img.GetDimension(0), rows = img.GetDimension(1);
-    const unsigned frames = ndim > 2 ? img.GetDimension(2) : 1;
-    if (int(cols) != h.columns || int(rows) != h.rows || frames != 1)
-      throw Error(s.name + ": PixelData (7FE0,0010): image is " + std::to_string(cols) + "x" + std::to_string(rows) +
-                  "x" + std::to_string(frames) + ", the header says " + std::to_string(h.columns) + "x" +
-                  std::to_string(h.rows) + "x1");
-    d.type = pf.GetScalarType();
-    d.pixel_size = pf.GetPixelSize();
-    d.bits_stored = pf.GetBitsStored();
-    d.high_bit = pf.GetHighBit();
-    d.is_signed = pf.GetPixelRepresentation() == 1;
-    const size_t expected = size_t(cols) * rows * size_t(std::max(d.pixel_size, 0));
-    const unsigned long len = img.GetBufferLength();
-    if (d.pixel_size < 1 || len != expected)
-      throw Error(s.name + ": PixelData (7FE0,0010): unsupported pixel format " +
-                  std::string(pf.GetScalarTypeAsString() ? pf.GetScalarTypeAsString() : "?"));
-    d.buffer.resize(len);
+    gdcm::Image img;
+    img.SetNumberOfDimensions(2);
+    img.SetDimension(0, unsigned(h.columns));
+    img.SetDimension(1, unsigned(h.rows));
+    img.SetPixelFormat(gdcm::PixelFormat(1, uint16_t(h.bits_allocated), uint16_t(p.bits_stored),
+                                         uint16_t(p.high_bit), uint16_t(p.pixel_representation)));
+    img.SetPhotometricInterpretation(p.photometric == "MONOCHROME1" ? gdcm::PhotometricInterpretation::MONOCHROME1
+                                                                    : gdcm::PhotometricInterpretation::MONOCHROME2);
+    img.SetTransferSyntax(gdcm::TransferSyntax(ts));
+    gdcm::SmartPointer<gdcm::SequenceOfFragments> sq = new gdcm::SequenceOfFragments;
+    for (const Fragment& fr : f.fragments) {
+      gdcm::Fragment frag;
+      frag.SetByteValue(f.bytes.data() + fr.offset, uint32_t(fr.length));
+      sq->AddFragment(frag);
+    }
+    gdcm::DataElement pixel(gdcm::Tag(0x7fe0, 0x0010));
+    pixel.SetVR(gdcm::VR::OB);
+    pixel.SetValue(*sq);
+    img.SetDataElement(pixel);
+    if (img.GetBufferLength() != need)
+      throw Error(s.name + ": " + px + "unsupported pixel format for " + std::to_string(h.bits_allocated) + " bits");
+    d.buffer.resize(need);
     if (!img.GetBuffer(d.buffer.data()))
-      throw Error(s.name + ": PixelData (7FE0,0010): GDCM cannot decode it (transfer syntax " +
-                  std::string(img.GetTransferSyntax().GetString() ? img.GetTransferSyntax().GetString() : "?") + ")");
+      throw Error(s.name + ": " + px + "GDCM cannot decode it (transfer syntax " + f.transfer_syntax + ")");
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw Error(s.name + ": PixelData (7FE0,0010): " + e.what());
+    throw Error(s.name + ": " + px + e.what());
   }
   return d;
 }
 
-// Sample i of a decoded slice as an integer (integer types) honouring
-// BitsStored: unsigned values masked, signed ones sign-extended.
+// Sample i of a decoded slice as an integer honouring BitsStored: unsigned
+// values masked, signed ones sign-extended (from the high bit).
 int64_t integer_sample(const DecodedSlice& d, size_t i) {
   const char* p = d.buffer.data() + i * size_t(d.pixel_size);
-  int64_t v = 0;
+  uint64_t u = 0;
   switch (d.pixel_size) {
-    case 1: v = d.is_signed ? int64_t(int8_t(p[0])) : int64_t(uint8_t(p[0])); break;
+    case 1: u = uint8_t(p[0]); break;
     case 2: {
-      uint16_t u;
-      std::memcpy(&u, p, 2);
-      v = d.is_signed ? int64_t(int16_t(u)) : int64_t(u);
-      break;
-    }
-    case 4: {
-      uint32_t u;
-      std::memcpy(&u, p, 4);
-      v = d.is_signed ? int64_t(int32_t(u)) : int64_t(u);
+      uint16_t v;
+      std::memcpy(&v, p, 2);
+      u = v;
       break;
     }
     default: {
-      uint64_t u = 0;
-      std::memcpy(&u, p, std::min<size_t>(8, size_t(d.pixel_size)));
-      v = int64_t(u);
+      uint32_t v;
+      std::memcpy(&v, p, 4);
+      u = v;
     }
   }
-  const int bits = d.pixel_size * 8;
-  if (d.bits_stored > 0 && d.bits_stored < bits && d.bits_stored < 63 && d.high_bit == d.bits_stored - 1) {
-    const uint64_t mask = (uint64_t(1) << d.bits_stored) - 1;
-    uint64_t u = uint64_t(v) & mask;
-    if (d.is_signed && (u >> (d.bits_stored - 1)) & 1) u |= ~mask;
-    v = int64_t(u);
-  }
-  return v;
-}
-
-bool is_float_type(gdcm::PixelFormat::ScalarType t) {
-  return t == gdcm::PixelFormat::FLOAT32 || t == gdcm::PixelFormat::FLOAT64 || t == gdcm::PixelFormat::FLOAT16;
-}
-
-double float_sample(const DecodedSlice& d, size_t i) {
-  const char* p = d.buffer.data() + i * size_t(d.pixel_size);
-  if (d.type == gdcm::PixelFormat::FLOAT32 && d.pixel_size == 4) {
-    float f;
-    std::memcpy(&f, p, 4);
-    return f;
-  }
-  if (d.type == gdcm::PixelFormat::FLOAT64 && d.pixel_size == 8) {
-    double f;
-    std::memcpy(&f, p, 8);
-    return f;
-  }
-  return double(integer_sample(d, i));
+  // Bits above the high bit may hold overlays; bits below the stored ones are unused.
+  const int shift = d.high_bit + 1 - d.bits_stored;
+  u >>= shift;
+  const uint64_t mask = (uint64_t(1) << d.bits_stored) - 1;
+  u &= mask;
+  if (d.is_signed && ((u >> (d.bits_stored - 1)) & 1)) return int64_t(u) - int64_t(mask) - 1;
+  return int64_t(u);
 }
 
 Modality modality_of(const std::string& m) {
@@ -664,9 +683,7 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
     const ParsedSlice& p = slices[g.order[k]];
     const size_t z = g.slot[k];
     filled[z] = true;
-    const DecodedSlice d = decode_slice(sources[p.source_index], p.h);
-    if (integer_path && is_float_type(d.type))
-      throw Error(p.h.source + ": PixelData (7FE0,0010): float pixels in an integer series");
+    const DecodedSlice d = decode_slice(sources[p.source_index], p);
     const size_t base = z * per_slice;
     if (integer_path) {
       for (size_t i = 0; i < per_slice; ++i) {
@@ -677,7 +694,7 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
       }
     } else {
       for (size_t i = 0; i < per_slice; ++i) {
-        const double v = float_sample(d, i) * p.h.slope + p.h.intercept;
+        const double v = double(integer_sample(d, i)) * p.h.slope + p.h.intercept;
         const bool ok = std::isfinite(v) && std::fabs(v) <= std::numeric_limits<float>::max();
         floats[base + i] = ok ? float(v) : std::numeric_limits<float>::quiet_NaN();
         if (ok) float_min = std::min(float_min, float(v));

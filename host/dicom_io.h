@@ -1,4 +1,5 @@
-// DICOM series (CT, PET, MR; one single-frame image per file) read with GDCM.
+// DICOM series (CT, PET, MR; one single-frame image per file): our own
+// parser for the data set, GDCM for compressed pixel data.
 //
 // A folder (searched recursively, at most 8 levels and 100000 files) may hold
 // several series; each is named by its SeriesInstanceUID, and `DIR#UID` picks
@@ -32,12 +33,17 @@
 //   first slice's ImagePositionPatient; all converted LPS -> RAS (negate x, y).
 //   A single slice uses SpacingBetweenSlices, else SliceThickness, else the
 //   smaller pixel spacing, for its third axis.
-// - Values: GDCM decodes every transfer syntax it supports (uncompressed,
-//   big endian, deflate, RLE, JPEG, JPEG-LS, JPEG 2000); BitsStored is
-//   honoured; RescaleSlope/Intercept are applied per slice. Units: CT "HU",
-//   PET "Bq/ml" with suv_factor from host/suv.h when the SUV rules are met
-//   (otherwise one warning naming the tag), "SUVbw" for Units GML, MR and
-//   others "" (as stored).
+// - Files are parsed by our own reader (explicit/implicit VR, little/big
+//   endian, deflated data sets, files without meta): every length is checked
+//   against the bytes that remain and sequences nest at most 32 deep, because
+//   the Debian GDCM is built with assertions and its fallback parsers abort
+//   or allocate what a broken header claims. GDCM decodes the compressed
+//   pixel data (RLE, JPEG, JPEG-LS, JPEG 2000) from a bitmap built from the
+//   checked header (Image::GetBuffer). BitsStored/HighBit are honoured;
+//   RescaleSlope/Intercept are applied per slice. Units: CT "HU", PET "Bq/ml"
+//   with suv_factor from host/suv.h when the SUV rules are met (otherwise one
+//   warning naming the tag), "SUVbw" for Units GML, MR and others "" (as
+//   stored). Colour, palette and multi-frame images are refused.
 // - Memory is checked (host/volume_io.h) before any pixel data is decoded.
 // Errors are one line: "<file or folder>: <tag or what>: <why>".
 #pragma once

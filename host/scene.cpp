@@ -123,22 +123,9 @@ void fill_style_defaults(VolumeStyle& style) {
   if (style.tf.empty()) style.tf = d.tf;
 }
 
-// Same axes as make_overview_camera (camera.cpp), without needing a volume.
 glm::dvec4 overview_rotation(const OverviewSettings& o) {
-  glm::dvec3 forward, up;
-  named_view_axes(o.view, forward, up);
-  // Azimuth: counter-clockwise about world +z, seen from above.
-  const double a = glm::radians(o.azimuth_deg);
-  auto rot_z = [&](glm::dvec3 v) {
-    return glm::dvec3(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y, v.z);
-  };
-  forward = rot_z(forward);
-  up = rot_z(up);
-  // Elevation: tilt about the rotated right axis, positive looks down.
-  const double e = glm::radians(o.elevation_deg);
-  const glm::dvec3 f2 = std::cos(e) * forward - std::sin(e) * up;
-  const glm::dvec3 u2 = std::sin(e) * forward + std::cos(e) * up;
-  const glm::dvec3 right = glm::cross(f2, u2);
+  glm::dvec3 f2, u2, right;
+  overview_axes(o, f2, u2, right);
   // Columns are the images of camera +X, +Y, +Z (= -forward).
   const glm::dmat3 m(right, u2, -f2);
   const glm::dquat q = glm::normalize(glm::quat_cast(m));

@@ -9,6 +9,7 @@
 
 int main(int argc, char** argv) {
   using namespace closeup;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
       std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]\n");

@@ -8,6 +8,7 @@
 
 #include "host/cl_runtime.h"
 #include "host/device_volumes.h"
+#include "host/overview_pass.h"
 #include "host/scene.h"
 #include "host/transfer_function.h"
 #include "kernels/shared/params.h"
@@ -36,7 +37,10 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
 
 class CloseupPass {
  public:
-  explicit CloseupPass(ClContext& cl, bool brick_skip = true);
+  // packet: 16 (CPUs: 4x4 pixels per work-item, MIP packets) or 1 (GPUs);
+  // 0 picks default_packet() of the device.
+  explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0);
+  int packet() const { return packet_; }
   void run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
            int width, int height);
   std::vector<int> read_ids();
@@ -51,6 +55,7 @@ class CloseupPass {
   ClMem frame_, params_, ids_, rgba_, tiles_buf_, styles_, tf_, tf_prefix_;
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;
+  int packet_ = 1;
 };
 
 }  // namespace closeup

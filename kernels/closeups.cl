@@ -12,11 +12,7 @@
 #include "shared/lut.h"
 #include "shared/classify.h"
 
-#define BRICK 16
-#define BRICK_SHIFT 4
-#ifndef BRICK_SKIP
-#define BRICK_SKIP 1
-#endif
+#include "packet_march.h"
 
 // A ray through one volume, in that volume's index space.
 typedef struct {
@@ -378,18 +374,12 @@ __kernel void closeup_ids(__global const CuFrame* frame_in, __global const CuClo
   ids[py * frame.image.x + px] = id;
 }
 
-__kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
-                       __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
-                       __global const CuStyle* styles_in, __global const ushort* voxels,
-                       __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                       __global float4* out) {
-  const CuFrame frame = *frame_in;
-  const int2 tile = tiles[get_group_id(0)];
-  const int px = tile.x * 16 + (int)get_local_id(0), py = tile.y * 16 + (int)get_local_id(1);
-  if (px >= frame.image.x || py >= frame.image.y) return;
-  const int o = py * frame.image.x + px;
-  const int id = ids[o];
-  if (id < 0) return;
+// One pixel of closeup `id`, over the closeup's own background: a closeup
+// is an opaque window.
+float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, int id, int px, int py,
+                     __global const CuVolume* volumes, __global const CuStyle* styles_in,
+                     __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
+                     __global const float* tf_prefix) {
   const CuCloseup cu = closeups[id];
   const int n = cu.kind.z;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
@@ -403,7 +393,98 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   const float4 c = cu.kind.x == CU_KIND_3D
                        ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, dx, dy_up)
                        : render_2d(&cu, n, vols, styles, voxels, dx, dy_up);
-  // Premultiplied content over the closeup's own background: a closeup is
-  // an opaque window.
-  out[o] = (float4)(c.xyz + (1.0f - c.w) * frame.background.xyz, 1.0f);
+  return (float4)(c.xyz + (1.0f - c.w) * frame->background.xyz, 1.0f);
 }
+
+#if PACKET == 16
+// CPU path: a work-item shades 4x4 pixels (a tile of 16x16 pixels is 4x4
+// work-items). A packet whose pixels all belong to one single-volume 3D MIP
+// closeup is marched as 16 rays in lockstep (packet_march.h); any other
+// packet is shaded pixel by pixel.
+__kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
+                       __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
+                       __global const CuStyle* styles_in, __global const ushort* voxels,
+                       __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
+                       __global float4* out) {
+  const CuFrame frame = *frame_in;
+  const int2 tile = tiles[get_group_id(0)];
+  const int px0 = tile.x * 16 + (int)get_local_id(0) * PACKET_W, py0 = tile.y * 16 + (int)get_local_id(1) * PACKET_H;
+  const int W = frame.image.x, H = frame.image.y;
+  int id_a[LANES];
+  bool uniform = true;
+  for (int l = 0; l < LANES; ++l) {
+    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
+    uniform = uniform && id_a[l] == id_a[0];
+  }
+  if (uniform && id_a[0] >= 0) {
+    const CuCloseup cu = closeups[id_a[0]];
+    if (cu.kind.x == CU_KIND_3D && cu.kind.z == 1 && cu.kind.y == CU_3D_MIP) {
+      const CuVolume vol = volumes[cu.volumes.x];
+      const CuStyle st = styles_in[cu.volumes.x];
+      const float k = cu.mm_per_px, R = 0.5f * cu.center.w, dt = cu.step_mm;
+      const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], cu.forward.xyz);
+      float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
+      int k0a[LANES], k1a[LANES];
+      int kmin = 0x7fffffff, kmax = -0x7fffffff;
+      for (int l = 0; l < LANES; ++l) {
+        const float ddx = (float)(px0 + l % PACKET_W) + 0.5f - cu.screen.x;
+        const float ddy = cu.screen.y - ((float)(py0 + l / PACKET_W) + 0.5f);
+        const float3 o = cu.center.xyz + cu.right.xyz * (ddx * k) + cu.up.xyz * (ddy * k);
+        const float3 oi = affine_point(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], o);
+        ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
+        dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
+        const float rho2 = (ddx * ddx + ddy * ddy) * k * k;
+        int k0 = 1, k1 = 0;
+        float t0, t1;
+        if (rho2 <= R * R) {
+          const float chord = sqrt(R * R - rho2);
+          if (ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1)) {
+            k0 = lattice_first(t0, dt);
+            k1 = lattice_last(t1, dt);
+          }
+        }
+        k0a[l] = k0;
+        k1a[l] = k1;
+        if (k0 <= k1) {
+          kmin = min(kmin, k0);
+          kmax = max(kmax, k1);
+        }
+      }
+      float vmax_a[LANES];
+      int kbest_a[LANES];
+      mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, -INFINITY, vmax_a, kbest_a);
+      for (int l = 0; l < LANES; ++l) {
+        const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+        float3 rgb = frame.background.xyz;
+        if (kbest_a[l] != 0x7fffffff) {
+          const float value = vol.value_offset + vol.value_scale * vmax_a[l];
+          rgb = lut_rgb(st.lut, window_unit(value, st.window_lo, st.window_hi));
+        }
+        out[py * W + px] = (float4)(rgb, 1.0f);
+      }
+      return;
+    }
+  }
+  for (int l = 0; l < LANES; ++l) {
+    if (id_a[l] < 0) continue;
+    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    out[py * W + px] = closeup_pixel(&frame, closeups, id_a[l], px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);
+  }
+}
+#else
+__kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
+                       __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
+                       __global const CuStyle* styles_in, __global const ushort* voxels,
+                       __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
+                       __global float4* out) {
+  const CuFrame frame = *frame_in;
+  const int2 tile = tiles[get_group_id(0)];
+  const int px = tile.x * 16 + (int)get_local_id(0), py = tile.y * 16 + (int)get_local_id(1);
+  if (px >= frame.image.x || py >= frame.image.y) return;
+  const int o = py * frame.image.x + px;
+  const int id = ids[o];
+  if (id < 0) return;
+  out[o] = closeup_pixel(&frame, closeups, id, px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);
+}
+#endif

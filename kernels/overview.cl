@@ -14,73 +14,8 @@
 #include "shared/sampling.h"
 #include "shared/lut.h"
 
-#ifndef PACKET
-#define PACKET 1
-#endif
-// BRICK_SKIP=0 marches every sample (tests check that skipping changes nothing).
-#ifndef BRICK_SKIP
-#define BRICK_SKIP 1
-#endif
-// VOXEL_PAIRS=1 (with PACKET=16) loads x-neighbours two at a time as one
-// unaligned 32-bit gather: CPUs only.
-#ifndef VOXEL_PAIRS
-#define VOXEL_PAIRS 0
-#endif
+#include "packet_march.h"
 
-#if PACKET == 16
-#define PACKET_W 4
-#define PACKET_H 4
-typedef float16 realv;
-typedef int16 intv;
-#define LOADF(p) vload16(0, p)
-#define LOADI(p) vload16(0, p)
-#define STOREF(v, p) vstore16(v, 0, p)
-#define STOREI(v, p) vstore16(v, 0, p)
-#define ALL(m) all(m)
-#define TO_INT(v) convert_int16(v)
-#define TO_REAL(v) convert_float16(v)
-CU_FN float hmin(float16 v) {
-  float8 a = fmin(v.lo, v.hi);
-  float4 b = fmin(a.lo, a.hi);
-  float2 c = fmin(b.lo, b.hi);
-  return fmin(c.x, c.y);
-}
-#elif PACKET == 1
-#define PACKET_W 1
-#define PACKET_H 1
-typedef float realv;
-typedef int intv;
-#define LOADF(p) (*(p))
-#define LOADI(p) (*(p))
-#define STOREF(v, p) (*(p) = (v))
-#define STOREI(v, p) (*(p) = (v))
-#define ALL(m) (m)
-#define TO_INT(v) ((int)(v))
-#define TO_REAL(v) ((float)(v))
-CU_FN float hmin(float v) { return v; }
-#else
-#error "PACKET must be 1 or 16"
-#endif
-
-#define LANES (PACKET_W * PACKET_H)
-
-#if PACKET == 16
-#define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
-#define GATHER_PAIRS(I)                                                                                  \
-  (uint16)(PAIR_AT((I).s0), PAIR_AT((I).s1), PAIR_AT((I).s2), PAIR_AT((I).s3), PAIR_AT((I).s4),         \
-           PAIR_AT((I).s5), PAIR_AT((I).s6), PAIR_AT((I).s7), PAIR_AT((I).s8), PAIR_AT((I).s9),         \
-           PAIR_AT((I).sa), PAIR_AT((I).sb), PAIR_AT((I).sc), PAIR_AT((I).sd), PAIR_AT((I).se),         \
-           PAIR_AT((I).sf))
-#define BM(i) (float)brk[i].y
-#define GATHER_BRICK_MAX(I)                                                                                 \
-  (float16)(BM((I).s0), BM((I).s1), BM((I).s2), BM((I).s3), BM((I).s4), BM((I).s5), BM((I).s6), BM((I).s7), \
-            BM((I).s8), BM((I).s9), BM((I).sa), BM((I).sb), BM((I).sc), BM((I).sd), BM((I).se), BM((I).sf))
-#else
-#define GATHER_BRICK_MAX(I) ((float)brk[I].y)
-#endif
-
-#define BRICK 16
-#define BRICK_SHIFT 4
 
 __kernel void overview(__global const CuOverview* cam_in, __global const CuVolume* volumes,
                        __global const ushort* voxels, __global const ushort2* bricks,
@@ -97,9 +32,6 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
   const float3 eye = c - fwd * cam.eye_distance_mm;
   const float dt = cam.step_mm;
   const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
-  __global const ushort* vox = voxels + vol.voxel_offset;
-  __global const ushort2* brk = bricks + vol.brick_offset;
-  const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
 
   // Per-lane ray set-up (scalar; cheap next to the march).
   float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
@@ -133,108 +65,9 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     }
   }
 
-  const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
-  const realv dir_x = LOADF(dx), dir_y = LOADF(dy), dir_z = LOADF(dz);
-  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
-  const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
-
-  realv vmax = (realv)(-INFINITY);
-  intv kbest = (intv)(0x7fffffff);
-  int base[LANES];
-  float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
-      c011[LANES], c111[LANES];
-
-  // Samples up to k_same lie in bricks already found not skippable: the
-  // brick test runs once per brick crossing of the packet, not per sample.
-  int k_same = kmin - 1;
-  for (int k = kmin; k <= kmax;) {
-    const intv active = (k0v <= (intv)k) & ((intv)k <= k1v);
-    const realv t = (realv)((float)k * dt);
-    const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
-    const realv qx = clamp(px, (realv)0.0f, hi_x);
-    const realv qy = clamp(py, (realv)0.0f, hi_y);
-    const realv qz = clamp(pz, (realv)0.0f, hi_z);
-    const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
-    const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
-
-#if BRICK_SKIP
-    if (k > k_same) {
-      // Brick test for the whole packet.
-      const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
-      const realv brick_max = GATHER_BRICK_MAX(bx + bnx * (by + bny * bz));
-      const realv threshold = fmax(vmax, (realv)cam.skip_floor);
-      const intv skip = (brick_max <= threshold) | (!active);
-      // The nearest brick exit over the active lanes; lanes that have not
-      // started yet stop it at their first sample.
-      const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
-                                     dir_x > 0.0f),
-                              (realv)INFINITY, dir_x == 0.0f);
-      const realv ey = select(select((TO_REAL(by * BRICK) - py) / dir_y, (TO_REAL((by + 1) * BRICK) - py) / dir_y,
-                                     dir_y > 0.0f),
-                              (realv)INFINITY, dir_y == 0.0f);
-      const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
-                                     dir_z > 0.0f),
-                              (realv)INFINITY, dir_z == 0.0f);
-      const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v),
-                                t + fmin(ex, fmin(ey, ez)), active);
-      // The last sample before the exit, one back to absorb rounding at
-      // the boundary.
-      const int kn = (int)fmin(ceil(hmin(ex_t) / dt) - 1.0f, (float)kmax + 1.0f);
-      if (ALL(skip)) {
-        k = max(k + 1, kn);  // at least one step: no stall
-        continue;
-      }
-      k_same = kn;
-    }
-#endif
-
-    // Trilinear gather from the bricked layout (shared/sampling.h): the
-    // cell's corners sit at fixed offsets inside one 17^3 brick.
-    const intv b0 = (((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT))) * CU_BRICK_VOXELS) +
-                    (ix & (BRICK - 1)) + CU_BRICK_STORED * ((iy & (BRICK - 1)) + CU_BRICK_STORED * (iz & (BRICK - 1)));
-    const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
-#if VOXEL_PAIRS && PACKET == 16
-    // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
-    // sixteen of them form one vector gather. Unaligned 32-bit loads are
-    // fine on CPUs but not portable OpenCL, hence the define. The pool has a
-    // spare element at its end, so b + 1 is always readable.
-    const uint16 q00 = GATHER_PAIRS(b0), q10 = GATHER_PAIRS(b0 + dy1), q01 = GATHER_PAIRS(b0 + dz1),
-                 q11 = GATHER_PAIRS(b0 + dz1 + dy1);
-    const realv v000 = convert_float16(q00 & 0xffffu), v100 = convert_float16(q00 >> 16);
-    const realv v010 = convert_float16(q10 & 0xffffu), v110 = convert_float16(q10 >> 16);
-    const realv v001 = convert_float16(q01 & 0xffffu), v101 = convert_float16(q01 >> 16);
-    const realv v011 = convert_float16(q11 & 0xffffu), v111 = convert_float16(q11 >> 16);
-#else
-    STOREI(b0, base);
-    for (int l = 0; l < LANES; ++l) {
-      const int b = base[l];
-      c000[l] = (float)vox[b];
-      c100[l] = (float)vox[b + 1];
-      c010[l] = (float)vox[b + dy1];
-      c110[l] = (float)vox[b + dy1 + 1];
-      c001[l] = (float)vox[b + dz1];
-      c101[l] = (float)vox[b + dz1 + 1];
-      c011[l] = (float)vox[b + dz1 + dy1];
-      c111[l] = (float)vox[b + dz1 + dy1 + 1];
-    }
-    const realv v000 = LOADF(c000), v100 = LOADF(c100), v010 = LOADF(c010), v110 = LOADF(c110);
-    const realv v001 = LOADF(c001), v101 = LOADF(c101), v011 = LOADF(c011), v111 = LOADF(c111);
-#endif
-    const realv wx = qx - fx, wy = qy - fy, wz = qz - fz;
-    const realv e00 = mix(v000, v100, wx), e10 = mix(v010, v110, wx);
-    const realv e01 = mix(v001, v101, wx), e11 = mix(v011, v111, wx);
-    const realv v = mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
-
-    const intv better = active & (v > vmax);
-    vmax = select(vmax, v, better);
-    kbest = select(kbest, (intv)k, better);
-    ++k;
-  }
-
   float vmax_a[LANES];
   int kbest_a[LANES];
-  STOREF(vmax, vmax_a);
-  STOREI(kbest, kbest_a);
+  mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, vmax_a, kbest_a);
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     if (px >= W || py >= H) continue;

@@ -106,11 +106,11 @@ struct Diff {
 
 Diff compare_closeups(ClContext& cl, const Fixture& fx, const std::vector<Closeup>& cs,
                       const std::vector<std::vector<int>>& vol_sets, int w, int h, double step, double tol,
-                      bool skip = true) {
+                      bool skip = true, int packet = 0) {
   DeviceVolumes dv(cl, {&fx.ct, &fx.pt});
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], vol_sets[i], dv, fx.shown, step));
-  CloseupPass pass(cl, skip);
+  CloseupPass pass(cl, skip, packet);
   pass.run(cus, dv, fx.shown, w, h);
   const auto ids = pass.read_ids();
   const auto rgba = pass.read_rgba();
@@ -155,11 +155,14 @@ TEST(Closeups, EveryStyleMatchesTheReference) {
           sets.push_back(vols == 0 ? std::vector<int>{0} : vols == 1 ? std::vector<int>{1} : std::vector<int>{0, 1});
         }
         const bool iso = is3d && style == int(Style3D::Iso);
-        const Diff d = compare_closeups(cl, fx, cs, sets, w, h, 0.5, 1.0 / 255.0);
-        SCOPED_TRACE(std::string(is3d ? "3d " : "2d ") + (is3d ? style3d_name(Style3D(style)) : style2d_name(Style2D(style))) +
-                     " volumes " + std::to_string(vols));
-        EXPECT_GT(d.pixels, 300);
-        EXPECT_LE(d.fails, d.pixels * (iso ? 3 : 1) / 100) << "max err " << d.max_err;
+        for (int packet : {1, 16}) {
+          const Diff d = compare_closeups(cl, fx, cs, sets, w, h, 0.5, 1.0 / 255.0, true, packet);
+          SCOPED_TRACE(std::string(is3d ? "3d " : "2d ") +
+                       (is3d ? style3d_name(Style3D(style)) : style2d_name(Style2D(style))) + " volumes " +
+                       std::to_string(vols) + " packet " + std::to_string(packet));
+          EXPECT_GT(d.pixels, 300);
+          EXPECT_LE(d.fails, d.pixels * (iso ? 3 : 1) / 100) << "max err " << d.max_err;
+        }
       }
     }
   }
@@ -185,11 +188,11 @@ std::vector<ShownVolume> gray_over_range(const std::vector<const Volume*>& vols)
 }
 PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const std::vector<ShownVolume>& shown,
              const std::vector<Closeup>& cs, const std::vector<std::vector<int>>& sets, int w, int h, double step,
-             bool skip = true) {
+             bool skip = true, int packet = 0) {
   DeviceVolumes dv(cl, vols);
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], sets[i], dv, shown, step));
-  CloseupPass pass(cl, skip);
+  CloseupPass pass(cl, skip, packet);
   pass.run(cus, dv, shown, w, h);
   return {pass.read_ids(), pass.read_rgba()};
 }
@@ -432,9 +435,12 @@ TEST(Closeups, BrickSkippingChangesNothing) {
       cs.push_back(random_closeup(rng, true, style, 80));
       sets.push_back({0, 1});
     }
-    DeviceVolumes dv(cl, {&fx.ct, &fx.pt});
-    const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true);
-    const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false);
+    // Single-volume MIP closeups take the packet path on CPUs: check it too.
+    if (style == int(Style3D::Mip))
+      for (auto& set : sets) set = {0};
+    const int packet = style % 2 ? 1 : 16;
+    const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true, packet);
+    const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false, packet);
     double max_diff = 0;
     for (size_t o = 0; o < a.rgba.size(); ++o) max_diff = std::max(max_diff, double(glm::length(a.rgba[o] - b.rgba[o])));
     // Iso refines from the samples either side of a crossing, which may lie

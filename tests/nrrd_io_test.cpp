@@ -9,7 +9,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -107,12 +106,21 @@ const char* kHeader3d =
     "space origin: (10,-20,30)\n"
     "some key:=some value\n";
 
+std::string replaced(std::string s, const std::string& key, const std::string& value) {
+  s.replace(s.find(key), key.size(), value);
+  return s;
+}
+
 std::string header(const std::string& type, const std::string& enc, const std::string& endian = "little") {
-  std::string h = kHeader3d;
-  h = std::regex_replace(h, std::regex("%TYPE%"), type);
-  h = std::regex_replace(h, std::regex("%ENC%"), enc);
-  h = std::regex_replace(h, std::regex("%ENDIAN%"), endian);
-  return h;
+  return replaced(replaced(replaced(kHeader3d, "%TYPE%", type), "%ENC%", enc), "%ENDIAN%", endian);
+}
+
+// The text after "field: " on its line.
+std::string field(const std::string& text, const std::string& name) {
+  const size_t at = text.find("\n" + name + ": ");
+  if (at == std::string::npos) return "";
+  const size_t start = at + name.size() + 3;
+  return text.substr(start, text.find('\n', start) - start);
 }
 
 // The geometry kHeader3d states, converted by hand from LPS to RAS.
@@ -236,12 +244,10 @@ TEST(Nrrd, ItkExamplesDetachedRaw) {
     const fs::path nhdr = kItkData + name + ".nhdr";
     ASSERT_TRUE(fs::exists(nhdr)) << "install insighttoolkit5-examples (scripts/setup.sh)";
     const std::string text = read_file(nhdr);
-    std::smatch m;
-    ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(sizes: (\d+) (\d+))")));
-    const int nx = std::stoi(m[1]), ny = std::stoi(m[2]);
-    ASSERT_TRUE(std::regex_search(
-        text, m, std::regex(R"(space directions: \(([-\d.e]+),([-\d.e]+)\) \(([-\d.e]+),([-\d.e]+)\))")));
-    const double d[4] = {std::stod(m[1]), std::stod(m[2]), std::stod(m[3]), std::stod(m[4])};
+    int nx = 0, ny = 0;
+    ASSERT_EQ(std::sscanf(field(text, "sizes").c_str(), "%d %d", &nx, &ny), 2);
+    double d[4];
+    ASSERT_EQ(std::sscanf(field(text, "space directions").c_str(), "(%lf,%lf) (%lf,%lf)", &d[0], &d[1], &d[2], &d[3]), 4);
     const std::string raw = read_file(kItkData + name + ".raw");
     ASSERT_EQ(raw.size(), size_t(nx) * ny);
 

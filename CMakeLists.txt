@@ -42,7 +42,7 @@ target_link_libraries(closeup_nifti INTERFACE ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} Z
 
 # Kernel sources are embedded in the binary so build/closeup runs from any
 # directory; the runtime resolves their #include "shared/..." from the same table.
-file(GLOB CLOSEUP_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl
+file(GLOB CLOSEUP_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl ${CMAKE_SOURCE_DIR}/kernels/*.h
      ${CMAKE_SOURCE_DIR}/kernels/shared/*.h)
 
 

@@ -85,7 +85,7 @@ Volume load_dicom_memory(const std::vector<std::string>& files, const std::strin
                          const std::string& source, const std::string& name);
 
 // What the assembly needs of one slice's header (exposed for tests and the
-// assembly fuzzer; parse_slice_header fills it from a file).
+// assembly fuzzer; the loader fills it from each file).
 struct SliceHeader {
   std::string source;                     // file name for messages
   std::string series_uid, modality, description;

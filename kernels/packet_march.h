@@ -66,16 +66,80 @@ CU_FN float hmin(float v) { return v; }
            PAIR_AT((I).s5), PAIR_AT((I).s6), PAIR_AT((I).s7), PAIR_AT((I).s8), PAIR_AT((I).s9),         \
            PAIR_AT((I).sa), PAIR_AT((I).sb), PAIR_AT((I).sc), PAIR_AT((I).sd), PAIR_AT((I).se),         \
            PAIR_AT((I).sf))
-#define BM(i) (float)brk[i].y
-#define GATHER_BRICK_MAX(I)                                                                                 \
-  (float16)(BM((I).s0), BM((I).s1), BM((I).s2), BM((I).s3), BM((I).s4), BM((I).s5), BM((I).s6), BM((I).s7), \
-            BM((I).s8), BM((I).s9), BM((I).sa), BM((I).sb), BM((I).sc), BM((I).sd), BM((I).se), BM((I).sf))
+// Sixteen scalar loads F(index) into one vector of type T.
+#define GATHER16(T, F, I)                                                                                    \
+  (T)(F((I).s0), F((I).s1), F((I).s2), F((I).s3), F((I).s4), F((I).s5), F((I).s6), F((I).s7), F((I).s8),    \
+      F((I).s9), F((I).sa), F((I).sb), F((I).sc), F((I).sd), F((I).se), F((I).sf))
+#define GATHERF(F, I) GATHER16(float16, F, I)
 #else
-#define GATHER_BRICK_MAX(I) ((float)brk[I].y)
+#define GATHERF(F, I) F(I)
 #endif
 
 #define BRICK 16
 #define BRICK_SHIFT 4
+
+
+// The packet's next lattice index after leaving the bricks it is in: the
+// last sample before the nearest brick exit over the active lanes (one back
+// to absorb rounding at the boundary); lanes that have not started stop it
+// at their first sample.
+int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
+                      intv bz, intv active, intv k0v, int k, float dt, int kmax) {
+  const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
+                                 dir_x > 0.0f),
+                          (realv)INFINITY, dir_x == 0.0f);
+  const realv ey = select(select((TO_REAL(by * BRICK) - py) / dir_y, (TO_REAL((by + 1) * BRICK) - py) / dir_y,
+                                 dir_y > 0.0f),
+                          (realv)INFINITY, dir_y == 0.0f);
+  const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
+                                 dir_z > 0.0f),
+                          (realv)INFINITY, dir_z == 0.0f);
+  const realv t = (realv)((float)k * dt);
+  const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v), t + fmin(ex, fmin(ey, ez)), active);
+  return (int)fmin(ceil(hmin(ex_t) / dt) - 1.0f, (float)kmax + 1.0f);
+}
+
+// Trilinear sample (stored units) of the cells at integer corners
+// (ix, iy, iz) with weights (wx, wy, wz), from the bricked layout
+// (shared/sampling.h): the corners sit at fixed offsets in one 17^3 brick.
+realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
+                       realv wz) {
+  const intv b0 = (((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT))) * CU_BRICK_VOXELS) +
+                  (ix & (BRICK - 1)) + CU_BRICK_STORED * ((iy & (BRICK - 1)) + CU_BRICK_STORED * (iz & (BRICK - 1)));
+  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+#if VOXEL_PAIRS && PACKET == 16
+  // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
+  // sixteen of them form one vector gather. Unaligned 32-bit loads are fine
+  // on CPUs but not portable OpenCL, hence the define. The pool has a spare
+  // element at its end, so b + 1 is always readable.
+  const uint16 q00 = GATHER_PAIRS(b0), q10 = GATHER_PAIRS(b0 + dy1), q01 = GATHER_PAIRS(b0 + dz1),
+               q11 = GATHER_PAIRS(b0 + dz1 + dy1);
+  const realv v000 = convert_float16(q00 & 0xffffu), v100 = convert_float16(q00 >> 16);
+  const realv v010 = convert_float16(q10 & 0xffffu), v110 = convert_float16(q10 >> 16);
+  const realv v001 = convert_float16(q01 & 0xffffu), v101 = convert_float16(q01 >> 16);
+  const realv v011 = convert_float16(q11 & 0xffffu), v111 = convert_float16(q11 >> 16);
+#else
+  int base[LANES];
+  float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES], c011[LANES], c111[LANES];
+  STOREI(b0, base);
+  for (int l = 0; l < LANES; ++l) {
+    const int b = base[l];
+    c000[l] = (float)vox[b];
+    c100[l] = (float)vox[b + 1];
+    c010[l] = (float)vox[b + dy1];
+    c110[l] = (float)vox[b + dy1 + 1];
+    c001[l] = (float)vox[b + dz1];
+    c101[l] = (float)vox[b + dz1 + 1];
+    c011[l] = (float)vox[b + dz1 + dy1];
+    c111[l] = (float)vox[b + dz1 + dy1 + 1];
+  }
+  const realv v000 = LOADF(c000), v100 = LOADF(c100), v010 = LOADF(c010), v110 = LOADF(c110);
+  const realv v001 = LOADF(c001), v101 = LOADF(c101), v011 = LOADF(c011), v111 = LOADF(c111);
+#endif
+  const realv e00 = mix(v000, v100, wx), e10 = mix(v010, v110, wx);
+  const realv e01 = mix(v001, v101, wx), e11 = mix(v011, v111, wx);
+  return mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
+}
 
 // MIP of LANES rays through one volume. Per lane: index-space origin
 // (ox, oy, oz) and direction (dx, dy, dz), lattice range [k0a, k1a] (empty
@@ -100,10 +164,6 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
 
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(0x7fffffff);
-  int base[LANES];
-  float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES],
-      c011[LANES], c111[LANES];
-
   // Samples up to k_same lie in bricks already found not skippable: the
   // brick test runs once per brick crossing of the packet, not per sample.
   int k_same = kmin - 1;
@@ -121,25 +181,11 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
     if (k > k_same) {
       // Brick test for the whole packet.
       const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
-      const realv brick_max = GATHER_BRICK_MAX(bx + bnx * (by + bny * bz));
+#define BRICK_MAX(i) (float)brk[i].y
+      const realv brick_max = GATHERF(BRICK_MAX, bx + bnx * (by + bny * bz));
       const realv threshold = fmax(vmax, (realv)skip_floor);
       const intv skip = (brick_max <= threshold) | (!active);
-      // The nearest brick exit over the active lanes; lanes that have not
-      // started yet stop it at their first sample.
-      const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
-                                     dir_x > 0.0f),
-                              (realv)INFINITY, dir_x == 0.0f);
-      const realv ey = select(select((TO_REAL(by * BRICK) - py) / dir_y, (TO_REAL((by + 1) * BRICK) - py) / dir_y,
-                                     dir_y > 0.0f),
-                              (realv)INFINITY, dir_y == 0.0f);
-      const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
-                                     dir_z > 0.0f),
-                              (realv)INFINITY, dir_z == 0.0f);
-      const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v),
-                                t + fmin(ex, fmin(ey, ez)), active);
-      // The last sample before the exit, one back to absorb rounding at
-      // the boundary.
-      const int kn = (int)fmin(ceil(hmin(ex_t) / dt) - 1.0f, (float)kmax + 1.0f);
+      const int kn = packet_brick_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {
         k = max(k + 1, kn);  // at least one step: no stall
         continue;
@@ -148,42 +194,7 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
     }
 #endif
 
-    // Trilinear gather from the bricked layout (shared/sampling.h): the
-    // cell's corners sit at fixed offsets inside one 17^3 brick.
-    const intv b0 = (((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT))) * CU_BRICK_VOXELS) +
-                    (ix & (BRICK - 1)) + CU_BRICK_STORED * ((iy & (BRICK - 1)) + CU_BRICK_STORED * (iz & (BRICK - 1)));
-    const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
-#if VOXEL_PAIRS && PACKET == 16
-    // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
-    // sixteen of them form one vector gather. Unaligned 32-bit loads are
-    // fine on CPUs but not portable OpenCL, hence the define. The pool has a
-    // spare element at its end, so b + 1 is always readable.
-    const uint16 q00 = GATHER_PAIRS(b0), q10 = GATHER_PAIRS(b0 + dy1), q01 = GATHER_PAIRS(b0 + dz1),
-                 q11 = GATHER_PAIRS(b0 + dz1 + dy1);
-    const realv v000 = convert_float16(q00 & 0xffffu), v100 = convert_float16(q00 >> 16);
-    const realv v010 = convert_float16(q10 & 0xffffu), v110 = convert_float16(q10 >> 16);
-    const realv v001 = convert_float16(q01 & 0xffffu), v101 = convert_float16(q01 >> 16);
-    const realv v011 = convert_float16(q11 & 0xffffu), v111 = convert_float16(q11 >> 16);
-#else
-    STOREI(b0, base);
-    for (int l = 0; l < LANES; ++l) {
-      const int b = base[l];
-      c000[l] = (float)vox[b];
-      c100[l] = (float)vox[b + 1];
-      c010[l] = (float)vox[b + dy1];
-      c110[l] = (float)vox[b + dy1 + 1];
-      c001[l] = (float)vox[b + dz1];
-      c101[l] = (float)vox[b + dz1 + 1];
-      c011[l] = (float)vox[b + dz1 + dy1];
-      c111[l] = (float)vox[b + dz1 + dy1 + 1];
-    }
-    const realv v000 = LOADF(c000), v100 = LOADF(c100), v010 = LOADF(c010), v110 = LOADF(c110);
-    const realv v001 = LOADF(c001), v101 = LOADF(c101), v011 = LOADF(c011), v111 = LOADF(c111);
-#endif
-    const realv wx = qx - fx, wy = qy - fy, wz = qz - fz;
-    const realv e00 = mix(v000, v100, wx), e10 = mix(v010, v110, wx);
-    const realv e01 = mix(v001, v101, wx), e11 = mix(v011, v111, wx);
-    const realv v = mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
+    const realv v = packet_trilinear(vox, bnx, bny, ix, iy, iz, qx - fx, qy - fy, qz - fz);
 
     const intv better = active & (v > vmax);
     vmax = select(vmax, v, better);

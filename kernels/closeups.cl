@@ -399,8 +399,8 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
 #if PACKET == 16
 // CPU path: a work-item shades 4x4 pixels (a tile of 16x16 pixels is 4x4
 // work-items). A packet whose pixels all belong to one single-volume 3D MIP
-// closeup is marched as 16 rays in lockstep (packet_march.h); any other
-// packet is shaded pixel by pixel.
+// or emission-absorption closeup is marched as 16 rays in lockstep
+// (packet_march.h); any other packet is shaded pixel by pixel.
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
@@ -419,7 +419,9 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   }
   if (uniform && id_a[0] >= 0) {
     const CuCloseup cu = closeups[id_a[0]];
-    if (cu.kind.x == CU_KIND_3D && cu.kind.z == 1 && cu.kind.y == CU_3D_MIP) {
+    // With one volume every emission-absorption style is plain DVR (render_3d).
+    const bool mip = cu.kind.y == CU_3D_MIP, dvr = !mip && cu.kind.y != CU_3D_ISO;
+    if (cu.kind.x == CU_KIND_3D && cu.kind.z == 1 && (mip || dvr)) {
       const CuVolume vol = volumes[cu.volumes.x];
       const CuStyle st = styles_in[cu.volumes.x];
       const float k = cu.mm_per_px, R = 0.5f * cu.center.w, dt = cu.step_mm;
@@ -450,6 +452,16 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
           kmin = min(kmin, k0);
           kmax = max(kmax, k1);
         }
+      }
+      if (dvr) {
+        float r[LANES], g[LANES], b[LANES], a[LANES];
+        dvr_march(&vol, &st, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt,
+                  cu.opacity_cutoff, r, g, b, a);
+        for (int l = 0; l < LANES; ++l) {
+          const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+          out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * frame.background.xyz, 1.0f);
+        }
+        return;
       }
       float vmax_a[LANES];
       int kbest_a[LANES];

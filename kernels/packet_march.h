@@ -32,6 +32,7 @@ typedef int16 intv;
 #define STOREF(v, p) vstore16(v, 0, p)
 #define STOREI(v, p) vstore16(v, 0, p)
 #define ALL(m) all(m)
+#define ANY(m) any(m)
 #define TO_INT(v) convert_int16(v)
 #define TO_REAL(v) convert_float16(v)
 CU_FN float hmin(float16 v) {
@@ -39,6 +40,12 @@ CU_FN float hmin(float16 v) {
   float4 b = fmin(a.lo, a.hi);
   float2 c = fmin(b.lo, b.hi);
   return fmin(c.x, c.y);
+}
+CU_FN int hmax_i(int16 v) {
+  int8 a = max(v.lo, v.hi);
+  int4 b = max(a.lo, a.hi);
+  int2 c = max(b.lo, b.hi);
+  return max(c.x, c.y);
 }
 #elif PACKET == 1
 #define PACKET_W 1
@@ -50,9 +57,11 @@ typedef int intv;
 #define STOREF(v, p) (*(p) = (v))
 #define STOREI(v, p) (*(p) = (v))
 #define ALL(m) (m)
+#define ANY(m) (m)
 #define TO_INT(v) ((int)(v))
 #define TO_REAL(v) ((float)(v))
 CU_FN float hmin(float v) { return v; }
+CU_FN int hmax_i(int v) { return v; }
 #else
 #error "PACKET must be 1 or 16"
 #endif
@@ -204,6 +213,91 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
 
   STOREF(vmax, vmax_out);
   STOREI(kbest, kbest_out);
+}
+
+// Front-to-back emission-absorption of LANES rays through one volume
+// classified by its TF (alpha per mm, corrected for the step), with early
+// termination at `cutoff` per lane and the packet ending when every lane has
+// terminated. Bricks whose value range the TF maps to full transparency are
+// skipped for the packet. Same inputs as mip_march; returns premultiplied
+// rgba per lane.
+void dvr_march(const CuVolume* volp, const CuStyle* stp, __global const ushort* voxels,
+               __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
+               const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
+               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float* r_out,
+               float* g_out, float* b_out, float* a_out) {
+  const CuVolume vol = *volp;
+  const CuStyle st = *stp;
+  const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
+  __global const ushort* vox = voxels + vol.voxel_offset;
+  __global const ushort2* brk = bricks + vol.brick_offset;
+  __global const float* tfe = (__global const float*)(tf + st.tf_offset);
+  __global const float* pre = tf_prefix + (st.tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
+  const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
+  const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
+  const realv dir_x = LOADF(dx), dir_y = LOADF(dy), dir_z = LOADF(dz);
+  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
+  const float tf_scale = st.tf_hi > st.tf_lo ? (float)(CU_TF_ENTRIES - 1) / (st.tf_hi - st.tf_lo) : 0.0f;
+
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
+  int k_same = kmin - 1;
+  for (int k = kmin; k <= kmax;) {
+    const intv alive = (k0v <= (intv)k) & ((intv)k <= k1v) & (aa < cutoff);
+    if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
+    const realv t = (realv)((float)k * dt);
+    const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
+    const realv qx = clamp(px, (realv)0.0f, hi_x), qy = clamp(py, (realv)0.0f, hi_y), qz = clamp(pz, (realv)0.0f, hi_z);
+    const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
+    const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
+#if BRICK_SKIP
+    if (k > k_same) {
+      const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
+      const intv bi = bx + bnx * (by + bny * bz);
+#define BRICK_LO(i) (float)brk[i].x
+#define BRICK_HI(i) (float)brk[i].y
+      const realv lo = vol.value_offset + vol.value_scale * GATHERF(BRICK_LO, bi);
+      const realv hi = vol.value_offset + vol.value_scale * GATHERF(BRICK_HI, bi);
+      // Entries whose interpolation reaches [lo, hi] (tf_transparent in closeups.cl).
+      const intv ea = TO_INT(clamp((lo - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1)));
+      const intv eb = min(TO_INT(clamp((hi - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1))) + 1,
+                          (intv)(CU_TF_ENTRIES - 1));
+#define PREFIX(i) pre[i]
+      const intv skip = (GATHERF(PREFIX, eb + 1) - GATHERF(PREFIX, ea) == 0.0f) | (!alive);
+      const int kn = packet_brick_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, alive, k0v, k, dt, kmax);
+      if (ALL(skip)) {
+        k = max(k + 1, kn);
+        continue;
+      }
+      k_same = kn;
+    }
+#endif
+    const realv value = vol.value_offset + vol.value_scale * packet_trilinear(vox, bnx, bny, ix, iy, iz, qx - fx, qy - fy, qz - fz);
+    const realv x = clamp((value - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1));
+    const intv e0 = min(TO_INT(x), (intv)(CU_TF_ENTRIES - 2));
+    const realv w = x - TO_REAL(e0);
+    const intv e4 = e0 * 4;
+#define TF_R(i) tfe[i]
+#define TF_G(i) tfe[(i) + 1]
+#define TF_B(i) tfe[(i) + 2]
+#define TF_A(i) tfe[(i) + 3]
+    const realv cr = mix(GATHERF(TF_R, e4), GATHERF(TF_R, e4 + 4), w);
+    const realv cg = mix(GATHERF(TF_G, e4), GATHERF(TF_G, e4 + 4), w);
+    const realv cb = mix(GATHERF(TF_B, e4), GATHERF(TF_B, e4 + 4), w);
+    const realv ca = clamp(mix(GATHERF(TF_A, e4), GATHERF(TF_A, e4 + 4), w), (realv)0.0f, (realv)1.0f);
+    // opacity_for_step, vectorised: 1 - (1 - a)^dt.
+    const realv a = select(1.0f - pow(1.0f - ca, (realv)dt), (realv)1.0f, ca >= 1.0f);
+    const realv keep = select((realv)0.0f, (1.0f - aa) * a, alive);
+    ar += keep * cr;
+    ag += keep * cg;
+    ab += keep * cb;
+    aa += keep;
+    ++k;
+  }
+  STOREF(ar, r_out);
+  STOREF(ag, g_out);
+  STOREF(ab, b_out);
+  STOREF(aa, a_out);
 }
 
 #endif

@@ -435,17 +435,20 @@ TEST(Closeups, BrickSkippingChangesNothing) {
       cs.push_back(random_closeup(rng, true, style, 80));
       sets.push_back({0, 1});
     }
-    // Single-volume MIP closeups take the packet path on CPUs: check it too.
-    if (style == int(Style3D::Mip))
+    // Single-volume MIP and DVR closeups take the packet path on CPUs.
+    if (style == int(Style3D::Mip) || style == int(Style3D::Dvr))
       for (auto& set : sets) set = {0};
-    const int packet = style % 2 ? 1 : 16;
-    const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true, packet);
-    const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false, packet);
-    double max_diff = 0;
-    for (size_t o = 0; o < a.rgba.size(); ++o) max_diff = std::max(max_diff, double(glm::length(a.rgba[o] - b.rgba[o])));
-    // Iso refines from the samples either side of a crossing, which may lie
-    // across a skipped brick: allow a small change there, none elsewhere.
-    EXPECT_LE(max_diff, style == int(Style3D::Iso) ? 0.05 : 0.0) << style3d_name(Style3D(style));
+    for (int packet : {1, 16}) {
+      const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true, packet);
+      const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false, packet);
+      double max_diff = 0;
+      for (size_t o = 0; o < a.rgba.size(); ++o)
+        max_diff = std::max(max_diff, double(glm::length(a.rgba[o] - b.rgba[o])));
+      // Iso refines from the samples either side of a crossing, which may lie
+      // across a skipped brick: allow a small change there, none elsewhere.
+      EXPECT_LE(max_diff, style == int(Style3D::Iso) ? 0.05 : 0.0)
+          << style3d_name(Style3D(style)) << " packet " << packet;
+    }
   }
 }
 }  // namespace

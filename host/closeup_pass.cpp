@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "host/closeup_geometry.h"
 #include "host/error.h"
@@ -102,10 +103,9 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   f.image = cu_int4{width, height, int(cus.size()), int(tiles.size())};
   f.background = cu_float4{0.06f, 0.06f, 0.07f, 1.0f};
   cl_.write(frame_, sizeof f, &f);
-  params_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, cus.size()) * sizeof(CuCloseup),
-                       cus.empty() ? nullptr : cus.data());
-
-  // Styles and the TF pool, parallel to the device volumes.
+  // Styles and the TF pool, parallel to the device volumes: first each
+  // volume's table with opacity per mm, then one copy per (volume, step)
+  // that the closeups use, with opacity corrected for that step.
   std::vector<CuStyle> st(shown.size());
   std::vector<glm::vec4> tf;
   std::vector<float> prefix;
@@ -117,6 +117,26 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
     tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
     prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());
   }
+  std::vector<CuCloseup> with_tf = cus;
+  std::map<std::pair<int, float>, int> corrected;
+  for (CuCloseup& c : with_tf) {
+    int* slots[4] = {&c.tf_step_offsets.x, &c.tf_step_offsets.y, &c.tf_step_offsets.z, &c.tf_step_offsets.w};
+    const int vols_of[4] = {c.volumes.x, c.volumes.y, c.volumes.z, c.volumes.w};
+    for (int j = 0; j < 4; ++j) {
+      *slots[j] = -1;
+      if (j >= c.kind.z) continue;
+      const auto key = std::make_pair(vols_of[j], c.step_mm);
+      auto it = corrected.find(key);
+      if (it == corrected.end()) {
+        it = corrected.emplace(key, int(tf.size())).first;
+        for (const glm::vec4& e : step_corrected(shown[size_t(vols_of[j])].tf, c.step_mm)) tf.push_back(e);
+      }
+      *slots[j] = it->second;
+    }
+  }
+  params_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, with_tf.size()) * sizeof(CuCloseup),
+                       with_tf.empty() ? nullptr : with_tf.data());
+
   styles_ = cl_.buffer(CL_MEM_READ_ONLY, st.size() * sizeof(CuStyle), st.data());
   tf_ = cl_.buffer(CL_MEM_READ_ONLY, tf.size() * sizeof(glm::vec4), tf.data());
   tf_prefix_ = cl_.buffer(CL_MEM_READ_ONLY, prefix.size() * sizeof(float), prefix.data());

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "host/error.h"
+#include "kernels/shared/classify.h"
 #include "kernels/shared/params.h"
 
 namespace closeup {
@@ -29,6 +30,12 @@ TfTable make_tf_table(const std::vector<TfPoint>& pts_in) {
   t.prefix.assign(CU_TF_ENTRIES + 1, 0.0f);
   for (int i = 0; i < CU_TF_ENTRIES; ++i) t.prefix[size_t(i) + 1] = t.prefix[size_t(i)] + (t.entries[size_t(i)].w > 0 ? 1.0f : 0.0f);
   return t;
+}
+
+std::vector<glm::vec4> step_corrected(const TfTable& t, double dt_mm) {
+  std::vector<glm::vec4> out = t.entries;
+  for (glm::vec4& e : out) e.w = opacity_for_step(e.w, float(dt_mm));
+  return out;
 }
 
 std::vector<TfPoint> default_tf(Modality m, glm::dvec2 w) {

@@ -23,6 +23,11 @@ struct TfTable {
 // values outside take the end points). Throws Error for an empty list.
 TfTable make_tf_table(const std::vector<TfPoint>& points);
 
+// The table's entries with opacity corrected for a step of dt_mm:
+// 1 - (1 - a)^dt (kernels/shared/classify.h opacity_for_step). Samples then
+// interpolate corrected entries.
+std::vector<glm::vec4> step_corrected(const TfTable& t, double dt_mm);
+
 // CT: soft tissue faint, bone opaque; PT: transparent below 20% of the
 // window, then hot colours rising to opaque at the window's top; MR/other: a
 // grey ramp over the window.

@@ -32,11 +32,13 @@ float value_at(const CuVolume* v, __global const ushort* voxels, float3 p) {
                                          v->brick_dims.y, p);
 }
 
-float4 tf_lookup(__global const float4* tf, const CuStyle* s, float value) {
+// The TF table at `offset` (per-mm opacity at the style's own tf_offset, or
+// a step-corrected copy) at `value`.
+float4 tf_lookup(__global const float4* tf, int offset, const CuStyle* s, float value) {
   const float x = tf_coord(value, s->tf_lo, s->tf_hi, CU_TF_ENTRIES);
   const int i = min((int)x, CU_TF_ENTRIES - 2);
   const float w = x - (float)i;
-  return mix(tf[s->tf_offset + i], tf[s->tf_offset + i + 1], w);
+  return mix(tf[offset + i], tf[offset + i + 1], w);
 }
 
 // True when the TF is fully transparent over the data range [lo, hi]: the
@@ -79,8 +81,8 @@ BrickVisit visit_brick(const CuVolume* v, __global const ushort2* bricks, IndexR
 
 // Premultiplied colour of one classified sample of volume slot j for a
 // multi-volume style at sample values vals[].
-float4 classify_multi(int style, int n, const CuStyle* st, __global const float4* tf, const float* vals,
-                      float ghost_context, float dt) {
+float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, __global const float4* tf,
+                      const float* vals, float ghost_context, float dt) {
   if (style == CU_3D_PET_CT) {
     // CT classified by its TF, its opacity scaled by the PET uptake.
     int ct = -1, pt = -1;
@@ -89,7 +91,8 @@ float4 classify_multi(int style, int n, const CuStyle* st, __global const float4
       else if (ct < 0) ct = j;
     }
     if (ct < 0) ct = 0;
-    const float4 c = tf_lookup(tf, &st[ct], vals[ct]);
+    // Modulation acts on the opacity per mm, so this style corrects per sample.
+    const float4 c = tf_lookup(tf, st[ct].tf_offset, &st[ct], vals[ct]);
     const float m = pt >= 0 ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 1.0f;
     const float a = opacity_for_step(pet_modulated_alpha(c.w, m), dt);
     const float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
@@ -101,8 +104,8 @@ float4 classify_multi(int style, int n, const CuStyle* st, __global const float4
   float3 sum = (float3)(0.0f);
   float asum = 0.0f;
   for (int j = 0; j < n; ++j) {
-    const float4 c = tf_lookup(tf, &st[j], vals[j]);
-    float a = opacity_for_step(c.w, dt);
+    const float4 c = tf_lookup(tf, step_tf[j], &st[j], vals[j]);
+    float a = c.w;  // step-corrected table
     if (style == CU_3D_GHOSTING && st[j].modality != CU_MOD_PT) a *= ghost_context;
     keep *= 1.0f - a;
     sum += c.xyz * a;
@@ -170,6 +173,8 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
   const CuVolume* v = &vols[0];
   const CuStyle* st = &styles[0];
   const float cutoff = cu->opacity_cutoff;
+  const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
+                                               cu->tf_step_offsets.w};
 
   if (style == CU_3D_MIP) {
     float best = -INFINITY;
@@ -285,13 +290,12 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 #endif
     float4 s;
     if (style == CU_3D_DVR || n == 1) {
-      const float4 c = tf_lookup(tf, st, value_at(v, voxels, rays[0].o + rays[0].d * t));
-      const float a = opacity_for_step(c.w, dt);
-      s = (float4)(c.xyz * a, a);
+      const float4 c = tf_lookup(tf, step_tf[0], st, value_at(v, voxels, rays[0].o + rays[0].d * t));
+      s = (float4)(c.xyz * c.w, c.w);  // step-corrected table
     } else {
       float vals[CU_MAX_CLOSEUP_VOLUMES];
       for (int j = 0; j < n; ++j) vals[j] = value_at(&vols[j], voxels, rays[j].o + rays[j].d * t);
-      s = classify_multi(style, n, styles, tf, vals, cu->ghost_context, dt);
+      s = classify_multi(style, n, styles, step_tf, tf, vals, cu->ghost_context, dt);
     }
     acc += (1.0f - acc.w) * s;
     if (acc.w >= cutoff) break;
@@ -455,8 +459,8 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
       }
       if (dvr) {
         float r[LANES], g[LANES], b[LANES], a[LANES];
-        dvr_march(&vol, &st, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt,
-                  cu.opacity_cutoff, r, g, b, a);
+        dvr_march(&vol, &st, cu.tf_step_offsets.x, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
+                  kmin, kmax, dt, cu.opacity_cutoff, r, g, b, a);
         for (int l = 0; l < LANES; ++l) {
           const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
           out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * frame.background.xyz, 1.0f);

@@ -27,6 +27,7 @@ __kernel void layout_report(__global const CuVolume* v, __global const CuOvervie
   out[i++] = OFF(cu, screen);
   out[i++] = OFF(cu, volumes);
   out[i++] = OFF(cu, kind);
+  out[i++] = OFF(cu, tf_step_offsets);
   out[i++] = OFF(cu, mm_per_px);
   out[i++] = OFF(cu, ghost_context);
   out[i++] = (int)sizeof(CuFrame);

@@ -216,12 +216,12 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume
-// classified by its TF (alpha per mm, corrected for the step), with early
+// classified by its TF (a table whose opacity is corrected for dt), with early
 // termination at `cutoff` per lane and the packet ending when every lane has
 // terminated. Bricks whose value range the TF maps to full transparency are
 // skipped for the packet. Same inputs as mip_march; returns premultiplied
 // rgba per lane.
-void dvr_march(const CuVolume* volp, const CuStyle* stp, __global const ushort* voxels,
+void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __global const ushort* voxels,
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
                const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float* r_out,
@@ -231,7 +231,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, __global const ushort* 
   const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
   __global const ushort* vox = voxels + vol.voxel_offset;
   __global const ushort2* brk = bricks + vol.brick_offset;
-  __global const float* tfe = (__global const float*)(tf + st.tf_offset);
+  __global const float* tfe = (__global const float*)(tf + step_tf_offset);  // step-corrected table
   __global const float* pre = tf_prefix + (st.tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
   const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
   const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
@@ -284,9 +284,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, __global const ushort* 
     const realv cr = mix(GATHERF(TF_R, e4), GATHERF(TF_R, e4 + 4), w);
     const realv cg = mix(GATHERF(TF_G, e4), GATHERF(TF_G, e4 + 4), w);
     const realv cb = mix(GATHERF(TF_B, e4), GATHERF(TF_B, e4 + 4), w);
-    const realv ca = clamp(mix(GATHERF(TF_A, e4), GATHERF(TF_A, e4 + 4), w), (realv)0.0f, (realv)1.0f);
-    // opacity_for_step, vectorised: 1 - (1 - a)^dt.
-    const realv a = select(1.0f - pow(1.0f - ca, (realv)dt), (realv)1.0f, ca >= 1.0f);
+    const realv a = mix(GATHERF(TF_A, e4), GATHERF(TF_A, e4 + 4), w);  // already corrected for dt
     const realv keep = select((realv)0.0f, (1.0f - aa) * a, alive);
     ar += keep * cr;
     ag += keep * cg;

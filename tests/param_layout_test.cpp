@@ -20,7 +20,7 @@ TEST(ParamLayout, KernelReportsTheHostsSizesAndOffsets) {
       int(offsetof(CuOverview, lut)), int(offsetof(CuOverview, skip_floor)),
       int(sizeof(CuStyle)),     int(offsetof(CuStyle, tf_offset)),   int(offsetof(CuStyle, modality)),
       int(sizeof(CuCloseup)),   int(offsetof(CuCloseup, screen)),    int(offsetof(CuCloseup, volumes)),
-      int(offsetof(CuCloseup, kind)), int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_context)),
+      int(offsetof(CuCloseup, kind)), int(offsetof(CuCloseup, tf_step_offsets)), int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_context)),
       int(sizeof(CuFrame)),     int(offsetof(CuFrame, background)),
       int(sizeof(CuDecoration)), int(offsetof(CuDecoration, shape)), int(offsetof(CuDecoration, shadow_band_px)),
       int(offsetof(CuDecoration, marker_px)),

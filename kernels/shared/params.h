@@ -66,6 +66,10 @@ typedef struct CuCloseup {
   cu_float4 screen;             // xy: screen centre (px); z: 3D radius / 2D width (px); w: 2D height (px)
   cu_int4 volumes;              // indices into the volume arrays, -1 = none (the first is the primary)
   cu_int4 kind;                 // x: CuKind, y: CuStyle3D / CuStyle2D, z: volume count, w: 0
+  // Per volume slot: first entry in the TF pool of that volume's table with
+  // its opacity already corrected for this closeup's step_mm (so no sample
+  // pays for a pow()); -1 for an empty slot.
+  cu_int4 tf_step_offsets;
   float mm_per_px;              // k: 3D d / (2 r), 2D d / w
   float step_mm;                // sample spacing along rays and across slabs
   float thickness_mm;           // 2D slab thickness (0: one sample)

@@ -51,6 +51,20 @@ glm::dvec4 tf(const ShownVolume& s, double v) {
 
 double step_opacity(double a, double dt) { return a >= 1 ? 1.0 : 1.0 - std::pow(1.0 - std::clamp(a, 0.0, 1.0), dt); }
 
+// The TF with the opacity of each entry corrected for the step before
+// interpolation (the kernels read step-corrected tables).
+glm::dvec4 tf_step(const ShownVolume& s, double v, double dt) {
+  const int n = int(s.tf.entries.size());
+  const double u = s.tf.hi > s.tf.lo ? std::clamp((v - s.tf.lo) / (s.tf.hi - s.tf.lo), 0.0, 1.0) : 0.0;
+  const double x = u * (n - 1);
+  const int i = std::min(int(x), n - 2);
+  const double w = x - i;
+  glm::dvec4 a(s.tf.entries[size_t(i)]), b(s.tf.entries[size_t(i) + 1]);
+  a.w = step_opacity(a.w, dt);
+  b.w = step_opacity(b.w, dt);
+  return a * (1 - w) + b * w;
+}
+
 // Slot of the first PET volume and of the first other one.
 void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
   base = pt = -1;
@@ -132,9 +146,8 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
     const double t = kk * dt;
     glm::dvec4 s(0);
     if (c.style3d == Style3D::Dvr || r.size() == 1) {
-      const glm::dvec4 e = tf(*r[0].s, at(0, t));
-      const double a = step_opacity(e.w, dt);
-      s = glm::dvec4(glm::dvec3(e) * a, a);
+      const glm::dvec4 e = tf_step(*r[0].s, at(0, t), dt);
+      s = glm::dvec4(glm::dvec3(e) * e.w, e.w);
     } else if (c.style3d == Style3D::PetModulatedCt) {
       int base, pt;
       split_pet(r, base, pt);
@@ -148,8 +161,8 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       double keep = 1, asum = 0;
       glm::dvec3 sum(0);
       for (size_t j = 0; j < r.size(); ++j) {
-        const glm::dvec4 e = tf(*r[j].s, at(j, t));
-        double a = step_opacity(e.w, dt);
+        const glm::dvec4 e = tf_step(*r[j].s, at(j, t), dt);
+        double a = e.w;
         if (c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT) a *= kGhostContext;
         keep *= 1 - a;
         sum += glm::dvec3(e) * a;

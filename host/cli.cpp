@@ -23,6 +23,7 @@
 #include "host/volume_io.h"
 #include "host/frame.h"
 #include "host/demo_scene.h"
+#include "host/dicom_io.h"
 #include "host/session.h"
 #include "layout/quality.h"
 
@@ -48,6 +49,8 @@ commands:
          [--lut L] [--perspective] --out IMAGE [--raw-out DIR] [--device D]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
+  series DIR
+      Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
   phantom --out DIR [--scale S]
       Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz, mr.nii.gz).
   devices
@@ -313,6 +316,11 @@ int run_cli(int argc, char** argv) {
     if (cmd == "demo") return cmd_demo(argc, argv);
     if (cmd == "phantom") return cmd_phantom(argc, argv);
     if (cmd == "layout") return cmd_layout(argc, argv);
+    if (cmd == "series") {
+      if (argc != 3) throw Error("series needs one folder: closeup series DIR");
+      std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);
+      return 0;
+    }
     throw Error("unknown command '" + cmd + "' (see 'closeup help')");
   } catch (const Error& e) {
     std::fprintf(stderr, "closeup: error: %s\n", e.what());

@@ -8,6 +8,13 @@ namespace {
 WarningSink g_sink = nullptr;
 }
 
+std::string printable_snippet(const std::string& s, size_t n) {
+  std::string out = s.substr(0, n);
+  for (char& c : out)
+    if ((unsigned char)c < 0x20 || (unsigned char)c > 0x7e) c = '?';
+  return out;
+}
+
 void warn(const std::string& message) {
   if (g_sink) {
     g_sink(message);

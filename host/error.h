@@ -13,6 +13,10 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& what) : std::runtime_error(what) {}
 };
 
+// At most n characters of file text for a message, control and non-ASCII
+// bytes shown as '?', so an Error quoting a file stays one printable line.
+std::string printable_snippet(const std::string& s, size_t n = 40);
+
 // Non-fatal notes for the user (for example "12 NaN voxels ignored"). They
 // go to stderr prefixed with "closeup: warning: "; tests can capture them.
 void warn(const std::string& message);

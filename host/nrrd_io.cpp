@@ -27,14 +27,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A snippet of file text for a message: at most n characters, control and
-// non-ASCII bytes shown as '?', so the Error stays one printable line.
-std::string snippet(const std::string& s, size_t n = 40) {
-  std::string out = s.substr(0, n);
-  for (char& c : out)
-    if ((unsigned char)c < 0x20 || (unsigned char)c > 0x7e) c = '?';
-  return out;
-}
+// A snippet of file text for a message (see printable_snippet).
+std::string snippet(const std::string& s, size_t n = 40) { return printable_snippet(s, n); }
 
 // A header is a few KB even with long DWI gradient lists; a file without a
 // blank line in its first MiB is not a NRRD header.

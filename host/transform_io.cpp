@@ -17,14 +17,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A snippet of file text for a message: at most n characters, control and
-// non-ASCII bytes shown as '?', so the Error stays one printable line.
-std::string snippet(const std::string& s, size_t n = 40) {
-  std::string out = s.substr(0, n);
-  for (char& c : out)
-    if ((unsigned char)c < 0x20 || (unsigned char)c > 0x7e) c = '?';
-  return out;
-}
+// A snippet of file text for a message (see printable_snippet).
+std::string snippet(const std::string& s, size_t n = 40) { return printable_snippet(s, n); }
 
 // LPS <-> RAS: negate x and y (DESIGN.md). Its own inverse.
 const glm::dmat4 kLpsToRas(glm::dvec4(-1, 0, 0, 0), glm::dvec4(0, -1, 0, 0), glm::dvec4(0, 0, 1, 0),

@@ -41,3 +41,9 @@ if(TARGET cli_test)
   target_compile_definitions(cli_test PRIVATE CLOSEUP_BINARY="$<TARGET_FILE:closeup>")
   add_dependencies(cli_test closeup)
 endif()
+
+# The libFuzzer targets (fuzz/, built with clang by scripts/fuzz.sh in
+# build-fuzz) run for a short fixed time in every test run and fail on any
+# finding; `scripts/fuzz.sh 600` runs them longer.
+add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
+set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800)

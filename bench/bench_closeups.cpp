@@ -124,11 +124,12 @@ int bench_closeups(const Options& opt) {
              fmt(frame), fmt(1000.0 / frame), std::to_string(pass.tile_count()), fmt(max_err)});
   };
   // Table 1: largest closeups that fit, domains of 100 mm.
-  for (const StyleCase& sc : cases)
-    for (int n : {1, 2, 4, 8, 16}) {
-      if (opt.quick && n != 16 && n != 1) continue;
-      run_case("table1", n, sc, 100.0, 0.0);
-    }
+  if (!opt.target_only)
+    for (const StyleCase& sc : cases)
+      for (int n : {1, 2, 4, 8, 16}) {
+        if (opt.quick && n != 16 && n != 1) continue;
+        run_case("table1", n, sc, 100.0, 0.0);
+      }
   // The CPU target: 16 closeups of radius 120 px over 64^3-voxel domains.
   for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
@@ -136,7 +137,7 @@ int bench_closeups(const Options& opt) {
 }
 
 PhantomFrame::PhantomFrame(const Phantom& ph) {
-  scene = figure1_scene(ph, "ct", "pet", "mr");
+  scene = figure1_scene(ph, PhantomFiles{"ct", "pet", "mr", ""});
   vols.by_index.resize(3);
   vols.by_index[0] = std::make_unique<Volume>(ph.ct);
   vols.by_index[1] = std::make_unique<Volume>(ph.pet);

@@ -18,6 +18,7 @@ struct Options {
   std::string device;       // cpu, gpu, P:D or "" (default)
   std::string csv;          // output CSV path ("" = none)
   bool quick = false;       // fewer variants
+  bool target_only = false; // closeups: only the CPU target rows
 };
 
 double median(std::vector<double> v);

@@ -24,6 +24,7 @@
 #include "host/frame.h"
 #include "host/demo_scene.h"
 #include "host/dicom_io.h"
+#include "host/transform_io.h"
 #include "host/session.h"
 #include "layout/quality.h"
 
@@ -46,13 +47,14 @@ commands:
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
          [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI]
-         [--lut L] [--perspective] --out IMAGE [--raw-out DIR] [--device D]
+         [--lut L] [--perspective] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
   series DIR
       Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
   phantom --out DIR [--scale S]
-      Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz, mr.nii.gz).
+      Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz,
+      mr.nii.gz) and the MRI's registration transform (mr_to_ct.tfm).
   devices
       Lists OpenCL platforms and devices (use --device cpu|gpu|P:D or CLOSEUP_DEVICE).
 )";
@@ -160,8 +162,8 @@ void print_quality(const Frame& f, size_t n) {
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
-             "window", "lut", "out", "raw-out", "device", "save-session"},
-            {"perspective"}, {"volume"});
+             "window", "lut", "out", "raw-out", "device", "save-session", "transform"},
+            {"perspective"}, {"volume", "transform"});
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
   Scene scene;
@@ -190,6 +192,17 @@ int cmd_render(int argc, char** argv) {
       scene.volumes.push_back(v);
     }
     if (!find_volume(scene, *reference)) throw Error("--reference '" + *reference + "' names no --volume");
+    for (const auto& spec : a.all("transform")) {
+      const auto eq = spec.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+        throw Error("--transform '" + spec + "' must be NAME=FILE");
+      VolumeStyle* v = nullptr;
+      for (VolumeStyle& vs : scene.volumes)
+        if (vs.name == spec.substr(0, eq)) v = &vs;
+      if (!v) throw Error("--transform '" + spec + "' names no --volume");
+      v->transform = v->resolved_transform = spec.substr(eq + 1);
+      load_transform(v->transform);  // a bad file is an error now, not after rendering
+    }
     scene.overview.reference = *reference;
     // The file's own modality tag wins over the name's guess.
     for (VolumeStyle& v : scene.volumes)
@@ -257,17 +270,12 @@ int cmd_layout(int argc, char** argv) {
 int cmd_demo(int argc, char** argv) {
   CliArgs a(argc, argv, 2, {"out", "device"}, {});
   const std::string dir = a.get("out").value_or("out");
-  const std::string data = (fs::path(dir) / "data").string();
-  ensure_directory(data);
+  ensure_directory(dir);
   const auto t0 = std::chrono::steady_clock::now();
   const Phantom ph = make_phantom(1.0);
   // The session refers to files: write the phantom next to it so the report reopens.
-  const std::string ct = (fs::path(data) / "ct.nii").string(), pet = (fs::path(data) / "pet.nii").string(),
-                    mr = (fs::path(data) / "mr.nii").string();
-  save_nifti(ph.ct, ct);
-  save_nifti(ph.pet, pet);
-  save_nifti(ph.mr, mr);
-  Scene scene = figure1_scene(ph, fs::absolute(ct).string(), fs::absolute(pet).string(), fs::absolute(mr).string());
+  const PhantomFiles files = write_phantom_files(ph, (fs::path(dir) / "data").string(), false);
+  Scene scene = figure1_scene(ph, files);
   ClContext cl(a.get("device").value_or(""));
   const std::string image = (fs::path(dir) / "demo.png").string();
   const std::string raw = (fs::path(dir) / "raw").string();
@@ -288,13 +296,11 @@ int cmd_phantom(int argc, char** argv) {
   if (!dir) throw Error("phantom needs --out DIR");
   const double scale = a.number("scale").value_or(1.0);
   if (!(scale > 0.0 && scale <= 2.0)) throw Error("--scale must be in (0, 2]");
-  ensure_directory(*dir);
   const Phantom ph = make_phantom(scale);
-  for (const auto& [v, file] : {std::pair{&ph.ct, "ct.nii.gz"}, {&ph.pet, "pet.nii.gz"}, {&ph.mr, "mr.nii.gz"}}) {
-    const std::string path = (fs::path(*dir) / file).string();
-    save_nifti(*v, path);
+  const PhantomFiles f = write_phantom_files(ph, *dir, true);
+  for (const auto& [v, path] : {std::pair{&ph.ct, f.ct}, {&ph.pet, f.pet}, {&ph.mr, f.mr}})
     std::printf("wrote %s (%dx%dx%d %s)\n", path.c_str(), v->dims.x, v->dims.y, v->dims.z, modality_name(v->modality));
-  }
+  std::printf("wrote %s (the MRI's registration: --transform MR=%s)\n", f.mr_transform.c_str(), f.mr_transform.c_str());
   return 0;
 }
 

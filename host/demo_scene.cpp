@@ -1,10 +1,40 @@
 #include "host/demo_scene.h"
 
+#include <filesystem>
+
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "host/error.h"
+#include "host/image_io.h"
+#include "host/nifti_io.h"
+#include "host/transform_io.h"
 
 namespace closeup {
 
-Scene figure1_scene(const Phantom& ph, const std::string& ct, const std::string& pet, const std::string& mr) {
+namespace fs = std::filesystem;
+
+glm::dmat4 phantom_mr_misregistration() {
+  const glm::dmat4 rx = glm::rotate(glm::dmat4(1.0), glm::radians(4.0), glm::dvec3(1, 0, 0));
+  const glm::dmat4 rz = glm::rotate(glm::dmat4(1.0), glm::radians(2.0), glm::dvec3(0, 0, 1));
+  return glm::translate(glm::dmat4(1.0), glm::dvec3(6, -5, 9)) * rz * rx;
+}
+
+PhantomFiles write_phantom_files(const Phantom& ph, const std::string& dir, bool compress) {
+  ensure_directory(dir);
+  const std::string ext = compress ? ".nii.gz" : ".nii";
+  auto at = [&](const std::string& f) { return fs::absolute(fs::path(dir) / f).lexically_normal().string(); };
+  PhantomFiles f{at("ct" + ext), at("pet" + ext), at("mr" + ext), at("mr_to_ct.tfm")};
+  save_nifti(ph.ct, f.ct);
+  save_nifti(ph.pet, f.pet);
+  Volume mr = ph.mr;
+  mr.index_to_world = phantom_mr_misregistration() * mr.index_to_world;
+  save_nifti(mr, f.mr);
+  // registration maps the MRI file's world back to the patient (CT) world.
+  save_itk_transform(glm::inverse(phantom_mr_misregistration()), f.mr_transform);
+  return f;
+}
+
+Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   Scene s;
   auto vol = [](const std::string& name, const std::string& path, Modality m) {
     VolumeStyle v;
@@ -14,7 +44,8 @@ Scene figure1_scene(const Phantom& ph, const std::string& ct, const std::string&
     fill_style_defaults(v);
     return v;
   };
-  s.volumes = {vol("CT", ct, Modality::CT), vol("PET", pet, Modality::PT), vol("MR", mr, Modality::MR)};
+  s.volumes = {vol("CT", files.ct, Modality::CT), vol("PET", files.pet, Modality::PT), vol("MR", files.mr, Modality::MR)};
+  s.volumes[2].transform = s.volumes[2].resolved_transform = files.mr_transform;
   s.image = {1024, 1024};
   s.overview.reference = "PET";
   const glm::dvec4 q = overview_rotation(s.overview);

@@ -12,6 +12,7 @@
 #include "host/display.h"
 #include "host/error.h"
 #include "host/text_overlay.h"
+#include "host/transform_io.h"
 #include "host/volume_io.h"
 #include "layout/fan.h"
 #include "layout/geometry.h"
@@ -69,6 +70,8 @@ SceneVolumes load_scene_volumes(const Scene& scene) {
     const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
     auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
     v->modality = st.modality;
+    if (!st.transform.empty())
+      v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);
     sv.by_index[i] = std::move(v);
   }
   return sv;

@@ -38,6 +38,9 @@ struct VolumeStyle {
   // session loader; when empty, `path` is taken relative to the current
   // directory (a scene built from command-line arguments).
   std::string resolved_path;
+  // Registration (optional): a 4x4 text matrix or ITK .tfm/.txt file mapping
+  // this volume's world to the reference world (host/transform_io.h).
+  std::string transform, resolved_transform;
   Modality modality = Modality::Other;
   std::optional<glm::dvec2> window;           // lo < hi in data units; empty = derive from data
   std::optional<Lut> lut;                     // shown alone (overview, slice, MIP)

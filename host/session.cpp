@@ -268,6 +268,15 @@ VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where
     if (!exists) r.fail(o.path("path") + ": no such file or folder " + v.resolved_path);
   }
   v.modality = r.as_name(o.need("modality"), o.path("modality"), parse_modality);
+  if (auto t = o.opt_string("transform")) {
+    if (t->empty() || t->find('\0') != std::string::npos) r.fail(o.path("transform") + " must be a file path");
+    v.transform = *t;
+    const fs::path tg(*t);
+    v.resolved_transform = (tg.is_absolute() ? tg : base / tg).lexically_normal().string();
+    std::error_code ec;
+    if (check_files && !fs::exists(v.resolved_transform, ec))
+      r.fail(o.path("transform") + ": no such file " + v.resolved_transform);
+  }
   if (const Json* w = o.get("window")) v.window = r.as_window(*w, o.path("window"));
   v.lut = o.opt_name("lut", parse_lut);
   v.fused_lut = o.opt_name("fused_lut", parse_lut);
@@ -625,6 +634,12 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     j["name"] = v.name;
     j["path"] = path_for_file(v, base_dir);
     j["modality"] = modality_name(v.modality);
+    if (!v.transform.empty()) {
+      VolumeStyle t;
+      t.path = v.transform;
+      t.resolved_path = v.resolved_transform;
+      j["transform"] = path_for_file(t, base_dir);
+    }
     if (v.window) j["window"] = vec_json(*v.window);
     if (v.lut) j["lut"] = lut_name(*v.lut);
     if (v.fused_lut) j["fused_lut"] = lut_name(*v.fused_lut);

@@ -90,7 +90,7 @@ struct PhantomScene {
   Scene scene;
   SceneVolumes vols;
   PhantomScene() {
-    scene = figure1_scene(ph, "ct.nii", "pet.nii", "mr.nii");
+    scene = figure1_scene(ph, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
     scene.image = {256, 256};
     vols.by_index.resize(3);
     vols.by_index[0] = std::make_unique<Volume>(ph.ct);

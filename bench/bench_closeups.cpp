@@ -87,6 +87,7 @@ int bench_closeups(const Options& opt) {
                              {Style3D::PetModulatedCt, {"CT", "PET"}, {0, 1}},
                              {Style3D::Ghosting, {"CT", "PET"}, {0, 1}}};
   auto run_case = [&](const char* table, int n, const StyleCase& sc, double domain_mm, double radius) {
+    if (!opt.style.empty() && opt.style != style3d_name(sc.style)) return;
     const auto cs = grid_closeups(n, opt.size, sc.style, sc.names, ph, domain_mm, radius);
     std::vector<CuCloseup> cus;
     for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));

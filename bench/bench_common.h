@@ -19,6 +19,7 @@ struct Options {
   std::string csv;          // output CSV path ("" = none)
   bool quick = false;       // fewer variants
   bool target_only = false; // closeups: only the CPU target rows
+  std::string style;        // closeups: only this style ("" = all)
 };
 
 double median(std::vector<double> v);

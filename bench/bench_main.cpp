@@ -12,11 +12,11 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick] [--target]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick] [--target] [--style S]\n");
       return 2;
     }
     const std::string what = argv[1];
-    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "csv"}, {"quick", "target"});
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "csv", "style"}, {"quick", "target"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
     opt.csv = a.get("csv").value_or("");
     opt.quick = a.has("quick");
     opt.target_only = a.has("target");
+    opt.style = a.get("style").value_or("");
     if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
     if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");
     if (what == "overview") return bench::bench_overview(opt);

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/warning_capture.h"
 #include "host/dicom_io.h"
 #include "host/error.h"
 #include "host/suv.h"
@@ -37,23 +38,6 @@ namespace {
 
 const std::string kPydicom = "/usr/lib/python3/dist-packages/pydicom/data/test_files/";
 
-std::vector<std::string> g_warnings;
-void capture(const std::string& m) { g_warnings.push_back(m); }
-struct WarningCapture {
-  WarningSink old;
-  WarningCapture() : old(set_warning_sink(capture)) { g_warnings.clear(); }
-  ~WarningCapture() { set_warning_sink(old); }
-  bool has(const std::string& s) const {
-    for (const std::string& w : g_warnings)
-      if (w.find(s) != std::string::npos) return true;
-    return false;
-  }
-  std::string all() const {
-    std::string a;
-    for (const std::string& w : g_warnings) a += w + "\n";
-    return a;
-  }
-};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("closeup_dicom_test_" + std::to_string(::getpid())) / name;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/warning_capture.h"
 #include "host/error.h"
 #include "host/nrrd_io.h"
 #include "host/volume_io.h"
@@ -24,14 +25,6 @@ namespace {
 
 const std::string kItkData = "/usr/share/doc/insighttoolkit5-examples/examples/Data/";
 
-std::vector<std::string> g_warnings;
-void capture(const std::string& m) { g_warnings.push_back(m); }
-
-struct WarningCapture {
-  WarningSink old;
-  WarningCapture() : old(set_warning_sink(capture)) { g_warnings.clear(); }
-  ~WarningCapture() { set_warning_sink(old); }
-};
 
 fs::path temp_dir() {
   const fs::path d = fs::temp_directory_path() / ("closeup_nrrd_test_" + std::to_string(::getpid()));

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/warning_capture.h"
 #include "host/error.h"
 #include "host/scene.h"
 #include "host/session.h"
@@ -22,14 +23,6 @@ namespace fs = std::filesystem;
 // shortest round-tripping form, so this only allows for normalisation.
 constexpr double kTol = 1e-12;
 
-std::vector<std::string> g_warnings;
-void capture(const std::string& m) { g_warnings.push_back(m); }
-
-struct WarningCapture {
-  WarningSink old;
-  WarningCapture() : old(set_warning_sink(capture)) { g_warnings.clear(); }
-  ~WarningCapture() { set_warning_sink(old); }
-};
 
 void write_file(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());

@@ -116,6 +116,41 @@ FrameRenderer::FrameRenderer(ClContext& cl)
     : cl_(cl), overview_(cl, default_packet(cl.info())), closeups_(cl),
       composite_(cl.kernel("composite.cl", "", "composite")) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
+  warm_up();
+}
+
+void FrameRenderer::warm_up() {
+  // A tiny scene that takes every pass once with the local sizes real
+  // frames use: overview, closeup IDs, a 3D and a 2D closeup, the composite.
+  const uint8_t raw[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  Scene s;
+  s.image = {32, 32};
+  VolumeStyle v;
+  v.name = "warm-up";
+  v.modality = Modality::Other;
+  s.volumes = {v};
+  s.overview.reference = v.name;
+  Closeup c3;
+  c3.kind = CloseupKind::Volume3D;
+  c3.volumes = {v.name};
+  c3.center_px = glm::dvec2(8, 8);
+  c3.radius_px = 6;
+  c3.size_mm = 2;
+  Closeup c2 = c3;
+  c2.kind = CloseupKind::Slice2D;
+  c2.center_px = glm::dvec2(24, 24);
+  c2.size_px = glm::dvec2(10, 10);
+  s.closeups = {c3, c2};
+  SceneVolumes vols;
+  vols.by_index.push_back(std::make_unique<Volume>(
+      make_volume<uint8_t>(v.name, Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw)));
+  FrameOptions fo;
+  fo.run_layout = false;
+  render(s, vols, fo);
+  // Forget the tiny frame: the first real one re-uploads and re-casts.
+  device_.reset();
+  device_set_.clear();
+  invalidate();
 }
 
 Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt) {

@@ -52,6 +52,9 @@ struct FrameOptions {
 
 class FrameRenderer {
  public:
+  // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
+  // kernel per local size at its first enqueue), so the first real frame is
+  // not a compile.
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   const OverviewImage& overview() const { return overview_image_; }
@@ -64,6 +67,8 @@ class FrameRenderer {
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
 
  private:
+  void warm_up();
+
   ClContext& cl_;
   OverviewPass overview_;
   CloseupPass closeups_;

@@ -184,7 +184,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 #if BRICK_SKIP
       if (kk > k_same) {
         const BrickVisit b = visit_brick(v, bricks, rays[0], t);
-        const int kn = (int)fmin(ceil(b.t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+        const int kn = lattice_before_exit(b.t_exit, dt, k1);
         if (b.hi <= best) {
           kk = max(kk + 1, kn);
           continue;
@@ -210,7 +210,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 #if BRICK_SKIP
       if (kk > k_same) {
         const BrickVisit b = visit_brick(v, bricks, rays[0], t);
-        const int kn = (int)fmin(ceil(b.t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+        const int kn = lattice_before_exit(b.t_exit, dt, k1);
         // A brick entirely below (or above) the iso value holds no crossing;
         // the crossing test below still compares across skipped bricks.
         if ((b.hi < iso || b.lo > iso) && have_prev && ((prev < iso) == (b.hi < iso))) {
@@ -280,7 +280,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
           transparent = transparent && tf_transparent(tf_prefix, &styles[j], b.lo, b.hi);
         }
       }
-      const int kn = (int)fmin(ceil(t_exit / dt) - 1.0f, (float)k1 + 1.0f);
+      const int kn = lattice_before_exit(t_exit, dt, k1);
       if (transparent) {
         kk = max(kk + 1, kn);
         continue;

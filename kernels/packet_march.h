@@ -7,6 +7,7 @@
 #define CLOSEUP_PACKET_MARCH_H
 
 #include "shared/params.h"
+#include "shared/ray.h"
 #include "shared/sampling.h"
 
 #ifndef PACKET
@@ -105,7 +106,7 @@ int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, re
                           (realv)INFINITY, dir_z == 0.0f);
   const realv t = (realv)((float)k * dt);
   const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v), t + fmin(ex, fmin(ey, ez)), active);
-  return (int)fmin(ceil(hmin(ex_t) / dt) - 1.0f, (float)kmax + 1.0f);
+  return lattice_before_exit(hmin(ex_t), dt, kmax);
 }
 
 // Trilinear sample (stored units) of the cells at integer corners

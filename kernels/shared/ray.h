@@ -63,5 +63,11 @@ CU_FN int ray_index_box(float3 o, float3 d, int nx, int ny, int nz, float tmin, 
 // and every skipping strategy visit exactly the same points.
 CU_FN int lattice_first(float t0, float dt) { return (int)ceil(t0 / dt); }
 CU_FN int lattice_last(float t1, float dt) { return (int)floor(t1 / dt); }
+// Where a march resumes after skipping up to t_exit: the last sample before
+// the exit, one back to absorb rounding at the boundary, capped just past
+// k_last. Callers still advance by at least one sample (no stall).
+CU_FN int lattice_before_exit(float t_exit, float dt, int k_last) {
+  return (int)fmin(ceil(t_exit / dt) - 1.0f, (float)k_last + 1.0f);
+}
 
 #endif

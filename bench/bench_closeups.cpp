@@ -56,7 +56,7 @@ std::vector<Closeup> grid_closeups(int n, int size, Style3D style, const std::ve
 
 int bench_closeups(const Options& opt) {
   const Phantom ph = make_phantom(opt.scale);
-  ClContext cl(opt.device);
+  ClContext cl(ClOptions{opt.device, opt.packet});
   std::printf("closeups (Table 1) on %s; %dx%d, CT %dx%dx%d + PET %dx%dx%d, step 0.5, %d runs (median)\n",
               cl.info().name.c_str(), opt.size, opt.size, ph.ct.dims.x, ph.ct.dims.y, ph.ct.dims.z, ph.pet.dims.x,
               ph.pet.dims.y, ph.pet.dims.z, opt.runs);

@@ -16,6 +16,7 @@ struct Options {
   int runs = 7;             // timed runs after warm-up
   double scale = 1.0;       // phantom scale (1 = the paper's sizes)
   std::string device;       // cpu, gpu, P:D or "" (default)
+  int packet = 0;           // rays per work-item (0 = the device's choice)
   std::string csv;          // output CSV path ("" = none)
   bool quick = false;       // fewer variants
   bool target_only = false; // closeups: only the CPU target rows

@@ -33,7 +33,7 @@ int bench_layout(const Options& opt) {
     pf.vols.by_index[2] = std::make_unique<Volume>(ph.mr);
     Scene s = pf.scene;
     s.image = {opt.size, opt.size};
-    ClContext cl(opt.device);
+    ClContext cl(ClOptions{opt.device, opt.packet});
     FrameRenderer fr(cl);
     const Frame f = fr.render(s, pf.vols);
     print_row("demo", s.closeups.size(), f.quality, 0.0, csv);

@@ -1,9 +1,10 @@
 // closeup-bench: compute benchmarks that print figures and save CSV.
-//   closeup-bench overview [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick]
+//   closeup-bench overview [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick]
 #include <cstdio>
 #include <string>
 
 #include "bench/bench_common.h"
+#include "host/cl_runtime.h"
 #include "host/cli_args.h"
 #include "host/error.h"
 
@@ -12,16 +13,17 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--csv FILE] [--quick] [--target] [--style S]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S]\n");
       return 2;
     }
     const std::string what = argv[1];
-    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "csv", "style"}, {"quick", "target"});
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style"}, {"quick", "target"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
     if (auto v = a.number("scale")) opt.scale = *v;
     opt.device = a.get("device").value_or("");
+    if (auto v = a.get("packet")) opt.packet = parse_packet(*v, "--packet");
     opt.csv = a.get("csv").value_or("");
     opt.quick = a.has("quick");
     opt.target_only = a.has("target");

@@ -25,7 +25,7 @@ namespace {
 
 struct Variant {
   const char* name;
-  int packet;
+  int packet;  // 0: the context's choice
   bool skip, raw;
 };
 
@@ -86,16 +86,18 @@ double lattice_samples(const Volume& vol, const OverviewCamera& cam, double step
 
 int bench_overview(const Options& opt) {
   const Phantom ph = make_phantom(opt.scale);
-  ClContext cl(opt.device);
-  std::printf("overview MIP on %s; %dx%d, oblique view (azimuth 30, elevation 20), step 0.5, %d runs (median)\n",
-              cl.info().name.c_str(), opt.size, opt.size, opt.runs);
+  ClContext cl(ClOptions{opt.device, opt.packet});
+  std::printf("overview MIP on %s (packet %d: %s); %dx%d, oblique view (azimuth 30, elevation 20), step 0.5, %d runs (median)\n",
+              cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
   std::printf("%-4s %-12s %-26s %10s %12s %10s %10s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
               "p99 err %", "max err %");
   CsvWriter csv(opt.csv, "volume,variant,packet,skip,raw,size,ms_median,ms_min,msamples_per_s,p99_err_pct,max_err_pct");
-  const Variant variants[] = {{"packet16 skip window-floor", 16, true, false},
-                              {"packet16 skip raw", 16, true, true},
-                              {"packet16 no-skip raw", 16, false, true},
-                              {"packet1 skip raw", 1, true, true}};
+  // The device's own packet width first; the other widths show what the
+  // choice is worth on this CPU.
+  const Variant variants[] = {{"skip window-floor", 0, true, false}, {"skip raw", 0, true, true},
+                              {"no-skip raw", 0, false, true},      {"skip raw", 16, true, true},
+                              {"skip raw", 8, true, true},          {"skip raw", 4, true, true},
+                              {"skip raw", 1, true, true}};
   for (const Volume* vol : {&ph.ct, &ph.pet}) {
     OverviewSettings s;
     s.azimuth_deg = 30;
@@ -106,8 +108,10 @@ int bench_overview(const Options& opt) {
     const double samples = lattice_samples(*vol, cam, s.step);
     const glm::dvec2 window = vol->modality == Modality::CT ? glm::dvec2(100.0, 1500.0) : data_window(*vol);
     for (const Variant& v : variants) {
-      if (opt.quick && v.packet == 1 && !cl.info().is_gpu) continue;
-      OverviewPass pass(cl, cl.info().is_gpu && v.packet == 16 ? 1 : v.packet, v.skip);
+      // Other widths only where they differ from the choice (and only on CPUs).
+      if (v.packet != 0 && (v.packet == cl.packet() || cl.info().is_gpu || (opt.quick && v.packet == 1))) continue;
+      OverviewPass pass(cl, v.packet, v.skip);
+      const std::string label = "packet" + std::to_string(pass.packet()) + " " + v.name;
       OverviewRequest req;
       req.step = s.step;
       req.window = window;
@@ -127,12 +131,12 @@ int bench_overview(const Options& opt) {
       std::snprintf(dims, sizeof dims, "%dx%dx%d", vol->dims.x, vol->dims.y, vol->dims.z);
       const char* name = modality_name(vol->modality);
       if (v.raw)
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f\n", name, dims, v.name, med,
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f\n", name, dims, label.c_str(), med,
                     samples / (med * 1e3), p99, max_err);
       else
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s\n", name, dims, v.name, med, samples / (med * 1e3),
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s\n", name, dims, label.c_str(), med, samples / (med * 1e3),
                     "(colour)", "(colour)");
-      csv.row({name, v.name, std::to_string(pass.packet()), v.skip ? "1" : "0", v.raw ? "1" : "0",
+      csv.row({name, label, std::to_string(pass.packet()), v.skip ? "1" : "0", v.raw ? "1" : "0",
                std::to_string(opt.size), fmt(med), fmt(*std::min_element(ms.begin(), ms.end())),
                fmt(samples / (med * 1e3)), fmt(p99), fmt(max_err)});
     }

@@ -1,9 +1,18 @@
 #include "host/cl_runtime.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <set>
 #include <sstream>
+
+#include "kernels/shared/packet.h"
 
 #include "host/error.h"
 
@@ -108,6 +117,7 @@ std::vector<Found> enumerate() {
       const std::string ext = device_string(devs[d], CL_DEVICE_EXTENSIONS);
       i.fp64 = ext.find("cl_khr_fp64") != std::string::npos;
       i.gl_sharing = ext.find("cl_khr_gl_sharing") != std::string::npos;
+      i.native_float_width = device_value<cl_uint>(devs[d], CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT);
       out.push_back({i, devs[d]});
     }
   }
@@ -155,8 +165,10 @@ std::vector<DeviceInfo> list_devices() {
 
 DeviceInfo choose_device(const std::string& spec) { return pick(spec).info; }
 
-ClContext::ClContext(const std::string& device_spec) {
-  const Found f = pick(device_spec);
+ClContext::ClContext(const std::string& device_spec) : ClContext(ClOptions{device_spec}) {}
+
+ClContext::ClContext(const ClOptions& options) : verbose_(options.verbose) {
+  const Found f = pick(options.device);
   info_ = f.info;
   device_ = f.id;
   cl_int rc = CL_SUCCESS;
@@ -164,6 +176,45 @@ ClContext::ClContext(const std::string& device_spec) {
   cl_check(rc, "clCreateContext");
   queue_ = ClQueue(clCreateCommandQueue(context_.get(), device_, 0, &rc));
   cl_check(rc, "clCreateCommandQueue");
+  packet_ = choose_packet(options.packet);
+}
+
+int parse_packet(const std::string& text, const std::string& what) {
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || !CU_PACKET_VALID(v))
+    throw Error(what + " '" + text + "' must be 1, 4, 8 or 16 (rays per work-item)");
+  return int(v);
+}
+
+namespace {
+
+const char* target_name(int width) {
+  return width == 16 ? "AVX-512" : width == 8 ? "AVX/AVX2" : "SSE/NEON";
+}
+
+}  // namespace
+
+PacketChoice ClContext::choose_packet(int requested) {
+  if (requested != 0) return {parse_packet(std::to_string(requested), "--packet"), "--packet"};
+  if (const char* env = std::getenv("CLOSEUP_PACKET"); env && *env)
+    return {parse_packet(env, "CLOSEUP_PACKET"), "CLOSEUP_PACKET"};
+  if (!info_.is_cpu) return {1, "not a CPU: one ray per work-item"};
+  // The device's reported native width follows the host it runs on, not the
+  // CPU its compiler targets (PoCL reports 16 under POCL_KERNELLIB_NAME=avx2
+  // on an AVX-512 host): ask the compiler itself.
+  const ClMem out = buffer(CL_MEM_WRITE_ONLY, sizeof(cl_int));
+  ClKernel k = kernel("device_probe.cl", "", "vector_width_probe");
+  set_args(k.get(), out);
+  const size_t one = 1;
+  CLOSEUP_CL(clEnqueueNDRangeKernel(queue_.get(), k.get(), 1, nullptr, &one, &one, 0, nullptr, nullptr));
+  cl_int width = 0;
+  read(out, sizeof width, &width);
+  if (CU_PACKET_VALID(width) && width > 1)
+    return {width, std::string("compiler target has ") + target_name(width)};
+  const cl_uint n = info_.native_float_width;
+  const int w = n >= 16 ? 16 : n >= 8 ? 8 : n >= 4 ? 4 : 1;
+  return {w, "native float vector width " + std::to_string(n)};
 }
 
 std::string kernel_source(const std::string& file) {
@@ -193,6 +244,73 @@ std::string kernel_source(const std::string& file) {
   return expand(file);
 }
 
+namespace {
+
+// Sends what the process writes to stderr (fd 2, so also what libraries
+// print from C) to a temporary file while in scope; finish() restores
+// stderr and returns the text.
+class StderrCapture {
+ public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    if (!file_) return;
+    saved_ = dup(2);
+    if (saved_ < 0 || dup2(fileno(file_), 2) < 0) restore();
+  }
+  ~StderrCapture() { finish(); }
+  std::string finish() {
+    if (!file_) return text_;
+    std::fflush(stderr);
+    restore();
+    std::rewind(file_);
+    char buf[4096];
+    size_t got = 0;
+    while ((got = std::fread(buf, 1, sizeof buf, file_)) > 0) text_.append(buf, got);
+    std::fclose(file_);
+    file_ = nullptr;
+    while (!text_.empty() && std::isspace(static_cast<unsigned char>(text_.back()))) text_.pop_back();
+    return text_;
+  }
+
+ private:
+  void restore() {
+    if (saved_ >= 0) {
+      dup2(saved_, 2);
+      close(saved_);
+      saved_ = -1;
+    }
+  }
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+  std::string text_;
+};
+
+// A successful build's log: on stderr with --verbose, else appended to the
+// build log file (best effort: a log that cannot be written is dropped, a
+// successful run stays quiet).
+void report_build_log(const std::string& what, const std::string& log, bool verbose) {
+  if (verbose) {
+    std::fprintf(stderr, "closeup: build log of %s:\n%s\n", what.c_str(), log.c_str());
+    return;
+  }
+  const std::string path = build_log_path();
+  if (path.empty()) return;
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+  std::ofstream out(path, std::ios::app);
+  if (out) out << "== " << what << "\n" << log << "\n";
+}
+
+}  // namespace
+
+std::string build_log_path() {
+  if (const char* p = std::getenv("CLOSEUP_BUILD_LOG"); p && *p) return p;
+  if (const char* p = std::getenv("XDG_CACHE_HOME"); p && *p) return std::string(p) + "/closeup/build.log";
+  if (const char* p = std::getenv("HOME"); p && *p) return std::string(p) + "/.cache/closeup/build.log";
+  return "";
+}
+
 cl_program ClContext::program(const std::string& file, const std::string& options) {
   const std::string source = kernel_source(file);
   const std::string full_options = options + " -cl-std=CL1.2";
@@ -205,18 +323,26 @@ cl_program ClContext::program(const std::string& file, const std::string& option
   const size_t len = source.size();
   ClProgram prog(clCreateProgramWithSource(context_.get(), 1, &text, &len, &rc));
   cl_check(rc, "clCreateProgramWithSource");
-  rc = clBuildProgram(prog.get(), 1, &device_, full_options.c_str(), nullptr, nullptr);
+  std::string printed;  // what the compiler wrote to stderr itself (PoCL's clang does)
+  {
+    StderrCapture capture;
+    rc = clBuildProgram(prog.get(), 1, &device_, full_options.c_str(), nullptr, nullptr);
+    printed = capture.finish();
+  }
+  size_t n = 0;
+  clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
+  std::string log(n, '\0');
+  clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
+  while (!log.empty() && (log.back() == '\0' || std::isspace(static_cast<unsigned char>(log.back())))) log.pop_back();
+  if (!printed.empty()) log += (log.empty() ? "" : "\n") + printed;
+  const std::string what = "clBuildProgram(" + file + " " + options + ")";
   if (rc != CL_SUCCESS) {
-    size_t n = 0;
-    clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
-    std::string log(n, '\0');
-    clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
-    // One line: the log's newlines become " | ".
+    // One line: the log's newlines become '|'.
     for (char& c : log)
       if (c == '\n') c = '|';
-    throw Error("OpenCL call failed: clBuildProgram(" + file + " " + options +
-                "): " + cl_error_name(rc) + "; build log: " + log);
+    throw Error("OpenCL call failed: " + what + ": " + cl_error_name(rc) + "; build log: " + log);
   }
+  if (!log.empty()) report_build_log(what + " on " + info_.name, log, verbose_);
   programs_[key] = prog;
   return prog.get();
 }

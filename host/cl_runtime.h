@@ -48,6 +48,13 @@ struct DeviceInfo {
   size_t global_mem = 0, max_alloc = 0, max_work_group = 0;
   size_t image2d_max_width = 0, image2d_max_height = 0;
   bool fp64 = false, gl_sharing = false;
+  cl_uint native_float_width = 0;  // CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT
+};
+
+// How the packet width of the CPU path was chosen (ClContext::packet()).
+struct PacketChoice {
+  int width = 1;       // 1, 4, 8 or 16 rays per work-item
+  std::string reason;  // for example "compiler target has AVX2"
 };
 
 // All devices of all platforms, in platform/device order.
@@ -57,10 +64,33 @@ std::vector<DeviceInfo> list_devices();
 // GPU when one exists, else the CPU). Throws Error naming what was asked.
 DeviceInfo choose_device(const std::string& spec);
 
+// The log of an OpenCL build that succeeded goes here, never to stderr:
+// $CLOSEUP_BUILD_LOG, else $XDG_CACHE_HOME/closeup/build.log, else
+// ~/.cache/closeup/build.log ("" when none of them is set).
+std::string build_log_path();
+
+// Options that every command shares: the device, the packet width (0 = the
+// device's own, else $CLOSEUP_PACKET when set) and whether successful
+// builds print their compiler log on stderr (--verbose).
+struct ClOptions {
+  std::string device;
+  int packet = 0;
+  bool verbose = false;
+};
+
+// "1", "4", "8" or "16", else Error naming `what` (an option or variable).
+int parse_packet(const std::string& text, const std::string& what);
+
 class ClContext {
  public:
   explicit ClContext(const std::string& device_spec = "");
+  explicit ClContext(const ClOptions& options);
   const DeviceInfo& info() const { return info_; }
+  // Rays per work-item in the overview and closeup passes: 16 with AVX-512,
+  // 8 with AVX/AVX2, 4 with SSE or NEON (the float vector width of the code
+  // the device's compiler generates, read by a probe kernel), 1 on GPUs.
+  int packet() const { return packet_.width; }
+  const PacketChoice& packet_choice() const { return packet_; }
   cl_context context() const { return context_.get(); }
   cl_command_queue queue() const { return queue_.get(); }
   cl_device_id device() const { return device_; }
@@ -76,7 +106,11 @@ class ClContext {
   void finish();
 
  private:
+  PacketChoice choose_packet(int requested);
+
   DeviceInfo info_;
+  bool verbose_ = false;
+  PacketChoice packet_;
   cl_device_id device_ = nullptr;
   ClContextHandle context_;
   ClQueue queue_;

@@ -56,12 +56,29 @@ commands:
       Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz,
       mr.nii.gz) and the MRI's registration transform (mr_to_ct.tfm).
   devices
-      Lists OpenCL platforms and devices (use --device cpu|gpu|P:D or CLOSEUP_DEVICE).
+      Lists OpenCL platforms and devices, and the packet width each would use.
+
+options of every command that renders:
+  --device cpu|gpu|P:D   the OpenCL device (or CLOSEUP_DEVICE; default: a GPU, else the CPU)
+  --packet 1|4|8|16      rays per work-item (or CLOSEUP_PACKET; default: the device's
+                         float vector width on CPUs, 1 on GPUs)
+  --verbose              print the OpenCL compiler's log of successful builds on stderr
+                         (otherwise it goes to the build log file, see 'closeup devices')
 )";
 
 std::string mib(size_t b) { return std::to_string(b / (1024 * 1024)) + " MiB"; }
 
-int cmd_devices() {
+// The options every rendering command shares (see kUsage).
+ClOptions cl_options(const CliArgs& a) {
+  ClOptions o;
+  o.device = a.get("device").value_or("");
+  if (auto p = a.get("packet")) o.packet = parse_packet(*p, "--packet");
+  o.verbose = a.has("verbose");
+  return o;
+}
+
+int cmd_devices(int argc, char** argv) {
+  CliArgs a(argc, argv, 2, {"packet"}, {"verbose"});
   const auto devs = list_devices();
   if (devs.empty()) throw Error("no OpenCL device found (install an OpenCL driver, e.g. pocl-opencl-icd)");
   const DeviceInfo chosen = choose_device("");
@@ -73,7 +90,14 @@ int cmd_devices() {
     std::printf("     %u compute units, %s global memory, %s max allocation, work-group %zu, image2d %zux%zu, fp64 %s, gl sharing %s\n",
                 d.compute_units, mib(d.global_mem).c_str(), mib(d.max_alloc).c_str(), d.max_work_group,
                 d.image2d_max_width, d.image2d_max_height, d.fp64 ? "yes" : "no", d.gl_sharing ? "yes" : "no");
+    ClOptions o = cl_options(a);
+    o.device = std::to_string(d.platform_index) + ":" + std::to_string(d.device_index);
+    const ClContext cl(o);
+    std::printf("     packet %d ray%s per work-item (%s; native float vector width %u)\n", cl.packet(),
+                cl.packet() == 1 ? "" : "s", cl.packet_choice().reason.c_str(), d.native_float_width);
   }
+  const std::string log = build_log_path();
+  std::printf("build log: %s\n", log.empty() ? "(none: set CLOSEUP_BUILD_LOG)" : log.c_str());
   return 0;
 }
 
@@ -162,8 +186,8 @@ void print_quality(const Frame& f, size_t n) {
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
-             "window", "lut", "out", "raw-out", "device", "save-session", "transform"},
-            {"perspective"}, {"volume", "transform"});
+             "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
+            {"perspective", "verbose"}, {"volume", "transform"});
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
   Scene scene;
@@ -235,7 +259,7 @@ int cmd_render(int argc, char** argv) {
     scene.image.width = v->x;
     scene.image.height = v->y;
   }
-  ClContext cl(a.get("device").value_or(""));
+  ClContext cl(cl_options(a));
   const Frame f = render_scene(cl, scene, {*out, a.get("raw-out").value_or(""), a.get("save-session").value_or("")});
   std::printf("wrote %s\n", out->c_str());
   if (auto r = a.get("raw-out")) std::printf("wrote %s/{overview_value,overview_position,overview_depth,closeup_id,closeups_rgba}.exr\n", r->c_str());
@@ -245,14 +269,14 @@ int cmd_render(int argc, char** argv) {
 }
 
 int cmd_layout(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "device"}, {"report"});
+  CliArgs a(argc, argv, 2, {"out", "device", "packet"}, {"report", "verbose"});
   if (a.positional().size() != 1) throw Error("layout needs one SESSION.json");
   const auto out = a.get("out");
   if (!out && !a.has("report")) throw Error("layout needs --out OUT.json or --report");
   Scene scene = load_session(a.positional()[0]);
   // The layout needs the anchors' projections and the overview silhouette:
   // the overview (reference volume only) is cast, the closeups are too.
-  ClContext cl(a.get("device").value_or(""));
+  ClContext cl(cl_options(a));
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   const SceneVolumes vols = load_scene_volumes(scene);
   FrameRenderer fr(cl);
@@ -268,7 +292,7 @@ int cmd_layout(int argc, char** argv) {
 }
 
 int cmd_demo(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "device"}, {});
+  CliArgs a(argc, argv, 2, {"out", "device", "packet"}, {"verbose"});
   const std::string dir = a.get("out").value_or("out");
   ensure_directory(dir);
   const auto t0 = std::chrono::steady_clock::now();
@@ -276,7 +300,7 @@ int cmd_demo(int argc, char** argv) {
   // The session refers to files: write the phantom next to it so the report reopens.
   const PhantomFiles files = write_phantom_files(ph, (fs::path(dir) / "data").string(), false);
   Scene scene = figure1_scene(ph, files);
-  ClContext cl(a.get("device").value_or(""));
+  ClContext cl(cl_options(a));
   const std::string image = (fs::path(dir) / "demo.png").string();
   const std::string raw = (fs::path(dir) / "raw").string();
   const std::string session = (fs::path(dir) / "demo.session.json").string();
@@ -317,7 +341,7 @@ int run_cli(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    if (cmd == "devices") return cmd_devices();
+    if (cmd == "devices") return cmd_devices(argc, argv);
     if (cmd == "render") return cmd_render(argc, argv);
     if (cmd == "demo") return cmd_demo(argc, argv);
     if (cmd == "phantom") return cmd_phantom(argc, argv);

@@ -76,10 +76,8 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
 }
 
 CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
-    : cl_(cl), packet_(packet == 0 ? default_packet(cl.info()) : packet) {
-  if (packet_ != 1 && packet_ != 16) throw Error("closeup packet width must be 1 or 16");
-  const std::string opts = std::string("-DBRICK_SKIP=") + (brick_skip ? "1" : "0") + " -DPACKET=" +
-                           std::to_string(packet_) + " -DVOXEL_PAIRS=" + (packet_ == 16 ? "1" : "0");
+    : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
+  const std::string opts = march_options(packet_, brick_skip);
   ids_kernel_ = cl.kernel("closeups.cl", opts, "closeup_ids");
   closeups_kernel_ = cl.kernel("closeups.cl", opts, "closeups");
   frame_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuFrame));
@@ -147,9 +145,9 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   tiles_buf_ = cl_.buffer(CL_MEM_READ_ONLY, tiles.size() * sizeof(cl_int2), tiles.data());
   set_args(closeups_kernel_.get(), frame_, params_, ids_, tiles_buf_, vols.params(), styles_, vols.voxels(),
            vols.bricks(), tf_, tf_prefix_, rgba_);
-  // A tile is one work-group: 16x16 pixels, as 4x4 packets or 16x16 rays.
-  const size_t items = packet_ == 16 ? kTile / 4 : kTile;
-  run_2d(cl_, closeups_kernel_.get(), tiles.size() * items, items, items, items);
+  // A tile is one work-group: CU_TILE x CU_TILE pixels, in packets of PW x PH rays.
+  const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);
+  run_2d(cl_, closeups_kernel_.get(), tiles.size() * ix, iy, ix, iy);
 }
 
 std::vector<int> CloseupPass::read_ids() {

@@ -23,7 +23,7 @@ struct ShownVolume {
   TfTable tf;
 };
 
-constexpr int kTile = 16;            // tile edge (px) = work-group edge
+constexpr int kTile = CU_TILE;       // tile edge (px) = work-group edge
 constexpr float kOpacityCutoff = 0.99f;
 constexpr float kGhostContext = 0.3f;  // ghosting: opacity scale of the context
 
@@ -37,8 +37,8 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
 
 class CloseupPass {
  public:
-  // packet: 16 (CPUs: 4x4 pixels per work-item, MIP packets) or 1 (GPUs);
-  // 0 picks default_packet() of the device.
+  // packet: rays per work-item (shared/packet.h: 16, 8 or 4 on CPUs, 1 on
+  // GPUs); 0 takes the context's choice (ClContext::packet()).
   explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0);
   int packet() const { return packet_; }
   void run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,

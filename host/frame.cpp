@@ -113,7 +113,7 @@ std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolum
 }
 
 FrameRenderer::FrameRenderer(ClContext& cl)
-    : cl_(cl), overview_(cl, default_packet(cl.info())), closeups_(cl),
+    : cl_(cl), overview_(cl), closeups_(cl),
       composite_(cl.kernel("composite.cl", "", "composite")) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
   warm_up();

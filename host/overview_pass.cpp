@@ -7,15 +7,16 @@
 
 namespace closeup {
 
-int default_packet(const DeviceInfo& d) { return d.is_cpu ? 16 : 1; }
+std::string march_options(int packet, bool brick_skip) {
+  if (!CU_PACKET_VALID(packet)) throw Error("packet width " + std::to_string(packet) + " must be 1, 4, 8 or 16");
+  // Paired voxel loads go with packets: both are the CPU path.
+  return "-DPACKET=" + std::to_string(packet) + " -DBRICK_SKIP=" + (brick_skip ? "1" : "0") +
+         " -DVOXEL_PAIRS=" + (packet > 1 ? "1" : "0");
+}
 
-OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip) : cl_(cl), packet_(packet) {
-  if (packet != 1 && packet != 16) throw Error("overview packet width must be 1 or 16");
-  kernel_ = cl.kernel("overview.cl",
-                      // Paired voxel loads go with packets: both are the CPU path.
-                      "-DPACKET=" + std::to_string(packet) + " -DBRICK_SKIP=" + (brick_skip ? "1" : "0") +
-                          " -DVOXEL_PAIRS=" + (packet == 16 ? "1" : "0"),
-                      "overview");
+OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip)
+    : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
+  kernel_ = cl.kernel("overview.cl", march_options(packet_, brick_skip), "overview");
   params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
 }
 
@@ -54,11 +55,11 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
     height_ = cam.height;
   }
   set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
-  // 16x16-pixel work-groups (best on PoCL): 4x4 packets of 4x4 rays, or 16x16 rays.
-  const size_t pw = packet_ == 16 ? 4 : 1;
-  const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + pw - 1) / pw;
-  const size_t l = 16 / pw;
-  run_2d(cl_, kernel_.get(), gx, gy, l, l);
+  // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
+  // PW x PH rays.
+  const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
+  const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + ph - 1) / ph;
+  run_2d(cl_, kernel_.get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
 }
 
 OverviewImage OverviewPass::read() {

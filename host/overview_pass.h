@@ -9,6 +9,7 @@
 #include "host/camera.h"
 #include "host/cl_runtime.h"
 #include "host/device_volumes.h"
+#include "kernels/shared/packet.h"
 
 namespace closeup {
 
@@ -29,13 +30,15 @@ struct OverviewRequest {
   bool raw = true;
 };
 
-// Packet width: 16 rays per work-item on CPUs, 1 on GPUs (DESIGN.md).
-int default_packet(const DeviceInfo& d);
+// The build options of a pass that marches packets (overview, closeups).
+std::string march_options(int packet, bool brick_skip);
 
 class OverviewPass {
  public:
-  // brick_skip=false marches every sample (for tests and benchmarks).
-  OverviewPass(ClContext& cl, int packet, bool brick_skip = true);
+  // packet: rays per work-item (1, 4, 8 or 16; 0 = the context's choice,
+  // ClContext::packet()). brick_skip=false marches every sample (for tests
+  // and benchmarks).
+  explicit OverviewPass(ClContext& cl, int packet = 0, bool brick_skip = true);
   int packet() const { return packet_; }
   // Device buffers hold the outputs of the last run; read() copies them out.
   void run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req);

@@ -61,20 +61,20 @@ typedef struct {
 
 BrickVisit visit_brick(const CuVolume* v, __global const ushort2* bricks, IndexRay r, float t) {
   const float3 p = r.o + r.d * t;
-  const int bx = (int)clamp(p.x, 0.0f, (float)(v->dims.x - 1)) >> BRICK_SHIFT;
-  const int by = (int)clamp(p.y, 0.0f, (float)(v->dims.y - 1)) >> BRICK_SHIFT;
-  const int bz = (int)clamp(p.z, 0.0f, (float)(v->dims.z - 1)) >> BRICK_SHIFT;
+  const int bx = (int)clamp(p.x, 0.0f, (float)(v->dims.x - 1)) >> CU_BRICK_SHIFT;
+  const int by = (int)clamp(p.y, 0.0f, (float)(v->dims.y - 1)) >> CU_BRICK_SHIFT;
+  const int bz = (int)clamp(p.z, 0.0f, (float)(v->dims.z - 1)) >> CU_BRICK_SHIFT;
   const ushort2 mm = bricks[v->brick_offset + (bz * v->brick_dims.y + by) * v->brick_dims.x + bx];
   BrickVisit b;
   b.lo = v->value_offset + v->value_scale * (float)mm.x;
   b.hi = v->value_offset + v->value_scale * (float)mm.y;
   float e = INFINITY;
-  if (r.d.x > 0.0f) e = fmin(e, ((float)((bx + 1) * BRICK) - p.x) / r.d.x);
-  if (r.d.x < 0.0f) e = fmin(e, ((float)(bx * BRICK) - p.x) / r.d.x);
-  if (r.d.y > 0.0f) e = fmin(e, ((float)((by + 1) * BRICK) - p.y) / r.d.y);
-  if (r.d.y < 0.0f) e = fmin(e, ((float)(by * BRICK) - p.y) / r.d.y);
-  if (r.d.z > 0.0f) e = fmin(e, ((float)((bz + 1) * BRICK) - p.z) / r.d.z);
-  if (r.d.z < 0.0f) e = fmin(e, ((float)(bz * BRICK) - p.z) / r.d.z);
+  if (r.d.x > 0.0f) e = fmin(e, ((float)((bx + 1) * CU_BRICK) - p.x) / r.d.x);
+  if (r.d.x < 0.0f) e = fmin(e, ((float)(bx * CU_BRICK) - p.x) / r.d.x);
+  if (r.d.y > 0.0f) e = fmin(e, ((float)((by + 1) * CU_BRICK) - p.y) / r.d.y);
+  if (r.d.y < 0.0f) e = fmin(e, ((float)(by * CU_BRICK) - p.y) / r.d.y);
+  if (r.d.z > 0.0f) e = fmin(e, ((float)((bz + 1) * CU_BRICK) - p.z) / r.d.z);
+  if (r.d.z < 0.0f) e = fmin(e, ((float)(bz * CU_BRICK) - p.z) / r.d.z);
   b.t_exit = t + e;
   return b;
 }
@@ -400,10 +400,11 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
   return (float4)(c.xyz + (1.0f - c.w) * frame->background.xyz, 1.0f);
 }
 
-#if PACKET == 16
-// CPU path: a work-item shades 4x4 pixels (a tile of 16x16 pixels is 4x4
-// work-items). A packet whose pixels all belong to one single-volume 3D MIP
-// or emission-absorption closeup is marched as 16 rays in lockstep
+#if PACKET > 1
+// CPU path: a work-item shades a packet of PACKET_W x PACKET_H pixels (a
+// tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items). A packet
+// whose pixels all belong to one single-volume 3D MIP or emission-absorption
+// closeup is marched as PACKET rays in lockstep
 // (packet_march.h); any other packet is shaded pixel by pixel.
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
@@ -412,7 +413,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
                        __global float4* out) {
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
-  const int px0 = tile.x * 16 + (int)get_local_id(0) * PACKET_W, py0 = tile.y * 16 + (int)get_local_id(1) * PACKET_H;
+  const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
   const int W = frame.image.x, H = frame.image.y;
   int id_a[LANES];
   bool uniform = true;
@@ -496,7 +497,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
                        __global float4* out) {
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
-  const int px = tile.x * 16 + (int)get_local_id(0), py = tile.y * 16 + (int)get_local_id(1);
+  const int px = tile.x * CU_TILE + (int)get_local_id(0), py = tile.y * CU_TILE + (int)get_local_id(1);
   if (px >= frame.image.x || py >= frame.image.y) return;
   const int o = py * frame.image.x + px;
   const int id = ids[o];

@@ -1,7 +1,8 @@
 // Packet ray marching shared by the overview and the closeup pass: one
-// work-item marches PACKET rays in lockstep with vector types (PACKET=16 on
-// CPUs: PoCL does not vectorise a data-dependent ray loop across
-// work-items, so the packet is what fills the SIMD lanes; PACKET=1 on GPUs).
+// work-item marches PACKET rays in lockstep with vector types (PACKET = the
+// CPU's float vector width, shared/packet.h: PoCL does not vectorise a
+// data-dependent ray loop across work-items, so the packet is what fills the
+// SIMD lanes; PACKET=1 on GPUs).
 // Every ray samples the lattice t = k * dt. OpenCL C only.
 #ifndef CLOSEUP_PACKET_MARCH_H
 #define CLOSEUP_PACKET_MARCH_H
@@ -10,6 +11,8 @@
 #include "shared/ray.h"
 #include "shared/sampling.h"
 
+#include "shared/packet.h"
+
 #ifndef PACKET
 #define PACKET 1
 #endif
@@ -17,42 +20,76 @@
 #ifndef BRICK_SKIP
 #define BRICK_SKIP 1
 #endif
-// VOXEL_PAIRS=1 (with PACKET=16) loads x-neighbours two at a time as one
+// VOXEL_PAIRS=1 (with PACKET > 1) loads x-neighbours two at a time as one
 // unaligned 32-bit gather: CPUs only.
 #ifndef VOXEL_PAIRS
 #define VOXEL_PAIRS 0
 #endif
 
-#if PACKET == 16
-#define PACKET_W 4
-#define PACKET_H 4
-typedef float16 realv;
-typedef int16 intv;
-#define LOADF(p) vload16(0, p)
-#define LOADI(p) vload16(0, p)
-#define STOREF(v, p) vstore16(v, 0, p)
-#define STOREI(v, p) vstore16(v, 0, p)
+#if !CU_PACKET_VALID(PACKET)
+#error "PACKET must be 1, 4, 8 or 16"
+#endif
+#define PACKET_W CU_PACKET_WIDTH(PACKET)
+#define PACKET_H CU_PACKET_HEIGHT(PACKET)
+#define LANES PACKET
+
+#define CU_CAT_(a, b) a##b
+#define CU_CAT(a, b) CU_CAT_(a, b)
+
+#if PACKET > 1
+// realv/intv are PACKET-wide vectors; the names below expand to float8,
+// vload8, convert_int8, ... for PACKET=8.
+typedef CU_CAT(float, PACKET) realv;
+typedef CU_CAT(int, PACKET) intv;
+typedef CU_CAT(uint, PACKET) uintv;
+#define LOADF(p) CU_CAT(vload, PACKET)(0, p)
+#define LOADI(p) CU_CAT(vload, PACKET)(0, p)
+#define STOREF(v, p) CU_CAT(vstore, PACKET)(v, 0, p)
+#define STOREI(v, p) CU_CAT(vstore, PACKET)(v, 0, p)
 #define ALL(m) all(m)
 #define ANY(m) any(m)
-#define TO_INT(v) convert_int16(v)
-#define TO_REAL(v) convert_float16(v)
+#define TO_INT(v) CU_CAT(convert_int, PACKET)(v)
+#define TO_REAL(v) CU_CAT(convert_float, PACKET)(v)
+#define TO_REAL_U(v) CU_CAT(convert_float, PACKET)(v)
+// Horizontal min / max over the lanes, by halving (no scalar loop).
+#if PACKET == 16
 CU_FN float hmin(float16 v) {
-  float8 a = fmin(v.lo, v.hi);
-  float4 b = fmin(a.lo, a.hi);
-  float2 c = fmin(b.lo, b.hi);
+  const float8 a = fmin(v.lo, v.hi);
+  const float4 b = fmin(a.lo, a.hi);
+  const float2 c = fmin(b.lo, b.hi);
   return fmin(c.x, c.y);
 }
 CU_FN int hmax_i(int16 v) {
-  int8 a = max(v.lo, v.hi);
-  int4 b = max(a.lo, a.hi);
-  int2 c = max(b.lo, b.hi);
+  const int8 a = max(v.lo, v.hi);
+  const int4 b = max(a.lo, a.hi);
+  const int2 c = max(b.lo, b.hi);
   return max(c.x, c.y);
 }
-#elif PACKET == 1
-#define PACKET_W 1
-#define PACKET_H 1
+#elif PACKET == 8
+CU_FN float hmin(float8 v) {
+  const float4 b = fmin(v.lo, v.hi);
+  const float2 c = fmin(b.lo, b.hi);
+  return fmin(c.x, c.y);
+}
+CU_FN int hmax_i(int8 v) {
+  const int4 b = max(v.lo, v.hi);
+  const int2 c = max(b.lo, b.hi);
+  return max(c.x, c.y);
+}
+#else
+CU_FN float hmin(float4 v) {
+  const float2 c = fmin(v.lo, v.hi);
+  return fmin(c.x, c.y);
+}
+CU_FN int hmax_i(int4 v) {
+  const int2 c = max(v.lo, v.hi);
+  return max(c.x, c.y);
+}
+#endif
+#else
 typedef float realv;
 typedef int intv;
+typedef uint uintv;
 #define LOADF(p) (*(p))
 #define LOADI(p) (*(p))
 #define STOREF(v, p) (*(p) = (v))
@@ -61,32 +98,27 @@ typedef int intv;
 #define ANY(m) (m)
 #define TO_INT(v) ((int)(v))
 #define TO_REAL(v) ((float)(v))
+#define TO_REAL_U(v) ((float)(v))
 CU_FN float hmin(float v) { return v; }
 CU_FN int hmax_i(int v) { return v; }
-#else
-#error "PACKET must be 1 or 16"
 #endif
 
-#define LANES (PACKET_W * PACKET_H)
-
+// PACKET scalar loads F(index) into one vector of type T.
 #if PACKET == 16
-#define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
-#define GATHER_PAIRS(I)                                                                                  \
-  (uint16)(PAIR_AT((I).s0), PAIR_AT((I).s1), PAIR_AT((I).s2), PAIR_AT((I).s3), PAIR_AT((I).s4),         \
-           PAIR_AT((I).s5), PAIR_AT((I).s6), PAIR_AT((I).s7), PAIR_AT((I).s8), PAIR_AT((I).s9),         \
-           PAIR_AT((I).sa), PAIR_AT((I).sb), PAIR_AT((I).sc), PAIR_AT((I).sd), PAIR_AT((I).se),         \
-           PAIR_AT((I).sf))
-// Sixteen scalar loads F(index) into one vector of type T.
-#define GATHER16(T, F, I)                                                                                    \
+#define GATHER(T, F, I)                                                                                      \
   (T)(F((I).s0), F((I).s1), F((I).s2), F((I).s3), F((I).s4), F((I).s5), F((I).s6), F((I).s7), F((I).s8),    \
       F((I).s9), F((I).sa), F((I).sb), F((I).sc), F((I).sd), F((I).se), F((I).sf))
-#define GATHERF(F, I) GATHER16(float16, F, I)
+#elif PACKET == 8
+#define GATHER(T, F, I) \
+  (T)(F((I).s0), F((I).s1), F((I).s2), F((I).s3), F((I).s4), F((I).s5), F((I).s6), F((I).s7))
+#elif PACKET == 4
+#define GATHER(T, F, I) (T)(F((I).s0), F((I).s1), F((I).s2), F((I).s3))
 #else
-#define GATHERF(F, I) F(I)
+#define GATHER(T, F, I) F(I)
 #endif
+#define GATHERF(F, I) GATHER(realv, F, I)
+#define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
 
-#define BRICK 16
-#define BRICK_SHIFT 4
 
 
 // The packet's next lattice index after leaving the bricks it is in: the
@@ -95,13 +127,13 @@ CU_FN int hmax_i(int v) { return v; }
 // at their first sample.
 int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
                       intv bz, intv active, intv k0v, int k, float dt, int kmax) {
-  const realv ex = select(select((TO_REAL(bx * BRICK) - px) / dir_x, (TO_REAL((bx + 1) * BRICK) - px) / dir_x,
+  const realv ex = select(select((TO_REAL(bx * CU_BRICK) - px) / dir_x, (TO_REAL((bx + 1) * CU_BRICK) - px) / dir_x,
                                  dir_x > 0.0f),
                           (realv)INFINITY, dir_x == 0.0f);
-  const realv ey = select(select((TO_REAL(by * BRICK) - py) / dir_y, (TO_REAL((by + 1) * BRICK) - py) / dir_y,
+  const realv ey = select(select((TO_REAL(by * CU_BRICK) - py) / dir_y, (TO_REAL((by + 1) * CU_BRICK) - py) / dir_y,
                                  dir_y > 0.0f),
                           (realv)INFINITY, dir_y == 0.0f);
-  const realv ez = select(select((TO_REAL(bz * BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * BRICK) - pz) / dir_z,
+  const realv ez = select(select((TO_REAL(bz * CU_BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * CU_BRICK) - pz) / dir_z,
                                  dir_z > 0.0f),
                           (realv)INFINITY, dir_z == 0.0f);
   const realv t = (realv)((float)k * dt);
@@ -114,20 +146,20 @@ int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, re
 // (shared/sampling.h): the corners sit at fixed offsets in one 17^3 brick.
 realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
                        realv wz) {
-  const intv b0 = (((ix >> BRICK_SHIFT) + bnx * ((iy >> BRICK_SHIFT) + bny * (iz >> BRICK_SHIFT))) * CU_BRICK_VOXELS) +
-                  (ix & (BRICK - 1)) + CU_BRICK_STORED * ((iy & (BRICK - 1)) + CU_BRICK_STORED * (iz & (BRICK - 1)));
+  const intv b0 = (((ix >> CU_BRICK_SHIFT) + bnx * ((iy >> CU_BRICK_SHIFT) + bny * (iz >> CU_BRICK_SHIFT))) * CU_BRICK_VOXELS) +
+                  (ix & (CU_BRICK - 1)) + CU_BRICK_STORED * ((iy & (CU_BRICK - 1)) + CU_BRICK_STORED * (iz & (CU_BRICK - 1)));
   const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
-#if VOXEL_PAIRS && PACKET == 16
+#if VOXEL_PAIRS && PACKET > 1
   // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
-  // sixteen of them form one vector gather. Unaligned 32-bit loads are fine
+  // PACKET of them form one vector gather. Unaligned 32-bit loads are fine
   // on CPUs but not portable OpenCL, hence the define. The pool has a spare
   // element at its end, so b + 1 is always readable.
-  const uint16 q00 = GATHER_PAIRS(b0), q10 = GATHER_PAIRS(b0 + dy1), q01 = GATHER_PAIRS(b0 + dz1),
-               q11 = GATHER_PAIRS(b0 + dz1 + dy1);
-  const realv v000 = convert_float16(q00 & 0xffffu), v100 = convert_float16(q00 >> 16);
-  const realv v010 = convert_float16(q10 & 0xffffu), v110 = convert_float16(q10 >> 16);
-  const realv v001 = convert_float16(q01 & 0xffffu), v101 = convert_float16(q01 >> 16);
-  const realv v011 = convert_float16(q11 & 0xffffu), v111 = convert_float16(q11 >> 16);
+  const uintv q00 = GATHER(uintv, PAIR_AT, b0), q10 = GATHER(uintv, PAIR_AT, b0 + dy1),
+              q01 = GATHER(uintv, PAIR_AT, b0 + dz1), q11 = GATHER(uintv, PAIR_AT, b0 + dz1 + dy1);
+  const realv v000 = TO_REAL_U(q00 & 0xffffu), v100 = TO_REAL_U(q00 >> 16);
+  const realv v010 = TO_REAL_U(q10 & 0xffffu), v110 = TO_REAL_U(q10 >> 16);
+  const realv v001 = TO_REAL_U(q01 & 0xffffu), v101 = TO_REAL_U(q01 >> 16);
+  const realv v011 = TO_REAL_U(q11 & 0xffffu), v111 = TO_REAL_U(q11 >> 16);
 #else
   int base[LANES];
   float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES], c011[LANES], c111[LANES];
@@ -190,7 +222,7 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
 #if BRICK_SKIP
     if (k > k_same) {
       // Brick test for the whole packet.
-      const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
+      const intv bx = ix >> CU_BRICK_SHIFT, by = iy >> CU_BRICK_SHIFT, bz = iz >> CU_BRICK_SHIFT;
 #define BRICK_MAX(i) (float)brk[i].y
       const realv brick_max = GATHERF(BRICK_MAX, bx + bnx * (by + bny * bz));
       const realv threshold = fmax(vmax, (realv)skip_floor);
@@ -253,7 +285,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
 #if BRICK_SKIP
     if (k > k_same) {
-      const intv bx = ix >> BRICK_SHIFT, by = iy >> BRICK_SHIFT, bz = iz >> BRICK_SHIFT;
+      const intv bx = ix >> CU_BRICK_SHIFT, by = iy >> CU_BRICK_SHIFT, bz = iz >> CU_BRICK_SHIFT;
       const intv bi = bx + bnx * (by + bny * bz);
 #define BRICK_LO(i) (float)brk[i].x
 #define BRICK_HI(i) (float)brk[i].y

@@ -21,6 +21,25 @@ function(closeup_test name)
     TIMEOUT 900)
 endfunction()
 
+# The kernel tests run a second time with code generated for an AVX2 CPU
+# without AVX-512 (PoCL's "pthread-haswell" device: Debian's PoCL 3.1 picks
+# its kernel library variant from POCL_KERNELLIB_NAME; POCL_LLVM_CPU_NAME is
+# set too for PoCL builds that read it), where the packet width is 8. Only
+# where this CPU can run AVX2 code.
+file(READ /proc/cpuinfo CLOSEUP_CPUINFO)
+find_file(CLOSEUP_POCL_AVX2_LIB kernel-x86_64-pc-linux-gnu-avx2.bc PATHS /usr/share/pocl NO_DEFAULT_PATH)
+if(CLOSEUP_CPUINFO MATCHES " avx2 " AND CLOSEUP_POCL_AVX2_LIB)
+  set(CLOSEUP_AVX2_TWINS ON)
+endif()
+function(closeup_avx2_twin name)
+  if(TARGET ${name} AND CLOSEUP_AVX2_TWINS)
+    add_test(NAME ${name}_avx2 COMMAND ${name})
+    set_tests_properties(${name}_avx2 PROPERTIES
+      ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name}_avx2;CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR};POCL_KERNELLIB_NAME=avx2;POCL_LLVM_CPU_NAME=haswell"
+      TIMEOUT 900)
+  endif()
+endfunction()
+
 closeup_test(volume_test volume_test.cpp)
 closeup_test(overview_test overview_test.cpp)
 closeup_test(closeups_test closeups_test.cpp)
@@ -42,6 +61,10 @@ if(TARGET cli_test)
   target_compile_definitions(cli_test PRIVATE CLOSEUP_BINARY="$<TARGET_FILE:closeup>")
   add_dependencies(cli_test closeup)
 endif()
+
+foreach(t overview_test closeups_test frame_test param_layout_test cli_test)
+  closeup_avx2_twin(${t})
+endforeach()
 
 # The libFuzzer targets (fuzz/, built with clang by scripts/fuzz.sh in
 # build-fuzz) run for a short fixed time in every test run and fail on any

@@ -57,8 +57,10 @@ struct RunResult {
 };
 
 // Runs build/closeup with `args` (no shell), stdout and stderr captured in
-// files under `dir`. The child inherits the environment (POCL_CACHE_DIR).
-RunResult run_closeup(const fs::path& dir, const std::vector<std::string>& args) {
+// files under `dir`. The child inherits the environment (POCL_CACHE_DIR),
+// with the "NAME=value" entries of `env` added or replacing.
+RunResult run_closeup(const fs::path& dir, const std::vector<std::string>& args,
+                      const std::vector<std::string>& env = {}) {
   static int counter = 0;
   const std::string tag = std::to_string(counter++);
   const fs::path out_path = dir / ("stdout_" + tag + ".txt"), err_path = dir / ("stderr_" + tag + ".txt");
@@ -68,13 +70,25 @@ RunResult run_closeup(const fs::path& dir, const std::vector<std::string>& args)
   for (auto& s : argv_s) argv.push_back(s.data());
   argv.push_back(nullptr);
 
+  std::vector<std::string> env_s;
+  for (char** e = environ; *e; ++e) {
+    const std::string entry = *e;
+    bool replaced = false;
+    for (const std::string& n : env) replaced = replaced || entry.rfind(n.substr(0, n.find('=') + 1), 0) == 0;
+    if (!replaced) env_s.push_back(entry);
+  }
+  env_s.insert(env_s.end(), env.begin(), env.end());
+  std::vector<char*> envp;
+  for (auto& s : env_s) envp.push_back(s.data());
+  envp.push_back(nullptr);
+
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
   RunResult r;
   if (rc != 0) {
@@ -119,8 +133,9 @@ void expect_one_error(const fs::path& dir, const std::vector<std::string>& args,
 }
 
 // A good run: exit 0 and nothing on stderr.
-RunResult expect_success(const fs::path& dir, const std::vector<std::string>& args) {
-  RunResult r = run_closeup(dir, args);
+RunResult expect_success(const fs::path& dir, const std::vector<std::string>& args,
+                         const std::vector<std::string>& env = {}) {
+  RunResult r = run_closeup(dir, args, env);
   const std::string what = describe(args, r);
   EXPECT_TRUE(r.exited) << what;
   EXPECT_EQ(r.exit_code, 0) << what;
@@ -337,6 +352,90 @@ TEST_F(Cli, DevicesListsAtLeastOne) {
   const RunResult r = expect_success(dir_, {"devices"});
   // Each device starts with "P:D  name".
   EXPECT_NE(r.out.find("0:0  "), std::string::npos) << r.out;
+}
+
+// ---- per-device packets, quiet builds ---------------------------------------------
+
+// The CPU feature (/proc/cpuinfo flag) that code for each of PoCL's x86-64
+// kernel library variants needs, and the packet width its compiler target
+// implies (its float vector width).
+struct CpuTarget {
+  const char* kernellib;  // POCL_KERNELLIB_NAME
+  const char* flag;       // needed in /proc/cpuinfo ("" = none)
+  int packet;
+};
+constexpr CpuTarget kCpuTargets[] = {{"avx512", "avx512f", 16}, {"avx2", "avx2", 8},  {"avx_f16c", "f16c", 8},
+                                     {"avx_fma4", "fma4", 8},     {"avx", "avx", 8},    {"sse41", "sse4_1", 4},
+                                     {"ssse3", "ssse3", 4},       {"sse2", "sse2", 4}};
+
+bool cpu_has(const std::string& flag) {
+  const std::string info = read_text("/proc/cpuinfo");
+  const auto at = info.find("\nflags");
+  if (at == std::string::npos) return false;
+  const std::string line = info.substr(at, info.find('\n', at + 1) - at) + " ";
+  return line.find(" " + flag + " ") != std::string::npos;
+}
+
+bool pocl_has_kernellib(const std::string& name) {
+  for (const char* dir : {"/usr/share/pocl", "/usr/lib/x86_64-linux-gnu/pocl"})
+    if (fs::exists(fs::path(dir) / ("kernel-x86_64-pc-linux-gnu-" + name + ".bc"))) return true;
+  return false;
+}
+
+// Every packet width, each with an empty kernel cache (a first run), prints
+// nothing on stderr and draws the same picture as one ray per work-item; a
+// width the CPU does not have (16 on an AVX2 target) makes the compiler
+// warn, and the warning goes to the build log file, not to the user.
+TEST_F(Cli, QuietFirstRunAtEveryPacketWidth) {
+  const std::string log = file("build.log");
+  std::vector<float> first;
+  for (int packet : {1, 4, 8, 16}) {
+    SCOPED_TRACE("packet " + std::to_string(packet));
+    const std::string width = std::to_string(packet);
+    const std::string cache = file("cache-" + width), png = file("packet-" + width + ".png");
+    expect_success(dir_, {"render", "--volume", pet_spec(), "--reference", "PET", "--size", "40x30", "--packet",
+                          width, "--out", png},
+                   {"POCL_CACHE_DIR=" + cache, "CLOSEUP_BUILD_LOG=" + log});
+    int w = 0, h = 0, c = 0;
+    const std::vector<float> img = read_float_image(png, w, h, c);
+    ASSERT_EQ(img.size(), size_t(40 * 30 * 4));
+    if (first.empty()) first = img;
+    double worst = 0;
+    for (size_t i = 0; i < img.size(); ++i) worst = std::max(worst, double(std::abs(img[i] - first[i])));
+    EXPECT_LE(worst, 1.0 / 255.0 + 1e-6) << "packet " << packet << " differs from packet 1";
+  }
+  if (!cpu_has("avx2") || !pocl_has_kernellib("avx2")) GTEST_SKIP() << "no AVX2 target to check the warning route";
+  fs::remove(log);
+  expect_success(dir_, render_args({"--size", "40x30", "--packet", "16"}),
+                 {"POCL_CACHE_DIR=" + file("cache-avx2"), "POCL_KERNELLIB_NAME=avx2", "CLOSEUP_BUILD_LOG=" + log});
+  EXPECT_NE(read_text(log).find("changes the ABI"), std::string::npos)
+      << "16-wide packets on an AVX2 target should have warned into " << log;
+}
+
+// On every CPU target PoCL offers (that this CPU can run), the device's
+// packet choice follows the target's vector width and its kernels build
+// without a single warning: with --verbose, a build log would be on stderr.
+TEST_F(Cli, KernelsBuildWithoutWarningsOnEveryCpuTarget) {
+  int checked = 0;
+  for (const CpuTarget& t : kCpuTargets) {
+    if (!pocl_has_kernellib(t.kernellib) || (*t.flag && !cpu_has(t.flag))) continue;
+    SCOPED_TRACE(t.kernellib);
+    const std::vector<std::string> env{"POCL_CACHE_DIR=" + file(std::string("cache-") + t.kernellib),
+                                       std::string("POCL_KERNELLIB_NAME=") + t.kernellib};
+    const RunResult d = expect_success(dir_, {"devices"}, env);
+    EXPECT_NE(d.out.find("packet " + std::to_string(t.packet) + " rays per work-item"), std::string::npos) << d.out;
+    expect_success(dir_, render_args({"--size", "40x30", "--verbose"}), env);
+    ++checked;
+  }
+  EXPECT_GT(checked, 0) << "no PoCL CPU target found to check";
+}
+
+TEST_F(Cli, BadPacketWidth) {
+  error(render_args({"--packet", "3"}), {"--packet", "'3'", "1, 4, 8 or 16"});
+  error(render_args({"--packet", "x"}), {"--packet", "'x'"});
+  const RunResult r = run_closeup(dir_, render_args({}), {"CLOSEUP_PACKET=32"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("CLOSEUP_PACKET '32'"), std::string::npos) << r.err;
 }
 
 // The overview of a view wider than the volume: NaN exactly where the ray

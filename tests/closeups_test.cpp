@@ -155,7 +155,7 @@ TEST(Closeups, EveryStyleMatchesTheReference) {
           sets.push_back(vols == 0 ? std::vector<int>{0} : vols == 1 ? std::vector<int>{1} : std::vector<int>{0, 1});
         }
         const bool iso = is3d && style == int(Style3D::Iso);
-        for (int packet : {1, 16}) {
+        for (int packet : kPacketWidths) {
           const Diff d = compare_closeups(cl, fx, cs, sets, w, h, 0.5, 1.0 / 255.0, true, packet);
           SCOPED_TRACE(std::string(is3d ? "3d " : "2d ") +
                        (is3d ? style3d_name(Style3D(style)) : style2d_name(Style2D(style))) + " volumes " +
@@ -224,7 +224,7 @@ TEST(Closeups, MipAtMagnificationOneShowsTheOverview) {
   const int W = 80, H = 80;
   const OverviewCamera cam = make_overview_camera(os, vol, W, H);
   DeviceVolumes dv(cl, {&vol});
-  OverviewPass op(cl, 16);
+  OverviewPass op(cl);
   OverviewRequest req;
   op.run(cam, dv, req);
   const OverviewImage ov = op.read();
@@ -438,7 +438,7 @@ TEST(Closeups, BrickSkippingChangesNothing) {
     // Single-volume MIP and DVR closeups take the packet path on CPUs.
     if (style == int(Style3D::Mip) || style == int(Style3D::Dvr))
       for (auto& set : sets) set = {0};
-    for (int packet : {1, 16}) {
+    for (int packet : kPacketWidths) {
       const PassOutput a = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, true, packet);
       const PassOutput b = run_pass(cl, {&fx.ct, &fx.pt}, fx.shown, cs, sets, 80, 80, 0.5, false, packet);
       double max_diff = 0;

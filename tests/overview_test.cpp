@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "host/camera.h"
@@ -37,7 +38,7 @@ TEST(Overview, UniformBallIsItsValueInsideItsOutlineAndNaNOffTheBox) {
   DeviceVolumes dv(cl, {&vol});
   OverviewSettings s;
   s.fov_mm = 200.0;  // the box (80 mm) is well inside the image
-  for (int packet : {1, 16}) {
+  for (int packet : kPacketWidths) {
     OverviewPass pass(cl, packet);
     const OverviewCamera cam = make_overview_camera(s, vol, 64, 64);
     pass.run(cam, dv, OverviewRequest{});
@@ -144,7 +145,8 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
   const double tol = 1e-4 * range;
   std::mt19937 rng(1234);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  OverviewPass p1(cl, 1), p16(cl, 16);
+  std::vector<std::unique_ptr<OverviewPass>> passes;
+  for (int packet : kPacketWidths) passes.push_back(std::make_unique<OverviewPass>(cl, packet));
   for (int trial = 0; trial < 12; ++trial) {
     OverviewSettings s;
     s.view = View(trial % 6);
@@ -158,7 +160,7 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
     const int w = 37 + trial, h = 29 + 2 * trial;  // not multiples of the packet
     const OverviewCamera cam = make_overview_camera(s, vol, w, h);
     const auto rc = reference::reference_camera(s, vol, w, h);
-    for (OverviewPass* pass : {&p1, &p16}) {
+    for (const auto& pass : passes) {
       OverviewRequest req;
       req.step = s.step;
       pass->run(cam, dv, req);
@@ -231,7 +233,7 @@ TEST(Overview, AxisAlignedRaysGiveColumnMaxima) {
   std::vector<int16_t> raw(size_t(n.x) * n.y * n.z);
   for (size_t i = 0; i < raw.size(); ++i) raw[i] = int16_t((i * 7919) % 1000 - 300);
   const Volume vol = make_volume<int16_t>("grid", Modality::CT, n, glm::dmat4(1.0), raw.data());
-  for (int packet : {1, 16}) {
+  for (int packet : kPacketWidths) {
     OverviewSettings s;
     s.view = View::Anterior;  // rays along -y; image right = -x, up = +z
     s.center_mm = glm::dvec3(5.5, 4.5, 4.0);  // between voxel centres for even counts: pixel centres land on voxels
@@ -258,7 +260,7 @@ TEST(Overview, RaysInAFacePlaneAreInside) {
   s.view = View::Inferior;  // forward +z, up +y, right = -x
   s.fov_mm = 8.0;           // 1 mm pixels: pixel px has x = -(px + 0.5 - 4) = 3.5 - px
   s.center_mm = glm::dvec3(0.0, 1.5, 1.5);
-  for (int packet : {1, 16}) {
+  for (int packet : kPacketWidths) {
     const OverviewImage img = render(cl, vol, s, 8, 1, packet);
     for (int px = 0; px < 8; ++px) {
       const double x = 3.5 - px;
@@ -277,7 +279,7 @@ TEST(Overview, ThinAndConstantVolumes) {
   std::vector<float> slab(20 * 20);
   for (int i = 0; i < 400; ++i) slab[size_t(i)] = float(i % 20) * 2.0f + float(i / 20) * 0.5f;
   const Volume thin = make_volume<float>("thin", Modality::Other, {20, 20, 1}, glm::dmat4(1.0), slab.data());
-  for (int packet : {1, 16}) {
+  for (int packet : kPacketWidths) {
     for (View v : {View::Superior, View::Anterior, View::Left}) {
       OverviewSettings s;
       s.view = v;
@@ -300,7 +302,7 @@ TEST(Overview, ThinAndConstantVolumes) {
   OverviewSettings s;
   s.azimuth_deg = 33;
   s.elevation_deg = 21;
-  const OverviewImage img = render(cl, constant, s, 16, 16, 16);
+  const OverviewImage img = render(cl, constant, s, 16, 16, 0);
   int hits = 0;
   for (float v : img.value)
     if (!std::isnan(v)) {
@@ -330,7 +332,7 @@ TEST(Overview, NonFiniteVoxelsAreIgnored) {
   EXPECT_EQ(warnings, 1);
   EXPECT_NEAR(vol.max_value(), 4.0, 1e-9);
   OverviewSettings s;
-  const OverviewImage img = render(cl, vol, s, 20, 20, 16);
+  const OverviewImage img = render(cl, vol, s, 20, 20, 0);
   float m = -1;
   for (float v : img.value)
     if (!std::isnan(v)) {
@@ -348,7 +350,7 @@ TEST(Overview, BrickSkippingChangesNothing) {
   ClContext& cl = test_context();
   const Volume vol = blob_volume({70, 60, 50}, oblique_affine({1.0, 1.0, 2.0}, 10.0, {0, 0, 0}), 99);
   const double lo = vol.min_value() + 0.4 * (vol.max_value() - vol.min_value());
-  for (int packet : {1, 16}) {
+  for (int packet : kPacketWidths) {
     OverviewSettings s;
     s.azimuth_deg = 30;
     s.elevation_deg = 20;

@@ -11,6 +11,10 @@
 
 namespace closeup {
 
+// Every packet width the passes support (shared/packet.h): each test of a
+// marching pass runs them all, whatever this CPU's own width is.
+inline constexpr int kPacketWidths[] = {1, 4, 8, 16};
+
 inline ClContext& test_context() {
   static std::unique_ptr<ClContext> cl;
   if (!cl) {

@@ -45,15 +45,38 @@ target_link_libraries(closeup_nifti INTERFACE ${NIFTI2_LIBRARY} ${ZNZ_LIBRARY} Z
 file(GLOB CLOSEUP_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl ${CMAKE_SOURCE_DIR}/kernels/*.h
      ${CMAKE_SOURCE_DIR}/kernels/shared/*.h)
 
+# Layers (README "Layout of the code"). Each library sees only the headers of
+# itself and of the layers it links: its include root is a folder of the
+# build tree holding one link, <dir> -> the sources, so an #include across
+# layers that its target does not declare fails to compile. There is no
+# include path to the whole tree except for tests, benchmarks and fuzzers.
+function(closeup_layer target dir)
+  set(root ${CMAKE_BINARY_DIR}/layers/${target})
+  get_filename_component(parent ${root}/${dir} DIRECTORY)
+  file(MAKE_DIRECTORY ${parent})
+  if(NOT IS_SYMLINK ${root}/${dir})
+    file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${dir} ${root}/${dir} SYMBOLIC)
+  endif()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${root})
+  else()
+    target_include_directories(${target} PUBLIC ${root})
+  endif()
+endfunction()
 
-include_directories(${CMAKE_SOURCE_DIR})
+# kernels/shared: the parameter structs and pure functions that host and
+# kernels share (OpenCL C and C++).
+add_library(closeup_kernel_shared INTERFACE)
+closeup_layer(closeup_kernel_shared kernels/shared)
 
 add_subdirectory(layout)
 add_subdirectory(host)
 # The double-precision CPU reference of every pass: tests compare kernels
 # with it, benchmarks report their error against it.
 add_library(closeup_reference STATIC tests/reference/overview_reference.cpp tests/reference/closeup_reference.cpp)
-target_link_libraries(closeup_reference PUBLIC closeup_host)
+target_link_libraries(closeup_reference PUBLIC closeup_scene closeup_gpu PRIVATE closeup_warnings)
+closeup_layer(closeup_reference tests/reference)
 add_subdirectory(bench)
 if(CLOSEUP_TESTS)
   enable_testing()

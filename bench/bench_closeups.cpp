@@ -11,14 +11,14 @@
 #include <vector>
 
 #include "bench/bench_common.h"
-#include "host/closeup_geometry.h"
-#include "host/closeup_pass.h"
-#include "host/demo_scene.h"
-#include "host/device_volumes.h"
-#include "host/display.h"
-#include "host/frame.h"
-#include "host/phantom.h"
-#include "host/transfer_function.h"
+#include "host/scene/closeup_geometry.h"
+#include "host/gpu/closeup_pass.h"
+#include "host/phantom/demo_scene.h"
+#include "host/gpu/device_volumes.h"
+#include "host/scene/display.h"
+#include "host/frame/frame.h"
+#include "host/phantom/phantom.h"
+#include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 
 namespace closeup::bench {

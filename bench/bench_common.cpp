@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "host/error.h"
+#include "host/core/error.h"
 
 namespace closeup::bench {
 

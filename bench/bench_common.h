@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "host/frame.h"
-#include "host/phantom.h"
+#include "host/frame/frame.h"
+#include "host/phantom/phantom.h"
 
 namespace closeup::bench {
 

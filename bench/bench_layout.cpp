@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "bench/bench_common.h"
-#include "host/demo_scene.h"
+#include "host/phantom/demo_scene.h"
 #include "layout/layout.h"
 #include "layout/quality.h"
 #include "layout/scenes.h"

@@ -4,9 +4,9 @@
 #include <string>
 
 #include "bench/bench_common.h"
-#include "host/cl_runtime.h"
-#include "host/cli_args.h"
-#include "host/error.h"
+#include "host/gpu/cl_runtime.h"
+#include "host/app/cli_args.h"
+#include "host/core/error.h"
 
 int main(int argc, char** argv) {
   using namespace closeup;

@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "bench/bench_common.h"
-#include "host/camera.h"
-#include "host/device_volumes.h"
-#include "host/display.h"
-#include "host/overview_pass.h"
-#include "host/phantom.h"
+#include "host/scene/camera.h"
+#include "host/gpu/device_volumes.h"
+#include "host/scene/display.h"
+#include "host/gpu/overview_pass.h"
+#include "host/phantom/phantom.h"
 #include "tests/reference/overview_reference.h"
 
 namespace closeup::bench {

@@ -9,11 +9,12 @@ endif()
 set(CLOSEUP_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
 # The fuzzed sources, compiled once more with coverage and sanitizers. Only
-# what the readers need (not the whole closeup_host), so a half-finished
+# what the readers need (the io layer and the session's scene files), so a half-finished
 # renderer or CLI file never stops the fuzzers from building. A source that
 # does not exist yet is left out, and so is every target that needs it.
-set(CLOSEUP_FUZZ_IO_SOURCES error volume volume_io nrrd_io dicom_io suv transform_io nifti_io)
-set(CLOSEUP_FUZZ_SESSION_SOURCES session scene camera transfer_function)
+set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/dicom_io io/suv io/transform_io
+    io/nifti_io)
+set(CLOSEUP_FUZZ_SESSION_SOURCES scene/session scene/scene scene/camera scene/transfer_function)
 set(io_sources "")
 foreach(s ${CLOSEUP_FUZZ_IO_SOURCES} ${CLOSEUP_FUZZ_SESSION_SOURCES})
   if(EXISTS ${CMAKE_SOURCE_DIR}/host/${s}.cpp)
@@ -24,6 +25,7 @@ find_package(BZip2 REQUIRED)
 add_library(closeup_fuzz_host STATIC ${io_sources})
 target_compile_options(closeup_fuzz_host PRIVATE -fsanitize=fuzzer-no-link ${CLOSEUP_FUZZ_SANITIZERS})
 target_include_directories(closeup_fuzz_host SYSTEM PUBLIC ${GDCM_INCLUDE_DIR})
+target_include_directories(closeup_fuzz_host PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(closeup_fuzz_host PUBLIC closeup_warnings closeup_nifti nlohmann_json::nlohmann_json
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} BZip2::BZip2 ZLIB::ZLIB)
 
@@ -42,9 +44,9 @@ function(closeup_fuzzer name)
 endfunction()
 
 # name, then the sources (other than this folder's) it needs.
-closeup_fuzzer(nrrd_fuzz host/nrrd_io.cpp host/nifti_io.cpp)
-closeup_fuzzer(dicom_fuzz host/dicom_io.cpp host/nifti_io.cpp)
-closeup_fuzzer(dicom_assembly_fuzz host/dicom_io.cpp host/nifti_io.cpp)
-closeup_fuzzer(transform_fuzz host/transform_io.cpp host/nifti_io.cpp)
-closeup_fuzzer(nifti_fuzz host/nifti_io.cpp)
-closeup_fuzzer(session_fuzz host/session.cpp host/scene.cpp host/camera.cpp host/transfer_function.cpp)
+closeup_fuzzer(nrrd_fuzz host/io/nrrd_io.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(dicom_fuzz host/io/dicom_io.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(dicom_assembly_fuzz host/io/dicom_io.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(transform_fuzz host/io/transform_io.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(nifti_fuzz host/io/nifti_io.cpp)
+closeup_fuzzer(session_fuzz host/scene/session.cpp host/scene/scene.cpp host/scene/camera.cpp host/scene/transfer_function.cpp)

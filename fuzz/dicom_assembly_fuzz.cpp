@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "fuzz/fuzz_common.h"
-#include "host/dicom_io.h"
-#include "host/suv.h"
+#include "host/io/dicom_io.h"
+#include "host/io/suv.h"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <string>
 
-#include "host/error.h"
-#include "host/volume_io.h"
+#include "host/core/error.h"
+#include "host/io/volume_io.h"
 
 namespace closeup::fuzz {
 

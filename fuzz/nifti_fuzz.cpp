@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "fuzz/fuzz_common.h"
-#include "host/nifti_io.h"
+#include "host/io/nifti_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const bool gz = size > 0 && (data[0] & 1);

@@ -1,7 +1,7 @@
 // Session files (host/session.h, the session helper's) on arbitrary text,
 // without checking that volume paths exist.
 #include "fuzz/fuzz_common.h"
-#include "host/session.h"
+#include "host/scene/session.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

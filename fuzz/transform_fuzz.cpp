@@ -2,7 +2,7 @@
 #include <cmath>
 
 #include "fuzz/fuzz_common.h"
-#include "host/transform_io.h"
+#include "host/io/transform_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -1,4 +1,38 @@
-# Host library: OpenCL runtime, volumes and their I/O, passes, sessions, CLI.
+# The host in layers, each a library that links only the layers below it
+# (closeup_layer, top-level CMakeLists.txt, makes a wrong-way include fail):
+#
+#   core     error type, the Volume
+#   io       loaders and writers: NIfTI, NRRD, DICOM, transforms, images, SUV
+#   scene    scene, session file, cameras, closeup geometry, display defaults, TFs
+#   gpu      OpenCL runtime, device volumes, parameter layout, the passes
+#   frame    the frame renderer (passes in order) and text
+#   phantom  the built-in phantom, the demo scene, analytic test volumes
+#   app      the command line
+
+add_library(closeup_core STATIC core/error.cpp core/volume.cpp)
+target_link_libraries(closeup_core PRIVATE closeup_warnings)
+closeup_layer(closeup_core host/core)
+
+# GDCM (DICOM) and niftilib found directly (their CMake files are broken on Debian 12); bzip2 for NRRD.
+find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
+find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
+find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
+find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
+find_package(BZip2 REQUIRED)
+add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/dicom_io.cpp io/volume_io.cpp io/transform_io.cpp
+            io/image_io.cpp io/suv.cpp)
+target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti PkgConfig::OIIO
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} BZip2::BZip2 ZLIB::ZLIB)
+target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
+closeup_layer(closeup_io host/io)
+
+add_library(closeup_scene STATIC scene/scene.cpp scene/session.cpp scene/camera.cpp scene/closeup_geometry.cpp
+            scene/display.cpp scene/transfer_function.cpp)
+target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PRIVATE closeup_warnings nlohmann_json::nlohmann_json)
+closeup_layer(closeup_scene host/scene)
+
+# Kernel sources are embedded in the binary so build/closeup runs from any
+# directory; the runtime resolves their #include "shared/..." from the same table.
 set(CLOSEUP_KERNEL_CPP ${CMAKE_BINARY_DIR}/generated/kernel_sources.cpp)
 add_custom_command(
   OUTPUT ${CLOSEUP_KERNEL_CPP}
@@ -6,49 +40,24 @@ add_custom_command(
           -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
   DEPENDS ${CLOSEUP_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
+add_library(closeup_gpu STATIC gpu/cl_runtime.cpp gpu/device_volumes.cpp gpu/param_layout.cpp gpu/overview_pass.cpp
+            gpu/closeup_pass.cpp ${CLOSEUP_KERNEL_CPP})
+target_link_libraries(closeup_gpu PUBLIC closeup_scene closeup_kernel_shared OpenCL::OpenCL PRIVATE closeup_warnings)
+target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
+closeup_layer(closeup_gpu host/gpu)
 
-add_library(closeup_host STATIC
-  error.cpp
-  volume.cpp
-  nifti_io.cpp
-  volume_io.cpp
-  nrrd_io.cpp
-  dicom_io.cpp
-  suv.cpp
-  transform_io.cpp
-  cl_runtime.cpp
-  phantom.cpp
-  camera.cpp
-  device_volumes.cpp
-  overview_pass.cpp
-  param_layout.cpp
-  scene.cpp
-  session.cpp
-  image_io.cpp
-  display.cpp
-  closeup_geometry.cpp
-  transfer_function.cpp
-  closeup_pass.cpp
-  text_overlay.cpp
-  frame.cpp
-  demo_scene.cpp
-  cli_args.cpp
-  cli.cpp
-  ${CLOSEUP_KERNEL_CPP}
-)
-target_link_libraries(closeup_host PUBLIC closeup_warnings OpenCL::OpenCL PkgConfig::OIIO closeup_nifti
-                      nlohmann_json::nlohmann_json closeup_layout)
-target_compile_definitions(closeup_host PUBLIC CL_TARGET_OPENCL_VERSION=120)
-# GDCM (DICOM) found directly, like niftilib; bzip2 for NRRD.
-find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
-find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
-find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
-find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
-find_package(BZip2 REQUIRED)
-target_include_directories(closeup_host SYSTEM PUBLIC ${GDCM_INCLUDE_DIR})
-target_link_libraries(closeup_host PUBLIC ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY}
-                      BZip2::BZip2 ZLIB::ZLIB)
+add_library(closeup_frame STATIC frame/frame.cpp frame/text_overlay.cpp)
+target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout PRIVATE closeup_warnings PkgConfig::OIIO)
+closeup_layer(closeup_frame host/frame)
 
-add_executable(closeup main.cpp)
-target_link_libraries(closeup PRIVATE closeup_host)
+add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp)
+target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings)
+closeup_layer(closeup_phantom host/phantom)
+
+add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp)
+target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom PRIVATE closeup_warnings)
+closeup_layer(closeup_app host/app)
+
+add_executable(closeup app/main.cpp)
+target_link_libraries(closeup PRIVATE closeup_app closeup_warnings)
 set_target_properties(closeup PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -10,3 +10,4 @@ add_library(closeup_layout STATIC
   scenes.cpp
 )
 target_link_libraries(closeup_layout PRIVATE closeup_warnings box2d::box2d)
+closeup_layer(closeup_layout layout)

@@ -14,7 +14,10 @@ function(closeup_test name)
     endforeach()
   endif()
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE closeup_host closeup_reference GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE closeup_app closeup_reference closeup_warnings closeup_nifti
+                        nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})  # tests may use everything
+  target_include_directories(${name} SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES
     ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name};CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
@@ -52,6 +55,7 @@ closeup_test(phantom_test phantom_test.cpp)
 closeup_test(nrrd_io_test nrrd_io_test.cpp)
 closeup_test(transform_io_test transform_io_test.cpp)
 closeup_test(dicom_io_test dicom_io_test.cpp)
+target_link_libraries(dicom_io_test PRIVATE ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 closeup_test(volume_io_test volume_io_test.cpp)
 closeup_test(layout_test layout_test.cpp)
 closeup_test(fan_test fan_test.cpp)

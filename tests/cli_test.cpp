@@ -21,11 +21,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "host/cl_runtime.h"
-#include "host/image_io.h"
-#include "host/nifti_io.h"
-#include "host/phantom.h"
-#include "host/volume.h"
+#include "host/gpu/cl_runtime.h"
+#include "host/io/image_io.h"
+#include "host/io/nifti_io.h"
+#include "host/phantom/phantom.h"
+#include "host/core/volume.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"

@@ -5,12 +5,12 @@
 #include <cmath>
 #include <random>
 
-#include "host/camera.h"
-#include "host/closeup_geometry.h"
-#include "host/closeup_pass.h"
-#include "host/device_volumes.h"
-#include "host/overview_pass.h"
-#include "host/transfer_function.h"
+#include "host/scene/camera.h"
+#include "host/scene/closeup_geometry.h"
+#include "host/gpu/closeup_pass.h"
+#include "host/gpu/device_volumes.h"
+#include "host/gpu/overview_pass.h"
+#include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
 

@@ -25,11 +25,11 @@
 #include <vector>
 
 #include "tests/warning_capture.h"
-#include "host/dicom_io.h"
-#include "host/error.h"
-#include "host/suv.h"
-#include "host/transform_io.h"
-#include "host/volume_io.h"
+#include "host/io/dicom_io.h"
+#include "host/core/error.h"
+#include "host/io/suv.h"
+#include "host/io/transform_io.h"
+#include "host/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;

@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "host/demo_scene.h"
-#include "host/frame.h"
-#include "host/image_io.h"
-#include "host/phantom.h"
+#include "host/phantom/demo_scene.h"
+#include "host/frame/frame.h"
+#include "host/io/image_io.h"
+#include "host/phantom/phantom.h"
 #include "layout/fan.h"
 #include "layout/shadow.h"
 #include "tests/test_device.h"

@@ -3,7 +3,7 @@
 // descrip tag, and a list of hostile files that must each give one clear
 // Error. Test files are written at test time (write_nifti_raw, then byte
 // patches at the offsets of niftilib's header structs) into the gtest temp dir.
-#include "host/nifti_io.h"
+#include "host/io/nifti_io.h"
 
 #include <gtest/gtest.h>
 #include <nifti1.h>
@@ -26,8 +26,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "host/error.h"
-#include "host/volume.h"
+#include "host/core/error.h"
+#include "host/core/volume.h"
 
 namespace closeup {
 namespace {

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "tests/warning_capture.h"
-#include "host/error.h"
-#include "host/nrrd_io.h"
-#include "host/volume_io.h"
+#include "host/core/error.h"
+#include "host/io/nrrd_io.h"
+#include "host/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;

@@ -6,10 +6,10 @@
 #include <memory>
 #include <random>
 
-#include "host/camera.h"
-#include "host/error.h"
-#include "host/device_volumes.h"
-#include "host/overview_pass.h"
+#include "host/scene/camera.h"
+#include "host/core/error.h"
+#include "host/gpu/device_volumes.h"
+#include "host/gpu/overview_pass.h"
 #include "tests/reference/overview_reference.h"
 #include "tests/test_device.h"
 

@@ -7,8 +7,8 @@
 #include <cstring>
 #include <limits>
 
-#include "host/error.h"
-#include "host/phantom.h"
+#include "host/core/error.h"
+#include "host/phantom/phantom.h"
 
 namespace closeup {
 namespace {

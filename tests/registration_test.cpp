@@ -4,12 +4,12 @@
 
 #include <filesystem>
 
-#include "host/demo_scene.h"
-#include "host/frame.h"
-#include "host/phantom.h"
-#include "host/session.h"
-#include "host/transform_io.h"
-#include "host/volume_io.h"
+#include "host/phantom/demo_scene.h"
+#include "host/frame/frame.h"
+#include "host/phantom/phantom.h"
+#include "host/scene/session.h"
+#include "host/io/transform_io.h"
+#include "host/io/volume_io.h"
 
 namespace closeup {
 namespace {

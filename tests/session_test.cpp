@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "tests/warning_capture.h"
-#include "host/error.h"
-#include "host/scene.h"
-#include "host/session.h"
-#include "host/transfer_function.h"
+#include "host/core/error.h"
+#include "host/scene/scene.h"
+#include "host/scene/session.h"
+#include "host/scene/transfer_function.h"
 
 namespace closeup {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "host/cl_runtime.h"
+#include "host/gpu/cl_runtime.h"
 
 namespace closeup {
 

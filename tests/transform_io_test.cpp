@@ -7,8 +7,8 @@
 #include <fstream>
 #include <string>
 
-#include "host/error.h"
-#include "host/transform_io.h"
+#include "host/core/error.h"
+#include "host/io/transform_io.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;

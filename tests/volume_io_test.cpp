@@ -8,8 +8,8 @@
 #include <fstream>
 #include <string>
 
-#include "host/error.h"
-#include "host/volume_io.h"
+#include "host/core/error.h"
+#include "host/io/volume_io.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;

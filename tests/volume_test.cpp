@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
-#include "host/error.h"
-#include "host/volume.h"
+#include "host/core/error.h"
+#include "host/core/volume.h"
 
 namespace closeup {
 namespace {

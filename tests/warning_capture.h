@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "host/error.h"
+#include "host/core/error.h"
 
 namespace closeup {
 

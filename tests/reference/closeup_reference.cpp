@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "host/closeup_geometry.h"
+#include "host/scene/closeup_geometry.h"
 #include "kernels/shared/classify.h"
 
 namespace closeup::reference {

@@ -8,9 +8,9 @@
 
 #include <glm/glm.hpp>
 
-#include "host/closeup_pass.h"
-#include "host/scene.h"
-#include "host/volume.h"
+#include "host/gpu/closeup_pass.h"
+#include "host/scene/scene.h"
+#include "host/core/volume.h"
 
 namespace closeup::reference {
 

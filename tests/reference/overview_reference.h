@@ -7,8 +7,8 @@
 
 #include <glm/glm.hpp>
 
-#include "host/scene.h"
-#include "host/volume.h"
+#include "host/scene/scene.h"
+#include "host/core/volume.h"
 
 namespace closeup::reference {
 

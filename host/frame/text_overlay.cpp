@@ -1,0 +1,62 @@
+#include "host/frame/text_overlay.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include "host/core/error.h"
+
+namespace closeup {
+
+const char* label_font_path() { return "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf"; }
+
+namespace {
+void check_font() {
+  if (!std::filesystem::exists(label_font_path()))
+    throw Error(std::string(label_font_path()) + ": label font missing (install fonts-dejavu-core)");
+}
+int line_count(const std::string& s) { return 1 + int(std::count(s.begin(), s.end(), '\n')); }
+}  // namespace
+
+glm::ivec2 text_box(const std::string& text, int font_px) {
+  check_font();
+  const OIIO::ROI r = OIIO::ImageBufAlgo::text_size(text, font_px, label_font_path());
+  if (!r.defined()) return {int(text.size()) * font_px / 2, font_px * line_count(text)};
+  return {r.width(), std::max(r.height(), font_px * line_count(text))};
+}
+
+std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs) {
+  std::vector<uint8_t> out(size_t(width) * height * 2, 0);
+  if (runs.empty()) return out;
+  check_font();
+  OIIO::ImageBuf buf(OIIO::ImageSpec(width, height, 1, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBufAlgo::zero(buf);
+  const float white[1] = {1.0f};
+  for (const TextRun& r : runs) {
+    // OIIO places text at its baseline: move down by the ascent (~0.8 em).
+    const int x = int(std::lround(r.origin_px.x)), y = int(std::lround(r.origin_px.y + 0.8 * r.font_px));
+    if (!OIIO::ImageBufAlgo::render_text(buf, x, y, r.text, r.font_px, label_font_path(), white))
+      throw Error("text rendering failed: " + buf.geterror());
+  }
+  std::vector<float> cov(size_t(width) * height);
+  buf.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, cov.data());
+  // Halo: the coverage dilated by 2 px.
+  for (int yy = 0; yy < height; ++yy)
+    for (int xx = 0; xx < width; ++xx) {
+      float h = 0;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          const int sx = xx + dx, sy = yy + dy;
+          if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
+          h = std::max(h, cov[size_t(sy) * width + sx]);
+        }
+      const size_t o = size_t(yy) * width + xx;
+      out[2 * o] = uint8_t(std::clamp(h, 0.0f, 1.0f) * 255.0f + 0.5f);
+      out[2 * o + 1] = uint8_t(std::clamp(cov[o], 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+  return out;
+}
+
+}  // namespace closeup

@@ -1,0 +1,165 @@
+#include "host/gpu/closeup_pass.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "host/scene/closeup_geometry.h"
+#include "host/core/error.h"
+
+namespace closeup {
+
+namespace {
+cu_float4 f4(glm::dvec3 v, double w = 0.0) { return cu_float4{float(v.x), float(v.y), float(v.z), float(w)}; }
+
+int cu_modality(Modality m) {
+  switch (m) {
+    case Modality::CT: return CU_MOD_CT;
+    case Modality::PT: return CU_MOD_PT;
+    case Modality::MR: return CU_MOD_MR;
+    default: return CU_MOD_OTHER;
+  }
+}
+}  // namespace
+
+CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const DeviceVolumes& vols,
+                          const std::vector<ShownVolume>& shown, double step) {
+  if (dev.empty() || dev.size() > CU_MAX_CLOSEUP_VOLUMES)
+    throw Error("a closeup shows 1 to " + std::to_string(CU_MAX_CLOSEUP_VOLUMES) + " volumes");
+  if (!c.center_px) throw Error("closeup has no screen domain");
+  CuCloseup p{};
+  const CloseupAxes ax = closeup_axes(c);
+  p.center = f4(c.center_mm, c.size_mm);
+  p.right = f4(ax.right);
+  p.up = f4(ax.up);
+  p.forward = f4(ax.forward);
+  const bool is3d = c.kind == CloseupKind::Volume3D;
+  p.screen = cu_float4{float(c.center_px->x), float(c.center_px->y),
+                       float(is3d ? c.radius_px.value_or(0) : c.size_px.value_or(glm::dvec2(0)).x),
+                       float(is3d ? 0.0 : c.size_px.value_or(glm::dvec2(0)).y)};
+  int idx[4] = {-1, -1, -1, -1};
+  double min_spacing = 1e300;
+  for (size_t j = 0; j < dev.size(); ++j) {
+    idx[j] = dev[j];
+    min_spacing = std::min(min_spacing, double(vols.cu()[size_t(dev[j])].min_spacing_mm));
+  }
+  p.volumes = cu_int4{idx[0], idx[1], idx[2], idx[3]};
+  p.kind = cu_int4{is3d ? CU_KIND_3D : CU_KIND_2D, is3d ? int(c.style3d) : int(c.style2d), int(dev.size()), 0};
+  p.mm_per_px = float(closeup_mm_per_px(c));
+  p.step_mm = float(step * min_spacing);
+  p.thickness_mm = float(c.thickness_mm);
+  const ShownVolume& primary = shown[size_t(dev[0])];
+  p.iso_value = float(c.iso_value.value_or(0.5 * (primary.window.x + primary.window.y)));
+  p.opacity_cutoff = kOpacityCutoff;
+  p.ghost_context = kGhostContext;
+  return p;
+}
+
+std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height) {
+  const int tx = (width + kTile - 1) / kTile, ty = (height + kTile - 1) / kTile;
+  std::vector<uint8_t> mark(size_t(tx) * ty, 0);
+  for (const CuCloseup& c : cus) {
+    const double hw = c.kind.x == CU_KIND_3D ? c.screen.z : 0.5 * c.screen.z;
+    const double hh = c.kind.x == CU_KIND_3D ? c.screen.z : 0.5 * c.screen.w;
+    const int x0 = std::max(0, int(std::floor((c.screen.x - hw - 1) / kTile)));
+    const int x1 = std::min(tx - 1, int(std::floor((c.screen.x + hw + 1) / kTile)));
+    const int y0 = std::max(0, int(std::floor((c.screen.y - hh - 1) / kTile)));
+    const int y1 = std::min(ty - 1, int(std::floor((c.screen.y + hh + 1) / kTile)));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) mark[size_t(y) * tx + x] = 1;
+  }
+  std::vector<cl_int2> tiles;
+  for (int y = 0; y < ty; ++y)
+    for (int x = 0; x < tx; ++x)
+      if (mark[size_t(y) * tx + x]) tiles.push_back(cl_int2{{x, y}});
+  return tiles;
+}
+
+CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
+    : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
+  const std::string opts = march_options(packet_, brick_skip);
+  ids_kernel_ = cl.kernel("closeups.cl", opts, "closeup_ids");
+  closeups_kernel_ = cl.kernel("closeups.cl", opts, "closeups");
+  frame_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuFrame));
+}
+
+void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
+                      const std::vector<ShownVolume>& shown, int width, int height) {
+  if (shown.size() != vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume");
+  const size_t n = size_t(width) * height;
+  if (width != width_ || height != height_) {
+    ids_ = cl_.buffer(CL_MEM_READ_WRITE, n * sizeof(cl_int));
+    rgba_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4 * sizeof(float));
+    width_ = width;
+    height_ = height;
+  }
+  const std::vector<float> zero(n * 4, 0.0f);
+  cl_.write(rgba_, zero.size() * sizeof(float), zero.data());
+  const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
+  tiles_ = tiles.size();
+  CuFrame f{};
+  f.image = cu_int4{width, height, int(cus.size()), int(tiles.size())};
+  f.background = cu_float4{0.06f, 0.06f, 0.07f, 1.0f};
+  cl_.write(frame_, sizeof f, &f);
+  // Styles and the TF pool, parallel to the device volumes: first each
+  // volume's table with opacity per mm, then one copy per (volume, step)
+  // that the closeups use, with opacity corrected for that step.
+  std::vector<CuStyle> st(shown.size());
+  std::vector<glm::vec4> tf;
+  std::vector<float> prefix;
+  for (size_t i = 0; i < shown.size(); ++i) {
+    const ShownVolume& s = shown[i];
+    st[i] = CuStyle{float(s.window.x), float(s.window.y), int(s.lut), int(s.fused_lut), s.tf.lo, s.tf.hi,
+                    int(tf.size()), cu_modality(s.modality)};
+    if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");
+    tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
+    prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());
+  }
+  std::vector<CuCloseup> with_tf = cus;
+  std::map<std::pair<int, float>, int> corrected;
+  for (CuCloseup& c : with_tf) {
+    int* slots[4] = {&c.tf_step_offsets.x, &c.tf_step_offsets.y, &c.tf_step_offsets.z, &c.tf_step_offsets.w};
+    const int vols_of[4] = {c.volumes.x, c.volumes.y, c.volumes.z, c.volumes.w};
+    for (int j = 0; j < 4; ++j) {
+      *slots[j] = -1;
+      if (j >= c.kind.z) continue;
+      const auto key = std::make_pair(vols_of[j], c.step_mm);
+      auto it = corrected.find(key);
+      if (it == corrected.end()) {
+        it = corrected.emplace(key, int(tf.size())).first;
+        for (const glm::vec4& e : step_corrected(shown[size_t(vols_of[j])].tf, c.step_mm)) tf.push_back(e);
+      }
+      *slots[j] = it->second;
+    }
+  }
+  params_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, with_tf.size()) * sizeof(CuCloseup),
+                       with_tf.empty() ? nullptr : with_tf.data());
+
+  styles_ = cl_.buffer(CL_MEM_READ_ONLY, st.size() * sizeof(CuStyle), st.data());
+  tf_ = cl_.buffer(CL_MEM_READ_ONLY, tf.size() * sizeof(glm::vec4), tf.data());
+  tf_prefix_ = cl_.buffer(CL_MEM_READ_ONLY, prefix.size() * sizeof(float), prefix.data());
+
+  set_args(ids_kernel_.get(), frame_, params_, ids_);
+  run_2d(cl_, ids_kernel_.get(), size_t(width), size_t(height), 16, 16);
+  if (tiles.empty()) return;
+  tiles_buf_ = cl_.buffer(CL_MEM_READ_ONLY, tiles.size() * sizeof(cl_int2), tiles.data());
+  set_args(closeups_kernel_.get(), frame_, params_, ids_, tiles_buf_, vols.params(), styles_, vols.voxels(),
+           vols.bricks(), tf_, tf_prefix_, rgba_);
+  // A tile is one work-group: CU_TILE x CU_TILE pixels, in packets of PW x PH rays.
+  const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);
+  run_2d(cl_, closeups_kernel_.get(), tiles.size() * ix, iy, ix, iy);
+}
+
+std::vector<int> CloseupPass::read_ids() {
+  std::vector<int> v(size_t(width_) * height_);
+  cl_.read(ids_, v.size() * sizeof(int), v.data());
+  return v;
+}
+
+std::vector<glm::vec4> CloseupPass::read_rgba() {
+  std::vector<glm::vec4> v(size_t(width_) * height_);
+  cl_.read(rgba_, v.size() * sizeof(glm::vec4), v.data());
+  return v;
+}
+
+}  // namespace closeup

@@ -1,0 +1,91 @@
+#include "host/gpu/device_volumes.h"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include "host/core/error.h"
+#include "kernels/shared/sampling.h"
+
+namespace closeup {
+
+CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset) {
+  CuVolume c{};
+  const glm::dmat4 m = v.world_to_voxel();  // glm: m[col][row]
+  for (int r = 0; r < 3; ++r)
+    c.world_to_index[r] = cu_float4{float(m[0][r]), float(m[1][r]), float(m[2][r]), float(m[3][r])};
+  c.dims = cu_int4{v.dims.x, v.dims.y, v.dims.z, 0};
+  c.brick_dims = cu_int4{v.bricks.dims.x, v.bricks.dims.y, v.bricks.dims.z, 0};
+  c.voxel_offset = voxel_offset;
+  c.brick_offset = brick_offset;
+  c.value_scale = float(v.value_scale);
+  c.value_offset = float(v.value_offset);
+  c.min_spacing_mm = float(v.min_spacing());
+  return c;
+}
+
+namespace {
+std::string mib(double bytes) {
+  std::ostringstream s;
+  s.precision(1);
+  s << std::fixed << bytes / (1024.0 * 1024.0) << " MiB";
+  return s.str();
+}
+}  // namespace
+
+DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes) {
+  size_t nvox = 0, nbricks = 0;
+  for (const Volume* v : volumes) {
+    cu_.push_back(to_cu_volume(*v, cl_uint(nvox), cl_uint(nbricks)));
+    nvox += v->bricks.min.size() * CU_BRICK_VOXELS;  // bricked, with aprons
+    nbricks += v->bricks.min.size();
+    if (nvox > std::numeric_limits<cl_uint>::max() - 1)
+      throw Error("volumes hold more than 2^32 voxels together; the device pool indexes 32 bits");
+  }
+  // One spare voxel: a packet's paired loads may touch the element after the last.
+  const size_t vox_bytes = (nvox + 1) * sizeof(uint16_t), brick_bytes = nbricks * 2 * sizeof(uint16_t);
+  bytes_ = vox_bytes + brick_bytes + cu_.size() * sizeof(CuVolume);
+  const DeviceInfo& d = cl.info();
+  if (vox_bytes > d.max_alloc || bytes_ > d.global_mem) {
+    std::string names;
+    for (const Volume* v : volumes) names += (names.empty() ? "" : ", ") + v->name;
+    throw Error("volumes " + names + " need " + mib(double(bytes_)) + " on the device (largest buffer " +
+                mib(double(vox_bytes)) + "); " + d.name + " has " + mib(double(d.global_mem)) +
+                " with a max allocation of " + mib(double(d.max_alloc)));
+  }
+  std::vector<uint16_t> vox(nvox + 1, 0);
+  std::vector<uint16_t> br(nbricks * 2 + 2, 0);
+  size_t vo = 0, bo = 0;
+  for (const Volume* v : volumes) {
+    // Brick by brick, each 17^3 with its high-side apron clamped to the edge
+    // (kernels/shared/sampling.h).
+    const glm::ivec3 nb = v->bricks.dims;
+    uint16_t* dst = vox.data() + vo;
+    for (int bz = 0; bz < nb.z; ++bz)
+      for (int by = 0; by < nb.y; ++by)
+        for (int bx = 0; bx < nb.x; ++bx) {
+          uint16_t* brick = dst + size_t((bz * nb.y + by) * nb.x + bx) * CU_BRICK_VOXELS;
+          for (int lz = 0; lz < CU_BRICK_STORED; ++lz) {
+            const int k = std::min(bz * CU_BRICK + lz, v->dims.z - 1);
+            for (int ly = 0; ly < CU_BRICK_STORED; ++ly) {
+              const int j = std::min(by * CU_BRICK + ly, v->dims.y - 1);
+              const uint16_t* row = &v->stored[v->index(0, j, k)];
+              uint16_t* out = brick + (lz * CU_BRICK_STORED + ly) * CU_BRICK_STORED;
+              for (int lx = 0; lx < CU_BRICK_STORED; ++lx) out[lx] = row[std::min(bx * CU_BRICK + lx, v->dims.x - 1)];
+            }
+          }
+        }
+    vo += v->bricks.min.size() * CU_BRICK_VOXELS;
+    for (size_t i = 0; i < v->bricks.min.size(); ++i) {
+      br[2 * (bo + i)] = v->bricks.min[i];
+      br[2 * (bo + i) + 1] = v->bricks.max[i];
+    }
+    bo += v->bricks.min.size();
+  }
+  voxels_ = cl.buffer(CL_MEM_READ_ONLY, vox.size() * sizeof(uint16_t), vox.data());
+  bricks_ = cl.buffer(CL_MEM_READ_ONLY, br.size() * sizeof(uint16_t), br.data());
+  params_ = cl.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, cu_.size()) * sizeof(CuVolume), cu_.data());
+}
+
+}  // namespace closeup

@@ -1,0 +1,35 @@
+// The scene's volumes on the device: one voxel pool (ushort), one brick pool
+// (ushort2 min/max) and one CuVolume array, so a pass takes the same four
+// arguments however many volumes it samples.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/gpu/cl_runtime.h"
+#include "host/core/volume.h"
+#include "kernels/shared/params.h"
+
+namespace closeup {
+
+CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset);
+
+class DeviceVolumes {
+ public:
+  // Uploads `volumes` (in this order: index i in kernels = volumes[i]).
+  // Refuses, before allocating, a set that exceeds the device's max
+  // allocation or global memory, saying what it needs and what there is.
+  DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes);
+  const ClMem& params() const { return params_; }
+  const ClMem& voxels() const { return voxels_; }
+  const ClMem& bricks() const { return bricks_; }
+  const std::vector<CuVolume>& cu() const { return cu_; }
+  size_t bytes() const { return bytes_; }
+
+ private:
+  std::vector<CuVolume> cu_;
+  ClMem params_, voxels_, bricks_;
+  size_t bytes_ = 0;
+};
+
+}  // namespace closeup

@@ -1,0 +1,79 @@
+#include "host/gpu/overview_pass.h"
+
+#include <cmath>
+#include <limits>
+
+#include "host/core/error.h"
+
+namespace closeup {
+
+std::string march_options(int packet, bool brick_skip) {
+  if (!CU_PACKET_VALID(packet)) throw Error("packet width " + std::to_string(packet) + " must be 1, 4, 8 or 16");
+  // Paired voxel loads go with packets: both are the CPU path.
+  return "-DPACKET=" + std::to_string(packet) + " -DBRICK_SKIP=" + (brick_skip ? "1" : "0") +
+         " -DVOXEL_PAIRS=" + (packet > 1 ? "1" : "0");
+}
+
+OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip)
+    : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
+  kernel_ = cl.kernel("overview.cl", march_options(packet_, brick_skip), "overview");
+  params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
+}
+
+void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
+  if (req.volume < 0 || size_t(req.volume) >= vols.cu().size()) throw Error("overview volume index out of range");
+  const CuVolume& v = vols.cu()[size_t(req.volume)];
+  const DeviceInfo& d = cl_.info();
+  if (size_t(cam.width) > d.image2d_max_width || size_t(cam.height) > d.image2d_max_height ||
+      double(cam.width) * cam.height * 16 > double(d.max_alloc))
+    throw Error("image size " + std::to_string(cam.width) + "x" + std::to_string(cam.height) +
+                " exceeds the device's limits (" + std::to_string(d.image2d_max_width) + "x" +
+                std::to_string(d.image2d_max_height) + ")");
+  if (!(req.step > 0) || !std::isfinite(req.step)) throw Error("step must be > 0");
+  CuOverview p{};
+  p.center = cu_float4{float(cam.center.x), float(cam.center.y), float(cam.center.z), 0};
+  p.right = cu_float4{float(cam.right.x), float(cam.right.y), float(cam.right.z), 0};
+  p.up = cu_float4{float(cam.up.x), float(cam.up.y), float(cam.up.z), 0};
+  p.forward = cu_float4{float(cam.forward.x), float(cam.forward.y), float(cam.forward.z), 0};
+  p.image = cu_int4{cam.width, cam.height, cam.perspective ? 1 : 0, req.volume};
+  p.pixel_mm = float(cam.pixel_mm);
+  p.step_mm = float(req.step * v.min_spacing_mm);
+  p.eye_distance_mm = float(cam.eye_distance_mm);
+  p.window_lo = float(req.window.x);
+  p.window_hi = float(req.window.y);
+  p.lut = int(req.lut);
+  p.skip_floor = -std::numeric_limits<float>::infinity();
+  if (!req.raw) p.skip_floor = float((req.window.x - v.value_offset) / v.value_scale);
+  cl_.write(params_, sizeof(p), &p);
+
+  if (cam.width != width_ || cam.height != height_) {
+    const size_t n = size_t(cam.width) * cam.height;
+    value_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * sizeof(float));
+    position_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * 4 * sizeof(float));
+    rgba_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4);
+    width_ = cam.width;
+    height_ = cam.height;
+  }
+  set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+  // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
+  // PW x PH rays.
+  const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
+  const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + ph - 1) / ph;
+  run_2d(cl_, kernel_.get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
+}
+
+OverviewImage OverviewPass::read() {
+  OverviewImage img;
+  img.width = width_;
+  img.height = height_;
+  const size_t n = size_t(width_) * height_;
+  img.value.resize(n);
+  img.position.resize(n);
+  img.rgba.resize(n * 4);
+  cl_.read(value_, n * sizeof(float), img.value.data());
+  cl_.read(position_, n * sizeof(glm::vec4), img.position.data());
+  cl_.read(rgba_, n * 4, img.rgba.data());
+  return img;
+}
+
+}  // namespace closeup

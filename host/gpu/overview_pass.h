@@ -1,0 +1,58 @@
+// Runs kernels/overview.cl: the overview MIP with volume-coordinate output.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "host/scene/camera.h"
+#include "host/gpu/cl_runtime.h"
+#include "host/gpu/device_volumes.h"
+#include "kernels/shared/packet.h"
+
+namespace closeup {
+
+struct OverviewImage {
+  int width = 0, height = 0;
+  std::vector<float> value;          // data units; NaN where the ray misses
+  std::vector<glm::vec4> position;   // world mm of the max sample, w = depth; NaN on a miss
+  std::vector<uint8_t> rgba;         // colour after window and LUT; alpha 0 on a miss
+};
+
+struct OverviewRequest {
+  int volume = 0;                    // index into DeviceVolumes
+  double step = 0.5;                 // units of the volume's smallest spacing
+  glm::dvec2 window{0.0, 1.0};       // data units
+  Lut lut = Lut::Gray;
+  // Raw outputs wanted: value/position/depth must be exact. When false the
+  // pass may also skip bricks below the window's low end.
+  bool raw = true;
+};
+
+// The build options of a pass that marches packets (overview, closeups).
+std::string march_options(int packet, bool brick_skip);
+
+class OverviewPass {
+ public:
+  // packet: rays per work-item (1, 4, 8 or 16; 0 = the context's choice,
+  // ClContext::packet()). brick_skip=false marches every sample (for tests
+  // and benchmarks).
+  explicit OverviewPass(ClContext& cl, int packet = 0, bool brick_skip = true);
+  int packet() const { return packet_; }
+  // Device buffers hold the outputs of the last run; read() copies them out.
+  void run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req);
+  OverviewImage read();
+  const ClMem& value_buffer() const { return value_; }
+  const ClMem& position_buffer() const { return position_; }
+  const ClMem& rgba_buffer() const { return rgba_; }
+
+ private:
+  ClContext& cl_;
+  int packet_;
+  ClKernel kernel_;
+  ClMem params_, value_, position_, rgba_;
+  int width_ = 0, height_ = 0;
+};
+
+}  // namespace closeup

@@ -1,3 +1,0 @@
-#include "host/cli.h"
-
-int main(int argc, char** argv) { return closeup::run_cli(argc, argv); }

@@ -1,0 +1,83 @@
+// The built-in phantom: a deterministic synthetic PET/CT/MR patient for the
+// demo, the tests and the benchmarks (STYLE.md: one set of phantoms feeds
+// all three). It reproduces the paper's data set (section 4: CT 512x512x162,
+// PET 128x128x162) with the three tumours of its Figure 1 (throat, chest,
+// abdomen) and a small spot beside the bladder (section 5).
+//
+// Anatomy is built from analytic shapes in world space (RAS+ mm, DESIGN.md:
+// +x patient right, +y anterior, +z superior), so the liver lies at world
+// +x and the heart at -x, and an anterior view shows the liver on the image
+// left. The same patient in mm at every scale; only the voxel counts change.
+// Values are deterministic bit for bit (no global RNG, one thread).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "host/core/volume.h"
+
+namespace closeup {
+
+// A hot spot of the phantom: a uniform sphere of uptake before the PET blur.
+struct Lesion {
+  std::string name;         // "throat", "chest", "abdomen", "bladder_adjacent"
+  glm::dvec3 center_mm;     // world, RAS+ mm
+  double radius_mm;         // > 0
+  double suv;               // true body-weight SUV inside the sphere (before blur)
+};
+
+struct Phantom {
+  Volume ct;                // HU, stored exactly (int16 source)
+  Volume pet;               // Bq/ml, modality PT; SUV = value * pet.suv_factor
+  Volume mr;                // T1-like, uint16 source, rotated and shifted grid
+  std::vector<Lesion> lesions;
+  double patient_weight_kg = 0;
+  double injected_dose_bq = 0;   // decay-corrected to the scan time
+};
+
+// Patient and scan parameters behind the PET's body-weight SUV factor:
+// suv_factor = weight in g / dose in Bq.
+constexpr double kPhantomWeightKg = 75.0;
+constexpr double kPhantomInjectedDoseBq = 370e6;
+// Full width at half maximum (mm) of the PET point-spread function, an
+// isotropic Gaussian applied as three separable 1D passes.
+constexpr double kPhantomPetFwhmMm = 7.0;
+
+// Grid of one phantom volume: what make_phantom(scale) will give it.
+struct PhantomGrid {
+  glm::ivec3 dims{0};
+  glm::dmat4 index_to_world{1.0};
+};
+struct PhantomGrids {
+  PhantomGrid ct, pet, mr;
+};
+
+// The grids at a scale, without generating any data. At scale 1: CT
+// 512x512x162 at 0.977x0.977x3 mm and PET 128x128x162 at 3.906x3.906x3 mm,
+// both axis-aligned (i along +x, j along +y, k along +z) over the same box
+// centred on the world origin; MR 256x256x120 at 1.5x1.5x3 mm, rotated 7
+// degrees about z and 3 about x, centred on (4, -6, -65): it covers neck to
+// pelvis (z about -245..115), not the head. Each axis has round(n * scale)
+// voxels (at least 2) spread over the same extent in mm. Throws Error unless
+// 0 < scale <= 2.
+PhantomGrids phantom_grids(double scale = 1.0);
+
+// The true lesions (the same list make_phantom returns).
+std::vector<Lesion> phantom_lesions();
+
+// Centre (world mm) of a named structure, well inside it, for placing
+// closeups and for tests: "brain", "heart" (myocardium wall is at its rim;
+// the centre is blood), "lung_right", "lung_left", "liver", "stomach",
+// "spleen", "kidney_right", "kidney_left", "bladder", "aorta", "vertebra"
+// (a lumbar vertebral body), "skull" (a point in the skull vault), "fat"
+// (anterior abdominal subcutaneous fat), "soft_tissue" (anterior abdominal
+// muscle/soft tissue). Throws Error naming the organ when unknown.
+glm::dvec3 phantom_organ_center_mm(const std::string& organ);
+glm::dvec3 phantom_bladder_center_mm();
+
+// Generates the three volumes. Takes about a second at scale 1 on one core.
+Phantom make_phantom(double scale = 1.0);
+
+}  // namespace closeup

@@ -1,0 +1,153 @@
+// The scene: plain data that the renderer, the layout, the viewer and the
+// session file all read; only edits change it (DESIGN.md "Top level").
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "host/core/volume.h"
+
+namespace closeup {
+
+// All parse_* functions throw Error "unknown <what> '<s>' (expected ...)"
+// for a name they don't know; names are case-sensitive.
+
+enum class Lut { Gray, InvertedGray, Hot, Rainbow };
+const char* lut_name(Lut l);                  // "gray", "inverted-gray", "hot", "rainbow"
+Lut parse_lut(const std::string& s);          // throws Error naming the value
+
+enum class View { Anterior, Posterior, Left, Right, Superior, Inferior };
+const char* view_name(View v);                // "anterior", ..., "inferior"
+View parse_view(const std::string& s);        // throws Error naming the value
+
+// Transfer-function control point in data units (physical values).
+struct TfPoint {
+  double value;
+  float r, g, b, a;                           // 0..1; a as make_tf_table reads it
+};
+
+// How a volume is shown wherever it appears (overview, closeups).
+struct VolumeStyle {
+  std::string name;                           // the volume's name in the scene
+  std::string path;                           // as given (absolute or session-relative)
+  // Absolute, lexically normalised path that `path` names. Filled by the
+  // session loader; when empty, `path` is taken relative to the current
+  // directory (a scene built from command-line arguments).
+  std::string resolved_path;
+  // Registration (optional): a 4x4 text matrix or ITK .tfm/.txt file mapping
+  // this volume's world to the reference world (host/transform_io.h).
+  std::string transform, resolved_transform;
+  Modality modality = Modality::Other;
+  std::optional<glm::dvec2> window;           // lo < hi in data units; empty = derive from data
+  std::optional<Lut> lut;                     // shown alone (overview, slice, MIP)
+  // LUT when this volume is blended over another one (fusion, fused slice):
+  // PET is read as hot-on-gray, while its overview MIP reads best inverted.
+  std::optional<Lut> fused_lut;
+  std::vector<TfPoint> tf;                    // sorted by value; empty = derive from data
+};
+
+// Defaults per modality, filled in by the session loader where a volume
+// gives no window, lut, fused_lut or tf:
+//   CT: window [-160, 240] HU (soft tissue), gray, fused gray, and
+//       default_tf(CT, window) (transfer_function.h): soft tissue faint,
+//       bone opaque.
+//   PT: no window (values are Bq/ml or SUV, and the SUV factor is a property
+//       of the data, not of the session: the renderer derives the window from
+//       the volume's value range), inverted-gray, fused hot, no TF (the
+//       renderer takes default_tf(PT, derived window)).
+//   MR, other: no window, no TF (both derived from the data), gray, fused gray.
+// The returned style has empty name and path.
+VolumeStyle default_style(Modality m);
+// Fills in whatever `style` leaves empty from default_style(style.modality).
+void fill_style_defaults(VolumeStyle& style);
+
+struct OverviewSettings {
+  std::string reference;                      // volume name the overview shows
+  View view = View::Anterior;
+  double azimuth_deg = 0.0, elevation_deg = 0.0;
+  std::optional<double> fov_mm;               // default: reference box diagonal
+  std::optional<glm::dvec3> center_mm;        // default: reference box centre
+  double step = 0.5;                          // in units of the smallest spacing
+  std::optional<glm::dvec2> window;           // default: from the volume style / modality
+  std::optional<Lut> lut;
+  bool perspective = false;
+};
+
+// Overview camera orientation (DESIGN.md "Overview camera") as the
+// quaternion (w, x, y, z) that maps camera axes (right = +X, up = +Y,
+// forward = -Z) to world: the rotation a new 3D closeup starts with.
+glm::dvec4 overview_rotation(const OverviewSettings& o);
+
+enum class CloseupKind { Slice2D, Volume3D };
+enum class Style3D { Mip, Dvr, Iso, Fusion, PetModulatedCt, Ghosting };
+enum class Style2D { Slice, Mip, Mean, Fused };
+enum class Alignment { Axial, Coronal, Sagittal, Oblique };
+
+const char* closeup_kind_name(CloseupKind k);        // "2d", "3d"
+CloseupKind parse_closeup_kind(const std::string& s);
+const char* style3d_name(Style3D s);                 // "mip", "dvr", "iso", "fusion",
+Style3D parse_style3d(const std::string& s);         // "pet-modulated-ct", "ghosting"
+const char* style2d_name(Style2D s);                 // "slice", "mip", "mean", "fused"
+Style2D parse_style2d(const std::string& s);
+const char* alignment_name(Alignment a);             // "axial", "coronal", "sagittal", "oblique"
+Alignment parse_alignment(const std::string& s);
+
+// Slice normal of an axis-aligned 2D closeup (DESIGN.md "2D closeup"):
+// axial (0,0,1), coronal (0,1,0), sagittal (1,0,0). Oblique has none of its
+// own: throws Error.
+glm::dvec3 alignment_normal(Alignment a);
+
+struct Closeup {
+  CloseupKind kind = CloseupKind::Volume3D;
+  std::vector<std::string> volumes;           // names, in the scene's volumes
+  Style3D style3d = Style3D::Mip;
+  Style2D style2d = Style2D::Slice;
+  glm::dvec3 center_mm{0.0};                  // anchor = volume centre
+  double size_mm = 60.0;                      // 3D: sphere diameter; 2D: shown width
+  glm::dvec4 rotation{1, 0, 0, 0};            // 3D: unit quaternion w, x, y, z (camera -> world)
+  Alignment alignment = Alignment::Axial;     // 2D
+  glm::dvec3 normal{0, 0, 1};                 // 2D: unit normal (derived unless oblique)
+  double thickness_mm = 0.0;                  // 2D slab thickness (0 = single sample)
+  std::optional<double> iso_value;            // 3D iso style: data units
+  double importance = 0.5;                    // (0, 1]
+  // Screen domain (optional until laid out): 3D circle centre + radius,
+  // 2D rectangle centre + size, all in pixels.
+  std::optional<glm::dvec2> center_px;
+  std::optional<double> radius_px;
+  std::optional<glm::dvec2> size_px;
+  bool pinned = false;                        // the layout leaves its screen domain alone
+  std::string annotation;                     // free text shown next to the closeup
+};
+
+struct ImageSettings {
+  int width = 1024, height = 1024;
+};
+
+// Global constants of the layout's force model (paper section 3.2), stored
+// with the session so that a report reopens with the same layout.
+struct LayoutConstants {
+  double c_c = 1.0;            // centering force, relative to the image size
+  double c_d = 1.0;            // repulsion between closeups, relative to the image size
+  double c_a = 1.0;            // attraction to the anchor, relative to the image size
+  // Closeup size (2D: width, 3D: diameter) as a fraction of the smaller image
+  // side, at importance -> 0 and at importance 1.
+  double min_size_frac = 0.08;
+  double max_size_frac = 0.22;
+};
+
+struct Scene {
+  std::vector<VolumeStyle> volumes;
+  ImageSettings image;
+  OverviewSettings overview;
+  std::vector<Closeup> closeups;
+  LayoutConstants layout;
+};
+
+// The volume with this name, or nullptr.
+const VolumeStyle* find_volume(const Scene& scene, const std::string& name);
+
+}  // namespace closeup

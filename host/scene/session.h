@@ -1,0 +1,55 @@
+// The session file: a whole closeup configuration (volumes and how they are
+// shown, overview camera, closeups with their volume and screen domains,
+// layout constants) as JSON that reopens interactively, the paper's
+// "interactive report".
+//
+// Format v1 (top level `"closeup_session": 1`):
+//   volumes   [{name, path, modality, window?, lut?, fused_lut?, tf?}]
+//             path absolute or relative to the session file's folder;
+//             tf = [[value, r, g, b, a], ...] in data units, sorted by value
+//   image     {width, height}                                  (optional)
+//   overview  {reference, view, azimuth, elevation, fov_mm, center_mm,
+//              step, lut, window, perspective}                (optional)
+//   closeups  [{kind "2d"|"3d", volumes [names], style, center_mm, size_mm,
+//              3D: rotation [w,x,y,z], iso_value, radius_px;
+//              2D: alignment, normal, thickness_mm, slab "mip"|"mean", size_px;
+//              importance, center_px, pinned, annotation}]     (optional)
+//   layout    {c_c, c_d, c_a, min_size, max_size}              (optional)
+// Missing optional keys take the defaults in scene.h; volumes without
+// window/lut/fused_lut/tf get default_style(modality)'s. A 2D closeup's
+// `slab` folds into its style (slice + slab mip = style mip).
+//
+// Errors (closeup::Error) are one line: "<file>: <key path> <why>", e.g.
+// "session.json: closeups[2].size_mm must be > 0"; JSON syntax errors give
+// "<file>:<line>:<column>: ...". Unknown keys are warned about (closeup::warn)
+// with their key path and otherwise ignored, so newer files still open.
+#pragma once
+
+#include <string>
+
+#include "host/scene/scene.h"
+
+namespace closeup {
+
+constexpr int kSessionVersion = 1;
+
+// Reads and parses a session file; relative volume paths resolve against
+// the file's folder, and every volume path must exist (file or folder).
+Scene load_session(const std::string& path);
+
+// Parses session text. `base_dir` is the folder relative volume paths
+// resolve against (empty = current directory); `source_name` prefixes every
+// message. With check_files, each resolved volume path must exist.
+Scene parse_session(const std::string& json_text, const std::string& base_dir,
+                    const std::string& source_name, bool check_files = true);
+
+// Pretty JSON with a fixed key order (the order of the format above).
+// Volume paths are written relative to `base_dir` when the volume lies below
+// it, else absolute; an empty base_dir writes absolute paths.
+std::string session_to_json(const Scene& scene, const std::string& base_dir);
+
+// Writes session_to_json(scene, folder of path) to a temporary file next to
+// `path`, then renames it over `path`. Throws Error when it cannot.
+void save_session(const Scene& scene, const std::string& path);
+
+}  // namespace closeup

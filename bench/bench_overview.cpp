@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -17,6 +16,7 @@
 #include "host/scene/display.h"
 #include "host/gpu/overview_pass.h"
 #include "host/phantom/phantom.h"
+#include "host/phantom/random.h"
 #include "tests/reference/overview_reference.h"
 
 namespace closeup::bench {
@@ -34,12 +34,12 @@ struct Variant {
 void error_vs_reference(const Volume& vol, const OverviewSettings& s, const OverviewImage& img, double& p99,
                         double& max_err) {
   const auto rc = reference::reference_camera(s, vol, img.width, img.height);
-  std::mt19937 rng(42);
-  std::uniform_int_distribution<int> ux(0, img.width - 1), uy(0, img.height - 1);
+  SplitMix64 rng(42);
   const double range = vol.max_value() - vol.min_value();
   std::vector<double> errs;
   for (int i = 0; i < 3000; ++i) {
-    const int x = ux(rng), y = uy(rng);
+    const int x = rng.uniform_int(0, img.width - 1);
+    const int y = rng.uniform_int(0, img.height - 1);
     const auto r = reference::reference_pixel(vol, rc, s.step, x, y);
     const float v = img.value[size_t(y) * img.width + x];
     if (std::isnan(r.value) && std::isnan(v)) continue;

@@ -50,7 +50,7 @@ add_library(closeup_frame STATIC frame/frame.cpp frame/text_overlay.cpp)
 target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout PRIVATE closeup_warnings PkgConfig::OIIO)
 closeup_layer(closeup_frame host/frame)
 
-add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp)
+add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)
 target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings)
 closeup_layer(closeup_phantom host/phantom)
 

@@ -3,13 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "host/scene/camera.h"
 #include "host/scene/closeup_geometry.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
+#include "host/phantom/random.h"
+#include "host/phantom/test_volumes.h"
 #include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
@@ -19,49 +20,17 @@ namespace {
 
 const glm::dvec3 kBackground(0.06, 0.06, 0.07);  // CloseupPass's closeup background
 
-glm::dmat4 grid_affine(glm::dvec3 spacing, double yaw_deg, double pitch_deg, glm::dvec3 center, glm::ivec3 n) {
-  const double a = glm::radians(yaw_deg), b = glm::radians(pitch_deg);
-  const glm::dmat3 rz(glm::dvec3(std::cos(a), std::sin(a), 0), glm::dvec3(-std::sin(a), std::cos(a), 0), glm::dvec3(0, 0, 1));
-  const glm::dmat3 rx(glm::dvec3(1, 0, 0), glm::dvec3(0, std::cos(b), std::sin(b)), glm::dvec3(0, -std::sin(b), std::cos(b)));
-  const glm::dmat3 r = rz * rx;
-  glm::dmat4 m(1.0);
-  for (int c = 0; c < 3; ++c) m[c] = glm::dvec4(r[c] * spacing[c], 0.0);
-  const glm::dvec3 half = glm::dvec3(n - 1) * 0.5;
-  m[3] = glm::dvec4(center - r * (half * spacing), 1.0);
-  return m;
-}
-
-// An analytic "patient" in world mm: a body ellipsoid, a dense shell and a
-// hot lesion, sampled on each volume's own grid.
-double ct_at(glm::dvec3 w) {
-  const double body = glm::length(w / glm::dvec3(25, 20, 22));
-  const double bone = std::fabs(glm::length(w - glm::dvec3(5, 0, 0)) - 9.0);
-  double hu = body < 1 ? 40.0 : -1000.0;
-  if (bone < 2.0) hu = 900.0;
-  return hu + 30.0 * std::sin(w.x * 0.3) * std::cos(w.y * 0.2);
-}
-double pet_at(glm::dvec3 w) {
-  const double lesion = glm::length(w - glm::dvec3(-6, 3, 2));
-  return 1000.0 + 9000.0 * std::exp(-lesion * lesion / (2 * 16.0)) + 300.0 * std::sin(w.z * 0.25);
-}
-
-template <class T, class F>
-Volume sample_grid(const char* name, Modality m, glm::ivec3 n, const glm::dmat4& a, F f) {
-  std::vector<T> data(size_t(n.x) * n.y * n.z);
-  for (int k = 0; k < n.z; ++k)
-    for (int j = 0; j < n.y; ++j)
-      for (int i = 0; i < n.x; ++i)
-        data[(size_t(k) * n.y + j) * n.x + i] = T(f(glm::dvec3(a * glm::dvec4(i, j, k, 1))));
-  return make_volume<T>(name, m, n, a, data.data());
-}
-
+// The analytic patient of host/phantom/test_volumes.h on a CT-like and a
+// PET-like grid, turned and offset against each other.
 struct Fixture {
   Volume ct, pt;
   std::vector<ShownVolume> shown;
   Fixture() {
     const glm::ivec3 nc(36, 32, 30), np(14, 12, 12);
-    ct = sample_grid<int16_t>("CT", Modality::CT, nc, grid_affine({1.5, 1.5, 1.6}, 8, 4, {0, 0, 0}, nc), ct_at);
-    pt = sample_grid<float>("PT", Modality::PT, np, grid_affine({4.0, 4.2, 4.0}, -12, 0, {1, -1, 0}, np), pet_at);
+    ct = sample_world<int16_t>("CT", Modality::CT, nc, centred_affine({1.5, 1.5, 1.6}, 8, 4, {0, 0, 0}, nc),
+                               analytic_ct_at);
+    pt = sample_world<float>("PT", Modality::PT, np, centred_affine({4.0, 4.2, 4.0}, -12, 0, {1, -1, 0}, np),
+                             analytic_pet_at);
     ShownVolume sc;
     sc.modality = Modality::CT;
     sc.window = {-160, 240};
@@ -77,24 +46,40 @@ struct Fixture {
   }
 };
 
-Closeup random_closeup(std::mt19937& rng, bool is3d, int style, int width) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
+// Draws happen one per statement, in a fixed order (the order in which a
+// function's arguments are evaluated is unspecified).
+Closeup random_closeup(SplitMix64& rng, bool is3d, int style, int width) {
+  auto u = [&rng] { return rng.uniform(); };
+  auto u3 = [&u] {
+    glm::dvec3 v;
+    v.x = u();
+    v.y = u();
+    v.z = u();
+    return v;
+  };
+  auto u2 = [&u] {
+    glm::dvec2 v;
+    v.x = u();
+    v.y = u();
+    return v;
+  };
   Closeup c;
   c.kind = is3d ? CloseupKind::Volume3D : CloseupKind::Slice2D;
-  c.center_mm = glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 16.0;
-  c.size_mm = 25 + 30 * u(rng);
-  c.center_px = glm::dvec2(width * (0.3 + 0.4 * u(rng)), width * (0.3 + 0.4 * u(rng)));
+  c.center_mm = (u3() - 0.5) * 16.0;
+  c.size_mm = 25 + 30 * u();
+  c.center_px = glm::dvec2(width) * (0.3 + 0.4 * u2());
   if (is3d) {
     c.style3d = Style3D(style);
-    c.radius_px = 8 + 10 * u(rng);
-    c.rotation = glm::dvec4(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5);
+    c.radius_px = 8 + 10 * u();
+    const glm::dvec3 xyz = u3() - 0.5;
+    c.rotation = glm::dvec4(u() - 0.5, xyz);
     c.iso_value = 300.0;
   } else {
     c.style2d = Style2D(style);
-    c.size_px = glm::dvec2(14 + 14 * u(rng), 12 + 14 * u(rng));
-    c.alignment = Alignment(int(u(rng) * 4) % 4);
-    c.normal = glm::normalize(glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
-    c.thickness_mm = style == int(Style2D::Slice) ? 0.0 : 6 * u(rng);
+    c.size_px = glm::dvec2(14, 12) + 14.0 * u2();
+    c.alignment = Alignment(int(u() * 4) % 4);
+    c.normal = glm::normalize(u3() - 0.5);
+    c.thickness_mm = style == int(Style2D::Slice) ? 0.0 : 6 * u();
   }
   return c;
 }
@@ -142,7 +127,7 @@ Diff compare_closeups(ClContext& cl, const Fixture& fx, const std::vector<Closeu
 TEST(Closeups, EveryStyleMatchesTheReference) {
   ClContext& cl = test_context();
   Fixture fx;
-  std::mt19937 rng(2024);
+  SplitMix64 rng(2024);
   const int w = 96, h = 96;
   for (int is3d = 0; is3d < 2; ++is3d) {
     const int styles = is3d ? 6 : 4;
@@ -198,26 +183,12 @@ PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const
 }
 double as_value(const glm::vec4& c, const ShownVolume& s) { return s.window.x + c.x * (s.window.y - s.window.x); }
 
-Volume ball(int n, double sp, double r, float v, glm::dvec3 shift = glm::dvec3(0)) {
-  std::vector<float> d(size_t(n) * n * n);
-  const double c = (n - 1) / 2.0;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const double dd = glm::length(glm::dvec3(i, j, k) - glm::dvec3(c) - shift);
-        d[(size_t(k) * n + j) * n + i] = dd <= r ? v : 0.0f;
-      }
-  glm::dmat4 a(sp);
-  a[3] = glm::dvec4(-c * sp, -c * sp, -c * sp, 1.0);
-  return make_volume<float>("ball", Modality::PT, {n, n, n}, a, d.data());
-}
-
 // A 3D MIP closeup with the overview's rotation at magnification 1 (and the
 // overview's centre, so both sample the same lattice) shows the overview's
 // values inside its sphere's footprint when the sphere holds the content.
 TEST(Closeups, MipAtMagnificationOneShowsTheOverview) {
   ClContext& cl = test_context();
-  const Volume vol = ball(40, 2.0, 10.0, 5.0f, glm::dvec3(2, -1, 3));
+  const Volume vol = ball_volume(40, 2.0, 10.0, 5.0f, glm::dvec3(2, -1, 3));
   OverviewSettings os;
   os.azimuth_deg = 25;
   os.elevation_deg = 15;
@@ -261,10 +232,10 @@ TEST(Closeups, MipAtMagnificationOneShowsTheOverview) {
 // rotation: a disc of its value.
 TEST(Closeups, RotatingABallLeavesTheMipUnchanged) {
   ClContext& cl = test_context();
-  const Volume vol = ball(32, 1.0, 8.0, 3.0f);
+  const Volume vol = ball_volume(32, 1.0, 8.0, 3.0f);
   const auto shown = gray_over_range({&vol});
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  SplitMix64 rng(11);
+  auto u = [&rng] { return rng.uniform(-1.0, 1.0); };
   std::vector<glm::vec4> first;
   for (int i = 0; i < 5; ++i) {
     Closeup c;
@@ -273,7 +244,9 @@ TEST(Closeups, RotatingABallLeavesTheMipUnchanged) {
     c.size_mm = 30;
     c.radius_px = 20;
     c.center_px = glm::dvec2(32, 32);
-    c.rotation = i == 0 ? glm::dvec4(1, 0, 0, 0) : glm::dvec4(u(rng), u(rng), u(rng), u(rng));
+    c.rotation = glm::dvec4(1, 0, 0, 0);
+    if (i > 0)
+      for (int e = 0; e < 4; ++e) c.rotation[e] = u();
     const PassOutput r = run_pass(cl, {&vol}, shown, {c}, {{0}}, 64, 64, 0.5);
     if (i == 0) {
       first = r.rgba;
@@ -393,8 +366,8 @@ TEST(Closeups, VolumesWithDifferentAffinesSampleTheSameWorldPoint) {
   ClContext& cl = test_context();
   auto f = [](glm::dvec3 w) { return 500.0 + 3.0 * w.x - 2.0 * w.y + 1.5 * w.z; };
   const glm::ivec3 na(30, 30, 30), nb(13, 11, 12);
-  const Volume va = sample_grid<float>("A", Modality::Other, na, grid_affine({1.2, 1.2, 1.2}, 0, 0, {0, 0, 0}, na), f);
-  const Volume vb = sample_grid<float>("B", Modality::Other, nb, grid_affine({3.5, 3.9, 3.3}, 33, 17, {1, 1, -1}, nb), f);
+  const Volume va = sample_world<float>("A", Modality::Other, na, centred_affine({1.2, 1.2, 1.2}, 0, 0, {0, 0, 0}, na), f);
+  const Volume vb = sample_world<float>("B", Modality::Other, nb, centred_affine({3.5, 3.9, 3.3}, 33, 17, {1, 1, -1}, nb), f);
   std::vector<ShownVolume> shown = gray_over_range({&va, &vb});
   shown[1].window = shown[0].window;
   Closeup c;
@@ -427,7 +400,7 @@ TEST(Closeups, VolumesWithDifferentAffinesSampleTheSameWorldPoint) {
 TEST(Closeups, BrickSkippingChangesNothing) {
   ClContext& cl = test_context();
   Fixture fx;
-  std::mt19937 rng(77);
+  SplitMix64 rng(77);
   for (int style = 0; style < 6; ++style) {
     std::vector<Closeup> cs;
     std::vector<std::vector<int>> sets;

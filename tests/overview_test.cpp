@@ -4,33 +4,18 @@
 
 #include <cmath>
 #include <memory>
-#include <random>
 
 #include "host/scene/camera.h"
 #include "host/core/error.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
+#include "host/phantom/random.h"
+#include "host/phantom/test_volumes.h"
 #include "tests/reference/overview_reference.h"
 #include "tests/test_device.h"
 
 namespace closeup {
 namespace {
-
-// A uniform ball of value `v` (radius r voxels) in a box of n^3 voxels of
-// spacing sp, centred at the origin; background 0.
-Volume ball_volume(int n, double sp, double r, float v) {
-  std::vector<float> data(size_t(n) * n * n);
-  const double c = (n - 1) / 2.0;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const double d = std::sqrt((i - c) * (i - c) + (j - c) * (j - c) + (k - c) * (k - c));
-        data[(size_t(k) * n + j) * n + i] = d <= r ? v : 0.0f;
-      }
-  glm::dmat4 a(sp);
-  a[3] = glm::dvec4(-c * sp, -c * sp, -c * sp, 1.0);
-  return make_volume<float>("ball", Modality::PT, {n, n, n}, a, data.data());
-}
 
 TEST(Overview, UniformBallIsItsValueInsideItsOutlineAndNaNOffTheBox) {
   ClContext& cl = test_context();
@@ -63,41 +48,6 @@ TEST(Overview, UniformBallIsItsValueInsideItsOutlineAndNaNOffTheBox) {
   }
 }
 
-
-// Smooth, non-symmetric content (a few Gaussian blobs) on an oblique,
-// anisotropic grid, so rays cross voxels at every angle.
-Volume blob_volume(glm::ivec3 n, const glm::dmat4& affine, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  struct Blob { glm::dvec3 c; double s, a; };
-  std::vector<Blob> blobs;
-  for (int b = 0; b < 6; ++b)
-    blobs.push_back({glm::dvec3(u(rng) * n.x, u(rng) * n.y, u(rng) * n.z), 1.5 + 3.0 * u(rng), 50 + 950 * u(rng)});
-  std::vector<float> data(size_t(n.x) * n.y * n.z);
-  for (int k = 0; k < n.z; ++k)
-    for (int j = 0; j < n.y; ++j)
-      for (int i = 0; i < n.x; ++i) {
-        double v = 0;
-        for (const Blob& b : blobs) {
-          const glm::dvec3 d = glm::dvec3(i, j, k) - b.c;
-          v += b.a * std::exp(-glm::dot(d, d) / (2 * b.s * b.s));
-        }
-        data[(size_t(k) * n.y + j) * n.x + i] = float(v);
-      }
-  return make_volume<float>("blobs", Modality::PT, n, affine, data.data());
-}
-
-glm::dmat4 oblique_affine(glm::dvec3 spacing, double angle_deg, glm::dvec3 origin) {
-  const double a = glm::radians(angle_deg);
-  glm::dmat3 r(1.0);
-  r[0] = glm::normalize(glm::dvec3(std::cos(a), std::sin(a), 0.2));
-  r[1] = glm::normalize(glm::cross(glm::dvec3(0.1, 0.3, 1.0), r[0]));
-  r[2] = glm::cross(r[0], r[1]);
-  glm::dmat4 m(1.0);
-  for (int c = 0; c < 3; ++c) m[c] = glm::dvec4(r[c] * spacing[c], 0.0);
-  m[3] = glm::dvec4(origin, 1.0);
-  return m;
-}
 
 struct Comparison {
   int compared = 0, value_fail = 0, pos_fail = 0, miss_mismatch = 0;
@@ -143,20 +93,24 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
   DeviceVolumes dv(cl, {&vol});
   const double range = vol.max_value() - vol.min_value();
   const double tol = 1e-4 * range;
-  std::mt19937 rng(1234);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
+  SplitMix64 rng(1234);
+  auto u = [&rng] { return rng.uniform(); };
   std::vector<std::unique_ptr<OverviewPass>> passes;
   for (int packet : kPacketWidths) passes.push_back(std::make_unique<OverviewPass>(cl, packet));
   for (int trial = 0; trial < 12; ++trial) {
     OverviewSettings s;
     s.view = View(trial % 6);
-    s.azimuth_deg = trial < 6 ? 0.0 : 360.0 * u(rng);
-    s.elevation_deg = trial < 6 ? 0.0 : 170.0 * u(rng) - 85.0;
+    s.azimuth_deg = trial < 6 ? 0.0 : 360.0 * u();
+    s.elevation_deg = trial < 6 ? 0.0 : 170.0 * u() - 85.0;
     s.perspective = trial % 3 == 2;
-    s.step = 0.3 + 0.7 * u(rng);
+    s.step = 0.3 + 0.7 * u();
     const Box3 box = vol.world_bounds();
-    s.fov_mm = box.diagonal() * (0.6 + 0.8 * u(rng));
-    s.center_mm = box.center() + glm::dvec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5) * 10.0;
+    s.fov_mm = box.diagonal() * (0.6 + 0.8 * u());
+    glm::dvec3 offset;  // one draw per statement: a fixed order
+    offset.x = u();
+    offset.y = u();
+    offset.z = u();
+    s.center_mm = box.center() + (offset - 0.5) * 10.0;
     const int w = 37 + trial, h = 29 + 2 * trial;  // not multiples of the packet
     const OverviewCamera cam = make_overview_camera(s, vol, w, h);
     const auto rc = reference::reference_camera(s, vol, w, h);
@@ -179,24 +133,24 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
 // derivation, and the DESIGN.md table's "image right is".
 TEST(Overview, CameraMatchesConventions) {
   const Volume vol = ball_volume(8, 1.0, 2.0, 1.0f);
+  // right = forward x up: "left" (forward +x, up +z) has image right
+  // posterior (-y), "right" has it anterior (+y).
   const struct { View v; glm::dvec3 right; } table[] = {
-      {View::Anterior, {-1, 0, 0}}, {View::Posterior, {1, 0, 0}}, {View::Left, {0, 1, 0}},
-      {View::Right, {0, -1, 0}}, {View::Superior, {1, 0, 0}}, {View::Inferior, {-1, 0, 0}}};
-  // "left" view: image right is posterior (-y). forward (1,0,0) x up (0,0,1) = (0,-1,0).
+      {View::Anterior, {-1, 0, 0}}, {View::Posterior, {1, 0, 0}}, {View::Left, {0, -1, 0}},
+      {View::Right, {0, 1, 0}}, {View::Superior, {1, 0, 0}}, {View::Inferior, {-1, 0, 0}}};
   for (const auto& row : table) {
     OverviewSettings s;
     s.view = row.v;
     const OverviewCamera cam = make_overview_camera(s, vol, 10, 10);
-    const glm::dvec3 expect = row.v == View::Left ? glm::dvec3(0, -1, 0) : row.v == View::Right ? glm::dvec3(0, 1, 0) : row.right;
-    EXPECT_NEAR(glm::length(cam.right - expect), 0.0, 1e-12) << int(row.v);
+    EXPECT_NEAR(glm::length(cam.right - row.right), 0.0, 1e-12) << int(row.v);
   }
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-180.0, 180.0);
+  SplitMix64 rng(5);
+  auto u = [&rng] { return rng.uniform(-180.0, 180.0); };
   for (int i = 0; i < 20; ++i) {
     OverviewSettings s;
     s.view = View(i % 6);
-    s.azimuth_deg = u(rng);
-    s.elevation_deg = u(rng) / 2;
+    s.azimuth_deg = u();
+    s.elevation_deg = u() / 2;
     const OverviewCamera cam = make_overview_camera(s, vol, 30, 20);
     const auto rc = reference::reference_camera(s, vol, 30, 20);
     EXPECT_NEAR(glm::length(cam.forward - rc.forward), 0.0, 1e-12);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <ios>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -143,10 +144,21 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
   expect_valid(t.input, run_layout(t.input), "coincident, no physics");
 }
 
+// The hash of body_scene(24, 42) after layout, as Box2D's own determinism
+// test stores its hash: the layout must give these very positions on every
+// run, build and machine (the build uses -ffp-contract=off for that). A
+// change to the force model, the parameters, the scene generator or Box2D
+// changes it; such a change must be deliberate: check the layout figures
+// (closeup-bench layout), then regenerate by running this test and copying
+// the hash it reports.
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0xbe145a897c2f6ab7ull;
+
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);
   const Result a = run_layout(s.input);
   const Result b = run_layout(s.input);
+  EXPECT_EQ(hash_positions(a), kBodyScene24Seed42Hash)
+      << std::hex << "layout changed: new hash 0x" << hash_positions(a) << " (see kBodyScene24Seed42Hash)";
   EXPECT_EQ(hash_positions(a), hash_positions(b));
   EXPECT_EQ(a.steps, b.steps);
   // The same through the interaction API.

@@ -36,9 +36,25 @@ CloseupAxes slice_axes(Alignment al, const glm::dvec3& normal) {
       const double len = glm::length(normal);
       if (!(len > 0) || !std::isfinite(len)) throw Error("oblique closeup normal must be non-zero");
       const glm::dvec3 n = normal / len;
-      glm::dvec3 up0 = std::fabs(n.z) > std::cos(glm::radians(25.0)) ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
-      a.up = glm::normalize(up0 - n * glm::dot(up0, n));
-      a.right = glm::cross(a.up, n);
+      // The preset whose normal axis (axial z, coronal y, sagittal x) is
+      // nearest n, turned by the smallest rotation taking that axis (with the
+      // sign nearer n) onto n: a slightly tilted slice looks like its preset.
+      const glm::dvec3 m = glm::abs(n);
+      const Alignment near = m.z >= m.y && m.z >= m.x ? Alignment::Axial
+                             : m.y >= m.x              ? Alignment::Coronal
+                                                       : Alignment::Sagittal;
+      a = slice_axes(near, n);
+      const glm::dvec3 axis = near == Alignment::Axial ? glm::dvec3(0, 0, 1)
+                              : near == Alignment::Coronal ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
+      const glm::dvec3 from = glm::dot(axis, n) >= 0 ? axis : -axis;
+      const glm::dvec3 k = glm::cross(from, n);
+      const double s = glm::length(k), c = glm::dot(from, n);
+      if (s > 0) {  // Rodrigues about k / s by the angle between from and n
+        const glm::dvec3 u = k / s;
+        auto turn = [&](glm::dvec3 v) { return v * c + glm::cross(u, v) * s + u * glm::dot(u, v) * (1 - c); };
+        a.right = turn(a.right);
+        a.up = turn(a.up);
+      }
       a.forward = n;
       return a;
     }

@@ -16,8 +16,8 @@ struct CloseupAxes {
 
 // 3D: q maps camera (+X right, +Y up, -Z forward) to world.
 CloseupAxes rotation_axes(const glm::dvec4& q_wxyz);
-// 2D: DESIGN.md's table for axial, coronal and sagittal; oblique: up is world
-// +z (or +y when the normal is within 25 degrees of z) made orthogonal to n.
+// 2D: DESIGN.md's table for axial, coronal and sagittal; oblique: the preset
+// whose normal axis is nearest n, turned by the smallest rotation onto n.
 CloseupAxes slice_axes(Alignment a, const glm::dvec3& normal);
 CloseupAxes closeup_axes(const Closeup& c);
 

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include "host/scene/closeup_geometry.h"
 #include "kernels/shared/classify.h"
 
 namespace closeup::reference {
@@ -65,6 +64,73 @@ glm::dvec4 tf_step(const ShownVolume& s, double v, double dt) {
   return a * (1 - w) + b * w;
 }
 
+// ---------------------------------------------------------------------------
+// Closeup geometry, derived here from DESIGN.md ("3D closeup", "2D closeup")
+// without host/scene/closeup_geometry.h, so that a wrong rotation, basis or
+// scale there shows up as a difference from this reference.
+
+struct Axes {
+  glm::dvec3 right, up, forward;  // 2D: forward is the slab direction (either sign)
+};
+
+glm::dvec3 rotate_about(glm::dvec3 v, glm::dvec3 unit_axis, double angle) {  // Rodrigues
+  return v * std::cos(angle) + glm::cross(unit_axis, v) * std::sin(angle) +
+         unit_axis * glm::dot(unit_axis, v) * (1 - std::cos(angle));
+}
+
+// q = (w, x, y, z), normalised, maps camera right (+X), up (+Y) and forward
+// (-Z) to world: the columns of its rotation matrix.
+Axes rotation_axes_3d(glm::dvec4 q) {
+  q /= std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  const double w = q.x, x = q.y, y = q.z, z = q.w;
+  const glm::dvec3 col_x(1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y));
+  const glm::dvec3 col_y(2 * (x * y - w * z), 1 - 2 * (x * x + z * z), 2 * (y * z + w * x));
+  const glm::dvec3 col_z(2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
+  return {col_x, col_y, -col_z};
+}
+
+// The presets' right and up, and the normal axis each is named after.
+Axes preset_axes(Alignment a) {
+  switch (a) {
+    case Alignment::Coronal: return {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}};
+    case Alignment::Sagittal: return {{0, -1, 0}, {0, 0, 1}, {1, 0, 0}};
+    default: return {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  // axial
+  }
+}
+
+Axes slice_axes_2d(Alignment a, glm::dvec3 n) {
+  if (a != Alignment::Oblique) return preset_axes(a);
+  n = glm::normalize(n);
+  // The preset whose normal axis (axial z, coronal y, sagittal x) is nearest n.
+  const glm::dvec3 m = glm::abs(n);
+  const Alignment near = m.z >= m.y && m.z >= m.x ? Alignment::Axial : m.y >= m.x ? Alignment::Coronal : Alignment::Sagittal;
+  Axes p = preset_axes(near);
+  // That axis with the sign nearer n, turned onto n by the smallest rotation
+  // (at most 90 degrees: about axis x n by the angle between them).
+  const glm::dvec3 from = glm::dot(p.forward, n) >= 0 ? p.forward : -p.forward;
+  const glm::dvec3 axis = glm::cross(from, n);
+  const double s = glm::length(axis), c = glm::dot(from, n);
+  if (s > 0) {
+    const double angle = std::atan2(s, c);
+    p.right = rotate_about(p.right, axis / s, angle);
+    p.up = rotate_about(p.up, axis / s, angle);
+  }
+  p.forward = n;
+  return p;
+}
+
+Axes closeup_axes_ref(const Closeup& c) {
+  if (c.kind == CloseupKind::Volume3D) return rotation_axes_3d(c.rotation);
+  Axes a = slice_axes_2d(c.alignment, c.normal);
+  if (c.alignment != Alignment::Oblique) a.forward = glm::cross(a.right, a.up);
+  return a;
+}
+
+// mm per screen pixel: 3D k = d / (2 r), 2D k = d / w.
+double mm_per_px_ref(const Closeup& c) {
+  return c.kind == CloseupKind::Volume3D ? c.size_mm / (2.0 * *c.radius_px) : c.size_mm / c.size_px->x;
+}
+
 // Slot of the first PET volume and of the first other one.
 void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
   base = pt = -1;
@@ -75,8 +141,8 @@ void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
 }
 
 glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, double dx, double dy) {
-  const CloseupAxes ax = closeup_axes(c);
-  const double k = closeup_mm_per_px(c);
+  const Axes ax = closeup_axes_ref(c);
+  const double k = mm_per_px_ref(c);
   const glm::dvec3 o = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
   const double R = 0.5 * c.size_mm, rho2 = (dx * dx + dy * dy) * k * k;
   if (rho2 > R * R) return glm::dvec4(0);
@@ -178,8 +244,8 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
 }
 
 glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, double dx, double dy) {
-  const CloseupAxes ax = closeup_axes(c);
-  const double k = closeup_mm_per_px(c);
+  const Axes ax = closeup_axes_ref(c);
+  const double k = mm_per_px_ref(c);
   const glm::dvec3 p = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
   const int half_n = c.thickness_mm > 0 ? int(std::floor(0.5 * c.thickness_mm / step + 1e-4)) : 0;
   std::vector<double> agg(r.size());

@@ -1,10 +1,11 @@
 # Screen domain: Box2D force layout, importance to size, fans, shadows,
-# quality figures. Plain C++ (Box2D, GLM); no OpenCL, no GL, nothing from host/.
+# label placement, quality figures. Plain C++ (Box2D, GLM); no OpenCL, no GL, nothing from host/.
 add_library(closeup_layout STATIC
   geometry.cpp
   layout.cpp
   fan.cpp
   shadow.cpp
+  labels.cpp
   quality.cpp
   layout_session.cpp
   scenes.cpp

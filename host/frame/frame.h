@@ -1,35 +1,34 @@
-// One frame of a scene (DESIGN.md "One frame"): overview, layout of the
-// closeups' screen domains, the closeup pass, the composite. Keeps device
-// state between frames and re-runs only what changed (dirty tracking): an
-// unchanged overview is not re-cast, unchanged closeups are not re-cast, an
-// unchanged frame dispatches nothing.
+// One frame of a scene (DESIGN.md "One frame") as a sequence of passes, each
+// with its own inputs and its own dirty key, re-run only when that key
+// changed:
+//
+//   overview     the overview MIP and its foreground       (gpu/overview_pass)
+//   layout       the closeups' screen domains               (layout_pass.h)
+//   closeups     every closeup in one dispatch              (gpu/closeup_pass)
+//   decorations  shadows, fans, borders, anchor markers     (decorations.h)
+//   text         the labels, placed and rasterised          (labels.h)
+//   composite    all of it into the RGBA8 image             (kernels/composite.cl)
+//
+// So an unchanged overview is not re-cast, an unchanged closeup set is not
+// re-run, an annotation edit re-runs only the text and the composite, and an
+// unchanged frame dispatches nothing. FrameRenderer::runs() counts each pass.
 #pragma once
 
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
-#include "host/scene/camera.h"
+#include "host/frame/layout_pass.h"
+#include "host/frame/scene_volumes.h"
 #include "host/gpu/cl_runtime.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
+#include "host/scene/camera.h"
 #include "host/scene/scene.h"
-#include "layout/layout.h"
 #include "layout/quality.h"
 
 namespace closeup {
-
-// The scene's volumes that some view uses, loaded (nullptr for the others:
-// a modality no view uses is neither loaded nor uploaded).
-struct SceneVolumes {
-  std::vector<std::unique_ptr<Volume>> by_index;  // parallel to Scene::volumes
-  const Volume* get(const Scene& s, const std::string& name) const;
-};
-SceneVolumes load_scene_volumes(const Scene& scene);
-// Indices of the scene volumes the overview or a closeup uses.
-std::vector<size_t> used_volumes(const Scene& scene);
 
 struct FrameTimings {
   double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
@@ -50,6 +49,12 @@ struct FrameOptions {
   bool read_overview = false;      // fill overview() (raw outputs)
 };
 
+// How many times each pass has run since the renderer was made (its warm-up
+// frame included): what dirty tracking saves is observable here.
+struct PassRuns {
+  int overview = 0, layout = 0, closeups = 0, decorations = 0, text = 0, composite = 0;
+};
+
 class FrameRenderer {
  public:
   // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
@@ -58,37 +63,50 @@ class FrameRenderer {
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   const OverviewImage& overview() const { return overview_image_; }
-  // Forgets what was cast: the next frame re-runs every pass (benchmarks).
-  void invalidate() {
-    overview_key_.clear();
-    closeups_key_.clear();
-  }
+  // Forgets what was run: the next frame re-runs every pass (benchmarks).
+  void invalidate() { keys_ = {}; }
+  const PassRuns& runs() const { return runs_; }
   // The closeup pass's float colours of the last frame (raw output).
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
 
  private:
+  // The dirty keys: the inputs each pass last ran with.
+  struct Keys {
+    std::string overview, layout, closeups, decorations, text, composite;
+  };
+
   void warm_up();
+  void upload_volumes(const Scene& scene, const SceneVolumes& vols);
+  int device_index(const Scene& scene, const std::string& name) const;
+  void overview_pass(const Scene& scene, Frame& f);
+  void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
+  void closeups_pass(const Scene& scene, Frame& f);
+  void decorations_pass(const Volume& reference, const Frame& f);
+  void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
+  void composite_pass(Frame& f);
 
   ClContext& cl_;
   OverviewPass overview_;
   CloseupPass closeups_;
   ClKernel composite_;
+  Keys keys_;
+  PassRuns runs_;
+  // Device volumes: those in use, uploaded once while the set is the same.
   std::unique_ptr<DeviceVolumes> device_;
   std::vector<const Volume*> device_set_;
-  std::vector<ShownVolume> shown_;
+  std::vector<size_t> scene_of_device_;  // scene index of each device volume
+  std::vector<ShownVolume> shown_;       // per device volume
+  // Pass outputs kept for the frames that do not re-run the pass.
   OverviewImage overview_image_;
-  std::string overview_key_, closeups_key_;
-  std::vector<uint8_t> foreground_;  // overview foreground mask (layout hull, quality)
+  bool light_background_ = false;        // the overview LUT is inverted grey
+  std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
+  int foreground_generation_ = 0;        // changes whenever foreground_ does
+  LaidOut laid_out_;                     // the closeups' screen domains
+  std::vector<int> ids_;                 // the closeup-ID buffer, read back
+  int decoration_count_ = 0;
+  std::vector<uint8_t> rgba_;            // the composite
   ClMem comp_, decos_, text_, out_;
-  int width_ = 0, height_ = 0;
+  int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
 };
-
-// How scene volume `style` is shown, with data-derived defaults.
-ShownVolume shown_volume(const VolumeStyle& style, const Volume& v);
-
-// The text overlay of a closeup: its modalities and magnification
-// ("CT+PT  3.2x", with SUVmax of the volume domain when a PET with a known
-// SUV factor is shown), then its annotation when it has one.
-std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
 
 }  // namespace closeup

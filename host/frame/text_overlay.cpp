@@ -7,6 +7,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "host/core/error.h"
+#include "host/frame/decoration_style.h"
 
 namespace closeup {
 
@@ -42,12 +43,13 @@ std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<Tex
   }
   std::vector<float> cov(size_t(width) * height);
   buf.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, cov.data());
-  // Halo: the coverage dilated by 2 px.
+  // Halo: the coverage dilated by kLabelHaloPx.
+  constexpr int halo = decoration_style::kLabelHaloPx;
   for (int yy = 0; yy < height; ++yy)
     for (int xx = 0; xx < width; ++xx) {
       float h = 0;
-      for (int dy = -2; dy <= 2; ++dy)
-        for (int dx = -2; dx <= 2; ++dx) {
+      for (int dy = -halo; dy <= halo; ++dy)
+        for (int dx = -halo; dx <= halo; ++dx) {
           const int sx = xx + dx, sy = yy + dy;
           if (sx < 0 || sy < 0 || sx >= width || sy >= height) continue;
           h = std::max(h, cov[size_t(sy) * width + sx]);

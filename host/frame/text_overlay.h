@@ -1,5 +1,6 @@
 // Text runs rasterised with OpenImageIO/FreeType into a coverage layer the
-// composite pass blends: channel 0 a dark halo, channel 1 the glyphs.
+// composite pass blends: channel 0 a dark halo, channel 1 the glyphs. Where
+// labels go is layout/labels.h; what they say, host/frame/labels.h.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,42 @@
+// The frame's decorations pass (paper 4): for every closeup its depth-
+// dependent drop shadow, its fan to the anchor, its border and its anchor
+// marker, as the composite kernel's CuDecoration entries. The geometry is
+// layout/'s (fan.h, shadow.h); the look is decoration_style.h's.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/core/volume.h"
+#include "host/frame/decoration_style.h"
+#include "host/scene/camera.h"
+#include "host/scene/scene.h"
+#include "kernels/shared/params.h"
+#include "layout/geometry.h"
+
+namespace closeup {
+
+// Everything the decorations of one closeup depend on.
+struct DecoratedCloseup {
+  layout::Outline screen_domain;
+  glm::dvec2 anchor_px{0.0};  // the anchor's projection in the overview
+  double depth = 0.0;         // the anchor's depth, normalised over the reference volume: 0 nearest, 1 farthest
+};
+
+struct DecorationInputs {
+  std::vector<DecoratedCloseup> closeups;
+  bool light_background = false;  // the overview LUT is inverted grey
+};
+
+// The palette of the overview's background.
+const decoration_style::Palette& palette(bool light_background);
+
+// Screen domains (after the layout), anchors and their depths within the
+// reference volume's world box.
+DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const OverviewCamera& camera,
+                                   const Box3& reference_bounds, bool light_background);
+// The pass's dirty key.
+std::string decorations_key(const DecorationInputs& in);
+std::vector<CuDecoration> make_decorations(const DecorationInputs& in);
+
+}  // namespace closeup

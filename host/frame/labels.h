@@ -1,0 +1,31 @@
+// The frame's text pass: what each closeup's label says and where it goes
+// (layout/labels.h places the boxes), rasterised by text_overlay.h.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/frame/scene_volumes.h"
+#include "host/frame/text_overlay.h"
+#include "host/scene/camera.h"
+#include "host/scene/scene.h"
+
+namespace closeup {
+
+// The text overlay of a closeup: its modalities and magnification
+// ("CT+PT  3.2x", with SUVmax of the volume domain when a PET with a known
+// SUV factor is shown), then its annotation when it has one.
+std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
+
+// Every laid-out closeup's label, in closeup order.
+std::vector<std::string> closeup_labels(const std::vector<Closeup>& laid_out, const Scene& scene,
+                                        const SceneVolumes& vols, const OverviewCamera& camera);
+
+// The labels' font size in a width x height image, px.
+int label_font_px(int width, int height);
+
+// Label i next to closeup i, placed by the rule of layout/labels.h.
+std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out,
+                                int width, int height);
+
+}  // namespace closeup

@@ -1,0 +1,138 @@
+#include "host/frame/layout_pass.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "host/core/error.h"
+#include "host/frame/dirty_key.h"
+#include "host/scene/closeup_geometry.h"
+#include "layout/geometry.h"
+#include "layout/layout.h"
+
+namespace closeup {
+
+namespace {
+
+// The threshold (0..255) on the foreground mask for the hull and the quality.
+constexpr int kForegroundThreshold = 128;
+
+// Items are the scene's closeups in order (Item::id = index), so the
+// layout's "items[i]" is the session file's "closeups[i]".
+std::string name_closeups(std::string what) {
+  const std::string from = "items[", to = "closeups[";
+  for (size_t at = what.find(from); at != std::string::npos; at = what.find(from, at + to.size()))
+    what.replace(at, from.size(), to);
+  return what;
+}
+
+layout::Input layout_input(const LayoutPassInput& in, const std::vector<Closeup>& closeups) {
+  const Scene& scene = *in.scene;
+  const int W = scene.image.width, H = scene.image.height;
+  layout::Input li;
+  li.width = W;
+  li.height = H;
+  li.overview_hull = layout::convex_hull_of_mask(in.foreground->data(), W, H, kForegroundThreshold);
+  li.params.c_c *= scene.layout.c_c;
+  li.params.c_d *= scene.layout.c_d;
+  li.params.c_a *= scene.layout.c_a;
+  li.params.min_size_frac = scene.layout.min_size_frac;
+  li.params.max_size_frac = scene.layout.max_size_frac;
+  for (size_t i = 0; i < closeups.size(); ++i) {
+    const Closeup& c = closeups[i];
+    layout::Item it;
+    it.id = int(i);
+    it.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
+    it.anchor_px = in.camera->project(c.center_mm);
+    it.importance = c.importance;
+    it.pinned = c.pinned && c.center_px.has_value();
+    it.has_position = c.center_px.has_value();
+    if (c.center_px) it.center_px = *c.center_px;
+    if (c.kind == CloseupKind::Volume3D && c.radius_px) {
+      it.fixed_size = true;
+      it.radius_px = *c.radius_px;
+    }
+    if (c.kind == CloseupKind::Slice2D && c.size_px) {
+      it.fixed_size = true;
+      it.size_px = *c.size_px;
+      it.aspect = c.size_px->x / std::max(1e-9, c.size_px->y);
+    }
+    li.items.push_back(it);
+  }
+  return li;
+}
+
+template <class T>
+void add_optional(DirtyKey& k, const std::optional<T>& v) {
+  k.add(v.has_value());
+  if (v) k.add(*v);
+}
+
+}  // namespace
+
+std::string layout_key(const LayoutPassInput& in, int foreground_generation) {
+  const Scene& s = *in.scene;
+  DirtyKey k;
+  k.add(in.run_layout).add(s.image.width).add(s.image.height).add(foreground_generation);
+  k.add(s.closeups.size());
+  k.add(s.layout.c_c).add(s.layout.c_d).add(s.layout.c_a).add(s.layout.min_size_frac).add(s.layout.max_size_frac);
+  for (const Closeup& c : s.closeups) {
+    // The camera enters only through the anchors' projections.
+    k.add(c.kind).add(in.camera->project(c.center_mm)).add(c.importance).add(c.pinned);
+    add_optional(k, c.center_px);
+    add_optional(k, c.radius_px);
+    add_optional(k, c.size_px);
+  }
+  return k.str();
+}
+
+LaidOut lay_out(const LayoutPassInput& in) {
+  const Scene& scene = *in.scene;
+  const int W = scene.image.width, H = scene.image.height;
+  LaidOut out;
+  std::vector<Closeup> closeups = scene.closeups;
+  if (in.run_layout && !closeups.empty()) {
+    try {
+      const layout::Result r = layout::run_layout(layout_input(in, closeups));
+      for (const layout::Item& it : r.items) {
+        Closeup& c = closeups[size_t(it.id)];
+        c.center_px = it.center_px;
+        if (c.kind == CloseupKind::Volume3D) c.radius_px = it.radius_px;
+        else c.size_px = it.size_px;
+      }
+      out.quality = layout::measure(r, W, H, in.foreground->data(), kForegroundThreshold);
+    } catch (const std::invalid_argument& e) {
+      throw Error(name_closeups(e.what()));
+    }
+  } else {
+    const double size = scene.layout.min_size_frac * std::min(W, H) +
+                        0.5 * (scene.layout.max_size_frac - scene.layout.min_size_frac) * std::min(W, H);
+    place_at_anchors(closeups, *in.camera, size);
+  }
+  for (const Closeup& c : closeups) out.screen_domains.push_back({c.center_px, c.radius_px, c.size_px});
+  return out;
+}
+
+std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const LaidOut& laid_out) {
+  for (size_t i = 0; i < closeups.size() && i < laid_out.screen_domains.size(); ++i) {
+    const ScreenDomain& d = laid_out.screen_domains[i];
+    closeups[i].center_px = d.center_px;
+    closeups[i].radius_px = d.radius_px;
+    closeups[i].size_px = d.size_px;
+  }
+  return closeups;
+}
+
+}  // namespace closeup
+
+namespace closeup {
+
+layout::Outline screen_domain(const Closeup& c) {
+  layout::Outline o;
+  o.center_px = c.center_px.value_or(glm::dvec2(0.0));
+  o.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
+  o.radius_px = c.radius_px.value_or(0.0);
+  o.half_px = 0.5 * c.size_px.value_or(glm::dvec2(0.0));
+  return o;
+}
+
+}  // namespace closeup

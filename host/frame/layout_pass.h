@@ -1,0 +1,60 @@
+// The frame's layout pass (DESIGN.md "One frame", between overview and
+// closeups): the closeups' screen domains, from the force layout
+// (layout/layout.h) around the overview's foreground, or at their anchors.
+// It is the one place where the layout's errors (std::invalid_argument)
+// become closeup::Error, naming the closeup.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "host/scene/camera.h"
+#include "host/scene/scene.h"
+#include "layout/geometry.h"
+#include "layout/quality.h"
+
+namespace closeup {
+
+struct LayoutPassInput {
+  const Scene* scene = nullptr;           // closeups and the layout constants
+  const OverviewCamera* camera = nullptr; // projects the anchors
+  const std::vector<uint8_t>* foreground = nullptr;  // W x H overview foreground mask (0 / 255)
+  bool run_layout = true;                 // false: closeups without a screen domain sit at their anchors
+};
+
+// A closeup's screen domain as the scene stores it (DESIGN.md: 3D circle
+// centre + radius, 2D rectangle centre + size, px).
+struct ScreenDomain {
+  std::optional<glm::dvec2> center_px;
+  std::optional<double> radius_px;
+  std::optional<glm::dvec2> size_px;
+};
+
+struct LaidOut {
+  std::vector<ScreenDomain> screen_domains;  // one per scene closeup, every one set
+  layout::Quality quality;                   // of the force layout (default when it did not run)
+};
+
+// The closeups with the laid-out screen domains (the pass keeps only these,
+// so an edit the layout does not read, such as an annotation, shows at once).
+std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const LaidOut& laid_out);
+
+// The pass's dirty key: everything lay_out reads. `foreground_generation`
+// changes whenever the foreground mask does.
+std::string layout_key(const LayoutPassInput& in, int foreground_generation);
+
+// Throws Error (one line, naming the closeup as the session file does,
+// "closeups[2]") when the layout rejects its input.
+LaidOut lay_out(const LayoutPassInput& in);
+
+}  // namespace closeup
+
+namespace closeup {
+
+// A laid-out closeup's screen domain as layout/ sees it (a circle for 3D, a
+// rectangle for 2D); a missing size counts as 0.
+layout::Outline screen_domain(const Closeup& c);
+
+}  // namespace closeup

@@ -1,0 +1,63 @@
+#include "host/frame/scene_volumes.h"
+
+#include "host/core/error.h"
+#include "host/io/transform_io.h"
+#include "host/io/volume_io.h"
+#include "host/scene/display.h"
+
+namespace closeup {
+
+int scene_index(const Scene& s, const std::string& name) {
+  for (size_t i = 0; i < s.volumes.size(); ++i)
+    if (s.volumes[i].name == name) return int(i);
+  return -1;
+}
+
+const Volume* SceneVolumes::get(const Scene& s, const std::string& name) const {
+  const int i = scene_index(s, name);
+  return i < 0 || size_t(i) >= by_index.size() ? nullptr : by_index[size_t(i)].get();
+}
+
+std::vector<size_t> used_volumes(const Scene& scene) {
+  std::vector<bool> used(scene.volumes.size(), false);
+  auto mark = [&](const std::string& name) {
+    const int i = scene_index(scene, name);
+    if (i < 0) throw Error("scene names no volume '" + name + "'");
+    used[size_t(i)] = true;
+  };
+  mark(scene.overview.reference);
+  for (const Closeup& c : scene.closeups)
+    for (const std::string& n : c.volumes) mark(n);
+  std::vector<size_t> out;
+  for (size_t i = 0; i < used.size(); ++i)
+    if (used[i]) out.push_back(i);
+  return out;
+}
+
+SceneVolumes load_scene_volumes(const Scene& scene) {
+  SceneVolumes sv;
+  sv.by_index.resize(scene.volumes.size());
+  for (size_t i : used_volumes(scene)) {
+    const VolumeStyle& st = scene.volumes[i];
+    const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
+    auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
+    v->modality = st.modality;
+    if (!st.transform.empty())
+      v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);
+    sv.by_index[i] = std::move(v);
+  }
+  return sv;
+}
+
+ShownVolume shown_volume(const VolumeStyle& style, const Volume& v) {
+  ShownVolume s;
+  s.modality = style.modality;
+  s.window = style.window ? *style.window : data_window(v);
+  const VolumeStyle d = default_style(style.modality);
+  s.lut = style.lut ? *style.lut : *d.lut;
+  s.fused_lut = style.fused_lut ? *style.fused_lut : *d.fused_lut;
+  s.tf = make_tf_table(style.tf.empty() ? default_tf(style.modality, s.window) : style.tf);
+  return s;
+}
+
+}  // namespace closeup

@@ -1,13 +1,17 @@
 // The whole frame: the composite's shadows and fans against the layout's
-// double-precision geometry, dirty tracking, and an image regression of the
-// Figure-1 composite with thresholds.
+// double-precision geometry, dirty tracking (one test per pass's dirty key,
+// through FrameRenderer::runs()), the layout's error boundary, and an image
+// regression of the Figure-1 composite with thresholds.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
+#include <string>
 
 #include "host/phantom/demo_scene.h"
+#include "host/core/error.h"
 #include "host/frame/frame.h"
 #include "host/io/image_io.h"
 #include "host/phantom/phantom.h"
@@ -99,7 +103,7 @@ struct PhantomScene {
   }
 };
 
-// An unchanged frame dispatches nothing; a closeup edit re-casts the
+// An unchanged frame re-casts nothing; a closeup edit re-casts the
 // closeups but not the overview.
 TEST(Frame, DirtyTrackingSkipsWhatDidNotChange) {
   ClContext& cl = test_context();
@@ -120,6 +124,140 @@ TEST(Frame, DirtyTrackingSkipsWhatDidNotChange) {
   ps.scene.overview.azimuth_deg = 20;
   const Frame d = fr.render(ps.scene, ps.vols);
   EXPECT_TRUE(d.timings.overview_cast);
+}
+
+// What each pass has run, to compare two frames' worth of dirty tracking.
+struct Ran {
+  int overview, layout, closeups, decorations, text, composite;
+};
+Ran ran_since(const PassRuns& before, const PassRuns& after) {
+  return {after.overview - before.overview, after.layout - before.layout, after.closeups - before.closeups,
+          after.decorations - before.decorations, after.text - before.text, after.composite - before.composite};
+}
+
+// An unchanged frame runs no pass at all, the composite included, and still
+// returns the same image.
+TEST(Frame, UnchangedFrameRunsNoPass) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame a = fr.render(ps.scene, ps.vols);
+  const PassRuns before = fr.runs();
+  const Frame b = fr.render(ps.scene, ps.vols);
+  const Ran r = ran_since(before, fr.runs());
+  EXPECT_EQ(r.overview + r.layout + r.closeups + r.decorations + r.text + r.composite, 0);
+  EXPECT_EQ(a.rgba, b.rgba);
+  EXPECT_EQ(a.ids, b.ids);
+}
+
+// Text key: an annotation is read by the text pass only.
+TEST(Frame, AnnotationEditRerunsOnlyTextAndComposite) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame a = fr.render(ps.scene, ps.vols);
+  const PassRuns before = fr.runs();
+  ps.scene.closeups[0].annotation = "a much longer annotation than before";
+  const Frame b = fr.render(ps.scene, ps.vols);
+  const Ran r = ran_since(before, fr.runs());
+  EXPECT_EQ(r.overview, 0);
+  EXPECT_EQ(r.layout, 0);
+  EXPECT_EQ(r.closeups, 0);
+  EXPECT_EQ(r.decorations, 0);
+  EXPECT_EQ(r.text, 1);
+  EXPECT_EQ(r.composite, 1);
+  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_FALSE(b.timings.closeups_cast);
+  EXPECT_EQ(b.closeups[0].annotation, "a much longer annotation than before");
+  EXPECT_NE(a.rgba, b.rgba);  // the new text shows
+  EXPECT_EQ(a.ids, b.ids);    // and moved no closeup
+}
+
+// Closeups key: a closeup's style is read by the closeups pass only; the
+// layout, the decorations and the text do not depend on it.
+TEST(Frame, StyleEditRerunsOnlyCloseupsAndComposite) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  ASSERT_EQ(ps.scene.closeups[3].kind, CloseupKind::Volume3D);
+  ASSERT_NE(ps.scene.closeups[3].style3d, Style3D::Dvr);
+  const Frame a = fr.render(ps.scene, ps.vols);
+  const PassRuns before = fr.runs();
+  ps.scene.closeups[3].style3d = Style3D::Dvr;
+  const Frame b = fr.render(ps.scene, ps.vols);
+  const Ran r = ran_since(before, fr.runs());
+  EXPECT_EQ(r.overview, 0);
+  EXPECT_EQ(r.layout, 0);
+  EXPECT_EQ(r.closeups, 1);
+  EXPECT_EQ(r.decorations, 0);
+  EXPECT_EQ(r.text, 0);
+  EXPECT_EQ(r.composite, 1);
+  EXPECT_NE(a.rgba, b.rgba);
+}
+
+// Decorations key: the overview's LUT re-casts the overview and, through
+// the palette, the decorations; the foreground (from values and window) and
+// so the layout, the closeups and the labels stay. The demo's overview is
+// the PET, inverted grey (light background) by default; grey makes it dark.
+TEST(Frame, OverviewLutEditRerunsOverviewAndDecorationsOnly) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  ASSERT_EQ(ps.scene.overview.reference, "PET");
+  ASSERT_FALSE(ps.scene.overview.lut.has_value());
+  ASSERT_EQ(default_style(Modality::PT).lut, std::optional<Lut>(Lut::InvertedGray));
+  const Frame a = fr.render(ps.scene, ps.vols);
+  const PassRuns before = fr.runs();
+  ps.scene.overview.lut = Lut::Gray;
+  const Frame b = fr.render(ps.scene, ps.vols);
+  const Ran r = ran_since(before, fr.runs());
+  EXPECT_EQ(r.overview, 1);
+  EXPECT_EQ(r.layout, 0);
+  EXPECT_EQ(r.closeups, 0);
+  EXPECT_EQ(r.decorations, 1);
+  EXPECT_EQ(r.text, 0);
+  EXPECT_EQ(r.composite, 1);
+  for (size_t i = 0; i < a.closeups.size(); ++i) {
+    EXPECT_NEAR(a.closeups[i].center_px->x, b.closeups[i].center_px->x, 1e-9);
+    EXPECT_NEAR(a.closeups[i].center_px->y, b.closeups[i].center_px->y, 1e-9);
+  }
+}
+
+// Layout key: an importance edit re-runs the layout, and everything that
+// reads screen domains, but does not re-cast the overview.
+TEST(Frame, ImportanceEditRerunsLayoutButNotOverview) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame a = fr.render(ps.scene, ps.vols);
+  const PassRuns before = fr.runs();
+  ps.scene.closeups[1].importance = ps.scene.closeups[1].importance > 0.5 ? 0.2 : 0.9;
+  const Frame b = fr.render(ps.scene, ps.vols);
+  const Ran r = ran_since(before, fr.runs());
+  EXPECT_EQ(r.overview, 0);
+  EXPECT_EQ(r.layout, 1);
+  EXPECT_EQ(r.closeups, 1);
+  EXPECT_EQ(r.decorations, 1);
+  EXPECT_EQ(r.text, 1);
+  ASSERT_EQ(b.closeups[1].kind, CloseupKind::Slice2D);
+  EXPECT_GT(std::abs(a.closeups[1].size_px->x - b.closeups[1].size_px->x), 0.5);  // px
+}
+
+// The layout's errors reach the user once, as an Error naming the closeup
+// as the session file does.
+TEST(Frame, LayoutErrorNamesTheCloseup) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  ps.scene.closeups[2].importance = 1.5;
+  try {
+    fr.render(ps.scene, ps.vols);
+    FAIL() << "an importance of 1.5 was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("closeups[2].importance"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  }
 }
 
 // Layout guarantees hold on the demo scene: no overlap, all inside.

@@ -8,7 +8,6 @@
 #include "host/frame/dirty_key.h"
 #include "host/frame/labels.h"
 #include "host/frame/text_overlay.h"
-#include "host/scene/closeup_geometry.h"
 
 namespace closeup {
 
@@ -177,8 +176,8 @@ void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
   if (k.str() != keys_.closeups) {
     const auto t0 = Clock::now();
     closeups_.run(cus, *device_, shown_, W, H);
-    ids_ = closeups_.read_ids();
     f.timings.closeups_ms = ms_since(t0);
+    ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
     f.timings.closeups_cast = true;
     keys_.closeups = k.str();
     ++runs_.closeups;

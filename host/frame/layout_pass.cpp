@@ -122,10 +122,6 @@ std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const La
   return closeups;
 }
 
-}  // namespace closeup
-
-namespace closeup {
-
 layout::Outline screen_domain(const Closeup& c) {
   layout::Outline o;
   o.center_px = c.center_px.value_or(glm::dvec2(0.0));

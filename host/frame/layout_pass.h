@@ -49,10 +49,6 @@ std::string layout_key(const LayoutPassInput& in, int foreground_generation);
 // "closeups[2]") when the layout rejects its input.
 LaidOut lay_out(const LayoutPassInput& in);
 
-}  // namespace closeup
-
-namespace closeup {
-
 // A laid-out closeup's screen domain as layout/ sees it (a circle for 3D, a
 // rectangle for 2D); a missing size counts as 0.
 layout::Outline screen_domain(const Closeup& c);

@@ -10,7 +10,7 @@
 #   app      the command line
 
 add_library(closeup_core STATIC core/error.cpp core/volume.cpp)
-target_link_libraries(closeup_core PRIVATE closeup_warnings)
+target_link_libraries(closeup_core PUBLIC closeup_kernel_shared PRIVATE closeup_warnings)
 closeup_layer(closeup_core host/core)
 
 # GDCM (DICOM) and niftilib found directly (their CMake files are broken on Debian 12); bzip2 for NRRD.

@@ -1,5 +1,5 @@
-// Closeup pass: every closeup, 2D and 3D, in one dispatch over the 16x16
-// tiles they cover (DESIGN.md "One frame", step 2). Each work-item reads its
+// Closeup pass: every closeup, 2D and 3D, in one dispatch over the
+// CU_TILE x CU_TILE tiles they cover (DESIGN.md "One frame", step 2). Each work-item reads its
 // pixel's closeup ID, fetches that closeup's parameters from the one
 // parameter buffer, builds its ray (3D: through the spherical volume domain,
 // analytically) or slice point (2D), and runs the closeup's style on its
@@ -8,6 +8,7 @@
 
 #include "shared/params.h"
 #include "shared/ray.h"
+#include "shared/closeup_ray.h"
 #include "shared/sampling.h"
 #include "shared/lut.h"
 #include "shared/classify.h"
@@ -142,17 +143,15 @@ float4 shade_iso(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, int 
 
 float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
-                 __global const float* tf_prefix, float dx, float dy_up) {
+                 __global const float* tf_prefix, float2 off) {
   const float k = cu->mm_per_px;
-  const float3 c = cu->center.xyz, right = cu->right.xyz, up = cu->up.xyz, fwd = cu->forward.xyz;
-  const float3 o = c + right * (dx * k) + up * (dy_up * k);
+  const float3 fwd = cu->forward.xyz;
+  const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
   // The analytic sphere entry/exit: chord of the volume domain's sphere.
-  const float R = 0.5f * cu->center.w;
-  const float rho2 = (dx * dx + dy_up * dy_up) * k * k;
-  if (rho2 > R * R) return (float4)(0.0f);
-  const float chord = sqrt(R * R - rho2);  // half the chord length
+  float chord;  // half the chord length
+  if (!closeup_sphere_chord(off, k, 0.5f * cu->size_mm, &chord)) return (float4)(0.0f);
   const float dt = cu->step_mm;
-  const int style = cu->kind.y;
+  const int style = cu->style;
 
   IndexRay rays[CU_MAX_CLOSEUP_VOLUMES];
   float t0 = -chord, t1 = chord;
@@ -305,11 +304,10 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 }
 
 float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
-                 __global const ushort* voxels, float dx, float dy_up) {
-  const float k = cu->mm_per_px;
-  const float3 p = cu->center.xyz + cu->right.xyz * (dx * k) + cu->up.xyz * (dy_up * k);
+                 __global const ushort* voxels, float2 off) {
+  const float3 p = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, cu->mm_per_px);
   const float3 nrm = cu->forward.xyz;
-  const int style = cu->kind.y;
+  const int style = cu->style;
   // Slab samples at offsets j * step, |j * step| <= thickness / 2.
   const int half_n = cu->thickness_mm > 0.0f ? (int)floor(0.5f * cu->thickness_mm / cu->step_mm + 1e-4f) : 0;
   float agg[CU_MAX_CLOSEUP_VOLUMES];
@@ -366,16 +364,16 @@ __kernel void closeup_ids(__global const CuFrame* frame_in, __global const CuClo
                           __global int* ids) {
   const CuFrame frame = *frame_in;
   const int px = (int)get_global_id(0), py = (int)get_global_id(1);
-  if (px >= frame.image.x || py >= frame.image.y) return;
+  if (px >= frame.width || py >= frame.height) return;
   int id = -1;
-  for (int i = 0; i < frame.image.z; ++i) {
+  for (int i = 0; i < frame.closeup_count; ++i) {
     const CuCloseup cu = closeups[i];
-    const float dx = (float)px + 0.5f - cu.screen.x, dy = cu.screen.y - ((float)py + 0.5f);
-    const bool in = cu.kind.x == CU_KIND_3D ? dx * dx + dy * dy <= cu.screen.z * cu.screen.z
-                                            : fabs(dx) <= 0.5f * cu.screen.z && fabs(dy) <= 0.5f * cu.screen.w;
+    const float2 off = closeup_pixel_offset(px, py, cu.screen_x, cu.screen_y);
+    const bool in = cu.kind == CU_KIND_3D ? off.x * off.x + off.y * off.y <= cu.radius_px * cu.radius_px
+                                          : fabs(off.x) <= 0.5f * cu.width_px && fabs(off.y) <= 0.5f * cu.height_px;
     if (in) id = i;
   }
-  ids[py * frame.image.x + px] = id;
+  ids[py * frame.width + px] = id;
 }
 
 // One pixel of closeup `id`, over the closeup's own background: a closeup
@@ -385,7 +383,7 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
                      __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
                      __global const float* tf_prefix) {
   const CuCloseup cu = closeups[id];
-  const int n = cu.kind.z;
+  const int n = cu.volume_count;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
   CuStyle styles[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j) {
@@ -393,10 +391,9 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
     vols[j] = volumes[vi];
     styles[j] = styles_in[vi];
   }
-  const float dx = (float)px + 0.5f - cu.screen.x, dy_up = cu.screen.y - ((float)py + 0.5f);
-  const float4 c = cu.kind.x == CU_KIND_3D
-                       ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, dx, dy_up)
-                       : render_2d(&cu, n, vols, styles, voxels, dx, dy_up);
+  const float2 off = closeup_pixel_offset(px, py, cu.screen_x, cu.screen_y);
+  const float4 c = cu.kind == CU_KIND_3D ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, off)
+                                         : render_2d(&cu, n, vols, styles, voxels, off);
   return (float4)(c.xyz + (1.0f - c.w) * frame->background.xyz, 1.0f);
 }
 
@@ -414,7 +411,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
   const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
-  const int W = frame.image.x, H = frame.image.y;
+  const int W = frame.width, H = frame.height;
   int id_a[LANES];
   bool uniform = true;
   for (int l = 0; l < LANES; ++l) {
@@ -425,31 +422,27 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   if (uniform && id_a[0] >= 0) {
     const CuCloseup cu = closeups[id_a[0]];
     // With one volume every emission-absorption style is plain DVR (render_3d).
-    const bool mip = cu.kind.y == CU_3D_MIP, dvr = !mip && cu.kind.y != CU_3D_ISO;
-    if (cu.kind.x == CU_KIND_3D && cu.kind.z == 1 && (mip || dvr)) {
+    const bool mip = cu.style == CU_3D_MIP, dvr = !mip && cu.style != CU_3D_ISO;
+    if (cu.kind == CU_KIND_3D && cu.volume_count == 1 && (mip || dvr)) {
       const CuVolume vol = volumes[cu.volumes.x];
       const CuStyle st = styles_in[cu.volumes.x];
-      const float k = cu.mm_per_px, R = 0.5f * cu.center.w, dt = cu.step_mm;
+      const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
       const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], cu.forward.xyz);
       float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
       int k0a[LANES], k1a[LANES];
-      int kmin = 0x7fffffff, kmax = -0x7fffffff;
+      int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
       for (int l = 0; l < LANES; ++l) {
-        const float ddx = (float)(px0 + l % PACKET_W) + 0.5f - cu.screen.x;
-        const float ddy = cu.screen.y - ((float)(py0 + l / PACKET_W) + 0.5f);
-        const float3 o = cu.center.xyz + cu.right.xyz * (ddx * k) + cu.up.xyz * (ddy * k);
+        const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu.screen_x, cu.screen_y);
+        const float3 o = closeup_plane_point(cu.center.xyz, cu.right.xyz, cu.up.xyz, off, k);
         const float3 oi = affine_point(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], o);
         ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
         dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
-        const float rho2 = (ddx * ddx + ddy * ddy) * k * k;
         int k0 = 1, k1 = 0;
-        float t0, t1;
-        if (rho2 <= R * R) {
-          const float chord = sqrt(R * R - rho2);
-          if (ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1)) {
-            k0 = lattice_first(t0, dt);
-            k1 = lattice_last(t1, dt);
-          }
+        float chord, t0, t1;
+        if (closeup_sphere_chord(off, k, R, &chord) &&
+            ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1)) {
+          k0 = lattice_first(t0, dt);
+          k1 = lattice_last(t1, dt);
         }
         k0a[l] = k0;
         k1a[l] = k1;
@@ -474,7 +467,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
       for (int l = 0; l < LANES; ++l) {
         const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
         float3 rgb = frame.background.xyz;
-        if (kbest_a[l] != 0x7fffffff) {
+        if (kbest_a[l] != CU_NO_SAMPLE) {
           const float value = vol.value_offset + vol.value_scale * vmax_a[l];
           rgb = lut_rgb(st.lut, window_unit(value, st.window_lo, st.window_hi));
         }
@@ -498,8 +491,8 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
   const int px = tile.x * CU_TILE + (int)get_local_id(0), py = tile.y * CU_TILE + (int)get_local_id(1);
-  if (px >= frame.image.x || py >= frame.image.y) return;
-  const int o = py * frame.image.x + px;
+  if (px >= frame.width || py >= frame.height) return;
+  const int o = py * frame.width + px;
   const int id = ids[o];
   if (id < 0) return;
   out[o] = closeup_pixel(&frame, closeups, id, px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);

@@ -22,8 +22,8 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
                        __global float* out_value, __global float4* out_position,
                        __global uchar4* out_rgba) {
   const CuOverview cam = *cam_in;
-  const CuVolume vol = volumes[cam.image.w];
-  const int W = cam.image.x, H = cam.image.y;
+  const CuVolume vol = volumes[cam.volume];
+  const int W = cam.width, H = cam.height;
   const int px0 = (int)get_global_id(0) * PACKET_W, py0 = (int)get_global_id(1) * PACKET_H;
   if (px0 >= W || py0 >= H) return;
 
@@ -36,13 +36,13 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
   // Per-lane ray set-up (scalar; cheap next to the march).
   float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
   int k0a[LANES], k1a[LANES];
-  int kmin = 0x7fffffff, kmax = -0x7fffffff;
+  int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     const float3 p = image_plane_point(c, right, up, W, H, cam.pixel_mm, min(px, W - 1), min(py, H - 1));
     float3 o = p, d = fwd;
     float tmin = -INFINITY;
-    if (cam.image.z) {
+    if (cam.perspective) {
       o = eye;
       d = normalize(p - eye);
       tmin = 0.0f;
@@ -80,12 +80,12 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     }
     // The ray met the box: its max is the max of its samples (colour-only
     // frames may have skipped everything below the floor: value = floor).
-    const bool found = kbest_a[l] != 0x7fffffff;
+    const bool found = kbest_a[l] != CU_NO_SAMPLE;
     const float stored = found ? vmax_a[l] : cam.skip_floor;
     const float value = vol.value_offset + vol.value_scale * stored;
     const float3 p = image_plane_point(c, right, up, W, H, cam.pixel_mm, px, py);
     float3 o3 = p, d3 = fwd;
-    if (cam.image.z) {
+    if (cam.perspective) {
       o3 = eye;
       d3 = normalize(p - eye);
     }

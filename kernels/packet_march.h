@@ -143,7 +143,7 @@ int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, re
 
 // Trilinear sample (stored units) of the cells at integer corners
 // (ix, iy, iz) with weights (wx, wy, wz), from the bricked layout
-// (shared/sampling.h): the corners sit at fixed offsets in one 17^3 brick.
+// (shared/sampling.h): the corners sit at fixed offsets in one CU_BRICK_STORED^3 brick.
 realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
                        realv wz) {
   const intv b0 = (((ix >> CU_BRICK_SHIFT) + bnx * ((iy >> CU_BRICK_SHIFT) + bny * (iz >> CU_BRICK_SHIFT))) * CU_BRICK_VOXELS) +
@@ -187,7 +187,7 @@ realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, in
 // (ox, oy, oz) and direction (dx, dy, dz), lattice range [k0a, k1a] (empty
 // when k0a > k1a); kmin/kmax span the non-empty ranges. Returns per lane the
 // max in stored units (-inf when no sample) and its lattice index
-// (0x7fffffff when none). Bricks whose max (with apron) cannot raise the
+// (CU_NO_SAMPLE when none). Bricks whose max (with apron) cannot raise the
 // running max, or lies at or below skip_floor, are skipped for the whole
 // packet, so skipping never changes a result above the floor.
 void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
@@ -205,7 +205,7 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
   const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
 
   realv vmax = (realv)(-INFINITY);
-  intv kbest = (intv)(0x7fffffff);
+  intv kbest = (intv)(CU_NO_SAMPLE);
   // Samples up to k_same lie in bricks already found not skippable: the
   // brick test runs once per brick crossing of the packet, not per sample.
   int k_same = kmin - 1;

@@ -17,7 +17,7 @@
 namespace closeup {
 namespace {
 
-const glm::dvec3 kBackground(0.06, 0.06, 0.07);  // CloseupPass's closeup background
+const glm::dvec3 kBackground(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
 
 glm::dmat4 grid_affine(glm::dvec3 spacing, double yaw_deg, double pitch_deg, glm::dvec3 center, glm::ivec3 n) {
   const double a = glm::radians(yaw_deg), b = glm::radians(pitch_deg);

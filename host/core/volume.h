@@ -13,14 +13,18 @@
 
 #include <glm/glm.hpp>
 
+#include "kernels/shared/bricks.h"
+#include "kernels/shared/enums.h"
+
 namespace closeup {
 
-enum class Modality { CT, PT, MR, Other };
+// Values from kernels/shared/enums.h: an int(Modality) is the kernels' CuModality.
+enum class Modality { CT = CU_MOD_CT, PT = CU_MOD_PT, MR = CU_MOD_MR, Other = CU_MOD_OTHER };
 const char* modality_name(Modality m);                // "CT", "PT", "MR", "other"
 Modality parse_modality(const std::string& s);        // throws Error on unknown
 
-// Edge length of a brick in voxels. 16^3 beat 8^3 and 32^3 on PoCL.
-constexpr int kBrickSize = 16;
+// Edge length of a brick in voxels: the kernels' brick (kernels/shared/bricks.h).
+constexpr int kBrickSize = CU_BRICK;
 
 struct Box3 {
   glm::dvec3 lo{0.0}, hi{0.0};

@@ -10,16 +10,7 @@
 namespace closeup {
 
 namespace {
-cu_float4 f4(glm::dvec3 v, double w = 0.0) { return cu_float4{float(v.x), float(v.y), float(v.z), float(w)}; }
-
-int cu_modality(Modality m) {
-  switch (m) {
-    case Modality::CT: return CU_MOD_CT;
-    case Modality::PT: return CU_MOD_PT;
-    case Modality::MR: return CU_MOD_MR;
-    default: return CU_MOD_OTHER;
-  }
-}
+cu_float4 f4(glm::dvec3 v) { return cu_float4{float(v.x), float(v.y), float(v.z), 0.0f}; }
 }  // namespace
 
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const DeviceVolumes& vols,
@@ -29,14 +20,20 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   if (!c.center_px) throw Error("closeup has no screen domain");
   CuCloseup p{};
   const CloseupAxes ax = closeup_axes(c);
-  p.center = f4(c.center_mm, c.size_mm);
+  p.center = f4(c.center_mm);
+  p.size_mm = float(c.size_mm);
   p.right = f4(ax.right);
   p.up = f4(ax.up);
   p.forward = f4(ax.forward);
   const bool is3d = c.kind == CloseupKind::Volume3D;
-  p.screen = cu_float4{float(c.center_px->x), float(c.center_px->y),
-                       float(is3d ? c.radius_px.value_or(0) : c.size_px.value_or(glm::dvec2(0)).x),
-                       float(is3d ? 0.0 : c.size_px.value_or(glm::dvec2(0)).y)};
+  p.screen_x = float(c.center_px->x);
+  p.screen_y = float(c.center_px->y);
+  if (is3d) {
+    p.radius_px = float(c.radius_px.value_or(0));
+  } else {
+    p.width_px = float(c.size_px.value_or(glm::dvec2(0)).x);
+    p.height_px = float(c.size_px.value_or(glm::dvec2(0)).y);
+  }
   int idx[4] = {-1, -1, -1, -1};
   double min_spacing = 1e300;
   for (size_t j = 0; j < dev.size(); ++j) {
@@ -44,7 +41,10 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
     min_spacing = std::min(min_spacing, double(vols.cu()[size_t(dev[j])].min_spacing_mm));
   }
   p.volumes = cu_int4{idx[0], idx[1], idx[2], idx[3]};
-  p.kind = cu_int4{is3d ? CU_KIND_3D : CU_KIND_2D, is3d ? int(c.style3d) : int(c.style2d), int(dev.size()), 0};
+  // The host's enums take the kernels' values (kernels/shared/enums.h).
+  p.kind = is3d ? CU_KIND_3D : CU_KIND_2D;
+  p.style = is3d ? int(c.style3d) : int(c.style2d);
+  p.volume_count = int(dev.size());
   p.mm_per_px = float(closeup_mm_per_px(c));
   p.step_mm = float(step * min_spacing);
   p.thickness_mm = float(c.thickness_mm);
@@ -59,12 +59,12 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
   const int tx = (width + kTile - 1) / kTile, ty = (height + kTile - 1) / kTile;
   std::vector<uint8_t> mark(size_t(tx) * ty, 0);
   for (const CuCloseup& c : cus) {
-    const double hw = c.kind.x == CU_KIND_3D ? c.screen.z : 0.5 * c.screen.z;
-    const double hh = c.kind.x == CU_KIND_3D ? c.screen.z : 0.5 * c.screen.w;
-    const int x0 = std::max(0, int(std::floor((c.screen.x - hw - 1) / kTile)));
-    const int x1 = std::min(tx - 1, int(std::floor((c.screen.x + hw + 1) / kTile)));
-    const int y0 = std::max(0, int(std::floor((c.screen.y - hh - 1) / kTile)));
-    const int y1 = std::min(ty - 1, int(std::floor((c.screen.y + hh + 1) / kTile)));
+    const double hw = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.width_px;
+    const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
+    const int x0 = std::max(0, int(std::floor((c.screen_x - hw - 1) / kTile)));
+    const int x1 = std::min(tx - 1, int(std::floor((c.screen_x + hw + 1) / kTile)));
+    const int y0 = std::max(0, int(std::floor((c.screen_y - hh - 1) / kTile)));
+    const int y1 = std::min(ty - 1, int(std::floor((c.screen_y + hh + 1) / kTile)));
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) mark[size_t(y) * tx + x] = 1;
   }
@@ -98,8 +98,11 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
   tiles_ = tiles.size();
   CuFrame f{};
-  f.image = cu_int4{width, height, int(cus.size()), int(tiles.size())};
-  f.background = cu_float4{0.06f, 0.06f, 0.07f, 1.0f};
+  f.background = cu_float4{CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B, 1.0f};
+  f.width = width;
+  f.height = height;
+  f.closeup_count = int(cus.size());
+  f.tile_count = int(tiles.size());
   cl_.write(frame_, sizeof f, &f);
   // Styles and the TF pool, parallel to the device volumes: first each
   // volume's table with opacity per mm, then one copy per (volume, step)
@@ -110,7 +113,7 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   for (size_t i = 0; i < shown.size(); ++i) {
     const ShownVolume& s = shown[i];
     st[i] = CuStyle{float(s.window.x), float(s.window.y), int(s.lut), int(s.fused_lut), s.tf.lo, s.tf.hi,
-                    int(tf.size()), cu_modality(s.modality)};
+                    int(tf.size()), int(s.modality)};
     if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");
     tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
     prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());
@@ -122,7 +125,7 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
     const int vols_of[4] = {c.volumes.x, c.volumes.y, c.volumes.z, c.volumes.w};
     for (int j = 0; j < 4; ++j) {
       *slots[j] = -1;
-      if (j >= c.kind.z) continue;
+      if (j >= c.volume_count) continue;
       const auto key = std::make_pair(vols_of[j], c.step_mm);
       auto it = corrected.find(key);
       if (it == corrected.end()) {
@@ -140,7 +143,7 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   tf_prefix_ = cl_.buffer(CL_MEM_READ_ONLY, prefix.size() * sizeof(float), prefix.data());
 
   set_args(ids_kernel_.get(), frame_, params_, ids_);
-  run_2d(cl_, ids_kernel_.get(), size_t(width), size_t(height), 16, 16);
+  run_2d(cl_, ids_kernel_.get(), size_t(width), size_t(height), kTile, kTile);
   if (tiles.empty()) return;
   tiles_buf_ = cl_.buffer(CL_MEM_READ_ONLY, tiles.size() * sizeof(cl_int2), tiles.data());
   set_args(closeups_kernel_.get(), frame_, params_, ids_, tiles_buf_, vols.params(), styles_, vols.voxels(),

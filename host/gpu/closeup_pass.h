@@ -32,7 +32,7 @@ constexpr float kGhostContext = 0.3f;  // ghosting: opacity scale of the context
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& device_volumes, const DeviceVolumes& vols,
                           const std::vector<ShownVolume>& shown, double step);
 
-// 16x16 tiles touched by the closeups' screen domains (bounding boxes).
+// kTile x kTile tiles touched by the closeups' screen domains (bounding boxes).
 std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height);
 
 class CloseupPass {

@@ -58,7 +58,7 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   std::vector<uint16_t> br(nbricks * 2 + 2, 0);
   size_t vo = 0, bo = 0;
   for (const Volume* v : volumes) {
-    // Brick by brick, each 17^3 with its high-side apron clamped to the edge
+    // Brick by brick, each CU_BRICK_STORED^3 with its high-side apron clamped to the edge
     // (kernels/shared/sampling.h).
     const glm::ivec3 nb = v->bricks.dims;
     uint16_t* dst = vox.data() + vo;

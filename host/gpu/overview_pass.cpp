@@ -35,7 +35,10 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
   p.right = cu_float4{float(cam.right.x), float(cam.right.y), float(cam.right.z), 0};
   p.up = cu_float4{float(cam.up.x), float(cam.up.y), float(cam.up.z), 0};
   p.forward = cu_float4{float(cam.forward.x), float(cam.forward.y), float(cam.forward.z), 0};
-  p.image = cu_int4{cam.width, cam.height, cam.perspective ? 1 : 0, req.volume};
+  p.width = cam.width;
+  p.height = cam.height;
+  p.perspective = cam.perspective ? 1 : 0;
+  p.volume = req.volume;
   p.pixel_mm = float(cam.pixel_mm);
   p.step_mm = float(req.step * v.min_spacing_mm);
   p.eye_distance_mm = float(cam.eye_distance_mm);

@@ -10,13 +10,15 @@
 #include <glm/glm.hpp>
 
 #include "host/core/volume.h"
+#include "kernels/shared/enums.h"
 
 namespace closeup {
 
 // All parse_* functions throw Error "unknown <what> '<s>' (expected ...)"
 // for a name they don't know; names are case-sensitive.
 
-enum class Lut { Gray, InvertedGray, Hot, Rainbow };
+// Values from kernels/shared/enums.h: an int(Lut) is the kernels' CuLut.
+enum class Lut { Gray = CU_LUT_GRAY, InvertedGray = CU_LUT_INVERTED_GRAY, Hot = CU_LUT_HOT, Rainbow = CU_LUT_RAINBOW };
 const char* lut_name(Lut l);                  // "gray", "inverted-gray", "hot", "rainbow"
 Lut parse_lut(const std::string& s);          // throws Error naming the value
 
@@ -83,8 +85,16 @@ struct OverviewSettings {
 glm::dvec4 overview_rotation(const OverviewSettings& o);
 
 enum class CloseupKind { Slice2D, Volume3D };
-enum class Style3D { Mip, Dvr, Iso, Fusion, PetModulatedCt, Ghosting };
-enum class Style2D { Slice, Mip, Mean, Fused };
+// Values from kernels/shared/enums.h (CuStyle3D, CuStyle2D).
+enum class Style3D {
+  Mip = CU_3D_MIP,
+  Dvr = CU_3D_DVR,
+  Iso = CU_3D_ISO,
+  Fusion = CU_3D_FUSION,
+  PetModulatedCt = CU_3D_PET_CT,
+  Ghosting = CU_3D_GHOSTING
+};
+enum class Style2D { Slice = CU_2D_SLICE, Mip = CU_2D_MIP, Mean = CU_2D_MEAN, Fused = CU_2D_FUSED };
 enum class Alignment { Axial, Coronal, Sagittal, Oblique };
 
 const char* closeup_kind_name(CloseupKind k);        // "2d", "3d"

@@ -12,6 +12,7 @@
 typedef float4 cu_float4;
 typedef int4 cu_int4;
 typedef uint cu_uint;
+#define cu_make_float2(x, y) ((float2)((x), (y)))
 #define cu_make_float3(x, y, z) ((float3)((x), (y), (z)))
 #define cu_make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
 #define cu_xyz(v) ((v).xyz)
@@ -37,13 +38,15 @@ struct alignas(16) cu_int4 {
 typedef unsigned int cu_uint;
 typedef unsigned short ushort;
 
-// float3 in the shared maths is a value type (never stored in a struct that
-// crosses to the device: OpenCL's float3 is 16 bytes).
+// float2 / float3 in the shared maths are value types (never stored in a
+// struct that crosses to the device: OpenCL's float3 is 16 bytes).
+typedef glm::vec2 float2;
 typedef glm::vec3 float3;
 using glm::cross;
 using glm::dot;
 using glm::length;
 using glm::normalize;
+CU_FN float2 cu_make_float2(float x, float y) { return float2(x, y); }
 CU_FN float3 cu_make_float3(float x, float y, float z) { return float3(x, y, z); }
 CU_FN cu_float4 cu_make_float4(float x, float y, float z, float w) { return cu_float4{x, y, z, w}; }
 CU_FN float3 cu_xyz(cu_float4 v) { return float3(v.x, v.y, v.z); }

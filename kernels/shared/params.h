@@ -2,10 +2,13 @@
 // 16-byte vectors first, then 4-byte scalars, padded to a multiple of 16, so
 // the layout is the same under OpenCL C and C++; host/param_layout.cpp
 // static_asserts sizes and offsets and a test has a kernel report them.
+// Every field says one thing: a 4-vector only holds the four components of
+// one quantity, never unrelated values packed into its lanes.
 #ifndef CLOSEUP_PARAMS_H
 #define CLOSEUP_PARAMS_H
 
 #include "cl_compat.h"
+#include "enums.h"
 
 // One volume on the device. Voxels of every volume live in one pool buffer of
 // ushort (x fastest), bricks in one pool of ushort2 (min, max).
@@ -21,13 +24,13 @@ typedef struct CuVolume {
   float pad0, pad1, pad2;
 } CuVolume;
 
-enum CuLut { CU_LUT_GRAY = 0, CU_LUT_INVERTED_GRAY = 1, CU_LUT_HOT = 2, CU_LUT_RAINBOW = 3 };
-
 // The overview camera and pass settings (DESIGN.md "Overview camera").
 typedef struct CuOverview {
   cu_float4 center;             // xyz: world point at the image centre (mm)
   cu_float4 right, up, forward; // xyz: unit camera axes in world space
-  cu_int4 image;                // width, height (px), perspective (0/1), volume index
+  int width, height;            // image size (px)
+  int perspective;              // 0: orthographic, 1: perspective (eye_distance_mm)
+  int volume;                   // index into the CuVolume array
   float pixel_mm;               // s = fov_mm / width
   float step_mm;                // sample spacing along a ray (mm)
   float eye_distance_mm;        // perspective: eye at center - forward * this
@@ -52,37 +55,46 @@ typedef struct CuStyle {
 } CuStyle;
 
 #define CU_TF_ENTRIES 256
-enum CuModality { CU_MOD_CT = 0, CU_MOD_PT = 1, CU_MOD_MR = 2, CU_MOD_OTHER = 3 };
-enum CuKind { CU_KIND_2D = 0, CU_KIND_3D = 1 };
-enum CuStyle3D { CU_3D_MIP = 0, CU_3D_DVR = 1, CU_3D_ISO = 2, CU_3D_FUSION = 3, CU_3D_PET_CT = 4, CU_3D_GHOSTING = 5 };
-enum CuStyle2D { CU_2D_SLICE = 0, CU_2D_MIP = 1, CU_2D_MEAN = 2, CU_2D_FUSED = 3 };
 #define CU_MAX_CLOSEUP_VOLUMES 4
 
 // One closeup's volume and screen domains (DESIGN.md "3D closeup", "2D
 // closeup"), in the one parameter buffer the closeup pass indexes by ID.
 typedef struct CuCloseup {
-  cu_float4 center;             // xyz: volume-domain centre (world mm); w: size_mm (3D diameter, 2D width)
+  cu_float4 center;             // xyz: volume-domain centre c (world mm)
   cu_float4 right, up, forward; // xyz: world axes; 3D: camera (forward into the screen); 2D: plane axes, forward = normal
-  cu_float4 screen;             // xy: screen centre (px); z: 3D radius / 2D width (px); w: 2D height (px)
-  cu_int4 volumes;              // indices into the volume arrays, -1 = none (the first is the primary)
-  cu_int4 kind;                 // x: CuKind, y: CuStyle3D / CuStyle2D, z: volume count, w: 0
+  cu_int4 volumes;              // per slot: index into the volume arrays, -1 = none (slot 0 is the primary)
   // Per volume slot: first entry in the TF pool of that volume's table with
   // its opacity already corrected for this closeup's step_mm (so no sample
   // pays for a pow()); -1 for an empty slot.
   cu_int4 tf_step_offsets;
+  float screen_x, screen_y;     // screen-domain centre (cx, cy) (px, y down)
+  float radius_px;              // 3D: circle radius r (px)
+  float width_px, height_px;    // 2D: rectangle size (w, h) (px)
+  float size_mm;                // d: 3D sphere diameter, 2D width of the shown section (mm)
+  int kind;                     // CuKind
+  int style;                    // CuStyle3D (3D) or CuStyle2D (2D)
+  int volume_count;             // volume slots in use, 1..CU_MAX_CLOSEUP_VOLUMES
   float mm_per_px;              // k: 3D d / (2 r), 2D d / w
   float step_mm;                // sample spacing along rays and across slabs
   float thickness_mm;           // 2D slab thickness (0: one sample)
   float iso_value;              // 3D iso: data units of the primary volume
   float opacity_cutoff;         // early ray termination (DVR styles)
   float ghost_context;          // ghosting: opacity scale of the context (CT)
-  float pad0, pad1;
+  float pad0;
 } CuCloseup;
+
+// The closeup background: a closeup is an opaque window over this colour
+// (rgb in [0, 1]).
+#define CU_CLOSEUP_BACKGROUND_R 0.06f
+#define CU_CLOSEUP_BACKGROUND_G 0.06f
+#define CU_CLOSEUP_BACKGROUND_B 0.07f
 
 // Frame-wide values of the closeup pass.
 typedef struct CuFrame {
-  cu_int4 image;                // width, height (px), closeup count, tile count
-  cu_float4 background;         // rgb: closeup background, a: unused
+  cu_float4 background;         // rgb: closeup background (CU_CLOSEUP_BACKGROUND_*), a: unused
+  int width, height;            // image size (px)
+  int closeup_count;            // entries in the CuCloseup buffer
+  int tile_count;               // CU_TILE^2-pixel tiles in the tile list (work-groups)
 } CuFrame;
 
 // What the composite pass draws for one closeup besides its content:

@@ -61,6 +61,10 @@ CU_FN int ray_index_box(float3 o, float3 d, int nx, int ny, int nz, float tmin, 
 
 // Sample lattice: samples sit at t = k dt for integer k, so neighbouring rays
 // and every skipping strategy visit exactly the same points.
+// CU_NO_SAMPLE (the largest int) is the lattice index of "no sample": a ray
+// whose max was never taken, and the empty span [CU_NO_SAMPLE, -CU_NO_SAMPLE]
+// that a packet's lattice range grows from.
+#define CU_NO_SAMPLE 0x7fffffff
 CU_FN int lattice_first(float t0, float dt) { return (int)ceil(t0 / dt); }
 CU_FN int lattice_last(float t1, float dt) { return (int)floor(t1 / dt); }
 // Where a march resumes after skipping up to t_exit: the last sample before

@@ -2,21 +2,17 @@
 // of 16-bit stored values. Returns stored units; the caller maps to physical
 // values (the mapping is affine, so it commutes with interpolation).
 //
-// Device layout: voxels are stored brick by brick (16^3 bricks, x fastest
+// Device layout: voxels are stored brick by brick (CU_BRICK^3 bricks, shared/bricks.h, x fastest
 // inside a brick, bricks x fastest), each brick with a one-voxel apron on
 // its high side holding the next voxel, clamped to the volume's edge. All
-// eight corners of a trilinear cell then lie in one 17^3 block at fixed
+// eight corners of a trilinear cell then lie in one CU_BRICK_STORED^3 block at fixed
 // offsets, so an oblique ray's samples stay within a few kilobytes and no
 // edge test is needed per sample.
 #ifndef CLOSEUP_SAMPLING_H
 #define CLOSEUP_SAMPLING_H
 
+#include "bricks.h"
 #include "cl_compat.h"
-
-#define CU_BRICK_SHIFT 4
-#define CU_BRICK 16
-#define CU_BRICK_STORED 17
-#define CU_BRICK_VOXELS (CU_BRICK_STORED * CU_BRICK_STORED * CU_BRICK_STORED)
 
 // Offset in the bricked layout of voxel (i, j, k) (0 <= i < nx, ...), given
 // the bricks per axis (bnx, bny).

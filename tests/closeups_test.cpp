@@ -18,7 +18,7 @@
 namespace closeup {
 namespace {
 
-const glm::dvec3 kBackground(0.06, 0.06, 0.07);  // CloseupPass's closeup background
+const glm::dvec3 kBackground(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
 
 // The analytic patient of host/phantom/test_volumes.h on a CT-like and a
 // PET-like grid, turned and offset against each other.

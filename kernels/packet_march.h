@@ -51,41 +51,26 @@ typedef CU_CAT(uint, PACKET) uintv;
 #define TO_INT(v) CU_CAT(convert_int, PACKET)(v)
 #define TO_REAL(v) CU_CAT(convert_float, PACKET)(v)
 #define TO_REAL_U(v) CU_CAT(convert_float, PACKET)(v)
-// Horizontal min / max over the lanes, by halving (no scalar loop).
-#if PACKET == 16
-CU_FN float hmin(float16 v) {
-  const float8 a = fmin(v.lo, v.hi);
-  const float4 b = fmin(a.lo, a.hi);
-  const float2 c = fmin(b.lo, b.hi);
-  return fmin(c.x, c.y);
-}
-CU_FN int hmax_i(int16 v) {
-  const int8 a = max(v.lo, v.hi);
-  const int4 b = max(a.lo, a.hi);
-  const int2 c = max(b.lo, b.hi);
-  return max(c.x, c.y);
-}
-#elif PACKET == 8
-CU_FN float hmin(float8 v) {
-  const float4 b = fmin(v.lo, v.hi);
-  const float2 c = fmin(b.lo, b.hi);
-  return fmin(c.x, c.y);
-}
-CU_FN int hmax_i(int8 v) {
-  const int4 b = max(v.lo, v.hi);
-  const int2 c = max(b.lo, b.hi);
-  return max(c.x, c.y);
-}
-#else
-CU_FN float hmin(float4 v) {
+// Horizontal min / max over the lanes, by halving (no scalar loop): each
+// width folds its upper half onto its lower and hands on to the next.
+CU_FN float hmin4(float4 v) {
   const float2 c = fmin(v.lo, v.hi);
   return fmin(c.x, c.y);
 }
-CU_FN int hmax_i(int4 v) {
+CU_FN int hmax4(int4 v) {
   const int2 c = max(v.lo, v.hi);
   return max(c.x, c.y);
 }
+#if PACKET >= 8
+CU_FN float hmin8(float8 v) { return hmin4(fmin(v.lo, v.hi)); }
+CU_FN int hmax8(int8 v) { return hmax4(max(v.lo, v.hi)); }
 #endif
+#if PACKET == 16
+CU_FN float hmin16(float16 v) { return hmin8(fmin(v.lo, v.hi)); }
+CU_FN int hmax16(int16 v) { return hmax8(max(v.lo, v.hi)); }
+#endif
+#define hmin CU_CAT(hmin, PACKET)
+#define hmax_i CU_CAT(hmax, PACKET)
 #else
 typedef float realv;
 typedef int intv;

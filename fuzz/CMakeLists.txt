@@ -1,6 +1,6 @@
 # libFuzzer targets (-DCLOSEUP_FUZZ=ON with clang; scripts/fuzz.sh builds and
 # runs them). The readers are compiled with coverage and sanitizers, so
-# coverage guides the fuzzers through them; GDCM, zlib and niftilib are
+# coverage guides the fuzzers through them; GDCM, teem, zlib and niftilib are
 # prebuilt and not instrumented (ASan still checks the memory they touch).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "CLOSEUP_FUZZ needs clang: configure with CC=clang-14 CXX=clang++-14")
@@ -21,13 +21,12 @@ foreach(s ${CLOSEUP_FUZZ_IO_SOURCES} ${CLOSEUP_FUZZ_SESSION_SOURCES})
     list(APPEND io_sources ${CMAKE_SOURCE_DIR}/host/${s}.cpp)
   endif()
 endforeach()
-find_package(BZip2 REQUIRED)
 add_library(closeup_fuzz_host STATIC ${io_sources})
 target_compile_options(closeup_fuzz_host PRIVATE -fsanitize=fuzzer-no-link ${CLOSEUP_FUZZ_SANITIZERS})
-target_include_directories(closeup_fuzz_host SYSTEM PUBLIC ${GDCM_INCLUDE_DIR})
+target_include_directories(closeup_fuzz_host SYSTEM PUBLIC ${GDCM_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 target_include_directories(closeup_fuzz_host PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(closeup_fuzz_host PUBLIC closeup_warnings closeup_nifti nlohmann_json::nlohmann_json
-                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} BZip2::BZip2 ZLIB::ZLIB)
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB)
 
 function(closeup_fuzzer name)
   foreach(dep ${ARGN})

@@ -13,17 +13,18 @@ add_library(closeup_core STATIC core/error.cpp core/volume.cpp)
 target_link_libraries(closeup_core PRIVATE closeup_warnings)
 closeup_layer(closeup_core host/core)
 
-# GDCM (DICOM) and niftilib found directly (their CMake files are broken on Debian 12); bzip2 for NRRD.
+# GDCM (DICOM), niftilib and teem (NRRD) found directly (their CMake files are broken on Debian 12).
 find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
 find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
 find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
 find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
-find_package(BZip2 REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem REQUIRED)
 add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/dicom_io.cpp io/volume_io.cpp io/transform_io.cpp
             io/image_io.cpp io/suv.cpp)
 target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti PkgConfig::OIIO
-                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} BZip2::BZip2 ZLIB::ZLIB)
-target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB)
+target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 closeup_layer(closeup_io host/io)
 
 add_library(closeup_scene STATIC scene/scene.cpp scene/session.cpp scene/camera.cpp scene/closeup_geometry.cpp

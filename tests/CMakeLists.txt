@@ -53,6 +53,8 @@ closeup_test(nifti_io_test nifti_io_test.cpp)
 closeup_test(session_test session_test.cpp)
 closeup_test(phantom_test phantom_test.cpp)
 closeup_test(nrrd_io_test nrrd_io_test.cpp)
+find_package(BZip2 REQUIRED)  # the test writes its own gzip and bzip2 data
+target_link_libraries(nrrd_io_test PRIVATE BZip2::BZip2 ZLIB::ZLIB)
 closeup_test(transform_io_test transform_io_test.cpp)
 closeup_test(dicom_io_test dicom_io_test.cpp)
 target_link_libraries(dicom_io_test PRIVATE ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "tests/warning_capture.h"
 #include "host/core/error.h"
 #include "host/io/nrrd_io.h"
@@ -229,6 +231,40 @@ TEST(Nrrd, RasLasAndNonSpatialAxisOfSizeOne) {
   EXPECT_NEAR(w.index_to_world[3][1], 2.0, 1e-12);
 }
 
+// "centers" (NRRD spec): "axis mins" is where an axis starts; on a cell-
+// centred axis that is the edge of the first cell, so its sample sits half a
+// spacing further on; on a node-centred axis the first sample is at the min.
+// With "space origin" the origin is the first sample whatever the centering.
+TEST(Nrrd, CentersPlaceAxisMinsOnCellEdgesOrSamples) {
+  const std::string data(8, '\0');
+  const std::string head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 2 4 1\naxis mins: 10 20 30\n"
+                           "encoding: raw\n";
+  const Volume cell = parse_nrrd(head + "centers: cell cell node\n\n" + data, "c.nrrd", "t", "");
+  EXPECT_NEAR(cell.index_to_world[3][0], 11.0, 1e-12);  // 10 + 2/2
+  EXPECT_NEAR(cell.index_to_world[3][1], 22.0, 1e-12);  // 20 + 4/2
+  EXPECT_NEAR(cell.index_to_world[3][2], 30.0, 1e-12);  // node: at the min
+  const Volume none = parse_nrrd(head + "\n" + data, "n.nrrd", "t", "");
+  EXPECT_NEAR(none.index_to_world[3][0], 10.0, 1e-12);  // no centering given: at the min, as before
+  const Volume origin = parse_nrrd(
+      "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspace: RAS\nspace directions: (2,0,0) (0,4,0) (0,0,1)\n"
+      "space origin: (10,20,30)\ncenters: cell cell cell\nencoding: raw\n\n" + data,
+      "o.nrrd", "t", "");
+  EXPECT_NEAR(origin.index_to_world[3][0], 10.0, 1e-12);
+  EXPECT_NEAR(origin.index_to_world[3][1], 20.0, 1e-12);
+}
+
+// A space without a patient frame is taken as RAS, with a warning.
+TEST(Nrrd, ScannerXyzIsTakenAsRasWithAWarning) {
+  WarningCapture warnings;
+  const Volume v = parse_nrrd(
+      "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspace: scanner-xyz\n"
+      "space directions: (2,0,0) (0,3,0) (0,0,4)\nspace origin: (-1,-2,-3)\nencoding: raw\n\n" + std::string(8, '\0'),
+      "s.nrrd", "t", "");
+  EXPECT_NEAR(v.index_to_world[0][0], 2.0, 1e-12);
+  EXPECT_NEAR(v.index_to_world[3][1], -2.0, 1e-12);
+  EXPECT_TRUE(warnings.has("no patient orientation")) << warnings.all();
+}
+
 // Real files from insighttoolkit5-examples, checked against their header
 // fields parsed here by hand and their raw data read directly.
 TEST(Nrrd, ItkExamplesDetachedRaw) {
@@ -310,7 +346,8 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
       {ok_head + "sizes: 2 2 2\nencoding: raw\n\n", "given twice"},
       {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip\n\n" + gzip("abc"), "gzip data holds 3"},
       {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: gzip\n\nnot gzip at all", "corrupt"},
-      {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n" + bzip2("ab"), "bzip2 data holds 2"},
+      {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\n" + bzip2("ab"),
+       "bzip2 data holds fewer bytes than the 8"},
       {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: lzma\n\n", "unsupported encoding"},
       {"NRRD0004\ntype: uchar\ndimension: 4\nsizes: 3 2 2 2\nencoding: raw\n\n" + std::string(24, 'x'),
        "only scalar"},
@@ -331,6 +368,33 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
       EXPECT_EQ(w.find('\n'), std::string::npos) << w;
     }
   }
+}
+
+// teem reports through biff, never on stderr: a run of bad files leaves
+// stderr empty (the error is ours to print, once, in main()).
+TEST(Nrrd, BadFilesPrintNothingOnStderr) {
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  const fs::path log = temp_dir() / "stderr.txt";
+  FILE* f = std::fopen(log.c_str(), "w");
+  ASSERT_TRUE(f);
+  ::dup2(::fileno(f), 2);
+  int errors = 0;
+  for (const std::string& bytes : {std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: bzip2\n\nBZh9xx"),
+                                  std::string("NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n"),
+                                  std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2\nencoding: raw\n\n")}) {
+    try {
+      parse_nrrd(bytes, "quiet.nrrd", "t", "");
+    } catch (const Error&) {
+      ++errors;
+    }
+  }
+  std::fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  std::fclose(f);
+  EXPECT_EQ(errors, 3);
+  EXPECT_EQ(read_file(log), "");
 }
 
 TEST(Nrrd, MissingFile) {

@@ -1,30 +1,35 @@
 // NRRD volumes (.nrrd with attached data, .nhdr with a detached data file),
-// read by a small reader of our own: every header field is checked before
-// anything is allocated, and compressed data is inflated only up to the
-// size the header implies, so a gzip/bzip2 bomb cannot make it allocate more.
+// read by teem's nrrd library in two passes: the header alone first, checked
+// (sizes, spatial axes, geometry, and the memory the data needs against
+// volume_memory_limit) before anything is allocated, then the data, which
+// teem reads into an array of exactly the header's size, so a gzip/bzip2
+// bomb cannot make it allocate more. teem prints nothing; its messages
+// (biff) become our one line.
 //
 // Supported (teem's format spec, NRRD0001-0005):
 //   type        every integer type (8-64 bits, 64-bit read as double), float, double
-//   encoding    raw, gzip/gz, bzip2/bz2, ascii/text/txt, hex
-//   endian      little, big (required for multi-byte raw/gzip/bzip2/hex data)
+//   encoding    raw, gzip, bzip2, ascii, hex (whatever teem reads)
 //   dimension   2 or 3 spatial axes; further axes only with size 1 (a scalar
 //               volume); a non-spatial axis ("none" direction or a kind such
 //               as vector/RGB-color/time) of size > 1 is refused
-//   space       right-anterior-superior (RAS), left-anterior-superior (LAS),
-//               left-posterior-superior (LPS), their short names, and
-//               scanner-xyz / 3D-right-handed / 3D-left-handed (no patient
-//               frame: taken as RAS with a warning). Without "space" but with
-//               "space dimension", coordinates are taken as RAS as written.
-//   space directions / space origin (world = origin + sum index_a * dir_a),
-//   else "spacings" (> 0; NaN = unknown = 1) and "axis mins" on the diagonal;
-//   space units mm (default), cm, m, um
-//   data file   one file, relative to the header's folder; line skip (lines
-//               skipped before the data, before decompression) and byte skip
-//               (bytes skipped after decompression; -1 for raw: the data is
-//               the last bytes of the file)
+//   space       right-anterior-superior (RAS), left-anterior-superior (LAS:
+//               x negated), left-posterior-superior (DICOM's LPS: x and y
+//               negated), and scanner-xyz / 3D-right-handed / 3D-left-handed
+//               (no patient frame: taken as RAS with a warning); spaces with
+//               time are refused. Without "space" (with or without "space
+//               dimension") coordinates are taken as RAS as written.
+//   space directions / space origin (world = origin + sum index_a * dir_a;
+//   the origin is the first sample whatever the centering), else "spacings"
+//   (> 0; NaN = unknown = 1) and "axis mins" on the diagonal, where a
+//   cell-centred axis ("centers: cell") starts half a spacing before its
+//   first sample; space units mm (default), cm, m, um
+//   data file   one file, relative to the header's folder; line skip, byte skip
 // A 2D image becomes an nx x ny x 1 volume whose third axis is the unit
 // normal of the first two times the smaller in-plane spacing.
-// Errors are one line: "<file>: <field>: <why>".
+// Errors are one line: "<file>: <field>: <why>". Where teem accepts what the
+// format forbids or silently misreads it (data that is not gzip under
+// "encoding: gzip", an ascii value outside its type, a size past 2^64), we
+// check before teem reads.
 #pragma once
 
 #include <optional>

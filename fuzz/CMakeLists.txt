@@ -12,8 +12,8 @@ set(CLOSEUP_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=u
 # what the readers need (the io layer and the session's scene files), so a half-finished
 # renderer or CLI file never stops the fuzzers from building. A source that
 # does not exist yet is left out, and so is every target that needs it.
-set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/dicom_io io/suv io/transform_io
-    io/nifti_io)
+set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/dicom/data_set io/dicom/pixel_data
+    io/dicom/series io/suv io/transform_io io/nifti_io)
 set(CLOSEUP_FUZZ_SESSION_SOURCES scene/session scene/scene scene/camera scene/transfer_function)
 set(io_sources "")
 foreach(s ${CLOSEUP_FUZZ_IO_SOURCES} ${CLOSEUP_FUZZ_SESSION_SOURCES})
@@ -44,8 +44,8 @@ endfunction()
 
 # name, then the sources (other than this folder's) it needs.
 closeup_fuzzer(nrrd_fuzz host/io/nrrd_io.cpp host/io/nifti_io.cpp)
-closeup_fuzzer(dicom_fuzz host/io/dicom_io.cpp host/io/nifti_io.cpp)
-closeup_fuzzer(dicom_assembly_fuzz host/io/dicom_io.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(dicom_fuzz host/io/dicom/series.cpp host/io/nifti_io.cpp)
+closeup_fuzzer(dicom_assembly_fuzz host/io/dicom/series.cpp host/io/nifti_io.cpp)
 closeup_fuzzer(transform_fuzz host/io/transform_io.cpp host/io/nifti_io.cpp)
 closeup_fuzzer(nifti_fuzz host/io/nifti_io.cpp)
 closeup_fuzzer(session_fuzz host/scene/session.cpp host/scene/scene.cpp host/scene/camera.cpp host/scene/transfer_function.cpp)

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_common.h"
-#include "host/io/dicom_io.h"
+#include "host/io/dicom/series.h"
 #include "host/io/suv.h"
 
 namespace {

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_common.h"
-#include "host/io/dicom_io.h"
+#include "host/io/dicom/series.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::string sep = "--closeup-next-file--\n";

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "tests/warning_capture.h"
-#include "host/io/dicom_io.h"
+#include "host/io/dicom/series.h"
 #include "host/core/error.h"
 #include "host/io/suv.h"
 #include "host/io/transform_io.h"

@@ -23,7 +23,7 @@
 #include "host/io/volume_io.h"
 #include "host/frame/frame.h"
 #include "host/phantom/demo_scene.h"
-#include "host/io/dicom_io.h"
+#include "host/io/dicom/series.h"
 #include "host/io/transform_io.h"
 #include "host/scene/session.h"
 #include "layout/quality.h"

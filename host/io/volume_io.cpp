@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "host/io/dicom_io.h"
+#include "host/io/dicom/series.h"
 #include "host/core/error.h"
 #include "host/io/nifti_io.h"
 #include "host/io/nrrd_io.h"

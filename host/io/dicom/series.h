@@ -1,5 +1,7 @@
-// DICOM series (CT, PET, MR; one single-frame image per file): our own
-// parser for the data set, GDCM for compressed pixel data.
+// DICOM series (CT, PET, MR; one single-frame image per file): grouping
+// files into series, ordering their slices, the geometry and the units (SUV).
+// The parts: host/io/dicom/data_set.h (our parser of each file's data set),
+// host/io/dicom/pixel_data.h (pixels, GDCM for compressed ones).
 //
 // A folder (searched recursively, at most 8 levels and 100000 files) may hold
 // several series; each is named by its SeriesInstanceUID, and `DIR#UID` picks
@@ -41,10 +43,10 @@
 //   pixel data (RLE, JPEG, JPEG-LS, JPEG 2000) from a bitmap built from the
 //   checked header (Image::GetBuffer). BitsStored/HighBit are honoured;
 //   RescaleSlope/Intercept are applied per slice. Units: CT "HU", PET "Bq/ml"
-//   with suv_factor from host/suv.h when the SUV rules are met (otherwise one
+//   with suv_factor from host/io/suv.h when the SUV rules are met (otherwise one
 //   warning naming the tag), "SUVbw" for Units GML, MR and others "" (as
 //   stored). Colour, palette and multi-frame images are refused.
-// - Memory is checked (host/volume_io.h) before any pixel data is decoded.
+// - Memory is checked (host/io/volume_io.h) before any pixel data is decoded.
 // Errors are one line: "<file or folder>: <tag or what>: <why>".
 #pragma once
 

@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 
 namespace closeup::bench {
 
@@ -33,17 +32,12 @@ void CsvWriter::row(const std::vector<std::string>& cells) {
 
 CsvWriter::~CsvWriter() {
   if (path_.empty()) return;
-  const std::string tmp = path_ + ".tmp";
-  {
-    std::ofstream f(tmp);
-    f << text_;
-    if (!f) {
-      std::fprintf(stderr, "closeup-bench: warning: cannot write %s\n", path_.c_str());
-      return;
-    }
+  // A destructor must not throw: a failed write is a warning.
+  try {
+    write_file_atomic(path_, text_);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "closeup-bench: warning: cannot write %s\n", e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path_, ec);
 }
 
 }  // namespace closeup::bench

@@ -8,9 +8,37 @@
 
 namespace closeup {
 
+// What the user got wrong (or what failed), for callers that react to it;
+// the message says the same in words.
+enum class ErrorKind {
+  Other,    // the plain Error(message) constructor
+  File,     // a file cannot be found, read or written
+  Format,   // a file's content is malformed (header, field, data)
+  Option,   // a command-line option or its value
+  Session,  // a session file's content (the location is its key path)
+  Device,   // OpenCL: no device, a failed call or build
+  Limit,    // something is larger than a limit allows (memory, size)
+};
+
 class Error : public std::runtime_error {
  public:
   explicit Error(const std::string& what) : std::runtime_error(what) {}
+  // what() is "<location>: <why>" (just <why> without a location), one line.
+  // The location is a file path, a key path in a session or "file: byte N".
+  Error(ErrorKind kind, const std::string& location, const std::string& why)
+      : std::runtime_error(one_line(location.empty() ? why : location + ": " + why)), kind_(kind), location_(location) {}
+
+  ErrorKind kind() const { return kind_; }
+  const std::string& location() const { return location_; }
+
+ private:
+  static std::string one_line(std::string s) {
+    for (char& c : s)
+      if (c == '\n' || c == '\r') c = ' ';
+    return s;
+  }
+  ErrorKind kind_ = ErrorKind::Other;
+  std::string location_;
 };
 
 // At most n characters of file text for a message, control and non-ASCII

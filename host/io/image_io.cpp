@@ -4,11 +4,10 @@
 #include <memory>
 #include <system_error>
 
-#include <unistd.h>
-
 #include <OpenImageIO/imageio.h>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 
 namespace closeup {
 
@@ -16,34 +15,18 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string temp_name(const std::string& path) {
-  const fs::path p(path);
-  // Keep the extension: OIIO picks the format from it.
-  return (p.parent_path() / (".tmp-" + p.stem().string() + "-" + std::to_string(::getpid()) + p.extension().string()))
-      .string();
-}
-
 void write_image(const std::string& path, int w, int h, int ch, OIIO::TypeDesc type, const void* data) {
   if (w <= 0 || h <= 0) throw Error(path + ": cannot write an empty image");
-  const std::string tmp = temp_name(path);
+  AtomicPath tmp(path);  // OIIO picks the format from the extension, which the temporary keeps
   auto out = OIIO::ImageOutput::create(path);
   if (!out) throw Error(path + ": no image writer for this file type (" + OIIO::geterror() + ")");
   OIIO::ImageSpec spec(w, h, ch, type);
   if (ch == 4) spec.alpha_channel = 3;
-  if (!out->open(tmp, spec)) throw Error(path + ": cannot write: " + out->geterror());
+  if (!out->open(tmp.temp(), spec)) throw Error(path + ": cannot write: " + out->geterror());
   const bool ok = out->write_image(type, data);
   const bool closed = out->close();
-  if (!ok || !closed) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw Error(path + ": write failed: " + out->geterror());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(path + ": cannot rename temporary file: " + ec.message());
-  }
+  if (!ok || !closed) throw Error(ErrorKind::File, path, "write failed: " + out->geterror());
+  tmp.commit();
 }
 
 }  // namespace

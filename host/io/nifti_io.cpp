@@ -1,11 +1,9 @@
 #include "host/io/nifti_io.h"
 
 #include <nifti2_io.h>
-#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -19,6 +17,7 @@
 #include <type_traits>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 
 namespace closeup {
 
@@ -358,18 +357,15 @@ bool ends_with_gz(const std::string& path) {
 }
 
 // Writes header bytes and data to a temporary file next to `path` and renames
-// it over `path`, so a failed write never leaves a half-written file there.
+// it over `path` (host/io/file_io.h), so a failed write never leaves a
+// half-written file there.
 void write_file(const std::string& path, const std::vector<unsigned char>& header, const void* data,
                 size_t data_bytes) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path target(path);
-  if (target.filename().empty()) fail(path, "cannot write: not a file name");
-  const fs::path tmp =
-      target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(getpid()) +
-                              "_" + std::to_string(counter++));
+  if (fs::path(path).filename().empty()) fail(path, "cannot write: not a file name");
+  AtomicPath out(path);
   // "T" writes a plain file through the same gz calls.
-  gzFile f = gzopen(tmp.c_str(), ends_with_gz(path) ? "wb6" : "wbT");
-  if (!f) fail(path, "cannot create temporary file " + tmp.string() + ": " + errno_text());
+  gzFile f = gzopen(out.temp().c_str(), ends_with_gz(path) ? "wb6" : "wbT");
+  if (!f) fail(path, "cannot create temporary file " + out.temp() + ": " + errno_text());
   auto put = [&](const void* p, size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
     for (size_t done = 0; done < n;) {
@@ -381,18 +377,8 @@ void write_file(const std::string& path, const std::vector<unsigned char>& heade
   };
   const bool ok = put(header.data(), header.size()) && put(data, data_bytes);
   const int rc = gzclose(f);
-  std::error_code ec;
-  if (!ok || rc != Z_OK) {
-    const std::string why = errno_text();
-    fs::remove(tmp, ec);
-    fail(path, "write failed: " + why);
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    fail(path, "cannot rename the temporary file into place: " + ec.message());
-  }
+  if (!ok || rc != Z_OK) fail(path, "write failed: " + errno_text());
+  out.commit();
 }
 
 // Assigns with a cast to the field's own type (float in NIfTI-1, double in

@@ -12,13 +12,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <mutex>
 #include <sstream>
 #include <vector>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 #include "host/io/volume_io.h"
 
 namespace closeup {
@@ -357,21 +357,6 @@ void check_ascii_range(std::string_view data, const NrrdIoState* nio, int type, 
   }
 }
 
-std::string read_whole_file(const std::string& path, const std::string& what) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error(path + ": no such file or directory");
-  if (!fs::is_regular_file(path, ec)) throw Error(path + ": " + what + " is not a regular file");
-  const auto size = fs::file_size(path, ec);
-  if (ec) throw Error(path + ": cannot read its size (" + ec.message() + ")");
-  if (double(size) > double(volume_memory_limit()))
-    throw Error(path + ": " + what + " is " + std::to_string(size >> 20) + " MiB, more than the memory limit");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot open " + what);
-  std::string bytes(size_t(size), '\0');
-  if (size > 0 && !f.read(bytes.data(), std::streamsize(size))) throw Error(path + ": cannot read " + what);
-  return bytes;
-}
-
 template <class T>
 Volume build(const std::string& name, Modality mod, glm::ivec3 dims, const glm::dmat4& m, const void* data) {
   return make_volume<T>(name, mod, dims, m, static_cast<const T*>(data));
@@ -449,7 +434,7 @@ Volume parse_nrrd(std::string_view bytes, const std::string& source, const std::
     if (base_dir.empty()) fail(source, "data file", "detached data is not allowed here");
     fs::path p(nio->dataFN[0]);
     if (p.is_relative()) p = fs::path(base_dir) / p;
-    detached = read_whole_file(p.string(), "data file");
+    detached = read_file(p.string(), volume_memory_limit(), "data file");
     data = detached;
   } else {
     const bool blank_line = bytes.find("\n\n") != std::string_view::npos || bytes.find("\n\r\n") != std::string_view::npos;
@@ -485,7 +470,7 @@ Volume parse_nrrd(std::string_view bytes, const std::string& source, const std::
 }
 
 Volume load_nrrd(const std::string& path, const std::string& name, std::optional<Modality> modality) {
-  const std::string bytes = read_whole_file(path, "file");
+  const std::string bytes = read_file(path, volume_memory_limit());
   const std::string dir = fs::path(path).parent_path().string();
   return parse_nrrd(bytes, path, name, dir.empty() ? "." : dir, modality);
 }

@@ -1,15 +1,14 @@
 #include "host/io/transform_io.h"
 
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 
 namespace closeup {
 
@@ -90,28 +89,6 @@ glm::dmat4 matrix_offset(const glm::dmat3& a, glm::dvec3 t, glm::dvec3 c) {
   glm::dmat4 m(a);
   m[3] = glm::dvec4(t + c - a * c, 1.0);
   return m;
-}
-
-std::string write_temp_then_rename(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw Error(path + ": cannot write (" + tmp + ")");
-    f << text;
-    f.close();
-    if (!f) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw Error(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw Error(path + ": cannot rename the temporary file into place");
-  }
-  return path;
 }
 
 glm::dmat4 parse_plain(const std::string& text, const std::string& source) {
@@ -294,16 +271,8 @@ glm::dmat4 parse_transform(const std::string& text, const std::string& source) {
 }
 
 glm::dmat4 load_transform(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw Error(path + ": no such file or directory");
-  if (!fs::is_regular_file(path, ec)) throw Error(path + ": not a regular file");
-  const auto size = fs::file_size(path, ec);
-  if (ec || size > (size_t(1) << 20)) throw Error(path + ": too large for a transform file (over 1 MiB)");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot open");
-  std::ostringstream s;
-  s << f.rdbuf();
-  return parse_transform(s.str(), path);
+  // A transform file is a few lines; 1 MiB is far beyond any.
+  return parse_transform(read_file(path, size_t(1) << 20, "transform file"), path);
 }
 
 void save_itk_transform(const glm::dmat4& registration, const std::string& path) {
@@ -322,7 +291,7 @@ void save_itk_transform(const glm::dmat4& registration, const std::string& path)
     out += buf;
   }
   out += "\nFixedParameters: 0 0 0\n";
-  write_temp_then_rename(path, out);
+  write_file_atomic(path, out);
 }
 
 }  // namespace closeup

@@ -1,7 +1,5 @@
 #include "host/io/dicom/data_set.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
@@ -9,6 +7,7 @@
 #include <string_view>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 #include "host/io/volume_io.h"
 
 namespace closeup::dicom {
@@ -21,48 +20,6 @@ std::string hex4(uint16_t v) {
   char buf[8];
   std::snprintf(buf, sizeof buf, "%04X", v);
   return buf;
-}
-
-// Inflates a deflated data set (raw deflate, PS3.5 A.5), refusing to grow past
-// the memory limit.
-std::string inflate_raw(std::string_view in) {
-  z_stream zs{};
-  if (inflateInit2(&zs, -15) != Z_OK) throw Error("cannot inflate the deflated data set");
-  const size_t cap = volume_memory_limit();
-  std::string out(std::min<size_t>(cap, std::max<size_t>(in.size() * 4, 4096)), '\0');
-  size_t in_pos = 0, out_pos = 0;
-  std::string problem;
-  while (true) {
-    if (out_pos == out.size()) {
-      if (out.size() >= cap) {
-        problem = "the deflated data set inflates past the memory limit";
-        break;
-      }
-      out.resize(std::min(cap, out.size() * 2));
-    }
-    const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
-    const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
-    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
-    zs.avail_in = in_chunk;
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
-    zs.avail_out = out_chunk;
-    const int ret = inflate(&zs, Z_NO_FLUSH);
-    in_pos += in_chunk - zs.avail_in;
-    out_pos += out_chunk - zs.avail_out;
-    if (ret == Z_STREAM_END) break;
-    if (ret != Z_OK && ret != Z_BUF_ERROR) {
-      problem = "the deflated data set is corrupt";
-      break;
-    }
-    if (in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
-      problem = "the deflated data set is truncated";
-      break;
-    }
-  }
-  inflateEnd(&zs);
-  if (!problem.empty()) throw Error(problem);
-  out.resize(out_pos);
-  return out;
 }
 
 class Parser {
@@ -94,7 +51,8 @@ class Parser {
       f_.explicit_vr = ts != "1.2.840.10008.1.2";
       f_.little = ts != "1.2.840.10008.1.2.2";
       if (ts == "1.2.840.10008.1.2.1.99") {
-        f_.bytes = f_.bytes.substr(0, pos) + inflate_raw(std::string_view(f_.bytes).substr(pos));
+        f_.bytes = f_.bytes.substr(0, pos) + inflate_bounded(std::string_view(f_.bytes).substr(pos), volume_memory_limit(), Deflate::Raw,
+                                                          "the deflated data set");
       }
     } else {
       // No file meta (ACR-NEMA style): the byte order from the first group

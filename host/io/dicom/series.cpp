@@ -16,6 +16,7 @@
 #include "host/core/error.h"
 #include "host/io/dicom/data_set.h"
 #include "host/io/dicom/pixel_data.h"
+#include "host/io/file_io.h"
 #include "host/io/volume_io.h"
 
 namespace closeup {
@@ -35,19 +36,6 @@ struct Source {
   std::string path;             // empty for memory sources
   const std::string* memory = nullptr;
 };
-
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) throw Error(path + ": cannot read its size (" + ec.message() + ")");
-  if (double(size) > double(volume_memory_limit()))
-    throw Error(path + ": " + std::to_string(size >> 20) + " MiB, more than the memory limit");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot open");
-  std::string bytes(size_t(size), '\0');
-  if (size > 0 && !f.read(bytes.data(), std::streamsize(size))) throw Error(path + ": cannot read");
-  return bytes;
-}
 
 // One slice's header, plus a problem (the first malformed tag) that only
 // matters when this slice's series is loaded.
@@ -129,7 +117,7 @@ std::optional<ParsedSlice> parse_slice(const DicomFile& f, const std::string& so
 // broken before its pixel data; `unreadable` says why when the file claims
 // to be DICOM ("DICM" at byte 128).
 std::optional<DicomFile> read_dicom(const Source& s, std::string& unreadable) {
-  std::string bytes = s.memory ? *s.memory : read_file(s.path);
+  std::string bytes = s.memory ? *s.memory : read_file(s.path, volume_memory_limit());
   const bool claims_dicom = bytes.size() >= 132 && bytes.compare(128, 4, "DICM") == 0;
   try {
     return parse_data_set(std::move(bytes));

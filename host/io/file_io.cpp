@@ -1,0 +1,152 @@
+#include "host/io/file_io.h"
+
+#include <unistd.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "host/core/error.h"
+
+namespace closeup {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(ErrorKind kind, const std::string& path, const std::string& why) {
+  throw Error(kind, path, why);
+}
+
+// A name no other process or writer in this process uses: the pid and a
+// counter, hidden, in the target's folder so that the rename stays on one
+// file system (and is atomic).
+std::string temp_path_for(const std::string& path) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path p(path);
+  std::string name(1, '.');
+  name.append(p.stem().string()).append(".tmp-").append(std::to_string(::getpid())).append("-");
+  name.append(std::to_string(counter++)).append(p.extension().string());
+  return (p.parent_path() / name).string();
+}
+
+void rename_into_place(const std::string& temp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    fail(ErrorKind::File, path, "cannot rename the temporary file into place: " + ec.message());
+  }
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path, size_t limit, const std::string& what) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) fail(ErrorKind::File, path, "no such file or directory");
+  if (!fs::is_regular_file(path, ec)) fail(ErrorKind::File, path, what + " is not a regular file");
+  const auto size = fs::file_size(path, ec);
+  if (ec) fail(ErrorKind::File, path, "cannot read its size (" + ec.message() + ")");
+  if (size > limit)
+    fail(ErrorKind::Limit, path, what + " is " + std::to_string(size >> 20) + " MiB, more than the limit of " +
+                                     std::to_string(limit >> 20) + " MiB");
+  std::ifstream f(path, std::ios::binary);
+  if (!f) fail(ErrorKind::File, path, "cannot open " + what + ": " + std::strerror(errno));
+  std::string bytes(size_t(size), '\0');
+  if (size > 0 && !f.read(bytes.data(), std::streamsize(size))) fail(ErrorKind::File, path, "cannot read " + what);
+  return bytes;
+}
+
+void write_file_atomic(const std::string& path, std::string_view bytes) {
+  AtomicPath out(path);
+  {
+    std::FILE* f = std::fopen(out.temp().c_str(), "wb");
+    if (!f) fail(ErrorKind::File, path, "cannot write " + out.temp() + ": " + std::strerror(errno));
+    const bool written = bytes.empty() || std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+    // fflush + fsync: the data is on disk before the rename makes it the file.
+    const bool flushed = std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+    const bool closed = std::fclose(f) == 0;
+    if (!written || !flushed || !closed) fail(ErrorKind::File, path, std::string("write failed: ") + std::strerror(errno));
+  }
+  out.commit();
+}
+
+AtomicPath::AtomicPath(std::string path) : path_(std::move(path)), temp_(temp_path_for(path_)) {}
+
+AtomicPath::~AtomicPath() {
+  if (committed_) return;
+  std::error_code ignored;
+  fs::remove(temp_, ignored);
+}
+
+void AtomicPath::commit() {
+  rename_into_place(temp_, path_);
+  committed_ = true;
+}
+
+std::string inflate_bounded(std::string_view in, size_t limit, Deflate format, const std::string& what) {
+  z_stream zs{};
+  // -15: raw deflate; 15 + 32: zlib or gzip, told apart by their header.
+  if (inflateInit2(&zs, format == Deflate::Raw ? -15 : 15 + 32) != Z_OK)
+    fail(ErrorKind::Other, "", what + ": zlib initialisation failed");
+  std::string out(std::min<size_t>(limit, std::max<size_t>(in.size() * 4, 4096)), '\0');
+  size_t in_pos = 0, out_pos = 0;
+  std::string problem;
+  ErrorKind kind = ErrorKind::Format;
+  while (true) {
+    if (out_pos == out.size()) {
+      if (out.size() >= limit) {
+        // Full: the stream may still end here, which is not an overflow.
+        char probe;
+        zs.next_out = reinterpret_cast<Bytef*>(&probe);
+        zs.avail_out = 1;
+        zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
+        zs.avail_in = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
+        const int ret = inflate(&zs, Z_NO_FLUSH);
+        if (ret == Z_STREAM_END && zs.avail_out == 1) break;
+        problem = "inflates to more than the limit of " + std::to_string(limit) + " bytes";
+        kind = ErrorKind::Limit;
+        break;
+      }
+      out.resize(std::min(limit, out.size() * 2));
+    }
+    const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
+    const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
+    zs.avail_in = in_chunk;
+    zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
+    zs.avail_out = out_chunk;
+    const int ret = inflate(&zs, Z_NO_FLUSH);
+    in_pos += in_chunk - zs.avail_in;
+    out_pos += out_chunk - zs.avail_out;
+    if (ret == Z_STREAM_END) {
+      // Another gzip member may follow (gzip allows concatenation).
+      if (format == Deflate::Raw || in_pos >= in.size()) break;
+      if (inflateReset(&zs) != Z_OK) {
+        problem = "cannot restart after a gzip member";
+        break;
+      }
+      continue;
+    }
+    if (ret != Z_OK && ret != Z_BUF_ERROR) {
+      problem = "is corrupt (" + std::string(zs.msg ? zs.msg : "zlib error " + std::to_string(ret)) + ")";
+      break;
+    }
+    if (in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
+      problem = "is truncated";
+      break;
+    }
+  }
+  inflateEnd(&zs);
+  if (!problem.empty()) fail(kind, "", what + " " + problem);
+  out.resize(out_pos);
+  return out;
+}
+
+}  // namespace closeup

@@ -1,0 +1,220 @@
+// The I/O core (host/io/file_io.h) on real files in a temporary folder: the
+// atomic write keeps the old file when a write fails and leaves no temporary
+// behind, the whole-file read keeps to its limit, and the bounded inflate
+// refuses output past its bound and corrupt or truncated input.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "host/core/error.h"
+#include "host/io/file_io.h"
+
+namespace fs = std::filesystem;
+using namespace closeup;
+
+namespace {
+
+// A fresh folder per test, removed afterwards.
+struct TempDir {
+  fs::path dir;
+  TempDir() {
+    dir = fs::temp_directory_path() /
+          ("closeup_file_io_" + std::to_string(::getpid()) + "_" +
+           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add, ec);
+    fs::remove_all(dir, ec);
+  }
+  std::vector<std::string> entries() const {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+    return names;
+  }
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+void put(const fs::path& p, const std::string& bytes) {
+  std::ofstream f(p, std::ios::binary);
+  f << bytes;
+}
+
+// zlib's own compressor, in the format asked for (windowBits as deflateInit2).
+std::string compress(const std::string& in, int window_bits) {
+  z_stream zs{};
+  EXPECT_EQ(deflateInit2(&zs, 6, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY), Z_OK);
+  std::string out(deflateBound(&zs, uLong(in.size())) + 64, '\0');
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
+  zs.avail_in = uInt(in.size());
+  zs.next_out = reinterpret_cast<Bytef*>(out.data());
+  zs.avail_out = uInt(out.size());
+  EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
+  out.resize(zs.total_out);
+  deflateEnd(&zs);
+  return out;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(FileIo, AtomicWriteReplacesTheFileAndLeavesNoTemporary) {
+  TempDir t;
+  const fs::path p = t.dir / "out.txt";
+  put(p, "old contents");
+  write_file_atomic(p.string(), "new contents");
+  EXPECT_EQ(slurp(p), "new contents");
+  EXPECT_EQ(t.entries(), std::vector<std::string>{"out.txt"});
+  write_file_atomic((t.dir / "empty.txt").string(), "");
+  EXPECT_TRUE(fs::exists(t.dir / "empty.txt"));
+  EXPECT_EQ(fs::file_size(t.dir / "empty.txt"), 0u);
+}
+
+TEST(FileIo, FailedAtomicWriteKeepsTheOldFile) {
+  TempDir t;
+  // A folder where the target should go: the temporary is written, the
+  // rename over a non-empty folder fails.
+  const fs::path target = t.dir / "report.csv";
+  fs::create_directories(target);
+  put(target / "keep.txt", "inside");
+  const std::string e = error_of([&] { write_file_atomic(target.string(), "a,b\n"); });
+  EXPECT_NE(e.find(target.string() + ": cannot rename the temporary file into place"), std::string::npos) << e;
+  EXPECT_EQ(slurp(target / "keep.txt"), "inside");
+  EXPECT_EQ(t.entries(), std::vector<std::string>{"report.csv"}) << "temporary left behind";
+}
+
+TEST(FileIo, AtomicWriteIntoAReadOnlyFolderKeepsTheOldFile) {
+  TempDir t;
+  const fs::path locked = t.dir / "locked";
+  fs::create_directories(locked);
+  put(locked / "session.json", "{\"old\": true}");
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+  if (::access(locked.c_str(), W_OK) == 0) GTEST_SKIP() << "running as root: permissions are not enforced";
+  const std::string e2 = error_of([&] { write_file_atomic((locked / "session.json").string(), "{}"); });
+  fs::permissions(locked, fs::perms::owner_all);
+  EXPECT_NE(e2.find("cannot write"), std::string::npos) << e2;
+  EXPECT_EQ(slurp(locked / "session.json"), "{\"old\": true}");
+  std::vector<std::string> left;
+  for (const auto& f : fs::directory_iterator(locked)) left.push_back(f.path().filename().string());
+  EXPECT_EQ(left, std::vector<std::string>{"session.json"});
+}
+
+TEST(FileIo, AtomicPathCommitsOrRemovesItsTemporary) {
+  TempDir t;
+  const fs::path target = t.dir / "image.png";
+  put(target, "old image");
+  {
+    AtomicPath out(target.string());
+    EXPECT_EQ(fs::path(out.temp()).extension(), ".png");  // writers pick the format from it
+    EXPECT_EQ(fs::path(out.temp()).parent_path(), t.dir);  // same folder: the rename is atomic
+    put(out.temp(), "half an ima");
+    // no commit: a failed writer
+  }
+  EXPECT_EQ(slurp(target), "old image");
+  EXPECT_EQ(t.entries(), std::vector<std::string>{"image.png"});
+  {
+    AtomicPath out(target.string());
+    put(out.temp(), "new image");
+    out.commit();
+  }
+  EXPECT_EQ(slurp(target), "new image");
+  EXPECT_EQ(t.entries(), std::vector<std::string>{"image.png"});
+}
+
+TEST(FileIo, ReadFileKeepsToItsLimit) {
+  TempDir t;
+  const fs::path p = t.dir / "data.bin";
+  const std::string bytes(3u << 20, 'x');
+  put(p, bytes);
+  EXPECT_EQ(read_file(p.string(), bytes.size()), bytes);  // exactly at the limit
+  const std::string e = error_of([&] { read_file(p.string(), (2u << 20), "volume"); });
+  EXPECT_EQ(e, p.string() + ": volume is 3 MiB, more than the limit of 2 MiB");
+  try {
+    read_file(p.string(), 1);
+  } catch (const Error& err) {
+    EXPECT_EQ(err.kind(), ErrorKind::Limit);
+    EXPECT_EQ(err.location(), p.string());
+  }
+  EXPECT_EQ(error_of([&] { read_file((t.dir / "none").string(), 100); }),
+            (t.dir / "none").string() + ": no such file or directory");
+  EXPECT_EQ(error_of([&] { read_file(t.dir.string(), 100, "data file"); }),
+            t.dir.string() + ": data file is not a regular file");
+}
+
+TEST(FileIo, BoundedInflateRoundTripsEachFormat) {
+  std::string text;
+  for (int i = 0; i < 5000; ++i) text += std::to_string(i * 7919 % 10007) + ",";
+  EXPECT_EQ(inflate_bounded(compress(text, -15), text.size(), Deflate::Raw, "raw"), text);
+  EXPECT_EQ(inflate_bounded(compress(text, 15), text.size(), Deflate::GzipOrZlib, "zlib"), text);
+  EXPECT_EQ(inflate_bounded(compress(text, 15 + 16), text.size(), Deflate::GzipOrZlib, "gzip"), text);
+  // Two gzip members are one stream's data (gzip allows concatenation).
+  const std::string two = compress(text.substr(0, 100), 31) + compress(text.substr(100), 31);
+  EXPECT_EQ(inflate_bounded(two, text.size(), Deflate::GzipOrZlib, "gzip"), text);
+}
+
+TEST(FileIo, BoundedInflateRefusesOutputOverItsBound) {
+  // 64 MiB of zeros compress to about 64 KiB: a bomb for a 1 MiB bound.
+  const std::string bomb = compress(std::string(size_t(64) << 20, '\0'), 31);
+  try {
+    inflate_bounded(bomb, size_t(1) << 20, Deflate::GzipOrZlib, "the data");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::Limit);
+    EXPECT_NE(std::string(e.what()).find("the data inflates to more than the limit of 1048576 bytes"),
+              std::string::npos)
+        << e.what();
+  }
+  // One byte over the bound is over; exactly the bound is not.
+  const std::string data(1000, 'a');
+  EXPECT_EQ(inflate_bounded(compress(data, -15), 1000, Deflate::Raw, "d").size(), 1000u);
+  EXPECT_NE(error_of([&] { inflate_bounded(compress(data, -15), 999, Deflate::Raw, "d"); }).find("more than the limit"),
+            std::string::npos);
+}
+
+TEST(FileIo, BoundedInflateRefusesCorruptAndTruncatedInput) {
+  const std::string good = compress(std::string(10000, 'q') + "tail", 31);
+  std::string corrupt = good;
+  for (size_t i = 12; i < corrupt.size() - 8; i += 3) corrupt[i] = char(corrupt[i] ^ 0x5a);
+  const std::string e1 = error_of([&] { inflate_bounded(corrupt, 1 << 20, Deflate::GzipOrZlib, "gzip data"); });
+  EXPECT_EQ(e1.rfind("gzip data is corrupt", 0), 0u) << e1;
+  const std::string e2 =
+      error_of([&] { inflate_bounded(good.substr(0, good.size() / 2), 1 << 20, Deflate::GzipOrZlib, "gzip data"); });
+  EXPECT_EQ(e2, "gzip data is truncated");
+  const std::string e3 = error_of([&] { inflate_bounded("not deflate at all", 1 << 20, Deflate::GzipOrZlib, "x"); });
+  EXPECT_EQ(e3.rfind("x is corrupt", 0), 0u) << e3;
+  EXPECT_EQ(e3.find('\n'), std::string::npos);
+}
+
+TEST(FileIo, ErrorKeepsThePlainConstructorAndRendersKindlessLocation) {
+  const Error plain("some message");
+  EXPECT_EQ(plain.kind(), ErrorKind::Other);
+  EXPECT_EQ(plain.location(), "");
+  EXPECT_STREQ(plain.what(), "some message");
+  const Error located(ErrorKind::Session, "closeups[2].center_mm", "expected 3 numbers\ngot 2");
+  EXPECT_EQ(located.kind(), ErrorKind::Session);
+  EXPECT_EQ(located.location(), "closeups[2].center_mm");
+  EXPECT_STREQ(located.what(), "closeups[2].center_mm: expected 3 numbers got 2");  // one line
+}

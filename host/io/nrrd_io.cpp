@@ -387,6 +387,10 @@ Volume parse_nrrd(std::string_view bytes, const std::string& source, const std::
                   const std::string& base_dir, std::optional<Modality> modality) {
   if (bytes.size() < 8 || bytes.substr(0, 7) != "NRRD000" || bytes[7] < '1' || bytes[7] > '9')
     fail(source, "magic", "not a NRRD file (it does not start with NRRD0001..NRRD0005)");
+  // The magic is a line of its own; teem refuses anything else too, but
+  // leaks its line buffer doing so.
+  if (bytes.size() > 8 && bytes[8] != '\n' && bytes.substr(8, 2) != "\r\n")
+    fail(source, "magic", "not a NRRD file (the first line is more than NRRD000" + std::string(1, bytes[7]) + ")");
   check_sizes_text(bytes, source);
   std::lock_guard<std::mutex> lock(teem_mutex());
   nrrdStateVerboseIO = 0;  // teem's progress notes would go to stderr

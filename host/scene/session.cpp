@@ -1,21 +1,18 @@
 #include "host/scene/session.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include "host/core/error.h"
+#include "host/io/file_io.h"
 
 namespace closeup {
 
@@ -25,6 +22,10 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
 namespace {
+
+// A session file is a few kilobytes of JSON; one over this is not a session
+// (and nlohmann would hold it several times over in memory).
+constexpr size_t kMaxSessionBytes = size_t(64) << 20;
 
 // Largest image side a session may ask for; bigger is almost surely a typo
 // and would try to allocate gigabytes.
@@ -614,14 +615,8 @@ Scene parse_session(const std::string& json_text, const std::string& base_dir, c
 }
 
 Scene load_session(const std::string& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw Error(path + ": is a folder, not a session file");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot open session file: " + std::strerror(errno));
-  std::ostringstream text;
-  text << f.rdbuf();
-  if (f.bad()) throw Error(path + ": cannot read session file");
-  return parse_session(text.str(), fs::absolute(path).parent_path().string(), path, true);
+  const std::string text = read_file(path, kMaxSessionBytes, "session file");
+  return parse_session(text, fs::absolute(path).parent_path().string(), path, true);
 }
 
 std::string session_to_json(const Scene& scene, const std::string& base_dir) {
@@ -707,27 +702,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
 
 void save_session(const Scene& scene, const std::string& path) {
   const fs::path target = fs::absolute(path);
-  const std::string text = session_to_json(scene, target.parent_path().string());
-  fs::path tmp = target;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw Error(path + ": cannot write " + tmp.string() + ": " + std::strerror(errno));
-    f << text;
-    f.close();
-    if (!f) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      throw Error(path + ": cannot write " + tmp.string());
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw Error(path + ": cannot rename " + tmp.string() + " over it: " + ec.message());
-  }
+  write_file_atomic(path, session_to_json(scene, target.parent_path().string()));
 }
 
 }  // namespace closeup

@@ -72,6 +72,7 @@ closeup_layer(closeup_kernel_shared kernels/shared)
 
 add_subdirectory(layout)
 add_subdirectory(host)
+add_subdirectory(ui)
 # The double-precision CPU reference of every pass: tests compare kernels
 # with it, benchmarks report their error against it.
 add_library(closeup_reference STATIC tests/reference/overview_reference.cpp tests/reference/closeup_reference.cpp)

@@ -7,7 +7,8 @@
 #   gpu      OpenCL runtime, device volumes, parameter layout, the passes
 #   frame    the frame renderer (passes in order) and text
 #   phantom  the built-in phantom, the demo scene, analytic test volumes
-#   app      the command line
+#   app      the command line (links ui/, the viewer, for `closeup view`:
+#            ui uses host and layout, and nothing in host below app sees ui)
 
 add_library(closeup_core STATIC core/error.cpp core/volume.cpp)
 target_link_libraries(closeup_core PRIVATE closeup_warnings)
@@ -56,7 +57,7 @@ target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE cl
 closeup_layer(closeup_phantom host/phantom)
 
 add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp)
-target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom PRIVATE closeup_warnings)
+target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_ui PRIVATE closeup_warnings)
 closeup_layer(closeup_app host/app)
 
 add_executable(closeup app/main.cpp)

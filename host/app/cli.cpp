@@ -27,6 +27,7 @@
 #include "host/io/transform_io.h"
 #include "host/scene/session.h"
 #include "layout/quality.h"
+#include "ui/viewer_window.h"
 
 namespace closeup {
 
@@ -50,6 +51,13 @@ commands:
          [--lut L] [--perspective] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
+  view [SESSION.json | --volume NAME=PATH ... --reference NAME [--transform NAME=FILE]]
+       [--replay EVENTS.jsonl [--screenshot OUT.png] [--save-session OUT.json]]
+      Opens the interactive viewer (a window of the scene's image size; h or F1
+      lists the keys; Ctrl+S saves to SESSION.json, else view.session.json).
+      Without a scene: the demo's Figure-1 scene (phantom written to out/data).
+      --replay plays recorded input (one JSON event a line, window pixels),
+      writes the window's image and the session, and exits.
   series DIR
       Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
   phantom --out DIR [--scale S]
@@ -183,13 +191,9 @@ void print_quality(const Frame& f, size_t n) {
               100.0 * q.foreground_fraction, q.crossing_fans, q.layout_ms);
 }
 
-int cmd_render(int argc, char** argv) {
-  CliArgs a(argc, argv, 2,
-            {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
-             "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
-            {"perspective", "verbose"}, {"volume", "transform"});
-  const auto out = a.get("out");
-  if (!out) throw Error("render needs --out IMAGE");
+// The scene of a command that takes SESSION.json or --volume NAME=PATH ...
+// --reference NAME [--transform NAME=FILE] (render, view).
+Scene scene_from_arguments(const CliArgs& a, const char* cmd) {
   Scene scene;
   if (!a.positional().empty()) {
     if (a.positional().size() > 1) throw Error("unexpected argument '" + a.positional()[1] + "'");
@@ -197,9 +201,9 @@ int cmd_render(int argc, char** argv) {
     scene = load_session(a.positional()[0]);
   } else {
     const auto specs = a.all("volume");
-    if (specs.empty()) throw Error("render needs SESSION.json or at least one --volume NAME=PATH");
+    if (specs.empty()) throw Error(std::string(cmd) + " needs SESSION.json or at least one --volume NAME=PATH");
     const auto reference = a.get("reference");
-    if (!reference) throw Error("render needs --reference NAME (one of the --volume names)");
+    if (!reference) throw Error(std::string(cmd) + " needs --reference NAME (one of the --volume names)");
     for (const auto& spec : specs) {
       const auto eq = spec.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
@@ -235,6 +239,17 @@ int cmd_render(int argc, char** argv) {
         if (probe.modality != Modality::Other) v.modality = probe.modality;
       }
   }
+  return scene;
+}
+
+int cmd_render(int argc, char** argv) {
+  CliArgs a(argc, argv, 2,
+            {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
+             "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
+            {"perspective", "verbose"}, {"volume", "transform"});
+  const auto out = a.get("out");
+  if (!out) throw Error("render needs --out IMAGE");
+  Scene scene = scene_from_arguments(a, "render");
   OverviewSettings& s = scene.overview;
   if (auto v = a.get("view")) s.view = parse_view(*v);
   if (auto v = a.get("lut")) s.lut = parse_lut(*v);
@@ -328,6 +343,36 @@ int cmd_phantom(int argc, char** argv) {
   return 0;
 }
 
+int cmd_view(int argc, char** argv) {
+  CliArgs a(argc, argv, 2,
+            {"volume", "reference", "transform", "device", "packet", "replay", "screenshot", "save-session"},
+            {"verbose"}, {"volume", "transform"});
+  ui::ViewerOptions o;
+  o.replay_path = a.get("replay").value_or("");
+  o.screenshot_path = a.get("screenshot").value_or("");
+  o.save_session_path = a.get("save-session").value_or("");
+  if (o.replay_path.empty() && (!o.screenshot_path.empty() || !o.save_session_path.empty()))
+    throw Error("--screenshot and --save-session are written after a replay: give --replay EVENTS.jsonl");
+  Scene scene;
+  if (a.positional().empty() && !a.has("volume") && !a.has("reference")) {
+    // The demo's scene, its phantom written where `closeup demo` puts it, so
+    // a saved session reopens.
+    const Phantom ph = make_phantom(1.0);
+    scene = figure1_scene(ph, write_phantom_files(ph, (fs::path("out") / "data").string(), false));
+    o.session_path = (fs::path("out") / "view.session.json").string();
+  } else {
+    scene = scene_from_arguments(a, "view");
+    o.session_path = a.positional().empty() ? "view.session.json" : a.positional()[0];
+  }
+  ClContext cl(cl_options(a));
+  check_frame_fits(cl.info(), scene.image.width, scene.image.height);
+  SceneVolumes vols = load_scene_volumes(scene);
+  ui::run_viewer(cl, std::move(scene), std::move(vols), o);
+  if (!o.screenshot_path.empty()) std::printf("wrote %s\n", o.screenshot_path.c_str());
+  if (!o.save_session_path.empty()) std::printf("wrote %s\n", o.save_session_path.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int run_cli(int argc, char** argv) {
@@ -346,6 +391,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "demo") return cmd_demo(argc, argv);
     if (cmd == "phantom") return cmd_phantom(argc, argv);
     if (cmd == "layout") return cmd_layout(argc, argv);
+    if (cmd == "view") return cmd_view(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

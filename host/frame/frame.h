@@ -63,6 +63,9 @@ class FrameRenderer {
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   const OverviewImage& overview() const { return overview_image_; }
+  // The overview foreground mask (W x H, 0 / 255) the layout pass keeps the
+  // closeups off: the viewer's drag layout uses the same one.
+  const std::vector<uint8_t>& foreground() const { return foreground_; }
   // Forgets what was run: the next frame re-runs every pass (benchmarks).
   void invalidate() { keys_ = {}; }
   const PassRuns& runs() const { return runs_; }

@@ -1,0 +1,442 @@
+#include "ui/controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <utility>
+
+#include "host/core/error.h"
+#include "host/scene/session.h"
+#include "layout/geometry.h"
+#include "layout/layout.h"
+#include "ui/trackball.h"
+
+namespace closeup::ui {
+
+namespace {
+
+// Below this many px between press and release a left press is a click.
+constexpr double kClickSlopPx = 3.0;
+// Degrees of overview rotation per px of drag.
+constexpr double kOverviewDegPerPx = 0.4;
+// One wheel step magnifies a 3D closeup by 1 / kMagnifyStep.
+constexpr double kMagnifyStep = 0.85;
+constexpr double kImportanceStep = 0.05;
+// The layout's foreground threshold (host/frame/layout_pass.cpp).
+constexpr int kForegroundThreshold = 128;
+
+// The closeup-ID buffer at a window pixel: -1 outside closeups or the image.
+int id_at(const ShownFrame& s, double x, double y) {
+  const int W = s.frame->camera.width, H = s.frame->camera.height;
+  const int px = int(std::floor(x)), py = int(std::floor(y));
+  if (px < 0 || py < 0 || px >= W || py >= H) return -1;
+  const size_t i = size_t(py) * W + px;
+  if (i >= s.frame->ids.size()) return -1;
+  const int id = s.frame->ids[i];
+  return id >= 0 && size_t(id) < s.frame->closeups.size() ? id : -1;
+}
+
+const Style3D kStyles3D[] = {Style3D::Mip, Style3D::Dvr, Style3D::Iso, Style3D::Fusion, Style3D::PetModulatedCt,
+                             Style3D::Ghosting};
+const Style2D kStyles2D[] = {Style2D::Slice, Style2D::Mip, Style2D::Mean, Style2D::Fused};
+const View kViews[] = {View::Anterior, View::Posterior, View::Left, View::Right, View::Superior, View::Inferior};
+
+template <class T, size_t N>
+T next_of(const T (&all)[N], T now) {
+  for (size_t i = 0; i < N; ++i)
+    if (all[i] == now) return all[(i + 1) % N];
+  return all[0];
+}
+
+// Removes the last UTF-8 character.
+void pop_utf8(std::string& s) {
+  while (!s.empty()) {
+    const unsigned char c = static_cast<unsigned char>(s.back());
+    s.pop_back();
+    if ((c & 0xC0) != 0x80) break;
+  }
+}
+
+}  // namespace
+
+Closeup default_closeup(const Scene& scene, const glm::dvec3& anchor_mm) {
+  Closeup c;
+  c.volumes = {scene.overview.reference};
+  c.center_mm = anchor_mm;
+  c.rotation = overview_rotation(scene.overview);
+  const VolumeStyle* ref = find_volume(scene, scene.overview.reference);
+  const Modality m = ref ? ref->modality : Modality::Other;
+  if (m == Modality::PT || m == Modality::CT) {
+    c.kind = CloseupKind::Volume3D;
+    c.style3d = m == Modality::PT ? Style3D::Mip : Style3D::Dvr;
+    c.size_mm = 60.0;
+  } else {
+    c.kind = CloseupKind::Slice2D;
+    c.style2d = Style2D::Slice;
+    c.alignment = Alignment::Axial;
+    c.normal = alignment_normal(Alignment::Axial);
+    c.size_mm = 90.0;
+  }
+  return c;
+}
+
+Controller::Controller(Scene scene, SceneVolumes volumes, std::string session_path)
+    : scene_(std::move(scene)), volumes_(std::move(volumes)), session_path_(std::move(session_path)) {}
+
+bool Controller::take_changed() { return std::exchange(changed_, false); }
+
+void Controller::begin_edit() {
+  undo_.push(scene_);
+  changed_ = true;
+  error_.clear();
+}
+
+void Controller::refuse_last_edit(const std::string& why) {
+  undo_.revert(scene_);
+  if (selected_ >= int(scene_.closeups.size())) selected_ = -1;
+  drag_ = Drag::None;
+  error_ = why;
+  changed_ = true;
+}
+
+void Controller::adopt_layout(const ShownFrame& s) {
+  if (s.frame->closeups.size() != scene_.closeups.size()) return;
+  for (size_t i = 0; i < scene_.closeups.size(); ++i) {
+    const Closeup& shown = s.frame->closeups[i];
+    Closeup& c = scene_.closeups[i];
+    c.center_px = shown.center_px;
+    c.radius_px = shown.radius_px;
+    c.size_px = shown.size_px;
+  }
+}
+
+Closeup* Controller::selected_closeup() {
+  return selected_ >= 0 && size_t(selected_) < scene_.closeups.size() ? &scene_.closeups[size_t(selected_)] : nullptr;
+}
+
+std::optional<glm::dvec2> Controller::current_window(const VolumeStyle& style) const {
+  if (style.window) return style.window;
+  const Volume* v = volumes_.get(scene_, style.name);
+  if (!v) return std::nullopt;
+  return shown_volume(style, *v).window;
+}
+
+void Controller::handle(const InputEvent& e, const ShownFrame& s) {
+  // While typing, the mouse edits nothing: the entry belongs to one closeup.
+  const bool mouse = e.type == EventType::Press || e.type == EventType::Move || e.type == EventType::Release ||
+                     e.type == EventType::DoubleClick || e.type == EventType::Scroll;
+  if (entry_ != Entry::None && mouse) return;
+  switch (e.type) {
+    case EventType::Press: press(e, s); break;
+    case EventType::Move: move(e, s); break;
+    case EventType::Release:
+      if (drag_ != Drag::None && e.button == drag_button_) {
+        move(e, s);
+        drag_ = Drag::None;
+        layout_.reset();
+      }
+      break;
+    case EventType::DoubleClick: double_click(e, s); break;
+    case EventType::Scroll: scroll(e, s); break;
+    case EventType::Key: key(e, s); break;
+    case EventType::Text:
+      if (entry_ != Entry::None) entry_text_ += e.text;
+      break;
+    case EventType::WaitFrames: break;
+  }
+}
+
+void Controller::press(const InputEvent& e, const ShownFrame& s) {
+  if (drag_ != Drag::None) return;  // a second button during a drag
+  const glm::dvec2 p(e.x, e.y);
+  press_px_ = last_px_ = p;
+  drag_edited_ = false;
+  drag_button_ = e.button;
+  const int id = id_at(s, e.x, e.y);
+  if (e.button == Button::Left && e.mods.ctrl) {
+    // Window/level of the selected closeup's first volume, or of the overview.
+    const Closeup* c = selected_closeup();
+    window_volume_ = c && !c->volumes.empty() ? scene_index(scene_, c->volumes[0]) : -1;
+    const VolumeStyle* style = window_volume_ >= 0 ? &scene_.volumes[size_t(window_volume_)]
+                                                   : find_volume(scene_, scene_.overview.reference);
+    std::optional<glm::dvec2> w = window_volume_ < 0 && scene_.overview.window ? scene_.overview.window
+                                  : style ? current_window(*style) : std::nullopt;
+    if (!w) return;
+    start_window_ = *w;
+    drag_ = Drag::WindowLevel;
+  } else if (e.button == Button::Left) {
+    selected_ = id;
+    if (id >= 0) {
+      drag_closeup_ = id;
+      grab_offset_ = s.frame->closeups[size_t(id)].center_px.value_or(p) - p;
+      drag_ = Drag::Move;
+    } else {
+      start_angles_ = {scene_.overview.azimuth_deg, scene_.overview.elevation_deg};
+      drag_ = Drag::RotateOverview;
+    }
+  } else if (e.button == Button::Right && id >= 0 && s.frame->closeups[size_t(id)].kind == CloseupKind::Volume3D) {
+    const Closeup& c = s.frame->closeups[size_t(id)];
+    drag_closeup_ = id;
+    rotate_center_ = c.center_px.value_or(p);
+    rotate_radius_ = c.radius_px.value_or(1.0);
+    drag_ = Drag::RotateCloseup;
+  }
+}
+
+void Controller::start_move(const ShownFrame& s) {
+  // The layout session starts from what is on screen: every closeup where it
+  // is, at its size, so only the dragged one and those it pushes move.
+  const Frame& f = *s.frame;
+  const int W = scene_.image.width, H = scene_.image.height;
+  layout::Params p;
+  p.c_c *= scene_.layout.c_c;
+  p.c_d *= scene_.layout.c_d;
+  p.c_a *= scene_.layout.c_a;
+  p.min_size_frac = scene_.layout.min_size_frac;
+  p.max_size_frac = scene_.layout.max_size_frac;
+  layout_ = std::make_unique<layout::LayoutSession>(W, H, p);
+  if (s.foreground->size() == size_t(W) * H)
+    layout_->set_overview_hull(layout::convex_hull_of_mask(s.foreground->data(), W, H, kForegroundThreshold));
+  handles_.clear();
+  for (const Closeup& c : f.closeups) {
+    layout::Item it;
+    it.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
+    it.anchor_px = f.camera.project(c.center_mm);
+    it.importance = c.importance;
+    it.fixed_size = true;
+    it.radius_px = c.radius_px.value_or(1.0);
+    it.size_px = c.size_px.value_or(glm::dvec2(1.0));
+    if (c.kind == CloseupKind::Slice2D) it.aspect = it.size_px.x / std::max(1e-9, it.size_px.y);
+    it.center_px = c.center_px.value_or(it.anchor_px);
+    it.has_position = true;
+    it.pinned = c.pinned;
+    handles_.push_back(layout_->add(it));
+  }
+}
+
+void Controller::move(const InputEvent& e, const ShownFrame& s) {
+  const glm::dvec2 p(e.x, e.y);
+  const glm::dvec2 last = std::exchange(last_px_, p);
+  if (drag_ == Drag::None || p == last) return;
+  if (drag_ == Drag::Move && !drag_edited_ && glm::length(p - press_px_) < kClickSlopPx) {
+    last_px_ = last;  // still a click: measure the slop from the press
+    return;
+  }
+  if (!drag_edited_) {
+    begin_edit();
+    drag_edited_ = true;
+    if (drag_ == Drag::Move || drag_ == Drag::RotateOverview) adopt_layout(s);
+    if (drag_ == Drag::Move) start_move(s);
+  }
+  changed_ = true;
+  const glm::dvec2 d = p - press_px_;
+  switch (drag_) {
+    case Drag::Move: {
+      if (!layout_ || size_t(drag_closeup_) >= handles_.size()) return;
+      layout_->move(handles_[size_t(drag_closeup_)], p + grab_offset_);
+      const layout::Result& r = layout_->relayout();
+      for (size_t i = 0; i < handles_.size() && i < scene_.closeups.size(); ++i) {
+        const layout::Item& it = layout_->item(handles_[i]);
+        for (const layout::Item& out : r.items)
+          if (out.id == handles_[i]) {
+            Closeup& c = scene_.closeups[i];
+            c.center_px = out.center_px;
+            if (c.kind == CloseupKind::Volume3D) c.radius_px = out.radius_px;
+            else c.size_px = out.size_px;
+            c.pinned = it.pinned;  // the dragged one stays where it was put
+          }
+      }
+      break;
+    }
+    case Drag::RotateOverview:
+      // Dragging right turns the patient to the viewer's right; dragging
+      // down looks at it more from above.
+      scene_.overview.azimuth_deg = start_angles_.x - d.x * kOverviewDegPerPx;
+      scene_.overview.elevation_deg = std::clamp(start_angles_.y + d.y * kOverviewDegPerPx, -89.0, 89.0);
+      break;
+    case Drag::RotateCloseup: {
+      Closeup& c = scene_.closeups[size_t(drag_closeup_)];
+      c.rotation = trackball_rotate(c.rotation, last, p, rotate_center_, rotate_radius_);
+      break;
+    }
+    case Drag::WindowLevel: {
+      // Horizontal: width (exponential, so it never reaches 0); vertical:
+      // level, by half the starting width per 100 px, dragging up raises it.
+      const double w0 = start_window_.y - start_window_.x, l0 = 0.5 * (start_window_.x + start_window_.y);
+      const double w = w0 * std::exp(d.x * 0.01), l = l0 - d.y * w0 * 0.005;
+      const glm::dvec2 win(l - 0.5 * w, l + 0.5 * w);
+      if (window_volume_ >= 0) scene_.volumes[size_t(window_volume_)].window = win;
+      else scene_.overview.window = win;
+      break;
+    }
+    case Drag::None: break;
+  }
+}
+
+void Controller::double_click(const InputEvent& e, const ShownFrame& s) {
+  if (id_at(s, e.x, e.y) >= 0) return;
+  const OverviewImage& o = *s.overview;
+  const int px = int(std::floor(e.x)), py = int(std::floor(e.y));
+  if (px < 0 || py < 0 || px >= o.width || py >= o.height) return;
+  const glm::vec4 pos = o.position[size_t(py) * o.width + px];
+  if (!std::isfinite(pos.x) || !std::isfinite(o.value[size_t(py) * o.width + px])) return;  // the ray missed
+  begin_edit();
+  adopt_layout(s);
+  scene_.closeups.push_back(default_closeup(scene_, glm::dvec3(pos.x, pos.y, pos.z)));
+  selected_ = int(scene_.closeups.size()) - 1;
+}
+
+void Controller::scroll(const InputEvent& e, const ShownFrame& s) {
+  const int id = id_at(s, e.x, e.y);
+  if (id < 0 || e.dy == 0) return;
+  begin_edit();
+  Closeup& c = scene_.closeups[size_t(id)];
+  if (e.mods.shift) {
+    adopt_layout(s);
+    c.importance = std::clamp(c.importance + kImportanceStep * e.dy, kImportanceStep, 1.0);
+    c.radius_px.reset();  // the size follows the importance again
+    c.size_px.reset();
+  } else if (c.kind == CloseupKind::Volume3D) {
+    c.size_mm = std::max(1.0, c.size_mm * std::pow(kMagnifyStep, e.dy));
+  } else {
+    // One voxel of the closeup's first volume per step (1 mm when unknown).
+    const Volume* v = c.volumes.empty() ? nullptr : volumes_.get(scene_, c.volumes[0]);
+    c.center_mm += c.normal * (e.dy * (v ? v->min_spacing() : 1.0));
+  }
+}
+
+void Controller::key(const InputEvent& e, const ShownFrame& s) {
+  if (entry_ != Entry::None) return entry_key(e);
+  error_.clear();
+  const std::string& k = e.key;
+  if (e.mods.ctrl) return ctrl_key(k, s);
+  if (k == "h" || k == "F1") {
+    help_ = !help_;
+    return;
+  }
+  if (k >= "1" && k <= "6" && k.size() == 1) {
+    begin_edit();
+    adopt_layout(s);
+    scene_.overview.view = kViews[k[0] - '1'];
+    scene_.overview.azimuth_deg = scene_.overview.elevation_deg = 0.0;
+    return;
+  }
+  Closeup* c = selected_closeup();
+  if (!c) return;
+  if (k == "Delete") {
+    begin_edit();
+    adopt_layout(s);
+    scene_.closeups.erase(scene_.closeups.begin() + selected_);
+    selected_ = -1;
+  } else if (k == "Enter") {
+    entry_ = Entry::Annotation;
+    entry_target_ = selected_;
+    entry_text_ = c->annotation;
+  } else if (k == "s") {
+    begin_edit();
+    if (c->kind == CloseupKind::Volume3D) c->style3d = next_of(kStyles3D, c->style3d);
+    else c->style2d = next_of(kStyles2D, c->style2d);
+  } else if (k == "m") {
+    // The next non-empty subset of the loaded volumes, in scene order.
+    std::vector<size_t> loaded;
+    for (size_t i = 0; i < scene_.volumes.size(); ++i)
+      if (i < volumes_.by_index.size() && volumes_.by_index[i]) loaded.push_back(i);
+    if (loaded.empty() || loaded.size() > 16) return;
+    unsigned mask = 0;
+    for (size_t b = 0; b < loaded.size(); ++b)
+      for (const std::string& n : c->volumes)
+        if (scene_.volumes[loaded[b]].name == n) mask |= 1u << b;
+    const unsigned all = (1u << loaded.size()) - 1;
+    mask = mask >= all ? 1 : mask + 1;
+    begin_edit();
+    c->volumes.clear();
+    for (size_t b = 0; b < loaded.size(); ++b)
+      if (mask & (1u << b)) c->volumes.push_back(scene_.volumes[loaded[b]].name);
+  } else if (k == "k") {
+    begin_edit();
+    adopt_layout(s);
+    c->radius_px.reset();  // the other shape: sized from its importance
+    c->size_px.reset();
+    if (c->kind == CloseupKind::Volume3D) {
+      c->kind = CloseupKind::Slice2D;
+      c->alignment = Alignment::Axial;
+      c->normal = alignment_normal(Alignment::Axial);
+    } else {
+      c->kind = CloseupKind::Volume3D;
+      if (c->rotation == glm::dvec4(1, 0, 0, 0)) c->rotation = overview_rotation(scene_.overview);
+    }
+  } else if ((k == "a" || k == "c" || k == "g") && c->kind == CloseupKind::Slice2D) {
+    begin_edit();
+    c->alignment = k == "a" ? Alignment::Axial : k == "c" ? Alignment::Coronal : Alignment::Sagittal;
+    c->normal = alignment_normal(c->alignment);
+  } else if (k == "Escape") {
+    selected_ = -1;
+  }
+}
+
+void Controller::ctrl_key(const std::string& k, const ShownFrame& s) {
+  Closeup* c = selected_closeup();
+  if (k == "z") {
+    if (undo_.undo(scene_)) changed_ = true;
+  } else if (k == "y") {
+    if (undo_.redo(scene_)) changed_ = true;
+  } else if (k == "s") {
+    save();
+  } else if (k == "o") {
+    entry_ = Entry::OpenPath;
+    entry_text_.clear();
+  } else if (k == "c" && c && c->kind == CloseupKind::Volume3D) {
+    clipboard_rotation_ = c->rotation;
+  } else if (k == "v" && c && c->kind == CloseupKind::Volume3D && clipboard_rotation_) {
+    begin_edit();
+    selected_closeup()->rotation = *clipboard_rotation_;
+  }
+  if (selected_ >= int(scene_.closeups.size())) selected_ = -1;  // undone away
+}
+
+void Controller::entry_key(const InputEvent& e) {
+  if (e.key == "Backspace") {
+    pop_utf8(entry_text_);
+  } else if (e.key == "Escape") {
+    entry_ = Entry::None;
+  } else if (e.key == "Enter") {
+    const Entry done = std::exchange(entry_, Entry::None);
+    if (done == Entry::OpenPath) {
+      open_session(entry_text_);
+    } else if (entry_target_ >= 0 && size_t(entry_target_) < scene_.closeups.size() &&
+               scene_.closeups[size_t(entry_target_)].annotation != entry_text_) {
+      begin_edit();
+      scene_.closeups[size_t(entry_target_)].annotation = entry_text_;
+    }
+  }
+}
+
+void Controller::open_session(const std::string& path) {
+  // Loaded completely before anything is replaced: a bad file keeps the
+  // current scene and shows one error line.
+  try {
+    Scene s = load_session(path);
+    SceneVolumes v = load_scene_volumes(s);
+    scene_ = std::move(s);
+    volumes_ = std::move(v);
+    session_path_ = path;
+    undo_.clear();
+    selected_ = -1;
+    error_.clear();
+    changed_ = true;
+  } catch (const Error& err) {
+    error_ = err.what();
+  }
+}
+
+void Controller::save() {
+  try {
+    save_session(scene_, session_path_);
+    std::printf("wrote %s\n", session_path_.c_str());
+    std::fflush(stdout);
+  } catch (const Error& err) {
+    error_ = err.what();
+  }
+}
+
+}  // namespace closeup::ui

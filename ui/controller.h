@@ -1,0 +1,124 @@
+// The viewer's controller (paper 3.3 interaction, 6 interactive report):
+// turns input events into edits of the scene. Plain C++: no GLFW or GL in
+// its interface, so tests drive it with events and a real rendered frame.
+//
+// What it reads of the shown frame: the closeup-ID buffer (picking), the
+// laid-out closeups (where each is on screen), the overview camera
+// (anchors' projections), the overview's world position and value of the max
+// sample per pixel (double-click anchoring) and its foreground (the hull the
+// layout keeps closeups out of).
+//
+// Coherence: an edit that changes the layout (add, delete, move,
+// importance, overview camera) first copies the screen domains that are on
+// screen into the scene, so the next layout starts from them and the other
+// closeups move only a little (layout/layout_session.h does the same).
+// Every edit pushes the scene before it onto the undo stack (one entry per
+// drag), so undo restores the scene exactly.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "host/frame/frame.h"
+#include "host/frame/scene_volumes.h"
+#include "host/gpu/overview_pass.h"
+#include "host/scene/scene.h"
+#include "layout/layout_session.h"
+#include "ui/input_event.h"
+#include "ui/undo_stack.h"
+
+namespace closeup::ui {
+
+// The frame on screen, as the renderer left it (all three must be set).
+struct ShownFrame {
+  const Frame* frame = nullptr;
+  const OverviewImage* overview = nullptr;
+  const std::vector<uint8_t>* foreground = nullptr;  // W x H, 0 / 255
+};
+
+// What the keyboard is typing into.
+enum class Entry { None, Annotation, OpenPath };
+
+class Controller {
+ public:
+  // `session_path`: where Ctrl+S saves (and what Ctrl+O replaces).
+  Controller(Scene scene, SceneVolumes volumes, std::string session_path);
+
+  void handle(const InputEvent& e, const ShownFrame& shown);
+
+  const Scene& scene() const { return scene_; }
+  const SceneVolumes& volumes() const { return volumes_; }
+  // True once after every change of the scene: render it.
+  bool take_changed();
+  // The renderer refused the edited scene (Error `why`): back to the scene
+  // before the edit, with `why` as the error line.
+  void refuse_last_edit(const std::string& why);
+
+  int selected() const { return selected_; }       // closeup index, -1 = none
+  bool help_visible() const { return help_; }
+  Entry entry() const { return entry_; }
+  const std::string& entry_text() const { return entry_text_; }
+  // The last error (one line, shown in the overlay); empty when none.
+  const std::string& error() const { return error_; }
+  const std::string& session_path() const { return session_path_; }
+  const UndoStack& undo_stack() const { return undo_; }
+
+ private:
+  enum class Drag { None, Move, RotateOverview, RotateCloseup, WindowLevel };
+
+  void press(const InputEvent& e, const ShownFrame& s);
+  void move(const InputEvent& e, const ShownFrame& s);
+  void double_click(const InputEvent& e, const ShownFrame& s);
+  void scroll(const InputEvent& e, const ShownFrame& s);
+  void key(const InputEvent& e, const ShownFrame& s);
+  void entry_key(const InputEvent& e);
+  void ctrl_key(const std::string& k, const ShownFrame& s);
+
+  // Pushes the scene onto the undo stack; the caller then edits it.
+  void begin_edit();
+  // Copies the shown frame's screen domains into the scene (see above).
+  void adopt_layout(const ShownFrame& s);
+  Closeup* selected_closeup();
+  // The window a volume is shown with now: its own, else the data's.
+  std::optional<glm::dvec2> current_window(const VolumeStyle& style) const;
+  void start_move(const ShownFrame& s);
+  void open_session(const std::string& path);
+  void save();
+
+  Scene scene_;
+  SceneVolumes volumes_;
+  std::string session_path_;
+  UndoStack undo_;
+  bool changed_ = false;
+  int selected_ = -1;
+  bool help_ = false;
+  Entry entry_ = Entry::None;
+  std::string entry_text_;
+  int entry_target_ = -1;
+  std::string error_;
+  std::optional<glm::dvec4> clipboard_rotation_;
+
+  // The drag in progress.
+  Drag drag_ = Drag::None;
+  Button drag_button_ = Button::Left;
+  glm::dvec2 press_px_{0.0}, last_px_{0.0};
+  bool drag_edited_ = false;       // the drag has pushed its undo entry
+  int drag_closeup_ = -1;
+  glm::dvec2 grab_offset_{0.0};    // closeup centre - cursor at the press
+  glm::dvec2 start_angles_{0.0};   // azimuth, elevation at the press
+  glm::dvec2 start_window_{0.0};
+  int window_volume_ = -1;         // scene volume whose window the drag sets; -1 = the overview's
+  glm::dvec2 rotate_center_{0.0};  // the 3D closeup's circle on screen
+  double rotate_radius_ = 1.0;
+  std::unique_ptr<layout::LayoutSession> layout_;
+  std::vector<layout::LayoutSession::Handle> handles_;  // per scene closeup
+};
+
+// The closeup a double-click adds for the overview's reference modality
+// (PET: a 3D MIP, CT: a 3D DVR, MR and others: a 2D axial slice), anchored
+// at `anchor_mm`, with the overview's orientation.
+Closeup default_closeup(const Scene& scene, const glm::dvec3& anchor_mm);
+
+}  // namespace closeup::ui

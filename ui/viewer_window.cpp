@@ -1,0 +1,294 @@
+#include "ui/viewer_window.h"
+
+#include <algorithm>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "host/core/error.h"
+#include "host/frame/frame.h"
+#include "host/io/image_io.h"
+#include "host/scene/session.h"
+#include "ui/controller.h"
+#include "ui/frame_texture.h"
+#include "ui/gl.h"
+#include "ui/help_overlay.h"
+#include "ui/replay.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+
+namespace closeup::ui {
+
+namespace {
+
+// GLFW reports errors through a callback; keep the last one for the Error
+// we throw rather than printing it.
+std::string g_glfw_error;
+void on_glfw_error(int, const char* description) { g_glfw_error = description ? description : "unknown error"; }
+
+// A second left press this soon and this close is a double click.
+constexpr double kDoubleClickS = 0.35;
+constexpr double kDoubleClickPx = 4.0;
+
+Mods mods_of(int m) { return {(m & GLFW_MOD_SHIFT) != 0, (m & GLFW_MOD_CONTROL) != 0, (m & GLFW_MOD_ALT) != 0}; }
+
+// The key names of input_event.h; empty for keys the viewer does not use.
+std::string key_name(int key) {
+  if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z) return std::string(1, char('a' + (key - GLFW_KEY_A)));
+  if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) return std::string(1, char('0' + (key - GLFW_KEY_0)));
+  switch (key) {
+    case GLFW_KEY_DELETE: return "Delete";
+    case GLFW_KEY_ENTER:
+    case GLFW_KEY_KP_ENTER: return "Enter";
+    case GLFW_KEY_ESCAPE: return "Escape";
+    case GLFW_KEY_BACKSPACE: return "Backspace";
+    case GLFW_KEY_F1: return "F1";
+    default: return "";
+  }
+}
+
+std::string utf8(unsigned cp) {
+  std::string s;
+  if (cp < 0x80) {
+    s += char(cp);
+  } else if (cp < 0x800) {
+    s += char(0xC0 | (cp >> 6));
+    s += char(0x80 | (cp & 0x3F));
+  } else if (cp < 0x10000) {
+    s += char(0xE0 | (cp >> 12));
+    s += char(0x80 | ((cp >> 6) & 0x3F));
+    s += char(0x80 | (cp & 0x3F));
+  } else {
+    s += char(0xF0 | (cp >> 18));
+    s += char(0x80 | ((cp >> 12) & 0x3F));
+    s += char(0x80 | ((cp >> 6) & 0x3F));
+    s += char(0x80 | (cp & 0x3F));
+  }
+  return s;
+}
+
+class ViewerWindow {
+ public:
+  ViewerWindow(ClContext& cl, Scene scene, SceneVolumes volumes, const ViewerOptions& opt)
+      : opt_(opt), controller_(std::move(scene), std::move(volumes), opt.session_path) {
+    const Scene& s = controller_.scene();
+    glfwSetErrorCallback(on_glfw_error);
+    if (!glfwInit()) throw Error("cannot open the viewer window: " + g_glfw_error);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+    glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+    glfwWindowHint(GLFW_RESIZABLE, GLFW_FALSE);  // the client area is the image
+    glfwWindowHint(GLFW_SCALE_TO_MONITOR, GLFW_FALSE);
+    window_ = glfwCreateWindow(s.image.width, s.image.height, "closeup", nullptr, nullptr);
+    if (!window_) {
+      glfwTerminate();
+      throw Error("cannot open a " + std::to_string(s.image.width) + "x" + std::to_string(s.image.height) +
+                  " OpenGL 3.3 window: " + g_glfw_error);
+    }
+    glfwMakeContextCurrent(window_);
+    glfwSwapInterval(1);
+    glfwSetWindowUserPointer(window_, this);
+    install_callbacks();
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini in the working directory
+    ImGui::StyleColorsDark();
+    // ImGui only draws (NoInputs windows): the controller gets every event.
+    ImGui_ImplGlfw_InitForOpenGL(window_, false);
+    ImGui_ImplOpenGL3_Init("#version 330 core");
+    renderer_ = std::make_unique<FrameRenderer>(cl);
+    texture_ = std::make_unique<FrameTexture>(s.image.width, s.image.height);
+  }
+
+  ~ViewerWindow() {
+    texture_.reset();
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+    glfwDestroyWindow(window_);
+    glfwTerminate();
+  }
+
+  void run_interactive() {
+    render(true);
+    while (!glfwWindowShouldClose(window_)) {
+      draw();
+      glfwSwapBuffers(window_);
+      glfwWaitEvents();  // idle: nothing runs until the next event
+      while (!queue_.empty()) {
+        InputEvent e = queue_.front();
+        queue_.pop_front();
+        // A burst of moves is one move: the drag's end point is what counts
+        // (the trackball integrates over the jump just as well).
+        if (e.type == EventType::Move && !queue_.empty() && queue_.front().type == EventType::Move) continue;
+        controller_.handle(e, shown());
+        render(false);
+      }
+    }
+  }
+
+  void run_replay(const std::vector<InputEvent>& events) {
+    replaying_ = true;
+    render(true);
+    for (const InputEvent& e : events) {
+      if (e.type == EventType::WaitFrames) {
+        for (int i = 0; i < e.frames; ++i) {
+          draw();
+          glfwSwapBuffers(window_);
+          glfwPollEvents();
+        }
+        continue;
+      }
+      controller_.handle(e, shown());
+      render(false);  // before the next event, so its picking sees this edit
+      glfwPollEvents();
+      queue_.clear();  // the user's input does not mix into a replay
+    }
+    draw();
+    if (!opt_.screenshot_path.empty()) screenshot(opt_.screenshot_path);
+    glfwSwapBuffers(window_);
+    if (!opt_.save_session_path.empty()) save_session(controller_.scene(), opt_.save_session_path);
+  }
+
+ private:
+  ShownFrame shown() const { return {&frame_, &renderer_->overview(), &renderer_->foreground()}; }
+
+  // Renders when the scene changed. A scene the renderer refuses (a style
+  // its volumes cannot show, say) is taken back and the error shown.
+  void render(bool first) {
+    if (!controller_.take_changed() && !first) return;
+    try {
+      frame_ = renderer_->render(controller_.scene(), controller_.volumes());
+    } catch (const Error& e) {
+      if (first) throw;
+      controller_.refuse_last_edit(e.what());
+      controller_.take_changed();
+      frame_ = renderer_->render(controller_.scene(), controller_.volumes());
+    }
+    const ImageSettings& im = controller_.scene().image;
+    if (im.width != texture_->width() || im.height != texture_->height()) {
+      // A session opened with another image size: the window follows it.
+      glfwSetWindowSize(window_, im.width, im.height);
+      texture_ = std::make_unique<FrameTexture>(im.width, im.height);
+    }
+    texture_->upload(frame_.rgba.data());
+  }
+
+  void draw() {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    glViewport(0, 0, w, h);
+    glClearColor(0, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT);
+    texture_->draw();
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    draw_overlay(controller_);
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
+
+  // The back buffer as drawn (before the swap), rows flipped to top-down.
+  void screenshot(const std::string& path) {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    std::vector<uint8_t> px(size_t(w) * h * 4), top_down(px.size());
+    glReadBuffer(GL_BACK);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+    for (int y = 0; y < h; ++y)
+      std::copy_n(&px[size_t(h - 1 - y) * w * 4], size_t(w) * 4, &top_down[size_t(y) * w * 4]);
+    for (size_t i = 3; i < top_down.size(); i += 4) top_down[i] = 255;  // the window is opaque
+    write_rgba8(path, w, h, top_down.data());
+  }
+
+  void push(const InputEvent& e) {
+    if (!replaying_) queue_.push_back(e);
+  }
+
+  void install_callbacks() {
+    glfwSetMouseButtonCallback(window_, [](GLFWwindow* w, int button, int action, int mods) {
+      auto* self = static_cast<ViewerWindow*>(glfwGetWindowUserPointer(w));
+      InputEvent e;
+      glfwGetCursorPos(w, &e.x, &e.y);
+      e.type = action == GLFW_PRESS ? EventType::Press : EventType::Release;
+      e.button = button == GLFW_MOUSE_BUTTON_RIGHT ? Button::Right
+                 : button == GLFW_MOUSE_BUTTON_MIDDLE ? Button::Middle : Button::Left;
+      e.mods = mods_of(mods);
+      self->push(e);
+      if (action == GLFW_PRESS && e.button == Button::Left) {
+        const double t = glfwGetTime();
+        const glm::dvec2 p(e.x, e.y);
+        if (t - self->last_press_s_ < kDoubleClickS && glm::length(p - self->last_press_px_) < kDoubleClickPx) {
+          e.type = EventType::DoubleClick;
+          self->push(e);
+          self->last_press_s_ = -1e9;
+        } else {
+          self->last_press_s_ = t;
+          self->last_press_px_ = p;
+        }
+      }
+    });
+    glfwSetCursorPosCallback(window_, [](GLFWwindow* w, double x, double y) {
+      InputEvent e;
+      e.type = EventType::Move;
+      e.x = x;
+      e.y = y;
+      static_cast<ViewerWindow*>(glfwGetWindowUserPointer(w))->push(e);
+    });
+    glfwSetScrollCallback(window_, [](GLFWwindow* w, double, double dy) {
+      InputEvent e;
+      e.type = EventType::Scroll;
+      glfwGetCursorPos(w, &e.x, &e.y);
+      e.dy = dy;
+      e.mods.shift = glfwGetKey(w, GLFW_KEY_LEFT_SHIFT) == GLFW_PRESS || glfwGetKey(w, GLFW_KEY_RIGHT_SHIFT) == GLFW_PRESS;
+      e.mods.ctrl = glfwGetKey(w, GLFW_KEY_LEFT_CONTROL) == GLFW_PRESS ||
+                    glfwGetKey(w, GLFW_KEY_RIGHT_CONTROL) == GLFW_PRESS;
+      static_cast<ViewerWindow*>(glfwGetWindowUserPointer(w))->push(e);
+    });
+    glfwSetKeyCallback(window_, [](GLFWwindow* w, int key, int, int action, int mods) {
+      if (action == GLFW_RELEASE) return;
+      InputEvent e;
+      e.type = EventType::Key;
+      e.key = key_name(key);
+      e.mods = mods_of(mods);
+      if (!e.key.empty()) static_cast<ViewerWindow*>(glfwGetWindowUserPointer(w))->push(e);
+    });
+    glfwSetCharCallback(window_, [](GLFWwindow* w, unsigned cp) {
+      InputEvent e;
+      e.type = EventType::Text;
+      e.text = utf8(cp);
+      static_cast<ViewerWindow*>(glfwGetWindowUserPointer(w))->push(e);
+    });
+  }
+
+  ViewerOptions opt_;
+  Controller controller_;
+  GLFWwindow* window_ = nullptr;
+  std::unique_ptr<FrameRenderer> renderer_;
+  std::unique_ptr<FrameTexture> texture_;
+  Frame frame_;
+  std::deque<InputEvent> queue_;
+  bool replaying_ = false;
+  double last_press_s_ = -1e9;
+  glm::dvec2 last_press_px_{0.0};
+};
+
+}  // namespace
+
+void run_viewer(ClContext& cl, Scene scene, SceneVolumes volumes, const ViewerOptions& opt) {
+  std::optional<std::vector<InputEvent>> replay;
+  if (!opt.replay_path.empty()) replay = load_replay(opt.replay_path);  // a bad file fails before the window opens
+  ViewerWindow w(cl, std::move(scene), std::move(volumes), opt);
+  if (replay) w.run_replay(*replay);
+  else w.run_interactive();
+}
+
+}  // namespace closeup::ui

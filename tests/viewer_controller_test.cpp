@@ -1,0 +1,436 @@
+// The viewer's controller driven by input events on real frames (phantom at
+// 1/4 scale, 256x192, kernels on the test device): what each interaction
+// does to the scene, checked against the frame's own outputs and the
+// phantom's known lesions.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <unistd.h>
+
+#include "host/core/error.h"
+#include "host/frame/frame.h"
+#include "host/frame/layout_pass.h"
+#include "host/phantom/demo_scene.h"
+#include "host/phantom/phantom.h"
+#include "host/scene/session.h"
+#include "layout/geometry.h"
+#include "tests/test_device.h"
+#include "ui/controller.h"
+#include "ui/replay.h"
+#include "ui/trackball.h"
+
+namespace closeup::ui {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The phantom and its files, made once (the session test needs real files).
+struct World {
+  Phantom ph = make_phantom(0.25);
+  fs::path dir;
+  PhantomFiles files;
+  World() {
+    dir = fs::temp_directory_path() / ("viewer_controller_test_" + std::to_string(::getpid()));
+    files = write_phantom_files(ph, (dir / "data").string(), false);
+  }
+  ~World() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  Scene scene() const {
+    Scene s = figure1_scene(ph, files);
+    s.image = {256, 192};
+    return s;
+  }
+  SceneVolumes volumes() const {
+    SceneVolumes v;
+    v.by_index.resize(3);
+    v.by_index[0] = std::make_unique<Volume>(ph.ct);
+    v.by_index[1] = std::make_unique<Volume>(ph.pet);
+    v.by_index[2] = std::make_unique<Volume>(ph.mr);
+    return v;
+  }
+  const Lesion& lesion(const std::string& name) const {
+    for (const Lesion& l : ph.lesions)
+      if (l.name == name) return l;
+    throw Error("no lesion " + name);
+  }
+};
+
+World& world() {
+  static World w;
+  return w;
+}
+
+// A controller and a renderer, as the window has them: every event sees the
+// frame of the scene before it, and a changed scene is rendered at once.
+struct Viewer {
+  FrameRenderer fr;
+  Controller c;
+  Frame f;
+  explicit Viewer(Scene s, std::string session = "unused.json")
+      : fr(test_context()), c(std::move(s), world().volumes(), std::move(session)) {
+    render();
+  }
+  void render() { f = fr.render(c.scene(), c.volumes()); }
+  ShownFrame shown() const { return {&f, &fr.overview(), &fr.foreground()}; }
+  void send(const InputEvent& e) {
+    c.handle(e, shown());
+    if (c.take_changed()) render();
+  }
+  std::string json() const { return session_to_json(c.scene(), ""); }
+  int id_at(glm::dvec2 p) const { return f.ids[size_t(p.y) * f.camera.width + size_t(p.x)]; }
+  glm::dvec2 center(int i) const { return *f.closeups[size_t(i)].center_px; }
+
+  void press(glm::dvec2 p, Button b = Button::Left, Mods m = {}) { send(mouse(EventType::Press, p, b, m)); }
+  void move(glm::dvec2 p) { send(mouse(EventType::Move, p, Button::Left, {})); }
+  void release(glm::dvec2 p, Button b = Button::Left) { send(mouse(EventType::Release, p, b, {})); }
+  void click(glm::dvec2 p) {
+    press(p);
+    release(p);
+  }
+  void double_click(glm::dvec2 p) { send(mouse(EventType::DoubleClick, p, Button::Left, {})); }
+  void scroll(glm::dvec2 p, double dy, bool shift = false) {
+    InputEvent e = mouse(EventType::Scroll, p, Button::Left, {});
+    e.dy = dy;
+    e.mods.shift = shift;
+    send(e);
+  }
+  void key(const std::string& k, bool ctrl = false) {
+    InputEvent e;
+    e.type = EventType::Key;
+    e.key = k;
+    e.mods.ctrl = ctrl;
+    send(e);
+  }
+  void text(const std::string& t) {
+    InputEvent e;
+    e.type = EventType::Text;
+    e.text = t;
+    send(e);
+  }
+  static InputEvent mouse(EventType t, glm::dvec2 p, Button b, Mods m) {
+    InputEvent e;
+    e.type = t;
+    e.x = p.x;
+    e.y = p.y;
+    e.button = b;
+    e.mods = m;
+    return e;
+  }
+};
+
+double quat_norm(const glm::dvec4& q) { return std::sqrt(glm::dot(q, q)); }
+
+// Double-click on the throat lesion's projection: the new closeup's centre is
+// the overview's max-sample position at that pixel, which lies in the hot
+// sphere (the MIP's max along a ray through the lesion centre).
+TEST(ViewerController, DoubleClickOnHotSpotAddsCloseupAtTheMaxPosition) {
+  Scene s = world().scene();
+  s.closeups.clear();
+  Viewer v(s);
+  const Lesion& l = world().lesion("throat");
+  const glm::dvec2 p = glm::floor(v.f.camera.project(l.center_mm)) + 0.5;
+  ASSERT_EQ(v.id_at(p), -1);
+  const OverviewImage& o = v.fr.overview();
+  const glm::vec4 max_pos = o.position[size_t(p.y) * o.width + size_t(p.x)];
+  ASSERT_TRUE(std::isfinite(max_pos.x));
+  v.double_click(p);
+  ASSERT_EQ(v.c.scene().closeups.size(), 1u);
+  const Closeup& c = v.c.scene().closeups[0];
+  EXPECT_EQ(c.center_mm, glm::dvec3(max_pos.x, max_pos.y, max_pos.z));
+  EXPECT_LT(glm::length(c.center_mm - l.center_mm), l.radius_mm + 8.0);
+  EXPECT_EQ(c.kind, CloseupKind::Volume3D);  // the PET reference: a 3D MIP of the PET
+  EXPECT_EQ(c.style3d, Style3D::Mip);
+  EXPECT_EQ(c.volumes, std::vector<std::string>{"PET"});
+  EXPECT_EQ(v.c.selected(), 0);
+  // It is on screen: the ID buffer shows it somewhere.
+  EXPECT_NE(std::count(v.f.ids.begin(), v.f.ids.end(), 0), 0);
+
+  // Where the ray misses the volume nothing is added.
+  ASSERT_FALSE(std::isfinite(o.value[0]));
+  v.double_click({0.5, 0.5});
+  EXPECT_EQ(v.c.scene().closeups.size(), 1u);
+}
+
+// Dragging the throat closeup onto the chest closeup: every frame on the way
+// is free of overlaps, the dragged one ends where it was put, pinned.
+TEST(ViewerController, DraggingACloseupNeverProducesOverlaps) {
+  Viewer v(world().scene());
+  const glm::dvec2 from = v.center(0), to = v.center(1);
+  ASSERT_EQ(v.id_at(from), 0);
+  v.press(from);
+  const int steps = 16;
+  for (int k = 1; k <= steps; ++k) {
+    v.move(from + (to - from) * (double(k) / steps));
+    const auto& cs = v.f.closeups;
+    for (size_t i = 0; i < cs.size(); ++i)
+      for (size_t j = i + 1; j < cs.size(); ++j)
+        EXPECT_LT(layout::overlap_area(screen_domain(cs[i]), screen_domain(cs[j])), 0.5)
+            << "step " << k << ": closeups " << i << " and " << j;
+  }
+  v.release(to);
+  EXPECT_TRUE(v.c.scene().closeups[0].pinned);
+  EXPECT_LT(glm::length(v.center(0) - to), 0.25 * glm::length(to - from));
+  EXPECT_GT(glm::length(v.center(1) - to), 1.0);  // the chest closeup made way
+}
+
+// 10^6 small trackball steps (a wandering drag) stay a unit quaternion.
+TEST(ViewerController, MillionTrackballStepsStayUnit) {
+  glm::dvec4 q = overview_rotation(OverviewSettings{});
+  const glm::dvec4 q0 = q;
+  const glm::dvec2 c(100, 80);
+  glm::dvec2 p = c + glm::dvec2(10, 5);
+  for (int i = 0; i < 1000000; ++i) {
+    const double a = 1e-4 * i;
+    const glm::dvec2 next = c + glm::dvec2(30 * std::cos(a), 20 * std::sin(1.7 * a));
+    q = trackball_rotate(q, p, next, c, 40.0);
+    p = next;
+  }
+  EXPECT_NEAR(quat_norm(q), 1.0, 1e-9);
+  EXPECT_LT(std::abs(glm::dot(q, q0)), 0.999);  // it did turn
+}
+
+// One trackball step: dragging right across the centre turns the content
+// about camera +Y, the camera about -Y, by the angle between the sphere points.
+TEST(ViewerController, TrackballStepTurnsTheCameraAgainstTheDrag) {
+  const glm::dvec2 c(50, 50);
+  const glm::dvec4 q = trackball_rotate({1, 0, 0, 0}, c, c + glm::dvec2(10, 0), c, 40);
+  const double angle = std::asin(10.0 / 40.0);  // sphere point (0.25, 0, sqrt(1 - 0.0625))
+  EXPECT_NEAR(q.x, std::cos(angle / 2), 1e-12);
+  EXPECT_NEAR(q.z, -std::sin(angle / 2), 1e-12);
+  EXPECT_NEAR(q.y, 0.0, 1e-12);
+  EXPECT_NEAR(q.w, 0.0, 1e-12);
+}
+
+// Right-drag rotates one 3D closeup; Ctrl+C on it, Ctrl+V on another makes
+// their rotations equal.
+TEST(ViewerController, RotationTransferMakesRotationsEqual) {
+  Viewer v(world().scene());
+  const glm::dvec2 c0 = v.center(0), c3 = v.center(3);
+  ASSERT_EQ(v.id_at(c0), 0);
+  ASSERT_EQ(v.id_at(c3), 3);
+  const glm::dvec4 before0 = v.c.scene().closeups[0].rotation, before3 = v.c.scene().closeups[3].rotation;
+  v.press(c0, Button::Right);
+  for (int k = 1; k <= 4; ++k) v.move(c0 + glm::dvec2(3.0 * k, 2.0 * k));
+  v.release(c0 + glm::dvec2(12, 8), Button::Right);
+  const glm::dvec4 r0 = v.c.scene().closeups[0].rotation;
+  EXPECT_LT(std::abs(glm::dot(r0, before0)), 1.0 - 1e-6);
+  EXPECT_NEAR(quat_norm(r0), 1.0, 1e-12);
+  EXPECT_EQ(v.c.scene().closeups[3].rotation, before3);
+  v.click(v.center(0));
+  v.key("c", true);
+  v.click(v.center(3));
+  ASSERT_EQ(v.c.selected(), 3);
+  v.key("v", true);
+  EXPECT_EQ(v.c.scene().closeups[3].rotation, r0);
+  EXPECT_NE(v.c.scene().closeups[3].rotation, before3);
+}
+
+// Every edit undoes to the exact scene before it and redoes to the one after.
+TEST(ViewerController, UndoRedoRestoresTheExactScene) {
+  Viewer v(world().scene());
+  std::vector<std::string> states{v.json()};
+  v.scroll(v.center(0), 1);  // magnify
+  states.push_back(v.json());
+  v.click(v.center(2));
+  v.key("s");  // next style
+  states.push_back(v.json());
+  v.key("Delete");
+  states.push_back(v.json());
+  const Lesion& l = world().lesion("abdomen");
+  v.double_click(glm::floor(v.f.camera.project(l.center_mm)) + 0.5);
+  states.push_back(v.json());
+  v.press({128, 20});  // rotate the overview from the background
+  v.move({140, 26});
+  v.release({140, 26});
+  states.push_back(v.json());
+  for (size_t i = 1; i < states.size(); ++i) ASSERT_NE(states[i], states[i - 1]) << "edit " << i << " changed nothing";
+  for (size_t i = states.size() - 1; i > 0; --i) {
+    v.key("z", true);
+    EXPECT_EQ(v.json(), states[i - 1]) << "undo to state " << i - 1;
+  }
+  for (size_t i = 1; i < states.size(); ++i) {
+    v.key("y", true);
+    EXPECT_EQ(v.json(), states[i]) << "redo to state " << i;
+  }
+}
+
+// Ctrl+S writes the session; loading it gives the same scene.
+TEST(ViewerController, SaveThenLoadRestoresTheScene) {
+  const fs::path path = world().dir / "saved.session.json";
+  Viewer v(world().scene(), path.string());
+  v.click(v.center(1));
+  const std::string before = v.c.scene().closeups[1].annotation;  // the entry edits it in place
+  v.key("Enter");
+  EXPECT_EQ(v.c.entry(), Entry::Annotation);
+  v.key("s");  // typed, not a style change
+  v.text("lesion 1");
+  v.key("Backspace");
+  v.text("2");
+  v.key("Enter");
+  EXPECT_EQ(v.c.entry(), Entry::None);
+  EXPECT_EQ(v.c.scene().closeups[1].annotation, before + "lesion 2");
+  EXPECT_EQ(v.c.scene().closeups[1].style2d, world().scene().closeups[1].style2d);
+  testing::internal::CaptureStdout();
+  v.key("s", true);
+  testing::internal::GetCapturedStdout();
+  ASSERT_TRUE(fs::exists(path));
+  EXPECT_TRUE(v.c.error().empty()) << v.c.error();
+  const Scene loaded = load_session(path.string());
+  EXPECT_EQ(session_to_json(loaded, world().dir.string()), session_to_json(v.c.scene(), world().dir.string()));
+}
+
+// Scroll over a 3D closeup magnifies it (smaller volume domain) without
+// re-casting the overview; Shift+scroll raises its importance; scroll over a
+// 2D closeup moves its slice by one voxel along the normal.
+TEST(ViewerController, ScrollMagnifiesAndMovesSlices) {
+  Viewer v(world().scene());
+  const Closeup c0 = v.c.scene().closeups[0], c1 = v.c.scene().closeups[1];
+  const int overview_runs = v.fr.runs().overview, closeup_runs = v.fr.runs().closeups;
+  v.scroll(v.center(0), 1);
+  EXPECT_NEAR(v.c.scene().closeups[0].size_mm, c0.size_mm * 0.85, 1e-9);
+  EXPECT_EQ(v.fr.runs().overview, overview_runs);
+  EXPECT_EQ(v.fr.runs().closeups, closeup_runs + 1);
+  v.scroll(v.center(0), 1, true);
+  EXPECT_NEAR(v.c.scene().closeups[0].importance, c0.importance + 0.05, 1e-12);
+  ASSERT_EQ(c1.kind, CloseupKind::Slice2D);
+  v.scroll(v.center(1), -2);
+  const double step = world().ph.ct.min_spacing();  // its first volume is the CT
+  EXPECT_NEAR(glm::length(v.c.scene().closeups[1].center_mm - (c1.center_mm - 2 * step * c1.normal)), 0.0, 1e-9);
+}
+
+TEST(ViewerController, DeleteRemovesTheSelectedCloseup) {
+  Viewer v(world().scene());
+  const std::vector<Closeup> before = v.c.scene().closeups;
+  v.click(v.center(2));
+  ASSERT_EQ(v.c.selected(), 2);
+  v.key("Delete");
+  ASSERT_EQ(v.c.scene().closeups.size(), before.size() - 1);
+  EXPECT_EQ(v.c.selected(), -1);
+  for (size_t i = 0, j = 0; i < before.size(); ++i) {
+    if (i == 2) continue;
+    EXPECT_EQ(v.c.scene().closeups[j++].center_mm, before[i].center_mm);
+  }
+  EXPECT_EQ(std::count(v.f.ids.begin(), v.f.ids.end(), 4), 0);  // one ID fewer on screen
+}
+
+// Keys k, c, 2, m: 2D/3D, alignment, named view, modalities.
+TEST(ViewerController, KeysSwitchKindAlignmentViewAndModalities) {
+  Viewer v(world().scene());
+  v.click(v.center(0));
+  v.key("k");
+  EXPECT_EQ(v.c.scene().closeups[0].kind, CloseupKind::Slice2D);
+  v.key("c");
+  EXPECT_EQ(v.c.scene().closeups[0].alignment, Alignment::Coronal);
+  EXPECT_EQ(v.c.scene().closeups[0].normal, glm::dvec3(0, 1, 0));
+  v.key("m");  // {CT, PET} -> {MR}: the subsets of CT, PET, MR in mask order
+  EXPECT_EQ(v.c.scene().closeups[0].volumes, std::vector<std::string>{"MR"});
+  v.key("2");
+  EXPECT_EQ(v.c.scene().overview.view, View::Posterior);
+}
+
+// Ctrl+left-drag sets the window of the selected closeup's first volume, or
+// of the overview when none is selected; the level follows the vertical.
+TEST(ViewerController, CtrlDragSetsWindowLevel) {
+  Viewer v(world().scene());
+  Mods ctrl;
+  ctrl.ctrl = true;
+  v.click({1, 1});  // nothing selected
+  ASSERT_EQ(v.c.selected(), -1);
+  v.press({128, 96}, Button::Left, ctrl);
+  v.move({128, 76});
+  v.release({128, 76});
+  ASSERT_TRUE(v.c.scene().overview.window.has_value());
+  v.click(v.center(1));  // the chest slice: CT first
+  const glm::dvec2 ct0 = *v.c.scene().volumes[0].window;
+  v.press(v.center(1), Button::Left, ctrl);
+  v.move(v.center(1) + glm::dvec2(50, 0));
+  v.release(v.center(1) + glm::dvec2(50, 0));
+  const glm::dvec2 ct1 = *v.c.scene().volumes[0].window;
+  EXPECT_NEAR(ct1.y - ct1.x, (ct0.y - ct0.x) * std::exp(0.5), 1e-6);  // wider
+  EXPECT_NEAR(ct1.x + ct1.y, ct0.x + ct0.y, 1e-6);                     // same level
+}
+
+// Hover and help dispatch nothing: no pass runs without an edit.
+TEST(ViewerController, EventsThatEditNothingRenderNothing) {
+  Viewer v(world().scene());
+  const PassRuns r = v.fr.runs();
+  v.move({10, 10});
+  v.move({20, 30});
+  v.key("h");
+  EXPECT_TRUE(v.c.help_visible());
+  const PassRuns after = v.fr.runs();
+  EXPECT_EQ(after.overview, r.overview);
+  EXPECT_EQ(after.closeups, r.closeups);
+  EXPECT_EQ(after.composite, r.composite);
+}
+
+// Ctrl+O of a bad session: one error line, the scene kept.
+TEST(ViewerController, OpeningABadSessionKeepsTheScene) {
+  const fs::path bad = world().dir / "bad.session.json";
+  { std::ofstream(bad) << "{\"closeup_session\": 1, \"volumes\": [{\"name\": \"CT\", \"path\": \"nope.nii\"}]}"; }
+  Viewer v(world().scene());
+  const std::string before = v.json();
+  v.key("o", true);
+  ASSERT_EQ(v.c.entry(), Entry::OpenPath);
+  v.text(bad.string());
+  v.key("Enter");
+  EXPECT_EQ(v.json(), before);
+  EXPECT_NE(v.c.error().find("bad.session.json"), std::string::npos) << v.c.error();
+  EXPECT_EQ(v.c.error().find('\n'), std::string::npos);
+}
+
+TEST(ViewerReplay, ParsesEveryEventType) {
+  const auto ev = parse_replay(
+      "{\"type\":\"double_click\",\"x\":512,\"y\":300}\n\n"
+      "{\"type\":\"press\",\"button\":\"right\",\"x\":1,\"y\":2,\"mods\":[\"ctrl\",\"shift\"]}\n"
+      "{\"type\":\"move\",\"x\":3,\"y\":4}\n"
+      "{\"type\":\"release\",\"button\":\"middle\",\"x\":3,\"y\":4}\n"
+      "{\"type\":\"scroll\",\"x\":5,\"y\":6,\"dy\":-1}\n"
+      "{\"type\":\"key\",\"key\":\"Delete\",\"mods\":[\"ctrl\"]}\n"
+      "{\"type\":\"text\",\"text\":\"lesion 1\"}\n"
+      "{\"type\":\"wait_frames\",\"n\":2}\n",
+      "ev.jsonl");
+  ASSERT_EQ(ev.size(), 8u);
+  EXPECT_EQ(ev[0].type, EventType::DoubleClick);
+  EXPECT_EQ(ev[0].x, 512);
+  EXPECT_EQ(ev[1].button, Button::Right);
+  EXPECT_TRUE(ev[1].mods.ctrl && ev[1].mods.shift && !ev[1].mods.alt);
+  EXPECT_EQ(ev[3].button, Button::Middle);
+  EXPECT_EQ(ev[4].dy, -1);
+  EXPECT_EQ(ev[5].key, "Delete");
+  EXPECT_EQ(ev[6].text, "lesion 1");
+  EXPECT_EQ(ev[7].frames, 2);
+}
+
+TEST(ViewerReplay, BadLineNamesItsNumber) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"{\"type\":\"jump\"}", "unknown event type 'jump'"},
+      {"{\"type\":\"press\",\"x\":1,\"y\":2}", "missing \"button\""},
+      {"{\"type\":\"move\",\"x\":\"a\",\"y\":2}", "\"x\" must be a finite number"},
+      {"{\"type\":\"key\",\"key\":\"a\",\"mods\":[\"meta\"]}", "unknown modifier 'meta'"},
+      {"{\"type\":\"wait_frames\",\"n\":1.5}", "\"n\" must be a whole number"},
+      {"[1, 2]", "one JSON object"},
+      {"{\"type\":", "not JSON"},
+  };
+  for (const auto& [line, why] : bad) {
+    try {
+      parse_replay("{\"type\":\"move\",\"x\":1,\"y\":1}\n" + line + "\n", "ev.jsonl");
+      ADD_FAILURE() << "accepted " << line;
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.rfind("ev.jsonl:2: ", 0), 0u) << m;
+      EXPECT_NE(m.find(why), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace closeup::ui

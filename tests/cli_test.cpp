@@ -346,6 +346,32 @@ TEST_F(Cli, SessionValueOutOfRange) {
   error({"render", s, "--out", file("a.png")}, {s, "closeups[0].importance"});
 }
 
+// The viewer's command line: every bad input fails before a window opens.
+TEST_F(Cli, ViewBadSessionAndReplay) {
+  const std::string bad = file("bad.json");
+  write_text(bad, "{\"closeup_session\": 1, \"volumes\": [\n");
+  error({"view", bad}, {bad});
+  const std::string good = file("good.json"), events = file("events.jsonl");
+  write_text(good, session_json(*pet_path_));
+  write_text(events, "{\"type\":\"move\",\"x\":1,\"y\":2}\n{\"type\":\"press\",\"x\":1,\"y\":2}\n");
+  error({"view", good, "--replay", events}, {"events.jsonl:2:", "button"});
+  error({"view", good, "--replay", file("none.jsonl")}, {"none.jsonl"});
+  error({"view", good, "--screenshot", file("a.png")}, {"--replay"});
+  error({"view", good, "--volume", pet_spec()}, {"not both"});
+}
+
+// Without an X display the viewer says so in one line.
+TEST_F(Cli, ViewWithoutDisplay) {
+  const std::string good = file("good.json");
+  write_text(good, session_json(*pet_path_));
+  const RunResult r = run_closeup(dir_, {"view", good}, {"DISPLAY=", "WAYLAND_DISPLAY="});
+  const std::string what = describe({"view", good}, r);
+  EXPECT_TRUE(r.exited) << what;
+  EXPECT_NE(r.exit_code, 0) << what;
+  EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << what;
+  EXPECT_EQ(r.err.rfind("closeup: error: cannot open", 0), 0u) << what;
+}
+
 // ---- good input ---------------------------------------------------------------
 
 TEST_F(Cli, DevicesListsAtLeastOne) {

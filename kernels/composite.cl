@@ -17,10 +17,10 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
                         __global uchar4* out) {
   const CuComposite comp = *comp_in;
   const int x = (int)get_global_id(0), y = (int)get_global_id(1);
-  if (x >= comp.image.x || y >= comp.image.y) return;
-  const int o = y * comp.image.x + x;
+  if (x >= comp.width || y >= comp.height) return;
+  const int o = y * comp.width + x;
   const float px = (float)x + 0.5f, py = (float)y + 0.5f;
-  const int n = comp.image.z;
+  const int n = comp.decoration_count;
 
   // 1. Overview, over the LUT's background where rays missed.
   const uchar4 ov = overview[o];
@@ -30,7 +30,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   // 2. Shadows (soft: alpha falls linearly across the visible band).
   for (int i = 0; i < n; ++i) {
     const CuDecoration d = decos[i];
-    const float sd = sd_outline(d.shadow, d.shape.x, px, py);
+    const float sd = sd_outline(d.shadow, d.kind, px, py);
     if (sd >= 0.0f) continue;
     const float a = d.shadow_alpha * clamp(-sd / fmax(d.shadow_band_px, 1e-3f), 0.0f, 1.0f);
     rgb = mix(rgb, (float3)(0.0f), a);
@@ -38,7 +38,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   // 3. Fans.
   for (int i = 0; i < n; ++i) {
     const CuDecoration d = decos[i];
-    if (d.fan_b.z == 0.0f) continue;
+    if (!d.fan_visible) continue;
     const float sd = sd_triangle(px, py, d.fan_a.x, d.fan_a.y, d.fan_a.z, d.fan_a.w, d.fan_b.x, d.fan_b.y);
     rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * coverage(sd));
   }
@@ -47,13 +47,13 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   const int id = ids[o];
   if (id >= 0) {
     const CuDecoration d = decos[id];
-    const float sd = sd_outline(d.outline, d.shape.x, px, py);
+    const float sd = sd_outline(d.outline, d.kind, px, py);
     rgb = mix(rgb, closeups[o].xyz, coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).
   for (int i = 0; i < n; ++i) {
     const CuDecoration d = decos[i];
-    const float sd = sd_outline(d.outline, d.shape.x, px, py);
+    const float sd = sd_outline(d.outline, d.kind, px, py);
     // A band of border_px centred on the outline.
     const float b = coverage(fabs(sd) - 0.5f * d.border_px);
     // Only where this closeup is on top, or outside every closeup.

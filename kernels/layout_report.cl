@@ -42,10 +42,13 @@ __kernel void layout_report(__global const CuVolume* v, __global const CuOvervie
   out[i++] = OFF(fr, closeup_count);
   out[i++] = OFF(fr, tile_count);
   out[i++] = (int)sizeof(CuDecoration);
-  out[i++] = OFF(de, shape);
+  out[i++] = OFF(de, kind);
+  out[i++] = OFF(de, fan_visible);
   out[i++] = OFF(de, shadow_band_px);
   out[i++] = OFF(de, marker_px);
   out[i++] = (int)sizeof(CuComposite);
   out[i++] = OFF(co, text_rgba);
+  out[i++] = OFF(co, width);
+  out[i++] = OFF(co, decoration_count);
   out[i++] = -1;  // end marker
 }

@@ -44,15 +44,18 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
   d.outline = cu_float4{float(o.center_px.x), float(o.center_px.y), float(o.radius_px), 0};
   d.shadow = cu_float4{float(so.center_px.x), float(so.center_px.y), float(so.radius_px), 0};
   d.fan_a = cu_float4{float(anchor.x), float(anchor.y), float(fan.p0.x), float(fan.p0.y)};
-  d.fan_b = cu_float4{float(fan.p1.x), float(fan.p1.y), 1, 0};
+  d.fan_b = cu_float4{float(fan.p1.x), float(fan.p1.y), 0, 0};
+  d.fan_visible = 1;
   d.border_rgba = cu_float4{0, 0, 0, 0};
-  d.shape = cu_int4{CU_KIND_3D, 0, 0, 0};
+  d.kind = CU_KIND_3D;
   d.shadow_band_px = float(sh.band_px);
   d.shadow_alpha = 0.5f;
   d.border_px = 0;
   d.marker_px = -10;  // no marker
   CuComposite c{};
-  c.image = cu_int4{W, H, 1, 0};
+  c.width = W;
+  c.height = H;
+  c.decoration_count = 1;
   c.background = cu_float4{1, 1, 1, 1};
   c.fan_rgba = cu_float4{0.2f, 0.4f, 0.8f, 0.5f};
   c.text_rgba = cu_float4{1, 1, 1, 1};

@@ -26,9 +26,10 @@ TEST(ParamLayout, KernelReportsTheHostsSizesAndOffsets) {
       int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_context)),
       int(sizeof(CuFrame)),     int(offsetof(CuFrame, background)), int(offsetof(CuFrame, width)),
       int(offsetof(CuFrame, closeup_count)), int(offsetof(CuFrame, tile_count)),
-      int(sizeof(CuDecoration)), int(offsetof(CuDecoration, shape)), int(offsetof(CuDecoration, shadow_band_px)),
-      int(offsetof(CuDecoration, marker_px)),
-      int(sizeof(CuComposite)), int(offsetof(CuComposite, text_rgba)),
+      int(sizeof(CuDecoration)), int(offsetof(CuDecoration, kind)), int(offsetof(CuDecoration, fan_visible)),
+      int(offsetof(CuDecoration, shadow_band_px)), int(offsetof(CuDecoration, marker_px)),
+      int(sizeof(CuComposite)), int(offsetof(CuComposite, text_rgba)), int(offsetof(CuComposite, width)),
+      int(offsetof(CuComposite, decoration_count)),
       -1};
   ClKernel k = cl.kernel("layout_report.cl", "", "layout_report");
   std::vector<ClMem> bufs;

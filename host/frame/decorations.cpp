@@ -64,9 +64,10 @@ std::vector<CuDecoration> make_decorations(const DecorationInputs& in) {
     d.outline = outline_params(o);
     d.shadow = outline_params(layout::shadow_outline(o, sh));
     d.fan_a = cu_float4{float(fan.anchor_px.x), float(fan.anchor_px.y), float(fan.p0.x), float(fan.p0.y)};
-    d.fan_b = cu_float4{float(fan.p1.x), float(fan.p1.y), fan.visible ? 1.0f : 0.0f, 0.0f};
+    d.fan_b = cu_float4{float(fan.p1.x), float(fan.p1.y), 0.0f, 0.0f};
+    d.fan_visible = fan.visible ? 1 : 0;
     d.border_rgba = pal.border;
-    d.shape = cu_int4{o.shape == layout::Shape::Circle ? CU_KIND_3D : CU_KIND_2D, 0, 0, 0};
+    d.kind = o.shape == layout::Shape::Circle ? CU_KIND_3D : CU_KIND_2D;
     d.shadow_band_px = float(std::max(style::kMinShadowBandPx, sh.band_px));
     d.shadow_alpha = pal.shadow_alpha;
     d.border_px = style::kBorderPx;

@@ -234,7 +234,9 @@ void FrameRenderer::composite_pass(Frame& f) {
   if (k.str() != keys_.composite) {
     const decoration_style::Palette& pal = palette(light_background_);
     CuComposite comp{};
-    comp.image = cu_int4{W, H, decoration_count_, 0};
+    comp.width = W;
+    comp.height = H;
+    comp.decoration_count = decoration_count_;
     comp.background = pal.background;
     comp.fan_rgba = pal.fan;
     comp.text_rgba = decoration_style::kTextRgba;

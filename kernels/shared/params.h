@@ -102,20 +102,24 @@ typedef struct CuFrame {
 typedef struct CuDecoration {
   cu_float4 outline;            // xy: centre; z: radius (circle) or half width; w: half height (rect) or 0
   cu_float4 shadow;             // xy: centre; z: radius / half width; w: half height
-  cu_float4 fan_a, fan_b;       // fan_a.xy: anchor (apex), fan_a.zw: p0; fan_b.xy: p1; fan_b.z: visible (0/1)
+  cu_float4 fan_a, fan_b;       // fan_a.xy: anchor (apex), fan_a.zw: p0; fan_b.xy: p1, zw: 0
   cu_float4 border_rgba;        // border colour
-  cu_int4 shape;                // x: CuKind (0 rect, 1 circle); y: 0; z, w: 0
+  int kind;                     // CuKind: CU_KIND_2D is a rectangle, CU_KIND_3D a circle
+  int fan_visible;              // 0 when the anchor lies inside the closeup (no fan)
   float shadow_band_px;         // alpha 1 -> 0 across this band inside the shadow's border
   float shadow_alpha;           // peak shadow opacity
   float border_px;              // border width
   float marker_px;              // anchor marker radius
+  int pad0, pad1;
 } CuDecoration;
 
 typedef struct CuComposite {
-  cu_int4 image;                // width, height, decoration count, 0
   cu_float4 background;         // rgb where the overview misses (the LUT's own background)
   cu_float4 fan_rgba;           // fan colour and opacity
   cu_float4 text_rgba;          // text colour
+  int width, height;            // image size (px)
+  int decoration_count;         // CuDecoration entries, one per closeup
+  int pad0;
 } CuComposite;
 
 #endif

@@ -1,4 +1,4 @@
-// NIfTI loader (host/nifti_io.h, the nifti helper's) on arbitrary bytes. It
+// NIfTI loader (host/io/nifti_io.h) on arbitrary bytes. It
 // reads from a path, so each input goes to a per-process temporary file;
 // the first byte picks plain .nii or gzip'd .nii.gz.
 #include <unistd.h>

@@ -1,4 +1,4 @@
-// Session files (host/session.h, the session helper's) on arbitrary text,
+// Session files (host/scene/session.h) on arbitrary text,
 // without checking that volume paths exist.
 #include "fuzz/fuzz_common.h"
 #include "host/scene/session.h"

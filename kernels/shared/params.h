@@ -1,6 +1,6 @@
 // Parameter structs shared by host and kernels, written once. Members are
 // 16-byte vectors first, then 4-byte scalars, padded to a multiple of 16, so
-// the layout is the same under OpenCL C and C++; host/param_layout.cpp
+// the layout is the same under OpenCL C and C++; host/gpu/param_layout.cpp
 // static_asserts sizes and offsets and a test has a kernel report them.
 // Every field says one thing: a 4-vector only holds the four components of
 // one quantity, never unrelated values packed into its lanes.

@@ -4,9 +4,6 @@
 // with "closeup: error: " and naming what was wrong, and a non-zero exit, never
 // a signal; good inputs must exit 0 and write what they promise.
 #include <gtest/gtest.h>
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -26,22 +23,16 @@
 #include "host/io/nifti_io.h"
 #include "host/phantom/phantom.h"
 #include "host/core/volume.h"
+#include "tests/child_process.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
 #endif
 
-extern char** environ;
-
 namespace closeup {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
@@ -49,65 +40,18 @@ void write_text(const fs::path& p, const std::string& text) {
   ASSERT_TRUE(f.good()) << p;
 }
 
-struct RunResult {
-  bool exited = false;    // ended by exit(), not by a signal
-  int exit_code = -1;
-  int signal = 0;         // the signal that ended it, when !exited
-  std::string out, err;
-};
+using RunResult = ChildResult;
 
-// Runs build/closeup with `args` (no shell), stdout and stderr captured in
-// files under `dir`. The child inherits the environment (POCL_CACHE_DIR),
-// with the "NAME=value" entries of `env` added or replacing.
+// Runs build/closeup with `args`, stdout and stderr captured in files under
+// `dir`. The child inherits the environment (POCL_CACHE_DIR), with the
+// "NAME=value" entries of `env` added or replacing.
 RunResult run_closeup(const fs::path& dir, const std::vector<std::string>& args,
                       const std::vector<std::string>& env = {}) {
   static int counter = 0;
   const std::string tag = std::to_string(counter++);
-  const fs::path out_path = dir / ("stdout_" + tag + ".txt"), err_path = dir / ("stderr_" + tag + ".txt");
-  std::vector<std::string> argv_s{CLOSEUP_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : argv_s) argv.push_back(s.data());
-  argv.push_back(nullptr);
-
-  std::vector<std::string> env_s;
-  for (char** e = environ; *e; ++e) {
-    const std::string entry = *e;
-    bool replaced = false;
-    for (const std::string& n : env) replaced = replaced || entry.rfind(n.substr(0, n.find('=') + 1), 0) == 0;
-    if (!replaced) env_s.push_back(entry);
-  }
-  env_s.insert(env_s.end(), env.begin(), env.end());
-  std::vector<char*> envp;
-  for (auto& s : env_s) envp.push_back(s.data());
-  envp.push_back(nullptr);
-
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  RunResult r;
-  if (rc != 0) {
-    ADD_FAILURE() << "posix_spawn " << argv[0] << ": " << std::strerror(rc);
-    return r;
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      ADD_FAILURE() << "waitpid: " << std::strerror(errno);
-      return r;
-    }
-  }
-  r.exited = WIFEXITED(status);
-  if (r.exited) r.exit_code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
-  r.out = read_text(out_path);
-  r.err = read_text(err_path);
-  return r;
+  std::vector<std::string> argv{CLOSEUP_BINARY};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_child(argv, env, dir / ("stdout_" + tag + ".txt"), dir / ("stderr_" + tag + ".txt"));
 }
 
 std::string describe(const std::vector<std::string>& args, const RunResult& r) {

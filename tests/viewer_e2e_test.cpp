@@ -8,7 +8,6 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -29,75 +28,24 @@
 #include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
 #include "host/scene/session.h"
+#include "tests/child_process.h"
 #include "tests/test_device.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
 #endif
 
-extern char** environ;
 
 namespace closeup {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-// Starts `argv` with stdin, stdout and stderr on the given files, the
-// environment plus `extra_env`. Returns the pid (0 when it cannot start).
-pid_t spawn(const std::vector<std::string>& args, const std::vector<std::string>& extra_env, const fs::path& out,
-            const fs::path& err) {
-  std::vector<std::string> a = args;
-  std::vector<char*> argv;
-  for (auto& s : a) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  std::vector<std::string> env_s;
-  for (char** e = environ; *e; ++e) {
-    const std::string entry = *e;
-    bool replaced = false;
-    for (const std::string& n : extra_env) replaced = replaced || entry.rfind(n.substr(0, n.find('=') + 1), 0) == 0;
-    if (!replaced) env_s.push_back(entry);
-  }
-  env_s.insert(env_s.end(), extra_env.begin(), extra_env.end());
-  std::vector<char*> envp;
-  for (auto& s : env_s) envp.push_back(s.data());
-  envp.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : 0;
-}
-
-struct Ran {
-  int exit_code = -1;  // -1: ended by a signal
-  std::string out, err;
-};
+using Ran = ChildResult;
 
 Ran run(const std::vector<std::string>& args, const std::vector<std::string>& env, const fs::path& dir,
         const std::string& tag) {
-  const fs::path out = dir / (tag + ".out"), err = dir / (tag + ".err");
-  Ran r;
-  const pid_t pid = spawn(args, env, out, err);
-  if (!pid) {
-    ADD_FAILURE() << "cannot start " << args[0];
-    return r;
-  }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (WIFEXITED(status)) r.exit_code = WEXITSTATUS(status);
-  r.out = read_text(out);
-  r.err = read_text(err);
-  return r;
+  return run_child(args, env, dir / (tag + ".out"), dir / (tag + ".err"));
 }
 
 // Xvfb on a free display number, up for the lifetime of the object.
@@ -109,7 +57,7 @@ class Xvfb {
         continue;
       std::string d(":");
       d += std::to_string(n);
-      const pid_t pid = spawn({"Xvfb", d, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"}, {}, dir / "xvfb.out",
+      const pid_t pid = spawn_child({"Xvfb", d, "-screen", "0", "1280x1024x24", "-nolisten", "tcp"}, {}, dir / "xvfb.out",
                               dir / "xvfb.err");
       if (!pid) return;
       // Up when its socket appears; gone (display taken meanwhile) when it exits.

@@ -437,19 +437,10 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
         const float3 oi = affine_point(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], o);
         ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
         dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
-        int k0 = 1, k1 = 0;
-        float chord, t0, t1;
-        if (closeup_sphere_chord(off, k, R, &chord) &&
-            ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1)) {
-          k0 = lattice_first(t0, dt);
-          k1 = lattice_last(t1, dt);
-        }
-        k0a[l] = k0;
-        k1a[l] = k1;
-        if (k0 <= k1) {
-          kmin = min(kmin, k0);
-          kmax = max(kmax, k1);
-        }
+        float chord = 0.0f, t0 = 0.0f, t1 = 0.0f;
+        const bool hit = closeup_sphere_chord(off, k, R, &chord) &&
+                         ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1);
+        packet_lane_range(l, hit, t0, t1, dt, k0a, k1a, &kmin, &kmax);
       }
       if (dvr) {
         float r[LANES], g[LANES], b[LANES], a[LANES];

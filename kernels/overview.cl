@@ -51,18 +51,9 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], d);
     ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
     dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
-    float t0, t1;
-    int k0 = 1, k1 = 0;  // empty
-    if (px < W && py < H && ray_index_box(oi, di, nx, ny, nz, tmin, INFINITY, &t0, &t1)) {
-      k0 = lattice_first(t0, dt);
-      k1 = lattice_last(t1, dt);
-    }
-    k0a[l] = k0;
-    k1a[l] = k1;
-    if (k0 <= k1) {
-      kmin = min(kmin, k0);
-      kmax = max(kmax, k1);
-    }
+    float t0 = 0.0f, t1 = 0.0f;
+    const bool hit = px < W && py < H && ray_index_box(oi, di, nx, ny, nz, tmin, INFINITY, &t0, &t1);
+    packet_lane_range(l, hit, t0, t1, dt, k0a, k1a, &kmin, &kmax);
   }
 
   float vmax_a[LANES];

@@ -126,6 +126,22 @@ int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, re
   return lattice_before_exit(hmin(ex_t), dt, kmax);
 }
 
+// Lane l's lattice range over its chord [t0, t1] (empty unless `hit`), and
+// the packet's span [kmin, kmax] widened over the lanes that have samples.
+void packet_lane_range(int l, bool hit, float t0, float t1, float dt, int* k0a, int* k1a, int* kmin, int* kmax) {
+  int k0 = 1, k1 = 0;  // empty
+  if (hit) {
+    k0 = lattice_first(t0, dt);
+    k1 = lattice_last(t1, dt);
+  }
+  k0a[l] = k0;
+  k1a[l] = k1;
+  if (k0 <= k1) {
+    *kmin = min(*kmin, k0);
+    *kmax = max(*kmax, k1);
+  }
+}
+
 // Trilinear sample (stored units) of the cells at integer corners
 // (ix, iy, iz) with weights (wx, wy, wz), from the bricked layout
 // (shared/sampling.h): the corners sit at fixed offsets in one CU_BRICK_STORED^3 brick.

@@ -1,7 +1,7 @@
 // A volume in world space (DESIGN.md "A volume"): dims, an index_to_world
 // affine (mm, RAS+), and values in physical units stored compactly as 16 bits
-// with a scale and offset, next to a brick min/max grid (CU_BRICK^3, kernels/shared/bricks.h) used to skip
-// empty space. Host and device hold the very same stored values, so the CPU
+// with a scale and offset, next to a brick min/max grid (bricks of CU_BRICK^3
+// voxels, kernels/shared/bricks.h) used to skip empty space. Host and device hold the very same stored values, so the CPU
 // reference and the kernels sample identical data.
 #pragma once
 

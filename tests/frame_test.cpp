@@ -130,9 +130,16 @@ TEST(Frame, DirtyTrackingSkipsWhatDidNotChange) {
 }
 
 // What each pass has run, to compare two frames' worth of dirty tracking.
+// Runs of each pass between two points, in frame order; compared whole, so
+// a failure prints every pass.
 struct Ran {
   int overview, layout, closeups, decorations, text, composite;
+  bool operator==(const Ran&) const = default;
 };
+std::ostream& operator<<(std::ostream& o, const Ran& r) {
+  return o << "{overview " << r.overview << ", layout " << r.layout << ", closeups " << r.closeups
+           << ", decorations " << r.decorations << ", text " << r.text << ", composite " << r.composite << "}";
+}
 Ran ran_since(const PassRuns& before, const PassRuns& after) {
   return {after.overview - before.overview, after.layout - before.layout, after.closeups - before.closeups,
           after.decorations - before.decorations, after.text - before.text, after.composite - before.composite};
@@ -148,7 +155,7 @@ TEST(Frame, UnchangedFrameRunsNoPass) {
   const PassRuns before = fr.runs();
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
-  EXPECT_EQ(r.overview + r.layout + r.closeups + r.decorations + r.text + r.composite, 0);
+  EXPECT_EQ(r, (Ran{0, 0, 0, 0, 0, 0}));
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(a.ids, b.ids);
 }
@@ -163,12 +170,7 @@ TEST(Frame, AnnotationEditRerunsOnlyTextAndComposite) {
   ps.scene.closeups[0].annotation = "a much longer annotation than before";
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
-  EXPECT_EQ(r.overview, 0);
-  EXPECT_EQ(r.layout, 0);
-  EXPECT_EQ(r.closeups, 0);
-  EXPECT_EQ(r.decorations, 0);
-  EXPECT_EQ(r.text, 1);
-  EXPECT_EQ(r.composite, 1);
+  EXPECT_EQ(r, (Ran{0, 0, 0, 0, 1, 1}));
   EXPECT_FALSE(b.timings.overview_cast);
   EXPECT_FALSE(b.timings.closeups_cast);
   EXPECT_EQ(b.closeups[0].annotation, "a much longer annotation than before");
@@ -189,12 +191,7 @@ TEST(Frame, StyleEditRerunsOnlyCloseupsAndComposite) {
   ps.scene.closeups[3].style3d = Style3D::Dvr;
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
-  EXPECT_EQ(r.overview, 0);
-  EXPECT_EQ(r.layout, 0);
-  EXPECT_EQ(r.closeups, 1);
-  EXPECT_EQ(r.decorations, 0);
-  EXPECT_EQ(r.text, 0);
-  EXPECT_EQ(r.composite, 1);
+  EXPECT_EQ(r, (Ran{0, 0, 1, 0, 0, 1}));
   EXPECT_NE(a.rgba, b.rgba);
 }
 
@@ -214,12 +211,7 @@ TEST(Frame, OverviewLutEditRerunsOverviewAndDecorationsOnly) {
   ps.scene.overview.lut = Lut::Gray;
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
-  EXPECT_EQ(r.overview, 1);
-  EXPECT_EQ(r.layout, 0);
-  EXPECT_EQ(r.closeups, 0);
-  EXPECT_EQ(r.decorations, 1);
-  EXPECT_EQ(r.text, 0);
-  EXPECT_EQ(r.composite, 1);
+  EXPECT_EQ(r, (Ran{1, 0, 0, 1, 0, 1}));
   for (size_t i = 0; i < a.closeups.size(); ++i) {
     EXPECT_NEAR(a.closeups[i].center_px->x, b.closeups[i].center_px->x, 1e-9);
     EXPECT_NEAR(a.closeups[i].center_px->y, b.closeups[i].center_px->y, 1e-9);

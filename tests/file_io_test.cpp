@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <filesystem>
 #include <fstream>
@@ -15,6 +14,7 @@
 
 #include "host/core/error.h"
 #include "host/io/file_io.h"
+#include "tests/zlib_streams.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;
@@ -53,21 +53,6 @@ std::string slurp(const fs::path& p) {
 void put(const fs::path& p, const std::string& bytes) {
   std::ofstream f(p, std::ios::binary);
   f << bytes;
-}
-
-// zlib's own compressor, in the format asked for (windowBits as deflateInit2).
-std::string compress(const std::string& in, int window_bits) {
-  z_stream zs{};
-  EXPECT_EQ(deflateInit2(&zs, 6, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY), Z_OK);
-  std::string out(deflateBound(&zs, uLong(in.size())) + 64, '\0');
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
-  zs.avail_in = uInt(in.size());
-  zs.next_out = reinterpret_cast<Bytef*>(out.data());
-  zs.avail_out = uInt(out.size());
-  EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
 }
 
 std::string error_of(const std::function<void()>& f) {
@@ -167,17 +152,17 @@ TEST(FileIo, ReadFileKeepsToItsLimit) {
 TEST(FileIo, BoundedInflateRoundTripsEachFormat) {
   std::string text;
   for (int i = 0; i < 5000; ++i) text += std::to_string(i * 7919 % 10007) + ",";
-  EXPECT_EQ(inflate_bounded(compress(text, -15), text.size(), Deflate::Raw, "raw"), text);
-  EXPECT_EQ(inflate_bounded(compress(text, 15), text.size(), Deflate::GzipOrZlib, "zlib"), text);
-  EXPECT_EQ(inflate_bounded(compress(text, 15 + 16), text.size(), Deflate::GzipOrZlib, "gzip"), text);
+  EXPECT_EQ(inflate_bounded(zlib_compress(text, -15), text.size(), Deflate::Raw, "raw"), text);
+  EXPECT_EQ(inflate_bounded(zlib_compress(text, 15), text.size(), Deflate::GzipOrZlib, "zlib"), text);
+  EXPECT_EQ(inflate_bounded(zlib_compress(text, 15 + 16), text.size(), Deflate::GzipOrZlib, "gzip"), text);
   // Two gzip members are one stream's data (gzip allows concatenation).
-  const std::string two = compress(text.substr(0, 100), 31) + compress(text.substr(100), 31);
+  const std::string two = zlib_compress(text.substr(0, 100), 31) + zlib_compress(text.substr(100), 31);
   EXPECT_EQ(inflate_bounded(two, text.size(), Deflate::GzipOrZlib, "gzip"), text);
 }
 
 TEST(FileIo, BoundedInflateRefusesOutputOverItsBound) {
   // 64 MiB of zeros compress to about 64 KiB: a bomb for a 1 MiB bound.
-  const std::string bomb = compress(std::string(size_t(64) << 20, '\0'), 31);
+  const std::string bomb = zlib_compress(std::string(size_t(64) << 20, '\0'), 31);
   try {
     inflate_bounded(bomb, size_t(1) << 20, Deflate::GzipOrZlib, "the data");
     ADD_FAILURE() << "no error";
@@ -189,13 +174,13 @@ TEST(FileIo, BoundedInflateRefusesOutputOverItsBound) {
   }
   // One byte over the bound is over; exactly the bound is not.
   const std::string data(1000, 'a');
-  EXPECT_EQ(inflate_bounded(compress(data, -15), 1000, Deflate::Raw, "d").size(), 1000u);
-  EXPECT_NE(error_of([&] { inflate_bounded(compress(data, -15), 999, Deflate::Raw, "d"); }).find("more than the limit"),
+  EXPECT_EQ(inflate_bounded(zlib_compress(data, -15), 1000, Deflate::Raw, "d").size(), 1000u);
+  EXPECT_NE(error_of([&] { inflate_bounded(zlib_compress(data, -15), 999, Deflate::Raw, "d"); }).find("more than the limit"),
             std::string::npos);
 }
 
 TEST(FileIo, BoundedInflateRefusesCorruptAndTruncatedInput) {
-  const std::string good = compress(std::string(10000, 'q') + "tail", 31);
+  const std::string good = zlib_compress(std::string(10000, 'q') + "tail", 31);
   std::string corrupt = good;
   for (size_t i = 12; i < corrupt.size() - 8; i += 3) corrupt[i] = char(corrupt[i] ^ 0x5a);
   const std::string e1 = error_of([&] { inflate_bounded(corrupt, 1 << 20, Deflate::GzipOrZlib, "gzip data"); });

@@ -2,7 +2,6 @@
 // written here byte by byte for every type/encoding/space, and hostile input.
 #include <bzlib.h>
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <cmath>
 #include <cstdint>
@@ -19,6 +18,7 @@
 #include "host/core/error.h"
 #include "host/io/nrrd_io.h"
 #include "host/io/volume_io.h"
+#include "tests/zlib_streams.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;
@@ -52,20 +52,6 @@ std::string bytes_of(const std::vector<T>& v, bool big_endian = false) {
   std::memcpy(out.data(), v.data(), out.size());
   if (big_endian)
     for (size_t i = 0; i < v.size(); ++i) std::reverse(out.begin() + i * sizeof(T), out.begin() + (i + 1) * sizeof(T));
-  return out;
-}
-
-std::string gzip(const std::string& in) {
-  z_stream zs{};
-  deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);
-  std::string out(deflateBound(&zs, uLong(in.size())) + 64, '\0');
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
-  zs.avail_in = uInt(in.size());
-  zs.next_out = reinterpret_cast<Bytef*>(out.data());
-  zs.avail_out = uInt(out.size());
-  EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
   return out;
 }
 

@@ -86,12 +86,8 @@ float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, _
                       const float* vals, float ghost_context, float dt) {
   if (style == CU_3D_PET_CT) {
     // CT classified by its TF, its opacity scaled by the PET uptake.
-    int ct = -1, pt = -1;
-    for (int j = 0; j < n; ++j) {
-      if (st[j].modality == CU_MOD_PT && pt < 0) pt = j;
-      else if (ct < 0) ct = j;
-    }
-    if (ct < 0) ct = 0;
+    int ct, pt;
+    pet_ct_slots(n, st, &ct, &pt);
     // Modulation acts on the opacity per mm, so this style corrects per sample.
     const float4 c = tf_lookup(tf, st[ct].tf_offset, &st[ct], vals[ct]);
     const float m = pt >= 0 ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 1.0f;
@@ -257,12 +253,8 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       bool transparent = true;
       float t_exit = INFINITY;
       if (style == CU_3D_PET_CT && n > 1) {
-        int ct = -1, pt = -1;
-        for (int j = 0; j < n; ++j) {
-          if (styles[j].modality == CU_MOD_PT && pt < 0) pt = j;
-          else if (ct < 0) ct = j;
-        }
-        if (ct < 0) ct = 0;
+        int ct, pt;
+        pet_ct_slots(n, styles, &ct, &pt);
         const BrickVisit bc = visit_brick(&vols[ct], bricks, rays[ct], t);
         t_exit = bc.t_exit;
         transparent = tf_transparent(tf_prefix, &styles[ct], bc.lo, bc.hi);
@@ -376,6 +368,16 @@ __kernel void closeup_ids(__global const CuFrame* frame_in, __global const CuClo
   ids[py * frame.width + px] = id;
 }
 
+// The closeup's volume slots and their styles, fetched once.
+void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __global const CuStyle* styles_in,
+                     CuVolume* vols, CuStyle* styles) {
+  for (int j = 0; j < cu->volume_count; ++j) {
+    const int vi = j == 0 ? cu->volumes.x : j == 1 ? cu->volumes.y : j == 2 ? cu->volumes.z : cu->volumes.w;
+    vols[j] = volumes[vi];
+    styles[j] = styles_in[vi];
+  }
+}
+
 // One pixel of closeup `id`, over the closeup's own background: a closeup
 // is an opaque window.
 float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, int id, int px, int py,
@@ -386,11 +388,7 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
   const int n = cu.volume_count;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
   CuStyle styles[CU_MAX_CLOSEUP_VOLUMES];
-  for (int j = 0; j < n; ++j) {
-    const int vi = j == 0 ? cu.volumes.x : j == 1 ? cu.volumes.y : j == 2 ? cu.volumes.z : cu.volumes.w;
-    vols[j] = volumes[vi];
-    styles[j] = styles_in[vi];
-  }
+  closeup_volumes(&cu, volumes, styles_in, vols, styles);
   const float2 off = closeup_pixel_offset(px, py, cu.screen_x, cu.screen_y);
   const float4 c = cu.kind == CU_KIND_3D ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, off)
                                          : render_2d(&cu, n, vols, styles, voxels, off);
@@ -400,9 +398,19 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
 #if PACKET > 1
 // CPU path: a work-item shades a packet of PACKET_W x PACKET_H pixels (a
 // tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items). A packet
-// whose pixels all belong to one single-volume 3D MIP or emission-absorption
-// closeup is marched as PACKET rays in lockstep
-// (packet_march.h); any other packet is shaded pixel by pixel.
+// whose pixels all belong to one 3D MIP or emission-absorption closeup is
+// marched as PACKET rays in lockstep (packet_march.h): MIP and DVR through
+// the primary volume, fusion, PET-modulated CT and ghosting through all
+// their volumes at once (multi_march); any other packet is shaded pixel by
+// pixel, as on GPUs.
+// The packet's premultiplied colours over the closeup's background.
+void store_over_background(__global float4* out, int W, int px0, int py0, float3 background, const float* r,
+                           const float* g, const float* b, const float* a) {
+  for (int l = 0; l < LANES; ++l) {
+    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
+  }
+}
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
@@ -421,9 +429,48 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   }
   if (uniform && id_a[0] >= 0) {
     const CuCloseup cu = closeups[id_a[0]];
-    // With one volume every emission-absorption style is plain DVR (render_3d).
-    const bool mip = cu.style == CU_3D_MIP, dvr = !mip && cu.style != CU_3D_ISO;
-    if (cu.kind == CU_KIND_3D && cu.volume_count == 1 && (mip || dvr)) {
+    const int n = cu.volume_count;
+    // MIP and DVR march only the primary volume, and with one volume every
+    // emission-absorption style is plain DVR (render_3d).
+    const bool mip = cu.style == CU_3D_MIP, dvr = cu.style == CU_3D_DVR || (n == 1 && !mip && cu.style != CU_3D_ISO);
+    const bool multi = n > 1 && (cu.style == CU_3D_FUSION || cu.style == CU_3D_PET_CT || cu.style == CU_3D_GHOSTING);
+    if (cu.kind == CU_KIND_3D && multi) {
+      CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
+      CuStyle sts[CU_MAX_CLOSEUP_VOLUMES];
+      float3 di[CU_MAX_CLOSEUP_VOLUMES];
+      closeup_volumes(&cu, volumes, styles_in, vols, sts);
+      for (int j = 0; j < n; ++j)
+        di[j] = affine_vector(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2],
+                              cu.forward.xyz);
+      const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
+      float ox[CU_MAX_CLOSEUP_VOLUMES * LANES], oy[CU_MAX_CLOSEUP_VOLUMES * LANES], oz[CU_MAX_CLOSEUP_VOLUMES * LANES];
+      float dx[CU_MAX_CLOSEUP_VOLUMES * LANES], dy[CU_MAX_CLOSEUP_VOLUMES * LANES], dz[CU_MAX_CLOSEUP_VOLUMES * LANES];
+      int k0a[LANES], k1a[LANES];
+      int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
+      for (int l = 0; l < LANES; ++l) {
+        const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu.screen_x, cu.screen_y);
+        const float3 o = closeup_plane_point(cu.center.xyz, cu.right.xyz, cu.up.xyz, off, k);
+        for (int j = 0; j < n; ++j) {
+          const float3 oi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], o);
+          const int i = j * LANES + l;
+          ox[i] = oi.x; oy[i] = oi.y; oz[i] = oi.z;
+          dx[i] = di[j].x; dy[i] = di[j].y; dz[i] = di[j].z;
+        }
+        // Multi-volume styles march the whole chord, the union of their boxes
+        // (each volume clamps at its edge), as render_3d does.
+        float chord = 0.0f;
+        const bool hit = closeup_sphere_chord(off, k, R, &chord);
+        packet_lane_range(l, hit, -chord, chord, dt, k0a, k1a, &kmin, &kmax);
+      }
+      const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu.tf_step_offsets.x, cu.tf_step_offsets.y, cu.tf_step_offsets.z,
+                                                   cu.tf_step_offsets.w};
+      float r[LANES], g[LANES], b[LANES], a[LANES];
+      multi_march(cu.style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
+                  kmin, kmax, dt, cu.opacity_cutoff, cu.ghost_context, r, g, b, a);
+      store_over_background(out, W, px0, py0, frame.background.xyz, r, g, b, a);
+      return;
+    }
+    if (cu.kind == CU_KIND_3D && (mip || dvr)) {
       const CuVolume vol = volumes[cu.volumes.x];
       const CuStyle st = styles_in[cu.volumes.x];
       const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
@@ -446,10 +493,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
         float r[LANES], g[LANES], b[LANES], a[LANES];
         dvr_march(&vol, &st, cu.tf_step_offsets.x, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
                   kmin, kmax, dt, cu.opacity_cutoff, r, g, b, a);
-        for (int l = 0; l < LANES; ++l) {
-          const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
-          out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * frame.background.xyz, 1.0f);
-        }
+        store_over_background(out, W, px0, py0, frame.background.xyz, r, g, b, a);
         return;
       }
       float vmax_a[LANES];

@@ -10,6 +10,8 @@
 #include "shared/params.h"
 #include "shared/ray.h"
 #include "shared/sampling.h"
+#include "shared/classify.h"
+#include "shared/lut.h"
 
 #include "shared/packet.h"
 
@@ -184,6 +186,115 @@ realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, in
   return mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
 }
 
+
+// One volume of a packet march: its voxels and bricks, and the packet's rays
+// in its own index space (origins per lane, the direction is the closeup's).
+typedef struct {
+  __global const ushort* vox;
+  __global const ushort2* brk;
+  int bnx, bny;
+  float value_offset, value_scale;
+  realv ox, oy, oz, dx, dy, dz;
+  realv hx, hy, hz;  // the last index per axis: samples clamp to the edge voxels
+} PacketVolume;
+
+PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, __global const ushort2* bricks,
+                           const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
+                           const float* dz) {
+  PacketVolume v;
+  v.vox = voxels + vol->voxel_offset;
+  v.brk = bricks + vol->brick_offset;
+  v.bnx = vol->brick_dims.x;
+  v.bny = vol->brick_dims.y;
+  v.value_offset = vol->value_offset;
+  v.value_scale = vol->value_scale;
+  v.ox = LOADF(ox), v.oy = LOADF(oy), v.oz = LOADF(oz);
+  v.dx = LOADF(dx), v.dy = LOADF(dy), v.dz = LOADF(dz);
+  v.hx = (realv)(float)(vol->dims.x - 1), v.hy = (realv)(float)(vol->dims.y - 1), v.hz = (realv)(float)(vol->dims.z - 1);
+  return v;
+}
+
+// The packet's sample at ray parameter t in one volume: the ray point p, its
+// cell (clamped to the volume, as sample_stored does) and the weights in it.
+typedef struct {
+  realv px, py, pz;
+  intv ix, iy, iz;
+  realv wx, wy, wz;
+} PacketSample;
+
+PacketSample packet_sample(const PacketVolume* v, realv t) {
+  PacketSample s;
+  s.px = v->ox + v->dx * t, s.py = v->oy + v->dy * t, s.pz = v->oz + v->dz * t;
+  const realv qx = clamp(s.px, (realv)0.0f, v->hx), qy = clamp(s.py, (realv)0.0f, v->hy),
+              qz = clamp(s.pz, (realv)0.0f, v->hz);
+  const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
+  s.ix = TO_INT(fx), s.iy = TO_INT(fy), s.iz = TO_INT(fz);
+  s.wx = qx - fx, s.wy = qy - fy, s.wz = qz - fz;
+  return s;
+}
+
+// Physical value of the sample.
+realv packet_value(const PacketVolume* v, const PacketSample* s) {
+  return v->value_offset +
+         v->value_scale * packet_trilinear(v->vox, v->bnx, v->bny, s->ix, s->iy, s->iz, s->wx, s->wy, s->wz);
+}
+
+// The sample's brick: its physical min and max, and the packet's next
+// lattice index after leaving it (packet_brick_exit).
+int packet_brick(const PacketVolume* v, const PacketSample* s, intv active, intv k0v, int k, float dt, int kmax,
+                 realv* lo, realv* hi) {
+  const intv bx = s->ix >> CU_BRICK_SHIFT, by = s->iy >> CU_BRICK_SHIFT, bz = s->iz >> CU_BRICK_SHIFT;
+  const intv bi = bx + v->bnx * (by + v->bny * bz);
+  __global const ushort2* brk = v->brk;
+#define BRICK_LO(i) (float)brk[i].x
+#define BRICK_HI(i) (float)brk[i].y
+  *lo = v->value_offset + v->value_scale * GATHERF(BRICK_LO, bi);
+  *hi = v->value_offset + v->value_scale * GATHERF(BRICK_HI, bi);
+  return packet_brick_exit(s->px, s->py, s->pz, v->dx, v->dy, v->dz, bx, by, bz, active, k0v, k, dt, kmax);
+}
+
+// Position of each lane's value in a style's TF table (tf_coord).
+realv packet_tf_coord(const CuStyle* st, realv value) {
+  const float tf_scale = st->tf_hi > st->tf_lo ? (float)(CU_TF_ENTRIES - 1) / (st->tf_hi - st->tf_lo) : 0.0f;
+  return clamp((value - st->tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1));
+}
+
+// True per lane where the style's TF is fully transparent over [lo, hi]
+// (tf_transparent in closeups.cl: the prefix count of non-transparent
+// entries does not grow across the entries whose interpolation reaches it).
+intv packet_tf_transparent(__global const float* tf_prefix, const CuStyle* st, realv lo, realv hi) {
+  __global const float* pre = tf_prefix + (st->tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
+  const intv ea = TO_INT(packet_tf_coord(st, lo));
+  const intv eb = min(TO_INT(packet_tf_coord(st, hi)) + 1, (intv)(CU_TF_ENTRIES - 1));
+#define PREFIX(i) pre[i]
+  return GATHERF(PREFIX, eb + 1) - GATHERF(PREFIX, ea) == 0.0f;
+}
+
+// The TF table at `offset` (per-mm or step-corrected, as tf_lookup) at each
+// lane's value: straight rgb and opacity.
+void packet_tf(__global const float4* tf, int offset, const CuStyle* st, realv value, realv* r, realv* g, realv* b,
+               realv* a) {
+  __global const float* tfe = (__global const float*)(tf + offset);
+  const realv x = packet_tf_coord(st, value);
+  const intv e0 = min(TO_INT(x), (intv)(CU_TF_ENTRIES - 2));
+  const realv w = x - TO_REAL(e0);
+  const intv e4 = e0 * 4;
+#define TF_R(i) tfe[i]
+#define TF_G(i) tfe[(i) + 1]
+#define TF_B(i) tfe[(i) + 2]
+#define TF_A(i) tfe[(i) + 3]
+  *r = mix(GATHERF(TF_R, e4), GATHERF(TF_R, e4 + 4), w);
+  *g = mix(GATHERF(TF_G, e4), GATHERF(TF_G, e4 + 4), w);
+  *b = mix(GATHERF(TF_B, e4), GATHERF(TF_B, e4 + 4), w);
+  *a = mix(GATHERF(TF_A, e4), GATHERF(TF_A, e4 + 4), w);
+}
+
+// Lanes still compositing at lattice index k: inside their range and below
+// the opacity cutoff (early ray termination per lane).
+intv packet_alive(intv k0v, intv k1v, int k, realv aa, float cutoff) {
+  return (k0v <= (intv)k) & ((intv)k <= k1v) & (aa < cutoff);
+}
+
 // MIP of LANES rays through one volume. Per lane: index-space origin
 // (ox, oy, oz) and direction (dx, dy, dz), lattice range [k0a, k1a] (empty
 // when k0a > k1a); kmin/kmax span the non-empty ranges. Returns per lane the
@@ -195,15 +306,8 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
                const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
                float* vmax_out, int* kbest_out) {
-  const CuVolume vol = *volp;
-  const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
-  __global const ushort* vox = voxels + vol.voxel_offset;
-  __global const ushort2* brk = bricks + vol.brick_offset;
-  const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
-  const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
-  const realv dir_x = LOADF(dx), dir_y = LOADF(dy), dir_z = LOADF(dz);
+  const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
-  const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
 
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(CU_NO_SAMPLE);
@@ -212,23 +316,17 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
   int k_same = kmin - 1;
   for (int k = kmin; k <= kmax;) {
     const intv active = (k0v <= (intv)k) & ((intv)k <= k1v);
-    const realv t = (realv)((float)k * dt);
-    const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
-    const realv qx = clamp(px, (realv)0.0f, hi_x);
-    const realv qy = clamp(py, (realv)0.0f, hi_y);
-    const realv qz = clamp(pz, (realv)0.0f, hi_z);
-    const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
-    const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
-
+    const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
     if (k > k_same) {
-      // Brick test for the whole packet.
-      const intv bx = ix >> CU_BRICK_SHIFT, by = iy >> CU_BRICK_SHIFT, bz = iz >> CU_BRICK_SHIFT;
+      // Brick test for the whole packet, in stored units.
+      const intv bx = s.ix >> CU_BRICK_SHIFT, by = s.iy >> CU_BRICK_SHIFT, bz = s.iz >> CU_BRICK_SHIFT;
+      __global const ushort2* brk = v.brk;
 #define BRICK_MAX(i) (float)brk[i].y
-      const realv brick_max = GATHERF(BRICK_MAX, bx + bnx * (by + bny * bz));
+      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const realv threshold = fmax(vmax, (realv)skip_floor);
       const intv skip = (brick_max <= threshold) | (!active);
-      const int kn = packet_brick_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, active, k0v, k, dt, kmax);
+      const int kn = packet_brick_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {
         k = max(k + 1, kn);  // at least one step: no stall
         continue;
@@ -237,10 +335,10 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
     }
 #endif
 
-    const realv v = packet_trilinear(vox, bnx, bny, ix, iy, iz, qx - fx, qy - fy, qz - fz);
+    const realv val = packet_trilinear(v.vox, v.bnx, v.bny, s.ix, s.iy, s.iz, s.wx, s.wy, s.wz);
 
-    const intv better = active & (v > vmax);
-    vmax = select(vmax, v, better);
+    const intv better = active & (val > vmax);
+    vmax = select(vmax, val, better);
     kbest = select(kbest, (intv)k, better);
     ++k;
   }
@@ -260,70 +358,180 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
                const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float* r_out,
                float* g_out, float* b_out, float* a_out) {
-  const CuVolume vol = *volp;
   const CuStyle st = *stp;
-  const int nx = vol.dims.x, ny = vol.dims.y, nz = vol.dims.z;
-  __global const ushort* vox = voxels + vol.voxel_offset;
-  __global const ushort2* brk = bricks + vol.brick_offset;
-  __global const float* tfe = (__global const float*)(tf + step_tf_offset);  // step-corrected table
-  __global const float* pre = tf_prefix + (st.tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
-  const int bnx = vol.brick_dims.x, bny = vol.brick_dims.y;
-  const realv vox_x = LOADF(ox), vox_y = LOADF(oy), vox_z = LOADF(oz);
-  const realv dir_x = LOADF(dx), dir_y = LOADF(dy), dir_z = LOADF(dz);
+  const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
-  const realv hi_x = (realv)(float)(nx - 1), hi_y = (realv)(float)(ny - 1), hi_z = (realv)(float)(nz - 1);
-  const float tf_scale = st.tf_hi > st.tf_lo ? (float)(CU_TF_ENTRIES - 1) / (st.tf_hi - st.tf_lo) : 0.0f;
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   int k_same = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    const intv alive = (k0v <= (intv)k) & ((intv)k <= k1v) & (aa < cutoff);
+    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
-    const realv t = (realv)((float)k * dt);
-    const realv px = vox_x + dir_x * t, py = vox_y + dir_y * t, pz = vox_z + dir_z * t;
-    const realv qx = clamp(px, (realv)0.0f, hi_x), qy = clamp(py, (realv)0.0f, hi_y), qz = clamp(pz, (realv)0.0f, hi_z);
-    const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
-    const intv ix = TO_INT(fx), iy = TO_INT(fy), iz = TO_INT(fz);
+    const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
     if (k > k_same) {
-      const intv bx = ix >> CU_BRICK_SHIFT, by = iy >> CU_BRICK_SHIFT, bz = iz >> CU_BRICK_SHIFT;
-      const intv bi = bx + bnx * (by + bny * bz);
-#define BRICK_LO(i) (float)brk[i].x
-#define BRICK_HI(i) (float)brk[i].y
-      const realv lo = vol.value_offset + vol.value_scale * GATHERF(BRICK_LO, bi);
-      const realv hi = vol.value_offset + vol.value_scale * GATHERF(BRICK_HI, bi);
-      // Entries whose interpolation reaches [lo, hi] (tf_transparent in closeups.cl).
-      const intv ea = TO_INT(clamp((lo - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1)));
-      const intv eb = min(TO_INT(clamp((hi - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1))) + 1,
-                          (intv)(CU_TF_ENTRIES - 1));
-#define PREFIX(i) pre[i]
-      const intv skip = (GATHERF(PREFIX, eb + 1) - GATHERF(PREFIX, ea) == 0.0f) | (!alive);
-      const int kn = packet_brick_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, alive, k0v, k, dt, kmax);
-      if (ALL(skip)) {
+      realv lo, hi;
+      const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
+      if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
         k = max(k + 1, kn);
         continue;
       }
       k_same = kn;
     }
 #endif
-    const realv value = vol.value_offset + vol.value_scale * packet_trilinear(vox, bnx, bny, ix, iy, iz, qx - fx, qy - fy, qz - fz);
-    const realv x = clamp((value - st.tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1));
-    const intv e0 = min(TO_INT(x), (intv)(CU_TF_ENTRIES - 2));
-    const realv w = x - TO_REAL(e0);
-    const intv e4 = e0 * 4;
-#define TF_R(i) tfe[i]
-#define TF_G(i) tfe[(i) + 1]
-#define TF_B(i) tfe[(i) + 2]
-#define TF_A(i) tfe[(i) + 3]
-    const realv cr = mix(GATHERF(TF_R, e4), GATHERF(TF_R, e4 + 4), w);
-    const realv cg = mix(GATHERF(TF_G, e4), GATHERF(TF_G, e4 + 4), w);
-    const realv cb = mix(GATHERF(TF_B, e4), GATHERF(TF_B, e4 + 4), w);
-    const realv a = mix(GATHERF(TF_A, e4), GATHERF(TF_A, e4 + 4), w);  // already corrected for dt
+    realv cr, cg, cb, a;
+    packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
     const realv keep = select((realv)0.0f, (1.0f - aa) * a, alive);
     ar += keep * cr;
     ag += keep * cg;
     ab += keep * cb;
     aa += keep;
+    ++k;
+  }
+  STOREF(ar, r_out);
+  STOREF(ag, g_out);
+  STOREF(ab, b_out);
+  STOREF(aa, a_out);
+}
+
+// The volume slots of PET-modulated CT: the first PET (pt, -1 when none)
+// and the first other volume as the CT (ct, slot 0 when every one is PET).
+void pet_ct_slots(int n, const CuStyle* st, int* ct, int* pt) {
+  *ct = -1;
+  *pt = -1;
+  for (int j = 0; j < n; ++j) {
+    if (st[j].modality == CU_MOD_PT && *pt < 0) *pt = j;
+    else if (*ct < 0) *ct = j;
+  }
+  if (*ct < 0) *ct = 0;
+}
+
+// window_unit (shared/lut.h) per lane.
+realv packet_window_unit(realv v, float lo, float hi) {
+  return hi > lo ? clamp((v - lo) / (hi - lo), (realv)0.0f, (realv)1.0f) : select((realv)0.0f, (realv)1.0f, v >= hi);
+}
+
+// lut_rgb (shared/lut.h) per lane.
+void packet_lut_rgb(int lut, realv t, realv* r, realv* g, realv* b) {
+  t = clamp(t, (realv)0.0f, (realv)1.0f);
+  const realv zero = (realv)0.0f, one = (realv)1.0f;
+  if (lut == CU_LUT_INVERTED_GRAY) {
+    *r = *g = *b = 1.0f - t;
+  } else if (lut == CU_LUT_HOT) {
+    *r = clamp(3.0f * t, zero, one);
+    *g = clamp(3.0f * t - 1.0f, zero, one);
+    *b = clamp(3.0f * t - 2.0f, zero, one);
+  } else if (lut == CU_LUT_RAINBOW) {
+    *r = clamp(fmin(4.0f * t - 2.0f, one), zero, one);
+    *g = clamp(fmin(4.0f * t, 4.0f - 4.0f * t), zero, one);
+    *b = clamp(fmin(2.0f - 4.0f * t, one), zero, one);
+  } else {
+    *r = *g = *b = t;
+  }
+}
+
+// Front-to-back emission-absorption of LANES rays through all n volumes of a
+// multimodal closeup in lockstep (fusion, ghosting, PET-modulated CT), per
+// sample classified as classify_multi (closeups.cl) does it per pixel. Per
+// volume j, ox[j * LANES + l] ... is lane l's ray in j's index space; the
+// lattice range spans the sphere chord and each volume clamps at its edge.
+// A brick crossing is skipped for the packet only where every volume allows
+// it for every live lane (render_3d's rules); the packet resumes at the
+// nearest brick exit over the volumes. Returns premultiplied rgba per lane.
+void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, const int* step_tf,
+                 __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
+                 __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
+                 const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
+                 float cutoff, float ghost_context, float* r_out, float* g_out, float* b_out, float* a_out) {
+  PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
+  for (int j = 0; j < n; ++j)
+    v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
+                         dy + j * LANES, dz + j * LANES);
+  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  const bool pet_ct = style == CU_3D_PET_CT;
+  int ct, pt;
+  pet_ct_slots(n, sts, &ct, &pt);
+
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
+  int k_same = kmin - 1;
+  for (int k = kmin; k <= kmax;) {
+    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
+    if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
+    const realv t = (realv)((float)k * dt);
+    PacketSample s[CU_MAX_CLOSEUP_VOLUMES];
+    for (int j = 0; j < n; ++j) s[j] = packet_sample(&v[j], t);
+#if BRICK_SKIP
+    if (k > k_same) {
+      realv lo, hi;
+      int kn;
+      intv transparent;
+      if (pet_ct) {
+        // Transparent where the CT is, or where the PET lies at or below its
+        // window (modulation 0).
+        kn = packet_brick(&v[ct], &s[ct], alive, k0v, k, dt, kmax, &lo, &hi);
+        transparent = packet_tf_transparent(tf_prefix, &sts[ct], lo, hi);
+        if (pt >= 0) {
+          kn = min(kn, packet_brick(&v[pt], &s[pt], alive, k0v, k, dt, kmax, &lo, &hi));
+          transparent |= hi <= sts[pt].window_lo;
+        }
+      } else {
+        // Transparent where every volume's TF is.
+        transparent = (intv)(-1);
+        kn = kmax + 1;
+        for (int j = 0; j < n; ++j) {
+          kn = min(kn, packet_brick(&v[j], &s[j], alive, k0v, k, dt, kmax, &lo, &hi));
+          transparent &= packet_tf_transparent(tf_prefix, &sts[j], lo, hi);
+        }
+      }
+      if (ALL(transparent | (!alive))) {
+        k = max(k + 1, kn);
+        continue;
+      }
+      k_same = kn;
+    }
+#endif
+    realv sr, sg, sb, sa;  // the sample's premultiplied colour
+    if (pet_ct) {
+      // CT classified by its TF per mm, its opacity modulated by the PET's
+      // windowed uptake, then corrected for the step; tinted by the PET's
+      // fused LUT.
+      realv cr, cg, cb, ca;
+      packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_value(&v[ct], &s[ct]), &cr, &cg, &cb, &ca);
+      const realv m = pt >= 0 ? packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi)
+                              : (realv)1.0f;
+      const realv am = clamp(fmin((realv)1.0f, ca * CU_PET_MODULATION_GAIN * m * m), (realv)0.0f, (realv)1.0f);
+      sa = select(1.0f - pow(1.0f - am, (realv)dt), (realv)1.0f, am >= 1.0f);  // opacity_for_step
+      realv lr, lg, lb;
+      packet_lut_rgb(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
+      sr = mix(cr, lr, m) * sa;
+      sg = mix(cg, lg, m) * sa;
+      sb = mix(cb, lb, m) * sa;
+    } else {
+      // Every volume by its own step-corrected TF; ghosting keeps the context
+      // (everything but PET) faint.
+      realv keep = (realv)1.0f, sum_r = (realv)0.0f, sum_g = (realv)0.0f, sum_b = (realv)0.0f, asum = (realv)0.0f;
+      for (int j = 0; j < n; ++j) {
+        realv cr, cg, cb, a;
+        packet_tf(tf, step_tf[j], &sts[j], packet_value(&v[j], &s[j]), &cr, &cg, &cb, &a);
+        if (style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT) a *= ghost_context;
+        keep *= 1.0f - a;
+        sum_r += cr * a;
+        sum_g += cg * a;
+        sum_b += cb * a;
+        asum += a;
+      }
+      const intv some = asum > 0.0f;
+      sa = select((realv)0.0f, 1.0f - keep, some);
+      const realv norm = select((realv)0.0f, sa / asum, some);
+      sr = sum_r * norm;
+      sg = sum_g * norm;
+      sb = sum_b * norm;
+    }
+    const realv w = select((realv)0.0f, 1.0f - aa, alive);
+    ar += w * sr;
+    ag += w * sg;
+    ab += w * sb;
+    aa += w * sa;
     ++k;
   }
   STOREF(ar, r_out);

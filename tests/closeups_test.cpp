@@ -408,7 +408,10 @@ TEST(Closeups, BrickSkippingChangesNothing) {
       cs.push_back(random_closeup(rng, true, style, 80));
       sets.push_back({0, 1});
     }
-    // Single-volume MIP and DVR closeups take the packet path on CPUs.
+    // On CPUs MIP and DVR take the single-volume packet path; fusion,
+    // PET-modulated CT and ghosting keep their two volumes and take the
+    // lockstep multi-volume packet path (multi_march), whose brick skipping
+    // must hold for both volumes at once.
     if (style == int(Style3D::Mip) || style == int(Style3D::Dvr))
       for (auto& set : sets) set = {0};
     for (int packet : kPacketWidths) {

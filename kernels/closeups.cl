@@ -396,21 +396,24 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
 }
 
 #if PACKET > 1
-// CPU path: a work-item shades a packet of PACKET_W x PACKET_H pixels (a
-// tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items). A packet
-// whose pixels all belong to one 3D MIP or emission-absorption closeup is
-// marched as PACKET rays in lockstep (packet_march.h): MIP and DVR through
-// the primary volume, fusion, PET-modulated CT and ghosting through all
-// their volumes at once (multi_march); any other packet is shaded pixel by
-// pixel, as on GPUs.
-// The packet's premultiplied colours over the closeup's background.
-void store_over_background(__global float4* out, int W, int px0, int py0, float3 background, const float* r,
-                           const float* g, const float* b, const float* a) {
+// The packet's premultiplied colours over the closeup's background, for
+// the lanes in closeup `id`.
+void store_over_background(__global float4* out, int W, int px0, int py0, const int* id_a, int id, float3 background,
+                           const float* r, const float* g, const float* b, const float* a) {
   for (int l = 0; l < LANES; ++l) {
+    if (id_a[l] != id) continue;
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
   }
 }
+
+// CPU path: a work-item shades a packet of PACKET_W x PACKET_H pixels (a
+// tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items). A packet
+// whose covered pixels all belong to one 3D MIP or emission-absorption closeup is
+// marched as PACKET rays in lockstep (packet_march.h): MIP and DVR through
+// the primary volume, fusion, PET-modulated CT and ghosting through all
+// their volumes at once (multi_march); any other packet is shaded pixel by
+// pixel, as on GPUs.
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
@@ -420,15 +423,22 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   const int2 tile = tiles[get_group_id(0)];
   const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
   const int W = frame.width, H = frame.height;
+  // The packet takes the packet path when every pixel it covers belongs to
+  // one closeup `id`: lanes off every closeup (id -1: outside the circle or
+  // the frame) march nothing and write nothing, so closeup edges stay fast.
   int id_a[LANES];
-  bool uniform = true;
+  int id = -1;
+  bool one = true;
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
-    uniform = uniform && id_a[l] == id_a[0];
+    if (id_a[l] >= 0) {
+      if (id < 0) id = id_a[l];
+      one = one && id_a[l] == id;
+    }
   }
-  if (uniform && id_a[0] >= 0) {
-    const CuCloseup cu = closeups[id_a[0]];
+  if (one && id >= 0) {
+    const CuCloseup cu = closeups[id];
     const int n = cu.volume_count;
     // MIP and DVR march only the primary volume, and with one volume every
     // emission-absorption style is plain DVR (render_3d).
@@ -459,7 +469,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
         // Multi-volume styles march the whole chord, the union of their boxes
         // (each volume clamps at its edge), as render_3d does.
         float chord = 0.0f;
-        const bool hit = closeup_sphere_chord(off, k, R, &chord);
+        const bool hit = id_a[l] == id && closeup_sphere_chord(off, k, R, &chord);
         packet_lane_range(l, hit, -chord, chord, dt, k0a, k1a, &kmin, &kmax);
       }
       const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu.tf_step_offsets.x, cu.tf_step_offsets.y, cu.tf_step_offsets.z,
@@ -467,7 +477,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
       float r[LANES], g[LANES], b[LANES], a[LANES];
       multi_march(cu.style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
                   kmin, kmax, dt, cu.opacity_cutoff, cu.ghost_context, r, g, b, a);
-      store_over_background(out, W, px0, py0, frame.background.xyz, r, g, b, a);
+      store_over_background(out, W, px0, py0, id_a, id, frame.background.xyz, r, g, b, a);
       return;
     }
     if (cu.kind == CU_KIND_3D && (mip || dvr)) {
@@ -485,7 +495,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
         ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
         dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
         float chord = 0.0f, t0 = 0.0f, t1 = 0.0f;
-        const bool hit = closeup_sphere_chord(off, k, R, &chord) &&
+        const bool hit = id_a[l] == id && closeup_sphere_chord(off, k, R, &chord) &&
                          ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1);
         packet_lane_range(l, hit, t0, t1, dt, k0a, k1a, &kmin, &kmax);
       }
@@ -493,13 +503,14 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
         float r[LANES], g[LANES], b[LANES], a[LANES];
         dvr_march(&vol, &st, cu.tf_step_offsets.x, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
                   kmin, kmax, dt, cu.opacity_cutoff, r, g, b, a);
-        store_over_background(out, W, px0, py0, frame.background.xyz, r, g, b, a);
+        store_over_background(out, W, px0, py0, id_a, id, frame.background.xyz, r, g, b, a);
         return;
       }
       float vmax_a[LANES];
       int kbest_a[LANES];
       mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, -INFINITY, vmax_a, kbest_a);
       for (int l = 0; l < LANES; ++l) {
+        if (id_a[l] != id) continue;
         const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
         float3 rgb = frame.background.xyz;
         if (kbest_a[l] != CU_NO_SAMPLE) {

@@ -131,7 +131,9 @@ int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, re
 // Lane l's lattice range over its chord [t0, t1] (empty unless `hit`), and
 // the packet's span [kmin, kmax] widened over the lanes that have samples.
 void packet_lane_range(int l, bool hit, float t0, float t1, float dt, int* k0a, int* k1a, int* kmin, int* kmax) {
-  int k0 = 1, k1 = 0;  // empty
+  // An empty range lies before every lattice index, so the lane neither
+  // holds the packet at its start (packet_brick_exit) nor delays its end.
+  int k0 = -CU_NO_SAMPLE, k1 = -CU_NO_SAMPLE - 1;
   if (hit) {
     k0 = lattice_first(t0, dt);
     k1 = lattice_last(t1, dt);

@@ -342,6 +342,14 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
       {ok_head + "sizes: 2 2 2\nbyte skip: 9999999999999\n\nab\n", "byte skip"},
       {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2 3 x", "not a number"},
       {"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2 3 300 5 6 7 8", "does not fit"},
+      // Field values past teem's ~1 KiB stack buffers (nrrd_fuzz found a
+      // "type" one; "encoding", "kinds" and "centers" crashed too): refused
+      // before teem parses them.
+      {"NRRD0004\ntype: unsign" + std::string(4000, '\1') + "\ndimension: 1\nsizes: 2\nencoding: raw\n\nab",
+       "type: a header line of 4012 characters (at most 512)"},
+      {ok_head + "sizes: 2 2 2\nkinds: " + std::string(3000, 'x') + "\n\n" + std::string(8, 'x'), "kinds: a header line"},
+      {"NRRD0004\ntype: uchar\ndimension: 1\nsizes: 2\nencoding: " + std::string(3000, 'x') + "\n\nab",
+       "encoding: a header line"},
   };
   for (const Case& c : cases) {
     try {
@@ -354,6 +362,17 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
       EXPECT_EQ(w.find('\n'), std::string::npos) << w;
     }
   }
+}
+
+// Comments, key/value pairs and "content" may be long (teem keeps them on
+// the heap): only field lines are bounded.
+TEST(Nrrd, LongCommentsAndKeyValuesAreRead) {
+  const std::string text = "NRRD0004\n# " + std::string(3000, 'c') + "\ntype: uchar\ndimension: 3\nsizes: 2 1 1\n" +
+                           "content: " + std::string(2000, 'k') + "\nnote:=" + std::string(3000, 'v') +
+                           "\nencoding: raw\n\n" + std::string("\x05\x07", 2);
+  const Volume v = parse_nrrd(text, "long.nrrd", "t", "");
+  EXPECT_EQ(v.dims, glm::ivec3(2, 1, 1));
+  EXPECT_NEAR(v.max_value(), 7.0, 1e-9);
 }
 
 // teem reports through biff, never on stderr: a run of bad files leaves

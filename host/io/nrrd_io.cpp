@@ -157,9 +157,19 @@ long teem_read(std::string_view bytes, TeemNrrd& t, const std::string& source, s
   return end;
 }
 
-// teem reads "sizes" with sscanf, which wraps a number past 2^64 around
-// silently (2^64 + 1 becomes 1): check the field's text before teem reads it.
-void check_sizes_text(std::string_view bytes, const std::string& source) {
+// What teem must not see, checked in the header's text before teem parses
+// it (the header ends at the first empty line):
+// - a field line over kMaxFieldLine characters: teem 1.12 parses field
+//   values through fixed-size stack buffers of about 1 KiB, and a longer
+//   "type", "encoding", "kinds" or "centers" value overflows them (found by
+//   nrrd_fuzz: "stack smashing detected"; a 3000-character "encoding" value
+//   aborted `closeup render`). Comments, "key:=value" pairs and "content"
+//   are copied to the heap and may be longer.
+// - "sizes" past 2^64: teem reads them with sscanf, which wraps around
+//   silently (2^64 + 1 becomes 1).
+constexpr size_t kMaxFieldLine = 512;
+
+void check_header_text(std::string_view bytes, const std::string& source) {
   for (size_t pos = 0; pos < bytes.size();) {
     size_t eol = bytes.find('\n', pos);
     if (eol == std::string_view::npos) eol = bytes.size();
@@ -167,6 +177,12 @@ void check_sizes_text(std::string_view bytes, const std::string& source) {
     pos = eol + 1;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.empty()) return;  // the end of the header
+    const bool free_text = line[0] == '#' || line.find(":=") != std::string_view::npos || line.rfind("content:", 0) == 0;
+    if (!free_text && line.size() > kMaxFieldLine) {
+      const std::string field(line.substr(0, std::min(line.find(':'), size_t(24))));
+      fail(source, snippet(field, 24), "a header line of " + std::to_string(line.size()) +
+                                           " characters (at most " + std::to_string(kMaxFieldLine) + ")");
+    }
     if (line.rfind("sizes:", 0) != 0) continue;
     std::istringstream in{std::string(line.substr(6))};
     for (std::string t; in >> t;) {
@@ -391,7 +407,7 @@ Volume parse_nrrd(std::string_view bytes, const std::string& source, const std::
   // leaks its line buffer doing so.
   if (bytes.size() > 8 && bytes[8] != '\n' && bytes.substr(8, 2) != "\r\n")
     fail(source, "magic", "not a NRRD file (the first line is more than NRRD000" + std::string(1, bytes[7]) + ")");
-  check_sizes_text(bytes, source);
+  check_header_text(bytes, source);
   std::lock_guard<std::mutex> lock(teem_mutex());
   nrrdStateVerboseIO = 0;  // teem's progress notes would go to stderr
 

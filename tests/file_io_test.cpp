@@ -15,6 +15,7 @@
 #include "host/core/error.h"
 #include "host/io/file_io.h"
 #include "tests/zlib_streams.h"
+#include "tests/error_of.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;
@@ -53,15 +54,6 @@ std::string slurp(const fs::path& p) {
 void put(const fs::path& p, const std::string& bytes) {
   std::ofstream f(p, std::ios::binary);
   f << bytes;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace

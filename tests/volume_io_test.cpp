@@ -10,22 +10,10 @@
 
 #include "host/core/error.h"
 #include "host/io/volume_io.h"
+#include "tests/error_of.h"
 
 namespace fs = std::filesystem;
 using namespace closeup;
-
-namespace {
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-}  // namespace
 
 TEST(VolumeIo, MissingPathAndUnknownFormat) {
   EXPECT_EQ(error_of([] { load_volume("/no/such/thing.nii.gz", "x"); }),

@@ -176,6 +176,12 @@ Volume make_volume(std::string name, Modality modality, glm::ivec3 dims, const g
     rmin = rmax = 0.0;  // nothing finite: a constant zero volume
   }
   v.nonfinite_voxels = nonfinite;
+  // The kernels compute physical = offset + scale * stored in float: a range
+  // beyond kMaxPhysicalValue would overflow there (Inf where a ray hits).
+  const double pa = rmin * slope + intercept, pb = rmax * slope + intercept;
+  if (std::max(std::fabs(pa), std::fabs(pb)) > kMaxPhysicalValue)
+    throw Error("volume '" + v.name + "': values reach " + std::to_string(std::max(std::fabs(pa), std::fabs(pb))) +
+                ", beyond the renderer's limit of +-1e37 (float arithmetic would overflow)");
 
   const bool exact = std::is_integral_v<T> && (rmax - rmin) <= 65535.0;
   if (exact) {

@@ -91,6 +91,10 @@ struct Volume {
 // are quantised over [min, max] in 65535 steps (error <= half a step).
 // Throws Error for bad dims, a singular or non-finite affine, or a size that
 // overflows.
+// Largest physical value magnitude a volume may hold: the kernels compute
+// in float (max 3.4e38), and a range beyond this overflows there.
+constexpr double kMaxPhysicalValue = 1e37;
+
 template <class T>
 Volume make_volume(std::string name, Modality modality, glm::ivec3 dims,
                    const glm::dmat4& index_to_world, const T* raw, double slope = 1.0,

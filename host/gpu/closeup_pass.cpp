@@ -20,7 +20,7 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   if (!c.center_px) throw Error("closeup has no screen domain");
   CuCloseup p{};
   const CloseupAxes ax = closeup_axes(c);
-  p.center = f4(c.center_mm);
+  p.center = f4(c.center_mm - vols.origin_mm());  // kernel coordinates (DeviceVolumes::origin_mm)
   p.size_mm = float(c.size_mm);
   p.right = f4(ax.right);
   p.up = f4(ax.up);

@@ -1,6 +1,7 @@
 #include "host/gpu/device_volumes.h"
 
 #include <algorithm>
+#include <glm/gtc/matrix_transform.hpp>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -10,9 +11,11 @@
 
 namespace closeup {
 
-CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset) {
+CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset, glm::dvec3 origin_mm) {
   CuVolume c{};
-  const glm::dmat4 m = v.world_to_voxel();  // glm: m[col][row]
+  // index = world_to_voxel * (p + origin) for kernel coordinates p, composed
+  // in double so the translation keeps its digits.
+  const glm::dmat4 m = v.world_to_voxel() * glm::translate(glm::dmat4(1.0), origin_mm);  // glm: m[col][row]
   for (int r = 0; r < 3; ++r)
     c.world_to_index[r] = cu_float4{float(m[0][r]), float(m[1][r]), float(m[2][r]), float(m[3][r])};
   c.dims = cu_int4{v.dims.x, v.dims.y, v.dims.z, 0};
@@ -36,8 +39,11 @@ std::string mib(double bytes) {
 
 DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes) {
   size_t nvox = 0, nbricks = 0;
+  if (!volumes.empty()) {
+    origin_mm_ = volumes[0]->world_bounds().center();
+  }
   for (const Volume* v : volumes) {
-    cu_.push_back(to_cu_volume(*v, cl_uint(nvox), cl_uint(nbricks)));
+    cu_.push_back(to_cu_volume(*v, cl_uint(nvox), cl_uint(nbricks), origin_mm_));
     nvox += v->bricks.min.size() * CU_BRICK_VOXELS;  // bricked, with aprons
     nbricks += v->bricks.min.size();
     if (nvox > std::numeric_limits<cl_uint>::max() - 1)

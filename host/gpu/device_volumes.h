@@ -12,7 +12,10 @@
 
 namespace closeup {
 
-CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset);
+// `origin_mm`: the world point the kernels' coordinates are relative to
+// (DeviceVolumes::origin_mm), so world_to_index maps (world - origin).
+CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset,
+                      glm::dvec3 origin_mm = glm::dvec3(0.0));
 
 class DeviceVolumes {
  public:
@@ -25,11 +28,18 @@ class DeviceVolumes {
   const ClMem& bricks() const { return bricks_; }
   const std::vector<CuVolume>& cu() const { return cu_; }
   size_t bytes() const { return bytes_; }
+  // The kernels work in world mm relative to this point (the centre of the
+  // first volume's box), never in absolute world floats: a volume 10^5 mm
+  // from the world origin keeps float's full precision near its data
+  // (DESIGN.md "World space"). Hosts subtract it from every world point
+  // they pass to a kernel and add it to every world point read back.
+  glm::dvec3 origin_mm() const { return origin_mm_; }
 
  private:
   std::vector<CuVolume> cu_;
   ClMem params_, voxels_, bricks_;
   size_t bytes_ = 0;
+  glm::dvec3 origin_mm_{0.0};
 };
 
 }  // namespace closeup

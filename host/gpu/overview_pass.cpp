@@ -31,7 +31,16 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
                 std::to_string(d.image2d_max_height) + ")");
   if (!(req.step > 0) || !std::isfinite(req.step)) throw Error("step must be > 0");
   CuOverview p{};
-  p.center = cu_float4{float(cam.center.x), float(cam.center.y), float(cam.center.z), 0};
+  // Kernel coordinates are relative to the volumes' origin (DeviceVolumes::
+  // origin_mm). An orthographic camera's image plane also moves along the
+  // view direction to the origin's depth by a whole number of steps: every
+  // ray keeps its sample lattice t = k * dt (the same points), but t stays
+  // small where the data is, so a camera 10^6 mm away loses no precision.
+  const double dt_mm = req.step * v.min_spacing_mm;
+  origin_ = vols.origin_mm();
+  depth_shift_ = cam.perspective ? 0.0 : dt_mm * std::round(glm::dot(origin_ - cam.center, cam.forward) / dt_mm);
+  const glm::dvec3 c = cam.center + cam.forward * depth_shift_ - origin_;
+  p.center = cu_float4{float(c.x), float(c.y), float(c.z), 0};
   p.right = cu_float4{float(cam.right.x), float(cam.right.y), float(cam.right.z), 0};
   p.up = cu_float4{float(cam.up.x), float(cam.up.y), float(cam.up.z), 0};
   p.forward = cu_float4{float(cam.forward.x), float(cam.forward.y), float(cam.forward.z), 0};
@@ -40,7 +49,7 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
   p.perspective = cam.perspective ? 1 : 0;
   p.volume = req.volume;
   p.pixel_mm = float(cam.pixel_mm);
-  p.step_mm = float(req.step * v.min_spacing_mm);
+  p.step_mm = float(dt_mm);
   p.eye_distance_mm = float(cam.eye_distance_mm);
   p.window_lo = float(req.window.x);
   p.window_hi = float(req.window.y);
@@ -75,6 +84,9 @@ OverviewImage OverviewPass::read() {
   img.rgba.resize(n * 4);
   cl_.read(value_, n * sizeof(float), img.value.data());
   cl_.read(position_, n * sizeof(glm::vec4), img.position.data());
+  // Back to world mm and to depth from the camera's own image plane.
+  for (glm::vec4& q : img.position)
+    q = glm::vec4(glm::dvec3(q) + origin_, double(q.w) + depth_shift_);
   cl_.read(rgba_, n * 4, img.rgba.data());
   return img;
 }

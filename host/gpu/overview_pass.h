@@ -53,6 +53,8 @@ class OverviewPass {
   ClKernel kernel_;
   ClMem params_, value_, position_, rgba_;
   int width_ = 0, height_ = 0;
+  glm::dvec3 origin_{0.0};   // of the last run's DeviceVolumes
+  double depth_shift_ = 0;   // image plane moved by this along the view (mm)
 };
 
 }  // namespace closeup

@@ -66,6 +66,12 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
     width_ = cam.width;
     height_ = cam.height;
   }
+  if (req.exact) {
+    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", "", "exact_mip");
+    set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+    run_2d(cl_, exact_kernel_.get(), size_t(cam.width), size_t(cam.height), CU_TILE, CU_TILE);
+    return;
+  }
   set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
   // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
   // PW x PH rays.

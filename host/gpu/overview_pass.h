@@ -28,6 +28,10 @@ struct OverviewRequest {
   // Raw outputs wanted: value/position/depth must be exact. When false the
   // pass may also skip bricks below the window's low end.
   bool raw = true;
+  // The exact maximum of the trilinear interpolant along each ray
+  // (kernels/exact_mip.cl) instead of the max of its samples; `step` is
+  // then unused.
+  bool exact = false;
 };
 
 // The build options of a pass that marches packets (overview, closeups).
@@ -51,6 +55,7 @@ class OverviewPass {
   ClContext& cl_;
   int packet_;
   ClKernel kernel_;
+  ClKernel exact_kernel_;  // built on first use
   ClMem params_, value_, position_, rgba_;
   int width_ = 0, height_ = 0;
   glm::dvec3 origin_{0.0};   // of the last run's DeviceVolumes

@@ -21,6 +21,7 @@ struct Options {
   bool quick = false;       // fewer variants
   bool target_only = false; // closeups: only the CPU target rows
   std::string style;        // closeups: only this style ("" = all)
+  std::string out;          // accuracy: output folder for CSVs and plots
 };
 
 double median(std::vector<double> v);
@@ -39,6 +40,7 @@ class CsvWriter {
 int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
+int bench_accuracy(const Options& opt);
 
 // Whole frames of the phantom (overview + closeups + composite), every
 // pass re-run each time.

@@ -13,11 +13,11 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|accuracy [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S] [--out DIR]\n");
       return 2;
     }
     const std::string what = argv[1];
-    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style"}, {"quick", "target"});
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "out"}, {"quick", "target"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
@@ -28,12 +28,14 @@ int main(int argc, char** argv) {
     opt.quick = a.has("quick");
     opt.target_only = a.has("target");
     opt.style = a.get("style").value_or("");
+    opt.out = a.get("out").value_or("");
     if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
     if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");
     if (what == "overview") return bench::bench_overview(opt);
     if (what == "closeups") return bench::bench_closeups(opt);
     if (what == "layout") return bench::bench_layout(opt);
-    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout)");
+    if (what == "accuracy") return bench::bench_accuracy(opt);
+    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, accuracy)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
     return 1;

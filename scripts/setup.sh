@@ -17,6 +17,8 @@ packages=(
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data
+  # closeup-bench accuracy plots its CSVs with matplotlib (Debian python3).
+  python3-matplotlib
 )
 
 missing=()

@@ -1,0 +1,226 @@
+// closeup-bench accuracy --out DIR: run time against error for the
+// overview MIP (issue 11 item 3). For the phantom's CT and PET and a real
+// MRI (Colin27, mricron-data), it sweeps what trades time for error — the
+// step (0.125 to 4 voxels), exact vs sampled MIP, packet width, brick
+// skipping — and measures each setting's median frame time and its error
+// against a converged double-precision reference. Writes one CSV per
+// volume and, through bench/plot_accuracy.py (matplotlib), one plot per
+// volume: error (log) against time, the Pareto front marked, the default
+// circled.
+//
+// The converged reference: for a fixed random set of pixels, the double
+// reference (tests/reference, its own camera and lattice) at steps halved
+// from 1/64 voxel until halving changes the pixel by at most 1e-5 of the
+// data range (or 1/16384 voxel, counted as unconverged). Dense samples lie
+// on the trilinear interpolant, so this converges to its maximum along the
+// ray — linearly at the creases on cell faces (the remaining error is about
+// the last change), hence the fine steps and a criterion 10x below the
+// 1e-4 the figures need.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench/bench_common.h"
+#include "host/core/error.h"
+#include "host/gpu/device_volumes.h"
+#include "host/gpu/overview_pass.h"
+#include "host/io/volume_io.h"
+#include "host/phantom/phantom.h"
+#include "host/phantom/random.h"
+#include "host/scene/camera.h"
+#include "host/scene/display.h"
+#include "tests/reference/overview_reference.h"
+
+namespace closeup::bench {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kColin27 = "/usr/share/mricron/templates/ch2.nii.gz";
+constexpr double kDefaultStep = 0.5;
+
+struct RefPoint {
+  int x, y;
+  double value;  // converged max along the ray (NaN: miss)
+};
+
+struct Converged {
+  std::vector<RefPoint> points;
+  int unconverged = 0;
+  double finest_step = 0;
+};
+
+Converged converged_reference(const Volume& vol, const OverviewSettings& s, int size, int count) {
+  const auto rc = reference::reference_camera(s, vol, size, size);
+  const double range = vol.max_value() - vol.min_value();
+  SplitMix64 rng(7);
+  Converged c;
+  for (int i = 0; i < count; ++i) {
+    RefPoint p;
+    p.x = rng.uniform_int(0, size - 1);
+    p.y = rng.uniform_int(0, size - 1);
+    double step = 1.0 / 64.0;
+    double prev = reference::reference_pixel(vol, rc, step, p.x, p.y).value;
+    bool ok = false;
+    while (!std::isnan(prev) && step > 1.0 / 16384.0) {
+      step *= 0.5;
+      const double v = reference::reference_pixel(vol, rc, step, p.x, p.y).value;
+      const bool settled = std::abs(v - prev) <= 1e-5 * range;
+      prev = std::max(prev, v);  // both are samples of the interpolant: the larger is nearer its max
+      if (settled) {
+        ok = true;
+        break;
+      }
+    }
+    if (!std::isnan(prev) && !ok) ++c.unconverged;
+    c.finest_step = std::min(c.finest_step == 0 ? 1.0 : c.finest_step, step);
+    p.value = prev;
+    c.points.push_back(p);
+  }
+  return c;
+}
+
+struct Errors {
+  double rmse = 0, p99 = 0, max = 0;
+  int misses = 0;  // pixels where one of the two hit and the other did not
+};
+
+Errors errors(const OverviewImage& img, const Converged& ref) {
+  std::vector<double> e;
+  Errors out;
+  double sq = 0;
+  for (const RefPoint& p : ref.points) {
+    const float v = img.value[size_t(p.y) * img.width + p.x];
+    if (std::isnan(p.value) && std::isnan(v)) continue;
+    if (std::isnan(p.value) != std::isnan(v)) {
+      ++out.misses;  // grazing rays at the box outline
+      continue;
+    }
+    const double d = std::abs(double(v) - p.value);
+    e.push_back(d);
+    sq += d * d;
+  }
+  if (e.empty()) return out;
+  std::sort(e.begin(), e.end());
+  out.rmse = std::sqrt(sq / double(e.size()));
+  out.p99 = e[size_t(0.99 * double(e.size() - 1))];
+  out.max = e.back();
+  return out;
+}
+
+struct Setting {
+  std::string mode;  // "sampled" or "exact"
+  double step;
+  int packet;        // 0: the device's choice
+  bool skip;
+};
+
+struct Row {
+  Setting s;
+  int packet = 0;
+  double ms = 0;
+  Errors err;
+  bool front = false, is_default = false;
+};
+
+// Pareto front: no other row is both faster and more accurate (p99).
+void mark_front(std::vector<Row>& rows) {
+  for (Row& r : rows) {
+    r.front = true;
+    for (const Row& o : rows)
+      if (&o != &r && o.ms <= r.ms && o.err.p99 <= r.err.p99 && (o.ms < r.ms || o.err.p99 < r.err.p99)) {
+        r.front = false;
+        break;
+      }
+  }
+}
+
+}  // namespace
+
+int bench_accuracy(const Options& opt) {
+  if (opt.out.empty()) throw Error("accuracy needs --out DIR");
+  fs::create_directories(opt.out);
+  const Phantom ph = make_phantom(opt.scale);
+  const Volume mr = load_volume(kColin27, "MR", Modality::MR);
+  ClContext cl(ClOptions{opt.device, opt.packet});
+  std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median)\n",
+              cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
+  std::vector<Setting> settings;
+  for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) settings.push_back({"sampled", st, 0, true});
+  settings.push_back({"exact", 0.0, 1, true});
+  settings.push_back({"sampled", kDefaultStep, 0, false});
+  if (!cl.info().is_gpu)
+    for (int p : {1, 4, 8, 16})
+      if (p != cl.packet()) settings.push_back({"sampled", kDefaultStep, p, true});
+
+  struct Case {
+    const char* name;
+    const Volume* vol;
+  };
+  for (const Case& cs : {Case{"ct", &ph.ct}, Case{"pet", &ph.pet}, Case{"mr", &mr}}) {
+    const Volume& vol = *cs.vol;
+    OverviewSettings s;
+    s.azimuth_deg = 30;
+    s.elevation_deg = 20;
+    const OverviewCamera cam = make_overview_camera(s, vol, opt.size, opt.size);
+    const auto t_ref = Clock::now();
+    const Converged ref = converged_reference(vol, s, opt.size, opt.quick ? 300 : 1500);
+    const double ref_s = std::chrono::duration<double>(Clock::now() - t_ref).count();
+    const double range = vol.max_value() - vol.min_value();
+    std::printf("\n%s %dx%dx%d, range %.1f: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
+                cs.name, vol.dims.x, vol.dims.y, vol.dims.z, range, ref.points.size(), 1.0 / ref.finest_step,
+                ref.unconverged, ref_s);
+    std::printf("%-8s %6s %6s %5s %10s %12s %10s %10s %10s %7s\n", "mode", "step", "packet", "skip", "ms/frame",
+                "rmse", "p99", "max", "p99 %", "front");
+    DeviceVolumes dv(cl, {&vol});
+    std::vector<Row> rows;
+    for (const Setting& st : settings) {
+      OverviewPass pass(cl, st.packet, st.skip);
+      OverviewRequest req;
+      req.step = st.mode == "exact" ? kDefaultStep : st.step;
+      req.exact = st.mode == "exact";
+      req.window = data_window(vol);
+      pass.run(cam, dv, req);  // warm-up (PoCL compiles per local size)
+      std::vector<double> ms;
+      for (int r = 0; r < opt.runs; ++r) {
+        const auto t0 = Clock::now();
+        pass.run(cam, dv, req);
+        ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      Row row;
+      row.s = st;
+      row.packet = req.exact ? 1 : pass.packet();
+      row.ms = median(ms);
+      row.err = errors(pass.read(), ref);
+      row.is_default = st.mode == "sampled" && st.step == kDefaultStep && st.packet == 0 && st.skip;
+      rows.push_back(row);
+    }
+    mark_front(rows);
+    CsvWriter csv((fs::path(opt.out) / (std::string("overview_") + cs.name + ".csv")).string(),
+                  "pass,volume,mode,step,packet,skip,ms_median,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,front,default");
+    for (const Row& r : rows) {
+      std::printf("%-8s %6.3f %6d %5s %10.1f %12.4g %10.4g %10.4g %10.4f %7s%s\n", r.s.mode.c_str(),
+                  r.s.mode == "exact" ? 0.0 : r.s.step, r.packet, r.s.skip ? "on" : "off", r.ms, r.err.rmse,
+                  r.err.p99, r.err.max, 100.0 * r.err.p99 / range, r.front ? "yes" : "", r.is_default ? "  (default)" : "");
+      csv.row({"overview", cs.name, r.s.mode, fmt(r.s.mode == "exact" ? 0.0 : r.s.step), std::to_string(r.packet),
+               r.s.skip ? "1" : "0", fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
+               fmt(100.0 * r.err.rmse / range), fmt(100.0 * r.err.p99 / range), fmt(100.0 * r.err.max / range),
+               std::to_string(r.err.misses), r.front ? "1" : "0", r.is_default ? "1" : "0"});
+    }
+  }
+  // The plots: matplotlib reads the CSVs just written.
+  const std::string script = std::string(CLOSEUP_SOURCE_DIR) + "/bench/plot_accuracy.py";
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + opt.out + "'";
+  if (std::system(cmd.c_str()) != 0) throw Error("plotting failed: " + cmd);
+  std::printf("\nwrote %s/overview_{ct,pet,mr}.csv and .png\n", opt.out.c_str());
+  return 0;
+}
+
+}  // namespace closeup::bench

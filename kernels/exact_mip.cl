@@ -165,46 +165,51 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
     k[5] = vox[b0 + sz + 1];
     k[6] = vox[b0 + sz + sy];
     k[7] = vox[b0 + sz + sy + 1];
-    // Candidates: both ends of the segment and the roots of f'(t) inside.
-    float cand[4] = {t, te, NAN, NAN};
-    {
-      // f along the ray, local parameter s = t' - t: u = u0 + du s, ...
-      const float u0 = alpha[0] + beta[0] * t, v0 = alpha[1] + beta[1] * t, w0 = alpha[2] + beta[2] * t;
-      const float du = beta[0], dv = beta[1], dw = beta[2];
-      // Trilinear as a0 + a1 u + a2 v + a3 w + a4 uv + a5 uw + a6 vw + a7 uvw.
-      const float a1 = k[1] - k[0], a2 = k[2] - k[0], a3 = k[4] - k[0];
-      const float a4 = k[3] - k[2] - k[1] + k[0], a5 = k[5] - k[4] - k[1] + k[0], a6 = k[6] - k[4] - k[2] + k[0];
-      const float a7 = k[7] - k[6] - k[5] - k[3] + k[4] + k[2] + k[1] - k[0];
-      // f'(s) = q0 + q1 s + q2 s^2 (derivative of the cubic).
-      const float q0 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
-                       a6 * (v0 * dw + w0 * dv) + a7 * (du * v0 * w0 + dv * u0 * w0 + dw * u0 * v0);
-      const float q1 = 2.0f * (a4 * du * dv + a5 * du * dw + a6 * dv * dw +
-                               a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0));
-      const float q2 = 3.0f * a7 * du * dv * dw;
-      const float L = te - t;
-      if (fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f)) {
-        const float disc = q1 * q1 - 4.0f * q2 * q0;
-        if (disc >= 0.0f) {
-          const float sq = sqrt(disc);
-          // Numerically stable pair of roots.
-          const float qq = -0.5f * (q1 + copysign(sq, q1));
-          const float r0 = qq / q2, r1 = qq != 0.0f ? q0 / qq : r0;
-          if (r0 > 0.0f && r0 < L) cand[2] = t + r0;
-          if (r1 > 0.0f && r1 < L) cand[3] = t + r1;
+    // The interpolant never exceeds its corners: a cell whose corners cannot
+    // raise the max needs no cubic.
+    const float kmax = fmax(fmax(fmax(k[0], k[1]), fmax(k[2], k[3])), fmax(fmax(k[4], k[5]), fmax(k[6], k[7])));
+    if (kmax > best || isnan(tbest)) {
+      // Candidates: both ends of the segment and the roots of f'(t) inside.
+      float cand[4] = {t, te, NAN, NAN};
+      {
+        // f along the ray, local parameter s = t' - t: u = u0 + du s, ...
+        const float u0 = alpha[0] + beta[0] * t, v0 = alpha[1] + beta[1] * t, w0 = alpha[2] + beta[2] * t;
+        const float du = beta[0], dv = beta[1], dw = beta[2];
+        // Trilinear as a0 + a1 u + a2 v + a3 w + a4 uv + a5 uw + a6 vw + a7 uvw.
+        const float a1 = k[1] - k[0], a2 = k[2] - k[0], a3 = k[4] - k[0];
+        const float a4 = k[3] - k[2] - k[1] + k[0], a5 = k[5] - k[4] - k[1] + k[0], a6 = k[6] - k[4] - k[2] + k[0];
+        const float a7 = k[7] - k[6] - k[5] - k[3] + k[4] + k[2] + k[1] - k[0];
+        // f'(s) = q0 + q1 s + q2 s^2 (derivative of the cubic).
+        const float q0 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
+                         a6 * (v0 * dw + w0 * dv) + a7 * (du * v0 * w0 + dv * u0 * w0 + dw * u0 * v0);
+        const float q1 = 2.0f * (a4 * du * dv + a5 * du * dw + a6 * dv * dw +
+                                 a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0));
+        const float q2 = 3.0f * a7 * du * dv * dw;
+        const float L = te - t;
+        if (fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f)) {
+          const float disc = q1 * q1 - 4.0f * q2 * q0;
+          if (disc >= 0.0f) {
+            const float sq = sqrt(disc);
+            // Numerically stable pair of roots.
+            const float qq = -0.5f * (q1 + copysign(sq, q1));
+            const float r0 = qq / q2, r1 = qq != 0.0f ? q0 / qq : r0;
+            if (r0 > 0.0f && r0 < L) cand[2] = t + r0;
+            if (r1 > 0.0f && r1 < L) cand[3] = t + r1;
+          }
+        } else if (q1 != 0.0f) {
+          const float r = -q0 / q1;
+          if (r > 0.0f && r < L) cand[2] = t + r;
         }
-      } else if (q1 != 0.0f) {
-        const float r = -q0 / q1;
-        if (r > 0.0f && r < L) cand[2] = t + r;
       }
-    }
-    for (int i = 0; i < 4; ++i) {
-      const float tc = cand[i];
-      if (isnan(tc)) continue;
-      const float f = trilinear(k, clamp(alpha[0] + beta[0] * tc, 0.0f, 1.0f),
-                                clamp(alpha[1] + beta[1] * tc, 0.0f, 1.0f), clamp(alpha[2] + beta[2] * tc, 0.0f, 1.0f));
-      if ((f > best || isnan(tbest)) && f >= cam.skip_floor) {
-        best = f;
-        tbest = tc;
+      for (int i = 0; i < 4; ++i) {
+        const float tc = cand[i];
+        if (isnan(tc)) continue;
+        const float f = trilinear(k, clamp(alpha[0] + beta[0] * tc, 0.0f, 1.0f),
+                                  clamp(alpha[1] + beta[1] * tc, 0.0f, 1.0f), clamp(alpha[2] + beta[2] * tc, 0.0f, 1.0f));
+        if ((f > best || isnan(tbest)) && f >= cam.skip_floor) {
+          best = f;
+          tbest = tc;
+        }
       }
     }
     if (exit_axis < 0 || te >= t1) break;

@@ -22,7 +22,7 @@ find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
 add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/dicom/data_set.cpp io/dicom/pixel_data.cpp
-            io/dicom/series.cpp io/volume_io.cpp io/transform_io.cpp io/image_io.cpp io/suv.cpp io/file_io.cpp)
+            io/dicom/codestream.cpp io/dicom/series.cpp io/volume_io.cpp io/transform_io.cpp io/image_io.cpp io/suv.cpp io/file_io.cpp)
 target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti PkgConfig::OIIO
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB)
 target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})

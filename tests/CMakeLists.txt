@@ -87,3 +87,9 @@ endforeach()
 # finding; `scripts/fuzz.sh 600` runs them longer.
 add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
 set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800)
+
+# The fuzz targets without libFuzzer (fuzz/replay.cmake), and valgrind over
+# every committed corpus (fuzz/corpus/): it sees invalid reads and writes
+# inside the uninstrumented libraries (GDCM's codecs, teem, niftilib) that
+# the sanitizers of the fuzz build cannot.
+include(${CMAKE_SOURCE_DIR}/fuzz/replay.cmake)

@@ -24,7 +24,9 @@
 #include <string>
 #include <vector>
 
+#include "tests/error_of.h"
 #include "tests/warning_capture.h"
+#include "host/io/dicom/codestream.h"
 #include "host/io/dicom/series.h"
 #include "host/core/error.h"
 #include "host/io/suv.h"
@@ -559,6 +561,115 @@ TEST(Suv, DicomDatesAndTimes) {
   EXPECT_FALSE(dicom_time_seconds("2560"));
   EXPECT_FALSE(dicom_date_seconds("20241301"));
   EXPECT_FALSE(dicom_datetime_seconds("2024x"));
+}
+
+// ---- the codestream's own header (host/io/dicom/codestream.h) ------------------------
+// Headers written here byte by byte from the standards' tables, so a wrong
+// offset in the reader cannot agree with them by construction.
+
+std::string be16(uint32_t v) { return {char(v >> 8), char(v & 0xff)}; }
+std::string be32(uint32_t v) { return be16(v >> 16) + be16(v & 0xffff); }
+
+// SOC, then SIZ (T.800 A.5.1) with `comps` components of precision `prec`
+// and subsampling dx x dy, image area (x0,y0)-(x1,y1), then EOC.
+std::string j2k(uint32_t x1, uint32_t y1, uint32_t x0, uint32_t y0, int comps, int prec, int dx = 1, int dy = 1) {
+  std::string s = be16(0xff4f) + be16(0xff51) + be16(38 + 3 * comps) + be16(0) + be32(x1) + be32(y1) + be32(x0) +
+                  be32(y0) + be32(x1) + be32(y1) + be32(0) + be32(0) + be16(comps);
+  for (int c = 0; c < comps; ++c) s += std::string{char(prec - 1), char(dx), char(dy)};
+  return s + be16(0xffd9);
+}
+
+std::string box(const std::string& type, const std::string& body) { return be32(uint32_t(8 + body.size())) + type + body; }
+
+TEST(Codestream, Jpeg2000SizeIsTheComponentsGridArea) {
+  const dicom::CodestreamImage a = dicom::jpeg2000_image(j2k(300, 200, 44, 0, 1, 12));
+  EXPECT_EQ(a.columns, 256);  // x1 - x0
+  EXPECT_EQ(a.rows, 200);
+  EXPECT_EQ(a.components, 1);
+  EXPECT_EQ(a.precision, 12);
+  EXPECT_EQ(a.sample_bytes, 2);
+  // Subsampled by 2: ceil(301 / 2) - ceil(0 / 2) = 151 columns.
+  EXPECT_EQ(dicom::jpeg2000_image(j2k(301, 8, 0, 0, 1, 8, 2, 1)).columns, 151);
+  EXPECT_EQ(dicom::jpeg2000_image(j2k(16, 16, 0, 0, 3, 8)).components, 3);
+  EXPECT_EQ(dicom::jpeg2000_image(j2k(16, 16, 0, 0, 1, 20)).sample_bytes, 4);
+  EXPECT_NE(error_of([] { dicom::jpeg2000_image(j2k(16, 16, 16, 0, 1, 8)); }).find("empty image area"), std::string::npos);
+  EXPECT_NE(error_of([] { dicom::jpeg2000_image("\xff\x4f\xff\x52"); }).find("SOC and SIZ"), std::string::npos);
+  EXPECT_NE(error_of([] { dicom::jpeg2000_image(j2k(16, 16, 0, 0, 1, 8).substr(0, 30)); }).find("truncated"),
+            std::string::npos);
+}
+
+TEST(Codestream, Jp2FileIsReadToItsCodestreamAndAPaletteIsRefused) {
+  const std::string sig("\x00\x00\x00\x0cjP  \x0d\x0a\x87\x0a", 12);
+  const std::string ftyp = box("ftyp", "jp2 " + be32(0) + "jp2 ");
+  const std::string ihdr = box("ihdr", be32(99) + be32(99) + be16(1) + std::string("\x07\x07\x00\x00", 4));
+  const std::string file = sig + ftyp + box("jp2h", ihdr) + box("jp2c", j2k(40, 30, 0, 0, 1, 8));
+  const dicom::CodestreamImage im = dicom::jpeg2000_image(file);
+  EXPECT_EQ(im.columns, 40);  // the codestream's, which the decoder uses, not ihdr's 99
+  EXPECT_EQ(im.rows, 30);
+  const std::string pclr = box("pclr", be16(2) + std::string("\x03\x07\x07\x07", 4) + std::string(6, '\0'));
+  EXPECT_NE(error_of([&] { dicom::jpeg2000_image(sig + ftyp + box("jp2h", ihdr + pclr) + box("jp2c", j2k(4, 4, 0, 0, 1, 8))); })
+                .find("palette"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { dicom::jpeg2000_image(sig + ftyp); }).find("no codestream box"), std::string::npos);
+}
+
+TEST(Codestream, HeaderMustAgreeWithTheDicomHeader) {
+  using dicom::Codec;
+  EXPECT_EQ(error_of([] { dicom::check_codestream(Codec::Jpeg2000, j2k(64, 32, 0, 0, 1, 16), 64, 32, 16); }),
+            "(no error)");
+  EXPECT_NE(error_of([] { dicom::check_codestream(Codec::Jpeg2000, j2k(64, 64, 0, 0, 1, 16), 8, 8, 16); })
+                .find("holds 64x64"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { dicom::check_codestream(Codec::Jpeg2000, j2k(8, 8, 0, 0, 1, 16), 8, 8, 8); })
+                .find("8 bits allocated"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { dicom::check_codestream(Codec::Jpeg2000, j2k(8, 8, 0, 0, 3, 8), 8, 8, 8); })
+                .find("3 component(s)"),
+            std::string::npos);
+  // GDCM cuts the codestream at its last D9 byte and asserts there is one.
+  const std::string no_eoc = j2k(8, 8, 0, 0, 1, 8).substr(0, 4 + 41);
+  EXPECT_NE(error_of([&] { dicom::check_codestream(Codec::Jpeg2000, no_eoc, 8, 8, 8); }).find("end-of-codestream"),
+            std::string::npos);
+}
+
+TEST(Codestream, JpegAndJpegLsFrameHeaders) {
+  // SOI, APP0 (skipped), fill bytes, then SOF1 (T.81 B.2.2): P, Y, X, Nf.
+  const std::string app0 = be16(0xffe0) + be16(7) + std::string("JFIF\0", 5);
+  const std::string sof1 = be16(0xffc1) + be16(11) + std::string(1, char(12)) + be16(480) + be16(640) +
+                           std::string(1, char(1)) + std::string("\x01\x11\x00", 3);
+  const std::string jpeg = be16(0xffd8) + app0 + "\xff\xff" + sof1 + be16(0xffda);
+  const dicom::CodestreamImage im = dicom::jpeg_image(jpeg);
+  EXPECT_EQ(im.columns, 640);
+  EXPECT_EQ(im.rows, 480);
+  EXPECT_EQ(im.precision, 12);
+  EXPECT_EQ(im.sample_bytes, 2);
+  EXPECT_NE(error_of([&] { dicom::jpeg_image(be16(0xffd8) + be16(0xffda)); }).find("no frame header"), std::string::npos);
+  EXPECT_NE(error_of([&] { dicom::jpeg_image(be16(0xffd8) + be16(0xffe0) + be16(200)); }).find("runs past"),
+            std::string::npos);
+  // JPEG-LS's SOF55 (T.87 C.2.2) has the same layout; SOF0 is not a JPEG-LS frame.
+  const std::string sof55 = be16(0xfff7) + be16(11) + std::string(1, char(8)) + be16(2) + be16(3) +
+                            std::string(1, char(1)) + std::string("\x01\x11\x00", 3);
+  const dicom::CodestreamImage ls = dicom::jpeg_ls_image(be16(0xffd8) + sof55);
+  EXPECT_EQ(ls.columns, 3);
+  EXPECT_EQ(ls.rows, 2);
+  EXPECT_EQ(ls.sample_bytes, 1);
+  EXPECT_NE(error_of([&] { dicom::jpeg_ls_image(jpeg); }).find("no frame header"), std::string::npos);
+}
+
+TEST(Codestream, RleSegmentsMustDecodeToOneBytePerPixel) {
+  auto le32 = [](uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
+  // Two segments of a 4x2 16-bit image: a run of 8 (-7 = 0xf9) and 8 literals.
+  std::string header = le32(2) + le32(64) + le32(66);
+  header.resize(64, '\0');
+  const std::string rle = header + "\xf9\x05" + "\x07" + "ABCDEFGH";
+  using dicom::Codec;
+  EXPECT_EQ(error_of([&] { dicom::check_codestream(Codec::Rle, rle, 4, 2, 16); }), "(no error)");
+  EXPECT_NE(error_of([&] { dicom::check_codestream(Codec::Rle, rle, 2, 2, 16); }).find("holds more"), std::string::npos);
+  EXPECT_NE(error_of([&] { dicom::check_codestream(Codec::Rle, rle, 4, 4, 16); }).find("holds fewer"), std::string::npos);
+  EXPECT_NE(error_of([&] { dicom::check_codestream(Codec::Rle, rle, 4, 2, 8); }).find("2 segments"), std::string::npos);
+  std::string outside = le32(1) + le32(500);
+  outside.resize(70, '\0');
+  EXPECT_NE(error_of([&] { dicom::rle_image(outside); }).find("starts at byte 500"), std::string::npos);
 }
 
 // ---- the committed hostile corpus ------------------------------------------------

@@ -12,8 +12,10 @@
 #include <algorithm>
 #include <cstring>
 #include <mutex>
+#include <optional>
 
 #include "host/core/error.h"
+#include "host/io/dicom/codestream.h"
 
 namespace closeup::dicom {
 
@@ -25,6 +27,33 @@ void quiet_gdcm() {
     gdcm::Trace::SetError(false);
   });
 }
+
+namespace {
+
+// The codec whose header GDCM's decoder for `ts` reads; nullopt for the
+// encapsulated syntaxes that are not images we decode (MPEG, JPIP).
+std::optional<Codec> codec_of(gdcm::TransferSyntax::TSType ts) {
+  using T = gdcm::TransferSyntax;
+  switch (ts) {
+    case T::JPEGBaselineProcess1:
+    case T::JPEGExtendedProcess2_4:
+    case T::JPEGExtendedProcess3_5:
+    case T::JPEGSpectralSelectionProcess6_8:
+    case T::JPEGFullProgressionProcess10_12:
+    case T::JPEGLosslessProcess14:
+    case T::JPEGLosslessProcess14_1: return Codec::Jpeg;
+    case T::JPEGLSLossless:
+    case T::JPEGLSNearLossless: return Codec::JpegLs;
+    case T::JPEG2000Lossless:
+    case T::JPEG2000:
+    case T::JPEG2000Part2Lossless:
+    case T::JPEG2000Part2: return Codec::Jpeg2000;
+    case T::RLELossless: return Codec::Rle;
+    default: return std::nullopt;
+  }
+}
+
+}  // namespace
 
 DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const std::string& source) {
   if (!f.pixel_problem.empty()) throw Error(source + ": " + f.pixel_problem);
@@ -57,10 +86,19 @@ DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const 
   // checked header, so none of the file's structure reaches GDCM's parser.
   quiet_gdcm();
   const gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::GetTSType(f.transfer_syntax.c_str());
-  if (ts == gdcm::TransferSyntax::TS_END || !gdcm::TransferSyntax(ts).IsEncapsulated())
+  if (ts == gdcm::TransferSyntax::TS_END || !gdcm::TransferSyntax(ts).IsEncapsulated() || !codec_of(ts))
     throw Error(source + ": TransferSyntaxUID (0002,0010): '" + f.transfer_syntax.substr(0, 64) +
-                "' is not a compressed transfer syntax GDCM decodes");
+                "' is not a compressed transfer syntax we decode (JPEG, JPEG-LS, JPEG 2000, RLE)");
   if (f.fragments.empty()) throw Error(source + ": " + px + "no compressed data");
+  // GDCM's decoders see the fragments joined; their own header must describe
+  // the image our header does (host/io/dicom/codestream.h says why).
+  std::string joined;
+  for (const Fragment& fr : f.fragments) joined.append(f.bytes, fr.offset, fr.length);
+  try {
+    check_codestream(*codec_of(ts), joined, p.columns, p.rows, p.bits_allocated);
+  } catch (const Error& e) {
+    throw Error(source + ": " + px + e.what());
+  }
   try {
     gdcm::Image img;
     img.SetNumberOfDimensions(2);

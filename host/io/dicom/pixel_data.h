@@ -1,8 +1,10 @@
 // The pixels of one DICOM slice: native data copied in host byte order, or
 // compressed data (RLE, JPEG, JPEG-LS, JPEG 2000) decoded by GDCM from a
 // bitmap built from our checked header, so none of the file's structure
-// reaches GDCM's parser. BitsStored/HighBit are honoured by integer_sample;
-// the rescale is the series' (host/io/dicom/series.cpp).
+// reaches GDCM's parser, and only after the codestream's own header agrees
+// with ours (host/io/dicom/codestream.h: GDCM's decoders trust both).
+// BitsStored/HighBit are honoured by integer_sample; the rescale is the
+// series' (host/io/dicom/series.cpp).
 #pragma once
 
 #include <cstddef>

@@ -198,6 +198,39 @@ entry("dicom_deep_nesting.dcm", "nested more than 32 deep")
 write("dicom_no_images/README", "no DICOM files here\n")
 entry("dicom_no_images", "no DICOM image series")
 
+# ---- compressed pixel data whose own header disagrees with the DICOM header ---------
+# Real pydicom test files with Rows/Columns/BitsAllocated changed. Before the
+# codestream check (host/io/dicom/codestream.h) GDCM's JPEG 2000 decoder
+# wrote the 64x64 codestream into a buffer of the header's 8x8 (heap
+# corruption: the dicom_fuzz finding), the JPEG-LS path aborted on an
+# assertion, and RLE and JPEG gave wrong images without an error.
+from pydicom import dcmread
+
+PYDICOM = "/usr/lib/python3/dist-packages/pydicom/data/test_files/"
+
+
+def recoded(name, source, message, **tags):
+    ds = dcmread(PYDICOM + source)
+    ds.ImagePositionPatient = [0, 0, 0]
+    ds.ImageOrientationPatient = [1, 0, 0, 0, 1, 0]
+    for k, v in tags.items():
+        setattr(ds, k, v)
+    path = out(name)
+    ds.save_as(path, write_like_original=True)
+    entry(name, message)
+
+
+recoded("dicom_j2k_larger_than_header.dcm", "MR_small_jp2klossless.dcm", "JPEG 2000 codestream holds 64x64",
+        Rows=8, Columns=8)
+recoded("dicom_j2k_deeper_than_header.dcm", "MR_small_jp2klossless.dcm", "1 sample of 8 bits allocated",
+        BitsAllocated=8, BitsStored=8, HighBit=7)
+recoded("dicom_jpegls_smaller_than_header.dcm", "MR_small_jpeg_ls_lossless.dcm", "JPEG-LS codestream holds 64x64",
+        Rows=128, Columns=128)
+recoded("dicom_rle_larger_than_header.dcm", "MR_small_RLE.dcm", "RLE segment 1 holds more", Rows=8, Columns=8)
+recoded("dicom_rle_segments.dcm", "MR_small_RLE.dcm", "2 segments", BitsAllocated=8, BitsStored=8, HighBit=7)
+recoded("dicom_jpeg_12bit_in_8.dcm", "JPGExtended.dcm", "JPEG codestream holds 256x1024, 1 component(s) of 12 bits",
+        BitsAllocated=8, BitsStored=8, HighBit=7)
+
 # ---- transforms -------------------------------------------------------------------
 
 write("transform_bad_last_row.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n1 0 0 1\n", "last row must be 0 0 0 1")

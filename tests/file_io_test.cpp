@@ -3,8 +3,12 @@
 // behind, the whole-file read keeps to its limit, and the bounded inflate
 // refuses output past its bound and corrupt or truncated input.
 #include <gtest/gtest.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include <filesystem>
 #include <fstream>
@@ -14,6 +18,7 @@
 
 #include "host/core/error.h"
 #include "host/io/file_io.h"
+#include "host/io/volume_io.h"
 #include "tests/zlib_streams.h"
 #include "tests/error_of.h"
 
@@ -138,7 +143,48 @@ TEST(FileIo, ReadFileKeepsToItsLimit) {
   EXPECT_EQ(error_of([&] { read_file((t.dir / "none").string(), 100); }),
             (t.dir / "none").string() + ": no such file or directory");
   EXPECT_EQ(error_of([&] { read_file(t.dir.string(), 100, "data file"); }),
-            t.dir.string() + ": data file is not a regular file");
+            t.dir.string() + ": data file is not a regular file (a folder)");
+}
+
+// A FIFO would block the reader until some writer came, a device may never
+// end (or have effects), a socket cannot be read as a file: each is refused
+// by name before it is opened, and the volume loaders go through the same check.
+TEST(FileIo, DevicesFifosAndSocketsAreRefusedBeforeOpening) {
+  TempDir t;
+  const std::string fifo = (t.dir / "pipe.nii").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(error_of([&] { read_file(fifo, 100, "volume"); }), fifo + ": volume is not a regular file (a FIFO)");
+  EXPECT_EQ(error_of([&] { ::close(open_regular_file(fifo)); }), fifo + ": file is not a regular file (a FIFO)");
+  EXPECT_EQ(error_of([&] { read_file("/dev/zero", 100); }), "/dev/zero: file is not a regular file (a device)");
+  const std::string sock = (t.dir / "s.nrrd").string();
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  ASSERT_LT(sock.size(), sizeof addr.sun_path);
+  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", sock.c_str());
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  EXPECT_EQ(error_of([&] { read_file(sock, 100); }), sock + ": file is not a regular file (a socket)");
+  ::close(fd);
+  // A link to a FIFO is the FIFO.
+  const std::string link = (t.dir / "link.nii").string();
+  fs::create_symlink(fifo, link);
+  EXPECT_EQ(error_of([&] { read_file(link, 100); }), link + ": file is not a regular file (a FIFO)");
+  // The loaders: NIfTI, NRRD and DICOM by their extension or as a folder spec.
+  for (const char* name : {"v.nii", "v.nii.gz", "v.nrrd", "v.dcm"}) {
+    const std::string p = (t.dir / name).string();
+    ASSERT_EQ(::mkfifo(p.c_str(), 0600), 0);
+    const std::string e = error_of([&] { load_volume(p, "x"); });
+    EXPECT_TRUE(e.find("not a regular file (a FIFO)") != std::string::npos ||
+                e.find("neither a folder nor a file") != std::string::npos)
+        << e;
+  }
+  // A regular file through open_regular_file reads as one.
+  put(t.dir / "f.bin", "abc");
+  const int f = open_regular_file((t.dir / "f.bin").string());
+  char buf[4] = {};
+  EXPECT_EQ(::read(f, buf, 4), 3);
+  ::close(f);
 }
 
 TEST(FileIo, BoundedInflateRoundTripsEachFormat) {

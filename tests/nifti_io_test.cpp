@@ -178,7 +178,9 @@ NiftiRawSpec small_spec() {
   return s;
 }
 
-// load_nifti must throw one Error, one line, naming the file and the reason.
+// load_nifti must throw one Error, one line, naming the file and the reason;
+// and load_nifti_memory (the fuzzer's way in) the same reason for the same
+// bytes, whenever there is a regular file to read them from.
 void expect_load_error(const std::string& path, const std::string& key) {
   try {
     load_nifti(path, "hostile");
@@ -188,6 +190,16 @@ void expect_load_error(const std::string& path, const std::string& key) {
     EXPECT_NE(m.find(path), std::string::npos) << "message does not name the file: " << m;
     EXPECT_NE(m.find(key), std::string::npos) << "message lacks '" << key << "': " << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << "message is not one line: " << m;
+  }
+  if (!fs::is_regular_file(path)) return;
+  const std::vector<uint8_t> b = read_bytes(path);
+  try {
+    load_nifti_memory(std::string_view(reinterpret_cast<const char*>(b.data()), b.size()), "memory", "hostile");
+    ADD_FAILURE() << path << " loaded from memory; expected an error containing '" << key << "'";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("memory: ", 0), 0u) << m;
+    EXPECT_NE(m.find(key), std::string::npos) << "from memory, message lacks '" << key << "': " << m;
   }
 }
 
@@ -429,6 +441,19 @@ TEST_F(NiftiIo, GzipBothVersions) {
     const Volume v = load_nifti(path, "g");
     ASSERT_EQ(v.dims, glm::ivec3(4, 3, 2));
     for (int i = 0; i < 24; ++i) EXPECT_NEAR(v.value(size_t(i)), i * 10.0, 1e-12);
+    // The same bytes from memory, compressed and not, give the same volume.
+    const std::vector<uint8_t> plain = [&] {
+      write_nifti_raw(file("p.nii"), s);
+      return read_bytes(file("p.nii"));
+    }();
+    for (const std::vector<uint8_t>* bytes : {&b, &plain}) {
+      const Volume m = load_nifti_memory(std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()),
+                                         "memory", "g");
+      ASSERT_EQ(m.dims, v.dims);
+      EXPECT_EQ(m.index_to_world, v.index_to_world);
+      EXPECT_EQ(m.stored, v.stored);
+      EXPECT_EQ(m.value_scale, v.value_scale);
+    }
   }
 }
 

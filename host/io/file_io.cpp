@@ -1,5 +1,7 @@
 #include "host/io/file_io.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -47,19 +49,57 @@ void rename_into_place(const std::string& temp, const std::string& path) {
 
 }  // namespace
 
+int open_regular_file(const std::string& path, const std::string& what) {
+  // lstat's target (stat): a link to a regular file is fine, a link to a FIFO is not.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT || errno == ENOTDIR) fail(ErrorKind::File, path, "no such file or directory");
+    fail(ErrorKind::File, path, "cannot read " + what + ": " + std::strerror(errno));
+  }
+  auto refuse_special = [&](mode_t mode) {
+    const char* kind = S_ISDIR(mode)                    ? "a folder"
+                       : S_ISCHR(mode) || S_ISBLK(mode) ? "a device"
+                       : S_ISFIFO(mode)                 ? "a FIFO"
+                       : S_ISSOCK(mode)                 ? "a socket"
+                                                        : "a special file";
+    fail(ErrorKind::File, path, what + " is not a regular file (" + kind + ")");
+  };
+  if (!S_ISREG(st.st_mode)) refuse_special(st.st_mode);
+  // O_NONBLOCK: should the path have become a FIFO since the stat, opening it
+  // returns at once instead of waiting for a writer; fstat then refuses it.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) fail(ErrorKind::File, path, "cannot open " + what + ": " + std::strerror(errno));
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const mode_t mode = st.st_mode;
+    ::close(fd);
+    refuse_special(mode);
+  }
+  const int flags = ::fcntl(fd, F_GETFL);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  return fd;
+}
+
 std::string read_file(const std::string& path, size_t limit, const std::string& what) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) fail(ErrorKind::File, path, "no such file or directory");
-  if (!fs::is_regular_file(path, ec)) fail(ErrorKind::File, path, what + " is not a regular file");
-  const auto size = fs::file_size(path, ec);
-  if (ec) fail(ErrorKind::File, path, "cannot read its size (" + ec.message() + ")");
+  const int fd = open_regular_file(path, what);
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) fail(ErrorKind::File, path, "cannot read its size (" + std::string(std::strerror(errno)) + ")");
+  const auto size = uint64_t(st.st_size);
   if (size > limit)
     fail(ErrorKind::Limit, path, what + " is " + std::to_string(size >> 20) + " MiB, more than the limit of " +
                                      std::to_string(limit >> 20) + " MiB");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) fail(ErrorKind::File, path, "cannot open " + what + ": " + std::strerror(errno));
   std::string bytes(size_t(size), '\0');
-  if (size > 0 && !f.read(bytes.data(), std::streamsize(size))) fail(ErrorKind::File, path, "cannot read " + what);
+  size_t got = 0;
+  while (got < bytes.size()) {
+    const ssize_t r = ::read(fd, bytes.data() + got, bytes.size() - got);
+    if (r < 0 && errno == EINTR) continue;
+    if (r < 0) fail(ErrorKind::File, path, "cannot read " + what + ": " + std::strerror(errno));
+    if (r == 0) fail(ErrorKind::File, path, what + " shrank while it was read");
+    got += size_t(r);
+  }
   return bytes;
 }
 

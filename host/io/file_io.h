@@ -12,9 +12,16 @@
 
 namespace closeup {
 
-// The whole file at `path`. Refuses a missing path ("no such file or
-// directory"), something that is not a regular file ("<what> is not a
-// regular file") and a file larger than `limit` bytes.
+// A read-only descriptor of the regular file at `path` (the caller closes
+// it). Refuses a missing path ("no such file or directory") and anything but
+// a regular file ("<what> is not a regular file (a folder|a device|a FIFO|a
+// socket)") before opening it: opening a FIFO would wait for a writer, a
+// device can have effects or never end. Checked again on the open
+// descriptor, so a path swapped in between is refused too.
+int open_regular_file(const std::string& path, const std::string& what = "file");
+
+// The whole file at `path` (opened by open_regular_file). Refuses a file
+// larger than `limit` bytes before reading it.
 std::string read_file(const std::string& path, size_t limit, const std::string& what = "file");
 
 // Writes `bytes` to a temporary file in the folder of `path`, flushes it and

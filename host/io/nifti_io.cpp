@@ -1,6 +1,8 @@
 #include "host/io/nifti_io.h"
 
 #include <nifti2_io.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -107,47 +109,141 @@ int32_t bswap32(int32_t v) {
   return int32_t((u >> 24) | ((u >> 8) & 0xff00u) | ((u << 8) & 0xff0000u) | (u << 24));
 }
 
-// RAII for a zlib file; gzread reads plain files transparently, so one code
-// path serves .nii and .nii.gz.
-struct GzFile {
-  gzFile f = nullptr;
-  ~GzFile() {
-    if (f) gzclose(f);
-  }
+// The bytes of a NIfTI file, read front to back: a file through zlib (gzread
+// reads plain files transparently, so one code path serves .nii and .nii.gz)
+// or bytes in memory (the fuzzer), plain or gzip.
+class Input {
+ public:
+  virtual ~Input() = default;
+  // Up to n bytes into dst; fewer only at the end of the data (a gzip stream
+  // cut short ends there too). Throws Error for corrupt gzip data.
+  virtual size_t read(void* dst, size_t n) = 0;
+  // The whole size when the data is not compressed, so that a header's claim
+  // can be checked before anything is allocated.
+  virtual std::optional<uint64_t> plain_size() const = 0;
 };
 
-// zlib's message without the file name it prefixes.
-std::string gz_message(gzFile f) {
-  int code = 0;
-  const char* msg = gzerror(f, &code);
-  std::string m = msg ? msg : "unknown zlib error";
-  const size_t colon = m.rfind(": ");
-  return colon == std::string::npos ? m : m.substr(colon + 2);
-}
-
-// Reads up to n bytes; returns how many arrived (fewer only at the end of the
-// data). A corrupt gzip stream is an error of its own.
-size_t read_some(gzFile f, void* dst, size_t n, const std::string& path) {
-  size_t got = 0;
-  auto* p = static_cast<unsigned char*>(dst);
-  while (got < n) {
-    const unsigned want = unsigned(std::min(n - got, kIoChunk));
-    const int r = gzread(f, p + got, want);
-    // A stream cut short is Z_BUF_ERROR and reads as the end of the data;
-    // anything else is corruption (or an I/O error).
-    int code = Z_OK;
-    if (r <= 0) gzerror(f, &code);
-    if (code == Z_ERRNO) fail(path, "read error: " + errno_text());
-    if (code != Z_OK && code != Z_BUF_ERROR) fail(path, "corrupt gzip data: " + gz_message(f));
-    if (r <= 0) break;
-    got += size_t(r);
+class FileInput final : public Input {
+ public:
+  explicit FileInput(const std::string& path) : path_(path) {
+    fd_ = open_regular_file(path);
+    f_ = gzdopen(fd_, "rb");
+    if (!f_) {
+      ::close(fd_);
+      fail(path, "cannot open: " + errno_text());
+    }
+    gzbuffer(f_, 1 << 17);
   }
-  return got;
-}
+  ~FileInput() override { gzclose(f_); }
+  FileInput(const FileInput&) = delete;
+  FileInput& operator=(const FileInput&) = delete;
 
-Header read_header(gzFile f, const std::string& path) {
+  size_t read(void* dst, size_t n) override {
+    size_t got = 0;
+    auto* p = static_cast<unsigned char*>(dst);
+    while (got < n) {
+      const unsigned want = unsigned(std::min(n - got, kIoChunk));
+      const int r = gzread(f_, p + got, want);
+      // A stream cut short is Z_BUF_ERROR and reads as the end of the data;
+      // anything else is corruption (or an I/O error).
+      int code = Z_OK;
+      if (r <= 0) gzerror(f_, &code);
+      if (code == Z_ERRNO) fail(path_, "read error: " + errno_text());
+      if (code != Z_OK && code != Z_BUF_ERROR) fail(path_, "corrupt gzip data: " + message());
+      if (r <= 0) break;
+      got += size_t(r);
+    }
+    return got;
+  }
+  std::optional<uint64_t> plain_size() const override {
+    struct stat st {};
+    if (!gzdirect(f_) || ::fstat(fd_, &st) != 0) return std::nullopt;
+    return uint64_t(st.st_size);
+  }
+
+ private:
+  // zlib's message without the file name it prefixes.
+  std::string message() const {
+    int code = 0;
+    const char* msg = gzerror(f_, &code);
+    std::string m = msg ? msg : "unknown zlib error";
+    const size_t colon = m.rfind(": ");
+    return colon == std::string::npos ? m : m.substr(colon + 2);
+  }
+  std::string path_;
+  int fd_ = -1;  // closed by gzclose
+  gzFile f_ = nullptr;
+};
+
+// Bytes in memory; gzip (concatenated members too, as gzread reads them)
+// when they start with its magic, inflated as they are read.
+class MemoryInput final : public Input {
+ public:
+  MemoryInput(std::string_view bytes, const std::string& source) : in_(bytes), source_(source) {
+    gz_ = bytes.size() >= 2 && uint8_t(bytes[0]) == 0x1f && uint8_t(bytes[1]) == 0x8b;
+    if (gz_) {
+      if (inflateInit2(&zs_, 15 + 16) != Z_OK) fail(source, "cannot start zlib");
+      zs_.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in_.data()));
+      zs_.avail_in = unsigned(std::min(in_.size(), kIoChunk));
+    }
+  }
+  ~MemoryInput() override {
+    if (gz_) inflateEnd(&zs_);
+  }
+  MemoryInput(const MemoryInput&) = delete;
+  MemoryInput& operator=(const MemoryInput&) = delete;
+
+  size_t read(void* dst, size_t n) override {
+    if (!gz_) {
+      const size_t got = std::min(n, in_.size() - pos_);
+      if (got > 0) std::memcpy(dst, in_.data() + pos_, got);
+      pos_ += got;
+      return got;
+    }
+    auto* p = static_cast<unsigned char*>(dst);
+    size_t got = 0;
+    while (got < n && !ended_) {
+      const size_t used = size_t(reinterpret_cast<const char*>(zs_.next_in) - in_.data());
+      if (zs_.avail_in == 0) zs_.avail_in = unsigned(std::min(in_.size() - used, kIoChunk));
+      zs_.next_out = p + got;
+      zs_.avail_out = unsigned(std::min(n - got, kIoChunk));
+      const unsigned room = zs_.avail_out;
+      const int rc = inflate(&zs_, Z_NO_FLUSH);
+      got += room - zs_.avail_out;
+      if (rc == Z_STREAM_END) {
+        // Another member follows only where its magic does; other trailing
+        // bytes are ignored, as gzread ignores them.
+        const size_t end = size_t(reinterpret_cast<const char*>(zs_.next_in) - in_.data());
+        const bool member = in_.size() - end >= 2 && uint8_t(in_[end]) == 0x1f && uint8_t(in_[end + 1]) == 0x8b;
+        if (member) inflateReset(&zs_);
+        else ended_ = true;
+      } else if (rc == Z_BUF_ERROR) {
+        ended_ = true;  // no progress with room to write: the stream is cut short
+      } else if (rc != Z_OK) {
+        fail(source_, std::string("corrupt gzip data: ") + (zs_.msg ? zs_.msg : "inflate failed"));
+      }
+    }
+    return got;
+  }
+  std::optional<uint64_t> plain_size() const override {
+    if (gz_) return std::nullopt;
+    return uint64_t(in_.size());
+  }
+
+ private:
+  std::string_view in_;
+  std::string source_;
+  size_t pos_ = 0;
+  bool gz_ = false, ended_ = false;
+  z_stream zs_{};
+};
+
+// Reads up to n bytes; returns how many arrived (fewer only at the end of the data).
+size_t read_some(Input& f, void* dst, size_t n) { return f.read(dst, n); }
+
+Header read_header(Input& f, const std::string& path) {
   unsigned char buf[kNifti2HeaderSize];
-  size_t got = read_some(f, buf, 4, path);
+  size_t got = read_some(f, buf, 4);
   if (got < 4)
     fail(path, "truncated header: the file holds " + std::to_string(got) +
                    " bytes, a NIfTI header needs 348");
@@ -165,7 +261,7 @@ Header read_header(gzFile f, const std::string& path) {
                    ", expected 348 or 540");
   }
   h.swapped = sizeof_hdr != h.header_size;
-  got += read_some(f, buf + 4, size_t(h.header_size - 4), path);
+  got += read_some(f, buf + 4, size_t(h.header_size - 4));
   if (got < size_t(h.header_size))
     fail(path, "truncated header: the file holds " + std::to_string(got) + " bytes, a NIfTI-" +
                    std::to_string(h.version) + " header needs " + std::to_string(h.header_size));
@@ -281,7 +377,7 @@ glm::dmat4 header_affine(const Header& h, const std::string& path) {
 // arrives, so a header that claims far more than a gzip stream holds costs
 // no more memory than the stream does.
 template <class T>
-std::vector<T> read_values(gzFile f, size_t count, bool size_checked, const std::string& path) {
+std::vector<T> read_values(Input& f, size_t count, bool size_checked, const std::string& path) {
   std::vector<T> v;
   const size_t chunk = size_checked ? count : std::max<size_t>(1, kIoChunk / sizeof(T));
   size_t have = 0;
@@ -289,7 +385,7 @@ std::vector<T> read_values(gzFile f, size_t count, bool size_checked, const std:
     const size_t target = std::min(count, std::max(have * 2, have + chunk));
     v.resize(target);
     const size_t want = (target - have) * sizeof(T);
-    const size_t got = read_some(f, v.data() + have, want, path);
+    const size_t got = read_some(f, v.data() + have, want);
     if (got < want) {
       const size_t total = have * sizeof(T) + got;
       fail(path, "truncated data: " + std::to_string(total) + " of " +
@@ -306,7 +402,7 @@ void swap_values(std::vector<T>& v) {
 }
 
 template <class T>
-Volume read_volume(gzFile f, const Header& h, size_t count, bool size_checked,
+Volume read_volume(Input& f, const Header& h, size_t count, bool size_checked,
                    const std::string& name, Modality modality, glm::ivec3 dims, const glm::dmat4& a,
                    double slope, double inter, const std::string& path) {
   std::vector<T> raw = read_values<T>(f, count, size_checked, path);
@@ -468,19 +564,12 @@ std::string make_tag(const Volume& v, const std::string& path) {
 
 }  // namespace
 
-Volume load_nifti(const std::string& path, const std::string& name,
-                  std::optional<Modality> modality) {
-  silence_niftilib();
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) fail(path, "no such file");
-  if (!fs::is_regular_file(st)) fail(path, "not a regular file");
+namespace {
 
-  GzFile file;
-  file.f = gzopen(path.c_str(), "rb");
-  if (!file.f) fail(path, "cannot open: " + errno_text());
-  gzbuffer(file.f, 1 << 17);
-  const Header h = read_header(file.f, path);
+// The loader on any input; `path` names it in messages.
+Volume load_from(Input& file, const std::string& path, const std::string& name, std::optional<Modality> modality) {
+  silence_niftilib();
+  const Header h = read_header(file, path);
 
   // --- validate everything before allocating anything ----------------------
   const int64_t ndim = h.dim[0];
@@ -550,12 +639,11 @@ Volume load_nifti(const std::string& path, const std::string& name,
   const size_t count = size_t(voxels);
   const size_t data_bytes = count * size_t(nbyper);
   // For a plain file the size is known: refuse before allocating.
-  bool size_checked = false;
-  if (gzdirect(file.f)) {
-    const uintmax_t size = fs::file_size(path, ec);
-    size_checked = !ec;
-    if (size_checked && size < uintmax_t(vox_offset) + data_bytes)
-      fail(path, "truncated data: the file is " + std::to_string(size) + " bytes, vox_offset " +
+  const std::optional<uint64_t> size = file.plain_size();
+  const bool size_checked = size.has_value();
+  if (size_checked) {
+    if (*size < uint64_t(vox_offset) + data_bytes)
+      fail(path, "truncated data: the file is " + std::to_string(*size) + " bytes, vox_offset " +
                      std::to_string(vox_offset) + " + " + std::to_string(data_bytes) +
                      " data bytes needed");
   }
@@ -568,7 +656,7 @@ Volume load_nifti(const std::string& path, const std::string& name,
   unsigned char skip[4096];
   while (pos < vox_offset) {
     const size_t n = size_t(std::min<int64_t>(vox_offset - pos, int64_t(sizeof skip)));
-    const size_t got = read_some(file.f, skip, n, path);
+    const size_t got = read_some(file, skip, n);
     if (got < n)
       fail(path, "truncated data: the file ends at byte " + std::to_string(pos + int64_t(got)) +
                      ", before vox_offset " + std::to_string(vox_offset));
@@ -579,7 +667,7 @@ Volume load_nifti(const std::string& path, const std::string& name,
   const Modality m = modality ? *modality : tag.modality.value_or(Modality::Other);
   auto read = [&](auto type_tag) {
     using T = decltype(type_tag);
-    return read_volume<T>(file.f, h, count, size_checked, name, m, dims, affine, slope, inter,
+    return read_volume<T>(file, h, count, size_checked, name, m, dims, affine, slope, inter,
                           path);
   };
   Volume v;
@@ -596,6 +684,19 @@ Volume load_nifti(const std::string& path, const std::string& name,
   v.units = tag.units;
   v.suv_factor = tag.suv_factor;
   return v;
+}
+
+}  // namespace
+
+Volume load_nifti(const std::string& path, const std::string& name, std::optional<Modality> modality) {
+  FileInput file(path);
+  return load_from(file, path, name, modality);
+}
+
+Volume load_nifti_memory(std::string_view bytes, const std::string& source, const std::string& name,
+                         std::optional<Modality> modality) {
+  MemoryInput in(bytes, source);
+  return load_from(in, source, name, modality);
 }
 
 void write_nifti_raw(const std::string& path, const NiftiRawSpec& s) {

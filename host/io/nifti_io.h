@@ -14,6 +14,7 @@
 #include <glm/glm.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "host/core/volume.h"
@@ -30,6 +31,12 @@ namespace closeup {
 // tag. Every failure throws Error with one line: "<path>: <reason>".
 Volume load_nifti(const std::string& path, const std::string& name,
                   std::optional<Modality> modality = {});
+
+// The same for a file's bytes held in memory (plain, or gzip when they start
+// with its magic); `source` names them in messages. The fuzzer's way in: no
+// file on disk.
+Volume load_nifti_memory(std::string_view bytes, const std::string& source, const std::string& name,
+                         std::optional<Modality> modality = {});
 
 // Writes v as NIfTI-2 (double-precision affine and scaling, so a round trip
 // through load_nifti is exact): the stored values as DT_UINT16 with

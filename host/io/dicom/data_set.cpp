@@ -93,19 +93,35 @@ class Parser {
     while (!s.empty() && (s.back() == '\0' || s.back() == ' ')) s.pop_back();
     return s;
   }
+  // Switches on the two letters rather than string compares: these run for
+  // every element, and the fuzzer's comparison tracing makes compares costly.
   static bool is_vr(std::string_view v) {
-    static const char* const vrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO",
-                                      "LT", "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ",
-                                      "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
-    for (const char* r : vrs)
-      if (v == r) return true;
-    return false;
+    if (v.size() != 2) return false;
+    switch (v[0]) {
+      case 'A': return v[1] == 'E' || v[1] == 'S' || v[1] == 'T';
+      case 'C': return v[1] == 'S';
+      case 'D': return v[1] == 'A' || v[1] == 'S' || v[1] == 'T';
+      case 'F': return v[1] == 'L' || v[1] == 'D';
+      case 'I': return v[1] == 'S';
+      case 'L': return v[1] == 'O' || v[1] == 'T';
+      case 'O': return v[1] == 'B' || v[1] == 'D' || v[1] == 'F' || v[1] == 'L' || v[1] == 'V' || v[1] == 'W';
+      case 'P': return v[1] == 'N';
+      case 'S': return v[1] == 'H' || v[1] == 'L' || v[1] == 'Q' || v[1] == 'S' || v[1] == 'T' || v[1] == 'V';
+      case 'T': return v[1] == 'M';
+      case 'U': return v[1] == 'C' || v[1] == 'I' || v[1] == 'L' || v[1] == 'N' || v[1] == 'R' || v[1] == 'S' ||
+                       v[1] == 'T' || v[1] == 'V';
+      default: return false;
+    }
   }
+  // The VRs with a 4-byte length after two reserved bytes (PS3.5 7.1.2).
   static bool is_long_vr(std::string_view v) {
-    static const char* const long_vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
-    for (const char* l : long_vrs)
-      if (v == l) return true;
-    return false;
+    if (v.size() != 2) return false;
+    switch (v[0]) {
+      case 'O': return v[1] == 'B' || v[1] == 'D' || v[1] == 'F' || v[1] == 'L' || v[1] == 'V' || v[1] == 'W';
+      case 'S': return v[1] == 'Q' || v[1] == 'V';
+      case 'U': return v[1] == 'C' || v[1] == 'N' || v[1] == 'R' || v[1] == 'T' || v[1] == 'V';
+      default: return false;
+    }
   }
   [[noreturn]] static void fail(const std::string& why, size_t pos) {
     throw Error(why + " at byte " + std::to_string(pos));

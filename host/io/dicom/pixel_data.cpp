@@ -55,18 +55,27 @@ std::optional<Codec> codec_of(gdcm::TransferSyntax::TSType ts) {
 
 }  // namespace
 
-DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const std::string& source) {
-  if (!f.pixel_problem.empty()) throw Error(source + ": " + f.pixel_problem);
-  const std::string px = "PixelData (7FE0,0010): ";
+std::string pixel_problem(const DicomFile& f, const PixelDescription& p) {
+  if (!f.pixel_problem.empty()) return f.pixel_problem;
   if (p.bits_stored < 1 || p.bits_stored > p.bits_allocated || p.high_bit < p.bits_stored - 1 ||
       p.high_bit >= p.bits_allocated)
-    throw Error(source + ": BitsStored/HighBit (0028,0101/0102): " + std::to_string(p.bits_stored) + "/" +
-                std::to_string(p.high_bit) + " do not fit BitsAllocated " + std::to_string(p.bits_allocated));
+    return "BitsStored/HighBit (0028,0101/0102): " + std::to_string(p.bits_stored) + "/" + std::to_string(p.high_bit) +
+           " do not fit BitsAllocated " + std::to_string(p.bits_allocated);
   if (p.pixel_representation != 0 && p.pixel_representation != 1)
-    throw Error(source + ": PixelRepresentation (0028,0103): " + std::to_string(p.pixel_representation));
+    return "PixelRepresentation (0028,0103): " + std::to_string(p.pixel_representation);
   if (!p.photometric.empty() && p.photometric != "MONOCHROME1" && p.photometric != "MONOCHROME2")
-    throw Error(source + ": PhotometricInterpretation (0028,0004): '" + p.photometric.substr(0, 20) +
-                "' (colour images are not volumes)");
+    return "PhotometricInterpretation (0028,0004): '" + p.photometric.substr(0, 20) + "' (colour images are not volumes)";
+  const size_t need = size_t(p.rows) * size_t(p.columns) * size_t(std::max(0, p.bits_allocated / 8));
+  if (!f.encapsulated && f.pixel_length < need)
+    return "PixelData (7FE0,0010): holds " + std::to_string(f.pixel_length) + " bytes, a " + std::to_string(p.columns) +
+           "x" + std::to_string(p.rows) + " image needs " + std::to_string(need);
+  return "";
+}
+
+DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const std::string& source) {
+  const std::string problem = pixel_problem(f, p);
+  if (!problem.empty()) throw Error(source + ": " + problem);
+  const std::string px = "PixelData (7FE0,0010): ";
   DecodedSlice d;
   d.pixel_size = p.bits_allocated / 8;
   d.bits_stored = p.bits_stored;
@@ -74,9 +83,6 @@ DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const 
   d.is_signed = p.pixel_representation == 1;
   const size_t need = size_t(p.rows) * size_t(p.columns) * size_t(d.pixel_size);
   if (!f.encapsulated) {
-    if (f.pixel_length < need)
-      throw Error(source + ": " + px + "holds " + std::to_string(f.pixel_length) + " bytes, a " +
-                  std::to_string(p.columns) + "x" + std::to_string(p.rows) + " image needs " + std::to_string(need));
     d.buffer.assign(f.bytes.begin() + long(f.pixel_offset), f.bytes.begin() + long(f.pixel_offset + need));
     if (!f.little && d.pixel_size > 1)
       for (size_t i = 0; i < need; i += size_t(d.pixel_size)) std::reverse(&d.buffer[i], &d.buffer[i] + d.pixel_size);

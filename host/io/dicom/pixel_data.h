@@ -32,6 +32,14 @@ struct DecodedSlice {
 // GDCM reports codec problems on stderr; ours go through Error and warn.
 void quiet_gdcm();
 
+// What is wrong with the pixel data of `f` that its headers alone show (a
+// broken PixelData element, BitsStored/HighBit, PixelRepresentation, a
+// colour image, native data shorter than the image): "<tag>: <why>", or ""
+// when nothing is. The series checks it for every slice before it allocates
+// the volume, so a header claiming a large image over a few bytes costs
+// nothing.
+std::string pixel_problem(const DicomFile& f, const PixelDescription& p);
+
 // Decodes the pixel data of `f` (parsed from the file named `source`).
 // Throws Error "<source>: <tag>: <why>" for a pixel format we do not read,
 // too few bytes or data GDCM cannot decode.

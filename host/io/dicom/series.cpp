@@ -43,6 +43,7 @@ struct ParsedSlice {
   SliceHeader h;
   PixelDescription pixels;
   std::string problem;
+  std::string pixel_problem;  // dicom::pixel_problem: thrown before the volume is allocated
   size_t source_index = 0;
 };
 
@@ -110,6 +111,7 @@ std::optional<ParsedSlice> parse_slice(const DicomFile& f, const std::string& so
   pet.half_life = value_string(f, rp, tag(0x0018, 0x1075));
   pet.injection_datetime = value_string(f, rp, tag(0x0018, 0x1078));
   pet.injection_time = value_string(f, rp, tag(0x0018, 0x1072));
+  p.pixel_problem = pixel_problem(f, px);
   return p;
 }
 
@@ -180,6 +182,8 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
   }
   const int bytes_alloc = std::max(1, first.bits_allocated / 8);
   const bool integer_path = same_rescale && bytes_alloc <= 2;
+  for (const ParsedSlice& p : slices)
+    if (!p.pixel_problem.empty()) throw Error(p.h.source + ": " + p.pixel_problem);
   check_volume_memory(source, dims, 4.0);  // int32 or float per voxel
 
   const Modality modality = modality_of(first.modality);

@@ -3,6 +3,7 @@
 add_library(closeup_layout STATIC
   geometry.cpp
   layout.cpp
+  neighbour_grid.cpp
   fan.cpp
   shadow.cpp
   labels.cpp

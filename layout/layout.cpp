@@ -14,10 +14,13 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
+#include <cstdint>
 
 #include <box2d/box2d.h>
 
 #include "layout/layout_internal.h"
+#include "layout/neighbour_grid.h"
 
 namespace closeup::layout {
 
@@ -183,9 +186,11 @@ Gap image_border_push(const Outline& o, int w, int h, double diag) {
 }
 
 // The paper's three forces on closeup j (px/s^2; unit mass).
-glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::vector<Item>& items,
-                     const std::vector<glm::dvec2>& hull, int w, int h, double diag,
-                     const Params& p) {
+// `near_j`: the closeups that may lie within the distribution range of j
+// (NeighbourGrid, ascending); the others exert no distribution force.
+glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::vector<std::size_t>& near_j,
+                     const std::vector<Item>& items, const std::vector<glm::dvec2>& hull, int w, int h,
+                     double diag, const Params& p) {
   glm::dvec2 f(0.0);
   const Outline& oj = o[j];
   // Centering F_c = c_c N from both borders, each weighted by how near it is
@@ -206,8 +211,7 @@ glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::ve
   }
   // Distribution F_d(cu_k, cu_j) = c_d i_k V_kj / |V_kj| from adjacent k.
   const double range = p.distribution_range_frac * diag;
-  for (std::size_t k = 0; k < o.size(); ++k) {
-    if (k == j) continue;
+  for (const std::size_t k : near_j) {
     const Gap g = gap_between(o[k], oj, pair_fallback(k, j));
     if (g.distance_px >= range) continue;
     const double taper = g.distance_px <= 0.0 ? 1.0 : 1.0 - g.distance_px / range;
@@ -231,14 +235,18 @@ glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::ve
 // the image.
 void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, int h, double margin) {
   const std::size_t n = o.size();
+  NeighbourGrid grid;
+  auto overlapping_pairs = [&] {
+    grid.build(o, 0.0);
+    return grid.pairs();
+  };
   std::vector<bool> movable(n);
   for (std::size_t i = 0; i < n; ++i) movable[i] = !items[i].pinned;
   // Two pinned closeups that overlap: the less important one (the later one
   // on ties) gives way.
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j)
-      if (!movable[i] && !movable[j] && gap_between(o[i], o[j]).distance_px < 0.0)
-        movable[items[j].importance <= items[i].importance ? j : i] = true;
+  for (const auto& [i, j] : overlapping_pairs())
+    if (!movable[i] && !movable[j] && gap_between(o[i], o[j]).distance_px < 0.0)
+      movable[items[j].importance <= items[i].importance ? j : i] = true;
   std::vector<double> mobility(n);
   for (std::size_t i = 0; i < n; ++i) mobility[i] = movable[i] ? 1.0 / items[i].importance : 0.0;
 
@@ -246,42 +254,66 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
     for (std::size_t i = 0; i < n; ++i) clamp_into_image(o[i], w, h);
   };
   auto all_clear = [&] {
-    for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t j = i + 1; j < n; ++j)
-        if (gap_between(o[i], o[j], pair_fallback(i, j)).distance_px < 0.0) return false;
+    for (const auto& [i, j] : overlapping_pairs())
+      if (gap_between(o[i], o[j], pair_fallback(i, j)).distance_px < 0.0) return false;
     return true;
+  };
+  // The pairs within margin + slack; a pair that comes within the margin
+  // later must have moved by more than slack / 2 on one side, and then the
+  // list is rebuilt before the next pair is looked at. So the sweep treats
+  // exactly the pairs a sweep over all pairs in (i, j) order would.
+  std::vector<glm::dvec2> built_at(n);
+  std::vector<std::pair<std::size_t, std::size_t>> cand;
+  double slack = 1.0;
+  auto rebuild = [&] {
+    for (std::size_t i = 0; i < n; ++i) built_at[i] = o[i].center_px;
+    grid.build(o, margin + slack);
+    cand = grid.pairs();
   };
   const int max_rounds = 400, max_iters = 200;
   for (int round = 0;; ++round) {
     clamp_all();
     for (int iter = 0; iter < max_iters; ++iter) {
       bool moved = false;
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = i + 1; j < n; ++j) {
-          const Gap g = gap_between(o[i], o[j], pair_fallback(i, j));
-          if (g.distance_px >= margin) continue;
-          const double m = mobility[i] + mobility[j];
-          if (m <= 0.0) continue;
-          // Slightly more than needed, so rounding cannot leave a sliver.
-          const double need = (margin - g.distance_px) * (1.0 + 1e-9) + 1e-9;
-          o[i].center_px -= g.normal * (need * mobility[i] / m);
-          o[j].center_px += g.normal * (need * mobility[j] / m);
-          clamp_into_image(o[i], w, h);
-          clamp_into_image(o[j], w, h);
-          moved = true;
+      rebuild();
+      for (std::size_t c = 0; c < cand.size(); ++c) {
+        const auto [i, j] = cand[c];
+        const Gap g = gap_between(o[i], o[j], pair_fallback(i, j));
+        if (g.distance_px >= margin) continue;
+        const double m = mobility[i] + mobility[j];
+        if (m <= 0.0) continue;
+        // Slightly more than needed, so rounding cannot leave a sliver.
+        const double need = (margin - g.distance_px) * (1.0 + 1e-9) + 1e-9;
+        o[i].center_px -= g.normal * (need * mobility[i] / m);
+        o[j].center_px += g.normal * (need * mobility[j] / m);
+        clamp_into_image(o[i], w, h);
+        clamp_into_image(o[j], w, h);
+        moved = true;
+        if (glm::distance(o[i].center_px, built_at[i]) > 0.5 * slack ||
+            glm::distance(o[j].center_px, built_at[j]) > 0.5 * slack) {
+          // Go on after (i, j) in the new list.
+          slack = std::max(slack, 2.0 * need);
+          rebuild();
+          c = std::size_t(std::upper_bound(cand.begin(), cand.end(), std::pair{i, j}) - cand.begin()) - 1;
         }
+      }
       if (!moved) break;
     }
     if (all_clear()) return;
     if (round == max_rounds) {
       // Unreachable in practice (sizes are ~1e-18 of their start by now):
       // collapse whatever still overlaps to a point rather than fail.
+      std::vector<bool> collapse(n, false);
+      for (const auto& [i, j] : overlapping_pairs())
+        if (gap_between(o[i], o[j]).distance_px < 0.0) {
+          if (movable[i]) collapse[i] = true;
+          if (movable[j]) collapse[j] = true;
+        }
       for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = 0; j < n; ++j)
-          if (i != j && movable[i] && gap_between(o[i], o[j]).distance_px < 0.0) {
-            o[i].radius_px = 0.0;
-            o[i].half_px = glm::dvec2(0.0);
-          }
+        if (collapse[i]) {
+          o[i].radius_px = 0.0;
+          o[i].half_px = glm::dvec2(0.0);
+        }
       return;
     }
     for (std::size_t i = 0; i < n; ++i)
@@ -401,6 +433,17 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return in.items[a].importance > in.items[b].importance;
   });
+  // The closeups with positions, to score overlaps with; the centres placed
+  // so far on a 1-px grid, to find coincident ones.
+  NeighbourGrid given_grid;
+  given_grid.build(o, 0.0, given);
+  std::unordered_multimap<std::int64_t, std::size_t> centres;
+  auto centre_key = [](glm::dvec2 c, int dx, int dy) {
+    return (std::int64_t(std::floor(c.x)) + dx) * 4294967311LL + (std::int64_t(std::floor(c.y)) + dy);
+  };
+  for (std::size_t j = 0; j < n; ++j)
+    if (placed[j]) centres.emplace(centre_key(o[j].center_px, 0, 0), j);
+  std::vector<std::size_t> near;
   for (const std::size_t i : order) {
     const glm::dvec2 start = initial_position(in.items[i], i, hull, w, h);
     const double step = 0.5 * std::max(rho(o[i]), 1.0);
@@ -416,11 +459,17 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       clamp_into_image(cand, w, h);
       double score = 0.02 * glm::distance(cand.center_px, start);
       if (!hull.empty()) score += std::max(0.0, -gap_to_convex(cand, hull).distance_px);
-      for (std::size_t j = 0; j < n; ++j)
-        if (given[j]) score += std::max(0.0, -gap_between(cand, o[j]).distance_px);
+      given_grid.near(cand, near);
+      for (const std::size_t j : near) score += std::max(0.0, -gap_between(cand, o[j]).distance_px);
       // Coincident centres would leave the contact normal undefined.
-      for (std::size_t j = 0; j < n; ++j)
-        if (placed[j] && glm::distance(cand.center_px, o[j].center_px) < 1.0) score += 1.0;
+      int coincident = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto range = centres.equal_range(centre_key(cand.center_px, dx, dy));
+          for (auto it = range.first; it != range.second; ++it)
+            if (glm::distance(cand.center_px, o[it->second].center_px) < 1.0) ++coincident;
+        }
+      for (int c = 0; c < coincident; ++c) score += 1.0;
       if (score < best_score) {
         best_score = score;
         best = cand.center_px;
@@ -428,6 +477,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     }
     o[i].center_px = best;
     placed[i] = true;
+    centres.emplace(centre_key(best, 0, 0), i);
   }
 
   // --- physics --------------------------------------------------------------
@@ -526,6 +576,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     // Runs the force model from the current state for up to `budget` steps
     // or until it settles; returns whether it settled.
     std::vector<Outline> now = o;
+    NeighbourGrid grid;
     auto simulate = [&](int budget, int cool_after) {
       int calm = 0;
       double temperature = 1.0;
@@ -545,9 +596,11 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
             body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
           }
         }
+        grid.build(now, p.distribution_range_frac * diag);
         for (std::size_t i = 0; i < n; ++i) {
           if (in.items[i].pinned) continue;
-          const glm::dvec2 f = temperature * forces_on(i, now, in.items, hull, w, h, diag, p);
+          grid.near(now[i], near, i);
+          const glm::dvec2 f = temperature * forces_on(i, now, near, in.items, hull, w, h, diag, p);
           body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), true);
         }
         world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
@@ -579,14 +632,14 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     for (int relief = 0; relief < p.max_reliefs; ++relief) {
       std::vector<bool> shrink(n, false);
       bool any = false;
-      for (std::size_t i = 0; i < n; ++i)
-        for (std::size_t j = i + 1; j < n; ++j) {
-          if (in.items[i].pinned && in.items[j].pinned) continue;
-          if (gap_between(o[i], o[j]).distance_px >= -jam_px) continue;
-          std::size_t v = in.items[j].importance <= in.items[i].importance ? j : i;
-          if (in.items[v].pinned) v = v == i ? j : i;
-          shrink[v] = any = true;
-        }
+      grid.build(o, 0.0);
+      for (const auto& [i, j] : grid.pairs()) {
+        if (in.items[i].pinned && in.items[j].pinned) continue;
+        if (gap_between(o[i], o[j]).distance_px >= -jam_px) continue;
+        std::size_t v = in.items[j].importance <= in.items[i].importance ? j : i;
+        if (in.items[v].pinned) v = v == i ? j : i;
+        shrink[v] = any = true;
+      }
       if (!any) break;
       for (std::size_t i = 0; i < n; ++i)
         if (shrink[i]) {

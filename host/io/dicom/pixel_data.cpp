@@ -12,8 +12,10 @@
 #include <algorithm>
 #include <cstring>
 #include <mutex>
+#include <optional>
 
 #include "host/core/error.h"
+#include "host/io/dicom/codestream.h"
 
 namespace closeup::dicom {
 
@@ -26,18 +28,54 @@ void quiet_gdcm() {
   });
 }
 
-DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const std::string& source) {
-  if (!f.pixel_problem.empty()) throw Error(source + ": " + f.pixel_problem);
-  const std::string px = "PixelData (7FE0,0010): ";
+namespace {
+
+// The codec whose header GDCM's decoder for `ts` reads; nullopt for the
+// encapsulated syntaxes that are not images we decode (MPEG, JPIP).
+std::optional<Codec> codec_of(gdcm::TransferSyntax::TSType ts) {
+  using T = gdcm::TransferSyntax;
+  switch (ts) {
+    case T::JPEGBaselineProcess1:
+    case T::JPEGExtendedProcess2_4:
+    case T::JPEGExtendedProcess3_5:
+    case T::JPEGSpectralSelectionProcess6_8:
+    case T::JPEGFullProgressionProcess10_12:
+    case T::JPEGLosslessProcess14:
+    case T::JPEGLosslessProcess14_1: return Codec::Jpeg;
+    case T::JPEGLSLossless:
+    case T::JPEGLSNearLossless: return Codec::JpegLs;
+    case T::JPEG2000Lossless:
+    case T::JPEG2000:
+    case T::JPEG2000Part2Lossless:
+    case T::JPEG2000Part2: return Codec::Jpeg2000;
+    case T::RLELossless: return Codec::Rle;
+    default: return std::nullopt;
+  }
+}
+
+}  // namespace
+
+std::string pixel_problem(const DicomFile& f, const PixelDescription& p) {
+  if (!f.pixel_problem.empty()) return f.pixel_problem;
   if (p.bits_stored < 1 || p.bits_stored > p.bits_allocated || p.high_bit < p.bits_stored - 1 ||
       p.high_bit >= p.bits_allocated)
-    throw Error(source + ": BitsStored/HighBit (0028,0101/0102): " + std::to_string(p.bits_stored) + "/" +
-                std::to_string(p.high_bit) + " do not fit BitsAllocated " + std::to_string(p.bits_allocated));
+    return "BitsStored/HighBit (0028,0101/0102): " + std::to_string(p.bits_stored) + "/" + std::to_string(p.high_bit) +
+           " do not fit BitsAllocated " + std::to_string(p.bits_allocated);
   if (p.pixel_representation != 0 && p.pixel_representation != 1)
-    throw Error(source + ": PixelRepresentation (0028,0103): " + std::to_string(p.pixel_representation));
+    return "PixelRepresentation (0028,0103): " + std::to_string(p.pixel_representation);
   if (!p.photometric.empty() && p.photometric != "MONOCHROME1" && p.photometric != "MONOCHROME2")
-    throw Error(source + ": PhotometricInterpretation (0028,0004): '" + p.photometric.substr(0, 20) +
-                "' (colour images are not volumes)");
+    return "PhotometricInterpretation (0028,0004): '" + p.photometric.substr(0, 20) + "' (colour images are not volumes)";
+  const size_t need = size_t(p.rows) * size_t(p.columns) * size_t(std::max(0, p.bits_allocated / 8));
+  if (!f.encapsulated && f.pixel_length < need)
+    return "PixelData (7FE0,0010): holds " + std::to_string(f.pixel_length) + " bytes, a " + std::to_string(p.columns) +
+           "x" + std::to_string(p.rows) + " image needs " + std::to_string(need);
+  return "";
+}
+
+DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const std::string& source) {
+  const std::string problem = pixel_problem(f, p);
+  if (!problem.empty()) throw Error(source + ": " + problem);
+  const std::string px = "PixelData (7FE0,0010): ";
   DecodedSlice d;
   d.pixel_size = p.bits_allocated / 8;
   d.bits_stored = p.bits_stored;
@@ -45,9 +83,6 @@ DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const 
   d.is_signed = p.pixel_representation == 1;
   const size_t need = size_t(p.rows) * size_t(p.columns) * size_t(d.pixel_size);
   if (!f.encapsulated) {
-    if (f.pixel_length < need)
-      throw Error(source + ": " + px + "holds " + std::to_string(f.pixel_length) + " bytes, a " +
-                  std::to_string(p.columns) + "x" + std::to_string(p.rows) + " image needs " + std::to_string(need));
     d.buffer.assign(f.bytes.begin() + long(f.pixel_offset), f.bytes.begin() + long(f.pixel_offset + need));
     if (!f.little && d.pixel_size > 1)
       for (size_t i = 0; i < need; i += size_t(d.pixel_size)) std::reverse(&d.buffer[i], &d.buffer[i] + d.pixel_size);
@@ -57,10 +92,19 @@ DecodedSlice decode_pixels(const DicomFile& f, const PixelDescription& p, const 
   // checked header, so none of the file's structure reaches GDCM's parser.
   quiet_gdcm();
   const gdcm::TransferSyntax::TSType ts = gdcm::TransferSyntax::GetTSType(f.transfer_syntax.c_str());
-  if (ts == gdcm::TransferSyntax::TS_END || !gdcm::TransferSyntax(ts).IsEncapsulated())
+  if (ts == gdcm::TransferSyntax::TS_END || !gdcm::TransferSyntax(ts).IsEncapsulated() || !codec_of(ts))
     throw Error(source + ": TransferSyntaxUID (0002,0010): '" + f.transfer_syntax.substr(0, 64) +
-                "' is not a compressed transfer syntax GDCM decodes");
+                "' is not a compressed transfer syntax we decode (JPEG, JPEG-LS, JPEG 2000, RLE)");
   if (f.fragments.empty()) throw Error(source + ": " + px + "no compressed data");
+  // GDCM's decoders see the fragments joined; their own header must describe
+  // the image our header does (host/io/dicom/codestream.h says why).
+  std::string joined;
+  for (const Fragment& fr : f.fragments) joined.append(f.bytes, fr.offset, fr.length);
+  try {
+    check_codestream(*codec_of(ts), joined, p.columns, p.rows, p.bits_allocated);
+  } catch (const Error& e) {
+    throw Error(source + ": " + px + e.what());
+  }
   try {
     gdcm::Image img;
     img.SetNumberOfDimensions(2);

@@ -1,8 +1,10 @@
 // The pixels of one DICOM slice: native data copied in host byte order, or
 // compressed data (RLE, JPEG, JPEG-LS, JPEG 2000) decoded by GDCM from a
 // bitmap built from our checked header, so none of the file's structure
-// reaches GDCM's parser. BitsStored/HighBit are honoured by integer_sample;
-// the rescale is the series' (host/io/dicom/series.cpp).
+// reaches GDCM's parser, and only after the codestream's own header agrees
+// with ours (host/io/dicom/codestream.h: GDCM's decoders trust both).
+// BitsStored/HighBit are honoured by integer_sample; the rescale is the
+// series' (host/io/dicom/series.cpp).
 #pragma once
 
 #include <cstddef>
@@ -29,6 +31,14 @@ struct DecodedSlice {
 
 // GDCM reports codec problems on stderr; ours go through Error and warn.
 void quiet_gdcm();
+
+// What is wrong with the pixel data of `f` that its headers alone show (a
+// broken PixelData element, BitsStored/HighBit, PixelRepresentation, a
+// colour image, native data shorter than the image): "<tag>: <why>", or ""
+// when nothing is. The series checks it for every slice before it allocates
+// the volume, so a header claiming a large image over a few bytes costs
+// nothing.
+std::string pixel_problem(const DicomFile& f, const PixelDescription& p);
 
 // Decodes the pixel data of `f` (parsed from the file named `source`).
 // Throws Error "<source>: <tag>: <why>" for a pixel format we do not read,

@@ -80,18 +80,20 @@ BrickVisit visit_brick(const CuVolume* v, __global const ushort2* bricks, IndexR
   return b;
 }
 
-// Premultiplied colour of one classified sample of volume slot j for a
-// multi-volume style at sample values vals[].
+// Premultiplied colour of one classified sample for a multi-volume style at
+// sample values vals[]; a volume whose box the sample lies outside
+// (present[j] false) contributes nothing.
 float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, __global const float4* tf,
-                      const float* vals, float ghost_context, float dt) {
+                      const float* vals, const bool* present, float ghost_context, float dt) {
   if (style == CU_3D_PET_CT) {
-    // CT classified by its TF, its opacity scaled by the PET uptake.
+    // CT classified by its TF per mm, its extinction scaled by the PET
+    // uptake (none outside the PET's box), then integrated over the step.
     int ct, pt;
     pet_ct_slots(n, st, &ct, &pt);
-    // Modulation acts on the opacity per mm, so this style corrects per sample.
+    if (!present[ct]) return (float4)(0.0f);
     const float4 c = tf_lookup(tf, st[ct].tf_offset, &st[ct], vals[ct]);
-    const float m = pt >= 0 ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 1.0f;
-    const float a = opacity_for_step(pet_modulated_alpha(c.w, m), dt);
+    const float m = pt < 0 ? 1.0f : present[pt] ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 0.0f;
+    const float a = opacity_of_depth(pet_modulated_extinction(c.w, m) * dt);
     const float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
     return (float4)(rgb * a, a);
   }
@@ -101,6 +103,7 @@ float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, _
   float3 sum = (float3)(0.0f);
   float asum = 0.0f;
   for (int j = 0; j < n; ++j) {
+    if (!present[j]) continue;
     const float4 c = tf_lookup(tf, step_tf[j], &st[j], vals[j]);
     float a = c.w;  // step-corrected table
     if (style == CU_3D_GHOSTING && st[j].modality != CU_MOD_PT) a *= ghost_context;
@@ -128,10 +131,12 @@ float4 shade_iso(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, int 
   float3 base = (float3)(0.92f, 0.88f, 0.80f);
   if (n > 1) {
     // Colour the surface by the second volume (for example PET on a CT
-    // surface) through its fused LUT.
+    // surface) through its fused LUT; outside its box it tints nothing.
     const float3 q = affine_point(vols[1].world_to_index[0], vols[1].world_to_index[1], vols[1].world_to_index[2], pw);
-    const float u = window_unit(value_at(&vols[1], voxels, q), styles[1].window_lo, styles[1].window_hi);
-    base = mix(base, lut_rgb(styles[1].fused_lut, u), u);
+    if (index_inside(q, vols[1].dims.x, vols[1].dims.y, vols[1].dims.z)) {
+      const float u = window_unit(value_at(&vols[1], voxels, q), styles[1].window_lo, styles[1].window_hi);
+      base = mix(base, lut_rgb(styles[1].fused_lut, u), u);
+    }
   }
   const float3 rgb = base * (0.2f + 0.7f * ndv) + (float3)(0.25f * pow(ndv, 32.0f));
   return (float4)(clamp(rgb, 0.0f, 1.0f), 1.0f);
@@ -154,7 +159,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
   for (int j = 0; j < n; ++j) {
     rays[j] = index_ray(&vols[j], o, fwd);
     // Single-volume styles stop at the primary volume's box; multi-volume
-    // styles march the union of their boxes (each volume clamps at its edge).
+    // styles march the whole chord (each volume absent outside its box).
   }
   float b0, b1;
   if (!ray_index_box(rays[0].o, rays[0].d, vols[0].dims.x, vols[0].dims.y, vols[0].dims.z, t0, t1, &b0, &b1) &&
@@ -285,8 +290,13 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       s = (float4)(c.xyz * c.w, c.w);  // step-corrected table
     } else {
       float vals[CU_MAX_CLOSEUP_VOLUMES];
-      for (int j = 0; j < n; ++j) vals[j] = value_at(&vols[j], voxels, rays[j].o + rays[j].d * t);
-      s = classify_multi(style, n, styles, step_tf, tf, vals, cu->ghost_context, dt);
+      bool present[CU_MAX_CLOSEUP_VOLUMES];
+      for (int j = 0; j < n; ++j) {
+        const float3 q = rays[j].o + rays[j].d * t;
+        present[j] = index_inside(q, vols[j].dims.x, vols[j].dims.y, vols[j].dims.z);
+        vals[j] = value_at(&vols[j], voxels, q);
+      }
+      s = classify_multi(style, n, styles, step_tf, tf, vals, present, cu->ghost_context, dt);
     }
     acc += (1.0f - acc.w) * s;
     if (acc.w >= cutoff) break;
@@ -312,9 +322,7 @@ float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       const float3 q = p + nrm * ((float)s * cu->step_mm);
       const float3 qi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], q);
       // Outside the volume's box a slice shows nothing of it.
-      if (qi.x < -0.5f || qi.y < -0.5f || qi.z < -0.5f || qi.x > (float)vols[j].dims.x - 0.5f ||
-          qi.y > (float)vols[j].dims.y - 0.5f || qi.z > (float)vols[j].dims.z - 0.5f)
-        continue;
+      if (!index_inside(qi, vols[j].dims.x, vols[j].dims.y, vols[j].dims.z)) continue;
       const float val = value_at(&vols[j], voxels, qi);
       m = use_max ? fmax(m, val) : m + val;
       ++count;
@@ -466,8 +474,8 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
           ox[i] = oi.x; oy[i] = oi.y; oz[i] = oi.z;
           dx[i] = di[j].x; dy[i] = di[j].y; dz[i] = di[j].z;
         }
-        // Multi-volume styles march the whole chord, the union of their boxes
-        // (each volume clamps at its edge), as render_3d does.
+        // Multi-volume styles march the whole chord (each volume absent
+        // outside its box), as render_3d does.
         float chord = 0.0f;
         const bool hit = id_a[l] == id && closeup_sphere_chord(off, k, R, &chord);
         packet_lane_range(l, hit, -chord, chord, dt, k0a, k1a, &kmin, &kmax);

@@ -241,6 +241,13 @@ realv packet_value(const PacketVolume* v, const PacketSample* s) {
          v->value_scale * packet_trilinear(v->vox, v->bnx, v->bny, s->ix, s->iy, s->iz, s->wx, s->wy, s->wz);
 }
 
+// Lanes whose sample lies in the volume's index box [-0.5, n - 0.5]^3
+// (index_inside in shared/sampling.h): elsewhere the volume is absent.
+intv packet_present(const PacketVolume* v, const PacketSample* s) {
+  return (s->px >= -0.5f) & (s->py >= -0.5f) & (s->pz >= -0.5f) & (s->px <= v->hx + 0.5f) &
+         (s->py <= v->hy + 0.5f) & (s->pz <= v->hz + 0.5f);
+}
+
 // The sample's brick: its physical min and max, and the packet's next
 // lattice index after leaving it (packet_brick_exit).
 int packet_brick(const PacketVolume* v, const PacketSample* s, intv active, intv k0v, int k, float dt, int kmax,
@@ -413,6 +420,18 @@ realv packet_window_unit(realv v, float lo, float hi) {
   return hi > lo ? clamp((v - lo) / (hi - lo), (realv)0.0f, (realv)1.0f) : select((realv)0.0f, (realv)1.0f, v >= hi);
 }
 
+// opacity_of_depth (shared/classify.h) per lane.
+realv packet_opacity_of_depth(realv tau) {
+  const realv u = clamp(tau, (realv)0.0f, (realv)CU_OPAQUE_DEPTH) * (1.0f / CU_OPAQUE_DEPTH);
+  realv o = u * (1.0f - u * (0.5f - u * (1.0f / 6.0f - u * (1.0f / 24.0f - u * (1.0f / 120.0f)))));
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  return select(o, (realv)1.0f, tau >= CU_OPAQUE_DEPTH);
+}
+
 // lut_rgb (shared/lut.h) per lane.
 void packet_lut_rgb(int lut, realv t, realv* r, realv* g, realv* b) {
   t = clamp(t, (realv)0.0f, (realv)1.0f);
@@ -436,7 +455,8 @@ void packet_lut_rgb(int lut, realv t, realv* r, realv* g, realv* b) {
 // multimodal closeup in lockstep (fusion, ghosting, PET-modulated CT), per
 // sample classified as classify_multi (closeups.cl) does it per pixel. Per
 // volume j, ox[j * LANES + l] ... is lane l's ray in j's index space; the
-// lattice range spans the sphere chord and each volume clamps at its edge.
+// lattice range spans the sphere chord and each volume is absent (adds
+// nothing) where a sample lies outside its box.
 // A brick crossing is skipped for the packet only where every volume allows
 // it for every live lane (render_3d's rules); the packet resumes at the
 // nearest brick exit over the volumes. Returns premultiplied rgba per lane.
@@ -494,15 +514,18 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
 #endif
     realv sr, sg, sb, sa;  // the sample's premultiplied colour
     if (pet_ct) {
-      // CT classified by its TF per mm, its opacity modulated by the PET's
-      // windowed uptake, then corrected for the step; tinted by the PET's
-      // fused LUT.
+      // CT classified by its TF per mm, its extinction scaled by the PET's
+      // windowed uptake (none outside the PET's box) and integrated over the
+      // step (classify_multi); tinted by the PET's fused LUT.
       realv cr, cg, cb, ca;
       packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_value(&v[ct], &s[ct]), &cr, &cg, &cb, &ca);
-      const realv m = pt >= 0 ? packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi)
-                              : (realv)1.0f;
-      const realv am = clamp(fmin((realv)1.0f, ca * CU_PET_MODULATION_GAIN * m * m), (realv)0.0f, (realv)1.0f);
-      sa = select(1.0f - pow(1.0f - am, (realv)dt), (realv)1.0f, am >= 1.0f);  // opacity_for_step
+      realv m = (realv)1.0f;
+      if (pt >= 0)
+        m = select((realv)0.0f,
+                   packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
+                   packet_present(&v[pt], &s[pt]));
+      const realv tau = fmax(ca, (realv)0.0f) * (CU_PET_MODULATION_GAIN * dt) * m * m;
+      sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&v[ct], &s[ct]));
       realv lr, lg, lb;
       packet_lut_rgb(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
       sr = mix(cr, lr, m) * sa;
@@ -516,6 +539,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         realv cr, cg, cb, a;
         packet_tf(tf, step_tf[j], &sts[j], packet_value(&v[j], &s[j]), &cr, &cg, &cb, &a);
         if (style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT) a *= ghost_context;
+        a = select((realv)0.0f, a, packet_present(&v[j], &s[j]));
         keep *= 1.0f - a;
         sum_r += cr * a;
         sum_g += cg * a;

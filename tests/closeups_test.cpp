@@ -427,5 +427,84 @@ TEST(Closeups, BrickSkippingChangesNothing) {
     }
   }
 }
+
+// No extrusion (issue 12 item 5): a PET with a short axial field over a long
+// CT. Where a 3D closeup's rays lie beyond the PET's box the PET is absent,
+// not its edge slice (here a high uptake that would light up PET-modulated
+// CT and tint fusion): fusion there is the CT's DVR, PET-modulated CT shows
+// nothing. A closeup straddling the PET's edge matches the reference, which
+// takes nothing from a volume outside its box either.
+TEST(Closeups, AShortPetIsAbsentBeyondItsFieldNotExtruded) {
+  ClContext& cl = test_context();
+  auto block = [](const char* name, Modality m, glm::ivec3 n, float value) {
+    std::vector<float> d(size_t(n.x) * n.y * n.z);
+    for (size_t i = 0; i < d.size(); ++i) d[i] = value + float(i % 7);  // a little texture
+    glm::dmat4 a(1.0);
+    a[3] = glm::dvec4(-0.5 * (n.x - 1), -0.5 * (n.y - 1), -0.5 * (n.z - 1), 1);  // centred, 1 mm voxels
+    return make_volume<float>(name, m, n, a, d.data());
+  };
+  const Volume ct = block("CT", Modality::CT, {24, 24, 64}, 100.0f);  // z in [-32, 32] mm
+  const Volume pt = block("PT", Modality::PT, {24, 24, 16}, 6000.0f);  // z in [-8, 8] mm
+  ShownVolume sc;
+  sc.modality = Modality::CT;
+  sc.window = {-160, 240};
+  sc.tf = make_tf_table({{-160, 0.9f, 0.8f, 0.7f, 0.0f}, {240, 0.9f, 0.8f, 0.7f, 0.02f}});
+  ShownVolume sp;
+  sp.modality = Modality::PT;
+  sp.window = {0, 8000};
+  sp.fused_lut = Lut::Hot;
+  sp.tf = make_tf_table({{0, 1.0f, 0.3f, 0.0f, 0.0f}, {8000, 1.0f, 0.3f, 0.0f, 0.2f}});
+  const std::vector<ShownVolume> shown = {sc, sp};
+  auto closeup_at = [](double z, Style3D style) {
+    Closeup c;
+    c.kind = CloseupKind::Volume3D;
+    c.style3d = style;
+    c.center_mm = glm::dvec3(0, 0, z);
+    c.size_mm = 18;
+    c.radius_px = 14;
+    c.center_px = glm::dvec2(16, 16);
+    c.rotation = glm::normalize(glm::dvec4(1, 0.3, 0.2, 0));  // oblique rays
+    return c;
+  };
+  for (int packet : kPacketWidths) {
+    SCOPED_TRACE("packet " + std::to_string(packet));
+    // Beyond the PET's field (sphere z in [11, 29] mm, the PET ends at 8).
+    const PassOutput dvr = run_pass(cl, {&ct, &pt}, shown, {closeup_at(20, Style3D::Dvr)}, {{0}}, 32, 32, 0.5, true, packet);
+    const PassOutput fus = run_pass(cl, {&ct, &pt}, shown, {closeup_at(20, Style3D::Fusion)}, {{0, 1}}, 32, 32, 0.5, true, packet);
+    const PassOutput pct =
+        run_pass(cl, {&ct, &pt}, shown, {closeup_at(20, Style3D::PetModulatedCt)}, {{0, 1}}, 32, 32, 0.5, true, packet);
+    int inside = 0, lit = 0;
+    for (size_t o = 0; o < dvr.rgba.size(); ++o) {
+      if (dvr.ids[o] != 0) continue;
+      ++inside;
+      if (dvr.rgba[o].x > kBackground.x + 0.05) ++lit;  // the CT is visible
+      EXPECT_NEAR(glm::length(fus.rgba[o] - dvr.rgba[o]), 0.0, 1e-5) << o;
+      EXPECT_NEAR(glm::length(glm::dvec3(pct.rgba[o]) - kBackground), 0.0, 1e-6) << o;
+    }
+    EXPECT_GT(inside, 500);
+    EXPECT_GT(lit, inside / 2);
+    // Straddling the PET's edge: every multi-volume style and iso (tinted by
+    // the PET) against the reference.
+    for (Style3D style : {Style3D::Fusion, Style3D::PetModulatedCt, Style3D::Ghosting, Style3D::Iso}) {
+      Closeup c = closeup_at(8, style);
+      c.iso_value = 103.0;
+      const PassOutput r = run_pass(cl, {&ct, &pt}, shown, {c}, {{0, 1}}, 32, 32, 0.5, true, packet);
+      int n = 0, fails = 0;
+      double worst = 0;
+      for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+          const size_t o = size_t(y) * 32 + x;
+          if (r.ids[o] != 0) continue;
+          const glm::dvec4 ref = reference::closeup_pixel(c, {&ct, &pt}, {&shown[0], &shown[1]}, 0.5, x, y, kBackground);
+          const double err = glm::length(glm::dvec3(ref) - glm::dvec3(r.rgba[o]));
+          worst = std::max(worst, err);
+          fails += err > 1.0 / 255.0;
+          ++n;
+        }
+      EXPECT_GT(n, 500);
+      EXPECT_LE(fails, style == Style3D::Iso ? n * 3 / 100 : n / 100) << style3d_name(style) << " max err " << worst;
+    }
+  }
+}
 }  // namespace
 }  // namespace closeup

@@ -15,6 +15,7 @@
 
 #include <glm/glm.hpp>
 
+#include "kernels/shared/classify.h"
 #include "kernels/shared/closeup_ray.h"
 #include "kernels/shared/decorations.h"
 #include "kernels/shared/lut.h"
@@ -214,6 +215,25 @@ TEST(SharedMath, WindowMapsLoToZeroHiToOneAndClampsOutside) {
   EXPECT_NEAR(window_unit(4.9f, 5.0f, 5.0f), 0.0, 1e-7);
   EXPECT_NEAR(window_unit(3.0f, 6.0f, 2.0f), 1.0, 1e-7);
   EXPECT_NEAR(window_unit(1.0f, 6.0f, 2.0f), 0.0, 1e-7);
+}
+
+// --- classify.h ------------------------------------------------------------
+
+// opacity_of_depth(tau) is 1 - exp(-tau) to 1e-6 absolute (float rounding
+// through five doublings), relative 1e-5 for thin steps, 0 at tau = 0 and
+// 1 from CU_OPAQUE_DEPTH on.
+TEST(SharedMath, OpacityOfDepthIsOneMinusExpOfMinusTheDepth) {
+  double worst = 0;
+  for (int i = 0; i <= 40000; ++i) {
+    const double tau = double(float(i * 1e-3));
+    worst = std::max(worst, std::fabs(double(opacity_of_depth(float(tau))) + std::expm1(-tau)));
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_EQ(opacity_of_depth(0.0f), 0.0f);
+  EXPECT_EQ(opacity_of_depth(CU_OPAQUE_DEPTH), 1.0f);
+  EXPECT_EQ(opacity_of_depth(1e6f), 1.0f);
+  for (const float tau : {1e-6f, 1e-4f, 1e-2f, 0.1f, 0.5f})
+    EXPECT_NEAR(opacity_of_depth(tau), -std::expm1(-double(tau)), 1e-5 * -std::expm1(-double(tau))) << tau;
 }
 
 // The LUTs as piecewise-linear colour ramps through their named colours.

@@ -23,6 +23,15 @@ CU_FN int bricked_offset(int i, int j, int k, int bnx, int bny) {
   return brick * CU_BRICK_VOXELS + inner;
 }
 
+// True when index point p lies in the volume's index box [-0.5, n - 0.5]^3
+// (DESIGN.md). Outside it a volume is absent: styles that combine volumes
+// take nothing from it there rather than its clamped edge value, which
+// would extrude a short field of view across the gap.
+CU_FN int index_inside(float3 p, int nx, int ny, int nz) {
+  return p.x >= -0.5f && p.y >= -0.5f && p.z >= -0.5f && p.x <= (float)nx - 0.5f && p.y <= (float)ny - 0.5f &&
+         p.z <= (float)nz - 0.5f;
+}
+
 CU_FN float sample_stored(CU_GLOBAL const ushort* vox, int nx, int ny, int nz, int bnx, int bny, float3 p) {
   const float px = clamp(p.x, 0.0f, (float)(nx - 1));
   const float py = clamp(p.y, 0.0f, (float)(ny - 1));

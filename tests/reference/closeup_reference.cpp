@@ -199,7 +199,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       const glm::dvec3 n = glm::length(g) > 0 ? glm::normalize(g) : view;
       const double ndv = std::fabs(glm::dot(n, view));
       glm::dvec3 base(0.92, 0.88, 0.80);
-      if (r.size() > 1) {
+      if (r.size() > 1 && r[1].inside(pw)) {  // the second volume tints only inside its box
         const double u = unit(r[1].value(pw), r[1].s->window);
         base = base * (1 - u) + lut(r[1].s->fused_lut, u) * u;
       }
@@ -215,18 +215,25 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       const glm::dvec4 e = tf_step(*r[0].s, at(0, t), dt);
       s = glm::dvec4(glm::dvec3(e) * e.w, e.w);
     } else if (c.style3d == Style3D::PetModulatedCt) {
+      // Optical-depth form: the CT's TF opacity per mm times the gain and
+      // the squared uptake is the extinction per mm; outside the CT's box
+      // nothing, outside the PET's box no uptake.
       int base, pt;
       split_pet(r, base, pt);
       if (base < 0) base = 0;
-      const glm::dvec4 e = tf(*r[size_t(base)].s, at(size_t(base), t));
-      const double m = pt >= 0 ? unit(at(size_t(pt), t), r[size_t(pt)].s->window) : 1.0;
-      const double a = step_opacity(std::min(1.0, e.w * CU_PET_MODULATION_GAIN * m * m), dt);
-      const glm::dvec3 rgb = glm::dvec3(e) * (1 - m) + lut(r[size_t(pt >= 0 ? pt : base)].s->fused_lut, m) * m;
-      s = glm::dvec4(rgb * a, a);
+      const glm::dvec3 q = o + ax.forward * t;
+      if (r[size_t(base)].inside(q)) {
+        const glm::dvec4 e = tf(*r[size_t(base)].s, at(size_t(base), t));
+        const double m = pt < 0 ? 1.0 : r[size_t(pt)].inside(q) ? unit(at(size_t(pt), t), r[size_t(pt)].s->window) : 0.0;
+        const double a = -std::expm1(-std::max(e.w, 0.0) * CU_PET_MODULATION_GAIN * m * m * dt);
+        const glm::dvec3 rgb = glm::dvec3(e) * (1 - m) + lut(r[size_t(pt >= 0 ? pt : base)].s->fused_lut, m) * m;
+        s = glm::dvec4(rgb * a, a);
+      }
     } else {
       double keep = 1, asum = 0;
       glm::dvec3 sum(0);
       for (size_t j = 0; j < r.size(); ++j) {
+        if (!r[j].inside(o + ax.forward * t)) continue;  // absent outside its box
         const glm::dvec4 e = tf_step(*r[j].s, at(j, t), dt);
         double a = e.w;
         if (c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT) a *= kGhostContext;

@@ -415,13 +415,110 @@ void store_over_background(__global float4* out, int W, int px0, int py0, const 
   }
 }
 
+// The packet's rays in each of a closeup's volumes (lane l of volume j at
+// j * LANES + l, index space) and each lane's lattice range, empty for lanes
+// outside closeup `id`. 3D: rays from the closeup's plane along its forward
+// axis over the sphere's chord, clipped to the primary volume's box unless
+// the style combines volumes (`whole_chord`), as render_3d does; 2D: the
+// slice points and the slab direction (slab_march takes the slab's samples
+// itself; the range only marks the closeup's lanes).
+typedef struct {
+  float ox[CU_MAX_CLOSEUP_VOLUMES * LANES], oy[CU_MAX_CLOSEUP_VOLUMES * LANES], oz[CU_MAX_CLOSEUP_VOLUMES * LANES];
+  float dx[CU_MAX_CLOSEUP_VOLUMES * LANES], dy[CU_MAX_CLOSEUP_VOLUMES * LANES], dz[CU_MAX_CLOSEUP_VOLUMES * LANES];
+  int k0[LANES], k1[LANES];
+  int kmin, kmax;
+} PacketRays;
+
+void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id_a, int id, int px0, int py0,
+                 bool whole_chord, PacketRays* pr) {
+  float3 di[CU_MAX_CLOSEUP_VOLUMES];
+  for (int j = 0; j < n; ++j)
+    di[j] = affine_vector(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2],
+                          cu->forward.xyz);
+  const float k = cu->mm_per_px, R = 0.5f * cu->size_mm, dt = cu->step_mm;
+  pr->kmin = CU_NO_SAMPLE;
+  pr->kmax = -CU_NO_SAMPLE;
+  for (int l = 0; l < LANES; ++l) {
+    const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu->screen_x, cu->screen_y);
+    const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
+    for (int j = 0; j < n; ++j) {
+      const float3 oi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], o);
+      const int i = j * LANES + l;
+      pr->ox[i] = oi.x, pr->oy[i] = oi.y, pr->oz[i] = oi.z;
+      pr->dx[i] = di[j].x, pr->dy[i] = di[j].y, pr->dz[i] = di[j].z;
+    }
+    bool hit = id_a[l] == id;
+    float t0 = 0.0f, t1 = 0.0f;
+    if (cu->kind == CU_KIND_3D) {
+      float chord = 0.0f;
+      hit = hit && closeup_sphere_chord(off, k, R, &chord);
+      t0 = -chord, t1 = chord;
+      if (hit && !whole_chord)
+        hit = ray_index_box((float3)(pr->ox[l], pr->oy[l], pr->oz[l]), di[0], vols[0].dims.x, vols[0].dims.y,
+                            vols[0].dims.z, -chord, chord, &t0, &t1);
+    }
+    packet_lane_range(l, hit, t0, t1, dt, pr->k0, pr->k1, &pr->kmin, &pr->kmax);
+  }
+}
+
+// The lanes of closeup `id` in the packet at (px0, py0), marched in lockstep
+// (packet_march.h) whatever the style; lanes of other closeups or of none
+// march nothing and write nothing.
+void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* id_a, int px0, int py0,
+                  __global const CuVolume* volumes, __global const CuStyle* styles_in, __global const ushort* voxels,
+                  __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
+                  __global float4* out) {
+  const int n = cu->volume_count, style = cu->style;
+  const float dt = cu->step_mm;
+  CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
+  CuStyle sts[CU_MAX_CLOSEUP_VOLUMES];
+  closeup_volumes(cu, volumes, styles_in, vols, sts);
+  PacketRays pr;
+  float r[LANES], g[LANES], b[LANES], a[LANES];
+  if (cu->kind != CU_KIND_3D) {
+    // Slab samples at offsets j * step, |j * step| <= thickness / 2 (render_2d).
+    const int half_n = cu->thickness_mm > 0.0f ? (int)floor(0.5f * cu->thickness_mm / dt + 1e-4f) : 0;
+    packet_rays(cu, n, vols, id_a, id, px0, py0, true, &pr);
+    slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b, a);
+    store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
+    return;
+  }
+  // Fusion, PET-modulated CT and ghosting march all their volumes; with one
+  // volume each is plain DVR, and MIP, DVR and iso march the primary volume.
+  const bool multi = n > 1 && (style == CU_3D_FUSION || style == CU_3D_PET_CT || style == CU_3D_GHOSTING);
+  packet_rays(cu, n, vols, id_a, id, px0, py0, multi, &pr);
+  if (multi) {
+    const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
+                                                 cu->tf_step_offsets.w};
+    multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
+                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->ghost_context, r, g, b, a);
+  } else if (style == CU_3D_MIP) {
+    float vmax[LANES];
+    int kbest[LANES];
+    mip_march(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt,
+              -INFINITY, vmax, kbest);
+    for (int l = 0; l < LANES; ++l) {
+      const float3 rgb = lut_rgb(sts[0].lut, window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
+                                                         sts[0].window_lo, sts[0].window_hi));
+      const bool some = kbest[l] != CU_NO_SAMPLE;
+      r[l] = some ? rgb.x : 0.0f, g[l] = some ? rgb.y : 0.0f, b[l] = some ? rgb.z : 0.0f, a[l] = some ? 1.0f : 0.0f;
+    }
+  } else if (style == CU_3D_ISO) {
+    iso_march(n, vols, sts, cu->iso_value, cu->forward.xyz, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
+              pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a);
+  } else {
+    dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
+              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, r, g, b, a);
+  }
+  store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
+}
+
 // CPU path: a work-item shades a packet of PACKET_W x PACKET_H pixels (a
-// tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items). A packet
-// whose covered pixels all belong to one 3D MIP or emission-absorption closeup is
-// marched as PACKET rays in lockstep (packet_march.h): MIP and DVR through
-// the primary volume, fusion, PET-modulated CT and ghosting through all
-// their volumes at once (multi_march); any other packet is shaded pixel by
-// pixel, as on GPUs.
+// tile is (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items), every
+// style as PACKET rays in lockstep (shade_packet). A packet that straddles
+// closeups is marched once per closeup it covers, the other lanes masked;
+// lanes off every closeup (id -1: outside the circle or the frame) write
+// nothing.
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
@@ -431,109 +528,19 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   const int2 tile = tiles[get_group_id(0)];
   const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
   const int W = frame.width, H = frame.height;
-  // The packet takes the packet path when every pixel it covers belongs to
-  // one closeup `id`: lanes off every closeup (id -1: outside the circle or
-  // the frame) march nothing and write nothing, so closeup edges stay fast.
   int id_a[LANES];
-  int id = -1;
-  bool one = true;
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
-    if (id_a[l] >= 0) {
-      if (id < 0) id = id_a[l];
-      one = one && id_a[l] == id;
-    }
   }
-  if (one && id >= 0) {
-    const CuCloseup cu = closeups[id];
-    const int n = cu.volume_count;
-    // MIP and DVR march only the primary volume, and with one volume every
-    // emission-absorption style is plain DVR (render_3d).
-    const bool mip = cu.style == CU_3D_MIP, dvr = cu.style == CU_3D_DVR || (n == 1 && !mip && cu.style != CU_3D_ISO);
-    const bool multi = n > 1 && (cu.style == CU_3D_FUSION || cu.style == CU_3D_PET_CT || cu.style == CU_3D_GHOSTING);
-    if (cu.kind == CU_KIND_3D && multi) {
-      CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
-      CuStyle sts[CU_MAX_CLOSEUP_VOLUMES];
-      float3 di[CU_MAX_CLOSEUP_VOLUMES];
-      closeup_volumes(&cu, volumes, styles_in, vols, sts);
-      for (int j = 0; j < n; ++j)
-        di[j] = affine_vector(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2],
-                              cu.forward.xyz);
-      const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
-      float ox[CU_MAX_CLOSEUP_VOLUMES * LANES], oy[CU_MAX_CLOSEUP_VOLUMES * LANES], oz[CU_MAX_CLOSEUP_VOLUMES * LANES];
-      float dx[CU_MAX_CLOSEUP_VOLUMES * LANES], dy[CU_MAX_CLOSEUP_VOLUMES * LANES], dz[CU_MAX_CLOSEUP_VOLUMES * LANES];
-      int k0a[LANES], k1a[LANES];
-      int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
-      for (int l = 0; l < LANES; ++l) {
-        const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu.screen_x, cu.screen_y);
-        const float3 o = closeup_plane_point(cu.center.xyz, cu.right.xyz, cu.up.xyz, off, k);
-        for (int j = 0; j < n; ++j) {
-          const float3 oi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], o);
-          const int i = j * LANES + l;
-          ox[i] = oi.x; oy[i] = oi.y; oz[i] = oi.z;
-          dx[i] = di[j].x; dy[i] = di[j].y; dz[i] = di[j].z;
-        }
-        // Multi-volume styles march the whole chord (each volume absent
-        // outside its box), as render_3d does.
-        float chord = 0.0f;
-        const bool hit = id_a[l] == id && closeup_sphere_chord(off, k, R, &chord);
-        packet_lane_range(l, hit, -chord, chord, dt, k0a, k1a, &kmin, &kmax);
-      }
-      const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu.tf_step_offsets.x, cu.tf_step_offsets.y, cu.tf_step_offsets.z,
-                                                   cu.tf_step_offsets.w};
-      float r[LANES], g[LANES], b[LANES], a[LANES];
-      multi_march(cu.style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
-                  kmin, kmax, dt, cu.opacity_cutoff, cu.ghost_context, r, g, b, a);
-      store_over_background(out, W, px0, py0, id_a, id, frame.background.xyz, r, g, b, a);
-      return;
-    }
-    if (cu.kind == CU_KIND_3D && (mip || dvr)) {
-      const CuVolume vol = volumes[cu.volumes.x];
-      const CuStyle st = styles_in[cu.volumes.x];
-      const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
-      const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], cu.forward.xyz);
-      float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
-      int k0a[LANES], k1a[LANES];
-      int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
-      for (int l = 0; l < LANES; ++l) {
-        const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu.screen_x, cu.screen_y);
-        const float3 o = closeup_plane_point(cu.center.xyz, cu.right.xyz, cu.up.xyz, off, k);
-        const float3 oi = affine_point(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], o);
-        ox[l] = oi.x; oy[l] = oi.y; oz[l] = oi.z;
-        dx[l] = di.x; dy[l] = di.y; dz[l] = di.z;
-        float chord = 0.0f, t0 = 0.0f, t1 = 0.0f;
-        const bool hit = id_a[l] == id && closeup_sphere_chord(off, k, R, &chord) &&
-                         ray_index_box(oi, di, vol.dims.x, vol.dims.y, vol.dims.z, -chord, chord, &t0, &t1);
-        packet_lane_range(l, hit, t0, t1, dt, k0a, k1a, &kmin, &kmax);
-      }
-      if (dvr) {
-        float r[LANES], g[LANES], b[LANES], a[LANES];
-        dvr_march(&vol, &st, cu.tf_step_offsets.x, voxels, bricks, tf, tf_prefix, ox, oy, oz, dx, dy, dz, k0a, k1a,
-                  kmin, kmax, dt, cu.opacity_cutoff, r, g, b, a);
-        store_over_background(out, W, px0, py0, id_a, id, frame.background.xyz, r, g, b, a);
-        return;
-      }
-      float vmax_a[LANES];
-      int kbest_a[LANES];
-      mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, -INFINITY, vmax_a, kbest_a);
-      for (int l = 0; l < LANES; ++l) {
-        if (id_a[l] != id) continue;
-        const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
-        float3 rgb = frame.background.xyz;
-        if (kbest_a[l] != CU_NO_SAMPLE) {
-          const float value = vol.value_offset + vol.value_scale * vmax_a[l];
-          rgb = lut_rgb(st.lut, window_unit(value, st.window_lo, st.window_hi));
-        }
-        out[py * W + px] = (float4)(rgb, 1.0f);
-      }
-      return;
-    }
-  }
+  // Each closeup the packet covers, in lane order of first appearance.
   for (int l = 0; l < LANES; ++l) {
-    if (id_a[l] < 0) continue;
-    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
-    out[py * W + px] = closeup_pixel(&frame, closeups, id_a[l], px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);
+    const int id = id_a[l];
+    bool first = id >= 0;
+    for (int e = 0; e < l; ++e) first = first && id_a[e] != id;
+    if (!first) continue;
+    const CuCloseup cu = closeups[id];
+    shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, out);
   }
 }
 #else

@@ -216,23 +216,28 @@ PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, _
   return v;
 }
 
-// The packet's sample at ray parameter t in one volume: the ray point p, its
-// cell (clamped to the volume, as sample_stored does) and the weights in it.
+// A packet sample in one volume: the index point p, its cell (clamped to the
+// volume, as sample_stored does) and the weights in it.
 typedef struct {
   realv px, py, pz;
   intv ix, iy, iz;
   realv wx, wy, wz;
 } PacketSample;
 
-PacketSample packet_sample(const PacketVolume* v, realv t) {
+// The packet's sample at index points (x, y, z), one per lane.
+PacketSample packet_point_sample(const PacketVolume* v, realv x, realv y, realv z) {
   PacketSample s;
-  s.px = v->ox + v->dx * t, s.py = v->oy + v->dy * t, s.pz = v->oz + v->dz * t;
-  const realv qx = clamp(s.px, (realv)0.0f, v->hx), qy = clamp(s.py, (realv)0.0f, v->hy),
-              qz = clamp(s.pz, (realv)0.0f, v->hz);
+  s.px = x, s.py = y, s.pz = z;
+  const realv qx = clamp(x, (realv)0.0f, v->hx), qy = clamp(y, (realv)0.0f, v->hy), qz = clamp(z, (realv)0.0f, v->hz);
   const realv fx = floor(qx), fy = floor(qy), fz = floor(qz);
   s.ix = TO_INT(fx), s.iy = TO_INT(fy), s.iz = TO_INT(fz);
   s.wx = qx - fx, s.wy = qy - fy, s.wz = qz - fz;
   return s;
+}
+
+// ... and at ray parameter t along each lane's ray.
+PacketSample packet_sample(const PacketVolume* v, realv t) {
+  return packet_point_sample(v, v->ox + v->dx * t, v->oy + v->dy * t, v->oz + v->dz * t);
 }
 
 // Physical value of the sample.
@@ -564,6 +569,185 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   STOREF(ag, g_out);
   STOREF(ab, b_out);
   STOREF(aa, a_out);
+}
+
+// Physical value at index points (x, y, z), one per lane.
+realv packet_value_at(const PacketVolume* v, realv x, realv y, realv z) {
+  const PacketSample s = packet_point_sample(v, x, y, z);
+  return packet_value(v, &s);
+}
+
+// x^32 by five squarings (the iso style's specular exponent).
+realv packet_pow32(realv x) {
+  x *= x;
+  x *= x;
+  x *= x;
+  x *= x;
+  return x * x;
+}
+
+// Iso-surface of LANES rays (render_3d's iso branch in closeups.cl): a
+// lockstep march through the primary volume to each lane's first change of
+// side of the iso value between samples (a lane stops sampling once it has
+// its crossing; the packet ends when every lane has one or has left its
+// range), skipping a brick crossing when, for every live lane, the brick
+// cannot hold the iso value and lies on the side of the lane's last sample.
+// Then, per lane and in lockstep over the lanes with a crossing, 8
+// bisection steps and headlight shading from central differences, tinted
+// by the second volume's fused LUT (where the surface lies in its box) when
+// the closeup shows more than one. Rays as multi_march (n volumes); returns
+// premultiplied rgba per lane (opaque on the surface, 0 elsewhere).
+void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float3 forward,
+               __global const ushort* voxels, __global const ushort2* bricks, const float* ox, const float* oy,
+               const float* oz, const float* dx, const float* dy, const float* dz, const int* k0a, const int* k1a,
+               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out, float* a_out) {
+  const PacketVolume v = packet_volume(&vols[0], voxels, bricks, ox, oy, oz, dx, dy, dz);
+  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  realv prev = (realv)0.0f, t_prev = (realv)0.0f, ta = (realv)0.0f, tb = (realv)0.0f, va = (realv)0.0f;
+  intv have_prev = (intv)0, found = (intv)0;
+  int k_same = kmin - 1;
+  for (int k = kmin; k <= kmax;) {
+    const intv live = (k0v <= (intv)k) & ((intv)k <= k1v) & (!found);
+    if (!ANY(live) && k >= hmax_i(k0v)) break;  // every lane done
+    const realv t = (realv)((float)k * dt);
+    const PacketSample s = packet_sample(&v, t);
+#if BRICK_SKIP
+    if (k > k_same) {
+      realv lo, hi;
+      const int kn = packet_brick(&v, &s, live, k0v, k, dt, kmax, &lo, &hi);
+      // The crossing test still compares across a skipped brick: a lane's
+      // last sample must lie on the brick's side already.
+      const intv no_crossing = ((hi < iso) | (lo > iso)) & have_prev & ((prev < iso) == (hi < iso));
+      if (ALL(no_crossing | (!live))) {
+        k = max(k + 1, kn);
+        continue;
+      }
+      k_same = kn;
+    }
+#endif
+    const realv val = packet_value(&v, &s);
+    const intv cross = live & have_prev & ((prev < iso) != (val < iso));
+    ta = select(ta, t_prev, cross);
+    tb = select(tb, t, cross);
+    va = select(va, prev, cross);
+    found |= cross;
+    prev = select(prev, val, live);
+    t_prev = select(t_prev, t, live);
+    have_prev |= live;
+    ++k;
+  }
+  realv cr = (realv)0.0f, cg = (realv)0.0f, cb = (realv)0.0f;
+  if (ANY(found)) {
+    for (int it = 0; it < 8; ++it) {
+      const realv tm = 0.5f * (ta + tb);
+      const PacketSample sm = packet_sample(&v, tm);
+      const realv vm = packet_value(&v, &sm);
+      const intv same = (va < iso) == (vm < iso);
+      ta = select(ta, tm, same);
+      va = select(va, vm, same);
+      tb = select(tm, tb, same);
+    }
+    const realv th = 0.5f * (ta + tb);
+    const realv x = v.ox + v.dx * th, y = v.oy + v.dy * th, z = v.oz + v.dz * th;
+    const realv gx = packet_value_at(&v, x + 1.0f, y, z) - packet_value_at(&v, x - 1.0f, y, z);
+    const realv gy = packet_value_at(&v, x, y + 1.0f, z) - packet_value_at(&v, x, y - 1.0f, z);
+    const realv gz = packet_value_at(&v, x, y, z + 1.0f) - packet_value_at(&v, x, y, z - 1.0f);
+    // World normal: the transpose of world_to_index times the index gradient.
+    const float4 w0 = vols[0].world_to_index[0], w1 = vols[0].world_to_index[1], w2 = vols[0].world_to_index[2];
+    const realv nx = w0.x * gx + w1.x * gy + w2.x * gz, ny = w0.y * gx + w1.y * gy + w2.y * gz,
+                nz = w0.z * gx + w1.z * gy + w2.z * gz;
+    const realv gl = sqrt(nx * nx + ny * ny + nz * nz);
+    // Headlight, two-sided: |n . view| with view = -forward; 1 where the
+    // gradient vanishes (the normal is then the view direction).
+    const realv ndv = select((realv)1.0f, fabs(nx * forward.x + ny * forward.y + nz * forward.z) / gl, gl > 0.0f);
+    realv br = (realv)0.92f, bg = (realv)0.88f, bb = (realv)0.80f;
+    if (n > 1) {
+      const PacketVolume v1 = packet_volume(&vols[1], voxels, bricks, ox + LANES, oy + LANES, oz + LANES, dx + LANES,
+                                            dy + LANES, dz + LANES);
+      const PacketSample s1 = packet_sample(&v1, th);
+      const realv u = select((realv)0.0f, packet_window_unit(packet_value(&v1, &s1), sts[1].window_lo, sts[1].window_hi),
+                             packet_present(&v1, &s1));
+      realv lr, lg, lb;
+      packet_lut_rgb(sts[1].fused_lut, u, &lr, &lg, &lb);
+      br = mix(br, lr, u);
+      bg = mix(bg, lg, u);
+      bb = mix(bb, lb, u);
+    }
+    const realv diffuse = 0.2f + 0.7f * ndv, spec = 0.25f * packet_pow32(ndv);
+    const realv on = select((realv)0.0f, (realv)1.0f, found);
+    cr = clamp(br * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
+    cg = clamp(bg * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
+    cb = clamp(bb * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
+  }
+  STOREF(cr, r_out);
+  STOREF(cg, g_out);
+  STOREF(cb, b_out);
+  STOREF(select((realv)0.0f, (realv)1.0f, found), a_out);
+}
+
+// The 2D styles (render_2d in closeups.cl) on a packet: slice, slab MIP,
+// slab mean and fused. Per volume j, (ox, oy, oz)[j * LANES + l] is lane
+// l's slice point in j's index space and (dx, dy, dz) the slab direction;
+// the slab's samples lie at t = s step, |s| <= half_n, and a sample outside
+// the volume's box counts for nothing. Every lane is shaded (the caller
+// stores its closeup's). Returns premultiplied rgba per lane (opaque where a volume shows, 0 elsewhere).
+void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __global const ushort* voxels,
+                __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
+                const float* dy, const float* dz, int half_n, float step, float* r_out, float* g_out, float* b_out,
+                float* a_out) {
+  realv agg[CU_MAX_CLOSEUP_VOLUMES];
+  intv inside[CU_MAX_CLOSEUP_VOLUMES];
+  for (int j = 0; j < n; ++j) {
+    const PacketVolume v = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES,
+                                         dx + j * LANES, dy + j * LANES, dz + j * LANES);
+    const bool use_max = style == CU_2D_MIP || (style == CU_2D_FUSED && sts[j].modality == CU_MOD_PT);
+    realv m = (realv)(use_max ? -INFINITY : 0.0f);
+    realv count = (realv)0.0f;
+    for (int k = -half_n; k <= half_n; ++k) {
+      const PacketSample s = packet_sample(&v, (realv)((float)k * step));
+      const intv present = packet_present(&v, &s);
+      if (!ANY(present)) continue;
+      const realv val = packet_value(&v, &s);
+      m = select(m, use_max ? fmax(m, val) : m + val, present);
+      count += select((realv)0.0f, (realv)1.0f, present);
+    }
+    inside[j] = count > 0.0f;
+    agg[j] = use_max ? m : select((realv)0.0f, m / count, inside[j]);
+  }
+  realv r, g, b, a;
+  if (style != CU_2D_FUSED || n == 1) {
+    const int lut = style == CU_2D_FUSED ? sts[0].fused_lut : sts[0].lut;
+    packet_lut_rgb(lut, packet_window_unit(agg[0], sts[0].window_lo, sts[0].window_hi), &r, &g, &b);
+    a = select((realv)0.0f, (realv)1.0f, inside[0]);
+  } else {
+    // Fused: the anatomy in grey, PET through its fused LUT on top.
+    int base = -1, pt = -1;
+    for (int j = 0; j < n; ++j) {
+      if (sts[j].modality == CU_MOD_PT && pt < 0) pt = j;
+      else if (base < 0) base = j;
+    }
+    r = g = b = a = (realv)0.0f;
+    if (base >= 0) {
+      const realv u = packet_window_unit(agg[base], sts[base].window_lo, sts[base].window_hi);
+      r = g = b = select((realv)0.0f, u, inside[base]);
+      a = select((realv)0.0f, (realv)1.0f, inside[base]);
+    }
+    if (pt >= 0) {
+      const realv u = select((realv)0.0f, packet_window_unit(agg[pt], sts[pt].window_lo, sts[pt].window_hi), inside[pt]);
+      realv lr, lg, lb;
+      packet_lut_rgb(sts[pt].fused_lut, u, &lr, &lg, &lb);
+      r = mix(r, lr, u);
+      g = mix(g, lg, u);
+      b = mix(b, lb, u);
+      a = fmax(a, u);
+    }
+    a = select((realv)0.0f, (realv)1.0f, a > 0.0f);
+  }
+  // Opaque where shown; premultiplied like the 3D styles (0 elsewhere).
+  STOREF(r * a, r_out);
+  STOREF(g * a, g_out);
+  STOREF(b * a, b_out);
+  STOREF(a, a_out);
 }
 
 #endif

@@ -2,7 +2,10 @@
 // of the largest size that fits a 1024x1024 image, over the phantom's CT
 // (512x512x162) and PET (128x128x162) — per style, printing ms per frame for
 // the closeup pass alone and for the whole frame (overview + closeups +
-// composite), plus the error of a few pixels against the reference.
+// composite), plus the error of a few pixels against the reference; and the
+// CPU target rows of issue 9 (16 3D closeups of r = 120 px over 62.5 mm per
+// 3D style, 16 2D closeups of 240 px over 62.5 mm per 2D style) with the
+// targets beside them.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,10 +30,23 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
+// A style to measure: 3D or 2D, its style enum value, the volumes shown.
+struct StyleCase {
+  bool is3d;
+  int style;  // Style3D or Style2D
+  std::vector<std::string> names;
+  std::vector<int> dev;
+  std::string name() const {
+    return is3d ? style3d_name(Style3D(style)) : std::string("2d-") + style2d_name(Style2D(style));
+  }
+};
+
 // n closeups on a ceil(sqrt(n)) grid, each of the largest radius its cell
-// allows, their volume domains spread over the body.
-std::vector<Closeup> grid_closeups(int n, int size, Style3D style, const std::vector<std::string>& vols,
-                                   const Phantom& ph, double domain_mm, double radius_px) {
+// allows, their volume domains spread over the body. 2D closeups are squares
+// of the same extent, their alignments cycling through axial, coronal,
+// sagittal and oblique; slabs (MIP, mean, fused) are 10 mm thick.
+std::vector<Closeup> grid_closeups(int n, int size, const StyleCase& sc, const Phantom& ph, double domain_mm,
+                                   double radius_px) {
   const int k = int(std::ceil(std::sqrt(double(n))));
   const double cell = double(size) / k;
   const double r = radius_px > 0 ? radius_px : 0.5 * cell - 1.0;
@@ -38,20 +54,32 @@ std::vector<Closeup> grid_closeups(int n, int size, Style3D style, const std::ve
   const std::vector<Lesion>& les = ph.lesions;
   for (int i = 0; i < n; ++i) {
     Closeup c;
-    c.kind = CloseupKind::Volume3D;
-    c.style3d = style;
-    c.volumes = vols;
+    c.volumes = sc.names;
     const Lesion& l = les[size_t(i) % les.size()];
     c.center_mm = l.center_mm + glm::dvec3((i / int(les.size())) * 7.0, 0, -(i / int(les.size())) * 5.0);
     c.size_mm = domain_mm;
-    c.rotation = glm::normalize(glm::dvec4(1.0, 0.1 * i, 0.05 * i, 0.2));
     c.center_px = glm::dvec2((i % k + 0.5) * cell, (i / k + 0.5) * cell);
-    c.radius_px = r;
-    c.iso_value = 300.0;
+    if (sc.is3d) {
+      c.kind = CloseupKind::Volume3D;
+      c.style3d = Style3D(sc.style);
+      c.rotation = glm::normalize(glm::dvec4(1.0, 0.1 * i, 0.05 * i, 0.2));
+      c.radius_px = r;
+      c.iso_value = 300.0;
+    } else {
+      c.kind = CloseupKind::Slice2D;
+      c.style2d = Style2D(sc.style);
+      c.size_px = glm::dvec2(2 * r, 2 * r);
+      c.alignment = Alignment(i % 4);
+      c.normal = glm::normalize(glm::dvec3(0.2 + 0.05 * i, -0.3, 0.9));
+      c.thickness_mm = sc.style == int(Style2D::Slice) ? 0.0 : 10.0;
+    }
     out.push_back(c);
   }
   return out;
 }
+
+// Issue 9's CPU targets (ms): the closeup pass and the whole frame.
+constexpr double kTarget3dMs = 100.0, kTarget2dMs = 30.0, kTargetFrameMs = 250.0;
 }  // namespace
 
 int bench_closeups(const Options& opt) {
@@ -71,24 +99,23 @@ int bench_closeups(const Options& opt) {
   shown[1].fused_lut = Lut::Hot;
   shown[1].tf = make_tf_table(default_tf(Modality::PT, shown[1].window));
   CloseupPass pass(cl);
-  CsvWriter csv(opt.csv, "table,closeups,style,radius_px,domain_mm,closeup_ms,frame_ms,fps,tiles,max_err");
+  CsvWriter csv(opt.csv, "table,closeups,style,size_px,domain_mm,closeup_ms,frame_ms,fps,tiles,max_err,target_ms,frame_target_ms");
 
   // The whole frame, through the frame renderer (overview re-cast each run).
   PhantomFrame pf(ph);
-  struct StyleCase {
-    Style3D style;
-    std::vector<std::string> names;
-    std::vector<int> dev;
-  };
-  const StyleCase cases[] = {{Style3D::Mip, {"CT"}, {0}},
-                             {Style3D::Dvr, {"CT"}, {0}},
-                             {Style3D::Iso, {"CT"}, {0}},
-                             {Style3D::Fusion, {"CT", "PET"}, {0, 1}},
-                             {Style3D::PetModulatedCt, {"CT", "PET"}, {0, 1}},
-                             {Style3D::Ghosting, {"CT", "PET"}, {0, 1}}};
+  const StyleCase cases[] = {{true, int(Style3D::Mip), {"CT"}, {0}},
+                             {true, int(Style3D::Dvr), {"CT"}, {0}},
+                             {true, int(Style3D::Iso), {"CT"}, {0}},
+                             {true, int(Style3D::Fusion), {"CT", "PET"}, {0, 1}},
+                             {true, int(Style3D::PetModulatedCt), {"CT", "PET"}, {0, 1}},
+                             {true, int(Style3D::Ghosting), {"CT", "PET"}, {0, 1}},
+                             {false, int(Style2D::Slice), {"CT"}, {0}},
+                             {false, int(Style2D::Mip), {"CT"}, {0}},
+                             {false, int(Style2D::Mean), {"CT"}, {0}},
+                             {false, int(Style2D::Fused), {"CT", "PET"}, {0, 1}}};
   auto run_case = [&](const char* table, int n, const StyleCase& sc, double domain_mm, double radius) {
-    if (!opt.style.empty() && opt.style != style3d_name(sc.style)) return;
-    const auto cs = grid_closeups(n, opt.size, sc.style, sc.names, ph, domain_mm, radius);
+    if (!opt.style.empty() && opt.style != sc.name()) return;
+    const auto cs = grid_closeups(n, opt.size, sc, ph, domain_mm, radius);
     std::vector<CuCloseup> cus;
     for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
     pass.run(cus, dv, shown, opt.size, opt.size);  // warm-up
@@ -118,20 +145,29 @@ int bench_closeups(const Options& opt) {
     }
     const double frame = pf.frame_ms(cl, cs, sc.names, opt.size, opt.runs);
     const double med = median(ms);
-    std::printf("%-6s %3d  %-17s r=%4.0f  %6.1f mm  closeups %8.1f ms  frame %8.1f ms (%5.1f fps)  tiles %5zu  max err %.4f\n",
-                table, n, style3d_name(sc.style), cs[0].radius_px.value(), domain_mm, med, frame, 1000.0 / frame,
-                pass.tile_count(), max_err);
-    csv.row({table, std::to_string(n), style3d_name(sc.style), fmt(cs[0].radius_px.value()), fmt(domain_mm), fmt(med),
-             fmt(frame), fmt(1000.0 / frame), std::to_string(pass.tile_count()), fmt(max_err)});
+    const double size_px = sc.is3d ? cs[0].radius_px.value() : cs[0].size_px->x;
+    const bool target = std::string(table) == "target";
+    const double goal = sc.is3d ? kTarget3dMs : kTarget2dMs;
+    std::printf("%-6s %3d  %-17s %s=%4.0f  %6.1f mm  closeups %8.1f ms", table, n, sc.name().c_str(),
+                sc.is3d ? "r" : "w", size_px, domain_mm, med);
+    if (target) std::printf(" (target %3.0f: %s)", goal, med <= goal ? "met " : "over");
+    std::printf("  frame %8.1f ms (%5.1f fps)", frame, 1000.0 / frame);
+    if (target) std::printf(" (target %3.0f: %s)", kTargetFrameMs, frame <= kTargetFrameMs ? "met " : "over");
+    std::printf("  tiles %5zu  max err %.4f\n", pass.tile_count(), max_err);
+    csv.row({table, std::to_string(n), sc.name(), fmt(size_px), fmt(domain_mm), fmt(med), fmt(frame),
+             fmt(1000.0 / frame), std::to_string(pass.tile_count()), fmt(max_err), target ? fmt(goal) : "",
+             target ? fmt(kTargetFrameMs) : ""});
   };
   // Table 1: largest closeups that fit, domains of 100 mm.
   if (!opt.target_only)
     for (const StyleCase& sc : cases)
       for (int n : {1, 2, 4, 8, 16}) {
+        if (!sc.is3d) continue;  // Table 1 is 3D
         if (opt.quick && n != 16 && n != 1) continue;
         run_case("table1", n, sc, 100.0, 0.0);
       }
-  // The CPU target: 16 closeups of radius 120 px over 64^3-voxel domains.
+  // The CPU target: 16 closeups of radius 120 px (2D: 240 px squares) over
+  // 64^3-voxel (62.5 mm) domains.
   for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;

@@ -21,6 +21,8 @@ struct Options {
   bool quick = false;       // fewer variants
   bool target_only = false; // closeups: only the CPU target rows
   std::string style;        // closeups: only this style ("" = all)
+  bool ct_only = false;     // overview: only the CT (the VTK comparison's volume)
+  std::string camera_out;   // overview: write the CT's camera as JSON here (bench/vtk_mip.py)
 };
 
 double median(std::vector<double> v);

@@ -13,11 +13,12 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S] [--ct-only] [--camera-out FILE]\n");
       return 2;
     }
     const std::string what = argv[1];
-    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style"}, {"quick", "target"});
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "camera-out"},
+              {"quick", "target", "ct-only"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
@@ -28,6 +29,8 @@ int main(int argc, char** argv) {
     opt.quick = a.has("quick");
     opt.target_only = a.has("target");
     opt.style = a.get("style").value_or("");
+    opt.ct_only = a.has("ct-only");
+    opt.camera_out = a.get("camera-out").value_or("");
     if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
     if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");
     if (what == "overview") return bench::bench_overview(opt);

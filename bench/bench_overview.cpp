@@ -15,6 +15,7 @@
 #include "host/gpu/device_volumes.h"
 #include "host/scene/display.h"
 #include "host/gpu/overview_pass.h"
+#include "host/io/file_io.h"
 #include "host/phantom/phantom.h"
 #include "host/phantom/random.h"
 #include "tests/reference/overview_reference.h"
@@ -82,6 +83,36 @@ double lattice_samples(const Volume& vol, const OverviewCamera& cam, double step
   return total;
 }
 
+// The camera, the sample distance and the volume's grid as JSON, for a
+// second renderer to cast the same rays (bench/vtk_mip.py): world axes and
+// centre (mm), pixel size, and the volume's world-to-index affine (rows).
+void write_camera_json(const std::string& path, const OverviewCamera& cam, const Volume& vol, double dt_mm) {
+  std::string j = "{\n";
+  char buf[512];
+  auto vec = [&](const char* name, glm::dvec3 v) {
+    std::snprintf(buf, sizeof buf, "  \"%s\": [%.17g, %.17g, %.17g],\n", name, v.x, v.y, v.z);
+    j += buf;
+  };
+  vec("center", cam.center);
+  vec("right", cam.right);
+  vec("up", cam.up);
+  vec("forward", cam.forward);
+  std::snprintf(buf, sizeof buf, "  \"width\": %d,\n  \"height\": %d,\n  \"pixel_mm\": %.17g,\n  \"sample_mm\": %.17g,\n",
+                cam.width, cam.height, cam.pixel_mm, dt_mm);
+  j += buf;
+  std::snprintf(buf, sizeof buf, "  \"dims\": [%d, %d, %d],\n", vol.dims.x, vol.dims.y, vol.dims.z);
+  j += buf;
+  const glm::dmat4 w2i = vol.world_to_voxel();
+  j += "  \"world_to_index\": [";
+  for (int r = 0; r < 3; ++r) {
+    std::snprintf(buf, sizeof buf, "%s[%.17g, %.17g, %.17g, %.17g]", r ? ", " : "", w2i[0][r], w2i[1][r], w2i[2][r],
+                  w2i[3][r]);
+    j += buf;
+  }
+  j += "]\n}\n";
+  write_file_atomic(path, j);
+}
+
 }  // namespace
 
 int bench_overview(const Options& opt) {
@@ -98,7 +129,9 @@ int bench_overview(const Options& opt) {
                               {"no-skip raw", 0, false, true},      {"skip raw", 16, true, true},
                               {"skip raw", 8, true, true},          {"skip raw", 4, true, true},
                               {"skip raw", 1, true, true}};
-  for (const Volume* vol : {&ph.ct, &ph.pet}) {
+  std::vector<const Volume*> volumes = {&ph.ct, &ph.pet};
+  if (opt.ct_only) volumes.pop_back();
+  for (const Volume* vol : volumes) {
     OverviewSettings s;
     s.azimuth_deg = 30;
     s.elevation_deg = 20;
@@ -106,6 +139,7 @@ int bench_overview(const Options& opt) {
     const OverviewCamera cam = make_overview_camera(s, *vol, opt.size, opt.size);
     DeviceVolumes dv(cl, {vol});
     const double samples = lattice_samples(*vol, cam, s.step);
+    if (vol == &ph.ct && !opt.camera_out.empty()) write_camera_json(opt.camera_out, cam, *vol, s.step * vol->min_spacing());
     const glm::dvec2 window = vol->modality == Modality::CT ? glm::dvec2(100.0, 1500.0) : data_window(*vol);
     for (const Variant& v : variants) {
       // Other widths only where they differ from the choice (and only on CPUs).

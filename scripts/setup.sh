@@ -17,6 +17,8 @@ packages=(
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data
+  # bench/vtk_mip.py: VTK's CPU fixed-point MIP beside the overview's.
+  python3-vtk9
 )
 
 missing=()

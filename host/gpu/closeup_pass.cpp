@@ -93,8 +93,11 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
     width_ = width;
     height_ = height;
   }
-  const std::vector<float> zero(n * 4, 0.0f);
-  cl_.write(rgba_, zero.size() * sizeof(float), zero.data());
+  // Pixels outside every closeup stay 0: filled on the device rather than
+  // copied from a fresh 16 MB host vector each frame (which dominated cheap
+  // styles' pass time).
+  const cl_float4 zero{};
+  CLOSEUP_CL(clEnqueueFillBuffer(cl_.queue(), rgba_.get(), &zero, sizeof zero, 0, n * sizeof zero, 0, nullptr, nullptr));
   const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
   tiles_ = tiles.size();
   CuFrame f{};

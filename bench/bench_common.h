@@ -22,6 +22,8 @@ struct Options {
   bool target_only = false; // closeups: only the CPU target rows
   std::string style;        // closeups: only this style ("" = all)
   std::string out;          // accuracy: output folder for CSVs and plots
+  bool ct_only = false;     // overview: only the CT (the VTK comparison's volume)
+  std::string camera_out;   // overview: write the CT's camera as JSON here (bench/vtk_mip.py)
 };
 
 double median(std::vector<double> v);

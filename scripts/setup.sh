@@ -20,6 +20,8 @@ packages=(
   python3-pydicom insighttoolkit5-examples mricron-data
   # closeup-bench accuracy plots its CSVs with matplotlib (Debian python3).
   python3-matplotlib
+  # bench/vtk_mip.py: VTK's CPU fixed-point MIP beside the overview's.
+  python3-vtk9
 )
 
 missing=()

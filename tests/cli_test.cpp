@@ -24,6 +24,7 @@
 #include "host/phantom/phantom.h"
 #include "host/core/volume.h"
 #include "tests/child_process.h"
+#include "tests/dicom_writer.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
@@ -440,7 +441,10 @@ TEST_F(Cli, RenderOverviewWritesImageAndRawOutputs) {
   const double s = fov / W;
   const glm::dvec3 ctr = box.center();
   // Range of the data; the float image and trilinear weights allow a tiny slack.
-  const double lo = pet_->min_value(), hi = pet_->max_value(), slack = 1e-5 * (hi - lo) + 1e-6;
+  // The phantom PET has an SUV factor, so the raw outputs are in SUV.
+  ASSERT_GT(pet_->suv_factor, 0.0);
+  const double lo = pet_->min_value() * pet_->suv_factor, hi = pet_->max_value() * pet_->suv_factor;
+  const double slack = 1e-5 * (hi - lo) + 1e-6;
   // Pixel centres closer than this to the box outline are not judged.
   const double edge_mm = 1e-3;
   int hits = 0, misses = 0;
@@ -496,6 +500,91 @@ TEST_F(Cli, RenderSessionLayoutAndSaveSession) {
   const RunResult l = expect_success(dir_, {"layout", s, "--out", laid, "--report"});
   EXPECT_NE(l.out.find("\nlayout of 2 closeups"), std::string::npos) << l.out;
   EXPECT_TRUE(nlohmann::json::parse(read_text(laid)).at("closeups").at(0).contains("center_px"));
+}
+
+// ---- a PET reads in SUV from end to end ------------------------------------------
+
+// A uniform 6x5x4 PET series (4 mm voxels) in Bq/ml with complete SUV tags:
+// 72.5 kg, 370 MBq injected at 09:59:30, scan at 11:00:00 (3630 s), F-18.
+std::vector<closeup_test::SliceSpec> uniform_pet(int16_t raw, bool weight) {
+  std::vector<closeup_test::SliceSpec> out;
+  for (int z = 0; z < 4; ++z) {
+    closeup_test::SliceSpec p;
+    p.series_uid = weight ? "1.2.826.0.1.3680043.2.1125.77.5" : "1.2.826.0.1.3680043.2.1125.77.6";
+    p.modality = "PT";
+    p.rows = 5;
+    p.cols = 6;
+    p.spacing = {4.0, 4.0};
+    p.ipp = {-10, -8, -6 + 4.0 * z};
+    p.slope = 1.0;
+    p.intercept = 0.0;
+    p.pixels.assign(30, raw);
+    p.extra[{0x0054, 0x1001}] = {gdcm::VR::CS, "BQML"};
+    p.extra[{0x0028, 0x0051}] = {gdcm::VR::CS, "ATTN\\DECY"};
+    p.extra[{0x0054, 0x1102}] = {gdcm::VR::CS, "START"};
+    if (weight) p.extra[{0x0010, 0x1030}] = {gdcm::VR::DS, "72.5"};
+    p.extra[{0x0008, 0x0021}] = {gdcm::VR::DA, "20240131"};
+    p.extra[{0x0008, 0x0031}] = {gdcm::VR::TM, "110000"};
+    p.radiopharmaceutical[{0x0018, 0x1074}] = "370000000";
+    p.radiopharmaceutical[{0x0018, 0x1075}] = "6586.2";
+    p.radiopharmaceutical[{0x0018, 0x1072}] = "095930.00";
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST_F(Cli, DicomPetWithSuvTagsReadsInSuv) {
+  // Hand computation of the SUVbw factor: weight_g / (dose * 2^(-dt / T)).
+  const double factor = 72500.0 / (370e6 * std::pow(2.0, -3630.0 / 6586.2));
+  const int16_t raw = int16_t(std::lround(3.5 / factor));  // about SUV 3.5
+  const double suv = raw * factor;
+  const fs::path series = dir_ / "dicom" / "pet";
+  fs::create_directories(series);
+  const auto slices = uniform_pet(raw, true);
+  for (size_t z = 0; z < slices.size(); ++z)
+    closeup_test::write_slice(series / ("IM" + std::to_string(z)), slices[z]);
+  const fs::path nosuv = dir_ / "dicom" / "pet_nosuv";
+  fs::create_directories(nosuv);
+  const auto bad = uniform_pet(raw, false);
+  for (size_t z = 0; z < bad.size(); ++z) closeup_test::write_slice(nosuv / ("IM" + std::to_string(z)), bad[z]);
+
+  // `closeup series` names the units each series will be shown in.
+  const RunResult ls = expect_success(dir_, {"series", (dir_ / "dicom").string()});
+  EXPECT_NE(ls.out.find("units: SUVbw"), std::string::npos) << ls.out;
+  EXPECT_NE(ls.out.find("units: Bq/ml (no SUV: PatientWeight (0010,1030) missing)"), std::string::npos) << ls.out;
+
+  // --window 0,7 is in SUV: the value half way up the window is mid-grey
+  // under the PET overview's inverted grey; in Bq/ml it would be black.
+  const int W = 32, H = 32;
+  const std::string raw_dir = file("raw");
+  const RunResult r = expect_success(dir_, {"render", "--volume", "PET=" + series.string(), "--reference", "PET",
+                                            "--size", "32x32", "--window", "0,7", "--out", file("pet.png"),
+                                            "--raw-out", raw_dir});
+  EXPECT_EQ(r.out.find("note:"), std::string::npos) << r.out;  // it is in SUV: nothing to say
+  int w = 0, h = 0, c = 0;
+  const std::vector<float> value = read_float_image((fs::path(raw_dir) / "overview_value.exr").string(), w, h, c);
+  ASSERT_EQ(size_t(w) * h * c, size_t(W) * H);
+  int hits = 0;
+  for (float v : value)
+    if (std::isfinite(v)) {
+      ++hits;
+      ASSERT_NEAR(v, suv, 1e-5 * suv);
+    }
+  EXPECT_GT(hits, W * H / 10);
+  const std::vector<float> png = read_float_image(file("pet.png"), w, h, c);
+  const size_t centre = (size_t(H / 2) * W + W / 2) * size_t(c);
+  ASSERT_TRUE(std::isfinite(value[size_t(H / 2) * W + W / 2]));
+  EXPECT_NEAR(png[centre], 1.0 - suv / 7.0, 0.01);  // read_float_image gives 0..1
+}
+
+TEST_F(Cli, PetWithoutSuvSaysSoOnceOnStdout) {
+  const std::string path = file("tiny_pet.nii");
+  save_nifti(tiny_volume(), path);  // PT, no SUV factor
+  const RunResult r = expect_success(dir_, {"render", "--volume", "PET=" + path, "--reference", "PET", "--size",
+                                            "16x16", "--out", file("t.png")});
+  const size_t at = r.out.find("note: PET 'PET' has no SUV factor");
+  EXPECT_NE(at, std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("note:", at + 1), std::string::npos) << r.out;
 }
 
 }  // namespace

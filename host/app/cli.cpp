@@ -160,6 +160,11 @@ void check_frame_fits(const DeviceInfo& d, int width, int height) {
                 mib(size_t(need)) + ", " + d.name + " has " + mib(d.global_mem) + ")");
 }
 
+// Says once, on stdout, which PET volumes are not in SUV.
+void print_unit_notes(const Scene& scene, const SceneVolumes& vols) {
+  for (const std::string& n : unit_notes(scene, vols)) std::printf("note: %s\n", n.c_str());
+}
+
 struct RenderOutputs {
   std::string image, raw_dir, session;
 };
@@ -168,6 +173,7 @@ struct RenderOutputs {
 Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   const SceneVolumes vols = load_scene_volumes(scene);
+  print_unit_notes(scene, vols);
   FrameRenderer fr(cl);
   Frame f = fr.render(scene, vols);
   write_rgba8(out.image, scene.image.width, scene.image.height, f.rgba.data());
@@ -367,6 +373,7 @@ int cmd_view(int argc, char** argv) {
   ClContext cl(cl_options(a));
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   SceneVolumes vols = load_scene_volumes(scene);
+  print_unit_notes(scene, vols);
   ui::run_viewer(cl, std::move(scene), std::move(vols), o);
   if (!o.screenshot_path.empty()) std::printf("wrote %s\n", o.screenshot_path.c_str());
   if (!o.save_session_path.empty()) std::printf("wrote %s\n", o.save_session_path.c_str());

@@ -47,12 +47,15 @@ layout::Input layout_input(const LayoutPassInput& in, const std::vector<Closeup>
     it.pinned = c.pinned && c.center_px.has_value();
     it.has_position = c.center_px.has_value();
     if (c.center_px) it.center_px = *c.center_px;
-    if (c.kind == CloseupKind::Volume3D && c.radius_px) {
+    // Importance is the source of size (paper 3.2): a size given with the
+    // closeup (a saved session) holds only when the user pinned it; a 2D
+    // closeup's saved size still gives its aspect.
+    if (c.kind == CloseupKind::Volume3D && c.radius_px && c.pinned) {
       it.fixed_size = true;
       it.radius_px = *c.radius_px;
     }
     if (c.kind == CloseupKind::Slice2D && c.size_px) {
-      it.fixed_size = true;
+      it.fixed_size = c.pinned;
       it.size_px = *c.size_px;
       it.aspect = c.size_px->x / std::max(1e-9, c.size_px->y);
     }

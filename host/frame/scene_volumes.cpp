@@ -1,6 +1,7 @@
 #include "host/frame/scene_volumes.h"
 
 #include "host/core/error.h"
+#include "host/io/suv.h"
 #include "host/io/transform_io.h"
 #include "host/io/volume_io.h"
 #include "host/scene/display.h"
@@ -42,11 +43,25 @@ SceneVolumes load_scene_volumes(const Scene& scene) {
     const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
     auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
     v->modality = st.modality;
+    // A PET with a known SUV factor is shown in SUV everywhere (DESIGN.md).
+    express_in_suv(*v);
     if (!st.transform.empty())
       v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);
     sv.by_index[i] = std::move(v);
   }
   return sv;
+}
+
+std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols) {
+  std::vector<std::string> notes;
+  for (size_t i = 0; i < scene.volumes.size() && i < vols.by_index.size(); ++i) {
+    const Volume* v = vols.by_index[i].get();
+    if (!v || v->modality != Modality::PT || v->units == "SUVbw") continue;
+    const std::string u = value_units(*v);
+    notes.push_back("PET '" + scene.volumes[i].name + "' has no SUV factor: its values, windows and labels are in " +
+                    u + ", not SUV");
+  }
+  return notes;
 }
 
 ShownVolume shown_volume(const VolumeStyle& style, const Volume& v) {

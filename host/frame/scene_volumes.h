@@ -19,7 +19,11 @@ struct SceneVolumes {
   std::vector<std::unique_ptr<Volume>> by_index;  // parallel to Scene::volumes
   const Volume* get(const Scene& s, const std::string& name) const;
 };
+// A PET with an SUV factor comes out in SUVbw (host/io/suv.h express_in_suv).
 SceneVolumes load_scene_volumes(const Scene& scene);
+// One line for each loaded PET that is not in SUV (no SUV factor): the
+// commands print them once on stdout, so that a user reading Bq/ml knows.
+std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols);
 // Indices of the scene volumes the overview or a closeup uses.
 std::vector<size_t> used_volumes(const Scene& scene);
 // Index of the scene volume called `name`, -1 when there is none.

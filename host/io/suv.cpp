@@ -188,4 +188,32 @@ SuvFactor body_weight_suv_factor(const PetTags& t) {
   return r;
 }
 
+PetUnits pet_units(const PetTags& tags) {
+  const SuvFactor suv = body_weight_suv_factor(tags);
+  PetUnits u;
+  if (tags.units == "GML") {
+    u.units = "SUVbw";
+    u.suv_factor = 1.0;
+  } else {
+    u.units = tags.units == "BQML" ? "Bq/ml" : "";
+    u.suv_factor = suv.factor;
+    u.problem = suv.problem;
+  }
+  return u;
+}
+
+bool express_in_suv(Volume& v) {
+  if (v.modality != Modality::PT || !(v.suv_factor > 0.0) || !std::isfinite(v.suv_factor)) return false;
+  if (v.suv_factor == 1.0 && v.units == "SUVbw") return false;
+  v.value_scale *= v.suv_factor;
+  v.value_offset *= v.suv_factor;
+  v.suv_factor = 1.0;
+  v.units = "SUVbw";
+  return true;
+}
+
+std::string value_units(const Volume& v) {
+  return v.units.empty() ? "stored units" : v.units;
+}
+
 }  // namespace closeup

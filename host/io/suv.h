@@ -20,11 +20,16 @@
 //
 //   SUVbw = value [Bq/ml] * weight [g] / (dose [Bq] * 2^(-dt / half_life))
 //
-// so the volume keeps Bq/ml and Volume::suv_factor = weight_g / decayed dose.
+// so the loader keeps Bq/ml and Volume::suv_factor = weight_g / decayed dose;
+// the scene then shows the volume in SUV (express_in_suv): every window,
+// transfer function, iso value, raw output and label of a PET is in SUVbw
+// whenever the factor is known (DESIGN.md "A volume").
 #pragma once
 
 #include <optional>
 #include <string>
+
+#include "host/core/volume.h"
 
 namespace closeup {
 
@@ -42,6 +47,27 @@ struct SuvFactor {
 };
 
 SuvFactor body_weight_suv_factor(const PetTags& tags);
+
+// What a PET series' values are once loaded: units "Bq/ml" (BQML), "SUVbw"
+// (GML, suv_factor 1) or "" (other units, as stored); the SUV factor, 0 when
+// unknown, with the reason in `problem` (empty when known).
+struct PetUnits {
+  std::string units;
+  double suv_factor = 0.0;
+  std::string problem;
+};
+PetUnits pet_units(const PetTags& tags);
+
+// A PET whose SUV factor is known re-expressed in SUVbw: value_scale and
+// value_offset times the factor (the stored values and the brick grid stay,
+// so it is exact and costs nothing), units "SUVbw", suv_factor 1 (its values
+// now are SUV). Returns false and changes nothing for other volumes: other
+// modalities, a PET without a factor, one already in SUV.
+bool express_in_suv(Volume& v);
+
+// The unit a user reads the volume's values in: "SUVbw", "HU", "Bq/ml", or
+// "stored units" when the file named none.
+std::string value_units(const Volume& v);
 
 // DICOM DA ("YYYYMMDD", also "YYYY.MM.DD") and TM ("HHMMSS.FFFFFF", "HHMM",
 // "HH", "HH:MM:SS") to seconds since 1970-01-01 / since midnight; DT

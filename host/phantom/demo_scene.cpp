@@ -7,6 +7,7 @@
 #include "host/core/error.h"
 #include "host/io/image_io.h"
 #include "host/io/nifti_io.h"
+#include "host/io/suv.h"
 #include "host/io/transform_io.h"
 
 namespace closeup {
@@ -25,7 +26,11 @@ PhantomFiles write_phantom_files(const Phantom& ph, const std::string& dir, bool
   auto at = [&](const std::string& f) { return fs::absolute(fs::path(dir) / f).lexically_normal().string(); };
   PhantomFiles f{at("ct" + ext), at("pet" + ext), at("mr" + ext), at("mr_to_ct.tfm")};
   save_nifti(ph.ct, f.ct);
-  save_nifti(ph.pet, f.pet);
+  // The PET file is in SUV (the phantom's SUV factor applied), as a PET
+  // reads on a workstation; its header records units SUVbw.
+  Volume pet = ph.pet;
+  express_in_suv(pet);
+  save_nifti(pet, f.pet);
   Volume mr = ph.mr;
   mr.index_to_world = phantom_mr_misregistration() * mr.index_to_world;
   save_nifti(mr, f.mr);

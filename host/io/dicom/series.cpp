@@ -155,6 +155,24 @@ std::string fmt(double v, int prec = 3) {
   return buf;
 }
 
+// The units of a PET series' values and its SUV factor (host/io/suv.h),
+// from the first slice's tags and the earliest acquisition time of all.
+PetUnits series_pet_units(const std::vector<SliceHeader>& headers) {
+  PetTags tags = headers.front().pet;
+  // The earliest acquisition time of the series is its scan start.
+  std::optional<double> earliest;
+  for (const SliceHeader& h : headers) {
+    const auto d = dicom_date_seconds(h.pet.acquisition_date);
+    const auto t = dicom_time_seconds(h.pet.acquisition_time);
+    if (d && t && (!earliest || *d + *t < *earliest)) {
+      earliest = *d + *t;
+      tags.acquisition_date = h.pet.acquisition_date;
+      tags.acquisition_time = h.pet.acquisition_time;
+    }
+  }
+  return pet_units(tags);
+}
+
 // Building the volume of one series.
 
 Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice> slices, const std::string& source,
@@ -225,27 +243,10 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
   if (modality == Modality::CT) {
     v.units = "HU";
   } else if (modality == Modality::PT) {
-    PetTags tags = first.pet;
-    // The earliest acquisition time of the series is its scan start.
-    std::optional<double> earliest;
-    for (const SliceHeader& h : headers) {
-      const auto d = dicom_date_seconds(h.pet.acquisition_date);
-      const auto t = dicom_time_seconds(h.pet.acquisition_time);
-      if (d && t && (!earliest || *d + *t < *earliest)) {
-        earliest = *d + *t;
-        tags.acquisition_date = h.pet.acquisition_date;
-        tags.acquisition_time = h.pet.acquisition_time;
-      }
-    }
-    const SuvFactor suv = body_weight_suv_factor(tags);
-    if (tags.units == "GML") {
-      v.units = "SUVbw";
-      v.suv_factor = 1.0;
-    } else {
-      v.units = tags.units == "BQML" ? "Bq/ml" : "";
-      v.suv_factor = suv.factor;
-      if (suv.factor == 0.0) warn(source + ": no SUV for PET series '" + name + "': " + suv.problem);
-    }
+    const PetUnits u = series_pet_units(headers);
+    v.units = u.units;
+    v.suv_factor = u.suv_factor;
+    if (!u.problem.empty()) warn(source + ": no SUV for PET series '" + name + "': " + u.problem);
   }
   return v;
 }
@@ -507,6 +508,13 @@ std::vector<SeriesInfo> list_series(const std::string& dir) {
     s.folder = fs::path(h.source).parent_path().string();
     s.files = int(slices.size());
     s.dims = glm::ivec3(h.columns, h.rows, s.files);
+    if (modality_of(h.modality) == Modality::CT) s.units = "HU";
+    if (modality_of(h.modality) == Modality::PT) {
+      std::vector<SliceHeader> headers;
+      for (const ParsedSlice& p : slices) headers.push_back(p.h);
+      const PetUnits u = series_pet_units(headers);
+      s.units = u.suv_factor > 0 ? "SUVbw" : (u.units.empty() ? "as stored" : u.units) + " (no SUV: " + u.problem + ")";
+    }
     out.push_back(s);
   }
   std::sort(out.begin(), out.end(), [](const SeriesInfo& x, const SeriesInfo& y) {
@@ -521,13 +529,14 @@ std::string format_series_table(const std::string& dir, const std::vector<Series
     o << dir << ": no DICOM image series\n";
     return o.str();
   }
-  o << "modality  dims          files  description / --volume spec\n";
+  o << "modality  dims          files  description / --volume spec / units\n";
   for (const SeriesInfo& s : series) {
     char line[64];
     std::snprintf(line, sizeof line, "%-8s  %4dx%4dx%-4d %5d  ", s.modality.substr(0, 8).c_str(), s.dims.x, s.dims.y,
                   s.dims.z, s.files);
     o << line << (s.description.empty() ? "(no description)" : s.description) << "\n"
-      << "          " << dir << "#" << s.uid << "\n";
+      << "          " << dir << "#" << s.uid << "\n"
+      << "          units: " << (s.units.empty() ? "as stored" : s.units) << "\n";
   }
   return o.str();
 }

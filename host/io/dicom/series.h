@@ -67,6 +67,10 @@ struct SeriesInfo {
   std::string folder;       // folder of its first file
   int files = 0;            // number of image files
   glm::ivec3 dims{0};       // columns, rows, files
+  // What its values will be in once loaded and shown: "HU", "SUVbw" (PET
+  // with an SUV factor: the scene shows it in SUV), "Bq/ml (no SUV: <why>)",
+  // "" (as stored).
+  std::string units;
 };
 
 // Every image series below `dir`, sorted by folder, then description, then uid.

@@ -373,8 +373,9 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
                      CuVolume* vols, CuStyle* styles) {
   for (int j = 0; j < cu->volume_count; ++j) {
     const int vi = j == 0 ? cu->volumes.x : j == 1 ? cu->volumes.y : j == 2 ? cu->volumes.z : cu->volumes.w;
+    const int si = j == 0 ? cu->styles.x : j == 1 ? cu->styles.y : j == 2 ? cu->styles.z : cu->styles.w;
     vols[j] = volumes[vi];
-    styles[j] = styles_in[vi];
+    styles[j] = styles_in[si];
   }
 }
 
@@ -482,7 +483,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     }
     if (cu.kind == CU_KIND_3D && (mip || dvr)) {
       const CuVolume vol = volumes[cu.volumes.x];
-      const CuStyle st = styles_in[cu.volumes.x];
+      const CuStyle st = styles_in[cu.styles.x];
       const float k = cu.mm_per_px, R = 0.5f * cu.size_mm, dt = cu.step_mm;
       const float3 di = affine_vector(vol.world_to_index[0], vol.world_to_index[1], vol.world_to_index[2], cu.forward.xyz);
       float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];

@@ -28,6 +28,7 @@ __kernel void layout_report(__global const CuVolume* v, __global const CuOvervie
   out[i++] = (int)sizeof(CuCloseup);
   out[i++] = OFF(cu, volumes);
   out[i++] = OFF(cu, tf_step_offsets);
+  out[i++] = OFF(cu, styles);
   out[i++] = OFF(cu, screen_x);
   out[i++] = OFF(cu, radius_px);
   out[i++] = OFF(cu, size_mm);

@@ -21,6 +21,7 @@ TEST(ParamLayout, KernelReportsTheHostsSizesAndOffsets) {
       int(offsetof(CuOverview, lut)), int(offsetof(CuOverview, skip_floor)),
       int(sizeof(CuStyle)),     int(offsetof(CuStyle, tf_offset)),   int(offsetof(CuStyle, modality)),
       int(sizeof(CuCloseup)),   int(offsetof(CuCloseup, volumes)),   int(offsetof(CuCloseup, tf_step_offsets)),
+      int(offsetof(CuCloseup, styles)),
       int(offsetof(CuCloseup, screen_x)), int(offsetof(CuCloseup, radius_px)), int(offsetof(CuCloseup, size_mm)),
       int(offsetof(CuCloseup, kind)), int(offsetof(CuCloseup, style)), int(offsetof(CuCloseup, volume_count)),
       int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_context)),

@@ -58,7 +58,7 @@ const char* kFullSession = R"({
      "window": [-1000, 2000], "lut": "rainbow", "fused_lut": "hot",
      "tf": [[-500, 0, 0, 0, 0], [100.5, 0.2, 0.3, 0.4, 0.05], [1200, 1, 1, 1, 1]]},
     {"name": "PET", "path": "data/pet.nii.gz", "modality": "PT", "window": [0, 25000]},
-    {"name": "MR", "path": "data/mr.nii", "modality": "MR"}
+    {"name": "MR", "path": "data/mr.nii", "modality": "MR", "window": "auto"}
   ],
   "image": {"width": 800, "height": 600},
   "overview": {"reference": "PET", "view": "left", "azimuth": 12.5, "elevation": -20,
@@ -71,7 +71,9 @@ const char* kFullSession = R"({
      "pinned": true, "annotation": "Läsion im Hals, SUVmax 8.1"},
     {"kind": "2d", "volumes": ["CT", "PET"], "style": "fused", "center_mm": [-5, 0, 40],
      "size_mm": 120, "alignment": "coronal", "thickness_mm": 4, "importance": 0.3,
-     "center_px": [600, 300], "size_px": [200, 150]},
+     "center_px": [600, 300], "size_px": [200, 150],
+     "display": {"CT": {"window": "lung"},
+                 "PET": {"window": [0, 12], "lut": "hot", "tf": [[1, 0, 0, 0, 0], [10, 1, 1, 0, 0.5]]}}},
     {"kind": "2d", "volumes": ["MR"], "style": "slice", "slab": "mean", "center_mm": [0, 0, 0],
      "size_mm": 90, "alignment": "oblique", "normal": [0, 3, 4], "thickness_mm": 10},
     {"kind": "3d", "volumes": ["MR"], "style": "dvr", "center_mm": [0, 5, 0]}
@@ -113,6 +115,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
     EXPECT_EQ(x.resolved_path, y.resolved_path) << w;
     EXPECT_EQ(x.modality, y.modality) << w;
     expect_opt_near(x.window, y.window, w + ".window");
+    EXPECT_EQ(x.window_preset, y.window_preset) << w;
     EXPECT_EQ(x.lut, y.lut) << w;
     EXPECT_EQ(x.fused_lut, y.fused_lut) << w;
     ASSERT_EQ(x.tf.size(), y.tf.size()) << w;
@@ -150,6 +153,16 @@ void expect_same_scene(const Scene& a, const Scene& b) {
     expect_opt_near(c.center_px, d.center_px, w + ".center_px");
     EXPECT_EQ(c.pinned, d.pinned) << w;
     EXPECT_EQ(c.annotation, d.annotation) << w;
+    ASSERT_EQ(c.display.size(), d.display.size()) << w;
+    for (const auto& [name, x] : c.display) {
+      ASSERT_TRUE(d.display.count(name)) << w << ".display." << name;
+      const DisplayOverride& y = d.display.at(name);
+      expect_opt_near(x.window, y.window, w + ".display." + name + ".window");
+      EXPECT_EQ(x.window_preset, y.window_preset) << w << name;
+      EXPECT_EQ(x.lut, y.lut) << w << name;
+      ASSERT_EQ(x.tf.size(), y.tf.size()) << w << name;
+      for (size_t k = 0; k < x.tf.size(); ++k) EXPECT_NEAR(x.tf[k].value, y.tf[k].value, kTol) << w << name;
+    }
     if (c.kind == CloseupKind::Volume3D) {
       EXPECT_EQ(c.style3d, d.style3d) << w;
       expect_vec_near(c.rotation, d.rotation, kTol, w + ".rotation");
@@ -412,6 +425,28 @@ TEST(SessionErrors, EachBadInputNamesItsKeyPath) {
       {"tf unsorted", base_with(R"(, "tf": [[10, 0, 0, 0, 0], [5, 1, 1, 1, 1]])", "", ""), "volumes[1].tf[1]"},
       {"tf alpha", base_with(R"(, "tf": [[10, 0, 0, 0, 1.5]])", "", ""), "volumes[1].tf[0][4] must be in [0, 1]"},
       {"tf point shape", base_with(R"(, "tf": [[10, 0, 0, 0]])", "", ""), "volumes[1].tf[0] must be [value"},
+      {"unknown preset", base_with(R"(, "window": "lungs")", "", ""),
+       "volumes[1].window: unknown window preset 'lungs' (presets: soft-tissue (CT), lung (CT), bone (CT), brain "
+       "(CT), liver (CT), suv-0-5 (PT), suv-0-10 (PT), suv-0-15 (PT), auto (any))"},
+      {"preset of another modality", base_with(R"(, "window": "lung")", "", ""),
+       "volumes[1].window: window preset 'lung' is for CT, not PT"},
+      {"window type", base_with(R"(, "window": 5)", "", ""), "volumes[1].window must be [lo, hi] or a window preset"},
+      {"overview preset", base_with("", R"("reference": "PET", "window": "bone")", ""),
+       "overview.window: window preset 'bone' is for CT, not PT"},
+      {"display of another volume", base_with("", "", closeup3(R"("display": {"PET": {"window": [0, 5]}})")),
+       "closeups[0].display.PET: the closeup shows no volume named 'PET'"},
+      {"display preset", base_with("", "", closeup3(R"("display": {"CT": {"window": "suv-0-5"}})")),
+       "closeups[0].display.CT.window: window preset 'suv-0-5' is for PT, not CT"},
+      {"display bad window", base_with("", "", closeup3(R"("display": {"CT": {"window": [3, 1]}})")),
+       "closeups[0].display.CT.window must be [lo, hi] with lo < hi"},
+      {"display lut", base_with("", "", closeup3(R"("display": {"CT": {"lut": "jet"}})")),
+       "closeups[0].display.CT.lut: unknown lut 'jet'"},
+      {"display tf", base_with("", "", closeup3(R"("display": {"CT": {"tf": [[1, 0, 0, 0, 2]]}})")),
+       "closeups[0].display.CT.tf[0][4] must be in [0, 1]"},
+      {"display iso on 2D", base_with("", "", closeup2(R"("display": {"PET": {"iso": 3}})")),
+       "closeups[0].display.PET.iso applies to 3D closeups only"},
+      {"display iso twice", base_with("", "", closeup3(R"("iso_value": 2, "display": {"CT": {"iso": 3}})")),
+       "closeups[0].display.CT.iso and closeups[0].iso_value are the same value"},
       {"reference", base_with("", R"("reference": "MR")", ""), "overview.reference: no volume named 'MR'"},
       {"view", base_with("", R"("view": "front")", ""), "overview.view: unknown view 'front'"},
       {"fov", base_with("", R"("fov_mm": 0)", ""), "overview.fov_mm must be > 0"},
@@ -645,6 +680,51 @@ TEST(Scene, OverviewRotationFollowsAzimuthAndElevation) {
   q = overview_rotation(o);
   expect_vec_near(rot(q, {1, 0, 0}), {1, 0, 0}, 1e-12, "right");
   expect_vec_near(rot(q, {0, 0, -1}), {0, 0, -1}, 1e-12, "forward");
+}
+
+// Presets (window_preset.h) read as their windows, keep their names through
+// a save, and give way to numbers once the window is edited.
+TEST(SessionPresets, NamedWindowsReadAsTheirRanges) {
+  const std::string text = R"({"closeup_session": 1, "volumes": [
+      {"name": "ct", "path": "ct.nii", "modality": "CT", "window": "bone"},
+      {"name": "pet", "path": "pet.nii", "modality": "PT", "window": "suv-0-10"},
+      {"name": "mr", "path": "mr.nii", "modality": "MR", "window": "auto"}],
+    "overview": {"reference": "ct", "window": "auto"},
+    "closeups": [{"kind": "2d", "volumes": ["ct", "pet"], "style": "fused", "center_mm": [1, 2, 3],
+                  "display": {"ct": {"window": "lung"}, "pet": {"window": "suv-0-5", "lut": "rainbow"}}},
+                 {"kind": "3d", "volumes": ["ct"], "style": "iso", "center_mm": [1, 2, 3],
+                  "display": {"ct": {"window": "brain", "iso": 250}}}]})";
+  const Scene s = parse_session(text, "/data", "session.json", false);
+  // W/L as radiologists write them: [L - W/2, L + W/2].
+  expect_vec_near(*s.volumes[0].window, {400 - 900, 400 + 900}, kTol, "bone");
+  EXPECT_EQ(s.volumes[0].window_preset, "bone");
+  expect_vec_near(*s.volumes[1].window, {0, 10}, kTol, "suv-0-10");
+  EXPECT_FALSE(s.volumes[2].window.has_value());  // auto: from the values each view shows
+  EXPECT_EQ(s.volumes[2].window_preset, "auto");
+  EXPECT_FALSE(s.overview.window.has_value());
+  EXPECT_EQ(s.overview.window_preset, "auto");
+  const DisplayOverride& lung = s.closeups[0].display.at("ct");
+  expect_vec_near(*lung.window, {-600 - 750, -600 + 750}, kTol, "lung");
+  const DisplayOverride& suv = s.closeups[0].display.at("pet");
+  expect_vec_near(*suv.window, {0, 5}, kTol, "suv-0-5");
+  EXPECT_EQ(suv.lut, Lut::Rainbow);
+  expect_vec_near(*s.closeups[1].display.at("ct").window, {0, 80}, kTol, "brain");
+  EXPECT_EQ(s.closeups[1].iso_value, 250.0);
+
+  // Names are written back while the window is still the preset's...
+  const std::string saved = session_to_json(s, "/data");
+  for (const char* name : {"\"window\": \"bone\"", "\"window\": \"suv-0-10\"", "\"window\": \"auto\"",
+                           "\"window\": \"lung\"", "\"window\": \"suv-0-5\"", "\"window\": \"brain\""})
+    EXPECT_NE(saved.find(name), std::string::npos) << name << "\n" << saved;
+  // ...and numbers once it was edited (a Ctrl+drag in the viewer).
+  Scene edited = s;
+  edited.volumes[0].window = glm::dvec2(-400, 1200);
+  edited.closeups[0].display["ct"].window = glm::dvec2(-1000, 0);
+  const Scene back = parse_session(session_to_json(edited, "/data"), "/data", "back.json", false);
+  expect_vec_near(*back.volumes[0].window, {-400, 1200}, kTol, "edited");
+  EXPECT_EQ(back.volumes[0].window_preset, "");
+  expect_vec_near(*back.closeups[0].display.at("ct").window, {-1000, 0}, kTol, "edited display");
+  EXPECT_EQ(back.closeups[0].display.at("ct").window_preset, "");
 }
 
 TEST(Scene, EnumNamesRoundTrip) {

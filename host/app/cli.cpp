@@ -26,6 +26,7 @@
 #include "host/io/dicom/series.h"
 #include "host/io/transform_io.h"
 #include "host/scene/session.h"
+#include "host/scene/window_preset.h"
 #include "layout/quality.h"
 #include "ui/viewer_window.h"
 
@@ -47,10 +48,13 @@ commands:
       Runs the closeup layout alone and writes the session with screen domains.
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
-         [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI]
+         [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI|PRESET]
          [--lut L] [--perspective] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
+      Windows in data units (a PET with an SUV factor: SUV) or a preset:
+      CT soft-tissue lung bone brain liver, PT suv-0-5 suv-0-10 suv-0-15,
+      any auto (the MIP's 1st-99.5th percentile, the default but for PET).
   view [SESSION.json | --volume NAME=PATH ... --reference NAME [--transform NAME=FILE]]
        [--replay EVENTS.jsonl [--screenshot OUT.png] [--save-session OUT.json]]
       Opens the interactive viewer (a window of the scene's image size; h or F1
@@ -270,7 +274,18 @@ int cmd_render(int argc, char** argv) {
     if (!(*v > 0)) throw Error("--step must be > 0");
     s.step = *v;
   }
-  if (auto v = a.pair("window")) {
+  if (auto w = a.get("window"); w && w->find(',') == std::string::npos) {
+    // A preset name (window_preset.h) for the reference volume's modality.
+    const WindowPreset& p = [&]() -> const WindowPreset& {
+      try {
+        return window_preset(*w, find_volume(scene, s.reference)->modality);
+      } catch (const Error& e) {
+        throw Error(ErrorKind::Option, "--window", e.what());
+      }
+    }();
+    s.window_preset = p.name;
+    s.window = p.from_data ? std::nullopt : std::optional(p.range);
+  } else if (auto v = a.pair("window")) {
     if (!(v->y > v->x)) throw Error("--window '" + *a.get("window") + "' needs LO < HI");
     s.window = *v;
   }

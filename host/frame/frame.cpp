@@ -67,11 +67,11 @@ Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const 
   if (!ref) throw Error("overview reference '" + scene.overview.reference + "' is not loaded");
   f.camera = make_overview_camera(scene.overview, *ref, scene.image.width, scene.image.height);
   upload_volumes(scene, vols);
-  overview_pass(scene, f);
+  overview_pass(scene, vols, f);
   const auto t_layout = Clock::now();
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
-  closeups_pass(scene, f);
+  closeups_pass(scene, vols, f);
   const auto t_comp = Clock::now();
   decorations_pass(*ref, f);
   text_pass(scene, vols, f);
@@ -109,13 +109,13 @@ int FrameRenderer::device_index(const Scene& scene, const std::string& name) con
 
 // Inputs: the camera, the image size, the reference volume, its step,
 // window and LUT. Output: the overview image, its foreground mask.
-void FrameRenderer::overview_pass(const Scene& scene, Frame& f) {
+void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   const int ref_dev = device_index(scene, scene.overview.reference);
   OverviewRequest req;
   req.volume = ref_dev;
   req.step = scene.overview.step;
-  req.window = scene.overview.window ? *scene.overview.window : shown_[size_t(ref_dev)].window;
+  req.window = overview_window(scene, vols, shown_[size_t(ref_dev)], f.camera.forward);
   req.lut = scene.overview.lut ? *scene.overview.lut : shown_[size_t(ref_dev)].lut;
   req.raw = true;  // the layout reads the value (foreground) and picking the positions
   light_background_ = req.lut == Lut::InvertedGray;
@@ -158,7 +158,7 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
 
 // Inputs: every closeup's parameter-buffer entry and how each volume is
 // shown. Output: the closeup-ID buffer and the closeups' colours.
-void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
+void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
   for (const Closeup& c : f.closeups) {
@@ -166,16 +166,18 @@ void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
     for (const std::string& n : c.volumes) dev.push_back(device_index(scene, n));
     cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
   }
+  std::vector<ShownVolume> shown = shown_;  // and the closeups' own displays
+  apply_closeup_displays(scene, vols, f.closeups, scene_of_device_, shown, cus);
   DirtyKey k;
   k.add(W).add(H);
   for (const CuCloseup& c : cus) k.add(c);
-  for (const ShownVolume& s : shown_) {
+  for (const ShownVolume& s : shown) {
     k.add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.entries.size());
     for (const auto& e : s.tf.entries) k.add(e);
   }
   if (k.str() != keys_.closeups) {
     const auto t0 = Clock::now();
-    closeups_.run(cus, *device_, shown_, W, H);
+    closeups_.run(cus, *device_, shown, W, H);
     f.timings.closeups_ms = ms_since(t0);
     ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
     f.timings.closeups_cast = true;

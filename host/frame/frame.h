@@ -81,9 +81,9 @@ class FrameRenderer {
   void warm_up();
   void upload_volumes(const Scene& scene, const SceneVolumes& vols);
   int device_index(const Scene& scene, const std::string& name) const;
-  void overview_pass(const Scene& scene, Frame& f);
+  void overview_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
-  void closeups_pass(const Scene& scene, Frame& f);
+  void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
   void decorations_pass(const Volume& reference, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   void composite_pass(Frame& f);

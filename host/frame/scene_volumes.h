@@ -3,7 +3,9 @@
 // each is shown, with data-derived defaults.
 #pragma once
 
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +20,10 @@ namespace closeup {
 struct SceneVolumes {
   std::vector<std::unique_ptr<Volume>> by_index;  // parallel to Scene::volumes
   const Volume* get(const Scene& s, const std::string& name) const;
+  // Windows derived from the values a view shows (auto), by what they were
+  // derived from: an overview camera axis or a closeup's volume domain. They
+  // cost a pass over the voxels, and most frames ask for the same ones.
+  mutable std::map<std::string, std::optional<glm::dvec2>> derived_windows;
 };
 // A PET with an SUV factor comes out in SUVbw (host/io/suv.h express_in_suv).
 SceneVolumes load_scene_volumes(const Scene& scene);
@@ -31,5 +37,22 @@ int scene_index(const Scene& s, const std::string& name);
 
 // How scene volume `style` is shown, with data-derived defaults.
 ShownVolume shown_volume(const VolumeStyle& style, const Volume& v);
+
+// The overview's window: its own (numbers or a fixed preset); else for a
+// PET the PET's window (`reference_shown`: a fixed SUV scale); else, and for
+// "auto", the 1st to 99.5th percentile of the MIP's own values (display.h
+// axis_mip along `forward`).
+glm::dvec2 overview_window(const Scene& scene, const SceneVolumes& vols, const ShownVolume& reference_shown,
+                           const glm::dvec3& forward);
+
+// Gives each closeup that shows a volume its own way (Closeup::display, or
+// a window "auto" that comes from the closeup's own region) a style of its
+// own: appended to `shown` (one per device volume on entry), with the
+// closeup's CuCloseup::styles slot pointing at it. `scene_of_device[d]` is
+// the scene index of device volume d; `closeups` are the laid-out ones, in
+// the order of `cus`.
+void apply_closeup_displays(const Scene& scene, const SceneVolumes& vols, const std::vector<Closeup>& closeups,
+                            const std::vector<size_t>& scene_of_device, std::vector<ShownVolume>& shown,
+                            std::vector<CuCloseup>& cus);
 
 }  // namespace closeup

@@ -41,6 +41,7 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
     min_spacing = std::min(min_spacing, double(vols.cu()[size_t(dev[j])].min_spacing_mm));
   }
   p.volumes = cu_int4{idx[0], idx[1], idx[2], idx[3]};
+  p.styles = p.volumes;  // each volume as it is shown everywhere (a closeup's display may point elsewhere)
   // The host's enums take the kernels' values (kernels/shared/enums.h).
   p.kind = is3d ? CU_KIND_3D : CU_KIND_2D;
   p.style = is3d ? int(c.style3d) : int(c.style2d);
@@ -85,7 +86,7 @@ CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
 
 void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
                       const std::vector<ShownVolume>& shown, int width, int height) {
-  if (shown.size() != vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume");
+  if (shown.size() < vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume at least");
   const size_t n = size_t(width) * height;
   if (width != width_ || height != height_) {
     ids_ = cl_.buffer(CL_MEM_READ_WRITE, n * sizeof(cl_int));
@@ -104,8 +105,9 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   f.closeup_count = int(cus.size());
   f.tile_count = int(tiles.size());
   cl_.write(frame_, sizeof f, &f);
-  // Styles and the TF pool, parallel to the device volumes: first each
-  // volume's table with opacity per mm, then one copy per (volume, step)
+  // Styles and the TF pool: one style per device volume, then the closeups'
+  // own displays (CuCloseup::styles); first each style's table with opacity
+  // per mm, then one copy per (style, step)
   // that the closeups use, with opacity corrected for that step.
   std::vector<CuStyle> st(shown.size());
   std::vector<glm::vec4> tf;
@@ -122,7 +124,7 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   std::map<std::pair<int, float>, int> corrected;
   for (CuCloseup& c : with_tf) {
     int* slots[4] = {&c.tf_step_offsets.x, &c.tf_step_offsets.y, &c.tf_step_offsets.z, &c.tf_step_offsets.w};
-    const int vols_of[4] = {c.volumes.x, c.volumes.y, c.volumes.z, c.volumes.w};
+    const int vols_of[4] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};  // the style each slot uses
     for (int j = 0; j < 4; ++j) {
       *slots[j] = -1;
       if (j >= c.volume_count) continue;

@@ -41,6 +41,8 @@ class CloseupPass {
   // GPUs); 0 takes the context's choice (ClContext::packet()).
   explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0);
   int packet() const { return packet_; }
+  // `shown`: one per device volume (index = device index), then the styles
+  // of closeup display overrides that CuCloseup::styles points at.
   void run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
            int width, int height);
   std::vector<int> read_ids();

@@ -9,6 +9,7 @@
 #include "host/io/nifti_io.h"
 #include "host/io/suv.h"
 #include "host/io/transform_io.h"
+#include "host/scene/window_preset.h"
 
 namespace closeup {
 
@@ -104,7 +105,25 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   mri.center_mm = lesion("abdomen").center_mm;
   mri.size_mm = 90;
   mri.importance = 0.6;
-  s.closeups = {throat, chest, abdomen, bladder, mri};
+  // The chest lesion's slice twice, side by side, each closeup with its own
+  // CT window (Closeup::display): lung and bone.
+  auto ct_window = [&](const std::string& preset, const std::string& note) {
+    Closeup c;
+    c.kind = CloseupKind::Slice2D;
+    c.volumes = {"CT"};
+    c.style2d = Style2D::Slice;
+    c.alignment = Alignment::Axial;
+    c.normal = alignment_normal(Alignment::Axial);
+    c.center_mm = lesion("chest").center_mm;
+    c.size_mm = 140;
+    c.importance = 0.55;
+    const WindowPreset& p = window_preset(preset, Modality::CT);
+    c.display["CT"].window = p.range;
+    c.display["CT"].window_preset = p.name;
+    c.annotation = note;
+    return c;
+  };
+  s.closeups = {throat, chest, abdomen, bladder, mri, ct_window("lung", "lung window"), ct_window("bone", "bone window")};
   return s;
 }
 

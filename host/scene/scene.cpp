@@ -1,4 +1,5 @@
 #include "host/scene/scene.h"
+#include "host/scene/window_preset.h"
 
 #include <cmath>
 
@@ -117,7 +118,7 @@ VolumeStyle default_style(Modality m) {
 
 void fill_style_defaults(VolumeStyle& style) {
   const VolumeStyle d = default_style(style.modality);
-  if (!style.window) style.window = d.window;
+  if (!style.window && style.window_preset != kAutoWindow) style.window = d.window;
   if (!style.lut) style.lut = d.lut;
   if (!style.fused_lut) style.fused_lut = d.fused_lut;
   if (style.tf.empty()) style.tf = d.tf;

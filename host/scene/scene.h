@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,10 @@ struct VolumeStyle {
   std::string transform, resolved_transform;
   Modality modality = Modality::Other;
   std::optional<glm::dvec2> window;           // lo < hi in data units; empty = derive from data
+  // The window preset it was given by (window_preset.h), "" for numbers: a
+  // fixed preset also sets `window`; "auto" leaves it empty, and each view
+  // derives it from the values it shows. `window`, when set, is what is shown.
+  std::string window_preset;
   std::optional<Lut> lut;                     // shown alone (overview, slice, MIP)
   // LUT when this volume is blended over another one (fusion, fused slice):
   // PET is read as hot-on-gray, while its overview MIP reads best inverted.
@@ -57,10 +62,10 @@ struct VolumeStyle {
 //   CT: window [-160, 240] HU (soft tissue), gray, fused gray, and
 //       default_tf(CT, window) (transfer_function.h): soft tissue faint,
 //       bone opaque.
-//   PT: no window (values are Bq/ml or SUV, and the SUV factor is a property
-//       of the data, not of the session: the renderer derives the window from
-//       the volume's value range), inverted-gray, fused hot, no TF (the
-//       renderer takes default_tf(PT, derived window)).
+//   PT: no window (values are SUV when the data has an SUV factor, else
+//       its stored units, which only the data knows: the renderer derives
+//       the window, SUV 0..7 or the value range), inverted-gray, fused hot,
+//       no TF (the renderer takes default_tf(PT, derived window)).
 //   MR, other: no window, no TF (both derived from the data), gray, fused gray.
 // The returned style has empty name and path.
 VolumeStyle default_style(Modality m);
@@ -74,7 +79,10 @@ struct OverviewSettings {
   std::optional<double> fov_mm;               // default: reference box diagonal
   std::optional<glm::dvec3> center_mm;        // default: reference box centre
   double step = 0.5;                          // in units of the smallest spacing
-  std::optional<glm::dvec2> window;           // default: from the volume style / modality
+  // Default: PT: the PET's window (a fixed SUV scale); others: from the
+  // MIP's own values (window_preset.h auto).
+  std::optional<glm::dvec2> window;
+  std::string window_preset;                  // as VolumeStyle::window_preset
   std::optional<Lut> lut;
   bool perspective = false;
 };
@@ -111,6 +119,18 @@ Alignment parse_alignment(const std::string& s);
 // own: throws Error.
 glm::dvec3 alignment_normal(Alignment a);
 
+// How one closeup shows one of its volumes where that differs from the
+// volume's own style (the paper gives each closeup its own style
+// variables); what is left empty comes from the volume's style.
+struct DisplayOverride {
+  std::optional<glm::dvec2> window;           // data units, as VolumeStyle::window
+  std::string window_preset;                  // as VolumeStyle::window_preset
+  std::optional<Lut> lut;                     // shown alone
+  std::vector<TfPoint> tf;                    // empty: the volume's (or its default for this window)
+  // (The iso value, `display.V.iso` in the session, is Closeup::iso_value.)
+  bool empty() const { return !window && window_preset.empty() && !lut && tf.empty(); }
+};
+
 struct Closeup {
   CloseupKind kind = CloseupKind::Volume3D;
   std::vector<std::string> volumes;           // names, in the scene's volumes
@@ -131,6 +151,8 @@ struct Closeup {
   std::optional<glm::dvec2> size_px;
   bool pinned = false;                        // the layout leaves its screen domain alone
   std::string annotation;                     // free text shown next to the closeup
+  // Per volume name (one of `volumes`): this closeup's own display.
+  std::map<std::string, DisplayOverride> display;
 };
 
 struct ImageSettings {

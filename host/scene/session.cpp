@@ -13,6 +13,7 @@
 
 #include "host/core/error.h"
 #include "host/io/file_io.h"
+#include "host/scene/window_preset.h"
 
 namespace closeup {
 
@@ -251,6 +252,48 @@ fs::path absolute_dir(const std::string& dir) {
   return (dir.empty() ? fs::current_path() : fs::absolute(dir)).lexically_normal();
 }
 
+// [[value, r, g, b, a], ...] sorted by value, colours in [0, 1].
+std::vector<TfPoint> read_tf(const Reader& r, const Json& tf, const std::string& tp) {
+  std::vector<TfPoint> out;
+  if (!tf.is_array()) r.fail(tp + " must be an array of [value, r, g, b, a]" + got(tf));
+  for (size_t i = 0; i < tf.size(); ++i) {
+    const std::string pp = at(tp, i);
+    const Json& pj = tf[i];
+    if (!pj.is_array() || pj.size() != 5) r.fail(pp + " must be [value, r, g, b, a]");
+    const double value = r.as_number(pj[0], at(pp, 0));
+    float rgba[4];
+    for (size_t c = 0; c < 4; ++c) {
+      const double x = r.as_number(pj[c + 1], at(pp, c + 1));
+      if (x < 0.0 || x > 1.0) r.fail(at(pp, c + 1) + " must be in [0, 1]");
+      rgba[c] = float(x);
+    }
+    if (!out.empty() && !(value > out.back().value))
+      r.fail(pp + " value must be greater than " + at(tp, i - 1) + "'s (control points sorted by value)");
+    out.push_back({value, rgba[0], rgba[1], rgba[2], rgba[3]});
+  }
+  return out;
+}
+
+// A window: [lo, hi] in data units, or the name of a preset for modality m
+// (window_preset.h). A fixed preset sets both; auto leaves `window` empty.
+void read_window(const Reader& r, const Json& j, const std::string& path, Modality m,
+                 std::optional<glm::dvec2>& window, std::string& preset) {
+  if (j.is_string()) {
+    const std::string name = j.get<std::string>();
+    try {
+      const WindowPreset& p = window_preset(name, m);
+      preset = p.name;
+      window = p.from_data ? std::nullopt : std::optional(p.range);
+    } catch (const Error& e) {
+      r.fail(path + ": " + e.what());
+    }
+    return;
+  }
+  if (!j.is_array()) r.fail(path + " must be [lo, hi] or a window preset name" + got(j));
+  window = r.as_window(j, path);
+  preset.clear();
+}
+
 VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where, const fs::path& base,
                         bool check_files) {
   Object o(r, j, where);
@@ -278,28 +321,10 @@ VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where
     if (check_files && !fs::exists(v.resolved_transform, ec))
       r.fail(o.path("transform") + ": no such file " + v.resolved_transform);
   }
-  if (const Json* w = o.get("window")) v.window = r.as_window(*w, o.path("window"));
+  if (const Json* w = o.get("window")) read_window(r, *w, o.path("window"), v.modality, v.window, v.window_preset);
   v.lut = o.opt_name("lut", parse_lut);
   v.fused_lut = o.opt_name("fused_lut", parse_lut);
-  if (const Json* tf = o.get("tf")) {
-    const std::string tp = o.path("tf");
-    if (!tf->is_array()) r.fail(tp + " must be an array of [value, r, g, b, a]" + got(*tf));
-    for (size_t i = 0; i < tf->size(); ++i) {
-      const std::string pp = at(tp, i);
-      const Json& pj = (*tf)[i];
-      if (!pj.is_array() || pj.size() != 5) r.fail(pp + " must be [value, r, g, b, a]");
-      const double value = r.as_number(pj[0], at(pp, 0));
-      float rgba[4];
-      for (size_t c = 0; c < 4; ++c) {
-        const double x = r.as_number(pj[c + 1], at(pp, c + 1));
-        if (x < 0.0 || x > 1.0) r.fail(at(pp, c + 1) + " must be in [0, 1]");
-        rgba[c] = float(x);
-      }
-      if (!v.tf.empty() && !(value > v.tf.back().value))
-        r.fail(pp + " value must be greater than " + at(tp, i - 1) + "'s (control points sorted by value)");
-      v.tf.push_back({value, rgba[0], rgba[1], rgba[2], rgba[3]});
-    }
-  }
+  if (const Json* tf = o.get("tf")) v.tf = read_tf(r, *tf, o.path("tf"));
   o.finish();
   fill_style_defaults(v);
   return v;
@@ -328,7 +353,8 @@ void read_overview(const Reader& r, const Json& j, Scene& scene) {
     ov.step = *s;
   }
   ov.lut = o.opt_name("lut", parse_lut);
-  if (const Json* w = o.get("window")) ov.window = r.as_window(*w, o.path("window"));
+  if (const Json* w = o.get("window"))
+    read_window(r, *w, o.path("window"), find_volume(scene, ov.reference)->modality, ov.window, ov.window_preset);
   if (auto p = o.opt_bool("perspective")) ov.perspective = *p;
   o.finish();
 }
@@ -484,6 +510,32 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
       c.size_px = *sz;
     }
   }
+  if (const Json* d = o.get("display")) {
+    Object dobj(r, *d, o.path("display"));
+    for (const std::string& name : c.volumes) {
+      const Json* vj = dobj.get(name);
+      if (!vj) continue;
+      Object vo(r, *vj, dobj.path(name));
+      DisplayOverride ov;
+      const Modality m = find_volume(scene, name)->modality;
+      if (const Json* w = vo.get("window")) read_window(r, *w, vo.path("window"), m, ov.window, ov.window_preset);
+      ov.lut = vo.opt_name("lut", parse_lut);
+      if (const Json* tf = vo.get("tf")) ov.tf = read_tf(r, *tf, vo.path("tf"));
+      if (const Json* iso = vo.get("iso")) {
+        if (!is3d) r.fail(vo.path("iso") + " applies to 3D closeups only");
+        if (name != c.volumes.front()) r.fail(vo.path("iso") + " applies to the closeup's first volume only");
+        if (c.iso_value) r.fail(vo.path("iso") + " and " + o.path("iso_value") + " are the same value: give one");
+        c.iso_value = r.as_number(*iso, vo.path("iso"));
+      }
+      vo.finish();
+      c.display[name] = ov;
+    }
+    // A key that names no volume of this closeup is an error, not an
+    // unknown key: the edit it holds would be lost.
+    for (auto it = d->begin(); it != d->end(); ++it)
+      if (std::find(c.volumes.begin(), c.volumes.end(), it.key()) == c.volumes.end())
+        r.fail(dobj.path(it.key()) + ": the closeup shows no volume named '" + it.key() + "'");
+  }
   check_style_volumes(r, o, c, scene);
   o.finish();
   return c;
@@ -521,6 +573,20 @@ template <int N>
 Json vec_json(const glm::vec<N, double>& v) {
   Json a = Json::array();
   for (int i = 0; i < N; ++i) a.push_back(v[i]);
+  return a;
+}
+
+// A window as the user gave it: the preset's name while the window is still
+// that preset's, else the numbers (a window edited after choosing a preset).
+Json window_json(const std::optional<glm::dvec2>& window, const std::string& preset) {
+  for (const WindowPreset& p : window_presets())
+    if (p.name == preset && (p.from_data ? !window : window && *window == p.range)) return preset;
+  return window ? vec_json(*window) : Json();
+}
+
+Json tf_json(const std::vector<TfPoint>& tf) {
+  Json a = Json::array();
+  for (const TfPoint& p : tf) a.push_back({p.value, tidy(p.r), tidy(p.g), tidy(p.b), tidy(p.a)});
   return a;
 }
 
@@ -635,14 +701,10 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
       t.resolved_path = v.resolved_transform;
       j["transform"] = path_for_file(t, base_dir);
     }
-    if (v.window) j["window"] = vec_json(*v.window);
+    if (Json w = window_json(v.window, v.window_preset); !w.is_null()) j["window"] = w;
     if (v.lut) j["lut"] = lut_name(*v.lut);
     if (v.fused_lut) j["fused_lut"] = lut_name(*v.fused_lut);
-    if (!v.tf.empty()) {
-      Json tf = Json::array();
-      for (const TfPoint& p : v.tf) tf.push_back({p.value, tidy(p.r), tidy(p.g), tidy(p.b), tidy(p.a)});
-      j["tf"] = tf;
-    }
+    if (!v.tf.empty()) j["tf"] = tf_json(v.tf);
     vols.push_back(j);
   }
   root["volumes"] = vols;
@@ -659,7 +721,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   if (o.center_mm) ov["center_mm"] = vec_json(*o.center_mm);
   ov["step"] = o.step;
   if (o.lut) ov["lut"] = lut_name(*o.lut);
-  if (o.window) ov["window"] = vec_json(*o.window);
+  if (Json w = window_json(o.window, o.window_preset); !w.is_null()) ov["window"] = w;
   ov["perspective"] = o.perspective;
   root["overview"] = ov;
 
@@ -686,6 +748,16 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     if (!is3d && c.size_px) j["size_px"] = vec_json(*c.size_px);
     j["pinned"] = c.pinned;
     if (!c.annotation.empty()) j["annotation"] = c.annotation;
+    Json display = Json::object();
+    for (const auto& [name, d] : c.display) {
+      if (d.empty()) continue;
+      Json dj = Json::object();
+      if (Json w = window_json(d.window, d.window_preset); !w.is_null()) dj["window"] = w;
+      if (d.lut) dj["lut"] = lut_name(*d.lut);
+      if (!d.tf.empty()) dj["tf"] = tf_json(d.tf);
+      display[name] = dj;
+    }
+    if (!display.empty()) j["display"] = display;
     cs.push_back(j);
   }
   root["closeups"] = cs;

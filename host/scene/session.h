@@ -6,14 +6,21 @@
 // Format v1 (top level `"closeup_session": 1`):
 //   volumes   [{name, path, modality, window?, lut?, fused_lut?, tf?}]
 //             path absolute or relative to the session file's folder;
-//             tf = [[value, r, g, b, a], ...] in data units, sorted by value
+//             tf = [[value, r, g, b, a], ...] in data units, sorted by value;
+//             window = [lo, hi] in data units (a PET with an SUV factor:
+//             SUV) or a preset name (window_preset.h: "lung", "suv-0-10",
+//             "auto", ...)
 //   image     {width, height}                                  (optional)
 //   overview  {reference, view, azimuth, elevation, fov_mm, center_mm,
 //              step, lut, window, perspective}                (optional)
 //   closeups  [{kind "2d"|"3d", volumes [names], style, center_mm, size_mm,
 //              3D: rotation [w,x,y,z], iso_value, radius_px;
 //              2D: alignment, normal, thickness_mm, slab "mip"|"mean", size_px;
-//              importance, center_px, pinned, annotation}]     (optional)
+//              importance, center_px, pinned, annotation,
+//              display {VOLUME: {window, lut, tf, iso}}}]      (optional)
+//             display: this closeup's own way of showing the named volumes
+//             (one of its own), over the volume's style; iso (3D, first
+//             volume) is another way to write its iso_value
 //   layout    {c_c, c_d, c_a, min_size, max_size}              (optional)
 // Missing optional keys take the defaults in scene.h; volumes without
 // window/lut/fused_lut/tf get default_style(modality)'s. A 2D closeup's

@@ -42,8 +42,9 @@ typedef struct CuOverview {
 } CuOverview;
 
 
-// How a volume is shown wherever it appears; one per volume, parallel to
-// the CuVolume array. Transfer functions are 256-entry RGBA tables over
+// How a volume is shown: first one per volume, parallel to the CuVolume
+// array (its style wherever it appears), then one per closeup display
+// override (CuCloseup::styles points at either). Transfer functions are 256-entry RGBA tables over
 // [tf_lo, tf_hi] in data units, alpha per millimetre of ray.
 typedef struct CuStyle {
   float window_lo, window_hi;   // data units
@@ -67,6 +68,11 @@ typedef struct CuCloseup {
   // its opacity already corrected for this closeup's step_mm (so no sample
   // pays for a pow()); -1 for an empty slot.
   cu_int4 tf_step_offsets;
+  // Per volume slot: index into the CuStyle array of how this closeup shows
+  // that volume: the volume's own style (the same index as `volumes`), or
+  // an entry of this closeup's own display (window, LUT, TF per closeup);
+  // -1 for an empty slot.
+  cu_int4 styles;
   float screen_x, screen_y;     // screen-domain centre (cx, cy) (px, y down)
   float radius_px;              // 3D: circle radius r (px)
   float width_px, height_px;    // 2D: rectangle size (w, h) (px)

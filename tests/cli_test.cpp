@@ -577,6 +577,26 @@ TEST_F(Cli, DicomPetWithSuvTagsReadsInSuv) {
   EXPECT_NEAR(png[centre], 1.0 - suv / 7.0, 0.01);  // read_float_image gives 0..1
 }
 
+TEST_F(Cli, WindowPresets) {
+  // suv-0-10 is [0, 10] SUV: the same image as --window 0,10.
+  const std::vector<std::string> base{"render", "--volume", pet_spec(), "--reference", "PET", "--size", "24x24"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  expect_success(dir_, with({"--window", "suv-0-10", "--out", file("p.png")}));
+  expect_success(dir_, with({"--window", "0,10", "--out", file("n.png")}));
+  int w = 0, h = 0, c = 0;
+  const std::vector<float> p = read_float_image(file("p.png"), w, h, c);
+  const std::vector<float> n = read_float_image(file("n.png"), w, h, c);
+  ASSERT_EQ(p.size(), n.size());
+  EXPECT_EQ(p, n);
+  error(render_args({"--window", "lungs"}), {"--window", "unknown window preset 'lungs'", "soft-tissue (CT)",
+                                             "suv-0-5 (PT)", "auto (any)"});
+  error(render_args({"--window", "lung"}), {"--window", "window preset 'lung' is for CT, not PT"});
+}
+
 TEST_F(Cli, PetWithoutSuvSaysSoOnceOnStdout) {
   const std::string path = file("tiny_pet.nii");
   save_nifti(tiny_volume(), path);  // PT, no SUV factor

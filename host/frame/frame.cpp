@@ -7,6 +7,7 @@
 #include "host/frame/decorations.h"
 #include "host/frame/dirty_key.h"
 #include "host/frame/labels.h"
+#include "host/frame/orientation.h"
 #include "host/frame/text_overlay.h"
 
 namespace closeup {
@@ -213,8 +214,14 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
     const layout::Outline o = screen_domain(c);
     k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px);
   }
+  // Orientation markers, triads and scale bars (orientation.h) go with the text.
+  const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
+  for (const TextRun& r : marks.runs) k.add(r.text).add(r.origin_px).add(r.font_px);
+  for (const Segment& s : marks.segments) k.add(s.a).add(s.b).add(s.width_px);
   if (k.str() == keys_.text) return;
-  const std::vector<uint8_t> text = rasterize_text(W, H, label_runs(labels, f.closeups, W, H));
+  std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
+  runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
+  const std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
   const size_t n = size_t(W) * H;
   if (W != text_width_ || H != text_height_) {
     text_ = cl_.buffer(CL_MEM_READ_ONLY, n * 2);

@@ -28,21 +28,43 @@ glm::ivec2 text_box(const std::string& text, int font_px) {
   return {r.width(), std::max(r.height(), font_px * line_count(text))};
 }
 
-std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs) {
+std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs,
+                                    const std::vector<Segment>& segments) {
   std::vector<uint8_t> out(size_t(width) * height * 2, 0);
-  if (runs.empty()) return out;
-  check_font();
-  OIIO::ImageBuf buf(OIIO::ImageSpec(width, height, 1, OIIO::TypeDesc::FLOAT));
-  OIIO::ImageBufAlgo::zero(buf);
-  const float white[1] = {1.0f};
-  for (const TextRun& r : runs) {
-    // OIIO places text at its baseline: move down by the ascent (~0.8 em).
-    const int x = int(std::lround(r.origin_px.x)), y = int(std::lround(r.origin_px.y + 0.8 * r.font_px));
-    if (!OIIO::ImageBufAlgo::render_text(buf, x, y, r.text, r.font_px, label_font_path(), white))
-      throw Error("text rendering failed: " + buf.geterror());
+  if (runs.empty() && segments.empty()) return out;
+  std::vector<float> cov(size_t(width) * height, 0.0f);
+  if (!runs.empty()) {
+    check_font();
+    OIIO::ImageBuf buf(OIIO::ImageSpec(width, height, 1, OIIO::TypeDesc::FLOAT));
+    OIIO::ImageBufAlgo::zero(buf);
+    const float white[1] = {1.0f};
+    for (const TextRun& r : runs) {
+      // OIIO places text at its baseline: move down by the ascent (~0.8 em).
+      const int x = int(std::lround(r.origin_px.x)), y = int(std::lround(r.origin_px.y + 0.8 * r.font_px));
+      if (!OIIO::ImageBufAlgo::render_text(buf, x, y, r.text, r.font_px, label_font_path(), white))
+        throw Error("text rendering failed: " + buf.geterror());
+    }
+    buf.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, cov.data());
   }
-  std::vector<float> cov(size_t(width) * height);
-  buf.get_pixels(OIIO::ROI(0, width, 0, height, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, cov.data());
+  // Segments: coverage 1 within half the width of the line, falling to 0
+  // over the next pixel, at each pixel centre.
+  for (const Segment& s : segments) {
+    const glm::dvec2 d = s.b - s.a;
+    const double len2 = glm::dot(d, d), reach = 0.5 * s.width_px + 1.0;
+    const int x0 = std::max(0, int(std::floor(std::min(s.a.x, s.b.x) - reach)));
+    const int x1 = std::min(width - 1, int(std::ceil(std::max(s.a.x, s.b.x) + reach)));
+    const int y0 = std::max(0, int(std::floor(std::min(s.a.y, s.b.y) - reach)));
+    const int y1 = std::min(height - 1, int(std::ceil(std::max(s.a.y, s.b.y) + reach)));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const glm::dvec2 p(x + 0.5, y + 0.5);
+        const double t = len2 > 0 ? std::clamp(glm::dot(p - s.a, d) / len2, 0.0, 1.0) : 0.0;
+        const double dist = glm::length(p - (s.a + t * d));
+        const float c = float(std::clamp(0.5 * s.width_px + 0.5 - dist, 0.0, 1.0));
+        float& o = cov[size_t(y) * width + x];
+        o = std::max(o, c);
+      }
+  }
   // Halo: the coverage dilated by kLabelHaloPx.
   constexpr int halo = decoration_style::kLabelHaloPx;
   for (int yy = 0; yy < height; ++yy)

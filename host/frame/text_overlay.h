@@ -20,11 +20,20 @@ struct TextRun {
   int font_px = 14;
 };
 
+// A straight line drawn like text (glyph colour, with the halo): scale bars
+// and axis triads (orientation.h).
+struct Segment {
+  glm::dvec2 a, b;          // end points, px (y down)
+  double width_px = 2.0;
+};
+
 // Size (w, h) in px of a run's text box.
 glm::ivec2 text_box(const std::string& text, int font_px);
 
-// W x H x 2 bytes (halo, glyph), rows top to bottom. Throws Error when the
-// font cannot be loaded.
-std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs);
+// W x H x 2 bytes (halo, glyph), rows top to bottom: the runs and the
+// segments (antialiased over one pixel). Throws Error when the font cannot
+// be loaded.
+std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<TextRun>& runs,
+                                    const std::vector<Segment>& segments = {});
 
 }  // namespace closeup

@@ -29,7 +29,7 @@ target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_
 closeup_layer(closeup_io host/io)
 
 add_library(closeup_scene STATIC scene/scene.cpp scene/session.cpp scene/camera.cpp scene/closeup_geometry.cpp
-            scene/display.cpp scene/transfer_function.cpp)
+            scene/display.cpp scene/transfer_function.cpp scene/window_preset.cpp)
 target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PRIVATE closeup_io closeup_warnings nlohmann_json::nlohmann_json)
 closeup_layer(closeup_scene host/scene)
 
@@ -49,7 +49,7 @@ target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
 closeup_layer(closeup_gpu host/gpu)
 
 add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
-            frame/labels.cpp frame/text_overlay.cpp)
+            frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp)
 target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout PRIVATE closeup_warnings PkgConfig::OIIO)
 closeup_layer(closeup_frame host/frame)
 

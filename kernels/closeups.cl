@@ -381,8 +381,9 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
                      CuVolume* vols, CuStyle* styles) {
   for (int j = 0; j < cu->volume_count; ++j) {
     const int vi = j == 0 ? cu->volumes.x : j == 1 ? cu->volumes.y : j == 2 ? cu->volumes.z : cu->volumes.w;
+    const int si = j == 0 ? cu->styles.x : j == 1 ? cu->styles.y : j == 2 ? cu->styles.z : cu->styles.w;
     vols[j] = volumes[vi];
-    styles[j] = styles_in[vi];
+    styles[j] = styles_in[si];
   }
 }
 

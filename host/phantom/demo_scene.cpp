@@ -7,7 +7,9 @@
 #include "host/core/error.h"
 #include "host/io/image_io.h"
 #include "host/io/nifti_io.h"
+#include "host/io/suv.h"
 #include "host/io/transform_io.h"
+#include "host/scene/window_preset.h"
 
 namespace closeup {
 
@@ -25,7 +27,11 @@ PhantomFiles write_phantom_files(const Phantom& ph, const std::string& dir, bool
   auto at = [&](const std::string& f) { return fs::absolute(fs::path(dir) / f).lexically_normal().string(); };
   PhantomFiles f{at("ct" + ext), at("pet" + ext), at("mr" + ext), at("mr_to_ct.tfm")};
   save_nifti(ph.ct, f.ct);
-  save_nifti(ph.pet, f.pet);
+  // The PET file is in SUV (the phantom's SUV factor applied), as a PET
+  // reads on a workstation; its header records units SUVbw.
+  Volume pet = ph.pet;
+  express_in_suv(pet);
+  save_nifti(pet, f.pet);
   Volume mr = ph.mr;
   mr.index_to_world = phantom_mr_misregistration() * mr.index_to_world;
   save_nifti(mr, f.mr);
@@ -99,7 +105,25 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   mri.center_mm = lesion("abdomen").center_mm;
   mri.size_mm = 90;
   mri.importance = 0.6;
-  s.closeups = {throat, chest, abdomen, bladder, mri};
+  // The chest lesion's slice twice, side by side, each closeup with its own
+  // CT window (Closeup::display): lung and bone.
+  auto ct_window = [&](const std::string& preset, const std::string& note) {
+    Closeup c;
+    c.kind = CloseupKind::Slice2D;
+    c.volumes = {"CT"};
+    c.style2d = Style2D::Slice;
+    c.alignment = Alignment::Axial;
+    c.normal = alignment_normal(Alignment::Axial);
+    c.center_mm = lesion("chest").center_mm;
+    c.size_mm = 140;
+    c.importance = 0.55;
+    const WindowPreset& p = window_preset(preset, Modality::CT);
+    c.display["CT"].window = p.range;
+    c.display["CT"].window_preset = p.name;
+    c.annotation = note;
+    return c;
+  };
+  s.closeups = {throat, chest, abdomen, bladder, mri, ct_window("lung", "lung window"), ct_window("bone", "bone window")};
   return s;
 }
 

@@ -4,6 +4,7 @@
 #   core     error type, the Volume
 #   io       loaders and writers: NIfTI, NRRD, DICOM, transforms, images, SUV
 #   scene    scene, session file, cameras, closeup geometry, display defaults, TFs
+#   analysis quantitation (SUVmax, SUVpeak, MTV, TLG), hotspots, reports
 #   gpu      OpenCL runtime, device volumes, parameter layout, the passes
 #   frame    the frame renderer (passes in order) and text
 #   phantom  the built-in phantom, the demo scene, analytic test volumes
@@ -33,6 +34,10 @@ add_library(closeup_scene STATIC scene/scene.cpp scene/session.cpp scene/camera.
 target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PRIVATE closeup_io closeup_warnings nlohmann_json::nlohmann_json)
 closeup_layer(closeup_scene host/scene)
 
+add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp)
+target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings)
+closeup_layer(closeup_analysis host/analysis)
+
 # Kernel sources are embedded in the binary so build/closeup runs from any
 # directory; the runtime resolves their #include "shared/..." from the same table.
 set(CLOSEUP_KERNEL_CPP ${CMAKE_BINARY_DIR}/generated/kernel_sources.cpp)
@@ -50,14 +55,14 @@ closeup_layer(closeup_gpu host/gpu)
 
 add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
             frame/labels.cpp frame/text_overlay.cpp)
-target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout PRIVATE closeup_warnings PkgConfig::OIIO)
+target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::OIIO)
 closeup_layer(closeup_frame host/frame)
 
 add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)
 target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings)
 closeup_layer(closeup_phantom host/phantom)
 
-add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp)
+add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp)
 target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_ui PRIVATE closeup_warnings)
 closeup_layer(closeup_app host/app)
 

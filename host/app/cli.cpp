@@ -12,6 +12,7 @@
 #include "host/scene/camera.h"
 #include "host/gpu/cl_runtime.h"
 #include "host/app/cli_args.h"
+#include "host/app/cli_common.h"
 #include "host/gpu/device_volumes.h"
 #include "host/scene/display.h"
 #include "host/core/error.h"
@@ -58,6 +59,16 @@ commands:
       Without a scene: the demo's Figure-1 scene (phantom written to out/data).
       --replay plays recorded input (one JSON event a line, window pixels),
       writes the window's image and the session, and exits.
+  measure SESSION.json [--csv FILE] [--mtv-threshold 41%|SUV]
+      Quantitation per closeup over what it shows: SUVmax, SUVpeak, and for the
+      lesion at its centre SUVmean, MTV (ml) and TLG.
+  hotspots SESSION.json|--volume NAME=PATH ... [--pet NAME] [--threshold SUV|percist]
+           [--liver X,Y,Z] [--merge-mm D] [--mtv-threshold 41%|SUV] [--csv FILE]
+           [--out SESSION.json] [--device D]
+      Candidate lesions in the PET; --out writes a session with one closeup each.
+  report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--device D]
+      A PDF of the rendered frame and the closeups' table; --dicom writes the
+      frame as a DICOM Secondary Capture of the source study.
   series DIR
       Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
   phantom --out DIR [--scale S]
@@ -76,6 +87,8 @@ options of every command that renders:
 
 std::string mib(size_t b) { return std::to_string(b / (1024 * 1024)) + " MiB"; }
 
+}  // namespace
+
 // The options every rendering command shares (see kUsage).
 ClOptions cl_options(const CliArgs& a) {
   ClOptions o;
@@ -84,6 +97,8 @@ ClOptions cl_options(const CliArgs& a) {
   o.verbose = a.has("verbose");
   return o;
 }
+
+namespace {
 
 int cmd_devices(int argc, char** argv) {
   CliArgs a(argc, argv, 2, {"packet"}, {"verbose"});
@@ -143,6 +158,8 @@ void write_closeup_raw(const std::string& dir, const Frame& f, const std::vector
   write_float_image((fs::path(dir) / "closeups_rgba.exr").string(), w, h, 4, &rgba[0].x);
 }
 
+}  // namespace
+
 // Refuses an image size the device cannot hold before anything is uploaded or
 // allocated. Per pixel, one frame keeps on the device the overview (value,
 // position, colour: 24 B), the closeups (ID, colour: 20 B) and the composite
@@ -159,6 +176,8 @@ void check_frame_fits(const DeviceInfo& d, int width, int height) {
     throw Error("image size " + size + " exceeds the device's limits (a frame needs about " +
                 mib(size_t(need)) + ", " + d.name + " has " + mib(d.global_mem) + ")");
 }
+
+namespace {
 
 struct RenderOutputs {
   std::string image, raw_dir, session;
@@ -191,8 +210,10 @@ void print_quality(const Frame& f, size_t n) {
               100.0 * q.foreground_fraction, q.crossing_fans, q.layout_ms);
 }
 
+}  // namespace
+
 // The scene of a command that takes SESSION.json or --volume NAME=PATH ...
-// --reference NAME [--transform NAME=FILE] (render, view).
+// --reference NAME [--transform NAME=FILE] (render, view, hotspots).
 Scene scene_from_arguments(const CliArgs& a, const char* cmd) {
   Scene scene;
   if (!a.positional().empty()) {
@@ -241,6 +262,8 @@ Scene scene_from_arguments(const CliArgs& a, const char* cmd) {
   }
   return scene;
 }
+
+namespace {
 
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
@@ -392,6 +415,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "phantom") return cmd_phantom(argc, argv);
     if (cmd == "layout") return cmd_layout(argc, argv);
     if (cmd == "view") return cmd_view(argc, argv);
+    if (cmd == "measure") return cmd_measure(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

@@ -5,34 +5,67 @@
 #include <cstdio>
 #include <limits>
 
+#include "host/analysis/quantitation.h"
 #include "host/frame/decoration_style.h"
 #include "host/frame/layout_pass.h"
 #include "host/scene/closeup_geometry.h"
-#include "host/scene/display.h"
 #include "layout/labels.h"
 
 namespace closeup {
 
+namespace {
+
+// " SUVmax 12.0  SUVpeak 9.8 ..." for the figures the closeup asks for.
+std::string figure_text(const Closeup& c, const SuvGrid& pet) {
+  static const std::vector<std::string> kDefault = {"suvmax"};
+  const std::vector<std::string>& want = c.figures ? *c.figures : kDefault;
+  if (want.empty()) return "";
+  auto asked = [&](const char* f) { return std::find(want.begin(), want.end(), f) != want.end(); };
+  QuantitationRequest req;
+  req.peak = asked("suvpeak");
+  req.lesion = asked("suvmean") || asked("mtv") || asked("tlg");
+  const Quantitation q = quantify_closeup(c, pet, req);
+  if (q.domain_voxels == 0) return "";
+  const char* unit = q.units.suv ? "SUV" : "";  // without an SUV factor: figures in stored units
+  std::string s;
+  char buf[64];
+  auto add = [&](const char* fmt, double x) {
+    std::snprintf(buf, sizeof buf, fmt, unit, x);
+    s += buf;
+  };
+  if (asked("suvmax")) add("  %smax %.1f", q.suvmax);
+  if (asked("suvpeak")) add("  %speak %.1f", q.suvpeak);
+  if (q.has_lesion && !q.lesion.region.empty()) {
+    if (asked("suvmean")) add("  %smean %.1f", q.lesion.suvmean);
+    if (asked("mtv")) {
+      std::snprintf(buf, sizeof buf, "  MTV %.1f ml", q.lesion.mtv_ml);
+      s += buf;
+    }
+    if (asked("tlg")) {
+      std::snprintf(buf, sizeof buf, "  TLG %.1f", q.lesion.tlg);
+      s += buf;
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
 std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification) {
   std::string mods;
-  double suvmax = std::numeric_limits<double>::quiet_NaN();
+  const Volume* pet = nullptr;
   for (const std::string& n : c.volumes) {
     const VolumeStyle* st = find_volume(scene, n);
     const std::string m = st ? (st->modality == Modality::Other ? n : modality_name(st->modality)) : n;
     if (mods.find(m) == std::string::npos) mods += (mods.empty() ? "" : "+") + m;
     const Volume* v = vols.get(scene, n);
-    if (v && v->modality == Modality::PT && v->suv_factor > 0 && std::isnan(suvmax)) {
-      // 3D: the volume domain's sphere; 2D: the sphere of the shown width.
-      suvmax = max_in_sphere(*v, c.center_mm, 0.5 * c.size_mm) * v->suv_factor;
-    }
+    if (v && v->modality == Modality::PT && !pet) pet = v;
   }
   char buf[64];
   std::snprintf(buf, sizeof buf, "  %.1fx", magnification);
   std::string s = mods + buf;
-  if (!std::isnan(suvmax)) {
-    std::snprintf(buf, sizeof buf, "  SUVmax %.1f", suvmax);
-    s += buf;
-  }
+  // Over exactly what the closeup shows: its volume domain (3D) or slab (2D).
+  if (pet && pet_units(*pet).suv) s += figure_text(c, SuvGrid(*pet));
   if (!c.annotation.empty()) s += "\n" + c.annotation;
   return s;
 }

@@ -13,8 +13,10 @@
 namespace closeup {
 
 // The text overlay of a closeup: its modalities and magnification
-// ("CT+PT  3.2x", with SUVmax of the volume domain when a PET with a known
-// SUV factor is shown), then its annotation when it has one.
+// ("CT+PT  3.2x"), then, when it shows a PET whose values read as SUV, the
+// figures its `figures` key asks for (default SUVmax), measured over exactly
+// what it shows (host/analysis/quantitation.h: the 3D volume domain, the 2D
+// slab), then its annotation when it has one.
 std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
 
 // Every laid-out closeup's label, in closeup order.

@@ -36,23 +36,4 @@ glm::dvec2 data_window(const Volume& v) {
   return w;
 }
 
-double max_in_sphere(const Volume& v, const glm::dvec3& c, double r) {
-  const glm::dmat4 w2i = v.world_to_voxel();
-  const glm::dmat4 i2w = v.voxel_to_world();
-  const glm::dvec3 ci(w2i * glm::dvec4(c, 1.0));
-  const glm::dvec3 sp = v.spacing();
-  const glm::ivec3 lo = glm::max(glm::ivec3(glm::floor(ci - r / glm::min(sp.x, glm::min(sp.y, sp.z)))), glm::ivec3(0));
-  const glm::ivec3 hi = glm::min(glm::ivec3(glm::ceil(ci + r / glm::min(sp.x, glm::min(sp.y, sp.z)))), v.dims - 1);
-  double best = std::numeric_limits<double>::quiet_NaN();
-  for (int k = lo.z; k <= hi.z; ++k)
-    for (int j = lo.y; j <= hi.y; ++j)
-      for (int i = lo.x; i <= hi.x; ++i) {
-        const glm::dvec3 w(i2w * glm::dvec4(i, j, k, 1.0));
-        if (glm::length(w - c) > r) continue;
-        const double val = v.value(i, j, k);
-        if (!(val <= best)) best = val;
-      }
-  return best;
-}
-
 }  // namespace closeup

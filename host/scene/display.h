@@ -19,9 +19,4 @@ double value_percentile(const Volume& v, double fraction);
 // 1st to 99.5th percentile.
 glm::dvec2 data_window(const Volume& v);
 
-// Largest physical value of the voxels whose centres lie inside a world
-// sphere (SUVmax of a closeup's volume domain, for instance); NaN when the
-// sphere holds no voxel centre.
-double max_in_sphere(const Volume& v, const glm::dvec3& center_mm, double radius_mm);
-
 }  // namespace closeup

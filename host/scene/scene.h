@@ -131,7 +131,13 @@ struct Closeup {
   std::optional<glm::dvec2> size_px;
   bool pinned = false;                        // the layout leaves its screen domain alone
   std::string annotation;                     // free text shown next to the closeup
+  // The PET figures its label shows (host/analysis/quantitation.h), any of
+  // kLabelFigures in this order; unset: {"suvmax"}; empty: none.
+  std::optional<std::vector<std::string>> figures;
 };
+
+// Names a closeup's `figures` may hold.
+inline const std::vector<std::string> kLabelFigures = {"suvmax", "suvpeak", "suvmean", "mtv", "tlg"};
 
 struct ImageSettings {
   int width = 1024, height = 1024;

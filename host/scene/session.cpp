@@ -428,6 +428,17 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
   c.center_px = o.opt_vec<2>("center_px");
   if (auto p = o.opt_bool("pinned")) c.pinned = *p;
   if (auto a = o.opt_string("annotation")) c.annotation = *a;
+  if (const Json* f = o.get("figures")) {
+    const std::string fp = o.path("figures");
+    if (!f->is_array()) r.fail(fp + " must be an array of figure names" + got(*f));
+    c.figures.emplace();
+    for (size_t i = 0; i < f->size(); ++i) {
+      const std::string name = r.as_string((*f)[i], at(fp, i));
+      if (std::find(kLabelFigures.begin(), kLabelFigures.end(), name) == kLabelFigures.end())
+        r.fail(at(fp, i) + ": unknown figure '" + name + "' (expected suvmax, suvpeak, suvmean, mtv or tlg)");
+      c.figures->push_back(name);
+    }
+  }
 
   if (is3d) {
     if (auto q = o.opt_vec<4>("rotation")) {
@@ -686,6 +697,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     if (!is3d && c.size_px) j["size_px"] = vec_json(*c.size_px);
     j["pinned"] = c.pinned;
     if (!c.annotation.empty()) j["annotation"] = c.annotation;
+    if (c.figures) j["figures"] = *c.figures;
     cs.push_back(j);
   }
   root["closeups"] = cs;

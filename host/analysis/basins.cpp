@@ -1,0 +1,98 @@
+#include "host/analysis/basins.h"
+
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+namespace closeup {
+
+namespace {
+
+int find_root(std::vector<int>& parent, int a) {
+  while (parent[a] != a) a = parent[a] = parent[parent[a]];
+  return a;
+}
+
+}  // namespace
+
+Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const BasinOptions& opt) {
+  const Volume& v = g.volume();
+  std::vector<std::pair<double, size_t>> order;
+  order.reserve(voxels.size());
+  for (size_t i : voxels) order.push_back({g.suv(i), i});
+  // Highest first; ties in index order, so the result does not depend on the input's order.
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+
+  std::vector<int> label(v.voxel_count(), -1);
+  std::vector<uint8_t> member(v.voxel_count(), 0);
+  for (size_t i : voxels) member[i] = 1;
+  std::vector<size_t> maxima;
+  std::map<std::pair<int, int>, double> saddle;  // (low id, high id) -> highest touching voxel
+  for (const auto& [val, at] : order) {
+    const glm::ivec3 p = g.ijk(at);
+    int best = -1;
+    double best_val = 0;
+    int touching[26];
+    int n_touching = 0;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+          if ((di | dj | dk) == 0 || q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y ||
+              q.z >= v.dims.z)
+            continue;
+          const size_t n = v.index(q.x, q.y, q.z);
+          if (!member[n] || label[n] < 0) continue;
+          touching[n_touching++] = label[n];
+          if (best < 0 || g.suv(n) > best_val) {
+            best = label[n];
+            best_val = g.suv(n);
+          }
+        }
+    if (best < 0) {
+      best = int(maxima.size());
+      maxima.push_back(at);
+    }
+    label[at] = best;
+    for (int t = 0; t < n_touching; ++t)
+      if (touching[t] != best) {
+        const std::pair<int, int> key{std::min(best, touching[t]), std::max(best, touching[t])};
+        saddle.emplace(key, val);  // the first is the highest: voxels come highest first
+      }
+  }
+
+  // Merge, highest saddle first; a merged basin keeps the higher maximum.
+  std::vector<std::pair<double, std::pair<int, int>>> pairs;
+  for (const auto& [k, s] : saddle) pairs.push_back({s, k});
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<int> parent(maxima.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::vector<size_t> top = maxima;
+  for (const auto& [s, k] : pairs) {
+    const int a = find_root(parent, k.first), b = find_root(parent, k.second);
+    if (a == b) continue;
+    const double ma = g.suv(top[a]), mb = g.suv(top[b]);
+    bool merge = s >= (1.0 - opt.plateau) * std::max(ma, mb);
+    if (!merge && opt.merge_mm > 0 && std::min(ma, mb) >= opt.distance_floor)
+      merge = glm::length(g.world(top[a]) - g.world(top[b])) < opt.merge_mm;
+    if (!merge) continue;
+    const int hi = ma >= mb ? a : b, lo = hi == a ? b : a;
+    parent[lo] = hi;
+  }
+  // Compact the roots into basin ids 0..n-1.
+  Basins out;
+  std::vector<int> id(maxima.size(), -1);
+  for (size_t m = 0; m < maxima.size(); ++m) {
+    const int r = find_root(parent, int(m));
+    if (id[r] < 0) {
+      id[r] = int(out.max_voxel.size());
+      out.max_voxel.push_back(top[r]);
+    }
+  }
+  for (size_t i : voxels) label[i] = id[find_root(parent, label[i])];
+  out.label = std::move(label);
+  return out;
+}
+
+}  // namespace closeup

@@ -1,0 +1,22 @@
+// What the commands in cli.cpp and cmd_*.cpp share: the rendering options,
+// the scene from SESSION.json or --volume arguments, the frame size check.
+#pragma once
+
+#include "host/app/cli_args.h"
+#include "host/gpu/cl_runtime.h"
+#include "host/scene/scene.h"
+
+namespace closeup {
+
+// --device, --packet, --verbose.
+ClOptions cl_options(const CliArgs& a);
+// The scene of a command that takes SESSION.json or --volume NAME=PATH ...
+// --reference NAME [--transform NAME=FILE]; `cmd` names it in errors.
+Scene scene_from_arguments(const CliArgs& a, const char* cmd);
+// Refuses an image size the device cannot hold.
+void check_frame_fits(const DeviceInfo& d, int width, int height);
+
+// The workflow commands (cmd_measure.cpp, cmd_hotspots.cpp, cmd_report.cpp).
+int cmd_measure(int argc, char** argv);
+
+}  // namespace closeup

@@ -416,6 +416,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "layout") return cmd_layout(argc, argv);
     if (cmd == "view") return cmd_view(argc, argv);
     if (cmd == "measure") return cmd_measure(argc, argv);
+    if (cmd == "hotspots") return cmd_hotspots(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

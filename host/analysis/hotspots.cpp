@@ -1,0 +1,339 @@
+#include "host/analysis/hotspots.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "host/analysis/basins.h"
+#include "host/core/error.h"
+
+namespace closeup {
+
+glm::dvec3 BodyFrame::relative(const glm::dvec3& w) const {
+  const glm::dvec3 c = 0.5 * (lo + hi), h = glm::max(0.5 * (hi - lo), glm::dvec3(1e-9));
+  return {(w.x - c.x) / h.x, (w.y - c.y) / h.y, (w.z - lo.z) / std::max(hi.z - lo.z, 1e-9)};
+}
+
+namespace {
+
+// Voxels whose centres lie within r of voxel `c` (inside the grid).
+template <class F>
+void for_sphere(const SuvGrid& g, const glm::dvec3& c_mm, double r, F&& f) {
+  const Volume& v = g.volume();
+  const glm::dmat4 w2i = v.world_to_voxel();
+  const glm::dvec3 ci(w2i * glm::dvec4(c_mm, 1.0));
+  const glm::dvec3 reach = r / v.spacing() + 1.0;
+  const glm::ivec3 a = glm::max(glm::ivec3(glm::floor(ci - reach)), glm::ivec3(0));
+  const glm::ivec3 b = glm::min(glm::ivec3(glm::ceil(ci + reach)), v.dims - 1);
+  const glm::dmat4 i2w = v.voxel_to_world();
+  for (int k = a.z; k <= b.z; ++k)
+    for (int j = a.y; j <= b.y; ++j)
+      for (int i = a.x; i <= b.x; ++i)
+        if (glm::length(glm::dvec3(i2w * glm::dvec4(i, j, k, 1.0)) - c_mm) <= r) f(v.index(i, j, k));
+}
+
+struct SphereStats {
+  double mean = 0, sd = 0;
+  size_t n = 0;
+};
+SphereStats sphere_stats(const SuvGrid& g, const glm::dvec3& c, double r) {
+  double s = 0, s2 = 0;
+  size_t n = 0;
+  for_sphere(g, c, r, [&](size_t i) {
+    const double x = g.suv(i);
+    s += x;
+    s2 += x * x;
+    ++n;
+  });
+  SphereStats st;
+  st.n = n;
+  if (n) {
+    st.mean = s / double(n);
+    st.sd = std::sqrt(std::max(0.0, s2 / double(n) - st.mean * st.mean));
+  }
+  return st;
+}
+
+// The liver's voxels: 6-connected to its reference centre, each with a mean
+// over its 27 neighbours within 25% of the liver's mean (the neighbourhood
+// mean steadies a noisy voxel).
+std::vector<uint8_t> liver_mask(const SuvGrid& g, const LiverReference& liver) {
+  const Volume& v = g.volume();
+  std::vector<uint8_t> mask(v.voxel_count(), 0), seen(v.voxel_count(), 0);
+  auto local_mean = [&](size_t at) {
+    const glm::ivec3 p = g.ijk(at);
+    double s = 0;
+    int n = 0;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+          if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y || q.z >= v.dims.z) continue;
+          s += g.suv(v.index(q.x, q.y, q.z));
+          ++n;
+        }
+    return s / n;
+  };
+  auto inside = [&](size_t at) { return std::fabs(local_mean(at) - liver.mean) <= 0.25 * liver.mean; };
+  const size_t seed = g.nearest(liver.center_mm);
+  if (!inside(seed)) return mask;
+  std::vector<size_t> queue{seed};
+  seen[seed] = mask[seed] = 1;
+  const size_t sy = size_t(v.dims.x), sz = size_t(v.dims.x) * v.dims.y;
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const size_t at = queue[head];
+    const glm::ivec3 p = g.ijk(at);
+    const std::pair<bool, size_t> nb[6] = {{p.x > 0, at - 1},           {p.x + 1 < v.dims.x, at + 1},
+                                           {p.y > 0, at - sy},          {p.y + 1 < v.dims.y, at + sy},
+                                           {p.z > 0, at - sz},          {p.z + 1 < v.dims.z, at + sz}};
+    for (const auto& [ok, n] : nb) {
+      if (!ok || seen[n]) continue;
+      seen[n] = 1;
+      if (inside(n)) {
+        mask[n] = 1;
+        queue.push_back(n);
+      }
+    }
+  }
+  return mask;
+}
+
+std::string classify(const Hotspot& h, const BodyFrame& body, const std::vector<uint8_t>& liver, size_t max_voxel) {
+  if (!liver.empty() && liver[max_voxel]) return "liver";
+  const glm::dvec3 r = body.relative(h.max_mm);
+  const double ml = h.mtv_ml;
+  if (body.has_head && h.max_mm.z > body.neck_z) return ml >= 50.0 ? "brain" : "";
+  if (r.z < 0.25 && std::fabs(r.x) < 0.35 && ml >= 15.0) return "bladder";
+  if (r.y < 0 && std::fabs(r.x) >= 0.2 && std::fabs(r.x) <= 0.75 && r.z >= 0.2 && r.z <= 0.65 && ml >= 15.0 &&
+      ml <= 600.0)
+    return r.x > 0 ? "kidney (right)" : "kidney (left)";
+  if (r.x >= -0.6 && r.x <= 0.25 && r.y >= -0.5 && r.z >= 0.45 && r.z <= 0.9 && ml >= 15.0 && ml <= 900.0)
+    return "myocardium";
+  return "";
+}
+
+}  // namespace
+
+BodyFrame find_body(const SuvGrid& g) {
+  const Volume& v = g.volume();
+  std::vector<float> vals(v.voxel_count());
+  for (size_t i = 0; i < vals.size(); ++i) vals[i] = float(g.suv(i));
+  const size_t q = size_t(0.999 * double(vals.size() - 1));
+  std::nth_element(vals.begin(), vals.begin() + q, vals.end());
+  const double level = 0.02 * vals[q];
+  // Per 5 mm of world z: the body's voxel count and x/y bounds.
+  struct Slab {
+    size_t n = 0;
+    glm::dvec2 lo{1e300}, hi{-1e300};
+  };
+  std::map<int, Slab> slabs;
+  for (size_t i = 0; i < v.voxel_count(); ++i) {
+    if (!(g.suv(i) > level)) continue;
+    const glm::dvec3 w = g.world(i);
+    Slab& s = slabs[int(std::floor(w.z / 5.0))];
+    ++s.n;
+    s.lo = glm::min(s.lo, glm::dvec2(w));
+    s.hi = glm::max(s.hi, glm::dvec2(w));
+  }
+  BodyFrame b;
+  if (slabs.empty()) return b;
+  size_t biggest = 0;
+  for (const auto& [z, s] : slabs) biggest = std::max(biggest, s.n);
+  std::vector<std::pair<int, Slab>> body;  // slabs of the body proper, bottom to top
+  for (const auto& [z, s] : slabs)
+    if (s.n >= biggest / 20) body.push_back({z, s});
+  const size_t nz = body.size();
+  // The neck: the narrowest slab of the top 40% with a head (a slab at least
+  // 1.3x wider) above it and a trunk at least twice as wide below.
+  size_t neck = nz;
+  for (size_t i = size_t(0.6 * double(nz)); i + 1 < nz; ++i) {
+    if (neck < nz && body[i].second.n >= body[neck].second.n) continue;
+    size_t above = 0, below = 0;
+    for (size_t k = i + 1; k < nz; ++k) above = std::max(above, body[k].second.n);
+    for (size_t k = 0; k < i; ++k) below = std::max(below, body[k].second.n);
+    if (double(above) >= 1.3 * double(body[i].second.n) && double(below) >= 2.0 * double(body[i].second.n)) neck = i;
+  }
+  b.has_head = neck < nz;
+  b.neck_z = b.has_head ? 5.0 * (body[neck].first + 0.5) : 0.0;
+  glm::dvec2 lo(1e300), hi(-1e300);
+  for (size_t i = 0; i < (b.has_head ? neck : nz); ++i) {
+    lo = glm::min(lo, body[i].second.lo);
+    hi = glm::max(hi, body[i].second.hi);
+  }
+  b.lo = {lo, 5.0 * body.front().first};
+  b.hi = {hi, b.has_head ? b.neck_z : 5.0 * (body.back().first + 1)};
+  return b;
+}
+
+LiverReference liver_reference(const SuvGrid& g, const BodyFrame& body, const std::optional<glm::dvec3>& at) {
+  constexpr double kVoiMm = 15.0, kHomogeneousMm = 30.0, kMaxCov = 0.15;
+  LiverReference best;
+  auto consider = [&](const glm::dvec3& c) {
+    const SphereStats s = sphere_stats(g, c, kVoiMm);
+    if (s.n == 0 || !(s.mean > 0) || s.mean <= best.mean) return;
+    const SphereStats wide = sphere_stats(g, c, kHomogeneousMm);
+    if (!(wide.sd <= kMaxCov * wide.mean)) return;
+    best.found = true;
+    best.center_mm = c;
+    best.mean = s.mean;
+    best.sd = s.sd;
+  };
+  if (at) {
+    const SphereStats s = sphere_stats(g, *at, kVoiMm);
+    if (s.n == 0) throw Error("--liver centre lies outside the PET");
+    best.found = true;
+    best.center_mm = *at;
+    best.mean = s.mean;
+    best.sd = s.sd;
+    return best;
+  }
+  // The right upper abdomen, on an 8 mm lattice.
+  const glm::dvec3 c = 0.5 * (body.lo + body.hi), h = 0.5 * (body.hi - body.lo);
+  for (double z = body.lo.z + 0.3 * (body.hi.z - body.lo.z); z <= body.lo.z + 0.8 * (body.hi.z - body.lo.z); z += 8.0)
+    for (double y = c.y - 0.6 * h.y; y <= c.y + 0.7 * h.y; y += 8.0)
+      for (double x = c.x + 0.1 * h.x; x <= c.x + 0.8 * h.x; x += 8.0) consider({x, y, z});
+  best.estimated = best.found;
+  return best;
+}
+
+HotspotResult find_hotspots(const Volume& pet, const HotspotOptions& opt) {
+  const SuvGrid g(pet);
+  HotspotResult r;
+  r.units = g.units();
+  r.body = find_body(g);
+  r.liver = liver_reference(g, r.body, opt.liver_mm);
+  if (opt.percist) {
+    if (!r.liver.found)
+      throw Error("PERCIST threshold: the liver could not be found automatically; give its centre with --liver X,Y,Z");
+    r.threshold = 1.5 * r.liver.mean + 2.0 * r.liver.sd;
+  } else {
+    r.threshold = opt.threshold.value_or(2.5);
+  }
+  const double T = r.threshold;
+  const double floor = opt.mtv.relative ? opt.mtv.value * T : std::min(T, opt.mtv.value);
+
+  std::vector<size_t> flooded;
+  for (size_t i = 0; i < pet.voxel_count(); ++i)
+    if (g.suv(i) >= floor) flooded.push_back(i);
+  BasinOptions bo;
+  bo.merge_mm = opt.merge_mm;
+  bo.distance_floor = T;
+  const Basins b = find_basins(g, flooded, bo);
+  const std::vector<uint8_t> liver = r.liver.found ? liver_mask(g, r.liver) : std::vector<uint8_t>();
+
+  struct Candidate {
+    Hotspot h;
+    std::vector<size_t> region;
+    size_t max_voxel;
+  };
+  std::vector<Candidate> found;
+  std::vector<uint8_t> allowed(pet.voxel_count(), 0);
+  for (size_t basin = 0; basin < b.max_voxel.size(); ++basin) {
+    const size_t top = b.max_voxel[basin];
+    if (!(g.suv(top) >= T)) continue;
+    // The basin's voxels are those flooded with its label.
+    Candidate c;
+    c.max_voxel = top;
+    // grow_region only reaches voxels connected to the maximum, so marking
+    // the basin lazily through the label is enough.
+    std::vector<size_t> members;
+    for (size_t i : flooded)
+      if (b.of(i) == int(basin)) members.push_back(i);
+    for (size_t i : members) allowed[i] = 1;
+    const LesionMeasure m = measure_lesion(g, top, opt.mtv, &allowed);
+    for (size_t i : members) allowed[i] = 0;
+    c.region = m.region;
+    c.h.suvmax = m.suvmax;
+    c.h.max_mm = g.world(top);
+    found.push_back(std::move(c));
+  }
+  // Physiological organs, and one candidate per organ.
+  auto describe = [&](Candidate& c) {
+    double sum = 0;
+    glm::dvec3 lo(1e300), hi(-1e300);
+    for (size_t i : c.region) {
+      sum += g.suv(i);
+      const glm::dvec3 w = g.world(i);
+      lo = glm::min(lo, w);
+      hi = glm::max(hi, w);
+    }
+    c.h.mtv_ml = double(c.region.size()) * g.voxel_ml();
+    c.h.suvmean = c.region.empty() ? 0.0 : sum / double(c.region.size());
+    c.h.tlg = c.h.suvmean * c.h.mtv_ml;
+    c.h.lo_mm = lo;
+    c.h.hi_mm = hi;
+    c.h.suvpeak = suv_peak(g, c.region.empty() ? std::vector<size_t>{c.max_voxel} : c.region);
+  };
+  std::map<std::string, size_t> organ_at;
+  std::vector<Candidate> merged;
+  for (Candidate& c : found) {
+    describe(c);
+    c.h.organ = classify(c.h, r.body, liver, c.max_voxel);
+    if (c.h.organ.empty()) {
+      merged.push_back(std::move(c));
+      continue;
+    }
+    auto it = organ_at.find(c.h.organ);
+    if (it == organ_at.end()) {
+      organ_at[c.h.organ] = merged.size();
+      merged.push_back(std::move(c));
+      continue;
+    }
+    Candidate& o = merged[it->second];
+    o.region.insert(o.region.end(), c.region.begin(), c.region.end());
+    if (c.h.suvmax > o.h.suvmax) {
+      o.h.suvmax = c.h.suvmax;
+      o.h.max_mm = c.h.max_mm;
+      o.max_voxel = c.max_voxel;
+    }
+  }
+  for (Candidate& c : merged) {
+    std::sort(c.region.begin(), c.region.end());
+    describe(c);
+  }
+  std::sort(merged.begin(), merged.end(), [](const Candidate& a, const Candidate& b) { return a.h.suvmax > b.h.suvmax; });
+  for (size_t i = 0; i < merged.size(); ++i) {
+    merged[i].h.id = int(i) + 1;
+    r.hotspots.push_back(merged[i].h);
+  }
+  return r;
+}
+
+std::string hotspot_annotation(const Hotspot& h) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "H%d SUVmax %.1f MTV %.1f ml%s%s%s", h.id, h.suvmax, h.mtv_ml,
+                h.physiological() ? " (" : "", h.organ.c_str(), h.physiological() ? ")" : "");
+  return buf;
+}
+
+std::string hotspots_csv(const HotspotResult& r) {
+  std::string s = "id,suvmax,suvpeak,mtv_ml,x_mm,y_mm,z_mm,physiological\n";
+  char buf[256];
+  for (const Hotspot& h : r.hotspots) {
+    std::snprintf(buf, sizeof buf, "%d,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,%d\n", h.id, h.suvmax, h.suvpeak, h.mtv_ml,
+                  h.max_mm.x, h.max_mm.y, h.max_mm.z, h.physiological() ? 1 : 0);
+    s += buf;
+  }
+  return s;
+}
+
+std::string hotspots_table(const HotspotResult& r) {
+  std::string s;
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "%-4s %7s %8s %8s %9s %9s  %-24s %-22s %s\n", "id", "SUVmax", "SUVpeak", "SUVmean",
+                "MTV ml", "TLG", "max at (x, y, z) mm", "extent mm", "physiological");
+  s += buf;
+  for (const Hotspot& h : r.hotspots) {
+    char at[64], ext[64];
+    std::snprintf(at, sizeof at, "(%.1f, %.1f, %.1f)", h.max_mm.x, h.max_mm.y, h.max_mm.z);
+    const glm::dvec3 e = h.hi_mm - h.lo_mm;
+    std::snprintf(ext, sizeof ext, "%.0f x %.0f x %.0f", e.x, e.y, e.z);
+    std::snprintf(buf, sizeof buf, "H%-3d %7.1f %8.1f %8.1f %9.1f %9.1f  %-24s %-22s %s\n", h.id, h.suvmax, h.suvpeak,
+                  h.suvmean, h.mtv_ml, h.tlg, at, ext, h.physiological() ? h.organ.c_str() : "-");
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace closeup

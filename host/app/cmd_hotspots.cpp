@@ -1,0 +1,147 @@
+// `closeup hotspots SESSION.json|--volume NAME=PATH ... [--pet NAME]
+// [--threshold SUV|percist] [--liver X,Y,Z] [--merge-mm D]
+// [--mtv-threshold 41%|SUV] [--csv FILE] [--out SESSION.json]`: candidate
+// lesions (host/analysis/hotspots.h), printed, as CSV, and as a session with
+// one closeup per candidate laid out by the force layout.
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+
+#include "host/analysis/hotspots.h"
+#include "host/app/cli_common.h"
+#include "host/core/error.h"
+#include "host/frame/frame.h"
+#include "host/frame/scene_volumes.h"
+#include "host/io/file_io.h"
+#include "host/scene/session.h"
+
+namespace closeup {
+
+namespace {
+
+// One 3D closeup per candidate: ghosting of CT+PET (a PET MIP without a CT)
+// about the maximum, a little more than twice the region's size, importance
+// from SUVpeak (physiological uptake down-weighted), the figures in the
+// annotation.
+std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene, const std::string& pet) {
+  std::string ct;
+  for (const VolumeStyle& v : scene.volumes)
+    if (v.modality == Modality::CT && ct.empty()) ct = v.name;
+  double top = 0;
+  for (const Hotspot& h : r.hotspots)
+    if (!h.physiological()) top = std::max(top, h.suvpeak);
+  std::vector<Closeup> out;
+  for (const Hotspot& h : r.hotspots) {
+    Closeup c;
+    c.kind = CloseupKind::Volume3D;
+    c.volumes = ct.empty() ? std::vector<std::string>{pet} : std::vector<std::string>{ct, pet};
+    c.style3d = ct.empty() ? Style3D::Mip : Style3D::Ghosting;
+    c.center_mm = h.max_mm;
+    const double extent = glm::length(h.hi_mm - h.lo_mm);
+    c.size_mm = std::clamp(2.5 * extent, 40.0, 120.0);
+    c.rotation = overview_rotation(scene.overview);
+    const double rel = top > 0 ? std::min(1.0, h.suvpeak / top) : 1.0;
+    c.importance = std::clamp(h.physiological() ? 0.15 : 0.3 + 0.7 * rel, 0.05, 1.0);
+    c.annotation = hotspot_annotation(h);
+    c.figures = std::vector<std::string>{};  // the annotation carries them
+    out.push_back(c);
+  }
+  return out;
+}
+
+}  // namespace
+
+int cmd_hotspots(int argc, char** argv) {
+  CliArgs a(argc, argv, 2,
+            {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv", "out",
+             "device", "packet"},
+            {"verbose"}, {"volume", "transform"});
+  Scene scene;
+  // The PET is the reference when none is given.
+  std::vector<std::string> args(argv, argv + argc);
+  if (a.positional().empty() && !a.has("reference")) {
+    std::string ref = a.get("pet").value_or("");
+    if (ref.empty())
+      for (const std::string& spec : a.all("volume")) {
+        const std::string name = spec.substr(0, spec.find('='));
+        std::string lower;
+        for (char ch : name) lower += char(std::tolower(static_cast<unsigned char>(ch)));
+        if (ref.empty() && (lower.find("pet") != std::string::npos || lower == "pt" || lower.find("suv") != std::string::npos))
+          ref = name;
+      }
+    if (ref.empty()) throw Error("hotspots needs --pet NAME (which --volume is the PET)");
+    args.push_back("--reference");
+    args.push_back(ref);
+  }
+  std::vector<char*> ptrs;
+  for (std::string& s : args) ptrs.push_back(s.data());
+  const CliArgs b(int(ptrs.size()), ptrs.data(), 2,
+                  {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv",
+                   "out", "device", "packet"},
+                  {"verbose"}, {"volume", "transform"});
+  scene = scene_from_arguments(b, "hotspots");
+
+  std::string pet = b.get("pet").value_or("");
+  if (pet.empty())
+    for (const VolumeStyle& v : scene.volumes)
+      if (v.modality == Modality::PT && pet.empty()) pet = v.name;
+  const VolumeStyle* pst = find_volume(scene, pet);
+  if (pet.empty() || !pst) throw Error(pet.empty() ? "hotspots: the scene has no PET volume (give --pet NAME)"
+                                                   : "--pet '" + pet + "' names no volume");
+
+  HotspotOptions o;
+  if (auto t = b.get("threshold")) {
+    if (*t == "percist")
+      o.percist = true;
+    else {
+      o.threshold = parse_number(*t, "--threshold");
+      if (!(*o.threshold > 0)) throw Error("--threshold must be > 0 (an SUV) or 'percist'");
+    }
+  }
+  o.liver_mm = b.triple("liver");
+  if (auto m = b.number("merge-mm")) {
+    if (!(*m >= 0)) throw Error("--merge-mm must be >= 0");
+    o.merge_mm = *m;
+  }
+  if (auto s = b.get("mtv-threshold")) o.mtv = parse_mtv_threshold(*s, "--mtv-threshold");
+
+  // Load the PET (alone: the CT is only named in the session written).
+  Scene pet_only = scene;
+  pet_only.overview.reference = pet;
+  pet_only.closeups.clear();
+  const SceneVolumes vols = load_scene_volumes(pet_only);
+  const Volume* v = vols.get(pet_only, pet);
+  if (!v) throw Error("hotspots: could not load PET '" + pet + "'");
+  if (!pet_units(*v).suv)
+    warn("PET '" + pet + "' has no SUV factor: hotspots are in its stored units (" +
+         (v->units.empty() ? std::string("as stored") : v->units) + "), threshold included");
+  const HotspotResult r = find_hotspots(*v, o);
+
+  std::printf("%zu hotspot%s in %s above %s %.2f%s", r.hotspots.size(), r.hotspots.size() == 1 ? "" : "s", pet.c_str(),
+              r.units.suv ? "SUV" : "", r.threshold, o.percist ? " (PERCIST: 1.5 x liver mean + 2 SD)" : "");
+  if (r.liver.found)
+    std::printf("; liver %s at (%.0f, %.0f, %.0f) mm: mean %.2f SD %.2f", r.liver.estimated ? "found" : "given",
+                r.liver.center_mm.x, r.liver.center_mm.y, r.liver.center_mm.z, r.liver.mean, r.liver.sd);
+  std::printf("\n%s", hotspots_table(r).c_str());
+  if (auto csv = b.get("csv")) {
+    write_file_atomic(*csv, hotspots_csv(r));
+    std::printf("wrote %s\n", csv->c_str());
+  }
+  if (auto out = b.get("out")) {
+    Scene s = scene;
+    s.closeups = hotspot_closeups(r, scene, pet);
+    // Laid out by the frame's layout pass (it needs the overview's silhouette).
+    ClContext cl(cl_options(b));
+    check_frame_fits(cl.info(), s.image.width, s.image.height);
+    const SceneVolumes all = load_scene_volumes(s);
+    FrameRenderer fr(cl);
+    const Frame f = fr.render(s, all);
+    s.closeups = f.closeups;
+    save_session(s, *out);
+    std::printf("wrote %s (%zu closeups; render it with closeup render %s --out IMAGE)\n", out->c_str(),
+                s.closeups.size(), out->c_str());
+  }
+  return 0;
+}
+
+}  // namespace closeup

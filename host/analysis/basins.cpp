@@ -1,6 +1,7 @@
 #include "host/analysis/basins.h"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -27,8 +28,25 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
   std::vector<int> label(v.voxel_count(), -1);
   std::vector<uint8_t> member(v.voxel_count(), 0);
   for (size_t i : voxels) member[i] = 1;
+  // A voxel's mean with its 26 neighbours (inside the grid): what the merge
+  // compares, so that one noisy voxel neither makes nor breaks a valley.
+  auto local_mean = [&](size_t at) {
+    const glm::ivec3 p = g.ijk(at);
+    double s = 0;
+    int n = 0;
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+          if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y || q.z >= v.dims.z) continue;
+          s += g.suv(v.index(q.x, q.y, q.z));
+          ++n;
+        }
+    return s / n;
+  };
   std::vector<size_t> maxima;
-  std::map<std::pair<int, int>, double> saddle;  // (low id, high id) -> highest touching voxel
+  std::vector<double> height;                     // per basin: its highest local mean
+  std::map<std::pair<int, int>, double> saddle;  // (low id, high id) -> local mean at the highest touching voxel
   for (const auto& [val, at] : order) {
     const glm::ivec3 p = g.ijk(at);
     int best = -1;
@@ -53,12 +71,15 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     if (best < 0) {
       best = int(maxima.size());
       maxima.push_back(at);
+      height.push_back(-std::numeric_limits<double>::infinity());
     }
     label[at] = best;
+    const double m = local_mean(at);
+    height[best] = std::max(height[best], m);
     for (int t = 0; t < n_touching; ++t)
       if (touching[t] != best) {
         const std::pair<int, int> key{std::min(best, touching[t]), std::max(best, touching[t])};
-        saddle.emplace(key, val);  // the first is the highest: voxels come highest first
+        saddle.emplace(key, m);  // the first is the highest: voxels come highest first
       }
   }
 
@@ -73,12 +94,13 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     const int a = find_root(parent, k.first), b = find_root(parent, k.second);
     if (a == b) continue;
     const double ma = g.suv(top[a]), mb = g.suv(top[b]);
-    bool merge = s >= (1.0 - opt.plateau) * std::max(ma, mb);
+    bool merge = s >= (1.0 - opt.plateau) * std::max(height[a], height[b]);
     if (!merge && opt.merge_mm > 0 && std::min(ma, mb) >= opt.distance_floor)
       merge = glm::length(g.world(top[a]) - g.world(top[b])) < opt.merge_mm;
     if (!merge) continue;
     const int hi = ma >= mb ? a : b, lo = hi == a ? b : a;
     parent[lo] = hi;
+    height[hi] = std::max(height[a], height[b]);
   }
   // Compact the roots into basin ids 0..n-1.
   Basins out;

@@ -248,6 +248,48 @@ HotspotResult find_hotspots(const Volume& pet, const HotspotOptions& opt) {
     c.h.max_mm = g.world(top);
     found.push_back(std::move(c));
   }
+  // A candidate of a few voxels (under kMinMl) is a noise spike, typically
+  // on a lesion's surface: it joins a candidate its region touches, or goes.
+  constexpr double kMinMl = 0.1;
+  const size_t min_voxels = std::max<size_t>(3, size_t(std::ceil(kMinMl / g.voxel_ml())));
+  {
+    std::vector<int> owner(pet.voxel_count(), -1);
+    for (size_t c = 0; c < found.size(); ++c)
+      if (found[c].region.size() >= min_voxels)
+        for (size_t i : found[c].region) owner[i] = int(c);
+    std::vector<Candidate> kept;
+    std::vector<int> kept_of(found.size(), -1);
+    for (size_t c = 0; c < found.size(); ++c)
+      if (found[c].region.size() >= min_voxels) {
+        kept_of[c] = int(kept.size());
+        kept.push_back(found[c]);
+      }
+    for (size_t c = 0; c < found.size(); ++c) {
+      if (found[c].region.size() >= min_voxels) continue;
+      int into = -1;
+      for (size_t i : found[c].region) {
+        const glm::ivec3 p = g.ijk(i);
+        for (int dk = -1; dk <= 1 && into < 0; ++dk)
+          for (int dj = -1; dj <= 1 && into < 0; ++dj)
+            for (int di = -1; di <= 1 && into < 0; ++di) {
+              const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+              if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= pet.dims.x || q.y >= pet.dims.y || q.z >= pet.dims.z) continue;
+              const int o = owner[pet.index(q.x, q.y, q.z)];
+              if (o >= 0) into = kept_of[o];
+            }
+      }
+      if (into >= 0) {
+        Candidate& k = kept[into];
+        k.region.insert(k.region.end(), found[c].region.begin(), found[c].region.end());
+        if (found[c].h.suvmax > k.h.suvmax) {
+          k.h.suvmax = found[c].h.suvmax;
+          k.h.max_mm = found[c].h.max_mm;
+          k.max_voxel = found[c].max_voxel;
+        }
+      }
+    }
+    found = std::move(kept);
+  }
   // Physiological organs, and one candidate per organ.
   auto describe = [&](Candidate& c) {
     double sum = 0;

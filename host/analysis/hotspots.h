@@ -11,7 +11,9 @@
 //   3. Each basin whose maximum reaches T is a candidate: its MTV region is
 //      grown from the maximum inside its basin (quantitation.h's rule), with
 //      SUVmax, SUVpeak (centres in the region), SUVmean, MTV, TLG, the
-//      maximum's world position and the region's extent.
+//      maximum's world position and the region's extent. A candidate under
+//      0.1 ml (and 3 voxels) is a noise spike, typically on a lesion's
+//      surface: it joins a candidate it touches, or is dropped.
 //   4. Physiological uptake is marked, never hidden: the body is found in
 //      the PET (its voxels above 2% of the 99.9th percentile), its head above
 //      the neck (the narrowest slice in its top 40%, when a wider head sits

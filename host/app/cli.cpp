@@ -64,7 +64,7 @@ commands:
       lesion at its centre SUVmean, MTV (ml) and TLG.
   hotspots SESSION.json|--volume NAME=PATH ... [--pet NAME] [--threshold SUV|percist]
            [--liver X,Y,Z] [--merge-mm D] [--mtv-threshold 41%|SUV] [--csv FILE]
-           [--out SESSION.json] [--device D]
+           [--out SESSION.json [--size WxH]] [--device D]
       Candidate lesions in the PET; --out writes a session with one closeup each.
   report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--device D]
       A PDF of the rendered frame and the closeups' table; --dicom writes the

@@ -1,6 +1,6 @@
 // `closeup hotspots SESSION.json|--volume NAME=PATH ... [--pet NAME]
 // [--threshold SUV|percist] [--liver X,Y,Z] [--merge-mm D]
-// [--mtv-threshold 41%|SUV] [--csv FILE] [--out SESSION.json]`: candidate
+// [--mtv-threshold 41%|SUV] [--csv FILE] [--out SESSION.json [--size WxH]]`: candidate
 // lesions (host/analysis/hotspots.h), printed, as CSV, and as a session with
 // one closeup per candidate laid out by the force layout.
 #include <algorithm>
@@ -54,7 +54,7 @@ std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene
 int cmd_hotspots(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv", "out",
-             "device", "packet"},
+             "size", "device", "packet"},
             {"verbose"}, {"volume", "transform"});
   Scene scene;
   // The PET is the reference when none is given.
@@ -77,7 +77,7 @@ int cmd_hotspots(int argc, char** argv) {
   for (std::string& s : args) ptrs.push_back(s.data());
   const CliArgs b(int(ptrs.size()), ptrs.data(), 2,
                   {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv",
-                   "out", "device", "packet"},
+                   "out", "size", "device", "packet"},
                   {"verbose"}, {"volume", "transform"});
   scene = scene_from_arguments(b, "hotspots");
 
@@ -130,6 +130,11 @@ int cmd_hotspots(int argc, char** argv) {
   if (auto out = b.get("out")) {
     Scene s = scene;
     s.closeups = hotspot_closeups(r, scene, pet);
+    if (auto v = b.size("size")) {
+      if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *b.get("size") + "' must be at least 1x1");
+      s.image.width = v->x;
+      s.image.height = v->y;
+    }
     // Laid out by the frame's layout pass (it needs the overview's silhouette).
     ClContext cl(cl_options(b));
     check_frame_fits(cl.info(), s.image.width, s.image.height);

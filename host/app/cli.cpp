@@ -66,7 +66,7 @@ commands:
            [--liver X,Y,Z] [--merge-mm D] [--mtv-threshold 41%|SUV] [--csv FILE]
            [--out SESSION.json [--size WxH]] [--device D]
       Candidate lesions in the PET; --out writes a session with one closeup each.
-  report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--device D]
+  report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--mtv-threshold 41%|SUV] [--device D]
       A PDF of the rendered frame and the closeups' table; --dicom writes the
       frame as a DICOM Secondary Capture of the source study.
   series DIR
@@ -417,6 +417,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "view") return cmd_view(argc, argv);
     if (cmd == "measure") return cmd_measure(argc, argv);
     if (cmd == "hotspots") return cmd_hotspots(argc, argv);
+    if (cmd == "report") return cmd_report(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

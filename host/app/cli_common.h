@@ -19,5 +19,6 @@ void check_frame_fits(const DeviceInfo& d, int width, int height);
 // The workflow commands (cmd_measure.cpp, cmd_hotspots.cpp, cmd_report.cpp).
 int cmd_measure(int argc, char** argv);
 int cmd_hotspots(int argc, char** argv);
+int cmd_report(int argc, char** argv);
 
 }  // namespace closeup

@@ -14,6 +14,7 @@ packages=(
   libgtest-dev googletest
   xvfb xauth libgl1-mesa-dev libgl1-mesa-dri
   clang libclang-rt-14-dev
+  libcairo2-dev poppler-utils  # reports: PDF with cairo, read back by the tests with pdftotext
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data

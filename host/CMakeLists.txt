@@ -37,9 +37,9 @@ closeup_layer(closeup_scene host/scene)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp
             analysis/hotspots.cpp analysis/study_identifiers.cpp analysis/report_pdf.cpp
-            analysis/secondary_capture.cpp)
+            analysis/secondary_capture.cpp analysis/animation.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
-                      PkgConfig::CAIRO ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
+                      PkgConfig::CAIRO PkgConfig::OIIO ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)
 
@@ -67,7 +67,8 @@ add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp ph
 target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings)
 closeup_layer(closeup_phantom host/phantom)
 
-add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp app/cmd_hotspots.cpp app/cmd_report.cpp)
+add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp app/cmd_hotspots.cpp app/cmd_report.cpp
+            app/cmd_cine.cpp)
 target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_ui PRIVATE closeup_warnings)
 closeup_layer(closeup_app host/app)
 

@@ -12,6 +12,8 @@
 #include <gdcmImageReader.h>
 #include <gdcmWriter.h>
 
+#include <OpenImageIO/imageio.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -214,6 +216,44 @@ TEST(Report, PdfAndSecondaryCaptureCarryTheStudyAndTheFrame) {
   EXPECT_EQ(lines[5], "128 160 3 RGB");
   EXPECT_EQ(lines[6], std::to_string(sum));
   EXPECT_EQ(lines[7], std::to_string(slurp(session).size()));
+}
+
+TEST(Report, CineWritesAnAnimationThatTurns) {
+  // Four frames over 90 degrees (0, 22.5, 45, 67.5: the square box's
+  // silhouette changes) of the DICOM PET with one closeup.
+  TempDir tmp;
+  write_pet_series(tmp.path / "pet");
+  const fs::path session = tmp.path / "c.session.json";
+  {
+    std::ofstream f(session);
+    f << R"({"closeup_session": 1, "image": {"width": 96, "height": 96},
+      "volumes": [{"name": "PET", "path": "pet", "modality": "PT"}], "overview": {"reference": "PET"},
+      "closeups": [{"kind": "3d", "volumes": ["PET"], "style": "mip", "center_mm": [2, 2, 2], "size_mm": 40}]})";
+  }
+  const fs::path gif = tmp.path / "c.gif", pngs = tmp.path / "frames";
+  ASSERT_EQ(cli({"closeup", "cine", session.string(), "--out", gif.string(), "--frames", "4", "--degrees", "90",
+                 "--png-dir", pngs.string()}),
+            0);
+  auto in = OIIO::ImageInput::open(gif.string());
+  ASSERT_TRUE(in);
+  int subimages = 0;
+  while (in->seek_subimage(subimages, 0)) ++subimages;
+  EXPECT_EQ(subimages, 4);
+  ASSERT_TRUE(in->seek_subimage(0, 0));
+  EXPECT_EQ(in->spec().width, 96);
+  EXPECT_EQ(in->spec().height, 96);
+  in->close();
+  std::vector<std::vector<float>> frames;
+  for (int i = 0; i < 4; ++i) {
+    int w = 0, h = 0, ch = 0;
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%03d.png", i);
+    frames.push_back(read_float_image((pngs / name).string(), w, h, ch));
+    EXPECT_EQ(w, 96);
+  }
+  for (int i = 1; i < 4; ++i) EXPECT_NE(frames[i], frames[0]) << "frame " << i << " did not turn";
+  // Bad input: one error.
+  EXPECT_EQ(cli({"closeup", "cine", session.string(), "--out", gif.string(), "--frames", "1"}), 1);
 }
 
 TEST(Report, WithoutIdentifiersNothingIsMadeUp) {

@@ -69,6 +69,8 @@ commands:
   report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--mtv-threshold 41%|SUV] [--device D]
       A PDF of the rendered frame and the closeups' table; --dicom writes the
       frame as a DICOM Secondary Capture of the source study.
+  cine SESSION.json --out FILE.gif [--frames N] [--degrees D] [--fps F] [--size WxH] [--png-dir DIR] [--device D]
+      The overview turning about the long axis, the closeups following.
   series DIR
       Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
   phantom --out DIR [--scale S]
@@ -418,6 +420,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "measure") return cmd_measure(argc, argv);
     if (cmd == "hotspots") return cmd_hotspots(argc, argv);
     if (cmd == "report") return cmd_report(argc, argv);
+    if (cmd == "cine") return cmd_cine(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

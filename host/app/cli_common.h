@@ -16,9 +16,10 @@ Scene scene_from_arguments(const CliArgs& a, const char* cmd);
 // Refuses an image size the device cannot hold.
 void check_frame_fits(const DeviceInfo& d, int width, int height);
 
-// The workflow commands (cmd_measure.cpp, cmd_hotspots.cpp, cmd_report.cpp).
+// The workflow commands (cmd_measure.cpp, cmd_hotspots.cpp, cmd_report.cpp, cmd_cine.cpp).
 int cmd_measure(int argc, char** argv);
 int cmd_hotspots(int argc, char** argv);
 int cmd_report(int argc, char** argv);
+int cmd_cine(int argc, char** argv);
 
 }  // namespace closeup

@@ -7,6 +7,12 @@
 
 namespace closeup {
 
+void check_animation_path(const std::string& path) {
+  auto out = OIIO::ImageOutput::create(path);
+  if (!out) throw Error(path + ": no image writer for this file type (" + OIIO::geterror() + ")");
+  if (!out->supports("multiimage")) throw Error(path + ": this file type holds one image, not an animation (use .gif)");
+}
+
 void write_animated_gif(const std::string& path, int width, int height,
                         const std::vector<std::vector<uint8_t>>& frames, int fps) {
   if (frames.empty() || width <= 0 || height <= 0) throw Error(path + ": no frames to write");

@@ -8,6 +8,10 @@
 
 namespace closeup {
 
+// Throws Error unless `path` names a file type OpenImageIO writes as an
+// animation (checked before any frame is rendered).
+void check_animation_path(const std::string& path);
+
 void write_animated_gif(const std::string& path, int width, int height,
                         const std::vector<std::vector<uint8_t>>& frames_rgba, int fps);
 

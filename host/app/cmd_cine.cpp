@@ -28,6 +28,7 @@ int cmd_cine(int argc, char** argv) {
   if (a.positional().size() != 1) throw Error("cine needs one SESSION.json");
   const auto out = a.get("out");
   if (!out) throw Error("cine needs --out FILE.gif");
+  check_animation_path(*out);
   const double frames_d = a.number("frames").value_or(36);
   if (!(frames_d >= 2 && frames_d <= 720 && frames_d == std::floor(frames_d)))
     throw Error("--frames must be a whole number in 2..720");

@@ -45,8 +45,9 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     return s / n;
   };
   std::vector<size_t> maxima;
-  std::vector<double> height;                     // per basin: its highest local mean
-  std::map<std::pair<int, int>, double> saddle;  // (low id, high id) -> local mean at the highest touching voxel
+  std::vector<double> height;  // per basin: its highest local mean
+  // (low id, high id) -> the highest touching voxel's value and local mean
+  std::map<std::pair<int, int>, std::pair<double, double>> saddle;
   for (const auto& [val, at] : order) {
     const glm::ivec3 p = g.ijk(at);
     int best = -1;
@@ -79,14 +80,14 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     for (int t = 0; t < n_touching; ++t)
       if (touching[t] != best) {
         const std::pair<int, int> key{std::min(best, touching[t]), std::max(best, touching[t])};
-        saddle.emplace(key, m);  // the first is the highest: voxels come highest first
+        saddle.emplace(key, std::pair{val, m});  // the first is the highest: voxels come highest first
       }
   }
 
   // Merge, highest saddle first; a merged basin keeps the higher maximum.
-  std::vector<std::pair<double, std::pair<int, int>>> pairs;
+  std::vector<std::pair<std::pair<double, double>, std::pair<int, int>>> pairs;
   for (const auto& [k, s] : saddle) pairs.push_back({s, k});
-  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first.first > b.first.first; });
   std::vector<int> parent(maxima.size());
   std::iota(parent.begin(), parent.end(), 0);
   std::vector<size_t> top = maxima;
@@ -94,7 +95,10 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     const int a = find_root(parent, k.first), b = find_root(parent, k.second);
     if (a == b) continue;
     const double ma = g.suv(top[a]), mb = g.suv(top[b]);
-    bool merge = s >= (1.0 - opt.plateau) * std::max(height[a], height[b]);
+    // No valley: in the values themselves (a plateau, whose saddles may lie
+    // at its rim where the means drop) or in the means (noise).
+    const double keep = 1.0 - opt.plateau;
+    bool merge = s.first >= keep * std::max(ma, mb) || s.second >= keep * std::max(height[a], height[b]);
     if (!merge && opt.merge_mm > 0 && std::min(ma, mb) >= opt.distance_floor)
       merge = glm::length(g.world(top[a]) - g.world(top[b])) < opt.merge_mm;
     if (!merge) continue;

@@ -8,9 +8,10 @@
 //
 // Noise splits one hot structure into many basins, so adjacent basins merge
 // (highest saddle first) when there is no real valley between them: when
-// their saddle is at least (1 - plateau) x the higher basin's height, both
-// taken as means over a voxel and its 26 neighbours (so that one noisy
-// voxel neither makes nor breaks a valley); and, as an
+// their saddle is at least (1 - plateau) x the higher maximum, in the
+// values themselves (a plateau) or as means over a voxel and its 26
+// neighbours (noise: one noisy voxel neither makes nor breaks a valley);
+// and, as an
 // option, when both maxima reach `distance_floor` and lie closer than
 // `merge_mm`. A small lesion on the slope of the bladder's glow keeps its
 // basin: its saddle with the bladder is far below the bladder's maximum.
@@ -25,7 +26,7 @@
 namespace closeup {
 
 struct BasinOptions {
-  double plateau = 0.2;               // merge when saddle >= (1 - plateau) x higher height
+  double plateau = 0.2;               // merge when saddle >= (1 - plateau) x higher maximum
   double merge_mm = 0;                // > 0: merge adjacent basins with maxima closer than this
   double distance_floor = -std::numeric_limits<double>::infinity();  // both maxima at least this
 };

@@ -42,9 +42,4 @@ int nearest_index_axis(const Volume& v, const glm::dvec3& forward);
 // wide, `aspect` = height / width) and its slab (at least one voxel thick).
 std::vector<uint16_t> region_values(const Volume& v, const Closeup& c, double aspect);
 
-// Largest physical value of the voxels whose centres lie inside a world
-// sphere (SUVmax of a closeup's volume domain, for instance); NaN when the
-// sphere holds no voxel centre.
-double max_in_sphere(const Volume& v, const glm::dvec3& center_mm, double radius_mm);
-
 }  // namespace closeup

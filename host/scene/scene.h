@@ -153,7 +153,13 @@ struct Closeup {
   std::string annotation;                     // free text shown next to the closeup
   // Per volume name (one of `volumes`): this closeup's own display.
   std::map<std::string, DisplayOverride> display;
+  // The PET figures its label shows (host/analysis/quantitation.h), any of
+  // kLabelFigures in this order; unset: {"suvmax"}; empty: none.
+  std::optional<std::vector<std::string>> figures;
 };
+
+// Names a closeup's `figures` may hold.
+inline const std::vector<std::string> kLabelFigures = {"suvmax", "suvpeak", "suvmean", "mtv", "tlg"};
 
 struct ImageSettings {
   int width = 1024, height = 1024;

@@ -493,14 +493,29 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
                 pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->ghost_context, r, g, b, a);
   } else if (style == CU_3D_MIP) {
+    // Only the colour counts: values below the window's bottom all map to
+    // its first colour and those above its top to its last, so the march
+    // skips bricks below the bottom and stops a lane past the top. Both
+    // bounds lie a little outside the window in stored units (the mapping
+    // is increasing when value_scale > 0), so that rounding in the map back
+    // to values cannot change a colour.
+    const bool up = vols[0].value_scale > 0.0f;
+    const float lo_s = (sts[0].window_lo - vols[0].value_offset) / vols[0].value_scale;
+    const float hi_s = (sts[0].window_hi - vols[0].value_offset) / vols[0].value_scale;
+    const float lo = up ? lo_s - 0.05f - 1e-5f * fabs(lo_s) : -INFINITY;
+    const float hi = up ? hi_s + 0.05f + 1e-5f * fabs(hi_s) : INFINITY;
     float vmax[LANES];
     int kbest[LANES];
-    mip_march(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt,
-              -INFINITY, vmax, kbest);
+    mip_march_until(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax,
+                    dt, lo, hi, vmax, kbest);
     for (int l = 0; l < LANES; ++l) {
-      const float3 rgb = lut_rgb(sts[0].lut, window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
-                                                         sts[0].window_lo, sts[0].window_hi));
-      const bool some = kbest[l] != CU_NO_SAMPLE;
+      // A lane whose ray met the volume shows its max, or the window's first
+      // colour where every sample was skipped below the bottom.
+      const float u = kbest[l] != CU_NO_SAMPLE ? window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
+                                                             sts[0].window_lo, sts[0].window_hi)
+                                               : 0.0f;
+      const float3 rgb = lut_rgb(sts[0].lut, u);
+      const bool some = pr.k0[l] <= pr.k1[l];
       r[l] = some ? rgb.x : 0.0f, g[l] = some ? rgb.y : 0.0f, b[l] = some ? rgb.z : 0.0f, a[l] = some ? 1.0f : 0.0f;
     }
   } else if (style == CU_3D_ISO) {

@@ -315,11 +315,14 @@ intv packet_alive(intv k0v, intv k1v, int k, realv aa, float cutoff) {
 // max in stored units (-inf when no sample) and its lattice index
 // (CU_NO_SAMPLE when none). Bricks whose max (with apron) cannot raise the
 // running max, or lies at or below skip_floor, are skipped for the whole
-// packet, so skipping never changes a result above the floor.
-void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
-               const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
-               const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-               float* vmax_out, int* kbest_out) {
+// packet, so skipping never changes a result above the floor. With
+// BRICK_SKIP, a lane also stops once its max reaches done_at (a colour
+// window's top: nothing ahead can change its colour), and the packet once
+// every lane has; INFINITY keeps every max exact.
+void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
+                     const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
+                     const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
+                     float done_at, float* vmax_out, int* kbest_out) {
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
 
@@ -329,7 +332,12 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
   // brick test runs once per brick crossing of the packet, not per sample.
   int k_same = kmin - 1;
   for (int k = kmin; k <= kmax;) {
+#if BRICK_SKIP
+    const intv active = (k0v <= (intv)k) & ((intv)k <= k1v) & (vmax < done_at);
+    if (!ANY(active) && k >= hmax_i(k0v)) break;  // every lane done
+#else
     const intv active = (k0v <= (intv)k) & ((intv)k <= k1v);
+#endif
     const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
     if (k > k_same) {
@@ -359,6 +367,15 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
 
   STOREF(vmax, vmax_out);
   STOREI(kbest, kbest_out);
+}
+
+// Exact MIP (every max kept): the overview's march.
+void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
+               const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
+               const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
+               float* vmax_out, int* kbest_out) {
+  mip_march_until(volp, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, skip_floor, INFINITY,
+                  vmax_out, kbest_out);
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume

@@ -177,4 +177,55 @@ TEST(CloseupDisplay, OverviewWindowFromTheMip) {
   EXPECT_NEAR(overview_window(s, vols, pet, glm::dvec3(0, -1, 0)).y, 108.0, 1e-9);
 }
 
+// "auto" in a closeup takes the window from the voxels its domain holds: a
+// 21^3 volume whose value is its x index, a 2D axial closeup 8 mm wide about
+// (10, 10, 10) holds x = 6 .. 14 (81 voxels, 9 of each), so its 1st and
+// 99.5th percentiles are 6 and 14; closeups without a display of their own
+// keep the volume's style.
+TEST(CloseupDisplay, AutoWindowFromTheCloseupsRegion) {
+  std::vector<uint16_t> raw(21 * 21 * 21);
+  for (size_t n = 0; n < raw.size(); ++n) raw[n] = uint16_t(n % 21);
+  SceneVolumes vols;
+  vols.by_index.push_back(
+      std::make_unique<Volume>(make_volume("MR", Modality::MR, {21, 21, 21}, glm::dmat4(1.0), raw.data())));
+  Scene s;
+  VolumeStyle mr;
+  mr.name = "MR";
+  mr.modality = Modality::MR;
+  fill_style_defaults(mr);
+  s.volumes = {mr};
+  Closeup c;
+  c.kind = CloseupKind::Slice2D;
+  c.volumes = {"MR"};
+  c.center_mm = {10, 10, 10};
+  c.size_mm = 8;
+  c.size_px = glm::dvec2(80, 80);
+  c.display["MR"].window_preset = kAutoWindow;
+  Closeup plain = c;
+  plain.display.clear();
+  std::vector<ShownVolume> shown{shown_volume(s.volumes[0], *vols.by_index[0])};
+  std::vector<CuCloseup> cus(2);
+  for (CuCloseup& cu : cus) {
+    cu.volumes = cu_int4{0, -1, -1, -1};
+    cu.styles = cu.volumes;
+    cu.volume_count = 1;
+  }
+  apply_closeup_displays(s, vols, {c, plain}, {0}, shown, cus);
+  ASSERT_EQ(shown.size(), 2u);
+  EXPECT_EQ(cus[0].styles.x, 1);
+  EXPECT_EQ(cus[1].styles.x, 0);
+  EXPECT_NEAR(shown[1].window.x, 6.0, 1e-9);
+  EXPECT_NEAR(shown[1].window.y, 14.0, 1e-9);
+  EXPECT_NEAR(shown[0].window.x, 0.0, 1e-9);  // the whole volume's: 0 .. 20
+  EXPECT_NEAR(cus[0].iso_value, 10.0f, 1e-6);  // iso follows the closeup's own window
+  // The volume's own "auto" makes every closeup derive its window.
+  s.volumes[0].window_preset = kAutoWindow;
+  s.volumes[0].window.reset();
+  std::vector<ShownVolume> shown2{shown[0]};
+  std::vector<CuCloseup> cus2(1, cus[1]);
+  apply_closeup_displays(s, vols, {plain}, {0}, shown2, cus2);
+  ASSERT_EQ(shown2.size(), 2u);
+  EXPECT_NEAR(shown2[1].window.y, 14.0, 1e-9);
+}
+
 }  // namespace closeup

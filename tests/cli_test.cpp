@@ -555,10 +555,11 @@ TEST_F(Cli, DicomPetWithSuvTagsReadsInSuv) {
 
   // --window 0,7 is in SUV: the value half way up the window is mid-grey
   // under the PET overview's inverted grey; in Bq/ml it would be black.
-  const int W = 32, H = 32;
+  // 64 px: the overview's orientation marks stay clear of its centre.
+  const int W = 64, H = 64;
   const std::string raw_dir = file("raw");
   const RunResult r = expect_success(dir_, {"render", "--volume", "PET=" + series.string(), "--reference", "PET",
-                                            "--size", "32x32", "--window", "0,7", "--out", file("pet.png"),
+                                            "--size", "64x64", "--window", "0,7", "--out", file("pet.png"),
                                             "--raw-out", raw_dir});
   EXPECT_EQ(r.out.find("note:"), std::string::npos) << r.out;  // it is in SUV: nothing to say
   int w = 0, h = 0, c = 0;

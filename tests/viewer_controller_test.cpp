@@ -317,7 +317,7 @@ TEST(ViewerController, DeleteRemovesTheSelectedCloseup) {
     if (i == 2) continue;
     EXPECT_EQ(v.c.scene().closeups[j++].center_mm, before[i].center_mm);
   }
-  EXPECT_EQ(std::count(v.f.ids.begin(), v.f.ids.end(), 4), 0);  // one ID fewer on screen
+  EXPECT_EQ(std::count(v.f.ids.begin(), v.f.ids.end(), int(before.size()) - 1), 0);  // one ID fewer on screen
 }
 
 // Keys k, c, 2, m: 2D/3D, alignment, named view, modalities.

@@ -168,13 +168,13 @@ TEST(ViewerE2e, ReplayScreenshotMatchesRenderOfTheSavedSession) {
 
   // The session holds the replayed edits.
   const Scene s = load_session(saved.string());
-  ASSERT_EQ(s.closeups.size(), 6u);
+  ASSERT_EQ(s.closeups.size(), scene.closeups.size() + 1);  // the demo's and the new one
   EXPECT_NEAR(s.closeups[0].size_mm, scene.closeups[0].size_mm * 0.85, 1e-9);
   EXPECT_NE(s.closeups[0].rotation, scene.closeups[0].rotation);
   EXPECT_NE(s.closeups[2].style3d, scene.closeups[2].style3d);
   EXPECT_EQ(s.closeups[2].annotation, scene.closeups[2].annotation + " lesion 1");
   EXPECT_TRUE(s.closeups[3].pinned);
-  EXPECT_EQ(s.closeups[5].volumes, std::vector<std::string>{"PET"});
+  EXPECT_EQ(s.closeups.back().volumes, std::vector<std::string>{"PET"});  // the double-clicked one
 
   int w = 0, h = 0, rw = 0, rh = 0;
   const std::vector<uint8_t> a = read_rgba(shot, w, h), b = read_rgba(ref, rw, rh);

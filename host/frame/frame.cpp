@@ -214,11 +214,15 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
     const layout::Outline o = screen_domain(c);
     k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px);
   }
-  // Orientation markers, triads and scale bars (orientation.h) go with the text.
-  const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
-  for (const TextRun& r : marks.runs) k.add(r.text).add(r.origin_px).add(r.font_px);
-  for (const Segment& s : marks.segments) k.add(s.a).add(s.b).add(s.width_px);
+  // Orientation markers, triads and scale bars (orientation.h) go with the
+  // text: they follow the views' axes and scales.
+  k.add(f.camera.right).add(f.camera.up).add(f.camera.pixel_mm);
+  for (const Closeup& c : f.closeups) {
+    const CloseupAxes ax = closeup_axes(c);
+    k.add(ax.right).add(ax.up).add(closeup_mm_per_px(c));
+  }
   if (k.str() == keys_.text) return;
+  const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
   std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
   runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
   const std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);

@@ -355,6 +355,18 @@ TEST(ViewerController, CtrlDragSetsWindowLevel) {
   const glm::dvec2 ct1 = *v.c.scene().volumes[0].window;
   EXPECT_NEAR(ct1.y - ct1.x, (ct0.y - ct0.x) * std::exp(0.5), 1e-6);  // wider
   EXPECT_NEAR(ct1.x + ct1.y, ct0.x + ct0.y, 1e-6);                     // same level
+  // A closeup with a CT window of its own (the demo's lung window) edits
+  // that one, not the volume's.
+  ASSERT_TRUE(v.c.scene().closeups[5].display.at("CT").window.has_value());
+  const glm::dvec2 own0 = *v.c.scene().closeups[5].display.at("CT").window;
+  v.click(v.center(5));
+  ASSERT_EQ(v.c.selected(), 5);
+  v.press(v.center(5), Button::Left, ctrl);
+  v.move(v.center(5) + glm::dvec2(-50, 0));
+  v.release(v.center(5) + glm::dvec2(-50, 0));
+  const glm::dvec2 own1 = *v.c.scene().closeups[5].display.at("CT").window;
+  EXPECT_NEAR(own1.y - own1.x, (own0.y - own0.x) * std::exp(-0.5), 1e-6);  // narrower
+  EXPECT_EQ(*v.c.scene().volumes[0].window, ct1);
 }
 
 // Hover and help dispatch nothing: no pass runs without an edit.

@@ -161,6 +161,9 @@ void Controller::press(const InputEvent& e, const ShownFrame& s) {
                                                    : find_volume(scene_, scene_.overview.reference);
     std::optional<glm::dvec2> w = window_volume_ < 0 && scene_.overview.window ? scene_.overview.window
                                   : style ? current_window(*style) : std::nullopt;
+    // A closeup that shows the volume with a window of its own edits that one.
+    if (c && !c->volumes.empty() && c->display.count(c->volumes[0]) && c->display.at(c->volumes[0]).window)
+      w = c->display.at(c->volumes[0]).window;
     if (!w) return;
     start_window_ = *w;
     drag_ = Drag::WindowLevel;
@@ -265,7 +268,15 @@ void Controller::move(const InputEvent& e, const ShownFrame& s) {
       const double w0 = start_window_.y - start_window_.x, l0 = 0.5 * (start_window_.x + start_window_.y);
       const double w = w0 * std::exp(d.x * 0.01), l = l0 - d.y * w0 * 0.005;
       const glm::dvec2 win(l - 0.5 * w, l + 0.5 * w);
-      if (window_volume_ >= 0) scene_.volumes[size_t(window_volume_)].window = win;
+      Closeup* c = selected_ >= 0 && size_t(selected_) < scene_.closeups.size() ? &scene_.closeups[size_t(selected_)]
+                                                                                 : nullptr;
+      DisplayOverride* own = nullptr;
+      if (c && window_volume_ >= 0) {
+        const auto it = c->display.find(scene_.volumes[size_t(window_volume_)].name);
+        if (it != c->display.end() && it->second.window) own = &it->second;
+      }
+      if (own) own->window = win;
+      else if (window_volume_ >= 0) scene_.volumes[size_t(window_volume_)].window = win;
       else scene_.overview.window = win;
       break;
     }

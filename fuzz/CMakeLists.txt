@@ -14,7 +14,7 @@ set(CLOSEUP_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=u
 # does not exist yet is left out, and so is every target that needs it.
 set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/dicom/data_set io/dicom/pixel_data
     io/dicom/series io/suv io/transform_io io/nifti_io io/file_io)
-set(CLOSEUP_FUZZ_SESSION_SOURCES scene/session scene/scene scene/camera scene/transfer_function)
+set(CLOSEUP_FUZZ_SESSION_SOURCES scene/session scene/scene scene/camera scene/transfer_function scene/window_preset)
 set(io_sources "")
 foreach(s ${CLOSEUP_FUZZ_IO_SOURCES} ${CLOSEUP_FUZZ_SESSION_SOURCES})
   if(EXISTS ${CMAKE_SOURCE_DIR}/host/${s}.cpp)

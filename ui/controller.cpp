@@ -161,6 +161,10 @@ void Controller::press(const InputEvent& e, const ShownFrame& s) {
                                                    : find_volume(scene_, scene_.overview.reference);
     std::optional<glm::dvec2> w = window_volume_ < 0 && scene_.overview.window ? scene_.overview.window
                                   : style ? current_window(*style) : std::nullopt;
+    // The overview starts from the window it shows (its MIP's, for non-PET).
+    if (window_volume_ < 0 && !scene_.overview.window && style && s.frame)
+      if (const Volume* v = volumes_.get(scene_, style->name))
+        w = overview_window(scene_, volumes_, shown_volume(*style, *v), s.frame->camera.forward);
     // A closeup that shows the volume with a window of its own edits that one.
     if (c && !c->volumes.empty() && c->display.count(c->volumes[0]) && c->display.at(c->volumes[0]).window)
       w = c->display.at(c->volumes[0]).window;

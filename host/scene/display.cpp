@@ -93,13 +93,22 @@ std::vector<uint16_t> region_values(const Volume& v, const Closeup& c, double as
   const CloseupAxes ax = closeup_axes(c);
   const bool is3d = c.kind == CloseupKind::Volume3D;
   const double half_w = 0.5 * c.size_mm, half_h = is3d ? half_w : half_w * aspect;
-  const double half_t = is3d ? half_w : std::max(0.5 * c.thickness_mm, 0.5 * v.min_spacing());
-  // Index-space bounding box of the domain (the box around its world extent).
-  const double reach = is3d ? half_w : std::sqrt(half_w * half_w + half_h * half_h + half_t * half_t);
-  const glm::dvec3 ci(w2i * glm::dvec4(c.center_mm, 1.0));
-  const double step = reach / v.min_spacing() + 1.0;
-  const glm::ivec3 lo = glm::max(glm::ivec3(glm::floor(ci - step)), glm::ivec3(0));
-  const glm::ivec3 hi = glm::min(glm::ivec3(glm::ceil(ci + step)), v.dims - 1);
+  // A slab at least one voxel thick along any axis, so that it always holds
+  // a layer of voxel centres.
+  const glm::dvec3 sp = v.spacing();
+  const double half_t = is3d ? half_w : std::max(0.5 * c.thickness_mm, 0.5 * std::max(sp.x, std::max(sp.y, sp.z)));
+  // Index-space bounding box of the domain's box (half sizes along the
+  // closeup's right, up and forward; a sphere's cube), through its corners.
+  glm::dvec3 blo(1e300), bhi(-1e300);
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec3 w = c.center_mm + ax.right * (corner & 1 ? half_w : -half_w) +
+                         ax.up * (corner & 2 ? half_h : -half_h) + ax.forward * (corner & 4 ? half_t : -half_t);
+    const glm::dvec3 idx(w2i * glm::dvec4(w, 1.0));
+    blo = glm::min(blo, idx);
+    bhi = glm::max(bhi, idx);
+  }
+  const glm::ivec3 lo = glm::max(glm::ivec3(glm::floor(blo)), glm::ivec3(0));
+  const glm::ivec3 hi = glm::min(glm::ivec3(glm::ceil(bhi)), v.dims - 1);
   std::vector<uint16_t> out;
   for (int k = lo.z; k <= hi.z; ++k)
     for (int j = lo.y; j <= hi.y; ++j)

@@ -226,6 +226,21 @@ TEST(CloseupDisplay, AutoWindowFromTheCloseupsRegion) {
   apply_closeup_displays(s, vols, {plain}, {0}, shown2, cus2);
   ASSERT_EQ(shown2.size(), 2u);
   EXPECT_NEAR(shown2[1].window.y, 14.0, 1e-9);
+  // A slice between two voxel layers (2 mm apart, the slice 1 mm from each)
+  // still holds voxels: the slab is at least one voxel thick.
+  SceneVolumes thick;
+  thick.by_index.push_back(std::make_unique<Volume>(make_volume(
+      "MR", Modality::MR, {21, 21, 21}, glm::dmat4(glm::dvec4(1, 0, 0, 0), glm::dvec4(0, 1, 0, 0),
+                                                    glm::dvec4(0, 0, 2, 0), glm::dvec4(0, 0, 0, 1)),
+      raw.data())));
+  Closeup between = c;
+  between.center_mm = {10, 10, 11};
+  std::vector<ShownVolume> shown3{shown[0]};
+  std::vector<CuCloseup> cus3(1, cus[1]);
+  apply_closeup_displays(s, thick, {between}, {0}, shown3, cus3);
+  ASSERT_EQ(shown3.size(), 2u);
+  EXPECT_NEAR(shown3[1].window.x, 6.0, 1e-9);
+  EXPECT_NEAR(shown3[1].window.y, 14.0, 1e-9);
 }
 
 }  // namespace closeup

@@ -350,12 +350,14 @@ float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
   return (float4)(rgb, 1.0f);
 }
 
-// Which closeup covers each pixel: the last in the list wins (it is drawn on
-// top). The same buffer answers picking.
+// Which closeup covers each pixel of the listed tiles (one work-group of
+// CU_TILE x CU_TILE work-items per tile): the last in the list wins (it is
+// drawn on top). The same buffer answers picking.
 __kernel void closeup_ids(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
-                          __global int* ids) {
+                          __global const int2* tiles, __global int* ids) {
   const CuFrame frame = *frame_in;
-  const int px = (int)get_global_id(0), py = (int)get_global_id(1);
+  const int2 tile = tiles[get_group_id(0)];
+  const int px = tile.x * CU_TILE + (int)get_local_id(0), py = tile.y * CU_TILE + (int)get_local_id(1);
   if (px >= frame.width || py >= frame.height) return;
   int id = -1;
   for (int i = 0; i < frame.closeup_count; ++i) {
@@ -432,6 +434,9 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
+    // Every pixel of a listed tile is written: off the closeups, 0 (the
+    // tile may have shown a closeup that moved away).
+    if (id_a[l] < 0 && px < W && py < H) out[py * W + px] = (float4)(0.0f);
     if (id_a[l] >= 0) {
       if (id < 0) id = id_a[l];
       one = one && id_a[l] == id;
@@ -540,7 +545,10 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   if (px >= frame.width || py >= frame.height) return;
   const int o = py * frame.width + px;
   const int id = ids[o];
-  if (id < 0) return;
+  if (id < 0) {
+    out[o] = (float4)(0.0f);  // off the closeups (a closeup may have left this tile)
+    return;
+  }
   out[o] = closeup_pixel(&frame, closeups, id, px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);
 }
 #endif

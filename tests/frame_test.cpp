@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "host/phantom/demo_scene.h"
@@ -236,6 +237,97 @@ TEST(Frame, ImportanceEditRerunsLayoutButNotOverview) {
   EXPECT_EQ(r.text, 1);
   ASSERT_EQ(b.closeups[1].kind, CloseupKind::Slice2D);
   EXPECT_GT(std::abs(a.closeups[1].size_px->x - b.closeups[1].size_px->x), 0.5);  // px
+}
+
+// The closeup pass's persistent outputs after partial re-casts equal a full
+// cast of the same scene: IDs exactly, colours within float rounding.
+void expect_same_as_full_cast(FrameRenderer& fr, const Scene& scene, const SceneVolumes& vols, const Frame& f,
+                              const FrameOptions& fo) {
+  FrameRenderer fresh(test_context());
+  const Frame g = fresh.render(scene, vols, fo);
+  ASSERT_EQ(f.ids, g.ids);
+  const std::vector<glm::vec4> a = fr.closeup_rgba(), b = fresh.closeup_rgba();
+  ASSERT_EQ(a.size(), b.size());
+  float worst = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    for (int c = 0; c < 4; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]));
+  EXPECT_LE(worst, 1e-5f);
+  ASSERT_EQ(f.rgba.size(), g.rgba.size());
+  int off = 0;
+  for (size_t i = 0; i < f.rgba.size(); ++i) off += std::abs(int(f.rgba[i]) - int(g.rgba[i])) > 1;
+  EXPECT_EQ(off, 0);
+}
+
+// The tiles (CU_TILE px, tile (tx, ty) covers x in [16 tx, 16 tx + 16)) that
+// the bounding boxes of two screen domains touch, one px of margin each
+// side: what moving a closeup from `a` to `b` must re-cast.
+size_t tiles_of(const std::vector<Closeup>& cs, int W, int H) {
+  std::set<std::pair<int, int>> t;
+  for (const Closeup& c : cs) {
+    const glm::dvec2 half = c.kind == CloseupKind::Volume3D ? glm::dvec2(*c.radius_px) : 0.5 * *c.size_px;
+    const glm::dvec2 lo = glm::max(glm::floor((*c.center_px - half - 1.0) / 16.0), glm::dvec2(0));
+    const glm::dvec2 hi = glm::min(glm::floor((*c.center_px + half + 1.0) / 16.0),
+                                   glm::dvec2((W + 15) / 16 - 1, (H + 15) / 16 - 1));
+    for (int y = int(lo.y); y <= int(hi.y); ++y)
+      for (int x = int(lo.x); x <= int(hi.x); ++x) t.insert({x, y});
+  }
+  return t.size();
+}
+
+// Per-closeup dirty keys: moving one closeup re-casts only the tiles its old
+// and new screen domains touch (counted), changing its style only its own
+// tiles, deleting one only the tiles it left; each time the outputs equal a
+// full cast of the scene.
+TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  const Frame laid = fr.render(ps.scene, ps.vols);
+  // From here on the closeups keep the screen domains they were given.
+  ps.scene.closeups = laid.closeups;
+  FrameOptions fo;
+  fo.run_layout = false;
+  const Frame a = fr.render(ps.scene, ps.vols, fo);
+  const size_t all_tiles = tiles_of(a.closeups, 256, 256);
+  ASSERT_EQ(ps.scene.closeups[0].kind, CloseupKind::Volume3D);
+
+  const PassRuns before = fr.runs();
+  const Closeup was = a.closeups[0];
+  ps.scene.closeups[0].center_px = *was.center_px + glm::dvec2(-9, 13);
+  const Frame b = fr.render(ps.scene, ps.vols, fo);
+  const Closeup now = b.closeups[0];
+  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_EQ(fr.runs().closeups - before.closeups, 1);
+  EXPECT_EQ(b.timings.closeup_tiles, tiles_of({was, now}, 256, 256));
+  EXPECT_EQ(fr.runs().closeup_tiles - before.closeup_tiles, b.timings.closeup_tiles);
+  EXPECT_LT(b.timings.closeup_tiles, all_tiles);
+  EXPECT_NE(a.ids, b.ids);
+  expect_same_as_full_cast(fr, ps.scene, ps.vols, b, fo);
+
+  ps.scene.closeups[3].style3d = ps.scene.closeups[3].style3d == Style3D::Dvr ? Style3D::Mip : Style3D::Dvr;
+  const Frame c = fr.render(ps.scene, ps.vols, fo);
+  EXPECT_EQ(c.timings.closeup_tiles, tiles_of({c.closeups[3]}, 256, 256));
+  expect_same_as_full_cast(fr, ps.scene, ps.vols, c, fo);
+
+  // Adding a closeup (last, on top; of volumes already on the device) casts
+  // its tiles; deleting it again re-casts only the tiles it covered (and
+  // clears them where no other closeup is): no other closeup's ID changes.
+  Closeup extra = ps.scene.closeups[0];
+  extra.center_px = glm::dvec2(40, 220);
+  ps.scene.closeups.push_back(extra);
+  const Frame d = fr.render(ps.scene, ps.vols, fo);
+  EXPECT_EQ(d.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  expect_same_as_full_cast(fr, ps.scene, ps.vols, d, fo);
+  ps.scene.closeups.pop_back();
+  const Frame d2 = fr.render(ps.scene, ps.vols, fo);
+  EXPECT_EQ(d2.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  EXPECT_EQ(d2.ids, c.ids);
+  expect_same_as_full_cast(fr, ps.scene, ps.vols, d2, fo);
+
+  // Unchanged: nothing cast.
+  const Frame e = fr.render(ps.scene, ps.vols, fo);
+  EXPECT_FALSE(e.timings.closeups_cast);
+  EXPECT_EQ(e.timings.closeup_tiles, 0u);
 }
 
 // The layout's errors reach the user once, as an Error naming the closeup

@@ -156,32 +156,62 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
   f.quality = laid_out_.quality;
 }
 
-// Inputs: every closeup's parameter-buffer entry and how each volume is
-// shown. Output: the closeup-ID buffer and the closeups' colours.
+// Inputs, per closeup: its parameter-buffer entry, its place in the list
+// (its ID, and who is drawn on top) and how each of its volumes is shown;
+// for all of them: the image size and the device volumes. Output: the
+// closeup-ID buffer and the closeups' colours. A closeup whose inputs
+// changed re-casts the tiles its old and its new screen domain touch, and
+// nothing else: every other pixel keeps its IDs and colours.
 void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
-  for (const Closeup& c : f.closeups) {
+  std::vector<std::string> keys;
+  for (size_t i = 0; i < f.closeups.size(); ++i) {
+    const Closeup& c = f.closeups[i];
     std::vector<int> dev;
     for (const std::string& n : c.volumes) dev.push_back(device_index(scene, n));
     cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
+    DirtyKey k;
+    k.add(i).add(cus.back());
+    for (int d : dev) {
+      const ShownVolume& s = shown_[size_t(d)];
+      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+      for (const auto& e : s.tf.entries) k.add(e);
+    }
+    keys.push_back(k.str());
   }
-  DirtyKey k;
-  k.add(W).add(H);
-  for (const CuCloseup& c : cus) k.add(c);
-  for (const ShownVolume& s : shown_) {
-    k.add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.entries.size());
-    for (const auto& e : s.tf.entries) k.add(e);
+  DirtyKey all;
+  all.add(W).add(H);
+  const bool full = all.str() != keys_.closeups;
+  std::vector<cl_int2> tiles;
+  if (!full) {
+    // The tiles of every closeup that changed, was added or was removed:
+    // where it was and where it is now.
+    std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
+    for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
+      const bool now = i < keys.size(), before = i < closeup_keys_.size();
+      if (now && before && keys[i] == closeup_keys_[i]) continue;
+      if (before) mark_tiles(cast_closeups_[i], W, H, mark);
+      if (now) mark_tiles(cus[i], W, H, mark);
+    }
+    tiles = marked_tiles(mark, W, H);
+    if (tiles.empty()) {
+      f.ids = ids_;
+      return;
+    }
   }
-  if (k.str() != keys_.closeups) {
-    const auto t0 = Clock::now();
-    closeups_.run(cus, *device_, shown_, W, H);
-    f.timings.closeups_ms = ms_since(t0);
-    ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
-    f.timings.closeups_cast = true;
-    keys_.closeups = k.str();
-    ++runs_.closeups;
-  }
+  const auto t0 = Clock::now();
+  if (full) closeups_.run(cus, *device_, shown_, W, H);
+  else closeups_.run_tiles(cus, *device_, shown_, W, H, tiles);
+  f.timings.closeups_ms = ms_since(t0);
+  ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
+  f.timings.closeups_cast = true;
+  f.timings.closeup_tiles = closeups_.tile_count();
+  keys_.closeups = all.str();
+  closeup_keys_ = std::move(keys);
+  cast_closeups_ = std::move(cus);
+  ++runs_.closeups;
+  runs_.closeup_tiles += closeups_.tile_count();
   f.ids = ids_;
 }
 
@@ -192,8 +222,7 @@ void FrameRenderer::decorations_pass(const Volume& reference, const Frame& f) {
   const std::string key = decorations_key(in);
   if (key == keys_.decorations) return;
   const std::vector<CuDecoration> decos = make_decorations(in);
-  decos_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, decos.size()) * sizeof(CuDecoration),
-                      decos.empty() ? nullptr : decos.data());
+  decos_.write(cl_, decos.data(), decos.size() * sizeof(CuDecoration));
   decoration_count_ = int(decos.size());
   keys_.decorations = key;
   ++runs_.decorations;
@@ -247,7 +276,7 @@ void FrameRenderer::composite_pass(Frame& f) {
       out_width_ = W;
       out_height_ = H;
     }
-    set_args(composite_.get(), comp_, decos_, overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_, out_);
+    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_, out_);
     run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
     rgba_.resize(n * 4);
     cl_.read(out_, n * 4, rgba_.data());

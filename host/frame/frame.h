@@ -33,6 +33,7 @@ namespace closeup {
 struct FrameTimings {
   double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
   bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
+  size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
 };
 
 struct Frame {
@@ -53,6 +54,7 @@ struct FrameOptions {
 // frame included): what dirty tracking saves is observable here.
 struct PassRuns {
   int overview = 0, layout = 0, closeups = 0, decorations = 0, text = 0, composite = 0;
+  size_t closeup_tiles = 0;  // tiles cast by all closeup passes together
 };
 
 class FrameRenderer {
@@ -67,7 +69,10 @@ class FrameRenderer {
   // closeups off: the viewer's drag layout uses the same one.
   const std::vector<uint8_t>& foreground() const { return foreground_; }
   // Forgets what was run: the next frame re-runs every pass (benchmarks).
-  void invalidate() { keys_ = {}; }
+  void invalidate() {
+    keys_ = {};
+    closeup_keys_.clear();
+  }
   const PassRuns& runs() const { return runs_; }
   // The closeup pass's float colours of the last frame (raw output).
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
@@ -105,10 +110,13 @@ class FrameRenderer {
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
   LaidOut laid_out_;                     // the closeups' screen domains
+  std::vector<std::string> closeup_keys_;  // per closeup: the inputs it was last cast with
+  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry when last cast (where it was)
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<uint8_t> rgba_;            // the composite
-  ClMem comp_, decos_, text_, out_;
+  ClMem comp_, text_, out_;
+  ClGrowBuffer decos_;
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
 };
 

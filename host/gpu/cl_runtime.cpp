@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
@@ -379,6 +380,14 @@ void ClContext::read(const ClMem& buf, size_t bytes, void* data, size_t offset) 
 }
 
 void ClContext::finish() { CLOSEUP_CL(clFinish(queue_.get())); }
+
+void ClGrowBuffer::write(ClContext& cl, const void* data, size_t bytes) {
+  if (bytes > capacity_ || !mem_) {
+    capacity_ = std::max<size_t>({64, bytes, 2 * capacity_});
+    mem_ = cl.buffer(flags_, capacity_);
+  }
+  if (bytes > 0) cl.write(mem_, bytes, data);
+}
 
 void run_2d(ClContext& cl, cl_kernel k, size_t gx, size_t gy, size_t lx, size_t ly) {
   const size_t global[2] = {(gx + lx - 1) / lx * lx, (gy + ly - 1) / ly * ly};

@@ -117,6 +117,21 @@ class ClContext {
   std::map<std::string, ClProgram> programs_;
 };
 
+// A device buffer that is rewritten often and grows only when it must (so a
+// frame that uploads new parameters re-creates nothing): capacity doubles.
+class ClGrowBuffer {
+ public:
+  explicit ClGrowBuffer(cl_mem_flags flags = CL_MEM_READ_ONLY) : flags_(flags) {}
+  // Writes `bytes` (> 0 or not) of `data`, growing the buffer first when needed.
+  void write(ClContext& cl, const void* data, size_t bytes);
+  const ClMem& mem() const { return mem_; }
+
+ private:
+  cl_mem_flags flags_;
+  ClMem mem_;
+  size_t capacity_ = 0;
+};
+
 // The kernel file with its #include "shared/..." lines expanded (once each).
 std::string kernel_source(const std::string& file);
 

@@ -55,24 +55,33 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   return p;
 }
 
-std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height) {
+void mark_tiles(const CuCloseup& c, int width, int height, std::vector<uint8_t>& mark) {
   const int tx = (width + kTile - 1) / kTile, ty = (height + kTile - 1) / kTile;
-  std::vector<uint8_t> mark(size_t(tx) * ty, 0);
-  for (const CuCloseup& c : cus) {
-    const double hw = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.width_px;
-    const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
-    const int x0 = std::max(0, int(std::floor((c.screen_x - hw - 1) / kTile)));
-    const int x1 = std::min(tx - 1, int(std::floor((c.screen_x + hw + 1) / kTile)));
-    const int y0 = std::max(0, int(std::floor((c.screen_y - hh - 1) / kTile)));
-    const int y1 = std::min(ty - 1, int(std::floor((c.screen_y + hh + 1) / kTile)));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) mark[size_t(y) * tx + x] = 1;
-  }
+  mark.resize(size_t(tx) * ty, 0);
+  const double hw = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.width_px;
+  const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
+  const int x0 = std::max(0, int(std::floor((c.screen_x - hw - 1) / kTile)));
+  const int x1 = std::min(tx - 1, int(std::floor((c.screen_x + hw + 1) / kTile)));
+  const int y0 = std::max(0, int(std::floor((c.screen_y - hh - 1) / kTile)));
+  const int y1 = std::min(ty - 1, int(std::floor((c.screen_y + hh + 1) / kTile)));
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) mark[size_t(y) * tx + x] = 1;
+}
+
+std::vector<cl_int2> marked_tiles(const std::vector<uint8_t>& mark, int width, int height) {
+  const int tx = (width + kTile - 1) / kTile, ty = (height + kTile - 1) / kTile;
   std::vector<cl_int2> tiles;
   for (int y = 0; y < ty; ++y)
     for (int x = 0; x < tx; ++x)
-      if (mark[size_t(y) * tx + x]) tiles.push_back(cl_int2{{x, y}});
+      if (size_t(y) * tx + x < mark.size() && mark[size_t(y) * tx + x]) tiles.push_back(cl_int2{{x, y}});
   return tiles;
+}
+
+std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height) {
+  std::vector<uint8_t> mark;
+  mark.resize(size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile), 0);
+  for (const CuCloseup& c : cus) mark_tiles(c, width, height, mark);
+  return marked_tiles(mark, width, height);
 }
 
 CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
@@ -83,26 +92,27 @@ CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
   frame_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuFrame));
 }
 
-void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
-                      const std::vector<ShownVolume>& shown, int width, int height) {
-  if (shown.size() != vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume");
+void CloseupPass::resize(int width, int height) {
   const size_t n = size_t(width) * height;
-  if (width != width_ || height != height_) {
-    ids_ = cl_.buffer(CL_MEM_READ_WRITE, n * sizeof(cl_int));
-    rgba_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4 * sizeof(float));
-    width_ = width;
-    height_ = height;
-  }
-  const std::vector<float> zero(n * 4, 0.0f);
-  cl_.write(rgba_, zero.size() * sizeof(float), zero.data());
-  const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
-  tiles_ = tiles.size();
+  ids_ = cl_.buffer(CL_MEM_READ_WRITE, n * sizeof(cl_int));
+  rgba_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4 * sizeof(float));
+  // Every tile of the image: the ID pass of a full run.
+  std::vector<uint8_t> all(size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile), 1);
+  const std::vector<cl_int2> tiles = marked_tiles(all, width, height);
+  all_tiles_ = cl_.buffer(CL_MEM_READ_ONLY, tiles.size() * sizeof(cl_int2), tiles.data());
+  width_ = width;
+  height_ = height;
+}
+
+void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown,
+                         const DeviceVolumes& vols, size_t tile_count) {
+  if (shown.size() != vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume");
   CuFrame f{};
   f.background = cu_float4{CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B, 1.0f};
-  f.width = width;
-  f.height = height;
+  f.width = width_;
+  f.height = height_;
   f.closeup_count = int(cus.size());
-  f.tile_count = int(tiles.size());
+  f.tile_count = int(tile_count);
   cl_.write(frame_, sizeof f, &f);
   // Styles and the TF pool, parallel to the device volumes: first each
   // volume's table with opacity per mm, then one copy per (volume, step)
@@ -135,22 +145,48 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
       *slots[j] = it->second;
     }
   }
-  params_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, with_tf.size()) * sizeof(CuCloseup),
-                       with_tf.empty() ? nullptr : with_tf.data());
+  params_.write(cl_, with_tf.data(), with_tf.size() * sizeof(CuCloseup));
+  styles_.write(cl_, st.data(), st.size() * sizeof(CuStyle));
+  tf_.write(cl_, tf.data(), tf.size() * sizeof(glm::vec4));
+  tf_prefix_.write(cl_, prefix.data(), prefix.size() * sizeof(float));
+}
 
-  styles_ = cl_.buffer(CL_MEM_READ_ONLY, st.size() * sizeof(CuStyle), st.data());
-  tf_ = cl_.buffer(CL_MEM_READ_ONLY, tf.size() * sizeof(glm::vec4), tf.data());
-  tf_prefix_ = cl_.buffer(CL_MEM_READ_ONLY, prefix.size() * sizeof(float), prefix.data());
-
-  set_args(ids_kernel_.get(), frame_, params_, ids_);
-  run_2d(cl_, ids_kernel_.get(), size_t(width), size_t(height), kTile, kTile);
-  if (tiles.empty()) return;
-  tiles_buf_ = cl_.buffer(CL_MEM_READ_ONLY, tiles.size() * sizeof(cl_int2), tiles.data());
-  set_args(closeups_kernel_.get(), frame_, params_, ids_, tiles_buf_, vols.params(), styles_, vols.voxels(),
-           vols.bricks(), tf_, tf_prefix_, rgba_);
-  // A tile is one work-group: CU_TILE x CU_TILE pixels, in packets of PW x PH rays.
+void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list, size_t colour_tiles) {
+  // A tile is one work-group: CU_TILE x CU_TILE pixels, one per work-item
+  // for the IDs, in packets of PW x PH rays for the colours.
+  set_args(ids_kernel_.get(), frame_, params_.mem(), id_tile_list, ids_);
+  if (id_tiles > 0) run_2d(cl_, ids_kernel_.get(), id_tiles * kTile, kTile, kTile, kTile);
+  tiles_ = colour_tiles;
+  if (colour_tiles == 0) return;
+  set_args(closeups_kernel_.get(), frame_, params_.mem(), ids_, tiles_buf_.mem(), vols.params(), styles_.mem(),
+           vols.voxels(), vols.bricks(), tf_.mem(), tf_prefix_.mem(), rgba_);
   const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);
-  run_2d(cl_, closeups_kernel_.get(), tiles.size() * ix, iy, ix, iy);
+  run_2d(cl_, closeups_kernel_.get(), colour_tiles * ix, iy, ix, iy);
+}
+
+void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
+                      const std::vector<ShownVolume>& shown, int width, int height) {
+  if (width != width_ || height != height_) resize(width, height);
+  const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
+  upload(cus, shown, vols, tiles.size());
+  // Colours outside the closeups' tiles are 0; cleared on the device.
+  const cl_float zero = 0.0f;
+  CLOSEUP_CL(clEnqueueFillBuffer(cl_.queue(), rgba_.get(), &zero, sizeof zero, 0,
+                                 size_t(width) * height * 4 * sizeof(float), 0, nullptr, nullptr));
+  tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
+  const size_t all = size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
+  cast(vols, all, all_tiles_, tiles.size());
+}
+
+void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
+                            const std::vector<ShownVolume>& shown, int width, int height,
+                            const std::vector<cl_int2>& tiles) {
+  if (width != width_ || height != height_) return run(cus, vols, shown, width, height);
+  upload(cus, shown, vols, tiles.size());
+  tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
+  // The kernel writes every pixel of its tiles, 0 off the closeups, so the
+  // tiles a closeup left are cleared too.
+  cast(vols, tiles.size(), tiles_buf_.mem(), tiles.size());
 }
 
 std::vector<int> CloseupPass::read_ids() {

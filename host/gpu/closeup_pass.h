@@ -1,5 +1,7 @@
 // Runs kernels/closeups.cl: the closeup-ID buffer, then every closeup in
-// one dispatch over the tiles the closeups cover.
+// one dispatch over a list of tiles: all those the closeups cover (run), or
+// only the tiles an edit touched (run_tiles), whose pixels are re-cast while
+// every other pixel keeps its values in the persistent output buffers.
 #pragma once
 
 #include <vector>
@@ -35,24 +37,45 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& device_volum
 // kTile x kTile tiles touched by the closeups' screen domains (bounding boxes).
 std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height);
 
+// Marks the tiles one closeup's screen domain touches (its bounding box, as
+// covered_tiles) in a (tiles across) x (tiles down) grid.
+void mark_tiles(const CuCloseup& c, int width, int height, std::vector<uint8_t>& mark);
+// The marked tiles of such a grid, row by row.
+std::vector<cl_int2> marked_tiles(const std::vector<uint8_t>& mark, int width, int height);
+
 class CloseupPass {
  public:
   // packet: rays per work-item (shared/packet.h: 16, 8 or 4 on CPUs, 1 on
   // GPUs); 0 takes the context's choice (ClContext::packet()).
   explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0);
   int packet() const { return packet_; }
+  // Casts every closeup: the IDs of every pixel, the colours of the tiles
+  // the closeups cover, 0 elsewhere (cleared on the device).
   void run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
            int width, int height);
+  // Re-casts the IDs and colours of the pixels in `tiles` (kTile x kTile
+  // tiles, (tx, ty)) from `cus`; every other pixel keeps what the last run
+  // left. At a new image size it casts everything (run).
+  void run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
+                 int width, int height, const std::vector<cl_int2>& tiles);
   std::vector<int> read_ids();
-  std::vector<glm::vec4> read_rgba();   // opaque where an ID is set; untouched (0) elsewhere
+  std::vector<glm::vec4> read_rgba();   // opaque where an ID is set; 0 elsewhere
   const ClMem& ids() const { return ids_; }
   const ClMem& rgba() const { return rgba_; }
-  size_t tile_count() const { return tiles_; }
+  size_t tile_count() const { return tiles_; }  // tiles whose colours the last run cast
 
  private:
+  // Uploads the frame, the parameters, the styles and the TF pool.
+  void upload(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown, const DeviceVolumes& vols,
+              size_t tile_count);
+  // IDs, then colours, of the tiles in tiles_buf_.
+  void cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list, size_t colour_tiles);
+  void resize(int width, int height);
+
   ClContext& cl_;
   ClKernel ids_kernel_, closeups_kernel_;
-  ClMem frame_, params_, ids_, rgba_, tiles_buf_, styles_, tf_, tf_prefix_;
+  ClMem frame_, ids_, rgba_, all_tiles_;
+  ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_;
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;
   int packet_ = 1;

@@ -39,6 +39,7 @@ class CsvWriter {
 int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
+int bench_interaction(const Options& opt);
 
 // Whole frames of the phantom (overview + closeups + composite), every
 // pass re-run each time.

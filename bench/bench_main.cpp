@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S]\n");
       return 2;
     }
     const std::string what = argv[1];
@@ -33,7 +33,8 @@ int main(int argc, char** argv) {
     if (what == "overview") return bench::bench_overview(opt);
     if (what == "closeups") return bench::bench_closeups(opt);
     if (what == "layout") return bench::bench_layout(opt);
-    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout)");
+    if (what == "interaction") return bench::bench_interaction(opt);
+    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, interaction)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
     return 1;

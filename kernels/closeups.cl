@@ -397,6 +397,96 @@ float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, i
   return (float4)(c.xyz + (1.0f - c.w) * frame->background.xyz, 1.0f);
 }
 
+// Picking inside a closeup (the paper's "move the volume centre
+// indirectly, within a closeup"): the world position of what pixel
+// (px, py) shows, on the pixel's ray through its closeup's volume domain,
+// from the primary volume: 3D MIP, the max sample; iso-surface, the surface
+// crossing (refined as render_3d does); DVR and the styles that blend
+// several volumes, the first sample at which the primary volume's opacity,
+// accumulated front to back, reaches half of what the whole ray
+// accumulates; 2D, the slice point. w: the ray parameter (mm from the plane
+// through the volume centre). NaN where the pixel shows nothing. One
+// work-item, on demand for one pixel: the frame's passes never pay for it.
+__kernel void closeup_position(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
+                               __global const int* ids, __global const CuVolume* volumes,
+                               __global const CuStyle* styles_in, __global const ushort* voxels,
+                               __global const float4* tf, int px, int py, __global float4* out) {
+  const CuFrame frame = *frame_in;
+  out[0] = (float4)(NAN);
+  if (px < 0 || py < 0 || px >= frame.width || py >= frame.height) return;
+  const int id = ids[py * frame.width + px];
+  if (id < 0) return;
+  const CuCloseup cu = closeups[id];
+  CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
+  CuStyle styles[CU_MAX_CLOSEUP_VOLUMES];
+  closeup_volumes(&cu, volumes, styles_in, vols, styles);
+  const float2 off = closeup_pixel_offset(px, py, cu.screen_x, cu.screen_y);
+  const float3 o = closeup_plane_point(cu.center.xyz, cu.right.xyz, cu.up.xyz, off, cu.mm_per_px);
+  if (cu.kind != CU_KIND_3D) {
+    out[0] = (float4)(o, 0.0f);
+    return;
+  }
+  float chord, t0, t1;
+  if (!closeup_sphere_chord(off, cu.mm_per_px, 0.5f * cu.size_mm, &chord)) return;
+  const IndexRay r = index_ray(&vols[0], o, cu.forward.xyz);
+  if (!ray_index_box(r.o, r.d, vols[0].dims.x, vols[0].dims.y, vols[0].dims.z, -chord, chord, &t0, &t1)) return;
+  const float dt = cu.step_mm;
+  const int k0 = lattice_first(t0, dt), k1 = lattice_last(t1, dt);
+  float t_hit = NAN;
+  if (cu.style == CU_3D_MIP) {
+    float best = -INFINITY;
+    for (int kk = k0; kk <= k1; ++kk) {
+      const float v = value_at(&vols[0], voxels, r.o + r.d * ((float)kk * dt));
+      if (v > best) {
+        best = v;
+        t_hit = (float)kk * dt;
+      }
+    }
+  } else if (cu.style == CU_3D_ISO) {
+    const float iso = cu.iso_value;
+    float prev = 0.0f;
+    for (int kk = k0; kk <= k1; ++kk) {
+      const float t = (float)kk * dt;
+      const float v = value_at(&vols[0], voxels, r.o + r.d * t);
+      if (kk > k0 && (prev < iso) != (v < iso)) {
+        float ta = t - dt, tb = t, va = prev;
+        for (int it = 0; it < 8; ++it) {
+          const float tm = 0.5f * (ta + tb);
+          const float vm = value_at(&vols[0], voxels, r.o + r.d * tm);
+          if ((va < iso) == (vm < iso)) {
+            ta = tm;
+            va = vm;
+          } else {
+            tb = tm;
+          }
+        }
+        t_hit = 0.5f * (ta + tb);
+        break;
+      }
+      prev = v;
+    }
+  } else {
+    // Twice along the ray: what it accumulates in all, then where half of
+    // that is reached.
+    float total = 0.0f;
+    for (int kk = k0; kk <= k1 && total < cu.opacity_cutoff; ++kk) {
+      const float a = tf_lookup(tf, cu.tf_step_offsets.x, &styles[0],
+                                value_at(&vols[0], voxels, r.o + r.d * ((float)kk * dt))).w;
+      total += (1.0f - total) * a;
+    }
+    float acc = 0.0f;
+    for (int kk = k0; kk <= k1 && total > 0.0f; ++kk) {
+      const float t = (float)kk * dt;
+      acc += (1.0f - acc) * tf_lookup(tf, cu.tf_step_offsets.x, &styles[0], value_at(&vols[0], voxels, r.o + r.d * t)).w;
+      if (acc >= 0.5f * total) {
+        t_hit = t;
+        break;
+      }
+    }
+  }
+  if (!isnan(t_hit)) out[0] = (float4)(o + cu.forward.xyz * t_hit, t_hit);
+}
+
 #if PACKET > 1
 // The packet's premultiplied colours over the closeup's background, for
 // the lanes in closeup `id`.

@@ -1,8 +1,8 @@
 // Composite pass (DESIGN.md "One frame", step 3): overview, shadows, fans,
 // closeup content, borders, anchor markers and text, in that order, each
 // shape evaluated analytically per pixel from the parameter buffer with a
-// one-pixel anti-aliased edge. Writes RGBA8: the exported image and the
-// viewer's texture are these very pixels.
+// one-pixel anti-aliased edge. Writes an RGBA8 image2d_t: the exported
+// image and the viewer's texture are these very pixels.
 
 #include "shared/params.h"
 #include "shared/decorations.h"
@@ -14,7 +14,7 @@ float sd_outline(float4 o, int circle, float px, float py) {
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
                         __global const uchar4* overview, __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
-                        __global uchar4* out) {
+                        __write_only image2d_t out) {
   const CuComposite comp = *comp_in;
   const int x = (int)get_global_id(0), y = (int)get_global_id(1);
   if (x >= comp.width || y >= comp.height) return;
@@ -22,8 +22,11 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   const float px = (float)x + 0.5f, py = (float)y + 0.5f;
   const int n = comp.decoration_count;
 
-  // 1. Overview, over the LUT's background where rays missed.
-  const uchar4 ov = overview[o];
+  // 1. Overview, over the LUT's background where rays missed; while it
+  //    rotates it is cast at a reduced resolution (overview_shift), each of
+  //    its pixels covering a 2^shift-pixel square block.
+  const int s = comp.overview_shift, ow = (comp.width + (1 << s) - 1) >> s;
+  const uchar4 ov = overview[(y >> s) * ow + (x >> s)];
   const float oa = (float)ov.w / 255.0f;
   float3 rgb = mix(comp.background.xyz, convert_float3(ov.xyz) / 255.0f, oa);
 
@@ -70,5 +73,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   const uchar2 t = text[o];
   rgb = mix(rgb, (float3)(0.0f), 0.75f * (float)t.x / 255.0f);
   rgb = mix(rgb, comp.text_rgba.xyz, comp.text_rgba.w * (float)t.y / 255.0f);
-  out[o] = convert_uchar4_sat_rte((float4)(rgb * 255.0f, 255.0f));
+  // RGBA8 (CL_UNORM_INT8): the exported image's pixels, and the viewer's GL
+  // texture itself where the device shares with GL.
+  write_imagef(out, (int2)(x, y), (float4)(clamp(rgb, 0.0f, 1.0f), 1.0f));
 }

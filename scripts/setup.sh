@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev libgdcm-dev libgdcm-tools libteem-dev libimgui-dev
   libgtest-dev googletest
   xvfb xauth libgl1-mesa-dev libgl1-mesa-dri
+  libxrandr-dev  # glfw3native.h (the viewer's GL-sharing handles) includes Xrandr.h
   clang libclang-rt-14-dev
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.

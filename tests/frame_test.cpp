@@ -68,12 +68,12 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
   ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c), bd = cl.buffer(CL_MEM_READ_ONLY, sizeof d, &d);
   ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data()), bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
   ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data()), bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
-  ClMem out = cl.buffer(CL_MEM_WRITE_ONLY, n * 4);
+  ClMem out = cl.image_rgba8(W, H);
   ClKernel k = cl.kernel("composite.cl", "", "composite");
   set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
   run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
   std::vector<uint8_t> rgba(n * 4);
-  cl.read(out, n * 4, rgba.data());
+  cl.read_image(out, W, H, rgba.data());
   int shadowed = 0, fanned = 0;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {

@@ -12,6 +12,8 @@
 #include <string>
 #include <unistd.h>
 
+#include <glm/gtc/quaternion.hpp>
+
 #include "host/core/error.h"
 #include "host/frame/frame.h"
 #include "host/frame/layout_pass.h"
@@ -77,8 +79,13 @@ struct Viewer {
       : fr(test_context()), c(std::move(s), world().volumes(), std::move(session)) {
     render();
   }
-  void render() { f = fr.render(c.scene(), c.volumes()); }
-  ShownFrame shown() const { return {&f, &fr.overview(), &fr.foreground()}; }
+  // As the window does: previews while the overview is dragged round.
+  void render() {
+    FrameOptions fo;
+    fo.preview = c.previewing();
+    f = fr.render(c.scene(), c.volumes(), fo);
+  }
+  ShownFrame shown() { return {&f, &fr}; }
   void send(const InputEvent& e) {
     c.handle(e, shown());
     if (c.take_changed()) render();
@@ -137,13 +144,20 @@ TEST(ViewerController, DoubleClickOnHotSpotAddsCloseupAtTheMaxPosition) {
   const Lesion& l = world().lesion("throat");
   const glm::dvec2 p = glm::floor(v.f.camera.project(l.center_mm)) + 0.5;
   ASSERT_EQ(v.id_at(p), -1);
-  const OverviewImage& o = v.fr.overview();
+  // The viewer's frames take the colour-only overview path, so the
+  // double-click computes its pixel on demand; a renderer that reads the
+  // raw outputs says what it must find.
+  FrameRenderer raw(test_context());
+  FrameOptions fo;
+  fo.read_overview = true;
+  raw.render(s, world().volumes(), fo);
+  const OverviewImage& o = raw.overview();
   const glm::vec4 max_pos = o.position[size_t(p.y) * o.width + size_t(p.x)];
   ASSERT_TRUE(std::isfinite(max_pos.x));
   v.double_click(p);
   ASSERT_EQ(v.c.scene().closeups.size(), 1u);
   const Closeup& c = v.c.scene().closeups[0];
-  EXPECT_EQ(c.center_mm, glm::dvec3(max_pos.x, max_pos.y, max_pos.z));
+  EXPECT_NEAR(glm::length(c.center_mm - glm::dvec3(max_pos.x, max_pos.y, max_pos.z)), 0.0, 1e-4);  // mm
   EXPECT_LT(glm::length(c.center_mm - l.center_mm), l.radius_mm + 8.0);
   EXPECT_EQ(c.kind, CloseupKind::Volume3D);  // the PET reference: a 3D MIP of the PET
   EXPECT_EQ(c.style3d, Style3D::Mip);
@@ -156,6 +170,79 @@ TEST(ViewerController, DoubleClickOnHotSpotAddsCloseupAtTheMaxPosition) {
   ASSERT_FALSE(std::isfinite(o.value[0]));
   v.double_click({0.5, 0.5});
   EXPECT_EQ(v.c.scene().closeups.size(), 1u);
+}
+
+// Double-click inside a 3D MIP closeup (the PET bladder closeup, off its
+// centre): its volume domain moves to the max sample of that pixel's ray,
+// checked against the ray and the max of the PET along it, both computed
+// here in double precision from DESIGN.md's 3D closeup ray.
+TEST(ViewerController, DoubleClickInside3DCloseupRecentresItsVolumeDomain) {
+  Viewer v(world().scene());
+  const int b = 3;
+  const Closeup before = v.f.closeups[size_t(b)];
+  ASSERT_EQ(before.kind, CloseupKind::Volume3D);
+  ASSERT_EQ(before.style3d, Style3D::Mip);
+  ASSERT_EQ(before.volumes, std::vector<std::string>{"PET"});
+  const glm::dvec2 p = glm::floor(*before.center_px + glm::dvec2(0.3, -0.25) * *before.radius_px) + 0.5;
+  ASSERT_EQ(v.id_at(p), b);
+  v.double_click(p);
+  const glm::dvec3 got = v.c.scene().closeups[size_t(b)].center_mm;
+  ASSERT_NE(got, before.center_mm);
+  EXPECT_EQ(v.c.selected(), b);
+
+  // The pixel's ray: o = c + right dx k + up dy k along forward, q mapping
+  // camera (+X right, +Y up, -Z forward) to world, k = d / (2 r).
+  const glm::dquat q(before.rotation.x, before.rotation.y, before.rotation.z, before.rotation.w);
+  const glm::dvec3 right = q * glm::dvec3(1, 0, 0), up = q * glm::dvec3(0, 1, 0), fwd = q * glm::dvec3(0, 0, -1);
+  const double k = before.size_mm / (2.0 * *before.radius_px);
+  const double dx = p.x - before.center_px->x, dy = before.center_px->y - p.y;
+  const glm::dvec3 o = before.center_mm + right * (dx * k) + up * (dy * k);
+  const glm::dvec3 rel = got - o;
+  EXPECT_LT(glm::length(rel - fwd * glm::dot(rel, fwd)), 1e-3);  // mm off the ray
+  // The max along the ray, on the lattice t = j dt within the sphere.
+  const Volume& pet = *world().volumes().by_index[1];
+  const glm::dmat4 w2v = pet.world_to_voxel();
+  auto value = [&](glm::dvec3 w) { return pet.sample_index(glm::dvec3(w2v * glm::dvec4(w, 1.0))); };
+  const double R = 0.5 * before.size_mm, half = std::sqrt(std::max(0.0, R * R - (dx * dx + dy * dy) * k * k));
+  const double dt = v.c.scene().overview.step * pet.min_spacing();
+  double best = -1e300;
+  for (int j = int(std::ceil(-half / dt)); j <= int(std::floor(half / dt)); ++j) best = std::max(best, value(o + fwd * (j * dt)));
+  const double range = pet.max_value() - pet.min_value();
+  EXPECT_NEAR(value(got), best, 1e-4 * range);
+  EXPECT_GT(best, pet.min_value() + 0.05 * range);  // the ray meets the bladder's uptake
+}
+
+// Left-drag on the background rotates the overview: while it lasts, each
+// frame casts the overview at the reduced resolution and neither lays out
+// nor re-casts the closeups (they stay where they are); the release renders
+// one full frame, laid out again.
+TEST(ViewerController, OverviewDragPreviewsThenRefines) {
+  Viewer v(world().scene());
+  glm::dvec2 bg(4.5, 4.5);
+  ASSERT_EQ(v.id_at(bg), -1);
+  const PassRuns r0 = v.fr.runs();
+  const std::vector<Closeup> laid = v.f.closeups;
+  v.press(bg);
+  for (int i = 1; i <= 3; ++i) {
+    v.move(bg + glm::dvec2(8.0 * i, 2.0 * i));
+    EXPECT_TRUE(v.c.previewing());
+    EXPECT_TRUE(v.f.timings.overview_cast);
+    EXPECT_EQ(v.f.timings.overview_shift, kPreviewShift);
+    for (size_t j = 0; j < laid.size(); ++j) EXPECT_EQ(v.f.closeups[j].center_px, laid[j].center_px);
+  }
+  EXPECT_EQ(v.fr.runs().overview, r0.overview + 3);
+  EXPECT_EQ(v.fr.runs().layout, r0.layout);
+  EXPECT_EQ(v.fr.runs().closeups, r0.closeups);
+  EXPECT_GT(v.fr.runs().decorations, r0.decorations);  // the fans follow the anchors
+  v.release(bg + glm::dvec2(24, 6));
+  EXPECT_FALSE(v.c.previewing());
+  EXPECT_TRUE(v.f.timings.overview_cast);
+  EXPECT_EQ(v.f.timings.overview_shift, 0);
+  EXPECT_EQ(v.fr.runs().layout, r0.layout + 1);
+  EXPECT_NE(v.c.scene().overview.azimuth_deg, world().scene().overview.azimuth_deg);
+  // The refined frame is the frame of the scene, as a fresh renderer makes it.
+  FrameRenderer fresh(test_context());
+  EXPECT_EQ(fresh.render(v.c.scene(), v.c.volumes()).rgba, v.f.rgba);
 }
 
 // Dragging the throat closeup onto the chest closeup: every frame on the way

@@ -92,10 +92,21 @@ void Controller::begin_edit() {
 }
 
 void Controller::refuse_last_edit(const std::string& why) {
-  undo_.revert(scene_);
+  std::string line = why;
+  if (before_open_) {
+    line = session_path_ + ": " + why;  // the session that was opened
+    scene_ = std::move(before_open_->scene);
+    volumes_ = std::move(before_open_->volumes);
+    session_path_ = std::move(before_open_->session_path);
+    undo_ = std::move(before_open_->undo);
+    selected_ = before_open_->selected;
+    before_open_.reset();
+  } else {
+    undo_.revert(scene_);
+  }
   if (selected_ >= int(scene_.closeups.size())) selected_ = -1;
   drag_ = Drag::None;
-  error_ = why;
+  error_ = line;
   changed_ = true;
 }
 
@@ -122,6 +133,7 @@ std::optional<glm::dvec2> Controller::current_window(const VolumeStyle& style) c
 }
 
 void Controller::handle(const InputEvent& e, const ShownFrame& s) {
+  before_open_.reset();  // a session opened before this event has been rendered
   // While typing, the mouse edits nothing: the entry belongs to one closeup.
   const bool mouse = e.type == EventType::Press || e.type == EventType::Move || e.type == EventType::Release ||
                      e.type == EventType::DoubleClick || e.type == EventType::Scroll;
@@ -132,6 +144,8 @@ void Controller::handle(const InputEvent& e, const ShownFrame& s) {
     case EventType::Release:
       if (drag_ != Drag::None && e.button == drag_button_) {
         move(e, s);
+        // The end of an overview rotation refines its preview frames.
+        if (previewing()) changed_ = true;
         drag_ = Drag::None;
         layout_.reset();
       }
@@ -195,8 +209,9 @@ void Controller::start_move(const ShownFrame& s) {
   p.min_size_frac = scene_.layout.min_size_frac;
   p.max_size_frac = scene_.layout.max_size_frac;
   layout_ = std::make_unique<layout::LayoutSession>(W, H, p);
-  if (s.foreground->size() == size_t(W) * H)
-    layout_->set_overview_hull(layout::convex_hull_of_mask(s.foreground->data(), W, H, kForegroundThreshold));
+  const std::vector<uint8_t>& fg = s.renderer->foreground();
+  if (fg.size() == size_t(W) * H)
+    layout_->set_overview_hull(layout::convex_hull_of_mask(fg.data(), W, H, kForegroundThreshold));
   handles_.clear();
   for (const Closeup& c : f.closeups) {
     layout::Item it;
@@ -274,12 +289,23 @@ void Controller::move(const InputEvent& e, const ShownFrame& s) {
 }
 
 void Controller::double_click(const InputEvent& e, const ShownFrame& s) {
-  if (id_at(s, e.x, e.y) >= 0) return;
-  const OverviewImage& o = *s.overview;
   const int px = int(std::floor(e.x)), py = int(std::floor(e.y));
-  if (px < 0 || py < 0 || px >= o.width || py >= o.height) return;
-  const glm::vec4 pos = o.position[size_t(py) * o.width + px];
-  if (!std::isfinite(pos.x) || !std::isfinite(o.value[size_t(py) * o.width + px])) return;  // the ray missed
+  const int id = id_at(s, e.x, e.y);
+  if (id >= 0) {
+    // Inside a 3D closeup: its volume domain moves to what the pixel shows
+    // (and the anchor, its centre, with it).
+    if (s.frame->closeups[size_t(id)].kind != CloseupKind::Volume3D) return;
+    const glm::vec4 pos = s.renderer->closeup_at(px, py);
+    if (!std::isfinite(pos.x)) return;  // the pixel shows nothing
+    begin_edit();
+    adopt_layout(s);
+    scene_.closeups[size_t(id)].center_mm = glm::dvec3(pos.x, pos.y, pos.z);
+    selected_ = id;
+    return;
+  }
+  float value = 0;
+  const glm::vec4 pos = s.renderer->overview_at(px, py, &value);
+  if (!std::isfinite(pos.x) || !std::isfinite(value)) return;  // the ray missed
   begin_edit();
   adopt_layout(s);
   scene_.closeups.push_back(default_closeup(scene_, glm::dvec3(pos.x, pos.y, pos.z)));
@@ -417,6 +443,8 @@ void Controller::open_session(const std::string& path) {
   try {
     Scene s = load_session(path);
     SceneVolumes v = load_scene_volumes(s);
+    before_open_ = std::make_unique<BeforeOpen>(
+        BeforeOpen{std::move(scene_), std::move(volumes_), session_path_, undo_, selected_});
     scene_ = std::move(s);
     volumes_ = std::move(v);
     session_path_ = path;

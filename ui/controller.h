@@ -4,9 +4,10 @@
 //
 // What it reads of the shown frame: the closeup-ID buffer (picking), the
 // laid-out closeups (where each is on screen), the overview camera
-// (anchors' projections), the overview's world position and value of the max
-// sample per pixel (double-click anchoring) and its foreground (the hull the
-// layout keeps closeups out of).
+// (anchors' projections), the world position of the max sample under the
+// cursor (double-click on the overview) or of a 3D closeup's first visible
+// sample (double-click inside it), both computed for that one pixel, and the
+// overview foreground (the hull the layout keeps closeups out of).
 //
 // Coherence: an edit that changes the layout (add, delete, move,
 // importance, overview camera) first copies the screen domains that are on
@@ -31,11 +32,12 @@
 
 namespace closeup::ui {
 
-// The frame on screen, as the renderer left it (all three must be set).
+// The frame on screen and the renderer that made it (both must be set): the
+// renderer answers picking for one pixel (overview_at, closeup_at) and
+// holds the overview foreground.
 struct ShownFrame {
   const Frame* frame = nullptr;
-  const OverviewImage* overview = nullptr;
-  const std::vector<uint8_t>* foreground = nullptr;  // W x H, 0 / 255
+  FrameRenderer* renderer = nullptr;
 };
 
 // What the keyboard is typing into.
@@ -53,7 +55,8 @@ class Controller {
   // True once after every change of the scene: render it.
   bool take_changed();
   // The renderer refused the edited scene (Error `why`): back to the scene
-  // before the edit, with `why` as the error line.
+  // before the edit (before the session opened, when that was the edit:
+  // its volumes, path and undo history too), with `why` as the error line.
   void refuse_last_edit(const std::string& why);
 
   int selected() const { return selected_; }       // closeup index, -1 = none
@@ -64,6 +67,9 @@ class Controller {
   const std::string& error() const { return error_; }
   const std::string& session_path() const { return session_path_; }
   const UndoStack& undo_stack() const { return undo_; }
+  // The overview is being rotated by a drag: render previews (reduced
+  // resolution, closeups kept) until the drag ends, which renders in full.
+  bool previewing() const { return drag_ == Drag::RotateOverview && drag_edited_; }
 
  private:
   enum class Drag { None, Move, RotateOverview, RotateCloseup, WindowLevel };
@@ -99,6 +105,16 @@ class Controller {
   int entry_target_ = -1;
   std::string error_;
   std::optional<glm::dvec4> clipboard_rotation_;
+  // What Ctrl+O replaced, until the opened scene has been rendered (the
+  // next event): a session the renderer refuses gives it all back.
+  struct BeforeOpen {
+    Scene scene;
+    SceneVolumes volumes;
+    std::string session_path;
+    UndoStack undo;
+    int selected = -1;
+  };
+  std::unique_ptr<BeforeOpen> before_open_;
 
   // The drag in progress.
   Drag drag_ = Drag::None;

@@ -1,9 +1,10 @@
 // Frame pixels -> the GL texture the window shows: the one seam between the
-// OpenCL frame and OpenGL. Today the RGBA8 frame is read back to the host
-// and uploaded through a pixel-buffer object with glTexSubImage2D (PoCL has
-// no cl_khr_gl_sharing). Where a device shares with GL, this class is what
-// changes: the composite would write an image2d_t created from this texture
-// (clCreateFromGLTexture) and upload() would become acquire/release.
+// OpenCL frame and OpenGL. Where the device shares with GL
+// (cl_khr_gl_sharing) the composite writes this texture itself: the
+// renderer gets an OpenCL image made from texture() (FrameRenderer::
+// share_output) and nothing is uploaded. Elsewhere (PoCL) the composite's
+// image is read back and upload() copies it through a pixel-buffer object
+// into the texture (glTexSubImage2D).
 #pragma once
 
 #include <cstdint>
@@ -20,6 +21,7 @@ class FrameTexture {
 
   int width() const { return width_; }
   int height() const { return height_; }
+  unsigned texture() const { return texture_; }  // the GL_TEXTURE_2D name (GL_RGBA8)
   // Uploads width x height RGBA8 pixels, rows top to bottom.
   void upload(const uint8_t* rgba);
   // Draws the texture over the whole viewport, image row 0 at the top.

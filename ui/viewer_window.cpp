@@ -1,6 +1,7 @@
 #include "ui/viewer_window.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -12,6 +13,7 @@
 #include "host/scene/session.h"
 #include "ui/controller.h"
 #include "ui/frame_texture.h"
+#include "ui/gl_share.h"
 #include "ui/gl.h"
 #include "ui/help_overlay.h"
 #include "ui/replay.h"
@@ -102,11 +104,38 @@ class ViewerWindow {
     // ImGui only draws (NoInputs windows): the controller gets every event.
     ImGui_ImplGlfw_InitForOpenGL(window_, false);
     ImGui_ImplOpenGL3_Init("#version 330 core");
-    renderer_ = std::make_unique<FrameRenderer>(cl);
     texture_ = std::make_unique<FrameTexture>(s.image.width, s.image.height);
+    ClContext* render_cl = &cl;
+    std::string why_not;
+    if (cl.info().gl_sharing) {
+      // A context on the same device, made with the window's GL context,
+      // so that the composite can write the texture.
+      try {
+        ClOptions o = cl.options();
+        o.packet = cl.packet();
+        o.gl = gl_share_of(window_);
+        if (!o.gl.glx_context) throw Error("the window has no GLX context");
+        shared_cl_ = std::make_unique<ClContext>(o);
+        render_cl = shared_cl_.get();
+      } catch (const Error& e) {
+        why_not = e.what();
+      }
+    } else {
+      why_not = cl.info().name + " has no cl_khr_gl_sharing";
+    }
+    renderer_ = std::make_unique<FrameRenderer>(*render_cl);
+    share_texture();
+    if (shared_cl_)
+      std::printf("viewer: the composite writes the window's texture (cl_khr_gl_sharing on %s)\n",
+                  cl.info().name.c_str());
+    else
+      std::printf("viewer: frames are read back and uploaded through a pixel-buffer object (%s)\n", why_not.c_str());
+    std::fflush(stdout);
   }
 
   ~ViewerWindow() {
+    renderer_.reset();  // its OpenCL image of the texture goes first
+    shared_cl_.reset();
     texture_.reset();
     ImGui_ImplOpenGL3_Shutdown();
     ImGui_ImplGlfw_Shutdown();
@@ -157,27 +186,38 @@ class ViewerWindow {
   }
 
  private:
-  ShownFrame shown() const { return {&frame_, &renderer_->overview(), &renderer_->foreground()}; }
+  ShownFrame shown() { return {&frame_, renderer_.get()}; }
+
+  // With GL sharing, the renderer's composite writes the texture.
+  void share_texture() {
+    if (shared_cl_)
+      renderer_->share_output(shared_cl_->image_from_gl_texture(texture_->texture()), texture_->width(),
+                              texture_->height());
+  }
 
   // Renders when the scene changed. A scene the renderer refuses (a style
   // its volumes cannot show, say) is taken back and the error shown.
   void render(bool first) {
     if (!controller_.take_changed() && !first) return;
-    try {
-      frame_ = renderer_->render(controller_.scene(), controller_.volumes());
-    } catch (const Error& e) {
-      if (first) throw;
-      controller_.refuse_last_edit(e.what());
-      controller_.take_changed();
-      frame_ = renderer_->render(controller_.scene(), controller_.volumes());
-    }
     const ImageSettings& im = controller_.scene().image;
     if (im.width != texture_->width() || im.height != texture_->height()) {
       // A session opened with another image size: the window follows it.
       glfwSetWindowSize(window_, im.width, im.height);
       texture_ = std::make_unique<FrameTexture>(im.width, im.height);
+      share_texture();
     }
-    texture_->upload(frame_.rgba.data());
+    if (shared_cl_) glFinish();  // GL is done with the texture before OpenCL takes it
+    FrameOptions fo;
+    fo.preview = controller_.previewing();  // reduced while the overview is dragged round
+    try {
+      frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
+    } catch (const Error& e) {
+      if (first) throw;
+      controller_.refuse_last_edit(e.what());
+      controller_.take_changed();
+      frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
+    }
+    if (!shared_cl_) texture_->upload(frame_.rgba.data());
   }
 
   void draw() {
@@ -272,6 +312,7 @@ class ViewerWindow {
   ViewerOptions opt_;
   Controller controller_;
   GLFWwindow* window_ = nullptr;
+  std::unique_ptr<ClContext> shared_cl_;  // the GL-sharing context, where the device has cl_khr_gl_sharing
   std::unique_ptr<FrameRenderer> renderer_;
   std::unique_ptr<FrameTexture> texture_;
   Frame frame_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
@@ -55,6 +56,11 @@ void FrameRenderer::warm_up() {
   FrameOptions fo;
   fo.run_layout = false;
   render(s, vols, fo);
+  // Picking inside a closeup is one work-item (a local size of its own).
+  closeup_at(8, 8);
+  fo.preview = true;
+  s.overview.azimuth_deg = 10;
+  render(s, vols, fo);
   // Forget the tiny frame: the first real one re-uploads and re-runs.
   device_.reset();
   device_set_.clear();
@@ -67,7 +73,7 @@ Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const 
   if (!ref) throw Error("overview reference '" + scene.overview.reference + "' is not loaded");
   f.camera = make_overview_camera(scene.overview, *ref, scene.image.width, scene.image.height);
   upload_volumes(scene, vols);
-  overview_pass(scene, f);
+  overview_pass(scene, opt, f);
   const auto t_layout = Clock::now();
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
@@ -108,8 +114,10 @@ int FrameRenderer::device_index(const Scene& scene, const std::string& name) con
 }
 
 // Inputs: the camera, the image size, the reference volume, its step,
-// window and LUT. Output: the overview image, its foreground mask.
-void FrameRenderer::overview_pass(const Scene& scene, Frame& f) {
+// window and LUT, whether raw outputs are wanted and whether this is a
+// preview. Output: the overview's device buffers (colours for the
+// composite), its values and foreground (full-size casts only).
+void FrameRenderer::overview_pass(const Scene& scene, const FrameOptions& opt, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   const int ref_dev = device_index(scene, scene.overview.reference);
   OverviewRequest req;
@@ -117,20 +125,51 @@ void FrameRenderer::overview_pass(const Scene& scene, Frame& f) {
   req.step = scene.overview.step;
   req.window = scene.overview.window ? *scene.overview.window : shown_[size_t(ref_dev)].window;
   req.lut = scene.overview.lut ? *scene.overview.lut : shown_[size_t(ref_dev)].lut;
-  req.raw = true;  // the layout reads the value (foreground) and picking the positions
+  // The colour path (bricks below the window's floor skipped) unless the
+  // raw outputs are read: colours and the foreground (values above the
+  // floor) come out the same, and picking asks for its pixel (overview_at).
+  req.raw = opt.read_overview;
   light_background_ = req.lut == Lut::InvertedGray;
-  const OverviewCamera& cam = f.camera;
+  const int shift = opt.preview ? kPreviewShift : 0;
+  f.timings.overview_shift = cast_shift_;  // unless it is cast now
+  OverviewCamera cam = f.camera;
+  if (shift > 0) {
+    // Pixels 2^shift times as large, the same image plane: the reduced
+    // image's pixel (x, y) covers the full image's (x << shift, y << shift)
+    // block, its centre at that block's centre.
+    const int w = (W + (1 << shift) - 1) >> shift, h = (H + (1 << shift) - 1) >> shift;
+    const double extra_x = 0.5 * ((w << shift) - W) * cam.pixel_mm, extra_y = 0.5 * ((h << shift) - H) * cam.pixel_mm;
+    cam.center += cam.right * extra_x - cam.up * extra_y;
+    cam.width = w;
+    cam.height = h;
+    cam.pixel_mm *= double(1 << shift);
+  }
   DirtyKey k;
-  k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(W).add(H).add(cam.perspective);
+  k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
   k.add(req.volume).add(req.step).add(req.window).add(req.lut);
-  if (k.str() == keys_.overview) return;
+  // A raw cast serves a colour-only frame too.
+  if (k.str() == keys_.overview && (overview_raw_ || !req.raw)) return;
   const auto t0 = Clock::now();
   overview_.run(cam, *device_, req);
-  overview_image_ = overview_.read();
+  cast_camera_ = cam;
+  cast_request_ = req;
+  cast_shift_ = shift;
+  overview_raw_ = req.raw;
+  if (req.raw) {
+    overview_image_ = overview_.read();
+  } else if (shift == 0) {
+    overview_image_ = OverviewImage{};
+    overview_image_.width = W;
+    overview_image_.height = H;
+    overview_image_.value = overview_.read_values();
+  }
   f.timings.overview_ms = ms_since(t0);
   f.timings.overview_cast = true;
+  f.timings.overview_shift = shift;
   keys_.overview = k.str();
   ++runs_.overview;
+  // A preview keeps the foreground (and so the layout) of the last full cast.
+  if (shift > 0) return;
   // Foreground: rays that met the volume and show more than the window's
   // floor: the body, not the volume's box.
   std::vector<uint8_t> fg(size_t(W) * H, 0);
@@ -142,12 +181,45 @@ void FrameRenderer::overview_pass(const Scene& scene, Frame& f) {
   }
 }
 
+const OverviewImage& FrameRenderer::overview() {
+  if (!overview_raw_ && device_ && cast_camera_.width > 0) {
+    OverviewRequest exact = cast_request_;
+    exact.raw = true;
+    overview_.run(cast_camera_, *device_, exact);
+    overview_image_ = overview_.read();
+    overview_raw_ = true;
+  }
+  return overview_image_;
+}
+
+glm::vec4 FrameRenderer::overview_at(int x, int y, float* value) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (value) *value = nan;
+  if (!device_ || x < 0 || y < 0) return glm::vec4(nan);
+  const int px = x >> cast_shift_, py = y >> cast_shift_;
+  if (px >= cast_camera_.width || py >= cast_camera_.height) return glm::vec4(nan);
+  if (overview_raw_) {
+    const size_t i = size_t(py) * cast_camera_.width + px;
+    if (value) *value = overview_image_.value[i];
+    return overview_image_.position[i];
+  }
+  return overview_.pick(cast_camera_, *device_, cast_request_, px, py, value);
+}
+
+glm::vec4 FrameRenderer::closeup_at(int x, int y) {
+  if (!device_ || ids_.empty()) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
+  return closeups_.position_at(*device_, x, y);
+}
+
 // Inputs: the closeups' anchors, importances, pins and screen domains, the
 // layout constants, the foreground. Output: the laid-out closeups.
 void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f) {
   const LayoutPassInput in{&scene, &f.camera, &foreground_, opt.run_layout};
   const std::string key = layout_key(in, foreground_generation_);
-  if (key != keys_.layout) {
+  // A preview keeps the screen domains of the last layout (its key stays
+  // old, so the next full frame lays out again).
+  const bool keep = opt.preview && laid_out_.screen_domains.size() == scene.closeups.size();
+  if (key != keys_.layout && !keep) {
     laid_out_ = lay_out(in);
     keys_.layout = key;
     ++runs_.layout;
@@ -253,12 +325,12 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   ++runs_.text;
 }
 
-// Inputs: the outputs of every pass above (by how often each has run) and
-// the palette. Output: the RGBA8 image.
+// Inputs: the outputs of every pass above (by how often each has run), the
+// overview's resolution and the palette. Output: the RGBA8 image.
 void FrameRenderer::composite_pass(Frame& f) {
   const int W = f.camera.width, H = f.camera.height;
   DirtyKey k;
-  k.add(W).add(H).add(light_background_);
+  k.add(W).add(H).add(light_background_).add(cast_shift_);
   k.add(runs_.overview).add(runs_.closeups).add(runs_.decorations).add(runs_.text);
   if (k.str() != keys_.composite) {
     const decoration_style::Palette& pal = palette(light_background_);
@@ -266,24 +338,45 @@ void FrameRenderer::composite_pass(Frame& f) {
     comp.width = W;
     comp.height = H;
     comp.decoration_count = decoration_count_;
+    comp.overview_shift = cast_shift_;
     comp.background = pal.background;
     comp.fan_rgba = pal.fan;
     comp.text_rgba = decoration_style::kTextRgba;
     cl_.write(comp_, sizeof comp, &comp);
-    const size_t n = size_t(W) * H;
+    if (out_shared_ && (W != out_width_ || H != out_height_))
+      throw Error("the shared output image is " + std::to_string(out_width_) + "x" + std::to_string(out_height_) +
+                  ", the frame " + std::to_string(W) + "x" + std::to_string(H));
     if (W != out_width_ || H != out_height_) {
-      out_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * 4);
+      out_ = cl_.image_rgba8(W, H);
       out_width_ = W;
       out_height_ = H;
     }
-    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_, out_);
-    run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
-    rgba_.resize(n * 4);
-    cl_.read(out_, n * 4, rgba_.data());
+    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
+             out_);
+    if (out_shared_) {
+      // The GL texture itself: nothing crosses the bus.
+      cl_.acquire_gl(out_);
+      run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
+      cl_.release_gl(out_);
+      cl_.finish();
+      rgba_.clear();
+    } else {
+      run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
+      rgba_.resize(size_t(W) * H * 4);
+      cl_.read_image(out_, W, H, rgba_.data());
+    }
     keys_.composite = k.str();
     ++runs_.composite;
   }
   f.rgba = rgba_;
+}
+
+void FrameRenderer::share_output(ClMem image, int width, int height) {
+  out_ = std::move(image);
+  out_width_ = width;
+  out_height_ = height;
+  out_shared_ = true;
+  keys_.composite.clear();
 }
 
 }  // namespace closeup

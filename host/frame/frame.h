@@ -34,6 +34,7 @@ struct FrameTimings {
   double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
   bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
   size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
+  int overview_shift = 0;          // the overview shown is cast at 1 / 2^shift of the image's size (preview)
 };
 
 struct Frame {
@@ -47,8 +48,21 @@ struct Frame {
 
 struct FrameOptions {
   bool run_layout = true;          // false: closeups without a screen domain sit at their anchors
-  bool read_overview = false;      // fill overview() (raw outputs)
+  // Cast the overview with exact raw outputs (value, position, depth) and
+  // read them into overview(); else only its colours are exact (the colour
+  // path skips bricks below the window's floor) and only its values are read
+  // (the foreground). overview() and overview_at() are exact either way.
+  bool read_overview = false;
+  // While the overview rotates (a drag): the overview at a reduced
+  // resolution (kPreviewShift), colour only, nothing read back, and the
+  // closeups kept where they are (no layout, so no re-cast), while fans and
+  // shadows follow the anchors. The next frame without it refines.
+  bool preview = false;
 };
+
+// The overview of a preview frame is cast at 1 / 2^kPreviewShift of the
+// image's resolution on each axis.
+constexpr int kPreviewShift = 1;
 
 // How many times each pass has run since the renderer was made (its warm-up
 // frame included): what dirty tracking saves is observable here.
@@ -64,7 +78,23 @@ class FrameRenderer {
   // not a compile.
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
-  const OverviewImage& overview() const { return overview_image_; }
+  // The raw outputs of the last overview cast (its camera's size: reduced
+  // after a preview frame); when that cast was colour only, it is re-cast
+  // with exact outputs first.
+  const OverviewImage& overview();
+  // What the overview shows at window pixel (x, y) of the last frame: the
+  // world position of the max sample (w: depth) and, in `value`, the max;
+  // exact, computed for that pixel when the raw outputs were not read. NaN
+  // where the ray misses.
+  glm::vec4 overview_at(int x, int y, float* value = nullptr);
+  // What a closeup shows at window pixel (x, y) of the last frame (world mm
+  // of its first visible sample, CloseupPass::position_at); NaN where none.
+  glm::vec4 closeup_at(int x, int y);
+  // The composite then writes `image` (an OpenCL image made from the
+  // viewer's GL texture, cl_khr_gl_sharing, of the scene's image size),
+  // acquired and released around each dispatch; nothing is read back and
+  // Frame::rgba stays empty. GL must have finished with the texture.
+  void share_output(ClMem image, int width, int height);
   // The overview foreground mask (W x H, 0 / 255) the layout pass keeps the
   // closeups off: the viewer's drag layout uses the same one.
   const std::vector<uint8_t>& foreground() const { return foreground_; }
@@ -86,7 +116,7 @@ class FrameRenderer {
   void warm_up();
   void upload_volumes(const Scene& scene, const SceneVolumes& vols);
   int device_index(const Scene& scene, const std::string& name) const;
-  void overview_pass(const Scene& scene, Frame& f);
+  void overview_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, Frame& f);
   void decorations_pass(const Volume& reference, const Frame& f);
@@ -105,7 +135,11 @@ class FrameRenderer {
   std::vector<size_t> scene_of_device_;  // scene index of each device volume
   std::vector<ShownVolume> shown_;       // per device volume
   // Pass outputs kept for the frames that do not re-run the pass.
-  OverviewImage overview_image_;
+  OverviewImage overview_image_;         // raw outputs when overview_raw_, else only `value` (full size)
+  bool overview_raw_ = false;            // the last overview cast had exact raw outputs, all read
+  OverviewCamera cast_camera_;           // of the last overview cast (reduced in a preview)
+  OverviewRequest cast_request_;
+  int cast_shift_ = 0;                   // kPreviewShift after a preview cast, else 0
   bool light_background_ = false;        // the overview LUT is inverted grey
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
@@ -115,9 +149,10 @@ class FrameRenderer {
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<uint8_t> rgba_;            // the composite
-  ClMem comp_, text_, out_;
+  ClMem comp_, text_, out_;               // out_: the composite's RGBA8 image
   ClGrowBuffer decos_;
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
+  bool out_shared_ = false;              // out_ is the viewer's GL texture
 };
 
 }  // namespace closeup

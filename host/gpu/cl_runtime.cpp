@@ -13,6 +13,8 @@
 #include <set>
 #include <sstream>
 
+#include <CL/cl_gl.h>
+
 #include "kernels/shared/packet.h"
 
 #include "host/core/error.h"
@@ -168,12 +170,23 @@ DeviceInfo choose_device(const std::string& spec) { return pick(spec).info; }
 
 ClContext::ClContext(const std::string& device_spec) : ClContext(ClOptions{device_spec}) {}
 
-ClContext::ClContext(const ClOptions& options) : verbose_(options.verbose) {
+ClContext::ClContext(const ClOptions& options) : options_(options), verbose_(options.verbose) {
   const Found f = pick(options.device);
   info_ = f.info;
   device_ = f.id;
+  options_.device = std::to_string(info_.platform_index) + ":" + std::to_string(info_.device_index);
   cl_int rc = CL_SUCCESS;
-  context_ = ClContextHandle(clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &rc));
+  if (shares_gl()) {
+    // GL sharing: the context is made with the GL context's properties.
+    if (!info_.gl_sharing) throw Error("OpenCL device " + info_.name + " has no cl_khr_gl_sharing");
+    const cl_platform_id platform = device_value<cl_platform_id>(device_, CL_DEVICE_PLATFORM);
+    const cl_context_properties props[] = {CL_GL_CONTEXT_KHR, cl_context_properties(options.gl.glx_context),
+                                           CL_GLX_DISPLAY_KHR, cl_context_properties(options.gl.x11_display),
+                                           CL_CONTEXT_PLATFORM, cl_context_properties(platform), 0};
+    context_ = ClContextHandle(clCreateContext(props, 1, &device_, nullptr, nullptr, &rc));
+  } else {
+    context_ = ClContextHandle(clCreateContext(nullptr, 1, &device_, nullptr, nullptr, &rc));
+  }
   cl_check(rc, "clCreateContext");
   queue_ = ClQueue(clCreateCommandQueue(context_.get(), device_, 0, &rc));
   cl_check(rc, "clCreateCommandQueue");
@@ -381,6 +394,46 @@ void ClContext::read(const ClMem& buf, size_t bytes, void* data, size_t offset) 
 
 void ClContext::finish() { CLOSEUP_CL(clFinish(queue_.get())); }
 
+void ClContext::enqueue(cl_kernel k, cl_uint dims, const size_t* offset, const size_t* global, const size_t* local) {
+  CLOSEUP_CL(clEnqueueNDRangeKernel(queue_.get(), k, dims, offset, global, local, 0, nullptr, nullptr));
+  ++dispatches_;
+}
+
+ClMem ClContext::image_rgba8(int width, int height) {
+  const cl_image_format format{CL_RGBA, CL_UNORM_INT8};
+  cl_image_desc desc{};
+  desc.image_type = CL_MEM_OBJECT_IMAGE2D;
+  desc.image_width = size_t(width);
+  desc.image_height = size_t(height);
+  cl_int rc = CL_SUCCESS;
+  ClMem m(clCreateImage(context_.get(), CL_MEM_WRITE_ONLY, &format, &desc, nullptr, &rc));
+  cl_check(rc, "clCreateImage");
+  return m;
+}
+
+void ClContext::read_image(const ClMem& image, int width, int height, void* rgba) {
+  const size_t origin[3] = {0, 0, 0}, region[3] = {size_t(width), size_t(height), 1};
+  CLOSEUP_CL(clEnqueueReadImage(queue_.get(), image.get(), CL_TRUE, origin, region, 0, 0, rgba, 0, nullptr, nullptr));
+}
+
+ClMem ClContext::image_from_gl_texture(unsigned texture) {
+  constexpr cl_GLenum kGlTexture2D = 0x0DE1;  // GL_TEXTURE_2D, without the GL headers
+  cl_int rc = CL_SUCCESS;
+  ClMem m(clCreateFromGLTexture(context_.get(), CL_MEM_WRITE_ONLY, kGlTexture2D, 0, texture, &rc));
+  cl_check(rc, "clCreateFromGLTexture");
+  return m;
+}
+
+void ClContext::acquire_gl(const ClMem& image) {
+  cl_mem m = image.get();
+  CLOSEUP_CL(clEnqueueAcquireGLObjects(queue_.get(), 1, &m, 0, nullptr, nullptr));
+}
+
+void ClContext::release_gl(const ClMem& image) {
+  cl_mem m = image.get();
+  CLOSEUP_CL(clEnqueueReleaseGLObjects(queue_.get(), 1, &m, 0, nullptr, nullptr));
+}
+
 void ClGrowBuffer::write(ClContext& cl, const void* data, size_t bytes) {
   if (bytes > capacity_ || !mem_) {
     capacity_ = std::max<size_t>({64, bytes, 2 * capacity_});
@@ -392,7 +445,7 @@ void ClGrowBuffer::write(ClContext& cl, const void* data, size_t bytes) {
 void run_2d(ClContext& cl, cl_kernel k, size_t gx, size_t gy, size_t lx, size_t ly) {
   const size_t global[2] = {(gx + lx - 1) / lx * lx, (gy + ly - 1) / ly * ly};
   const size_t local[2] = {lx, ly};
-  CLOSEUP_CL(clEnqueueNDRangeKernel(cl.queue(), k, 2, nullptr, global, local, 0, nullptr, nullptr));
+  cl.enqueue(k, 2, nullptr, global, local);
   cl.finish();
 }
 

@@ -7,6 +7,7 @@
 #include <CL/cl.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -72,10 +73,19 @@ std::string build_log_path();
 // Options that every command shares: the device, the packet width (0 = the
 // device's own, else $CLOSEUP_PACKET when set) and whether successful
 // builds print their compiler log on stderr (--verbose).
+// A GL context for the OpenCL context to share with (cl_khr_gl_sharing on
+// GLX): the GLXContext and the X11 Display*, as integers so that this
+// header needs neither GL nor X11. Zero: no sharing.
+struct GlShare {
+  intptr_t glx_context = 0;
+  intptr_t x11_display = 0;
+};
+
 struct ClOptions {
   std::string device;
   int packet = 0;
   bool verbose = false;
+  GlShare gl{};  // set: the context is created with the GL context's properties
 };
 
 // "1", "4", "8" or "16", else Error naming `what` (an option or variable).
@@ -94,6 +104,10 @@ class ClContext {
   cl_context context() const { return context_.get(); }
   cl_command_queue queue() const { return queue_.get(); }
   cl_device_id device() const { return device_; }
+  // The options it was made with, the device as "P:D" (another context on
+  // the same device: the viewer's GL-sharing one).
+  const ClOptions& options() const { return options_; }
+  bool shares_gl() const { return options_.gl.glx_context != 0; }
 
   // Builds kernels/<file> (embedded) with `options`; cached by a hash of
   // device, options and the expanded source. Throws with the build log.
@@ -104,17 +118,34 @@ class ClContext {
   void write(const ClMem& buf, size_t bytes, const void* data, size_t offset = 0);
   void read(const ClMem& buf, size_t bytes, void* data, size_t offset = 0);
   void finish();
+  // Enqueues a kernel (checked) and counts it: every pass's dispatch goes
+  // through here, so dispatches() says what a frame cost the device.
+  void enqueue(cl_kernel k, cl_uint dims, const size_t* offset, const size_t* global, const size_t* local);
+  size_t dispatches() const { return dispatches_; }
+
+  // The composite's output: a write-only RGBA8 (CL_UNORM_INT8) image, and
+  // its pixels read back, rows top to bottom.
+  ClMem image_rgba8(int width, int height);
+  void read_image(const ClMem& image, int width, int height, void* rgba);
+  // cl_khr_gl_sharing (a context made with GlShare): the OpenCL image of a
+  // GL_TEXTURE_2D (GL_RGBA8) texture, and the acquire/release that bracket
+  // every use by kernels (GL must have finished with it: glFinish).
+  ClMem image_from_gl_texture(unsigned texture);
+  void acquire_gl(const ClMem& image);
+  void release_gl(const ClMem& image);
 
  private:
   PacketChoice choose_packet(int requested);
 
   DeviceInfo info_;
+  ClOptions options_;
   bool verbose_ = false;
   PacketChoice packet_;
   cl_device_id device_ = nullptr;
   ClContextHandle context_;
   ClQueue queue_;
   std::map<std::string, ClProgram> programs_;
+  size_t dispatches_ = 0;
 };
 
 // A device buffer that is rewritten often and grows only when it must (so a

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "host/scene/closeup_geometry.h"
@@ -89,7 +90,9 @@ CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
   const std::string opts = march_options(packet_, brick_skip);
   ids_kernel_ = cl.kernel("closeups.cl", opts, "closeup_ids");
   closeups_kernel_ = cl.kernel("closeups.cl", opts, "closeups");
+  position_kernel_ = cl.kernel("closeups.cl", opts, "closeup_position");
   frame_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuFrame));
+  position_ = cl.buffer(CL_MEM_WRITE_ONLY, sizeof(cl_float4));
 }
 
 void CloseupPass::resize(int width, int height) {
@@ -187,6 +190,17 @@ void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolum
   // The kernel writes every pixel of its tiles, 0 off the closeups, so the
   // tiles a closeup left are cleared too.
   cast(vols, tiles.size(), tiles_buf_.mem(), tiles.size());
+}
+
+glm::vec4 CloseupPass::position_at(const DeviceVolumes& vols, int px, int py) {
+  if (width_ == 0) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
+  set_args(position_kernel_.get(), frame_, params_.mem(), ids_, vols.params(), styles_.mem(), vols.voxels(), tf_.mem(),
+           cl_int(px), cl_int(py), position_);
+  const size_t one = 1;
+  cl_.enqueue(position_kernel_.get(), 1, nullptr, &one, &one);
+  glm::vec4 p;
+  cl_.read(position_, sizeof p, &p);
+  return p;
 }
 
 std::vector<int> CloseupPass::read_ids() {

@@ -58,6 +58,11 @@ class CloseupPass {
   // left. At a new image size it casts everything (run).
   void run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
                  int width, int height, const std::vector<cl_int2>& tiles);
+  // What pixel (px, py) of the last run shows, in world mm (w: the ray
+  // parameter), for picking inside a closeup: kernels/closeups.cl
+  // closeup_position says which sample that is per style. NaN where the
+  // pixel shows no closeup or nothing of it.
+  glm::vec4 position_at(const DeviceVolumes& vols, int px, int py);
   std::vector<int> read_ids();
   std::vector<glm::vec4> read_rgba();   // opaque where an ID is set; 0 elsewhere
   const ClMem& ids() const { return ids_; }
@@ -73,8 +78,8 @@ class CloseupPass {
   void resize(int width, int height);
 
   ClContext& cl_;
-  ClKernel ids_kernel_, closeups_kernel_;
-  ClMem frame_, ids_, rgba_, all_tiles_;
+  ClKernel ids_kernel_, closeups_kernel_, position_kernel_;
+  ClMem frame_, ids_, rgba_, all_tiles_, position_;
   ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_;
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;

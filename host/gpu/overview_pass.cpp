@@ -20,7 +20,7 @@ OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip)
   params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
 }
 
-void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
+void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
   if (req.volume < 0 || size_t(req.volume) >= vols.cu().size()) throw Error("overview volume index out of range");
   const CuVolume& v = vols.cu()[size_t(req.volume)];
   const DeviceInfo& d = cl_.info();
@@ -49,20 +49,52 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
   if (!req.raw) p.skip_floor = float((req.window.x - v.value_offset) / v.value_scale);
   cl_.write(params_, sizeof(p), &p);
 
-  if (cam.width != width_ || cam.height != height_) {
-    const size_t n = size_t(cam.width) * cam.height;
-    value_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * sizeof(float));
-    position_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * 4 * sizeof(float));
+  const size_t n = size_t(cam.width) * cam.height;
+  if (n > capacity_) {
+    value_ = cl_.buffer(CL_MEM_READ_WRITE, n * sizeof(float));
+    position_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4 * sizeof(float));
     rgba_ = cl_.buffer(CL_MEM_READ_WRITE, n * 4);
-    width_ = cam.width;
-    height_ = cam.height;
+    capacity_ = n;
   }
+  width_ = cam.width;
+  height_ = cam.height;
   set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+}
+
+void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
+  prepare(cam, vols, req);
   // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
   // PW x PH rays.
   const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
   const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + ph - 1) / ph;
   run_2d(cl_, kernel_.get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
+}
+
+glm::vec4 OverviewPass::pick(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req, int px,
+                             int py, float* value) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (value) *value = nan;
+  if (px < 0 || py < 0 || px >= cam.width || py >= cam.height) return glm::vec4(nan);
+  OverviewRequest exact = req;
+  exact.raw = true;
+  prepare(cam, vols, exact);
+  // The pixel's work-group only, at the local size every run uses (PoCL
+  // compiles a kernel per local size): its tile, with exact raw outputs.
+  const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
+  const size_t local[2] = {CU_TILE / pw, CU_TILE / ph};
+  const size_t offset[2] = {size_t(px / CU_TILE) * local[0], size_t(py / CU_TILE) * local[1]};
+  cl_.enqueue(kernel_.get(), 2, offset, local, local);
+  const size_t i = size_t(py) * cam.width + px;
+  glm::vec4 pos;
+  cl_.read(position_, sizeof pos, &pos, i * sizeof pos);
+  if (value) cl_.read(value_, sizeof(float), value, i * sizeof(float));
+  return pos;
+}
+
+std::vector<float> OverviewPass::read_values() {
+  std::vector<float> v(size_t(width_) * height_);
+  cl_.read(value_, v.size() * sizeof(float), v.data());
+  return v;
 }
 
 OverviewImage OverviewPass::read() {

@@ -41,8 +41,18 @@ class OverviewPass {
   explicit OverviewPass(ClContext& cl, int packet = 0, bool brick_skip = true);
   int packet() const { return packet_; }
   // Device buffers hold the outputs of the last run; read() copies them out.
+  // They are re-created only for an image larger than any before, so
+  // switching to a reduced resolution and back allocates nothing.
   void run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req);
   OverviewImage read();
+  // Only the max values of the last run (the foreground needs no more).
+  std::vector<float> read_values();
+  // The exact max value and its world position (w: depth) at pixel (px, py)
+  // of the last run's camera, whatever `req.raw` was: the work-group of that
+  // pixel is re-cast with raw outputs (a 16 x 16-pixel tile; its colours do
+  // not change) and the one pixel read back. NaN where the ray misses.
+  glm::vec4 pick(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req, int px, int py,
+                 float* value);
   const ClMem& value_buffer() const { return value_; }
   const ClMem& position_buffer() const { return position_; }
   const ClMem& rgba_buffer() const { return rgba_; }
@@ -51,8 +61,12 @@ class OverviewPass {
   ClContext& cl_;
   int packet_;
   ClKernel kernel_;
+  // Writes the parameters and the kernel's arguments for a run.
+  void prepare(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req);
+
   ClMem params_, value_, position_, rgba_;
   int width_ = 0, height_ = 0;
+  size_t capacity_ = 0;  // pixels the buffers hold
 };
 
 }  // namespace closeup

@@ -119,7 +119,7 @@ typedef struct CuComposite {
   cu_float4 text_rgba;          // text colour
   int width, height;            // image size (px)
   int decoration_count;         // CuDecoration entries, one per closeup
-  int pad0;
+  int overview_shift;           // the overview buffer is 1 / 2^shift of the image's size per axis (preview)
 } CuComposite;
 
 #endif

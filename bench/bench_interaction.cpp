@@ -76,7 +76,7 @@ int bench_interaction(const Options& opt) {
   // first step (the slop, the undo entry, the layout session) not counted.
   const std::vector<Closeup> laid = s.f.closeups;
   for (size_t i = 0; i < laid.size(); ++i) {
-    const Closeup& c = s.f.closeups[i];
+    const Closeup c = s.f.closeups[i];  // a copy: the frame is replaced while it is dragged
     const glm::dvec2 p0 = *c.center_px;
     const std::string style = c.kind == CloseupKind::Volume3D ? style3d_name(c.style3d) : style2d_name(c.style2d);
     s.send(ui::EventType::Press, p0);

@@ -42,6 +42,11 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   for (int i = 0; i < n; ++i) {
     const CuDecoration d = decos[i];
     if (!d.fan_visible) continue;
+    // Beyond a pixel outside its bounding box a fan covers nothing (the
+    // distance to a triangle is costly; most pixels are far from every fan).
+    if (px < fmin(d.fan_a.x, fmin(d.fan_a.z, d.fan_b.x)) - 1.0f || px > fmax(d.fan_a.x, fmax(d.fan_a.z, d.fan_b.x)) + 1.0f ||
+        py < fmin(d.fan_a.y, fmin(d.fan_a.w, d.fan_b.y)) - 1.0f || py > fmax(d.fan_a.y, fmax(d.fan_a.w, d.fan_b.y)) + 1.0f)
+      continue;
     const float sd = sd_triangle(px, py, d.fan_a.x, d.fan_a.y, d.fan_a.z, d.fan_a.w, d.fan_b.x, d.fan_b.y);
     rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * coverage(sd));
   }

@@ -9,6 +9,7 @@
 #include "host/frame/dirty_key.h"
 #include "host/frame/labels.h"
 #include "host/frame/text_overlay.h"
+#include "host/scene/display.h"
 
 namespace closeup {
 
@@ -97,13 +98,22 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     device_.reset();
     device_ = std::make_unique<DeviceVolumes>(cl_, set);
     device_set_ = set;
+    data_windows_.clear();
     // New device buffers: what was cast from the old ones is stale.
     keys_.overview.clear();
     keys_.closeups.clear();
   }
   scene_of_device_ = scene_of;
+  if (data_windows_.size() != set.size()) {
+    data_windows_.clear();
+    for (const Volume* v : set) data_windows_.push_back(data_window(*v));
+  }
   shown_.clear();
-  for (size_t j = 0; j < set.size(); ++j) shown_.push_back(shown_volume(scene.volumes[scene_of[j]], *set[j]));
+  for (size_t j = 0; j < set.size(); ++j) {
+    VolumeStyle style = scene.volumes[scene_of[j]];
+    if (!style.window) style.window = data_windows_[j];  // what shown_volume would compute
+    shown_.push_back(shown_volume(style, *set[j]));
+  }
 }
 
 int FrameRenderer::device_index(const Scene& scene, const std::string& name) const {

@@ -134,6 +134,9 @@ class FrameRenderer {
   std::vector<const Volume*> device_set_;
   std::vector<size_t> scene_of_device_;  // scene index of each device volume
   std::vector<ShownVolume> shown_;       // per device volume
+  // The data-derived default window of each device volume (percentiles of
+  // all its voxels: computed once per device set, not per frame).
+  std::vector<glm::dvec2> data_windows_;
   // Pass outputs kept for the frames that do not re-run the pass.
   OverviewImage overview_image_;         // raw outputs when overview_raw_, else only `value` (full size)
   bool overview_raw_ = false;            // the last overview cast had exact raw outputs, all read

@@ -177,6 +177,12 @@ TEST(Frame, AnnotationEditRerunsOnlyTextAndComposite) {
   EXPECT_EQ(b.closeups[0].annotation, "a much longer annotation than before");
   EXPECT_NE(a.rgba, b.rgba);  // the new text shows
   EXPECT_EQ(a.ids, b.ids);    // and moved no closeup
+  // Only the label's rows and columns are composited again, and the image
+  // is the one a fresh renderer makes.
+  EXPECT_GT(b.timings.composite_pixels, 0u);
+  EXPECT_LT(b.timings.composite_pixels, size_t(256 * 256) / 2);  // the long label spans ~60% of the width
+  FrameRenderer fresh(cl);
+  EXPECT_EQ(fresh.render(ps.scene, ps.vols).rgba, b.rgba);
 }
 
 // Closeups key: a closeup's style is read by the closeups pass only; the
@@ -302,6 +308,11 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   EXPECT_EQ(fr.runs().closeup_tiles - before.closeup_tiles, b.timings.closeup_tiles);
   EXPECT_LT(b.timings.closeup_tiles, all_tiles);
   EXPECT_NE(a.ids, b.ids);
+  // The composite re-ran only within the box around what changed (here the
+  // moved closeup's fan and its label's old and new places span most of this
+  // small image), and the image still equals a full composite (below).
+  EXPECT_GT(b.timings.composite_pixels, 0u);
+  EXPECT_LT(b.timings.composite_pixels, size_t(256 * 256));
   expect_same_as_full_cast(fr, ps.scene, ps.vols, b, fo);
 
   ps.scene.closeups[3].style3d = ps.scene.closeups[3].style3d == Style3D::Dvr ? Style3D::Mip : Style3D::Dvr;

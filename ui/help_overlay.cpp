@@ -7,6 +7,7 @@ namespace closeup::ui {
 const std::vector<std::pair<std::string, std::string>>& key_help() {
   static const std::vector<std::pair<std::string, std::string>> keys = {
       {"double-click overview", "add a closeup at the max sample under the cursor"},
+      {"double-click 3D closeup", "move its volume centre to what the pixel shows"},
       {"click", "select a closeup (background: deselect)"},
       {"left-drag closeup", "move it; the others make way"},
       {"left-drag background", "rotate the overview (azimuth, elevation)"},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <limits>
 
 #include "host/core/error.h"
@@ -18,6 +19,28 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Adds the pixels a decoration can touch in the composite: its outline and
+// border, its shadow, its fan and its anchor marker, with the one-pixel
+// anti-aliased edges.
+template <class Region>
+void add_decoration_region(const CuDecoration& d, Region& r) {
+  const float m = d.border_px + 3.0f;
+  auto box = [&](float x0, float y0, float x1, float y1) {
+    r.add(int(std::floor(x0 - m)), int(std::floor(y0 - m)), int(std::ceil(x1 + m)), int(std::ceil(y1 + m)));
+  };
+  auto outline = [&](const cu_float4& o) {
+    const float hw = o.z, hh = d.kind == CU_KIND_3D ? o.z : o.w;
+    box(o.x - hw, o.y - hh, o.x + hw, o.y + hh);
+  };
+  outline(d.outline);
+  outline(d.shadow);
+  if (d.fan_visible)
+    box(std::min({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::min({d.fan_a.y, d.fan_a.w, d.fan_b.y}),
+        std::max({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::max({d.fan_a.y, d.fan_a.w, d.fan_b.y}));
+  box(d.fan_a.x - d.marker_px - 1.0f, d.fan_a.y - d.marker_px - 1.0f, d.fan_a.x + d.marker_px + 1.0f,
+      d.fan_a.y + d.marker_px + 1.0f);
 }
 
 }  // namespace
@@ -178,6 +201,7 @@ void FrameRenderer::overview_pass(const Scene& scene, const FrameOptions& opt, F
   f.timings.overview_shift = shift;
   keys_.overview = k.str();
   ++runs_.overview;
+  dirty_all(W, H);
   // A preview keeps the foreground (and so the layout) of the last full cast.
   if (shift > 0) return;
   // Foreground: rays that met the volume and show more than the window's
@@ -285,6 +309,8 @@ void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
   const auto t0 = Clock::now();
   if (full) closeups_.run(cus, *device_, shown_, W, H);
   else closeups_.run_tiles(cus, *device_, shown_, W, H, tiles);
+  if (full) dirty_all(W, H);
+  for (const cl_int2& t : tiles) dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
   f.timings.closeups_ms = ms_since(t0);
   ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
   f.timings.closeups_cast = true;
@@ -303,9 +329,20 @@ void FrameRenderer::decorations_pass(const Volume& reference, const Frame& f) {
   const DecorationInputs in = decoration_inputs(f.closeups, f.camera, reference.world_bounds(), light_background_);
   const std::string key = decorations_key(in);
   if (key == keys_.decorations) return;
-  const std::vector<CuDecoration> decos = make_decorations(in);
+  std::vector<CuDecoration> decos = make_decorations(in);
   decos_.write(cl_, decos.data(), decos.size() * sizeof(CuDecoration));
   decoration_count_ = int(decos.size());
+  // The composite redraws where a decoration was or is now. A border is
+  // drawn only where its closeup is on top (by index), so a change in the
+  // count redraws every decoration's place.
+  const bool recount = decos.size() != decorations_.size();
+  for (size_t i = 0; i < std::max(decos.size(), decorations_.size()); ++i) {
+    const bool now = i < decos.size(), before = i < decorations_.size();
+    if (!recount && std::memcmp(&decos[i], &decorations_[i], sizeof(CuDecoration)) == 0) continue;
+    if (now) add_decoration_region(decos[i], dirty_);
+    if (before) add_decoration_region(decorations_[i], dirty_);
+  }
+  decorations_ = std::move(decos);
   keys_.decorations = key;
   ++runs_.decorations;
 }
@@ -331,6 +368,21 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
     text_height_ = H;
   }
   cl_.write(text_, n * 2, text.data());
+  // The composite redraws the rows and columns where the coverage changed.
+  if (text_layer_.size() != text.size()) {
+    dirty_all(W, H);
+  } else {
+    for (int y = 0; y < H; ++y) {
+      const uint8_t* a = &text[size_t(y) * W * 2];
+      const uint8_t* b = &text_layer_[size_t(y) * W * 2];
+      if (std::memcmp(a, b, size_t(W) * 2) == 0) continue;
+      int x0 = 0, x1 = W;
+      while (a[2 * x0] == b[2 * x0] && a[2 * x0 + 1] == b[2 * x0 + 1]) ++x0;
+      while (a[2 * (x1 - 1)] == b[2 * (x1 - 1)] && a[2 * (x1 - 1) + 1] == b[2 * (x1 - 1) + 1]) --x1;
+      dirty_.add(x0, y, x1, y + 1);
+    }
+  }
+  text_layer_ = text;
   keys_.text = k.str();
   ++runs_.text;
 }
@@ -360,25 +412,49 @@ void FrameRenderer::composite_pass(Frame& f) {
       out_ = cl_.image_rgba8(W, H);
       out_width_ = W;
       out_height_ = H;
+      dirty_all(W, H);
     }
+    if (keys_.composite.empty() || (!out_shared_ && rgba_.size() != size_t(W) * H * 4)) dirty_all(W, H);
+    // Only the region the passes changed: every other pixel of the image
+    // (and of the read-back copy) keeps what the last composite wrote. In
+    // 16-pixel steps (the work-group), clipped to the image.
+    const int x0 = std::max(0, dirty_.x0) / 16 * 16, y0 = std::max(0, dirty_.y0) / 16 * 16;
+    const int x1 = std::min(W, dirty_.x1), y1 = std::min(H, dirty_.y1);
+    dirty_ = Region{};
     set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
              out_);
-    if (out_shared_) {
-      // The GL texture itself: nothing crosses the bus.
-      cl_.acquire_gl(out_);
-      run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
-      cl_.release_gl(out_);
+    if (x1 > x0 && y1 > y0) {
+      const size_t offset[2] = {size_t(x0), size_t(y0)};
+      const size_t global[2] = {size_t(x1 - x0 + 15) / 16 * 16, size_t(y1 - y0 + 15) / 16 * 16};
+      const size_t local[2] = {16, 16};
+      if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
+      cl_.enqueue(composite_.get(), 2, offset, global, local);
+      if (out_shared_) cl_.release_gl(out_);
       cl_.finish();
-      rgba_.clear();
-    } else {
-      run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
-      rgba_.resize(size_t(W) * H * 4);
-      cl_.read_image(out_, W, H, rgba_.data());
+      f.timings.composite_pixels = size_t(x1 - x0) * size_t(y1 - y0);
+      if (out_shared_) {
+        rgba_.clear();
+      } else {
+        rgba_.resize(size_t(W) * H * 4);
+        cl_.read_image_rect(out_, x0, y0, x1 - x0, y1 - y0, W, rgba_.data());
+      }
     }
     keys_.composite = k.str();
     ++runs_.composite;
   }
   f.rgba = rgba_;
+}
+
+void FrameRenderer::Region::add(int ax0, int ay0, int ax1, int ay1) {
+  if (ax0 >= ax1 || ay0 >= ay1) return;
+  if (empty()) {
+    *this = Region{ax0, ay0, ax1, ay1};
+    return;
+  }
+  x0 = std::min(x0, ax0);
+  y0 = std::min(y0, ay0);
+  x1 = std::max(x1, ax1);
+  y1 = std::max(y1, ay1);
 }
 
 void FrameRenderer::share_output(ClMem image, int width, int height) {

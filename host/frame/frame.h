@@ -35,6 +35,7 @@ struct FrameTimings {
   bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
   size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
   int overview_shift = 0;          // the overview shown is cast at 1 / 2^shift of the image's size (preview)
+  size_t composite_pixels = 0;     // pixels the composite re-ran this frame (the region the passes changed)
 };
 
 struct Frame {
@@ -151,6 +152,17 @@ class FrameRenderer {
   std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry when last cast (where it was)
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
+  std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
+  std::vector<uint8_t> text_layer_;        // as uploaded (where it changed)
+  // Where the composite must be re-run, grown by each pass that ran since
+  // the last composite: pixels [x0, x1) x [y0, y1); empty when x0 >= x1.
+  struct Region {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+    void add(int ax0, int ay0, int ax1, int ay1);
+    bool empty() const { return x0 >= x1 || y0 >= y1; }
+  };
+  Region dirty_;
+  void dirty_all(int width, int height) { dirty_.add(0, 0, width, height); }
   std::vector<uint8_t> rgba_;            // the composite
   ClMem comp_, text_, out_;               // out_: the composite's RGBA8 image
   ClGrowBuffer decos_;

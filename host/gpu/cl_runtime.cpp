@@ -416,6 +416,13 @@ void ClContext::read_image(const ClMem& image, int width, int height, void* rgba
   CLOSEUP_CL(clEnqueueReadImage(queue_.get(), image.get(), CL_TRUE, origin, region, 0, 0, rgba, 0, nullptr, nullptr));
 }
 
+void ClContext::read_image_rect(const ClMem& image, int x, int y, int w, int h, int row_pixels, uint8_t* rgba) {
+  const size_t origin[3] = {size_t(x), size_t(y), 0}, region[3] = {size_t(w), size_t(h), 1};
+  uint8_t* first = rgba + (size_t(y) * row_pixels + x) * 4;
+  CLOSEUP_CL(clEnqueueReadImage(queue_.get(), image.get(), CL_TRUE, origin, region, size_t(row_pixels) * 4, 0, first, 0,
+                                nullptr, nullptr));
+}
+
 ClMem ClContext::image_from_gl_texture(unsigned texture) {
   constexpr cl_GLenum kGlTexture2D = 0x0DE1;  // GL_TEXTURE_2D, without the GL headers
   cl_int rc = CL_SUCCESS;

@@ -127,6 +127,9 @@ class ClContext {
   // its pixels read back, rows top to bottom.
   ClMem image_rgba8(int width, int height);
   void read_image(const ClMem& image, int width, int height, void* rgba);
+  // The rectangle at (x, y), w x h, into `rgba` laid out as a whole image
+  // `row_pixels` wide (the rectangle lands at its own place in it).
+  void read_image_rect(const ClMem& image, int x, int y, int w, int h, int row_pixels, uint8_t* rgba);
   // cl_khr_gl_sharing (a context made with GlShare): the OpenCL image of a
   // GL_TEXTURE_2D (GL_RGBA8) texture, and the acquire/release that bracket
   // every use by kernels (GL must have finished with it: glFinish).

@@ -82,20 +82,23 @@ int bench_interaction(const Options& opt) {
     s.send(ui::EventType::Press, p0);
     const glm::dvec2 dir = p0.x < 0.5 * W ? glm::dvec2(1, 0) : glm::dvec2(-1, 0);
     s.send(ui::EventType::Move, p0 + dir * 6.0);
-    std::vector<double> ms;
+    std::vector<double> ms, cast, comp, lay;
     size_t tiles = 0, dispatches = 0;
     for (int r = 1; r <= opt.runs; ++r) {
       const size_t d0 = cl.dispatches();
       ms.push_back(s.send(ui::EventType::Move, p0 + dir * (6.0 + 3.0 * r)));
       tiles += s.f.timings.closeup_tiles;
       dispatches += cl.dispatches() - d0;
+      cast.push_back(s.f.timings.closeups_ms);
+      comp.push_back(s.f.timings.composite_ms);
+      lay.push_back(s.f.timings.layout_ms);
     }
     s.send(ui::EventType::Release, p0 + dir * (6.0 + 3.0 * opt.runs));
     const double med = median(ms);
-    std::printf("move closeup %zu (%s %s): %.1f ms to the new frame (median), %.0f tiles re-cast per frame, "
-                "%.1f dispatches\n",
-                i, c.kind == CloseupKind::Volume3D ? "3D" : "2D", style.c_str(), med, double(tiles) / opt.runs,
-                double(dispatches) / opt.runs);
+    std::printf("move closeup %zu (%s %s): %.1f ms to the new frame (median; closeup cast %.1f, decorations + "
+                "text + composite %.1f, layout %.1f), %.0f tiles re-cast per frame, %.1f dispatches\n",
+                i, c.kind == CloseupKind::Volume3D ? "3D" : "2D", style.c_str(), med, median(cast), median(comp),
+                median(lay), double(tiles) / opt.runs, double(dispatches) / opt.runs);
     csv.row({"move_closeup", std::to_string(i), style, fmt(med), fmt(1000.0 / med), fmt(double(tiles) / opt.runs),
              fmt(double(dispatches) / opt.runs)});
     // Back where it was, for the next one.
@@ -114,11 +117,16 @@ int bench_interaction(const Options& opt) {
   for (int y = 0; y < W && s.f.ids[size_t(bg.y) * W + size_t(bg.x)] >= 0; y += 8) bg.y = y + 0.5;
   s.send(ui::EventType::Press, bg);
   s.send(ui::EventType::Move, bg + glm::dvec2(4, 0));
-  std::vector<double> ms;
-  for (int r = 1; r <= opt.runs; ++r) ms.push_back(s.send(ui::EventType::Move, bg + glm::dvec2(4.0 + 4.0 * r, 1.0 * r)));
+  std::vector<double> ms, ov, comp;
+  for (int r = 1; r <= opt.runs; ++r) {
+    ms.push_back(s.send(ui::EventType::Move, bg + glm::dvec2(4.0 + 4.0 * r, 1.0 * r)));
+    ov.push_back(s.f.timings.overview_ms);
+    comp.push_back(s.f.timings.composite_ms);
+  }
   const double med = median(ms);
-  std::printf("rotate overview (preview, 1/%d resolution): %.1f ms a frame (median), %.1f fps\n", 1 << kPreviewShift,
-              med, 1000.0 / med);
+  std::printf("rotate overview (preview, 1/%d resolution): %.1f ms a frame (median; overview %.1f, decorations + text "
+              "+ composite %.1f), %.1f fps\n",
+              1 << kPreviewShift, med, median(ov), median(comp), 1000.0 / med);
   csv.row({"rotate_preview", "", "", fmt(med), fmt(1000.0 / med), "", ""});
   const double refine = s.send(ui::EventType::Release, bg + glm::dvec2(4.0 + 4.0 * opt.runs, 1.0 * opt.runs));
   std::printf("end of the drag (full frame, laid out again): %.1f ms\n", refine);

@@ -86,9 +86,17 @@ struct Viewer {
     f = fr.render(c.scene(), c.volumes(), fo);
   }
   ShownFrame shown() { return {&f, &fr}; }
+  // A scene the renderer refuses is taken back, as the window does.
   void send(const InputEvent& e) {
     c.handle(e, shown());
-    if (c.take_changed()) render();
+    if (!c.take_changed()) return;
+    try {
+      render();
+    } catch (const Error& err) {
+      c.refuse_last_edit(err.what());
+      c.take_changed();
+      render();
+    }
   }
   std::string json() const { return session_to_json(c.scene(), ""); }
   int id_at(glm::dvec2 p) const { return f.ids[size_t(p.y) * f.camera.width + size_t(p.x)]; }
@@ -471,6 +479,37 @@ TEST(ViewerController, OpeningABadSessionKeepsTheScene) {
   EXPECT_EQ(v.json(), before);
   EXPECT_NE(v.c.error().find("bad.session.json"), std::string::npos) << v.c.error();
   EXPECT_EQ(v.c.error().find('\n'), std::string::npos);
+}
+
+// Ctrl+O of a session that loads but that the renderer refuses (a closeup
+// of five volumes): one error line naming the session and the closeup, and
+// the scene, its volumes and the session path from before.
+TEST(ViewerController, OpeningASessionTheRendererRefusesKeepsTheScene) {
+  Scene odd = world().scene();
+  VolumeStyle ct2 = odd.volumes[0], pet2 = odd.volumes[1];
+  ct2.name = "CT2";
+  pet2.name = "PET2";
+  odd.volumes.push_back(ct2);
+  odd.volumes.push_back(pet2);
+  odd.closeups[0].volumes = {"CT", "PET", "MR", "CT2", "PET2"};
+  const fs::path path = world().dir / "five.session.json";
+  save_session(odd, path.string());
+  Viewer v(world().scene(), "kept.json");
+  const std::string before = v.json();
+  v.key("o", true);
+  v.text(path.string());
+  v.key("Enter");
+  EXPECT_EQ(v.json(), before);
+  EXPECT_EQ(v.c.session_path(), "kept.json");
+  EXPECT_EQ(v.c.volumes().by_index.size(), 3u);
+  const std::string err = v.c.error();
+  EXPECT_NE(err.find("five.session.json"), std::string::npos) << err;
+  EXPECT_NE(err.find("closeups[0]"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  // And the viewer goes on: an edit renders.
+  v.key("2");
+  EXPECT_EQ(v.c.scene().overview.view, View::Posterior);
+  EXPECT_TRUE(v.c.error().empty());
 }
 
 TEST(ViewerReplay, ParsesEveryEventType) {

@@ -276,7 +276,11 @@ void FrameRenderer::closeups_pass(const Scene& scene, Frame& f) {
     const Closeup& c = f.closeups[i];
     std::vector<int> dev;
     for (const std::string& n : c.volumes) dev.push_back(device_index(scene, n));
-    cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
+    try {
+      cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
+    } catch (const Error& e) {
+      throw Error("closeups[" + std::to_string(i) + "]: " + e.what());  // named as in the session file
+    }
     DirtyKey k;
     k.add(i).add(cus.back());
     for (int d : dev) {

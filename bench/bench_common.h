@@ -43,6 +43,7 @@ int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
 int bench_accuracy(const Options& opt);
+int bench_interaction(const Options& opt);
 
 // Whole frames of the phantom (overview + closeups + composite), every
 // pass re-run each time.

@@ -13,6 +13,7 @@ packages=(
   nlohmann-json3-dev libgdcm-dev libgdcm-tools libteem-dev libimgui-dev
   libgtest-dev googletest
   xvfb xauth libgl1-mesa-dev libgl1-mesa-dri
+  libxrandr-dev  # glfw3native.h (the viewer's GL-sharing handles) includes Xrandr.h
   clang libclang-rt-14-dev
   valgrind  # the fuzz corpora's replay under valgrind (ctest fuzz_valgrind, scripts/fuzz.sh)
   libcairo2-dev poppler-utils  # reports: PDF with cairo, read back by the tests with pdftotext

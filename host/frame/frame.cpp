@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
+#include <limits>
 
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
@@ -9,6 +11,7 @@
 #include "host/frame/labels.h"
 #include "host/frame/orientation.h"
 #include "host/frame/text_overlay.h"
+#include "host/scene/display.h"
 
 namespace closeup {
 
@@ -17,6 +20,28 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Adds the pixels a decoration can touch in the composite: its outline and
+// border, its shadow, its fan and its anchor marker, with the one-pixel
+// anti-aliased edges.
+template <class Region>
+void add_decoration_region(const CuDecoration& d, Region& r) {
+  const float m = d.border_px + 3.0f;
+  auto box = [&](float x0, float y0, float x1, float y1) {
+    r.add(int(std::floor(x0 - m)), int(std::floor(y0 - m)), int(std::ceil(x1 + m)), int(std::ceil(y1 + m)));
+  };
+  auto outline = [&](const cu_float4& o) {
+    const float hw = o.z, hh = d.kind == CU_KIND_3D ? o.z : o.w;
+    box(o.x - hw, o.y - hh, o.x + hw, o.y + hh);
+  };
+  outline(d.outline);
+  outline(d.shadow);
+  if (d.fan_visible)
+    box(std::min({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::min({d.fan_a.y, d.fan_a.w, d.fan_b.y}),
+        std::max({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::max({d.fan_a.y, d.fan_a.w, d.fan_b.y}));
+  box(d.fan_a.x - d.marker_px - 1.0f, d.fan_a.y - d.marker_px - 1.0f, d.fan_a.x + d.marker_px + 1.0f,
+      d.fan_a.y + d.marker_px + 1.0f);
 }
 
 }  // namespace
@@ -56,6 +81,11 @@ void FrameRenderer::warm_up() {
   FrameOptions fo;
   fo.run_layout = false;
   render(s, vols, fo);
+  // Picking inside a closeup is one work-item (a local size of its own).
+  closeup_at(8, 8);
+  fo.preview = true;
+  s.overview.azimuth_deg = 10;
+  render(s, vols, fo);
   // Forget the tiny frame: the first real one re-uploads and re-runs.
   device_.reset();
   device_set_.clear();
@@ -68,7 +98,7 @@ Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const 
   if (!ref) throw Error("overview reference '" + scene.overview.reference + "' is not loaded");
   f.camera = make_overview_camera(scene.overview, *ref, scene.image.width, scene.image.height);
   upload_volumes(scene, vols);
-  overview_pass(scene, vols, f);
+  overview_pass(scene, vols, opt, f);
   const auto t_layout = Clock::now();
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
@@ -92,13 +122,22 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     device_.reset();
     device_ = std::make_unique<DeviceVolumes>(cl_, set);
     device_set_ = set;
+    data_windows_.clear();
     // New device buffers: what was cast from the old ones is stale.
     keys_.overview.clear();
     keys_.closeups.clear();
   }
   scene_of_device_ = scene_of;
+  if (data_windows_.size() != set.size()) {
+    data_windows_.clear();
+    for (const Volume* v : set) data_windows_.push_back(data_window(*v));
+  }
   shown_.clear();
-  for (size_t j = 0; j < set.size(); ++j) shown_.push_back(shown_volume(scene.volumes[scene_of[j]], *set[j]));
+  for (size_t j = 0; j < set.size(); ++j) {
+    VolumeStyle style = scene.volumes[scene_of[j]];
+    if (!style.window) style.window = data_windows_[j];  // what shown_volume would compute
+    shown_.push_back(shown_volume(style, *set[j]));
+  }
 }
 
 int FrameRenderer::device_index(const Scene& scene, const std::string& name) const {
@@ -109,8 +148,10 @@ int FrameRenderer::device_index(const Scene& scene, const std::string& name) con
 }
 
 // Inputs: the camera, the image size, the reference volume, its step,
-// window and LUT. Output: the overview image, its foreground mask.
-void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
+// window and LUT, whether raw outputs are wanted and whether this is a
+// preview. Output: the overview's device buffers (colours for the
+// composite), its values and foreground (full-size casts only).
+void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   const int ref_dev = device_index(scene, scene.overview.reference);
   OverviewRequest req;
@@ -118,20 +159,52 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   req.step = scene.overview.step;
   req.window = overview_window(scene, vols, shown_[size_t(ref_dev)], f.camera.forward);
   req.lut = scene.overview.lut ? *scene.overview.lut : shown_[size_t(ref_dev)].lut;
-  req.raw = true;  // the layout reads the value (foreground) and picking the positions
+  // The colour path (bricks below the window's floor skipped) unless the
+  // raw outputs are read: colours and the foreground (values above the
+  // floor) come out the same, and picking asks for its pixel (overview_at).
+  req.raw = opt.read_overview;
   light_background_ = req.lut == Lut::InvertedGray;
-  const OverviewCamera& cam = f.camera;
+  const int shift = opt.preview ? kPreviewShift : 0;
+  f.timings.overview_shift = cast_shift_;  // unless it is cast now
+  OverviewCamera cam = f.camera;
+  if (shift > 0) {
+    // Pixels 2^shift times as large, the same image plane: the reduced
+    // image's pixel (x, y) covers the full image's (x << shift, y << shift)
+    // block, its centre at that block's centre.
+    const int w = (W + (1 << shift) - 1) >> shift, h = (H + (1 << shift) - 1) >> shift;
+    const double extra_x = 0.5 * ((w << shift) - W) * cam.pixel_mm, extra_y = 0.5 * ((h << shift) - H) * cam.pixel_mm;
+    cam.center += cam.right * extra_x - cam.up * extra_y;
+    cam.width = w;
+    cam.height = h;
+    cam.pixel_mm *= double(1 << shift);
+  }
   DirtyKey k;
-  k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(W).add(H).add(cam.perspective);
+  k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
   k.add(req.volume).add(req.step).add(req.window).add(req.lut);
-  if (k.str() == keys_.overview) return;
+  // A raw cast serves a colour-only frame too.
+  if (k.str() == keys_.overview && (overview_raw_ || !req.raw)) return;
   const auto t0 = Clock::now();
   overview_.run(cam, *device_, req);
-  overview_image_ = overview_.read();
+  cast_camera_ = cam;
+  cast_request_ = req;
+  cast_shift_ = shift;
+  overview_raw_ = req.raw;
+  if (req.raw) {
+    overview_image_ = overview_.read();
+  } else if (shift == 0) {
+    overview_image_ = OverviewImage{};
+    overview_image_.width = W;
+    overview_image_.height = H;
+    overview_image_.value = overview_.read_values();
+  }
   f.timings.overview_ms = ms_since(t0);
   f.timings.overview_cast = true;
+  f.timings.overview_shift = shift;
   keys_.overview = k.str();
   ++runs_.overview;
+  dirty_all(W, H);
+  // A preview keeps the foreground (and so the layout) of the last full cast.
+  if (shift > 0) return;
   // Foreground: rays that met the volume and show more than the window's
   // floor: the body, not the volume's box.
   std::vector<uint8_t> fg(size_t(W) * H, 0);
@@ -143,12 +216,45 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   }
 }
 
+const OverviewImage& FrameRenderer::overview() {
+  if (!overview_raw_ && device_ && cast_camera_.width > 0) {
+    OverviewRequest exact = cast_request_;
+    exact.raw = true;
+    overview_.run(cast_camera_, *device_, exact);
+    overview_image_ = overview_.read();
+    overview_raw_ = true;
+  }
+  return overview_image_;
+}
+
+glm::vec4 FrameRenderer::overview_at(int x, int y, float* value) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (value) *value = nan;
+  if (!device_ || x < 0 || y < 0) return glm::vec4(nan);
+  const int px = x >> cast_shift_, py = y >> cast_shift_;
+  if (px >= cast_camera_.width || py >= cast_camera_.height) return glm::vec4(nan);
+  if (overview_raw_) {
+    const size_t i = size_t(py) * cast_camera_.width + px;
+    if (value) *value = overview_image_.value[i];
+    return overview_image_.position[i];
+  }
+  return overview_.pick(cast_camera_, *device_, cast_request_, px, py, value);
+}
+
+glm::vec4 FrameRenderer::closeup_at(int x, int y) {
+  if (!device_ || ids_.empty()) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
+  return closeups_.position_at(*device_, x, y);
+}
+
 // Inputs: the closeups' anchors, importances, pins and screen domains, the
 // layout constants, the foreground. Output: the laid-out closeups.
 void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f) {
   const LayoutPassInput in{&scene, &f.camera, &foreground_, opt.run_layout};
   const std::string key = layout_key(in, foreground_generation_);
-  if (key != keys_.layout) {
+  // A preview keeps the screen domains of the last layout (its key stays
+  // old, so the next full frame lays out again).
+  const bool keep = opt.preview && laid_out_.screen_domains.size() == scene.closeups.size();
+  if (key != keys_.layout && !keep) {
     laid_out_ = lay_out(in);
     keys_.layout = key;
     ++runs_.layout;
@@ -157,34 +263,74 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
   f.quality = laid_out_.quality;
 }
 
-// Inputs: every closeup's parameter-buffer entry and how each volume is
-// shown. Output: the closeup-ID buffer and the closeups' colours.
+// Inputs, per closeup: its parameter-buffer entry, its place in the list
+// (its ID, and who is drawn on top) and how each of its volumes is shown (its own
+// display overrides included);
+// for all of them: the image size and the device volumes. Output: the
+// closeup-ID buffer and the closeups' colours. A closeup whose inputs
+// changed re-casts the tiles its old and its new screen domain touch, and
+// nothing else: every other pixel keeps its IDs and colours.
 void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
-  for (const Closeup& c : f.closeups) {
+  std::vector<std::string> keys;
+  for (size_t i = 0; i < f.closeups.size(); ++i) {
+    const Closeup& c = f.closeups[i];
     std::vector<int> dev;
     for (const std::string& n : c.volumes) dev.push_back(device_index(scene, n));
-    cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
+    try {
+      cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
+    } catch (const Error& e) {
+      throw Error("closeups[" + std::to_string(i) + "]: " + e.what());  // named as in the session file
+    }
   }
   std::vector<ShownVolume> shown = shown_;  // and the closeups' own displays
   apply_closeup_displays(scene, vols, f.closeups, scene_of_device_, shown, cus);
-  DirtyKey k;
-  k.add(W).add(H);
-  for (const CuCloseup& c : cus) k.add(c);
-  for (const ShownVolume& s : shown) {
-    k.add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.entries.size());
-    for (const auto& e : s.tf.entries) k.add(e);
+  for (size_t i = 0; i < cus.size(); ++i) {
+    DirtyKey k;
+    k.add(i).add(cus[i]);
+    const cl_int slots[4] = {cus[i].styles.s[0], cus[i].styles.s[1], cus[i].styles.s[2], cus[i].styles.s[3]};
+    for (int j = 0; j < cus[i].volume_count && j < 4; ++j) {
+      const ShownVolume& s = shown[size_t(slots[j])];
+      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+      for (const auto& e : s.tf.entries) k.add(e);
+    }
+    keys.push_back(k.str());
   }
-  if (k.str() != keys_.closeups) {
-    const auto t0 = Clock::now();
-    closeups_.run(cus, *device_, shown, W, H);
-    f.timings.closeups_ms = ms_since(t0);
-    ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
-    f.timings.closeups_cast = true;
-    keys_.closeups = k.str();
-    ++runs_.closeups;
+  DirtyKey all;
+  all.add(W).add(H);
+  const bool full = all.str() != keys_.closeups;
+  std::vector<cl_int2> tiles;
+  if (!full) {
+    // The tiles of every closeup that changed, was added or was removed:
+    // where it was and where it is now.
+    std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
+    for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
+      const bool now = i < keys.size(), before = i < closeup_keys_.size();
+      if (now && before && keys[i] == closeup_keys_[i]) continue;
+      if (before) mark_tiles(cast_closeups_[i], W, H, mark);
+      if (now) mark_tiles(cus[i], W, H, mark);
+    }
+    tiles = marked_tiles(mark, W, H);
+    if (tiles.empty()) {
+      f.ids = ids_;
+      return;
+    }
   }
+  const auto t0 = Clock::now();
+  if (full) closeups_.run(cus, *device_, shown, W, H);
+  else closeups_.run_tiles(cus, *device_, shown, W, H, tiles);
+  if (full) dirty_all(W, H);
+  for (const cl_int2& t : tiles) dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
+  f.timings.closeups_ms = ms_since(t0);
+  ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
+  f.timings.closeups_cast = true;
+  f.timings.closeup_tiles = closeups_.tile_count();
+  keys_.closeups = all.str();
+  closeup_keys_ = std::move(keys);
+  cast_closeups_ = std::move(cus);
+  ++runs_.closeups;
+  runs_.closeup_tiles += closeups_.tile_count();
   f.ids = ids_;
 }
 
@@ -194,10 +340,20 @@ void FrameRenderer::decorations_pass(const Volume& reference, const Frame& f) {
   const DecorationInputs in = decoration_inputs(f.closeups, f.camera, reference.world_bounds(), light_background_);
   const std::string key = decorations_key(in);
   if (key == keys_.decorations) return;
-  const std::vector<CuDecoration> decos = make_decorations(in);
-  decos_ = cl_.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, decos.size()) * sizeof(CuDecoration),
-                      decos.empty() ? nullptr : decos.data());
+  std::vector<CuDecoration> decos = make_decorations(in);
+  decos_.write(cl_, decos.data(), decos.size() * sizeof(CuDecoration));
   decoration_count_ = int(decos.size());
+  // The composite redraws where a decoration was or is now. A border is
+  // drawn only where its closeup is on top (by index), so a change in the
+  // count redraws every decoration's place.
+  const bool recount = decos.size() != decorations_.size();
+  for (size_t i = 0; i < std::max(decos.size(), decorations_.size()); ++i) {
+    const bool now = i < decos.size(), before = i < decorations_.size();
+    if (!recount && std::memcmp(&decos[i], &decorations_[i], sizeof(CuDecoration)) == 0) continue;
+    if (now) add_decoration_region(decos[i], dirty_);
+    if (before) add_decoration_region(decorations_[i], dirty_);
+  }
+  decorations_ = std::move(decos);
   keys_.decorations = key;
   ++runs_.decorations;
 }
@@ -233,16 +389,31 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
     text_height_ = H;
   }
   cl_.write(text_, n * 2, text.data());
+  // The composite redraws the rows and columns where the coverage changed.
+  if (text_layer_.size() != text.size()) {
+    dirty_all(W, H);
+  } else {
+    for (int y = 0; y < H; ++y) {
+      const uint8_t* a = &text[size_t(y) * W * 2];
+      const uint8_t* b = &text_layer_[size_t(y) * W * 2];
+      if (std::memcmp(a, b, size_t(W) * 2) == 0) continue;
+      int x0 = 0, x1 = W;
+      while (a[2 * x0] == b[2 * x0] && a[2 * x0 + 1] == b[2 * x0 + 1]) ++x0;
+      while (a[2 * (x1 - 1)] == b[2 * (x1 - 1)] && a[2 * (x1 - 1) + 1] == b[2 * (x1 - 1) + 1]) --x1;
+      dirty_.add(x0, y, x1, y + 1);
+    }
+  }
+  text_layer_ = text;
   keys_.text = k.str();
   ++runs_.text;
 }
 
-// Inputs: the outputs of every pass above (by how often each has run) and
-// the palette. Output: the RGBA8 image.
+// Inputs: the outputs of every pass above (by how often each has run), the
+// overview's resolution and the palette. Output: the RGBA8 image.
 void FrameRenderer::composite_pass(Frame& f) {
   const int W = f.camera.width, H = f.camera.height;
   DirtyKey k;
-  k.add(W).add(H).add(light_background_);
+  k.add(W).add(H).add(light_background_).add(cast_shift_);
   k.add(runs_.overview).add(runs_.closeups).add(runs_.decorations).add(runs_.text);
   if (k.str() != keys_.composite) {
     const decoration_style::Palette& pal = palette(light_background_);
@@ -250,24 +421,69 @@ void FrameRenderer::composite_pass(Frame& f) {
     comp.width = W;
     comp.height = H;
     comp.decoration_count = decoration_count_;
+    comp.overview_shift = cast_shift_;
     comp.background = pal.background;
     comp.fan_rgba = pal.fan;
     comp.text_rgba = decoration_style::kTextRgba;
     cl_.write(comp_, sizeof comp, &comp);
-    const size_t n = size_t(W) * H;
+    if (out_shared_ && (W != out_width_ || H != out_height_))
+      throw Error("the shared output image is " + std::to_string(out_width_) + "x" + std::to_string(out_height_) +
+                  ", the frame " + std::to_string(W) + "x" + std::to_string(H));
     if (W != out_width_ || H != out_height_) {
-      out_ = cl_.buffer(CL_MEM_WRITE_ONLY, n * 4);
+      out_ = cl_.image_rgba8(W, H);
       out_width_ = W;
       out_height_ = H;
+      dirty_all(W, H);
     }
-    set_args(composite_.get(), comp_, decos_, overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_, out_);
-    run_2d(cl_, composite_.get(), size_t(W), size_t(H), 16, 16);
-    rgba_.resize(n * 4);
-    cl_.read(out_, n * 4, rgba_.data());
+    if (keys_.composite.empty() || (!out_shared_ && rgba_.size() != size_t(W) * H * 4)) dirty_all(W, H);
+    // Only the region the passes changed: every other pixel of the image
+    // (and of the read-back copy) keeps what the last composite wrote. In
+    // 16-pixel steps (the work-group), clipped to the image.
+    const int x0 = std::max(0, dirty_.x0) / 16 * 16, y0 = std::max(0, dirty_.y0) / 16 * 16;
+    const int x1 = std::min(W, dirty_.x1), y1 = std::min(H, dirty_.y1);
+    dirty_ = Region{};
+    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
+             out_);
+    if (x1 > x0 && y1 > y0) {
+      const size_t offset[2] = {size_t(x0), size_t(y0)};
+      const size_t global[2] = {size_t(x1 - x0 + 15) / 16 * 16, size_t(y1 - y0 + 15) / 16 * 16};
+      const size_t local[2] = {16, 16};
+      if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
+      cl_.enqueue(composite_.get(), 2, offset, global, local);
+      if (out_shared_) cl_.release_gl(out_);
+      cl_.finish();
+      f.timings.composite_pixels = size_t(x1 - x0) * size_t(y1 - y0);
+      if (out_shared_) {
+        rgba_.clear();
+      } else {
+        rgba_.resize(size_t(W) * H * 4);
+        cl_.read_image_rect(out_, x0, y0, x1 - x0, y1 - y0, W, rgba_.data());
+      }
+    }
     keys_.composite = k.str();
     ++runs_.composite;
   }
   f.rgba = rgba_;
+}
+
+void FrameRenderer::Region::add(int ax0, int ay0, int ax1, int ay1) {
+  if (ax0 >= ax1 || ay0 >= ay1) return;
+  if (empty()) {
+    *this = Region{ax0, ay0, ax1, ay1};
+    return;
+  }
+  x0 = std::min(x0, ax0);
+  y0 = std::min(y0, ay0);
+  x1 = std::max(x1, ax1);
+  y1 = std::max(y1, ay1);
+}
+
+void FrameRenderer::share_output(ClMem image, int width, int height) {
+  out_ = std::move(image);
+  out_width_ = width;
+  out_height_ = height;
+  out_shared_ = true;
+  keys_.composite.clear();
 }
 
 }  // namespace closeup

@@ -289,7 +289,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   for (size_t i = 0; i < cus.size(); ++i) {
     DirtyKey k;
     k.add(i).add(cus[i]);
-    const cl_int slots[4] = {cus[i].styles.s[0], cus[i].styles.s[1], cus[i].styles.s[2], cus[i].styles.s[3]};
+    const int slots[4] = {cus[i].styles.x, cus[i].styles.y, cus[i].styles.z, cus[i].styles.w};
     for (int j = 0; j < cus[i].volume_count && j < 4; ++j) {
       const ShownVolume& s = shown[size_t(slots[j])];
       k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);

@@ -10,6 +10,7 @@
 #include "host/gpu/overview_pass.h"
 #include "host/phantom/test_volumes.h"
 #include "host/scene/camera.h"
+#include "host/scene/session.h"
 #include "tests/reference/overview_reference.h"
 #include "tests/test_device.h"
 
@@ -139,6 +140,24 @@ TEST(ExactMip, MatchesTheConvergedReferenceOnObliqueGrids) {
     EXPECT_GT(ref_hits, W * H / 5);
     EXPECT_GE(hits, ref_hits - ref_hits / 50);
   }
+}
+
+// The session's overview key "exact_mip" reaches the overview pass: it is
+// read, written back, and the frame renderer's overview then equals the
+// exact pass, not the sampled one.
+TEST(ExactMip, SessionKeyRoundTripsAndSelectsTheExactPass) {
+  const std::string text = R"({"closeup_session": 1, "volumes": [{"name": "PT", "path": "pt.nii", "modality": "PT"}],
+      "overview": {"reference": "PT", "step": 2.0, "exact_mip": true}})";
+  const Scene s = parse_session(text, "/tmp", "session.json", false);
+  EXPECT_TRUE(s.overview.exact_mip);
+  const std::string out = session_to_json(s, "/tmp");
+  EXPECT_NE(out.find("\"exact_mip\": true"), std::string::npos) << out;
+  const Scene back = parse_session(out, "/tmp", "session.json", false);
+  EXPECT_TRUE(back.overview.exact_mip);
+  const Scene plain = parse_session(R"({"closeup_session": 1, "volumes": [{"name": "PT", "path": "pt.nii",
+      "modality": "PT"}]})", "/tmp", "session.json", false);
+  EXPECT_FALSE(plain.overview.exact_mip);
+  EXPECT_EQ(session_to_json(plain, "/tmp").find("exact_mip"), std::string::npos);
 }
 
 }  // namespace

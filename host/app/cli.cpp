@@ -50,7 +50,7 @@ commands:
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
          [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI|PRESET]
-         [--lut L] [--perspective] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
+         [--lut L] [--perspective] [--exact-mip] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
       Windows in data units (a PET with an SUV factor: SUV) or a preset:
@@ -281,7 +281,7 @@ int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
              "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
-            {"perspective", "verbose"}, {"volume", "transform"});
+            {"perspective", "exact-mip", "verbose"}, {"volume", "transform"});
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
   Scene scene = scene_from_arguments(a, "render");
@@ -315,6 +315,7 @@ int cmd_render(int argc, char** argv) {
     s.window = *v;
   }
   if (a.has("perspective")) s.perspective = true;
+  if (a.has("exact-mip")) s.exact_mip = true;
   if (auto v = a.size("size")) {
     if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *a.get("size") + "' must be at least 1x1");
     scene.image.width = v->x;

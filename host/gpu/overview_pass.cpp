@@ -95,10 +95,18 @@ glm::vec4 OverviewPass::pick(const OverviewCamera& cam, const DeviceVolumes& vol
   prepare(cam, vols, exact);
   // The pixel's work-group only, at the local size every run uses (PoCL
   // compiles a kernel per local size): its tile, with exact raw outputs.
-  const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
-  const size_t local[2] = {CU_TILE / pw, CU_TILE / ph};
-  const size_t offset[2] = {size_t(px / CU_TILE) * local[0], size_t(py / CU_TILE) * local[1]};
-  cl_.enqueue(kernel_.get(), 2, offset, local, local);
+  if (req.exact) {
+    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", "", "exact_mip");
+    set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+    const size_t local[2] = {CU_TILE, CU_TILE};
+    const size_t offset[2] = {size_t(px / CU_TILE) * CU_TILE, size_t(py / CU_TILE) * CU_TILE};
+    cl_.enqueue(exact_kernel_.get(), 2, offset, local, local);
+  } else {
+    const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
+    const size_t local[2] = {CU_TILE / pw, CU_TILE / ph};
+    const size_t offset[2] = {size_t(px / CU_TILE) * local[0], size_t(py / CU_TILE) * local[1]};
+    cl_.enqueue(kernel_.get(), 2, offset, local, local);
+  }
   const size_t i = size_t(py) * cam.width + px;
   glm::vec4 pos;
   cl_.read(position_, sizeof pos, &pos, i * sizeof pos);

@@ -85,6 +85,9 @@ struct OverviewSettings {
   std::string window_preset;                  // as VolumeStyle::window_preset
   std::optional<Lut> lut;
   bool perspective = false;
+  // The exact maximum of the trilinear interpolant along each ray instead
+  // of the max of its samples (kernels/exact_mip.cl; `step` then unused).
+  bool exact_mip = false;
 };
 
 // Overview camera orientation (DESIGN.md "Overview camera") as the

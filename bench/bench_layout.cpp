@@ -1,6 +1,7 @@
 // closeup-bench layout: quality figures and time of the force layout for the
-// demo scene and for synthetic body scenes of 16 and 32 closeups, and the
-// coherence when one closeup is added.
+// demo scene and for synthetic body scenes of 16 and 32 closeups, the
+// coherence when one closeup is added, and the time against the number of
+// closeups (50 to 5000).
 #include <cstdio>
 
 #include "bench/bench_common.h"
@@ -54,6 +55,19 @@ int bench_layout(const Options& opt) {
     const layout::Result full = layout::run_layout(sc.input);
     const layout::Quality q = layout::measure(full, opt.size, opt.size, sc.alpha.data(), 128);
     print_row(n == 16 ? "body-16" : "body-32", size_t(n), q, disp, csv);
+  }
+  // Cost against the number of closeups (issue 15: it grew as n^2, 5000 ran
+  // past 120 s): body scenes of n closeups, one run each, default params.
+  std::printf("layout time vs closeups, %dx%d body scene\n", opt.size, opt.size);
+  for (int n : {50, 200, 500, 1000, 5000}) {
+    layout::Scene sc = layout::body_scene(n, 7, opt.size, opt.size, true);
+    const layout::Result r = layout::run_layout(sc.input);
+    const layout::Quality q = layout::measure(r, opt.size, opt.size, sc.alpha.data(), 128);
+    std::printf("  %5d closeups  layout %9.1f ms  %5d steps%s  fit scale %.3f  overlap %.2f px^2\n", n, r.ms, r.steps,
+                r.settled ? "" : " (not settled)", r.fit_scale, q.overlap_area_px2);
+    csv.row({"scaling-" + std::to_string(n), std::to_string(n), fmt(q.overlap_area_px2), std::to_string(q.outside_image),
+             fmt(q.mean_anchor_distance_px), fmt(q.max_anchor_distance_px), fmt(q.foreground_fraction),
+             std::to_string(q.crossing_fans), "", fmt(r.ms)});
   }
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;

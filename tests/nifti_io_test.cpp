@@ -28,6 +28,7 @@
 
 #include "host/core/error.h"
 #include "host/core/volume.h"
+#include "host/io/volume_io.h"
 
 namespace closeup {
 namespace {
@@ -942,7 +943,14 @@ TEST_F(NiftiIo, GzipBombReadsOnlyTheHeaderSize) {
   put<int64_t>(b2, N2(dim) + 24, 1);
   b2.resize(b2.size() + (size_t(1) << 20), 0);
   write_gz(file("claim.nii.gz"), b2);
+  // The memory limit (host/io/volume_io.h) refuses the claim before
+  // anything is read...
+  set_volume_memory_limit(size_t(1) << 30);
+  expect_load_error(file("claim.nii.gz"), "of memory, more than the limit");
+  // ...and with a limit that would allow it, the read stops at the data.
+  set_volume_memory_limit(size_t(64) << 30);
   expect_load_error(file("claim.nii.gz"), "truncated data");
+  set_volume_memory_limit(0);
   // Peak resident memory of this process so far stays far below the 17 GB
   // claimed (the 32 MiB bomb above is the largest real buffer).
   rusage ru{};

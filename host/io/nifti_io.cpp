@@ -20,6 +20,7 @@
 
 #include "host/core/error.h"
 #include "host/io/file_io.h"
+#include "host/io/volume_io.h"
 
 namespace closeup {
 
@@ -619,6 +620,9 @@ Volume load_from(Input& file, const std::string& path, const std::string& name, 
   const int64_t vox_offset = int64_t(vo);
 
   const glm::ivec3 dims{static_cast<int>(d[1]), static_cast<int>(d[2]), static_cast<int>(d[3])};
+  // The file's values and the volume's, before anything is allocated (the
+  // other loaders check the same limit).
+  check_volume_memory(path, dims, double(nbyper));
   glm::dmat4 affine = header_affine(h, path);
   const double unit = spatial_unit_to_mm(h.xyzt_units);
   if (unit != 1.0)

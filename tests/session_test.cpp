@@ -374,6 +374,22 @@ TEST(SessionErrors, TheBaseSessionIsValid) {
   EXPECT_EQ(error_of(base_with("", R"("reference": "CT")", std::string(kGood3D) + "," + kGood2D)), "");
 }
 
+// Closeups per session are bounded (256) and so are image pixels times
+// closeups (2^28): one line naming the limit, not minutes of layout.
+TEST(SessionErrors, CloseupCountIsBounded) {
+  auto many = [](int n) {
+    std::string cs;
+    for (int i = 0; i < n; ++i) cs += std::string(i ? "," : "") + kGood3D;
+    return cs;
+  };
+  EXPECT_EQ(error_of(base_with("", "", many(256))), "");
+  EXPECT_NE(error_of(base_with("", "", many(257))).find("closeups: 257 closeups, more than the limit of 256"),
+            std::string::npos);
+  const std::string big = R"(, "image": {"width": 4096, "height": 4096})";
+  EXPECT_EQ(error_of(base_with("", "", many(16), big)), "");
+  EXPECT_NE(error_of(base_with("", "", many(17), big)).find("more than the limit of 16 at that size"), std::string::npos);
+}
+
 struct ErrorCase {
   const char* what;
   std::string text;
@@ -415,7 +431,8 @@ TEST(SessionErrors, EachBadInputNamesItsKeyPath) {
       {"reference", base_with("", R"("reference": "MR")", ""), "overview.reference: no volume named 'MR'"},
       {"view", base_with("", R"("view": "front")", ""), "overview.view: unknown view 'front'"},
       {"fov", base_with("", R"("fov_mm": 0)", ""), "overview.fov_mm must be > 0"},
-      {"step", base_with("", R"("step": -1)", ""), "overview.step must be > 0"},
+      {"step", base_with("", R"("step": -1)", ""), "overview.step must be >= 0.001 voxels"},
+      {"step tiny", base_with("", R"("step": 1e-9)", ""), "overview.step must be >= 0.001 voxels"},
       {"elevation", base_with("", R"("elevation": 95)", ""), "overview.elevation must be in [-90, 90]"},
       {"perspective type", base_with("", R"("perspective": 1)", ""), "overview.perspective must be true or false"},
       {"center size", base_with("", R"("center_mm": [1, 2])", ""), "overview.center_mm must be an array of 3"},

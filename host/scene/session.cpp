@@ -31,6 +31,15 @@ constexpr size_t kMaxSessionBytes = size_t(64) << 20;
 // and would try to allocate gigabytes.
 constexpr long long kMaxImageSide = 16384;
 constexpr int kMaxDepth = 64;
+// Closeups per session, and image pixels times closeups: the layout's cost
+// and the frame's per-closeup decorations grow with both (issue 15 measured
+// 1000 closeups at minutes, README "Hostile input"); a 1024 x 1024 image
+// holds at most 256 closeups, a 4096 x 4096 one 16.
+constexpr size_t kMaxCloseups = 256;
+constexpr double kMaxPixelCloseups = 1024.0 * 1024.0 * 256.0;
+// Overview step, in voxels: below this a ray samples more than a thousand
+// times per voxel and its sample count can leave the kernels' 32-bit lattice.
+constexpr double kMinStepVoxels = 1e-3;
 
 std::string join(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
@@ -324,7 +333,8 @@ void read_overview(const Reader& r, const Json& j, Scene& scene) {
   }
   ov.center_mm = o.opt_vec<3>("center_mm");
   if (auto s = o.opt_number("step")) {
-    if (!(*s > 0.0)) r.fail(o.path("step") + " must be > 0");
+    if (!(*s >= kMinStepVoxels) || !std::isfinite(*s))
+      r.fail(o.path("step") + " must be >= 0.001 voxels and finite");
     ov.step = *s;
   }
   ov.lut = o.opt_name("lut", parse_lut);
@@ -606,6 +616,14 @@ Scene parse_session(const std::string& json_text, const std::string& base_dir, c
 
   if (const Json* cs = top.get("closeups")) {
     if (!cs->is_array()) r.fail("closeups must be an array" + got(*cs));
+    if (cs->size() > kMaxCloseups)
+      r.fail("closeups: " + std::to_string(cs->size()) + " closeups, more than the limit of " +
+             std::to_string(kMaxCloseups));
+    const double pixels = double(scene.image.width) * double(scene.image.height);
+    if (pixels * double(cs->size()) > kMaxPixelCloseups)
+      r.fail("closeups: " + std::to_string(cs->size()) + " closeups in a " + std::to_string(scene.image.width) + "x" +
+             std::to_string(scene.image.height) + " image, more than the limit of " +
+             std::to_string(size_t(kMaxPixelCloseups / pixels)) + " at that size (image pixels x closeups <= 2^28)");
     for (size_t i = 0; i < cs->size(); ++i) scene.closeups.push_back(read_closeup(r, (*cs)[i], at("closeups", i), scene));
   }
 

@@ -94,3 +94,5 @@ set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800)
 # inside the uninstrumented libraries (GDCM's codecs, teem, niftilib) that
 # the sanitizers of the fuzz build cannot.
 include(${CMAKE_SOURCE_DIR}/fuzz/replay.cmake)
+add_test(NAME fuzz_valgrind COMMAND ${CMAKE_SOURCE_DIR}/fuzz/valgrind.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(fuzz_valgrind PROPERTIES TIMEOUT 900)

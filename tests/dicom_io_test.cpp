@@ -422,8 +422,10 @@ TEST(Dicom, PetSuvVariants) {
     WarningCapture wc;
     const Volume v = load_pet("pet_missing", s);
     EXPECT_EQ(v.suv_factor, 0.0);
-    ASSERT_EQ(g_warnings.size(), 1u) << wc.all();
-    EXPECT_TRUE(wc.has(m.expect)) << wc.all();
+    // The reason travels with the volume and is said once, in the unit note
+    // of the command that shows it; loading itself warns of nothing.
+    EXPECT_TRUE(g_warnings.empty()) << wc.all();
+    EXPECT_NE(v.suv_problem.find(m.expect), std::string::npos) << v.suv_problem;
   }
 }
 

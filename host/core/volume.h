@@ -45,6 +45,9 @@ struct Volume {
   std::string name;
   Modality modality = Modality::Other;
   std::string units;                  // "HU", "Bq/ml", "SUVbw", "" (as stored)
+  // A PET without an SUV factor: why not (a missing or unusable DICOM tag),
+  // said once with the unit note (host/frame/scene_volumes.h unit_notes).
+  std::string suv_problem;
   glm::ivec3 dims{0};                 // nx, ny, nz >= 1
   glm::dmat4 index_to_world{1.0};     // glm is column-major: [col][row]
   // Registration: world-to-world transform applied after index_to_world

@@ -63,8 +63,9 @@ std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols
     const Volume* v = vols.by_index[i].get();
     if (!v || v->modality != Modality::PT || v->units == "SUVbw") continue;
     const std::string u = value_units(*v);
-    notes.push_back("PET '" + scene.volumes[i].name + "' has no SUV factor: its values, windows and labels are in " +
-                    u + ", not SUV");
+    notes.push_back("PET '" + scene.volumes[i].name + "' has no SUV factor" +
+                    (v->suv_problem.empty() ? std::string() : " (" + v->suv_problem + ")") +
+                    ": its values, windows and labels are in " + u + ", not SUV");
   }
   return notes;
 }

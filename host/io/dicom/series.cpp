@@ -250,7 +250,7 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
     const PetUnits u = series_pet_units(headers);
     v.units = u.units;
     v.suv_factor = u.suv_factor;
-    if (!u.problem.empty()) warn(source + ": no SUV for PET series '" + name + "': " + u.problem);
+    v.suv_problem = u.problem;  // said once, with the unit note, where the volume is shown
   }
   return v;
 }

@@ -28,7 +28,6 @@ namespace closeup::bench {
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 // A style to measure: 3D or 2D, its style enum value, the volumes shown.
 struct StyleCase {

@@ -2,6 +2,7 @@
 // temporary file and renamed when complete).
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +28,8 @@ struct Options {
 };
 
 double median(std::vector<double> v);
+// Milliseconds since `t` on the steady clock.
+double ms_since(std::chrono::steady_clock::time_point t);
 std::string fmt(double v);
 
 class CsvWriter {

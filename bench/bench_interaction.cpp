@@ -19,7 +19,6 @@ namespace closeup::bench {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 // The controller and the renderer as the window has them.
 struct Session {

@@ -30,20 +30,7 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
   for (size_t i : voxels) member[i] = 1;
   // A voxel's mean with its 26 neighbours (inside the grid): what the merge
   // compares, so that one noisy voxel neither makes nor breaks a valley.
-  auto local_mean = [&](size_t at) {
-    const glm::ivec3 p = g.ijk(at);
-    double s = 0;
-    int n = 0;
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
-          if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y || q.z >= v.dims.z) continue;
-          s += g.suv(v.index(q.x, q.y, q.z));
-          ++n;
-        }
-    return s / n;
-  };
+  auto local_mean = [&g](size_t at) { return g.local_mean(at); };
   std::vector<size_t> maxima;
   std::vector<double> height;  // per basin: its highest local mean
   // (low id, high id) -> the highest touching voxel's value and local mean

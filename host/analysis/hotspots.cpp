@@ -61,20 +61,7 @@ SphereStats sphere_stats(const SuvGrid& g, const glm::dvec3& c, double r) {
 std::vector<uint8_t> liver_mask(const SuvGrid& g, const LiverReference& liver) {
   const Volume& v = g.volume();
   std::vector<uint8_t> mask(v.voxel_count(), 0), seen(v.voxel_count(), 0);
-  auto local_mean = [&](size_t at) {
-    const glm::ivec3 p = g.ijk(at);
-    double s = 0;
-    int n = 0;
-    for (int dk = -1; dk <= 1; ++dk)
-      for (int dj = -1; dj <= 1; ++dj)
-        for (int di = -1; di <= 1; ++di) {
-          const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
-          if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y || q.z >= v.dims.z) continue;
-          s += g.suv(v.index(q.x, q.y, q.z));
-          ++n;
-        }
-    return s / n;
-  };
+  auto local_mean = [&g](size_t at) { return g.local_mean(at); };
   auto inside = [&](size_t at) { return std::fabs(local_mean(at) - liver.mean) <= 0.25 * liver.mean; };
   const size_t seed = g.nearest(liver.center_mm);
   if (!inside(seed)) return mask;

@@ -85,6 +85,21 @@ size_t SuvGrid::nearest(const glm::dvec3& w) const {
   return v_.index(q.x, q.y, q.z);
 }
 
+double SuvGrid::local_mean(size_t at) const {
+  const glm::ivec3 p = ijk(at);
+  double s = 0;
+  int n = 0;
+  for (int dk = -1; dk <= 1; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+        if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v_.dims.x || q.y >= v_.dims.y || q.z >= v_.dims.z) continue;
+        s += suv(v_.index(q.x, q.y, q.z));
+        ++n;
+      }
+  return s / n;
+}
+
 double SuvGrid::peak_mean(size_t centre) const {
   const glm::ivec3 c = ijk(centre);
   double sum = 0;

@@ -75,6 +75,9 @@ class SuvGrid {
   // Mean over the 1 cm^3 sphere about a voxel's centre (voxels outside the
   // grid left out).
   double peak_mean(size_t centre) const;
+  // Mean SUV of a voxel and its 26 neighbours (inside the grid): a value one
+  // noisy voxel neither makes nor breaks (basins' merges, the liver's mask).
+  double local_mean(size_t at) const;
 
  private:
   const Volume& v_;

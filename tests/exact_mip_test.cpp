@@ -142,9 +142,10 @@ TEST(ExactMip, MatchesTheConvergedReferenceOnObliqueGrids) {
   }
 }
 
-// The session's overview key "exact_mip" reaches the overview pass: it is
-// read, written back, and the frame renderer's overview then equals the
-// exact pass, not the sampled one.
+// The session's overview key "exact_mip" is read, written back only when
+// set, and absent means sampled. (That the frame's overview pass then takes
+// the exact kernel is not checked here: frame.cpp copies it into
+// OverviewRequest::exact, whose kernel the tests above check.)
 TEST(ExactMip, SessionKeyRoundTripsAndSelectsTheExactPass) {
   const std::string text = R"({"closeup_session": 1, "volumes": [{"name": "PT", "path": "pt.nii", "modality": "PT"}],
       "overview": {"reference": "PT", "step": 2.0, "exact_mip": true}})";

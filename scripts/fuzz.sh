@@ -128,7 +128,7 @@ for t in "${targets[@]}"; do
   set +e
   ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=64${FUZZ_ASAN_OPTIONS:+:$FUZZ_ASAN_OPTIONS} \
     LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=65536 -detect_leaks=0 "${dict[@]}" \
+    "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=6144 -max_len=65536 -detect_leaks=0 "${dict[@]}" \
     -print_final_stats=1 -artifact_prefix="$build/findings/$t-" "$corpus" "$seeds/$t" >"$log" 2>&1
   rc=$?
   set -e

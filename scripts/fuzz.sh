@@ -15,7 +15,11 @@
 # our code fails the run, those inside GDCM's decoders and teem on corrupt
 # data are suppressed: fuzz/lsan.supp), not after every input that leaks:
 # teem and GDCM leak on so many corrupt inputs that libFuzzer's per-input
-# leak check made the targets run 8x slower.
+# leak check made the targets run 8x slower. So that those suppressed leaks
+# cannot add up to an out-of-memory in a long run (nrrd_fuzz leaks about
+# 7 KB a run: 2.3 GB after 309k runs), each target runs as a series of
+# fresh processes of at most FUZZ_CHUNK_RUNS (100000) runs over the growing
+# corpus, under a 2.5 GiB RSS limit.
 # ASan's quarantine (freed memory kept poisoned to catch use after free) is
 # 64 MiB instead of 256: with the larger one every run faults in fresh pages
 # and dicom_fuzz runs at about half the speed; valgrind's pass has its own
@@ -114,6 +118,7 @@ dict_of() {
 }
 
 status=0
+chunk_runs=${FUZZ_CHUNK_RUNS:-100000}
 mkdir -p "$build/findings" "$build/new"
 for t in "${targets[@]}"; do
   corpus=$build/corpus/$t
@@ -125,26 +130,39 @@ for t in "${targets[@]}"; do
   d=$(dict_of "$t")
   [ -n "$d" ] && dict=(-dict="$root/fuzz/dict/$d.dict")
   echo "fuzz: $t for ${seconds}s"
+  # In chunks of at most chunk_runs runs (and the time left), each a fresh
+  # process over the grown corpus: what the suppressed library leaks
+  # accumulates only within one chunk, so a run of any length stays within
+  # the RSS limit (one chunk of nrrd_fuzz leaks about 0.7 GiB).
+  : >"$log"
+  rc=0 runs=0 start=$SECONDS
   set +e
-  ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=64${FUZZ_ASAN_OPTIONS:+:$FUZZ_ASAN_OPTIONS} \
-    LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    "$build/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=6144 -max_len=65536 -detect_leaks=0 "${dict[@]}" \
-    -print_final_stats=1 -artifact_prefix="$build/findings/$t-" "$corpus" "$seeds/$t" >"$log" 2>&1
-  rc=$?
+  while [ $rc -eq 0 ] && [ $((SECONDS - start)) -lt "$seconds" ]; do
+    ASAN_OPTIONS=detect_leaks=1:quarantine_size_mb=64${FUZZ_ASAN_OPTIONS:+:$FUZZ_ASAN_OPTIONS} \
+      LSAN_OPTIONS=suppressions=$root/fuzz/lsan.supp UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      "$build/fuzz/$t" -max_total_time=$((seconds - (SECONDS - start))) -runs=$chunk_runs -timeout=10 \
+      -rss_limit_mb=2560 -max_len=65536 -detect_leaks=0 "${dict[@]}" \
+      -print_final_stats=1 -artifact_prefix="$build/findings/$t-" "$corpus" "$seeds/$t" >"$log.chunk" 2>&1
+    rc=$?
+    cat "$log.chunk" >>"$log"
+    n=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log.chunk" | tail -1)
+    runs=$((runs + ${n:-0}))
+  done
   set -e
-  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  rm -f "$log.chunk"
+  elapsed=$((SECONDS - start))
+  rate=$((runs / (elapsed > 0 ? elapsed : 1)))
   # What this run added to the corpus, for the valgrind pass.
   rm -rf "$build/new/$t"
   mkdir -p "$build/new/$t"
   comm -13 "$before" <(ls "$corpus" | sort) | while read -r f; do cp "$corpus/$f" "$build/new/$t/"; done
   rm -f "$before"
   if [ $rc -ne 0 ]; then
-    echo "fuzz: $t FAILED (exit $rc) after ${runs:-?} runs; see $log and $build/findings/"
+    echo "fuzz: $t FAILED (exit $rc) after $runs runs; see $log and $build/findings/"
     grep -m1 -E 'ERROR: |runtime error|Assertion|deadly signal|out-of-memory|timeout' "$log" || tail -20 "$log"
     status=1
   else
-    echo "fuzz: $t ok, ${runs:-?} runs in ${seconds}s (${rate:-?} runs/s), corpus $(ls "$corpus" | wc -l) inputs" \
+    echo "fuzz: $t ok, $runs runs in ${elapsed}s ($rate runs/s), corpus $(ls "$corpus" | wc -l) inputs" \
          "($(ls "$build/new/$t" | wc -l) new)"
   fi
 done

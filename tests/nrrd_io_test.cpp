@@ -350,6 +350,16 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
       {ok_head + "sizes: 2 2 2\nkinds: " + std::string(3000, 'x') + "\n\n" + std::string(8, 'x'), "kinds: a header line"},
       {"NRRD0004\ntype: uchar\ndimension: 1\nsizes: 2\nencoding: " + std::string(3000, 'x') + "\n\nab",
        "encoding: a header line"},
+      // Comments teem's airOneLinify reduces to nothing, then reads the byte
+      // before (valgrind over nrrd_fuzz's corpus): refused before teem.
+      {ok_head + "sizes: 2 2 2\n" + std::string("#\x02\0\0\x30\x38", 6) + "\n\n" + std::string(8, 'x'),
+       "line 6 holds a control character (byte 0x02)"},
+      {ok_head + "sizes: 2 2 2\n# \xc3\xa9\n\n" + std::string(8, 'x'), "line 6 is a comment or content of only non-ASCII"},
+      {ok_head + "sizes: 2 2 2\ncontent: \xff\n\n" + std::string(8, 'x'), "line 6 is a comment or content"},
+      // A last line without a newline, which teem would cut at its line
+      // buffer's size (leaving a comment of only unprintable bytes): read
+      // whole, so the header's real fault is what is reported.
+      {"NRRD0004\n# " + std::string(40, '\x8d') + "s: (1,0)", "no blank line ends the header"},
   };
   for (const Case& c : cases) {
     try {
@@ -369,6 +379,7 @@ TEST(Nrrd, HostileHeadersGiveOneClearError) {
 TEST(Nrrd, LongCommentsAndKeyValuesAreRead) {
   const std::string text = "NRRD0004\n# " + std::string(3000, 'c') + "\ntype: uchar\ndimension: 3\nsizes: 2 1 1\n" +
                            "content: " + std::string(2000, 'k') + "\nnote:=" + std::string(3000, 'v') +
+                           "\n# caf\xc3\xa9 \xc3\xa9" +
                            "\nencoding: raw\n\n" + std::string("\x05\x07", 2);
   const Volume v = parse_nrrd(text, "long.nrrd", "t", "");
   EXPECT_EQ(v.dims, glm::ivec3(2, 1, 1));

@@ -167,21 +167,59 @@ long teem_read(std::string_view bytes, TeemNrrd& t, const std::string& source, s
 //   are copied to the heap and may be longer.
 // - "sizes" past 2^64: teem reads them with sscanf, which wraps around
 //   silently (2^64 + 1 becomes 1).
+// - control characters (a NUL, a form feed, ...): a NRRD header is text.
+// - a comment or "content" whose text is not empty but holds no printable
+//   ASCII character (only bytes >= 0x80): teem's airOneLinify deletes the
+//   unprintable bytes and then reads (and may write) the byte before its
+//   empty string, outside the heap block (found by valgrind over
+//   nrrd_fuzz's corpus: "Invalid read of size 1" in airOneLinify from
+//   nrrdCommentAdd; a NUL ends teem's copy of the text early, so a comment
+//   "#\x02\0..." did it too).
 constexpr size_t kMaxFieldLine = 512;
 
-void check_header_text(std::string_view bytes, const std::string& source) {
+bool is_control(unsigned char c) { return (c < 0x20 && c != '\t') || c == 0x7f; }
+
+// Text that teem's airOneLinify would delete entirely: something, but no
+// printable ASCII character or space among it.
+bool only_unprintable(std::string_view text) {
+  if (text.empty()) return false;
+  for (unsigned char c : text)
+    if (c < 0x80) return false;
+  return true;
+}
+
+// Returns whether an empty line ends the header (else it runs to the end).
+bool check_header_text(std::string_view bytes, const std::string& source) {
+  int line_number = 0;
   for (size_t pos = 0; pos < bytes.size();) {
     size_t eol = bytes.find('\n', pos);
     if (eol == std::string_view::npos) eol = bytes.size();
     std::string_view line = bytes.substr(pos, eol - pos);
     pos = eol + 1;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    if (line.empty()) return;  // the end of the header
+    // An empty line ends the header; a lone "\r" at the very end does not.
+    if (line.empty()) return pos <= bytes.size();
     const bool free_text = line[0] == '#' || line.find(":=") != std::string_view::npos || line.rfind("content:", 0) == 0;
     if (!free_text && line.size() > kMaxFieldLine) {
       const std::string field(line.substr(0, std::min(line.find(':'), size_t(24))));
       fail(source, snippet(field, 24), "a header line of " + std::to_string(line.size()) +
                                            " characters (at most " + std::to_string(kMaxFieldLine) + ")");
+    }
+    ++line_number;
+    for (unsigned char c : line)
+      if (is_control(c)) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", c);
+        fail(source, "header", "line " + std::to_string(line_number) + " holds a control character (byte " + hex +
+                                   "): a NRRD header is text");
+      }
+    const size_t text_at = line[0] == '#' ? 1 : line.rfind("content:", 0) == 0 ? 8 : std::string_view::npos;
+    if (text_at != std::string_view::npos) {
+      std::string_view text = line.substr(text_at);
+      while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
+      if (only_unprintable(text))
+        fail(source, "header", "line " + std::to_string(line_number) +
+                                   " is a comment or content of only non-ASCII bytes, which teem 1.12 mis-reads");
     }
     if (line.rfind("sizes:", 0) != 0) continue;
     std::istringstream in{std::string(line.substr(6))};
@@ -196,6 +234,7 @@ void check_header_text(std::string_view bytes, const std::string& source) {
         fail(source, "sizes", "size " + std::to_string(v) + " is too large");
     }
   }
+  return false;
 }
 
 size_t type_size(int type) {
@@ -407,7 +446,17 @@ Volume parse_nrrd(std::string_view bytes, const std::string& source, const std::
   // leaks its line buffer doing so.
   if (bytes.size() > 8 && bytes[8] != '\n' && bytes.substr(8, 2) != "\r\n")
     fail(source, "magic", "not a NRRD file (the first line is more than NRRD000" + std::string(1, bytes[7]) + ")");
-  check_header_text(bytes, source);
+  // teem 1.12 cuts a last line that has no newline at its line buffer's
+  // size (the rest is lost, and a cut comment can be nothing but unprintable
+  // bytes, which airOneLinify then reads before: valgrind over nrrd_fuzz's
+  // corpus). A header that runs to the end of the bytes holds no attached
+  // data, so teem reads a copy with the newline added.
+  std::string terminated;
+  if (!check_header_text(bytes, source) && bytes.back() != '\n') {
+    terminated.reserve(bytes.size() + 1);
+    terminated.append(bytes).push_back('\n');
+    bytes = terminated;
+  }
   std::lock_guard<std::mutex> lock(teem_mutex());
   nrrdStateVerboseIO = 0;  // teem's progress notes would go to stderr
 

@@ -14,6 +14,7 @@
 #include "host/phantom/demo_scene.h"
 #include "host/core/error.h"
 #include "host/frame/frame.h"
+#include "host/frame/text_overlay.h"
 #include "host/io/image_io.h"
 #include "host/phantom/phantom.h"
 #include "layout/fan.h"
@@ -343,6 +344,28 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
 
 // The layout's errors reach the user once, as an Error naming the closeup
 // as the session file does.
+// Labels of a small image can be placed wholly or partly off it (at
+// 128x128 OIIO's render_text asserted on one wholly outside): those parts
+// draw nothing and the rest is drawn as usual.
+TEST(Frame, TextRunsOffTheImageDrawNothingThere) {
+  const int w = 64, h = 48;
+  auto coverage_in = [&](const std::vector<uint8_t>& img, int x0, int y0, int x1, int y1) {
+    int n = 0;
+    for (int y = std::max(0, y0); y < std::min(h, y1); ++y)
+      for (int x = std::max(0, x0); x < std::min(w, x1); ++x) n += img[2 * (size_t(y) * w + x) + 1] > 0;
+    return n;
+  };
+  const std::vector<uint8_t> inside = rasterize_text(w, h, {{"C", {8, 8}, 14}}, {});
+  const std::vector<uint8_t> with_off = rasterize_text(
+      w, h, {{"C", {8, 8}, 14}, {"far away", {-500, -400}, 14}, {"below", {10, 900}, 14}}, {});
+  EXPECT_GT(coverage_in(inside, 8, 8, 24, 26), 10);
+  EXPECT_EQ(inside, with_off);  // the runs off the image added nothing
+  // Partly outside (left edge and bottom right corner): what is inside shows.
+  const std::vector<uint8_t> partly = rasterize_text(w, h, {{"WW", {-6, 20}, 14}, {"MM", {56, 40}, 14}}, {});
+  EXPECT_GT(coverage_in(partly, 0, 20, 12, 38), 5);
+  EXPECT_GT(coverage_in(partly, 56, 40, 64, 48), 3);
+}
+
 TEST(Frame, LayoutErrorNamesTheCloseup) {
   ClContext& cl = test_context();
   PhantomScene ps;

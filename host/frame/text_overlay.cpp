@@ -41,6 +41,12 @@ std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<Tex
     for (const TextRun& r : runs) {
       // OIIO places text at its baseline: move down by the ascent (~0.8 em).
       const int x = int(std::lround(r.origin_px.x)), y = int(std::lround(r.origin_px.y + 0.8 * r.font_px));
+      // A run wholly outside the image is left out: OIIO 2.4's render_text
+      // asserts (an iterator over an empty region) instead of drawing
+      // nothing (seen at 128x128, where labels are placed off the image).
+      const glm::ivec2 box = text_box(r.text, r.font_px);
+      const int x0 = int(std::floor(r.origin_px.x)), y0 = int(std::floor(r.origin_px.y));
+      if (r.font_px < 1 || x0 >= width || y0 >= height || x0 + box.x <= 0 || y0 + box.y <= 0) continue;
       if (!OIIO::ImageBufAlgo::render_text(buf, x, y, r.text, r.font_px, label_font_path(), white))
         throw Error("text rendering failed: " + buf.geterror());
     }

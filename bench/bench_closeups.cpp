@@ -1,11 +1,10 @@
-// closeup-bench closeups: the paper's Table 1 — 1, 2, 4, 8, 16 3D closeups
-// of the largest size that fits a 1024x1024 image, over the phantom's CT
-// (512x512x162) and PET (128x128x162) — per style, printing ms per frame for
-// the closeup pass alone and for the whole frame (overview + closeups +
-// composite), plus the error of a few pixels against the reference; and the
-// CPU target rows of issue 9 (16 3D closeups of r = 120 px over 62.5 mm per
-// 3D style, 16 2D closeups of 240 px over 62.5 mm per 2D style) with the
-// targets beside them.
+// closeup-bench closeups: the CPU target rows of issue 9 over the phantom's
+// CT (512x512x162) and PET (128x128x162) — 16 3D closeups of r = 120 px over
+// 62.5 mm per 3D style, 16 2D closeups of 240 px over 62.5 mm per 2D style —
+// printing ms per frame for the closeup pass alone and for the whole frame
+// (overview + closeups + composite) with the targets beside them, plus the
+// error of a few pixels against the reference. The paper's Table 1 is
+// closeup-bench table1 (bench_table1.cpp).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -40,15 +39,15 @@ struct StyleCase {
   }
 };
 
-// n closeups on a ceil(sqrt(n)) grid, each of the largest radius its cell
-// allows, their volume domains spread over the body. 2D closeups are squares
+// n closeups of radius radius_px on a ceil(sqrt(n)) grid, their volume
+// domains spread over the body. 2D closeups are squares
 // of the same extent, their alignments cycling through axial, coronal,
 // sagittal and oblique; slabs (MIP, mean, fused) are 10 mm thick.
 std::vector<Closeup> grid_closeups(int n, int size, const StyleCase& sc, const Phantom& ph, double domain_mm,
                                    double radius_px) {
   const int k = int(std::ceil(std::sqrt(double(n))));
   const double cell = double(size) / k;
-  const double r = radius_px > 0 ? radius_px : 0.5 * cell - 1.0;
+  const double r = radius_px;
   std::vector<Closeup> out;
   const std::vector<Lesion>& les = ph.lesions;
   for (int i = 0; i < n; ++i) {
@@ -84,7 +83,7 @@ constexpr double kTarget3dMs = 100.0, kTarget2dMs = 30.0, kTargetFrameMs = 250.0
 int bench_closeups(const Options& opt) {
   const Phantom ph = make_phantom(opt.scale);
   ClContext cl(ClOptions{opt.device, opt.packet});
-  std::printf("closeups (Table 1) on %s; %dx%d, CT %dx%dx%d + PET %dx%dx%d, step 0.5, %d runs (median)\n",
+  std::printf("closeups (CPU targets) on %s; %dx%d, CT %dx%dx%d + PET %dx%dx%d, step 0.5, %d runs (median)\n",
               cl.info().name.c_str(), opt.size, opt.size, ph.ct.dims.x, ph.ct.dims.y, ph.ct.dims.z, ph.pet.dims.x,
               ph.pet.dims.y, ph.pet.dims.z, opt.runs);
   DeviceVolumes dv(cl, {&ph.ct, &ph.pet});
@@ -157,14 +156,6 @@ int bench_closeups(const Options& opt) {
              fmt(1000.0 / frame), std::to_string(pass.tile_count()), fmt(max_err), target ? fmt(goal) : "",
              target ? fmt(kTargetFrameMs) : ""});
   };
-  // Table 1: largest closeups that fit, domains of 100 mm.
-  if (!opt.target_only)
-    for (const StyleCase& sc : cases)
-      for (int n : {1, 2, 4, 8, 16}) {
-        if (!sc.is3d) continue;  // Table 1 is 3D
-        if (opt.quick && n != 16 && n != 1) continue;
-        run_case("table1", n, sc, 100.0, 0.0);
-      }
   // The CPU target: 16 closeups of radius 120 px (2D: 240 px squares) over
   // 64^3-voxel (62.5 mm) domains.
   for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);

@@ -20,9 +20,8 @@ struct Options {
   int packet = 0;           // rays per work-item (0 = the device's choice)
   std::string csv;          // output CSV path ("" = none)
   bool quick = false;       // fewer variants
-  bool target_only = false; // closeups: only the CPU target rows
-  std::string style;        // closeups: only this style ("" = all)
-  std::string out;          // accuracy: output folder for CSVs and plots
+  std::string style;        // closeups: only this style ("" = all); table1: the 3D style (fusion)
+  std::string out;          // accuracy, table1: output folder for CSVs and plots
   bool ct_only = false;     // overview: only the CT (the VTK comparison's volume)
   std::string camera_out;   // overview: write the CT's camera as JSON here (bench/vtk_mip.py)
 };
@@ -47,6 +46,7 @@ int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
 int bench_accuracy(const Options& opt);
 int bench_interaction(const Options& opt);
+int bench_table1(const Options& opt);
 
 // Whole frames of the phantom (overview + closeups + composite), every
 // pass re-run each time.

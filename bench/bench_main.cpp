@@ -13,12 +13,12 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--target] [--style S] [--ct-only] [--camera-out FILE] [--out DIR]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1 [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--ct-only] [--camera-out FILE] [--out DIR]\n");
       return 2;
     }
     const std::string what = argv[1];
     CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "camera-out", "out"},
-              {"quick", "target", "ct-only"});
+              {"quick", "ct-only"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
@@ -27,7 +27,6 @@ int main(int argc, char** argv) {
     if (auto v = a.get("packet")) opt.packet = parse_packet(*v, "--packet");
     opt.csv = a.get("csv").value_or("");
     opt.quick = a.has("quick");
-    opt.target_only = a.has("target");
     opt.style = a.get("style").value_or("");
     opt.out = a.get("out").value_or("");
     opt.ct_only = a.has("ct-only");
@@ -39,7 +38,8 @@ int main(int argc, char** argv) {
     if (what == "layout") return bench::bench_layout(opt);
     if (what == "interaction") return bench::bench_interaction(opt);
     if (what == "accuracy") return bench::bench_accuracy(opt);
-    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, interaction, accuracy)");
+    if (what == "table1") return bench::bench_table1(opt);
+    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, interaction, accuracy, table1)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
     return 1;

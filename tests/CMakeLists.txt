@@ -94,6 +94,14 @@ foreach(t overview_test closeups_test frame_test param_layout_test cli_test stre
   closeup_avx2_twin(${t})
 endforeach()
 
+# closeup-bench table1 --quick at a tiny size: its rows print and its CSVs
+# hold positive times (tests/bench_table1_smoke.py; a smoke test, no timing).
+add_test(NAME bench_table1_smoke
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_table1_smoke.py $<TARGET_FILE:closeup-bench>
+                 ${CMAKE_BINARY_DIR}/bench_table1_smoke --size 64 --scale 0.25 --runs 1)
+set_tests_properties(bench_table1_smoke PROPERTIES
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_table1_smoke" TIMEOUT 300)
+
 # The libFuzzer targets (fuzz/, built with clang by scripts/fuzz.sh in
 # build-fuzz) run for a short fixed time in every test run and fail on any
 # finding; `scripts/fuzz.sh 600` runs them longer.

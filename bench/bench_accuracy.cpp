@@ -1,5 +1,7 @@
 // closeup-bench accuracy --out DIR: run time against error for the
-// overview MIP (issue 11 item 3). For the phantom's CT and PET and a real
+// overview MIP (issue 11 item 3); the closeup passes are in
+// bench_accuracy_closeups.cpp. --style overview runs only this part,
+// --style closeups only the closeups, --style S only closeup style S. For the phantom's CT and PET and a real
 // MRI (Colin27, mricron-data), it sweeps what trades time for error — the
 // step (0.125 to 4 voxels), exact vs sampled MIP, packet width, brick
 // skipping — and measures each setting's median frame time and its error
@@ -127,6 +129,7 @@ struct Row {
   int packet = 0;
   double ms = 0;
   Errors err;
+  double packet_diff = 0;  // largest value difference from the device's packet width (same settings)
   bool front = false, is_default = false;
 };
 
@@ -142,14 +145,10 @@ void mark_front(std::vector<Row>& rows) {
   }
 }
 
-}  // namespace
-
-int bench_accuracy(const Options& opt) {
-  if (opt.out.empty()) throw Error("accuracy needs --out DIR");
-  fs::create_directories(opt.out);
-  const Phantom ph = make_phantom(opt.scale);
+// The overview MIP of the phantom's CT and PET and of Colin27:
+// DIR/overview_<volume>.csv.
+void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
   const Volume mr = load_volume(kColin27, "MR", Modality::MR);
-  ClContext cl(ClOptions{opt.device, opt.packet});
   std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median)\n",
               cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
   std::vector<Setting> settings;
@@ -177,10 +176,11 @@ int bench_accuracy(const Options& opt) {
     std::printf("\n%s %dx%dx%d, range %.1f: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
                 cs.name, vol.dims.x, vol.dims.y, vol.dims.z, range, ref.points.size(), 1.0 / ref.finest_step,
                 ref.unconverged, ref_s);
-    std::printf("%-8s %6s %6s %5s %10s %12s %10s %10s %10s %7s\n", "mode", "step", "packet", "skip", "ms/frame",
-                "rmse", "p99", "max", "p99 %", "front");
+    std::printf("%-8s %6s %6s %5s %10s %12s %10s %10s %10s %12s %7s\n", "mode", "step", "packet", "skip", "ms/frame",
+                "rmse", "p99", "max", "p99 %", "packet diff", "front");
     DeviceVolumes dv(cl, {&vol});
     std::vector<Row> rows;
+    std::vector<float> base_value;  // the default setting's values (packet differences)
     for (const Setting& st : settings) {
       OverviewPass pass(cl, st.packet, st.skip);
       OverviewRequest req;
@@ -198,28 +198,46 @@ int bench_accuracy(const Options& opt) {
       row.s = st;
       row.packet = req.exact ? 1 : pass.packet();
       row.ms = median(ms);
-      row.err = errors(pass.read(), ref);
+      const OverviewImage img = pass.read();
+      row.err = errors(img, ref);
       row.is_default = st.mode == "sampled" && st.step == kDefaultStep && st.packet == 0 && st.skip;
+      if (row.is_default) base_value = img.value;
+      if (st.packet != 0 && st.mode == "sampled" && !base_value.empty())
+        for (size_t i = 0; i < img.value.size(); ++i)
+          if (!std::isnan(img.value[i]) || !std::isnan(base_value[i]))
+            row.packet_diff = std::max(row.packet_diff, double(std::abs(img.value[i] - base_value[i])));
       rows.push_back(row);
     }
     mark_front(rows);
     CsvWriter csv((fs::path(opt.out) / (std::string("overview_") + cs.name + ".csv")).string(),
-                  "pass,volume,mode,step,packet,skip,ms_median,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,front,default");
+                  "pass,volume,mode,step,packet,skip,ms_median,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,packet_diff,front,"
+                  "default");
     for (const Row& r : rows) {
-      std::printf("%-8s %6.3f %6d %5s %10.1f %12.4g %10.4g %10.4g %10.4f %7s%s\n", r.s.mode.c_str(),
+      std::printf("%-8s %6.3f %6d %5s %10.1f %12.4g %10.4g %10.4g %10.4f %12.4g %7s%s\n", r.s.mode.c_str(),
                   r.s.mode == "exact" ? 0.0 : r.s.step, r.packet, r.s.skip ? "on" : "off", r.ms, r.err.rmse,
-                  r.err.p99, r.err.max, 100.0 * r.err.p99 / range, r.front ? "yes" : "", r.is_default ? "  (default)" : "");
+                  r.err.p99, r.err.max, 100.0 * r.err.p99 / range, r.packet_diff, r.front ? "yes" : "", r.is_default ? "  (default)" : "");
       csv.row({"overview", cs.name, r.s.mode, fmt(r.s.mode == "exact" ? 0.0 : r.s.step), std::to_string(r.packet),
                r.s.skip ? "1" : "0", fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
                fmt(100.0 * r.err.rmse / range), fmt(100.0 * r.err.p99 / range), fmt(100.0 * r.err.max / range),
-               std::to_string(r.err.misses), r.front ? "1" : "0", r.is_default ? "1" : "0"});
+               std::to_string(r.err.misses), fmt(r.packet_diff), r.front ? "1" : "0", r.is_default ? "1" : "0"});
     }
   }
+}
+
+}  // namespace
+
+int bench_accuracy(const Options& opt) {
+  if (opt.out.empty()) throw Error("accuracy needs --out DIR");
+  fs::create_directories(opt.out);
+  const Phantom ph = make_phantom(opt.scale);
+  ClContext cl(ClOptions{opt.device, opt.packet});
+  if (opt.style.empty() || opt.style == "overview") overview_accuracy(opt, cl, ph);
+  if (opt.style != "overview") closeup_accuracy(opt, cl, ph);
   // The plots: matplotlib reads the CSVs just written.
   const std::string script = std::string(CLOSEUP_SOURCE_DIR) + "/bench/plot_accuracy.py";
   const std::string cmd = "/usr/bin/python3 '" + script + "' '" + opt.out + "'";
   if (std::system(cmd.c_str()) != 0) throw Error("plotting failed: " + cmd);
-  std::printf("\nwrote %s/overview_{ct,pet,mr}.csv and .png\n", opt.out.c_str());
+  std::printf("\nwrote %s/{overview,closeup}_*.csv and .png\n", opt.out.c_str());
   return 0;
 }
 

@@ -20,7 +20,8 @@ struct Options {
   int packet = 0;           // rays per work-item (0 = the device's choice)
   std::string csv;          // output CSV path ("" = none)
   bool quick = false;       // fewer variants
-  std::string style;        // closeups: only this style ("" = all); table1: the 3D style (fusion)
+  std::string style;        // closeups, accuracy: only this style ("" = all; accuracy: "overview",
+                            // "closeups" or one closeup style); table1: the 3D style (fusion)
   std::string out;          // accuracy, table1: output folder for CSVs and plots
   bool ct_only = false;     // overview: only the CT (the VTK comparison's volume)
   std::string camera_out;   // overview: write the CT's camera as JSON here (bench/vtk_mip.py)
@@ -45,6 +46,8 @@ int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
 int bench_accuracy(const Options& opt);
+// accuracy's closeup passes (bench_accuracy_closeups.cpp): DIR/closeup_<style>.csv.
+void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph);
 int bench_interaction(const Options& opt);
 int bench_table1(const Options& opt);
 

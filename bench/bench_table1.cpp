@@ -87,6 +87,7 @@ std::vector<glm::dvec3> anchor_points(const Phantom& ph, int n) {
 
 struct Sample {
   double frame_ms = 0, closeups_ms = 0;
+  double overview_ms = 0, composite_ms = 0;  // of the same frames: where the rest of the frame goes
   size_t tiles = 0;
 };
 
@@ -169,7 +170,7 @@ class Bench {
     fo.run_layout = false;  // the screen domains are given: time the casts
     pf_.renderer->invalidate();
     pf_.renderer->render(s, pf_.vols, fo);  // warm-up (local sizes, uploads)
-    std::vector<double> frame, cu;
+    std::vector<double> frame, cu, ov, comp;
     Sample out;
     for (int r = 0; r < runs; ++r) {
       pf_.renderer->invalidate();
@@ -177,10 +178,14 @@ class Bench {
       const Frame f = pf_.renderer->render(s, pf_.vols, fo);
       frame.push_back(ms_since(t0));
       cu.push_back(f.timings.closeups_ms);
+      ov.push_back(f.timings.overview_ms);
+      comp.push_back(f.timings.composite_ms);  // decorations, text and composite
       out.tiles = f.timings.closeup_tiles;
     }
     out.frame_ms = median(frame);
     out.closeups_ms = median(cu);
+    out.overview_ms = median(ov);
+    out.composite_ms = median(comp);
     return out;
   }
 
@@ -226,13 +231,14 @@ struct Row {
 };
 
 const char* kHeader =
-    "sweep,closeups,radius_px,image_px,scale,ct_voxels,pet_voxels,frame_ms,closeups_ms,frame_fps,closeups_fps,"
-    "tiles,paper_fps";
+    "sweep,closeups,radius_px,image_px,scale,ct_voxels,pet_voxels,frame_ms,closeups_ms,overview_ms,composite_ms,"
+    "frame_fps,closeups_fps,tiles,paper_fps";
 
 std::vector<std::string> cells(const Row& r) {
   const double pf = r.sweep == "table1" ? paper_fps(r.closeups) : 0;
   return {r.sweep, std::to_string(r.closeups), fmt(r.radius), std::to_string(r.image), fmt(r.scale),
           std::to_string(r.ct_voxels), std::to_string(r.pet_voxels), fmt(r.t.frame_ms), fmt(r.t.closeups_ms),
+          fmt(r.t.overview_ms), fmt(r.t.composite_ms),
           fmt(1000.0 / r.t.frame_ms), fmt(1000.0 / r.t.closeups_ms), std::to_string(r.t.tiles),
           pf > 0 ? fmt(pf) : ""};
 }
@@ -290,8 +296,8 @@ int bench_table1(const Options& opt) {
   };
 
   // Table 1: largest fitting radius per count.
-  std::printf("\n%-9s %7s %16s %16s %10s %10s %10s\n", "closeups", "r (px)", "full frame ms", "closeups ms",
-              "frame fps", "cu fps", "paper fps");
+  std::printf("\n%-9s %7s %16s %16s %10s %10s %10s   %s\n", "closeups", "r (px)", "full frame ms", "closeups ms",
+              "frame fps", "cu fps", "paper fps", "(of the frame: overview, decorations+text+composite ms)");
   std::vector<double> largest;
   for (int n : counts) {
     const double r = b.largest_radius(size, n);
@@ -300,8 +306,9 @@ int bench_table1(const Options& opt) {
     b.lay_out_at(size, n, r, &cs);
     const Row w = row("table1", n, r, size, opt.scale, ph, cs, b);
     const double pf = paper_fps(n);
-    std::printf("%-9d %7.0f %16.1f %16.1f %10.2f %10.2f %10s\n", n, r, w.t.frame_ms, w.t.closeups_ms,
-                1000.0 / w.t.frame_ms, 1000.0 / w.t.closeups_ms, pf > 0 ? fmt(pf).c_str() : "-");
+    std::printf("%-9d %7.0f %16.1f %16.1f %10.2f %10.2f %10s   (%.0f, %.0f)\n", n, r, w.t.frame_ms, w.t.closeups_ms,
+                1000.0 / w.t.frame_ms, 1000.0 / w.t.closeups_ms, pf > 0 ? fmt(pf).c_str() : "-", w.t.overview_ms,
+                w.t.composite_ms);
   }
 
   // Closeup count at a fixed radius: the one at which the most fit.

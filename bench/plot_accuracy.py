@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Plots closeup-bench accuracy's CSVs: error (99th percentile, % of the
-data range, log axis) against median frame time for each pass, the Pareto
-front joined and marked, the default circled. Writes DIR/<csv name>.png."""
+"""Plots closeup-bench accuracy's CSVs: error (99th percentile, log axis;
+overview: % of the data range, closeups: % of the colour range 0-1) against
+median frame time for each pass, the Pareto front joined and marked, the
+default circled. Writes DIR/<csv name>.png."""
 import csv
 import glob
 import os
@@ -14,6 +15,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 
 def label(r):
+    if "knob" in r:  # a closeup pass: the knob that row moved
+        if r["knob"] == "step":
+            return f"step {float(r['step']):g}"
+        if r["knob"] == "skip":
+            return "no-skip"
+        if r["knob"] == "packet":
+            return f"p{r['packet']}"
+        return f"cutoff {float(r['cutoff']):g}"
     if r["mode"] == "exact":
         return "exact"
     s = f"step {float(r['step']):g}"
@@ -42,7 +51,8 @@ def plot(path):
         ax.plot([p[0] for p in front], [p[1] for p in front], color="tab:red", lw=1, label="Pareto front")
     ax.set_yscale("log")
     ax.set_xlabel("median frame time (ms)")
-    ax.set_ylabel("99th-percentile error (% of range)")
+    closeup = "knob" in rows[0]
+    ax.set_ylabel("99th-percentile colour error (% of 0-1)" if closeup else "99th-percentile error (% of range)")
     name = os.path.splitext(os.path.basename(path))[0]
     ax.set_title(f"{name.replace('_', ' ')}: time against error")
     ax.grid(True, which="both", alpha=0.3)

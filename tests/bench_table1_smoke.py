@@ -28,11 +28,12 @@ def main():
     if p.stderr.strip():
         fail(f"a successful run printed on stderr:\n{p.stderr}")
 
-    # The printed Table 1 rows: closeup count, radius, two times, two fps, the paper's fps.
+    # The printed Table 1 rows: closeup count, radius, two times, two fps, the
+    # paper's fps, then (overview, composite) ms.
     printed = {}
     for line in p.stdout.splitlines():
         f = line.split()
-        if len(f) == 7 and f[0].isdigit():
+        if len(f) == 9 and f[0].isdigit() and f[7].startswith("("):
             printed[int(f[0])] = f
     if sorted(printed) != [1, 4, 16]:
         fail(f"expected printed rows for 1, 4 and 16 closeups, got {sorted(printed)}\n{p.stdout}")
@@ -46,7 +47,7 @@ def main():
     if sweeps != {"table1", "count_fixed_r", "image_size", "volume_size"}:
         fail(f"sweeps in table1.csv: {sorted(sweeps)}")
     for i, r in enumerate(rows):
-        for col in ("frame_ms", "closeups_ms", "radius_px", "frame_fps", "closeups_fps"):
+        for col in ("frame_ms", "closeups_ms", "overview_ms", "composite_ms", "radius_px", "frame_fps", "closeups_fps"):
             v = float(r[col])
             if not (math.isfinite(v) and v > 0):
                 fail(f"table1.csv row {i + 1} ({r['sweep']}): {col} = {r[col]}, not a positive time")

@@ -1,0 +1,298 @@
+// closeup-bench accuracy, closeup passes (issue 11 items 3 and 7): for each
+// 3D closeup style (mip, dvr, iso, fusion, pet-modulated-ct, ghosting) and
+// the 2D slab styles (slab MIP, slab mean), time against colour error over
+// the settings the closeup pass has: the step (3D: along the ray; 2D: the
+// slab sampling along the normal), brick skipping on/off, the packet width
+// (1/4/8/16 on CPUs: time, and the largest colour difference between widths
+// for the same frame, item 7), and for the compositing styles the early
+// termination threshold (CuCloseup::opacity_cutoff, set per closeup).
+//
+// No knob: the brick size (CU_BRICK_SHIFT, a compile-time constant shared by
+// host and kernels) and the voxel storage (the device pool is 16-bit only;
+// a float pool would mean a second sampling path in every kernel): neither
+// is a small, clean change, so neither is swept.
+//
+// The converged reference, per sampled pixel: tests/reference's
+// closeup_pixel (double precision, front-to-back compositing, its own axes
+// and lattice) at steps halved from 1/4 voxel until halving changes no colour
+// channel by more than 1e-4 (or 1/512 voxel, counted as unconverged). That
+// reference is the one place where a shading term enters the styles'
+// definitions (its render3d); the bench only calls it. Errors: colour 0-1
+// per channel, RMSE over channels, 99th percentile and max of each pixel's
+// largest channel error, PSNR = 10 log10(1 / MSE).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "bench/bench_common.h"
+#include "host/core/error.h"
+#include "host/gpu/closeup_pass.h"
+#include "host/gpu/device_volumes.h"
+#include "host/phantom/random.h"
+#include "host/scene/display.h"
+#include "host/scene/transfer_function.h"
+#include "kernels/shared/params.h"
+#include "tests/reference/closeup_reference.h"
+
+namespace closeup::bench {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDefaultStep = 0.5;
+const glm::dvec3 kBackground(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
+
+struct StyleCase {
+  bool is3d;
+  int style;
+  std::vector<int> dev;  // device volumes: 0 CT, 1 PET
+  std::string name() const {
+    return is3d ? style3d_name(Style3D(style)) : std::string("slab-") + style2d_name(Style2D(style));
+  }
+  // The styles that composite front to back (an early-termination threshold).
+  bool composites() const {
+    return is3d && (style == int(Style3D::Dvr) || style == int(Style3D::Fusion) ||
+                    style == int(Style3D::PetModulatedCt) || style == int(Style3D::Ghosting));
+  }
+};
+
+// Four closeups on a 2x2 grid over the lesions, 62.5 mm (64 CT voxel)
+// domains; 2D: 10 mm slabs, axial, coronal, sagittal and oblique.
+std::vector<Closeup> closeups_for(const StyleCase& sc, const Phantom& ph, int size) {
+  std::vector<Closeup> out;
+  const double cell = 0.5 * size, r = 0.5 * cell - 2.0;
+  for (int i = 0; i < 4; ++i) {
+    Closeup c;
+    c.volumes = sc.dev.size() == 2 ? std::vector<std::string>{"CT", "PET"} : std::vector<std::string>{"CT"};
+    c.center_mm = ph.lesions[size_t(i) % ph.lesions.size()].center_mm;
+    c.size_mm = 64 * ph.ct.min_spacing();
+    c.center_px = glm::dvec2((i % 2 + 0.5) * cell, (i / 2 + 0.5) * cell);
+    if (sc.is3d) {
+      c.kind = CloseupKind::Volume3D;
+      c.style3d = Style3D(sc.style);
+      c.rotation = glm::normalize(glm::dvec4(1.0, 0.1 * i, 0.05 * i, 0.2));
+      c.radius_px = r;
+      c.iso_value = 300.0;
+    } else {
+      c.kind = CloseupKind::Slice2D;
+      c.style2d = Style2D(sc.style);
+      c.size_px = glm::dvec2(2 * r, 2 * r);
+      c.alignment = Alignment(i % 4);
+      c.normal = glm::normalize(glm::dvec3(0.2, -0.3, 0.9));
+      c.thickness_mm = 10.0;
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
+struct RefPixel {
+  int x, y, id;
+  glm::dvec3 rgb;
+};
+
+struct Converged {
+  std::vector<RefPixel> pixels;
+  int unconverged = 0;
+  double finest_step = 1;
+};
+
+Converged converged_reference(const std::vector<Closeup>& cs, const std::vector<const Volume*>& vols,
+                              const std::vector<const ShownVolume*>& shown, int size, int count) {
+  SplitMix64 rng(11);
+  Converged c;
+  int tries = 0;
+  while (int(c.pixels.size()) < count && tries++ < 50 * count) {
+    RefPixel p;
+    p.x = rng.uniform_int(0, size - 1);
+    p.y = rng.uniform_int(0, size - 1);
+    p.id = reference::closeup_id(cs, p.x, p.y);
+    if (p.id < 0) continue;
+    const Closeup& cu = cs[size_t(p.id)];
+    double step = 0.25;
+    glm::dvec3 prev(reference::closeup_pixel(cu, vols, shown, step, p.x, p.y, kBackground));
+    bool ok = false;
+    while (step > 1.0 / 512.0) {
+      step *= 0.5;
+      const glm::dvec3 v(reference::closeup_pixel(cu, vols, shown, step, p.x, p.y, kBackground));
+      const glm::dvec3 d = glm::abs(v - prev);
+      prev = v;
+      if (std::max({d.x, d.y, d.z}) <= 1e-4) {
+        ok = true;
+        break;
+      }
+    }
+    if (!ok) ++c.unconverged;
+    c.finest_step = std::min(c.finest_step, step);
+    p.rgb = prev;
+    c.pixels.push_back(p);
+  }
+  return c;
+}
+
+struct Errors {
+  double rmse = 0, p99 = 0, max = 0, psnr = 0;
+};
+
+Errors errors(const std::vector<glm::vec4>& rgba, int size, const Converged& ref) {
+  std::vector<double> e;
+  double sq = 0;
+  for (const RefPixel& p : ref.pixels) {
+    const glm::dvec3 d = glm::abs(glm::dvec3(rgba[size_t(p.y) * size + p.x]) - p.rgb);
+    e.push_back(std::max({d.x, d.y, d.z}));
+    sq += glm::dot(d, d);
+  }
+  Errors out;
+  if (e.empty()) return out;
+  std::sort(e.begin(), e.end());
+  const double mse = sq / (3.0 * double(e.size()));
+  out.rmse = std::sqrt(mse);
+  out.p99 = e[size_t(0.99 * double(e.size() - 1))];
+  out.max = e.back();
+  out.psnr = mse > 0 ? 10.0 * std::log10(1.0 / mse) : 999.0;
+  return out;
+}
+
+struct Setting {
+  std::string knob;  // "step", "skip", "packet", "cutoff"
+  double step = kDefaultStep;
+  bool skip = true;
+  int packet = 0;    // 0: the device's choice
+  float cutoff = kOpacityCutoff;
+  bool is_default() const {
+    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff;
+  }
+};
+
+struct Row {
+  Setting s;
+  int packet = 0;
+  double ms = 0;
+  Errors err;
+  double packet_diff = 0;  // largest colour difference from the device's packet width (same settings)
+  bool front = false;
+};
+
+void mark_front(std::vector<Row>& rows) {
+  for (Row& r : rows) {
+    r.front = true;
+    for (const Row& o : rows)
+      if (&o != &r && o.ms <= r.ms && o.err.p99 <= r.err.p99 && (o.ms < r.ms || o.err.p99 < r.err.p99)) {
+        r.front = false;
+        break;
+      }
+  }
+}
+
+}  // namespace
+
+// Writes DIR/closeup_<style>.csv for each style (plots: plot_accuracy.py).
+void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
+  const int size = std::min(opt.size, opt.quick ? 256 : 512);  // 4 closeups of r = size/4: enough pixels
+  DeviceVolumes dv(cl, {&ph.ct, &ph.pet});
+  std::vector<ShownVolume> shown(2);
+  shown[0].modality = Modality::CT;
+  shown[0].window = {-160, 240};
+  shown[0].tf = make_tf_table(default_tf(Modality::CT, shown[0].window));
+  shown[1].modality = Modality::PT;
+  shown[1].window = data_window(ph.pet);
+  shown[1].lut = Lut::InvertedGray;
+  shown[1].fused_lut = Lut::Hot;
+  shown[1].tf = make_tf_table(default_tf(Modality::PT, shown[1].window));
+  const StyleCase cases[] = {{true, int(Style3D::Mip), {0}},
+                             {true, int(Style3D::Dvr), {0}},
+                             {true, int(Style3D::Iso), {0}},
+                             {true, int(Style3D::Fusion), {0, 1}},
+                             {true, int(Style3D::PetModulatedCt), {0, 1}},
+                             {true, int(Style3D::Ghosting), {0, 1}},
+                             {false, int(Style2D::Mip), {0}},
+                             {false, int(Style2D::Mean), {0}}};
+  bool any = false;
+  const bool all = opt.style.empty() || opt.style == "closeups";
+  for (const StyleCase& sc : cases) any = any || all || opt.style == sc.name();
+  if (!any)
+    throw Error("accuracy: --style must be overview, closeups, mip, dvr, iso, fusion, pet-modulated-ct, ghosting, slab-mip or "
+                "slab-mean, got '" + opt.style + "'");
+  std::vector<Setting> settings;
+  for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
+                             : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
+    settings.push_back({"step", st});
+  settings.push_back({"skip", kDefaultStep, false});
+  if (!cl.info().is_gpu)
+    for (int p : {1, 4, 8, 16})
+      if (p != cl.packet()) settings.push_back({"packet", kDefaultStep, true, p});
+  std::printf("\ncloseups, time against colour error, %dx%d, 4 closeups of r = %d px over 62.5 mm, %d runs (median)\n",
+              size, size, size / 4 - 2, opt.runs);
+  for (const StyleCase& sc : cases) {
+    if (!all && opt.style != sc.name()) continue;
+    const auto cs = closeups_for(sc, ph, size);
+    std::vector<const Volume*> vols;
+    std::vector<const ShownVolume*> sh;
+    for (int d : sc.dev) {
+      vols.push_back(d == 0 ? &ph.ct : &ph.pet);
+      sh.push_back(&shown[size_t(d)]);
+    }
+    const auto t_ref = Clock::now();
+    const Converged ref = converged_reference(cs, vols, sh, size, opt.quick ? 150 : 500);
+    std::printf("\n%s: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
+                sc.name().c_str(), ref.pixels.size(), 1.0 / ref.finest_step, ref.unconverged,
+                std::chrono::duration<double>(Clock::now() - t_ref).count());
+    std::printf("%-7s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %6s\n", "knob", "step", "skip", "packet", "cutoff",
+                "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "front");
+    std::vector<Setting> ss = settings;
+    if (sc.composites())
+      for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
+    std::vector<Row> rows;
+    std::vector<glm::vec4> base_rgba;  // the default setting's colours (packet differences)
+    for (const Setting& st : ss) {
+      CloseupPass pass(cl, st.skip, st.packet);
+      std::vector<CuCloseup> cus;
+      for (const Closeup& c : cs) {
+        cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, st.step));
+        cus.back().opacity_cutoff = st.cutoff;
+      }
+      pass.run(cus, dv, shown, size, size);  // warm-up (PoCL compiles per local size)
+      std::vector<double> ms;
+      for (int r = 0; r < opt.runs; ++r) {
+        const auto t0 = Clock::now();
+        pass.run(cus, dv, shown, size, size);
+        ms.push_back(ms_since(t0));
+      }
+      const auto rgba = pass.read_rgba();
+      Row row;
+      row.s = st;
+      row.packet = pass.packet();
+      row.ms = median(ms);
+      row.err = errors(rgba, size, ref);
+      if (st.is_default()) base_rgba = rgba;
+      if (st.knob == "packet" && !base_rgba.empty()) {
+        for (size_t i = 0; i < rgba.size(); ++i) {
+          const glm::vec4 d = glm::abs(rgba[i] - base_rgba[i]);
+          row.packet_diff = std::max({row.packet_diff, double(d.x), double(d.y), double(d.z)});
+        }
+      }
+      rows.push_back(row);
+    }
+    mark_front(rows);
+    CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
+                  "pass,style,knob,mode,step,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
+                  "max_pct,packet_diff,front,default");
+    for (const Row& r : rows) {
+      std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %6s%s\n", r.s.knob.c_str(),
+                  r.s.step, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
+                  r.err.max, r.err.psnr, r.packet_diff, r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
+      csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), std::to_string(r.packet),
+               r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
+               fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
+               fmt(r.packet_diff), r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
+    }
+  }
+}
+
+}  // namespace closeup::bench

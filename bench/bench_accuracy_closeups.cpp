@@ -176,6 +176,10 @@ struct Row {
   double ms = 0;
   Errors err;
   double packet_diff = 0;  // largest colour difference from the device's packet width (same settings)
+  // Largest colour difference from the reference at the row's own step, at
+  // the reference pixels: what is not the step's error (float rounding, or a
+  // kernel that departs from the style's definition). Step rows only.
+  double same_step_diff = -1;
   bool front = false;
 };
 
@@ -243,8 +247,8 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     std::printf("\n%s: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
                 sc.name().c_str(), ref.pixels.size(), 1.0 / ref.finest_step, ref.unconverged,
                 std::chrono::duration<double>(Clock::now() - t_ref).count());
-    std::printf("%-7s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %6s\n", "knob", "step", "skip", "packet", "cutoff",
-                "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "front");
+    std::printf("%-7s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "skip", "packet",
+                "cutoff", "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "vs ref@step", "front");
     std::vector<Setting> ss = settings;
     if (sc.composites())
       for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
@@ -271,6 +275,12 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
       row.ms = median(ms);
       row.err = errors(rgba, size, ref);
       if (st.is_default()) base_rgba = rgba;
+      if (st.knob == "step")
+        for (const RefPixel& p : ref.pixels) {
+          const glm::dvec3 v(reference::closeup_pixel(cs[size_t(p.id)], vols, sh, st.step, p.x, p.y, kBackground));
+          const glm::dvec3 d = glm::abs(glm::dvec3(rgba[size_t(p.y) * size + p.x]) - v);
+          row.same_step_diff = std::max({row.same_step_diff, d.x, d.y, d.z});
+        }
       if (st.knob == "packet" && !base_rgba.empty()) {
         for (size_t i = 0; i < rgba.size(); ++i) {
           const glm::vec4 d = glm::abs(rgba[i] - base_rgba[i]);
@@ -282,15 +292,16 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     mark_front(rows);
     CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
                   "pass,style,knob,mode,step,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
-                  "max_pct,packet_diff,front,default");
+                  "max_pct,packet_diff,same_step_diff,front,default");
     for (const Row& r : rows) {
-      std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %6s%s\n", r.s.knob.c_str(),
+      const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
+      std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
                   r.s.step, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
-                  r.err.max, r.err.psnr, r.packet_diff, r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
+                  r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
       csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), std::to_string(r.packet),
                r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
                fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
-               fmt(r.packet_diff), r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
+               fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
     }
   }
 }

@@ -64,7 +64,8 @@ target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout
 closeup_layer(closeup_frame host/frame)
 
 add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)
-target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings)
+find_package(Threads REQUIRED)  # the phantom generates its slices on every core
+target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings Threads::Threads)
 closeup_layer(closeup_phantom host/phantom)
 
 add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp app/cmd_hotspots.cpp app/cmd_report.cpp

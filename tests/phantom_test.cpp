@@ -1,6 +1,7 @@
 // The built-in phantom: grids, determinism, tissue values in all three
-// modalities at the same world points, lesion uptake against the blurred
-// sphere's analytic value, and the RAS+ left/right convention.
+// modalities at the same world points (each structure of the anatomy at a
+// known point), lesion uptake against the blurred sphere's analytic value,
+// and the RAS+ left/right convention.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,6 +31,16 @@ double at(const Volume& v, glm::dvec3 world) {
   return v.sample_index(glm::dvec3(v.world_to_voxel() * glm::dvec4(world, 1.0)));
 }
 double suv_at(const Phantom& p, glm::dvec3 world) { return at(p.pet, world) * p.pet.suv_factor; }
+// Mean over a small box (half-size h mm) about a world point: the CT's
+// 10 HU voxel noise averages out, its texture (a few HU) does not.
+double mean_at(const Volume& v, glm::dvec3 world, glm::dvec3 h = {2, 2, 1.5}) {
+  double sum = 0;
+  int n = 0;
+  for (int k = -1; k <= 1; ++k)
+    for (int j = -2; j <= 2; ++j)
+      for (int i = -2; i <= 2; ++i, ++n) sum += at(v, world + glm::dvec3(i / 2.0, j / 2.0, k) * h);
+  return sum / n;
+}
 glm::dvec3 organ(const char* name) { return phantom_organ_center_mm(name); }
 
 uint64_t fnv1a(uint64_t h, const void* data, size_t n) {
@@ -128,18 +139,23 @@ TEST(Phantom, ModalitiesUnitsAndSuvFactor) {
   const Phantom& p = full();
   EXPECT_EQ(p.ct.modality, Modality::CT);
   EXPECT_EQ(p.ct.units, "HU");
-  // int16 source with a range of 2000 HU: stored exactly, integer HU.
+  // int16 source, stored exactly, integer HU within the scanner's range:
+  // air with noise inside the body reaches -1024, cortical bone (1200 HU
+  // with texture and noise) stays under 1400.
   EXPECT_EQ(p.ct.value_scale, 1.0);
   EXPECT_EQ(p.ct.value_offset, std::round(p.ct.value_offset));
-  EXPECT_EQ(p.ct.min_value(), -1000.0);
-  EXPECT_EQ(p.ct.max_value(), 1000.0);
+  EXPECT_GE(p.ct.min_value(), -1024.0);
+  EXPECT_LE(p.ct.min_value(), -1000.0);
+  EXPECT_GT(p.ct.max_value(), 1200.0);
+  EXPECT_LT(p.ct.max_value(), 1400.0);
   EXPECT_EQ(p.pet.modality, Modality::PT);
   EXPECT_EQ(p.pet.units, "Bq/ml");
   EXPECT_EQ(p.mr.modality, Modality::MR);
   EXPECT_DOUBLE_EQ(p.patient_weight_kg, 75.0);
   EXPECT_DOUBLE_EQ(p.injected_dose_bq, 370e6);
   EXPECT_NEAR(p.pet.suv_factor, 75000.0 / 370e6, 1e-15);
-  // The hottest spot is the bladder (SUV 40, 5% noise of at most 3.5 sigma).
+  // The hottest spot is the bladder (SUV 40, noise sqrt(c SUV) of at most
+  // 3.5 sigma: 1.3% of 40).
   const double max_suv = p.pet.max_value() * p.pet.suv_factor;
   EXPECT_GT(max_suv, 36.0);
   EXPECT_LT(max_suv, 48.0);
@@ -169,8 +185,8 @@ TEST(Phantom, LesionUptakeMatchesTheBlurredSphere) {
     const double bg = 0.5 * (suv_at(p, l.center_mm + dz) + suv_at(p, l.center_mm - dz));
     EXPECT_LT(bg, 2.0);
     const double expected = bg + (l.suv - bg) * blurred_sphere_centre(l.radius_mm, sigma);
-    // 5% noise, trilinear sampling between voxel centres 3.9 mm apart and
-    // the approximate background: 12% of the lesion's SUV.
+    // Noise (2.5% at SUV 10), trilinear sampling between voxel centres
+    // 3.9 mm apart and the approximate background: 12% of the lesion's SUV.
     EXPECT_NEAR(suv_at(p, l.center_mm), expected, 0.12 * l.suv);
     EXPECT_GT(suv_at(p, l.center_mm), 2 * bg);
   }
@@ -191,8 +207,14 @@ TEST(Phantom, LesionsFollowFigure1AndTheBladderCase) {
   // Throat above chest above abdomen (superior = +z).
   EXPECT_GT(lesions[0].center_mm.z, lesions[1].center_mm.z);
   EXPECT_GT(lesions[1].center_mm.z, lesions[2].center_mm.z);
-  // The chest tumour sits in lung: its CT surroundings are lung.
-  EXPECT_LT(at(full().ct, lesions[1].center_mm + glm::dvec3(0, 0, lesions[1].radius_mm + 8)), -700.0);
+  // The chest tumour sits in lung: its CT surroundings are lung (most of
+  // the 26 points 8 mm off its surface; vessels and bronchi pass a few).
+  int lung = 0;
+  for (int c = 0; c < 27; ++c) {
+    const glm::dvec3 d(c % 3 - 1, c / 3 % 3 - 1, c / 9 - 1);
+    if (c != 13) lung += at(full().ct, lesions[1].center_mm + glm::normalize(d) * (lesions[1].radius_mm + 8)) < -700.0;
+  }
+  EXPECT_GE(lung, 18);
 
   const Lesion& spot = lesions[3];
   EXPECT_EQ(spot.name, names[3]);
@@ -209,39 +231,71 @@ TEST(Phantom, LesionsFollowFigure1AndTheBladderCase) {
 }
 
 TEST(Phantom, CtTissueValues) {
+  // Tissue HU at known points (contrast-enhanced, portal-venous phase),
+  // averaged over a 4 mm box: within the tissue's texture amplitude plus
+  // 3.5 sigma of the averaged noise.
   for (const Phantom* p : {&full(), &small()}) {
     SCOPED_TRACE(p == &full() ? "scale 1" : "scale 0.25");
     const Volume& ct = p->ct;
-    EXPECT_EQ(at(ct, {240, 240, 200}), -1000.0);   // air outside the body
+    EXPECT_EQ(at(ct, {240, 240, 200}), -1000.0);   // air outside the body: no noise
     EXPECT_EQ(at(ct, {-240, -240, -200}), -1000.0);
     for (const char* lung : {"lung_right", "lung_left"}) {
-      EXPECT_GE(at(ct, organ(lung)), -900.0) << lung;
-      EXPECT_LE(at(ct, organ(lung)), -800.0) << lung;
+      EXPECT_GE(mean_at(ct, organ(lung)), -920.0) << lung;
+      EXPECT_LE(mean_at(ct, organ(lung)), -780.0) << lung;
     }
-    EXPECT_NEAR(at(ct, organ("liver")), 60.0, 10.0);
-    EXPECT_NEAR(at(ct, organ("bladder")), 10.0, 10.0);
-    EXPECT_NEAR(at(ct, organ("soft_tissue")), 40.0, 10.0);
-    EXPECT_NEAR(at(ct, organ("brain")), 35.0, 10.0);
-    EXPECT_NEAR(at(ct, organ("heart")), 50.0, 10.0);
-    EXPECT_NEAR(at(ct, organ("kidney_left")), 35.0, 10.0);
+    EXPECT_NEAR(mean_at(ct, organ("liver")), 100.0, 15.0);
+    EXPECT_NEAR(mean_at(ct, organ("bladder")), 10.0, 10.0);
+    EXPECT_NEAR(mean_at(ct, organ("brain")), 28.0, 10.0);
+    EXPECT_NEAR(mean_at(ct, organ("heart")), 170.0, 15.0);   // enhanced blood
+    EXPECT_NEAR(mean_at(ct, organ("spleen")), 110.0, 15.0);
   }
   // Thin structures need the fine grid.
   const Volume& ct = full().ct;
-  EXPECT_GE(at(ct, organ("vertebra")), 650.0);
-  EXPECT_LE(at(ct, organ("vertebra")), 1000.0);
-  EXPECT_GE(at(ct, organ("skull")), 900.0);
-  EXPECT_NEAR(at(ct, organ("fat")), -100.0, 15.0);
+  EXPECT_NEAR(mean_at(ct, organ("soft_tissue")), 50.0, 15.0);   // muscle
+  EXPECT_NEAR(mean_at(ct, organ("fat")), -100.0, 20.0);
+  EXPECT_NEAR(mean_at(ct, organ("kidney_left")), 160.0, 20.0);
+  EXPECT_NEAR(mean_at(ct, organ("aorta")), 170.0, 15.0);
+  EXPECT_NEAR(mean_at(ct, organ("spinal_cord")), 35.0, 15.0);
+  EXPECT_GT(mean_at(ct, organ("vertebra")), 300.0);               // cancellous bone in the body
+  EXPECT_LT(mean_at(ct, organ("vertebra")), 600.0);
+  EXPECT_GT(at(ct, organ("skull")), 900.0);                       // cortical bone
+  EXPECT_GT(mean_at(ct, organ("rib"), {1, 1, 0.5}), 300.0);
+  EXPECT_GT(mean_at(ct, organ("sternum")), 300.0);
+  EXPECT_GT(mean_at(ct, organ("femoral_head")), 300.0);
+  EXPECT_LT(mean_at(ct, organ("trachea")), -900.0);               // air in the airway
+  EXPECT_LT(mean_at(ct, organ("colon")), -900.0);                 // gas in the bowel
+  // Individual vertebrae: along the column's axis through L1-L5 the CT
+  // alternates between bone (bodies) and the discs between them.
+  const glm::dvec3 v = organ("vertebra"), disc = organ("disc");
+  const double pitch = 2 * (v.z - disc.z);  // the disc's centre lies half a pitch below the body's
+  int bodies = 0, discs = 0;
+  for (int level = -2; level <= 2; ++level) {
+    const double zc = v.z + level * pitch;
+    bodies += at(ct, {0, v.y, zc}) > 300.0;
+    double lowest = 1e9;  // the disc between this level and the next, at voxel centres
+    for (double z = zc - 0.8 * pitch; z <= zc - 0.3 * pitch; z += 0.5) lowest = std::min(lowest, at(ct, {0, v.y, z}));
+    discs += lowest < 250.0;
+  }
+  EXPECT_EQ(bodies, 5);
+  EXPECT_EQ(discs, 5);
 }
 
 TEST(Phantom, PetOrganUptake) {
+  // Physiological uptake after the 6 mm PSF, at points well inside each
+  // organ (its blur from neighbours small there).
   const Phantom& p = full();
-  EXPECT_NEAR(suv_at(p, organ("brain")), 7.0, 1.0);
-  EXPECT_NEAR(suv_at(p, organ("liver")), 2.5, 0.4);
+  EXPECT_NEAR(suv_at(p, organ("brain")), 4.0, 0.5);                 // white matter
+  EXPECT_GT(suv_at(p, {55, 0, 176}), 7.0);                          // the cortex's gray matter (9)
+  EXPECT_NEAR(suv_at(p, organ("liver")), 2.0, 0.3);
+  EXPECT_NEAR(suv_at(p, organ("spleen")), 1.8, 0.3);
   EXPECT_NEAR(suv_at(p, organ("kidney_right")), 4.0, 0.6);
+  EXPECT_NEAR(suv_at(p, organ("kidney_left")), 4.0, 0.6);
   EXPECT_NEAR(suv_at(p, organ("bladder")), 40.0, 6.0);
-  EXPECT_NEAR(suv_at(p, organ("soft_tissue")), 0.9, 0.2);
-  // Myocardium: the heart's left wall, 6 mm inside its 12 mm rim.
-  EXPECT_NEAR(suv_at(p, organ("heart") + glm::dvec3(-44, 0, 0)), 4.5, 1.2);
+  EXPECT_NEAR(suv_at(p, organ("soft_tissue")), 0.8, 0.2);
+  EXPECT_NEAR(suv_at(p, organ("heart")), 1.6, 0.3);                 // blood pool
+  EXPECT_NEAR(suv_at(p, organ("aorta")), 1.6, 0.4);
+  EXPECT_NEAR(suv_at(p, organ("myocardium")), 5.0, 1.0);
+  EXPECT_LT(suv_at(p, organ("lung_left")), 0.6);
 }
 
 TEST(Phantom, MrGridIsRotatedAndShowsTheSamePatient) {
@@ -263,20 +317,31 @@ TEST(Phantom, MrGridIsRotatedAndShowsTheSamePatient) {
   for (const Phantom* p : {&full(), &small()}) {
     SCOPED_TRACE(p == &full() ? "scale 1" : "scale 0.25");
     const double mr_soft = at(p->mr, organ("soft_tissue"));
-    EXPECT_NEAR(mr_soft, 450.0, 60.0);
+    EXPECT_NEAR(mr_soft, 380.0, 60.0);  // muscle
     // Bladder: urine is water-dense on CT, hottest on PET, dark on T1.
-    EXPECT_NEAR(at(p->ct, organ("bladder")), 10.0, 10.0);
+    EXPECT_NEAR(mean_at(p->ct, organ("bladder")), 10.0, 10.0);
     EXPECT_GT(suv_at(*p, organ("bladder")), 25.0);
     EXPECT_LT(at(p->mr, organ("bladder")), 0.4 * mr_soft);
-    // Liver: 60 HU, SUV 2.5, a little brighter than muscle on T1.
-    EXPECT_NEAR(at(p->ct, organ("liver")), 60.0, 10.0);
-    EXPECT_NEAR(suv_at(*p, organ("liver")), 2.5, 0.5);
+    // Liver: 100 HU (enhanced), SUV 2, brighter than muscle on T1.
+    EXPECT_NEAR(mean_at(p->ct, organ("liver")), 100.0, 15.0);
+    EXPECT_NEAR(suv_at(*p, organ("liver")), 2.0, 0.4);
     EXPECT_GT(at(p->mr, organ("liver")), 1.15 * mr_soft);
     // Lung is dark on T1; fat is the brightest tissue.
     EXPECT_LT(at(p->mr, organ("lung_right")), 0.2 * mr_soft);
   }
-  EXPECT_GT(at(full().mr, organ("fat")), 1.6 * at(full().mr, organ("soft_tissue")));
-  EXPECT_LT(at(full().mr, organ("vertebra") + glm::dvec3(0, 17, 0)), 200.0);  // dark cortex
+  // T1: fat bright, muscle intermediate, fluid (CSF in the canal) dark,
+  // marrow bright inside a dark cortex.
+  const Volume& mr = full().mr;
+  EXPECT_GT(at(mr, organ("fat")), 1.6 * at(mr, organ("soft_tissue")));
+  EXPECT_GT(at(mr, organ("vertebra")), 1.4 * at(mr, organ("soft_tissue")));
+  double cortex = 1e9;  // across the vertebral body's anterior cortex
+  for (double dy = 12; dy <= 20; dy += 0.5) cortex = std::min(cortex, at(mr, organ("vertebra") + glm::dvec3(0, dy, 0)));
+  EXPECT_LT(cortex, 200.0);
+  const glm::dvec3 cord = organ("spinal_cord");
+  EXPECT_GT(at(mr, cord), 1.1 * at(mr, organ("soft_tissue")));
+  double csf = 1e9;  // the canal's CSF beside the cord
+  for (double dx = 4; dx <= 10; dx += 0.5) csf = std::min(csf, at(mr, cord + glm::dvec3(dx, 0, 0)));
+  EXPECT_LT(csf, 0.6 * at(mr, organ("soft_tissue")));
 }
 
 TEST(Phantom, PatientRightIsWorldPlusX) {
@@ -290,10 +355,10 @@ TEST(Phantom, PatientRightIsWorldPlusX) {
   EXPECT_LT(glm::dot(image_right, liver), 0.0);
   // The data agree: the liver is there, and its mirror image is not liver.
   const Volume& ct = full().ct;
-  EXPECT_NEAR(at(ct, liver), 60.0, 5.0);
-  EXPECT_GT(std::fabs(at(ct, {-liver.x, liver.y, liver.z}) - 60.0), 20.0);
+  EXPECT_NEAR(mean_at(ct, liver), 100.0, 15.0);
+  EXPECT_GT(std::fabs(mean_at(ct, {-liver.x, liver.y, liver.z}) - 100.0), 20.0);
   // The myocardium is hot on the patient's left, lung on the right.
-  const glm::dvec3 wall = heart + glm::dvec3(-44, 0, 0);
+  const glm::dvec3 wall = organ("myocardium");
   EXPECT_GT(suv_at(full(), wall), 3.0);
   EXPECT_LT(suv_at(full(), {-wall.x, wall.y, wall.z}), 1.5);
 }

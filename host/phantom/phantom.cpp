@@ -1,252 +1,553 @@
 #include "host/phantom/phantom.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <sstream>
+#include <thread>
 
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "host/core/error.h"
+#include "host/phantom/random.h"
 
 namespace closeup {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Tissues: one label per voxel, and each modality's value per label.
+// Tissues: one label per sample, and each modality's value per label.
 
 enum Tissue : uint8_t {
-  kAir, kFat, kSoft, kLung, kAirway, kCortical, kCancellous, kDisc, kRib, kBrain, kCsf,
-  kMyocardium, kBlood, kLiver, kStomach, kSpleen, kKidney, kUrine, kPelvicBone,
+  kAir,          // outside the body: exactly -1000 HU, no noise
+  kGas,          // inside the body: airways, bowel gas
+  kSkin, kFat, kMuscle, kSoft, kLung,
+  kCortical, kMarrow, kDisc, kCartilage, kCord, kCsf, kGray, kWhite,
+  kMyocardium, kBlood, kLiver, kSpleen, kKidney, kRenalPelvis, kUreter, kUrine,
+  kStomachWall, kStomachContent, kBowelWall, kBowelContent, kStool,
   kTissueCount  // lesion n has label kTissueCount + n
 };
 
 struct TissueValues {
-  int hu;       // CT, Hounsfield units
-  double suv;   // PET uptake, body-weight SUV (before blur)
-  double t1;    // MR, T1-weighted signal (arbitrary units, fat brightest)
+  int hu;          // CT, Hounsfield units (portal-venous contrast: blood, liver, kidney enhance)
+  double texture;  // CT, amplitude (HU) of the tissue's smooth texture
+  double suv;      // PET uptake, body-weight SUV (before blur)
+  double t1;       // MR, T1-weighted signal (arbitrary units, fat brightest)
 };
 
 constexpr TissueValues kTissues[kTissueCount] = {
-    /* air        */ {-1000, 0.0, 0},
-    /* fat        */ {-100, 0.5, 900},
-    /* soft       */ {40, 0.9, 450},
-    /* lung       */ {-850, 0.35, 30},
-    /* airway     */ {-1000, 0.0, 0},
-    /* cortical   */ {1000, 0.6, 40},
-    /* cancellous */ {700, 1.5, 600},   // fatty marrow: bright on T1
-    /* disc       */ {90, 0.8, 300},
-    /* rib        */ {800, 0.8, 80},
-    /* brain      */ {35, 7.0, 520},
-    /* csf        */ {8, 0.5, 150},
-    /* myocardium */ {40, 4.5, 480},
-    /* blood      */ {50, 1.6, 250},
-    /* liver      */ {60, 2.5, 600},    // liver is a little brighter than muscle on T1
-    /* stomach    */ {25, 1.5, 180},    // fluid-filled
-    /* spleen     */ {45, 2.0, 420},
-    /* kidney     */ {35, 4.0, 400},
-    /* urine      */ {10, 40.0, 100},   // FDG is excreted: the hottest spot
-    /* pelvicbone */ {700, 1.2, 550},
+    /* air          */ {-1000, 0, 0.0, 0},
+    /* gas          */ {-990, 0, 0.0, 0},
+    /* skin         */ {30, 4, 0.6, 380},
+    /* fat          */ {-100, 6, 0.4, 900},
+    /* muscle       */ {50, 6, 0.8, 380},
+    /* soft         */ {35, 6, 0.7, 420},     // neck and visceral soft tissue
+    /* lung         */ {-860, 30, 0.35, 30},
+    /* cortical     */ {1200, 60, 0.4, 40},   // dark on T1
+    /* marrow       */ {400, 50, 1.0, 650},   // cancellous bone, fatty marrow: bright on T1
+    /* disc         */ {90, 5, 0.5, 250},
+    /* cartilage    */ {120, 8, 0.5, 300},    // costal cartilage
+    /* cord         */ {35, 3, 1.5, 480},
+    /* csf          */ {8, 2, 0.3, 120},
+    /* gray         */ {40, 3, 9.0, 420},
+    /* white        */ {28, 3, 4.0, 560},     // white matter brighter than gray on T1
+    /* myocardium   */ {90, 5, 5.0, 420},
+    /* blood        */ {170, 5, 1.6, 200},    // the blood pool
+    /* liver        */ {100, 5, 2.0, 600},    // a little brighter than muscle on T1
+    /* spleen       */ {110, 5, 1.8, 400},
+    /* kidney       */ {160, 8, 4.0, 380},
+    /* renal pelvis */ {10, 2, 8.0, 100},     // urine in the collecting system
+    /* ureter       */ {10, 2, 5.0, 100},
+    /* urine        */ {10, 2, 40.0, 100},    // FDG is excreted: the hottest spot
+    /* stomach wall */ {60, 5, 1.8, 400},
+    /* stomach cont */ {10, 3, 0.3, 120},
+    /* bowel wall   */ {60, 5, 1.6, 400},
+    /* bowel cont   */ {15, 4, 0.6, 150},
+    /* stool        */ {-40, 40, 0.8, 300},
 };
 // Lesions: soft-tissue density, hypointense on T1; uptake from the lesion.
 constexpr int kLesionHu = 45;
 constexpr double kLesionT1 = 350;
+constexpr int kLabelCount = kTissueCount + 4;
+static_assert(kLabelCount <= 64, "labels are bits of a 64-bit mask");
 
 // ---------------------------------------------------------------------------
-// Anatomy (world mm, RAS+: +x patient right, +y anterior, +z superior).
-// The CT/PET box spans x, y in [-250, 250] and z in [-243, 243]: head top
-// at z = 238, shoulders at z ~ 65, diaphragm at z ~ -70, bladder at the
-// bottom. The body is shortened (486 mm from vertex to pelvis) but every
-// organ keeps a plausible size and place.
+// Primitives: implicit shapes in world mm (RAS+: +x patient right, +y
+// anterior, +z superior), each painting one label in painter's order.
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+using LabelMask = uint64_t;
+constexpr LabelMask kAnyLabel = ~LabelMask(0);
+constexpr LabelMask bit(int label) { return LabelMask(1) << label; }
+
+enum class Kind : uint8_t {
+  kQuadric,   // |R (p - c) / semi|^2 <= 1 within `box` (inv_semi.z = 0: a cylinder)
+  kCapsule,   // within radius r0..r1 (linear along it) of the segment a..b
+  kRoundBox,  // a box of half-size `semi` in the frame R, corners rounded by r0
+};
+
+struct Primitive {
+  Kind kind = Kind::kQuadric;
+  uint8_t label = kAir;
+  LabelMask over = kAnyLabel;  // labels it may replace (vessels only in lung, ...)
+  Box3 box;                    // world bounds, clipping the shape exactly
+  glm::dvec3 c{0.0}, inv_semi{0.0}, semi{0.0};
+  glm::dmat3 rot{1.0};         // world -> shape frame
+  glm::dvec3 a{0.0}, ab{0.0};
+  double inv_ab2 = 0, r0 = 0, r1 = 0;
+
+  bool contains(const glm::dvec3& p) const {
+    switch (kind) {
+      case Kind::kQuadric: {
+        const glm::dvec3 q = rot * (p - c) * inv_semi;
+        return glm::dot(q, q) <= 1.0;
+      }
+      case Kind::kCapsule: {
+        const glm::dvec3 ap = p - a;
+        const double t = std::clamp(glm::dot(ap, ab) * inv_ab2, 0.0, 1.0);
+        const glm::dvec3 e = ap - ab * t;
+        const double r = r0 + (r1 - r0) * t;
+        return glm::dot(e, e) <= r * r;
+      }
+      case Kind::kRoundBox: {
+        const glm::dvec3 q = glm::abs(rot * (p - c)) - semi;
+        const glm::dvec3 out = glm::max(q, glm::dvec3(0.0));
+        return std::sqrt(glm::dot(out, out)) + std::min(std::max(q.x, std::max(q.y, q.z)), 0.0) <= r0;
+      }
+    }
+    return false;
+  }
+};
+
+Box3 all_space() { return {glm::dvec3(-kInf), glm::dvec3(kInf)}; }
+Box3 intersect(const Box3& a, const Box3& b) { return {glm::max(a.lo, b.lo), glm::min(a.hi, b.hi)}; }
+Box3 z_range(double lo, double hi) { return {glm::dvec3(-kInf, -kInf, lo), glm::dvec3(kInf, kInf, hi)}; }
+
+// Rotation taking world vectors into a frame turned by `deg` about `axis`.
+glm::dmat3 frame(double deg, glm::dvec3 axis) {
+  return glm::transpose(glm::dmat3(glm::rotate(glm::dmat4(1.0), glm::radians(deg), axis)));
+}
+
+class Body {
+ public:
+  const std::vector<Primitive>& primitives() const { return p_; }
+
+  void ellipsoid(uint8_t label, glm::dvec3 c, glm::dvec3 semi, Box3 clip = all_space(),
+                 glm::dmat3 rot = glm::dmat3(1.0), LabelMask over = kAnyLabel) {
+    Primitive s;
+    s.kind = Kind::kQuadric;
+    s.label = label;
+    s.over = over;
+    s.c = c;
+    s.rot = rot;
+    s.inv_semi = 1.0 / semi;
+    // Bounds of the rotated ellipsoid: semi-extent along world axis w is
+    // |R^T e_w| scaled by the semi-axes.
+    glm::dvec3 ext;
+    const glm::dmat3 rt = glm::transpose(rot);
+    for (int w = 0; w < 3; ++w) {
+      const glm::dvec3 row(rt[0][w], rt[1][w], rt[2][w]);
+      ext[w] = glm::length(row * semi);
+    }
+    s.box = intersect(clip, {c - ext, c + ext});
+    p_.push_back(s);
+  }
+  // An elliptic cylinder along z over [z_lo, z_hi].
+  void cylinder_z(uint8_t label, glm::dvec2 c, glm::dvec2 semi, double z_lo, double z_hi,
+                  LabelMask over = kAnyLabel) {
+    Primitive s;
+    s.kind = Kind::kQuadric;
+    s.label = label;
+    s.over = over;
+    s.c = {c, 0.0};
+    s.inv_semi = {1.0 / semi.x, 1.0 / semi.y, 0.0};
+    s.box = {{c - semi, z_lo}, {c + semi, z_hi}};
+    p_.push_back(s);
+  }
+  void capsule(uint8_t label, glm::dvec3 a, glm::dvec3 b, double ra, double rb, LabelMask over = kAnyLabel) {
+    Primitive s;
+    s.kind = Kind::kCapsule;
+    s.label = label;
+    s.over = over;
+    s.a = a;
+    s.ab = b - a;
+    s.inv_ab2 = glm::dot(s.ab, s.ab) > 0 ? 1.0 / glm::dot(s.ab, s.ab) : 0.0;
+    s.r0 = ra;
+    s.r1 = rb;
+    const double r = std::max(ra, rb);
+    s.box = {glm::min(a, b) - r, glm::max(a, b) + r};
+    p_.push_back(s);
+  }
+  // A tube of radius r along a polyline (one capsule per segment).
+  void tube(uint8_t label, const std::vector<glm::dvec3>& pts, double r, LabelMask over = kAnyLabel) {
+    for (size_t i = 0; i + 1 < pts.size(); ++i) capsule(label, pts[i], pts[i + 1], r, r, over);
+  }
+  void round_box(uint8_t label, glm::dvec3 c, glm::dvec3 half, double round, glm::dmat3 rot = glm::dmat3(1.0)) {
+    Primitive s;
+    s.kind = Kind::kRoundBox;
+    s.label = label;
+    s.c = c;
+    s.rot = rot;
+    s.semi = half - round;
+    s.r0 = round;
+    glm::dvec3 ext;
+    const glm::dmat3 rt = glm::transpose(rot);
+    for (int w = 0; w < 3; ++w) ext[w] = std::fabs(rt[0][w]) * half.x + std::fabs(rt[1][w]) * half.y + std::fabs(rt[2][w]) * half.z;
+    s.box = {c - ext, c + ext};
+    p_.push_back(s);
+  }
+  // Bone: a cortical shell `cortex` mm thick over marrow, as two shapes.
+  void bone_tube(const std::vector<glm::dvec3>& pts, double r, double cortex) {
+    tube(kCortical, pts, r);
+    tube(kMarrow, pts, r - cortex);
+  }
+  void bone_ellipsoid(glm::dvec3 c, glm::dvec3 semi, double cortex, glm::dmat3 rot = glm::dmat3(1.0),
+                      Box3 clip = all_space()) {
+    ellipsoid(kCortical, c, semi, clip, rot);
+    ellipsoid(kMarrow, c, semi - cortex, clip, rot);
+  }
+
+ private:
+  std::vector<Primitive> p_;
+};
+
+// ---------------------------------------------------------------------------
+// The skeleton's layout, shared by the shapes and the named points.
+
+// 24 vertebrae (C1-C7, T1-T12, L1-L5) from the skull base down: pitch 12 mm
+// in the neck, 14 in the thorax, 17 in the lumbar spine (the body is
+// shortened: 486 mm from vertex to pelvis, every organ at a plausible size).
+struct Vertebra {
+  double z_top, z_bottom;   // its level, disc included (the disc is below the body)
+  double y;                 // body centre (the column bends forward in the neck)
+  double rb;                // body radius (y; x is 1.15 rb)
+};
+constexpr double kSpineTopZ = 135;
+std::vector<Vertebra> vertebrae() {
+  std::vector<Vertebra> v;
+  double z = kSpineTopZ;
+  for (int n = 0; n < 24; ++n) {
+    const double pitch = n < 7 ? 12 : n < 19 ? 14 : 17;
+    const double mid = z - 0.5 * pitch;
+    const double y = mid <= 10 ? -60.0 : mid >= 90 ? -32.0 : -60.0 + (mid - 10) / 80 * 28;
+    const double rb = n < 7 ? 10.0 : n < 19 ? 12.0 + 0.4 * (n - 7) : 17.0;
+    v.push_back({z, z - pitch, y, rb});
+    z -= pitch;
+  }
+  return v;
+}
+// The vertebral body of a level: above its disc (the lowest quarter of its pitch).
+double body_z(const Vertebra& v) { return v.z_top - 0.375 * (v.z_top - v.z_bottom); }
+double body_half_height(const Vertebra& v) { return 0.375 * (v.z_top - v.z_bottom); }
+
+// Rib n (0 = the first) on one side (+1 patient right): a tube along the
+// chest wall from the transverse process of its thoracic vertebra, dropping
+// towards the front; ribs 1-7 reach the sternum through costal cartilage,
+// 8-10 end at the costal margin, 11-12 float.
+std::vector<glm::dvec3> rib_path(const std::vector<Vertebra>& spine, int n, double side) {
+  const Vertebra& v = spine[7 + n];
+  const double zb = body_z(v) + 2;
+  const double grow = std::min(1.0, 0.45 + 0.18 * n);  // the cage widens down to rib 4
+  const double ax = 142 * grow, by = 96 * std::min(1.0, 0.6 + 0.12 * n);
+  const double y0 = -96 + by - 4;                       // every rib starts at the back
+  const double theta0 = std::asin(std::min(0.9, 30.0 / ax));
+  const double theta_end = n < 7 ? glm::radians(150.0) : n < 10 ? glm::radians(135.0 - 5 * (n - 7))
+                         : glm::radians(n == 10 ? 95.0 : 70.0);
+  std::vector<glm::dvec3> pts;
+  pts.push_back({side * 22, v.y - v.rb - 4, zb});  // the rib's head at the transverse process
+  const int steps = 14;
+  for (int s = 0; s <= steps; ++s) {
+    const double th = theta0 + (theta_end - theta0) * s / steps;
+    pts.push_back({side * ax * std::sin(th), y0 - by * std::cos(th), zb - 20 * (1 - std::cos(th))});
+  }
+  return pts;
+}
+constexpr double kRibRadius = 4.0;
+
+// ---------------------------------------------------------------------------
+// Named points and lesions.
 
 struct Organ {
-  const char* name;
+  std::string name;
   glm::dvec3 at;
 };
-// Points well inside each structure (see phantom_organ_center_mm); the
-// shapes below are placed relative to them.
-const Organ kOrgans[] = {
-    {"brain", {0, 35, 185}},          // clear of the ventricles (x +-9, y +-20)
-    {"skull", {0, 0, 229.5}},         // between brain top (226) and skull top (233)
-    {"heart", {-20, 30, -30}},        // blood pool; myocardium is its 12 mm rim
-    {"lung_right", {85, -25, -20}},
-    {"lung_left", {-80, 0, -10}},
-    {"liver", {65, 10, -90}},
-    {"stomach", {-60, 40, -90}},
-    {"spleen", {-100, -35, -90}},
-    {"kidney_right", {62, -55, -128}},
-    {"kidney_left", {-62, -55, -118}},
-    {"bladder", {0, 35, -212}},
-    {"aorta", {-12, -45, -80}},
-    {"vertebra", {0, -75, -120}},     // mid-body of a lumbar vertebra (see classify_spine)
-    {"fat", {0, 112.5, -100}},        // subcutaneous fat is y in [105, 120] here
-    {"soft_tissue", {0, 70, -100}},   // anterior abdominal wall and gut: plain soft tissue
-};
-
+// Points well inside each structure (see phantom_organ_center_mm).
+const std::vector<Organ>& organ_table() {
+  static const std::vector<Organ> organs = [] {
+    const std::vector<Vertebra> spine = vertebrae();
+    const Vertebra &l3 = spine[21], &t8 = spine[14];
+    const glm::dvec3 rib6 = rib_path(spine, 5, 1.0)[8];  // right sixth rib, on its side
+    return std::vector<Organ>{
+        {"brain", {0, 35, 185}},            // white matter, clear of the ventricles
+        {"skull", {64.8, 0, 176}},          // the vault's outer table, on its side
+        {"heart", {-32, 28, -34}},          // the left ventricle's blood pool
+        {"myocardium", {-61, 28, -34}},     // the left ventricle's lateral wall
+        {"lung_right", {60, 15, -35}},      // clear of vessels and bronchi (by search)
+        {"lung_left", {-60, -50, 0}},
+        {"liver", {65, 10, -90}},
+        {"stomach", {-60, 40, -90}},
+        {"spleen", {-100, -35, -90}},
+        {"kidney_right", {70, -55, -128}},  // parenchyma, lateral of the renal pelvis
+        {"kidney_left", {-70, -55, -118}},
+        {"bladder", {0, 35, -212}},
+        {"aorta", {-15, -25, -80}},
+        {"vertebra", {0, l3.y, body_z(l3)}},  // mid-body of L3
+        {"fat", {0, 110.5, -100}},          // anterior abdominal subcutaneous fat
+        {"soft_tissue", {0, 96, -100}},     // anterior abdominal wall muscle
+        {"disc", {0, l3.y, 0.5 * (l3.z_bottom + body_z(l3) - body_half_height(l3))}},  // L3/L4
+        {"spinal_cord", {0, t8.y - t8.rb - (0.45 * t8.rb + 2.5), body_z(t8)}},
+        {"rib", rib6},
+        {"sternum", {0, 96, -5}},
+        {"femoral_head", {92, 10, -236}},
+        {"trachea", {0, 14, 100}},
+        {"colon", {0, 72, -150}},           // gas in the transverse colon
+    };
+  }();
+  return organs;
+}
 glm::dvec3 organ(const char* name) { return phantom_organ_center_mm(name); }
 
 // Figure 1's three tumours (throat, chest, abdomen) and section 5's small
-// spot beside the bladder: its edge is about 5 mm from the bladder wall, so
+// spot beside the bladder: its edge is about 3 mm from the bladder wall, so
 // after the PET blur it merges with the bladder's glow in a slice.
 const std::vector<Lesion>& lesion_table() {
   static const std::vector<Lesion> lesions = {
-      {"throat", {-25, 12, 95}, 9.0, 12.0},
-      {"chest", {78, 5, 5}, 14.0, 10.0},          // in the right lung
-      {"abdomen", {-25, 45, -150}, 12.0, 9.0},
+      {"throat", {-25, 12, 95}, 9.0, 12.0},     // beside the trachea, in front of the cervical spine
+      {"chest", {78, 5, 5}, 14.0, 10.0},        // in the right lung
+      {"abdomen", {-38, -10, -150}, 12.0, 9.0}, // para-aortic, between the left kidney and the spine
       {"bladder_adjacent", {-48, 28, -218}, 5.0, 6.0},
   };
   return lesions;
 }
 
-// A shape paints one label over the samples of a row that it covers, in
-// painter's order. `box` clips it exactly and bounds it; a quadric shape is
-// additionally an axis-aligned ellipsoid (or, with inv_semi.z = 0, an
-// elliptic cylinder along z); a classified shape decides per sample.
-struct Shape {
-  uint8_t label = kAir;
-  Box3 box;
-  bool quadric = false;
-  glm::dvec3 center{0.0}, inv_semi{0.0};
-  int (*classify)(const glm::dvec3&) = nullptr;  // label, or -1 for "not here"
-};
+// ---------------------------------------------------------------------------
+// The anatomy.
 
-Box3 all_space() { return {glm::dvec3(-kInf), glm::dvec3(kInf)}; }
-
-Shape ellipsoid(uint8_t label, glm::dvec3 c, glm::dvec3 semi, Box3 clip = all_space()) {
-  Shape s;
-  s.label = label;
-  s.quadric = true;
-  s.center = c;
-  s.inv_semi = 1.0 / semi;
-  s.box = {glm::max(clip.lo, c - semi), glm::min(clip.hi, c + semi)};
-  return s;
+void add_ribs(Body& b, const std::vector<Vertebra>& spine) {
+  for (int n = 0; n < 12; ++n)
+    for (double side : {-1.0, 1.0}) {
+      const std::vector<glm::dvec3> pts = rib_path(spine, n, side);
+      const double r = n == 0 ? 3.5 : kRibRadius;
+      b.bone_tube(pts, r, 1.5);
+      const glm::dvec3 end = pts.back();
+      if (n < 7) {
+        b.capsule(kCartilage, end, {side * 15, 94, end.z - 4}, r, r);
+      } else if (n < 10) {
+        b.capsule(kCartilage, end, {side * (45 + 8 * (n - 7)), 82 - 6 * (n - 7), end.z + 12}, r, r * 0.8);
+      }
+    }
 }
 
-Shape cylinder_z(uint8_t label, glm::dvec2 c, glm::dvec2 semi, double z_lo, double z_hi) {
-  Shape s = ellipsoid(label, {c, 0.0}, {semi, 1.0});
-  s.inv_semi.z = 0.0;
-  s.box.lo.z = z_lo;
-  s.box.hi.z = z_hi;
-  return s;
-}
-
-Shape box(uint8_t label, glm::dvec3 lo, glm::dvec3 hi) {
-  Shape s;
-  s.label = label;
-  s.box = {lo, hi};
-  return s;
-}
-
-Box3 above(double z) { return {glm::dvec3(-kInf, -kInf, z), glm::dvec3(kInf)}; }
-
-// The vertebral column: its axis runs at y = -75 in the trunk and bends
-// forward to y = -30 in the neck, thinning from 18 to 11 mm radius.
-// Vertebral bodies (cancellous bone in a 2.5 mm cortex and end plates)
-// alternate with discs: pitch 26 mm (20 mm body) below z = 40, 16 mm
-// (12 mm body) in the neck.
-int classify_spine(const glm::dvec3& p) {
-  const double z = p.z;
-  const double yc = z <= 0 ? -75.0 : z >= 90 ? -30.0 : -75.0 + z / 90 * 45;
-  const double r = z <= 20 ? 18.0 : z >= 90 ? 11.0 : 18.0 - (z - 20) / 70 * 7;
-  const double dy = p.y - yc;
-  const double rr = std::sqrt(p.x * p.x + dy * dy);
-  if (rr > r) return -1;
-  double phase, body;
-  if (z < 40) {
-    phase = std::fmod(z + 260.0, 26.0);  // z >= -250 keeps the argument positive
-    body = 20;
-  } else {
-    phase = std::fmod(z - 40.0, 16.0);
-    body = 12;
+void add_spine(Body& b, const std::vector<Vertebra>& spine) {
+  // The spinal canal (CSF around the cord) runs through every arch.
+  std::vector<glm::dvec3> canal;
+  std::vector<double> canal_r;
+  for (const Vertebra& v : spine) {
+    const double rc = 0.45 * v.rb + 2.5;
+    const double zc = body_z(v), hh = body_half_height(v);
+    const double cy = v.y - v.rb - rc;  // canal centre behind the body
+    // Body: cortex and end plates over marrow; the disc below it.
+    b.cylinder_z(kCortical, {0, v.y}, {1.15 * v.rb, v.rb}, zc - hh, zc + hh);
+    b.cylinder_z(kMarrow, {0, v.y}, {1.15 * v.rb - 2.5, v.rb - 2.5}, zc - hh + 1.5, zc + hh - 1.5);
+    b.cylinder_z(kDisc, {0, v.y}, {1.15 * v.rb - 0.5, v.rb - 0.5}, v.z_bottom, zc - hh);
+    // Arch: pedicles and lamina as a ring round the canal, the canal painted after.
+    b.cylinder_z(kCortical, {0, cy}, {rc + 4, rc + 4}, zc - 0.6 * hh, zc + 0.6 * hh);
+    // Spinous process, down and back; transverse processes to each side.
+    const double len = v.rb * 1.3;
+    b.capsule(kCortical, {0, cy - rc - 2, zc}, {0, cy - rc - 2 - len, zc - 0.6 * len}, 3.5, 3.0);
+    b.capsule(kMarrow, {0, cy - rc - 2, zc}, {0, cy - rc - 2 - len, zc - 0.6 * len}, 1.8, 1.4);
+    for (double side : {-1.0, 1.0}) {
+      const glm::dvec3 root{side * (rc + 2), cy, zc}, tip{side * (rc + 2 + 1.2 * v.rb), cy - 6, zc + 1};
+      b.capsule(kCortical, root, tip, 3.5, 3.0);
+      b.capsule(kMarrow, root, tip, 1.8, 1.4);
+    }
+    canal.push_back({0, cy, v.z_top});
+    canal_r.push_back(rc);
   }
-  if (phase >= body) return kDisc;
-  if (rr > r - 2.5 || phase < 1.5 || phase > body - 1.5) return kCortical;
-  return kCancellous;
+  for (size_t i = 0; i + 1 < canal.size(); ++i) {
+    b.capsule(kCsf, canal[i], canal[i + 1], canal_r[i], canal_r[i + 1], bit(kCortical) | bit(kSoft) | bit(kMuscle) | bit(kFat) | bit(kMarrow));
+    b.capsule(kCord, canal[i], canal[i + 1], 0.5 * canal_r[i], 0.5 * canal_r[i + 1], bit(kCsf));
+  }
 }
-const Box3 kSpineBox = {{-18, -93, -250}, {18, -19, 138}};
 
-// Eight rib levels: 4 mm (radius) tubes along the ellipse (145, 98) mm about the
-// trunk axis, dropping 0.2 mm per mm towards the front, open at the front
-// (costal cartilage) and beside the spine.
-constexpr double kTopRibZ = 45, kRibPitch = 15, kRibRadius = 4;
-int classify_ribs(const glm::dvec3& p) {
-  if (p.y > 70 || (p.y < 0 && std::fabs(p.x) < 22)) return -1;
-  const double u = p.x / 145.0, v = p.y / 98.0;
-  const double rho = std::sqrt(u * u + v * v);
-  if (rho < 0.9 || rho > 1.1) return -1;
-  // In-plane distance to the ellipse, to first order in (rho - 1).
-  const double dxy = (rho - 1) * std::sqrt(p.x * p.x + p.y * p.y) / rho;
-  if (std::fabs(dxy) > kRibRadius) return -1;
-  const double w = p.z + 0.2 * (p.y + 98);  // the rib level's height at the back
-  const double m = std::clamp(std::round((kTopRibZ - w) / kRibPitch), 0.0, 7.0);
-  const double dz = w - (kTopRibZ - kRibPitch * m);
-  return dxy * dxy + dz * dz <= kRibRadius * kRibRadius ? kRib : -1;
+// A branching tree of tubes (lung vessels, bronchi) from `root` along `dir`:
+// each segment splits in two, turning away from its parent by about 30
+// degrees, thinning by 0.75; painted only over lung (with `wall` around it
+// when wall > 0).
+void add_tree(Body& b, SplitMix64& rng, glm::dvec3 root, glm::dvec3 dir, double len, double r, int depth,
+              uint8_t label, double wall, glm::dvec3 lung_c, glm::dvec3 lung_semi) {
+  const glm::dvec3 end = root + dir * len;
+  if (wall > 0) b.capsule(kSoft, root, end, r + wall, 0.75 * r + wall, bit(kLung));
+  b.capsule(label, root, end, r, 0.75 * r, bit(kLung) | bit(kSoft));
+  if (depth == 0) return;
+  // A perpendicular direction, turned about dir by a hashed angle.
+  const glm::dvec3 t0 = glm::normalize(glm::cross(dir, std::fabs(dir.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(1, 0, 0)));
+  const glm::dvec3 t1 = glm::cross(dir, t0);
+  const double phi = rng.uniform(0.0, 2 * 3.141592653589793);
+  const glm::dvec3 perp = std::cos(phi) * t0 + std::sin(phi) * t1;
+  for (double s : {-1.0, 1.0}) {
+    const double turn = glm::radians(rng.uniform(22.0, 38.0));
+    glm::dvec3 d = glm::normalize(std::cos(turn) * dir + s * std::sin(turn) * perp);
+    // Branches that would leave the lung turn back towards its centre.
+    const glm::dvec3 probe = (end + d * len * 0.8 - lung_c) / lung_semi;
+    if (glm::dot(probe, probe) > 0.8) d = glm::normalize(d + 0.8 * glm::normalize(lung_c - end));
+    add_tree(b, rng, end, d, len * rng.uniform(0.7, 0.85), 0.75 * r, depth - 1, label, wall, lung_c, lung_semi);
+  }
 }
-const Box3 kRibBox = {{-151, -104, kTopRibZ - 7 * kRibPitch - 40}, {151, 71, kTopRibZ + 7}};
 
-// The whole patient in painter's order (later shapes win).
-std::vector<Shape> anatomy() {
-  std::vector<Shape> s;
-  // Trunk: 340 x 240 mm elliptic cylinder, 15 mm of subcutaneous fat,
-  // rounded shoulders (half-ellipsoid caps) above z = 40.
-  s.push_back(cylinder_z(kFat, {0, 0}, {170, 120}, -250, 40));
-  s.push_back(ellipsoid(kFat, {0, 0, 40}, {170, 120, 28}, above(40)));
-  s.push_back(cylinder_z(kSoft, {0, 0}, {155, 105}, -250, 40));
-  s.push_back(ellipsoid(kSoft, {0, 0, 40}, {155, 105, 18}, above(40)));
-  // Neck and head.
-  s.push_back(cylinder_z(kFat, {0, -10}, {52, 55}, 35, 150));
-  s.push_back(cylinder_z(kSoft, {0, -10}, {46, 49}, 35, 150));
-  s.push_back(ellipsoid(kSoft, {0, 0, 176}, {72, 90, 62}));
-  s.push_back(cylinder_z(kAirway, {0, 20}, {9, 9}, 0, 125));
-  // Abdomen: liver on the patient's right (+x), stomach and spleen on the
-  // left, kidneys posterior (the right one a little lower). The lungs are
-  // painted over their tops: the diaphragm's dome.
-  s.push_back(ellipsoid(kLiver, organ("liver"), {80, 85, 55}));
-  s.push_back(ellipsoid(kStomach, organ("stomach"), {40, 35, 35}));
-  s.push_back(ellipsoid(kSpleen, organ("spleen"), {30, 40, 42}));
-  s.push_back(ellipsoid(kKidney, organ("kidney_right"), {26, 24, 36}));
-  s.push_back(ellipsoid(kKidney, organ("kidney_left"), {26, 24, 36}));
-  // Chest.
-  s.push_back(ellipsoid(kLung, {80, 0, -10}, {62, 85, 62}));
-  s.push_back(ellipsoid(kLung, {-80, 0, -10}, {58, 85, 60}));  // smaller: the heart sits left
-  s.push_back(ellipsoid(kMyocardium, organ("heart"), {50, 45, 42}));
-  s.push_back(ellipsoid(kBlood, organ("heart"), {38, 33, 30}));
-  s.push_back(cylinder_z(kBlood, {-12, -45}, {12, 12}, -175, 0));  // aorta
-  // Pelvis: iliac wings, femoral heads, bladder low on the midline.
+Body anatomy() {
+  Body b;
+  const std::vector<Vertebra> spine = vertebrae();
+  // Trunk: a 340 x 240 mm elliptic cylinder up to z = 45 with rounded
+  // shoulders above: 2 mm skin, 15 mm subcutaneous fat, a 12 mm muscle wall
+  // and visceral soft tissue inside; paraspinal and psoas muscles.
+  const double top = 45;
+  const glm::dvec2 layers[] = {{170, 120}, {168, 118}, {153, 103}, {141, 91}};
+  const uint8_t layer_label[] = {kSkin, kFat, kMuscle, kSoft};
+  for (int l = 0; l < 4; ++l) {
+    b.cylinder_z(layer_label[l], {0, 0}, layers[l], -250, top);
+    b.ellipsoid(layer_label[l], {0, 0, top}, {layers[l], 35.0 - 2.0 * l}, z_range(top, kInf));
+  }
   for (double side : {-1.0, 1.0}) {
-    s.push_back(ellipsoid(kPelvicBone, {side * 100, -25, -198}, {24, 48, 34}));
-    s.push_back(ellipsoid(kPelvicBone, {side * 85, 10, -236}, {20, 20, 20}));
+    b.cylinder_z(kMuscle, {side * 38, -88}, {26, 18}, -230, top + 20);      // erector spinae
+    b.ellipsoid(kMuscle, {side * 42, -45, -175}, {17, 17, 60}, z_range(-250, -120));  // psoas
   }
-  s.push_back(ellipsoid(kUrine, organ("bladder"), {40, 33, 26}));
-  // Bones over the soft organs.
-  Shape spine;
-  spine.box = kSpineBox;
-  spine.classify = classify_spine;
-  s.push_back(spine);
-  s.push_back(box(kRib, {-14, 88, -50}, {14, 100, 35}));  // sternum
-  Shape ribs;
-  ribs.box = kRibBox;
-  ribs.classify = classify_ribs;
-  s.push_back(ribs);
-  // Skull (7 mm vault, a 6 mm base plate at z 128..134) and brain with two
-  // small ventricles.
-  s.push_back(ellipsoid(kCortical, {0, 0, 176}, {66, 84, 57}, above(128)));
-  s.push_back(ellipsoid(kBrain, {0, 0, 176}, {59, 77, 50}, above(134)));
-  for (double side : {-1.0, 1.0}) s.push_back(ellipsoid(kCsf, {side * 9, 0, 180}, {5, 20, 11}));
+  // Neck and head: skin, fat, muscle; scalp over the skull.
+  b.cylinder_z(kSkin, {0, -10}, {54, 57}, 35, 150);
+  b.cylinder_z(kFat, {0, -10}, {52, 55}, 35, 150);
+  b.cylinder_z(kMuscle, {0, -10}, {46, 49}, 35, 150);
+  b.cylinder_z(kSoft, {0, 0}, {34, 32}, 35, 150);
+  b.ellipsoid(kSkin, {0, 0, 176}, {72, 90, 62});
+  b.ellipsoid(kFat, {0, 0, 176}, {70, 88, 60});
+  // Airway: trachea (cartilage ring, air) down to the carina, main bronchi
+  // to each hilum; the oesophagus behind it.
+  const std::vector<glm::dvec3> trachea = {{0, 14, 135}, {0, 14, 70}, {0, 4, 35}, {0, -2, 15}};
+  b.tube(kCartilage, trachea, 10.5);
+  b.tube(kGas, trachea, 8.5);
+  b.tube(kMuscle, {{0, -12, 125}, {0, -14, 60}, {-4, -28, 10}, {-8, -22, -70}}, 6.5);
+  // Abdomen: liver on the patient's right (+x), stomach and spleen on the
+  // left, kidneys posterior (the right one a little lower), with their
+  // renal pelvis and ureters down to the bladder. The lungs are painted over
+  // their tops: the diaphragm's dome.
+  b.ellipsoid(kLiver, organ("liver"), {80, 85, 55});
+  b.ellipsoid(kStomachWall, {-60, 40, -90}, {40, 35, 35});
+  b.ellipsoid(kStomachContent, {-60, 40, -90}, {35, 30, 30});
+  b.ellipsoid(kGas, {-60, 40, -90}, {35, 30, 30}, z_range(-72, kInf), glm::dmat3(1.0), bit(kStomachContent));
+  b.ellipsoid(kSpleen, {-100, -35, -90}, {30, 40, 42});
+  for (double side : {-1.0, 1.0}) {
+    const double z = side > 0 ? -128 : -118;
+    const glm::dvec3 c{side * 62, -55, z};
+    b.ellipsoid(kKidney, c, {24, 22, 36}, all_space(), frame(side * 20, {0, 0, 1}));
+    b.ellipsoid(kRenalPelvis, c + glm::dvec3(-side * 11, 4, 0), {8, 7, 14});
+    b.tube(kUreter, {c + glm::dvec3(-side * 16, 6, -6), {side * 44, -42, z - 40}, {side * 38, -30, -190},
+                     {side * 30, -5, -206}, {side * 20, 25, -212}},
+           2.5);
+  }
+  // Bowel: ascending, transverse and descending colon framing loops of small
+  // bowel (wall over fluid content, gas and stool in the colon).
+  const std::vector<glm::dvec3> colon = {{88, 5, -205}, {92, 10, -150}, {80, 55, -140}, {0, 72, -150},
+                                         {-85, 55, -140}, {-98, 10, -160}, {-90, 5, -205}};
+  b.tube(kBowelWall, colon, 17);
+  b.tube(kStool, colon, 14);
+  b.tube(kGas, colon, 14, bit(kStool));
+  b.ellipsoid(kStool, {-95, 8, -185}, {16, 16, 30}, all_space(), glm::dmat3(1.0), bit(kGas));
+  const std::vector<glm::dvec3> small_bowel = {{55, 50, -162}, {-55, 50, -160}, {-55, 20, -172}, {55, 22, -175},
+                                               {60, 55, -185}, {-50, 58, -190}, {-40, 25, -198}, {40, 25, -196}};
+  b.tube(kBowelWall, small_bowel, 10);
+  b.tube(kBowelContent, small_bowel, 8);
+  // Chest: lungs, heart with its four chambers, the great vessels.
+  const glm::dvec3 lung_rc{80, 0, -10}, lung_rs{58, 85, 62}, lung_lc{-80, 0, -10}, lung_ls{56, 85, 60};
+  b.ellipsoid(kLung, lung_rc, lung_rs);
+  b.ellipsoid(kLung, lung_lc, lung_ls);  // smaller: the heart sits left
+  b.ellipsoid(kMyocardium, {-20, 30, -30}, {50, 45, 42});
+  b.ellipsoid(kBlood, organ("heart"), {20, 20, 26});      // left ventricle
+  b.ellipsoid(kBlood, {8, 45, -32}, {18, 12, 24});       // right ventricle
+  b.ellipsoid(kBlood, {-15, 2, -8}, {20, 12, 13});       // left atrium
+  b.ellipsoid(kBlood, {26, 18, -14}, {14, 14, 18});      // right atrium
+  const LabelMask vessel_over = kAnyLabel & ~(bit(kGas) | bit(kCartilage));
+  const std::vector<glm::dvec3> aorta = {{-8, 22, -18}, {-5, 26, 20}, {-8, 12, 38}, {-14, -12, 36},
+                                         {-15, -25, 20}, {-15, -25, -140}, {-12, -28, -185}};
+  b.tube(kBlood, aorta, 11, vessel_over);
+  for (double side : {-1.0, 1.0}) {
+    b.tube(kBlood, {{-12, -28, -185}, {side * 40, -22, -212}, {side * 72, 8, -243}}, 6, vessel_over);  // iliacs
+    b.tube(kBlood, {{-14, -26, side > 0 ? -128.0 : -120.0}, {side * 48, -50, side > 0 ? -128.0 : -118.0}}, 3.5,
+           vessel_over);  // renal arteries
+  }
+  const double arch_x[] = {-4, -11, -15};
+  b.tube(kBlood, {{arch_x[0], 18, 40}, {16, 10, 55}, {36, 0, 65}, {38, -5, 140}}, 5, vessel_over);  // right carotid
+  b.tube(kBlood, {{16, 10, 55}, {70, 0, 58}, {125, -5, 50}}, 5, vessel_over);                       // right subclavian
+  b.tube(kBlood, {{arch_x[1], 5, 40}, {-35, 0, 62}, {-38, -5, 140}}, 5, vessel_over);               // left carotid
+  b.tube(kBlood, {{arch_x[2], -8, 40}, {-70, -2, 58}, {-125, -5, 50}}, 5, vessel_over);             // left subclavian
+  for (double side : {-1.0, 1.0}) b.tube(kBlood, {{side * 45, 8, 140}, {side * 46, 8, 62}, {side * 20, 25, 40}}, 6, vessel_over);  // jugulars
+  b.tube(kBlood, {{22, -30, -200}, {22, -28, -100}, {26, 18, -30}}, 12, vessel_over);  // inferior vena cava
+  b.tube(kBlood, {{-14, -28, -110}, {-10, 10, -118}, {10, 30, -128}}, 4, vessel_over);  // celiac / mesenteric
+  b.tube(kBlood, {{30, -12, -100}, {55, -25, -88}, {95, -20, -70}}, 7, bit(kLiver));     // portal vein in the liver
+  b.tube(kBlood, {{8, 45, -20}, {0, 40, 5}, {0, 25, 12}}, 12, vessel_over);              // pulmonary trunk
+  // Lungs: main bronchi from the carina, pulmonary arteries from the trunk,
+  // each branching inside its lung (only over lung: the tree stops at the
+  // pleura).
+  SplitMix64 rng(0x5EED0FC10E5Eull);
+  for (double side : {-1.0, 1.0}) {
+    const glm::dvec3 lc = side > 0 ? lung_rc : lung_lc, ls = side > 0 ? lung_rs : lung_ls;
+    const glm::dvec3 hilum{side * 45, -5, 0};
+    b.capsule(kCartilage, {0, -2, 15}, hilum, 7.5, 6.5);
+    b.capsule(kGas, {0, -2, 15}, hilum, 5.5, 4.5);
+    b.capsule(kBlood, {0, 25, 12}, hilum + glm::dvec3(0, 12, -2), 9, 7, vessel_over & ~bit(kMyocardium));
+    for (const glm::dvec3& d : {glm::dvec3(side, 0, 0.8), glm::dvec3(side, 0.4, -0.6), glm::dvec3(side, -0.6, -0.5)}) {
+      add_tree(b, rng, hilum + glm::dvec3(0, 12, -2), glm::normalize(d), 32, 5.5, 5, kBlood, 0, lc, ls);
+      add_tree(b, rng, hilum, glm::normalize(d + glm::dvec3(0, -0.3, 0)), 28, 4.0, 3, kGas, 1.2, lc, ls);
+    }
+  }
+  // Pelvis: iliac wings, sacrum, pubic rami, femoral heads and necks;
+  // the bladder (wall over urine) low on the midline, the rectum behind it.
+  for (double side : {-1.0, 1.0}) {
+    b.bone_ellipsoid({side * 100, -30, -192}, {42, 9, 38}, 2.0, frame(-side * 35, {0, 0, 1}), z_range(-230, kInf));
+    b.bone_ellipsoid({side * 92, 10, -236}, {22, 22, 22}, 2.5);  // femoral head
+    b.bone_tube({{side * 92, 10, -236}, {side * 125, 0, -250}}, 15, 2.5);
+    b.bone_tube({{side * 80, 20, -232}, {side * 40, 55, -240}, {side * 6, 66, -240}}, 8, 2.0);  // pubic ramus
+  }
+  b.bone_ellipsoid({0, -72, -212}, {38, 14, 32}, 2.0, frame(-25, {1, 0, 0}));  // sacrum
+  b.tube(kBowelWall, {{-80, 5, -205}, {-40, -20, -215}, {0, -42, -228}, {0, -42, -250}}, 14);  // sigmoid, rectum
+  b.tube(kStool, {{-80, 5, -205}, {-40, -20, -215}, {0, -42, -228}, {0, -42, -250}}, 11);
+  b.ellipsoid(kMuscle, organ("bladder"), {43, 36, 29});
+  b.ellipsoid(kUrine, organ("bladder"), {40, 33, 26});
+  // Bones over the soft organs: spine, ribs, sternum, clavicles, scapulae.
+  add_spine(b, spine);
+  add_ribs(b, spine);
+  b.round_box(kCortical, {0, 96, -5}, {14, 6, 45}, 3);  // sternum
+  b.round_box(kMarrow, {0, 96, -5}, {12, 4, 43}, 2);
+  for (double side : {-1.0, 1.0}) {
+    b.bone_tube({{side * 18, 92, 44}, {side * 60, 86, 50}, {side * 100, 55, 56}, {side * 128, 20, 56}}, 6, 2);
+    // Scapula: a thin plate on the posterior chest wall, facing back and out,
+    // with its spine and acromion reaching the clavicle.
+    b.bone_ellipsoid({side * 92, -92, 5}, {38, 5, 48}, 1.5, frame(side * 28, {0, 0, 1}));
+    b.bone_tube({{side * 58, -104, 38}, {side * 110, -88, 46}, {side * 132, -40, 54}, {side * 128, 20, 56}}, 5, 1.5);
+  }
+  // Skull: vault with diploe (cortex, marrow, cortex), a base plate; the
+  // brain (gray matter over white, CSF around it, two ventricles).
+  const glm::dvec3 hc{0, 0, 176};
+  const Box3 vault = z_range(128, kInf);
+  b.ellipsoid(kCortical, hc, {66, 84, 57}, vault);
+  b.ellipsoid(kMarrow, hc, {64.2, 82.2, 55.2}, vault);
+  b.ellipsoid(kCortical, hc, {62.6, 80.6, 53.6}, vault);
+  b.ellipsoid(kCsf, hc, {60.5, 78.5, 51.5}, z_range(134, kInf));
+  b.ellipsoid(kGray, hc, {59, 77, 50}, z_range(135, kInf));
+  b.ellipsoid(kWhite, hc, {51, 68, 42}, z_range(142, kInf));
+  for (double side : {-1.0, 1.0}) b.ellipsoid(kCsf, {side * 9, 0, 180}, {5, 20, 11});
   // Lesions last: they replace whatever tissue they sit in.
   const std::vector<Lesion>& lesions = lesion_table();
   for (size_t n = 0; n < lesions.size(); ++n)
-    s.push_back(ellipsoid(uint8_t(kTissueCount + n), lesions[n].center_mm,
-                          glm::dvec3(lesions[n].radius_mm)));
-  return s;
+    b.ellipsoid(uint8_t(kTissueCount + n), lesions[n].center_mm, glm::dvec3(lesions[n].radius_mm));
+  return b;
 }
 
-// Parameter interval [t0, t1] of the line p0 + t d inside the shape's box
-// and quadric; false when the line misses it.
-bool clip_line(const Shape& s, glm::dvec3 p0, glm::dvec3 d, double& t0, double& t1) {
+// ---------------------------------------------------------------------------
+// Painting: labels along rows of samples, in painter's order.
+
+// Parameter interval [t0, t1] of the line p0 + t d inside the box (and the
+// quadric, for a quadric); false when the line misses it.
+bool clip_line(const Primitive& s, glm::dvec3 p0, glm::dvec3 d, double& t0, double& t1) {
   t0 = -kInf;
   t1 = kInf;
   for (int a = 0; a < 3; ++a) {
@@ -260,9 +561,9 @@ bool clip_line(const Shape& s, glm::dvec3 p0, glm::dvec3 d, double& t0, double& 
     t1 = std::min(t1, tb);
   }
   if (t0 > t1) return false;
-  if (!s.quadric) return true;
-  // |(p0 + t d - c) / semi|^2 <= 1: A t^2 + 2 B t + C <= 0.
-  const glm::dvec3 q0 = (p0 - s.center) * s.inv_semi, qd = d * s.inv_semi;
+  if (s.kind != Kind::kQuadric) return true;
+  // |R (p0 + t d - c) / semi|^2 <= 1: A t^2 + 2 B t + C <= 0.
+  const glm::dvec3 q0 = s.rot * (p0 - s.c) * s.inv_semi, qd = s.rot * d * s.inv_semi;
   const double A = glm::dot(qd, qd), B = glm::dot(q0, qd), C = glm::dot(q0, q0) - 1;
   if (A < 1e-300) return C <= 0;  // a line along a cylinder's axis
   const double disc = B * B - A * C;
@@ -273,32 +574,53 @@ bool clip_line(const Shape& s, glm::dvec3 p0, glm::dvec3 d, double& t0, double& 
   return t0 <= t1;
 }
 
+// The primitives whose bounds meet `region`, in painter's order.
+std::vector<const Primitive*> cull(const Body& body, const Box3& region) {
+  std::vector<const Primitive*> out;
+  for (const Primitive& p : body.primitives())
+    if (glm::all(glm::lessThanEqual(p.box.lo, region.hi)) && glm::all(glm::lessThanEqual(region.lo, p.box.hi)))
+      out.push_back(&p);
+  return out;
+}
+
 // Labels of the n samples p0 + i d, i = 0..n-1.
-void paint_row(const std::vector<Shape>& shapes, glm::dvec3 p0, glm::dvec3 d, int n, uint8_t* out) {
+void paint_row(const std::vector<const Primitive*>& shapes, glm::dvec3 p0, glm::dvec3 d, int n, uint8_t* out) {
   std::fill(out, out + n, uint8_t(kAir));
-  for (const Shape& s : shapes) {
+  for (const Primitive* s : shapes) {
     double t0, t1;
-    if (!clip_line(s, p0, d, t0, t1)) continue;
+    if (!clip_line(*s, p0, d, t0, t1)) continue;
     const int i0 = int(std::max(0.0, std::ceil(t0)));
     const int i1 = int(std::min(double(n - 1), std::floor(t1)));
-    if (i0 > i1) continue;
-    if (!s.classify) {
-      std::fill(out + i0, out + i1 + 1, s.label);
-      continue;
-    }
-    for (int i = i0; i <= i1; ++i) {
-      const int l = s.classify(p0 + d * double(i));
-      if (l >= 0) out[i] = uint8_t(l);
-    }
+    const bool exact = s->kind == Kind::kQuadric;
+    for (int i = i0; i <= i1; ++i)
+      if ((s->over >> out[i] & 1) && (exact || s->contains(p0 + d * double(i)))) out[i] = s->label;
   }
 }
 
-// Per-label values of one modality, lesions included.
-std::vector<double> suv_table() {
-  std::vector<double> t;
-  for (const TissueValues& v : kTissues) t.push_back(v.suv);
-  for (const Lesion& l : lesion_table()) t.push_back(l.suv);
-  return t;
+// Runs f(k) for k = 0..n-1 on the machine's cores. Each k writes only its
+// own slice, so the result does not depend on the number of threads.
+template <class F>
+void parallel_slices(int n, F&& f) {
+  const int threads = std::clamp(int(std::thread::hardware_concurrency()), 1, 16);
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int k; (k = next.fetch_add(1)) < n;) f(k);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+
+// World bounds of the samples p(i, j) = o + i di + j dj, i < ni, j < nj.
+Box3 sample_bounds(glm::dvec3 o, glm::dvec3 di, glm::dvec3 dj, int ni, int nj) {
+  Box3 b{o, o};
+  for (int c = 1; c < 4; ++c) {
+    const glm::dvec3 p = o + di * double((c & 1) ? ni - 1 : 0) + dj * double((c & 2) ? nj - 1 : 0);
+    b.lo = glm::min(b.lo, p);
+    b.hi = glm::max(b.hi, p);
+  }
+  return b;
 }
 
 // ---------------------------------------------------------------------------
@@ -319,6 +641,40 @@ double hash_gauss(uint64_t voxel, uint64_t stream) {
   return (sum - 2.0) * std::sqrt(3.0);
 }
 
+// Smooth texture in [-1, 1]: value noise on a 6 mm lattice fixed in world
+// space (the same tissue pattern at every scale), interpolated with a smooth
+// step. Evaluated a row at a time along +x (the CT's rows): the lattice's
+// y and z weights are the row's, so each lattice column is hashed once.
+constexpr double kTextureMm = 6.0;
+double lattice_value(int64_t x, int64_t y, int64_t z) {
+  const uint64_t key = uint64_t(x) | (uint64_t(y) << 21) | (uint64_t(z) << 42);
+  return double(mix64(key) >> 11) * 0x1.0p-52 - 1.0;
+}
+double smooth(double f) { return f * f * (3.0 - 2.0 * f); }
+void texture_row(glm::dvec3 p0, double dx, int n, double* out) {
+  const glm::dvec3 g0 = p0 / kTextureMm + 1000.0;  // positive lattice coordinates inside the box
+  const double fy = g0.y - std::floor(g0.y), fz = g0.z - std::floor(g0.z);
+  const double wy = smooth(fy), wz = smooth(fz);
+  const int64_t y = int64_t(std::floor(g0.y)), z = int64_t(std::floor(g0.z));
+  auto column = [&](int64_t x) {
+    return (1 - wz) * ((1 - wy) * lattice_value(x, y, z) + wy * lattice_value(x, y + 1, z)) +
+           wz * ((1 - wy) * lattice_value(x, y, z + 1) + wy * lattice_value(x, y + 1, z + 1));
+  };
+  int64_t cell = std::numeric_limits<int64_t>::min();
+  double v0 = 0, v1 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double gx = g0.x + i * dx / kTextureMm;
+    const int64_t x = int64_t(std::floor(gx));
+    if (x != cell) {
+      v0 = x == cell + 1 ? v1 : column(x);
+      v1 = column(x + 1);
+      cell = x;
+    }
+    const double w = smooth(gx - double(x));
+    out[i] = (1 - w) * v0 + w * v1;
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Grids.
 
@@ -337,22 +693,36 @@ PhantomGrid axis_aligned_grid(glm::ivec3 full_dims, glm::dvec3 extent_mm, double
 // ---------------------------------------------------------------------------
 // Volumes.
 
-Volume make_ct(const PhantomGrid& g, const std::vector<Shape>& shapes) {
-  std::vector<int16_t> hu_of;
-  for (const TissueValues& v : kTissues) hu_of.push_back(int16_t(v.hu));
-  for (size_t n = 0; n < lesion_table().size(); ++n) hu_of.push_back(kLesionHu);
-
+// CT (axis-aligned: its rows run along +x): the label's HU, its texture and 10 HU of voxel noise (none in the air
+// outside the body), clamped to the int16 scanner range.
+constexpr double kCtNoiseHu = 10.0;
+Volume make_ct(const PhantomGrid& g, const Body& body) {
   const glm::ivec3 n = g.dims;
   std::vector<int16_t> raw(size_t(n.x) * n.y * n.z);
-  std::vector<uint8_t> labels(n.x);
-  const glm::dvec3 d(g.index_to_world[0]);
-  for (int k = 0; k < n.z; ++k)
+  const glm::dvec3 di(g.index_to_world[0]), dj(g.index_to_world[1]);
+  parallel_slices(n.z, [&](int k) {
+    const glm::dvec3 o(g.index_to_world * glm::dvec4(0, 0, k, 1));
+    const std::vector<const Primitive*> shapes = cull(body, sample_bounds(o, di, dj, n.x, n.y));
+    std::vector<uint8_t> labels(n.x);
+    std::vector<double> tex_row(n.x);
     for (int j = 0; j < n.y; ++j) {
-      const glm::dvec3 p0(g.index_to_world * glm::dvec4(0, j, k, 1));
-      paint_row(shapes, p0, d, n.x, labels.data());
-      int16_t* row = &raw[(size_t(k) * n.y + j) * n.x];
-      for (int i = 0; i < n.x; ++i) row[i] = hu_of[labels[i]];
+      const glm::dvec3 p0 = o + dj * double(j);
+      paint_row(shapes, p0, di, n.x, labels.data());
+      texture_row(p0, di.x, n.x, tex_row.data());
+      const size_t base = (size_t(k) * n.y + j) * n.x;
+      for (int i = 0; i < n.x; ++i) {
+        const int l = labels[i];
+        if (l == kAir) {
+          raw[base + i] = -1000;
+          continue;
+        }
+        double hu = kLesionHu, tex = 5;
+        if (l < kTissueCount) hu = kTissues[l].hu, tex = kTissues[l].texture;
+        hu += tex * tex_row[i] + kCtNoiseHu * hash_gauss(base + i, 0);
+        raw[base + i] = int16_t(std::clamp(std::lround(hu), -1024L, 3071L));
+      }
     }
+  });
   Volume v = make_volume<int16_t>("phantom CT", Modality::CT, n, g.index_to_world, raw.data());
   v.units = "HU";
   return v;
@@ -385,8 +755,14 @@ void blur_axis(std::vector<float>& data, glm::ivec3 n, int axis, double sigma) {
       }
 }
 
-Volume make_pet(const PhantomGrid& g, const std::vector<Shape>& shapes) {
-  const std::vector<double> suv = suv_table();
+// PET: partial-volume uptake, the scanner's PSF, then noise whose variance
+// is proportional to the value (Poisson-like counts): sigma = sqrt(c * SUV),
+// c chosen for 5% at SUV 2.5 (7.9% at SUV 1, 1.3% in the bladder).
+constexpr double kPetNoiseGain = 0.05 * 0.05 * 2.5;
+Volume make_pet(const PhantomGrid& g, const Body& body) {
+  std::vector<double> suv;
+  for (const TissueValues& v : kTissues) suv.push_back(v.suv);
+  for (const Lesion& l : lesion_table()) suv.push_back(l.suv);
   const glm::ivec3 n = g.dims;
   const glm::dvec3 sp(glm::length(glm::dvec3(g.index_to_world[0])), glm::length(glm::dvec3(g.index_to_world[1])),
                       glm::length(glm::dvec3(g.index_to_world[2])));
@@ -397,10 +773,13 @@ Volume make_pet(const PhantomGrid& g, const std::vector<Shape>& shapes) {
   const double inv_count = 1.0 / (double(sub.x) * sub.y * sub.z);
 
   std::vector<float> act(size_t(n.x) * n.y * n.z);  // SUV
-  std::vector<uint8_t> labels(size_t(n.x) * sub.x);
-  std::vector<double> acc(n.x);
   const glm::dvec3 d = glm::dvec3(g.index_to_world[0]) / double(sub.x);
-  for (int k = 0; k < n.z; ++k)
+  parallel_slices(n.z, [&](int k) {
+    const glm::dvec3 lo(g.index_to_world * glm::dvec4(-0.5, -0.5, k - 0.5, 1));
+    const glm::dvec3 hi(g.index_to_world * glm::dvec4(n.x - 0.5, n.y - 0.5, k + 0.5, 1));
+    const std::vector<const Primitive*> shapes = cull(body, {glm::min(lo, hi), glm::max(lo, hi)});
+    std::vector<uint8_t> labels(size_t(n.x) * sub.x);
+    std::vector<double> acc(n.x);
     for (int j = 0; j < n.y; ++j) {
       std::fill(acc.begin(), acc.end(), 0.0);
       for (int c = 0; c < sub.z; ++c)
@@ -414,14 +793,15 @@ Volume make_pet(const PhantomGrid& g, const std::vector<Shape>& shapes) {
       float* row = &act[(size_t(k) * n.y + j) * n.x];
       for (int i = 0; i < n.x; ++i) row[i] = float(acc[i] * inv_count);
     }
+  });
 
   const double sigma_mm = kPhantomPetFwhmMm / (2 * std::sqrt(2 * std::log(2.0)));
   for (int a = 0; a < 3; ++a) blur_axis(act, n, a, sigma_mm / sp[a]);
 
-  // 5% multiplicative noise after the blur, then SUV -> Bq/ml.
   const double suv_factor = kPhantomWeightKg * 1000.0 / kPhantomInjectedDoseBq;
   for (size_t i = 0; i < act.size(); ++i) {
-    const double s = std::max(0.0, act[i] * (1.0 + 0.05 * hash_gauss(i, 1)));
+    const double mean = std::max(0.0, double(act[i]));
+    const double s = std::max(0.0, mean + std::sqrt(kPetNoiseGain * mean) * hash_gauss(i, 1));
     act[i] = float(s / suv_factor);
   }
   Volume v = make_volume<float>("phantom PET", Modality::PT, n, g.index_to_world, act.data());
@@ -430,30 +810,28 @@ Volume make_pet(const PhantomGrid& g, const std::vector<Shape>& shapes) {
   return v;
 }
 
-Volume make_mr(const PhantomGrid& g, const std::vector<Shape>& shapes) {
-  std::vector<double> t1_of;
-  for (const TissueValues& v : kTissues) t1_of.push_back(v.t1);
-  for (size_t n = 0; n < lesion_table().size(); ++n) t1_of.push_back(kLesionT1);
-
+Volume make_mr(const PhantomGrid& g, const Body& body) {
   const glm::ivec3 n = g.dims;
   std::vector<uint16_t> raw(size_t(n.x) * n.y * n.z);
-  std::vector<uint8_t> labels(n.x);
-  const glm::dvec3 d(g.index_to_world[0]);
+  const glm::dvec3 di(g.index_to_world[0]), dj(g.index_to_world[1]);
   // Magnitude images carry Rician noise: |signal + complex Gaussian|.
   constexpr double kSigma = 8.0;
-  for (int k = 0; k < n.z; ++k)
+  parallel_slices(n.z, [&](int k) {
+    const glm::dvec3 o(g.index_to_world * glm::dvec4(0, 0, k, 1));
+    const std::vector<const Primitive*> shapes = cull(body, sample_bounds(o, di, dj, n.x, n.y));
+    std::vector<uint8_t> labels(n.x);
     for (int j = 0; j < n.y; ++j) {
-      const glm::dvec3 p0(g.index_to_world * glm::dvec4(0, j, k, 1));
-      paint_row(shapes, p0, d, n.x, labels.data());
+      paint_row(shapes, o + dj * double(j), di, n.x, labels.data());
       const size_t base = (size_t(k) * n.y + j) * n.x;
       for (int i = 0; i < n.x; ++i) {
-        const double re = t1_of[labels[i]] + kSigma * hash_gauss(base + i, 2);
+        const double t1 = labels[i] < kTissueCount ? kTissues[labels[i]].t1 : kLesionT1;
+        const double re = t1 + kSigma * hash_gauss(base + i, 2);
         const double im = kSigma * hash_gauss(base + i, 3);
         raw[base + i] = uint16_t(std::clamp(std::lround(std::sqrt(re * re + im * im)), 0L, 65535L));
       }
     }
-  Volume v = make_volume<uint16_t>("phantom MR", Modality::MR, n, g.index_to_world, raw.data());
-  return v;
+  });
+  return make_volume<uint16_t>("phantom MR", Modality::MR, n, g.index_to_world, raw.data());
 }
 
 }  // namespace
@@ -482,10 +860,10 @@ PhantomGrids phantom_grids(double scale) {
 std::vector<Lesion> phantom_lesions() { return lesion_table(); }
 
 glm::dvec3 phantom_organ_center_mm(const std::string& name) {
-  for (const Organ& o : kOrgans)
+  for (const Organ& o : organ_table())
     if (name == o.name) return o.at;
   std::string known;
-  for (const Organ& o : kOrgans) known += std::string(known.empty() ? "" : ", ") + o.name;
+  for (const Organ& o : organ_table()) known += (known.empty() ? "" : ", ") + o.name;
   throw Error("phantom: unknown organ '" + name + "' (expected " + known + ")");
 }
 
@@ -493,11 +871,11 @@ glm::dvec3 phantom_bladder_center_mm() { return phantom_organ_center_mm("bladder
 
 Phantom make_phantom(double scale) {
   const PhantomGrids grids = phantom_grids(scale);
-  const std::vector<Shape> shapes = anatomy();
+  const Body body = anatomy();
   Phantom p;
-  p.ct = make_ct(grids.ct, shapes);
-  p.pet = make_pet(grids.pet, shapes);
-  p.mr = make_mr(grids.mr, shapes);
+  p.ct = make_ct(grids.ct, body);
+  p.pet = make_pet(grids.pet, body);
+  p.mr = make_mr(grids.mr, body);
   p.lesions = lesion_table();
   p.patient_weight_kg = kPhantomWeightKg;
   p.injected_dose_bq = kPhantomInjectedDoseBq;

@@ -4,11 +4,25 @@
 // PET 128x128x162) with the three tumours of its Figure 1 (throat, chest,
 // abdomen) and a small spot beside the bladder (section 5).
 //
-// Anatomy is built from analytic shapes in world space (RAS+ mm, DESIGN.md:
-// +x patient right, +y anterior, +z superior), so the liver lies at world
-// +x and the heart at -x, and an anterior view shows the liver on the image
-// left. The same patient in mm at every scale; only the voxel counts change.
-// Values are deterministic bit for bit (no global RNG, one thread).
+// Anatomy is built from implicit shapes in world space (RAS+ mm, DESIGN.md:
+// +x patient right, +y anterior, +z superior), painted in a fixed order:
+// ellipsoids and elliptic cylinders, capsules along polylines (ribs,
+// vessels, airways, bowel) and rounded boxes, each with a CT, PET and T1
+// value. The body has skin, subcutaneous fat and muscle; a skull with
+// diploe over gray and white matter; 24 vertebrae (bodies, discs, arches,
+// spinous and transverse processes, the canal with the cord); 12 pairs of
+// ribs with costal cartilage, sternum, clavicles, scapulae; a pelvis with
+// sacrum, pubic rami and femoral heads; trachea and main bronchi; lungs with
+// branching vessels and bronchi; a heart with four chambers, the aorta and
+// its main branches, venae cavae; liver with the portal vein, spleen,
+// stomach, kidneys with renal pelvis and ureters, bladder, small bowel and
+// colon. The CT is contrast-enhanced (portal-venous phase: blood ~170 HU).
+// So the liver lies at world +x and the heart at -x, and an anterior view
+// shows the liver on the image left. The same patient in mm at every scale;
+// only the voxel counts change. Values are deterministic bit for bit: noise
+// and texture are integer hashes of the voxel and of world positions, the
+// vessel trees come from a fixed SplitMix64 seed, and the slices generated
+// on several threads are each written by one thread from the same inputs.
 #pragma once
 
 #include <string>
@@ -42,8 +56,8 @@ struct Phantom {
 constexpr double kPhantomWeightKg = 75.0;
 constexpr double kPhantomInjectedDoseBq = 370e6;
 // Full width at half maximum (mm) of the PET point-spread function, an
-// isotropic Gaussian applied as three separable 1D passes.
-constexpr double kPhantomPetFwhmMm = 7.0;
+// isotropic Gaussian applied as three separable 1D passes on the PET grid.
+constexpr double kPhantomPetFwhmMm = 6.0;
 
 // Grid of one phantom volume: what make_phantom(scale) will give it.
 struct PhantomGrid {
@@ -68,16 +82,17 @@ PhantomGrids phantom_grids(double scale = 1.0);
 std::vector<Lesion> phantom_lesions();
 
 // Centre (world mm) of a named structure, well inside it, for placing
-// closeups and for tests: "brain", "heart" (myocardium wall is at its rim;
-// the centre is blood), "lung_right", "lung_left", "liver", "stomach",
-// "spleen", "kidney_right", "kidney_left", "bladder", "aorta", "vertebra"
-// (a lumbar vertebral body), "skull" (a point in the skull vault), "fat"
-// (anterior abdominal subcutaneous fat), "soft_tissue" (anterior abdominal
-// muscle/soft tissue). Throws Error naming the organ when unknown.
+// closeups and for tests: "brain" (white matter), "heart" (the left
+// ventricle's blood pool), "myocardium" (the left ventricle's lateral wall),
+// "lung_right", "lung_left", "liver", "stomach", "spleen", "kidney_right",
+// "kidney_left" (parenchyma), "bladder", "aorta", "vertebra" (mid-body of
+// L3), "skull" (the vault's outer table, on its side), "fat" (anterior
+// abdominal subcutaneous fat), "soft_tissue" (anterior abdominal wall
+// muscle). Throws Error naming the organ when unknown.
 glm::dvec3 phantom_organ_center_mm(const std::string& organ);
 glm::dvec3 phantom_bladder_center_mm();
 
-// Generates the three volumes. Takes about a second at scale 1 on one core.
+// Generates the three volumes, the slices spread over the machine's cores.
 Phantom make_phantom(double scale = 1.0);
 
 }  // namespace closeup

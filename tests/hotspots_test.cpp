@@ -48,7 +48,7 @@ TEST(Hotspots, PhantomTumoursAndTheSpotBesideTheBladderAreFound) {
       if (!h.physiological() && glm::length(h.max_mm - l.center_mm) <= l.radius_mm + 4.0) ++hits;
     EXPECT_EQ(hits, 1) << l.name;
   }
-  // The three tumours' MTVs (41% of a 7 mm FWHM blur of a uniform sphere)
+  // The three tumours' MTVs (41% of a 6 mm FWHM blur of a uniform sphere)
   // come within 25% of the sphere's volume.
   for (const Lesion& l : phantom().lesions) {
     if (l.name == "bladder_adjacent") continue;
@@ -75,11 +75,14 @@ TEST(Hotspots, PhantomHasNoFalseCandidateOutsideThePhysiologicalOrgans) {
     EXPECT_TRUE(lesion) << hotspot_annotation(h) << " at " << h.max_mm.x << ", " << h.max_mm.y << ", " << h.max_mm.z;
   }
   // Each organ once, its maximum inside it (within the organ's size of the
-  // point phantom.h names inside it).
+  // point phantom.h names inside it; the brain's maximum lies in its gray
+  // matter cortex, up to its 77 mm semi-axis from the white-matter point).
+  // The liver (SUV 2, noise of at most 3.5 sigma: under 2.4) stays under
+  // the threshold: not a candidate.
   const std::map<std::string, std::pair<const char*, double>> where = {
-      {"brain", {"brain", 80}},          {"bladder", {"bladder", 45}},
+      {"brain", {"brain", 110}},         {"bladder", {"bladder", 45}},
       {"kidney (right)", {"kidney_right", 40}}, {"kidney (left)", {"kidney_left", 40}},
-      {"myocardium", {"heart", 55}},     {"liver", {"liver", 90}}};
+      {"myocardium", {"heart", 55}}};
   for (const auto& [organ, at] : where) {
     EXPECT_EQ(organs[organ], 1) << organ;
     for (const Hotspot& h : r.hotspots)
@@ -88,10 +91,10 @@ TEST(Hotspots, PhantomHasNoFalseCandidateOutsideThePhysiologicalOrgans) {
       }
   }
   EXPECT_EQ(organs.size(), where.size());
-  // The liver reference was found in the liver (SUV 2.5 before noise).
+  // The liver reference was found in the liver (SUV 2 before noise).
   ASSERT_TRUE(r.liver.found);
   EXPECT_TRUE(r.liver.estimated);
-  EXPECT_NEAR(r.liver.mean, 2.5, 0.15);
+  EXPECT_NEAR(r.liver.mean, 2.0, 0.15);
   // The body: head above the neck, the trunk below it.
   EXPECT_TRUE(r.body.has_head);
   EXPECT_GT(r.body.neck_z, 40.0);
@@ -103,7 +106,7 @@ TEST(Hotspots, PercistThresholdFromTheLiver) {
   o.percist = true;
   const HotspotResult r = find_hotspots(phantom().pet, o);
   EXPECT_NEAR(r.threshold, 1.5 * r.liver.mean + 2.0 * r.liver.sd, 1e-12);
-  EXPECT_GT(r.threshold, 3.5);  // 1.5 x 2.5 + 2 x (5% of 2.5)
+  EXPECT_GT(r.threshold, 3.0);  // 1.5 x 2 + 2 x (5.6% of 2)
   // Above it: the three tumours, not the liver.
   int tumours = 0;
   for (const Hotspot& h : r.hotspots) {

@@ -24,7 +24,7 @@ enum Tissue : uint8_t {
   kGas,          // inside the body: airways, bowel gas
   kSkin, kFat, kMuscle, kSoft, kLung,
   kCortical, kMarrow, kDisc, kCartilage, kCord, kCsf, kGray, kWhite,
-  kMyocardium, kBlood, kLiver, kSpleen, kKidney, kRenalPelvis, kUreter, kUrine,
+  kHeartWall, kMyocardium, kBlood, kLiver, kSpleen, kKidney, kRenalPelvis, kUreter, kUrine,
   kStomachWall, kStomachContent, kBowelWall, kBowelContent, kStool,
   kTissueCount  // lesion n has label kTissueCount + n
 };
@@ -52,13 +52,14 @@ constexpr TissueValues kTissues[kTissueCount] = {
     /* csf          */ {8, 2, 0.3, 120},
     /* gray         */ {40, 3, 9.0, 420},
     /* white        */ {28, 3, 4.0, 560},     // white matter brighter than gray on T1
-    /* myocardium   */ {90, 5, 5.0, 420},
+    /* heart wall   */ {80, 5, 1.5, 420},     // atria and right ventricle: little FDG
+    /* myocardium   */ {90, 5, 5.0, 420},     // the left ventricle's wall: hot
     /* blood        */ {170, 5, 1.6, 200},    // the blood pool
     /* liver        */ {100, 5, 2.0, 600},    // a little brighter than muscle on T1
     /* spleen       */ {110, 5, 1.8, 400},
     /* kidney       */ {160, 8, 4.0, 380},
     /* renal pelvis */ {10, 2, 8.0, 100},     // urine in the collecting system
-    /* ureter       */ {10, 2, 5.0, 100},
+    /* ureter       */ {10, 2, 4.0, 100},     // thin: its blurred peak stays under SUV 2.5
     /* urine        */ {10, 2, 40.0, 100},    // FDG is excreted: the hottest spot
     /* stomach wall */ {60, 5, 1.8, 400},
     /* stomach cont */ {10, 3, 0.3, 120},
@@ -282,7 +283,7 @@ const std::vector<Organ>& organ_table() {
         {"brain", {0, 35, 185}},            // white matter, clear of the ventricles
         {"skull", {64.8, 0, 176}},          // the vault's outer table, on its side
         {"heart", {-32, 28, -34}},          // the left ventricle's blood pool
-        {"myocardium", {-61, 28, -34}},     // the left ventricle's lateral wall
+        {"myocardium", {-57.5, 28, -34}},   // the left ventricle's lateral wall
         {"lung_right", {60, 15, -35}},      // clear of vessels and bronchi (by search)
         {"lung_left", {-60, -50, 0}},
         {"liver", {65, 10, -90}},
@@ -460,7 +461,8 @@ Body anatomy() {
   const glm::dvec3 lung_rc{80, 0, -10}, lung_rs{58, 85, 62}, lung_lc{-80, 0, -10}, lung_ls{56, 85, 60};
   b.ellipsoid(kLung, lung_rc, lung_rs);
   b.ellipsoid(kLung, lung_lc, lung_ls);  // smaller: the heart sits left
-  b.ellipsoid(kMyocardium, {-20, 30, -30}, {50, 45, 42});
+  b.ellipsoid(kHeartWall, {-20, 30, -30}, {50, 45, 42});
+  b.ellipsoid(kMyocardium, organ("heart"), {31, 31, 37}, all_space(), glm::dmat3(1.0), bit(kHeartWall));
   b.ellipsoid(kBlood, organ("heart"), {20, 20, 26});      // left ventricle
   b.ellipsoid(kBlood, {8, 45, -32}, {18, 12, 24});       // right ventricle
   b.ellipsoid(kBlood, {-15, 2, -8}, {20, 12, 13});       // left atrium

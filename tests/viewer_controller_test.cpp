@@ -186,7 +186,7 @@ TEST(ViewerController, DoubleClickOnHotSpotAddsCloseupAtTheMaxPosition) {
 // here in double precision from DESIGN.md's 3D closeup ray.
 TEST(ViewerController, DoubleClickInside3DCloseupRecentresItsVolumeDomain) {
   Viewer v(world().scene());
-  const int b = 3;
+  const int b = 6;  // the demo scene's PET MIP closeup
   const Closeup before = v.f.closeups[size_t(b)];
   ASSERT_EQ(before.kind, CloseupKind::Volume3D);
   ASSERT_EQ(before.style3d, Style3D::Mip);

@@ -40,6 +40,21 @@ PhantomFiles write_phantom_files(const Phantom& ph, const std::string& dir, bool
   return f;
 }
 
+namespace {
+
+// Camera (closeup rotation) looking from a named side, turned by azimuth
+// (counter-clockwise about +z seen from above) and elevation (positive
+// looks down), as the overview's camera is set.
+glm::dvec4 view_rotation(View v, double azimuth_deg, double elevation_deg) {
+  OverviewSettings o;
+  o.view = v;
+  o.azimuth_deg = azimuth_deg;
+  o.elevation_deg = elevation_deg;
+  return overview_rotation(o);
+}
+
+}  // namespace
+
 Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   Scene s;
   auto vol = [](const std::string& name, const std::string& path, Modality m) {
@@ -54,76 +69,83 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   s.volumes[2].transform = s.volumes[2].resolved_transform = files.mr_transform;
   s.image = {1024, 1024};
   s.overview.reference = "PET";
-  const glm::dvec4 q = overview_rotation(s.overview);
   auto lesion = [&](const std::string& name) {
     for (const Lesion& l : ph.lesions)
       if (l.name == name) return l;
     throw Error("phantom has no lesion '" + name + "'");
   };
-  Closeup throat;
-  throat.kind = CloseupKind::Volume3D;
-  throat.volumes = {"CT", "PET"};
-  throat.style3d = Style3D::Ghosting;
-  throat.center_mm = lesion("throat").center_mm;
-  throat.size_mm = 70;
-  throat.rotation = q;
-  throat.importance = 0.8;
-  throat.annotation = "throat: hot nodule";
-  Closeup chest;
-  chest.kind = CloseupKind::Slice2D;
-  chest.volumes = {"CT", "PET"};
-  chest.style2d = Style2D::Fused;
-  chest.alignment = Alignment::Axial;
-  chest.normal = alignment_normal(Alignment::Axial);
-  chest.center_mm = lesion("chest").center_mm;
-  chest.size_mm = 110;
-  chest.importance = 0.9;
-  chest.annotation = "right lung mass";
-  Closeup abdomen;
-  abdomen.kind = CloseupKind::Volume3D;
-  abdomen.volumes = {"CT", "PET"};
-  abdomen.style3d = Style3D::PetModulatedCt;
-  abdomen.center_mm = lesion("abdomen").center_mm;
-  abdomen.size_mm = 60;
-  abdomen.rotation = q;
-  abdomen.importance = 0.7;
-  Closeup bladder;
-  bladder.kind = CloseupKind::Volume3D;
-  bladder.volumes = {"PET"};
-  bladder.style3d = Style3D::Mip;
-  bladder.center_mm = 0.5 * (lesion("bladder_adjacent").center_mm + phantom_bladder_center_mm());
-  bladder.size_mm = 80;
-  bladder.rotation = q;
-  bladder.importance = 0.5;
-  bladder.annotation = "spot beside bladder";
-  Closeup mri;
-  mri.kind = CloseupKind::Slice2D;
-  mri.volumes = {"MR"};
-  mri.style2d = Style2D::Slice;
-  mri.alignment = Alignment::Coronal;
-  mri.normal = alignment_normal(Alignment::Coronal);
-  mri.center_mm = lesion("abdomen").center_mm;
-  mri.size_mm = 90;
-  mri.importance = 0.6;
-  // The chest lesion's slice twice, side by side, each closeup with its own
-  // CT window (Closeup::display): lung and bone.
-  auto ct_window = [&](const std::string& preset, const std::string& note) {
+  auto closeup_3d = [](Style3D style, glm::dvec3 center, double size, glm::dvec4 rotation, double importance,
+                       const std::string& note) {
     Closeup c;
-    c.kind = CloseupKind::Slice2D;
-    c.volumes = {"CT"};
-    c.style2d = Style2D::Slice;
-    c.alignment = Alignment::Axial;
-    c.normal = alignment_normal(Alignment::Axial);
-    c.center_mm = lesion("chest").center_mm;
-    c.size_mm = 140;
-    c.importance = 0.55;
-    const WindowPreset& p = window_preset(preset, Modality::CT);
-    c.display["CT"].window = p.range;
-    c.display["CT"].window_preset = p.name;
+    c.kind = CloseupKind::Volume3D;
+    c.volumes = {"CT", "PET"};
+    c.style3d = style;
+    c.center_mm = center;
+    c.size_mm = size;
+    c.rotation = rotation;
+    c.importance = importance;
     c.annotation = note;
     return c;
   };
-  s.closeups = {throat, chest, abdomen, bladder, mri, ct_window("lung", "lung window"), ct_window("bone", "bone window")};
+  auto closeup_2d = [](std::vector<std::string> volumes, Style2D style, Alignment a, glm::dvec3 center, double size,
+                       double importance, const std::string& note) {
+    Closeup c;
+    c.kind = CloseupKind::Slice2D;
+    c.volumes = std::move(volumes);
+    c.style2d = style;
+    c.alignment = a;
+    c.normal = alignment_normal(a);
+    c.center_mm = center;
+    c.size_mm = size;
+    c.importance = importance;
+    c.annotation = note;
+    return c;
+  };
+  auto ct_window = [](Closeup c, const std::string& preset) {
+    const WindowPreset& p = window_preset(preset, Modality::CT);
+    c.display["CT"].window = p.range;
+    c.display["CT"].window_preset = p.name;
+    return c;
+  };
+  // 3D closeups, each looking at its lesion where its anatomy shows best
+  // (ghosting: the CT's surfaces fade where they face the viewer and stay at
+  // silhouettes, so the uptake inside shows through): the throat node from
+  // the front left, beside the trachea with the cervical spine behind it;
+  // the chest mass from the right and in front, inside the rib cage among
+  // the lung's vessels; the para-aortic node from behind on the left,
+  // between the left kidney, the psoas and the spine (PET-modulated CT);
+  // the spot beside the bladder from the front and above, beside the
+  // bladder's wall, and once more as a PET MIP, which separates it from
+  // the bladder's glow (section 5). The 2D closeups use the windows that
+  // suit them: the chest slice in a lung window under the PET, the abdomen
+  // in a soft-tissue window, the MRI through the kidneys and the spine.
+  // The order is part of the demo's interface: the viewer tests address
+  // closeups by index (0, 2, 3: 3D; 1: the fused slice; 5: a CT window of
+  // its own; 6: the PET MIP).
+  const Lesion throat = lesion("throat"), chest = lesion("chest"), abdomen = lesion("abdomen");
+  const glm::dvec3 bladder_spot = 0.5 * (lesion("bladder_adjacent").center_mm + phantom_bladder_center_mm());
+  Closeup pet_mip = closeup_3d(Style3D::Mip, bladder_spot, 80, view_rotation(View::Anterior, 0, 0), 0.45,
+                               "spot beside bladder (PET)");
+  pet_mip.volumes = {"PET"};
+  s.closeups = {
+      closeup_3d(Style3D::Ghosting, throat.center_mm + glm::dvec3(8, -14, -6), 80,
+                 view_rotation(View::Anterior, 45, 15), 0.8, "throat: hot node"),
+      ct_window(closeup_2d({"CT", "PET"}, Style2D::Fused, Alignment::Axial, chest.center_mm, 140, 0.7,
+                           "right lung mass, lung window"),
+                "lung"),
+      closeup_3d(Style3D::PetModulatedCt, abdomen.center_mm + glm::dvec3(10, -20, 5), 100,
+                 view_rotation(View::Posterior, -50, 20), 0.7, "para-aortic node"),
+      closeup_3d(Style3D::Ghosting, bladder_spot, 100, view_rotation(View::Anterior, 0, 35), 0.55,
+                 "spot beside bladder"),
+      closeup_2d({"MR"}, Style2D::Slice, Alignment::Coronal, abdomen.center_mm + glm::dvec3(10, -35, 10), 110, 0.5,
+                 "T1 MRI"),
+      ct_window(closeup_2d({"CT"}, Style2D::Slice, Alignment::Axial, abdomen.center_mm + glm::dvec3(0, -20, 0), 120,
+                           0.5, "abdomen, soft-tissue window"),
+                "soft-tissue"),
+      pet_mip,
+      closeup_3d(Style3D::Ghosting, chest.center_mm + glm::dvec3(22, 0, 0), 110, view_rotation(View::Right, 30, 10),
+                 0.9, "right lung mass"),
+  };
   return s;
 }
 

@@ -26,10 +26,12 @@ glm::dmat4 phantom_mr_misregistration();
 // transform lines it up with the CT and PET again.
 PhantomFiles write_phantom_files(const Phantom& ph, const std::string& dir, bool compress);
 
-// A PET MIP overview with closeups on the three tumours (3D ghosting on the
-// throat, a 2D fused axial slice on the chest, 3D PET-modulated CT on the
-// abdomen), a 3D PET MIP on the spot beside the bladder and a coronal MR
-// slice; `files` are the volume paths written into the scene.
+// A PET MIP overview with closeups on the three tumours and the spot beside
+// the bladder, each 3D closeup in its anatomical context (CT ghosting on the
+// throat, the chest and the bladder, PET-modulated CT on the abdomen), a 3D
+// PET MIP on the bladder spot, 2D slices in lung and soft-tissue windows
+// and a coronal MR slice; `files` are the volume paths written into the
+// scene.
 Scene figure1_scene(const Phantom& ph, const PhantomFiles& files);
 
 }  // namespace closeup

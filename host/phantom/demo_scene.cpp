@@ -127,6 +127,14 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   Closeup pet_mip = closeup_3d(Style3D::Mip, bladder_spot, 80, view_rotation(View::Anterior, 0, 0), 0.45,
                                "spot beside bladder (PET)");
   pet_mip.volumes = {"PET"};
+  // The chest closeup's CT shows the lung's contrast-filled vessels (about
+  // 170 HU, transparent in the default CT transfer function) in red under
+  // the bone, and leaves lung and soft tissue clear.
+  Closeup chest_3d = closeup_3d(Style3D::Ghosting, chest.center_mm + glm::dvec3(22, 0, 0), 110,
+                                view_rotation(View::Right, 30, 10), 0.9, "right lung mass");
+  chest_3d.display["CT"].tf = {{-1000, 0, 0, 0, 0},          {90, 0, 0, 0, 0},
+                               {140, 0.9f, 0.3f, 0.25f, 0.25f}, {210, 0.95f, 0.4f, 0.3f, 0.35f},
+                               {260, 0.95f, 0.92f, 0.85f, 0.25f}, {1200, 1, 1, 0.95f, 0.6f}};
   s.closeups = {
       closeup_3d(Style3D::Ghosting, throat.center_mm + glm::dvec3(8, -14, -6), 80,
                  view_rotation(View::Anterior, 45, 15), 0.8, "throat: hot node"),
@@ -143,8 +151,7 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
                            0.5, "abdomen, soft-tissue window"),
                 "soft-tissue"),
       pet_mip,
-      closeup_3d(Style3D::Ghosting, chest.center_mm + glm::dvec3(22, 0, 0), 110, view_rotation(View::Right, 30, 10),
-                 0.9, "right lung mass"),
+      chest_3d,
   };
   return s;
 }

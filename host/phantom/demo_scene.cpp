@@ -117,8 +117,9 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   // the spot beside the bladder from the front and above, beside the
   // bladder's wall, and once more as a PET MIP, which separates it from
   // the bladder's glow (section 5). The 2D closeups use the windows that
-  // suit them: the chest slice in a lung window under the PET, the abdomen
-  // in a soft-tissue window, the MRI through the kidneys and the spine.
+  // suit them: the abdomen fused over the CT's own soft-tissue window, the
+  // chest slice in a lung window of its own, the MRI through the kidneys
+  // and the spine.
   // The order is part of the demo's interface: the viewer tests address
   // closeups by index (0, 2, 3: 3D; 1: the fused slice; 5: a CT window of
   // its own; 6: the PET MIP).
@@ -138,18 +139,15 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   s.closeups = {
       closeup_3d(Style3D::Ghosting, throat.center_mm + glm::dvec3(8, -14, -6), 80,
                  view_rotation(View::Anterior, 45, 15), 0.8, "throat: hot node"),
-      ct_window(closeup_2d({"CT", "PET"}, Style2D::Fused, Alignment::Axial, chest.center_mm, 140, 0.7,
-                           "right lung mass, lung window"),
-                "lung"),
+      closeup_2d({"CT", "PET"}, Style2D::Fused, Alignment::Axial, abdomen.center_mm + glm::dvec3(0, -20, 0), 120, 0.7,
+                 "abdomen, soft-tissue window"),
       closeup_3d(Style3D::PetModulatedCt, abdomen.center_mm + glm::dvec3(10, -20, 5), 100,
                  view_rotation(View::Posterior, -50, 20), 0.7, "para-aortic node"),
       closeup_3d(Style3D::Ghosting, bladder_spot, 100, view_rotation(View::Anterior, 0, 35), 0.55,
                  "spot beside bladder"),
       closeup_2d({"MR"}, Style2D::Slice, Alignment::Coronal, abdomen.center_mm + glm::dvec3(10, -35, 10), 110, 0.5,
                  "T1 MRI"),
-      ct_window(closeup_2d({"CT"}, Style2D::Slice, Alignment::Axial, abdomen.center_mm + glm::dvec3(0, -20, 0), 120,
-                           0.5, "abdomen, soft-tissue window"),
-                "soft-tissue"),
+      ct_window(closeup_2d({"CT"}, Style2D::Slice, Alignment::Axial, chest.center_mm, 140, 0.6, "lung window"), "lung"),
       pet_mip,
       chest_3d,
   };

@@ -12,6 +12,7 @@
 #include "shared/sampling.h"
 #include "shared/lut.h"
 #include "shared/classify.h"
+#include "shared/shading.h"
 
 #include "packet_march.h"
 
@@ -80,36 +81,80 @@ BrickVisit visit_brick(const CuVolume* v, __global const ushort2* bricks, IndexR
   return b;
 }
 
+// World gradient (per mm) of volume v's field at index point p: central
+// differences of +-1 voxel along its index axes, mapped to world by the
+// transpose of world_to_index (shared/shading.h says why).
+float3 world_gradient(const CuVolume* v, __global const ushort* voxels, float3 p) {
+  const float gx = value_at(v, voxels, p + (float3)(1, 0, 0)) - value_at(v, voxels, p - (float3)(1, 0, 0));
+  const float gy = value_at(v, voxels, p + (float3)(0, 1, 0)) - value_at(v, voxels, p - (float3)(0, 1, 0));
+  const float gz = value_at(v, voxels, p + (float3)(0, 0, 1)) - value_at(v, voxels, p - (float3)(0, 0, 1));
+  return 0.5f * (v->world_to_index[0].xyz * gx + v->world_to_index[1].xyz * gy + v->world_to_index[2].xyz * gz);
+}
+
+// Premultiplied colour of a sample of volume v at index point p whose
+// step-corrected TF colour is c: shaded by its gradient, its extinction
+// modulated by the gradient's magnitude and, for ghosting's context
+// (`ghost`), ghosted at squared distance d2 (mm^2) from the focus
+// (shared/shading.h). A transparent sample needs no gradient.
+float4 shaded_sample(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, __global const ushort* voxels,
+                     float3 p, float4 c, bool ghost, float d2) {
+  float3 rgb = c.xyz;
+  float a = c.w;
+  if (a > 0.0f && (ghost || style_needs_gradient(st))) {
+    const float3 g = world_gradient(v, voxels, p);
+    const float gl = length(g);
+    const float wn = normal_weight(gl, st);
+    const float ndv = gradient_facing(g, gl, cu->forward.xyz, wn);
+    rgb = shade_rgb(st, rgb, ndv, wn);
+    float f = gradient_opacity_factor(st, gl);
+    if (ghost) f *= ghost_factor(ndv, cu->ghost_kappa, d2, cu->ghost_falloff_mm);
+    a = scale_extinction(a, f);
+  }
+  return (float4)(rgb * a, a);
+}
+
 // Premultiplied colour of one classified sample for a multi-volume style at
-// sample values vals[]; a volume whose box the sample lies outside
-// (present[j] false) contributes nothing.
-float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, __global const float4* tf,
-                      const float* vals, const bool* present, float ghost_context, float dt) {
+// sample values vals[] and index points q[] of the volumes; a volume whose
+// box the sample lies outside (present[j] false) contributes nothing. d2:
+// the sample's squared distance from the closeup's centre (ghosting).
+float4 classify_multi(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* st, const int* step_tf,
+                      __global const ushort* voxels, __global const float4* tf, const float* vals, const float3* q,
+                      const bool* present, float d2, float dt) {
+  const int style = cu->style;
   if (style == CU_3D_PET_CT) {
     // CT classified by its TF per mm, its extinction scaled by the PET
-    // uptake (none outside the PET's box), then integrated over the step.
+    // uptake (none outside the PET's box), then integrated over the step;
+    // shaded by the CT's gradient.
     int ct, pt;
     pet_ct_slots(n, st, &ct, &pt);
     if (!present[ct]) return (float4)(0.0f);
     const float4 c = tf_lookup(tf, st[ct].tf_offset, &st[ct], vals[ct]);
     const float m = pt < 0 ? 1.0f : present[pt] ? window_unit(vals[pt], st[pt].window_lo, st[pt].window_hi) : 0.0f;
-    const float a = opacity_of_depth(pet_modulated_extinction(c.w, m) * dt);
-    const float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
+    float tau = pet_modulated_extinction(c.w, m) * dt;
+    float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
+    if (tau > 0.0f && style_needs_gradient(&st[ct])) {
+      const float3 g = world_gradient(&vols[ct], voxels, q[ct]);
+      const float gl = length(g);
+      const float wn = normal_weight(gl, &st[ct]);
+      rgb = shade_rgb(&st[ct], rgb, gradient_facing(g, gl, cu->forward.xyz, wn), wn);
+      tau *= gradient_opacity_factor(&st[ct], gl);
+    }
+    const float a = opacity_of_depth(tau);
     return (float4)(rgb * a, a);
   }
-  // Fusion and ghosting: every volume by its own TF; ghosting keeps the
-  // context (everything but PET) faint.
+  // Fusion and ghosting: every volume by its own TF, shaded; ghosting
+  // ghosts the context (everything but PET).
   float keep = 1.0f;
   float3 sum = (float3)(0.0f);
   float asum = 0.0f;
   for (int j = 0; j < n; ++j) {
     if (!present[j]) continue;
-    const float4 c = tf_lookup(tf, step_tf[j], &st[j], vals[j]);
-    float a = c.w;  // step-corrected table
-    if (style == CU_3D_GHOSTING && st[j].modality != CU_MOD_PT) a *= ghost_context;
-    keep *= 1.0f - a;
-    sum += c.xyz * a;
-    asum += a;
+    const bool ghost = style == CU_3D_GHOSTING && st[j].modality != CU_MOD_PT;
+    const float4 s = shaded_sample(cu, &vols[j], &st[j], voxels, q[j], tf_lookup(tf, step_tf[j], &st[j], vals[j]),
+                                   ghost, d2);
+    keep *= 1.0f - s.w;
+    sum += s.xyz;
+    asum += s.w;
   }
   const float a = 1.0f - keep;
   return asum > 0.0f ? (float4)(sum * (a / asum), a) : (float4)(0.0f);
@@ -118,12 +163,7 @@ float4 classify_multi(int style, int n, const CuStyle* st, const int* step_tf, _
 float4 shade_iso(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, int n, const CuVolume* vols,
                  const CuStyle* styles, __global const ushort* voxels, __global const float4* tf, float3 pw,
                  float3 pi) {
-  // Central differences in index space, mapped to a world normal by the
-  // transpose of world_to_index.
-  const float gx = value_at(v, voxels, pi + (float3)(1, 0, 0)) - value_at(v, voxels, pi - (float3)(1, 0, 0));
-  const float gy = value_at(v, voxels, pi + (float3)(0, 1, 0)) - value_at(v, voxels, pi - (float3)(0, 1, 0));
-  const float gz = value_at(v, voxels, pi + (float3)(0, 0, 1)) - value_at(v, voxels, pi - (float3)(0, 0, 1));
-  const float3 g = v->world_to_index[0].xyz * gx + v->world_to_index[1].xyz * gy + v->world_to_index[2].xyz * gz;
+  const float3 g = world_gradient(v, voxels, pi);
   const float3 view = -cu->forward.xyz;
   const float gl = length(g);
   const float3 nrm = gl > 0.0f ? g / gl : view;
@@ -148,6 +188,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
   const float k = cu->mm_per_px;
   const float3 fwd = cu->forward.xyz;
   const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
+  const float rho2 = (off.x * off.x + off.y * off.y) * k * k;  // the ray's squared distance from the centre
   // The analytic sphere entry/exit: chord of the volume domain's sphere.
   float chord;  // half the chord length
   if (!closeup_sphere_chord(off, k, 0.5f * cu->size_mm, &chord)) return (float4)(0.0f);
@@ -286,17 +327,18 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 #endif
     float4 s;
     if (style == CU_3D_DVR || n == 1) {
-      const float4 c = tf_lookup(tf, step_tf[0], st, value_at(v, voxels, rays[0].o + rays[0].d * t));
-      s = (float4)(c.xyz * c.w, c.w);  // step-corrected table
+      const float3 q = rays[0].o + rays[0].d * t;
+      s = shaded_sample(cu, v, st, voxels, q, tf_lookup(tf, step_tf[0], st, value_at(v, voxels, q)), false, 0.0f);
     } else {
       float vals[CU_MAX_CLOSEUP_VOLUMES];
+      float3 q[CU_MAX_CLOSEUP_VOLUMES];
       bool present[CU_MAX_CLOSEUP_VOLUMES];
       for (int j = 0; j < n; ++j) {
-        const float3 q = rays[j].o + rays[j].d * t;
-        present[j] = index_inside(q, vols[j].dims.x, vols[j].dims.y, vols[j].dims.z);
-        vals[j] = value_at(&vols[j], voxels, q);
+        q[j] = rays[j].o + rays[j].d * t;
+        present[j] = index_inside(q[j], vols[j].dims.x, vols[j].dims.y, vols[j].dims.z);
+        vals[j] = value_at(&vols[j], voxels, q[j]);
       }
-      s = classify_multi(style, n, styles, step_tf, tf, vals, present, cu->ghost_context, dt);
+      s = classify_multi(cu, n, vols, styles, step_tf, voxels, tf, vals, q, present, rho2 + t * t, dt);
     }
     acc += (1.0f - acc.w) * s;
     if (acc.w >= cutoff) break;
@@ -520,6 +562,7 @@ typedef struct {
   float dx[CU_MAX_CLOSEUP_VOLUMES * LANES], dy[CU_MAX_CLOSEUP_VOLUMES * LANES], dz[CU_MAX_CLOSEUP_VOLUMES * LANES];
   int k0[LANES], k1[LANES];
   int kmin, kmax;
+  float rho2[LANES];  // 3D: each lane's squared distance (mm^2) from the closeup's centre, in its plane
 } PacketRays;
 
 void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id_a, int id, int px0, int py0,
@@ -534,6 +577,7 @@ void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id
   for (int l = 0; l < LANES; ++l) {
     const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu->screen_x, cu->screen_y);
     const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
+    pr->rho2[l] = (off.x * off.x + off.y * off.y) * k * k;
     for (int j = 0; j < n; ++j) {
       const float3 oi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], o);
       const int i = j * LANES + l;
@@ -584,7 +628,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
                                                  cu->tf_step_offsets.w};
     multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
-                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->ghost_context, r, g, b, a);
+                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu, pr.rho2, r, g, b, a);
   } else if (style == CU_3D_MIP) {
     // Only the colour counts: values below the window's bottom all map to
     // its first colour and those above its top to its last, so the march
@@ -616,7 +660,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
               pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a);
   } else {
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
-              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, r, g, b, a);
+              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->forward.xyz, r, g, b, a);
   }
   store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
 }

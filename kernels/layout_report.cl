@@ -36,7 +36,7 @@ __kernel void layout_report(__global const CuVolume* v, __global const CuOvervie
   out[i++] = OFF(cu, style);
   out[i++] = OFF(cu, volume_count);
   out[i++] = OFF(cu, mm_per_px);
-  out[i++] = OFF(cu, ghost_context);
+  out[i++] = OFF(cu, ghost_kappa);
   out[i++] = (int)sizeof(CuFrame);
   out[i++] = OFF(fr, background);
   out[i++] = OFF(fr, width);

@@ -12,6 +12,7 @@
 #include "shared/sampling.h"
 #include "shared/classify.h"
 #include "shared/lut.h"
+#include "shared/shading.h"
 
 #include "shared/packet.h"
 
@@ -378,17 +379,89 @@ void mip_march(const CuVolume* volp, __global const ushort* voxels, __global con
                   vmax_out, kbest_out);
 }
 
+realv packet_opacity_of_depth(realv tau);
+
+// Physical value at index points (x, y, z), one per lane.
+realv packet_value_at(const PacketVolume* v, realv x, realv y, realv z) {
+  const PacketSample s = packet_point_sample(v, x, y, z);
+  return packet_value(v, &s);
+}
+
+// World gradient (per mm) of the field at each lane's sample: world_gradient
+// in closeups.cl (central differences of +-1 voxel along the index axes,
+// mapped by the transpose of world_to_index) per lane.
+void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSample* s, realv* gx, realv* gy,
+                     realv* gz) {
+  const realv x = s->px, y = s->py, z = s->pz;
+  const realv ix = packet_value_at(v, x + 1.0f, y, z) - packet_value_at(v, x - 1.0f, y, z);
+  const realv iy = packet_value_at(v, x, y + 1.0f, z) - packet_value_at(v, x, y - 1.0f, z);
+  const realv iz = packet_value_at(v, x, y, z + 1.0f) - packet_value_at(v, x, y, z - 1.0f);
+  const float4 w0 = vol->world_to_index[0], w1 = vol->world_to_index[1], w2 = vol->world_to_index[2];
+  *gx = 0.5f * (w0.x * ix + w1.x * iy + w2.x * iz);
+  *gy = 0.5f * (w0.y * ix + w1.y * iy + w2.y * iz);
+  *gz = 0.5f * (w0.z * ix + w1.z * iy + w2.z * iz);
+}
+
+// normal_weight, gradient_facing and shade_rgb (shared/shading.h) per lane:
+// the facing |n . v| of gradient (gx, gy, gz) of length gl, and the sample's
+// colour (r, g, b) lit by style st (unchanged when st does not shade).
+realv packet_light(const CuStyle* st, realv gx, realv gy, realv gz, realv gl, float3 forward, realv* r, realv* g,
+                   realv* b) {
+  const float eps = fmax(CU_GRADIENT_EPS * (st->tf_hi - st->tf_lo), 1e-30f);
+  const realv wn = clamp((gl - eps) / eps, (realv)0.0f, (realv)1.0f);
+  const realv c = select((realv)1.0f,
+                         clamp(fabs(gx * forward.x + gy * forward.y + gz * forward.z) / gl, (realv)0.0f, (realv)1.0f),
+                         gl > 0.0f);
+  const realv ndv = 1.0f - wn * (1.0f - c);
+  if (st->shade) {
+    const realv k = st->ambient + st->diffuse * ndv;
+    const realv spec = st->specular > 0.0f ? wn * st->specular * pow(ndv, (realv)st->shininess) : (realv)0.0f;
+    *r = clamp(*r * k + spec, (realv)0.0f, (realv)1.0f);
+    *g = clamp(*g * k + spec, (realv)0.0f, (realv)1.0f);
+    *b = clamp(*b * k + spec, (realv)0.0f, (realv)1.0f);
+  }
+  return ndv;
+}
+
+// shaded_sample (closeups.cl) per lane: the step-corrected straight colour
+// (r, g, b, a) of a sample of volume v at s becomes its premultiplied colour,
+// shaded by the gradient, its extinction modulated by the gradient's
+// magnitude and, for ghosting's context (`ghost`), ghosted at squared
+// distance d2 from the closeup's centre (shared/shading.h). The gradient is
+// taken only when a lane in `live` has a non-zero opacity: a transparent
+// sample shows nothing however it is lit.
+void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st, const PacketSample* s, float3 forward,
+                  intv live, bool ghost, float kappa, float falloff_mm, realv d2, realv* r, realv* g, realv* b,
+                  realv* a) {
+  if ((ghost || style_needs_gradient(st)) && ANY(live & (*a > 0.0f))) {
+    realv gx, gy, gz;
+    packet_gradient(v, vol, s, &gx, &gy, &gz);
+    const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
+    const realv ndv = packet_light(st, gx, gy, gz, gl, forward, r, g, b);
+    realv f = st->gradient_scale > 0.0f ? fmin((realv)1.0f, gl / st->gradient_scale) : (realv)1.0f;
+    if (ghost) {
+      const realv q = d2 * (1.0f / (falloff_mm * falloff_mm));
+      const realv w = 1.0f / (1.0f + q * q);
+      f *= 1.0f - w * (1.0f - pow(clamp(1.0f - ndv, (realv)0.0f, (realv)1.0f), (realv)kappa));
+    }
+    *a = select(packet_opacity_of_depth(-f * log1p(-fmin(*a, (realv)CU_MAX_STEP_OPACITY))), *a, f == 1.0f);
+  }
+  *r *= *a;
+  *g *= *a;
+  *b *= *a;
+}
+
 // Front-to-back emission-absorption of LANES rays through one volume
 // classified by its TF (a table whose opacity is corrected for dt), with early
 // termination at `cutoff` per lane and the packet ending when every lane has
 // terminated. Bricks whose value range the TF maps to full transparency are
-// skipped for the packet. Same inputs as mip_march; returns premultiplied
-// rgba per lane.
+// skipped for the packet. Same inputs as mip_march, and the closeup's
+// forward axis for shading (packet_shade); returns premultiplied rgba per lane.
 void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __global const ushort* voxels,
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
-               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float* r_out,
-               float* g_out, float* b_out, float* a_out) {
+               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float3 forward,
+               float* r_out, float* g_out, float* b_out, float* a_out) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
@@ -412,11 +485,12 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
 #endif
     realv cr, cg, cb, a;
     packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
-    const realv keep = select((realv)0.0f, (1.0f - aa) * a, alive);
+    packet_shade(&v, volp, &st, &s, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, &cr, &cg, &cb, &a);
+    const realv keep = select((realv)0.0f, 1.0f - aa, alive);  // cr..a premultiplied
     ar += keep * cr;
     ag += keep * cg;
     ab += keep * cb;
-    aa += keep;
+    aa += keep * a;
     ++k;
   }
   STOREF(ar, r_out);
@@ -486,7 +560,8 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
                  __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
                  const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
-                 float cutoff, float ghost_context, float* r_out, float* g_out, float* b_out, float* a_out) {
+                 float cutoff, const CuCloseup* cu, const float* rho2, float* r_out, float* g_out, float* b_out,
+                 float* a_out) {
   PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j)
     v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
@@ -495,6 +570,9 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   const bool pet_ct = style == CU_3D_PET_CT;
   int ct, pt;
   pet_ct_slots(n, sts, &ct, &pt);
+
+  const float3 forward = cu->forward.xyz;
+  const realv rho2v = LOADF(rho2);
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   int k_same = kmin - 1;
@@ -546,26 +624,42 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         m = select((realv)0.0f,
                    packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
                    packet_present(&v[pt], &s[pt]));
-      const realv tau = fmax(ca, (realv)0.0f) * (CU_PET_MODULATION_GAIN * dt) * m * m;
-      sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&v[ct], &s[ct]));
+      realv tau = fmax(ca, (realv)0.0f) * (CU_PET_MODULATION_GAIN * dt) * m * m;
       realv lr, lg, lb;
       packet_lut_rgb(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
-      sr = mix(cr, lr, m) * sa;
-      sg = mix(cg, lg, m) * sa;
-      sb = mix(cb, lb, m) * sa;
+      sr = mix(cr, lr, m);
+      sg = mix(cg, lg, m);
+      sb = mix(cb, lb, m);
+      // Shaded by the CT's gradient (classify_multi), its extinction
+      // modulated by the gradient's magnitude.
+      if (style_needs_gradient(&sts[ct]) && ANY(alive & (tau > 0.0f))) {
+        realv gx, gy, gz;
+        packet_gradient(&v[ct], &vols[ct], &s[ct], &gx, &gy, &gz);
+        const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
+        const CuStyle* sc = &sts[ct];
+        packet_light(sc, gx, gy, gz, gl, forward, &sr, &sg, &sb);
+        if (sc->gradient_scale > 0.0f) tau *= fmin((realv)1.0f, gl / sc->gradient_scale);
+      }
+      sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&v[ct], &s[ct]));
+      sr *= sa;
+      sg *= sa;
+      sb *= sa;
     } else {
-      // Every volume by its own step-corrected TF; ghosting keeps the context
-      // (everything but PET) faint.
+      // Every volume by its own step-corrected TF, shaded; ghosting ghosts
+      // the context (everything but PET).
       realv keep = (realv)1.0f, sum_r = (realv)0.0f, sum_g = (realv)0.0f, sum_b = (realv)0.0f, asum = (realv)0.0f;
+      const realv d2 = rho2v + t * t;
       for (int j = 0; j < n; ++j) {
         realv cr, cg, cb, a;
         packet_tf(tf, step_tf[j], &sts[j], packet_value(&v[j], &s[j]), &cr, &cg, &cb, &a);
-        if (style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT) a *= ghost_context;
         a = select((realv)0.0f, a, packet_present(&v[j], &s[j]));
+        const bool ghost = style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT;
+        packet_shade(&v[j], &vols[j], &sts[j], &s[j], forward, alive, ghost, cu->ghost_kappa, cu->ghost_falloff_mm, d2,
+                     &cr, &cg, &cb, &a);  // premultiplied from here
         keep *= 1.0f - a;
-        sum_r += cr * a;
-        sum_g += cg * a;
-        sum_b += cb * a;
+        sum_r += cr;
+        sum_g += cg;
+        sum_b += cb;
         asum += a;
       }
       const intv some = asum > 0.0f;
@@ -586,12 +680,6 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   STOREF(ag, g_out);
   STOREF(ab, b_out);
   STOREF(aa, a_out);
-}
-
-// Physical value at index points (x, y, z), one per lane.
-realv packet_value_at(const PacketVolume* v, realv x, realv y, realv z) {
-  const PacketSample s = packet_point_sample(v, x, y, z);
-  return packet_value(v, &s);
 }
 
 // x^32 by five squarings (the iso style's specular exponent).

@@ -24,7 +24,7 @@ TEST(ParamLayout, KernelReportsTheHostsSizesAndOffsets) {
       int(offsetof(CuCloseup, styles)),
       int(offsetof(CuCloseup, screen_x)), int(offsetof(CuCloseup, radius_px)), int(offsetof(CuCloseup, size_mm)),
       int(offsetof(CuCloseup, kind)), int(offsetof(CuCloseup, style)), int(offsetof(CuCloseup, volume_count)),
-      int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_context)),
+      int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_kappa)),
       int(sizeof(CuFrame)),     int(offsetof(CuFrame, background)), int(offsetof(CuFrame, width)),
       int(offsetof(CuFrame, closeup_count)), int(offsetof(CuFrame, tile_count)),
       int(sizeof(CuDecoration)), int(offsetof(CuDecoration, kind)), int(offsetof(CuDecoration, fan_visible)),

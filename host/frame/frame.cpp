@@ -294,6 +294,8 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
     for (int j = 0; j < cus[i].volume_count && j < 4; ++j) {
       const ShownVolume& s = shown[size_t(slots[j])];
       k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+      const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
+      k.add(sh.on).add(sh.ambient).add(sh.diffuse).add(sh.specular).add(sh.shininess).add(sh.gradient_scale);
       for (const auto& e : s.tf.entries) k.add(e);
     }
     keys.push_back(k.str());

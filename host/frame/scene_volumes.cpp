@@ -78,6 +78,7 @@ ShownVolume shown_volume(const VolumeStyle& style, const Volume& v) {
   s.lut = style.lut ? *style.lut : *d.lut;
   s.fused_lut = style.fused_lut ? *style.fused_lut : *d.fused_lut;
   s.tf = make_tf_table(style.tf.empty() ? default_tf(style.modality, s.window) : style.tf);
+  s.shading = resolve_shading(shading_defaults(style.modality), style.shading);
   return s;
 }
 
@@ -142,6 +143,7 @@ void apply_closeup_displays(const Scene& scene, const SceneVolumes& vols, const 
           s.window = *w;
       }
       if (d.lut) s.lut = *d.lut;
+      if (!d.shading.empty()) s.shading = resolve_shading(s.shading.value_or(shading_defaults(s.modality)), d.shading);
       if (!d.tf.empty())
         s.tf = make_tf_table(d.tf);
       else if (s.window != before && style.tf.empty())

@@ -53,7 +53,8 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   const ShownVolume& primary = shown[size_t(dev[0])];
   p.iso_value = float(c.iso_value.value_or(0.5 * (primary.window.x + primary.window.y)));
   p.opacity_cutoff = kOpacityCutoff;
-  p.ghost_context = kGhostContext;
+  p.ghost_kappa = float(c.ghosting.kappa.value_or(kGhostKappa));
+  p.ghost_falloff_mm = float(c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm));
   return p;
 }
 
@@ -127,8 +128,10 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   std::vector<float> prefix;
   for (size_t i = 0; i < shown.size(); ++i) {
     const ShownVolume& s = shown[i];
+    const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
     st[i] = CuStyle{float(s.window.x), float(s.window.y), int(s.lut), int(s.fused_lut), s.tf.lo, s.tf.hi,
-                    int(tf.size()), int(s.modality)};
+                    int(tf.size()), int(s.modality), sh.on ? 1 : 0, float(sh.ambient), float(sh.diffuse),
+                    float(sh.specular), float(sh.shininess), float(sh.gradient_scale), 0, 0};
     if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");
     tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
     prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());

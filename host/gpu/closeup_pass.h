@@ -4,6 +4,7 @@
 // every other pixel keeps its values in the persistent output buffers.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -23,11 +24,18 @@ struct ShownVolume {
   glm::dvec2 window{0, 1};
   Lut lut = Lut::Gray, fused_lut = Lut::Gray;
   TfTable tf;
+  // 3D closeups' shading (kernels/shared/shading.h); empty: shading_defaults(modality).
+  std::optional<ShadingParams> shading;
 };
 
 constexpr int kTile = CU_TILE;       // tile edge (px) = work-group edge
 constexpr float kOpacityCutoff = 0.99f;
-constexpr float kGhostContext = 0.3f;  // ghosting: opacity scale of the context
+// Ghosting (Closeup::ghosting) when the session gives nothing: the
+// exponent of (1 - |n . v|), and the falloff distance as a fraction of the
+// sphere's diameter (two radii: the whole sphere is ghosted, its rim 6%
+// less; a smaller falloff_mm keeps ghosting near the focus).
+constexpr double kGhostKappa = 2.0;
+constexpr double kGhostFalloffOfDiameter = 1.0;
 
 // The parameter-buffer entry of one closeup (screen domain must be set).
 // `device_volumes` are the device indices of its volumes, primary first.

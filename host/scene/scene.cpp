@@ -90,6 +90,22 @@ glm::dvec3 alignment_normal(Alignment a) {
   throw Error("an oblique 2D closeup has no derived normal: it must be given");
 }
 
+ShadingParams shading_defaults(Modality m) {
+  ShadingParams p;
+  p.on = m != Modality::PT;
+  return p;
+}
+
+ShadingParams resolve_shading(ShadingParams p, const Shading& s) {
+  if (s.on) p.on = *s.on;
+  if (s.ambient) p.ambient = *s.ambient;
+  if (s.diffuse) p.diffuse = *s.diffuse;
+  if (s.specular) p.specular = *s.specular;
+  if (s.shininess) p.shininess = *s.shininess;
+  if (s.gradient_scale) p.gradient_scale = *s.gradient_scale;
+  return p;
+}
+
 VolumeStyle default_style(Modality m) {
   VolumeStyle s;
   s.modality = m;

@@ -33,6 +33,34 @@ struct TfPoint {
   float r, g, b, a;                           // 0..1; a as make_tf_table reads it
 };
 
+// Shaded volume rendering of a volume in the 3D closeups' dvr, fusion,
+// pet-modulated-ct and ghosting styles (kernels/shared/shading.h: Blinn-Phong
+// with a headlight from the sample's world gradient). What is left empty
+// takes the value below it: a closeup's override, then the volume's style,
+// then shading_defaults(modality).
+struct Shading {
+  std::optional<bool> on;
+  std::optional<double> ambient, diffuse, specular, shininess;
+  // Gradient-magnitude opacity modulation: extinction scaled by
+  // min(1, |gradient| / gradient_scale), gradient in data units per mm;
+  // 0: off.
+  std::optional<double> gradient_scale;
+  bool empty() const { return !on && !ambient && !diffuse && !specular && !shininess && !gradient_scale; }
+};
+struct ShadingParams {
+  bool on = false;
+  double ambient = 0.3, diffuse = 0.7, specular = 0.25, shininess = 24.0, gradient_scale = 0.0;
+  bool operator==(const ShadingParams& o) const {
+    return on == o.on && ambient == o.ambient && diffuse == o.diffuse && specular == o.specular &&
+           shininess == o.shininess && gradient_scale == o.gradient_scale;
+  }
+};
+// On for CT, MR and other anatomy, off for PET (its uptake has no surfaces
+// worth lighting); the same terms for all.
+ShadingParams shading_defaults(Modality m);
+// `s`'s settings over `base`.
+ShadingParams resolve_shading(ShadingParams base, const Shading& s);
+
 // How a volume is shown wherever it appears (overview, closeups).
 struct VolumeStyle {
   std::string name;                           // the volume's name in the scene
@@ -55,6 +83,7 @@ struct VolumeStyle {
   // PET is read as hot-on-gray, while its overview MIP reads best inverted.
   std::optional<Lut> fused_lut;
   std::vector<TfPoint> tf;                    // sorted by value; empty = derive from data
+  Shading shading;                            // 3D closeups; empty = shading_defaults(modality)
 };
 
 // Defaults per modality, filled in by the session loader where a volume
@@ -130,8 +159,18 @@ struct DisplayOverride {
   std::string window_preset;                  // as VolumeStyle::window_preset
   std::optional<Lut> lut;                     // shown alone
   std::vector<TfPoint> tf;                    // empty: the volume's (or its default for this window)
+  Shading shading;                            // over the volume's shading
   // (The iso value, `display.V.iso` in the session, is Closeup::iso_value.)
-  bool empty() const { return !window && window_preset.empty() && !lut && tf.empty(); }
+  bool empty() const { return !window && window_preset.empty() && !lut && tf.empty() && shading.empty(); }
+};
+
+// Ghosting of a 3D closeup (kernels/shared/shading.h ghost_factor): the
+// context's extinction is scaled by (1 - |n . v|)^kappa, faded out with the
+// distance from the closeup's centre (the focus) over falloff_mm. Empty:
+// kappa kGhostKappa, falloff the sphere's diameter (host/gpu/closeup_pass.h).
+struct Ghosting {
+  std::optional<double> kappa;                // >= 0
+  std::optional<double> falloff_mm;           // > 0
 };
 
 struct Closeup {
@@ -146,6 +185,7 @@ struct Closeup {
   glm::dvec3 normal{0, 0, 1};                 // 2D: unit normal (derived unless oblique)
   double thickness_mm = 0.0;                  // 2D slab thickness (0 = single sample)
   std::optional<double> iso_value;            // 3D iso style: data units
+  Ghosting ghosting;                          // 3D ghosting style
   double importance = 0.5;                    // (0, 1]
   // Screen domain (optional until laid out): 3D circle centre + radius,
   // 2D rectangle centre + size, all in pixels.

@@ -262,6 +262,37 @@ fs::path absolute_dir(const std::string& dir) {
 }
 
 // [[value, r, g, b, a], ...] sorted by value, colours in [0, 1].
+// "shading": {"on", "ambient", "diffuse", "specular", "shininess",
+// "gradient_scale"}, each optional (Shading in host/scene/scene.h).
+Shading read_shading(const Reader& r, const Json& j, const std::string& path) {
+  Object o(r, j, path);
+  Shading s;
+  s.on = o.opt_bool("on");
+  auto non_negative = [&](const char* key) {
+    const std::optional<double> v = o.opt_number(key);
+    if (v && !(*v >= 0.0)) r.fail(o.path(key) + " must be >= 0");
+    return v;
+  };
+  s.ambient = non_negative("ambient");
+  s.diffuse = non_negative("diffuse");
+  s.specular = non_negative("specular");
+  s.shininess = non_negative("shininess");
+  s.gradient_scale = non_negative("gradient_scale");
+  o.finish();
+  return s;
+}
+
+Json shading_json(const Shading& s) {
+  Json j = Json::object();
+  if (s.on) j["on"] = *s.on;
+  if (s.ambient) j["ambient"] = *s.ambient;
+  if (s.diffuse) j["diffuse"] = *s.diffuse;
+  if (s.specular) j["specular"] = *s.specular;
+  if (s.shininess) j["shininess"] = *s.shininess;
+  if (s.gradient_scale) j["gradient_scale"] = *s.gradient_scale;
+  return j;
+}
+
 std::vector<TfPoint> read_tf(const Reader& r, const Json& tf, const std::string& tp) {
   std::vector<TfPoint> out;
   if (!tf.is_array()) r.fail(tp + " must be an array of [value, r, g, b, a]" + got(tf));
@@ -334,6 +365,7 @@ VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where
   v.lut = o.opt_name("lut", parse_lut);
   v.fused_lut = o.opt_name("fused_lut", parse_lut);
   if (const Json* tf = o.get("tf")) v.tf = read_tf(r, *tf, o.path("tf"));
+  if (const Json* sh = o.get("shading")) v.shading = read_shading(r, *sh, o.path("shading"));
   o.finish();
   fill_style_defaults(v);
   return v;
@@ -427,7 +459,7 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
   // Keys of the other kind are errors rather than unknown keys: they mean
   // the kind or the key is wrong, and ignoring them would lose an edit.
   static const std::vector<std::string> kOnly2D = {"alignment", "normal", "thickness_mm", "slab", "size_px"};
-  static const std::vector<std::string> kOnly3D = {"rotation", "iso_value", "radius_px"};
+  static const std::vector<std::string> kOnly3D = {"rotation", "iso_value", "radius_px", "ghosting"};
   for (const std::string& key : is3d ? kOnly2D : kOnly3D)
     if (o.has(key)) r.fail(o.path(key) + " applies to " + (is3d ? "2D" : "3D") + " closeups only");
 
@@ -486,6 +518,14 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
       c.rotation = overview_rotation(scene.overview);
     }
     c.iso_value = o.opt_number("iso_value");
+    if (const Json* g = o.get("ghosting")) {
+      Object go(r, *g, o.path("ghosting"));
+      c.ghosting.kappa = go.opt_number("kappa");
+      if (c.ghosting.kappa && !(*c.ghosting.kappa >= 0.0)) r.fail(go.path("kappa") + " must be >= 0");
+      c.ghosting.falloff_mm = go.opt_number("falloff_mm");
+      if (c.ghosting.falloff_mm && !(*c.ghosting.falloff_mm > 0.0)) r.fail(go.path("falloff_mm") + " must be > 0");
+      go.finish();
+    }
     if (auto rad = o.opt_number("radius_px")) {
       if (!(*rad > 0.0)) r.fail(o.path("radius_px") + " must be > 0");
       c.radius_px = *rad;
@@ -543,6 +583,7 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
       if (const Json* w = vo.get("window")) read_window(r, *w, vo.path("window"), m, ov.window, ov.window_preset);
       ov.lut = vo.opt_name("lut", parse_lut);
       if (const Json* tf = vo.get("tf")) ov.tf = read_tf(r, *tf, vo.path("tf"));
+      if (const Json* sh = vo.get("shading")) ov.shading = read_shading(r, *sh, vo.path("shading"));
       if (const Json* iso = vo.get("iso")) {
         if (!is3d) r.fail(vo.path("iso") + " applies to 3D closeups only");
         if (name != c.volumes.front()) r.fail(vo.path("iso") + " applies to the closeup's first volume only");
@@ -735,6 +776,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     if (v.lut) j["lut"] = lut_name(*v.lut);
     if (v.fused_lut) j["fused_lut"] = lut_name(*v.fused_lut);
     if (!v.tf.empty()) j["tf"] = tf_json(v.tf);
+    if (!v.shading.empty()) j["shading"] = shading_json(v.shading);
     vols.push_back(j);
   }
   root["volumes"] = vols;
@@ -768,6 +810,10 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     if (is3d) {
       j["rotation"] = vec_json(c.rotation);
       if (c.iso_value) j["iso_value"] = *c.iso_value;
+      Json g = Json::object();
+      if (c.ghosting.kappa) g["kappa"] = *c.ghosting.kappa;
+      if (c.ghosting.falloff_mm) g["falloff_mm"] = *c.ghosting.falloff_mm;
+      if (!g.empty()) j["ghosting"] = g;
     } else {
       j["alignment"] = alignment_name(c.alignment);
       if (c.alignment == Alignment::Oblique) j["normal"] = vec_json(c.normal);
@@ -786,6 +832,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
       if (Json w = window_json(d.window, d.window_preset); !w.is_null()) dj["window"] = w;
       if (d.lut) dj["lut"] = lut_name(*d.lut);
       if (!d.tf.empty()) dj["tf"] = tf_json(d.tf);
+      if (!d.shading.empty()) dj["shading"] = shading_json(d.shading);
       display[name] = dj;
     }
     if (!display.empty()) j["display"] = display;

@@ -56,6 +56,7 @@ using std::floor;
 using std::fmax;
 using std::fmin;
 using std::exp;
+using std::log1p;
 using std::pow;
 using std::sqrt;
 CU_FN float clamp(float v, float lo, float hi) { return std::fmin(std::fmax(v, lo), hi); }

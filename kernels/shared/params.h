@@ -53,6 +53,14 @@ typedef struct CuStyle {
   float tf_lo, tf_hi;           // data range of the TF table
   int tf_offset;                // first of its CU_TF_ENTRIES entries in the TF pool
   int modality;                 // CuModality
+  // Shaded volume rendering (shared/shading.h): Blinn-Phong with a headlight
+  // from the sample's world gradient, when `shade` is 1.
+  int shade;                    // 0: the TF colour as it is; 1: shaded
+  float ambient, diffuse, specular, shininess;
+  // Gradient-magnitude opacity modulation: extinction scaled by
+  // min(1, |gradient| / gradient_scale) (data units per mm); 0: off.
+  float gradient_scale;
+  int pad0, pad1;
 } CuStyle;
 
 #define CU_TF_ENTRIES 256
@@ -85,8 +93,11 @@ typedef struct CuCloseup {
   float thickness_mm;           // 2D slab thickness (0: one sample)
   float iso_value;              // 3D iso: data units of the primary volume
   float opacity_cutoff;         // early ray termination (DVR styles)
-  float ghost_context;          // ghosting: opacity scale of the context (CT)
-  float pad0;
+  // Ghosting (shared/shading.h ghost_factor): the context's extinction is
+  // scaled by (1 - |n.v|)^ghost_kappa, faded out with the distance from the
+  // closeup's centre over ghost_falloff_mm.
+  float ghost_kappa;
+  float ghost_falloff_mm;
 } CuCloseup;
 
 // The closeup background: a closeup is an opaque window over this colour

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "kernels/shared/classify.h"
+#include "kernels/shared/shading.h"  // CU_GRADIENT_EPS, the model's "no normal" bound
 
 namespace closeup::reference {
 
@@ -15,6 +16,19 @@ struct Ref {
   const ShownVolume* s;
   glm::dmat4 w2i;
   double value(glm::dvec3 world) const { return v->sample_index(glm::dvec3(w2i * glm::dvec4(world, 1.0))); }
+  // World gradient (per mm) of the interpolated field: central differences
+  // of +-1 voxel along each index axis, mapped to world by the transpose of
+  // world_to_index (the inverse-transpose of voxel -> world), in double.
+  glm::dvec3 gradient(glm::dvec3 world) const {
+    const glm::dvec3 pi(w2i * glm::dvec4(world, 1.0));
+    glm::dvec3 gi;
+    for (int a = 0; a < 3; ++a) {
+      glm::dvec3 e(0);
+      e[a] = 1;
+      gi[a] = 0.5 * (v->sample_index(pi + e) - v->sample_index(pi - e));
+    }
+    return glm::transpose(glm::dmat3(w2i)) * gi;
+  }
   bool inside(glm::dvec3 world) const {
     const glm::dvec3 q(w2i * glm::dvec4(world, 1.0));
     for (int a = 0; a < 3; ++a)
@@ -131,6 +145,50 @@ double mm_per_px_ref(const Closeup& c) {
   return c.kind == CloseupKind::Volume3D ? c.size_mm / (2.0 * *c.radius_px) : c.size_mm / c.size_px->x;
 }
 
+// The shading and ghosting model (docs/design-notes.md "Shading and
+// ghosting"), in double: the premultiplied colour of a sample of volume r at
+// `world` whose straight colour is rgb and step-corrected opacity a. Lit
+// by a headlight along -forward (orthographic: light = view = half vector),
+// two-sided; without a normal (a gradient below the noise band, see shade)
+// lit as facing, no highlight. Gradient-magnitude modulation and
+// ghosting scale the extinction per mm: a -> 1 - (1 - a)^f. Ghosting (the
+// context of the ghosting style): f = 1 - w (1 - (1 - |n.v|)^kappa),
+// w = 1 / (1 + (d / falloff)^4), d the distance from the closeup's centre.
+// The lit colour of straight colour rgb at world gradient g (sets ndv to
+// the facing |n.v|). Normal weight: 0 for |g| up to CU_GRADIENT_EPS of the
+// TF's range per mm (no normal: facing, no highlight), 1 from twice that,
+// linear between.
+glm::dvec3 shade(const ShadingParams& sh, const Ref& r, glm::dvec3 g, glm::dvec3 forward, glm::dvec3 rgb, double& ndv) {
+  const double gl = glm::length(g);
+  const double eps = double(CU_GRADIENT_EPS) * (double(r.s->tf.hi) - double(r.s->tf.lo));
+  const double wn = std::clamp((gl - eps) / eps, 0.0, 1.0);
+  const double cosine = gl > 0 ? std::min(1.0, std::fabs(glm::dot(g, forward)) / gl) : 1.0;
+  ndv = 1.0 - wn * (1.0 - cosine);
+  if (!sh.on) return rgb;
+  const double spec = wn * sh.specular * std::pow(ndv, sh.shininess);
+  return glm::clamp(rgb * (sh.ambient + sh.diffuse * ndv) + glm::dvec3(spec), 0.0, 1.0);
+}
+
+glm::dvec4 lit(const Closeup& c, glm::dvec3 forward, const Ref& r, glm::dvec3 world, glm::dvec3 rgb, double a,
+               bool ghost) {
+  const ShadingParams sh = r.s->shading.value_or(shading_defaults(r.s->modality));
+  if (a > 0 && (ghost || sh.on || sh.gradient_scale > 0)) {
+    const glm::dvec3 g = r.gradient(world);
+    double ndv;
+    rgb = shade(sh, r, g, forward, rgb, ndv);
+    double f = sh.gradient_scale > 0 ? std::min(1.0, glm::length(g) / sh.gradient_scale) : 1.0;
+    if (ghost) {
+      const double kappa = c.ghosting.kappa.value_or(kGhostKappa);
+      const double falloff = c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm);
+      const double d = glm::length(world - c.center_mm) / falloff;
+      const double w = 1.0 / (1.0 + d * d * d * d);
+      f *= 1.0 - w * (1.0 - std::pow(1.0 - ndv, kappa));
+    }
+    a = 1.0 - std::pow(1.0 - a, f);
+  }
+  return glm::dvec4(rgb * a, a);
+}
+
 // Slot of the first PET volume and of the first other one.
 void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
   base = pt = -1;
@@ -211,9 +269,10 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
   for (long kk = k0; kk <= k1; ++kk) {
     const double t = kk * dt;
     glm::dvec4 s(0);
+    const glm::dvec3 q = o + ax.forward * t;
     if (c.style3d == Style3D::Dvr || r.size() == 1) {
       const glm::dvec4 e = tf_step(*r[0].s, at(0, t), dt);
-      s = glm::dvec4(glm::dvec3(e) * e.w, e.w);
+      s = lit(c, ax.forward, r[0], q, glm::dvec3(e), e.w, false);
     } else if (c.style3d == Style3D::PetModulatedCt) {
       // Optical-depth form: the CT's TF opacity per mm times the gain and
       // the squared uptake is the extinction per mm; outside the CT's box
@@ -221,25 +280,34 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       int base, pt;
       split_pet(r, base, pt);
       if (base < 0) base = 0;
-      const glm::dvec3 q = o + ax.forward * t;
-      if (r[size_t(base)].inside(q)) {
-        const glm::dvec4 e = tf(*r[size_t(base)].s, at(size_t(base), t));
+      const Ref& ct = r[size_t(base)];
+      if (ct.inside(q)) {
+        const glm::dvec4 e = tf(*ct.s, at(size_t(base), t));
         const double m = pt < 0 ? 1.0 : r[size_t(pt)].inside(q) ? unit(at(size_t(pt), t), r[size_t(pt)].s->window) : 0.0;
-        const double a = -std::expm1(-std::max(e.w, 0.0) * CU_PET_MODULATION_GAIN * m * m * dt);
-        const glm::dvec3 rgb = glm::dvec3(e) * (1 - m) + lut(r[size_t(pt >= 0 ? pt : base)].s->fused_lut, m) * m;
+        double tau = std::max(e.w, 0.0) * CU_PET_MODULATION_GAIN * m * m * dt;
+        glm::dvec3 rgb = glm::dvec3(e) * (1 - m) + lut(r[size_t(pt >= 0 ? pt : base)].s->fused_lut, m) * m;
+        // Shaded by the CT's gradient; its magnitude modulates the extinction.
+        const ShadingParams sh = ct.s->shading.value_or(shading_defaults(ct.s->modality));
+        if (tau > 0 && (sh.on || sh.gradient_scale > 0)) {
+          const glm::dvec3 g = ct.gradient(q);
+          double ndv;
+          rgb = shade(sh, ct, g, ax.forward, rgb, ndv);
+          if (sh.gradient_scale > 0) tau *= std::min(1.0, glm::length(g) / sh.gradient_scale);
+        }
+        const double a = -std::expm1(-tau);
         s = glm::dvec4(rgb * a, a);
       }
     } else {
       double keep = 1, asum = 0;
       glm::dvec3 sum(0);
       for (size_t j = 0; j < r.size(); ++j) {
-        if (!r[j].inside(o + ax.forward * t)) continue;  // absent outside its box
+        if (!r[j].inside(q)) continue;  // absent outside its box
         const glm::dvec4 e = tf_step(*r[j].s, at(j, t), dt);
-        double a = e.w;
-        if (c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT) a *= kGhostContext;
-        keep *= 1 - a;
-        sum += glm::dvec3(e) * a;
-        asum += a;
+        const bool ghost = c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT;
+        const glm::dvec4 l = lit(c, ax.forward, r[j], q, glm::dvec3(e), e.w, ghost);
+        keep *= 1 - l.w;
+        sum += glm::dvec3(l);
+        asum += l.w;
       }
       const double a = 1 - keep;
       s = asum > 0 ? glm::dvec4(sum * (a / asum), a) : glm::dvec4(0);

@@ -7,10 +7,12 @@
 
 #include <cmath>
 
+#include "host/core/error.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/phantom/random.h"
 #include "host/phantom/test_volumes.h"
+#include "host/scene/session.h"
 #include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
@@ -431,6 +433,66 @@ TEST(Ghosting, TheImageDoesNotDependOnTheStep) {
     EXPECT_LE(ghosted.worst, focus.worst + 0.01);
     EXPECT_LE(ghosted.mean, focus.mean + 0.003);
   }
+}
+
+// The session format: "shading" per volume and per closeup display,
+// "ghosting" per 3D closeup, each key optional; written back only when
+// given; a session without them (every session before them) loads with
+// the defaults. A bad value is one clear error.
+TEST(Shading, SessionKeysRoundTripAndOldSessionsLoad) {
+  const std::string text = R"({"closeup_session": 1,
+      "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT", "shading": {"specular": 0.5, "shininess": 8}},
+                  {"name": "PT", "path": "pt.nii", "modality": "PT"}],
+      "overview": {"reference": "PT"},
+      "closeups": [{"kind": "3d", "volumes": ["CT", "PT"], "style": "ghosting", "center_mm": [0, 0, 0],
+                    "ghosting": {"kappa": 3, "falloff_mm": 25},
+                    "display": {"CT": {"shading": {"on": false}}, "PT": {"shading": {"on": true, "ambient": 0.5}}}}]})";
+  const Scene s = parse_session(text, "/tmp", "session.json", false);
+  ASSERT_EQ(s.volumes.size(), 2u);
+  EXPECT_EQ(s.volumes[0].shading.specular, 0.5);
+  EXPECT_FALSE(s.volumes[0].shading.on);
+  EXPECT_TRUE(s.volumes[1].shading.empty());
+  const ShadingParams ct = resolve_shading(shading_defaults(Modality::CT), s.volumes[0].shading);
+  EXPECT_TRUE(ct.on);
+  EXPECT_EQ(ct.shininess, 8.0);
+  EXPECT_EQ(ct.ambient, ShadingParams{}.ambient);
+  EXPECT_FALSE(shading_defaults(Modality::PT).on);
+  EXPECT_TRUE(shading_defaults(Modality::MR).on);
+  ASSERT_EQ(s.closeups.size(), 1u);
+  const Closeup& c = s.closeups[0];
+  EXPECT_EQ(c.ghosting.kappa, 3.0);
+  EXPECT_EQ(c.ghosting.falloff_mm, 25.0);
+  EXPECT_EQ(c.display.at("CT").shading.on, false);
+  EXPECT_EQ(c.display.at("PT").shading.ambient, 0.5);
+  const Scene back = parse_session(session_to_json(s, "/tmp"), "/tmp", "session.json", false);
+  EXPECT_EQ(back.volumes[0].shading.shininess, 8.0);
+  EXPECT_TRUE(back.volumes[1].shading.empty());
+  EXPECT_EQ(back.closeups[0].ghosting.kappa, 3.0);
+  EXPECT_EQ(back.closeups[0].ghosting.falloff_mm, 25.0);
+  EXPECT_EQ(back.closeups[0].display.at("PT").shading.on, true);
+
+  const Scene old = parse_session(R"({"closeup_session": 1, "volumes": [{"name": "CT", "path": "ct.nii",
+      "modality": "CT"}], "overview": {"reference": "CT"}, "closeups": [{"kind": "3d", "volumes": ["CT"],
+      "style": "dvr", "center_mm": [0, 0, 0]}]})", "/tmp", "session.json", false);
+  EXPECT_TRUE(old.volumes[0].shading.empty());
+  EXPECT_FALSE(old.closeups[0].ghosting.kappa);
+  const std::string out = session_to_json(old, "/tmp");
+  EXPECT_EQ(out.find("shading"), std::string::npos) << out;
+  EXPECT_EQ(out.find("ghosting"), std::string::npos) << out;
+
+  auto error_of = [](const std::string& t) {
+    try {
+      parse_session(t, "/tmp", "session.json", false);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of(R"({"closeup_session": 1, "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT",
+      "shading": {"diffuse": -1}}]})").find("volumes[0].shading.diffuse must be >= 0"), std::string::npos);
+  EXPECT_NE(error_of(R"({"closeup_session": 1, "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT"}],
+      "closeups": [{"kind": "2d", "volumes": ["CT"], "center_mm": [0, 0, 0], "ghosting": {"kappa": 1}}]})")
+                .find("applies to 3D closeups only"), std::string::npos);
 }
 
 }  // namespace

@@ -95,13 +95,13 @@ float3 world_gradient(const CuVolume* v, __global const ushort* voxels, float3 p
 // step-corrected TF colour is c: shaded by its gradient, its extinction
 // modulated by the gradient's magnitude and, for ghosting's context
 // (`ghost`), ghosted at squared distance d2 (mm^2) from the focus
-// (shared/shading.h). A transparent sample needs no gradient.
+// (shared/shading.h). A transparent or faint sample takes no gradient.
 float4 shaded_sample(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, __global const ushort* voxels,
                      float3 p, float4 c, bool ghost, float d2) {
   float3 rgb = c.xyz;
   float a = c.w;
   if (a > 0.0f && (ghost || style_needs_gradient(st))) {
-    const float3 g = world_gradient(v, voxels, p);
+    const float3 g = a >= CU_SHADE_MIN_OPACITY_PER_MM * cu->step_mm ? world_gradient(v, voxels, p) : (float3)(0.0f);
     const float gl = length(g);
     const float wn = normal_weight(gl, st);
     const float ndv = gradient_facing(g, gl, cu->forward.xyz, wn);
@@ -133,7 +133,7 @@ float4 classify_multi(const CuCloseup* cu, int n, const CuVolume* vols, const Cu
     float tau = pet_modulated_extinction(c.w, m) * dt;
     float3 rgb = mix(c.xyz, lut_rgb(st[pt >= 0 ? pt : ct].fused_lut, m), m);
     if (tau > 0.0f && style_needs_gradient(&st[ct])) {
-      const float3 g = world_gradient(&vols[ct], voxels, q[ct]);
+      const float3 g = tau >= CU_SHADE_MIN_OPACITY_PER_MM * dt ? world_gradient(&vols[ct], voxels, q[ct]) : (float3)(0.0f);
       const float gl = length(g);
       const float wn = normal_weight(gl, &st[ct]);
       rgb = shade_rgb(&st[ct], rgb, gradient_facing(g, gl, cu->forward.xyz, wn), wn);

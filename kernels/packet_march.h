@@ -428,14 +428,20 @@ realv packet_light(const CuStyle* st, realv gx, realv gy, realv gz, realv gl, fl
 // shaded by the gradient, its extinction modulated by the gradient's
 // magnitude and, for ghosting's context (`ghost`), ghosted at squared
 // distance d2 from the closeup's centre (shared/shading.h). The gradient is
-// taken only when a lane in `live` has a non-zero opacity: a transparent
-// sample shows nothing however it is lit.
+// taken only for lanes at least CU_SHADE_MIN_OPACITY_PER_MM dt opaque (the
+// others have none), and only when a lane in `live` is.
 void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st, const PacketSample* s, float3 forward,
-                  intv live, bool ghost, float kappa, float falloff_mm, realv d2, realv* r, realv* g, realv* b,
-                  realv* a) {
+                  intv live, bool ghost, float kappa, float falloff_mm, realv d2, float dt, realv* r, realv* g,
+                  realv* b, realv* a) {
   if ((ghost || style_needs_gradient(st)) && ANY(live & (*a > 0.0f))) {
-    realv gx, gy, gz;
-    packet_gradient(v, vol, s, &gx, &gy, &gz);
+    realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
+    const intv bright = *a >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
+    if (ANY(live & bright)) {
+      packet_gradient(v, vol, s, &gx, &gy, &gz);
+      gx = select((realv)0.0f, gx, bright);
+      gy = select((realv)0.0f, gy, bright);
+      gz = select((realv)0.0f, gz, bright);
+    }
     const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
     const realv ndv = packet_light(st, gx, gy, gz, gl, forward, r, g, b);
     realv f = st->gradient_scale > 0.0f ? fmin((realv)1.0f, gl / st->gradient_scale) : (realv)1.0f;
@@ -485,7 +491,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
 #endif
     realv cr, cg, cb, a;
     packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
-    packet_shade(&v, volp, &st, &s, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, &cr, &cg, &cb, &a);
+    packet_shade(&v, volp, &st, &s, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, dt, &cr, &cg, &cb, &a);
     const realv keep = select((realv)0.0f, 1.0f - aa, alive);  // cr..a premultiplied
     ar += keep * cr;
     ag += keep * cg;
@@ -633,8 +639,14 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
       // Shaded by the CT's gradient (classify_multi), its extinction
       // modulated by the gradient's magnitude.
       if (style_needs_gradient(&sts[ct]) && ANY(alive & (tau > 0.0f))) {
-        realv gx, gy, gz;
-        packet_gradient(&v[ct], &vols[ct], &s[ct], &gx, &gy, &gz);
+        realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
+        const intv bright = tau >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
+        if (ANY(alive & bright)) {
+          packet_gradient(&v[ct], &vols[ct], &s[ct], &gx, &gy, &gz);
+          gx = select((realv)0.0f, gx, bright);
+          gy = select((realv)0.0f, gy, bright);
+          gz = select((realv)0.0f, gz, bright);
+        }
         const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
         const CuStyle* sc = &sts[ct];
         packet_light(sc, gx, gy, gz, gl, forward, &sr, &sg, &sb);
@@ -655,7 +667,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         a = select((realv)0.0f, a, packet_present(&v[j], &s[j]));
         const bool ghost = style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT;
         packet_shade(&v[j], &vols[j], &sts[j], &s[j], forward, alive, ghost, cu->ghost_kappa, cu->ghost_falloff_mm, d2,
-                     &cr, &cg, &cb, &a);  // premultiplied from here
+                     dt, &cr, &cg, &cb, &a);  // premultiplied from here
         keep *= 1.0f - a;
         sum_r += cr;
         sum_g += cg;

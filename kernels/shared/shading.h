@@ -34,6 +34,13 @@
 #include "params.h"
 
 #define CU_GRADIENT_EPS 0.01f
+// The gradient (six extra samples) is taken only for a sample whose
+// opacity over its step of dt mm is at least CU_SHADE_MIN_OPACITY_PER_MM dt
+// (PET-modulated CT: whose optical depth is): a fainter sample, which adds
+// next to nothing, is taken to have no normal (lit as facing, ghosted as
+// facing, zero gradient magnitude). Per mm, so the image stays independent
+// of the step.
+#define CU_SHADE_MIN_OPACITY_PER_MM 0.002f
 // A step-corrected opacity is capped below 1 before its depth is taken, so
 // a factor of 0 on an opaque sample gives 0, not NaN.
 #define CU_MAX_STEP_OPACITY 0.9999999f

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "kernels/shared/classify.h"
-#include "kernels/shared/shading.h"  // CU_GRADIENT_EPS, the model's "no normal" bound
+#include "kernels/shared/shading.h"  // CU_GRADIENT_EPS, CU_SHADE_MIN_OPACITY_PER_MM: the model's bounds
 
 namespace closeup::reference {
 
@@ -170,10 +170,11 @@ glm::dvec3 shade(const ShadingParams& sh, const Ref& r, glm::dvec3 g, glm::dvec3
 }
 
 glm::dvec4 lit(const Closeup& c, glm::dvec3 forward, const Ref& r, glm::dvec3 world, glm::dvec3 rgb, double a,
-               bool ghost) {
+               bool ghost, double dt) {
   const ShadingParams sh = r.s->shading.value_or(shading_defaults(r.s->modality));
   if (a > 0 && (ghost || sh.on || sh.gradient_scale > 0)) {
-    const glm::dvec3 g = r.gradient(world);
+    // A sample fainter than CU_SHADE_MIN_OPACITY_PER_MM per mm has no normal.
+    const glm::dvec3 g = a >= double(CU_SHADE_MIN_OPACITY_PER_MM) * dt ? r.gradient(world) : glm::dvec3(0);
     double ndv;
     rgb = shade(sh, r, g, forward, rgb, ndv);
     double f = sh.gradient_scale > 0 ? std::min(1.0, glm::length(g) / sh.gradient_scale) : 1.0;
@@ -272,7 +273,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
     const glm::dvec3 q = o + ax.forward * t;
     if (c.style3d == Style3D::Dvr || r.size() == 1) {
       const glm::dvec4 e = tf_step(*r[0].s, at(0, t), dt);
-      s = lit(c, ax.forward, r[0], q, glm::dvec3(e), e.w, false);
+      s = lit(c, ax.forward, r[0], q, glm::dvec3(e), e.w, false, dt);
     } else if (c.style3d == Style3D::PetModulatedCt) {
       // Optical-depth form: the CT's TF opacity per mm times the gain and
       // the squared uptake is the extinction per mm; outside the CT's box
@@ -289,7 +290,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
         // Shaded by the CT's gradient; its magnitude modulates the extinction.
         const ShadingParams sh = ct.s->shading.value_or(shading_defaults(ct.s->modality));
         if (tau > 0 && (sh.on || sh.gradient_scale > 0)) {
-          const glm::dvec3 g = ct.gradient(q);
+          const glm::dvec3 g = tau >= double(CU_SHADE_MIN_OPACITY_PER_MM) * dt ? ct.gradient(q) : glm::dvec3(0);
           double ndv;
           rgb = shade(sh, ct, g, ax.forward, rgb, ndv);
           if (sh.gradient_scale > 0) tau *= std::min(1.0, glm::length(g) / sh.gradient_scale);
@@ -304,7 +305,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
         if (!r[j].inside(q)) continue;  // absent outside its box
         const glm::dvec4 e = tf_step(*r[j].s, at(j, t), dt);
         const bool ghost = c.style3d == Style3D::Ghosting && r[j].s->modality != Modality::PT;
-        const glm::dvec4 l = lit(c, ax.forward, r[j], q, glm::dvec3(e), e.w, ghost);
+        const glm::dvec4 l = lit(c, ax.forward, r[j], q, glm::dvec3(e), e.w, ghost, dt);
         keep *= 1 - l.w;
         sum += glm::dvec3(l);
         asum += l.w;

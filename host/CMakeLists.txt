@@ -59,7 +59,7 @@ target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
 closeup_layer(closeup_gpu host/gpu)
 
 add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
-            frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp)
+            frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp frame/cine.cpp)
 target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::OIIO)
 closeup_layer(closeup_frame host/frame)
 

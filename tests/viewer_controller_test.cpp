@@ -15,6 +15,8 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "host/core/error.h"
+#include "host/frame/cine.h"
+#include "host/frame/decoration_style.h"
 #include "host/frame/frame.h"
 #include "host/frame/layout_pass.h"
 #include "host/phantom/demo_scene.h"
@@ -22,7 +24,10 @@
 #include "host/scene/session.h"
 #include "layout/geometry.h"
 #include "tests/test_device.h"
+#include "ui/closeup_panel.h"
 #include "ui/controller.h"
+#include "ui/help_overlay.h"
+#include "ui/stats_overlay.h"
 #include "ui/replay.h"
 #include "ui/trackball.h"
 
@@ -80,10 +85,11 @@ struct Viewer {
     render();
   }
   // As the window does: previews while the overview is dragged round.
-  void render() {
-    FrameOptions fo;
-    fo.preview = c.previewing();
-    f = fr.render(c.scene(), c.volumes(), fo);
+  void render() { f = fr.render(c.scene(), c.volumes(), c.frame_options()); }
+  // One frame of a playing cine, as the window's loop does.
+  void tick() {
+    c.cine_tick(shown());
+    if (c.take_changed()) render();
   }
   ShownFrame shown() { return {&f, &fr}; }
   // A scene the renderer refuses is taken back, as the window does.
@@ -520,6 +526,353 @@ TEST(ViewerController, OpeningASessionTheRendererRefusesKeepsTheScene) {
   EXPECT_EQ(err.find('\n'), std::string::npos) << err;
   // And the viewer goes on: an edit renders.
   v.key("2");
+  EXPECT_EQ(v.c.scene().overview.view, View::Posterior);
+  EXPECT_TRUE(v.c.error().empty());
+}
+
+// Dragging a closeup's anchor marker: its volume centre moves in the
+// overview's image plane by the drag times the overview's mm per pixel (an
+// orthographic camera: every pixel ray is parallel), at the same depth; its
+// screen domain stays where it was (pinned) and the fan follows.
+TEST(ViewerController, AnchorDragMovesTheCentreNotTheScreenDomain) {
+  Viewer v(world().scene());
+  ASSERT_FALSE(v.f.camera.perspective);
+  // A closeup whose anchor marker lies on the overview, away from the others'.
+  int pick = -1;
+  for (size_t i = 0; i < v.f.closeups.size() && pick < 0; ++i) {
+    const glm::dvec2 a = v.f.camera.project(v.f.closeups[i].center_mm);
+    bool alone = v.id_at(glm::floor(a) + 0.5) == -1;
+    for (size_t j = 0; j < v.f.closeups.size(); ++j)
+      if (j != i && glm::length(v.f.camera.project(v.f.closeups[j].center_mm) - a) < 12.0) alone = false;
+    if (alone) pick = int(i);
+  }
+  ASSERT_GE(pick, 0) << "no anchor marker free of closeups and other anchors";
+  const Closeup before = v.f.closeups[size_t(pick)];
+  const OverviewCamera cam = v.f.camera;
+  const glm::dvec2 a = glm::floor(cam.project(before.center_mm)) + 0.5;
+  const int decorations = v.fr.runs().decorations;
+  v.press(a);
+  for (int k = 1; k <= 4; ++k) v.move(a + glm::dvec2(3.0, -2.0) * double(k));
+  v.release(a + glm::dvec2(12, -8));
+  EXPECT_EQ(v.c.selected(), pick);
+  const Closeup& after = v.c.scene().closeups[size_t(pick)];
+  // 12 px right, 8 px up on screen.
+  const glm::dvec3 want = before.center_mm + cam.right * (12.0 * cam.pixel_mm) + cam.up * (8.0 * cam.pixel_mm);
+  EXPECT_LT(glm::length(after.center_mm - want), 1e-6) << "mm";
+  EXPECT_NEAR(glm::dot(after.center_mm - cam.center, cam.forward), glm::dot(before.center_mm - cam.center, cam.forward),
+              1e-9);
+  const Closeup& shown = v.f.closeups[size_t(pick)];
+  EXPECT_TRUE(after.pinned);
+  EXPECT_LT(glm::length(*shown.center_px - *before.center_px), 1e-9);
+  if (before.kind == CloseupKind::Volume3D) EXPECT_EQ(*shown.radius_px, *before.radius_px);
+  else EXPECT_EQ(*shown.size_px, *before.size_px);
+  EXPECT_GT(v.fr.runs().decorations, decorations);  // the fan was redrawn to the new anchor
+  // One undo entry for the drag.
+  v.key("z", true);
+  EXPECT_EQ(v.c.scene().closeups[size_t(pick)].center_mm, before.center_mm);
+}
+
+// Middle-drag inside a 3D closeup pans its volume centre in the closeup's
+// image plane: what was under the press follows the cursor, so the centre
+// moves against the drag by size_mm / (2 radius_px) mm per pixel along the
+// closeup camera's right and up (from its quaternion, DESIGN.md "3D
+// closeup"); the anchor (the centre) follows.
+TEST(ViewerController, MiddleDragPansTheVolumeCentreInTheImagePlane) {
+  Viewer v(world().scene());
+  const Closeup before = v.f.closeups[0];
+  ASSERT_EQ(before.kind, CloseupKind::Volume3D);
+  const glm::dvec2 p = *before.center_px;
+  ASSERT_EQ(v.id_at(p), 0);
+  const glm::dquat q(before.rotation.x, before.rotation.y, before.rotation.z, before.rotation.w);
+  const glm::dvec3 right = q * glm::dvec3(1, 0, 0), up = q * glm::dvec3(0, 1, 0);
+  const double mm_per_px = before.size_mm / (2.0 * *before.radius_px);
+  v.press(p, Button::Middle);
+  v.move(p + glm::dvec2(3, 2));
+  v.move(p + glm::dvec2(7, 4));
+  v.release(p + glm::dvec2(7, 4), Button::Middle);
+  const glm::dvec3 want = before.center_mm - right * (7.0 * mm_per_px) + up * (4.0 * mm_per_px);
+  EXPECT_LT(glm::length(v.c.scene().closeups[0].center_mm - want), 1e-9) << "mm";
+  EXPECT_EQ(v.c.scene().closeups[0].size_mm, before.size_mm);
+  EXPECT_EQ(v.c.scene().closeups[0].rotation, before.rotation);
+  // The anchor the fan points at is the new centre's projection.
+  EXPECT_LT(glm::length(v.f.camera.project(v.f.closeups[0].center_mm) - v.f.camera.project(want)), 1e-9);
+  // A middle-drag on a 2D closeup or on the background edits nothing.
+  const std::string now = v.json();
+  v.press(v.center(1), Button::Middle);
+  v.move(v.center(1) + glm::dvec2(5, 5));
+  v.release(v.center(1) + glm::dvec2(5, 5), Button::Middle);
+  EXPECT_EQ(v.json(), now);
+}
+
+// [ and ] change a 2D closeup's slab by one voxel of its first volume (never
+// below 0), b cycles its slab mode slice -> MIP -> mean -> slice (fused ->
+// slice); each edit
+// re-casts the closeups, not the overview; on a 3D closeup they do nothing.
+TEST(ViewerController, SlabKeysSetThicknessAndMode) {
+  Viewer v(world().scene());
+  v.click(v.center(1));
+  ASSERT_EQ(v.c.selected(), 1);
+  const Closeup c1 = v.c.scene().closeups[1];
+  ASSERT_EQ(c1.kind, CloseupKind::Slice2D);
+  ASSERT_EQ(c1.volumes[0], "CT");
+  const double voxel = world().ph.ct.min_spacing();
+  const int overviews = v.fr.runs().overview, closeups = v.fr.runs().closeups;
+  v.key("]");
+  v.key("]");
+  EXPECT_NEAR(v.c.scene().closeups[1].thickness_mm, c1.thickness_mm + 2 * voxel, 1e-12);
+  v.key("[");
+  EXPECT_NEAR(v.c.scene().closeups[1].thickness_mm, c1.thickness_mm + voxel, 1e-12);
+  for (int i = 0; i < 4; ++i) v.key("[");
+  EXPECT_EQ(v.c.scene().closeups[1].thickness_mm, 0.0);
+  EXPECT_EQ(v.fr.runs().overview, overviews);
+  EXPECT_GE(v.fr.runs().closeups, closeups + 3);
+  const size_t undo_depth = v.c.undo_stack().undo_depth();
+  v.key("[");  // already 0: no edit, no undo entry
+  EXPECT_EQ(v.c.undo_stack().undo_depth(), undo_depth);
+  ASSERT_EQ(c1.style2d, Style2D::Fused);  // the demo's fused CT/PET slice: b goes to the slice first
+  const Style2D cycle[] = {Style2D::Slice, Style2D::Mip, Style2D::Mean, Style2D::Slice};
+  for (Style2D want : cycle) {
+    v.key("b");
+    EXPECT_EQ(v.c.scene().closeups[1].style2d, want);
+  }
+  v.click(v.center(0));  // 3D
+  const std::string now = v.json();
+  v.key("]");
+  v.key("b");
+  EXPECT_EQ(v.json(), now);
+}
+
+// l cycles the LUT of the selected closeup's first volume (its own display)
+// or, with none selected, the overview's: gray -> inverted gray -> hot ->
+// rainbow -> gray.
+TEST(ViewerController, LutKeyCyclesTheSelectedCloseupsOrTheOverviews) {
+  Viewer v(world().scene());
+  v.click(v.center(0));
+  const Closeup& c0 = v.c.scene().closeups[0];
+  ASSERT_EQ(c0.volumes[0], "CT");
+  ASSERT_EQ(*find_volume(v.c.scene(), "CT")->lut, Lut::Gray);
+  const int overviews = v.fr.runs().overview;
+  v.key("l");
+  EXPECT_EQ(*v.c.scene().closeups[0].display.at("CT").lut, Lut::InvertedGray);
+  v.key("l");
+  EXPECT_EQ(*v.c.scene().closeups[0].display.at("CT").lut, Lut::Hot);
+  EXPECT_EQ(*find_volume(v.c.scene(), "CT")->lut, Lut::Gray);  // the volume's own stays
+  EXPECT_EQ(v.fr.runs().overview, overviews);
+  v.key("Escape");
+  const Lut ref = *find_volume(v.c.scene(), v.c.scene().overview.reference)->lut;
+  ASSERT_EQ(ref, Lut::InvertedGray);  // the PET overview
+  v.key("l");
+  EXPECT_EQ(*v.c.scene().overview.lut, Lut::Hot);
+  EXPECT_EQ(v.fr.runs().overview, overviews + 1);
+}
+
+// n / p step through the hotspot closeups in order (wrapping) and open the
+// panel; y accepts the selected one and x rejects it (it leaves the frame),
+// each going on to the next candidate; both survive save and open, and undo
+// brings the rejected one back.
+TEST(ViewerController, HotspotCandidatesStepAcceptRejectSaveOpenUndo) {
+  Scene s = world().scene();
+  for (int i : {0, 2, 3}) s.closeups[size_t(i)].hotspot = HotspotReview::Candidate;
+  const fs::path path = world().dir / "hotspots.session.json";
+  Viewer v(s, path.string());
+  std::vector<int> order;
+  for (int k = 0; k < 4; ++k) {
+    v.key("n");
+    order.push_back(v.c.selected());
+  }
+  EXPECT_EQ(order, (std::vector<int>{0, 2, 3, 0}));
+  EXPECT_TRUE(v.c.panel_visible());
+  v.key("p");
+  EXPECT_EQ(v.c.selected(), 3);
+  v.key("p");
+  EXPECT_EQ(v.c.selected(), 2);
+  const std::string start = v.json();
+
+  v.key("y");  // accept closeup 2: on to 3
+  EXPECT_EQ(v.c.scene().closeups[2].hotspot, HotspotReview::Accepted);
+  EXPECT_EQ(v.c.selected(), 3);
+  const std::string accepted = v.json();
+  const glm::dvec3 rejected_mm = v.c.scene().closeups[3].center_mm;
+  v.key("x");  // reject closeup 3: gone from the scene and the frame; on to 0
+  ASSERT_EQ(v.c.scene().closeups.size(), s.closeups.size() - 1);
+  EXPECT_EQ(v.f.closeups.size(), s.closeups.size() - 1);
+  for (const Closeup& c : v.c.scene().closeups) EXPECT_NE(c.center_mm, rejected_mm);
+  EXPECT_EQ(v.c.selected(), 0);
+  const std::vector<std::string> panel = closeup_panel_lines(v.c.scene(), v.c.volumes(), 2);
+  EXPECT_NE(std::find(panel.begin(), panel.end(), "hotspot: accepted"), panel.end());
+  // A closeup that is no candidate is not reviewed.
+  v.click(v.center(1));
+  const std::string reviewed = v.json();
+  v.key("x");
+  v.key("y");
+  EXPECT_EQ(v.json(), reviewed);
+
+  testing::internal::CaptureStdout();
+  v.key("s", true);
+  testing::internal::GetCapturedStdout();
+  ASSERT_TRUE(v.c.error().empty()) << v.c.error();
+  const Scene loaded = load_session(path.string());
+  ASSERT_EQ(loaded.closeups.size(), s.closeups.size() - 1);
+  EXPECT_EQ(loaded.closeups[0].hotspot, HotspotReview::Candidate);
+  EXPECT_EQ(loaded.closeups[1].hotspot, HotspotReview::None);
+  EXPECT_EQ(loaded.closeups[2].hotspot, HotspotReview::Accepted);
+  // Opened in a viewer: the same review.
+  Viewer w(world().scene());
+  w.key("o", true);
+  w.text(path.string());
+  w.key("Enter");
+  ASSERT_TRUE(w.c.error().empty()) << w.c.error();
+  EXPECT_EQ(session_to_json(w.c.scene(), ""), session_to_json(loaded, ""));
+  w.key("n");
+  EXPECT_EQ(w.c.selected(), 0);
+  w.key("n");
+  EXPECT_EQ(w.c.selected(), 2);
+
+  v.key("z", true);  // the rejection undone
+  EXPECT_EQ(v.json(), accepted);
+  EXPECT_EQ(v.f.closeups.size(), s.closeups.size());
+  v.key("z", true);  // the acceptance undone
+  EXPECT_EQ(v.json(), start);
+}
+
+// n in a session without hotspot closeups: one error line, nothing selected.
+TEST(ViewerController, NextCandidateWithoutCandidatesSaysSo) {
+  Viewer v(world().scene());
+  v.key("n");
+  EXPECT_EQ(v.c.selected(), -1);
+  EXPECT_NE(v.c.error().find("no hotspot candidates"), std::string::npos) << v.c.error();
+}
+
+// Space plays the cine: each tick turns the overview one cine step about the
+// long axis from the frame on screen, at the preview resolution, laid out
+// each frame; the 3D closeups turn with it (about world z from where they
+// started); a key stops it and renders the full frame; the play undoes in
+// one step.
+TEST(ViewerController, CinePlaysInPreviewAndStopsOnAKey) {
+  Viewer v(world().scene());
+  const std::string before = v.json();
+  const double az0 = v.c.scene().overview.azimuth_deg;
+  const glm::dvec4 r0 = v.c.scene().closeups[0].rotation;
+  v.key("Space");
+  EXPECT_TRUE(v.c.playing());
+  const int layouts = v.fr.runs().layout;
+  for (int i = 0; i < 3; ++i) v.tick();
+  EXPECT_NEAR(v.c.scene().overview.azimuth_deg, az0 + 3 * kCineStepDeg, 1e-9);
+  EXPECT_EQ(v.f.timings.overview_shift, kPreviewShift);
+  EXPECT_EQ(v.fr.runs().layout, layouts + 3);
+  const glm::dquat turn = glm::angleAxis(glm::radians(3 * kCineStepDeg), glm::dvec3(0, 0, 1));
+  const glm::dquat want = turn * glm::dquat(r0.x, r0.y, r0.z, r0.w);
+  const glm::dvec4 got = v.c.scene().closeups[0].rotation;
+  EXPECT_NEAR(std::abs(glm::dot(got, glm::dvec4(want.w, want.x, want.y, want.z))), 1.0, 1e-12);
+  v.key("t");  // a view toggle does not stop it
+  EXPECT_TRUE(v.c.playing());
+  v.key("Space");
+  EXPECT_FALSE(v.c.playing());
+  EXPECT_EQ(v.f.timings.overview_shift, 0);  // the full frame
+  v.tick();  // stopped: nothing turns
+  EXPECT_NEAR(v.c.scene().overview.azimuth_deg, az0 + 3 * kCineStepDeg, 1e-9);
+  v.key("Space");
+  v.tick();
+  v.scroll(v.center(0), 1);  // an edit stops it too
+  EXPECT_FALSE(v.c.playing());
+  for (int i = 0; i < 3; ++i) v.key("z", true);  // the scroll, the second play, the first
+  EXPECT_EQ(v.json(), before);
+}
+
+// The stats toggle's lines (what t shows): a moved closeup's frame names the
+// passes it ran and the tiles it cast; an unchanged frame says so.
+TEST(ViewerController, StatsLinesSayWhatWasReRendered) {
+  Viewer v(world().scene());
+  v.key("t");
+  EXPECT_TRUE(v.c.stats_visible());
+  EXPECT_TRUE(overlay_visible(v.c));
+  const PassRuns r0 = v.fr.runs();
+  v.scroll(v.center(0), 1);
+  FrameCost cost;
+  cost.timings = v.f.timings;
+  cost.ran = runs_between(r0, v.fr.runs());
+  cost.dispatches = 3;
+  cost.frame_ms = 12.5;
+  const std::vector<std::string> lines = stats_lines(cost);
+  ASSERT_GE(lines.size(), 3u);
+  EXPECT_EQ(lines[0], "frame 12.5 ms, 3 dispatches");
+  EXPECT_EQ(cost.ran.overview, 0);
+  EXPECT_EQ(cost.ran.closeups, 1);
+  EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+  const std::string all = [&] {
+    std::string a;
+    for (const std::string& l : lines) a += l + "\n";
+    return a;
+  }();
+  ASSERT_EQ(lines[1].rfind("passes run:", 0), 0u) << all;
+  EXPECT_NE(lines[1].find(" closeups"), std::string::npos) << all;
+  EXPECT_EQ(all.find("overview"), std::string::npos) << all;
+  EXPECT_NE(all.find(std::to_string(v.f.timings.closeup_tiles) + " tiles cast"), std::string::npos) << all;
+  FrameCost idle;
+  idle.frame_ms = 0.1;
+  EXPECT_EQ(stats_lines(idle).back(), "unchanged: nothing re-rendered");
+  v.key("t");
+  EXPECT_FALSE(v.c.stats_visible());
+}
+
+// The panel (i) of the selected closeup: kind and style, modalities, centre,
+// size, importance, window of each volume, annotation.
+TEST(ViewerController, PanelListsTheSelectedCloseupsParameters) {
+  Viewer v(world().scene());
+  v.click(v.center(0));
+  v.key("i");
+  EXPECT_TRUE(v.c.panel_visible());
+  const Closeup& c = v.c.scene().closeups[0];
+  const std::vector<std::string> l = closeup_panel_lines(v.c.scene(), v.c.volumes(), 0);
+  ASSERT_GE(l.size(), 6u);
+  EXPECT_EQ(l[0], std::string("closeup 0: 3D ") + style3d_name(c.style3d));
+  EXPECT_EQ(l[1], "modalities: CT (CT) PET (PT)");
+  char centre[128];
+  std::snprintf(centre, sizeof centre, "centre (%.1f, %.1f, %.1f) mm", c.center_mm.x, c.center_mm.y, c.center_mm.z);
+  EXPECT_EQ(l[2], centre);
+  const glm::dvec2 ct = *find_volume(v.c.scene(), "CT")->window;
+  char win[128];
+  std::snprintf(win, sizeof win, "window CT [%g, %g], gray", ct.x, ct.y);
+  EXPECT_NE(std::find(l.begin(), l.end(), std::string(win)), l.end());
+  if (!c.annotation.empty()) {
+    EXPECT_EQ(l.back(), "annotation: " + c.annotation);
+  }
+  EXPECT_TRUE(closeup_panel_lines(v.c.scene(), v.c.volumes(), 99).empty());
+}
+
+// A session whose volumes do not fit the device (the cap lowered below
+// their bytes with CLOSEUP_DEVICE_MEMORY_BYTES, real phantom volumes): one
+// error line that says what they need and what the device has, and the
+// scene from before, still rendering.
+TEST(ViewerController, AVolumeTooLargeForTheDeviceKeepsTheScene) {
+  Scene small = world().scene();
+  small.closeups.clear();  // the PET overview alone
+  const SceneVolumes vols = world().volumes();
+  const size_t pet_bytes = DeviceVolumes(test_context(), {vols.by_index[1].get()}).bytes();
+  const size_t all_bytes =
+      DeviceVolumes(test_context(), {vols.by_index[0].get(), vols.by_index[1].get(), vols.by_index[2].get()}).bytes();
+  ASSERT_LT(pet_bytes, all_bytes);
+  const fs::path path = world().dir / "three.session.json";
+  save_session(world().scene(), path.string());
+  struct Cap {
+    explicit Cap(size_t n) { ::setenv("CLOSEUP_DEVICE_MEMORY_BYTES", std::to_string(n).c_str(), 1); }
+    ~Cap() { ::unsetenv("CLOSEUP_DEVICE_MEMORY_BYTES"); }
+  } cap(pet_bytes + (all_bytes - pet_bytes) / 2);
+  Viewer v(small, "kept.json");
+  const std::string before = v.json();
+  v.key("o", true);
+  v.text(path.string());
+  v.key("Enter");
+  EXPECT_EQ(v.json(), before);
+  EXPECT_EQ(v.c.session_path(), "kept.json");
+  const std::string err = v.c.error();
+  EXPECT_NE(err.find("three.session.json"), std::string::npos) << err;
+  EXPECT_NE(err.find(" need "), std::string::npos) << err;
+  EXPECT_NE(err.find(" has "), std::string::npos) << err;
+  EXPECT_NE(err.find("CLOSEUP_DEVICE_MEMORY_BYTES"), std::string::npos) << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+  EXPECT_TRUE(overlay_visible(v.c));  // the window shows it
+  v.key("2");  // and goes on
   EXPECT_EQ(v.c.scene().overview.view, View::Posterior);
   EXPECT_TRUE(v.c.error().empty());
 }

@@ -9,7 +9,7 @@ find_package(OpenGL REQUIRED)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
 
 add_library(closeup_ui STATIC controller.cpp trackball.cpp undo_stack.cpp replay.cpp frame_texture.cpp
-            help_overlay.cpp viewer_window.cpp gl_share.cpp)
+            help_overlay.cpp viewer_window.cpp gl_share.cpp stats_overlay.cpp closeup_panel.cpp)
 target_link_libraries(closeup_ui PUBLIC closeup_frame closeup_layout
                       PRIVATE closeup_warnings nlohmann_json::nlohmann_json glfw OpenGL::GL PkgConfig::IMGUI ${CMAKE_DL_LIBS})
 closeup_layer(closeup_ui ui)

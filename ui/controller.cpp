@@ -5,7 +5,11 @@
 #include <cstdio>
 #include <utility>
 
+#include <glm/gtc/quaternion.hpp>
+
 #include "host/core/error.h"
+#include "host/frame/cine.h"
+#include "host/frame/decoration_style.h"
 #include "host/scene/session.h"
 #include "layout/geometry.h"
 #include "layout/layout.h"
@@ -22,6 +26,9 @@ constexpr double kOverviewDegPerPx = 0.4;
 // One wheel step magnifies a 3D closeup by 1 / kMagnifyStep.
 constexpr double kMagnifyStep = 0.85;
 constexpr double kImportanceStep = 0.05;
+// A press this close to an anchor marker's centre grabs the anchor (the
+// marker's radius, its 1 px ring and a pixel of slack).
+constexpr double kAnchorGrabPx = decoration_style::kMarkerPx + 2.0;
 // The layout's foreground threshold (host/frame/layout_pass.cpp).
 constexpr int kForegroundThreshold = 128;
 
@@ -39,6 +46,8 @@ int id_at(const ShownFrame& s, double x, double y) {
 const Style3D kStyles3D[] = {Style3D::Mip, Style3D::Dvr, Style3D::Iso, Style3D::Fusion, Style3D::PetModulatedCt,
                              Style3D::Ghosting};
 const Style2D kStyles2D[] = {Style2D::Slice, Style2D::Mip, Style2D::Mean, Style2D::Fused};
+const Style2D kSlabModes[] = {Style2D::Slice, Style2D::Mip, Style2D::Mean};
+const Lut kLuts[] = {Lut::Gray, Lut::InvertedGray, Lut::Hot, Lut::Rainbow};
 const View kViews[] = {View::Anterior, View::Posterior, View::Left, View::Right, View::Superior, View::Inferior};
 
 template <class T, size_t N>
@@ -83,6 +92,13 @@ Closeup default_closeup(const Scene& scene, const glm::dvec3& anchor_mm) {
 Controller::Controller(Scene scene, SceneVolumes volumes, std::string session_path)
     : scene_(std::move(scene)), volumes_(std::move(volumes)), session_path_(std::move(session_path)) {}
 
+FrameOptions Controller::frame_options() const {
+  FrameOptions fo;
+  fo.preview = previewing();
+  fo.preview_layout = playing_;
+  return fo;
+}
+
 bool Controller::take_changed() { return std::exchange(changed_, false); }
 
 void Controller::begin_edit() {
@@ -106,6 +122,7 @@ void Controller::refuse_last_edit(const std::string& why) {
   }
   if (selected_ >= int(scene_.closeups.size())) selected_ = -1;
   drag_ = Drag::None;
+  playing_ = false;
   error_ = line;
   changed_ = true;
 }
@@ -138,6 +155,13 @@ void Controller::handle(const InputEvent& e, const ShownFrame& s) {
   const bool mouse = e.type == EventType::Press || e.type == EventType::Move || e.type == EventType::Release ||
                      e.type == EventType::DoubleClick || e.type == EventType::Scroll;
   if (entry_ != Entry::None && mouse) return;
+  // The cine stops on any input but a hover, a wait or a view toggle; its
+  // own key stops it and does nothing else.
+  if (playing_ && e.type != EventType::Move && e.type != EventType::WaitFrames && e.type != EventType::Release &&
+      !(e.type == EventType::Key && !e.mods.ctrl && (e.key == "h" || e.key == "F1" || e.key == "t" || e.key == "i"))) {
+    stop_cine();
+    if (e.type == EventType::Key && e.key == "Space" && !e.mods.ctrl) return;
+  }
   switch (e.type) {
     case EventType::Press: press(e, s); break;
     case EventType::Move: move(e, s); break;
@@ -185,6 +209,16 @@ void Controller::press(const InputEvent& e, const ShownFrame& s) {
     if (!w) return;
     start_window_ = *w;
     drag_ = Drag::WindowLevel;
+  } else if (e.button == Button::Left && id < 0 && anchor_at(s, p) >= 0) {
+    // An anchor marker: dragging it moves that closeup's volume centre in
+    // the overview's image plane, at the anchor's depth.
+    drag_closeup_ = anchor_at(s, p);
+    selected_ = drag_closeup_;
+    anchor_camera_ = s.frame->camera;
+    const glm::dvec3 a = scene_.closeups[size_t(drag_closeup_)].center_mm;
+    anchor_depth_ = anchor_camera_.depth(a);
+    anchor_grab_ = anchor_camera_.project(a) - p;
+    drag_ = Drag::MoveAnchor;
   } else if (e.button == Button::Left) {
     selected_ = id;
     if (id >= 0) {
@@ -201,7 +235,24 @@ void Controller::press(const InputEvent& e, const ShownFrame& s) {
     rotate_center_ = c.center_px.value_or(p);
     rotate_radius_ = c.radius_px.value_or(1.0);
     drag_ = Drag::RotateCloseup;
+  } else if (e.button == Button::Middle && id >= 0 && s.frame->closeups[size_t(id)].kind == CloseupKind::Volume3D) {
+    const Closeup& c = s.frame->closeups[size_t(id)];
+    const glm::dvec4& r = c.rotation;  // camera -> world
+    const glm::dquat q(r.x, r.y, r.z, r.w);
+    drag_closeup_ = id;
+    pan_start_mm_ = c.center_mm;
+    pan_right_ = q * glm::dvec3(1, 0, 0);
+    pan_up_ = q * glm::dvec3(0, 1, 0);
+    pan_mm_per_px_ = c.size_mm / (2.0 * std::max(1e-9, c.radius_px.value_or(1.0)));
+    drag_ = Drag::Pan;
   }
+}
+
+int Controller::anchor_at(const ShownFrame& s, glm::dvec2 p) const {
+  const std::vector<Closeup>& cs = s.frame->closeups;
+  for (size_t i = cs.size(); i-- > 0;)
+    if (glm::length(s.frame->camera.project(cs[i].center_mm) - p) <= kAnchorGrabPx) return int(i);
+  return -1;
 }
 
 void Controller::start_move(const ShownFrame& s) {
@@ -240,14 +291,17 @@ void Controller::move(const InputEvent& e, const ShownFrame& s) {
   const glm::dvec2 p(e.x, e.y);
   const glm::dvec2 last = std::exchange(last_px_, p);
   if (drag_ == Drag::None || p == last) return;
-  if (drag_ == Drag::Move && !drag_edited_ && glm::length(p - press_px_) < kClickSlopPx) {
+  if ((drag_ == Drag::Move || drag_ == Drag::MoveAnchor) && !drag_edited_ && glm::length(p - press_px_) < kClickSlopPx) {
     last_px_ = last;  // still a click: measure the slop from the press
     return;
   }
   if (!drag_edited_) {
     begin_edit();
     drag_edited_ = true;
-    if (drag_ == Drag::Move || drag_ == Drag::RotateOverview) adopt_layout(s);
+    if (drag_ == Drag::Move || drag_ == Drag::MoveAnchor || drag_ == Drag::Pan || drag_ == Drag::RotateOverview)
+      adopt_layout(s);
+    // The closeup whose anchor is dragged stays where it is: the fan follows.
+    if (drag_ == Drag::MoveAnchor) scene_.closeups[size_t(drag_closeup_)].pinned = true;
     if (drag_ == Drag::Move) start_move(s);
   }
   changed_ = true;
@@ -270,6 +324,23 @@ void Controller::move(const InputEvent& e, const ShownFrame& s) {
       }
       break;
     }
+    case Drag::MoveAnchor: {
+      // The point of the cursor's ray at the anchor's depth.
+      glm::dvec3 o, dir;
+      const glm::dvec2 a = p + anchor_grab_;
+      anchor_camera_.pixel_ray(a.x - 0.5, a.y - 0.5, o, dir);  // it takes pixel indices (centres at +0.5)
+      const double along = glm::dot(dir, anchor_camera_.forward);
+      if (std::abs(along) < 1e-12) return;
+      const double t = (anchor_depth_ - anchor_camera_.depth(o)) / along;
+      scene_.closeups[size_t(drag_closeup_)].center_mm = o + dir * t;
+      break;
+    }
+    case Drag::Pan:
+      // What was under the press follows the cursor: the volume centre
+      // moves the other way in the closeup's image plane (screen y is down).
+      scene_.closeups[size_t(drag_closeup_)].center_mm =
+          pan_start_mm_ + (-pan_right_ * d.x + pan_up_ * d.y) * pan_mm_per_px_;
+      break;
     case Drag::RotateOverview:
       // Dragging right turns the patient to the viewer's right; dragging
       // down looks at it more from above.
@@ -355,6 +426,16 @@ void Controller::key(const InputEvent& e, const ShownFrame& s) {
     help_ = !help_;
     return;
   }
+  if (k == "t") {
+    stats_ = !stats_;
+    return;
+  }
+  if (k == "i") {
+    panel_ = !panel_;
+    return;
+  }
+  if (k == "Space") return start_cine(s);
+  if (k == "n" || k == "p") return step_candidate(k == "n" ? 1 : -1);
   if (k >= "1" && k <= "6" && k.size() == 1) {
     begin_edit();
     adopt_layout(s);
@@ -363,7 +444,27 @@ void Controller::key(const InputEvent& e, const ShownFrame& s) {
     return;
   }
   Closeup* c = selected_closeup();
+  if (k == "l") {
+    // The next LUT of the selected closeup's first volume (its own
+    // display), or of the overview.
+    begin_edit();
+    if (c && !c->volumes.empty()) {
+      const VolumeStyle* v = find_volume(scene_, c->volumes[0]);
+      DisplayOverride& d = c->display[c->volumes[0]];
+      d.lut = next_of(kLuts, d.lut ? *d.lut : v && v->lut ? *v->lut : Lut::Gray);
+    } else {
+      const VolumeStyle* v = find_volume(scene_, scene_.overview.reference);
+      scene_.overview.lut = next_of(kLuts, scene_.overview.lut ? *scene_.overview.lut
+                                           : v && v->lut                ? *v->lut
+                                                                        : Lut::Gray);
+    }
+    return;
+  }
   if (!c) return;
+  if (k == "y" || k == "x") {
+    if (c->hotspot != HotspotReview::None) review_candidate(k == "y", s);
+    return;
+  }
   if (k == "Delete") {
     begin_edit();
     adopt_layout(s);
@@ -410,9 +511,78 @@ void Controller::key(const InputEvent& e, const ShownFrame& s) {
     begin_edit();
     c->alignment = k == "a" ? Alignment::Axial : k == "c" ? Alignment::Coronal : Alignment::Sagittal;
     c->normal = alignment_normal(c->alignment);
+  } else if ((k == "[" || k == "]") && c->kind == CloseupKind::Slice2D) {
+    // Slab thickness, one voxel of the first volume (1 mm when unknown) a key.
+    const Volume* v = c->volumes.empty() ? nullptr : volumes_.get(scene_, c->volumes[0]);
+    const double step = v ? v->min_spacing() : 1.0;
+    const double t = std::max(0.0, c->thickness_mm + (k == "]" ? step : -step));
+    if (t == c->thickness_mm) return;
+    begin_edit();
+    c->thickness_mm = t < 0.5 * step ? 0.0 : t;
+  } else if (k == "b" && c->kind == CloseupKind::Slice2D) {
+    // The slab mode: slice, MIP, mean (a fused slice goes back to slice).
+    begin_edit();
+    c->style2d = next_of(kSlabModes, c->style2d);
   } else if (k == "Escape") {
     selected_ = -1;
   }
+}
+
+void Controller::step_candidate(int direction) {
+  const int n = int(scene_.closeups.size());
+  // From the selected one; with none, the first (n) or the last (p) comes first.
+  const int start = selected_ >= 0 ? selected_ : direction > 0 ? n - 1 : 0;
+  for (int k = 1; k <= n; ++k) {
+    const int i = ((start + direction * k) % n + n) % n;
+    if (scene_.closeups[size_t(i)].hotspot != HotspotReview::None) {
+      selected_ = i;
+      panel_ = true;
+      return;
+    }
+  }
+  error_ = "no hotspot candidates in this session (closeup hotspots ... --out SESSION.json proposes them)";
+}
+
+void Controller::review_candidate(bool accept, const ShownFrame& s) {
+  begin_edit();
+  if (accept) {
+    selected_closeup()->hotspot = HotspotReview::Accepted;
+  } else {
+    // Rejected: out of the frame and the session; undo brings it back.
+    adopt_layout(s);
+    scene_.closeups.erase(scene_.closeups.begin() + selected_);
+    --selected_;  // the next one is now at the same index
+  }
+  // On to the next candidate not yet accepted, if any.
+  const int n = int(scene_.closeups.size());
+  for (int k = 1; k <= n; ++k) {
+    const int i = (selected_ + k + n) % n;
+    if (scene_.closeups[size_t(i)].hotspot == HotspotReview::Candidate) {
+      selected_ = i;
+      return;
+    }
+  }
+  if (!accept) selected_ = -1;
+}
+
+void Controller::start_cine(const ShownFrame& s) {
+  begin_edit();  // one undo entry for the whole play
+  adopt_layout(s);
+  cine_start_ = scene_;
+  cine_turn_deg_ = 0.0;
+  playing_ = true;
+}
+
+void Controller::stop_cine() {
+  playing_ = false;
+  changed_ = true;  // the full frame, laid out on the full overview
+}
+
+void Controller::cine_tick(const ShownFrame& s) {
+  if (!playing_) return;
+  cine_turn_deg_ += kCineStepDeg;
+  scene_ = cine_scene(cine_start_, s.frame->closeups, cine_turn_deg_);
+  changed_ = true;
 }
 
 void Controller::ctrl_key(const std::string& k, const ShownFrame& s) {

@@ -61,6 +61,10 @@ class Controller {
 
   int selected() const { return selected_; }       // closeup index, -1 = none
   bool help_visible() const { return help_; }
+  bool stats_visible() const { return stats_; }  // frame time and what was re-rendered (key t)
+  // The selected closeup's parameters and a ring round it (key i; n / p
+  // open it, so that the candidate stepped to is seen).
+  bool panel_visible() const { return panel_; }
   Entry entry() const { return entry_; }
   const std::string& entry_text() const { return entry_text_; }
   // The last error (one line, shown in the overlay); empty when none.
@@ -69,10 +73,20 @@ class Controller {
   const UndoStack& undo_stack() const { return undo_; }
   // The overview is being rotated by a drag: render previews (reduced
   // resolution, closeups kept) until the drag ends, which renders in full.
-  bool previewing() const { return drag_ == Drag::RotateOverview && drag_edited_; }
+  // The cine (Space) previews too, laid out each frame so the closeups glide.
+  bool previewing() const { return (drag_ == Drag::RotateOverview && drag_edited_) || playing_; }
+  // How the shown frame is to be rendered now (previews, see above).
+  FrameOptions frame_options() const;
+
+  // The cine play toggle (Space, host/frame/cine.h): while it plays, each
+  // tick turns the overview one cine step about the long axis from the
+  // frame on screen; a key or any edit stops it (the full frame follows).
+  // The play is one undo entry.
+  bool playing() const { return playing_; }
+  void cine_tick(const ShownFrame& shown);
 
  private:
-  enum class Drag { None, Move, RotateOverview, RotateCloseup, WindowLevel };
+  enum class Drag { None, Move, MoveAnchor, Pan, RotateOverview, RotateCloseup, WindowLevel };
 
   void press(const InputEvent& e, const ShownFrame& s);
   void move(const InputEvent& e, const ShownFrame& s);
@@ -90,6 +104,16 @@ class Controller {
   // The window a volume is shown with now: its own, else the data's.
   std::optional<glm::dvec2> current_window(const VolumeStyle& style) const;
   void start_move(const ShownFrame& s);
+  // The closeup whose anchor marker is under window pixel p (the topmost,
+  // the last drawn), or -1.
+  int anchor_at(const ShownFrame& s, glm::dvec2 p) const;
+  // n / p: the next / previous hotspot closeup after the selected one.
+  void step_candidate(int direction);
+  // Accept (y) or reject (x) the selected hotspot closeup, then go on to
+  // the next one still a candidate.
+  void review_candidate(bool accept, const ShownFrame& s);
+  void start_cine(const ShownFrame& s);
+  void stop_cine();
   void open_session(const std::string& path);
   void save();
 
@@ -100,6 +124,11 @@ class Controller {
   bool changed_ = false;
   int selected_ = -1;
   bool help_ = false;
+  bool stats_ = false;
+  bool panel_ = false;
+  bool playing_ = false;
+  Scene cine_start_;         // the scene when play started: each frame turns from it
+  double cine_turn_deg_ = 0;
   Entry entry_ = Entry::None;
   std::string entry_text_;
   int entry_target_ = -1;
@@ -127,6 +156,15 @@ class Controller {
   glm::dvec2 start_window_{0.0};
   int window_volume_ = -1;         // scene volume whose window the drag sets; -1 = the overview's
   glm::dvec2 rotate_center_{0.0};  // the 3D closeup's circle on screen
+  // Anchor drag: the overview camera at the press, the anchor's depth along
+  // its forward and its projection minus the cursor (no jump at the press).
+  OverviewCamera anchor_camera_;
+  double anchor_depth_ = 0.0;
+  glm::dvec2 anchor_grab_{0.0};
+  // Pan: the volume centre at the press, the closeup's camera axes and its
+  // mm per screen pixel (size_mm / (2 radius_px)) at the press.
+  glm::dvec3 pan_start_mm_{0.0}, pan_right_{1, 0, 0}, pan_up_{0, 1, 0};
+  double pan_mm_per_px_ = 1.0;
   double rotate_radius_ = 1.0;
   std::unique_ptr<layout::LayoutSession> layout_;
   std::vector<layout::LayoutSession::Handle> handles_;  // per scene closeup

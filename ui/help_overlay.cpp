@@ -2,6 +2,8 @@
 
 #include <imgui.h>
 
+#include "ui/closeup_panel.h"
+
 namespace closeup::ui {
 
 const std::vector<std::pair<std::string, std::string>>& key_help() {
@@ -10,6 +12,8 @@ const std::vector<std::pair<std::string, std::string>>& key_help() {
       {"double-click 3D closeup", "move its volume centre to what the pixel shows"},
       {"click", "select a closeup (background: deselect)"},
       {"left-drag closeup", "move it; the others make way"},
+      {"left-drag anchor marker", "move the closeup's volume centre (the fan follows)"},
+      {"middle-drag 3D closeup", "pan its volume centre in its image plane (the anchor follows)"},
       {"left-drag background", "rotate the overview (azimuth, elevation)"},
       {"Ctrl+left-drag", "window/level of the selected closeup's first volume (none: overview)"},
       {"right-drag 3D closeup", "rotate its camera (trackball)"},
@@ -21,6 +25,14 @@ const std::vector<std::pair<std::string, std::string>>& key_help() {
       {"m", "next set of modalities"},
       {"k", "switch 2D / 3D"},
       {"a / c / g", "2D: axial / coronal / sagittal"},
+      {"[ / ]", "2D: thinner / thicker slab (one voxel)"},
+      {"b", "2D: slab mode slice / MIP / mean"},
+      {"l", "next LUT of the selected closeup (none: the overview)"},
+      {"n / p", "next / previous hotspot candidate"},
+      {"y / x", "accept / reject the selected candidate (reject removes it; undo)"},
+      {"Space", "play / stop the rotating overview (cine)"},
+      {"i", "panel of the selected closeup's parameters"},
+      {"t", "stats: frame time and what was re-rendered"},
       {"1 .. 6", "overview: anterior posterior left right superior inferior"},
       {"Enter", "annotate the selected closeup (Enter ends, Escape cancels)"},
       {"Ctrl+C / Ctrl+V", "copy / paste a 3D closeup's rotation"},
@@ -34,10 +46,11 @@ const std::vector<std::pair<std::string, std::string>>& key_help() {
 }
 
 bool overlay_visible(const Controller& c) {
-  return c.help_visible() || c.entry() != Entry::None || !c.error().empty();
+  return c.help_visible() || c.entry() != Entry::None || !c.error().empty() || c.stats_visible() ||
+         (c.panel_visible() && c.selected() >= 0);
 }
 
-void draw_overlay(const Controller& c) {
+void draw_overlay(const Controller& c, const Frame& shown, const std::vector<std::string>& stats) {
   const ImGuiWindowFlags fixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
                                  ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings |
                                  ImGuiWindowFlags_NoFocusOnAppearing | ImGuiWindowFlags_NoNav;
@@ -60,6 +73,34 @@ void draw_overlay(const Controller& c) {
     ImGui::End();
   }
   const ImVec2 size = ImGui::GetIO().DisplaySize;
+  if (c.stats_visible() && !stats.empty()) {
+    ImGui::SetNextWindowPos(ImVec2(size.x - 8, 8), ImGuiCond_Always, ImVec2(1, 0));
+    ImGui::SetNextWindowBgAlpha(0.75f);
+    if (ImGui::Begin("stats", nullptr, fixed | ImGuiWindowFlags_NoTitleBar | ImGuiWindowFlags_NoInputs))
+      for (const std::string& l : stats) ImGui::TextUnformatted(l.c_str());
+    ImGui::End();
+  }
+  const int sel = c.selected();
+  if (c.panel_visible() && sel >= 0) {
+    if (size_t(sel) < shown.closeups.size() && shown.closeups[size_t(sel)].center_px) {
+      // A ring round the selected closeup's screen domain.
+      const Closeup& sc = shown.closeups[size_t(sel)];
+      const ImVec2 ctr(float(sc.center_px->x), float(sc.center_px->y));
+      const ImU32 col = IM_COL32(255, 210, 60, 230);
+      ImDrawList* dl = ImGui::GetForegroundDrawList();
+      if (sc.kind == CloseupKind::Volume3D && sc.radius_px) {
+        dl->AddCircle(ctr, float(*sc.radius_px) + 4.0f, col, 0, 2.0f);
+      } else if (sc.size_px) {
+        const float hw = float(sc.size_px->x) * 0.5f + 4.0f, hh = float(sc.size_px->y) * 0.5f + 4.0f;
+        dl->AddRect(ImVec2(ctr.x - hw, ctr.y - hh), ImVec2(ctr.x + hw, ctr.y + hh), col, 0.0f, 0, 2.0f);
+      }
+    }
+    ImGui::SetNextWindowPos(ImVec2(size.x - 8, size.y - 8), ImGuiCond_Always, ImVec2(1, 1));
+    ImGui::SetNextWindowBgAlpha(0.8f);
+    if (ImGui::Begin("selected closeup", nullptr, fixed | ImGuiWindowFlags_NoInputs))
+      for (const std::string& l : closeup_panel_lines(c.scene(), c.volumes(), sel)) ImGui::TextUnformatted(l.c_str());
+    ImGui::End();
+  }
   if (c.entry() != Entry::None) {
     // The typed text comes from the controller (text events), so a replay
     // types exactly as a user does; ImGui only shows it.

@@ -22,7 +22,8 @@ struct InputEvent {
   Button button = Button::Left;  // Press, Release
   Mods mods;                 // Press, Scroll, Key (Move and Release: as at the press)
   double dy = 0;             // Scroll: wheel steps, > 0 away from the user
-  // Key: "a".."z", "0".."9", "Delete", "Enter", "Escape", "Backspace", "F1".
+  // Key: "a".."z", "0".."9", "[", "]", "Space", "Delete", "Enter", "Escape",
+  // "Backspace", "F1".
   std::string key;
   std::string text;          // Text: UTF-8 typed characters
   int frames = 0;            // WaitFrames: frames to draw before the next event

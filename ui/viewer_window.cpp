@@ -1,6 +1,7 @@
 #include "ui/viewer_window.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <deque>
 #include <memory>
@@ -17,6 +18,7 @@
 #include "ui/gl.h"
 #include "ui/help_overlay.h"
 #include "ui/replay.h"
+#include "ui/stats_overlay.h"
 
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
@@ -50,6 +52,9 @@ std::string key_name(int key) {
     case GLFW_KEY_ESCAPE: return "Escape";
     case GLFW_KEY_BACKSPACE: return "Backspace";
     case GLFW_KEY_F1: return "F1";
+    case GLFW_KEY_LEFT_BRACKET: return "[";
+    case GLFW_KEY_RIGHT_BRACKET: return "]";
+    case GLFW_KEY_SPACE: return "Space";
     default: return "";
   }
 }
@@ -123,6 +128,7 @@ class ViewerWindow {
     } else {
       why_not = cl.info().name + " has no cl_khr_gl_sharing";
     }
+    render_cl_ = render_cl;
     renderer_ = std::make_unique<FrameRenderer>(*render_cl);
     share_texture();
     if (shared_cl_)
@@ -149,7 +155,15 @@ class ViewerWindow {
     while (!glfwWindowShouldClose(window_)) {
       draw();
       glfwSwapBuffers(window_);
-      glfwWaitEvents();  // idle: nothing runs until the next event
+      // Idle: nothing runs until the next event. The cine plays a frame per
+      // loop (its input still stops it).
+      if (controller_.playing()) {
+        glfwPollEvents();
+        controller_.cine_tick(shown());
+        render(false);
+      } else {
+        glfwWaitEvents();
+      }
       while (!queue_.empty()) {
         InputEvent e = queue_.front();
         queue_.pop_front();
@@ -168,6 +182,8 @@ class ViewerWindow {
     for (const InputEvent& e : events) {
       if (e.type == EventType::WaitFrames) {
         for (int i = 0; i < e.frames; ++i) {
+          controller_.cine_tick(shown());  // a playing cine turns a step a frame
+          render(false);
           draw();
           glfwSwapBuffers(window_);
           glfwPollEvents();
@@ -207,8 +223,10 @@ class ViewerWindow {
       share_texture();
     }
     if (shared_cl_) glFinish();  // GL is done with the texture before OpenCL takes it
-    FrameOptions fo;
-    fo.preview = controller_.previewing();  // reduced while the overview is dragged round
+    const FrameOptions fo = controller_.frame_options();  // reduced while the overview is dragged round
+    const auto t0 = std::chrono::steady_clock::now();
+    const PassRuns runs0 = renderer_->runs();
+    const size_t dispatches0 = render_cl_->dispatches();
     try {
       frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
     } catch (const Error& e) {
@@ -218,6 +236,12 @@ class ViewerWindow {
       frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
     }
     if (!shared_cl_) texture_->upload(frame_.rgba.data());
+    FrameCost cost;
+    cost.timings = frame_.timings;
+    cost.ran = runs_between(runs0, renderer_->runs());
+    cost.dispatches = render_cl_->dispatches() - dispatches0;
+    cost.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stats_ = stats_lines(cost);
   }
 
   void draw() {
@@ -230,7 +254,7 @@ class ViewerWindow {
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    draw_overlay(controller_);
+    draw_overlay(controller_, frame_, stats_);
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   }
@@ -313,7 +337,9 @@ class ViewerWindow {
   Controller controller_;
   GLFWwindow* window_ = nullptr;
   std::unique_ptr<ClContext> shared_cl_;  // the GL-sharing context, where the device has cl_khr_gl_sharing
+  ClContext* render_cl_ = nullptr;        // the context the renderer dispatches on
   std::unique_ptr<FrameRenderer> renderer_;
+  std::vector<std::string> stats_;        // of the last frame rendered (stats_overlay.h)
   std::unique_ptr<FrameTexture> texture_;
   Frame frame_;
   std::deque<InputEvent> queue_;

@@ -11,11 +11,10 @@
 #include <cstdio>
 #include <filesystem>
 
-#include <glm/gtc/quaternion.hpp>
-
 #include "host/analysis/animation.h"
 #include "host/app/cli_common.h"
 #include "host/core/error.h"
+#include "host/frame/cine.h"
 #include "host/frame/frame.h"
 #include "host/frame/scene_volumes.h"
 #include "host/io/image_io.h"
@@ -29,11 +28,11 @@ int cmd_cine(int argc, char** argv) {
   const auto out = a.get("out");
   if (!out) throw Error("cine needs --out FILE.gif");
   check_animation_path(*out);
-  const double frames_d = a.number("frames").value_or(36);
+  const double frames_d = a.number("frames").value_or(kCineFrames);
   if (!(frames_d >= 2 && frames_d <= 720 && frames_d == std::floor(frames_d)))
     throw Error("--frames must be a whole number in 2..720");
   const int frames = int(frames_d);
-  const double degrees = a.number("degrees").value_or(360.0);
+  const double degrees = a.number("degrees").value_or(kCineDegrees);
   if (!(std::fabs(degrees) > 0 && std::fabs(degrees) <= 3600)) throw Error("--degrees must be non-zero, at most 3600");
   const double fps_d = a.number("fps").value_or(10);
   if (!(fps_d >= 1 && fps_d <= 100 && fps_d == std::floor(fps_d))) throw Error("--fps must be a whole number in 1..100");
@@ -62,16 +61,7 @@ int cmd_cine(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < frames; ++i) {
     const double turn = degrees * i / frames;
-    Scene s = scene;
-    s.overview.azimuth_deg = scene.overview.azimuth_deg + turn;
-    s.closeups = previous;
-    const glm::dquat about_z = glm::angleAxis(glm::radians(turn), glm::dvec3(0, 0, 1));
-    for (size_t k = 0; k < s.closeups.size(); ++k)
-      if (s.closeups[k].kind == CloseupKind::Volume3D) {
-        const glm::dvec4& q0 = scene.closeups[k].rotation;
-        const glm::dquat q = about_z * glm::dquat(q0.x, q0.y, q0.z, q0.w);
-        s.closeups[k].rotation = {q.w, q.x, q.y, q.z};
-      }
+    const Scene s = cine_scene(scene, previous, turn);
     const Frame f = fr.render(s, vols);
     if (i > 0)
       for (size_t k = 0; k < f.closeups.size(); ++k)

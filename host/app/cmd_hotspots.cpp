@@ -43,6 +43,7 @@ std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene
     const double rel = top > 0 ? std::min(1.0, h.suvpeak / top) : 1.0;
     c.importance = std::clamp(h.physiological() ? 0.15 : 0.3 + 0.7 * rel, 0.05, 1.0);
     c.annotation = hotspot_annotation(h);
+    c.hotspot = HotspotReview::Candidate;  // the viewer steps through these (n / p) to accept or reject
     c.figures = std::vector<std::string>{};  // the annotation carries them
     out.push_back(c);
   }

@@ -254,7 +254,7 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
   const std::string key = layout_key(in, foreground_generation_);
   // A preview keeps the screen domains of the last layout (its key stays
   // old, so the next full frame lays out again).
-  const bool keep = opt.preview && laid_out_.screen_domains.size() == scene.closeups.size();
+  const bool keep = opt.preview && !opt.preview_layout && laid_out_.screen_domains.size() == scene.closeups.size();
   if (key != keys_.layout && !keep) {
     laid_out_ = lay_out(in);
     keys_.layout = key;

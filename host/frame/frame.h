@@ -59,6 +59,10 @@ struct FrameOptions {
   // closeups kept where they are (no layout, so no re-cast), while fans and
   // shadows follow the anchors. The next frame without it refines.
   bool preview = false;
+  // A preview that lays the closeups out all the same (from their screen
+  // domains, so they glide: the viewer's cine), against the foreground of
+  // the last full cast.
+  bool preview_layout = false;
 };
 
 // The overview of a preview frame is cast at 1 / 2^kPreviewShift of the

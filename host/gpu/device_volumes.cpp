@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <glm/gtc/matrix_transform.hpp>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -35,6 +37,17 @@ std::string mib(double bytes) {
   s << std::fixed << bytes / (1024.0 * 1024.0) << " MiB";
   return s.str();
 }
+// The CLOSEUP_DEVICE_MEMORY_BYTES cap (see the header); 0 when unset.
+size_t memory_cap() {
+  const char* v = std::getenv("CLOSEUP_DEVICE_MEMORY_BYTES");
+  if (!v || !*v) return 0;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long n = std::strtoull(v, &end, 10);
+  if (errno || *end || n == 0 || v[0] == '-')
+    throw Error(std::string("CLOSEUP_DEVICE_MEMORY_BYTES '") + v + "' must be a whole number of bytes > 0");
+  return size_t(n);
+}
 }  // namespace
 
 DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes) {
@@ -53,12 +66,16 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   const size_t vox_bytes = (nvox + 1) * sizeof(uint16_t), brick_bytes = nbricks * 2 * sizeof(uint16_t);
   bytes_ = vox_bytes + brick_bytes + cu_.size() * sizeof(CuVolume);
   const DeviceInfo& d = cl.info();
-  if (vox_bytes > d.max_alloc || bytes_ > d.global_mem) {
+  const size_t cap = memory_cap();
+  const size_t global_mem = cap ? std::min<size_t>(cap, d.global_mem) : d.global_mem;
+  const size_t max_alloc = cap ? std::min<size_t>(cap, d.max_alloc) : d.max_alloc;
+  if (vox_bytes > max_alloc || bytes_ > global_mem) {
     std::string names;
     for (const Volume* v : volumes) names += (names.empty() ? "" : ", ") + v->name;
     throw Error("volumes " + names + " need " + mib(double(bytes_)) + " on the device (largest buffer " +
-                mib(double(vox_bytes)) + "); " + d.name + " has " + mib(double(d.global_mem)) +
-                " with a max allocation of " + mib(double(d.max_alloc)));
+                mib(double(vox_bytes)) + "); " + d.name + " has " + mib(double(global_mem)) +
+                " with a max allocation of " + mib(double(max_alloc)) +
+                (cap ? " (capped by CLOSEUP_DEVICE_MEMORY_BYTES=" + std::to_string(cap) + ")" : std::string()));
   }
   std::vector<uint16_t> vox(nvox + 1, 0);
   std::vector<uint16_t> br(nbricks * 2 + 2, 0);

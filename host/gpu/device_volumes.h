@@ -22,6 +22,10 @@ class DeviceVolumes {
   // Uploads `volumes` (in this order: index i in kernels = volumes[i]).
   // Refuses, before allocating, a set that exceeds the device's max
   // allocation or global memory, saying what it needs and what there is.
+  // Test and diagnostic knob: the environment variable
+  // CLOSEUP_DEVICE_MEMORY_BYTES (a whole number of bytes) lowers both
+  // limits to at most that, so that a small volume shows how a large one is
+  // refused; the error then names the cap.
   DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes);
   const ClMem& params() const { return params_; }
   const ClMem& voxels() const { return voxels_; }

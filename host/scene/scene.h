@@ -134,6 +134,13 @@ struct DisplayOverride {
   bool empty() const { return !window && window_preset.empty() && !lut && tf.empty(); }
 };
 
+// Where a closeup stands in the hotspot reading (issue 14): `closeup
+// hotspots --out` proposes every candidate lesion as a closeup (Candidate);
+// in the viewer the reader accepts it (Accepted) or rejects it, which
+// removes the closeup (undo brings it back). None: not a hotspot closeup.
+// Session key "hotspot": "candidate" | "accepted" (absent for None).
+enum class HotspotReview { None, Candidate, Accepted };
+
 struct Closeup {
   CloseupKind kind = CloseupKind::Volume3D;
   std::vector<std::string> volumes;           // names, in the scene's volumes
@@ -154,6 +161,7 @@ struct Closeup {
   std::optional<glm::dvec2> size_px;
   bool pinned = false;                        // the layout leaves its screen domain alone
   std::string annotation;                     // free text shown next to the closeup
+  HotspotReview hotspot = HotspotReview::None;
   // Per volume name (one of `volumes`): this closeup's own display.
   std::map<std::string, DisplayOverride> display;
   // The PET figures its label shows (host/analysis/quantitation.h), any of

@@ -465,6 +465,11 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
   c.center_px = o.opt_vec<2>("center_px");
   if (auto p = o.opt_bool("pinned")) c.pinned = *p;
   if (auto a = o.opt_string("annotation")) c.annotation = *a;
+  if (auto h = o.opt_string("hotspot")) {
+    if (*h == "candidate") c.hotspot = HotspotReview::Candidate;
+    else if (*h == "accepted") c.hotspot = HotspotReview::Accepted;
+    else r.fail(o.path("hotspot") + ": unknown hotspot review '" + *h + "' (expected candidate or accepted)");
+  }
   if (const Json* f = o.get("figures")) {
     const std::string fp = o.path("figures");
     if (!f->is_array()) r.fail(fp + " must be an array of figure names" + got(*f));
@@ -779,6 +784,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
     if (!is3d && c.size_px) j["size_px"] = vec_json(*c.size_px);
     j["pinned"] = c.pinned;
     if (!c.annotation.empty()) j["annotation"] = c.annotation;
+    if (c.hotspot != HotspotReview::None) j["hotspot"] = c.hotspot == HotspotReview::Accepted ? "accepted" : "candidate";
     Json display = Json::object();
     for (const auto& [name, d] : c.display) {
       if (d.empty()) continue;

@@ -24,6 +24,7 @@
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
 
+#include "host/frame/cine.h"
 #include "host/frame/frame.h"
 #include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
@@ -151,6 +152,8 @@ TEST(ViewerE2e, ReplayScreenshotMatchesRenderOfTheSavedSession) {
   for (int k = 1; k <= 4; ++k) ev += event("move", center(3) + glm::dvec2(0, -5.0 * k));
   ev += event("release", center(3) + glm::dvec2(0, -20), ",\"button\":\"left\"");
   ev += event("double_click", hot);                                    // a new PET closeup
+  // The cine: three frames of the window's loop turn the overview three steps.
+  ev += "{\"type\":\"key\",\"key\":\"Space\"}\n{\"type\":\"wait_frames\",\"n\":3}\n{\"type\":\"key\",\"key\":\"Space\"}\n";
   ev += "{\"type\":\"wait_frames\",\"n\":1}\n";
   const fs::path events = dir / "events.jsonl";
   { std::ofstream(events) << ev; }
@@ -175,6 +178,7 @@ TEST(ViewerE2e, ReplayScreenshotMatchesRenderOfTheSavedSession) {
   EXPECT_EQ(s.closeups[2].annotation, scene.closeups[2].annotation + " lesion 1");
   EXPECT_TRUE(s.closeups[3].pinned);
   EXPECT_EQ(s.closeups.back().volumes, std::vector<std::string>{"PET"});  // the double-clicked one
+  EXPECT_NEAR(s.overview.azimuth_deg, scene.overview.azimuth_deg + 3 * kCineStepDeg, 1e-9);
 
   int w = 0, h = 0, rw = 0, rh = 0;
   const std::vector<uint8_t> a = read_rgba(shot, w, h), b = read_rgba(ref, rw, rh);

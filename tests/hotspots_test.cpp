@@ -256,6 +256,7 @@ TEST(Hotspots, CommandWritesCsvAndASessionThatRenders) {
     EXPECT_EQ(c.style3d, Style3D::Ghosting);
     EXPECT_EQ(c.volumes, (std::vector<std::string>{"CT", "PET"}));
     EXPECT_TRUE(c.center_px && c.radius_px) << "laid out";
+    EXPECT_EQ(c.hotspot, HotspotReview::Candidate);  // the viewer's n / p step through these
     // Tumours outrank every physiological candidate.
     if (!h.physiological())
       for (size_t k = 0; k < s.closeups.size(); ++k)

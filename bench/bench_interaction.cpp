@@ -48,7 +48,7 @@ struct Session {
 }  // namespace
 
 int bench_interaction(const Options& opt) {
-  CsvWriter csv(opt.csv, "measure,closeup,style,median_ms,fps,tiles_per_frame,dispatches");
+  CsvWriter csv(opt.csv, "measure,closeup,style,median_ms,fps,tiles_per_frame,dispatches,composite_fraction");
   const Phantom ph = make_phantom(opt.scale);
   PhantomFrame pf(ph);
   pf.vols.by_index[2] = std::make_unique<Volume>(ph.mr);
@@ -68,7 +68,7 @@ int bench_interaction(const Options& opt) {
     const double ms = ms_since(t0);
     const size_t d = cl.dispatches() - d0;
     std::printf("unchanged frame: %zu dispatches, %.2f ms\n", d, ms);
-    csv.row({"unchanged_frame", "", "", fmt(ms), "", "", std::to_string(d)});
+    csv.row({"unchanged_frame", "", "", fmt(ms), "", "", std::to_string(d), ""});
   }
 
   // Dragging each closeup in turn by 3 px a step (the others make way), the
@@ -81,7 +81,7 @@ int bench_interaction(const Options& opt) {
     s.send(ui::EventType::Press, p0);
     const glm::dvec2 dir = p0.x < 0.5 * W ? glm::dvec2(1, 0) : glm::dvec2(-1, 0);
     s.send(ui::EventType::Move, p0 + dir * 6.0);
-    std::vector<double> ms, cast, comp, lay;
+    std::vector<double> ms, cast, comp, lay, pixels;
     size_t tiles = 0, dispatches = 0;
     for (int r = 1; r <= opt.runs; ++r) {
       const size_t d0 = cl.dispatches();
@@ -91,15 +91,18 @@ int bench_interaction(const Options& opt) {
       cast.push_back(s.f.timings.closeups_ms);
       comp.push_back(s.f.timings.composite_ms);
       lay.push_back(s.f.timings.layout_ms);
+      pixels.push_back(double(s.f.timings.composite_pixels));
     }
     s.send(ui::EventType::Release, p0 + dir * (6.0 + 3.0 * opt.runs));
     const double med = median(ms);
     std::printf("move closeup %zu (%s %s): %.1f ms to the new frame (median; closeup cast %.1f, decorations + "
-                "text + composite %.1f, layout %.1f), %.0f tiles re-cast per frame, %.1f dispatches\n",
+                "text + composite %.1f, layout %.1f), %.0f tiles re-cast per frame, %.1f dispatches, %.1f%% of the "
+                "pixels composited\n",
                 i, c.kind == CloseupKind::Volume3D ? "3D" : "2D", style.c_str(), med, median(cast), median(comp),
-                median(lay), double(tiles) / opt.runs, double(dispatches) / opt.runs);
+                median(lay), double(tiles) / opt.runs, double(dispatches) / opt.runs,
+                100.0 * median(pixels) / (double(W) * W));
     csv.row({"move_closeup", std::to_string(i), style, fmt(med), fmt(1000.0 / med), fmt(double(tiles) / opt.runs),
-             fmt(double(dispatches) / opt.runs)});
+             fmt(double(dispatches) / opt.runs), fmt(median(pixels) / (double(W) * W))});
     // Back where it was, for the next one.
     s.c.handle([] {
       ui::InputEvent e;
@@ -126,10 +129,10 @@ int bench_interaction(const Options& opt) {
   std::printf("rotate overview (preview, 1/%d resolution): %.1f ms a frame (median; overview %.1f, decorations + text "
               "+ composite %.1f), %.1f fps\n",
               1 << kPreviewShift, med, median(ov), median(comp), 1000.0 / med);
-  csv.row({"rotate_preview", "", "", fmt(med), fmt(1000.0 / med), "", ""});
+  csv.row({"rotate_preview", "", "", fmt(med), fmt(1000.0 / med), "", "", ""});
   const double refine = s.send(ui::EventType::Release, bg + glm::dvec2(4.0 + 4.0 * opt.runs, 1.0 * opt.runs));
   std::printf("end of the drag (full frame, laid out again): %.1f ms\n", refine);
-  csv.row({"rotate_refine", "", "", fmt(refine), "", "", ""});
+  csv.row({"rotate_refine", "", "", fmt(refine), "", "", "", ""});
 
   // The same drag without previews: every frame at full resolution.
   s.send(ui::EventType::Press, bg);
@@ -150,7 +153,7 @@ int bench_interaction(const Options& opt) {
   const double full = median(ms);
   std::printf("rotate overview (full resolution, laid out each frame, for comparison): %.1f ms a frame, %.1f fps\n",
               full, 1000.0 / full);
-  csv.row({"rotate_full", "", "", fmt(full), fmt(1000.0 / full), "", ""});
+  csv.row({"rotate_full", "", "", fmt(full), fmt(1000.0 / full), "", "", ""});
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;
 }

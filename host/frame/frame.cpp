@@ -11,6 +11,7 @@
 #include "host/frame/labels.h"
 #include "host/frame/orientation.h"
 #include "host/frame/text_overlay.h"
+#include "host/scene/closeup_geometry.h"
 #include "host/scene/display.h"
 
 namespace closeup {
@@ -122,6 +123,7 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     device_.reset();
     device_ = std::make_unique<DeviceVolumes>(cl_, set);
     device_set_ = set;
+    ++volumes_generation_;
     data_windows_.clear();
     // New device buffers: what was cast from the old ones is stale.
     keys_.overview.clear();
@@ -359,11 +361,38 @@ void FrameRenderer::decorations_pass(const Volume& reference, const Frame& f) {
   ++runs_.decorations;
 }
 
+const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f) {
+  // What closeup_label reads: the closeup's volume domain or slab, its
+  // style, volumes (their modalities, and which data: the generation),
+  // figures, annotation and magnification.
+  labels_.resize(f.closeups.size());
+  label_keys_.resize(f.closeups.size());
+  for (size_t i = 0; i < f.closeups.size(); ++i) {
+    const Closeup& c = f.closeups[i];
+    const double magnification = closeup_magnification(c, f.camera);
+    DirtyKey k;
+    k.add(volumes_generation_).add(c.kind).add(c.style3d).add(c.style2d).add(c.center_mm).add(c.size_mm);
+    k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm).add(magnification).add(c.annotation);
+    for (const std::string& n : c.volumes) {
+      const VolumeStyle* st = find_volume(scene, n);
+      k.add(n).add(st ? st->modality : Modality::Other);
+    }
+    k.add(c.figures.has_value());
+    if (c.figures)
+      for (const std::string& fig : *c.figures) k.add(fig);
+    std::string key = k.str();
+    if (key == label_keys_[i]) continue;
+    labels_[i] = closeup_label(c, scene, vols, magnification);
+    label_keys_[i] = std::move(key);
+  }
+  return labels_;
+}
+
 // Inputs: the labels' text, the screen domains, the image size. Output:
 // the text coverage layer on the device.
 void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
-  const std::vector<std::string> labels = closeup_labels(f.closeups, scene, vols, f.camera);
+  const std::vector<std::string>& labels = labels_of(scene, vols, f);
   DirtyKey k;
   k.add(W).add(H);
   for (const std::string& l : labels) k.add(l);
@@ -437,28 +466,33 @@ void FrameRenderer::composite_pass(Frame& f) {
       dirty_all(W, H);
     }
     if (keys_.composite.empty() || (!out_shared_ && rgba_.size() != size_t(W) * H * 4)) dirty_all(W, H);
-    // Only the region the passes changed: every other pixel of the image
-    // (and of the read-back copy) keeps what the last composite wrote. In
-    // 16-pixel steps (the work-group), clipped to the image.
-    const int x0 = std::max(0, dirty_.x0) / 16 * 16, y0 = std::max(0, dirty_.y0) / 16 * 16;
-    const int x1 = std::min(W, dirty_.x1), y1 = std::min(H, dirty_.y1);
+    // Only the rectangles the passes changed: every other pixel of the
+    // image (and of the read-back copy) keeps what the last composite wrote.
+    // In 16-pixel steps (the work-group), clipped to the image.
+    std::vector<Rect> rects;
+    for (const Rect& r : dirty_.rects) {
+      const Rect c{std::max(0, r.x0) / 16 * 16, std::max(0, r.y0) / 16 * 16, std::min(W, r.x1), std::min(H, r.y1)};
+      if (c.x1 > c.x0 && c.y1 > c.y0) rects.push_back(c);
+    }
     dirty_ = Region{};
     set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
              out_);
-    if (x1 > x0 && y1 > y0) {
-      const size_t offset[2] = {size_t(x0), size_t(y0)};
-      const size_t global[2] = {size_t(x1 - x0 + 15) / 16 * 16, size_t(y1 - y0 + 15) / 16 * 16};
-      const size_t local[2] = {16, 16};
+    if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
-      cl_.enqueue(composite_.get(), 2, offset, global, local);
+      for (const Rect& r : rects) {
+        const size_t offset[2] = {size_t(r.x0), size_t(r.y0)};
+        const size_t global[2] = {size_t(r.x1 - r.x0 + 15) / 16 * 16, size_t(r.y1 - r.y0 + 15) / 16 * 16};
+        const size_t local[2] = {16, 16};
+        cl_.enqueue(composite_.get(), 2, offset, global, local);
+        f.timings.composite_pixels += size_t(r.x1 - r.x0) * size_t(r.y1 - r.y0);
+      }
       if (out_shared_) cl_.release_gl(out_);
       cl_.finish();
-      f.timings.composite_pixels = size_t(x1 - x0) * size_t(y1 - y0);
       if (out_shared_) {
         rgba_.clear();
       } else {
         rgba_.resize(size_t(W) * H * 4);
-        cl_.read_image_rect(out_, x0, y0, x1 - x0, y1 - y0, W, rgba_.data());
+        for (const Rect& r : rects) cl_.read_image_rect(out_, r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0, W, rgba_.data());
       }
     }
     keys_.composite = k.str();
@@ -469,14 +503,32 @@ void FrameRenderer::composite_pass(Frame& f) {
 
 void FrameRenderer::Region::add(int ax0, int ay0, int ax1, int ay1) {
   if (ax0 >= ax1 || ay0 >= ay1) return;
-  if (empty()) {
-    *this = Region{ax0, ay0, ax1, ay1};
-    return;
+  // Merged with every rectangle it overlaps or nearly touches (within a
+  // work-group: apart, the two would be rounded into the same groups
+  // anyway), so the rectangles stay disjoint and few; past kMaxRects, one
+  // bounding box (a dispatch per rectangle costs too).
+  constexpr int kNear = 16;
+  constexpr size_t kMaxRects = 16;
+  Rect r{ax0, ay0, ax1, ay1};
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < rects.size(); ++i) {
+      const Rect& o = rects[i];
+      if (o.x0 <= r.x1 + kNear && r.x0 <= o.x1 + kNear && o.y0 <= r.y1 + kNear && r.y0 <= o.y1 + kNear) {
+        r = Rect{std::min(r.x0, o.x0), std::min(r.y0, o.y0), std::max(r.x1, o.x1), std::max(r.y1, o.y1)};
+        rects.erase(rects.begin() + std::ptrdiff_t(i));
+        merged = true;
+        break;
+      }
+    }
   }
-  x0 = std::min(x0, ax0);
-  y0 = std::min(y0, ay0);
-  x1 = std::max(x1, ax1);
-  y1 = std::max(y1, ay1);
+  rects.push_back(r);
+  if (rects.size() > kMaxRects) {
+    Rect b = rects[0];
+    for (const Rect& o : rects)
+      b = Rect{std::min(b.x0, o.x0), std::min(b.y0, o.y0), std::max(b.x1, o.x1), std::max(b.y1, o.y1)};
+    rects = {b};
+  }
 }
 
 void FrameRenderer::share_output(ClMem image, int width, int height) {

@@ -126,6 +126,7 @@ class FrameRenderer {
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
   void decorations_pass(const Volume& reference, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
+  const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   void composite_pass(Frame& f);
 
   ClContext& cl_;
@@ -158,12 +159,21 @@ class FrameRenderer {
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
   std::vector<uint8_t> text_layer_;        // as uploaded (where it changed)
+  // Per closeup: its label and the inputs it was made from (a label's PET
+  // figures sum over the closeup's voxels: too slow to redo every frame).
+  std::vector<std::string> label_keys_, labels_;
+  int volumes_generation_ = 0;             // changes whenever device_ is re-made (other volumes)
   // Where the composite must be re-run, grown by each pass that ran since
-  // the last composite: pixels [x0, x1) x [y0, y1); empty when x0 >= x1.
-  struct Region {
+  // the last composite: a few disjoint rectangles of pixels [x0, x1) x
+  // [y0, y1) (a moved closeup, its fan and its label are apart from the
+  // others; one bounding box of them all would cover most of the image).
+  struct Rect {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  };
+  struct Region {
+    std::vector<Rect> rects;
     void add(int ax0, int ay0, int ax1, int ay1);
-    bool empty() const { return x0 >= x1 || y0 >= y1; }
+    bool empty() const { return rects.empty(); }
   };
   Region dirty_;
   void dirty_all(int width, int height) { dirty_.add(0, 0, width, height); }

@@ -70,13 +70,6 @@ std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolum
   return s;
 }
 
-std::vector<std::string> closeup_labels(const std::vector<Closeup>& laid_out, const Scene& scene,
-                                        const SceneVolumes& vols, const OverviewCamera& camera) {
-  std::vector<std::string> out;
-  for (const Closeup& c : laid_out) out.push_back(closeup_label(c, scene, vols, closeup_magnification(c, camera)));
-  return out;
-}
-
 int label_font_px(int width, int height) {
   return std::max(decoration_style::kLabelMinFontPx, std::min(width, height) / decoration_style::kLabelFontDivisor);
 }

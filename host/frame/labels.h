@@ -19,10 +19,6 @@ namespace closeup {
 // slab), then its annotation when it has one.
 std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
 
-// Every laid-out closeup's label, in closeup order.
-std::vector<std::string> closeup_labels(const std::vector<Closeup>& laid_out, const Scene& scene,
-                                        const SceneVolumes& vols, const OverviewCamera& camera);
-
 // The labels' font size in a width x height image, px.
 int label_font_px(int width, int height);
 

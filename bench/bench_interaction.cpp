@@ -1,7 +1,7 @@
 // closeup-bench interaction: what the viewer waits for, on the demo scene
 // (the Figure-1 closeups on the full phantom) at --size (1024 x 1024): the
 // time from an input event to the new frame (the controller's edit, then
-// FrameRenderer::render with the composite read back, as the window does on
+// FrameRenderer::render_into with the composite read back, as the window does on
 // a device without GL sharing) when one closeup is dragged, the OpenCL
 // dispatches of an unchanged frame, and the frame rate while the overview is
 // dragged round (reduced resolution) and the frame that refines it.
@@ -26,11 +26,7 @@ struct Session {
   ui::Controller c;
   Frame f;
   Session(ClContext& cl, Scene s, SceneVolumes v) : fr(cl), c(std::move(s), std::move(v), "unused.json") { render(); }
-  void render() {
-    FrameOptions fo;
-    fo.preview = c.previewing();
-    f = fr.render(c.scene(), c.volumes(), fo);
-  }
+  void render() { fr.render_into(f, c.scene(), c.volumes(), c.frame_options()); }
   // One event and, when it edited the scene, the new frame: ms for both.
   double send(ui::EventType t, glm::dvec2 p) {
     ui::InputEvent e;
@@ -147,7 +143,7 @@ int bench_interaction(const Options& opt) {
     const auto t0 = Clock::now();
     s.c.handle(e, {&s.f, &s.fr});
     s.c.take_changed();
-    s.f = s.fr.render(s.c.scene(), s.c.volumes());  // no preview
+    s.fr.render_into(s.f, s.c.scene(), s.c.volumes());  // no preview
     ms.push_back(ms_since(t0));
   }
   const double full = median(ms);

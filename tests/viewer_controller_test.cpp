@@ -85,7 +85,7 @@ struct Viewer {
     render();
   }
   // As the window does: previews while the overview is dragged round.
-  void render() { f = fr.render(c.scene(), c.volumes(), c.frame_options()); }
+  void render() { fr.render_into(f, c.scene(), c.volumes(), c.frame_options()); }
   // One frame of a playing cine, as the window's loop does.
   void tick() {
     c.cine_tick(shown());

@@ -228,12 +228,12 @@ class ViewerWindow {
     const PassRuns runs0 = renderer_->runs();
     const size_t dispatches0 = render_cl_->dispatches();
     try {
-      frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
+      renderer_->render_into(frame_, controller_.scene(), controller_.volumes(), fo);
     } catch (const Error& e) {
       if (first) throw;
       controller_.refuse_last_edit(e.what());
       controller_.take_changed();
-      frame_ = renderer_->render(controller_.scene(), controller_.volumes(), fo);
+      renderer_->render_into(frame_, controller_.scene(), controller_.volumes(), fo);
     }
     if (!shared_cl_) texture_->upload(frame_.rgba.data());
     FrameCost cost;

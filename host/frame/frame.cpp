@@ -95,6 +95,13 @@ void FrameRenderer::warm_up() {
 
 Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt) {
   Frame f;
+  render_into(f, scene, vols, opt);
+  return f;
+}
+
+void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt) {
+  f.timings = FrameTimings{};
+  f.quality = layout::Quality{};
   const Volume* ref = vols.get(scene, scene.overview.reference);
   if (!ref) throw Error("overview reference '" + scene.overview.reference + "' is not loaded");
   f.camera = make_overview_camera(scene.overview, *ref, scene.image.width, scene.image.height);
@@ -109,7 +116,6 @@ Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const 
   text_pass(scene, vols, f);
   composite_pass(f);
   f.timings.composite_ms = ms_since(t_comp);
-  return f;
 }
 
 void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols) {
@@ -411,7 +417,7 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
   std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
   runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
-  const std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
+  std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
   const size_t n = size_t(W) * H;
   if (W != text_width_ || H != text_height_) {
     text_ = cl_.buffer(CL_MEM_READ_ONLY, n * 2);
@@ -433,7 +439,7 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
       dirty_.add(x0, y, x1, y + 1);
     }
   }
-  text_layer_ = text;
+  text_layer_ = std::move(text);
   keys_.text = k.str();
   ++runs_.text;
 }

@@ -83,6 +83,10 @@ class FrameRenderer {
   // not a compile.
   explicit FrameRenderer(ClContext& cl);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
+  // The same into `f`, reusing its buffers: the viewer's frames, where a
+  // fresh 1024^2 ID buffer and image every frame cost more than the
+  // passes (page faults of new allocations on each copy).
+  void render_into(Frame& f, const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   // The raw outputs of the last overview cast (its camera's size: reduced
   // after a preview frame); when that cast was colour only, it is re-cast
   // with exact outputs first.

@@ -65,10 +65,24 @@ std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<Tex
         o = std::max(o, c);
       }
   }
-  // Halo: the coverage dilated by kLabelHaloPx.
+  // Halo: the coverage dilated by kLabelHaloPx. Only near covered pixels
+  // (elsewhere both layers stay 0): per row, the span of its coverage.
   constexpr int halo = decoration_style::kLabelHaloPx;
-  for (int yy = 0; yy < height; ++yy)
-    for (int xx = 0; xx < width; ++xx) {
+  std::vector<int> span0(size_t(height), width), span1(size_t(height), 0);
+  for (int y = 0; y < height; ++y) {
+    const float* row = &cov[size_t(y) * width];
+    int x0 = 0, x1 = width;
+    while (x0 < width && row[x0] == 0.0f) ++x0;
+    while (x1 > x0 && row[x1 - 1] == 0.0f) --x1;
+    if (x0 < x1) span0[size_t(y)] = x0, span1[size_t(y)] = x1;
+  }
+  for (int yy = 0; yy < height; ++yy) {
+    int from = width, to = 0;
+    for (int sy = std::max(0, yy - halo); sy <= std::min(height - 1, yy + halo); ++sy) {
+      from = std::min(from, span0[size_t(sy)] - halo);
+      to = std::max(to, span1[size_t(sy)] + halo);
+    }
+    for (int xx = std::max(0, from); xx < std::min(width, to); ++xx) {
       float h = 0;
       for (int dy = -halo; dy <= halo; ++dy)
         for (int dx = -halo; dx <= halo; ++dx) {
@@ -80,6 +94,7 @@ std::vector<uint8_t> rasterize_text(int width, int height, const std::vector<Tex
       out[2 * o] = uint8_t(std::clamp(h, 0.0f, 1.0f) * 255.0f + 0.5f);
       out[2 * o + 1] = uint8_t(std::clamp(cov[o], 0.0f, 1.0f) * 255.0f + 0.5f);
     }
+  }
   return out;
 }
 

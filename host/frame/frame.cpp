@@ -113,7 +113,9 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   closeups_pass(scene, vols, f);
   const auto t_comp = Clock::now();
   decorations_pass(*ref, f);
-  text_pass(scene, vols, f);
+  // A preview that keeps the closeups where they are keeps their labels:
+  // only the orientation marks would turn, and the release refines them.
+  if (!(opt.preview && !opt.preview_layout && !keys_.text.empty())) text_pass(scene, vols, f);
   composite_pass(f);
   f.timings.composite_ms = ms_since(t_comp);
 }

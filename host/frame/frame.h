@@ -57,7 +57,8 @@ struct FrameOptions {
   // While the overview rotates (a drag): the overview at a reduced
   // resolution (kPreviewShift), colour only, nothing read back, and the
   // closeups kept where they are (no layout, so no re-cast), while fans and
-  // shadows follow the anchors. The next frame without it refines.
+  // shadows follow the anchors, and the text (labels, orientation marks) as
+  // it was. The next frame without it refines.
   bool preview = false;
   // A preview that lays the closeups out all the same (from their screen
   // domains, so they glide: the viewer's cine), against the foreground of

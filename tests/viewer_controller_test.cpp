@@ -692,11 +692,13 @@ TEST(ViewerController, HotspotCandidatesStepAcceptRejectSaveOpenUndo) {
   EXPECT_EQ(v.c.scene().closeups[2].hotspot, HotspotReview::Accepted);
   EXPECT_EQ(v.c.selected(), 3);
   const std::string accepted = v.json();
-  const glm::dvec3 rejected_mm = v.c.scene().closeups[3].center_mm;
+  const Closeup rejected = v.c.scene().closeups[3];
   v.key("x");  // reject closeup 3: gone from the scene and the frame; on to 0
   ASSERT_EQ(v.c.scene().closeups.size(), s.closeups.size() - 1);
   EXPECT_EQ(v.f.closeups.size(), s.closeups.size() - 1);
-  for (const Closeup& c : v.c.scene().closeups) EXPECT_NE(c.center_mm, rejected_mm);
+  // (The demo has a second closeup on the same spot, a PET MIP: that one stays.)
+  for (const Closeup& c : v.c.scene().closeups)
+    EXPECT_FALSE(c.center_mm == rejected.center_mm && c.volumes == rejected.volumes && c.style3d == rejected.style3d);
   EXPECT_EQ(v.c.selected(), 0);
   const std::vector<std::string> panel = closeup_panel_lines(v.c.scene(), v.c.volumes(), 2);
   EXPECT_NE(std::find(panel.begin(), panel.end(), "hotspot: accepted"), panel.end());

@@ -144,7 +144,7 @@ float4 shade_iso(const CuCloseup* cu, const CuVolume* v, const CuStyle* st, int 
 
 float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
-                 __global const float* tf_prefix, float2 off) {
+                 __global const float* tf_prefix, float2 off CU_STATS_PARAM) {
   const float k = cu->mm_per_px;
   const float3 fwd = cu->forward.xyz;
   const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
@@ -170,6 +170,8 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
     t1 = b1;
   }
   const int k0 = lattice_first(t0, dt), k1 = lattice_last(t1, dt);
+  CU_COUNT(CU_STAT_RAYS, k0 <= k1);
+  CU_COUNT(CU_STAT_TOTAL, max(0, k1 - k0 + 1));
   const CuVolume* v = &vols[0];
   const CuStyle* st = &styles[0];
   const float cutoff = cu->opacity_cutoff;
@@ -186,12 +188,14 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
         const BrickVisit b = visit_brick(v, bricks, rays[0], t);
         const int kn = lattice_before_exit(b.t_exit, dt, k1);
         if (b.hi <= best) {
+          CU_COUNT(CU_STAT_BRICK, min(max(kk + 1, kn) - 1, k1) - kk + 1);
           kk = max(kk + 1, kn);
           continue;
         }
         k_same = kn;
       }
 #endif
+      CU_COUNT(CU_STAT_TAKEN, 1);
       best = fmax(best, value_at(v, voxels, rays[0].o + rays[0].d * t));
       ++kk;
     }
@@ -214,6 +218,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
         // A brick entirely below (or above) the iso value holds no crossing;
         // the crossing test below still compares across skipped bricks.
         if ((b.hi < iso || b.lo > iso) && have_prev && ((prev < iso) == (b.hi < iso))) {
+          CU_COUNT(CU_STAT_BRICK, min(max(kk + 1, kn) - 1, k1) - kk + 1);
           kk = max(kk + 1, kn);
           continue;
         }
@@ -221,6 +226,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       }
 #endif
       const float val = value_at(v, voxels, rays[0].o + rays[0].d * t);
+      CU_COUNT(CU_STAT_TAKEN, 1);
       if (have_prev && (prev < iso) != (val < iso)) {
         // Refine the crossing by bisection between the two samples.
         float ta = t_prev, tb = t, va = prev;
@@ -278,6 +284,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       }
       const int kn = lattice_before_exit(t_exit, dt, k1);
       if (transparent) {
+        CU_COUNT(CU_STAT_BRICK, min(max(kk + 1, kn) - 1, k1) - kk + 1);
         kk = max(kk + 1, kn);
         continue;
       }
@@ -285,6 +292,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
     }
 #endif
     float4 s;
+    CU_COUNT(CU_STAT_TAKEN, 1);
     if (style == CU_3D_DVR || n == 1) {
       const float4 c = tf_lookup(tf, step_tf[0], st, value_at(v, voxels, rays[0].o + rays[0].d * t));
       s = (float4)(c.xyz * c.w, c.w);  // step-corrected table
@@ -306,7 +314,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
 }
 
 float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle* styles,
-                 __global const ushort* voxels, float2 off) {
+                 __global const ushort* voxels, float2 off CU_STATS_PARAM) {
   const float3 p = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, cu->mm_per_px);
   const float3 nrm = cu->forward.xyz;
   const int style = cu->style;
@@ -314,6 +322,8 @@ float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
   const int half_n = cu->thickness_mm > 0.0f ? (int)floor(0.5f * cu->thickness_mm / cu->step_mm + 1e-4f) : 0;
   float agg[CU_MAX_CLOSEUP_VOLUMES];
   bool inside[CU_MAX_CLOSEUP_VOLUMES];
+  CU_COUNT(CU_STAT_PIXELS_2D, 1);
+  CU_COUNT(CU_STAT_TOTAL_2D, n * (2 * half_n + 1));
   for (int j = 0; j < n; ++j) {
     const bool use_max = style == CU_2D_MIP || (style == CU_2D_FUSED && styles[j].modality == CU_MOD_PT);
     float m = use_max ? -INFINITY : 0.0f;
@@ -323,6 +333,7 @@ float4 render_2d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       const float3 qi = affine_point(vols[j].world_to_index[0], vols[j].world_to_index[1], vols[j].world_to_index[2], q);
       // Outside the volume's box a slice shows nothing of it.
       if (!index_inside(qi, vols[j].dims.x, vols[j].dims.y, vols[j].dims.z)) continue;
+      CU_COUNT(CU_STAT_TAKEN_2D, 1);
       const float val = value_at(&vols[j], voxels, qi);
       m = use_max ? fmax(m, val) : m + val;
       ++count;
@@ -394,15 +405,15 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
 float4 closeup_pixel(const CuFrame* frame, __global const CuCloseup* closeups, int id, int px, int py,
                      __global const CuVolume* volumes, __global const CuStyle* styles_in,
                      __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
-                     __global const float* tf_prefix) {
+                     __global const float* tf_prefix CU_STATS_PARAM) {
   const CuCloseup cu = closeups[id];
   const int n = cu.volume_count;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
   CuStyle styles[CU_MAX_CLOSEUP_VOLUMES];
   closeup_volumes(&cu, volumes, styles_in, vols, styles);
   const float2 off = closeup_pixel_offset(px, py, cu.screen_x, cu.screen_y);
-  const float4 c = cu.kind == CU_KIND_3D ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, off)
-                                         : render_2d(&cu, n, vols, styles, voxels, off);
+  const float4 c = cu.kind == CU_KIND_3D ? render_3d(&cu, n, vols, styles, voxels, bricks, tf, tf_prefix, off CU_STATS_ARG)
+                                         : render_2d(&cu, n, vols, styles, voxels, off CU_STATS_ARG);
   return (float4)(c.xyz + (1.0f - c.w) * frame->background.xyz, 1.0f);
 }
 
@@ -560,7 +571,7 @@ void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id
 void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* id_a, int px0, int py0,
                   __global const CuVolume* volumes, __global const CuStyle* styles_in, __global const ushort* voxels,
                   __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                  __global float4* out) {
+                  __global float4* out CU_STATS_PARAM) {
   const int n = cu->volume_count, style = cu->style;
   const float dt = cu->step_mm;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
@@ -572,7 +583,12 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     // Slab samples at offsets j * step, |j * step| <= thickness / 2 (render_2d).
     const int half_n = cu->thickness_mm > 0.0f ? (int)floor(0.5f * cu->thickness_mm / dt + 1e-4f) : 0;
     packet_rays(cu, n, vols, id_a, id, px0, py0, true, &pr);
-    slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b, a);
+#if CU_STATS
+    cu_counts->lanes = 0;
+    for (int l = 0; l < LANES; ++l) cu_counts->lanes |= (uint)(pr.k0[l] <= pr.k1[l]) << l;
+#endif
+    slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b,
+               a CU_STATS_ARG);
     store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
     return;
   }
@@ -584,7 +600,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
                                                  cu->tf_step_offsets.w};
     multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
-                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->ghost_context, r, g, b, a);
+                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->ghost_context, r, g, b, a CU_STATS_ARG);
   } else if (style == CU_3D_MIP) {
     // Only the colour counts: values below the window's bottom all map to
     // its first colour and those above its top to its last, so the march
@@ -600,7 +616,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     float vmax[LANES];
     int kbest[LANES];
     mip_march_until(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax,
-                    dt, lo, hi, vmax, kbest);
+                    dt, lo, hi, vmax, kbest CU_STATS_ARG);
     for (int l = 0; l < LANES; ++l) {
       // A lane whose ray met the volume shows its max, or the window's first
       // colour where every sample was skipped below the bottom.
@@ -613,10 +629,10 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     }
   } else if (style == CU_3D_ISO) {
     iso_march(n, vols, sts, cu->iso_value, cu->forward.xyz, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
-              pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a);
+              pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a CU_STATS_ARG);
   } else {
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
-              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, r, g, b, a);
+              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, r, g, b, a CU_STATS_ARG);
   }
   store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
 }
@@ -631,7 +647,8 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
                        __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                       __global float4* out) {
+                       __global float4* out CU_STATS_KERNEL_PARAM) {
+  CU_STATS_BEGIN
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
   const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
@@ -651,15 +668,17 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     for (int e = 0; e < l; ++e) first = first && id_a[e] != id;
     if (!first) continue;
     const CuCloseup cu = closeups[id];
-    shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, out);
+    shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, out CU_STATS_ARG);
   }
+  CU_STATS_FLUSH;
 }
 #else
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
                        __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
                        __global const CuStyle* styles_in, __global const ushort* voxels,
                        __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                       __global float4* out) {
+                       __global float4* out CU_STATS_KERNEL_PARAM) {
+  CU_STATS_BEGIN
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
   const int px = tile.x * CU_TILE + (int)get_local_id(0), py = tile.y * CU_TILE + (int)get_local_id(1);
@@ -670,6 +689,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     out[o] = (float4)(0.0f);  // off the closeups (a closeup may have left this tile)
     return;
   }
-  out[o] = closeup_pixel(&frame, closeups, id, px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix);
+  out[o] = closeup_pixel(&frame, closeups, id, px, py, volumes, styles_in, voxels, bricks, tf, tf_prefix CU_STATS_ARG);
+  CU_STATS_FLUSH;
 }
 #endif

@@ -18,6 +18,7 @@
 #include "shared/ray.h"
 #include "shared/sampling.h"
 #include "shared/lut.h"
+#include "shared/stats.h"
 
 // Cell coordinates along one axis: cell c covers [c, c + 1) of the clamped
 // index coordinate; c = -1 is the low border half-voxel and c = n - 1 the
@@ -71,7 +72,8 @@ float trilinear(const float* k, float u, float v, float w) {
 
 __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolume* volumes,
                         __global const ushort* voxels, __global const ushort2* bricks,
-                        __global float* out_value, __global float4* out_position, __global uchar4* out_rgba) {
+                        __global float* out_value, __global float4* out_position, __global uchar4* out_rgba
+                        CU_STATS_KERNEL_PARAM) {
   const CuOverview cam = *cam_in;
   const CuVolume vol = volumes[cam.volume];
   const int W = cam.width, H = cam.height;
@@ -98,6 +100,8 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
     out_rgba[out] = (uchar4)(0, 0, 0, 0);
     return;
   }
+  CU_STATS_BEGIN
+  CU_COUNT(CU_STAT_RAYS, 1);
 
   const Axis ax[3] = {{oi.x, di.x, nx}, {oi.y, di.y, ny}, {oi.z, di.z, nz}};
   __global const ushort* vox = voxels + vol.voxel_offset;
@@ -150,10 +154,18 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
       }
       if (axis < 0 || tb >= t1) break;
       t = fmax(tb, t);
+#if CU_STATS
+      // The cells crossed: one per face crossing from this cell to the next.
+      int crossed = 0;
+      for (int a = 0; a < 3; ++a) crossed += abs((a == axis ? next : axis_cell(ax[a], t)) - cell[a]);
+      CU_COUNT(CU_STAT_TOTAL, crossed);
+      CU_COUNT(CU_STAT_BRICK, crossed);
+#endif
       for (int a = 0; a < 3; ++a) cell[a] = a == axis ? next : axis_cell(ax[a], t);
       if (next < -1 || next > ax[axis].n - 1) break;
       continue;
     }
+    CU_COUNT(CU_STAT_TOTAL, 1);
     float k[8];
     const int b0 = bricked_offset(base[0], base[1], base[2], bnx, bny);
     const int sy = CU_BRICK_STORED, sz = CU_BRICK_STORED * CU_BRICK_STORED;
@@ -169,6 +181,7 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
     // raise the max needs no cubic.
     const float kmax = fmax(fmax(fmax(k[0], k[1]), fmax(k[2], k[3])), fmax(fmax(k[4], k[5]), fmax(k[6], k[7])));
     if (kmax > best || isnan(tbest)) {
+      CU_COUNT(CU_STAT_TAKEN, 1);
       // Candidates: both ends of the segment and the roots of f'(t) inside.
       float cand[4] = {t, te, NAN, NAN};
       {
@@ -225,4 +238,5 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
   out_position[out] = found ? (float4)(pos, dot(pos - c, fwd)) : (float4)(NAN, NAN, NAN, NAN);
   const float3 rgb = lut_rgb(cam.lut, window_unit(value, cam.window_lo, cam.window_hi));
   out_rgba[out] = convert_uchar4_sat_rte((float4)(rgb * 255.0f, 255.0f));
+  CU_STATS_FLUSH;
 }

@@ -20,12 +20,13 @@
 __kernel void overview(__global const CuOverview* cam_in, __global const CuVolume* volumes,
                        __global const ushort* voxels, __global const ushort2* bricks,
                        __global float* out_value, __global float4* out_position,
-                       __global uchar4* out_rgba) {
+                       __global uchar4* out_rgba CU_STATS_KERNEL_PARAM) {
   const CuOverview cam = *cam_in;
   const CuVolume vol = volumes[cam.volume];
   const int W = cam.width, H = cam.height;
   const int px0 = (int)get_global_id(0) * PACKET_W, py0 = (int)get_global_id(1) * PACKET_H;
   if (px0 >= W || py0 >= H) return;
+  CU_STATS_BEGIN
 
   const float3 c = cu_xyz(cam.center), right = cu_xyz(cam.right), up = cu_xyz(cam.up),
                fwd = cu_xyz(cam.forward);
@@ -58,7 +59,7 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
 
   float vmax_a[LANES];
   int kbest_a[LANES];
-  mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, vmax_a, kbest_a);
+  mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, vmax_a, kbest_a CU_STATS_ARG);
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     if (px >= W || py >= H) continue;
@@ -86,4 +87,5 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     const float3 rgb = lut_rgb(cam.lut, window_unit(value, cam.window_lo, cam.window_hi));
     out_rgba[o] = convert_uchar4_sat_rte((float4)(rgb * 255.0f, 255.0f));
   }
+  CU_STATS_FLUSH;
 }

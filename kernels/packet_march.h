@@ -14,6 +14,7 @@
 #include "shared/lut.h"
 
 #include "shared/packet.h"
+#include "shared/stats.h"
 
 #ifndef PACKET
 #define PACKET 1
@@ -105,6 +106,46 @@ CU_FN int hmax_i(int v) { return v; }
 #endif
 #define GATHERF(F, I) GATHER(realv, F, I)
 #define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
+
+#if CU_STATS
+// Sample counting (shared/stats.h), per lane through arrays: it runs only in
+// the statistics build, so it need not be fast.
+// Lanes set in mask m (in the vector form: -1 where set; scalar: non-zero).
+int cu_lanes(intv m) {
+  int a[LANES];
+  STOREI(select((intv)0, (intv)1, m), a);
+  int n = 0;
+  for (int l = 0; l < LANES; ++l) n += a[l];
+  return n;
+}
+// Samples in [k, k_next) of the ranges [k0, k1] of the lanes in m: what a
+// packet skips when it jumps from k to k_next.
+int cu_skipped(intv m, int k, int k_next, intv k0v, intv k1v) {
+  int on[LANES], k0[LANES], k1[LANES];
+  STOREI(select((intv)0, (intv)1, m), on);
+  STOREI(k0v, k0);
+  STOREI(k1v, k1);
+  int n = 0;
+  for (int l = 0; l < LANES; ++l)
+    if (on[l]) n += max(0, min(k_next - 1, k1[l]) - max(k, k0[l]) + 1);
+  return n;
+}
+// The rays of a packet with samples, and their samples.
+void cu_count_rays(const int* k0a, const int* k1a, CuCounts* cu_counts) {
+  for (int l = 0; l < LANES; ++l)
+    if (k0a[l] <= k1a[l]) {
+      CU_COUNT(CU_STAT_RAYS, 1);
+      CU_COUNT(CU_STAT_TOTAL, k1a[l] - k0a[l] + 1);
+    }
+}
+#define CU_COUNT_RAYS(k0a, k1a) cu_count_rays(k0a, k1a, cu_counts)
+#define CU_COUNT_TAKEN(m) CU_COUNT(CU_STAT_TAKEN, cu_lanes(m))
+#define CU_COUNT_SKIP(m, k, k_next, k0v, k1v) CU_COUNT(CU_STAT_BRICK, cu_skipped(m, k, k_next, k0v, k1v))
+#else
+#define CU_COUNT_RAYS(k0a, k1a) ((void)0)
+#define CU_COUNT_TAKEN(m) ((void)0)
+#define CU_COUNT_SKIP(m, k, k_next, k0v, k1v) ((void)0)
+#endif
 
 
 
@@ -322,9 +363,10 @@ intv packet_alive(intv k0v, intv k1v, int k, realv aa, float cutoff) {
 void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
                      const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
                      const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-                     float done_at, float* vmax_out, int* kbest_out) {
+                     float done_at, float* vmax_out, int* kbest_out CU_STATS_PARAM) {
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
 
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(CU_NO_SAMPLE);
@@ -350,6 +392,7 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
       const intv skip = (brick_max <= threshold) | (!active);
       const int kn = packet_brick_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {
+        CU_COUNT_SKIP(active, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);  // at least one step: no stall
         continue;
       }
@@ -358,6 +401,7 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 #endif
 
     const realv val = packet_trilinear(v.vox, v.bnx, v.bny, s.ix, s.iy, s.iz, s.wx, s.wy, s.wz);
+    CU_COUNT_TAKEN(active);
 
     const intv better = active & (val > vmax);
     vmax = select(vmax, val, better);
@@ -373,9 +417,9 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
                const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-               float* vmax_out, int* kbest_out) {
+               float* vmax_out, int* kbest_out CU_STATS_PARAM) {
   mip_march_until(volp, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, skip_floor, INFINITY,
-                  vmax_out, kbest_out);
+                  vmax_out, kbest_out CU_STATS_ARG);
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume
@@ -388,10 +432,11 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
                const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float* r_out,
-               float* g_out, float* b_out, float* a_out) {
+               float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   int k_same = kmin - 1;
@@ -404,6 +449,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       realv lo, hi;
       const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
       if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
+        CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -412,6 +458,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
 #endif
     realv cr, cg, cb, a;
     packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
+    CU_COUNT_TAKEN(alive);
     const realv keep = select((realv)0.0f, (1.0f - aa) * a, alive);
     ar += keep * cr;
     ag += keep * cg;
@@ -486,12 +533,14 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
                  __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
                  const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
-                 float cutoff, float ghost_context, float* r_out, float* g_out, float* b_out, float* a_out) {
+                 float cutoff, float ghost_context, float* r_out, float* g_out, float* b_out,
+                 float* a_out CU_STATS_PARAM) {
   PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j)
     v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
                          dy + j * LANES, dz + j * LANES);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
   const bool pet_ct = style == CU_3D_PET_CT;
   int ct, pt;
   pet_ct_slots(n, sts, &ct, &pt);
@@ -528,6 +577,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         }
       }
       if (ALL(transparent | (!alive))) {
+        CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -535,6 +585,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
     }
 #endif
     realv sr, sg, sb, sa;  // the sample's premultiplied colour
+    CU_COUNT_TAKEN(alive);
     if (pet_ct) {
       // CT classified by its TF per mm, its extinction scaled by the PET's
       // windowed uptake (none outside the PET's box) and integrated over the
@@ -617,9 +668,11 @@ realv packet_pow32(realv x) {
 void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float3 forward,
                __global const ushort* voxels, __global const ushort2* bricks, const float* ox, const float* oy,
                const float* oz, const float* dx, const float* dy, const float* dz, const int* k0a, const int* k1a,
-               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out, float* a_out) {
+               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out,
+               float* a_out CU_STATS_PARAM) {
   const PacketVolume v = packet_volume(&vols[0], voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
   realv prev = (realv)0.0f, t_prev = (realv)0.0f, ta = (realv)0.0f, tb = (realv)0.0f, va = (realv)0.0f;
   intv have_prev = (intv)0, found = (intv)0;
   int k_same = kmin - 1;
@@ -636,6 +689,7 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
       // last sample must lie on the brick's side already.
       const intv no_crossing = ((hi < iso) | (lo > iso)) & have_prev & ((prev < iso) == (hi < iso));
       if (ALL(no_crossing | (!live))) {
+        CU_COUNT_SKIP(live, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -643,6 +697,7 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
     }
 #endif
     const realv val = packet_value(&v, &s);
+    CU_COUNT_TAKEN(live);
     const intv cross = live & have_prev & ((prev < iso) != (val < iso));
     ta = select(ta, t_prev, cross);
     tb = select(tb, t, cross);
@@ -711,7 +766,19 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
 void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __global const ushort* voxels,
                 __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
                 const float* dy, const float* dz, int half_n, float step, float* r_out, float* g_out, float* b_out,
-                float* a_out) {
+                float* a_out CU_STATS_PARAM) {
+#if CU_STATS
+  // The closeup's own lanes (cu_counts->lanes, set by the caller).
+  intv mine;
+  {
+    int m[LANES];
+    for (int l = 0; l < LANES; ++l) m[l] = (cu_counts->lanes >> l) & 1u ? (PACKET > 1 ? -1 : 1) : 0;
+    mine = LOADI(m);
+  }
+  const int lanes = cu_lanes(mine);
+  CU_COUNT(CU_STAT_PIXELS_2D, lanes);
+  CU_COUNT(CU_STAT_TOTAL_2D, lanes * n * (2 * half_n + 1));
+#endif
   realv agg[CU_MAX_CLOSEUP_VOLUMES];
   intv inside[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j) {
@@ -724,6 +791,7 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
       const PacketSample s = packet_sample(&v, (realv)((float)k * step));
       const intv present = packet_present(&v, &s);
       if (!ANY(present)) continue;
+      CU_COUNT(CU_STAT_TAKEN_2D, cu_lanes(present & mine));
       const realv val = packet_value(&v, &s);
       m = select(m, use_max ? fmax(m, val) : m + val, present);
       count += select((realv)0.0f, (realv)1.0f, present);

@@ -43,14 +43,17 @@ commands:
   demo [--out DIR] [--device D]
       Renders the paper's Figure-1 scene on the built-in phantom into DIR
       (default out/): demo.png, demo.session.json, raw outputs, the phantom.
-  render SESSION.json --out IMAGE [--raw-out DIR] [--save-session OUT.json]
+  render SESSION.json --out IMAGE [--raw-out DIR] [--save-session OUT.json] [--stats]
       Renders a session (the interactive report), laying out its closeups.
+      --stats prints what the frame cost per pass: dispatches, bytes up and
+      back, rays, samples taken and skipped (bricks, early termination).
   layout SESSION.json [--out OUT.json] [--report]
       Runs the closeup layout alone and writes the session with screen domains.
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
          [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI|PRESET]
          [--lut L] [--perspective] [--exact-mip] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
+         [--stats]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
       Windows in data units (a PET with an SUV factor: SUV) or a preset:
@@ -192,6 +195,7 @@ void print_unit_notes(const Scene& scene, const SceneVolumes& vols) {
 
 struct RenderOutputs {
   std::string image, raw_dir, session;
+  bool stats = false;  // count samples and print the frame's stats (--stats)
 };
 
 // Renders the scene's frame and writes what was asked for.
@@ -199,8 +203,10 @@ Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   const SceneVolumes vols = load_scene_volumes(scene);
   print_unit_notes(scene, vols);
-  FrameRenderer fr(cl);
+  FrameRenderer fr(cl, out.stats);
   Frame f = fr.render(scene, vols);
+  if (out.stats)
+    for (const std::string& line : format_frame_stats(f.stats)) std::printf("%s\n", line.c_str());
   write_rgba8(out.image, scene.image.width, scene.image.height, f.rgba.data());
   if (!out.raw_dir.empty()) {
     write_raw_outputs(out.raw_dir, fr.overview());
@@ -281,7 +287,7 @@ int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
              "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
-            {"perspective", "exact-mip", "verbose"}, {"volume", "transform"});
+            {"perspective", "exact-mip", "verbose", "stats"}, {"volume", "transform"});
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
   Scene scene = scene_from_arguments(a, "render");
@@ -324,7 +330,8 @@ int cmd_render(int argc, char** argv) {
     scene.image.height = v->y;
   }
   ClContext cl(cl_options(a));
-  const Frame f = render_scene(cl, scene, {*out, a.get("raw-out").value_or(""), a.get("save-session").value_or("")});
+  const Frame f = render_scene(cl, scene, {*out, a.get("raw-out").value_or(""), a.get("save-session").value_or(""),
+                                           a.has("stats")});
   std::printf("wrote %s\n", out->c_str());
   if (auto r = a.get("raw-out")) std::printf("wrote %s/{overview_value,overview_position,overview_depth,closeup_id,closeups_rgba}.exr\n", r->c_str());
   if (auto r = a.get("save-session")) std::printf("wrote %s\n", r->c_str());

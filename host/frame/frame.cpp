@@ -46,8 +46,9 @@ void add_decoration_region(const CuDecoration& d, Region& r) {
 
 }  // namespace
 
-FrameRenderer::FrameRenderer(ClContext& cl)
-    : cl_(cl), overview_(cl), closeups_(cl),
+FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet)
+    : cl_(cl), count_samples_(count_samples), overview_(cl, packet, true, count_samples),
+      closeups_(cl, true, packet, count_samples),
       composite_(cl.kernel("composite.cl", "", "composite")) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
   warm_up();
@@ -97,18 +98,53 @@ Frame FrameRenderer::render(const Scene& scene, const SceneVolumes& vols, const 
   const Volume* ref = vols.get(scene, scene.overview.reference);
   if (!ref) throw Error("overview reference '" + scene.overview.reference + "' is not loaded");
   f.camera = make_overview_camera(scene.overview, *ref, scene.image.width, scene.image.height);
+  // Each pass's device work (FrameStats), from the context's counters.
+  PassCost mark = device_now();
   upload_volumes(scene, vols);
+  f.stats.volumes = cost_since(mark);
+  mark = device_now();
   overview_pass(scene, vols, opt, f);
+  f.stats.overview = cost_since(mark);
   const auto t_layout = Clock::now();
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
+  mark = device_now();
   closeups_pass(scene, vols, f);
+  f.stats.closeups = cost_since(mark);
   const auto t_comp = Clock::now();
+  mark = device_now();
   decorations_pass(*ref, f);
   text_pass(scene, vols, f);
   composite_pass(f);
+  f.stats.composite = cost_since(mark);
   f.timings.composite_ms = ms_since(t_comp);
+  f.stats.overview_cast = f.timings.overview_cast;
+  f.stats.closeups_cast = f.timings.closeups_cast;
+  f.stats.closeup_tiles = f.timings.closeup_tiles;
+  f.stats.samples_counted = count_samples_;
+  if (count_samples_ && f.timings.overview_cast) {
+    f.stats.overview_samples = overview_.counts();
+    f.stats.overview_exact = scene.overview.exact_mip;
+  }
+  if (count_samples_ && f.timings.closeups_cast) f.stats.closeup_samples = closeups_.counts();
   return f;
+}
+
+PassCost FrameRenderer::device_now() const {
+  PassCost c;
+  c.dispatches = cl_.dispatches();
+  c.uploaded_bytes = cl_.uploaded_bytes();
+  c.read_back_bytes = cl_.read_back_bytes();
+  return c;
+}
+
+PassCost FrameRenderer::cost_since(const PassCost& before) const {
+  const PassCost now = device_now();
+  PassCost c;
+  c.dispatches = now.dispatches - before.dispatches;
+  c.uploaded_bytes = now.uploaded_bytes - before.uploaded_bytes;
+  c.read_back_bytes = now.read_back_bytes - before.read_back_bytes;
+  return c;
 }
 
 void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols) {

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "host/frame/frame_stats.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
 #include "host/gpu/cl_runtime.h"
@@ -45,6 +46,7 @@ struct Frame {
   std::vector<uint8_t> rgba;       // the composite, W x H x 4
   layout::Quality quality;         // of the layout
   FrameTimings timings;
+  FrameStats stats;                // what the frame cost the device (frame_stats.h)
 };
 
 struct FrameOptions {
@@ -77,7 +79,10 @@ class FrameRenderer {
   // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
   // kernel per local size at its first enqueue), so the first real frame is
   // not a compile.
-  explicit FrameRenderer(ClContext& cl);
+  // count_samples: the passes' statistics build (Frame::stats holds their
+  // sample counts; the images are the same). packet: rays per work-item
+  // (0: the context's choice).
+  explicit FrameRenderer(ClContext& cl, bool count_samples = false, int packet = 0);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   // The raw outputs of the last overview cast (its camera's size: reduced
   // after a preview frame); when that cast was colour only, it is re-cast
@@ -123,8 +128,12 @@ class FrameRenderer {
   void decorations_pass(const Volume& reference, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   void composite_pass(Frame& f);
+  // The device work since `before` (dispatches, transfers) as a PassCost.
+  PassCost cost_since(const PassCost& before) const;
+  PassCost device_now() const;
 
   ClContext& cl_;
+  bool count_samples_;
   OverviewPass overview_;
   CloseupPass closeups_;
   ClKernel composite_;

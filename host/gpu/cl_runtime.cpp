@@ -120,6 +120,7 @@ std::vector<Found> enumerate() {
       const std::string ext = device_string(devs[d], CL_DEVICE_EXTENSIONS);
       i.fp64 = ext.find("cl_khr_fp64") != std::string::npos;
       i.gl_sharing = ext.find("cl_khr_gl_sharing") != std::string::npos;
+      i.int64_atomics = ext.find("cl_khr_int64_base_atomics") != std::string::npos;
       i.native_float_width = device_value<cl_uint>(devs[d], CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT);
       out.push_back({i, devs[d]});
     }
@@ -381,15 +382,22 @@ ClMem ClContext::buffer(cl_mem_flags flags, size_t bytes, const void* host) {
   if (host) flags |= CL_MEM_COPY_HOST_PTR;
   ClMem m(clCreateBuffer(context_.get(), flags, bytes, const_cast<void*>(host), &rc));
   cl_check(rc, "clCreateBuffer");
+  if (host) uploaded_ += bytes;
   return m;
 }
 
 void ClContext::write(const ClMem& buf, size_t bytes, const void* data, size_t offset) {
   CLOSEUP_CL(clEnqueueWriteBuffer(queue_.get(), buf.get(), CL_TRUE, offset, bytes, data, 0, nullptr, nullptr));
+  uploaded_ += bytes;
 }
 
 void ClContext::read(const ClMem& buf, size_t bytes, void* data, size_t offset) {
   CLOSEUP_CL(clEnqueueReadBuffer(queue_.get(), buf.get(), CL_TRUE, offset, bytes, data, 0, nullptr, nullptr));
+  read_back_ += bytes;
+}
+
+void ClContext::read_uncounted(const ClMem& buf, size_t bytes, void* data) {
+  CLOSEUP_CL(clEnqueueReadBuffer(queue_.get(), buf.get(), CL_TRUE, 0, bytes, data, 0, nullptr, nullptr));
 }
 
 void ClContext::finish() { CLOSEUP_CL(clFinish(queue_.get())); }
@@ -414,6 +422,7 @@ ClMem ClContext::image_rgba8(int width, int height) {
 void ClContext::read_image(const ClMem& image, int width, int height, void* rgba) {
   const size_t origin[3] = {0, 0, 0}, region[3] = {size_t(width), size_t(height), 1};
   CLOSEUP_CL(clEnqueueReadImage(queue_.get(), image.get(), CL_TRUE, origin, region, 0, 0, rgba, 0, nullptr, nullptr));
+  read_back_ += size_t(width) * size_t(height) * 4;
 }
 
 void ClContext::read_image_rect(const ClMem& image, int x, int y, int w, int h, int row_pixels, uint8_t* rgba) {
@@ -421,6 +430,7 @@ void ClContext::read_image_rect(const ClMem& image, int x, int y, int w, int h, 
   uint8_t* first = rgba + (size_t(y) * row_pixels + x) * 4;
   CLOSEUP_CL(clEnqueueReadImage(queue_.get(), image.get(), CL_TRUE, origin, region, size_t(row_pixels) * 4, 0, first, 0,
                                 nullptr, nullptr));
+  read_back_ += size_t(w) * size_t(h) * 4;
 }
 
 ClMem ClContext::image_from_gl_texture(unsigned texture) {

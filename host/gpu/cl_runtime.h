@@ -49,6 +49,7 @@ struct DeviceInfo {
   size_t global_mem = 0, max_alloc = 0, max_work_group = 0;
   size_t image2d_max_width = 0, image2d_max_height = 0;
   bool fp64 = false, gl_sharing = false;
+  bool int64_atomics = false;  // cl_khr_int64_base_atomics (the sample counters' adds)
   cl_uint native_float_width = 0;  // CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT
 };
 
@@ -122,6 +123,14 @@ class ClContext {
   // through here, so dispatches() says what a frame cost the device.
   void enqueue(cl_kernel k, cl_uint dims, const size_t* offset, const size_t* global, const size_t* local);
   size_t dispatches() const { return dispatches_; }
+  // Bytes sent to the device (write(), buffers made from host memory) and
+  // read back from it (read(), read_image*()) since the context was made:
+  // every transfer of the passes goes through these calls.
+  size_t uploaded_bytes() const { return uploaded_; }
+  size_t read_back_bytes() const { return read_back_; }
+  // Reads a statistics buffer (the passes' sample counters): the
+  // instrument's own transfer, left out of read_back_bytes().
+  void read_uncounted(const ClMem& buf, size_t bytes, void* data);
 
   // The composite's output: a write-only RGBA8 (CL_UNORM_INT8) image, and
   // its pixels read back, rows top to bottom.
@@ -149,6 +158,7 @@ class ClContext {
   ClQueue queue_;
   std::map<std::string, ClProgram> programs_;
   size_t dispatches_ = 0;
+  size_t uploaded_ = 0, read_back_ = 0;
 };
 
 // A device buffer that is rewritten often and grows only when it must (so a

@@ -86,9 +86,10 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
   return marked_tiles(mark, width, height);
 }
 
-CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet)
+CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet, bool count_samples)
     : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
-  const std::string opts = march_options(packet_, brick_skip);
+  if (count_samples) counters_ = std::make_unique<SampleCounters>(cl);
+  const std::string opts = march_options(packet_, brick_skip) + (counters_ ? counters_->build_option() : "");
   ids_kernel_ = cl.kernel("closeups.cl", opts, "closeup_ids");
   closeups_kernel_ = cl.kernel("closeups.cl", opts, "closeups");
   position_kernel_ = cl.kernel("closeups.cl", opts, "closeup_position");
@@ -162,11 +163,17 @@ void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& 
   set_args(ids_kernel_.get(), frame_, params_.mem(), id_tile_list, ids_);
   if (id_tiles > 0) run_2d(cl_, ids_kernel_.get(), id_tiles * kTile, kTile, kTile, kTile);
   tiles_ = colour_tiles;
+  counts_ = SampleCounts{};
   if (colour_tiles == 0) return;
   set_args(closeups_kernel_.get(), frame_, params_.mem(), ids_, tiles_buf_.mem(), vols.params(), styles_.mem(),
            vols.voxels(), vols.bricks(), tf_.mem(), tf_prefix_.mem(), rgba_);
+  if (counters_) {
+    set_arg(closeups_kernel_.get(), 11, counters_->mem());  // the counting build's last argument
+    counters_->zero(cl_);
+  }
   const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);
   run_2d(cl_, closeups_kernel_.get(), colour_tiles * ix, iy, ix, iy);
+  if (counters_) counts_ = counters_->read(cl_);
 }
 
 void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,

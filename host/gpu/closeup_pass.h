@@ -11,6 +11,7 @@
 #include "host/gpu/cl_runtime.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
+#include "host/gpu/sample_counters.h"
 #include "host/scene/scene.h"
 #include "host/scene/transfer_function.h"
 #include "kernels/shared/params.h"
@@ -47,8 +48,13 @@ class CloseupPass {
  public:
   // packet: rays per work-item (shared/packet.h: 16, 8 or 4 on CPUs, 1 on
   // GPUs); 0 takes the context's choice (ClContext::packet()).
-  explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0);
+  // count_samples: the kernels' statistics build, and counts() says what
+  // each cast sampled and skipped.
+  explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0, bool count_samples = false);
   int packet() const { return packet_; }
+  // What the colours of the last run / run_tiles sampled and skipped (zero
+  // unless count_samples).
+  const SampleCounts& counts() const { return counts_; }
   // Casts every closeup: the IDs of every pixel, the colours of the tiles
   // the closeups cover, 0 elsewhere (cleared on the device).
   // `shown`: one per device volume (index = device index), then the styles
@@ -86,6 +92,8 @@ class CloseupPass {
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;
   int packet_ = 1;
+  std::unique_ptr<SampleCounters> counters_;  // with count_samples
+  SampleCounts counts_;
 };
 
 }  // namespace closeup

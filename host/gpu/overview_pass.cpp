@@ -14,9 +14,13 @@ std::string march_options(int packet, bool brick_skip) {
          " -DVOXEL_PAIRS=" + (packet > 1 ? "1" : "0");
 }
 
-OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip)
+OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip, bool count_samples)
     : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
-  kernel_ = cl.kernel("overview.cl", march_options(packet_, brick_skip), "overview");
+  if (count_samples) {
+    counters_ = std::make_unique<SampleCounters>(cl);
+    stats_option_ = counters_->build_option();
+  }
+  kernel_ = cl.kernel("overview.cl", march_options(packet_, brick_skip) + stats_option_, "overview");
   params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
 }
 
@@ -68,14 +72,23 @@ void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols,
   width_ = cam.width;
   height_ = cam.height;
   set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+  set_counter_arg(kernel_.get());
+}
+
+// The counting build's kernels take the counters as their last argument.
+void OverviewPass::set_counter_arg(cl_kernel k) {
+  if (counters_) set_arg(k, 7, counters_->mem());
 }
 
 void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
   prepare(cam, vols, req);
+  if (counters_) counters_->zero(cl_);
   if (req.exact) {
-    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", "", "exact_mip");
+    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", stats_option_, "exact_mip");
     set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+    set_counter_arg(exact_kernel_.get());
     run_2d(cl_, exact_kernel_.get(), size_t(cam.width), size_t(cam.height), CU_TILE, CU_TILE);
+    if (counters_) counts_ = counters_->read(cl_);
     return;
   }
   // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
@@ -83,6 +96,7 @@ void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, con
   const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
   const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + ph - 1) / ph;
   run_2d(cl_, kernel_.get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
+  if (counters_) counts_ = counters_->read(cl_);
 }
 
 glm::vec4 OverviewPass::pick(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req, int px,
@@ -96,8 +110,9 @@ glm::vec4 OverviewPass::pick(const OverviewCamera& cam, const DeviceVolumes& vol
   // The pixel's work-group only, at the local size every run uses (PoCL
   // compiles a kernel per local size): its tile, with exact raw outputs.
   if (req.exact) {
-    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", "", "exact_mip");
+    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", stats_option_, "exact_mip");
     set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+    set_counter_arg(exact_kernel_.get());
     const size_t local[2] = {CU_TILE, CU_TILE};
     const size_t offset[2] = {size_t(px / CU_TILE) * CU_TILE, size_t(py / CU_TILE) * CU_TILE};
     cl_.enqueue(exact_kernel_.get(), 2, offset, local, local);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -9,6 +10,7 @@
 #include "host/scene/camera.h"
 #include "host/gpu/cl_runtime.h"
 #include "host/gpu/device_volumes.h"
+#include "host/gpu/sample_counters.h"
 #include "kernels/shared/packet.h"
 
 namespace closeup {
@@ -40,9 +42,12 @@ class OverviewPass {
  public:
   // packet: rays per work-item (1, 4, 8 or 16; 0 = the context's choice,
   // ClContext::packet()). brick_skip=false marches every sample (for tests
-  // and benchmarks).
-  explicit OverviewPass(ClContext& cl, int packet = 0, bool brick_skip = true);
+  // and benchmarks). count_samples: the kernels' statistics build, and
+  // counts() says what each run sampled and skipped.
+  explicit OverviewPass(ClContext& cl, int packet = 0, bool brick_skip = true, bool count_samples = false);
   int packet() const { return packet_; }
+  // What the last run() sampled and skipped (zero unless count_samples).
+  const SampleCounts& counts() const { return counts_; }
   // Device buffers hold the outputs of the last run; read() copies them out.
   // They are re-created only for an image larger than any before, so
   // switching to a reduced resolution and back allocates nothing.
@@ -65,6 +70,10 @@ class OverviewPass {
   int packet_;
   ClKernel kernel_;
   ClKernel exact_kernel_;  // built on first use
+  std::unique_ptr<SampleCounters> counters_;  // with count_samples
+  SampleCounts counts_;
+  std::string stats_option_;  // the counting build's option ("" without)
+  void set_counter_arg(cl_kernel k);
   // Writes the parameters and the kernel's arguments for a run.
   void prepare(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req);
 

@@ -1,0 +1,80 @@
+#include "host/frame/frame_stats.h"
+
+#include <cinttypes>
+#include <cstdarg>
+#include <cstdio>
+
+namespace closeup {
+
+PassCost& PassCost::operator+=(const PassCost& o) {
+  dispatches += o.dispatches;
+  uploaded_bytes += o.uploaded_bytes;
+  read_back_bytes += o.read_back_bytes;
+  return *this;
+}
+
+PassCost FrameStats::total() const {
+  PassCost t = volumes;
+  t += overview;
+  t += closeups;
+  t += composite;
+  return t;
+}
+
+namespace {
+
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char* fmt, ...) {
+  char buf[512];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  return buf;
+}
+
+std::string bytes(size_t n) {
+  if (n < 1024) return format("%zu B", n);
+  if (n < 1024 * 1024) return format("%.1f KiB", double(n) / 1024.0);
+  return format("%.1f MiB", double(n) / (1024.0 * 1024.0));
+}
+
+std::string cost(const char* name, const PassCost& c) {
+  return format("%-10s %zu dispatch%s, %s up, %s back", name, c.dispatches, c.dispatches == 1 ? "" : "es", bytes(c.uploaded_bytes).c_str(),
+                bytes(c.read_back_bytes).c_str());
+}
+
+double pct(uint64_t part, uint64_t whole) { return whole > 0 ? 100.0 * double(part) / double(whole) : 0.0; }
+
+// "N rays, T samples: t taken, b skipped in bricks, s stopped early (x% skipped)".
+std::string samples(const char* unit, const SampleCounts& c) {
+  return format("  %" PRIu64 " rays, %" PRIu64 " %s: %" PRIu64 " taken, %" PRIu64 " skipped in bricks (%.1f%%), %" PRIu64
+                " stopped early (%.1f%%); %.1f%% skipped",
+                c.rays, c.total, unit, c.taken, c.brick, pct(c.brick, c.total), c.stopped(), pct(c.stopped(), c.total),
+                100.0 * c.skipped_fraction());
+}
+
+}  // namespace
+
+std::vector<std::string> format_frame_stats(const FrameStats& s) {
+  std::vector<std::string> out;
+  const PassCost t = s.total();
+  out.push_back(format("frame: %zu dispatches, %s uploaded, %s read back", t.dispatches,
+                       bytes(t.uploaded_bytes).c_str(), bytes(t.read_back_bytes).c_str()));
+  out.push_back(cost("volumes", s.volumes));
+  out.push_back(cost("overview", s.overview) + (s.overview_cast ? "" : " (not re-cast)"));
+  if (s.samples_counted && s.overview_cast)
+    out.push_back(samples(s.overview_exact ? "cells (exact MIP)" : "samples", s.overview_samples));
+  out.push_back(cost("closeups", s.closeups) +
+                (s.closeups_cast ? format(", %zu tiles", s.closeup_tiles) : std::string(" (not re-cast)")));
+  if (s.samples_counted && s.closeups_cast) {
+    const SampleCounts& c = s.closeup_samples;
+    out.push_back(samples("samples (3D)", c));
+    out.push_back(format("  2D: %" PRIu64 " pixels, %" PRIu64 " slab samples, %" PRIu64 " inside their volume",
+                         c.pixels_2d, c.total_2d, c.taken_2d));
+  }
+  out.push_back(cost("composite", s.composite));
+  return out;
+}
+
+}  // namespace closeup

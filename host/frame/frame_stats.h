@@ -1,0 +1,40 @@
+// What one frame cost (issue 11 item 6): per pass, the dispatches, the
+// bytes uploaded and read back, the tiles and rays cast and, when the
+// renderer counts samples (FrameRenderer's count_samples), the samples
+// taken and skipped. `closeup render --stats` prints it; the viewer's stats
+// show the same lines (format_frame_stats).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "host/gpu/sample_counters.h"
+
+namespace closeup {
+
+// The device work of one pass of a frame (or of the volume upload before
+// the passes).
+struct PassCost {
+  size_t dispatches = 0;
+  size_t uploaded_bytes = 0, read_back_bytes = 0;
+  PassCost& operator+=(const PassCost& o);
+};
+
+struct FrameStats {
+  // volumes: the device volumes' upload; composite: decorations, text and
+  // the composite with its read-back.
+  PassCost volumes, overview, closeups, composite;
+  bool overview_cast = false, closeups_cast = false;
+  size_t closeup_tiles = 0;       // CU_TILE^2-pixel tiles the closeup pass cast
+  bool samples_counted = false;   // the counts below were taken
+  SampleCounts overview_samples;  // trilinear cells with the exact MIP
+  bool overview_exact = false;
+  SampleCounts closeup_samples;   // 3D closeups' samples, and the 2D ones' slab samples
+  PassCost total() const;
+};
+
+// The stats as lines of text, one pass a line (no trailing newlines).
+std::vector<std::string> format_frame_stats(const FrameStats& s);
+
+}  // namespace closeup

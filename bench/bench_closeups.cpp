@@ -5,7 +5,8 @@
 // composite), plus the error of a few pixels against the reference; and the
 // CPU target rows of issue 9 (16 3D closeups of r = 120 px over 62.5 mm per
 // 3D style, 16 2D closeups of 240 px over 62.5 mm per 2D style) with the
-// targets beside them.
+// targets beside them; then what each skip is worth (brick skipping, early
+// ray termination: each off in turn, time and samples taken).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -79,6 +80,42 @@ std::vector<Closeup> grid_closeups(int n, int size, const StyleCase& sc, const P
 
 // Issue 9's CPU targets (ms): the closeup pass and the whole frame.
 constexpr double kTarget3dMs = 100.0, kTarget2dMs = 30.0, kTargetFrameMs = 250.0;
+
+// What each skip is worth (issue 11 item 6): the closeup pass with brick
+// skipping and early ray termination each switched off in turn (the
+// termination by an opacity cutoff out of reach), its median time and, from
+// one run of the counting build, the samples it took and skipped.
+void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const std::vector<ShownVolume>& shown,
+               const std::vector<CuCloseup>& base, const std::string& style) {
+  struct Config {
+    const char* name;
+    bool bricks, termination;
+  };
+  const Config configs[] = {{"all skips", true, true}, {"no brick skip", false, true}, {"no early termination", true, false}};
+  double ms_all = 0;
+  for (const Config& k : configs) {
+    std::vector<CuCloseup> cus = base;
+    if (!k.termination)
+      for (CuCloseup& c : cus) c.opacity_cutoff = 2.0f;  // accumulated opacity never reaches 2
+    CloseupPass timed(cl, k.bricks), counted(cl, k.bricks, 0, true);
+    timed.run(cus, dv, shown, opt.size, opt.size);  // warm-up
+    std::vector<double> ms;
+    for (int r = 0; r < opt.runs; ++r) {
+      const auto t0 = Clock::now();
+      timed.run(cus, dv, shown, opt.size, opt.size);
+      ms.push_back(ms_since(t0));
+    }
+    counted.run(cus, dv, shown, opt.size, opt.size);
+    const SampleCounts& n = counted.counts();
+    const double med = median(ms);
+    if (ms_all == 0) ms_all = med;
+    std::printf("skips  16  %-17s %-22s closeups %8.1f ms (%4.2fx of all skips)  samples %6.1f M: taken %6.1f M, "
+                "bricks %5.1f%%, stopped %5.1f%%\n",
+                style.c_str(), k.name, med, med / ms_all, double(n.total) * 1e-6, double(n.taken) * 1e-6,
+                100.0 * double(n.brick) / double(std::max<uint64_t>(1, n.total)),
+                100.0 * double(n.stopped()) / double(std::max<uint64_t>(1, n.total)));
+  }
+}
 }  // namespace
 
 int bench_closeups(const Options& opt) {
@@ -168,6 +205,15 @@ int bench_closeups(const Options& opt) {
   // The CPU target: 16 closeups of radius 120 px (2D: 240 px squares) over
   // 64^3-voxel (62.5 mm) domains.
   for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
+  // The skips, on the target's closeups of the styles that composite.
+  for (const StyleCase& sc : cases) {
+    if (!sc.is3d || (sc.style != int(Style3D::Dvr) && sc.style != int(Style3D::Fusion))) continue;
+    if (!opt.style.empty() && opt.style != sc.name()) continue;
+    std::vector<CuCloseup> cus;
+    for (const Closeup& c : grid_closeups(16, opt.size, sc, ph, 64 * ph.ct.min_spacing(), 120.0))
+      cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+    skip_rows(opt, cl, dv, shown, cus, sc.name());
+  }
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;
 }

@@ -1,7 +1,8 @@
 // closeup-bench overview: the overview MIP on the phantom's CT and PET at
 // full size, after warm-up, median of several runs; prints ms per frame,
 // samples per second and the error against the double-precision reference
-// for each variant (packet width, brick skipping, colour-only floor).
+// for each variant (packet width, brick skipping, the stop at the volume's
+// max, colour-only floor), with the samples taken and skipped (counted).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,6 +29,7 @@ struct Variant {
   const char* name;
   int packet;  // 0: the context's choice
   bool skip, raw;
+  bool stop_at_max = true;  // OverviewRequest::stop_at_max
 };
 
 // 99th-percentile and max error (percent of the data range) of the kernel's
@@ -120,12 +122,13 @@ int bench_overview(const Options& opt) {
   ClContext cl(ClOptions{opt.device, opt.packet});
   std::printf("overview MIP on %s (packet %d: %s); %dx%d, oblique view (azimuth 30, elevation 20), step 0.5, %d runs (median)\n",
               cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
-  std::printf("%-4s %-12s %-26s %10s %12s %10s %10s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
-              "p99 err %", "max err %");
+  std::printf("%-4s %-12s %-26s %10s %12s %10s %10s %10s %9s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
+              "p99 err %", "max err %", "M taken", "skipped");
   CsvWriter csv(opt.csv, "volume,variant,packet,skip,raw,size,ms_median,ms_min,msamples_per_s,p99_err_pct,max_err_pct");
   // The device's own packet width first; the other widths show what the
   // choice is worth on this CPU.
   const Variant variants[] = {{"skip window-floor", 0, true, false}, {"skip raw", 0, true, true},
+                              {"skip raw no-max-stop", 0, true, true, false},
                               {"no-skip raw", 0, false, true},      {"skip raw", 16, true, true},
                               {"skip raw", 8, true, true},          {"skip raw", 4, true, true},
                               {"skip raw", 1, true, true}};
@@ -150,6 +153,7 @@ int bench_overview(const Options& opt) {
       req.step = s.step;
       req.window = window;
       req.raw = v.raw;
+      req.stop_at_max = v.stop_at_max;
       pass.run(cam, dv, req);  // warm-up: PoCL compiles per local size on first enqueue
       std::vector<double> ms;
       for (int r = 0; r < opt.runs; ++r) {
@@ -157,6 +161,12 @@ int bench_overview(const Options& opt) {
         pass.run(cam, dv, req);
         ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       }
+      // The samples taken and skipped, from one run of the counting build.
+      OverviewPass counted(cl, v.packet, v.skip, true);
+      counted.run(cam, dv, req);
+      const SampleCounts& n = counted.counts();
+      char taken[48];
+      std::snprintf(taken, sizeof taken, " %10.1f %8.1f%%", double(n.taken) * 1e-6, 100.0 * n.skipped_fraction());
       const OverviewImage img = pass.read();
       double p99 = 0, max_err = 0;
       if (v.raw) error_vs_reference(*vol, s, img, p99, max_err);
@@ -165,17 +175,19 @@ int bench_overview(const Options& opt) {
       std::snprintf(dims, sizeof dims, "%dx%dx%d", vol->dims.x, vol->dims.y, vol->dims.z);
       const char* name = modality_name(vol->modality);
       if (v.raw)
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f\n", name, dims, label.c_str(), med,
-                    samples / (med * 1e3), p99, max_err);
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f%s\n", name, dims, label.c_str(), med,
+                    samples / (med * 1e3), p99, max_err, taken);
       else
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s\n", name, dims, label.c_str(), med, samples / (med * 1e3),
-                    "(colour)", "(colour)");
+        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s%s\n", name, dims, label.c_str(), med, samples / (med * 1e3),
+                    "(colour)", "(colour)", taken);
       csv.row({name, label, std::to_string(pass.packet()), v.skip ? "1" : "0", v.raw ? "1" : "0",
                std::to_string(opt.size), fmt(med), fmt(*std::min_element(ms.begin(), ms.end())),
                fmt(samples / (med * 1e3)), fmt(p99), fmt(max_err)});
     }
   }
-  std::printf("Msamples/s counts every lattice sample of every ray (skipped ones included).\n");
+  std::printf("Msamples/s counts every lattice sample of every ray (skipped ones included); M taken: the samples\n"
+              "evaluated (the counting build, kernels/shared/stats.h), skipped: the rest, by bricks and by the stop at\n"
+              "the volume's max.\n");
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;
 }

@@ -119,6 +119,9 @@ __kernel void exact_mip(__global const CuOverview* cam_in, __global const CuVolu
   float t = t0;
   int guard = 2 * (nx + ny + nz) + 16;  // a ray crosses at most nx + ny + nz + 3 faces
   while (guard-- > 0) {
+    // At the volume's max (done_at) no cell ahead can raise it; a tie keeps
+    // the first, so stopping changes nothing.
+    if (!isnan(tbest) && best >= cam.done_at) break;
     int base[3];
     float alpha[3], beta[3];
     float te = t1;

@@ -8,6 +8,7 @@
 // cannot raise the running max are skipped for the whole packet, so skipping
 // never changes a result; for colour-only frames the threshold is raised to
 // the window's low end (skip_floor), which changes only values below it.
+// A ray whose max reaches the volume's own max stops there (done_at).
 
 #include "shared/params.h"
 #include "shared/ray.h"
@@ -59,7 +60,10 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
 
   float vmax_a[LANES];
   int kbest_a[LANES];
-  mip_march(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, vmax_a, kbest_a CU_STATS_ARG);
+  // A lane stops once its max reaches done_at (the volume's max): a later
+  // sample can only tie it, and a tie keeps the first (the same outputs).
+  mip_march_until(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, cam.done_at,
+                  vmax_a, kbest_a CU_STATS_ARG);
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     if (px >= W || py >= H) continue;

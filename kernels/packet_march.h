@@ -358,8 +358,8 @@ intv packet_alive(intv k0v, intv k1v, int k, realv aa, float cutoff) {
 // running max, or lies at or below skip_floor, are skipped for the whole
 // packet, so skipping never changes a result above the floor. With
 // BRICK_SKIP, a lane also stops once its max reaches done_at (a colour
-// window's top: nothing ahead can change its colour), and the packet once
-// every lane has; INFINITY keeps every max exact.
+// window's top: nothing ahead can change its colour; the volume's own max:
+// nothing ahead can raise it), and the packet once every lane has.
 void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
                      const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
                      const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
@@ -411,15 +411,6 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 
   STOREF(vmax, vmax_out);
   STOREI(kbest, kbest_out);
-}
-
-// Exact MIP (every max kept): the overview's march.
-void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
-               const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
-               const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-               float* vmax_out, int* kbest_out CU_STATS_PARAM) {
-  mip_march_until(volp, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, skip_floor, INFINITY,
-                  vmax_out, kbest_out CU_STATS_ARG);
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume

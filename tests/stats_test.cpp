@@ -124,9 +124,10 @@ TEST(Stats, CountingChangesNoPixel) {
   }
 }
 
-// The overview MIP never stops a ray early: every sample of every ray is
-// taken or skipped in a brick, and without brick skipping all are taken.
-// The totals do not depend on the skipping, nor on the packet width.
+// Without the stop at the volume's max, the overview MIP never stops a ray
+// early: every sample of every ray is taken or skipped in a brick, and
+// without brick skipping all are taken. The totals do not depend on the
+// skipping, nor on the packet width.
 TEST(Stats, OverviewSamplesAreTakenOrSkippedInBricks) {
   ClContext& cl = test_context();
   Analytic a;
@@ -134,6 +135,7 @@ TEST(Stats, OverviewSamplesAreTakenOrSkippedInBricks) {
   const OverviewCamera cam = small_camera(a.ct, 48, 40);
   OverviewRequest req;
   req.window = {-160, 240};
+  req.stop_at_max = false;
   uint64_t rays = 0, total = 0;
   for (int p : kPacketWidths) {
     OverviewPass skip(cl, p, true, true), all(cl, p, false, true);
@@ -160,6 +162,48 @@ TEST(Stats, OverviewSamplesAreTakenOrSkippedInBricks) {
   uint64_t hits = 0;
   for (float v : img.value) hits += !std::isnan(v);
   EXPECT_EQ(rays, hits);
+}
+
+// Beyond bricks (issue 9 item 5): an overview ray stops once its max
+// reaches the volume's max. On a uniform ball (its value is the volume's
+// max) the rays through it stop at the ball, and no output changes: values,
+// positions and colours have the same bytes as without the stop, sampled
+// and exact, at every packet width.
+TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
+  ClContext& cl = test_context();
+  const Volume ball = ball_volume(40, 1.0, 9.0, 1000.0f);
+  DeviceVolumes dv(cl, {&ball});
+  const OverviewCamera cam = small_camera(ball, 48, 40);
+  for (int p : kPacketWidths) {
+    OverviewPass pass(cl, p, true, true);
+    for (int exact = 0; exact < 2; ++exact) {
+      OverviewRequest req;
+      req.window = {0, 1000};
+      req.exact = exact;
+      req.stop_at_max = false;
+      pass.run(cam, dv, req);
+      const OverviewImage a = pass.read();
+      const SampleCounts all = pass.counts();
+      req.stop_at_max = true;
+      pass.run(cam, dv, req);
+      const OverviewImage b = pass.read();
+      const SampleCounts stop = pass.counts();
+      const size_t n = a.value.size();
+      EXPECT_TRUE(same_bytes(a.value.data(), b.value.data(), n * sizeof(float))) << p << exact;
+      EXPECT_TRUE(same_bytes(a.position.data(), b.position.data(), n * sizeof(glm::vec4))) << p << exact;
+      EXPECT_TRUE(same_bytes(a.rgba.data(), b.rgba.data(), n * 4)) << p << exact;
+      EXPECT_EQ(stop.rays, all.rays) << p << exact;
+      if (!exact) {
+        EXPECT_EQ(all.stopped(), 0u) << p;
+        EXPECT_EQ(stop.total, all.total) << p;
+        // Rays through the ball's core stop there: a good share of all samples.
+        EXPECT_GT(double(stop.stopped()) / double(stop.total), 0.05) << p;
+        EXPECT_LT(stop.taken, all.taken) << p;
+      } else {
+        EXPECT_LT(stop.total, all.total) << p;  // cells never reached
+      }
+    }
+  }
 }
 
 // An opaque slab in front of a bright target: DVR rays stop at the slab's

@@ -44,6 +44,7 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   }
   for (const Volume* v : volumes) {
     cu_.push_back(to_cu_volume(*v, cl_uint(nvox), cl_uint(nbricks), origin_mm_));
+    stored_max_.push_back(v->bricks.max.empty() ? 0.0f : float(*std::max_element(v->bricks.max.begin(), v->bricks.max.end())));
     nvox += v->bricks.min.size() * CU_BRICK_VOXELS;  // bricked, with aprons
     nbricks += v->bricks.min.size();
     if (nvox > std::numeric_limits<cl_uint>::max() - 1)

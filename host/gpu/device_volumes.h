@@ -28,6 +28,9 @@ class DeviceVolumes {
   const ClMem& bricks() const { return bricks_; }
   const std::vector<CuVolume>& cu() const { return cu_; }
   size_t bytes() const { return bytes_; }
+  // Volume i's largest stored value (the max of its bricks): no trilinear
+  // sample exceeds it.
+  float stored_max(size_t i) const { return stored_max_.at(i); }
   // The kernels work in world mm relative to this point (the centre of the
   // first volume's box), never in absolute world floats: a volume 10^5 mm
   // from the world origin keeps float's full precision near its data
@@ -37,6 +40,7 @@ class DeviceVolumes {
 
  private:
   std::vector<CuVolume> cu_;
+  std::vector<float> stored_max_;
   ClMem params_, voxels_, bricks_;
   size_t bytes_ = 0;
   glm::dvec3 origin_mm_{0.0};

@@ -60,6 +60,7 @@ void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols,
   p.lut = int(req.lut);
   p.skip_floor = -std::numeric_limits<float>::infinity();
   if (!req.raw) p.skip_floor = float((req.window.x - v.value_offset) / v.value_scale);
+  p.done_at = req.stop_at_max ? vols.stored_max(size_t(req.volume)) : std::numeric_limits<float>::infinity();
   cl_.write(params_, sizeof(p), &p);
 
   const size_t n = size_t(cam.width) * cam.height;

@@ -33,6 +33,10 @@ struct OverviewRequest {
   // The exact maximum of the trilinear interpolant along each ray
   // (kernels/exact_mip.cl) instead of the max of its samples.
   bool exact = false;
+  // A ray stops once its max reaches the volume's own max (nothing ahead
+  // can raise it: no output changes). false: every ray marches to its end
+  // (benchmarks measure what the stop saves).
+  bool stop_at_max = true;
 };
 
 // The build options of a pass that marches packets (overview, closeups).

@@ -38,7 +38,9 @@ typedef struct CuOverview {
   float window_hi;
   int lut;                      // CuLut
   float skip_floor;             // stored units: bricks whose max is below are skipped (colour-only); -inf keeps raw outputs exact
-  int pad0;
+  // Stored units: a ray whose max reaches this stops (the volume's own max:
+  // nothing ahead can raise it, so no output changes); +inf never stops.
+  float done_at;
 } CuOverview;
 
 

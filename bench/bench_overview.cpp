@@ -30,6 +30,7 @@ struct Variant {
   int packet;  // 0: the context's choice
   bool skip, raw;
   bool stop_at_max = true;  // OverviewRequest::stop_at_max
+  bool coarse = true;       // DeviceVolumes with the brick grid's coarse level
 };
 
 // 99th-percentile and max error (percent of the data range) of the kernel's
@@ -122,13 +123,14 @@ int bench_overview(const Options& opt) {
   ClContext cl(ClOptions{opt.device, opt.packet});
   std::printf("overview MIP on %s (packet %d: %s); %dx%d, oblique view (azimuth 30, elevation 20), step 0.5, %d runs (median)\n",
               cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
-  std::printf("%-4s %-12s %-26s %10s %12s %10s %10s %10s %9s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
-              "p99 err %", "max err %", "M taken", "skipped");
+  std::printf("%-4s %-12s %-30s %10s %12s %10s %10s %10s %9s %9s\n", "vol", "dims", "variant", "ms/frame", "Msamples/s",
+              "p99 err %", "max err %", "M taken", "skipped", "M lookups");
   CsvWriter csv(opt.csv, "volume,variant,packet,skip,raw,size,ms_median,ms_min,msamples_per_s,p99_err_pct,max_err_pct");
   // The device's own packet width first; the other widths show what the
   // choice is worth on this CPU.
   const Variant variants[] = {{"skip window-floor", 0, true, false}, {"skip raw", 0, true, true},
                               {"skip raw no-max-stop", 0, true, true, false},
+                              {"skip raw no-coarse", 0, true, true, true, false},
                               {"no-skip raw", 0, false, true},      {"skip raw", 16, true, true},
                               {"skip raw", 8, true, true},          {"skip raw", 4, true, true},
                               {"skip raw", 1, true, true}};
@@ -140,7 +142,7 @@ int bench_overview(const Options& opt) {
     s.elevation_deg = 20;
     s.step = 0.5;
     const OverviewCamera cam = make_overview_camera(s, *vol, opt.size, opt.size);
-    DeviceVolumes dv(cl, {vol});
+    DeviceVolumes dv(cl, {vol}), dv_bricks_only(cl, {vol}, false);
     const double samples = lattice_samples(*vol, cam, s.step);
     if (vol == &ph.ct && !opt.camera_out.empty()) write_camera_json(opt.camera_out, cam, *vol, s.step * vol->min_spacing());
     const glm::dvec2 window = vol->modality == Modality::CT ? glm::dvec2(100.0, 1500.0) : data_window(*vol);
@@ -154,19 +156,21 @@ int bench_overview(const Options& opt) {
       req.window = window;
       req.raw = v.raw;
       req.stop_at_max = v.stop_at_max;
-      pass.run(cam, dv, req);  // warm-up: PoCL compiles per local size on first enqueue
+      const DeviceVolumes& vols = v.coarse ? dv : dv_bricks_only;
+      pass.run(cam, vols, req);  // warm-up: PoCL compiles per local size on first enqueue
       std::vector<double> ms;
       for (int r = 0; r < opt.runs; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        pass.run(cam, dv, req);
+        pass.run(cam, vols, req);
         ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       }
       // The samples taken and skipped, from one run of the counting build.
       OverviewPass counted(cl, v.packet, v.skip, true);
-      counted.run(cam, dv, req);
+      counted.run(cam, vols, req);
       const SampleCounts& n = counted.counts();
       char taken[48];
-      std::snprintf(taken, sizeof taken, " %10.1f %8.1f%%", double(n.taken) * 1e-6, 100.0 * n.skipped_fraction());
+      std::snprintf(taken, sizeof taken, " %10.1f %8.1f%% %9.2f", double(n.taken) * 1e-6, 100.0 * n.skipped_fraction(),
+                    double(n.lookups) * 1e-6);
       const OverviewImage img = pass.read();
       double p99 = 0, max_err = 0;
       if (v.raw) error_vs_reference(*vol, s, img, p99, max_err);
@@ -175,10 +179,10 @@ int bench_overview(const Options& opt) {
       std::snprintf(dims, sizeof dims, "%dx%dx%d", vol->dims.x, vol->dims.y, vol->dims.z);
       const char* name = modality_name(vol->modality);
       if (v.raw)
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10.3f %10.3f%s\n", name, dims, label.c_str(), med,
+        std::printf("%-4s %-12s %-30s %10.1f %12.1f %10.3f %10.3f%s\n", name, dims, label.c_str(), med,
                     samples / (med * 1e3), p99, max_err, taken);
       else
-        std::printf("%-4s %-12s %-26s %10.1f %12.1f %10s %10s%s\n", name, dims, label.c_str(), med, samples / (med * 1e3),
+        std::printf("%-4s %-12s %-30s %10.1f %12.1f %10s %10s%s\n", name, dims, label.c_str(), med, samples / (med * 1e3),
                     "(colour)", "(colour)", taken);
       csv.row({name, label, std::to_string(pass.packet()), v.skip ? "1" : "0", v.raw ? "1" : "0",
                std::to_string(opt.size), fmt(med), fmt(*std::min_element(ms.begin(), ms.end())),
@@ -187,7 +191,7 @@ int bench_overview(const Options& opt) {
   }
   std::printf("Msamples/s counts every lattice sample of every ray (skipped ones included); M taken: the samples\n"
               "evaluated (the counting build, kernels/shared/stats.h), skipped: the rest, by bricks and by the stop at\n"
-              "the volume's max.\n");
+              "the volume's max; M lookups: the packets' look-ups in the brick grid and its coarse level.\n");
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;
 }

@@ -185,6 +185,7 @@ float4 render_3d(const CuCloseup* cu, int n, const CuVolume* vols, const CuStyle
       const float t = (float)kk * dt;
 #if BRICK_SKIP
       if (kk > k_same) {
+        CU_COUNT(CU_STAT_LOOKUPS, 1);
         const BrickVisit b = visit_brick(v, bricks, rays[0], t);
         const int kn = lattice_before_exit(b.t_exit, dt, k1);
         if (b.hi <= best) {

@@ -149,24 +149,31 @@ void cu_count_rays(const int* k0a, const int* k1a, CuCounts* cu_counts) {
 
 
 
-// The packet's next lattice index after leaving the bricks it is in: the
-// last sample before the nearest brick exit over the active lanes (one back
-// to absorb rounding at the boundary); lanes that have not started stop it
-// at their first sample.
-int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
-                      intv bz, intv active, intv k0v, int k, float dt, int kmax) {
-  const realv ex = select(select((TO_REAL(bx * CU_BRICK) - px) / dir_x, (TO_REAL((bx + 1) * CU_BRICK) - px) / dir_x,
+// The packet's next lattice index after leaving the cells of edge `cell`
+// voxels it is in ((bx, by, bz): each lane's cell): the last sample before
+// the nearest cell exit over the active lanes (one back to absorb rounding
+// at the boundary); lanes that have not started stop it at their first
+// sample.
+int packet_cell_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by, intv bz,
+                     int cell, intv active, intv k0v, int k, float dt, int kmax) {
+  const realv ex = select(select((TO_REAL(bx * cell) - px) / dir_x, (TO_REAL((bx + 1) * cell) - px) / dir_x,
                                  dir_x > 0.0f),
                           (realv)INFINITY, dir_x == 0.0f);
-  const realv ey = select(select((TO_REAL(by * CU_BRICK) - py) / dir_y, (TO_REAL((by + 1) * CU_BRICK) - py) / dir_y,
+  const realv ey = select(select((TO_REAL(by * cell) - py) / dir_y, (TO_REAL((by + 1) * cell) - py) / dir_y,
                                  dir_y > 0.0f),
                           (realv)INFINITY, dir_y == 0.0f);
-  const realv ez = select(select((TO_REAL(bz * CU_BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * CU_BRICK) - pz) / dir_z,
+  const realv ez = select(select((TO_REAL(bz * cell) - pz) / dir_z, (TO_REAL((bz + 1) * cell) - pz) / dir_z,
                                  dir_z > 0.0f),
                           (realv)INFINITY, dir_z == 0.0f);
   const realv t = (realv)((float)k * dt);
   const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v), t + fmin(ex, fmin(ey, ez)), active);
   return lattice_before_exit(hmin(ex_t), dt, kmax);
+}
+
+// ... of the bricks it is in.
+int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
+                      intv bz, intv active, intv k0v, int k, float dt, int kmax) {
+  return packet_cell_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, CU_BRICK, active, k0v, k, dt, kmax);
 }
 
 // Lane l's lattice range over its chord [t0, t1] (empty unless `hit`), and
@@ -239,6 +246,8 @@ typedef struct {
   float value_offset, value_scale;
   realv ox, oy, oz, dx, dy, dz;
   realv hx, hy, hz;  // the last index per axis: samples clamp to the edge voxels
+  __global const ushort2* coarse;  // the coarse cells' min/max (shared/bricks.h); has_coarse: present
+  int has_coarse, cnx, cny;
 } PacketVolume;
 
 PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, __global const ushort2* bricks,
@@ -254,6 +263,10 @@ PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, _
   v.ox = LOADF(ox), v.oy = LOADF(oy), v.oz = LOADF(oz);
   v.dx = LOADF(dx), v.dy = LOADF(dy), v.dz = LOADF(dz);
   v.hx = (realv)(float)(vol->dims.x - 1), v.hy = (realv)(float)(vol->dims.y - 1), v.hz = (realv)(float)(vol->dims.z - 1);
+  v.has_coarse = vol->coarse_offset != CU_NO_COARSE;
+  v.coarse = bricks + (v.has_coarse ? vol->coarse_offset : 0u);
+  v.cnx = (v.bnx + (1 << CU_COARSE_SHIFT) - 1) >> CU_COARSE_SHIFT;
+  v.cny = (v.bny + (1 << CU_COARSE_SHIFT) - 1) >> CU_COARSE_SHIFT;
   return v;
 }
 
@@ -387,8 +400,24 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
       const intv bx = s.ix >> CU_BRICK_SHIFT, by = s.iy >> CU_BRICK_SHIFT, bz = s.iz >> CU_BRICK_SHIFT;
       __global const ushort2* brk = v.brk;
 #define BRICK_MAX(i) (float)brk[i].y
-      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const realv threshold = fmax(vmax, (realv)skip_floor);
+      CU_COUNT(CU_STAT_LOOKUPS, 1);
+      if (v.has_coarse) {
+        // The coarse cell first: where it cannot raise the max, the packet
+        // leaves all its bricks in one step.
+        const intv cx = bx >> CU_COARSE_SHIFT, cy = by >> CU_COARSE_SHIFT, cz = bz >> CU_COARSE_SHIFT;
+        __global const ushort2* crs = v.coarse;
+#define COARSE_MAX(i) (float)crs[i].y
+        const realv coarse_max = GATHERF(COARSE_MAX, cx + v.cnx * (cy + v.cny * cz));
+        if (ALL((coarse_max <= threshold) | (!active))) {
+          const int kc = packet_cell_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, cx, cy, cz, CU_BRICK << CU_COARSE_SHIFT,
+                                          active, k0v, k, dt, kmax);
+          CU_COUNT_SKIP(active, k, max(k + 1, kc), k0v, k1v);
+          k = max(k + 1, kc);
+          continue;
+        }
+      }
+      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const intv skip = (brick_max <= threshold) | (!active);
       const int kn = packet_brick_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {

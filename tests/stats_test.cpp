@@ -206,6 +206,65 @@ TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
   }
 }
 
+// Beyond bricks (issue 9 item 5): the coarse level of the brick grid (4^3
+// bricks a cell). MIP rays cross empty coarse cells in one look-up, with
+// the same outputs to the byte (overview raw and colour-only, MIP closeups)
+// and the same samples taken, in fewer look-ups.
+TEST(Stats, CoarseCellsChangeNoPixelAndSaveLookups) {
+  ClContext& cl = test_context();
+  // 130^3 voxels (9^3 bricks, 3^3 coarse cells over [0, 64), [64, 128) and
+  // [128, 130) per axis) with a ball at index (96, 96, 96), inside the
+  // middle coarse cell: the others are empty.
+  const Volume ball = ball_volume(130, 1.0, 12.0, 1000.0f, glm::dvec3(31.5));
+  DeviceVolumes coarse(cl, {&ball}, true), plain(cl, {&ball}, false);
+  const OverviewCamera cam = small_camera(ball, 48, 40);
+  ShownVolume sv;
+  sv.window = {0, 1000};
+  sv.tf = make_tf_table(default_tf(Modality::PT, sv.window));
+  const std::vector<ShownVolume> shown = {sv};
+  Closeup c;
+  c.kind = CloseupKind::Volume3D;
+  c.style3d = Style3D::Mip;
+  c.center_mm = glm::dvec3(20, 25, 30);  // the ball's near side and the empty cells before it
+  c.size_mm = 110;
+  c.radius_px = 20;
+  c.center_px = glm::dvec2(24, 24);
+  for (int p : kPacketWidths) {
+    OverviewPass pass(cl, p, true, true);
+    for (int raw = 0; raw < 2; ++raw) {
+      OverviewRequest req;
+      req.window = {0, 1000};
+      req.raw = raw;
+      req.stop_at_max = false;  // every ray marches on: the look-ups are the coarse level's alone
+      pass.run(cam, plain, req);
+      const OverviewImage a = pass.read();
+      const SampleCounts na = pass.counts();
+      pass.run(cam, coarse, req);
+      const OverviewImage b = pass.read();
+      const SampleCounts nb = pass.counts();
+      const size_t n = a.value.size();
+      EXPECT_TRUE(same_bytes(a.value.data(), b.value.data(), n * sizeof(float))) << p << raw;
+      EXPECT_TRUE(same_bytes(a.position.data(), b.position.data(), n * sizeof(glm::vec4))) << p << raw;
+      EXPECT_TRUE(same_bytes(a.rgba.data(), b.rgba.data(), n * 4)) << p << raw;
+      EXPECT_EQ(nb.taken, na.taken) << p << raw;
+      EXPECT_EQ(nb.brick, na.brick) << p << raw;
+      EXPECT_LT(double(nb.lookups), 0.8 * double(na.lookups)) << p << raw;
+    }
+    CloseupPass cp(cl, true, p, true);
+    cp.run({make_cu_closeup(c, {0}, plain, shown, 0.5)}, plain, shown, 48, 48);
+    const auto x = cp.read_rgba();
+    const SampleCounts nx = cp.counts();
+    cp.run({make_cu_closeup(c, {0}, coarse, shown, 0.5)}, coarse, shown, 48, 48);
+    const auto y = cp.read_rgba();
+    const SampleCounts ny = cp.counts();
+    EXPECT_TRUE(same_bytes(x.data(), y.data(), x.size() * sizeof(glm::vec4))) << p;
+    EXPECT_EQ(ny.taken, nx.taken) << p;
+    if (p > 1) {
+      EXPECT_LT(ny.lookups, nx.lookups) << p;  // the scalar closeup path has no coarse level
+    }
+  }
+}
+
 // An opaque slab in front of a bright target: DVR rays stop at the slab's
 // front face, and the samples behind it are counted as stopped, against the
 // closed form (within one step per ray). With the cutoff out of reach

@@ -25,6 +25,7 @@ CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offse
   c.value_scale = float(v.value_scale);
   c.value_offset = float(v.value_offset);
   c.min_spacing_mm = float(v.min_spacing());
+  c.coarse_offset = CU_NO_COARSE;  // DeviceVolumes sets it where it uploads the coarse level
   return c;
 }
 
@@ -37,7 +38,32 @@ std::string mib(double bytes) {
 }
 }  // namespace
 
-DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes) {
+namespace {
+
+// The coarse level of one volume's brick grid: per cell of 4^3 bricks the
+// min and max of its bricks (each with its apron), x fastest.
+std::vector<uint16_t> coarse_cells(const BrickGrid& b) {
+  const int s = CU_COARSE_SHIFT, m = (1 << s) - 1;
+  const glm::ivec3 nc((b.dims.x + m) >> s, (b.dims.y + m) >> s, (b.dims.z + m) >> s);
+  std::vector<uint16_t> out(size_t(nc.x) * nc.y * nc.z * 2);
+  for (size_t i = 0; i < out.size(); i += 2) {
+    out[i] = 0xffff;
+    out[i + 1] = 0;
+  }
+  for (int z = 0; z < b.dims.z; ++z)
+    for (int y = 0; y < b.dims.y; ++y)
+      for (int x = 0; x < b.dims.x; ++x) {
+        const size_t bi = (size_t(z) * b.dims.y + y) * b.dims.x + x;
+        const size_t ci = 2 * ((size_t(z >> s) * nc.y + (y >> s)) * nc.x + (x >> s));
+        out[ci] = std::min(out[ci], b.min[bi]);
+        out[ci + 1] = std::max(out[ci + 1], b.max[bi]);
+      }
+  return out;
+}
+
+}  // namespace
+
+DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes, bool coarse) {
   size_t nvox = 0, nbricks = 0;
   if (!volumes.empty()) {
     origin_mm_ = volumes[0]->world_bounds().center();
@@ -52,6 +78,7 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   }
   // One spare voxel: a packet's paired loads may touch the element after the last.
   const size_t vox_bytes = (nvox + 1) * sizeof(uint16_t), brick_bytes = nbricks * 2 * sizeof(uint16_t);
+  // (The coarse level adds 1/64 of the bricks' bytes: left out of the check.)
   bytes_ = vox_bytes + brick_bytes + cu_.size() * sizeof(CuVolume);
   const DeviceInfo& d = cl.info();
   if (vox_bytes > d.max_alloc || bytes_ > d.global_mem) {
@@ -62,7 +89,19 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
                 " with a max allocation of " + mib(double(d.max_alloc)));
   }
   std::vector<uint16_t> vox(nvox + 1, 0);
-  std::vector<uint16_t> br(nbricks * 2 + 2, 0);
+  // The coarse cells follow every volume's bricks in the same pool.
+  std::vector<std::vector<uint16_t>> coarse_of;
+  size_t ncoarse = 0;
+  for (size_t i = 0; i < volumes.size(); ++i) {
+    coarse_of.push_back(coarse ? coarse_cells(volumes[i]->bricks) : std::vector<uint16_t>{});
+    cu_[i].coarse_offset = coarse ? cl_uint(nbricks + ncoarse) : CU_NO_COARSE;
+    ncoarse += coarse_of.back().size() / 2;
+  }
+  std::vector<uint16_t> br((nbricks + ncoarse) * 2 + 2, 0);
+  for (size_t i = 0, at = nbricks; i < volumes.size(); ++i) {
+    std::copy(coarse_of[i].begin(), coarse_of[i].end(), br.begin() + std::ptrdiff_t(2 * at));
+    at += coarse_of[i].size() / 2;
+  }
   size_t vo = 0, bo = 0;
   for (const Volume* v : volumes) {
     // Brick by brick, each CU_BRICK_STORED^3 with its high-side apron clamped to the edge

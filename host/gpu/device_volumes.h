@@ -22,7 +22,11 @@ class DeviceVolumes {
   // Uploads `volumes` (in this order: index i in kernels = volumes[i]).
   // Refuses, before allocating, a set that exceeds the device's max
   // allocation or global memory, saying what it needs and what there is.
-  DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes);
+  // coarse: also the coarse level of the brick grid (shared/bricks.h: the
+  // min/max of 4^3 bricks, after all volumes' bricks in the brick pool),
+  // with which MIP rays cross empty space in one step; false: bricks only
+  // (benchmarks measure what it saves).
+  DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes, bool coarse = true);
   const ClMem& params() const { return params_; }
   const ClMem& voxels() const { return voxels_; }
   const ClMem& bricks() const { return bricks_; }

@@ -15,6 +15,7 @@ SampleCounts& SampleCounts::operator+=(const SampleCounts& o) {
   pixels_2d += o.pixels_2d;
   total_2d += o.total_2d;
   taken_2d += o.taken_2d;
+  lookups += o.lookups;
   return *this;
 }
 
@@ -45,6 +46,7 @@ SampleCounts SampleCounters::read(ClContext& cl) const {
   c.pixels_2d = v[CU_STAT_PIXELS_2D];
   c.total_2d = v[CU_STAT_TOTAL_2D];
   c.taken_2d = v[CU_STAT_TAKEN_2D];
+  c.lookups = v[CU_STAT_LOOKUPS];
   return c;
 }
 

@@ -18,6 +18,7 @@ struct SampleCounts {
   uint64_t taken = 0;   // samples evaluated
   uint64_t brick = 0;   // samples in bricks crossed in one step
   uint64_t pixels_2d = 0, total_2d = 0, taken_2d = 0;  // 2D closeups' slab samples
+  uint64_t lookups = 0;  // MIP: look-ups in the brick grid and its coarse level
   // Samples the rays stopped before (early ray termination and the like).
   uint64_t stopped() const { return total >= taken + brick ? total - taken - brick : 0; }
   // Fraction of `total` not evaluated (0 without samples).

@@ -21,7 +21,8 @@ typedef struct CuVolume {
   float value_scale;            // physical = value_offset + value_scale * stored (scale > 0)
   float value_offset;
   float min_spacing_mm;         // smallest voxel spacing (mm)
-  float pad0, pad1, pad2;
+  cu_uint coarse_offset;        // first coarse cell (shared/bricks.h) in the brick pool; CU_NO_COARSE: none
+  float pad1, pad2;
 } CuVolume;
 
 // The overview camera and pass settings (DESIGN.md "Overview camera").

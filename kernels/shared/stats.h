@@ -36,6 +36,7 @@
 #define CU_STAT_PIXELS_2D 4
 #define CU_STAT_TOTAL_2D 5
 #define CU_STAT_TAKEN_2D 6
+#define CU_STAT_LOOKUPS 7  // MIP: the packet's (or ray's) look-ups in the brick grid and its coarse level
 #define CU_STAT_COUNT 8  // counters in a pass's buffer (ulong each)
 
 #ifdef __OPENCL_VERSION__

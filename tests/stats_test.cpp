@@ -325,6 +325,47 @@ TEST(Stats, EarlyTerminationStopsDvrRaysBehindAnOpaqueSlab) {
   }
 }
 
+// A closeup marches its own volume domain only (issue 9 item 5: no brick
+// outside it is visited): its rays' samples are those of the sphere's
+// chords, against the closed form 2 sqrt(R^2 - rho^2) / dt per ray (the
+// lattice points of a chord: within one of that), for every 3D style, with the sphere inside a
+// larger volume, at every packet width.
+TEST(Stats, CloseupRaysSampleTheirVolumeDomainOnly) {
+  ClContext& cl = test_context();
+  Analytic a;
+  DeviceVolumes dv(cl, {&a.ct, &a.pt});
+  const double R = 8.0, k = 0.5, dt = 0.5 * a.ct.min_spacing();  // 16 mm sphere, 0.5 mm per px
+  Closeup c;
+  c.kind = CloseupKind::Volume3D;
+  c.center_mm = glm::dvec3(1, -2, 0);  // well inside both volumes' boxes
+  c.size_mm = 2 * R;
+  c.radius_px = R / k;
+  c.center_px = glm::dvec2(20, 20);
+  c.iso_value = 300.0;
+  double expected = 0;
+  uint64_t rays = 0;
+  for (int py = 0; py < 40; ++py)
+    for (int px = 0; px < 40; ++px) {
+      const double dx = px + 0.5 - 20, dy = 20 - (py + 0.5);
+      if (dx * dx + dy * dy > c.radius_px.value() * c.radius_px.value()) continue;
+      const double rho = std::sqrt(dx * dx + dy * dy) * k;
+      expected += 2 * std::sqrt(R * R - rho * rho) / dt;
+      ++rays;
+    }
+  for (int p : kPacketWidths) {
+    CloseupPass pass(cl, true, p, true);
+    for (int style = 0; style < 6; ++style) {
+      c.style3d = Style3D(style);
+      CuCloseup cu = make_cu_closeup(c, {0, 1}, dv, a.shown, 0.5);
+      cu.opacity_cutoff = 2.0f;  // no early termination: every ray marches its whole chord
+      pass.run({cu}, dv, a.shown, 40, 40);
+      const SampleCounts n = pass.counts();
+      EXPECT_NEAR(double(n.rays), double(rays), 0.01 * double(rays)) << p << " " << style;
+      EXPECT_NEAR(double(n.total), expected, double(rays)) << p << " " << style;
+    }
+  }
+}
+
 // The phantom scene of frame_test (Figure 1 on the phantom at 1/4 scale),
 // with every volume loaded.
 struct PhantomScene {

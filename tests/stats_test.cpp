@@ -16,8 +16,14 @@
 #include "host/phantom/test_volumes.h"
 #include "host/scene/camera.h"
 #include "host/scene/closeup_geometry.h"
+#include "host/io/nifti_io.h"
 #include "host/scene/transfer_function.h"
+#include "tests/child_process.h"
 #include "tests/test_device.h"
+
+#ifndef CLOSEUP_BINARY
+#error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
+#endif
 
 namespace closeup {
 namespace {
@@ -502,6 +508,29 @@ TEST(Stats, PhantomSkipsMostSamples) {
     EXPECT_GT(double(c.brick) / double(c.total), 0.20) << p;
     EXPECT_GT(double(c.stopped()) / double(c.total), 0.02) << p;  // early termination in the body
   }
+}
+
+// `closeup render ... --stats` prints the frame's stats on stdout (one line
+// per pass, the skipped fraction of the overview's samples) and nothing on
+// stderr; without --stats it prints none of them.
+TEST(Stats, RenderStatsPrintsEveryPass) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("closeup_stats_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  save_nifti(ball_volume(40, 1.0, 9.0, 1000.0f), (dir / "ball.nii").string());
+  const std::vector<std::string> args = {CLOSEUP_BINARY, "render", "--volume", "B=" + (dir / "ball.nii").string(),
+                                         "--reference", "B", "--size", "64x48", "--out", (dir / "b.png").string()};
+  std::vector<std::string> with = args;
+  with.push_back("--stats");
+  const ChildResult r = run_child(with, {}, dir / "out.txt", dir / "err.txt");
+  EXPECT_TRUE(r.exited && r.exit_code == 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  for (const char* s : {"frame: ", "volumes ", "overview ", "closeups ", "composite ", " rays, ", "% skipped"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << "no '" << s << "' in\n" << r.out;
+  const ChildResult q = run_child(args, {}, dir / "out2.txt", dir / "err2.txt");
+  EXPECT_TRUE(q.exited && q.exit_code == 0) << q.err;
+  EXPECT_EQ(q.out.find("dispatch"), std::string::npos) << q.out;
+  fs::remove_all(dir);
 }
 
 // The stats print as one line per pass, with the skipped fraction.

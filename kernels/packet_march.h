@@ -384,8 +384,9 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(CU_NO_SAMPLE);
   // Samples up to k_same lie in bricks already found not skippable: the
-  // brick test runs once per brick crossing of the packet, not per sample.
-  int k_same = kmin - 1;
+  // brick test runs once per brick crossing of the packet, not per sample;
+  // likewise the coarse cells up to k_coarse.
+  int k_same = kmin - 1, k_coarse = kmin - 1;
   for (int k = kmin; k <= kmax;) {
 #if BRICK_SKIP
     const intv active = (k0v <= (intv)k) & ((intv)k <= k1v) & (vmax < done_at);
@@ -402,20 +403,21 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 #define BRICK_MAX(i) (float)brk[i].y
       const realv threshold = fmax(vmax, (realv)skip_floor);
       CU_COUNT(CU_STAT_LOOKUPS, 1);
-      if (v.has_coarse) {
-        // The coarse cell first: where it cannot raise the max, the packet
-        // leaves all its bricks in one step.
+      if (v.has_coarse && k > k_coarse) {
+        // The coarse cell first, once per coarse cell crossing: where it
+        // cannot raise the max, the packet leaves all its bricks in one step.
         const intv cx = bx >> CU_COARSE_SHIFT, cy = by >> CU_COARSE_SHIFT, cz = bz >> CU_COARSE_SHIFT;
         __global const ushort2* crs = v.coarse;
 #define COARSE_MAX(i) (float)crs[i].y
         const realv coarse_max = GATHERF(COARSE_MAX, cx + v.cnx * (cy + v.cny * cz));
+        const int kc = packet_cell_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, cx, cy, cz, CU_BRICK << CU_COARSE_SHIFT,
+                                        active, k0v, k, dt, kmax);
         if (ALL((coarse_max <= threshold) | (!active))) {
-          const int kc = packet_cell_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, cx, cy, cz, CU_BRICK << CU_COARSE_SHIFT,
-                                          active, k0v, k, dt, kmax);
           CU_COUNT_SKIP(active, k, max(k + 1, kc), k0v, k1v);
           k = max(k + 1, kc);
           continue;
         }
+        k_coarse = kc;
       }
       const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const intv skip = (brick_max <= threshold) | (!active);

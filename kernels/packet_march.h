@@ -15,6 +15,7 @@
 #include "shared/shading.h"
 
 #include "shared/packet.h"
+#include "shared/stats.h"
 
 #ifndef PACKET
 #define PACKET 1
@@ -107,26 +108,73 @@ CU_FN int hmax_i(int v) { return v; }
 #define GATHERF(F, I) GATHER(realv, F, I)
 #define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
 
+#if CU_STATS
+// Sample counting (shared/stats.h), per lane through arrays: it runs only in
+// the statistics build, so it need not be fast.
+// Lanes set in mask m (in the vector form: -1 where set; scalar: non-zero).
+int cu_lanes(intv m) {
+  int a[LANES];
+  STOREI(select((intv)0, (intv)1, m), a);
+  int n = 0;
+  for (int l = 0; l < LANES; ++l) n += a[l];
+  return n;
+}
+// Samples in [k, k_next) of the ranges [k0, k1] of the lanes in m: what a
+// packet skips when it jumps from k to k_next.
+int cu_skipped(intv m, int k, int k_next, intv k0v, intv k1v) {
+  int on[LANES], k0[LANES], k1[LANES];
+  STOREI(select((intv)0, (intv)1, m), on);
+  STOREI(k0v, k0);
+  STOREI(k1v, k1);
+  int n = 0;
+  for (int l = 0; l < LANES; ++l)
+    if (on[l]) n += max(0, min(k_next - 1, k1[l]) - max(k, k0[l]) + 1);
+  return n;
+}
+// The rays of a packet with samples, and their samples.
+void cu_count_rays(const int* k0a, const int* k1a, CuCounts* cu_counts) {
+  for (int l = 0; l < LANES; ++l)
+    if (k0a[l] <= k1a[l]) {
+      CU_COUNT(CU_STAT_RAYS, 1);
+      CU_COUNT(CU_STAT_TOTAL, k1a[l] - k0a[l] + 1);
+    }
+}
+#define CU_COUNT_RAYS(k0a, k1a) cu_count_rays(k0a, k1a, cu_counts)
+#define CU_COUNT_TAKEN(m) CU_COUNT(CU_STAT_TAKEN, cu_lanes(m))
+#define CU_COUNT_SKIP(m, k, k_next, k0v, k1v) CU_COUNT(CU_STAT_BRICK, cu_skipped(m, k, k_next, k0v, k1v))
+#else
+#define CU_COUNT_RAYS(k0a, k1a) ((void)0)
+#define CU_COUNT_TAKEN(m) ((void)0)
+#define CU_COUNT_SKIP(m, k, k_next, k0v, k1v) ((void)0)
+#endif
 
 
-// The packet's next lattice index after leaving the bricks it is in: the
-// last sample before the nearest brick exit over the active lanes (one back
-// to absorb rounding at the boundary); lanes that have not started stop it
-// at their first sample.
-int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
-                      intv bz, intv active, intv k0v, int k, float dt, int kmax) {
-  const realv ex = select(select((TO_REAL(bx * CU_BRICK) - px) / dir_x, (TO_REAL((bx + 1) * CU_BRICK) - px) / dir_x,
+
+// The packet's next lattice index after leaving the cells of edge `cell`
+// voxels it is in ((bx, by, bz): each lane's cell): the last sample before
+// the nearest cell exit over the active lanes (one back to absorb rounding
+// at the boundary); lanes that have not started stop it at their first
+// sample.
+int packet_cell_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by, intv bz,
+                     int cell, intv active, intv k0v, int k, float dt, int kmax) {
+  const realv ex = select(select((TO_REAL(bx * cell) - px) / dir_x, (TO_REAL((bx + 1) * cell) - px) / dir_x,
                                  dir_x > 0.0f),
                           (realv)INFINITY, dir_x == 0.0f);
-  const realv ey = select(select((TO_REAL(by * CU_BRICK) - py) / dir_y, (TO_REAL((by + 1) * CU_BRICK) - py) / dir_y,
+  const realv ey = select(select((TO_REAL(by * cell) - py) / dir_y, (TO_REAL((by + 1) * cell) - py) / dir_y,
                                  dir_y > 0.0f),
                           (realv)INFINITY, dir_y == 0.0f);
-  const realv ez = select(select((TO_REAL(bz * CU_BRICK) - pz) / dir_z, (TO_REAL((bz + 1) * CU_BRICK) - pz) / dir_z,
+  const realv ez = select(select((TO_REAL(bz * cell) - pz) / dir_z, (TO_REAL((bz + 1) * cell) - pz) / dir_z,
                                  dir_z > 0.0f),
                           (realv)INFINITY, dir_z == 0.0f);
   const realv t = (realv)((float)k * dt);
   const realv ex_t = select(select((realv)INFINITY, TO_REAL(k0v) * dt, (intv)k < k0v), t + fmin(ex, fmin(ey, ez)), active);
   return lattice_before_exit(hmin(ex_t), dt, kmax);
+}
+
+// ... of the bricks it is in.
+int packet_brick_exit(realv px, realv py, realv pz, realv dir_x, realv dir_y, realv dir_z, intv bx, intv by,
+                      intv bz, intv active, intv k0v, int k, float dt, int kmax) {
+  return packet_cell_exit(px, py, pz, dir_x, dir_y, dir_z, bx, by, bz, CU_BRICK, active, k0v, k, dt, kmax);
 }
 
 // Lane l's lattice range over its chord [t0, t1] (empty unless `hit`), and
@@ -199,6 +247,8 @@ typedef struct {
   float value_offset, value_scale;
   realv ox, oy, oz, dx, dy, dz;
   realv hx, hy, hz;  // the last index per axis: samples clamp to the edge voxels
+  __global const ushort2* coarse;  // the coarse cells' min/max (shared/bricks.h); has_coarse: present
+  int has_coarse, cnx, cny;
 } PacketVolume;
 
 PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, __global const ushort2* bricks,
@@ -214,6 +264,10 @@ PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, _
   v.ox = LOADF(ox), v.oy = LOADF(oy), v.oz = LOADF(oz);
   v.dx = LOADF(dx), v.dy = LOADF(dy), v.dz = LOADF(dz);
   v.hx = (realv)(float)(vol->dims.x - 1), v.hy = (realv)(float)(vol->dims.y - 1), v.hz = (realv)(float)(vol->dims.z - 1);
+  v.has_coarse = vol->coarse_offset != CU_NO_COARSE;
+  v.coarse = bricks + (v.has_coarse ? vol->coarse_offset : 0u);
+  v.cnx = (v.bnx + (1 << CU_COARSE_SHIFT) - 1) >> CU_COARSE_SHIFT;
+  v.cny = (v.bny + (1 << CU_COARSE_SHIFT) - 1) >> CU_COARSE_SHIFT;
   return v;
 }
 
@@ -318,20 +372,22 @@ intv packet_alive(intv k0v, intv k1v, int k, realv aa, float cutoff) {
 // running max, or lies at or below skip_floor, are skipped for the whole
 // packet, so skipping never changes a result above the floor. With
 // BRICK_SKIP, a lane also stops once its max reaches done_at (a colour
-// window's top: nothing ahead can change its colour), and the packet once
-// every lane has; INFINITY keeps every max exact.
+// window's top: nothing ahead can change its colour; the volume's own max:
+// nothing ahead can raise it), and the packet once every lane has.
 void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
                      const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
                      const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-                     float done_at, float* vmax_out, int* kbest_out) {
+                     float done_at, float* vmax_out, int* kbest_out CU_STATS_PARAM) {
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
 
   realv vmax = (realv)(-INFINITY);
   intv kbest = (intv)(CU_NO_SAMPLE);
   // Samples up to k_same lie in bricks already found not skippable: the
-  // brick test runs once per brick crossing of the packet, not per sample.
-  int k_same = kmin - 1;
+  // brick test runs once per brick crossing of the packet, not per sample;
+  // likewise the coarse cells up to k_coarse.
+  int k_same = kmin - 1, k_coarse = kmin - 1;
   for (int k = kmin; k <= kmax;) {
 #if BRICK_SKIP
     const intv active = (k0v <= (intv)k) & ((intv)k <= k1v) & (vmax < done_at);
@@ -346,11 +402,29 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
       const intv bx = s.ix >> CU_BRICK_SHIFT, by = s.iy >> CU_BRICK_SHIFT, bz = s.iz >> CU_BRICK_SHIFT;
       __global const ushort2* brk = v.brk;
 #define BRICK_MAX(i) (float)brk[i].y
-      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const realv threshold = fmax(vmax, (realv)skip_floor);
+      CU_COUNT(CU_STAT_LOOKUPS, 1);
+      if (v.has_coarse && k > k_coarse) {
+        // The coarse cell first, once per coarse cell crossing: where it
+        // cannot raise the max, the packet leaves all its bricks in one step.
+        const intv cx = bx >> CU_COARSE_SHIFT, cy = by >> CU_COARSE_SHIFT, cz = bz >> CU_COARSE_SHIFT;
+        __global const ushort2* crs = v.coarse;
+#define COARSE_MAX(i) (float)crs[i].y
+        const realv coarse_max = GATHERF(COARSE_MAX, cx + v.cnx * (cy + v.cny * cz));
+        const int kc = packet_cell_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, cx, cy, cz, CU_BRICK << CU_COARSE_SHIFT,
+                                        active, k0v, k, dt, kmax);
+        if (ALL((coarse_max <= threshold) | (!active))) {
+          CU_COUNT_SKIP(active, k, max(k + 1, kc), k0v, k1v);
+          k = max(k + 1, kc);
+          continue;
+        }
+        k_coarse = kc;
+      }
+      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
       const intv skip = (brick_max <= threshold) | (!active);
       const int kn = packet_brick_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {
+        CU_COUNT_SKIP(active, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);  // at least one step: no stall
         continue;
       }
@@ -359,6 +433,7 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 #endif
 
     const realv val = packet_trilinear(v.vox, v.bnx, v.bny, s.ix, s.iy, s.iz, s.wx, s.wy, s.wz);
+    CU_COUNT_TAKEN(active);
 
     const intv better = active & (val > vmax);
     vmax = select(vmax, val, better);
@@ -368,15 +443,6 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
 
   STOREF(vmax, vmax_out);
   STOREI(kbest, kbest_out);
-}
-
-// Exact MIP (every max kept): the overview's march.
-void mip_march(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
-               const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
-               const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt, float skip_floor,
-               float* vmax_out, int* kbest_out) {
-  mip_march_until(volp, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, skip_floor, INFINITY,
-                  vmax_out, kbest_out);
 }
 
 realv packet_opacity_of_depth(realv tau);
@@ -467,10 +533,11 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
                const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float3 forward,
-               float* r_out, float* g_out, float* b_out, float* a_out) {
+               float* r_out, float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   int k_same = kmin - 1;
@@ -483,6 +550,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       realv lo, hi;
       const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
       if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
+        CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -492,6 +560,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     realv cr, cg, cb, a;
     packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
     packet_shade(&v, volp, &st, &s, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, dt, &cr, &cg, &cb, &a);
+    CU_COUNT_TAKEN(alive);
     const realv keep = select((realv)0.0f, 1.0f - aa, alive);  // cr..a premultiplied
     ar += keep * cr;
     ag += keep * cg;
@@ -567,12 +636,13 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
                  __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
                  const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
                  float cutoff, const CuCloseup* cu, const float* rho2, float* r_out, float* g_out, float* b_out,
-                 float* a_out) {
+                 float* a_out CU_STATS_PARAM) {
   PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j)
     v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
                          dy + j * LANES, dz + j * LANES);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
   const bool pet_ct = style == CU_3D_PET_CT;
   int ct, pt;
   pet_ct_slots(n, sts, &ct, &pt);
@@ -612,6 +682,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         }
       }
       if (ALL(transparent | (!alive))) {
+        CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -619,6 +690,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
     }
 #endif
     realv sr, sg, sb, sa;  // the sample's premultiplied colour
+    CU_COUNT_TAKEN(alive);
     if (pet_ct) {
       // CT classified by its TF per mm, its extinction scaled by the PET's
       // windowed uptake (none outside the PET's box) and integrated over the
@@ -717,9 +789,11 @@ realv packet_pow32(realv x) {
 void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float3 forward,
                __global const ushort* voxels, __global const ushort2* bricks, const float* ox, const float* oy,
                const float* oz, const float* dx, const float* dy, const float* dz, const int* k0a, const int* k1a,
-               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out, float* a_out) {
+               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out,
+               float* a_out CU_STATS_PARAM) {
   const PacketVolume v = packet_volume(&vols[0], voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  CU_COUNT_RAYS(k0a, k1a);
   realv prev = (realv)0.0f, t_prev = (realv)0.0f, ta = (realv)0.0f, tb = (realv)0.0f, va = (realv)0.0f;
   intv have_prev = (intv)0, found = (intv)0;
   int k_same = kmin - 1;
@@ -736,6 +810,7 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
       // last sample must lie on the brick's side already.
       const intv no_crossing = ((hi < iso) | (lo > iso)) & have_prev & ((prev < iso) == (hi < iso));
       if (ALL(no_crossing | (!live))) {
+        CU_COUNT_SKIP(live, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
       }
@@ -743,6 +818,7 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
     }
 #endif
     const realv val = packet_value(&v, &s);
+    CU_COUNT_TAKEN(live);
     const intv cross = live & have_prev & ((prev < iso) != (val < iso));
     ta = select(ta, t_prev, cross);
     tb = select(tb, t, cross);
@@ -811,7 +887,19 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
 void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __global const ushort* voxels,
                 __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
                 const float* dy, const float* dz, int half_n, float step, float* r_out, float* g_out, float* b_out,
-                float* a_out) {
+                float* a_out CU_STATS_PARAM) {
+#if CU_STATS
+  // The closeup's own lanes (cu_counts->lanes, set by the caller).
+  intv mine;
+  {
+    int m[LANES];
+    for (int l = 0; l < LANES; ++l) m[l] = (cu_counts->lanes >> l) & 1u ? (PACKET > 1 ? -1 : 1) : 0;
+    mine = LOADI(m);
+  }
+  const int lanes = cu_lanes(mine);
+  CU_COUNT(CU_STAT_PIXELS_2D, lanes);
+  CU_COUNT(CU_STAT_TOTAL_2D, lanes * n * (2 * half_n + 1));
+#endif
   realv agg[CU_MAX_CLOSEUP_VOLUMES];
   intv inside[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j) {
@@ -824,6 +912,7 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
       const PacketSample s = packet_sample(&v, (realv)((float)k * step));
       const intv present = packet_present(&v, &s);
       if (!ANY(present)) continue;
+      CU_COUNT(CU_STAT_TAKEN_2D, cu_lanes(present & mine));
       const realv val = packet_value(&v, &s);
       m = select(m, use_max ? fmax(m, val) : m + val, present);
       count += select((realv)0.0f, (realv)1.0f, present);

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "host/frame/frame_stats.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
 #include "host/gpu/cl_runtime.h"
@@ -45,6 +46,7 @@ struct Frame {
   std::vector<uint8_t> rgba;       // the composite, W x H x 4
   layout::Quality quality;         // of the layout
   FrameTimings timings;
+  FrameStats stats;                // what the frame cost the device (frame_stats.h)
 };
 
 struct FrameOptions {
@@ -82,7 +84,10 @@ class FrameRenderer {
   // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
   // kernel per local size at its first enqueue), so the first real frame is
   // not a compile.
-  explicit FrameRenderer(ClContext& cl);
+  // count_samples: the passes' statistics build (Frame::stats holds their
+  // sample counts; the images are the same). packet: rays per work-item
+  // (0: the context's choice).
+  explicit FrameRenderer(ClContext& cl, bool count_samples = false, int packet = 0);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   // The same into `f`, reusing its buffers: the viewer's frames, where a
   // fresh 1024^2 ID buffer and image every frame cost more than the
@@ -133,8 +138,12 @@ class FrameRenderer {
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   void composite_pass(Frame& f);
+  // The device work since `before` (dispatches, transfers) as a PassCost.
+  PassCost cost_since(const PassCost& before) const;
+  PassCost device_now() const;
 
   ClContext& cl_;
+  bool count_samples_;
   OverviewPass overview_;
   CloseupPass closeups_;
   ClKernel composite_;

@@ -26,12 +26,19 @@ class DeviceVolumes {
   // CLOSEUP_DEVICE_MEMORY_BYTES (a whole number of bytes) lowers both
   // limits to at most that, so that a small volume shows how a large one is
   // refused; the error then names the cap.
-  DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes);
+  // coarse: also the coarse level of the brick grid (shared/bricks.h: the
+  // min/max of 4^3 bricks, after all volumes' bricks in the brick pool),
+  // with which MIP rays cross empty space in one step; false: bricks only
+  // (benchmarks measure what it saves).
+  DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& volumes, bool coarse = true);
   const ClMem& params() const { return params_; }
   const ClMem& voxels() const { return voxels_; }
   const ClMem& bricks() const { return bricks_; }
   const std::vector<CuVolume>& cu() const { return cu_; }
   size_t bytes() const { return bytes_; }
+  // Volume i's largest stored value (the max of its bricks): no trilinear
+  // sample exceeds it.
+  float stored_max(size_t i) const { return stored_max_.at(i); }
   // The kernels work in world mm relative to this point (the centre of the
   // first volume's box), never in absolute world floats: a volume 10^5 mm
   // from the world origin keeps float's full precision near its data
@@ -41,6 +48,7 @@ class DeviceVolumes {
 
  private:
   std::vector<CuVolume> cu_;
+  std::vector<float> stored_max_;
   ClMem params_, voxels_, bricks_;
   size_t bytes_ = 0;
   glm::dvec3 origin_mm_{0.0};

@@ -21,7 +21,8 @@ typedef struct CuVolume {
   float value_scale;            // physical = value_offset + value_scale * stored (scale > 0)
   float value_offset;
   float min_spacing_mm;         // smallest voxel spacing (mm)
-  float pad0, pad1, pad2;
+  cu_uint coarse_offset;        // first coarse cell (shared/bricks.h) in the brick pool; CU_NO_COARSE: none
+  float pad1, pad2;
 } CuVolume;
 
 // The overview camera and pass settings (DESIGN.md "Overview camera").
@@ -38,7 +39,9 @@ typedef struct CuOverview {
   float window_hi;
   int lut;                      // CuLut
   float skip_floor;             // stored units: bricks whose max is below are skipped (colour-only); -inf keeps raw outputs exact
-  int pad0;
+  // Stored units: a ray whose max reaches this stops (the volume's own max:
+  // nothing ahead can raise it, so no output changes); +inf never stops.
+  float done_at;
 } CuOverview;
 
 

@@ -795,7 +795,19 @@ TEST(ViewerController, StatsLinesSayWhatWasReRendered) {
   cost.ran = runs_between(r0, v.fr.runs());
   cost.dispatches = 3;
   cost.frame_ms = 12.5;
-  const std::vector<std::string> lines = stats_lines(cost);
+  cost.stats = v.f.stats;
+  const std::vector<std::string> all_lines = stats_lines(cost);
+  // The passes' own lines, then the frame's device work (format_frame_stats).
+  const auto device_at = std::find_if(all_lines.begin(), all_lines.end(),
+                                      [](const std::string& l) { return l.rfind("frame: ", 0) == 0; });
+  ASSERT_NE(device_at, all_lines.end());
+  const std::vector<std::string> lines(all_lines.begin(), device_at);
+  const std::vector<std::string> device(device_at, all_lines.end());
+  EXPECT_EQ(device, format_frame_stats(v.f.stats));
+  const auto overview_line = std::find_if(device.begin(), device.end(),
+                                          [](const std::string& l) { return l.rfind("overview", 0) == 0; });
+  ASSERT_NE(overview_line, device.end());
+  EXPECT_NE(overview_line->find("(not re-cast)"), std::string::npos) << *overview_line;
   ASSERT_GE(lines.size(), 3u);
   EXPECT_EQ(lines[0], "frame 12.5 ms, 3 dispatches");
   EXPECT_EQ(cost.ran.overview, 0);

@@ -48,6 +48,7 @@ std::vector<std::string> stats_lines(const FrameCost& c) {
   if (r.closeups > 0) out.push_back(format("closeups %.1f ms, %.0f tiles cast", t.closeups_ms, double(t.closeup_tiles)));
   out.push_back(format("decorations + text + composite %.1f ms, %.0f composite pixels", t.composite_ms,
                        double(t.composite_pixels)));
+  for (std::string& l : format_frame_stats(c.stats)) out.push_back(std::move(l));
   return out;
 }
 

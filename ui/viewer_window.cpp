@@ -129,7 +129,7 @@ class ViewerWindow {
       why_not = cl.info().name + " has no cl_khr_gl_sharing";
     }
     render_cl_ = render_cl;
-    renderer_ = std::make_unique<FrameRenderer>(*render_cl);
+    renderer_ = std::make_unique<FrameRenderer>(*render_cl, opt.count_samples);
     share_texture();
     if (shared_cl_)
       std::printf("viewer: the composite writes the window's texture (cl_khr_gl_sharing on %s)\n",
@@ -238,6 +238,7 @@ class ViewerWindow {
     if (!shared_cl_) texture_->upload(frame_.rgba.data());
     FrameCost cost;
     cost.timings = frame_.timings;
+    cost.stats = frame_.stats;
     cost.ran = runs_between(runs0, renderer_->runs());
     cost.dispatches = render_cl_->dispatches() - dispatches0;
     cost.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

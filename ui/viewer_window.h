@@ -22,6 +22,9 @@ struct ViewerOptions {
   std::string replay_path;
   std::string screenshot_path;    // the window's image (glReadPixels), as PNG or any write_rgba8 format
   std::string save_session_path;  // the scene of the last frame shown
+  // The stats toggle (t) also shows the samples taken and skipped: the
+  // kernels' counting build (`closeup view --stats`).
+  bool count_samples = false;
 };
 
 // Runs until the window is closed or the replay ends. Throws Error (one

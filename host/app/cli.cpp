@@ -60,9 +60,10 @@ commands:
       CT soft-tissue lung bone brain liver, PT suv-0-5 suv-0-10 suv-0-15,
       any auto (the MIP's 1st-99.5th percentile, the default but for PET).
   view [SESSION.json | --volume NAME=PATH ... --reference NAME [--transform NAME=FILE]]
-       [--replay EVENTS.jsonl [--screenshot OUT.png] [--save-session OUT.json]]
+       [--replay EVENTS.jsonl [--screenshot OUT.png] [--save-session OUT.json]] [--stats]
       Opens the interactive viewer (a window of the scene's image size; h or F1
       lists the keys; Ctrl+S saves to SESSION.json, else view.session.json).
+      --stats: the stats toggle (t) also counts samples taken and skipped.
       Without a scene: the demo's Figure-1 scene (phantom written to out/data).
       --replay plays recorded input (one JSON event a line, window pixels),
       writes the window's image and the session, and exits.
@@ -402,8 +403,9 @@ int cmd_phantom(int argc, char** argv) {
 int cmd_view(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "transform", "device", "packet", "replay", "screenshot", "save-session"},
-            {"verbose"}, {"volume", "transform"});
+            {"verbose", "stats"}, {"volume", "transform"});
   ui::ViewerOptions o;
+  o.count_samples = a.has("stats");
   o.replay_path = a.get("replay").value_or("");
   o.screenshot_path = a.get("screenshot").value_or("");
   o.save_session_path = a.get("save-session").value_or("");

@@ -48,7 +48,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
         py < fmin(d.fan_a.y, fmin(d.fan_a.w, d.fan_b.y)) - 1.0f || py > fmax(d.fan_a.y, fmax(d.fan_a.w, d.fan_b.y)) + 1.0f)
       continue;
     const float sd = sd_triangle(px, py, d.fan_a.x, d.fan_a.y, d.fan_a.z, d.fan_a.w, d.fan_b.x, d.fan_b.y);
-    rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * coverage(sd));
+    rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * d.fade * coverage(sd));
   }
   // 4. Closeup content (the closeup pass wrote it where the ID is set);
   //    anti-aliased against the outline of the closeup on top.
@@ -56,7 +56,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   if (id >= 0) {
     const CuDecoration d = decos[id];
     const float sd = sd_outline(d.outline, d.kind, px, py);
-    rgb = mix(rgb, closeups[o].xyz, coverage(sd));
+    rgb = mix(rgb, closeups[o].xyz, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).
   for (int i = 0; i < n; ++i) {
@@ -65,7 +65,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     // A band of border_px centred on the outline.
     const float b = coverage(fabs(sd) - 0.5f * d.border_px);
     // Only where this closeup is on top, or outside every closeup.
-    if (b > 0.0f && (id < 0 || id <= i)) rgb = mix(rgb, d.border_rgba.xyz, d.border_rgba.w * b);
+    if (b > 0.0f && (id < 0 || id <= i)) rgb = mix(rgb, d.border_rgba.xyz, d.border_rgba.w * d.fade * b);
   }
   for (int i = 0; i < n; ++i) {
     const CuDecoration d = decos[i];

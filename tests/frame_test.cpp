@@ -13,6 +13,7 @@
 
 #include "host/phantom/demo_scene.h"
 #include "host/core/error.h"
+#include "host/frame/decorations.h"
 #include "host/frame/frame.h"
 #include "host/frame/text_overlay.h"
 #include "host/io/image_io.h"
@@ -54,6 +55,7 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
   d.shadow_alpha = 0.5f;
   d.border_px = 0;
   d.marker_px = -10;  // no marker
+  d.fade = 1.0f;
   CuComposite c{};
   c.width = W;
   c.height = H;
@@ -92,6 +94,69 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
     }
   EXPECT_GT(shadowed, 200);
   EXPECT_GT(fanned, 500);
+}
+
+// Closeups whose anchor turned behind the body fade (the rotating
+// overview): the opacity follows behind_fade of the anchor's depth, and the
+// composite blends content, border and fan by it over what lies beneath.
+TEST(Frame, CloseupsBehindTheBodyFade) {
+  EXPECT_DOUBLE_EQ(behind_fade(0.0), 1.0);
+  EXPECT_DOUBLE_EQ(behind_fade(0.5), 1.0);
+  EXPECT_NEAR(behind_fade(0.625), 1.0 - 0.5 * (1.0 - decoration_style::kBehindFade), 1e-12);
+  EXPECT_NEAR(behind_fade(0.75), decoration_style::kBehindFade, 1e-12);
+  EXPECT_NEAR(behind_fade(1.0), decoration_style::kBehindFade, 1e-12);
+  DecorationInputs in;
+  layout::Outline o;
+  o.shape = layout::Shape::Circle;
+  o.center_px = {40, 30};
+  o.radius_px = 12;
+  in.closeups = {{o, {5, 5}, 0.2}, {o, {5, 5}, 0.9}};
+  std::vector<CuDecoration> d = make_decorations(in);
+  EXPECT_EQ(d[0].fade, 1.0f);
+  EXPECT_EQ(d[1].fade, 1.0f);  // not asked for: nothing fades
+  in.fade_behind = true;
+  EXPECT_NE(decorations_key(in), [&] { DecorationInputs j = in; j.fade_behind = false; return decorations_key(j); }());
+  d = make_decorations(in);
+  EXPECT_EQ(d[0].fade, 1.0f);
+  EXPECT_NEAR(d[1].fade, decoration_style::kBehindFade, 1e-6);
+
+  // The composite: a grey overview, one closeup of uniform colour, faded.
+  ClContext& cl = test_context();
+  const int W = 80, H = 60;
+  CuDecoration e = d[1];
+  e.shadow = cu_float4{-100, -100, 1, 0};  // no shadow
+  e.fan_visible = 0;
+  e.marker_px = -10;
+  e.border_px = 0;
+  CuComposite c{};
+  c.width = W;
+  c.height = H;
+  c.decoration_count = 1;
+  c.background = cu_float4{1, 1, 1, 1};
+  c.text_rgba = cu_float4{1, 1, 1, 1};
+  const size_t n = size_t(W) * H;
+  std::vector<cl_uchar4> ov(n, cl_uchar4{{100, 100, 100, 255}});
+  std::vector<int> ids(n, -1);
+  std::vector<glm::vec4> content(n, glm::vec4(1.0f, 0.0f, 0.0f, 1.0f));
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if (glm::length(glm::dvec2(x + 0.5, y + 0.5) - o.center_px) < o.radius_px) ids[size_t(y) * W + x] = 0;
+  std::vector<uint8_t> text(n * 2, 0);
+  ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c), bd = cl.buffer(CL_MEM_READ_ONLY, sizeof e, &e);
+  ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data()), bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
+  ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data()), bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
+  ClMem out = cl.image_rgba8(W, H);
+  ClKernel k = cl.kernel("composite.cl", "", "composite");
+  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
+  run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
+  std::vector<uint8_t> rgba(n * 4);
+  cl.read_image(out, W, H, rgba.data());
+  const uint8_t* centre = &rgba[4 * (size_t(30) * W + 40)];
+  const double f = decoration_style::kBehindFade, grey = 100.0 / 255.0;
+  EXPECT_NEAR(centre[0], 255.0 * (grey + f * (1.0 - grey)), 1.0);  // red over grey at opacity f
+  EXPECT_NEAR(centre[1], 255.0 * (1.0 - f) * grey, 1.0);
+  const uint8_t* outside = &rgba[4 * (size_t(5) * W + 75)];
+  EXPECT_EQ(outside[0], 100);
 }
 
 struct PhantomScene {

@@ -96,6 +96,7 @@ FrameOptions Controller::frame_options() const {
   FrameOptions fo;
   fo.preview = previewing();
   fo.preview_layout = playing_;
+  fo.fade_behind = playing_;
   return fo;
 }
 

@@ -62,7 +62,9 @@ int cmd_cine(int argc, char** argv) {
   for (int i = 0; i < frames; ++i) {
     const double turn = degrees * i / frames;
     const Scene s = cine_scene(scene, previous, turn);
-    const Frame f = fr.render(s, vols);
+    FrameOptions fo;
+    fo.fade_behind = true;
+    const Frame f = fr.render(s, vols, fo);
     if (i > 0)
       for (size_t k = 0; k < f.closeups.size(); ++k)
         if (f.closeups[k].center_px && previous[k].center_px) {

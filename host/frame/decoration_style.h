@@ -37,6 +37,9 @@ inline constexpr Palette kDark{{0.0f, 0.0f, 0.0f, 1.0f},
 
 inline constexpr float kBorderPx = 2.0f;  // border band width, centred on the outline
 inline constexpr float kMarkerPx = 3.0f;  // anchor-marker radius (the kernel adds a 1 px dark ring)
+// Opacity of a closeup (content, border, fan) whose anchor has turned behind
+// the body, in a rotating overview (decorations.h behind_fade).
+inline constexpr float kBehindFade = 0.35f;
 // A shadow fades in over at least this band (px), so that a shadow whose
 // depth-dependent softness (layout/shadow.h) rounds to nothing keeps an
 // anti-aliased edge.

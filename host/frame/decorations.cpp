@@ -23,8 +23,13 @@ const decoration_style::Palette& palette(bool light_background) {
   return light_background ? decoration_style::kLight : decoration_style::kDark;
 }
 
+double behind_fade(double depth) {
+  const double t = std::clamp((depth - 0.5) / 0.25, 0.0, 1.0);
+  return 1.0 - t * (1.0 - decoration_style::kBehindFade);
+}
+
 DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const OverviewCamera& camera,
-                                   const Box3& reference_bounds, bool light_background) {
+                                   const Box3& reference_bounds, bool light_background, bool fade_behind) {
   // Depths normalise over the reference volume's box, so a shadow's offset
   // says where its anchor lies within the body, whatever the camera.
   const Box3& box = reference_bounds;
@@ -36,6 +41,7 @@ DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const O
   }
   DecorationInputs in;
   in.light_background = light_background;
+  in.fade_behind = fade_behind;
   for (const Closeup& c : laid_out)
     in.closeups.push_back({screen_domain(c), camera.project(c.center_mm),
                            layout::normalise_depth(camera.depth(c.center_mm), near, far)});
@@ -44,7 +50,7 @@ DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const O
 
 std::string decorations_key(const DecorationInputs& in) {
   DirtyKey k;
-  k.add(in.light_background);
+  k.add(in.light_background).add(in.fade_behind);
   for (const DecoratedCloseup& d : in.closeups) {
     const layout::Outline& o = d.screen_domain;
     k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px).add(d.anchor_px).add(d.depth);
@@ -72,6 +78,7 @@ std::vector<CuDecoration> make_decorations(const DecorationInputs& in) {
     d.shadow_alpha = pal.shadow_alpha;
     d.border_px = style::kBorderPx;
     d.marker_px = style::kMarkerPx;
+    d.fade = in.fade_behind ? float(behind_fade(dc.depth)) : 1.0f;
     out.push_back(d);
   }
   return out;

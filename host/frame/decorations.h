@@ -26,7 +26,17 @@ struct DecoratedCloseup {
 struct DecorationInputs {
   std::vector<DecoratedCloseup> closeups;
   bool light_background = false;  // the overview LUT is inverted grey
+  bool fade_behind = false;       // FrameOptions::fade_behind
 };
+
+// How opaque a closeup is drawn whose anchor lies at normalised depth
+// `depth` (DecoratedCloseup::depth) when closeups behind the body fade
+// (the rotating MIP: a MIP shows the far side as brightly as the near one,
+// so the fading says which side an anchor is on): 1 up to the middle of the
+// body (the cine's axis), then down to decoration_style::kBehindFade at
+// three quarters of its depth and beyond, linearly, so that a closeup fades
+// gradually as its anchor turns away.
+double behind_fade(double depth);
 
 // The palette of the overview's background.
 const decoration_style::Palette& palette(bool light_background);
@@ -34,7 +44,7 @@ const decoration_style::Palette& palette(bool light_background);
 // Screen domains (after the layout), anchors and their depths within the
 // reference volume's world box.
 DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const OverviewCamera& camera,
-                                   const Box3& reference_bounds, bool light_background);
+                                   const Box3& reference_bounds, bool light_background, bool fade_behind = false);
 // The pass's dirty key.
 std::string decorations_key(const DecorationInputs& in);
 std::vector<CuDecoration> make_decorations(const DecorationInputs& in);

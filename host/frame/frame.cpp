@@ -122,7 +122,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   f.stats.closeups = cost_since(mark);
   const auto t_comp = Clock::now();
   mark = device_now();
-  decorations_pass(*ref, f);
+  decorations_pass(*ref, opt, f);
   // A preview that keeps the closeups where they are keeps their labels:
   // only the orientation marks would turn, and the release refines them.
   if (!(opt.preview && !opt.preview_layout && !keys_.text.empty())) text_pass(scene, vols, f);
@@ -386,8 +386,9 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
 
 // Inputs: screen domains, anchors and their depths, the background.
 // Output: the composite's decoration buffer.
-void FrameRenderer::decorations_pass(const Volume& reference, const Frame& f) {
-  const DecorationInputs in = decoration_inputs(f.closeups, f.camera, reference.world_bounds(), light_background_);
+void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f) {
+  const DecorationInputs in =
+      decoration_inputs(f.closeups, f.camera, reference.world_bounds(), light_background_, opt.fade_behind);
   const std::string key = decorations_key(in);
   if (key == keys_.decorations) return;
   std::vector<CuDecoration> decos = make_decorations(in);

@@ -66,6 +66,10 @@ struct FrameOptions {
   // domains, so they glide: the viewer's cine), against the foreground of
   // the last full cast.
   bool preview_layout = false;
+  // Closeups whose anchor has turned behind the body fade (decorations.h
+  // behind_fade): the rotating overview of `closeup cine` and of the
+  // viewer's play toggle.
+  bool fade_behind = false;
 };
 
 // The overview of a preview frame is cast at 1 / 2^kPreviewShift of the
@@ -134,7 +138,7 @@ class FrameRenderer {
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
-  void decorations_pass(const Volume& reference, const Frame& f);
+  void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   void composite_pass(Frame& f);

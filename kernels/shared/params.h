@@ -130,7 +130,8 @@ typedef struct CuDecoration {
   float shadow_alpha;           // peak shadow opacity
   float border_px;              // border width
   float marker_px;              // anchor marker radius
-  int pad0, pad1;
+  float fade;                   // opacity of its content, border and fan: < 1 when its anchor turned behind the body
+  int pad1;
 } CuDecoration;
 
 typedef struct CuComposite {

@@ -198,6 +198,7 @@ int bench_closeups(const Options& opt) {
   for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
   // The skips, on the target's closeups of the styles that composite.
   for (const StyleCase& sc : cases) {
+    if (opt.target_only) break;
     if (!sc.is3d || (sc.style != int(Style3D::Dvr) && sc.style != int(Style3D::Fusion))) continue;
     if (!opt.style.empty() && opt.style != sc.name()) continue;
     std::vector<CuCloseup> cus;

@@ -14,37 +14,14 @@
 #include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 namespace closeup {
 namespace {
 
 const glm::dvec3 kBackground(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
 
-// The analytic patient of host/phantom/test_volumes.h on a CT-like and a
-// PET-like grid, turned and offset against each other.
-struct Fixture {
-  Volume ct, pt;
-  std::vector<ShownVolume> shown;
-  Fixture() {
-    const glm::ivec3 nc(36, 32, 30), np(14, 12, 12);
-    ct = sample_world<int16_t>("CT", Modality::CT, nc, centred_affine({1.5, 1.5, 1.6}, 8, 4, {0, 0, 0}, nc),
-                               analytic_ct_at);
-    pt = sample_world<float>("PT", Modality::PT, np, centred_affine({4.0, 4.2, 4.0}, -12, 0, {1, -1, 0}, np),
-                             analytic_pet_at);
-    ShownVolume sc;
-    sc.modality = Modality::CT;
-    sc.window = {-160, 240};
-    sc.lut = sc.fused_lut = Lut::Gray;
-    sc.tf = make_tf_table(default_tf(Modality::CT, sc.window));
-    ShownVolume sp;
-    sp.modality = Modality::PT;
-    sp.window = {0, 8000};
-    sp.lut = Lut::InvertedGray;
-    sp.fused_lut = Lut::Hot;
-    sp.tf = make_tf_table(default_tf(Modality::PT, sp.window));
-    shown = {sc, sp};
-  }
-};
+using Fixture = AnalyticVolumes;
 
 // Draws happen one per statement, in a fixed order (the order in which a
 // function's arguments are evaluated is unspecified).

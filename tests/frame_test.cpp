@@ -21,6 +21,7 @@
 #include "layout/fan.h"
 #include "layout/shadow.h"
 #include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 #include <OpenImageIO/imageio.h>
 
@@ -29,10 +30,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The composite kernel alone over the given inputs (no text): the image.
+std::vector<uint8_t> composite_image(const CuComposite& c, const CuDecoration& d, const std::vector<cl_uchar4>& ov,
+                                     const std::vector<int>& ids, const std::vector<glm::vec4>& content) {
+  ClContext& cl = test_context();
+  const int W = c.width, H = c.height;
+  const size_t n = size_t(W) * H;
+  std::vector<uint8_t> text(n * 2, 0);
+  ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c);
+  ClMem bd = cl.buffer(CL_MEM_READ_ONLY, sizeof d, &d);
+  ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data());
+  ClMem bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
+  ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data());
+  ClMem bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
+  ClMem out = cl.image_rgba8(W, H);
+  ClKernel k = cl.kernel("composite.cl", "", "composite");
+  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
+  run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
+  std::vector<uint8_t> rgba(n * 4);
+  cl.read_image(out, W, H, rgba.data());
+  return rgba;
+}
+
 // The composite kernel alone: a white overview, one decoration with a
 // shadow and a fan, no closeup content, no border, no marker, no text.
 TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
-  ClContext& cl = test_context();
   const int W = 160, H = 120;
   layout::Outline o;
   o.shape = layout::Shape::Circle;
@@ -67,16 +89,7 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
   std::vector<cl_uchar4> ov(n, cl_uchar4{{255, 255, 255, 255}});
   std::vector<int> ids(n, -1);
   std::vector<glm::vec4> content(n, glm::vec4(0));
-  std::vector<uint8_t> text(n * 2, 0);
-  ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c), bd = cl.buffer(CL_MEM_READ_ONLY, sizeof d, &d);
-  ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data()), bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
-  ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data()), bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
-  ClMem out = cl.image_rgba8(W, H);
-  ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
-  run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
-  std::vector<uint8_t> rgba(n * 4);
-  cl.read_image(out, W, H, rgba.data());
+  const std::vector<uint8_t> rgba = composite_image(c, d, ov, ids, content);
   int shadowed = 0, fanned = 0;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -121,7 +134,6 @@ TEST(Frame, CloseupsBehindTheBodyFade) {
   EXPECT_NEAR(d[1].fade, decoration_style::kBehindFade, 1e-6);
 
   // The composite: a grey overview, one closeup of uniform colour, faded.
-  ClContext& cl = test_context();
   const int W = 80, H = 60;
   CuDecoration e = d[1];
   e.shadow = cu_float4{-100, -100, 1, 0};  // no shadow
@@ -141,16 +153,7 @@ TEST(Frame, CloseupsBehindTheBodyFade) {
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x)
       if (glm::length(glm::dvec2(x + 0.5, y + 0.5) - o.center_px) < o.radius_px) ids[size_t(y) * W + x] = 0;
-  std::vector<uint8_t> text(n * 2, 0);
-  ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c), bd = cl.buffer(CL_MEM_READ_ONLY, sizeof e, &e);
-  ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data()), bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
-  ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data()), bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
-  ClMem out = cl.image_rgba8(W, H);
-  ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
-  run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
-  std::vector<uint8_t> rgba(n * 4);
-  cl.read_image(out, W, H, rgba.data());
+  const std::vector<uint8_t> rgba = composite_image(c, e, ov, ids, content);
   const uint8_t* centre = &rgba[4 * (size_t(30) * W + 40)];
   const double f = decoration_style::kBehindFade, grey = 100.0 / 255.0;
   EXPECT_NEAR(centre[0], 255.0 * (grey + f * (1.0 - grey)), 1.0);  // red over grey at opacity f
@@ -159,19 +162,6 @@ TEST(Frame, CloseupsBehindTheBodyFade) {
   EXPECT_EQ(outside[0], 100);
 }
 
-struct PhantomScene {
-  Phantom ph = make_phantom(0.25);
-  Scene scene;
-  SceneVolumes vols;
-  PhantomScene() {
-    scene = figure1_scene(ph, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
-    scene.image = {256, 256};
-    vols.by_index.resize(3);
-    vols.by_index[0] = std::make_unique<Volume>(ph.ct);
-    vols.by_index[1] = std::make_unique<Volume>(ph.pet);
-    vols.by_index[2] = std::make_unique<Volume>(ph.mr);
-  }
-};
 
 // An unchanged frame re-casts nothing; a closeup edit re-casts the
 // closeups but not the overview.

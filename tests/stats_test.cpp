@@ -20,6 +20,7 @@
 #include "host/scene/transfer_function.h"
 #include "tests/child_process.h"
 #include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"
@@ -28,30 +29,7 @@
 namespace closeup {
 namespace {
 
-// The analytic CT and PET of host/phantom/test_volumes.h on small grids,
-// turned against each other (as closeups_test's fixture).
-struct Analytic {
-  Volume ct, pt;
-  std::vector<ShownVolume> shown;
-  Analytic() {
-    const glm::ivec3 nc(36, 32, 30), np(14, 12, 12);
-    ct = sample_world<int16_t>("CT", Modality::CT, nc, centred_affine({1.5, 1.5, 1.6}, 8, 4, {0, 0, 0}, nc),
-                               analytic_ct_at);
-    pt = sample_world<float>("PT", Modality::PT, np, centred_affine({4.0, 4.2, 4.0}, -12, 0, {1, -1, 0}, np),
-                             analytic_pet_at);
-    ShownVolume sc;
-    sc.modality = Modality::CT;
-    sc.window = {-160, 240};
-    sc.tf = make_tf_table(default_tf(Modality::CT, sc.window));
-    ShownVolume sp;
-    sp.modality = Modality::PT;
-    sp.window = {0, 8000};
-    sp.lut = Lut::InvertedGray;
-    sp.fused_lut = Lut::Hot;
-    sp.tf = make_tf_table(default_tf(Modality::PT, sp.window));
-    shown = {sc, sp};
-  }
-};
+using Analytic = AnalyticVolumes;
 
 OverviewCamera small_camera(const Volume& v, int w, int h) {
   OverviewSettings s;
@@ -372,27 +350,16 @@ TEST(Stats, CloseupRaysSampleTheirVolumeDomainOnly) {
   }
 }
 
-// The phantom scene of frame_test (Figure 1 on the phantom at 1/4 scale),
-// with every volume loaded.
-struct PhantomScene {
-  Phantom ph = make_phantom(0.25);
-  Scene scene;
-  SceneVolumes vols;
-  PhantomScene() {
-    scene = figure1_scene(ph, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
-    scene.image = {192, 160};
-    vols.by_index.resize(3);
-    vols.by_index[0] = std::make_unique<Volume>(ph.ct);
-    vols.by_index[1] = std::make_unique<Volume>(ph.pet);
-    vols.by_index[2] = std::make_unique<Volume>(ph.mr);
-  }
+// The phantom scene of frame_test at 192x160, with every volume loaded.
+struct StatsPhantomScene : PhantomScene {
+  StatsPhantomScene() : PhantomScene(192, 160) {}
   int index_of(const std::string& name) const { return scene_index(scene, name); }
 };
 
 // An unchanged frame dispatches nothing and moves no byte either way.
 TEST(Stats, AnUnchangedFrameDispatchesAndTransfersNothing) {
   ClContext& cl = test_context();
-  PhantomScene ps;
+  StatsPhantomScene ps;
   for (int p : kPacketWidths) {
     FrameRenderer fr(cl, true, p);
     const Frame a = fr.render(ps.scene, ps.vols);
@@ -416,7 +383,7 @@ TEST(Stats, AnUnchangedFrameDispatchesAndTransfersNothing) {
 // frame uploads exactly what the used volumes' device copy takes.
 TEST(Stats, AVolumeNoViewUsesIsNeverUploaded) {
   ClContext& cl = test_context();
-  PhantomScene ps;
+  StatsPhantomScene ps;
   // Closeups of the CT and the PET only; the MRI stays in the scene.
   for (Closeup& c : ps.scene.closeups) {
     std::vector<std::string> keep;
@@ -446,7 +413,7 @@ TEST(Stats, AVolumeNoViewUsesIsNeverUploaded) {
 // A scene without 2D closeups runs no 2D work; one with them does.
 TEST(Stats, NoTwoDCloseupsMeansNoTwoDSamples) {
   ClContext& cl = test_context();
-  PhantomScene ps;
+  StatsPhantomScene ps;
   std::vector<Closeup> only3d, with2d;
   for (const Closeup& c : ps.scene.closeups) (c.kind == CloseupKind::Volume3D ? only3d : with2d).push_back(c);
   ASSERT_FALSE(only3d.empty());
@@ -474,7 +441,7 @@ TEST(Stats, NoTwoDCloseupsMeansNoTwoDSamples) {
 // new phantom passes while a skip that stops working does not.
 TEST(Stats, PhantomSkipsMostSamples) {
   ClContext& cl = test_context();
-  PhantomScene ps;
+  StatsPhantomScene ps;
   // The overview MIP of the CT (its raw values, exact: no window floor).
   // A DVR closeup of the CT whose volume domain holds the whole trunk and
   // the air around it (the CT's default TF: air transparent, bone nearly

@@ -133,18 +133,6 @@ struct Row {
   bool front = false, is_default = false;
 };
 
-// Pareto front: no other row is both faster and more accurate (p99).
-void mark_front(std::vector<Row>& rows) {
-  for (Row& r : rows) {
-    r.front = true;
-    for (const Row& o : rows)
-      if (&o != &r && o.ms <= r.ms && o.err.p99 <= r.err.p99 && (o.ms < r.ms || o.err.p99 < r.err.p99)) {
-        r.front = false;
-        break;
-      }
-  }
-}
-
 // The overview MIP of the phantom's CT and PET and of Colin27:
 // DIR/overview_<volume>.csv.
 void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {

@@ -183,16 +183,6 @@ struct Row {
   bool front = false;
 };
 
-void mark_front(std::vector<Row>& rows) {
-  for (Row& r : rows) {
-    r.front = true;
-    for (const Row& o : rows)
-      if (&o != &r && o.ms <= r.ms && o.err.p99 <= r.err.p99 && (o.ms < r.ms || o.err.p99 < r.err.p99)) {
-        r.front = false;
-        break;
-      }
-  }
-}
 
 }  // namespace
 

@@ -43,6 +43,21 @@ class CsvWriter {
   std::string path_, tmp_, text_;
 };
 
+// Marks the Pareto front of time against error: a row is on it when no
+// other row is both at least as fast and at least as accurate (p99), and
+// better in one. Row: any sweep row with ms, err.p99 and front.
+template <class Row>
+void mark_front(std::vector<Row>& rows) {
+  for (Row& r : rows) {
+    r.front = true;
+    for (const Row& o : rows)
+      if (&o != &r && o.ms <= r.ms && o.err.p99 <= r.err.p99 && (o.ms < r.ms || o.err.p99 < r.err.p99)) {
+        r.front = false;
+        break;
+      }
+  }
+}
+
 int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);

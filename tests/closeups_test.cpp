@@ -300,15 +300,10 @@ TEST(Closeups, AxialSliceShowsVoxelValuesAndSlabMipIsTheMaxOfSlices) {
 // chord of the sphere is 2 sqrt(R^2 - rho^2), so n dt = chord within dt.
 TEST(Closeups, DvrOfAUniformBlockMatchesTheClosedForm) {
   ClContext& cl = test_context();
-  std::vector<float> d(40 * 40 * 40, 100.0f);
-  glm::dmat4 aff(1.0);
-  aff[3] = glm::dvec4(-19.5, -19.5, -19.5, 1);
-  const Volume vol = make_volume<float>("block", Modality::Other, {40, 40, 40}, aff, d.data());
-  ShownVolume s;
-  s.modality = Modality::Other;
-  s.window = {0, 200};
-  const double a = 0.03;
-  s.tf = make_tf_table({{0, 0.2f, 0.6f, 1.0f, float(a)}, {200, 0.2f, 0.6f, 1.0f, float(a)}});
+  const UniformBlock block(Modality::Other);
+  const Volume& vol = block.vol;
+  const ShownVolume s = block.shown;
+  const double a = UniformBlock::kOpacity;
   Closeup c;
   c.kind = CloseupKind::Volume3D;
   c.style3d = Style3D::Dvr;

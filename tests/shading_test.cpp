@@ -16,6 +16,7 @@
 #include "host/scene/transfer_function.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 namespace closeup {
 namespace {
@@ -274,15 +275,10 @@ TEST(Shading, ABallIsBrightAtItsCentreAndDarkTowardsItsSilhouette) {
 // ambient + diffuse.
 TEST(Shading, AUniformBlockIsLitAsFacingWithoutNaN) {
   ClContext& cl = test_context();
-  std::vector<float> d(40 * 40 * 40, 100.0f);
-  glm::dmat4 aff(1.0);
-  aff[3] = glm::dvec4(-19.5, -19.5, -19.5, 1);
-  const Volume vol = make_volume<float>("block", Modality::CT, {40, 40, 40}, aff, d.data());
-  ShownVolume s;
-  s.modality = Modality::CT;
-  s.window = {0, 200};
-  const double a = 0.03;
-  s.tf = make_tf_table({{0, 0.2f, 0.6f, 1.0f, float(a)}, {200, 0.2f, 0.6f, 1.0f, float(a)}});
+  const UniformBlock block(Modality::CT);
+  const Volume& vol = block.vol;
+  ShownVolume s = block.shown;
+  const double a = UniformBlock::kOpacity;
   ShadingParams sp;
   sp.on = true;
   sp.ambient = 0.25;

@@ -42,6 +42,25 @@ struct AnalyticVolumes {
   }
 };
 
+// A uniform block (40^3 voxels of 1 mm holding 100, centred on the origin)
+// shown with one colour (0.2, 0.6, 1.0) at opacity `kOpacity` per mm at
+// every value: DVR through it has a closed form along each chord.
+struct UniformBlock {
+  static constexpr double kOpacity = 0.03;
+  Volume vol;
+  ShownVolume shown;
+  explicit UniformBlock(Modality m) {
+    std::vector<float> d(40 * 40 * 40, 100.0f);
+    glm::dmat4 aff(1.0);
+    aff[3] = glm::dvec4(-19.5, -19.5, -19.5, 1);
+    vol = make_volume<float>("block", m, {40, 40, 40}, aff, d.data());
+    shown.modality = m;
+    shown.window = {0, 200};
+    const float a = float(kOpacity);
+    shown.tf = make_tf_table({{0, 0.2f, 0.6f, 1.0f, a}, {200, 0.2f, 0.6f, 1.0f, a}});
+  }
+};
+
 // The demo's Figure-1 scene on the phantom at 1/4 scale, every volume
 // loaded, at a small image size.
 struct PhantomScene {

@@ -175,17 +175,10 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
       req.step = st.mode == "exact" ? kDefaultStep : st.step;
       req.exact = st.mode == "exact";
       req.window = data_window(vol);
-      pass.run(cam, dv, req);  // warm-up (PoCL compiles per local size)
-      std::vector<double> ms;
-      for (int r = 0; r < opt.runs; ++r) {
-        const auto t0 = Clock::now();
-        pass.run(cam, dv, req);
-        ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-      }
       Row row;
+      row.ms = warm_median_ms(opt.runs, [&] { pass.run(cam, dv, req); });
       row.s = st;
       row.packet = req.exact ? 1 : pass.packet();
-      row.ms = median(ms);
       const OverviewImage img = pass.read();
       row.err = errors(img, ref);
       row.is_default = st.mode == "sampled" && st.step == kDefaultStep && st.packet == 0 && st.skip;

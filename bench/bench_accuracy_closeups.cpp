@@ -251,18 +251,12 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
         cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, st.step));
         cus.back().opacity_cutoff = st.cutoff;
       }
-      pass.run(cus, dv, shown, size, size);  // warm-up (PoCL compiles per local size)
-      std::vector<double> ms;
-      for (int r = 0; r < opt.runs; ++r) {
-        const auto t0 = Clock::now();
-        pass.run(cus, dv, shown, size, size);
-        ms.push_back(ms_since(t0));
-      }
+      const double ms = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
       const auto rgba = pass.read_rgba();
       Row row;
       row.s = st;
       row.packet = pass.packet();
-      row.ms = median(ms);
+      row.ms = ms;
       row.err = errors(rgba, size, ref);
       if (st.is_default()) base_rgba = rgba;
       if (st.knob == "step")

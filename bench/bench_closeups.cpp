@@ -97,16 +97,9 @@ void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const
     if (!k.termination)
       for (CuCloseup& c : cus) c.opacity_cutoff = 2.0f;  // accumulated opacity never reaches 2
     CloseupPass timed(cl, k.bricks), counted(cl, k.bricks, 0, true);
-    timed.run(cus, dv, shown, opt.size, opt.size);  // warm-up
-    std::vector<double> ms;
-    for (int r = 0; r < opt.runs; ++r) {
-      const auto t0 = Clock::now();
-      timed.run(cus, dv, shown, opt.size, opt.size);
-      ms.push_back(ms_since(t0));
-    }
+    const double med = warm_median_ms(opt.runs, [&] { timed.run(cus, dv, shown, opt.size, opt.size); });
     counted.run(cus, dv, shown, opt.size, opt.size);
     const SampleCounts& n = counted.counts();
-    const double med = median(ms);
     if (ms_all == 0) ms_all = med;
     std::printf("skips  16  %-17s %-22s closeups %8.1f ms (%4.2fx of all skips)  samples %6.1f M: taken %6.1f M, "
                 "bricks %5.1f%%, stopped %5.1f%%\n",
@@ -153,13 +146,7 @@ int bench_closeups(const Options& opt) {
     const auto cs = grid_closeups(n, opt.size, sc, ph, domain_mm, radius);
     std::vector<CuCloseup> cus;
     for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
-    pass.run(cus, dv, shown, opt.size, opt.size);  // warm-up
-    std::vector<double> ms;
-    for (int r = 0; r < opt.runs; ++r) {
-      const auto t0 = Clock::now();
-      pass.run(cus, dv, shown, opt.size, opt.size);
-      ms.push_back(ms_since(t0));
-    }
+    const double med = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, opt.size, opt.size); });
     // Error of a sample of pixels against the double-precision reference.
     const auto rgba = pass.read_rgba();
     const auto ids = pass.read_ids();
@@ -179,7 +166,6 @@ int bench_closeups(const Options& opt) {
       max_err = std::max(max_err, glm::length(glm::dvec3(ref) - glm::dvec3(rgba[size_t(y) * opt.size + x])));
     }
     const double frame = pf.frame_ms(cl, cs, sc.names, opt.size, opt.runs);
-    const double med = median(ms);
     const double size_px = sc.is3d ? cs[0].radius_px.value() : cs[0].size_px->x;
     const bool target = std::string(table) == "target";
     const double goal = sc.is3d ? kTarget3dMs : kTarget2dMs;

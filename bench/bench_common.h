@@ -31,6 +31,19 @@ struct Options {
 double median(std::vector<double> v);
 // Milliseconds since `t` on the steady clock.
 double ms_since(std::chrono::steady_clock::time_point t);
+// `run` once untimed (the warm-up: PoCL compiles a kernel per local size at
+// its first enqueue, and buffers are made), then `runs` times: the median ms.
+template <class Run>
+double warm_median_ms(int runs, Run&& run) {
+  run();
+  std::vector<double> ms;
+  for (int r = 0; r < runs; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    ms.push_back(ms_since(t0));
+  }
+  return median(ms);
+}
 std::string fmt(double v);
 
 class CsvWriter {

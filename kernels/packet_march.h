@@ -106,6 +106,26 @@ CU_FN int hmax_i(int v) { return v; }
 #define GATHER(T, F, I) F(I)
 #endif
 #define GATHERF(F, I) GATHER(realv, F, I)
+
+// The shared per-sample maths (kernels/shared/*_lanes.h, shared/lanes.h)
+// at the packet's width, named packet_f: packet_window_unit,
+// packet_lut_channels, packet_tf_coord, packet_opacity_of_depth,
+// packet_pet_modulated_depth, packet_grid_index, packet_bricked_offset,
+// packet_index_inside, and the shading model (packet_light_sample,
+// packet_gradient_opacity_factor, packet_ghost_factor,
+// packet_scale_extinction, packet_iso_shade, ...). At PACKET=1 they are the
+// scalar functions over again.
+#undef CU_LANE_REAL
+#undef CU_LANE_INT
+#undef CU_LANE_FN
+#define CU_LANE_REAL realv
+#define CU_LANE_INT intv
+#define CU_LANE_FN(name) packet_##name
+#include "shared/lut_lanes.h"
+#include "shared/classify_lanes.h"
+#include "shared/sampling_lanes.h"
+#include "shared/shading_lanes.h"
+#include "shared/lane_scalar.h"
 #define PAIR_AT(i) (*(__global const uint*)(vox + (i)))
 
 #if CU_STATS
@@ -200,8 +220,7 @@ void packet_lane_range(int l, bool hit, float t0, float t1, float dt, int* k0a, 
 // (shared/sampling.h): the corners sit at fixed offsets in one CU_BRICK_STORED^3 brick.
 realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
                        realv wz) {
-  const intv b0 = (((ix >> CU_BRICK_SHIFT) + bnx * ((iy >> CU_BRICK_SHIFT) + bny * (iz >> CU_BRICK_SHIFT))) * CU_BRICK_VOXELS) +
-                  (ix & (CU_BRICK - 1)) + CU_BRICK_STORED * ((iy & (CU_BRICK - 1)) + CU_BRICK_STORED * (iz & (CU_BRICK - 1)));
+  const intv b0 = packet_bricked_offset(ix, iy, iz, bnx, bny);
   const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
 #if VOXEL_PAIRS && PACKET > 1
   // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
@@ -244,6 +263,7 @@ typedef struct {
   __global const ushort* vox;
   __global const ushort2* brk;
   int bnx, bny;
+  int nx, ny, nz;  // voxels per axis
   float value_offset, value_scale;
   realv ox, oy, oz, dx, dy, dz;
   realv hx, hy, hz;  // the last index per axis: samples clamp to the edge voxels
@@ -259,6 +279,7 @@ PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, _
   v.brk = bricks + vol->brick_offset;
   v.bnx = vol->brick_dims.x;
   v.bny = vol->brick_dims.y;
+  v.nx = vol->dims.x, v.ny = vol->dims.y, v.nz = vol->dims.z;
   v.value_offset = vol->value_offset;
   v.value_scale = vol->value_scale;
   v.ox = LOADF(ox), v.oy = LOADF(oy), v.oz = LOADF(oz);
@@ -272,7 +293,7 @@ PacketVolume packet_volume(const CuVolume* vol, __global const ushort* voxels, _
 }
 
 // A packet sample in one volume: the index point p, its cell (clamped to the
-// volume, as sample_stored does) and the weights in it.
+// volume: samples clamp to the edge voxels) and the weights in it.
 typedef struct {
   realv px, py, pz;
   intv ix, iy, iz;
@@ -301,11 +322,10 @@ realv packet_value(const PacketVolume* v, const PacketSample* s) {
          v->value_scale * packet_trilinear(v->vox, v->bnx, v->bny, s->ix, s->iy, s->iz, s->wx, s->wy, s->wz);
 }
 
-// Lanes whose sample lies in the volume's index box [-0.5, n - 0.5]^3
-// (index_inside in shared/sampling.h): elsewhere the volume is absent.
+// Lanes whose sample lies in the volume's index box (index_inside in
+// shared/sampling_lanes.h): elsewhere the volume is absent.
 intv packet_present(const PacketVolume* v, const PacketSample* s) {
-  return (s->px >= -0.5f) & (s->py >= -0.5f) & (s->pz >= -0.5f) & (s->px <= v->hx + 0.5f) &
-         (s->py <= v->hy + 0.5f) & (s->pz <= v->hz + 0.5f);
+  return packet_index_inside(s->px, s->py, s->pz, v->nx, v->ny, v->nz);
 }
 
 // The sample's brick: its physical min and max, and the packet's next
@@ -313,7 +333,7 @@ intv packet_present(const PacketVolume* v, const PacketSample* s) {
 int packet_brick(const PacketVolume* v, const PacketSample* s, intv active, intv k0v, int k, float dt, int kmax,
                  realv* lo, realv* hi) {
   const intv bx = s->ix >> CU_BRICK_SHIFT, by = s->iy >> CU_BRICK_SHIFT, bz = s->iz >> CU_BRICK_SHIFT;
-  const intv bi = bx + v->bnx * (by + v->bny * bz);
+  const intv bi = packet_grid_index(bx, by, bz, v->bnx, v->bny);
   __global const ushort2* brk = v->brk;
 #define BRICK_LO(i) (float)brk[i].x
 #define BRICK_HI(i) (float)brk[i].y
@@ -322,29 +342,25 @@ int packet_brick(const PacketVolume* v, const PacketSample* s, intv active, intv
   return packet_brick_exit(s->px, s->py, s->pz, v->dx, v->dy, v->dz, bx, by, bz, active, k0v, k, dt, kmax);
 }
 
-// Position of each lane's value in a style's TF table (tf_coord).
-realv packet_tf_coord(const CuStyle* st, realv value) {
-  const float tf_scale = st->tf_hi > st->tf_lo ? (float)(CU_TF_ENTRIES - 1) / (st->tf_hi - st->tf_lo) : 0.0f;
-  return clamp((value - st->tf_lo) * tf_scale, (realv)0.0f, (realv)(float)(CU_TF_ENTRIES - 1));
-}
-
 // True per lane where the style's TF is fully transparent over [lo, hi]
-// (tf_transparent in closeups.cl: the prefix count of non-transparent
-// entries does not grow across the entries whose interpolation reaches it).
+// (the prefix count of non-transparent entries does not grow across the
+// entries whose interpolation reaches it). Each table has CU_TF_ENTRIES + 1
+// prefix counts: prefix[i] counts the entries before i with non-zero
+// opacity.
 intv packet_tf_transparent(__global const float* tf_prefix, const CuStyle* st, realv lo, realv hi) {
   __global const float* pre = tf_prefix + (st->tf_offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
-  const intv ea = TO_INT(packet_tf_coord(st, lo));
-  const intv eb = min(TO_INT(packet_tf_coord(st, hi)) + 1, (intv)(CU_TF_ENTRIES - 1));
+  const intv ea = TO_INT(packet_tf_coord(lo, st->tf_lo, st->tf_hi));
+  const intv eb = min(TO_INT(packet_tf_coord(hi, st->tf_lo, st->tf_hi)) + 1, (intv)(CU_TF_ENTRIES - 1));
 #define PREFIX(i) pre[i]
   return GATHERF(PREFIX, eb + 1) - GATHERF(PREFIX, ea) == 0.0f;
 }
 
-// The TF table at `offset` (per-mm or step-corrected, as tf_lookup) at each
-// lane's value: straight rgb and opacity.
+// The TF table at `offset` (opacity per mm, or a copy corrected for the
+// closeup's step) at each lane's value: straight rgb and opacity.
 void packet_tf(__global const float4* tf, int offset, const CuStyle* st, realv value, realv* r, realv* g, realv* b,
                realv* a) {
   __global const float* tfe = (__global const float*)(tf + offset);
-  const realv x = packet_tf_coord(st, value);
+  const realv x = packet_tf_coord(value, st->tf_lo, st->tf_hi);
   const intv e0 = min(TO_INT(x), (intv)(CU_TF_ENTRIES - 2));
   const realv w = x - TO_REAL(e0);
   const intv e4 = e0 * 4;
@@ -410,7 +426,7 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
         const intv cx = bx >> CU_COARSE_SHIFT, cy = by >> CU_COARSE_SHIFT, cz = bz >> CU_COARSE_SHIFT;
         __global const ushort2* crs = v.coarse;
 #define COARSE_MAX(i) (float)crs[i].y
-        const realv coarse_max = GATHERF(COARSE_MAX, cx + v.cnx * (cy + v.cny * cz));
+        const realv coarse_max = GATHERF(COARSE_MAX, packet_grid_index(cx, cy, cz, v.cnx, v.cny));
         const int kc = packet_cell_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, cx, cy, cz, CU_BRICK << CU_COARSE_SHIFT,
                                         active, k0v, k, dt, kmax);
         if (ALL((coarse_max <= threshold) | (!active))) {
@@ -420,7 +436,7 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
         }
         k_coarse = kc;
       }
-      const realv brick_max = GATHERF(BRICK_MAX, bx + v.bnx * (by + v.bny * bz));
+      const realv brick_max = GATHERF(BRICK_MAX, packet_grid_index(bx, by, bz, v.bnx, v.bny));
       const intv skip = (brick_max <= threshold) | (!active);
       const int kn = packet_brick_exit(s.px, s.py, s.pz, v.dx, v.dy, v.dz, bx, by, bz, active, k0v, k, dt, kmax);
       if (ALL(skip)) {
@@ -445,17 +461,15 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
   STOREI(kbest, kbest_out);
 }
 
-realv packet_opacity_of_depth(realv tau);
-
 // Physical value at index points (x, y, z), one per lane.
 realv packet_value_at(const PacketVolume* v, realv x, realv y, realv z) {
   const PacketSample s = packet_point_sample(v, x, y, z);
   return packet_value(v, &s);
 }
 
-// World gradient (per mm) of the field at each lane's sample: world_gradient
-// in closeups.cl (central differences of +-1 voxel along the index axes,
-// mapped by the transpose of world_to_index) per lane.
+// World gradient (per mm) of the field at each lane's sample: central
+// differences of +-1 voxel along the index axes, mapped by the transpose of
+// world_to_index (shared/shading.h).
 void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSample* s, realv* gx, realv* gy,
                      realv* gz) {
   const realv x = s->px, y = s->py, z = s->pz;
@@ -468,29 +482,8 @@ void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSam
   *gz = 0.5f * (w0.z * ix + w1.z * iy + w2.z * iz);
 }
 
-// normal_weight, gradient_facing and shade_rgb (shared/shading.h) per lane:
-// the facing |n . v| of gradient (gx, gy, gz) of length gl, and the sample's
-// colour (r, g, b) lit by style st (unchanged when st does not shade).
-realv packet_light(const CuStyle* st, realv gx, realv gy, realv gz, realv gl, float3 forward, realv* r, realv* g,
-                   realv* b) {
-  const float eps = fmax(CU_GRADIENT_EPS * (st->tf_hi - st->tf_lo), 1e-30f);
-  const realv wn = clamp((gl - eps) / eps, (realv)0.0f, (realv)1.0f);
-  const realv c = select((realv)1.0f,
-                         clamp(fabs(gx * forward.x + gy * forward.y + gz * forward.z) / gl, (realv)0.0f, (realv)1.0f),
-                         gl > 0.0f);
-  const realv ndv = 1.0f - wn * (1.0f - c);
-  if (st->shade) {
-    const realv k = st->ambient + st->diffuse * ndv;
-    const realv spec = st->specular > 0.0f ? wn * st->specular * pow(ndv, (realv)st->shininess) : (realv)0.0f;
-    *r = clamp(*r * k + spec, (realv)0.0f, (realv)1.0f);
-    *g = clamp(*g * k + spec, (realv)0.0f, (realv)1.0f);
-    *b = clamp(*b * k + spec, (realv)0.0f, (realv)1.0f);
-  }
-  return ndv;
-}
-
-// shaded_sample (closeups.cl) per lane: the step-corrected straight colour
-// (r, g, b, a) of a sample of volume v at s becomes its premultiplied colour,
+// The step-corrected straight colour (r, g, b, a) of a sample of volume v
+// at s becomes its premultiplied colour,
 // shaded by the gradient, its extinction modulated by the gradient's
 // magnitude and, for ghosting's context (`ghost`), ghosted at squared
 // distance d2 from the closeup's centre (shared/shading.h). The gradient is
@@ -509,14 +502,10 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
       gz = select((realv)0.0f, gz, bright);
     }
     const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
-    const realv ndv = packet_light(st, gx, gy, gz, gl, forward, r, g, b);
-    realv f = st->gradient_scale > 0.0f ? fmin((realv)1.0f, gl / st->gradient_scale) : (realv)1.0f;
-    if (ghost) {
-      const realv q = d2 * (1.0f / (falloff_mm * falloff_mm));
-      const realv w = 1.0f / (1.0f + q * q);
-      f *= 1.0f - w * (1.0f - pow(clamp(1.0f - ndv, (realv)0.0f, (realv)1.0f), (realv)kappa));
-    }
-    *a = select(packet_opacity_of_depth(-f * log1p(-fmin(*a, (realv)CU_MAX_STEP_OPACITY))), *a, f == 1.0f);
+    const realv ndv = packet_light_sample(st, gx, gy, gz, gl, forward, r, g, b);
+    realv f = packet_gradient_opacity_factor(st, gl);
+    if (ghost) f *= packet_ghost_factor(ndv, kappa, d2, falloff_mm);
+    *a = packet_scale_extinction(*a, f);
   }
   *r *= *a;
   *g *= *a;
@@ -527,7 +516,7 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
 // classified by its TF (a table whose opacity is corrected for dt), with early
 // termination at `cutoff` per lane and the packet ending when every lane has
 // terminated. Bricks whose value range the TF maps to full transparency are
-// skipped for the packet. Same inputs as mip_march, and the closeup's
+// skipped for the packet. Same inputs as mip_march_until, and the closeup's
 // forward axis for shading (packet_shade); returns premultiplied rgba per lane.
 void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __global const ushort* voxels,
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
@@ -586,50 +575,13 @@ void pet_ct_slots(int n, const CuStyle* st, int* ct, int* pt) {
   if (*ct < 0) *ct = 0;
 }
 
-// window_unit (shared/lut.h) per lane.
-realv packet_window_unit(realv v, float lo, float hi) {
-  return hi > lo ? clamp((v - lo) / (hi - lo), (realv)0.0f, (realv)1.0f) : select((realv)0.0f, (realv)1.0f, v >= hi);
-}
-
-// opacity_of_depth (shared/classify.h) per lane.
-realv packet_opacity_of_depth(realv tau) {
-  const realv u = clamp(tau, (realv)0.0f, (realv)CU_OPAQUE_DEPTH) * (1.0f / CU_OPAQUE_DEPTH);
-  realv o = u * (1.0f - u * (0.5f - u * (1.0f / 6.0f - u * (1.0f / 24.0f - u * (1.0f / 120.0f)))));
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  return select(o, (realv)1.0f, tau >= CU_OPAQUE_DEPTH);
-}
-
-// lut_rgb (shared/lut.h) per lane.
-void packet_lut_rgb(int lut, realv t, realv* r, realv* g, realv* b) {
-  t = clamp(t, (realv)0.0f, (realv)1.0f);
-  const realv zero = (realv)0.0f, one = (realv)1.0f;
-  if (lut == CU_LUT_INVERTED_GRAY) {
-    *r = *g = *b = 1.0f - t;
-  } else if (lut == CU_LUT_HOT) {
-    *r = clamp(3.0f * t, zero, one);
-    *g = clamp(3.0f * t - 1.0f, zero, one);
-    *b = clamp(3.0f * t - 2.0f, zero, one);
-  } else if (lut == CU_LUT_RAINBOW) {
-    *r = clamp(fmin(4.0f * t - 2.0f, one), zero, one);
-    *g = clamp(fmin(4.0f * t, 4.0f - 4.0f * t), zero, one);
-    *b = clamp(fmin(2.0f - 4.0f * t, one), zero, one);
-  } else {
-    *r = *g = *b = t;
-  }
-}
-
 // Front-to-back emission-absorption of LANES rays through all n volumes of a
-// multimodal closeup in lockstep (fusion, ghosting, PET-modulated CT), per
-// sample classified as classify_multi (closeups.cl) does it per pixel. Per
+// multimodal closeup in lockstep (fusion, ghosting, PET-modulated CT). Per
 // volume j, ox[j * LANES + l] ... is lane l's ray in j's index space; the
 // lattice range spans the sphere chord and each volume is absent (adds
 // nothing) where a sample lies outside its box.
 // A brick crossing is skipped for the packet only where every volume allows
-// it for every live lane (render_3d's rules); the packet resumes at the
+// it for every live lane; the packet resumes at the
 // nearest brick exit over the volumes. Returns premultiplied rgba per lane.
 void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, const int* step_tf,
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
@@ -694,7 +646,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
     if (pet_ct) {
       // CT classified by its TF per mm, its extinction scaled by the PET's
       // windowed uptake (none outside the PET's box) and integrated over the
-      // step (classify_multi); tinted by the PET's fused LUT.
+      // step; tinted by the PET's fused LUT.
       realv cr, cg, cb, ca;
       packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_value(&v[ct], &s[ct]), &cr, &cg, &cb, &ca);
       realv m = (realv)1.0f;
@@ -702,13 +654,13 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         m = select((realv)0.0f,
                    packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
                    packet_present(&v[pt], &s[pt]));
-      realv tau = fmax(ca, (realv)0.0f) * (CU_PET_MODULATION_GAIN * dt) * m * m;
+      realv tau = packet_pet_modulated_depth(ca, m, dt);
       realv lr, lg, lb;
-      packet_lut_rgb(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
+      packet_lut_channels(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
       sr = mix(cr, lr, m);
       sg = mix(cg, lg, m);
       sb = mix(cb, lb, m);
-      // Shaded by the CT's gradient (classify_multi), its extinction
+      // Shaded by the CT's gradient, its extinction
       // modulated by the gradient's magnitude.
       if (style_needs_gradient(&sts[ct]) && ANY(alive & (tau > 0.0f))) {
         realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
@@ -721,8 +673,8 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         }
         const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
         const CuStyle* sc = &sts[ct];
-        packet_light(sc, gx, gy, gz, gl, forward, &sr, &sg, &sb);
-        if (sc->gradient_scale > 0.0f) tau *= fmin((realv)1.0f, gl / sc->gradient_scale);
+        packet_light_sample(sc, gx, gy, gz, gl, forward, &sr, &sg, &sb);
+        tau *= packet_gradient_opacity_factor(sc, gl);
       }
       sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&v[ct], &s[ct]));
       sr *= sa;
@@ -766,32 +718,17 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   STOREF(aa, a_out);
 }
 
-// x^32 by five squarings (the iso style's specular exponent).
-realv packet_pow32(realv x) {
-  x *= x;
-  x *= x;
-  x *= x;
-  x *= x;
-  return x * x;
-}
-
-// Iso-surface of LANES rays (render_3d's iso branch in closeups.cl): a
-// lockstep march through the primary volume to each lane's first change of
-// side of the iso value between samples (a lane stops sampling once it has
-// its crossing; the packet ends when every lane has one or has left its
-// range), skipping a brick crossing when, for every live lane, the brick
-// cannot hold the iso value and lies on the side of the lane's last sample.
-// Then, per lane and in lockstep over the lanes with a crossing, 8
-// bisection steps and headlight shading from central differences, tinted
-// by the second volume's fused LUT (where the surface lies in its box) when
-// the closeup shows more than one. Rays as multi_march (n volumes); returns
-// premultiplied rgba per lane (opaque on the surface, 0 elsewhere).
-void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float3 forward,
-               __global const ushort* voxels, __global const ushort2* bricks, const float* ox, const float* oy,
-               const float* oz, const float* dx, const float* dy, const float* dz, const int* k0a, const int* k1a,
-               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out,
-               float* a_out CU_STATS_PARAM) {
-  const PacketVolume v = packet_volume(&vols[0], voxels, bricks, ox, oy, oz, dx, dy, dz);
+// The first crossing of the iso value along LANES rays through volume v
+// (rays and lattice ranges as mip_march_until): a lockstep march to each
+// lane's first change of side of the iso value between samples (a lane
+// stops sampling once it has its crossing; the packet ends when every lane
+// has one or has left its range), skipping a brick crossing when, for
+// every live lane, the brick cannot hold the iso value and lies on the side
+// of the lane's last sample. Then, in lockstep over the lanes with a
+// crossing, 8 bisection steps between the two samples. Returns the lanes
+// with a crossing, and in th its ray parameter.
+intv iso_crossing(const PacketVolume* v, float iso, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
+                  realv* th CU_STATS_PARAM) {
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
   CU_COUNT_RAYS(k0a, k1a);
   realv prev = (realv)0.0f, t_prev = (realv)0.0f, ta = (realv)0.0f, tb = (realv)0.0f, va = (realv)0.0f;
@@ -801,11 +738,11 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
     const intv live = (k0v <= (intv)k) & ((intv)k <= k1v) & (!found);
     if (!ANY(live) && k >= hmax_i(k0v)) break;  // every lane done
     const realv t = (realv)((float)k * dt);
-    const PacketSample s = packet_sample(&v, t);
+    const PacketSample s = packet_sample(v, t);
 #if BRICK_SKIP
     if (k > k_same) {
       realv lo, hi;
-      const int kn = packet_brick(&v, &s, live, k0v, k, dt, kmax, &lo, &hi);
+      const int kn = packet_brick(v, &s, live, k0v, k, dt, kmax, &lo, &hi);
       // The crossing test still compares across a skipped brick: a lane's
       // last sample must lie on the brick's side already.
       const intv no_crossing = ((hi < iso) | (lo > iso)) & have_prev & ((prev < iso) == (hi < iso));
@@ -817,7 +754,7 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
       k_same = kn;
     }
 #endif
-    const realv val = packet_value(&v, &s);
+    const realv val = packet_value(v, &s);
     CU_COUNT_TAKEN(live);
     const intv cross = live & have_prev & ((prev < iso) != (val < iso));
     ta = select(ta, t_prev, cross);
@@ -829,31 +766,44 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
     have_prev |= live;
     ++k;
   }
-  realv cr = (realv)0.0f, cg = (realv)0.0f, cb = (realv)0.0f;
   if (ANY(found)) {
     for (int it = 0; it < 8; ++it) {
       const realv tm = 0.5f * (ta + tb);
-      const PacketSample sm = packet_sample(&v, tm);
-      const realv vm = packet_value(&v, &sm);
+      const PacketSample sm = packet_sample(v, tm);
+      const realv vm = packet_value(v, &sm);
       const intv same = (va < iso) == (vm < iso);
       ta = select(ta, tm, same);
       va = select(va, vm, same);
       tb = select(tm, tb, same);
     }
-    const realv th = 0.5f * (ta + tb);
-    const realv x = v.ox + v.dx * th, y = v.oy + v.dy * th, z = v.oz + v.dz * th;
-    const realv gx = packet_value_at(&v, x + 1.0f, y, z) - packet_value_at(&v, x - 1.0f, y, z);
-    const realv gy = packet_value_at(&v, x, y + 1.0f, z) - packet_value_at(&v, x, y - 1.0f, z);
-    const realv gz = packet_value_at(&v, x, y, z + 1.0f) - packet_value_at(&v, x, y, z - 1.0f);
-    // World normal: the transpose of world_to_index times the index gradient.
-    const float4 w0 = vols[0].world_to_index[0], w1 = vols[0].world_to_index[1], w2 = vols[0].world_to_index[2];
-    const realv nx = w0.x * gx + w1.x * gy + w2.x * gz, ny = w0.y * gx + w1.y * gy + w2.y * gz,
-                nz = w0.z * gx + w1.z * gy + w2.z * gz;
-    const realv gl = sqrt(nx * nx + ny * ny + nz * nz);
-    // Headlight, two-sided: |n . view| with view = -forward; 1 where the
-    // gradient vanishes (the normal is then the view direction).
-    const realv ndv = select((realv)1.0f, fabs(nx * forward.x + ny * forward.y + nz * forward.z) / gl, gl > 0.0f);
-    realv br = (realv)0.92f, bg = (realv)0.88f, bb = (realv)0.80f;
+  }
+  *th = 0.5f * (ta + tb);
+  return found;
+}
+
+// Iso-surface of LANES rays through the primary volume: each lane's first
+// crossing (iso_crossing), shaded as shared/shading.h says with the normal
+// from the central differences there (packet_gradient), the base colour
+// tinted by the second volume's fused LUT (where the surface lies in its
+// box) when the closeup shows more than one. Rays as multi_march (n
+// volumes); returns premultiplied rgba per lane (opaque on the surface, 0
+// elsewhere).
+void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float3 forward,
+               __global const ushort* voxels, __global const ushort2* bricks, const float* ox, const float* oy,
+               const float* oz, const float* dx, const float* dy, const float* dz, const int* k0a, const int* k1a,
+               int kmin, int kmax, float dt, float* r_out, float* g_out, float* b_out,
+               float* a_out CU_STATS_PARAM) {
+  const PacketVolume v = packet_volume(&vols[0], voxels, bricks, ox, oy, oz, dx, dy, dz);
+  realv th;
+  const intv found = iso_crossing(&v, iso, k0a, k1a, kmin, kmax, dt, &th CU_STATS_ARG);
+  realv cr = (realv)0.0f, cg = (realv)0.0f, cb = (realv)0.0f;
+  if (ANY(found)) {
+    const PacketSample sh = packet_sample(&v, th);
+    realv gx, gy, gz;
+    packet_gradient(&v, &vols[0], &sh, &gx, &gy, &gz);
+    const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
+    const realv ndv = packet_gradient_facing(gx, gy, gz, gl, forward, (realv)1.0f);  // two-sided headlight
+    cr = (realv)CU_ISO_BASE_R, cg = (realv)CU_ISO_BASE_G, cb = (realv)CU_ISO_BASE_B;
     if (n > 1) {
       const PacketVolume v1 = packet_volume(&vols[1], voxels, bricks, ox + LANES, oy + LANES, oz + LANES, dx + LANES,
                                             dy + LANES, dz + LANES);
@@ -861,16 +811,16 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
       const realv u = select((realv)0.0f, packet_window_unit(packet_value(&v1, &s1), sts[1].window_lo, sts[1].window_hi),
                              packet_present(&v1, &s1));
       realv lr, lg, lb;
-      packet_lut_rgb(sts[1].fused_lut, u, &lr, &lg, &lb);
-      br = mix(br, lr, u);
-      bg = mix(bg, lg, u);
-      bb = mix(bb, lb, u);
+      packet_lut_channels(sts[1].fused_lut, u, &lr, &lg, &lb);
+      cr = mix(cr, lr, u);
+      cg = mix(cg, lg, u);
+      cb = mix(cb, lb, u);
     }
-    const realv diffuse = 0.2f + 0.7f * ndv, spec = 0.25f * packet_pow32(ndv);
+    packet_iso_shade(ndv, &cr, &cg, &cb);
     const realv on = select((realv)0.0f, (realv)1.0f, found);
-    cr = clamp(br * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
-    cg = clamp(bg * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
-    cb = clamp(bb * diffuse + spec, (realv)0.0f, (realv)1.0f) * on;
+    cr *= on;
+    cg *= on;
+    cb *= on;
   }
   STOREF(cr, r_out);
   STOREF(cg, g_out);
@@ -878,7 +828,42 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
   STOREF(select((realv)0.0f, (realv)1.0f, found), a_out);
 }
 
-// The 2D styles (render_2d in closeups.cl) on a packet: slice, slab MIP,
+// Where LANES rays through volume v, classified by its TF table at
+// `offset` (step-corrected, unshaded), reach half the opacity that each
+// accumulates front to back (up to `cutoff`): the lattice index of each
+// lane's first sample at which it does, CU_NO_SAMPLE where the ray
+// accumulates nothing. Rays and lattice ranges as mip_march_until. Two
+// lockstep passes: the whole ray's opacity, then where half of it is
+// reached. Picking's depth in the emission-absorption styles.
+void half_opacity_march(const PacketVolume* v, const CuStyle* st, __global const float4* tf, int offset,
+                        const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, int* k_out) {
+  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  realv total = (realv)0.0f;
+  for (int k = kmin; k <= kmax; ++k) {
+    const intv live = (k0v <= (intv)k) & ((intv)k <= k1v) & (total < cutoff);
+    if (!ANY(live) && k >= hmax_i(k0v)) break;
+    const PacketSample s = packet_sample(v, (realv)((float)k * dt));
+    realv r, g, b, a;
+    packet_tf(tf, offset, st, packet_value(v, &s), &r, &g, &b, &a);
+    total += select((realv)0.0f, (1.0f - total) * a, live);
+  }
+  realv acc = (realv)0.0f;
+  intv found = (intv)0, kh = (intv)CU_NO_SAMPLE;
+  for (int k = kmin; k <= kmax; ++k) {
+    const intv live = (k0v <= (intv)k) & ((intv)k <= k1v) & (total > 0.0f) & (!found);
+    if (!ANY(live) && k >= hmax_i(k0v)) break;
+    const PacketSample s = packet_sample(v, (realv)((float)k * dt));
+    realv r, g, b, a;
+    packet_tf(tf, offset, st, packet_value(v, &s), &r, &g, &b, &a);
+    acc += select((realv)0.0f, (1.0f - acc) * a, live);
+    const intv hit = live & (acc >= 0.5f * total);
+    kh = select(kh, (intv)k, hit);
+    found |= hit;
+  }
+  STOREI(kh, k_out);
+}
+
+// The 2D styles on a packet: slice, slab MIP,
 // slab mean and fused. Per volume j, (ox, oy, oz)[j * LANES + l] is lane
 // l's slice point in j's index space and (dx, dy, dz) the slab direction;
 // the slab's samples lie at t = s step, |s| <= half_n, and a sample outside
@@ -923,7 +908,7 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
   realv r, g, b, a;
   if (style != CU_2D_FUSED || n == 1) {
     const int lut = style == CU_2D_FUSED ? sts[0].fused_lut : sts[0].lut;
-    packet_lut_rgb(lut, packet_window_unit(agg[0], sts[0].window_lo, sts[0].window_hi), &r, &g, &b);
+    packet_lut_channels(lut, packet_window_unit(agg[0], sts[0].window_lo, sts[0].window_hi), &r, &g, &b);
     a = select((realv)0.0f, (realv)1.0f, inside[0]);
   } else {
     // Fused: the anatomy in grey, PET through its fused LUT on top.
@@ -941,7 +926,7 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
     if (pt >= 0) {
       const realv u = select((realv)0.0f, packet_window_unit(agg[pt], sts[pt].window_lo, sts[pt].window_hi), inside[pt]);
       realv lr, lg, lb;
-      packet_lut_rgb(sts[pt].fused_lut, u, &lr, &lg, &lb);
+      packet_lut_channels(sts[pt].fused_lut, u, &lr, &lg, &lb);
       r = mix(r, lr, u);
       g = mix(g, lg, u);
       b = mix(b, lb, u);

@@ -131,6 +131,64 @@ TEST(Closeups, EveryStyleMatchesTheReference) {
 }
 
 
+// Picking inside a closeup (CloseupPass::position_at) runs the marches that
+// render the closeup, at every packet width: against the reference's pick,
+// on random 3D closeups of each kind of march (MIP, iso, DVR, a blend of two
+// volumes) and a 2D one, at every second pixel. The point lies on the
+// pixel's ray at w (1e-3 mm); MIP: its value is the ray's max (to 1e-3 of
+// the volume's range: a near-tie may pick another sample); iso: the
+// crossing to dt / 64; the emission-absorption styles: the same sample or a
+// neighbour (a tie at the half-opacity threshold). A pixel shows something
+// to both or to neither. At most 2% of the pixels may fail.
+TEST(Closeups, PickingFindsWhatEachStyleShows) {
+  ClContext& cl = test_context();
+  Fixture fx;
+  SplitMix64 rng(77);
+  const int w = 64, h = 64;
+  const double step = 0.5, dt = step * std::min(fx.ct.min_spacing(), fx.pt.min_spacing());
+  const glm::dmat4 w2i = glm::inverse(fx.ct.voxel_to_world());
+  const double range = fx.ct.max_value() - fx.ct.min_value();
+  auto value = [&](glm::dvec3 p) { return fx.ct.sample_index(glm::dvec3(w2i * glm::dvec4(p, 1.0))); };
+  const int kinds[] = {int(Style3D::Mip), int(Style3D::Iso), int(Style3D::Dvr), int(Style3D::Fusion), -1};
+  for (int style : kinds) {
+    const Closeup c = random_closeup(rng, style >= 0, std::max(style, 0), w);
+    const std::vector<int> set = style == int(Style3D::Fusion) ? std::vector<int>{0, 1} : std::vector<int>{0};
+    std::vector<const Volume*> vols = {&fx.ct};
+    std::vector<const ShownVolume*> shown = {&fx.shown[0]};
+    if (set.size() > 1) vols.push_back(&fx.pt), shown.push_back(&fx.shown[1]);
+    for (int packet : kPacketWidths) {
+      SCOPED_TRACE((style >= 0 ? style3d_name(Style3D(style)) : "2d") + std::string(" packet ") + std::to_string(packet));
+      DeviceVolumes dv(cl, {&fx.ct, &fx.pt});
+      CloseupPass pass(cl, true, packet);
+      pass.run({make_cu_closeup(c, set, dv, fx.shown, step)}, dv, fx.shown, w, h);
+      const std::vector<int> ids = pass.read_ids();
+      int n = 0, hits = 0, fails = 0;
+      for (int y = 0; y < h; y += 2)
+        for (int x = 0; x < w; x += 2) {
+          if (ids[size_t(y) * w + x] != 0) continue;
+          ++n;
+          const glm::dvec4 got(pass.position_at(dv, x, y));
+          const glm::dvec4 want = reference::closeup_position(c, vols, shown, step, x, y);
+          if (std::isnan(got.w) || std::isnan(want.w)) {
+            fails += std::isnan(got.w) != std::isnan(want.w);
+            continue;
+          }
+          ++hits;
+          bool ok = std::fabs(glm::length(glm::dvec3(got) - glm::dvec3(want)) - std::fabs(got.w - want.w)) <= 1e-3;
+          if (style == int(Style3D::Mip)) ok = ok && value(glm::dvec3(got)) >= value(glm::dvec3(want)) - 1e-3 * range;
+          else if (style == int(Style3D::Iso)) ok = ok && std::fabs(got.w - want.w) <= dt / 64;
+          else if (style >= 0) ok = ok && std::fabs(got.w - want.w) <= 1.001 * dt;
+          else ok = ok && got.w == 0.0;
+          fails += !ok;
+        }
+      EXPECT_GT(n, 40);
+      EXPECT_GT(hits, n / 4);
+      EXPECT_LE(fails, n / 50) << "of " << n << " pixels, " << hits << " showing something";
+    }
+  }
+}
+
+
 // Runs the pass for closeups over a list of volumes shown in gray over
 // their [min, max] (so a colour is a value) and returns the float colours.
 struct PassOutput {

@@ -234,11 +234,14 @@ PacketChoice ClContext::choose_packet(int requested) {
 
 std::string kernel_source(const std::string& file) {
   const auto& files = embedded_kernel_files();
-  std::set<std::string> seen;
+  // Headers guard themselves, so a file is expanded wherever it is included:
+  // the lane-generic bodies (kernels/shared/lanes.h) are included once per
+  // lane width. `expanding` holds the files being expanded, to refuse a cycle.
+  std::set<std::string> expanding;
   std::function<std::string(const std::string&)> expand = [&](const std::string& name) {
     auto it = files.find(name);
     if (it == files.end()) throw Error("kernel file '" + name + "' is not embedded in this build");
-    if (!seen.insert(name).second) return std::string();
+    if (!expanding.insert(name).second) throw Error("kernel file '" + name + "' includes itself");
     std::istringstream in(it->second);
     std::string line, out;
     while (std::getline(in, line)) {
@@ -254,6 +257,7 @@ std::string kernel_source(const std::string& file) {
       out += line;
       out += '\n';
     }
+    expanding.erase(name);
     return out;
   };
   return expand(file);

@@ -176,7 +176,8 @@ class ClGrowBuffer {
   size_t capacity_ = 0;
 };
 
-// The kernel file with its #include "shared/..." lines expanded (once each).
+// The kernel file with its #include "shared/..." lines expanded (where each
+// appears: the headers' include guards keep one copy).
 std::string kernel_source(const std::string& file);
 
 template <class T>

@@ -206,8 +206,8 @@ void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolum
 
 glm::vec4 CloseupPass::position_at(const DeviceVolumes& vols, int px, int py) {
   if (width_ == 0) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
-  set_args(position_kernel_.get(), frame_, params_.mem(), ids_, vols.params(), styles_.mem(), vols.voxels(), tf_.mem(),
-           cl_int(px), cl_int(py), position_);
+  set_args(position_kernel_.get(), frame_, params_.mem(), ids_, vols.params(), styles_.mem(), vols.voxels(),
+           vols.bricks(), tf_.mem(), cl_int(px), cl_int(py), position_);
   const size_t one = 1;
   cl_.enqueue(position_kernel_.get(), 1, nullptr, &one, &one);
   glm::vec4 p;

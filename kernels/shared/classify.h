@@ -1,17 +1,13 @@
-// Classification and compositing shared by the closeup styles and the CPU
-// reference: transfer-function lookup, opacity correction for the step,
-// front-to-back accumulation.
+// Classification shared by the closeup styles and the host: the TF
+// coordinate, opacity correction for the step, the opacity of an optical
+// depth. The per-sample functions are written once for every lane width
+// (classify_lanes.h); here at the scalar width.
 #ifndef CLOSEUP_CLASSIFY_H
 #define CLOSEUP_CLASSIFY_H
 
 #include "cl_compat.h"
+#include "lanes.h"
 #include "params.h"
-
-// Position of value v in a TF table of n entries over [lo, hi].
-CU_FN float tf_coord(float v, float lo, float hi, int n) {
-  const float u = hi > lo ? (v - lo) / (hi - lo) : 0.0f;
-  return clamp(u, 0.0f, 1.0f) * (float)(n - 1);
-}
 
 // Opacity of a step of dt_mm for a TF opacity given per millimetre:
 // 1 - (1 - a)^dt, so the accumulated opacity does not depend on the step.
@@ -27,9 +23,6 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
 // faint; a step of dt mm then has opacity 1 - exp(-sigma dt), independent of
 // how the ray is divided into steps.
 #define CU_PET_MODULATION_GAIN 40.0f
-CU_FN float pet_modulated_extinction(float ct_alpha_per_mm, float u) {
-  return fmax(ct_alpha_per_mm, 0.0f) * CU_PET_MODULATION_GAIN * u * u;
-}
 
 // The opacity 1 - exp(-tau) of an optical depth tau >= 0 with
 // multiplications only, so that a style that modulates opacity per sample
@@ -41,15 +34,8 @@ CU_FN float pet_modulated_extinction(float ct_alpha_per_mm, float u) {
 // arithmetic the error stays below 1e-8; float rounding adds about 1e-7 per
 // doubling. Depths from CU_OPAQUE_DEPTH on (exp(-32) ~ 1e-14) are opaque.
 #define CU_OPAQUE_DEPTH 32.0f
-CU_FN float opacity_of_depth(float tau) {
-  const float u = clamp(tau, 0.0f, CU_OPAQUE_DEPTH) * (1.0f / CU_OPAQUE_DEPTH);
-  float o = u * (1.0f - u * (0.5f - u * (1.0f / 6.0f - u * (1.0f / 24.0f - u * (1.0f / 120.0f)))));
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  o *= 2.0f - o;
-  return tau >= CU_OPAQUE_DEPTH ? 1.0f : o;
-}
+
+#include "lane_scalar.h"
+#include "classify_lanes.h"
 
 #endif

@@ -1,8 +1,8 @@
 // Closeup ray set-up (DESIGN.md "3D closeup", "2D closeup"), shared by the
-// closeup pass's 3D, 2D and packet paths and the picking of closeup IDs:
-// the pixel's offset from the screen-domain centre, its point on the
-// closeup's plane, and the analytic entry/exit of the spherical volume
-// domain.
+// closeup pass, the picking of closeup IDs and the CPU reference: the
+// pixel's offset from the screen-domain centre, its point on the closeup's
+// plane, the analytic entry/exit of the spherical volume domain, and a 2D
+// closeup's slab samples.
 #ifndef CLOSEUP_CLOSEUP_RAY_H
 #define CLOSEUP_CLOSEUP_RAY_H
 
@@ -30,6 +30,14 @@ CU_FN int closeup_sphere_chord(float2 off, float k, float R, float* half_chord) 
   if (rho2 > R * R) return 0;
   *half_chord = sqrt(R * R - rho2);
   return 1;
+}
+
+// A 2D closeup's slab of thickness_mm, sampled every step_mm: its samples
+// lie at offsets s step_mm along the normal, |s| <= the returned half
+// count, so |s step_mm| <= thickness_mm / 2 (a small guard keeps a slab of
+// exactly an even number of steps whole); 0 (one sample) for no slab.
+CU_FN int slab_half_count(float thickness_mm, float step_mm) {
+  return thickness_mm > 0.0f ? (int)floor(0.5f * thickness_mm / step_mm + 1e-4f) : 0;
 }
 
 #endif

@@ -1,6 +1,7 @@
 // Shaded volume rendering and ghosting of the 3D closeups (docs/design-notes.md
-// "Shading and ghosting"), per sample, for the scalar path of
-// kernels/closeups.cl; kernels/packet_march.h has the same model per lane.
+// "Shading and ghosting"), per sample. The functions are written once for
+// every lane width (shading_lanes.h): here at the scalar width, and in
+// kernels/packet_march.h at the packet's.
 //
 // The normal is the world gradient of the interpolated field: central
 // differences of +-1 voxel along each of the volume's index axes, mapped to
@@ -31,6 +32,7 @@
 
 #include "cl_compat.h"
 #include "classify.h"
+#include "lanes.h"
 #include "params.h"
 
 #define CU_GRADIENT_EPS 0.01f
@@ -49,50 +51,21 @@
 // gradient-magnitude modulation); ghosting needs it for the context too.
 CU_FN int style_needs_gradient(const CuStyle* s) { return s->shade != 0 || s->gradient_scale > 0.0f; }
 
-// The weight of the normal of a gradient of length gl (data units per mm).
-CU_FN float normal_weight(float gl, const CuStyle* s) {
-  const float eps = fmax(CU_GRADIENT_EPS * (s->tf_hi - s->tf_lo), 1e-30f);
-  return clamp((gl - eps) / eps, 0.0f, 1.0f);
-}
+// The iso-surface style: an opaque surface of base colour CU_ISO_BASE_*,
+// lit by the same headlight, two-sided, with fixed coefficients:
+// base (ambient + diffuse |n.v|) + specular |n.v|^shininess, clamped to
+// [0, 1]; |n.v| = 1 where the gradient vanishes. Its normal is the index
+// gradient's central difference mapped to world like the others. A
+// second volume tints the base through its fused LUT (kernels/packet_march.h).
+#define CU_ISO_BASE_R 0.92f
+#define CU_ISO_BASE_G 0.88f
+#define CU_ISO_BASE_B 0.80f
+#define CU_ISO_AMBIENT 0.2f
+#define CU_ISO_DIFFUSE 0.7f
+#define CU_ISO_SPECULAR 0.25f
+#define CU_ISO_SHININESS 32.0f
 
-// The facing |n . v| of world gradient g (length gl, normal weight wn) for
-// view axis `forward`: 1 where there is no normal.
-CU_FN float gradient_facing(float3 g, float gl, float3 forward, float wn) {
-  const float c = gl > 0.0f ? clamp(fabs(dot(g, forward)) / gl, 0.0f, 1.0f) : 1.0f;
-  return 1.0f - wn * (1.0f - c);
-}
-
-// The shaded colour of a sample of colour rgb facing the viewer by ndv.
-CU_FN float3 shade_rgb(const CuStyle* s, float3 rgb, float ndv, float wn) {
-  if (s->shade == 0) return rgb;
-  const float spec = wn > 0.0f && s->specular > 0.0f ? wn * s->specular * pow(ndv, s->shininess) : 0.0f;
-  const float k = s->ambient + s->diffuse * ndv;
-  return cu_make_float3(clamp(rgb.x * k + spec, 0.0f, 1.0f), clamp(rgb.y * k + spec, 0.0f, 1.0f),
-                        clamp(rgb.z * k + spec, 0.0f, 1.0f));
-}
-
-// Gradient-magnitude modulation of the extinction: 1 when off.
-CU_FN float gradient_opacity_factor(const CuStyle* s, float gl) {
-  return s->gradient_scale > 0.0f ? fmin(1.0f, gl / s->gradient_scale) : 1.0f;
-}
-
-// Ghosting (context-preserving, after Bruckner et al., and importance-driven
-// after Viola et al.): the context's extinction scaled by
-// (1 - |n.v|)^kappa, transparent where it faces the viewer, opaque at its
-// silhouettes, and that scaling faded out with the squared distance d2 from
-// the focus (the closeup's centre) by the weight 1 / (1 + (d / falloff)^4):
-// about 1 within the falloff distance, 1/2 at it, vanishing beyond.
-CU_FN float ghost_factor(float ndv, float kappa, float d2, float falloff_mm) {
-  const float q = d2 / (falloff_mm * falloff_mm);
-  const float w = 1.0f / (1.0f + q * q);
-  const float g = pow(clamp(1.0f - ndv, 0.0f, 1.0f), kappa);
-  return 1.0f - w * (1.0f - g);
-}
-
-// A step-corrected opacity a with its extinction scaled by f >= 0.
-CU_FN float scale_extinction(float a, float f) {
-  if (f == 1.0f) return a;
-  return opacity_of_depth(-f * log1p(-fmin(a, CU_MAX_STEP_OPACITY)));
-}
+#include "lane_scalar.h"
+#include "shading_lanes.h"
 
 #endif

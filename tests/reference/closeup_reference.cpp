@@ -4,8 +4,9 @@
 #include <cmath>
 #include <limits>
 
-#include "kernels/shared/classify.h"
-#include "kernels/shared/shading.h"  // CU_GRADIENT_EPS, CU_SHADE_MIN_OPACITY_PER_MM: the model's bounds
+#include "kernels/shared/classify.h"       // CU_PET_MODULATION_GAIN
+#include "kernels/shared/closeup_ray.h"    // slab_half_count: the slab's sample count
+#include "kernels/shared/shading.h"        // the model's bounds and the iso style's constants
 
 namespace closeup::reference {
 
@@ -199,6 +200,42 @@ void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
   }
 }
 
+// Clips the ray o + t forward, t in [t0, t1], to the index box of volume r
+// ([-0.5, n - 0.5] per axis); false when it misses.
+bool clip_to_box(const Ref& r, glm::dvec3 o, glm::dvec3 forward, double& t0, double& t1) {
+  const glm::dvec3 oi(r.w2i * glm::dvec4(o, 1)), di(r.w2i * glm::dvec4(forward, 0));
+  for (int a = 0; a < 3; ++a) {
+    const double lo = -0.5, hi = r.v->dims[a] - 0.5;
+    if (di[a] == 0) {
+      if (oi[a] < lo || oi[a] > hi) return false;
+      continue;
+    }
+    double ta = (lo - oi[a]) / di[a], tb = (hi - oi[a]) / di[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return t0 <= t1;
+}
+
+// The first crossing of the iso value between lattice samples k0..k1 along
+// at(t), refined by 30 bisection steps; NaN when there is none.
+template <class At>
+double iso_crossing(const At& at, double iso, long k0, long k1, double dt) {
+  for (long kk = k0 + 1; kk <= k1; ++kk) {
+    const double va = at((kk - 1) * dt), vb = at(kk * dt);
+    if ((va < iso) == (vb < iso)) continue;
+    double ta = (kk - 1) * dt, tb = kk * dt, fa = va;
+    for (int it = 0; it < 30; ++it) {
+      const double tm = 0.5 * (ta + tb), vm = at(tm);
+      if ((fa < iso) == (vm < iso)) ta = tm, fa = vm;
+      else tb = tm;
+    }
+    return 0.5 * (ta + tb);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, double dx, double dy) {
   const Axes ax = closeup_axes_ref(c);
   const double k = mm_per_px_ref(c);
@@ -208,21 +245,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
   const double half = std::sqrt(R * R - rho2);
   double t0 = -half, t1 = half;
   const bool single = c.style3d == Style3D::Mip || c.style3d == Style3D::Dvr || c.style3d == Style3D::Iso || r.size() == 1;
-  if (single) {  // clip to the primary volume's box
-    const glm::dvec3 oi(r[0].w2i * glm::dvec4(o, 1)), di(r[0].w2i * glm::dvec4(ax.forward, 0));
-    for (int a = 0; a < 3; ++a) {
-      const double lo = -0.5, hi = r[0].v->dims[a] - 0.5;
-      if (di[a] == 0) {
-        if (oi[a] < lo || oi[a] > hi) return glm::dvec4(0);
-        continue;
-      }
-      double ta = (lo - oi[a]) / di[a], tb = (hi - oi[a]) / di[a];
-      if (ta > tb) std::swap(ta, tb);
-      t0 = std::max(t0, ta);
-      t1 = std::min(t1, tb);
-    }
-    if (t0 > t1) return glm::dvec4(0);
-  }
+  if (single && !clip_to_box(r[0], o, ax.forward, t0, t1)) return glm::dvec4(0);  // the primary volume's box
   const long k0 = long(std::ceil(t0 / dt)), k1 = long(std::floor(t1 / dt));
   auto at = [&](size_t j, double t) { return r[j].value(o + ax.forward * t); };
 
@@ -234,37 +257,29 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
   }
   if (c.style3d == Style3D::Iso) {
     const double iso = c.iso_value.value_or(0.5 * (r[0].s->window.x + r[0].s->window.y));
-    for (long kk = k0 + 1; kk <= k1; ++kk) {
-      const double va = at(0, (kk - 1) * dt), vb = at(0, kk * dt);
-      if ((va < iso) == (vb < iso)) continue;
-      double ta = (kk - 1) * dt, tb = kk * dt, fa = va;
-      for (int it = 0; it < 30; ++it) {
-        const double tm = 0.5 * (ta + tb), vm = at(0, tm);
-        if ((fa < iso) == (vm < iso)) ta = tm, fa = vm;
-        else tb = tm;
-      }
-      const double th = 0.5 * (ta + tb);
-      const glm::dvec3 pw = o + ax.forward * th;
-      const glm::dvec3 pi(r[0].w2i * glm::dvec4(pw, 1));
-      glm::dvec3 gi;
-      for (int a = 0; a < 3; ++a) {
-        glm::dvec3 e(0);
-        e[a] = 1;
-        gi[a] = r[0].v->sample_index(pi + e) - r[0].v->sample_index(pi - e);
-      }
-      // world gradient = (world_to_index 3x3)^T * index gradient
-      const glm::dvec3 g = glm::transpose(glm::dmat3(r[0].w2i)) * gi;
-      const glm::dvec3 view = -ax.forward;
-      const glm::dvec3 n = glm::length(g) > 0 ? glm::normalize(g) : view;
-      const double ndv = std::fabs(glm::dot(n, view));
-      glm::dvec3 base(0.92, 0.88, 0.80);
-      if (r.size() > 1 && r[1].inside(pw)) {  // the second volume tints only inside its box
-        const double u = unit(r[1].value(pw), r[1].s->window);
-        base = base * (1 - u) + lut(r[1].s->fused_lut, u) * u;
-      }
-      return glm::dvec4(glm::clamp(base * (0.2 + 0.7 * ndv) + glm::dvec3(0.25 * std::pow(ndv, 32.0)), 0.0, 1.0), 1);
+    const double th = iso_crossing([&](double t) { return at(0, t); }, iso, k0, k1, dt);
+    if (std::isnan(th)) return glm::dvec4(0);
+    const glm::dvec3 pw = o + ax.forward * th;
+    const glm::dvec3 pi(r[0].w2i * glm::dvec4(pw, 1));
+    glm::dvec3 gi;
+    for (int a = 0; a < 3; ++a) {
+      glm::dvec3 e(0);
+      e[a] = 1;
+      gi[a] = r[0].v->sample_index(pi + e) - r[0].v->sample_index(pi - e);
     }
-    return glm::dvec4(0);
+    // world gradient = (world_to_index 3x3)^T * index gradient
+    const glm::dvec3 g = glm::transpose(glm::dmat3(r[0].w2i)) * gi;
+    const glm::dvec3 view = -ax.forward;
+    const glm::dvec3 n = glm::length(g) > 0 ? glm::normalize(g) : view;
+    const double ndv = std::fabs(glm::dot(n, view));
+    glm::dvec3 base(CU_ISO_BASE_R, CU_ISO_BASE_G, CU_ISO_BASE_B);
+    if (r.size() > 1 && r[1].inside(pw)) {  // the second volume tints only inside its box
+      const double u = unit(r[1].value(pw), r[1].s->window);
+      base = base * (1 - u) + lut(r[1].s->fused_lut, u) * u;
+    }
+    const double spec = double(CU_ISO_SPECULAR) * std::pow(ndv, double(CU_ISO_SHININESS));
+    return glm::dvec4(
+        glm::clamp(base * (double(CU_ISO_AMBIENT) + double(CU_ISO_DIFFUSE) * ndv) + glm::dvec3(spec), 0.0, 1.0), 1);
   }
   glm::dvec4 acc(0);
   for (long kk = k0; kk <= k1; ++kk) {
@@ -323,7 +338,7 @@ glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, do
   const Axes ax = closeup_axes_ref(c);
   const double k = mm_per_px_ref(c);
   const glm::dvec3 p = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
-  const int half_n = c.thickness_mm > 0 ? int(std::floor(0.5 * c.thickness_mm / step + 1e-4)) : 0;
+  const int half_n = slab_half_count(float(c.thickness_mm), float(step));
   std::vector<double> agg(r.size());
   std::vector<bool> inside(r.size());
   for (size_t j = 0; j < r.size(); ++j) {
@@ -362,7 +377,53 @@ glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, do
   return glm::dvec4(rgb, 1);
 }
 
+// Picking (closeup_position in kernels/closeups.cl): the ray parameter of
+// what the 3D closeup's pixel ray shows in its primary volume, NaN for
+// none. MIP: the first lattice sample of the max; iso: the crossing; the
+// emission-absorption styles: the first sample at which the primary
+// volume's step-corrected TF opacity, accumulated front to back, reaches
+// half of what the whole ray accumulates (up to the cut-off).
+double pick3d(const Closeup& c, const Ref& r, double dt, glm::dvec3 o, glm::dvec3 forward, double half_chord) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double t0 = -half_chord, t1 = half_chord;
+  if (!clip_to_box(r, o, forward, t0, t1)) return nan;
+  const long k0 = long(std::ceil(t0 / dt)), k1 = long(std::floor(t1 / dt));
+  auto at = [&](double t) { return r.value(o + forward * t); };
+  if (c.style3d == Style3D::Mip) {
+    double best = -std::numeric_limits<double>::infinity(), t_best = nan;
+    for (long kk = k0; kk <= k1; ++kk)
+      if (at(kk * dt) > best) best = at(kk * dt), t_best = kk * dt;
+    return t_best;
+  }
+  if (c.style3d == Style3D::Iso)
+    return iso_crossing(at, c.iso_value.value_or(0.5 * (r.s->window.x + r.s->window.y)), k0, k1, dt);
+  double total = 0;
+  for (long kk = k0; kk <= k1 && total < kOpacityCutoff; ++kk) total += (1 - total) * tf_step(*r.s, at(kk * dt), dt).w;
+  double acc = 0;
+  for (long kk = k0; kk <= k1 && total > 0; ++kk) {
+    acc += (1 - acc) * tf_step(*r.s, at(kk * dt), dt).w;
+    if (acc >= 0.5 * total) return kk * dt;
+  }
+  return nan;
+}
+
 }  // namespace
+
+glm::dvec4 closeup_position(const Closeup& c, const std::vector<const Volume*>& vols,
+                            const std::vector<const ShownVolume*>& shown, double step, int px, int py) {
+  const Ref r{vols[0], shown[0], glm::inverse(vols[0]->voxel_to_world())};
+  double min_spacing = 1e300;
+  for (const Volume* v : vols) min_spacing = std::min(min_spacing, v->min_spacing());
+  const Axes ax = closeup_axes_ref(c);
+  const double k = mm_per_px_ref(c);
+  const double dx = px + 0.5 - c.center_px->x, dy = c.center_px->y - (py + 0.5);
+  const glm::dvec3 o = c.center_mm + ax.right * (dx * k) + ax.up * (dy * k);
+  if (c.kind != CloseupKind::Volume3D) return glm::dvec4(o, 0);
+  const double R = 0.5 * c.size_mm, rho2 = (dx * dx + dy * dy) * k * k;
+  const double t = rho2 > R * R ? std::numeric_limits<double>::quiet_NaN()
+                                : pick3d(c, r, step * min_spacing, o, ax.forward, std::sqrt(R * R - rho2));
+  return glm::dvec4(o + ax.forward * t, t);
+}
 
 int closeup_id(const std::vector<Closeup>& cs, int px, int py) {
   int id = -1;

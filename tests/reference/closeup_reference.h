@@ -23,6 +23,12 @@ glm::dvec4 closeup_pixel(const Closeup& c, const std::vector<const Volume*>& vol
                          const std::vector<const ShownVolume*>& shown, double step, int px, int py,
                          glm::dvec3 background);
 
+// Picking inside closeup `c` at pixel (px, py) (CloseupPass::position_at):
+// the world point and ray parameter w of what the pixel shows, from the
+// primary volume; NaN where it shows nothing. 2D: the slice point, w = 0.
+glm::dvec4 closeup_position(const Closeup& c, const std::vector<const Volume*>& vols,
+                            const std::vector<const ShownVolume*>& shown, double step, int px, int py);
+
 // Which closeup covers the pixel (last wins), -1 for none.
 int closeup_id(const std::vector<Closeup>& cs, int px, int py);
 

@@ -1,0 +1,30 @@
+// Classification (shared/classify.h) at one lane width (shared/lanes.h):
+// the TF coordinate, the opacity of an optical depth and PET-modulated CT's
+// depth. No include guard: included once per width.
+
+// Position of value v in a TF table of CU_TF_ENTRIES entries over [lo, hi],
+// in [0, CU_TF_ENTRIES - 1].
+CU_FN CU_LANE_REAL CU_LANE_FN(tf_coord)(CU_LANE_REAL v, float lo, float hi) {
+  const float scale = hi > lo ? (float)(CU_TF_ENTRIES - 1) / (hi - lo) : 0.0f;
+  return clamp((v - lo) * scale, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)(float)(CU_TF_ENTRIES - 1));
+}
+
+// The opacity 1 - exp(-tau) of an optical depth tau >= 0 with
+// multiplications only (shared/classify.h says why and how accurate).
+CU_FN CU_LANE_REAL CU_LANE_FN(opacity_of_depth)(CU_LANE_REAL tau) {
+  const CU_LANE_REAL u = clamp(tau, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)CU_OPAQUE_DEPTH) * (1.0f / CU_OPAQUE_DEPTH);
+  CU_LANE_REAL o = u * (1.0f - u * (0.5f - u * (1.0f / 6.0f - u * (1.0f / 24.0f - u * (1.0f / 120.0f)))));
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  o *= 2.0f - o;
+  return cu_select(o, (CU_LANE_REAL)1.0f, tau >= CU_OPAQUE_DEPTH);
+}
+
+// PET-modulated CT's optical depth over a step of dt mm: the CT's TF
+// opacity per mm, times the gain and the squared PET uptake u in [0, 1]
+// (shared/classify.h), is the extinction per mm.
+CU_FN CU_LANE_REAL CU_LANE_FN(pet_modulated_depth)(CU_LANE_REAL ct_alpha_per_mm, CU_LANE_REAL u, float dt) {
+  return fmax(ct_alpha_per_mm, (CU_LANE_REAL)0.0f) * (CU_PET_MODULATION_GAIN * dt) * u * u;
+}

@@ -28,6 +28,7 @@ find_package(PkgConfig REQUIRED)
 # OIIO's exported CMake target names /usr/include/opencv4 (absent without
 # OpenCV): use its pkg-config file instead.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)  # the labels' glyphs
 find_package(box2d REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -61,7 +61,7 @@ closeup_layer(closeup_gpu host/gpu)
 add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
             frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp frame/cine.cpp
             frame/frame_stats.cpp)
-target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::OIIO)
+target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::FREETYPE)
 closeup_layer(closeup_frame host/frame)
 
 add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config git
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo
   libglfw3-dev libglm-dev libbox2d-dev
-  libopenimageio-dev openimageio-tools fonts-dejavu-core
+  libopenimageio-dev openimageio-tools libfreetype-dev fonts-dejavu-core
   libnifti-dev libnifti2-dev zlib1g-dev libbz2-dev
   nlohmann-json3-dev libgdcm-dev libgdcm-tools libteem-dev libimgui-dev
   libgtest-dev googletest

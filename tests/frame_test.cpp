@@ -23,6 +23,7 @@
 #include "tests/test_device.h"
 #include "tests/test_scenes.h"
 
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 namespace closeup {
@@ -419,6 +420,65 @@ TEST(Frame, TextRunsOffTheImageDrawNothingThere) {
   const std::vector<uint8_t> partly = rasterize_text(w, h, {{"WW", {-6, 20}, 14}, {"MM", {56, 40}, 14}}, {});
   EXPECT_GT(coverage_in(partly, 0, 20, 12, 38), 5);
   EXPECT_GT(coverage_in(partly, 56, 40, 64, 48), 3);
+}
+
+// The glyph cache draws text as OpenImageIO's render_text (FreeType's
+// rendered coverage laid over per run, pen on the baseline), the
+// independent reference here: the glyph channel agrees within 1/255.
+// ASCII only: OIIO 2.4 reads UTF-8 other than the glyph cache's decoder.
+TEST(Frame, TextLayerGlyphsMatchOpenImageIoRenderText) {
+  const int w = 160, h = 96;
+  const std::vector<TextRun> runs = {{"CT+PT  3.2x\nSUVmax 7.1", {6.4, 5.0}, 14},
+                                     {"R", {140, 40}, 11},
+                                     {"50 mm", {20.6, 60.2}, 17},
+                                     {"overlap", {60, 12}, 14}};
+  const std::vector<uint8_t> layer = rasterize_text(w, h, runs);
+  OIIO::ImageBuf buf(OIIO::ImageSpec(w, h, 1, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBufAlgo::zero(buf);
+  const float white[1] = {1.0f};
+  for (const TextRun& r : runs)
+    ASSERT_TRUE(OIIO::ImageBufAlgo::render_text(buf, int(std::lround(r.origin_px.x)),
+                                                int(std::lround(r.origin_px.y + 0.8 * r.font_px)), r.text, r.font_px,
+                                                label_font_path(), white));
+  std::vector<float> ref(size_t(w) * h);
+  buf.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, 1), OIIO::TypeDesc::FLOAT, ref.data());
+  int worst = 0, covered = 0;
+  for (size_t i = 0; i < ref.size(); ++i) {
+    const int want = int(std::clamp(ref[i], 0.0f, 1.0f) * 255.0f + 0.5f);
+    worst = std::max(worst, std::abs(want - int(layer[2 * i + 1])));
+    covered += want > 0;
+  }
+  EXPECT_GT(covered, 300);
+  EXPECT_LE(worst, 1);
+  // The text box is OIIO's text_size (at least a font size per line).
+  for (const TextRun& r : runs) {
+    const OIIO::ROI box = OIIO::ImageBufAlgo::text_size(r.text, r.font_px, label_font_path());
+    const int lines = 1 + int(std::count(r.text.begin(), r.text.end(), '\n'));
+    EXPECT_EQ(text_box(r.text, r.font_px), glm::ivec2(box.width(), std::max(box.height(), r.font_px * lines))) << r.text;
+  }
+}
+
+// A text layer kept between frames re-rasterises only what changed: one
+// label edited costs that label's pixels, and the layer then equals one
+// made from scratch; an unchanged update redraws nothing.
+TEST(Frame, TextLayerRedrawsOnlyTheChangedRun) {
+  const int w = 512, h = 256;
+  std::vector<TextRun> runs = {{"CT  2.0x", {20, 20}, 14}, {"PT  1.5x\nSUVmax 4.2", {300, 40}, 14},
+                               {"A", {250, 2}, 11}};
+  const std::vector<Segment> segs = {{{20, 200}, {120, 200}, 2.0}, {{400, 230}, {430, 190}, 1.5}};
+  TextLayer layer;
+  const std::vector<PixelRect> first = layer.update(w, h, runs, segs);
+  ASSERT_EQ(first.size(), 1u);  // everything, at the first size
+  EXPECT_TRUE(layer.update(w, h, runs, segs).empty());
+  runs[1].text += " note";
+  runs[0].origin_px.x += 3;
+  const std::vector<PixelRect> changed = layer.update(w, h, runs, segs);
+  size_t area = 0;
+  for (const PixelRect& r : changed) area += size_t(r.x1 - r.x0) * size_t(r.y1 - r.y0);
+  EXPECT_EQ(changed.size(), 2u);
+  EXPECT_GT(area, 0u);
+  EXPECT_LT(area, size_t(w) * h / 10);
+  EXPECT_EQ(layer.pixels(), rasterize_text(w, h, runs, segs));
 }
 
 TEST(Frame, LayoutErrorNamesTheCloseup) {

@@ -459,29 +459,21 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
   std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
   runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
-  std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
+  // Only where a run or segment changed is re-rasterised, uploaded (its
+  // rows) and composited again.
   const size_t n = size_t(W) * H;
   if (W != text_width_ || H != text_height_) {
     text_ = cl_.buffer(CL_MEM_READ_ONLY, n * 2);
     text_width_ = W;
     text_height_ = H;
   }
-  cl_.write(text_, n * 2, text.data());
-  // The composite redraws the rows and columns where the coverage changed.
-  if (text_layer_.size() != text.size()) {
-    dirty_all(W, H);
-  } else {
-    for (int y = 0; y < H; ++y) {
-      const uint8_t* a = &text[size_t(y) * W * 2];
-      const uint8_t* b = &text_layer_[size_t(y) * W * 2];
-      if (std::memcmp(a, b, size_t(W) * 2) == 0) continue;
-      int x0 = 0, x1 = W;
-      while (a[2 * x0] == b[2 * x0] && a[2 * x0 + 1] == b[2 * x0 + 1]) ++x0;
-      while (a[2 * (x1 - 1)] == b[2 * (x1 - 1)] && a[2 * (x1 - 1) + 1] == b[2 * (x1 - 1) + 1]) --x1;
-      dirty_.add(x0, y, x1, y + 1);
-    }
+  const std::vector<PixelRect> changed = text_layer_.update(W, H, runs, marks.segments);
+  const std::vector<uint8_t>& text = text_layer_.pixels();
+  for (const PixelRect& r : changed) {
+    const size_t row = size_t(W) * 2;
+    cl_.write(text_, size_t(r.y1 - r.y0) * row, &text[size_t(r.y0) * row], size_t(r.y0) * row);
+    dirty_.add(r.x0, r.y0, r.x1, r.y1);
   }
-  text_layer_ = std::move(text);
   keys_.text = k.str();
   ++runs_.text;
 }

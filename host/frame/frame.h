@@ -21,6 +21,7 @@
 #include "host/frame/frame_stats.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
+#include "host/frame/text_overlay.h"
 #include "host/gpu/cl_runtime.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
@@ -176,7 +177,7 @@ class FrameRenderer {
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
-  std::vector<uint8_t> text_layer_;        // as uploaded (where it changed)
+  TextLayer text_layer_;                   // as uploaded (where it changed)
   // Per closeup: its label and the inputs it was made from (a label's PET
   // figures sum over the closeup's voxels: too slow to redo every frame).
   std::vector<std::string> label_keys_, labels_;

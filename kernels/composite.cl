@@ -14,6 +14,7 @@ float sd_outline(float4 o, int circle, float px, float py) {
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
                         __global const uchar4* overview, __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
+                        __global const int4* placement, __global const float4* atlas,
                         __write_only image2d_t out) {
   const CuComposite comp = *comp_in;
   const int x = (int)get_global_id(0), y = (int)get_global_id(1);
@@ -50,13 +51,20 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     const float sd = sd_triangle(px, py, d.fan_a.x, d.fan_a.y, d.fan_a.z, d.fan_a.w, d.fan_b.x, d.fan_b.y);
     rgb = mix(rgb, comp.fan_rgba.xyz, comp.fan_rgba.w * d.fade * coverage(sd));
   }
-  // 4. Closeup content (the closeup pass wrote it where the ID is set);
-  //    anti-aliased against the outline of the closeup on top.
+  // 4. Closeup content, anti-aliased against the outline of the closeup
+  //    on top: its cached image placed where the closeup is now
+  //    (placement: first float4 in the atlas, top-left pixel, width and
+  //    height packed as w | h << 16), else what the closeup pass wrote
+  //    where the ID is set (offset -1).
   const int id = ids[o];
   if (id >= 0) {
     const CuDecoration d = decos[id];
     const float sd = sd_outline(d.outline, d.kind, px, py);
-    rgb = mix(rgb, closeups[o].xyz, d.fade * coverage(sd));
+    const int4 pl = placement[id];
+    const int ax = x - pl.y, ay = y - pl.z, aw = pl.w & 0xFFFF, ah = pl.w >> 16;
+    const float3 c = pl.x >= 0 && ax >= 0 && ay >= 0 && ax < aw && ay < ah ? atlas[pl.x + ay * aw + ax].xyz
+                                                                          : closeups[o].xyz;
+    rgb = mix(rgb, c, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).
   for (int i = 0; i < n; ++i) {

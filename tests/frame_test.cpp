@@ -44,9 +44,12 @@ std::vector<uint8_t> composite_image(const CuComposite& c, const CuDecoration& d
   ClMem bi = cl.buffer(CL_MEM_READ_ONLY, n * 4, ids.data());
   ClMem bk = cl.buffer(CL_MEM_READ_ONLY, n * 16, content.data());
   ClMem bt = cl.buffer(CL_MEM_READ_ONLY, n * 2, text.data());
+  const cl_int4 in_image{{-1, 0, 0, 0}};  // the content from `content`, not an atlas
+  ClMem bp = cl.buffer(CL_MEM_READ_ONLY, sizeof in_image, &in_image);
+  ClMem ba = cl.buffer(CL_MEM_READ_ONLY, 16);
   ClMem out = cl.image_rgba8(W, H);
   ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bo, bi, bk, bt, out);
+  set_args(k.get(), bc, bd, bo, bi, bk, bt, bp, ba, out);
   run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
   std::vector<uint8_t> rgba(n * 4);
   cl.read_image(out, W, H, rgba.data());
@@ -302,19 +305,13 @@ TEST(Frame, ImportanceEditRerunsLayoutButNotOverview) {
   EXPECT_GT(std::abs(a.closeups[1].size_px->x - b.closeups[1].size_px->x), 0.5);  // px
 }
 
-// The closeup pass's persistent outputs after partial re-casts equal a full
-// cast of the same scene: IDs exactly, colours within float rounding.
-void expect_same_as_full_cast(FrameRenderer& fr, const Scene& scene, const SceneVolumes& vols, const Frame& f,
-                              const FrameOptions& fo) {
+// The frame after partial re-casts (and closeups placed from their cached
+// images) equals a full render of the same scene by a fresh renderer: IDs
+// exactly, the image within 1/255.
+void expect_same_as_full_cast(const Scene& scene, const SceneVolumes& vols, const Frame& f, const FrameOptions& fo) {
   FrameRenderer fresh(test_context());
   const Frame g = fresh.render(scene, vols, fo);
   ASSERT_EQ(f.ids, g.ids);
-  const std::vector<glm::vec4> a = fr.closeup_rgba(), b = fresh.closeup_rgba();
-  ASSERT_EQ(a.size(), b.size());
-  float worst = 0;
-  for (size_t i = 0; i < a.size(); ++i)
-    for (int c = 0; c < 4; ++c) worst = std::max(worst, std::abs(a[i][c] - b[i][c]));
-  EXPECT_LE(worst, 1e-5f);
   ASSERT_EQ(f.rgba.size(), g.rgba.size());
   int off = 0;
   for (size_t i = 0; i < f.rgba.size(); ++i) off += std::abs(int(f.rgba[i]) - int(g.rgba[i])) > 1;
@@ -337,10 +334,10 @@ size_t tiles_of(const std::vector<Closeup>& cs, int W, int H) {
   return t.size();
 }
 
-// Per-closeup dirty keys: moving one closeup re-casts only the tiles its old
-// and new screen domains touch (counted), changing its style only its own
-// tiles, deleting one only the tiles it left; each time the outputs equal a
-// full cast of the scene.
+// Per-closeup dirty keys: moving one closeup re-casts at most the tiles its
+// old and new screen domains touch (counted; none where its image is placed
+// from the atlas), changing its style at most its own tiles, deleting one at
+// most the tiles it left; each time the frame equals a full render.
 TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   ClContext& cl = test_context();
   PhantomScene ps;
@@ -361,7 +358,7 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   const Closeup now = b.closeups[0];
   EXPECT_FALSE(b.timings.overview_cast);
   EXPECT_EQ(fr.runs().closeups - before.closeups, 1);
-  EXPECT_EQ(b.timings.closeup_tiles, tiles_of({was, now}, 256, 256));
+  EXPECT_LE(b.timings.closeup_tiles, tiles_of({was, now}, 256, 256));
   EXPECT_EQ(fr.runs().closeup_tiles - before.closeup_tiles, b.timings.closeup_tiles);
   EXPECT_LT(b.timings.closeup_tiles, all_tiles);
   EXPECT_NE(a.ids, b.ids);
@@ -370,27 +367,30 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   // small image), and the image still equals a full composite (below).
   EXPECT_GT(b.timings.composite_pixels, 0u);
   EXPECT_LT(b.timings.composite_pixels, size_t(256 * 256));
-  expect_same_as_full_cast(fr, ps.scene, ps.vols, b, fo);
+  expect_same_as_full_cast(ps.scene, ps.vols, b, fo);
 
   ps.scene.closeups[3].style3d = ps.scene.closeups[3].style3d == Style3D::Dvr ? Style3D::Mip : Style3D::Dvr;
   const Frame c = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_EQ(c.timings.closeup_tiles, tiles_of({c.closeups[3]}, 256, 256));
-  expect_same_as_full_cast(fr, ps.scene, ps.vols, c, fo);
+  EXPECT_GT(c.timings.closeup_tiles, 0u);
+  EXPECT_LE(c.timings.closeup_tiles, tiles_of({c.closeups[3]}, 256, 256));
+  expect_same_as_full_cast(ps.scene, ps.vols, c, fo);
 
   // Adding a closeup (last, on top; of volumes already on the device) casts
   // its tiles; deleting it again re-casts only the tiles it covered (and
   // clears them where no other closeup is): no other closeup's ID changes.
   Closeup extra = ps.scene.closeups[0];
   extra.center_px = glm::dvec2(40, 220);
+  extra.size_mm *= 0.9;  // not closeup 0's image (that one is cached)
   ps.scene.closeups.push_back(extra);
   const Frame d = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_EQ(d.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
-  expect_same_as_full_cast(fr, ps.scene, ps.vols, d, fo);
+  EXPECT_GT(d.timings.closeup_tiles, 0u);
+  EXPECT_LE(d.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  expect_same_as_full_cast(ps.scene, ps.vols, d, fo);
   ps.scene.closeups.pop_back();
   const Frame d2 = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_EQ(d2.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  EXPECT_LE(d2.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
   EXPECT_EQ(d2.ids, c.ids);
-  expect_same_as_full_cast(fr, ps.scene, ps.vols, d2, fo);
+  expect_same_as_full_cast(ps.scene, ps.vols, d2, fo);
 
   // Unchanged: nothing cast.
   const Frame e = fr.render(ps.scene, ps.vols, fo);
@@ -479,6 +479,49 @@ TEST(Frame, TextLayerRedrawsOnlyTheChangedRun) {
   EXPECT_GT(area, 0u);
   EXPECT_LT(area, size_t(w) * h / 10);
   EXPECT_EQ(layer.pixels(), rasterize_text(w, h, runs, segs));
+}
+
+// A closeup moved by whole pixels is not cast again: the composite places
+// its cached image (closeup_atlas.h), and the frame equals a full render of
+// the same layout by a fresh renderer within 1/255. A change of its content
+// casts it again.
+TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  // A 3D and a 2D closeup of the Figure-1 scene, apart, where they are put.
+  std::vector<Closeup> two;
+  for (const Closeup& c : s.closeups)
+    if (two.size() < 2 && (two.empty() || c.kind != two[0].kind)) two.push_back(c);
+  ASSERT_EQ(two.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    Closeup& c = two[i];
+    c.center_px = glm::dvec2(60.0 + 130.0 * double(i), 70.0);
+    if (c.kind == CloseupKind::Volume3D) c.radius_px = 36.0;
+    else c.size_px = glm::dvec2(64.0, 48.0);
+  }
+  s.closeups = two;
+  FrameOptions fo;
+  fo.run_layout = false;
+  FrameRenderer fr(cl);
+  const Frame first = fr.render(s, ps.vols, fo);
+  EXPECT_GT(first.timings.closeup_tiles, 0u);
+  for (size_t i = 0; i < 2; ++i) {
+    *s.closeups[i].center_px += glm::dvec2(7.0, 23.0 - 9.0 * double(i));
+    const Frame moved = fr.render(s, ps.vols, fo);
+    EXPECT_EQ(moved.timings.closeup_tiles, 0u) << "closeup " << i;
+    EXPECT_GT(moved.timings.composite_pixels, 0u);
+    FrameRenderer fresh(cl);
+    const Frame want = fresh.render(s, ps.vols, fo);
+    ASSERT_EQ(moved.rgba.size(), want.rgba.size());
+    int worst = 0;
+    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(moved.rgba[p]) - int(want.rgba[p])));
+    EXPECT_LE(worst, 1) << "closeup " << i;
+    EXPECT_EQ(moved.ids, want.ids);
+  }
+  s.closeups[0].size_mm *= 0.8;  // magnified: new content
+  const Frame magnified = fr.render(s, ps.vols, fo);
+  EXPECT_GT(magnified.timings.closeup_tiles, 0u);
 }
 
 TEST(Frame, LayoutErrorNamesTheCloseup) {

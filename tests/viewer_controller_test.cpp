@@ -269,7 +269,15 @@ TEST(ViewerController, DraggingACloseupNeverProducesOverlaps) {
   const int steps = 16;
   for (int k = 1; k <= steps; ++k) {
     v.move(from + (to - from) * (double(k) / steps));
-    const auto& cs = v.f.closeups;
+    // Where the drag's layout put them; the frame shows each there, give or
+    // take its own layout pass and the snap to the nearest whole pixel (a
+    // closeup's image is cached by content, frame.h).
+    const auto& cs = v.c.scene().closeups;
+    ASSERT_EQ(cs.size(), v.f.closeups.size());
+    for (size_t i = 0; i < cs.size(); ++i) {
+      const glm::dvec2 d = glm::abs(*v.f.closeups[i].center_px - *cs[i].center_px);
+      EXPECT_LE(std::max(d.x, d.y), 1.0) << "step " << k << ": closeup " << i;
+    }
     for (size_t i = 0; i < cs.size(); ++i)
       for (size_t j = i + 1; j < cs.size(); ++j)
         EXPECT_LT(layout::overlap_area(screen_domain(cs[i]), screen_domain(cs[j])), 0.5)

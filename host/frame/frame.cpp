@@ -50,7 +50,7 @@ void add_decoration_region(const CuDecoration& d, Region& r) {
 FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet)
     : cl_(cl), count_samples_(count_samples), overview_(cl, packet, true, count_samples),
       closeups_(cl, true, packet, count_samples),
-      composite_(cl.kernel("composite.cl", "", "composite")) {
+      composite_(cl.kernel("composite.cl", "", "composite")), atlas_(cl) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
   warm_up();
 }
@@ -311,17 +311,68 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
   f.quality = laid_out_.quality;
 }
 
-// Inputs, per closeup: its parameter-buffer entry, its place in the list
-// (its ID, and who is drawn on top) and how each of its volumes is shown (its own
-// display overrides included);
-// for all of them: the image size and the device volumes. Output: the
-// closeup-ID buffer and the closeups' colours. A closeup whose inputs
-// changed re-casts the tiles its old and its new screen domain touch, and
-// nothing else: every other pixel keeps its IDs and colours.
+namespace {
+
+// A closeup's bounding box in pixels, [x0, x1) x [y0, y1): every pixel its
+// screen domain covers (as mark_tiles).
+struct Box {
+  int x0, y0, x1, y1;
+};
+Box box_of(const CuCloseup& c) {
+  const double hw = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.width_px;
+  const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
+  return {int(std::floor(c.screen_x - hw - 1)), int(std::floor(c.screen_y - hh - 1)),
+          int(std::floor(c.screen_x + hw + 1)) + 1, int(std::floor(c.screen_y + hh + 1)) + 1};
+}
+
+// A closeup whose every pixel showed it when it was cast: inside the image
+// and clear of every other closeup's box. Only such an image is cached.
+bool complete(const std::vector<CuCloseup>& cus, size_t i, int width, int height) {
+  const Box b = box_of(cus[i]);
+  if (b.x0 < 0 || b.y0 < 0 || b.x1 > width || b.y1 > height) return false;
+  for (size_t j = 0; j < cus.size(); ++j) {
+    const Box o = box_of(cus[j]);
+    if (j != i && o.x0 < b.x1 && b.x0 < o.x1 && o.y0 < b.y1 && b.y0 < o.y1) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// The content key of every closeup: its parameter-buffer entry without its
+// screen position, and how each of its volumes is shown (its own display
+// overrides included).
+std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup>& cus,
+                                                     const std::vector<ShownVolume>& shown) const {
+  std::vector<std::string> keys;
+  for (const CuCloseup& c : cus) {
+    CuCloseup anywhere = c;
+    anywhere.screen_x = anywhere.screen_y = 0.0f;
+    DirtyKey k;
+    k.add(volumes_generation_).add(anywhere);  // which data: the generation
+    const int slots[4] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+    for (int j = 0; j < c.volume_count && j < 4; ++j) {
+      const ShownVolume& s = shown[size_t(slots[j])];
+      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+      const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
+      k.add(sh.on).add(sh.ambient).add(sh.diffuse).add(sh.specular).add(sh.shininess).add(sh.gradient_scale);
+      for (const auto& e : s.tf.entries) k.add(e);
+    }
+    keys.push_back(k.str());
+  }
+  return keys;
+}
+
+// Inputs, per closeup: its content key, its screen position and its place
+// in the list (its ID, and who is drawn on top); for all of them: the image
+// size and the device volumes. Output: the closeup-ID buffer, the closeups'
+// colours in image space, and the atlas images the composite places
+// instead (closeup_atlas.h). A closeup that moved or changed re-runs the
+// IDs of the tiles its old and new screen domain touch; of those tiles,
+// only the ones showing a closeup with no cached image are cast.
 void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
-  std::vector<std::string> keys;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
     const Closeup& c = f.closeups[i];
     std::vector<int> dev;
@@ -334,51 +385,80 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   std::vector<ShownVolume> shown = shown_;  // and the closeups' own displays
   apply_closeup_displays(scene, vols, f.closeups, scene_of_device_, shown, cus);
+  const std::vector<std::string> keys = content_keys(cus, shown);
+  size_t frame_pixels = 0;
+  for (const CuCloseup& c : cus) {
+    const Box b = box_of(c);
+    frame_pixels += size_t(b.x1 - b.x0) * size_t(b.y1 - b.y0);
+  }
+  atlas_.begin_frame(frame_pixels);
+  std::vector<cl_int4> placement(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
+  std::vector<bool> placed(cus.size(), false);
   for (size_t i = 0; i < cus.size(); ++i) {
-    DirtyKey k;
-    k.add(i).add(cus[i]);
-    const int slots[4] = {cus[i].styles.x, cus[i].styles.y, cus[i].styles.z, cus[i].styles.w};
-    for (int j = 0; j < cus[i].volume_count && j < 4; ++j) {
-      const ShownVolume& s = shown[size_t(slots[j])];
-      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
-      const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
-      k.add(sh.on).add(sh.ambient).add(sh.diffuse).add(sh.specular).add(sh.shininess).add(sh.gradient_scale);
-      for (const auto& e : s.tf.entries) k.add(e);
-    }
-    keys.push_back(k.str());
+    const Box b = box_of(cus[i]);
+    const CloseupAtlas::Slot* s = atlas_.find(keys[i]);
+    if (!s || s->width != b.x1 - b.x0 || s->height != b.y1 - b.y0) continue;
+    placed[i] = true;
+    placement[i] = cl_int4{{int(s->offset), b.x0, b.y0, s->width | (s->height << 16)}};
   }
   DirtyKey all;
   all.add(W).add(H);
   const bool full = all.str() != keys_.closeups;
-  std::vector<cl_int2> tiles;
+  std::vector<cl_int2> id_tiles;
   if (!full) {
-    // The tiles of every closeup that changed, was added or was removed:
-    // where it was and where it is now.
+    // The tiles of every closeup that changed, moved, was added or removed,
+    // or is no longer cached: where it was and where it is now.
     std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
     for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
       const bool now = i < keys.size(), before = i < closeup_keys_.size();
-      if (now && before && keys[i] == closeup_keys_[i]) continue;
+      if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
+          cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
+        continue;
       if (before) mark_tiles(cast_closeups_[i], W, H, mark);
       if (now) mark_tiles(cus[i], W, H, mark);
     }
-    tiles = marked_tiles(mark, W, H);
-    if (tiles.empty()) {
+    id_tiles = marked_tiles(mark, W, H);
+    if (id_tiles.empty()) {
       f.ids = ids_;
       return;
     }
   }
   const auto t0 = Clock::now();
-  if (full) closeups_.run(cus, *device_, shown, W, H);
-  else closeups_.run_tiles(cus, *device_, shown, W, H, tiles);
-  if (full) dirty_all(W, H);
-  for (const cl_int2& t : tiles) dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
+  if (full) {
+    closeups_.run(cus, *device_, shown, W, H);
+    ids_ = closeups_.read_ids();
+    dirty_all(W, H);
+  } else {
+    closeups_.run_ids(cus, *device_, shown, id_tiles);
+    ids_ = closeups_.read_ids();  // picking, and which tiles show closeups to cast
+    std::vector<cl_int2> colour_tiles;
+    for (const cl_int2& t : id_tiles) {
+      bool cast = false;
+      for (int y = t.s[1] * kTile; y < std::min(H, (t.s[1] + 1) * kTile) && !cast; ++y)
+        for (int x = t.s[0] * kTile; x < std::min(W, (t.s[0] + 1) * kTile) && !cast; ++x) {
+          const int id = ids_[size_t(y) * W + x];
+          cast = id >= 0 && !placed[size_t(id)];
+        }
+      if (cast) colour_tiles.push_back(t);
+      dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
+    }
+    closeups_.run_colours(*device_, colour_tiles);
+  }
+  // Every pixel showing a closeup with no cached image now holds its
+  // colours: keep those closeups' images that are whole.
+  for (size_t i = 0; i < cus.size(); ++i) {
+    if (placed[i] || !complete(cus, i, W, H)) continue;
+    const Box b = box_of(cus[i]);
+    atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
+  }
+  placement_.write(cl_, placement.data(), placement.size() * sizeof(cl_int4));
   f.timings.closeups_ms = ms_since(t0);
-  ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
-  f.timings.closeups_cast = true;
+  f.timings.closeups_cast = closeups_.tile_count() > 0;
   f.timings.closeup_tiles = closeups_.tile_count();
   keys_.closeups = all.str();
-  closeup_keys_ = std::move(keys);
+  closeup_keys_ = keys;
   cast_closeups_ = std::move(cus);
+  placed_ = std::move(placed);
   ++runs_.closeups;
   runs_.closeup_tiles += closeups_.tile_count();
   f.ids = ids_;
@@ -516,6 +596,7 @@ void FrameRenderer::composite_pass(Frame& f) {
     }
     dirty_ = Region{};
     set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
+             placement_.mem(), atlas_.buffer(),
              out_);
     if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus

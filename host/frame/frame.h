@@ -23,6 +23,7 @@
 #include "host/frame/scene_volumes.h"
 #include "host/frame/text_overlay.h"
 #include "host/gpu/cl_runtime.h"
+#include "host/gpu/closeup_atlas.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
@@ -122,6 +123,7 @@ class FrameRenderer {
   void invalidate() {
     keys_ = {};
     closeup_keys_.clear();
+    placed_.clear();
   }
   const PassRuns& runs() const { return runs_; }
   // The closeup pass's float colours of the last frame (raw output).
@@ -139,6 +141,7 @@ class FrameRenderer {
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
+  std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
@@ -172,8 +175,11 @@ class FrameRenderer {
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
   LaidOut laid_out_;                     // the closeups' screen domains
-  std::vector<std::string> closeup_keys_;  // per closeup: the inputs it was last cast with
-  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry when last cast (where it was)
+  std::vector<std::string> closeup_keys_;  // per closeup: its content key (content_keys) last frame
+  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry last frame (where it was)
+  std::vector<bool> placed_;               // per closeup: last frame showed its atlas image
+  CloseupAtlas atlas_;                     // closeup images by content, placed by the composite
+  ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)

@@ -118,7 +118,9 @@ LaidOut lay_out(const LayoutPassInput& in) {
 std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const LaidOut& laid_out) {
   for (size_t i = 0; i < closeups.size() && i < laid_out.screen_domains.size(); ++i) {
     const ScreenDomain& d = laid_out.screen_domains[i];
-    closeups[i].center_px = d.center_px;
+    // Centres on whole pixels: a closeup's image is then the same wherever
+    // it sits (frame.h, the closeup atlas), shifted by whole pixels.
+    closeups[i].center_px = d.center_px ? std::optional<glm::dvec2>(glm::round(*d.center_px)) : std::nullopt;
     closeups[i].radius_px = d.radius_px;
     closeups[i].size_px = d.size_px;
   }

@@ -204,6 +204,23 @@ void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolum
   cast(vols, tiles.size(), tiles_buf_.mem(), tiles.size());
 }
 
+void CloseupPass::run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
+                          const std::vector<ShownVolume>& shown, const std::vector<cl_int2>& tiles) {
+  if (width_ == 0) throw Error("closeup pass: run_ids before the first run");
+  upload(cus, shown, vols, 0);
+  id_tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
+  tiles_ = 0;
+  counts_ = SampleCounts{};
+  if (tiles.empty()) return;
+  set_args(ids_kernel_.get(), frame_, params_.mem(), id_tiles_buf_.mem(), ids_);
+  run_2d(cl_, ids_kernel_.get(), tiles.size() * kTile, kTile, kTile, kTile);
+}
+
+void CloseupPass::run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles) {
+  tiles_buf_.write(cl_, colour_tiles.data(), colour_tiles.size() * sizeof(cl_int2));
+  cast(vols, 0, all_tiles_, colour_tiles.size());
+}
+
 glm::vec4 CloseupPass::position_at(const DeviceVolumes& vols, int px, int py) {
   if (width_ == 0) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
   set_args(position_kernel_.get(), frame_, params_.mem(), ids_, vols.params(), styles_.mem(), vols.voxels(),

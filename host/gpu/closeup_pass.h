@@ -74,6 +74,13 @@ class CloseupPass {
   // left. At a new image size it casts everything (run).
   void run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
                  int width, int height, const std::vector<cl_int2>& tiles);
+  // run_tiles in two halves, for a caller that reads the IDs before it
+  // chooses which colours to cast: the IDs of the pixels in `tiles` (the
+  // image size as the last run's), then the colours of `colour_tiles` from
+  // those IDs (none: the colours stay as they are).
+  void run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
+               const std::vector<cl_int2>& tiles);
+  void run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles);
   // What pixel (px, py) of the last run shows, in world mm (w: the ray
   // parameter), for picking inside a closeup: kernels/closeups.cl
   // closeup_position says which sample that is per style. NaN where the
@@ -96,7 +103,7 @@ class CloseupPass {
   ClContext& cl_;
   ClKernel ids_kernel_, closeups_kernel_, position_kernel_;
   ClMem frame_, ids_, rgba_, all_tiles_, position_;
-  ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_;
+  ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_, id_tiles_buf_;
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;
   int packet_ = 1;

@@ -492,11 +492,13 @@ TEST(Stats, RenderStatsPrintsEveryPass) {
   const ChildResult r = run_child(with, {}, dir / "out.txt", dir / "err.txt");
   EXPECT_TRUE(r.exited && r.exit_code == 0) << r.err;
   EXPECT_EQ(r.err, "");
-  for (const char* s : {"frame: ", "volumes ", "overview ", "closeups ", "composite ", " rays, ", "% skipped"})
+  for (const char* s : {"startup: kernels ", "volumes loaded ", "bricked and uploaded ", "first frame ", "frame: ",
+                        "volumes ", "overview ", "closeups ", "composite ", " rays, ", "% skipped"})
     EXPECT_NE(r.out.find(s), std::string::npos) << "no '" << s << "' in\n" << r.out;
   const ChildResult q = run_child(args, {}, dir / "out2.txt", dir / "err2.txt");
   EXPECT_TRUE(q.exited && q.exit_code == 0) << q.err;
   EXPECT_EQ(q.out.find("dispatch"), std::string::npos) << q.out;
+  EXPECT_EQ(q.out.find("startup"), std::string::npos) << q.out;
   fs::remove_all(dir);
 }
 
@@ -521,6 +523,18 @@ TEST(Stats, FormatNamesEveryPass) {
   EXPECT_NE(all.find("75.0% skipped"), std::string::npos) << all;  // (200 - 50) / 200
   EXPECT_NE(all.find("40 stopped early (40.0%)"), std::string::npos) << all;  // 100 - 40 - 20
   EXPECT_NE(all.find("60.0% skipped"), std::string::npos) << all;
+}
+
+// The viewer's host frame times: nearest-rank percentiles of what it holds.
+TEST(Stats, FramePercentilesAreNearestRank) {
+  std::vector<double> ms;
+  for (int i = 100; i >= 1; --i) ms.push_back(double(i));
+  EXPECT_EQ(format_frame_percentiles(ms), "frames: p50 50.0 ms, p95 95.0 ms, max 100.0 ms (of the last 100)");
+  EXPECT_EQ(format_frame_percentiles({7.25}), "frames: p50 7.2 ms, p95 7.2 ms, max 7.2 ms (of the last 1)");
+  EXPECT_EQ(format_frame_percentiles({}), "");
+  StartupCost s{812.4, 640.0, 95.2, 310.6};
+  EXPECT_EQ(format_startup(s),
+            "startup: kernels 812 ms, volumes loaded 640 ms, bricked and uploaded 95 ms, first frame 311 ms");
 }
 
 }  // namespace

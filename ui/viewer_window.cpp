@@ -129,7 +129,7 @@ class ViewerWindow {
       why_not = cl.info().name + " has no cl_khr_gl_sharing";
     }
     render_cl_ = render_cl;
-    renderer_ = std::make_unique<FrameRenderer>(*render_cl, opt.count_samples);
+    renderer_ = make_frame_renderer(*render_cl, opt.count_samples, true);
     share_texture();
     if (shared_cl_)
       std::printf("viewer: the composite writes the window's texture (cl_khr_gl_sharing on %s)\n",
@@ -242,7 +242,21 @@ class ViewerWindow {
     cost.ran = runs_between(runs0, renderer_->runs());
     cost.dispatches = render_cl_->dispatches() - dispatches0;
     cost.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (first) {
+      startup_.kernels_ms = renderer_->kernels_ms();
+      startup_.volumes_load_ms = opt_.volumes_load_ms;
+      startup_.volumes_upload_ms = renderer_->volumes_upload_ms();
+      startup_.first_frame_ms = cost.frame_ms;
+      if (opt_.count_samples) {
+        std::printf("%s\n", format_startup(startup_).c_str());
+        std::fflush(stdout);
+      }
+    }
+    recent_ms_.push_back(cost.frame_ms);
+    if (recent_ms_.size() > kRecentFrames) recent_ms_.erase(recent_ms_.begin());
     stats_ = stats_lines(cost);
+    stats_.push_back(format_frame_percentiles(recent_ms_));
+    stats_.push_back(format_startup(startup_));
   }
 
   void draw() {
@@ -341,6 +355,9 @@ class ViewerWindow {
   ClContext* render_cl_ = nullptr;        // the context the renderer dispatches on
   std::unique_ptr<FrameRenderer> renderer_;
   std::vector<std::string> stats_;        // of the last frame rendered (stats_overlay.h)
+  static constexpr size_t kRecentFrames = 120;
+  std::vector<double> recent_ms_;         // host time of the last kRecentFrames frames rendered
+  StartupCost startup_;
   std::unique_ptr<FrameTexture> texture_;
   Frame frame_;
   std::deque<InputEvent> queue_;

@@ -25,6 +25,10 @@ struct ViewerOptions {
   // The stats toggle (t) also shows the samples taken and skipped: the
   // kernels' counting build (`closeup view --stats`).
   bool count_samples = false;
+  // How long loading the volumes took before the window opened: the stats
+  // (and, with count_samples, stdout after the first frame) show it with the
+  // rest of the start-up (host/frame/frame_stats.h StartupCost).
+  double volumes_load_ms = 0.0;
 };
 
 // Runs until the window is closed or the replay ends. Throws Error (one

@@ -202,12 +202,22 @@ struct RenderOutputs {
 // Renders the scene's frame and writes what was asked for.
 Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
+  StartupCost startup;
+  const auto t_load = std::chrono::steady_clock::now();
   const SceneVolumes vols = load_scene_volumes(scene);
+  startup.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
   print_unit_notes(scene, vols);
-  FrameRenderer fr(cl, out.stats);
+  const std::unique_ptr<FrameRenderer> renderer = make_frame_renderer(cl, out.stats, true);
+  FrameRenderer& fr = *renderer;
+  const auto t_frame = std::chrono::steady_clock::now();
   Frame f = fr.render(scene, vols);
-  if (out.stats)
+  startup.first_frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_frame).count();
+  startup.kernels_ms = fr.kernels_ms();
+  startup.volumes_upload_ms = fr.volumes_upload_ms();
+  if (out.stats) {
+    std::printf("%s\n", format_startup(startup).c_str());
     for (const std::string& line : format_frame_stats(f.stats)) std::printf("%s\n", line.c_str());
+  }
   write_rgba8(out.image, scene.image.width, scene.image.height, f.rgba.data());
   if (!out.raw_dir.empty()) {
     write_raw_outputs(out.raw_dir, fr.overview());
@@ -424,7 +434,9 @@ int cmd_view(int argc, char** argv) {
   }
   ClContext cl(cl_options(a));
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
+  const auto t_load = std::chrono::steady_clock::now();
   SceneVolumes vols = load_scene_volumes(scene);
+  o.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
   print_unit_notes(scene, vols);
   ui::run_viewer(cl, std::move(scene), std::move(vols), o);
   if (!o.screenshot_path.empty()) std::printf("wrote %s\n", o.screenshot_path.c_str());

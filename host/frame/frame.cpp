@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <limits>
+#include <mutex>
+#include <thread>
+
+#include <unistd.h>
 
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
@@ -53,6 +59,43 @@ FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet)
       composite_(cl.kernel("composite.cl", "", "composite")), atlas_(cl) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
   warm_up();
+}
+
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress) {
+  const auto t0 = Clock::now();
+  std::mutex m;
+  std::condition_variable done_cv;
+  bool done = false;
+  std::thread notice;
+  if (progress && isatty(fileno(stdout))) {
+    notice = std::thread([&] {
+      std::unique_lock<std::mutex> lock(m);
+      if (!done_cv.wait_for(lock, std::chrono::milliseconds(500), [&] { return done; })) {
+        std::printf("building the OpenCL kernels for %s (once: they are cached)...\n", cl.info().name.c_str());
+        std::fflush(stdout);
+      }
+    });
+  }
+  std::unique_ptr<FrameRenderer> r;
+  try {
+    r = std::make_unique<FrameRenderer>(cl, count_samples);
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      done = true;
+    }
+    done_cv.notify_all();
+    if (notice.joinable()) notice.join();
+    throw;
+  }
+  {
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+  }
+  done_cv.notify_all();
+  if (notice.joinable()) notice.join();
+  r->kernels_ms_ = ms_since(t0);
+  return r;
 }
 
 void FrameRenderer::warm_up() {
@@ -165,6 +208,7 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     scene_of.push_back(i);
   }
   if (set != device_set_ || !device_) {
+    const auto t0 = Clock::now();
     device_.reset();
     device_ = std::make_unique<DeviceVolumes>(cl_, set);
     device_set_ = set;
@@ -173,6 +217,7 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     // New device buffers: what was cast from the old ones is stale.
     keys_.overview.clear();
     keys_.closeups.clear();
+    volumes_upload_ms_ = ms_since(t0);
   }
   scene_of_device_ = scene_of;
   if (data_windows_.size() != set.size()) {
@@ -325,15 +370,20 @@ Box box_of(const CuCloseup& c) {
           int(std::floor(c.screen_x + hw + 1)) + 1, int(std::floor(c.screen_y + hh + 1)) + 1};
 }
 
-// A closeup whose every pixel showed it when it was cast: inside the image
-// and clear of every other closeup's box. Only such an image is cached.
-bool complete(const std::vector<CuCloseup>& cus, size_t i, int width, int height) {
-  const Box b = box_of(cus[i]);
+// A closeup whose every pixel showed it when it was cast: inside the image,
+// and no pixel within half a pixel of its screen domain showing another
+// closeup (the IDs of the cast). Only such an image is cached.
+bool complete(const CuCloseup& c, int id, const std::vector<int>& ids, int width, int height) {
+  const Box b = box_of(c);
   if (b.x0 < 0 || b.y0 < 0 || b.x1 > width || b.y1 > height) return false;
-  for (size_t j = 0; j < cus.size(); ++j) {
-    const Box o = box_of(cus[j]);
-    if (j != i && o.x0 < b.x1 && b.x0 < o.x1 && o.y0 < b.y1 && b.y0 < o.y1) return false;
-  }
+  const float r = c.radius_px + 0.5f, hw = 0.5f * c.width_px + 0.5f, hh = 0.5f * c.height_px + 0.5f;
+  for (int y = b.y0; y < b.y1; ++y)
+    for (int x = b.x0; x < b.x1; ++x) {
+      const int o = ids[size_t(y) * width + x];
+      if (o < 0 || o == id) continue;
+      const float dx = float(x) + 0.5f - c.screen_x, dy = c.screen_y - (float(y) + 0.5f);
+      if (c.kind == CU_KIND_3D ? dx * dx + dy * dy <= r * r : std::fabs(dx) <= hw && std::fabs(dy) <= hh) return false;
+    }
   return true;
 }
 
@@ -447,7 +497,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   // Every pixel showing a closeup with no cached image now holds its
   // colours: keep those closeups' images that are whole.
   for (size_t i = 0; i < cus.size(); ++i) {
-    if (placed[i] || !complete(cus, i, W, H)) continue;
+    if (placed[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
     const Box b = box_of(cus[i]);
     atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
   }

@@ -85,6 +85,9 @@ struct PassRuns {
   size_t closeup_tiles = 0;  // tiles cast by all closeup passes together
 };
 
+class FrameRenderer;
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
+
 class FrameRenderer {
  public:
   // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
@@ -126,10 +129,15 @@ class FrameRenderer {
     placed_.clear();
   }
   const PassRuns& runs() const { return runs_; }
+  // Host wall time of building the kernels and their warm-up (measured by
+  // make_frame_renderer), and of the last bricking and upload of the volumes.
+  double kernels_ms() const { return kernels_ms_; }
+  double volumes_upload_ms() const { return volumes_upload_ms_; }
   // The closeup pass's float colours of the last frame (raw output).
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
 
  private:
+  friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
   // The dirty keys: the inputs each pass last ran with.
   struct Keys {
     std::string overview, layout, closeups, decorations, text, composite;
@@ -152,6 +160,7 @@ class FrameRenderer {
 
   ClContext& cl_;
   bool count_samples_;
+  double kernels_ms_ = 0, volumes_upload_ms_ = 0;
   OverviewPass overview_;
   CloseupPass closeups_;
   ClKernel composite_;
@@ -208,5 +217,10 @@ class FrameRenderer {
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
   bool out_shared_ = false;              // out_ is the viewer's GL texture
 };
+
+// A FrameRenderer; when `progress` and stdout is a terminal, one line says
+// that the kernels are being built if that lasts more than half a second
+// (a cold PoCL cache compiles every kernel from source).
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
 
 }  // namespace closeup

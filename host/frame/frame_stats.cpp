@@ -1,6 +1,8 @@
 #include "host/frame/frame_stats.h"
 
+#include <algorithm>
 #include <cinttypes>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 
@@ -75,6 +77,25 @@ std::vector<std::string> format_frame_stats(const FrameStats& s) {
   }
   out.push_back(cost("composite", s.composite));
   return out;
+}
+
+std::string format_startup(const StartupCost& s) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "startup: kernels %.0f ms, volumes loaded %.0f ms, bricked and uploaded %.0f ms, first frame %.0f ms",
+                s.kernels_ms, s.volumes_load_ms, s.volumes_upload_ms, s.first_frame_ms);
+  return buf;
+}
+
+std::string format_frame_percentiles(const std::vector<double>& ms) {
+  if (ms.empty()) return "";
+  std::vector<double> v = ms;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) { return v[std::min(v.size() - 1, size_t(std::ceil(q * double(v.size()))) - 1)]; };
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "frames: p50 %.1f ms, p95 %.1f ms, max %.1f ms (of the last %zu)", at(0.5), at(0.95),
+                v.back(), v.size());
+  return buf;
 }
 
 }  // namespace closeup

@@ -37,4 +37,17 @@ struct FrameStats {
 // The stats as lines of text, one pass a line (no trailing newlines).
 std::vector<std::string> format_frame_stats(const FrameStats& s);
 
+// What the first frame waited for, host wall time: building the kernels
+// (with their first enqueue, where PoCL compiles per local size; a cold
+// PoCL cache compiles them from source), loading the volumes, bricking and
+// uploading them, and the first frame's passes.
+struct StartupCost {
+  double kernels_ms = 0, volumes_load_ms = 0, volumes_upload_ms = 0, first_frame_ms = 0;
+};
+// "startup: kernels 812 ms, volumes loaded 640 ms, bricked and uploaded 95 ms, first frame 310 ms".
+std::string format_startup(const StartupCost& s);
+// "frames: p50 12.3 ms, p95 30.1 ms, max 41.0 ms (of the last 120)": host
+// wall time of the frames in `ms` (empty: "").
+std::string format_frame_percentiles(const std::vector<double>& ms);
+
 }  // namespace closeup

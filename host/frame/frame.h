@@ -21,7 +21,9 @@
 #include "host/frame/frame_stats.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
+#include "host/frame/text_overlay.h"
 #include "host/gpu/cl_runtime.h"
+#include "host/gpu/closeup_atlas.h"
 #include "host/gpu/closeup_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
@@ -83,6 +85,9 @@ struct PassRuns {
   size_t closeup_tiles = 0;  // tiles cast by all closeup passes together
 };
 
+class FrameRenderer;
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
+
 class FrameRenderer {
  public:
   // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
@@ -121,12 +126,18 @@ class FrameRenderer {
   void invalidate() {
     keys_ = {};
     closeup_keys_.clear();
+    placed_.clear();
   }
   const PassRuns& runs() const { return runs_; }
+  // Host wall time of building the kernels and their warm-up (measured by
+  // make_frame_renderer), and of the last bricking and upload of the volumes.
+  double kernels_ms() const { return kernels_ms_; }
+  double volumes_upload_ms() const { return volumes_upload_ms_; }
   // The closeup pass's float colours of the last frame (raw output).
   std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
 
  private:
+  friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
   // The dirty keys: the inputs each pass last ran with.
   struct Keys {
     std::string overview, layout, closeups, decorations, text, composite;
@@ -138,6 +149,7 @@ class FrameRenderer {
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
+  std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
@@ -148,6 +160,7 @@ class FrameRenderer {
 
   ClContext& cl_;
   bool count_samples_;
+  double kernels_ms_ = 0, volumes_upload_ms_ = 0;
   OverviewPass overview_;
   CloseupPass closeups_;
   ClKernel composite_;
@@ -171,12 +184,15 @@ class FrameRenderer {
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
   LaidOut laid_out_;                     // the closeups' screen domains
-  std::vector<std::string> closeup_keys_;  // per closeup: the inputs it was last cast with
-  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry when last cast (where it was)
+  std::vector<std::string> closeup_keys_;  // per closeup: its content key (content_keys) last frame
+  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry last frame (where it was)
+  std::vector<bool> placed_;               // per closeup: last frame showed its atlas image
+  CloseupAtlas atlas_;                     // closeup images by content, placed by the composite
+  ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
-  std::vector<uint8_t> text_layer_;        // as uploaded (where it changed)
+  TextLayer text_layer_;                   // as uploaded (where it changed)
   // Per closeup: its label and the inputs it was made from (a label's PET
   // figures sum over the closeup's voxels: too slow to redo every frame).
   std::vector<std::string> label_keys_, labels_;
@@ -201,5 +217,10 @@ class FrameRenderer {
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
   bool out_shared_ = false;              // out_ is the viewer's GL texture
 };
+
+// A FrameRenderer; when `progress` and stdout is a terminal, one line says
+// that the kernels are being built if that lasts more than half a second
+// (a cold PoCL cache compiles every kernel from source).
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
 
 }  // namespace closeup

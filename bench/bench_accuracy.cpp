@@ -1,10 +1,13 @@
 // closeup-bench accuracy --out DIR: run time against error for the
-// overview MIP (issue 11 item 3); the closeup passes are in
-// bench_accuracy_closeups.cpp. --style overview runs only this part,
-// --style closeups only the closeups, --style S only closeup style S. For the phantom's CT and PET and a real
-// MRI (Colin27, mricron-data), it sweeps what trades time for error — the
-// step (0.125 to 4 voxels), exact vs sampled MIP, packet width, brick
-// skipping — and measures each setting's median frame time and its error
+// overview MIP; the closeup passes are in bench_accuracy_closeups.cpp.
+// --style overview runs only this part, --style closeups only the
+// closeups, --style S only closeup style S. For the phantom's CT and PET, a
+// real MRI (Colin27, mricron-data) and nibabel's small sharp test volumes
+// (python3-nibabel: standard.nii.gz, 4x5x7; anatomical.nii), it sweeps what
+// trades time for error — the step (0.125 to 4 voxels), the MIP mode
+// (sampled, refined, exact), packet width, brick skipping — and measures
+// each setting's median frame time, its time against `sampled` at the same
+// step (the same run) and its error
 // against a converged double-precision reference. Writes one CSV per
 // volume and, through bench/plot_accuracy.py (matplotlib), one plot per
 // volume: error (log) against time, the Pareto front marked, the default
@@ -46,6 +49,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 constexpr const char* kColin27 = "/usr/share/mricron/templates/ch2.nii.gz";
+constexpr const char* kNibabelData = "/usr/lib/python3/dist-packages/nibabel/tests/data/";
 constexpr double kDefaultStep = 0.5;
 
 struct RefPoint {
@@ -118,7 +122,7 @@ Errors errors(const OverviewImage& img, const Converged& ref) {
 }
 
 struct Setting {
-  std::string mode;  // "sampled" or "exact"
+  MipMode mode;
   double step;
   int packet;        // 0: the device's choice
   bool skip;
@@ -130,28 +134,38 @@ struct Row {
   double ms = 0;
   Errors err;
   double packet_diff = 0;  // largest value difference from the device's packet width (same settings)
+  double vs_sampled = 0;   // ms against sampled at the same step (packet 0, skipping)
   bool front = false, is_default = false;
 };
 
-// The overview MIP of the phantom's CT and PET and of Colin27:
-// DIR/overview_<volume>.csv.
-void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
-  const Volume mr = load_volume(kColin27, "MR", Modality::MR);
-  std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median)\n",
-              cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
+std::vector<Setting> overview_settings(const ClContext& cl) {
   std::vector<Setting> settings;
-  for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) settings.push_back({"sampled", st, 0, true});
-  settings.push_back({"exact", 0.0, 1, true});
-  settings.push_back({"sampled", kDefaultStep, 0, false});
+  for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) settings.push_back({MipMode::Sampled, st, 0, true});
+  for (double st : {0.25, 0.5, 1.0}) settings.push_back({MipMode::Refined, st, 0, true});
+  for (double st : {0.5, 1.0}) settings.push_back({MipMode::Exact, st, 0, true});
+  settings.push_back({MipMode::Refined, kDefaultStep, 0, false});
   if (!cl.info().is_gpu)
     for (int p : {1, 4, 8, 16})
-      if (p != cl.packet()) settings.push_back({"sampled", kDefaultStep, p, true});
+      if (p != cl.packet()) settings.push_back({MipMode::Refined, kDefaultStep, p, true});
+  return settings;
+}
+
+// The overview MIP of the phantom's CT and PET, of Colin27 and of nibabel's
+// test volumes: DIR/overview_<volume>.csv.
+void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
+  const Volume mr = load_volume(kColin27, "MR", Modality::MR);
+  const Volume nib_standard = load_volume(std::string(kNibabelData) + "standard.nii.gz", "standard", Modality::Other);
+  const Volume nib_anat = load_volume(std::string(kNibabelData) + "anatomical.nii", "anatomical", Modality::MR);
+  std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median)\n",
+              cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
+  const std::vector<Setting> settings = overview_settings(cl);
 
   struct Case {
     const char* name;
     const Volume* vol;
   };
-  for (const Case& cs : {Case{"ct", &ph.ct}, Case{"pet", &ph.pet}, Case{"mr", &mr}}) {
+  for (const Case& cs : {Case{"ct", &ph.ct}, Case{"pet", &ph.pet}, Case{"mr", &mr},
+                         Case{"nib_standard", &nib_standard}, Case{"nib_anatomical", &nib_anat}}) {
     const Volume& vol = *cs.vol;
     OverviewSettings s;
     s.azimuth_deg = 30;
@@ -164,41 +178,45 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     std::printf("\n%s %dx%dx%d, range %.1f: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
                 cs.name, vol.dims.x, vol.dims.y, vol.dims.z, range, ref.points.size(), 1.0 / ref.finest_step,
                 ref.unconverged, ref_s);
-    std::printf("%-8s %6s %6s %5s %10s %12s %10s %10s %10s %12s %7s\n", "mode", "step", "packet", "skip", "ms/frame",
-                "rmse", "p99", "max", "p99 %", "packet diff", "front");
+    std::printf("%-8s %6s %6s %5s %10s %9s %12s %10s %10s %10s %10s %12s %7s\n", "mode", "step", "packet", "skip",
+                "ms/frame", "x sampled", "rmse", "p99", "max", "p99 %", "max %", "packet diff", "front");
     DeviceVolumes dv(cl, {&vol});
     std::vector<Row> rows;
     std::vector<float> base_value;  // the default setting's values (packet differences)
     for (const Setting& st : settings) {
       OverviewPass pass(cl, st.packet, st.skip);
       OverviewRequest req;
-      req.step = st.mode == "exact" ? kDefaultStep : st.step;
-      req.exact = st.mode == "exact";
+      req.step = st.step;
+      req.mip = st.mode;
       req.window = data_window(vol);
       Row row;
       row.ms = warm_median_ms(opt.runs, [&] { pass.run(cam, dv, req); });
       row.s = st;
-      row.packet = req.exact ? 1 : pass.packet();
+      row.packet = pass.packet();
       const OverviewImage img = pass.read();
       row.err = errors(img, ref);
-      row.is_default = st.mode == "sampled" && st.step == kDefaultStep && st.packet == 0 && st.skip;
+      row.is_default = st.mode == MipMode::Refined && st.step == kDefaultStep && st.packet == 0 && st.skip;
       if (row.is_default) base_value = img.value;
-      if (st.packet != 0 && st.mode == "sampled" && !base_value.empty())
+      if (st.packet != 0 && st.mode == MipMode::Refined && !base_value.empty())
         for (size_t i = 0; i < img.value.size(); ++i)
           if (!std::isnan(img.value[i]) || !std::isnan(base_value[i]))
             row.packet_diff = std::max(row.packet_diff, double(std::abs(img.value[i] - base_value[i])));
       rows.push_back(row);
     }
+    for (Row& r : rows)
+      for (const Row& b : rows)
+        if (b.s.mode == MipMode::Sampled && b.s.step == r.s.step && b.s.packet == 0 && b.s.skip) r.vs_sampled = r.ms / b.ms;
     mark_front(rows);
     CsvWriter csv((fs::path(opt.out) / (std::string("overview_") + cs.name + ".csv")).string(),
-                  "pass,volume,mode,step,packet,skip,ms_median,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,packet_diff,front,"
+                  "pass,volume,mode,step,packet,skip,ms_median,vs_sampled,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,packet_diff,front,"
                   "default");
     for (const Row& r : rows) {
-      std::printf("%-8s %6.3f %6d %5s %10.1f %12.4g %10.4g %10.4g %10.4f %12.4g %7s%s\n", r.s.mode.c_str(),
-                  r.s.mode == "exact" ? 0.0 : r.s.step, r.packet, r.s.skip ? "on" : "off", r.ms, r.err.rmse,
-                  r.err.p99, r.err.max, 100.0 * r.err.p99 / range, r.packet_diff, r.front ? "yes" : "", r.is_default ? "  (default)" : "");
-      csv.row({"overview", cs.name, r.s.mode, fmt(r.s.mode == "exact" ? 0.0 : r.s.step), std::to_string(r.packet),
-               r.s.skip ? "1" : "0", fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
+      std::printf("%-8s %6.3f %6d %5s %10.1f %9.2f %12.4g %10.4g %10.4g %10.4f %10.4f %12.4g %7s%s\n",
+                  mip_mode_name(r.s.mode), r.s.step, r.packet, r.s.skip ? "on" : "off", r.ms, r.vs_sampled, r.err.rmse,
+                  r.err.p99, r.err.max, 100.0 * r.err.p99 / range, 100.0 * r.err.max / range, r.packet_diff,
+                  r.front ? "yes" : "", r.is_default ? "  (default)" : "");
+      csv.row({"overview", cs.name, mip_mode_name(r.s.mode), fmt(r.s.step), std::to_string(r.packet),
+               r.s.skip ? "1" : "0", fmt(r.ms), fmt(r.vs_sampled), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
                fmt(100.0 * r.err.rmse / range), fmt(100.0 * r.err.p99 / range), fmt(100.0 * r.err.max / range),
                std::to_string(r.err.misses), fmt(r.packet_diff), r.front ? "1" : "0", r.is_default ? "1" : "0"});
     }

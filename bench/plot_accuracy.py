@@ -23,9 +23,7 @@ def label(r):
         if r["knob"] == "packet":
             return f"p{r['packet']}"
         return f"cutoff {float(r['cutoff']):g}"
-    if r["mode"] == "exact":
-        return "exact"
-    s = f"step {float(r['step']):g}"
+    s = f"{r['mode']} {float(r['step']):g}"
     if r["skip"] == "0":
         s += " no-skip"
     s += f" p{r['packet']}"
@@ -40,7 +38,7 @@ def plot(path):
     floor = 1e-6  # exact zero errors still show on a log axis
     for r in rows:
         x, y = float(r["ms_median"]), max(float(r["p99_pct"]), floor)
-        marker = "s" if r["mode"] == "exact" else "o"
+        marker = {"exact": "s", "refined": "D"}.get(r["mode"], "o")
         ax.scatter([x], [y], marker=marker, color="tab:red" if r["front"] == "1" else "tab:gray", zorder=3)
         ax.annotate(label(r), (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
         if r["default"] == "1":

@@ -9,13 +9,22 @@
 // never changes a result; for colour-only frames the threshold is raised to
 // the window's low end (skip_floor), which changes only values below it.
 // A ray whose max reaches the volume's own max stops there (done_at).
+//
+// MIP_MODE (DESIGN.md "Accuracy"): 0 sampled, the max of the samples;
+// 1 the max of the trilinear interpolant, from the cells each ray crosses
+// (mip_refine.h): exact, or within refine_tolerance of it (refined).
+// Rays whose chord holds no lattice sample count as misses in every mode.
 
 #include "shared/params.h"
 #include "shared/ray.h"
 #include "shared/sampling.h"
 #include "shared/lut.h"
 
-#include "packet_march.h"
+#include "mip_refine.h"
+
+#ifndef MIP_MODE
+#define MIP_MODE 1
+#endif
 
 
 __kernel void overview(__global const CuOverview* cam_in, __global const CuVolume* volumes,
@@ -38,6 +47,7 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
   // Per-lane ray set-up (scalar; cheap next to the march).
   float ox[LANES], oy[LANES], oz[LANES], dx[LANES], dy[LANES], dz[LANES];
   int k0a[LANES], k1a[LANES];
+  float t0a[LANES], t1a[LANES];  // the chord through the box (NaN: none)
   int kmin = CU_NO_SAMPLE, kmax = -CU_NO_SAMPLE;
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
@@ -56,14 +66,23 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
     float t0 = 0.0f, t1 = 0.0f;
     const bool hit = px < W && py < H && ray_index_box(oi, di, nx, ny, nz, tmin, INFINITY, &t0, &t1);
     packet_lane_range(l, hit, t0, t1, dt, k0a, k1a, &kmin, &kmax);
+    t0a[l] = hit ? t0 : NAN;
+    t1a[l] = hit ? t1 : NAN;
   }
 
-  float vmax_a[LANES];
-  int kbest_a[LANES];
+  // Per lane: the max (stored units) and the t of the max (NaN: none).
+  float vmax_a[LANES], tbest_a[LANES];
   // A lane stops once its max reaches done_at (the volume's max): a later
   // sample can only tie it, and a tie keeps the first (the same outputs).
+#if MIP_MODE == 0
+  int kbest_a[LANES];
   mip_march_until(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, k0a, k1a, kmin, kmax, dt, cam.skip_floor, cam.done_at,
                   vmax_a, kbest_a CU_STATS_ARG);
+  for (int l = 0; l < LANES; ++l) tbest_a[l] = kbest_a[l] == CU_NO_SAMPLE ? NAN : (float)kbest_a[l] * dt;
+#else
+  mip_march_cells(&vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0a, t1a, cam.skip_floor, cam.done_at,
+                  cam.refine_tolerance, vmax_a, tbest_a CU_STATS_ARG);
+#endif
   for (int l = 0; l < LANES; ++l) {
     const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
     if (px >= W || py >= H) continue;
@@ -74,9 +93,9 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
       out_rgba[o] = (uchar4)(0, 0, 0, 0);
       continue;
     }
-    // The ray met the box: its max is the max of its samples (colour-only
-    // frames may have skipped everything below the floor: value = floor).
-    const bool found = kbest_a[l] != CU_NO_SAMPLE;
+    // The ray met the box: its max (colour-only frames may have skipped
+    // everything below the floor: value = floor).
+    const bool found = !isnan(tbest_a[l]);
     const float stored = found ? vmax_a[l] : cam.skip_floor;
     const float value = vol.value_offset + vol.value_scale * stored;
     const float3 p = image_plane_point(c, right, up, W, H, cam.pixel_mm, px, py);
@@ -85,7 +104,7 @@ __kernel void overview(__global const CuOverview* cam_in, __global const CuVolum
       o3 = eye;
       d3 = normalize(p - eye);
     }
-    const float3 pos = o3 + d3 * ((float)kbest_a[l] * dt);
+    const float3 pos = o3 + d3 * tbest_a[l];
     out_value[o] = found ? value : NAN;
     out_position[o] = found ? (float4)(pos, dot(pos - c, fwd)) : (float4)(NAN, NAN, NAN, NAN);
     const float3 rgb = lut_rgb(cam.lut, window_unit(value, cam.window_lo, cam.window_hi));

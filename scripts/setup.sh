@@ -20,6 +20,8 @@ packages=(
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data
+  # nibabel's small test volumes (tests/data/standard.nii.gz, 4x5x7): closeup-bench accuracy.
+  python3-nibabel
   # closeup-bench accuracy plots its CSVs with matplotlib (Debian python3).
   python3-matplotlib
   # bench/vtk_mip.py: VTK's CPU fixed-point MIP beside the overview's.

@@ -1,7 +1,8 @@
 // Determinism (issue 11 item 7): the same scene on the same device renders
 // the same bytes every time — fresh renderers, fresh device buffers, the
 // Figure-1 scene on the phantom with every pass — and the packet widths
-// agree with each other within float rounding.
+// agree with each other within float rounding, in every MIP mode
+// (sampled, refined, exact).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,9 +23,10 @@ struct Rendered {
   OverviewImage overview;
 };
 
-Rendered render_figure1(const Phantom& ph, int packet) {
+Rendered render_figure1(const Phantom& ph, int packet, MipMode mip) {
   Scene scene = figure1_scene(ph, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
   scene.image = {192, 160};
+  scene.overview.mip = mip;
   SceneVolumes vols;
   vols.by_index.push_back(std::make_unique<Volume>(ph.ct));
   vols.by_index.push_back(std::make_unique<Volume>(ph.pet));
@@ -51,8 +53,10 @@ bool same_bytes(const void* a, const void* b, size_t n) { return std::memcmp(a, 
 
 TEST(Determinism, SameSceneSameBytesEveryRun) {
   const Phantom ph = make_phantom(0.2);
-  const Rendered a = render_figure1(ph, 0);
-  const Rendered b = render_figure1(ph, 0);
+  for (MipMode mip : {MipMode::Sampled, MipMode::Refined, MipMode::Exact}) {
+  SCOPED_TRACE(mip_mode_name(mip));
+  const Rendered a = render_figure1(ph, 0, mip);
+  const Rendered b = render_figure1(ph, 0, mip);
   ASSERT_EQ(a.rgba.size(), size_t(192) * 160 * 4);
   EXPECT_EQ(a.rgba, b.rgba);
   EXPECT_EQ(a.ids, b.ids);
@@ -63,6 +67,7 @@ TEST(Determinism, SameSceneSameBytesEveryRun) {
   EXPECT_TRUE(same_bytes(a.overview.value.data(), b.overview.value.data(), a.overview.value.size() * sizeof(float)));
   EXPECT_TRUE(same_bytes(a.overview.position.data(), b.overview.position.data(),
                          a.overview.position.size() * sizeof(glm::vec4)));
+  }
 }
 
 // Different packet widths march the same lattice with the same arithmetic
@@ -70,10 +75,12 @@ TEST(Determinism, SameSceneSameBytesEveryRun) {
 // difference is reported and bounded.
 TEST(Determinism, PacketWidthsAgree) {
   const Phantom ph = make_phantom(0.2);
-  const Rendered base = render_figure1(ph, 1);
+  for (MipMode mip : {MipMode::Sampled, MipMode::Refined, MipMode::Exact}) {
+  const Rendered base = render_figure1(ph, 1, mip);
   for (int packet : kPacketWidths) {
     if (packet == 1) continue;
-    const Rendered r = render_figure1(ph, packet);
+    SCOPED_TRACE(std::string(mip_mode_name(mip)) + " packet " + std::to_string(packet));
+    const Rendered r = render_figure1(ph, packet, mip);
     EXPECT_EQ(r.ids, base.ids) << "packet " << packet;
     double worst_value = 0, worst_colour = 0;
     for (size_t i = 0; i < base.overview.value.size(); ++i) {
@@ -86,9 +93,11 @@ TEST(Determinism, PacketWidthsAgree) {
         worst_colour = std::max(worst_colour, double(glm::length(glm::vec3(base.closeup_rgba[i]) -
                                                                  glm::vec3(r.closeup_rgba[i]))));
     const double range = ph.ct.max_value() - ph.ct.min_value();
-    RecordProperty("max_overview_diff_packet_" + std::to_string(packet), std::to_string(worst_value));
-    EXPECT_LE(worst_value, 1e-3 * range) << "packet " << packet;
-    EXPECT_LE(worst_colour, 5e-3) << "packet " << packet;
+    RecordProperty(std::string("max_overview_diff_") + mip_mode_name(mip) + "_packet_" + std::to_string(packet),
+                   std::to_string(worst_value));
+    EXPECT_LE(worst_value, 1e-3 * range);
+    EXPECT_LE(worst_colour, 5e-3);
+  }
   }
 }
 

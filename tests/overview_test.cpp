@@ -117,6 +117,7 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
     for (const auto& pass : passes) {
       OverviewRequest req;
       req.step = s.step;
+      req.mip = MipMode::Sampled;  // the reference's max of the samples
       pass->run(cam, dv, req);
       const OverviewImage img = pass->read();
       const Comparison c = compare(vol, img, rc, cam, s.step, tol);
@@ -167,11 +168,12 @@ TEST(Overview, CameraMatchesConventions) {
 }
 
 OverviewImage render(ClContext& cl, const Volume& vol, const OverviewSettings& s, int w, int h, int packet,
-                     bool skip = true, bool raw = true, glm::dvec2 window = {0, 1}) {
+                     bool skip = true, bool raw = true, glm::dvec2 window = {0, 1}, MipMode mip = MipMode::Refined) {
   DeviceVolumes dv(cl, {&vol});
   OverviewPass pass(cl, packet, skip);
   OverviewRequest req;
   req.step = s.step;
+  req.mip = mip;
   req.raw = raw;
   req.window = window;
   pass.run(make_overview_camera(s, vol, w, h), dv, req);
@@ -239,7 +241,7 @@ TEST(Overview, ThinAndConstantVolumes) {
       s.view = v;
       s.step = 0.25;
       // 25 px: the middle row's rays run through the slab's mid-plane edge-on.
-      const OverviewImage img = render(cl, thin, s, 25, 25, packet);
+      const OverviewImage img = render(cl, thin, s, 25, 25, packet, true, true, {0, 1}, MipMode::Sampled);
       const auto rc = reference::reference_camera(s, thin, 25, 25);
       const auto ref = reference::reference_overview(thin, rc, 0.25);
       int hits = 0;
@@ -299,19 +301,23 @@ TEST(Overview, NonFiniteVoxelsAreIgnored) {
 
 // Brick skipping (running max, and the window floor for colour-only
 // frames) must not change a result: compare with a kernel that marches every
-// sample. Same samples, same arithmetic, so the outputs are identical.
+// sample. Same samples, same arithmetic, so the outputs are identical, in
+// every MIP mode (refined and exact solve the same cells: those skipped
+// cannot raise the max).
 TEST(Overview, BrickSkippingChangesNothing) {
   ClContext& cl = test_context();
   const Volume vol = blob_volume({70, 60, 50}, oblique_affine({1.0, 1.0, 2.0}, 10.0, {0, 0, 0}), 99);
-  const double lo = vol.min_value() + 0.4 * (vol.max_value() - vol.min_value());
-  for (int packet : kPacketWidths) {
+  const glm::dvec2 win{vol.min_value() + 0.4 * (vol.max_value() - vol.min_value()), vol.max_value()};
+  for (int packet : kPacketWidths)
+  for (MipMode mip : {MipMode::Sampled, MipMode::Refined, MipMode::Exact}) {
+    SCOPED_TRACE(std::string(mip_mode_name(mip)) + " packet " + std::to_string(packet));
     OverviewSettings s;
     s.azimuth_deg = 30;
     s.elevation_deg = 20;
     s.perspective = packet == 1;
-    const OverviewImage a = render(cl, vol, s, 64, 48, packet, true, true, {lo, vol.max_value()});
-    const OverviewImage b = render(cl, vol, s, 64, 48, packet, false, true, {lo, vol.max_value()});
-    const OverviewImage c = render(cl, vol, s, 64, 48, packet, true, false, {lo, vol.max_value()});
+    const OverviewImage a = render(cl, vol, s, 64, 48, packet, true, true, win, mip);
+    const OverviewImage b = render(cl, vol, s, 64, 48, packet, false, true, win, mip);
+    const OverviewImage c = render(cl, vol, s, 64, 48, packet, true, false, win, mip);
     int n = 0;
     for (size_t i = 0; i < a.value.size(); ++i) {
       if (std::isnan(b.value[i])) {

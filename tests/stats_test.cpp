@@ -49,11 +49,11 @@ TEST(Stats, CountingChangesNoPixel) {
   const OverviewCamera cam = small_camera(a.ct, 40, 36);
   for (int p : kPacketWidths) {
     OverviewPass off(cl, p, true, false), on(cl, p, true, true);
-    for (int exact = 0; exact < 2; ++exact)
+    for (int exact = 0; exact < 3; ++exact)
       for (int raw = 0; raw < 2; ++raw) {
         OverviewRequest req;
         req.window = {-160, 240};
-        req.exact = exact;
+        req.mip = MipMode(exact);
         req.raw = raw;
         off.run(cam, dv, req);
         const OverviewImage x = off.read();
@@ -120,6 +120,7 @@ TEST(Stats, OverviewSamplesAreTakenOrSkippedInBricks) {
   OverviewRequest req;
   req.window = {-160, 240};
   req.stop_at_max = false;
+  req.mip = MipMode::Sampled;  // lattice samples (the cell walks count cells)
   uint64_t rays = 0, total = 0;
   for (int p : kPacketWidths) {
     OverviewPass skip(cl, p, true, true), all(cl, p, false, true);
@@ -160,10 +161,10 @@ TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
   const OverviewCamera cam = small_camera(ball, 48, 40);
   for (int p : kPacketWidths) {
     OverviewPass pass(cl, p, true, true);
-    for (int exact = 0; exact < 2; ++exact) {
+    for (int exact = 0; exact < 3; ++exact) {
       OverviewRequest req;
       req.window = {0, 1000};
-      req.exact = exact;
+      req.mip = MipMode(exact);
       req.stop_at_max = false;
       pass.run(cam, dv, req);
       const OverviewImage a = pass.read();
@@ -177,14 +178,17 @@ TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
       EXPECT_TRUE(same_bytes(a.position.data(), b.position.data(), n * sizeof(glm::vec4))) << p << exact;
       EXPECT_TRUE(same_bytes(a.rgba.data(), b.rgba.data(), n * 4)) << p << exact;
       EXPECT_EQ(stop.rays, all.rays) << p << exact;
-      if (!exact) {
+      if (MipMode(exact) == MipMode::Sampled) {
         EXPECT_EQ(all.stopped(), 0u) << p;
         EXPECT_EQ(stop.total, all.total) << p;
         // Rays through the ball's core stop there: a good share of all samples.
         EXPECT_GT(double(stop.stopped()) / double(stop.total), 0.05) << p;
         EXPECT_LT(stop.taken, all.taken) << p;
       } else {
-        EXPECT_LT(stop.total, all.total) << p;  // cells never reached
+        // The cell walks: once a lane holds the volume's max, every brick
+        // ahead is crossed in one step anyway (its max cannot beat it), so
+        // the stop saves at most that.
+        EXPECT_LE(stop.total, all.total) << p;
       }
     }
   }
@@ -192,8 +196,9 @@ TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
 
 // Beyond bricks (issue 9 item 5): the coarse level of the brick grid (4^3
 // bricks a cell). MIP rays cross empty coarse cells in one look-up, with
-// the same outputs to the byte (overview raw and colour-only, MIP closeups)
-// and the same samples taken, in fewer look-ups.
+// the same outputs to the byte (overview raw and colour-only, sampled and
+// by cells; MIP closeups) and the same samples or cells taken, in fewer
+// look-ups.
 TEST(Stats, CoarseCellsChangeNoPixelAndSaveLookups) {
   ClContext& cl = test_context();
   // 130^3 voxels (9^3 bricks, 3^3 coarse cells over [0, 64), [64, 128) and
@@ -215,10 +220,12 @@ TEST(Stats, CoarseCellsChangeNoPixelAndSaveLookups) {
   c.center_px = glm::dvec2(24, 24);
   for (int p : kPacketWidths) {
     OverviewPass pass(cl, p, true, true);
-    for (int raw = 0; raw < 2; ++raw) {
+    for (int raw = 0; raw < 2; ++raw)
+    for (MipMode mip : {MipMode::Sampled, MipMode::Exact}) {
       OverviewRequest req;
       req.window = {0, 1000};
       req.raw = raw;
+      req.mip = mip;
       req.stop_at_max = false;  // every ray marches on: the look-ups are the coarse level's alone
       pass.run(cam, plain, req);
       const OverviewImage a = pass.read();
@@ -231,7 +238,8 @@ TEST(Stats, CoarseCellsChangeNoPixelAndSaveLookups) {
       EXPECT_TRUE(same_bytes(a.position.data(), b.position.data(), n * sizeof(glm::vec4))) << p << raw;
       EXPECT_TRUE(same_bytes(a.rgba.data(), b.rgba.data(), n * 4)) << p << raw;
       EXPECT_EQ(nb.taken, na.taken) << p << raw;
-      EXPECT_EQ(nb.brick, na.brick) << p << raw;
+      // (The cell walk counts its jumps, which the coarse level makes fewer.)
+      if (mip == MipMode::Sampled) EXPECT_EQ(nb.brick, na.brick) << p << raw;
       EXPECT_LT(double(nb.lookups), 0.8 * double(na.lookups)) << p << raw;
     }
     CloseupPass cp(cl, true, p, true);

@@ -52,13 +52,16 @@ commands:
   render --volume NAME=PATH [--volume NAME=PATH ...] --reference NAME
          [--view V] [--azimuth DEG] [--elevation DEG] [--size WxH]
          [--fov-mm F] [--center-mm X,Y,Z] [--step S] [--window LO,HI|PRESET]
-         [--lut L] [--perspective] [--exact-mip] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
+         [--lut L] [--perspective] [--mip sampled|refined|exact] [--transform NAME=FILE] --out IMAGE [--raw-out DIR] [--device D]
          [--stats]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
       Windows in data units (a PET with an SUV factor: SUV) or a preset:
       CT soft-tissue lung bone brain liver, PT suv-0-5 suv-0-10 suv-0-15,
       any auto (the MIP's 1st-99.5th percentile, the default but for PET).
+      --mip: each ray's max of its samples (sampled, at --step), or of the
+      trilinear interpolant, within 0.05% of the range (refined, the default)
+      or exact (exact).
   view [SESSION.json | --volume NAME=PATH ... --reference NAME [--transform NAME=FILE]]
        [--replay EVENTS.jsonl [--screenshot OUT.png] [--save-session OUT.json]] [--stats]
       Opens the interactive viewer (a window of the scene's image size; h or F1
@@ -287,7 +290,7 @@ namespace {
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
             {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
-             "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
+             "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform", "mip"},
             {"perspective", "exact-mip", "verbose", "stats"}, {"volume", "transform"});
   const auto out = a.get("out");
   if (!out) throw Error("render needs --out IMAGE");
@@ -324,7 +327,8 @@ int cmd_render(int argc, char** argv) {
     s.window = *v;
   }
   if (a.has("perspective")) s.perspective = true;
-  if (a.has("exact-mip")) s.exact_mip = true;
+  if (a.has("exact-mip")) s.mip = MipMode::Exact;  // the older spelling of --mip exact
+  if (auto m = a.get("mip")) s.mip = parse_mip_mode(*m);
   if (auto v = a.size("size")) {
     if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *a.get("size") + "' must be at least 1x1");
     scene.image.width = v->x;

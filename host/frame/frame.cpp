@@ -135,7 +135,6 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   f.stats.samples_counted = count_samples_;
   if (count_samples_ && f.timings.overview_cast) {
     f.stats.overview_samples = overview_.counts();
-    f.stats.overview_exact = scene.overview.exact_mip;
   }
   if (count_samples_ && f.timings.closeups_cast) f.stats.closeup_samples = closeups_.counts();
 }
@@ -204,7 +203,7 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   OverviewRequest req;
   req.volume = ref_dev;
   req.step = scene.overview.step;
-  req.exact = scene.overview.exact_mip;
+  req.mip = scene.overview.mip;
   req.window = overview_window(scene, vols, shown_[size_t(ref_dev)], f.camera.forward);
   req.lut = scene.overview.lut ? *scene.overview.lut : shown_[size_t(ref_dev)].lut;
   // The colour path (bricks below the window's floor skipped) unless the
@@ -228,7 +227,7 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   DirtyKey k;
   k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
-  k.add(req.volume).add(req.step).add(req.exact).add(req.window).add(req.lut);
+  k.add(req.volume).add(req.step).add(int(req.mip)).add(req.window).add(req.lut);
   // A raw cast serves a colour-only frame too.
   if (k.str() == keys_.overview && (overview_raw_ || !req.raw)) return;
   const auto t0 = Clock::now();

@@ -64,7 +64,7 @@ std::vector<std::string> format_frame_stats(const FrameStats& s) {
   out.push_back(cost("volumes", s.volumes));
   out.push_back(cost("overview", s.overview) + (s.overview_cast ? "" : " (not re-cast)"));
   if (s.samples_counted && s.overview_cast)
-    out.push_back(samples(s.overview_exact ? "cells (exact MIP)" : "samples", s.overview_samples));
+    out.push_back(samples("samples", s.overview_samples));
   out.push_back(cost("closeups", s.closeups) +
                 (s.closeups_cast ? format(", %zu tiles", s.closeup_tiles) : std::string(" (not re-cast)")));
   if (s.samples_counted && s.closeups_cast) {

@@ -29,7 +29,6 @@ struct FrameStats {
   size_t closeup_tiles = 0;       // CU_TILE^2-pixel tiles the closeup pass cast
   bool samples_counted = false;   // the counts below were taken
   SampleCounts overview_samples;  // trilinear cells with the exact MIP
-  bool overview_exact = false;
   SampleCounts closeup_samples;   // 3D closeups' samples, and the 2D ones' slab samples
   PassCost total() const;
 };

@@ -20,8 +20,16 @@ OverviewPass::OverviewPass(ClContext& cl, int packet, bool brick_skip, bool coun
     counters_ = std::make_unique<SampleCounters>(cl);
     stats_option_ = counters_->build_option();
   }
-  kernel_ = cl.kernel("overview.cl", march_options(packet_, brick_skip) + stats_option_, "overview");
+  options_ = march_options(packet_, brick_skip) + stats_option_;
+  kernel(MipMode::Refined);  // the default: built up front
   params_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuOverview));
+}
+
+// Refined and exact share the cell walk's build (kernels/mip_refine.h).
+ClKernel& OverviewPass::kernel(MipMode m) {
+  ClKernel& k = kernels_[m == MipMode::Sampled ? 0 : 1];
+  if (!k.get()) k = cl_.kernel("overview.cl", options_ + " -DMIP_MODE=" + (m == MipMode::Sampled ? "0" : "1"), "overview");
+  return k;
 }
 
 void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
@@ -61,6 +69,8 @@ void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols,
   p.skip_floor = -std::numeric_limits<float>::infinity();
   if (!req.raw) p.skip_floor = float((req.window.x - v.value_offset) / v.value_scale);
   p.done_at = req.stop_at_max ? vols.stored_max(size_t(req.volume)) : std::numeric_limits<float>::infinity();
+  // Stored values run from 0 (the volume's min) to stored_max.
+  p.refine_tolerance = req.mip == MipMode::Refined ? float(kRefineTolerance * vols.stored_max(size_t(req.volume))) : 0.0f;
   cl_.write(params_, sizeof(p), &p);
 
   const size_t n = size_t(cam.width) * cam.height;
@@ -72,8 +82,9 @@ void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols,
   }
   width_ = cam.width;
   height_ = cam.height;
-  set_args(kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
-  set_counter_arg(kernel_.get());
+  cl_kernel k = kernel(req.mip).get();
+  set_args(k, params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
+  set_counter_arg(k);
 }
 
 // The counting build's kernels take the counters as their last argument.
@@ -84,19 +95,11 @@ void OverviewPass::set_counter_arg(cl_kernel k) {
 void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {
   prepare(cam, vols, req);
   if (counters_) counters_->zero(cl_);
-  if (req.exact) {
-    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", stats_option_, "exact_mip");
-    set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
-    set_counter_arg(exact_kernel_.get());
-    run_2d(cl_, exact_kernel_.get(), size_t(cam.width), size_t(cam.height), CU_TILE, CU_TILE);
-    if (counters_) counts_ = counters_->read(cl_);
-    return;
-  }
   // CU_TILE x CU_TILE-pixel work-groups (best on PoCL), of packets of
   // PW x PH rays.
   const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
   const size_t gx = (size_t(cam.width) + pw - 1) / pw, gy = (size_t(cam.height) + ph - 1) / ph;
-  run_2d(cl_, kernel_.get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
+  run_2d(cl_, kernel(req.mip).get(), gx, gy, CU_TILE / pw, CU_TILE / ph);
   if (counters_) counts_ = counters_->read(cl_);
 }
 
@@ -110,19 +113,10 @@ glm::vec4 OverviewPass::pick(const OverviewCamera& cam, const DeviceVolumes& vol
   prepare(cam, vols, exact);
   // The pixel's work-group only, at the local size every run uses (PoCL
   // compiles a kernel per local size): its tile, with exact raw outputs.
-  if (req.exact) {
-    if (!exact_kernel_.get()) exact_kernel_ = cl_.kernel("exact_mip.cl", stats_option_, "exact_mip");
-    set_args(exact_kernel_.get(), params_, vols.params(), vols.voxels(), vols.bricks(), value_, position_, rgba_);
-    set_counter_arg(exact_kernel_.get());
-    const size_t local[2] = {CU_TILE, CU_TILE};
-    const size_t offset[2] = {size_t(px / CU_TILE) * CU_TILE, size_t(py / CU_TILE) * CU_TILE};
-    cl_.enqueue(exact_kernel_.get(), 2, offset, local, local);
-  } else {
-    const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
-    const size_t local[2] = {CU_TILE / pw, CU_TILE / ph};
-    const size_t offset[2] = {size_t(px / CU_TILE) * local[0], size_t(py / CU_TILE) * local[1]};
-    cl_.enqueue(kernel_.get(), 2, offset, local, local);
-  }
+  const size_t pw = CU_PACKET_WIDTH(packet_), ph = CU_PACKET_HEIGHT(packet_);
+  const size_t local[2] = {CU_TILE / pw, CU_TILE / ph};
+  const size_t offset[2] = {size_t(px / CU_TILE) * local[0], size_t(py / CU_TILE) * local[1]};
+  cl_.enqueue(kernel(req.mip).get(), 2, offset, local, local);
   const size_t i = size_t(py) * cam.width + px;
   glm::vec4 pos;
   cl_.read(position_, sizeof pos, &pos, i * sizeof pos);

@@ -1,4 +1,5 @@
-// Runs kernels/overview.cl: the overview MIP with volume-coordinate output.
+// Runs kernels/overview.cl: the overview MIP with volume-coordinate output,
+// sampled, refined or exact (MipMode, DESIGN.md "Accuracy").
 #pragma once
 
 #include <cstdint>
@@ -18,7 +19,7 @@ namespace closeup {
 struct OverviewImage {
   int width = 0, height = 0;
   std::vector<float> value;          // data units; NaN where the ray misses
-  std::vector<glm::vec4> position;   // world mm of the max sample, w = depth; NaN on a miss
+  std::vector<glm::vec4> position;   // world mm of the max, w = depth; NaN on a miss
   std::vector<uint8_t> rgba;         // colour after window and LUT; alpha 0 on a miss
 };
 
@@ -30,14 +31,17 @@ struct OverviewRequest {
   // Raw outputs wanted: value/position/depth must be exact. When false the
   // pass may also skip bricks below the window's low end.
   bool raw = true;
-  // The exact maximum of the trilinear interpolant along each ray
-  // (kernels/exact_mip.cl) instead of the max of its samples.
-  bool exact = false;
+  // The max of the samples, or of the trilinear interpolant (exact, or
+  // refined: within kRefineTolerance of it; kernels/mip_refine.h).
+  MipMode mip = MipMode::Refined;
   // A ray stops once its max reaches the volume's own max (nothing ahead
   // can raise it: no output changes). false: every ray marches to its end
   // (benchmarks measure what the stop saves).
   bool stop_at_max = true;
 };
+
+// The refined MIP's largest error, as a fraction of the volume's range.
+constexpr double kRefineTolerance = 5e-4;
 
 // The build options of a pass that marches packets (overview, closeups).
 std::string march_options(int packet, bool brick_skip);
@@ -72,8 +76,9 @@ class OverviewPass {
  private:
   ClContext& cl_;
   int packet_;
-  ClKernel kernel_;
-  ClKernel exact_kernel_;  // built on first use
+  ClKernel kernels_[2];  // sampled, the cell walk (refined, exact): each built on first use
+  std::string options_;  // their build options but the mode
+  ClKernel& kernel(MipMode m);
   std::unique_ptr<SampleCounters> counters_;  // with count_samples
   SampleCounts counts_;
   std::string stats_option_;  // the counting build's option ("" without)

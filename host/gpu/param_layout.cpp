@@ -12,7 +12,7 @@ static_assert(offsetof(CuVolume, brick_dims) == 64);
 static_assert(offsetof(CuVolume, voxel_offset) == 80);
 static_assert(offsetof(CuVolume, value_scale) == 88);
 static_assert(offsetof(CuVolume, min_spacing_mm) == 96);
-static_assert(sizeof(CuOverview) == 112);
+static_assert(sizeof(CuOverview) == 128);
 static_assert(offsetof(CuOverview, width) == 64);
 static_assert(offsetof(CuOverview, perspective) == 72);
 static_assert(offsetof(CuOverview, volume) == 76);

@@ -46,6 +46,9 @@ constexpr NameTable<View, 6> kViews{
     {{{View::Anterior, "anterior"}, {View::Posterior, "posterior"}, {View::Left, "left"},
       {View::Right, "right"}, {View::Superior, "superior"}, {View::Inferior, "inferior"}}}};
 
+constexpr NameTable<MipMode, 3> kMipModes{
+    "MIP mode", {{{MipMode::Sampled, "sampled"}, {MipMode::Refined, "refined"}, {MipMode::Exact, "exact"}}}};
+
 constexpr NameTable<CloseupKind, 2> kKinds{
     "closeup kind", {{{CloseupKind::Slice2D, "2d"}, {CloseupKind::Volume3D, "3d"}}}};
 
@@ -71,6 +74,8 @@ const char* lut_name(Lut l) { return kLuts.name(l); }
 Lut parse_lut(const std::string& s) { return kLuts.parse(s); }
 const char* view_name(View v) { return kViews.name(v); }
 View parse_view(const std::string& s) { return kViews.parse(s); }
+const char* mip_mode_name(MipMode m) { return kMipModes.name(m); }
+MipMode parse_mip_mode(const std::string& s) { return kMipModes.parse(s); }
 const char* closeup_kind_name(CloseupKind k) { return kKinds.name(k); }
 CloseupKind parse_closeup_kind(const std::string& s) { return kKinds.parse(s); }
 const char* style3d_name(Style3D s) { return kStyles3D.name(s); }

@@ -27,6 +27,13 @@ enum class View { Anterior, Posterior, Left, Right, Superior, Inferior };
 const char* view_name(View v);                // "anterior", ..., "inferior"
 View parse_view(const std::string& s);        // throws Error naming the value
 
+// How a MIP takes the max along a ray (DESIGN.md "Accuracy"): of its
+// samples; of the trilinear interpolant within 0.05% of the volume's range
+// (refined, the default); or exactly.
+enum class MipMode { Sampled, Refined, Exact };
+const char* mip_mode_name(MipMode m);         // "sampled", "refined", "exact"
+MipMode parse_mip_mode(const std::string& s); // throws Error naming the value
+
 // Transfer-function control point in data units (physical values).
 struct TfPoint {
   double value;
@@ -114,9 +121,7 @@ struct OverviewSettings {
   std::string window_preset;                  // as VolumeStyle::window_preset
   std::optional<Lut> lut;
   bool perspective = false;
-  // The exact maximum of the trilinear interpolant along each ray instead
-  // of the max of its samples (kernels/exact_mip.cl; `step` then unused).
-  bool exact_mip = false;
+  MipMode mip = MipMode::Refined;
 };
 
 // Overview camera orientation (DESIGN.md "Overview camera") as the

@@ -398,7 +398,9 @@ void read_overview(const Reader& r, const Json& j, Scene& scene) {
   if (const Json* w = o.get("window"))
     read_window(r, *w, o.path("window"), find_volume(scene, ov.reference)->modality, ov.window, ov.window_preset);
   if (auto p = o.opt_bool("perspective")) ov.perspective = *p;
-  if (auto e = o.opt_bool("exact_mip")) ov.exact_mip = *e;
+  // "exact_mip": true, the older key, reads as "mip": "exact".
+  if (auto e = o.opt_bool("exact_mip"); e && *e) ov.mip = MipMode::Exact;
+  if (auto m = o.opt_name("mip", parse_mip_mode)) ov.mip = *m;
   o.finish();
 }
 
@@ -800,7 +802,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   if (o.lut) ov["lut"] = lut_name(*o.lut);
   if (Json w = window_json(o.window, o.window_preset); !w.is_null()) ov["window"] = w;
   ov["perspective"] = o.perspective;
-  if (o.exact_mip) ov["exact_mip"] = true;
+  ov["mip"] = mip_mode_name(o.mip);
   root["overview"] = ov;
 
   Json cs = Json::array();

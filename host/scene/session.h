@@ -12,7 +12,9 @@
 //             "auto", ...)
 //   image     {width, height}                                  (optional)
 //   overview  {reference, view, azimuth, elevation, fov_mm, center_mm,
-//              step, lut, window, perspective, exact_mip}     (optional)
+//              step, lut, window, perspective, mip}           (optional)
+//             mip "sampled"|"refined"|"exact" (scene.h MipMode; default refined); the older
+//             "exact_mip": true reads as "exact"
 //   closeups  [{kind "2d"|"3d", volumes [names], style, center_mm, size_mm,
 //              3D: rotation [w,x,y,z], iso_value, radius_px;
 //              2D: alignment, normal, thickness_mm, slab "mip"|"mean", size_px;

@@ -42,6 +42,10 @@ typedef struct CuOverview {
   // Stored units: a ray whose max reaches this stops (the volume's own max:
   // nothing ahead can raise it, so no output changes); +inf never stops.
   float done_at;
+  // Stored units: the refined MIP solves a cell only where its corners
+  // exceed the running max by more than this (0: exact; unused sampled).
+  float refine_tolerance;
+  int pad0, pad1, pad2;
 } CuOverview;
 
 

@@ -22,10 +22,10 @@
 // (iso bisection, gradients) are not lattice samples and are not counted.
 // 2D closeups count their slab samples apart: pixels, total (every slab
 // sample of every volume) and taken (those inside the volume's box).
-// The exact MIP (exact_mip.cl) counts trilinear cells instead of samples:
-// total = cells the ray crosses, taken = cells whose cubic it solved,
-// brick = cells inside skipped bricks; the rest were rejected by their
-// corners (they cannot raise the max).
+// The refined and exact MIP (mip_refine.h) count trilinear cells instead of
+// samples: total = cells the ray visits, taken = cells whose cubic it
+// solved, brick = bricks it crossed in one step; the rest were rejected by
+// their corners (they cannot raise the max enough).
 #ifndef CLOSEUP_STATS_H
 #define CLOSEUP_STATS_H
 

@@ -1,0 +1,308 @@
+// Refined and exact MIP in packets (DESIGN.md "Accuracy"): the maximum of
+// the trilinear interpolant along each ray, not of samples. Inside one
+// trilinear cell the interpolant along a ray is a cubic in t, so its maximum
+// over the ray's stretch in the cell lies at an end of the stretch or at a
+// root of the cubic's derivative (packet_cell_max).
+//
+// Each lane walks the cells its ray crosses (a 3D DDA per lane, the lanes in
+// lockstep) and solves the cells whose corner maximum could beat its running
+// max: by any amount (exact), or by more than a tolerance (refined: the max
+// is then below the exact one by at most that). Bricks whose max cannot are
+// crossed in one step; neither skip changes a result.
+//
+// Cells along one axis (the clamped sampling of DESIGN.md): region r = -1
+// is the border half-voxel below voxel 0, r = 0 .. n-2 the cell [r, r + 1],
+// r = n - 1 the border half-voxel above voxel n - 1; in a border region the
+// coordinate is constant. OpenCL C only.
+#ifndef CLOSEUP_MIP_REFINE_H
+#define CLOSEUP_MIP_REFINE_H
+
+#include "packet_march.h"
+
+// A brick's max, in the gathers below (brk: the volume's brick grid).
+#define REFINE_BRICK_MAX(i) (float)brk[i].y
+#define REFINE_COARSE_MAX(i) (float)crs[i].y  // crs: its coarse level
+
+// The 8 corners of each lane's cell at base voxel (ix, iy, iz), x fastest:
+// k[0] = (0,0,0), k[1] = (1,0,0), k[2] = (0,1,0), ... k[7] = (1,1,1).
+void packet_corners(const PacketVolume* v, intv ix, intv iy, intv iz, realv* k) {
+  __global const ushort* vox = v->vox;
+  const intv b0 =
+      (((ix >> CU_BRICK_SHIFT) + v->bnx * ((iy >> CU_BRICK_SHIFT) + v->bny * (iz >> CU_BRICK_SHIFT))) *
+       CU_BRICK_VOXELS) +
+      (ix & (CU_BRICK - 1)) + CU_BRICK_STORED * ((iy & (CU_BRICK - 1)) + CU_BRICK_STORED * (iz & (CU_BRICK - 1)));
+  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+#if VOXEL_PAIRS && PACKET > 1
+  // One unaligned 32-bit load per x-pair (packet_trilinear).
+  const uintv q00 = GATHER(uintv, PAIR_AT, b0), q10 = GATHER(uintv, PAIR_AT, b0 + dy1),
+              q01 = GATHER(uintv, PAIR_AT, b0 + dz1), q11 = GATHER(uintv, PAIR_AT, b0 + dz1 + dy1);
+  k[0] = TO_REAL_U(q00 & 0xffffu), k[1] = TO_REAL_U(q00 >> 16);
+  k[2] = TO_REAL_U(q10 & 0xffffu), k[3] = TO_REAL_U(q10 >> 16);
+  k[4] = TO_REAL_U(q01 & 0xffffu), k[5] = TO_REAL_U(q01 >> 16);
+  k[6] = TO_REAL_U(q11 & 0xffffu), k[7] = TO_REAL_U(q11 >> 16);
+#else
+#define VOX_AT(i) (float)vox[i]
+  k[0] = GATHERF(VOX_AT, b0), k[1] = GATHERF(VOX_AT, b0 + 1);
+  k[2] = GATHERF(VOX_AT, b0 + dy1), k[3] = GATHERF(VOX_AT, b0 + dy1 + 1);
+  k[4] = GATHERF(VOX_AT, b0 + dz1), k[5] = GATHERF(VOX_AT, b0 + dz1 + 1);
+  k[6] = GATHERF(VOX_AT, b0 + dz1 + dy1), k[7] = GATHERF(VOX_AT, b0 + dz1 + dy1 + 1);
+#endif
+}
+
+// The interpolant of corners k at local coordinates (u, v, w) in [0, 1]
+// (the same mixes as packet_trilinear).
+realv corner_mix(const realv* k, realv u, realv v, realv w) {
+  const realv e00 = mix(k[0], k[1], u), e10 = mix(k[2], k[3], u);
+  const realv e01 = mix(k[4], k[5], u), e11 = mix(k[6], k[7], u);
+  return mix(mix(e00, e10, v), mix(e01, e11, v), w);
+}
+
+realv corner_max(const realv* k) {
+  return fmax(fmax(fmax(k[0], k[1]), fmax(k[2], k[3])), fmax(fmax(k[4], k[5]), fmax(k[6], k[7])));
+}
+
+// One lane's cell in its ray's terms: the region per axis, the t-interval
+// [lo, hi] the ray spends in it, and the local coordinate along each axis
+// at t: u = ua + bu (t - lo) (bu = 0 in a border region).
+typedef struct {
+  intv rx, ry, rz;
+  realv lo, hi;
+  realv ua, va, wa, bu, bv, bw;
+} PacketCell;
+
+// The ray's direction in index space and its inverse, per lane.
+typedef struct {
+  realv ix, iy, iz;  // 1 / direction (inf where 0)
+} PacketInverse;
+
+intv axis_region(realv x, realv h) { return TO_INT(clamp(floor(x), (realv)-1.0f, h)); }
+
+// The t-interval of region r along one axis (origin o, direction d, its
+// inverse id, last index h), intersected into [*lo, *hi]; *exit: where the
+// ray leaves the region (inf when parallel).
+void axis_interval(realv o, realv d, realv id, intv r, realv h, realv* lo, realv* hi, realv* exit) {
+  const realv rf = TO_REAL(r);
+  const realv xl = select((realv)(-INFINITY), rf, r >= 0);
+  const realv xh = select((realv)INFINITY, rf + 1.0f, rf < h);
+  const realv ta = (xl - o) * id, tb = (xh - o) * id;
+  const intv flat = d == 0.0f;
+  const realv enter = select(select(tb, ta, d > 0.0f), (realv)(-INFINITY), flat);
+  *exit = select(select(ta, tb, d > 0.0f), (realv)INFINITY, flat);
+  *lo = fmax(*lo, enter);
+  *hi = fmin(*hi, *exit);
+}
+
+// Lane's local coordinate along one axis at t = lo in region r.
+void axis_local(realv o, realv d, intv r, realv h, realv lo, realv* ua, realv* bu) {
+  const intv inside = (r >= 0) & (TO_REAL(r) < h);
+  *ua = select((realv)0.0f, o + d * lo - TO_REAL(r), inside);
+  *bu = select((realv)0.0f, d, inside);
+}
+
+// Cell (rx, ry, rz) of each lane, clipped to [lo, hi].
+PacketCell packet_cell(const PacketVolume* v, const PacketInverse* inv, intv rx, intv ry, intv rz, realv lo,
+                       realv hi, realv* ex, realv* ey, realv* ez) {
+  PacketCell c;
+  c.rx = rx, c.ry = ry, c.rz = rz;
+  c.lo = lo, c.hi = hi;
+  axis_interval(v->ox, v->dx, inv->ix, rx, v->hx, &c.lo, &c.hi, ex);
+  axis_interval(v->oy, v->dy, inv->iy, ry, v->hy, &c.lo, &c.hi, ey);
+  axis_interval(v->oz, v->dz, inv->iz, rz, v->hz, &c.lo, &c.hi, ez);
+  axis_local(v->ox, v->dx, rx, v->hx, c.lo, &c.ua, &c.bu);
+  axis_local(v->oy, v->dy, ry, v->hy, c.lo, &c.va, &c.bv);
+  axis_local(v->oz, v->dz, rz, v->hz, c.lo, &c.wa, &c.bw);
+  return c;
+}
+
+// The maximum of cell c's interpolant (corners k, their max cmax) along
+// each lane's ray over [c.lo, c.hi]: raises *best (and *tbest, the t of
+// the max) in the lanes of `mask` where it is larger. Candidates: both ends
+// and the roots of the cubic's derivative inside; a value never exceeds
+// the corners (rounding clamped).
+void packet_cell_max(const PacketCell* c, const realv* k, realv cmax, intv mask, realv* best, realv* tbest) {
+  const realv u0 = c->ua, v0 = c->va, w0 = c->wa, du = c->bu, dv = c->bv, dw = c->bw;
+  // Trilinear as a0 + a1 u + a2 v + a3 w + a4 uv + a5 uw + a6 vw + a7 uvw.
+  const realv a1 = k[1] - k[0], a2 = k[2] - k[0], a3 = k[4] - k[0];
+  const realv a4 = k[3] - k[2] - k[1] + k[0], a5 = k[5] - k[4] - k[1] + k[0], a6 = k[6] - k[4] - k[2] + k[0];
+  const realv a7 = k[7] - k[6] - k[5] - k[3] + k[4] + k[2] + k[1] - k[0];
+  // f'(s) = q0 + q1 s + q2 s^2, s = t - lo.
+  const realv q0 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
+                   a6 * (v0 * dw + w0 * dv) + a7 * (du * v0 * w0 + dv * u0 * w0 + dw * u0 * v0);
+  const realv q1 =
+      2.0f * (a4 * du * dv + a5 * du * dw + a6 * dv * dw + a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0));
+  const realv q2 = 3.0f * a7 * du * dv * dw;
+  const realv L = c->hi - c->lo;
+  const intv quad = fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f);
+  const realv disc = q1 * q1 - 4.0f * q2 * q0;
+  // Numerically stable pair of roots; the linear root where f' is linear.
+  const realv qq = -0.5f * (q1 + copysign(sqrt(fmax(disc, (realv)0.0f)), q1));
+  const realv r0 = select(-q0 / q1, qq / q2, quad);
+  const realv r1 = select(r0, q0 / qq, quad & (qq != 0.0f));
+  const intv real_roots = select(q1 != 0.0f, disc >= 0.0f, quad);
+  const realv s0 = select((realv)0.0f, r0, real_roots & (r0 > 0.0f) & (r0 < L));
+  const realv s1 = select((realv)0.0f, r1, real_roots & (r1 > 0.0f) & (r1 < L));
+  const realv cand[4] = {(realv)0.0f, L, s0, s1};
+  for (int i = 0; i < 4; ++i) {
+    const realv s = cand[i];
+    const realv f = fmin(cmax, corner_mix(k, clamp(u0 + du * s, (realv)0.0f, (realv)1.0f),
+                                          clamp(v0 + dv * s, (realv)0.0f, (realv)1.0f),
+                                          clamp(w0 + dw * s, (realv)0.0f, (realv)1.0f)));
+    const intv better = mask & (f > *best);
+    *best = select(*best, f, better);
+    *tbest = select(*tbest, c->lo + s, better);
+  }
+}
+
+// Loads cell c's corners and solves it where its corners could raise the
+// max by more than `tolerance` and above `floor` (lanes in mask with a
+// non-empty interval).
+void packet_refine_cell(const PacketVolume* v, const PacketCell* c, intv mask, float floor, float tolerance,
+                        realv* best, realv* tbest CU_STATS_PARAM) {
+  mask &= c->lo <= c->hi;
+  if (!ANY(mask)) return;
+  realv k[8];
+  packet_corners(v, clamp(c->rx, (intv)0, TO_INT(v->hx)), clamp(c->ry, (intv)0, TO_INT(v->hy)),
+                 clamp(c->rz, (intv)0, TO_INT(v->hz)), k);
+  const realv cmax = corner_max(k);
+  const intv gate = mask & (cmax > fmax(*best + tolerance, (realv)floor));
+  CU_COUNT_TAKEN(gate);
+  if (ANY(gate)) packet_cell_max(c, k, cmax, gate, best, tbest);
+}
+
+// Steps each lane in `mask` from its cell into the next along its ray:
+// across the face it leaves first (exit times ex, ey, ez).
+void packet_next_cell(const PacketVolume* v, intv mask, realv ex, realv ey, realv ez, intv* rx, intv* ry, intv* rz) {
+  const intv on_x = mask & (ex <= ey) & (ex <= ez);
+  const intv on_y = mask & (!on_x) & (ey <= ez);
+  const intv on_z = mask & (!on_x) & (!on_y);
+  *rx += select((intv)0, select((intv)-1, (intv)1, v->dx > 0.0f), on_x);
+  *ry += select((intv)0, select((intv)-1, (intv)1, v->dy > 0.0f), on_y);
+  *rz += select((intv)0, select((intv)-1, (intv)1, v->dz > 0.0f), on_z);
+}
+
+// The box of 2^shift cells per axis around each lane's cell (a brick, or a
+// coarse cell of bricks; the first and last along an axis take the border
+// regions too): where the lane's ray leaves it, and the region it enters
+// along that exit axis (*ax; -1: it never does).
+realv packet_box_leave(const PacketVolume* v, const PacketInverse* inv, intv rx, intv ry, intv rz, intv shift,
+                       intv* ax, intv* next) {
+  realv best_t = (realv)INFINITY;
+  *ax = (intv)-1;
+  *next = (intv)0;
+  for (int a = 0; a < 3; ++a) {
+    const intv r = a == 0 ? rx : a == 1 ? ry : rz;
+    const realv h = a == 0 ? v->hx : a == 1 ? v->hy : v->hz;
+    const realv o = a == 0 ? v->ox : a == 1 ? v->oy : v->oz;
+    const realv d = a == 0 ? v->dx : a == 1 ? v->dy : v->dz;
+    const realv id = a == 0 ? inv->ix : a == 1 ? inv->iy : inv->iz;
+    const intv b = clamp(r, (intv)0, TO_INT(h)) >> shift;
+    const intv lo = b << shift, hi = (b + 1) << shift;
+    const realv xl = select(TO_REAL(lo), (realv)(-INFINITY), b == 0);
+    const realv xh = select(TO_REAL(hi), (realv)INFINITY, TO_REAL(hi) >= h);
+    const realv te = select(select((xl - o) * id, (xh - o) * id, d > 0.0f), (realv)INFINITY, d == 0.0f);
+    const intv take = te < best_t;
+    best_t = select(best_t, te, take);
+    *ax = select(*ax, (intv)a, take);
+    *next = select(*next, select(lo - 1, hi, d > 0.0f), take);
+  }
+  return best_t;
+}
+
+// MIP of LANES rays through one volume by their cells (3D DDA per lane, in
+// lockstep): each lane walks the cells its ray crosses over [t0a, t1a]
+// (empty: t0a > t1a or NaN) and takes the exact max of the interpolant in
+// each cell whose corners exceed the running max by more than `tolerance`
+// (stored units; 0: exact), so the result is below the exact max by at most
+// that. A lane crosses a coarse cell or a brick whose max cannot do so in one
+// step (their maxima are looked up once per lane as it enters them), and
+// stops once its max reaches done_at (BRICK_SKIP). Per lane: the max in
+// stored units and its t (NaN when none).
+void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
+                     const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
+                     const float* dz, const float* t0a, const float* t1a, float skip_floor, float done_at,
+                     float tolerance, float* vmax_out, float* tbest_out CU_STATS_PARAM) {
+  const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
+  PacketInverse inv;
+  inv.ix = 1.0f / v.dx, inv.iy = 1.0f / v.dy, inv.iz = 1.0f / v.dz;
+  const realv t1v = LOADF(t1a);
+  realv t = LOADF(t0a);
+  intv alive = t <= t1v;
+  intv rx = axis_region(v.ox + v.dx * t, v.hx), ry = axis_region(v.oy + v.dy * t, v.hy),
+       rz = axis_region(v.oz + v.dz * t, v.hz);
+  realv best = (realv)(-INFINITY), tbest = (realv)NAN;
+#if CU_STATS
+  CU_COUNT(CU_STAT_RAYS, cu_lanes(alive));
+#endif
+  const int nx = volp->dims.x, ny = volp->dims.y, nz = volp->dims.z;
+#if BRICK_SKIP
+  intv bcur = (intv)-1, ccur = (intv)-1;  // the brick and coarse cell each lane's max was looked up for
+  realv bmaxv = (realv)INFINITY, cmaxv = (realv)INFINITY;
+#endif
+  for (int guard = 2 * (nx + ny + nz) + 16; guard > 0; --guard) {
+    alive &= (t < t1v) & (rx >= -1) & (ry >= -1) & (rz >= -1) & (TO_REAL(rx) <= v.hx) & (TO_REAL(ry) <= v.hy) &
+             (TO_REAL(rz) <= v.hz);
+#if BRICK_SKIP
+    alive &= best < done_at;
+#endif
+    if (!ANY(alive)) break;
+    intv work = alive;
+#if BRICK_SKIP
+    {
+      const realv threshold = fmax(best + tolerance, (realv)skip_floor);
+      const intv bx = clamp(rx, (intv)0, TO_INT(v.hx)) >> CU_BRICK_SHIFT,
+                 by = clamp(ry, (intv)0, TO_INT(v.hy)) >> CU_BRICK_SHIFT,
+                 bz = clamp(rz, (intv)0, TO_INT(v.hz)) >> CU_BRICK_SHIFT;
+      intv coarse_skip = (intv)0;
+      if (v.has_coarse) {
+        const intv ci = (bx >> CU_COARSE_SHIFT) + v.cnx * ((by >> CU_COARSE_SHIFT) + v.cny * (bz >> CU_COARSE_SHIFT));
+        const intv changed = alive & (ci != ccur);
+        if (ANY(changed)) {
+          __global const ushort2* crs = v.coarse;
+          CU_COUNT(CU_STAT_LOOKUPS, 1);
+          cmaxv = select(cmaxv, GATHERF(REFINE_COARSE_MAX, ci), changed);
+          ccur = select(ccur, ci, changed);
+        }
+        coarse_skip = alive & (cmaxv <= threshold);
+      }
+      const intv bi = bx + v.bnx * (by + v.bny * bz);
+      const intv changed = alive & !coarse_skip & (bi != bcur);
+      if (ANY(changed)) {
+        __global const ushort2* brk = v.brk;
+        CU_COUNT(CU_STAT_LOOKUPS, 1);
+        bmaxv = select(bmaxv, GATHERF(REFINE_BRICK_MAX, bi), changed);
+        bcur = select(bcur, bi, changed);
+      }
+      const intv skip = coarse_skip | (alive & (bmaxv <= threshold));
+      if (ANY(skip)) {
+        intv ax, next;
+        const intv shift = select((intv)CU_BRICK_SHIFT, (intv)(CU_BRICK_SHIFT + CU_COARSE_SHIFT), coarse_skip);
+        const realv tn = fmax(packet_box_leave(&v, &inv, rx, ry, rz, shift, &ax, &next), t);
+        const intv px = axis_region(v.ox + v.dx * tn, v.hx), py = axis_region(v.oy + v.dy * tn, v.hy),
+                   pz = axis_region(v.oz + v.dz * tn, v.hz);
+        rx = select(rx, select(px, next, ax == 0), skip);
+        ry = select(ry, select(py, next, ax == 1), skip);
+        rz = select(rz, select(pz, next, ax == 2), skip);
+        t = select(t, tn, skip);
+        alive &= !(skip & (ax < 0));
+        work &= !skip;
+#if CU_STATS
+        CU_COUNT(CU_STAT_BRICK, cu_lanes(skip));
+#endif
+      }
+    }
+#endif
+    if (!ANY(work)) continue;
+    realv ex, ey, ez;
+    const PacketCell c = packet_cell(&v, &inv, rx, ry, rz, t, t1v, &ex, &ey, &ez);
+#if CU_STATS
+    CU_COUNT(CU_STAT_TOTAL, cu_lanes(work));
+#endif
+    packet_refine_cell(&v, &c, work, skip_floor, tolerance, &best, &tbest CU_STATS_ARG);
+    packet_next_cell(&v, work, ex, ey, ez, &rx, &ry, &rz);
+    t = select(t, fmax(t, fmin(fmin(ex, ey), ez)), work);
+  }
+  STOREF(best, vmax_out);
+  STOREF(tbest, tbest_out);
+}
+
+#endif

@@ -67,12 +67,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const closeup::Error&) {
   }
 
-  closeup::PetTags t;
-  for (std::string* f : {&t.units, &t.corrected_image, &t.decay_correction, &t.patient_weight, &t.total_dose,
-                         &t.half_life, &t.injection_datetime, &t.injection_time, &t.series_date, &t.series_time,
-                         &t.acquisition_date, &t.acquisition_time})
-    *f = p.ConsumeRandomLengthString(24);
-  const closeup::SuvFactor suv = closeup::body_weight_suv_factor(t);
-  if (!(suv.factor >= 0.0) || !std::isfinite(suv.factor)) __builtin_trap();
+  std::vector<closeup::PetTags> pet(1 + p.ConsumeIntegralInRange<int>(0, 2));
+  for (closeup::PetTags& t : pet)
+    for (std::string* f : {&t.units, &t.corrected_image, &t.decay_correction, &t.patient_weight, &t.patient_size,
+                           &t.patient_sex, &t.total_dose, &t.half_life, &t.injection_datetime, &t.injection_time,
+                           &t.series_date, &t.series_time, &t.acquisition_date, &t.acquisition_time,
+                           &t.frame_duration, &t.ge_scan_datetime, &t.philips_suv_factor,
+                           &t.philips_activity_factor})
+      *f = p.ConsumeRandomLengthString(24);
+  const closeup::SuvDerivation suv = closeup::derive_suv(pet);
+  if (!(suv.suv_factor >= 0.0) || !std::isfinite(suv.suv_factor)) __builtin_trap();
+  for (double s : suv.slice_scale)
+    if (!std::isfinite(s)) __builtin_trap();
   return 0;
 }

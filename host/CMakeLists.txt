@@ -35,11 +35,15 @@ target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PR
 closeup_layer(closeup_scene host/scene)
 
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# The cine's writers: MP4 (H.264) through FFmpeg's libraries, GIF through giflib.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+find_package(GIF REQUIRED)
 add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp
             analysis/hotspots.cpp analysis/study_identifiers.cpp analysis/report_pdf.cpp
-            analysis/secondary_capture.cpp analysis/animation.cpp)
+            analysis/secondary_capture.cpp analysis/animation.cpp analysis/gif_writer.cpp analysis/mp4_writer.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
-                      PkgConfig::CAIRO PkgConfig::OIIO ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
+                      PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV GIF::GIF
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)
 

@@ -17,6 +17,7 @@ packages=(
   clang libclang-rt-14-dev
   valgrind  # the fuzz corpora's replay under valgrind (ctest fuzz_valgrind, scripts/fuzz.sh)
   libcairo2-dev poppler-utils  # reports: PDF with cairo, read back by the tests with pdftotext
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libgif-dev  # the cine: MP4 (H.264 via libx264) and GIF
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data

@@ -55,6 +55,7 @@ struct SliceSpec {
   std::vector<int16_t> pixels;   // rows*cols, row-major
   std::map<std::pair<uint16_t, uint16_t>, std::pair<gdcm::VR::VRType, std::string>> extra;
   std::map<std::pair<uint16_t, uint16_t>, std::string> radiopharmaceutical;  // (0054,0016) item, VR DS/TM/DT
+  bool implicit_vr = false;      // Implicit VR Little Endian (private elements then carry no VR)
 };
 
 inline int g_instance = 0;
@@ -114,7 +115,8 @@ inline void write_slice(const fs::path& path, const SliceSpec& s) {
   pd.SetVR(gdcm::VR::OW);
   pd.SetByteValue(reinterpret_cast<const char*>(px.data()), uint32_t(px.size() * 2));
   ds.Replace(pd);
-  w.GetFile().GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
+  w.GetFile().GetHeader().SetDataSetTransferSyntax(s.implicit_vr ? gdcm::TransferSyntax::ImplicitVRLittleEndian
+                                                                  : gdcm::TransferSyntax::ExplicitVRLittleEndian);
   ASSERT_TRUE(w.Write()) << path;
 }
 

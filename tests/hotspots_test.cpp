@@ -2,7 +2,8 @@
 // and the spot beside the bladder found; every other candidate marked as the
 // physiological organ it lies in) and on hand-placed spheres in noise of
 // known volume; the command's CSV and session (rendered: the layout runs on
-// PoCL).
+// PoCL); the demo's labels and `measure` rows against the hotspots of the
+// same lesions.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,8 +14,12 @@
 #include <sstream>
 #include <vector>
 
+#include "host/analysis/closeup_table.h"
 #include "host/analysis/hotspots.h"
 #include "host/app/cli.h"
+#include "host/frame/labels.h"
+#include "host/frame/scene_volumes.h"
+#include "host/io/suv.h"
 #include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
 #include "host/phantom/random.h"
@@ -35,6 +40,56 @@ const Phantom& phantom() {
 const HotspotResult& phantom_hotspots() {
   static const HotspotResult r = find_hotspots(phantom().pet);
   return r;
+}
+
+TEST(Hotspots, DemoLabelsAndMeasureShowTheirLesionsFigures) {
+  // Every PET closeup of the demo shows one lesion: its label's SUVmax and
+  // the measure row's SUVmax and SUVpeak are the hotspot's of that lesion
+  // (the spot beside the bladder's 3.9, not the bladder's 41.6), and the
+  // domain's own maximum is kept apart. A closeup on the bladder alone
+  // says that it shows physiological uptake only.
+  const Phantom& p = phantom();
+  Scene scene = figure1_scene(p, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
+  SceneVolumes vols;
+  vols.by_index.resize(scene.volumes.size());
+  Volume pet = p.pet;
+  ASSERT_TRUE(express_in_suv(pet));
+  vols.by_index[1] = std::make_unique<Volume>(pet);
+  const std::vector<CloseupRow> rows =
+      closeup_rows(scene, [&](const std::string& n) { return vols.get(scene, n); }, MtvThreshold{});
+  int measured = 0;
+  for (const CloseupRow& r : rows) {
+    if (!r.measured) continue;
+    ++measured;
+    const Closeup& c = scene.closeups[size_t(r.index)];
+    const Hotspot* h = nullptr;
+    for (const Hotspot& x : phantom_hotspots().hotspots)
+      if (!x.physiological() && (!h || glm::length(x.max_mm - c.center_mm) < glm::length(h->max_mm - c.center_mm)))
+        h = &x;
+    ASSERT_TRUE(h);
+    SCOPED_TRACE(c.annotation);
+    ASSERT_TRUE(r.q.has_lesion);
+    EXPECT_NEAR(r.q.suvmax, h->suvmax, 1e-9);
+    EXPECT_NEAR(r.q.suvpeak, h->suvpeak, 1e-9);
+    char want[64];
+    std::snprintf(want, sizeof want, "SUVmax %.1f", h->suvmax);
+    EXPECT_NE(closeup_label(c, scene, vols, 2.0).find(want), std::string::npos) << closeup_label(c, scene, vols, 2.0);
+    // The label's figure is the measure table's.
+    EXPECT_NE(closeup_label(c, scene, vols, 2.0).find("SUVmax " + figure_cell(r, "suvmax")), std::string::npos);
+    if (c.annotation.find("bladder") != std::string::npos) {
+      EXPECT_LT(r.q.suvmax, 5.0);
+      EXPECT_GT(r.q.domain_suvmax, 30.0);
+    }
+  }
+  EXPECT_EQ(measured, 6);
+  Closeup bladder = scene.closeups[0];
+  bladder.center_mm = phantom_bladder_center_mm();
+  bladder.size_mm = 40;
+  bladder.figures = std::vector<std::string>{"suvmax", "domain_suvmax"};
+  const std::string label = closeup_label(bladder, scene, vols, 2.0);
+  EXPECT_NE(label.find("physiological uptake only (bladder)"), std::string::npos) << label;
+  EXPECT_EQ(label.find("  SUVmax"), std::string::npos) << label;
+  EXPECT_NE(label.find("domain SUVmax 4"), std::string::npos) << label;  // the bladder's 41.6 only as the domain's
 }
 
 TEST(Hotspots, PhantomTumoursAndTheSpotBesideTheBladderAreFound) {

@@ -1,14 +1,23 @@
 // The built-in phantom: grids, determinism, tissue values in all three
 // modalities at the same world points (each structure of the anatomy at a
 // known point), lesion uptake against the blurred sphere's analytic value,
-// and the RAS+ left/right convention.
+// the RAS+ left/right convention, and the demo scene's closeups on the
+// lesions as the PET itself shows them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string>
 #include <limits>
+#include <vector>
 
 #include "host/core/error.h"
+#include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
 
 namespace closeup {
@@ -361,6 +370,93 @@ TEST(Phantom, PatientRightIsWorldPlusX) {
   const glm::dvec3 wall = organ("myocardium");
   EXPECT_GT(suv_at(full(), wall), 3.0);
   EXPECT_LT(suv_at(full(), {-wall.x, wall.y, wall.z}), 1.5);
+}
+
+// Where the PET shows a lesion: from its highest voxel within `reach` of a
+// guess, the voxels reached downhill (6-connected, each at most 5% above the
+// one it was reached from, noise allowed) at or above half that maximum,
+// so a hotter neighbour's rising glow is left out; their centroid weighted
+// by the uptake above half the maximum.
+glm::dvec3 pet_lesion_centre(const Volume& pet, glm::dvec3 guess, double reach) {
+  const glm::ivec3 n = pet.dims;
+  const glm::dmat4 i2w = pet.voxel_to_world();
+  auto world = [&](glm::ivec3 c) { return glm::dvec3(i2w * glm::dvec4(glm::dvec3(c), 1.0)); };
+  const glm::dvec3 g(pet.world_to_voxel() * glm::dvec4(guess, 1.0));
+  const glm::ivec3 r = glm::ivec3(glm::ceil(reach / pet.spacing()));
+  glm::ivec3 best(-1);
+  double top = -1e300;
+  for (int k = int(g.z) - r.z; k <= int(g.z) + r.z; ++k)
+    for (int j = int(g.y) - r.y; j <= int(g.y) + r.y; ++j)
+      for (int i = int(g.x) - r.x; i <= int(g.x) + r.x; ++i) {
+        const glm::ivec3 c(i, j, k);
+        if (glm::any(glm::lessThan(c, glm::ivec3(0))) || glm::any(glm::greaterThan(c, n - 1))) continue;
+        if (glm::length(world(c) - guess) <= reach && pet.value(i, j, k) > top) {
+          top = pet.value(i, j, k);
+          best = c;
+        }
+      }
+  const double half = 0.5 * top;
+  std::vector<uint8_t> seen(pet.voxel_count(), 0);
+  std::vector<glm::ivec3> queue{best};
+  seen[pet.index(best.x, best.y, best.z)] = 1;
+  glm::dvec3 sum(0.0);
+  double weight = 0;
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const glm::ivec3 c = queue[head];
+    const double v = pet.value(c.x, c.y, c.z);
+    sum += (v - half) * world(c);
+    weight += v - half;
+    for (int a = 0; a < 6; ++a) {
+      glm::ivec3 q = c;
+      q[a / 2] += a % 2 ? 1 : -1;
+      if (glm::any(glm::lessThan(q, glm::ivec3(0))) || glm::any(glm::greaterThan(q, n - 1))) continue;
+      const size_t at = pet.index(q.x, q.y, q.z);
+      const double w = pet.value(q.x, q.y, q.z);
+      if (seen[at] || w < half || w > 1.05 * v) continue;
+      seen[at] = 1;
+      queue.push_back(q);
+    }
+  }
+  return sum / weight;
+}
+
+TEST(DemoScene, EveryCloseupIsCentredOnALesionThePetShows) {
+  // The lesion table is where the PET shows its lesions (within 2 mm), and
+  // every closeup of the demo, 2D and 3D, lies within 2 mm of one of them;
+  // each lesion has a closeup.
+  const Phantom& p = full();
+  std::vector<glm::dvec3> found;
+  for (const Lesion& l : p.lesions) {
+    found.push_back(pet_lesion_centre(p.pet, l.center_mm, l.radius_mm));
+    EXPECT_LE(glm::length(found.back() - l.center_mm), 2.0) << l.name;
+  }
+  const Scene s = figure1_scene(p, PhantomFiles{"ct.nii", "pet.nii", "mr.nii", ""});
+  std::vector<int> closeups_of(found.size(), 0);
+  for (size_t i = 0; i < s.closeups.size(); ++i) {
+    const Closeup& c = s.closeups[i];
+    size_t nearest = 0;
+    for (size_t k = 1; k < found.size(); ++k)
+      if (glm::length(c.center_mm - found[k]) < glm::length(c.center_mm - found[nearest])) nearest = k;
+    EXPECT_LE(glm::length(c.center_mm - found[nearest]), 2.0)
+        << "closeup " << i << " (" << closeup_kind_name(c.kind) << ", " << c.annotation << ")";
+    ++closeups_of[nearest];
+  }
+  for (size_t k = 0; k < found.size(); ++k) EXPECT_GE(closeups_of[k], 1) << p.lesions[k].name;
+}
+
+TEST(DemoScene, ReadmeListsTheLesionTable) {
+  // The README's lesion table is the phantom's, row for row.
+  const char* src = std::getenv("CLOSEUP_SOURCE_DIR");
+  ASSERT_NE(src, nullptr);
+  std::ifstream in(std::string(src) + "/README.md");
+  ASSERT_TRUE(in);
+  const std::string readme((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const Lesion& l : phantom_lesions()) {
+    char row[160];
+    std::snprintf(row, sizeof row, "| %s | (%g, %g, %g) | %g | %g |", l.name.c_str(), l.center_mm.x, l.center_mm.y,
+                  l.center_mm.z, l.radius_mm, l.suv);
+    EXPECT_NE(readme.find(row), std::string::npos) << row;
+  }
 }
 
 }  // namespace

@@ -175,8 +175,13 @@ TEST(Quantitation, SliceMeasuresItsSlabNotTheSphereAroundIt) {
   EXPECT_NEAR(slab.suvmax, 6.0, 1e-3);
   // 60 x 60 mm over 3 voxel layers (z = -1, 1, 3: within 3 mm of z = 1).
   EXPECT_EQ(slab.domain_voxels, size_t(31 * 31 * 3));
+  // The sphere's domain holds both; its lesion is A, the basin at its
+  // centre, and B is only the domain's maximum.
   const Quantitation sphere = quantify_closeup(closeup_3d({1, 1, 1}, 60.0), g);
-  EXPECT_NEAR(sphere.suvmax, 20.0, 1e-3);
+  EXPECT_NEAR(sphere.suvmax, 6.0, 1e-3);
+  EXPECT_NEAR(sphere.domain_suvmax, 20.0, 1e-3);
+  // Centred in the background between them, nearer B: B is the lesion.
+  EXPECT_NEAR(quantify_closeup(closeup_3d({4, 1, 10}, 60.0), g).suvmax, 20.0, 1e-3);
   // A single-sample slice covers the one voxel layer it cuts.
   EXPECT_EQ(quantify_closeup(closeup_axial({1, 1, 1}, 60.0, 0.0), g).domain_voxels, size_t(31 * 31));
 
@@ -191,7 +196,10 @@ TEST(Quantitation, SliceMeasuresItsSlabNotTheSphereAroundIt) {
   vols.by_index.back()->name = "PET";
   Closeup c2 = closeup_axial({1, 1, 1}, 60.0, 6.0);
   EXPECT_EQ(closeup_label(c2, scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
-  EXPECT_EQ(closeup_label(closeup_3d({1, 1, 1}, 60.0), scene, vols, 2.0), "PT  2.0x  SUVmax 20.0");
+  EXPECT_EQ(closeup_label(closeup_3d({1, 1, 1}, 60.0), scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
+  Closeup both = closeup_3d({1, 1, 1}, 60.0);
+  both.figures = std::vector<std::string>{"suvmax", "domain_suvmax"};
+  EXPECT_EQ(closeup_label(both, scene, vols, 2.0), "PT  2.0x  SUVmax 6.0  domain SUVmax 20.0");
   c2.figures = std::vector<std::string>{"suvmax", "suvpeak", "mtv"};
   c2.annotation = "A";
   const Quantitation q2 = quantify_closeup(c2, g);
@@ -251,8 +259,22 @@ TEST(Quantitation, LesionBesideAHotterOrganIsMeasuredWithoutIt) {
   const Volume alone = make(false), beside = make(true);
   const Closeup k = closeup_3d({-4, 0, 0}, 60.0);  // the domain holds much of the bladder
   const Quantitation qa = quantify_closeup(k, SuvGrid(alone)), qb = quantify_closeup(k, SuvGrid(beside));
-  EXPECT_GT(qb.suvmax, 30.0);                     // the domain's SUVmax is the bladder's
-  EXPECT_LT(qb.lesion.suvmax, qb.suvmax / 4.0);   // the lesion's is its own
+  EXPECT_GT(qb.domain_suvmax, 30.0);              // the domain's maximum is the bladder's
+  EXPECT_LT(qb.suvmax, qb.domain_suvmax / 4.0);   // the lesion's SUVmax is its own
+  EXPECT_EQ(qb.suvmax, qb.lesion.suvmax);
+  // The label shows the lesion's SUVmax, not the bladder's.
+  Scene scene;
+  VolumeStyle st;
+  st.name = "PET";
+  st.modality = Modality::PT;
+  scene.volumes.push_back(st);
+  SceneVolumes vols;
+  vols.by_index.push_back(std::make_unique<Volume>(beside));
+  char expect[64];
+  std::snprintf(expect, sizeof expect, "PT  1.0x  SUVmax %.1f", qb.suvmax);
+  EXPECT_EQ(closeup_label(k, scene, vols, 1.0), expect);
+  // Centred in the background on the lesion's far side, the lesion is still the nearest uptake.
+  EXPECT_EQ(quantify_closeup(closeup_3d({-16, 0, 0}, 60.0), SuvGrid(beside)).suvmax, qb.suvmax);
   EXPECT_NEAR(qb.lesion.suvmax, qa.lesion.suvmax, 0.35 * qa.lesion.suvmax);
   EXPECT_GT(qa.lesion.mtv_ml, 0.2);
   EXPECT_NEAR(qb.lesion.mtv_ml, qa.lesion.mtv_ml, 0.35 * qa.lesion.mtv_ml);
@@ -308,7 +330,7 @@ TEST(Quantitation, ThresholdsAndFiguresParse) {
     "closeups": [{"kind": "3d", "volumes": ["PET"], "center_mm": [0, 0, 0], "figures": ["suvmax", "tlg"]},
                  {"kind": "3d", "volumes": ["PET"], "center_mm": [0, 0, 0], "figures": ["suvmin"]}]})";
   EXPECT_EQ(error_of([&] { parse_session(session, "", "s.json", false); }),
-            "s.json: closeups[1].figures[0]: unknown figure 'suvmin' (expected suvmax, suvpeak, suvmean, mtv or tlg)");
+            "s.json: closeups[1].figures[0]: unknown figure 'suvmin' (expected suvmax, suvpeak, suvmean, mtv, tlg or domain_suvmax)");
   std::string one = session;
   one.erase(one.find(",\n                 {\"kind\": \"3d\", \"volumes\": [\"PET\"], \"center_mm\": [0, 0, 0], \"figures\": [\"suvmin\"]}"),
             std::string::npos);
@@ -335,10 +357,12 @@ TEST(Quantitation, TableHasOneRowPerCloseup) {
   scene.closeups.push_back(c);
   const auto rows = closeup_rows(scene, [&](const std::string& n) { return n == "PET" ? &v : nullptr; }, {});
   const std::string csv = rows_csv(rows);
-  const std::string header = "closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg\n";
+  const std::string header = "closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg,domain_suvmax\n";
   ASSERT_EQ(csv.substr(0, header.size()), header);
-  EXPECT_EQ(csv.substr(csv.find("\n1,")), "\n1,3d,,,,,,\n");
+  EXPECT_EQ(csv.substr(csv.find("\n1,")), "\n1,3d,,,,,,,\n");
   EXPECT_EQ(csv.substr(header.size(), 13), "0,3d,PET,5.00");
+  const std::string row0 = csv.substr(header.size(), csv.find("\n1,") - header.size());
+  EXPECT_EQ(row0.substr(row0.rfind(',')), ",5.000");  // the domain's maximum is the ball's
 }
 
 }  // namespace

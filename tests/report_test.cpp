@@ -13,6 +13,12 @@
 #include <gdcmWriter.h>
 
 #include <OpenImageIO/imageio.h>
+#include <gif_lib.h>
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libswscale/swscale.h>
+}
 
 #include <cmath>
 #include <cstdlib>
@@ -218,9 +224,114 @@ TEST(Report, PdfAndSecondaryCaptureCarryTheStudyAndTheFrame) {
   EXPECT_EQ(lines[7], std::to_string(slurp(session).size()));
 }
 
+namespace {
+
+// Mean absolute difference per channel between RGB8 pixels and a frame read
+// back as floats in [0, 1].
+double mean_abs_diff(const std::vector<uint8_t>& rgb, const std::vector<float>& png, int channels) {
+  double sum = 0;
+  const size_t n = rgb.size() / 3;
+  for (size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c) sum += std::fabs(double(rgb[3 * i + c]) - 255.0 * png[i * size_t(channels) + c]);
+  return sum / double(3 * n);
+}
+
+// The GIF's frames as a player composites them: each must be whole (0, 0,
+// the screen's size) and use the one global palette.
+std::vector<std::vector<uint8_t>> gif_frames(const fs::path& gif, int& w, int& h) {
+  int err = 0;
+  GifFileType* g = DGifOpenFileName(gif.string().c_str(), &err);
+  EXPECT_TRUE(g);
+  if (!g) return {};
+  EXPECT_EQ(DGifSlurp(g), GIF_OK);
+  w = g->SWidth;
+  h = g->SHeight;
+  EXPECT_TRUE(g->SColorMap);
+  EXPECT_EQ(g->SColorMap ? g->SColorMap->ColorCount : 0, 256);
+  std::vector<std::vector<uint8_t>> out;
+  for (int i = 0; i < g->ImageCount; ++i) {
+    const SavedImage& im = g->SavedImages[i];
+    EXPECT_EQ(im.ImageDesc.ColorMap, nullptr) << "frame " << i << " has a palette of its own";
+    EXPECT_EQ(im.ImageDesc.Left, 0);
+    EXPECT_EQ(im.ImageDesc.Top, 0);
+    EXPECT_EQ(im.ImageDesc.Width, w) << "frame " << i << " is not whole";
+    EXPECT_EQ(im.ImageDesc.Height, h);
+    std::vector<uint8_t> rgb;
+    for (int p = 0; p < im.ImageDesc.Width * im.ImageDesc.Height && g->SColorMap; ++p) {
+      const GifColorType c = g->SColorMap->Colors[im.RasterBits[p]];
+      rgb.insert(rgb.end(), {c.Red, c.Green, c.Blue});
+    }
+    out.push_back(rgb);
+  }
+  DGifCloseFile(g, &err);
+  return out;
+}
+
+// The MP4's video stream: its packets (one per frame) and its frames decoded
+// to RGB8, each with its frame index from its time stamp; `codec` gets its
+// codec.
+struct Mp4Content {
+  AVCodecID codec = AV_CODEC_ID_NONE;
+  int width = 0, height = 0, packets = 0;
+  std::vector<std::pair<int, std::vector<uint8_t>>> frames;
+};
+Mp4Content read_mp4(const fs::path& mp4, int fps) {
+  Mp4Content out;
+  AVFormatContext* fmt = nullptr;
+  if (avformat_open_input(&fmt, mp4.string().c_str(), nullptr, nullptr) < 0) return out;
+  avformat_find_stream_info(fmt, nullptr);
+  const int s = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+  if (s >= 0) {
+    const AVStream* st = fmt->streams[s];
+    out.codec = st->codecpar->codec_id;
+    out.width = st->codecpar->width;
+    out.height = st->codecpar->height;
+    const AVCodec* dec = avcodec_find_decoder(out.codec);
+    AVCodecContext* ctx = avcodec_alloc_context3(dec);
+    avcodec_parameters_to_context(ctx, st->codecpar);
+    avcodec_open2(ctx, dec, nullptr);
+    AVPacket* pkt = av_packet_alloc();
+    AVFrame* f = av_frame_alloc();
+    SwsContext* sws = nullptr;
+    auto drain = [&] {
+      while (avcodec_receive_frame(ctx, f) == 0) {
+        sws = sws_getCachedContext(sws, f->width, f->height, AVPixelFormat(f->format), f->width, f->height,
+                                   AV_PIX_FMT_RGB24, SWS_BICUBIC, nullptr, nullptr, nullptr);
+        std::vector<uint8_t> rgb(size_t(f->width) * f->height * 3);
+        uint8_t* dst[4] = {rgb.data(), nullptr, nullptr, nullptr};
+        const int stride[4] = {3 * f->width, 0, 0, 0};
+        sws_scale(sws, f->data, f->linesize, 0, f->height, dst, stride);
+        const double t = double(f->best_effort_timestamp) * av_q2d(st->time_base);
+        out.frames.push_back({int(std::lround(t * fps)), rgb});
+      }
+    };
+    while (av_read_frame(fmt, pkt) >= 0) {
+      if (pkt->stream_index == s) {
+        ++out.packets;
+        avcodec_send_packet(ctx, pkt);
+      }
+      av_packet_unref(pkt);
+      drain();
+    }
+    avcodec_send_packet(ctx, nullptr);
+    drain();
+    sws_freeContext(sws);
+    av_frame_free(&f);
+    av_packet_free(&pkt);
+    avcodec_free_context(&ctx);
+  }
+  avformat_close_input(&fmt);
+  return out;
+}
+
+}  // namespace
+
 TEST(Report, CineWritesAnAnimationThatTurns) {
   // Four frames over 90 degrees (0, 22.5, 45, 67.5: the square box's
-  // silhouette changes) of the DICOM PET with one closeup.
+  // silhouette changes) of the DICOM PET with one closeup, as a GIF and as
+  // an MP4: every frame whole and equal to the rendered frame (the GIF
+  // within its shared palette's quantisation, the MP4 within H.264's
+  // compression), so nothing of the closeup's earlier positions stays.
   TempDir tmp;
   write_pet_series(tmp.path / "pet");
   const fs::path session = tmp.path / "c.session.json";
@@ -230,30 +341,50 @@ TEST(Report, CineWritesAnAnimationThatTurns) {
       "volumes": [{"name": "PET", "path": "pet", "modality": "PT"}], "overview": {"reference": "PET"},
       "closeups": [{"kind": "3d", "volumes": ["PET"], "style": "mip", "center_mm": [2, 2, 2], "size_mm": 40}]})";
   }
-  const fs::path gif = tmp.path / "c.gif", pngs = tmp.path / "frames";
+  const fs::path gif = tmp.path / "c.gif", mp4 = tmp.path / "c.mp4", pngs = tmp.path / "frames";
   ASSERT_EQ(cli({"closeup", "cine", session.string(), "--out", gif.string(), "--frames", "4", "--degrees", "90",
                  "--png-dir", pngs.string()}),
             0);
-  auto in = OIIO::ImageInput::open(gif.string());
-  ASSERT_TRUE(in);
-  int subimages = 0;
-  while (in->seek_subimage(subimages, 0)) ++subimages;
-  EXPECT_EQ(subimages, 4);
-  ASSERT_TRUE(in->seek_subimage(0, 0));
-  EXPECT_EQ(in->spec().width, 96);
-  EXPECT_EQ(in->spec().height, 96);
-  in->close();
+  ASSERT_EQ(cli({"closeup", "cine", session.string(), "--out", mp4.string(), "--frames", "4", "--degrees", "90"}), 0);
   std::vector<std::vector<float>> frames;
+  int ch = 0;
   for (int i = 0; i < 4; ++i) {
-    int w = 0, h = 0, ch = 0;
+    int w = 0, h = 0;
     char name[32];
     std::snprintf(name, sizeof name, "frame_%03d.png", i);
     frames.push_back(read_float_image((pngs / name).string(), w, h, ch));
     EXPECT_EQ(w, 96);
   }
   for (int i = 1; i < 4; ++i) EXPECT_NE(frames[i], frames[0]) << "frame " << i << " did not turn";
+  int w = 0, h = 0;
+  const auto from_gif = gif_frames(gif, w, h);
+  ASSERT_EQ(from_gif.size(), 4u);
+  EXPECT_EQ(w, 96);
+  EXPECT_EQ(h, 96);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(mean_abs_diff(from_gif[size_t(i)], frames[size_t(i)], ch), 2.0) << "GIF frame " << i;
+    if (i > 0) {
+      EXPECT_GT(mean_abs_diff(from_gif[size_t(i)], frames[0], ch), 2.0) << "GIF frame " << i << " is frame 0";
+    }
+  }
+  // The MP4 holds the four frames, H.264 at 10 fps; each frame the decoder
+  // returns is the rendered frame of its time stamp. (Debian's FFmpeg 5.1
+  // decoder returns the last frame of such a short stream only sometimes:
+  // all but the last must come back.)
+  const Mp4Content m = read_mp4(mp4, 10);
+  EXPECT_EQ(m.codec, AV_CODEC_ID_H264);
+  EXPECT_EQ(m.packets, 4);
+  EXPECT_EQ(m.width, 96);
+  EXPECT_EQ(m.height, 96);
+  EXPECT_GE(m.frames.size(), 3u);
+  for (size_t i = 0; i < m.frames.size(); ++i) {
+    EXPECT_EQ(m.frames[i].first, int(i)) << "MP4 frames out of order";
+    ASSERT_LT(size_t(m.frames[i].first), frames.size());
+    EXPECT_LT(mean_abs_diff(m.frames[i].second, frames[size_t(m.frames[i].first)], ch), 4.0) << "MP4 frame " << i;
+  }
   // Bad input: one error.
   EXPECT_EQ(cli({"closeup", "cine", session.string(), "--out", gif.string(), "--frames", "1"}), 1);
+  EXPECT_EQ(cli({"closeup", "cine", session.string(), "--out", (tmp.path / "c.avi").string()}), 1);
 }
 
 TEST(Report, WithoutIdentifiersNothingIsMadeUp) {

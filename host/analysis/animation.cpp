@@ -1,44 +1,46 @@
 #include "host/analysis/animation.h"
 
-#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cctype>
 
+#include "host/analysis/gif_writer.h"
+#include "host/analysis/mp4_writer.h"
 #include "host/core/error.h"
-#include "host/io/file_io.h"
 
 namespace closeup {
 
-void check_animation_path(const std::string& path) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw Error(path + ": no image writer for this file type (" + OIIO::geterror() + ")");
-  if (!out->supports("multiimage")) throw Error(path + ": this file type holds one image, not an animation (use .gif)");
+namespace {
+
+std::string extension(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  const size_t slash = path.find_last_of("/\\");
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
+  std::string e = path.substr(dot + 1);
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return e;
 }
 
-void write_animated_gif(const std::string& path, int width, int height,
-                        const std::vector<std::vector<uint8_t>>& frames, int fps) {
+}  // namespace
+
+void check_animation_path(const std::string& path) {
+  const std::string e = extension(path);
+  if (e == "gif") return;
+  if (e == "mp4") {
+    check_h264_encoder(path);
+    return;
+  }
+  throw Error(path + ": a cine is written as .mp4 (H.264) or .gif, not " + (e.empty() ? "a file without extension" : "." + e));
+}
+
+void write_animation(const std::string& path, int width, int height, const std::vector<std::vector<uint8_t>>& frames,
+                     int fps) {
   if (frames.empty() || width <= 0 || height <= 0) throw Error(path + ": no frames to write");
   if (!(fps >= 1 && fps <= 100)) throw Error(path + ": frames per second must be in 1..100");
-  AtomicPath tmp(path);  // the temporary keeps the extension OIIO picks the format by
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw Error(path + ": no image writer for this file type (" + OIIO::geterror() + ")");
-  if (!out->supports("multiimage")) throw Error(path + ": this file type holds one image, not an animation");
-  // RGB: the frame is composited opaque, and GIF's one-bit alpha would only cost colours.
-  OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-  const int rate[2] = {fps, 1};
-  spec.attribute("FramesPerSecond", OIIO::TypeRational, rate);
-  spec.attribute("oiio:LoopCount", 0);
-  std::vector<OIIO::ImageSpec> specs(frames.size(), spec);
-  std::vector<uint8_t> rgb(size_t(width) * height * 3);
-  for (size_t f = 0; f < frames.size(); ++f) {
-    const bool opened = f == 0 ? out->open(tmp.temp(), int(specs.size()), specs.data())
-                               : out->open(tmp.temp(), spec, OIIO::ImageOutput::AppendSubimage);
-    if (!opened) throw Error(path + ": cannot write: " + out->geterror());
-    for (size_t i = 0; i < size_t(width) * height; ++i)
-      for (int c = 0; c < 3; ++c) rgb[3 * i + c] = frames[f][4 * i + c];
-    if (!out->write_image(OIIO::TypeDesc::UINT8, rgb.data()))
-      throw Error(ErrorKind::File, path, "write failed: " + out->geterror());
-  }
-  if (!out->close()) throw Error(ErrorKind::File, path, "write failed: " + out->geterror());
-  tmp.commit();
+  for (const std::vector<uint8_t>& f : frames)
+    if (f.size() != size_t(width) * size_t(height) * 4) throw Error(path + ": a frame is not " + std::to_string(width) + "x" + std::to_string(height));
+  check_animation_path(path);
+  if (extension(path) == "mp4") write_mp4(path, width, height, frames, fps);
+  else write_gif(path, width, height, frames, fps);
 }
 
 }  // namespace closeup

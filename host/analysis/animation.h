@@ -1,5 +1,8 @@
-// An animated GIF of RGBA8 frames through OpenImageIO (the cine's output),
-// written to a temporary and renamed; looping forever.
+// The cine's output file, chosen by its extension: an MP4 (H.264, for
+// presentation software; host/analysis/mp4_writer.h) or an animated GIF with
+// one shared palette (host/analysis/gif_writer.h). Full frames either way,
+// so nothing of a closeup's earlier position stays behind; written to a
+// temporary and renamed.
 #pragma once
 
 #include <cstdint>
@@ -8,11 +11,13 @@
 
 namespace closeup {
 
-// Throws Error unless `path` names a file type OpenImageIO writes as an
-// animation (checked before any frame is rendered).
+// Throws Error unless `path` ends in .mp4 or .gif (any case), or when an MP4
+// is asked for and this libavcodec has no H.264 encoder: checked before any
+// frame is rendered.
 void check_animation_path(const std::string& path);
 
-void write_animated_gif(const std::string& path, int width, int height,
-                        const std::vector<std::vector<uint8_t>>& frames_rgba, int fps);
+// RGBA8 frames (the alpha is ignored: frames are composited opaque).
+void write_animation(const std::string& path, int width, int height, const std::vector<std::vector<uint8_t>>& frames_rgba,
+                     int fps);
 
 }  // namespace closeup

@@ -53,7 +53,8 @@ std::string num(double x) {
   return buf;
 }
 
-bool has_lesion(const CloseupRow& r) { return r.measured && r.q.has_lesion && !r.q.lesion.region.empty(); }
+bool has_lesion(const CloseupRow& r) { return r.measured && r.q.has_lesion; }
+bool has_region(const CloseupRow& r) { return has_lesion(r) && !r.q.lesion.region.empty(); }
 
 }  // namespace
 
@@ -64,17 +65,26 @@ std::string figure_cell(const CloseupRow& r, const std::string& f) {
     return std::string(buf);
   };
   if (!r.measured || r.q.domain_voxels == 0) return "-";
+  if (f == "domain_suvmax") return one(r.q.domain_suvmax);
+  if (!has_lesion(r)) return "-";
   if (f == "suvmax") return one(r.q.suvmax);
   if (f == "suvpeak") return r.q.has_peak ? one(r.q.suvpeak) : "-";
-  if (!has_lesion(r)) return "-";
+  if (!has_region(r)) return "-";
   if (f == "suvmean") return one(r.q.lesion.suvmean);
   if (f == "mtv") return one(r.q.lesion.mtv_ml);
   if (f == "tlg") return one(r.q.lesion.tlg);
   throw Error("unknown figure '" + f + "'");
 }
 
+std::string row_note(const CloseupRow& r) {
+  if (!r.measured) return "";
+  if (r.q.domain_voxels == 0) return "shows none of the PET";
+  if (!r.q.physiological.empty()) return "physiological uptake only (" + r.q.physiological + ")";
+  return "";
+}
+
 std::string rows_csv(const std::vector<CloseupRow>& rows) {
-  std::string s = "closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg\n";
+  std::string s = "closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg,domain_suvmax\n";
   for (const CloseupRow& r : rows) {
     s += std::to_string(r.index) + "," + r.kind + ",";
     const bool shown = r.measured && r.q.domain_voxels > 0;
@@ -89,11 +99,11 @@ std::string rows_csv(const std::vector<CloseupRow>& rows) {
       s += v;
     }
     s += ",";
-    s += (shown ? num(r.q.suvmax) : "") + ",";
-    s += (shown && r.q.has_peak ? num(r.q.suvpeak) : "") + ",";
-    const bool l = shown && has_lesion(r);
+    const bool lesion = shown && has_lesion(r), l = shown && has_region(r);
+    s += (lesion ? num(r.q.suvmax) : "") + ",";
+    s += (lesion && r.q.has_peak ? num(r.q.suvpeak) : "") + ",";
     s += (l ? num(r.q.lesion.suvmean) : "") + "," + (l ? num(r.q.lesion.mtv_ml) : "") + "," +
-         (l ? num(r.q.lesion.tlg) : "") + "\n";
+         (l ? num(r.q.lesion.tlg) : "") + "," + (shown ? num(r.q.domain_suvmax) : "") + "\n";
   }
   return s;
 }
@@ -101,14 +111,14 @@ std::string rows_csv(const std::vector<CloseupRow>& rows) {
 std::string rows_table(const std::vector<CloseupRow>& rows) {
   std::string s;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%-8s %-4s %-8s %-10s %8s %8s %8s %9s %9s\n", "closeup", "kind", "shows", "volume",
-                "SUVmax", "SUVpeak", "SUVmean", "MTV ml", "TLG");
+  std::snprintf(buf, sizeof buf, "%-8s %-4s %-8s %-10s %8s %8s %8s %9s %9s %10s  %s\n", "closeup", "kind", "shows",
+                "volume", "SUVmax", "SUVpeak", "SUVmean", "MTV ml", "TLG", "domain max", "note");
   s += buf;
   for (const CloseupRow& r : rows) {
-    std::snprintf(buf, sizeof buf, "%-8d %-4s %-8s %-10s %8s %8s %8s %9s %9s\n", r.index, r.kind.c_str(),
+    std::snprintf(buf, sizeof buf, "%-8d %-4s %-8s %-10s %8s %8s %8s %9s %9s %10s  %s\n", r.index, r.kind.c_str(),
                   r.modalities.c_str(), r.measured ? r.q.volume.c_str() : "-", figure_cell(r, "suvmax").c_str(),
                   figure_cell(r, "suvpeak").c_str(), figure_cell(r, "suvmean").c_str(), figure_cell(r, "mtv").c_str(),
-                  figure_cell(r, "tlg").c_str());
+                  figure_cell(r, "tlg").c_str(), figure_cell(r, "domain_suvmax").c_str(), row_note(r).c_str());
     s += buf;
   }
   return s;

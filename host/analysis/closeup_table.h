@@ -30,14 +30,18 @@ using VolumeLookup = std::function<const Volume*(const std::string& name)>;
 // stored units and warned about once (closeup::warn).
 std::vector<CloseupRow> closeup_rows(const Scene& scene, const VolumeLookup& volume, const MtvThreshold& t);
 
-// The CSV: header `closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg`,
-// one line per row; empty fields for a closeup without a PET (or without a
-// lesion at its centre).
+// The CSV: header `closeup,kind,volume,suvmax,suvpeak,suvmean,mtv_ml,tlg,domain_suvmax`,
+// one line per row: the figures of the closeup's lesion (quantify_closeup),
+// then the maximum over its whole domain; empty fields for a closeup without
+// a PET (or without a lesion: only physiological uptake).
 std::string rows_csv(const std::vector<CloseupRow>& rows);
 // The same as an aligned text table for the terminal ("-" where empty).
 std::string rows_table(const std::vector<CloseupRow>& rows);
 
-// "12.3", or "-" for a figure the row does not have (the report's cells).
+// "12.3", or "-" for a figure the row does not have (the report's cells);
+// `figure` is one of kLabelFigures.
 std::string figure_cell(const CloseupRow& r, const std::string& figure);
+// "physiological uptake only (bladder)", "shows none of the PET" or "".
+std::string row_note(const CloseupRow& r);
 
 }  // namespace closeup

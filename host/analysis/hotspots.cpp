@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <map>
+#include <memory>
+#include <mutex>
 
 #include "host/analysis/basins.h"
 #include "host/core/error.h"
@@ -88,6 +91,7 @@ std::vector<uint8_t> liver_mask(const SuvGrid& g, const LiverReference& liver) {
 
 std::string classify(const Hotspot& h, const BodyFrame& body, const std::vector<uint8_t>& liver, size_t max_voxel) {
   if (!liver.empty() && liver[max_voxel]) return "liver";
+  if (body.hi.z - body.lo.z < kMinTrunkMm) return "";  // not a whole-body PET: the rules below mean nothing
   const glm::dvec3 r = body.relative(h.max_mm);
   const double ml = h.mtv_ml;
   if (body.has_head && h.max_mm.z > body.neck_z) return ml >= 50.0 ? "brain" : "";
@@ -184,9 +188,115 @@ LiverReference liver_reference(const SuvGrid& g, const BodyFrame& body, const st
   return best;
 }
 
-HotspotResult find_hotspots(const Volume& pet, const HotspotOptions& opt) {
-  const SuvGrid g(pet);
+namespace {
+
+// One candidate while the hotspots are found: its figures, MTV region,
+// maximum and the uptake basins it is made of.
+struct Candidate {
+  Hotspot h;
+  std::vector<size_t> region;
+  size_t max_voxel = 0;
+  std::vector<int> basins;
+};
+
+// Everything find_hotspots works out: the result without its list, the
+// basins of the flooded voxels and the final candidates (hottest first).
+struct HotspotRun {
   HotspotResult r;
+  std::vector<size_t> flooded;
+  Basins basins;
+  std::vector<Candidate> candidates;
+};
+
+// Each basin whose maximum reaches T, its MTV region grown inside the basin.
+std::vector<Candidate> basin_candidates(const SuvGrid& g, const HotspotRun& run, double T, const MtvThreshold& mtv) {
+  const Basins& b = run.basins;
+  std::vector<std::vector<size_t>> members(b.max_voxel.size());
+  for (size_t i : run.flooded)
+    if (g.suv(b.max_voxel[size_t(b.of(i))]) >= T) members[size_t(b.of(i))].push_back(i);
+  std::vector<Candidate> found;
+  std::vector<uint8_t> allowed(g.volume().voxel_count(), 0);
+  for (size_t basin = 0; basin < b.max_voxel.size(); ++basin) {
+    const size_t top = b.max_voxel[basin];
+    if (!(g.suv(top) >= T)) continue;
+    Candidate c;
+    c.max_voxel = top;
+    c.basins = {int(basin)};
+    for (size_t i : members[basin]) allowed[i] = 1;
+    const LesionMeasure m = measure_lesion(g, top, mtv, &allowed);
+    for (size_t i : members[basin]) allowed[i] = 0;
+    c.region = m.region;
+    c.h.suvmax = m.suvmax;
+    c.h.max_mm = g.world(top);
+    found.push_back(std::move(c));
+  }
+  return found;
+}
+
+// Moves b's voxels, basins and (when hotter) maximum into a.
+void absorb(Candidate& a, const Candidate& b) {
+  a.region.insert(a.region.end(), b.region.begin(), b.region.end());
+  a.basins.insert(a.basins.end(), b.basins.begin(), b.basins.end());
+  if (b.h.suvmax > a.h.suvmax) {
+    a.h.suvmax = b.h.suvmax;
+    a.h.max_mm = b.h.max_mm;
+    a.max_voxel = b.max_voxel;
+  }
+}
+
+// A candidate of a few voxels (under kMinMl) is a noise spike, typically on
+// a lesion's surface: it joins a candidate its region touches, or goes.
+std::vector<Candidate> absorb_noise(const SuvGrid& g, std::vector<Candidate> found) {
+  constexpr double kMinMl = 0.1;
+  const Volume& pet = g.volume();
+  const size_t min_voxels = std::max<size_t>(3, size_t(std::ceil(kMinMl / g.voxel_ml())));
+  std::vector<int> owner(pet.voxel_count(), -1);
+  std::vector<Candidate> kept;
+  for (Candidate& c : found)
+    if (c.region.size() >= min_voxels) {
+      for (size_t i : c.region) owner[i] = int(kept.size());
+      kept.push_back(c);
+    }
+  for (const Candidate& c : found) {
+    if (c.region.size() >= min_voxels) continue;
+    int into = -1;
+    for (size_t i : c.region) {
+      const glm::ivec3 p = g.ijk(i);
+      for (int dk = -1; dk <= 1 && into < 0; ++dk)
+        for (int dj = -1; dj <= 1 && into < 0; ++dj)
+          for (int di = -1; di <= 1 && into < 0; ++di) {
+            const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
+            if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= pet.dims.x || q.y >= pet.dims.y || q.z >= pet.dims.z) continue;
+            into = owner[pet.index(q.x, q.y, q.z)];
+          }
+    }
+    if (into >= 0) absorb(kept[size_t(into)], c);
+  }
+  return kept;
+}
+
+// SUVmean, MTV, TLG, extent and SUVpeak of a candidate's region.
+void describe(const SuvGrid& g, Candidate& c) {
+  double sum = 0;
+  glm::dvec3 lo(1e300), hi(-1e300);
+  for (size_t i : c.region) {
+    sum += g.suv(i);
+    const glm::dvec3 w = g.world(i);
+    lo = glm::min(lo, w);
+    hi = glm::max(hi, w);
+  }
+  c.h.mtv_ml = double(c.region.size()) * g.voxel_ml();
+  c.h.suvmean = c.region.empty() ? 0.0 : sum / double(c.region.size());
+  c.h.tlg = c.h.suvmean * c.h.mtv_ml;
+  c.h.lo_mm = lo;
+  c.h.hi_mm = hi;
+  c.h.suvpeak = suv_peak(g, c.region.empty() ? std::vector<size_t>{c.max_voxel} : c.region);
+}
+
+HotspotRun run_hotspots(const SuvGrid& g, const HotspotOptions& opt) {
+  const Volume& pet = g.volume();
+  HotspotRun run;
+  HotspotResult& r = run.r;
   r.units = g.units();
   r.body = find_body(g);
   r.liver = liver_reference(g, r.body, opt.liver_mm);
@@ -199,139 +309,109 @@ HotspotResult find_hotspots(const Volume& pet, const HotspotOptions& opt) {
   }
   const double T = r.threshold;
   const double floor = opt.mtv.relative ? opt.mtv.value * T : std::min(T, opt.mtv.value);
-
-  std::vector<size_t> flooded;
   for (size_t i = 0; i < pet.voxel_count(); ++i)
-    if (g.suv(i) >= floor) flooded.push_back(i);
+    if (g.suv(i) >= floor) run.flooded.push_back(i);
   BasinOptions bo;
   bo.merge_mm = opt.merge_mm;
   bo.distance_floor = T;
-  const Basins b = find_basins(g, flooded, bo);
+  run.basins = find_basins(g, run.flooded, bo);
   const std::vector<uint8_t> liver = r.liver.found ? liver_mask(g, r.liver) : std::vector<uint8_t>();
-
-  struct Candidate {
-    Hotspot h;
-    std::vector<size_t> region;
-    size_t max_voxel;
-  };
-  std::vector<Candidate> found;
-  std::vector<uint8_t> allowed(pet.voxel_count(), 0);
-  for (size_t basin = 0; basin < b.max_voxel.size(); ++basin) {
-    const size_t top = b.max_voxel[basin];
-    if (!(g.suv(top) >= T)) continue;
-    // The basin's voxels are those flooded with its label.
-    Candidate c;
-    c.max_voxel = top;
-    // grow_region only reaches voxels connected to the maximum, so marking
-    // the basin lazily through the label is enough.
-    std::vector<size_t> members;
-    for (size_t i : flooded)
-      if (b.of(i) == int(basin)) members.push_back(i);
-    for (size_t i : members) allowed[i] = 1;
-    const LesionMeasure m = measure_lesion(g, top, opt.mtv, &allowed);
-    for (size_t i : members) allowed[i] = 0;
-    c.region = m.region;
-    c.h.suvmax = m.suvmax;
-    c.h.max_mm = g.world(top);
-    found.push_back(std::move(c));
-  }
-  // A candidate of a few voxels (under kMinMl) is a noise spike, typically
-  // on a lesion's surface: it joins a candidate its region touches, or goes.
-  constexpr double kMinMl = 0.1;
-  const size_t min_voxels = std::max<size_t>(3, size_t(std::ceil(kMinMl / g.voxel_ml())));
-  {
-    std::vector<int> owner(pet.voxel_count(), -1);
-    for (size_t c = 0; c < found.size(); ++c)
-      if (found[c].region.size() >= min_voxels)
-        for (size_t i : found[c].region) owner[i] = int(c);
-    std::vector<Candidate> kept;
-    std::vector<int> kept_of(found.size(), -1);
-    for (size_t c = 0; c < found.size(); ++c)
-      if (found[c].region.size() >= min_voxels) {
-        kept_of[c] = int(kept.size());
-        kept.push_back(found[c]);
-      }
-    for (size_t c = 0; c < found.size(); ++c) {
-      if (found[c].region.size() >= min_voxels) continue;
-      int into = -1;
-      for (size_t i : found[c].region) {
-        const glm::ivec3 p = g.ijk(i);
-        for (int dk = -1; dk <= 1 && into < 0; ++dk)
-          for (int dj = -1; dj <= 1 && into < 0; ++dj)
-            for (int di = -1; di <= 1 && into < 0; ++di) {
-              const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
-              if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= pet.dims.x || q.y >= pet.dims.y || q.z >= pet.dims.z) continue;
-              const int o = owner[pet.index(q.x, q.y, q.z)];
-              if (o >= 0) into = kept_of[o];
-            }
-      }
-      if (into >= 0) {
-        Candidate& k = kept[into];
-        k.region.insert(k.region.end(), found[c].region.begin(), found[c].region.end());
-        if (found[c].h.suvmax > k.h.suvmax) {
-          k.h.suvmax = found[c].h.suvmax;
-          k.h.max_mm = found[c].h.max_mm;
-          k.max_voxel = found[c].max_voxel;
-        }
-      }
-    }
-    found = std::move(kept);
-  }
+  std::vector<Candidate> found = absorb_noise(g, basin_candidates(g, run, T, opt.mtv));
   // Physiological organs, and one candidate per organ.
-  auto describe = [&](Candidate& c) {
-    double sum = 0;
-    glm::dvec3 lo(1e300), hi(-1e300);
-    for (size_t i : c.region) {
-      sum += g.suv(i);
-      const glm::dvec3 w = g.world(i);
-      lo = glm::min(lo, w);
-      hi = glm::max(hi, w);
-    }
-    c.h.mtv_ml = double(c.region.size()) * g.voxel_ml();
-    c.h.suvmean = c.region.empty() ? 0.0 : sum / double(c.region.size());
-    c.h.tlg = c.h.suvmean * c.h.mtv_ml;
-    c.h.lo_mm = lo;
-    c.h.hi_mm = hi;
-    c.h.suvpeak = suv_peak(g, c.region.empty() ? std::vector<size_t>{c.max_voxel} : c.region);
-  };
   std::map<std::string, size_t> organ_at;
-  std::vector<Candidate> merged;
   for (Candidate& c : found) {
-    describe(c);
+    describe(g, c);
     c.h.organ = classify(c.h, r.body, liver, c.max_voxel);
-    if (c.h.organ.empty()) {
-      merged.push_back(std::move(c));
+    auto it = c.h.organ.empty() ? organ_at.end() : organ_at.find(c.h.organ);
+    if (it != organ_at.end()) {
+      absorb(run.candidates[it->second], c);
       continue;
     }
-    auto it = organ_at.find(c.h.organ);
-    if (it == organ_at.end()) {
-      organ_at[c.h.organ] = merged.size();
-      merged.push_back(std::move(c));
-      continue;
-    }
-    Candidate& o = merged[it->second];
-    o.region.insert(o.region.end(), c.region.begin(), c.region.end());
-    if (c.h.suvmax > o.h.suvmax) {
-      o.h.suvmax = c.h.suvmax;
-      o.h.max_mm = c.h.max_mm;
-      o.max_voxel = c.max_voxel;
-    }
+    if (!c.h.organ.empty()) organ_at[c.h.organ] = run.candidates.size();
+    run.candidates.push_back(std::move(c));
   }
-  for (Candidate& c : merged) {
+  for (Candidate& c : run.candidates) {
     std::sort(c.region.begin(), c.region.end());
-    describe(c);
+    describe(g, c);
   }
-  std::sort(merged.begin(), merged.end(), [](const Candidate& a, const Candidate& b) { return a.h.suvmax > b.h.suvmax; });
-  for (size_t i = 0; i < merged.size(); ++i) {
-    merged[i].h.id = int(i) + 1;
-    r.hotspots.push_back(merged[i].h);
-  }
-  return r;
+  std::sort(run.candidates.begin(), run.candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.h.suvmax > b.h.suvmax; });
+  for (size_t i = 0; i < run.candidates.size(); ++i) run.candidates[i].h.id = int(i) + 1;
+  return run;
 }
 
-std::string hotspot_annotation(const Hotspot& h) {
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "H%d SUVmax %.1f MTV %.1f ml%s%s%s", h.id, h.suvmax, h.mtv_ml,
+// A 64-bit FNV-1a hash of what the physiological map depends on: the grid,
+// its geometry and every stored value with its scale to SUV.
+uint64_t content_hash(const SuvGrid& g) {
+  const Volume& v = g.volume();
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&h](const void* p, size_t n) {
+    const unsigned char* b = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  };
+  mix(&v.dims, sizeof v.dims);
+  const glm::dmat4 a = v.voxel_to_world();
+  mix(&a, sizeof a);
+  const double scale[3] = {v.value_scale, v.value_offset, g.units().to_suv};
+  mix(scale, sizeof scale);
+  // Whole 64-bit words of the stored values first: the hash of a whole-body
+  // PET stays a few milliseconds.
+  const size_t bytes = v.stored.size() * sizeof(uint16_t), words = bytes / 8;
+  const unsigned char* data = reinterpret_cast<const unsigned char*>(v.stored.data());
+  for (size_t i = 0; i < words; ++i) {
+    uint64_t w;
+    std::memcpy(&w, data + 8 * i, 8);
+    h = (h ^ w) * 1099511628211ull;
+  }
+  mix(data + 8 * words, bytes - 8 * words);
+  return h;
+}
+
+}  // namespace
+
+HotspotResult find_hotspots(const Volume& pet, const HotspotOptions& opt) {
+  const SuvGrid g(pet);
+  HotspotRun run = run_hotspots(g, opt);
+  for (const Candidate& c : run.candidates) run.r.hotspots.push_back(c.h);
+  return run.r;
+}
+
+const std::string* PhysiologicalUptake::organ_at(size_t voxel) const {
+  if (organ.empty() || organ[voxel] == 0) return nullptr;
+  return &names[organ[voxel] - 1];
+}
+
+std::shared_ptr<const PhysiologicalUptake> physiological_uptake(const SuvGrid& g) {
+  static std::mutex mutex;
+  static std::vector<std::pair<uint64_t, std::shared_ptr<const PhysiologicalUptake>>> cache;  // newest last
+  constexpr size_t kCached = 4;
+  if (!g.units().suv) return std::make_shared<PhysiologicalUptake>();  // SUV thresholds mean nothing here
+  const uint64_t key = content_hash(g);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [k, map] : cache)
+      if (k == key) return map;
+  }
+  const HotspotRun run = run_hotspots(g, HotspotOptions{});
+  auto map = std::make_shared<PhysiologicalUptake>();
+  std::vector<uint8_t> organ_of_basin(run.basins.max_voxel.size(), 0);
+  for (const Candidate& c : run.candidates) {
+    // The liver is the reference tissue, not an organ whose uptake a lesion's figures could be mistaken for.
+    if (!c.h.physiological() || c.h.organ == "liver") continue;
+    map->names.push_back(c.h.organ);
+    for (int b : c.basins) organ_of_basin[size_t(b)] = uint8_t(map->names.size());
+  }
+  map->organ.assign(g.volume().voxel_count(), 0);
+  for (size_t i : run.flooded) map->organ[i] = organ_of_basin[size_t(run.basins.of(i))];
+  std::lock_guard<std::mutex> lock(mutex);
+  cache.push_back({key, map});
+  if (cache.size() > kCached) cache.erase(cache.begin());
+  return map;
+}
+
+std::string hotspot_annotation(const Hotspot& h, const std::string& prefix) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "H%d %smax %.1f MTV %.1f ml%s%s%s", h.id, prefix.c_str(), h.suvmax, h.mtv_ml,
                 h.physiological() ? " (" : "", h.organ.c_str(), h.physiological() ? ")" : "");
   return buf;
 }

@@ -2,8 +2,9 @@
 // closeups.
 //
 //   1. Threshold T: an SUV (default 2.5), or PERCIST's 1.5 x liver mean +
-//      2 SD over a 3 cm sphere in the liver (SUVbw here, not SUL), the liver
-//      found automatically or given.
+//      2 SD over a 3 cm sphere in the liver, the liver found automatically or
+//      given; in the PET's own SUV (`closeup hotspots --threshold percist`
+//      reads it in SUL, as PERCIST defines it).
 //   2. Uptake basins (basins.h) of the voxels at or above the lowest level an
 //      MTV can reach (41% of T, or the absolute MTV threshold), noise merged
 //      away, and adjacent basins whose maxima both reach T merged when those
@@ -25,9 +26,13 @@
 //      trunk, 15-900 ml) or the liver (its maximum inside the liver: the
 //      region of homogeneous uptake around the liver's reference sphere).
 //      Candidates of one organ merge into one. These rules are a heuristic
-//      for whole-body PET with the patient supine, head up (world +z).
+//      for whole-body PET with the patient supine, head up (world +z); a
+//      trunk shorter than kMinTrunkMm (a small field of view) gets none but
+//      the liver's.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -37,6 +42,8 @@
 #include "host/analysis/quantitation.h"
 
 namespace closeup {
+
+constexpr double kMinTrunkMm = 250.0;
 
 struct HotspotOptions {
   std::optional<double> threshold;        // SUV; unset: 2.5 (or PERCIST's when percist)
@@ -90,11 +97,23 @@ BodyFrame find_body(const SuvGrid& g);
 // kidney or the heart is not).
 LiverReference liver_reference(const SuvGrid& g, const BodyFrame& body, const std::optional<glm::dvec3>& at);
 
+// Where a PET's physiological uptake lies: the uptake basins of the
+// physiological candidates find_hotspots finds with its default options
+// (SUV 2.5) but the liver's (the reference tissue), per voxel. Empty for a PET not in SUV. Kept for the last few
+// PETs by their content, since every closeup's label asks for it.
+struct PhysiologicalUptake {
+  std::vector<uint8_t> organ;             // per voxel: 0, or 1 + an index into names
+  std::vector<std::string> names;         // "bladder", "kidney (left)", ...
+  const std::string* organ_at(size_t voxel) const;  // nullptr: not physiological
+};
+std::shared_ptr<const PhysiologicalUptake> physiological_uptake(const SuvGrid& g);
+
 // CSV with the header `id,suvmax,suvpeak,mtv_ml,x_mm,y_mm,z_mm,physiological`.
 std::string hotspots_csv(const HotspotResult& r);
 // The list for the terminal, with SUVmean, TLG, extent and organ.
 std::string hotspots_table(const HotspotResult& r);
-// "H1 SUVmax 12.0 MTV 8.4 ml" (+ " (bladder)" when physiological).
-std::string hotspot_annotation(const Hotspot& h);
+// "H1 SUVmax 12.0 MTV 8.4 ml" (+ " (bladder)" when physiological); `prefix`
+// names the unit of the figures ("SUV", "SUL": "SULmax").
+std::string hotspot_annotation(const Hotspot& h, const std::string& prefix = "SUV");
 
 }  // namespace closeup

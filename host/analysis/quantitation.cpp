@@ -4,18 +4,21 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 
 #include "host/analysis/basins.h"
+#include "host/analysis/hotspots.h"
 #include "host/core/error.h"
+#include "host/io/suv.h"
 #include "host/scene/closeup_geometry.h"
 
 namespace closeup {
 
 PetUnits pet_units(const Volume& v) {
   PetUnits u;
-  if (v.units == "SUVbw") {
+  if (is_suv_unit(v.units) && (v.suv_factor == 1.0 || v.suv_factor == 0.0)) {
     u.suv = true;
-    u.units = "SUVbw";
+    u.units = v.units;
   } else if (v.suv_factor > 0) {
     u.to_suv = v.suv_factor;
     u.suv = true;
@@ -23,6 +26,7 @@ PetUnits pet_units(const Volume& v) {
   } else {
     u.units = v.units;
   }
+  u.prefix = u.suv ? suv_figure_prefix(u.units) : "";
   return u;
 }
 
@@ -217,6 +221,51 @@ LesionMeasure measure_lesion(const SuvGrid& g, size_t seed_max, const MtvThresho
   return m;
 }
 
+namespace {
+
+struct LesionChoice {
+  int basin = -1;                    // -1: only physiological uptake
+  std::vector<std::string> organs;   // of the physiological basins in the domain
+};
+
+// The rule of quantify_closeup (quantitation.h) over the domain's basins.
+LesionChoice lesion_basin(const SuvGrid& g, const std::vector<size_t>& domain, const Basins& b, size_t centre,
+                          const glm::dvec3& centre_mm) {
+  const std::shared_ptr<const PhysiologicalUptake> organs = physiological_uptake(g);
+  const size_t n = b.max_voxel.size();
+  std::vector<const std::string*> organ(n, nullptr);
+  LesionChoice out;
+  for (size_t k = 0; k < n; ++k) {
+    organ[k] = organs->organ_at(b.max_voxel[k]);
+    if (organ[k] && std::find(out.organs.begin(), out.organs.end(), *organ[k]) == out.organs.end())
+      out.organs.push_back(*organ[k]);
+  }
+  std::vector<double> background;
+  for (size_t i : domain)
+    if (!organ[size_t(b.of(i))]) background.push_back(g.suv(i));
+  if (background.empty()) return out;
+  std::nth_element(background.begin(), background.begin() + background.size() / 2, background.end());
+  const double level = kUptakeContrast * background[background.size() / 2];
+  auto uptake = [&](size_t k) { return !organ[k] && g.suv(b.max_voxel[k]) >= level; };
+  const size_t at = size_t(b.of(centre));
+  if (uptake(at)) {
+    out.basin = int(at);
+    return out;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < n; ++k) {
+    const double d = glm::length(g.world(b.max_voxel[k]) - centre_mm);
+    if (uptake(k) && d < best) {
+      best = d;
+      out.basin = int(k);
+    }
+  }
+  if (out.basin < 0 && !organ[at]) out.basin = int(at);
+  return out;
+}
+
+}  // namespace
+
 Quantitation quantify_closeup(const Closeup& c, const SuvGrid& g, const QuantitationRequest& req) {
   Quantitation q;
   q.volume = g.volume().name;
@@ -225,33 +274,33 @@ Quantitation quantify_closeup(const Closeup& c, const SuvGrid& g, const Quantita
   q.domain_voxels = domain.size();
   if (domain.empty()) return q;
   size_t top = domain.front();
-  for (size_t i : domain)
+  size_t centre = domain.front();
+  double centre_d = std::numeric_limits<double>::infinity();
+  for (size_t i : domain) {
     if (g.suv(i) > g.suv(top)) top = i;
-  q.suvmax = g.suv(top);
-  q.suvmax_mm = g.world(top);
-  if (req.peak) {
-    q.suvpeak = suv_peak(g, domain);
-    q.has_peak = true;
-  }
-  if (req.lesion) {
-    // The lesion is the uptake basin (basins.h) of the domain voxel
-    // nearest the centre, grown from its maximum inside it and the domain.
-    size_t at = domain.front();
-    double best_d = std::numeric_limits<double>::infinity();
-    for (size_t i : domain) {
-      const double d = glm::length(g.world(i) - c.center_mm);
-      if (d < best_d) {
-        best_d = d;
-        at = i;
-      }
+    const double d = glm::length(g.world(i) - c.center_mm);
+    if (d < centre_d) {
+      centre_d = d;
+      centre = i;
     }
-    const Basins b = find_basins(g, domain);
-    const int lesion = b.of(at);
-    std::vector<uint8_t> in(g.volume().voxel_count(), 0);
-    for (size_t i : domain) in[i] = b.of(i) == lesion;
-    at = b.max_voxel[lesion];
-    q.lesion = measure_lesion(g, at, req.threshold, &in);
-    q.has_lesion = true;
+  }
+  q.domain_suvmax = g.suv(top);
+  q.domain_suvmax_mm = g.world(top);
+  const Basins b = find_basins(g, domain);
+  const LesionChoice choice = lesion_basin(g, domain, b, centre, c.center_mm);
+  if (choice.basin < 0) {
+    for (const std::string& o : choice.organs) q.physiological += (q.physiological.empty() ? "" : ", ") + o;
+    return q;
+  }
+  std::vector<uint8_t> in(g.volume().voxel_count(), 0);
+  for (size_t i : domain) in[i] = b.of(i) == choice.basin;
+  q.has_lesion = true;
+  q.lesion = measure_lesion(g, b.max_voxel[size_t(choice.basin)], req.threshold, &in);
+  q.suvmax = q.lesion.suvmax;
+  q.suvmax_mm = g.world(q.lesion.max_voxel);
+  if (req.peak) {
+    q.suvpeak = suv_peak(g, q.lesion.region.empty() ? std::vector<size_t>{q.lesion.max_voxel} : q.lesion.region);
+    q.has_peak = true;
   }
   return q;
 }

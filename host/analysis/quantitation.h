@@ -1,7 +1,7 @@
-// Lesion quantitation over exactly what a closeup shows (issue 12 item 4):
-// SUVmax and SUVpeak over the closeup's volume domain, and for the lesion at
-// its centre SUVmean, the metabolic tumour volume (MTV) and the total lesion
-// glycolysis (TLG = SUVmean x MTV).
+// Lesion quantitation over exactly what a closeup shows: for the lesion it
+// shows (quantify_closeup below) SUVmax, SUVpeak, SUVmean, the metabolic
+// tumour volume (MTV) and the total lesion glycolysis (TLG = SUVmean x MTV),
+// and the domain's own maximum, which may be an organ's.
 //
 // Everything works on voxels, selected by where their centres lie in world
 // space (Volume::voxel_to_world, registration included):
@@ -14,14 +14,14 @@
 //               normal) of the plane, so a single-sample slice covers the
 //               one voxel layer it cuts.
 // SUVpeak is the highest mean over a 1 cm^3 sphere (radius 6.20 mm, PERCIST
-// 1.0) whose centre is a voxel centre inside the domain; the sphere's voxels
-// (centres within its radius) come from the whole volume, since the peak
-// describes the tissue, not the view. The lesion at the centre is the uptake
-// basin (basins.h: the watershed from the maxima, noise merged away) of the
-// domain voxel nearest center_mm, flooded inside the domain; its voxels
-// 6-connected to the basin's maximum at or above the MTV threshold (41% of
-// that maximum, or an absolute SUV) make the MTV, so a lesion beside a
-// hotter organ is measured without the organ.
+// 1.0) whose centre is a voxel centre of the lesion's MTV region; the
+// sphere's voxels (centres within its radius) come from the whole volume,
+// since the peak describes the tissue, not the view. The lesion is an uptake
+// basin (basins.h: the watershed from the maxima, noise merged away),
+// flooded inside the domain; its voxels 6-connected to the basin's maximum
+// at or above the MTV threshold (41% of that maximum, or an absolute SUV)
+// make the MTV, so a lesion beside a hotter organ is measured without the
+// organ.
 #pragma once
 
 #include <cstddef>
@@ -35,13 +35,15 @@
 
 namespace closeup {
 
-// How a PET's values read as SUV. Values already in SUV (units "SUVbw")
-// have to_suv 1; values with a known SUV factor are multiplied by it; others
-// stay in their stored units (suv false) and `units` names them.
+// How a PET's values read as SUV. Values already in SUV (units "SUVbw",
+// "SUL", "SUVbsa") have to_suv 1; values with a known SUV factor are
+// multiplied by it (SUVbw); others stay in their stored units (suv false)
+// and `units` names them.
 struct PetUnits {
   double to_suv = 1.0;
   bool suv = false;
-  std::string units;      // "SUVbw", or the volume's own ("Bq/ml", "" as stored)
+  std::string units;      // "SUVbw", "SUL", "SUVbsa", or the volume's own ("Bq/ml", "" as stored)
+  std::string prefix;     // of the figures' names: "SUV" (SUVmax), "SUL" (SULmax), "SUVbsa "; "" without SUV
 };
 PetUnits pet_units(const Volume& v);
 
@@ -116,19 +118,36 @@ struct Quantitation {
   std::string volume;                // the PET's name in the scene
   PetUnits units;
   size_t domain_voxels = 0;          // 0: the closeup shows none of the PET
-  double suvmax = 0;                 // over the domain
-  glm::dvec3 suvmax_mm{0.0};
-  double suvpeak = 0;                // over the domain (0 unless asked for)
-  bool has_peak = false;
-  LesionMeasure lesion;              // the lesion at the centre (unless not asked for)
+  double domain_suvmax = 0;          // over the whole domain, whatever it holds
+  glm::dvec3 domain_suvmax_mm{0.0};
+  // The lesion the closeup shows (see lesion_basin): its SUVmax, SUVpeak
+  // (sphere centres in its MTV region) and, when asked for, MTV figures.
   bool has_lesion = false;
+  double suvmax = 0;
+  glm::dvec3 suvmax_mm{0.0};
+  double suvpeak = 0;
+  bool has_peak = false;
+  LesionMeasure lesion;              // region, SUVmean, MTV, TLG
+  // Without a lesion: the organs of the physiological uptake that is all the
+  // domain holds ("bladder"), comma-separated; empty otherwise.
+  std::string physiological;
 };
 
 struct QuantitationRequest {
   bool peak = true;                  // SUVpeak costs a sphere mean per domain voxel
-  bool lesion = true;                // SUVmean, MTV, TLG
   MtvThreshold threshold;
 };
+
+// The lesion a closeup shows: the uptake basin (basins.h, flooded inside
+// the domain) of the domain voxel nearest its centre when that basin is
+// uptake, or else the uptake basin whose maximum lies nearest the centre.
+// A basin is uptake when it is not physiological (host/analysis/hotspots.h:
+// bladder, kidneys, brain, myocardium) and its maximum reaches
+// kUptakeContrast x the median of the domain's non-physiological voxels
+// (the background). Without one, the basin at the centre when that is not
+// physiological (tissue without a lesion), else none: the domain holds only
+// physiological uptake.
+constexpr double kUptakeContrast = 1.5;
 
 Quantitation quantify_closeup(const Closeup& c, const SuvGrid& pet, const QuantitationRequest& req = {});
 

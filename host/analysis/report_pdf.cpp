@@ -124,8 +124,17 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
     const char* head;
     double width;
   };
-  const Column cols[] = {{"#", 16}, {"kind", 22}, {"shows", 40}, {"style", 82}, {"SUVmax", 40}, {"SUVpeak", 42},
-                         {"SUVmean", 44}, {"MTV ml", 40}, {"TLG", 42}, {"annotation", 0}};
+  // The figures' names in the PET's unit (SUVmax, SULmax).
+  std::string unit = "SUV", units = "SUV";
+  for (const CloseupRow& c : r.rows)
+    if (c.measured && c.q.units.suv) {
+      unit = c.q.units.prefix;
+      units = c.q.units.units;
+      break;
+    }
+  const std::string heads[3] = {unit + "max", unit + "peak", unit + "mean"};
+  const Column cols[] = {{"#", 16}, {"kind", 22}, {"shows", 40}, {"style", 82}, {heads[0].c_str(), 40},
+                         {heads[1].c_str(), 42}, {heads[2].c_str(), 44}, {"MTV ml", 40}, {"TLG", 42}, {"annotation", 0}};
   double used = 0;
   for (const Column& c : cols) used += c.width;
   const double annotation_w = width - used;
@@ -149,7 +158,9 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
   row(head, true);
   for (const CloseupRow& c : r.rows) {
     // An annotation on several lines shows as one.
-    std::string note = c.annotation;
+    std::string note = row_note(c);
+    if (!note.empty() && !c.annotation.empty()) note += "; ";
+    note += c.annotation;
     std::replace(note.begin(), note.end(), '\n', ' ');
     row({std::to_string(c.index), c.kind, c.modalities, c.style, figure_cell(c, "suvmax"), figure_cell(c, "suvpeak"),
          figure_cell(c, "suvmean"), figure_cell(c, "mtv"), figure_cell(c, "tlg"), note},
@@ -160,9 +171,8 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
   pdf.y += 4;
   bool stored_units = false;
   for (const CloseupRow& c : r.rows) stored_units |= c.measured && !c.q.units.suv;
-  const std::string note = std::string("SUV figures over what each closeup shows; SUVpeak: 1 cm3 sphere; SUVmean, MTV, "
-                                       "TLG: the lesion at its centre at ") +
-                           r.mtv_threshold + " of its SUVmax." +
+  const std::string note = units + " figures of the lesion each closeup shows (never a physiological organ); " + unit +
+                           "peak: 1 cm3 sphere; MTV, TLG: voxels at " + r.mtv_threshold + " of its " + unit + "max." +
                            (stored_units ? " A PET without an SUV factor is in its stored units." : "");
   pdf.text(kMargin, pdf.y + 7, pdf.fit(note, width));
 

@@ -16,6 +16,7 @@
 #include "host/gpu/device_volumes.h"
 #include "host/scene/display.h"
 #include "host/core/error.h"
+#include "host/io/suv.h"
 #include "host/io/image_io.h"
 #include "host/io/nifti_io.h"
 #include "host/gpu/overview_pass.h"
@@ -56,7 +57,7 @@ commands:
          [--stats]
       Overview MIP of the reference volume. Views: anterior posterior left
       right superior inferior. LUTs: gray inverted-gray hot rainbow.
-      Windows in data units (a PET with an SUV factor: SUV) or a preset:
+      Windows in data units (a PET with an SUV factor: the --suv unit) or a preset:
       CT soft-tissue lung bone brain liver, PT suv-0-5 suv-0-10 suv-0-15,
       any auto (the MIP's 1st-99.5th percentile, the default but for PET).
   view [SESSION.json | --volume NAME=PATH ... --reference NAME [--transform NAME=FILE]]
@@ -68,8 +69,9 @@ commands:
       --replay plays recorded input (one JSON event a line, window pixels),
       writes the window's image and the session, and exits.
   measure SESSION.json [--csv FILE] [--mtv-threshold 41%|SUV]
-      Quantitation per closeup over what it shows: SUVmax, SUVpeak, and for the
-      lesion at its centre SUVmean, MTV (ml) and TLG.
+      Quantitation of the lesion each closeup shows (never a physiological
+      organ's): SUVmax, SUVpeak, SUVmean, MTV (ml), TLG, and the maximum over
+      all it shows (domain max).
   hotspots SESSION.json|--volume NAME=PATH ... [--pet NAME] [--threshold SUV|percist]
            [--liver X,Y,Z] [--merge-mm D] [--mtv-threshold 41%|SUV] [--csv FILE]
            [--out SESSION.json [--size WxH]] [--device D]
@@ -77,10 +79,12 @@ commands:
   report SESSION.json --out REPORT.pdf [--dicom OUT.dcm] [--mtv-threshold 41%|SUV] [--device D]
       A PDF of the rendered frame and the closeups' table; --dicom writes the
       frame as a DICOM Secondary Capture of the source study.
-  cine SESSION.json --out FILE.gif [--frames N] [--degrees D] [--fps F] [--size WxH] [--png-dir DIR] [--device D]
-      The overview turning about the long axis, the closeups following.
+  cine SESSION.json --out FILE.mp4|FILE.gif [--frames N] [--degrees D] [--fps F] [--size WxH] [--png-dir DIR] [--device D]
+      The overview turning about the long axis, the closeups following: an H.264
+      MP4 (presentation software plays it) or a GIF with one shared palette.
   series DIR
-      Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID).
+      Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID),
+      and for each PET how its SUV is derived.
   phantom --out DIR [--scale S]
       Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz,
       mr.nii.gz) and the MRI's registration transform (mr_to_ct.tfm).
@@ -93,6 +97,11 @@ options of every command that renders:
                          float vector width on CPUs, 1 on GPUs)
   --verbose              print the OpenCL compiler's log of successful builds on stderr
                          (otherwise it goes to the build log file, see 'closeup devices')
+
+option of every command that shows a PET (render, view, layout, measure, hotspots, report, cine):
+  --suv bw|lbm|lbm-james|bsa  the SUV: body weight (default), SUL (lean body mass,
+                         Janmahasatian; lbm-james: James), SUVbsa (Du Bois); the
+                         session key "suv". SUL and SUVbsa need PatientSize and PatientSex.
 )";
 
 std::string mib(size_t b) { return std::to_string(b / (1024 * 1024)) + " MiB"; }
@@ -233,6 +242,10 @@ void print_quality(const Frame& f, size_t n) {
 
 // The scene of a command that takes SESSION.json or --volume NAME=PATH ...
 // --reference NAME [--transform NAME=FILE] (render, view, hotspots).
+void apply_suv_option(const CliArgs& a, Scene& scene) {
+  if (auto s = a.get("suv")) scene.suv = suv_choice_name(parse_suv_choice(*s, "--suv"));
+}
+
 Scene scene_from_arguments(const CliArgs& a, const char* cmd) {
   Scene scene;
   if (!a.positional().empty()) {
@@ -279,6 +292,7 @@ Scene scene_from_arguments(const CliArgs& a, const char* cmd) {
         if (probe.modality != Modality::Other) v.modality = probe.modality;
       }
   }
+  apply_suv_option(a, scene);
   return scene;
 }
 
@@ -286,7 +300,7 @@ namespace {
 
 int cmd_render(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
-            {"volume", "reference", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
+            {"volume", "reference", "suv", "view", "azimuth", "elevation", "size", "fov-mm", "center-mm", "step",
              "window", "lut", "out", "raw-out", "device", "packet", "save-session", "transform"},
             {"perspective", "exact-mip", "verbose", "stats"}, {"volume", "transform"});
   const auto out = a.get("out");
@@ -341,11 +355,12 @@ int cmd_render(int argc, char** argv) {
 }
 
 int cmd_layout(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "device", "packet"}, {"report", "verbose"});
+  CliArgs a(argc, argv, 2, {"out", "suv", "device", "packet"}, {"report", "verbose"});
   if (a.positional().size() != 1) throw Error("layout needs one SESSION.json");
   const auto out = a.get("out");
   if (!out && !a.has("report")) throw Error("layout needs --out OUT.json or --report");
   Scene scene = load_session(a.positional()[0]);
+  apply_suv_option(a, scene);
   // The layout needs the anchors' projections and the overview silhouette:
   // the overview (reference volume only) is cast, the closeups are too.
   ClContext cl(cl_options(a));
@@ -402,7 +417,7 @@ int cmd_phantom(int argc, char** argv) {
 
 int cmd_view(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
-            {"volume", "reference", "transform", "device", "packet", "replay", "screenshot", "save-session"},
+            {"volume", "reference", "transform", "suv", "device", "packet", "replay", "screenshot", "save-session"},
             {"verbose", "stats"}, {"volume", "transform"});
   ui::ViewerOptions o;
   o.count_samples = a.has("stats");

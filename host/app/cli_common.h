@@ -13,6 +13,9 @@ ClOptions cl_options(const CliArgs& a);
 // The scene of a command that takes SESSION.json or --volume NAME=PATH ...
 // --reference NAME [--transform NAME=FILE]; `cmd` names it in errors.
 Scene scene_from_arguments(const CliArgs& a, const char* cmd);
+// --suv bw|lbm|lbm-james|bsa into scene.suv (the session's "suv" key); a
+// command that takes SESSION.json or --volume gets it from scene_from_arguments.
+void apply_suv_option(const CliArgs& a, Scene& scene);
 // Refuses an image size the device cannot hold.
 void check_frame_fits(const DeviceInfo& d, int width, int height);
 

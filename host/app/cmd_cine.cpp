@@ -1,11 +1,13 @@
-// `closeup cine SESSION.json --out FILE.gif [--frames N] [--degrees D]
+// `closeup cine SESSION.json --out FILE.mp4|FILE.gif [--frames N] [--degrees D]
 // [--fps F] [--size WxH] [--png-dir DIR]`: the rotating overview MIP about the patient's long
 // axis (world z: the azimuth turns), each frame's layout starting from the
 // previous frame's screen domains so that closeups glide rather than jump,
 // 3D closeups turning with the overview. Progress on stdout; figures: frames
 // per second of rendering and the mean closeup displacement between frames.
-// --png-dir also writes each frame as DIR/frame_NNN.png (the GIF's colours
-// are quantised to 256).
+// The file is an H.264 MP4 or a GIF with one palette for all frames
+// (host/analysis/animation.h), by its extension. --png-dir also writes each
+// frame as DIR/frame_NNN.png (exact: the GIF's colours are quantised to
+// 256, the MP4's compressed).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,10 +25,10 @@
 namespace closeup {
 
 int cmd_cine(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "frames", "degrees", "fps", "size", "png-dir", "device", "packet"}, {"verbose"});
+  CliArgs a(argc, argv, 2, {"out", "frames", "degrees", "fps", "size", "png-dir", "suv", "device", "packet"}, {"verbose"});
   if (a.positional().size() != 1) throw Error("cine needs one SESSION.json");
   const auto out = a.get("out");
-  if (!out) throw Error("cine needs --out FILE.gif");
+  if (!out) throw Error("cine needs --out FILE.mp4 or FILE.gif");
   check_animation_path(*out);
   const double frames_d = a.number("frames").value_or(kCineFrames);
   if (!(frames_d >= 2 && frames_d <= 720 && frames_d == std::floor(frames_d)))
@@ -37,6 +39,7 @@ int cmd_cine(int argc, char** argv) {
   const double fps_d = a.number("fps").value_or(10);
   if (!(fps_d >= 1 && fps_d <= 100 && fps_d == std::floor(fps_d))) throw Error("--fps must be a whole number in 1..100");
   Scene scene = load_session(a.positional()[0]);
+  apply_suv_option(a, scene);
   if (auto v = a.size("size")) {
     if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *a.get("size") + "' must be at least 1x1");
     if (v->x != scene.image.width || v->y != scene.image.height)
@@ -88,7 +91,7 @@ int cmd_cine(int argc, char** argv) {
   }
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("\n");
-  write_animated_gif(*out, scene.image.width, scene.image.height, images, int(fps_d));
+  write_animation(*out, scene.image.width, scene.image.height, images, int(fps_d));
   std::printf("wrote %s (%d frames, %dx%d, %.0f degrees)\n", out->c_str(), frames, scene.image.width,
               scene.image.height, degrees);
   std::printf("rendering: %.2f frames/s on %s; closeup displacement between frames: mean %.1f px, max %.1f px\n",

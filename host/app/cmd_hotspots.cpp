@@ -13,6 +13,7 @@
 #include "host/frame/frame.h"
 #include "host/frame/scene_volumes.h"
 #include "host/io/file_io.h"
+#include "host/io/suv.h"
 #include "host/scene/session.h"
 
 namespace closeup {
@@ -42,7 +43,7 @@ std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene
     c.rotation = overview_rotation(scene.overview);
     const double rel = top > 0 ? std::min(1.0, h.suvpeak / top) : 1.0;
     c.importance = std::clamp(h.physiological() ? 0.15 : 0.3 + 0.7 * rel, 0.05, 1.0);
-    c.annotation = hotspot_annotation(h);
+    c.annotation = hotspot_annotation(h, r.units.prefix);
     c.hotspot = HotspotReview::Candidate;  // the viewer steps through these (n / p) to accept or reject
     c.figures = std::vector<std::string>{};  // the annotation carries them
     out.push_back(c);
@@ -54,7 +55,7 @@ std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene
 
 int cmd_hotspots(int argc, char** argv) {
   CliArgs a(argc, argv, 2,
-            {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv", "out",
+            {"volume", "reference", "transform", "suv", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv", "out",
              "size", "device", "packet"},
             {"verbose"}, {"volume", "transform"});
   Scene scene;
@@ -77,8 +78,8 @@ int cmd_hotspots(int argc, char** argv) {
   std::vector<char*> ptrs;
   for (std::string& s : args) ptrs.push_back(s.data());
   const CliArgs b(int(ptrs.size()), ptrs.data(), 2,
-                  {"volume", "reference", "transform", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv",
-                   "out", "size", "device", "packet"},
+                  {"volume", "reference", "transform", "suv", "pet", "threshold", "liver", "merge-mm", "mtv-threshold",
+                   "csv", "out", "size", "device", "packet"},
                   {"verbose"}, {"volume", "transform"});
   scene = scene_from_arguments(b, "hotspots");
 
@@ -111,15 +112,31 @@ int cmd_hotspots(int argc, char** argv) {
   pet_only.overview.reference = pet;
   pet_only.closeups.clear();
   const SceneVolumes vols = load_scene_volumes(pet_only);
-  const Volume* v = vols.get(pet_only, pet);
-  if (!v) throw Error("hotspots: could not load PET '" + pet + "'");
-  if (!pet_units(*v).suv)
+  const Volume* loaded = vols.get(pet_only, pet);
+  if (!loaded) throw Error("hotspots: could not load PET '" + pet + "'");
+  if (!pet_units(*loaded).suv)
     warn("PET '" + pet + "' has no SUV factor: hotspots are in its stored units (" +
-         (v->units.empty() ? std::string("as stored") : v->units) + "), threshold included");
+         (loaded->units.empty() ? std::string("as stored") : loaded->units) + "), threshold included");
+  // PERCIST defines its threshold in SUL: without --suv (or a session's
+  // "suv"), a PERCIST run reads the PET in SUL when its patient's size and
+  // sex allow, and says so when they do not.
+  Volume sul;
+  const Volume* v = loaded;
+  std::string percist_unit_note;
+  if (o.percist && !b.has("suv") && scene.suv == "bw" && loaded->units == "SUVbw") {
+    sul = *loaded;
+    try {
+      express_in_suv(sul, parse_suv_choice("lbm", "--suv"));
+      v = &sul;
+    } catch (const Error& e) {
+      percist_unit_note = std::string(" in SUVbw, not SUL: ") + e.what();
+    }
+  }
   const HotspotResult r = find_hotspots(*v, o);
 
-  std::printf("%zu hotspot%s in %s above %s %.2f%s", r.hotspots.size(), r.hotspots.size() == 1 ? "" : "s", pet.c_str(),
-              r.units.suv ? "SUV" : "", r.threshold, o.percist ? " (PERCIST: 1.5 x liver mean + 2 SD)" : "");
+  std::printf("%zu hotspot%s in %s above %s %.2f%s%s", r.hotspots.size(), r.hotspots.size() == 1 ? "" : "s",
+              pet.c_str(), r.units.suv ? r.units.units.c_str() : "", r.threshold,
+              o.percist ? " (PERCIST: 1.5 x liver mean + 2 SD)" : "", percist_unit_note.c_str());
   if (r.liver.found)
     std::printf("; liver %s at (%.0f, %.0f, %.0f) mm: mean %.2f SD %.2f", r.liver.estimated ? "found" : "given",
                 r.liver.center_mm.x, r.liver.center_mm.y, r.liver.center_mm.z, r.liver.mean, r.liver.sd);

@@ -15,7 +15,7 @@
 namespace closeup {
 
 int cmd_report(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "dicom", "mtv-threshold", "device", "packet"}, {"verbose"});
+  CliArgs a(argc, argv, 2, {"out", "dicom", "mtv-threshold", "suv", "device", "packet"}, {"verbose"});
   if (a.positional().size() != 1) throw Error("report needs one SESSION.json");
   const auto out = a.get("out");
   if (!out) throw Error("report needs --out REPORT.pdf");
@@ -23,6 +23,7 @@ int cmd_report(int argc, char** argv) {
   if (auto s = a.get("mtv-threshold")) t = parse_mtv_threshold(*s, "--mtv-threshold");
   const std::string session = a.positional()[0];
   Scene scene = load_session(session);
+  apply_suv_option(a, scene);
   const StudyIdentifiers study = scene_study_identifiers(scene);
 
   ClContext cl(cl_options(a));

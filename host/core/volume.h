@@ -41,6 +41,13 @@ struct BrickGrid {
   std::vector<uint16_t> min, max;     // x fastest, then y, then z
 };
 
+// The patient figures behind SUL and SUVbsa (DICOM PatientWeight,
+// PatientSize, PatientSex); 0 = unknown.
+struct PatientBody {
+  double weight_kg = 0, size_m = 0;
+  char sex = 0;                       // 'M', 'F', 0 unknown
+};
+
 struct Volume {
   std::string name;
   Modality modality = Modality::Other;
@@ -61,6 +68,7 @@ struct Volume {
   double value_offset = 0.0;
   // Multiply a physical value by this to get body-weight SUV; 0 = unknown.
   double suv_factor = 0.0;
+  PatientBody patient;                // a PET's, from its DICOM header
   // Voxels that were NaN or +-Inf in the source, replaced by the minimum
   // finite value so that they never raise a MIP.
   size_t nonfinite_voxels = 0;

@@ -15,7 +15,9 @@ namespace closeup {
 
 namespace {
 
-// " SUVmax 12.0  SUVpeak 9.8 ..." for the figures the closeup asks for.
+// " SUVmax 12.0  SUVpeak 9.8 ..." for the figures the closeup asks for: its
+// lesion's (quantify_closeup), or a note that it shows only physiological
+// uptake; "domain SUVmax" is the maximum over all it shows.
 std::string figure_text(const Closeup& c, const SuvGrid& pet) {
   static const std::vector<std::string> kDefault = {"suvmax"};
   const std::vector<std::string>& want = c.figures ? *c.figures : kDefault;
@@ -23,18 +25,21 @@ std::string figure_text(const Closeup& c, const SuvGrid& pet) {
   auto asked = [&](const char* f) { return std::find(want.begin(), want.end(), f) != want.end(); };
   QuantitationRequest req;
   req.peak = asked("suvpeak");
-  req.lesion = asked("suvmean") || asked("mtv") || asked("tlg");
   const Quantitation q = quantify_closeup(c, pet, req);
   if (q.domain_voxels == 0) return "";
-  const char* unit = q.units.suv ? "SUV" : "";  // without an SUV factor: figures in stored units
+  // SUVmax, SULmax, SUVbsa max; without an SUV factor "max": figures in stored units.
+  const char* unit = q.units.prefix.c_str();
   std::string s;
-  char buf[64];
+  char buf[160];
   auto add = [&](const char* fmt, double x) {
     std::snprintf(buf, sizeof buf, fmt, unit, x);
     s += buf;
   };
-  if (asked("suvmax")) add("  %smax %.1f", q.suvmax);
-  if (asked("suvpeak")) add("  %speak %.1f", q.suvpeak);
+  if (!q.has_lesion && !q.physiological.empty()) s += "  physiological uptake only (" + q.physiological + ")";
+  if (q.has_lesion) {
+    if (asked("suvmax")) add("  %smax %.1f", q.suvmax);
+    if (asked("suvpeak")) add("  %speak %.1f", q.suvpeak);
+  }
   if (q.has_lesion && !q.lesion.region.empty()) {
     if (asked("suvmean")) add("  %smean %.1f", q.lesion.suvmean);
     if (asked("mtv")) {
@@ -46,6 +51,7 @@ std::string figure_text(const Closeup& c, const SuvGrid& pet) {
       s += buf;
     }
   }
+  if (asked("domain_suvmax")) add("  domain %smax %.1f", q.domain_suvmax);
   return s;
 }
 

@@ -14,9 +14,10 @@ namespace closeup {
 
 // The text overlay of a closeup: its modalities and magnification
 // ("CT+PT  3.2x"), then, when it shows a PET whose values read as SUV, the
-// figures its `figures` key asks for (default SUVmax), measured over exactly
-// what it shows (host/analysis/quantitation.h: the 3D volume domain, the 2D
-// slab), then its annotation when it has one.
+// figures its `figures` key asks for (default SUVmax) of the lesion it shows
+// (host/analysis/quantitation.h: within the 3D volume domain or the 2D slab,
+// never a physiological organ; "physiological uptake only (bladder)" when
+// that is all it shows), then its annotation when it has one.
 std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
 
 // The labels' font size in a width x height image, px.

@@ -48,8 +48,8 @@ SceneVolumes load_scene_volumes(const Scene& scene) {
     const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
     auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
     v->modality = st.modality;
-    // A PET with a known SUV factor is shown in SUV everywhere (DESIGN.md).
-    express_in_suv(*v);
+    // A PET with a known SUV factor is shown in the scene's SUV everywhere (DESIGN.md).
+    express_in_suv(*v, parse_suv_choice(scene.suv, "suv"));
     if (!st.transform.empty())
       v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);
     sv.by_index[i] = std::move(v);
@@ -63,6 +63,11 @@ std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols
     const Volume* v = vols.by_index[i].get();
     if (!v || v->modality != Modality::PT || v->units == "SUVbw") continue;
     const std::string u = value_units(*v);
+    if (is_suv_unit(u)) {
+      notes.push_back("PET '" + scene.volumes[i].name + "' is shown in " + u +
+                      ": its values, windows, iso values, raw outputs and labels");
+      continue;
+    }
     notes.push_back("PET '" + scene.volumes[i].name + "' has no SUV factor" +
                     (v->suv_problem.empty() ? std::string() : " (" + v->suv_problem + ")") +
                     ": its values, windows and labels are in " + u + ", not SUV");

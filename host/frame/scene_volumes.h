@@ -25,10 +25,11 @@ struct SceneVolumes {
   // cost a pass over the voxels, and most frames ask for the same ones.
   mutable std::map<std::string, std::optional<glm::dvec2>> derived_windows;
 };
-// A PET with an SUV factor comes out in SUVbw (host/io/suv.h express_in_suv).
+// A PET with an SUV factor comes out in the scene's SUV (Scene::suv, host/io/suv.h express_in_suv).
 SceneVolumes load_scene_volumes(const Scene& scene);
-// One line for each loaded PET that is not in SUV (no SUV factor): the
-// commands print them once on stdout, so that a user reading Bq/ml knows.
+// One line for each loaded PET that is not in SUV (no SUV factor), or in
+// SUL or SUVbsa: the commands print them once on stdout, so that a user
+// reading Bq/ml (or SUL) knows.
 std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols);
 // Indices of the scene volumes the overview or a closeup uses.
 std::vector<size_t> used_volumes(const Scene& scene);

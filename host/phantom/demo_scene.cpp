@@ -118,34 +118,36 @@ Scene figure1_scene(const Phantom& ph, const PhantomFiles& files) {
   // bladder's wall, and once more as a PET MIP, which separates it from
   // the bladder's glow (section 5). The 2D closeups use the windows that
   // suit them: the abdomen fused over the CT's own soft-tissue window, the
-  // chest slice in a lung window of its own, the MRI through the kidneys
-  // and the spine.
+  // chest slice in a lung window of its own, the coronal MRI through the
+  // para-aortic node beside the psoas and the spine.
   // The order is part of the demo's interface: the viewer tests address
   // closeups by index (0, 2, 3: 3D; 1: the fused slice; 5: a CT window of
   // its own; 6: the PET MIP).
+  // Every closeup is centred on its lesion's centre in the phantom's lesion
+  // table, so each label's figures are that lesion's.
   const Lesion throat = lesion("throat"), chest = lesion("chest"), abdomen = lesion("abdomen");
-  const glm::dvec3 bladder_spot = 0.5 * (lesion("bladder_adjacent").center_mm + phantom_bladder_center_mm());
+  const glm::dvec3 bladder_spot = lesion("bladder_adjacent").center_mm;
   Closeup pet_mip = closeup_3d(Style3D::Mip, bladder_spot, 80, view_rotation(View::Anterior, 0, 0), 0.45,
                                "spot beside bladder (PET)");
   pet_mip.volumes = {"PET"};
   // The chest closeup's CT shows the lung's contrast-filled vessels (about
   // 170 HU, transparent in the default CT transfer function) in red under
   // the bone, and leaves lung and soft tissue clear.
-  Closeup chest_3d = closeup_3d(Style3D::Ghosting, chest.center_mm + glm::dvec3(22, 0, 0), 110,
+  Closeup chest_3d = closeup_3d(Style3D::Ghosting, chest.center_mm, 110,
                                 view_rotation(View::Right, 30, 10), 0.9, "right lung mass");
   chest_3d.display["CT"].tf = {{-1000, 0, 0, 0, 0},          {90, 0, 0, 0, 0},
                                {140, 0.9f, 0.3f, 0.25f, 0.25f}, {210, 0.95f, 0.4f, 0.3f, 0.35f},
                                {260, 0.95f, 0.92f, 0.85f, 0.25f}, {1200, 1, 1, 0.95f, 0.6f}};
   s.closeups = {
-      closeup_3d(Style3D::Ghosting, throat.center_mm + glm::dvec3(8, -14, -6), 80,
+      closeup_3d(Style3D::Ghosting, throat.center_mm, 80,
                  view_rotation(View::Anterior, 45, 15), 0.8, "throat: hot node"),
-      closeup_2d({"CT", "PET"}, Style2D::Fused, Alignment::Axial, abdomen.center_mm + glm::dvec3(0, -20, 0), 120, 0.7,
+      closeup_2d({"CT", "PET"}, Style2D::Fused, Alignment::Axial, abdomen.center_mm, 120, 0.7,
                  "abdomen, soft-tissue window"),
-      closeup_3d(Style3D::PetModulatedCt, abdomen.center_mm + glm::dvec3(10, -20, 5), 100,
+      closeup_3d(Style3D::PetModulatedCt, abdomen.center_mm, 100,
                  view_rotation(View::Posterior, -50, 20), 0.7, "para-aortic node"),
       closeup_3d(Style3D::Ghosting, bladder_spot, 100, view_rotation(View::Anterior, 0, 35), 0.55,
                  "spot beside bladder"),
-      closeup_2d({"MR"}, Style2D::Slice, Alignment::Coronal, abdomen.center_mm + glm::dvec3(10, -35, 10), 110, 0.5,
+      closeup_2d({"MR"}, Style2D::Slice, Alignment::Coronal, abdomen.center_mm, 110, 0.5,
                  "T1 MRI"),
       ct_window(closeup_2d({"CT"}, Style2D::Slice, Alignment::Axial, chest.center_mm, 140, 0.6, "lung window"), "lung"),
       pet_mip,

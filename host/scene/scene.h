@@ -210,7 +210,7 @@ struct Closeup {
 };
 
 // Names a closeup's `figures` may hold.
-inline const std::vector<std::string> kLabelFigures = {"suvmax", "suvpeak", "suvmean", "mtv", "tlg"};
+inline const std::vector<std::string> kLabelFigures = {"suvmax", "suvpeak", "suvmean", "mtv", "tlg", "domain_suvmax"};
 
 struct ImageSettings {
   int width = 1024, height = 1024;
@@ -234,6 +234,9 @@ struct Scene {
   OverviewSettings overview;
   std::vector<Closeup> closeups;
   LayoutConstants layout;
+  // The SUV a PET is shown in (host/io/suv.h): "bw", "lbm" (SUL,
+  // Janmahasatian), "lbm-james" or "bsa"; session key "suv".
+  std::string suv = "bw";
 };
 
 // The volume with this name, or nullptr.

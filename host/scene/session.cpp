@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/core/error.h"
+#include "host/io/suv.h"
 #include "host/io/file_io.h"
 #include "host/scene/window_preset.h"
 
@@ -509,7 +510,7 @@ Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, c
     for (size_t i = 0; i < f->size(); ++i) {
       const std::string name = r.as_string((*f)[i], at(fp, i));
       if (std::find(kLabelFigures.begin(), kLabelFigures.end(), name) == kLabelFigures.end())
-        r.fail(at(fp, i) + ": unknown figure '" + name + "' (expected suvmax, suvpeak, suvmean, mtv or tlg)");
+        r.fail(at(fp, i) + ": unknown figure '" + name + "' (expected suvmax, suvpeak, suvmean, mtv, tlg or domain_suvmax)");
       c.figures->push_back(name);
     }
   }
@@ -752,6 +753,13 @@ Scene parse_session(const std::string& json_text, const std::string& base_dir, c
   }
 
   if (const Json* l = top.get("layout")) read_layout(r, *l, scene.layout);
+  if (auto suv = top.opt_string("suv")) {
+    try {
+      scene.suv = suv_choice_name(parse_suv_choice(*suv, "suv"));
+    } catch (const Error& e) {
+      r.fail(e.what());
+    }
+  }
   top.finish();
   return scene;
 }
@@ -802,6 +810,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   ov["perspective"] = o.perspective;
   if (o.exact_mip) ov["exact_mip"] = true;
   root["overview"] = ov;
+  if (scene.suv != "bw") root["suv"] = scene.suv;
 
   Json cs = Json::array();
   for (const Closeup& c : scene.closeups) {

@@ -47,6 +47,38 @@ struct ParsedSlice {
   size_t source_index = 0;
 };
 
+// A private element (group, block + element) of the private creator
+// `creator`, its block found among (group,0010)-(group,00FF); "" when the
+// creator is absent.
+std::string private_value(const DicomFile& f, uint16_t group, const char* creator, uint8_t element) {
+  for (uint16_t block = 0x10; block <= 0xff; ++block)
+    if (value_string(f, f.top, tag(group, block)) == creator)
+      return value_string(f, f.top, tag(group, uint16_t((block << 8) | element)));
+  return "";
+}
+
+void parse_pet_tags(const DicomFile& f, PetTags& pet) {
+  pet.units = value_string(f, f.top, tag(0x0054, 0x1001));
+  pet.corrected_image = value_string(f, f.top, tag(0x0028, 0x0051));
+  pet.decay_correction = value_string(f, f.top, tag(0x0054, 0x1102));
+  pet.patient_weight = value_string(f, f.top, tag(0x0010, 0x1030));
+  pet.patient_size = value_string(f, f.top, tag(0x0010, 0x1020));
+  pet.patient_sex = value_string(f, f.top, tag(0x0010, 0x0040));
+  pet.series_date = value_string(f, f.top, tag(0x0008, 0x0021));
+  pet.series_time = value_string(f, f.top, tag(0x0008, 0x0031));
+  pet.acquisition_date = value_string(f, f.top, tag(0x0008, 0x0022));
+  pet.acquisition_time = value_string(f, f.top, tag(0x0008, 0x0032));
+  pet.frame_duration = value_string(f, f.top, tag(0x0018, 0x1242));
+  pet.ge_scan_datetime = private_value(f, 0x0009, "GEMS_PETD_01", 0x0d);
+  pet.philips_suv_factor = private_value(f, 0x7053, "Philips PET Private Group", 0x00);
+  pet.philips_activity_factor = private_value(f, 0x7053, "Philips PET Private Group", 0x09);
+  const ElementMap& rp = f.radiopharmaceutical;
+  pet.total_dose = value_string(f, rp, tag(0x0018, 0x1074));
+  pet.half_life = value_string(f, rp, tag(0x0018, 0x1075));
+  pet.injection_datetime = value_string(f, rp, tag(0x0018, 0x1078));
+  pet.injection_time = value_string(f, rp, tag(0x0018, 0x1072));
+}
+
 std::optional<ParsedSlice> parse_slice(const DicomFile& f, const std::string& source) {
   ParsedSlice p;
   SliceHeader& h = p.h;
@@ -97,20 +129,7 @@ std::optional<ParsedSlice> parse_slice(const DicomFile& f, const std::string& so
   } catch (const Error& e) {
     p.problem = e.what();
   }
-  PetTags& pet = h.pet;
-  pet.units = value_string(f, f.top, tag(0x0054, 0x1001));
-  pet.corrected_image = value_string(f, f.top, tag(0x0028, 0x0051));
-  pet.decay_correction = value_string(f, f.top, tag(0x0054, 0x1102));
-  pet.patient_weight = value_string(f, f.top, tag(0x0010, 0x1030));
-  pet.series_date = value_string(f, f.top, tag(0x0008, 0x0021));
-  pet.series_time = value_string(f, f.top, tag(0x0008, 0x0031));
-  pet.acquisition_date = value_string(f, f.top, tag(0x0008, 0x0022));
-  pet.acquisition_time = value_string(f, f.top, tag(0x0008, 0x0032));
-  const ElementMap& rp = f.radiopharmaceutical;
-  pet.total_dose = value_string(f, rp, tag(0x0018, 0x1074));
-  pet.half_life = value_string(f, rp, tag(0x0018, 0x1075));
-  pet.injection_datetime = value_string(f, rp, tag(0x0018, 0x1078));
-  pet.injection_time = value_string(f, rp, tag(0x0018, 0x1072));
+  parse_pet_tags(f, h.pet);
   p.pixel_problem = pixel_problem(f, px);
   return p;
 }
@@ -157,22 +176,12 @@ std::string fmt(double v, int prec = 3) {
   return buf;
 }
 
-// The units of a PET series' values and its SUV factor (host/io/suv.h),
-// from the first slice's tags and the earliest acquisition time of all.
-PetUnits series_pet_units(const std::vector<SliceHeader>& headers) {
-  PetTags tags = headers.front().pet;
-  // The earliest acquisition time of the series is its scan start.
-  std::optional<double> earliest;
-  for (const SliceHeader& h : headers) {
-    const auto d = dicom_date_seconds(h.pet.acquisition_date);
-    const auto t = dicom_time_seconds(h.pet.acquisition_time);
-    if (d && t && (!earliest || *d + *t < *earliest)) {
-      earliest = *d + *t;
-      tags.acquisition_date = h.pet.acquisition_date;
-      tags.acquisition_time = h.pet.acquisition_time;
-    }
-  }
-  return pet_units(tags);
+// How a PET series' values become SUV (host/io/suv.h), slices in the given order.
+SuvDerivation series_suv(const std::vector<SliceHeader>& headers) {
+  std::vector<PetTags> tags;
+  tags.reserve(headers.size());
+  for (const SliceHeader& h : headers) tags.push_back(h.pet);
+  return derive_suv(tags);
 }
 
 // Building the volume of one series.
@@ -190,6 +199,20 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
   const glm::ivec3 dims(first.columns, first.rows, g.nz);
   const size_t per_slice = size_t(dims.x) * size_t(dims.y);
 
+  // A PET's SUV derivation may scale each slice (vendor factors, per-slice
+  // decay): folded into that slice's rescale.
+  const Modality modality = modality_of(first.modality);
+  SuvDerivation suv;
+  if (modality == Modality::PT) {
+    suv = series_suv(headers);
+    for (const std::string& w : suv.warnings) warn(source + ": " + w);
+    for (size_t i = 0; i < suv.slice_scale.size(); ++i) {
+      slices[i].h.slope *= suv.slice_scale[i];
+      slices[i].h.intercept *= suv.slice_scale[i];
+      headers[i].slope = slices[i].h.slope;
+      headers[i].intercept = slices[i].h.intercept;
+    }
+  }
   // Integer data with one rescale for every slice is stored exactly; per-slice
   // rescales (PET) or float data go through float physical values.
   bool same_rescale = true;
@@ -204,7 +227,6 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
     if (!p.pixel_problem.empty()) throw Error(p.h.source + ": " + p.pixel_problem);
   check_volume_memory(source, dims, 4.0);  // int32 or float per voxel
 
-  const Modality modality = modality_of(first.modality);
   std::vector<int32_t> ints;
   std::vector<float> floats;
   if (integer_path) ints.resize(per_slice * size_t(dims.z));
@@ -247,10 +269,10 @@ Volume build_series(const std::vector<Source>& sources, std::vector<ParsedSlice>
   if (modality == Modality::CT) {
     v.units = "HU";
   } else if (modality == Modality::PT) {
-    const PetUnits u = series_pet_units(headers);
-    v.units = u.units;
-    v.suv_factor = u.suv_factor;
-    v.suv_problem = u.problem;  // said once, with the unit note, where the volume is shown
+    v.units = suv.units;
+    v.suv_factor = suv.suv_factor;
+    v.suv_problem = suv.problem;  // said once, with the unit note, where the volume is shown
+    v.patient = suv.patient;
   }
   return v;
 }
@@ -500,6 +522,44 @@ SeriesGeometry assemble_series(const std::vector<SliceHeader>& slices, const std
   return g;
 }
 
+namespace {
+
+std::string suv_derivation_lines(const SuvDerivation& d) {
+  const std::string pad = "          ";
+  std::ostringstream o;
+  o << pad << "SUV from: " << (d.method.empty() ? "Units (0054,1001) '" + d.units + "'" : d.method) << "\n";
+  if (!d.decay.empty()) {
+    o << pad << "decay: " << d.decay << "\n";
+    if (!d.reference_tag.empty())
+      o << pad << "reference: " << d.reference_time << " from " << d.reference_tag << "\n";
+    if (!d.injection_tag.empty())
+      o << pad << "injection: " << fmt(d.decay_s, 1) << " s before, from " << d.injection_tag << "\n";
+  }
+  char f[64];
+  std::snprintf(f, sizeof f, "%.6g", d.suv_factor);
+  if (d.suv_factor > 0)
+    o << pad << "factor: " << f << " (" << (d.units.empty() ? "stored" : d.units) << " to SUVbw"
+      << (d.slice_scale.empty() ? "" : ", after each slice's own scale") << ")\n";
+  else
+    o << pad << "no SUV: " << d.problem << "\n";
+  const PatientBody& p = d.patient;
+  std::string missing;
+  if (!(p.weight_kg > 0)) missing = "PatientWeight (0010,1030) missing";
+  else if (!(p.size_m > 0)) missing = "PatientSize (0010,1020) missing";
+  else if (!p.sex) missing = "PatientSex (0010,0040) missing";
+  if (!(d.suv_factor > 0)) missing = "no SUVbw";
+  if (missing.empty()) {
+    std::snprintf(f, sizeof f, "%.1f kg, %.2f m, %c", p.weight_kg, p.size_m, p.sex);
+    o << pad << "SUL, SUVbsa: available (" << f << ")\n";
+  } else {
+    o << pad << "SUL, SUVbsa: not available (" << missing << ")\n";
+  }
+  for (const std::string& w : d.warnings) o << pad << "warning: " << w << "\n";
+  return o.str();
+}
+
+}  // namespace
+
 std::vector<SeriesInfo> list_series(const std::string& dir) {
   const Scan scan = scan_folder(dir);
   std::vector<SeriesInfo> out;
@@ -516,7 +576,8 @@ std::vector<SeriesInfo> list_series(const std::string& dir) {
     if (modality_of(h.modality) == Modality::PT) {
       std::vector<SliceHeader> headers;
       for (const ParsedSlice& p : slices) headers.push_back(p.h);
-      const PetUnits u = series_pet_units(headers);
+      s.suv = series_suv(headers);
+      const SuvDerivation& u = s.suv;
       s.units = u.suv_factor > 0 ? "SUVbw" : (u.units.empty() ? "as stored" : u.units) + " (no SUV: " + u.problem + ")";
     }
     out.push_back(s);
@@ -541,6 +602,7 @@ std::string format_series_table(const std::string& dir, const std::vector<Series
     o << line << (s.description.empty() ? "(no description)" : s.description) << "\n"
       << "          " << dir << "#" << s.uid << "\n"
       << "          units: " << (s.units.empty() ? "as stored" : s.units) << "\n";
+    if (modality_of(s.modality) == Modality::PT) o << suv_derivation_lines(s.suv);
   }
   return o.str();
 }

@@ -42,10 +42,11 @@
 //   or allocate what a broken header claims. GDCM decodes the compressed
 //   pixel data (RLE, JPEG, JPEG-LS, JPEG 2000) from a bitmap built from the
 //   checked header (Image::GetBuffer). BitsStored/HighBit are honoured;
-//   RescaleSlope/Intercept are applied per slice. Units: CT "HU", PET "Bq/ml"
-//   with suv_factor from host/io/suv.h when the SUV rules are met (otherwise one
-//   warning naming the tag), "SUVbw" for Units GML, MR and others "" (as
-//   stored). Colour, palette and multi-frame images are refused.
+//   RescaleSlope/Intercept are applied per slice. Units: CT "HU"; PET as
+//   host/io/suv.h derives them (vendor scale factors and per-slice decay
+//   folded into each slice's rescale), with suv_factor when the SUV rules
+//   are met (otherwise the reason, naming the tag, in suv_problem) and the
+//   patient's weight, size and sex; MR and others "" (as stored). Colour, palette and multi-frame images are refused.
 // - Memory is checked (host/io/volume_io.h) before any pixel data is decoded.
 // Errors are one line: "<file or folder>: <tag or what>: <why>".
 #pragma once
@@ -71,13 +72,17 @@ struct SeriesInfo {
   // with an SUV factor: the scene shows it in SUV), "Bq/ml (no SUV: <why>)",
   // "" (as stored).
   std::string units;
+  SuvDerivation suv;        // a PET's: how its SUV is derived
 };
 
 // Every image series below `dir`, sorted by folder, then description, then uid.
 std::vector<SeriesInfo> list_series(const std::string& dir);
 
 // A table for `closeup series DIR`: one line per series with the DIR#UID
-// spec to pass to --volume.
+// spec to pass to --volume; for a PET, how its SUV is derived: the units and
+// method, the decay mode, the decay reference time and the tag it came
+// from, the injection, the factor, whether SUL and SUVbsa are available, and
+// any plausibility warning.
 std::string format_series_table(const std::string& dir, const std::vector<SeriesInfo>& series);
 
 // `spec` is a folder holding one series, `DIR#SeriesInstanceUID`, or one

@@ -578,6 +578,62 @@ TEST_F(Cli, DicomPetWithSuvTagsReadsInSuv) {
   EXPECT_NEAR(png[centre], 1.0 - suv / 7.0, 0.01);  // read_float_image gives 0..1
 }
 
+TEST_F(Cli, SulAndSuvBsaFromTheOptionAndTheSession) {
+  // 72.5 kg, 1.85 m, male: SUL = SUVbw x LBM / weight with Janmahasatian's
+  // LBM 9270 x 72.5 / (6680 + 216 x BMI); SUVbsa = SUVbw x BSA / weight with
+  // Du Bois' BSA 0.007184 x 72.5^0.425 x 185^0.725 m^2.
+  const double factor = 72500.0 / (370e6 * std::pow(2.0, -3630.0 / 6586.2));
+  const int16_t raw = int16_t(std::lround(3.5 / factor));
+  const double suv = raw * factor, bmi = 72.5 / (1.85 * 1.85);
+  const double sul = suv * 9270.0 / (6680.0 + 216.0 * bmi);
+  const double bsa = suv * 0.007184 * std::pow(72.5, 0.425) * std::pow(185.0, 0.725) * 1e4 / 72500.0;
+  const fs::path series = dir_ / "dicom_sul" / "pet", bare = dir_ / "dicom_sul" / "pet_no_size";
+  fs::create_directories(series);
+  fs::create_directories(bare);
+  auto slices = uniform_pet(raw, true);
+  for (size_t z = 0; z < slices.size(); ++z) {
+    closeup_test::write_slice(bare / ("IM" + std::to_string(z)), slices[z]);
+    slices[z].extra[{0x0010, 0x1020}] = {gdcm::VR::DS, "1.85"};
+    slices[z].extra[{0x0010, 0x0040}] = {gdcm::VR::CS, "M"};
+    closeup_test::write_slice(series / ("IM" + std::to_string(z)), slices[z]);
+  }
+  const std::string raw_dir = file("raw_sul");
+  const RunResult r = expect_success(dir_, {"render", "--volume", "PET=" + series.string(), "--reference", "PET",
+                                            "--size", "32x32", "--suv", "lbm", "--out", file("sul.png"), "--raw-out",
+                                            raw_dir});
+  EXPECT_NE(r.out.find("note: PET 'PET' is shown in SUL"), std::string::npos) << r.out;
+  int w = 0, h = 0, c = 0;
+  int hits = 0;
+  for (float v : read_float_image((fs::path(raw_dir) / "overview_value.exr").string(), w, h, c))
+    if (std::isfinite(v)) {
+      ++hits;
+      ASSERT_NEAR(v, sul, 1e-5 * sul);
+    }
+  EXPECT_GT(hits, 0);
+  // The session key: "suv": "bsa"; measure says the unit and gives SUVbsa.
+  const std::string session = file("bsa.session.json");
+  {
+    std::ofstream f(session);
+    f << R"({"closeup_session": 1, "suv": "bsa", "image": {"width": 32, "height": 32},
+      "volumes": [{"name": "PET", "path": ")" << series.string() << R"(", "modality": "PT"}],
+      "closeups": [{"kind": "3d", "volumes": ["PET"], "center_mm": [2, 0, 0], "size_mm": 8}]})";
+  }
+  const RunResult m = expect_success(dir_, {"measure", session, "--csv", file("bsa.csv")});
+  EXPECT_NE(m.out.find("figures in SUVbsa"), std::string::npos) << m.out;
+  std::ifstream csv(file("bsa.csv"));
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  ASSERT_EQ(std::count(row.begin(), row.end(), ','), 8) << row;
+  const double suvmax = std::stod(row.substr(row.find("PET,") + 4));
+  EXPECT_NEAR(suvmax, bsa, 0.0005 + 1e-4 * bsa) << row;
+  // Without PatientSize, or with an unknown kind: one error naming it.
+  expect_one_error(dir_, {"render", "--volume", "PET=" + bare.string(), "--reference", "PET", "--size", "16x16",
+                          "--suv", "lbm", "--out", file("x.png")},
+                   {"SUL", "PatientSize (0010,1020) missing"});
+  expect_one_error(dir_, {"measure", session, "--suv", "lean"}, {"--suv 'lean'", "bw, lbm, lbm-james or bsa"});
+}
+
 TEST_F(Cli, WindowPresets) {
   // suv-0-10 is [0, 10] SUV: the same image as --window 0,10.
   const std::vector<std::string> base{"render", "--volume", pet_spec(), "--reference", "PET", "--size", "24x24"};

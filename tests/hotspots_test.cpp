@@ -169,6 +169,18 @@ TEST(Hotspots, PercistThresholdFromTheLiver) {
     if (!h.physiological()) ++tumours;
   }
   EXPECT_GE(tumours, 3);
+  // In SUL (75 kg, 1.85 m, male: LBM 60.92 kg by Janmahasatian, worked out
+  // by hand), as PERCIST defines it: the liver's figures and the threshold
+  // scale by LBM / weight.
+  Volume sul = phantom().pet;
+  sul.patient = {75.0, 1.85, 'M'};
+  ASSERT_TRUE(express_in_suv(sul, parse_suv_choice("lbm", "--suv")));
+  const HotspotResult s = find_hotspots(sul, o);
+  EXPECT_EQ(s.units.units, "SUL");
+  const double k = 60.915 / 75.0;
+  EXPECT_NEAR(s.liver.mean, r.liver.mean * k, 1e-3 * r.liver.mean);
+  EXPECT_NEAR(s.threshold, 1.5 * s.liver.mean + 2.0 * s.liver.sd, 1e-12);
+  EXPECT_NEAR(s.threshold, r.threshold * k, 1e-3 * r.threshold);
 }
 
 // A 64^3 grid of 2 mm voxels, SUV 1 with 5% Gaussian noise (the phantom's),

@@ -74,6 +74,20 @@ Closeup closeup_axial(glm::dvec3 c, double size_mm, double thickness_mm) {
   return k;
 }
 
+// A scene of one PET called "PET", loaded: what closeup_label reads.
+struct PetScene {
+  Scene scene;
+  SceneVolumes vols;
+  explicit PetScene(const Volume& v) {
+    VolumeStyle st;
+    st.name = "PET";
+    st.modality = Modality::PT;
+    scene.volumes.push_back(st);
+    vols.by_index.push_back(std::make_unique<Volume>(v));
+    vols.by_index.back()->name = "PET";
+  }
+};
+
 TEST(Quantitation, UniformBallGivesItsValueAndVoxelVolume) {
   // Stored 10 (Bq/ml, say) with an SUV factor of 0.5: SUV 5 everywhere in the ball.
   const int n = 40;
@@ -186,14 +200,9 @@ TEST(Quantitation, SliceMeasuresItsSlabNotTheSphereAroundIt) {
   EXPECT_EQ(quantify_closeup(closeup_axial({1, 1, 1}, 60.0, 0.0), g).domain_voxels, size_t(31 * 31));
 
   // The label says the same (the frame's text pass).
-  Scene scene;
-  VolumeStyle st;
-  st.name = "PET";
-  st.modality = Modality::PT;
-  scene.volumes.push_back(st);
-  SceneVolumes vols;
-  vols.by_index.push_back(std::make_unique<Volume>(v));
-  vols.by_index.back()->name = "PET";
+  const PetScene ps(v);
+  const Scene& scene = ps.scene;
+  const SceneVolumes& vols = ps.vols;
   Closeup c2 = closeup_axial({1, 1, 1}, 60.0, 6.0);
   EXPECT_EQ(closeup_label(c2, scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
   EXPECT_EQ(closeup_label(closeup_3d({1, 1, 1}, 60.0), scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
@@ -263,16 +272,10 @@ TEST(Quantitation, LesionBesideAHotterOrganIsMeasuredWithoutIt) {
   EXPECT_LT(qb.suvmax, qb.domain_suvmax / 4.0);   // the lesion's SUVmax is its own
   EXPECT_EQ(qb.suvmax, qb.lesion.suvmax);
   // The label shows the lesion's SUVmax, not the bladder's.
-  Scene scene;
-  VolumeStyle st;
-  st.name = "PET";
-  st.modality = Modality::PT;
-  scene.volumes.push_back(st);
-  SceneVolumes vols;
-  vols.by_index.push_back(std::make_unique<Volume>(beside));
+  const PetScene ps(beside);
   char expect[64];
   std::snprintf(expect, sizeof expect, "PT  1.0x  SUVmax %.1f", qb.suvmax);
-  EXPECT_EQ(closeup_label(k, scene, vols, 1.0), expect);
+  EXPECT_EQ(closeup_label(k, ps.scene, ps.vols, 1.0), expect);
   // Centred in the background on the lesion's far side, the lesion is still the nearest uptake.
   EXPECT_EQ(quantify_closeup(closeup_3d({-16, 0, 0}, 60.0), SuvGrid(beside)).suvmax, qb.suvmax);
   EXPECT_NEAR(qb.lesion.suvmax, qa.lesion.suvmax, 0.35 * qa.lesion.suvmax);

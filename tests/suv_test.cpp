@@ -18,6 +18,7 @@
 #include "host/io/nifti_io.h"
 #include "host/io/suv.h"
 #include "host/io/volume_io.h"
+#include "host/scene/session.h"
 #include "tests/error_of.h"
 #include "tests/pet_vendor_cases.h"
 #include "tests/warning_capture.h"
@@ -169,6 +170,22 @@ TEST(Suv, SulAndSuvBsaOfALoadedSeries) {
             "SUL of PET 'pet': PatientSex (0010,0040) missing (M or F)");
   EXPECT_EQ(error_of([] { parse_suv_choice("lean", "--suv"); }), "--suv 'lean' must be bw, lbm, lbm-james or bsa");
   fs::remove_all(dir);
+}
+
+TEST(Suv, SessionKeyChoosesTheSuvAndRoundTrips) {
+  const std::string text = R"({"closeup_session": 1, "suv": "lbm-james",
+    "volumes": [{"name": "PET", "path": "pet.nii", "modality": "PT"}]})";
+  const Scene s = parse_session(text, "", "s.json", false);
+  EXPECT_EQ(s.suv, "lbm-james");
+  EXPECT_EQ(parse_session(session_to_json(s, ""), "", "s.json", false).suv, "lbm-james");
+  const Scene d = parse_session(R"({"closeup_session": 1, "volumes": [{"name": "PET", "path": "pet.nii", "modality": "PT"}]})", "",
+                                "s.json", false);
+  EXPECT_EQ(d.suv, "bw");
+  EXPECT_EQ(session_to_json(d, "").find("\"suv\""), std::string::npos);  // the default is not written
+  std::string bad = text;
+  bad.replace(bad.find("lbm-james"), 9, "lean");
+  EXPECT_EQ(error_of([&] { parse_session(bad, "", "s.json", false); }),
+            "s.json: suv 'lean' must be bw, lbm, lbm-james or bsa");
 }
 
 }  // namespace closeup

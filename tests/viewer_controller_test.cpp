@@ -197,7 +197,10 @@ TEST(ViewerController, DoubleClickInside3DCloseupRecentresItsVolumeDomain) {
   ASSERT_EQ(before.kind, CloseupKind::Volume3D);
   ASSERT_EQ(before.style3d, Style3D::Mip);
   ASSERT_EQ(before.volumes, std::vector<std::string>{"PET"});
-  const glm::dvec2 p = glm::floor(*before.center_px + glm::dvec2(0.3, -0.25) * *before.radius_px) + 0.5;
+  // Left of the centre, a ray through the bladder: the closeup is centred on
+  // the spot, and the anterior view shows the patient's right (+x, the
+  // bladder's side of the spot) on the image's left.
+  const glm::dvec2 p = glm::floor(*before.center_px + glm::dvec2(-0.4, -0.1) * *before.radius_px) + 0.5;
   ASSERT_EQ(v.id_at(p), b);
   v.double_click(p);
   const glm::dvec3 got = v.c.scene().closeups[size_t(b)].center_mm;

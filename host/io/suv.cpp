@@ -323,6 +323,7 @@ void derive_units(const std::vector<PetTags>& slices, SuvDerivation& d) {
   const PetTags& t = slices.front();
   const std::string& u = t.units;
   if (u.empty()) throw NoSuv{"Units (0054,1001) missing"};
+  d.method = "Units " + u;
   if (u == "GML") {
     d.units = "SUVbw";
     d.method = "Units GML: the values are SUVbw";

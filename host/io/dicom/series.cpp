@@ -527,7 +527,7 @@ namespace {
 std::string suv_derivation_lines(const SuvDerivation& d) {
   const std::string pad = "          ";
   std::ostringstream o;
-  o << pad << "SUV from: " << (d.method.empty() ? "Units (0054,1001) '" + d.units + "'" : d.method) << "\n";
+  o << pad << "SUV from: " << (d.method.empty() ? "Units (0054,1001) missing" : d.method) << "\n";
   if (!d.decay.empty()) {
     o << pad << "decay: " << d.decay << "\n";
     if (!d.reference_tag.empty())
@@ -537,9 +537,15 @@ std::string suv_derivation_lines(const SuvDerivation& d) {
   }
   char f[64];
   std::snprintf(f, sizeof f, "%.6g", d.suv_factor);
+  if (!d.slice_scale.empty()) {
+    const auto [lo, hi] = std::minmax_element(d.slice_scale.begin(), d.slice_scale.end());
+    char s[96];
+    std::snprintf(s, sizeof s, "%.6g .. %.6g", *lo, *hi);
+    o << pad << "slice scale: " << s << " (times each slice's rescaled values: "
+      << (d.decay.rfind("NONE", 0) == 0 ? "its decay to the injection" : "the vendor factor") << ")\n";
+  }
   if (d.suv_factor > 0)
-    o << pad << "factor: " << f << " (" << (d.units.empty() ? "stored" : d.units) << " to SUVbw"
-      << (d.slice_scale.empty() ? "" : ", after each slice's own scale") << ")\n";
+    o << pad << "factor: " << f << " (" << (d.units.empty() ? "stored" : d.units) << " to SUVbw)\n";
   else
     o << pad << "no SUV: " << d.problem << "\n";
   const PatientBody& p = d.patient;

@@ -239,7 +239,9 @@ TEST(Stats, CoarseCellsChangeNoPixelAndSaveLookups) {
       EXPECT_TRUE(same_bytes(a.rgba.data(), b.rgba.data(), n * 4)) << p << raw;
       EXPECT_EQ(nb.taken, na.taken) << p << raw;
       // (The cell walk counts its jumps, which the coarse level makes fewer.)
-      if (mip == MipMode::Sampled) EXPECT_EQ(nb.brick, na.brick) << p << raw;
+      if (mip == MipMode::Sampled) {
+        EXPECT_EQ(nb.brick, na.brick) << p << raw;
+      }
       EXPECT_LT(double(nb.lookups), 0.8 * double(na.lookups)) << p << raw;
     }
     CloseupPass cp(cl, true, p, true);

@@ -16,11 +16,12 @@
 // The converged reference: for a fixed random set of pixels, the double
 // reference (tests/reference, its own camera and lattice) at steps halved
 // from 1/64 voxel until halving changes the pixel by at most 1e-5 of the
-// data range (or 1/16384 voxel, counted as unconverged). Dense samples lie
-// on the trilinear interpolant, so this converges to its maximum along the
-// ray — linearly at the creases on cell faces (the remaining error is about
-// the last change), hence the fine steps and a criterion 10x below the
-// 1e-4 the figures need.
+// data range (or 1/16384 voxel, counted as unconverged), then a
+// golden-section search along the ray in the bracket of its best sample.
+// Dense samples lie on the trilinear interpolant, so this converges to its
+// maximum along the ray; the search settles the creases on cell faces,
+// where sampling converges only linearly (on sharp volumes two halvings can
+// agree while both stay below the crease).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -63,6 +64,27 @@ struct Converged {
   double finest_step = 0;
 };
 
+// The interpolant's max along pixel (x, y)'s ray near its best sample at
+// `step` (voxels): golden section over that sample's +-1 step bracket.
+double crease_search(const Volume& vol, const reference::RefCamera& rc, int x, int y, double step) {
+  const reference::RefPixel r = reference::reference_pixel(vol, rc, step, x, y);
+  glm::dvec3 o, d;
+  rc.ray(x, y, o, d);
+  const glm::dmat4 w2v = vol.world_to_voxel();
+  auto f = [&](double t) { return vol.sample_index(glm::dvec3(w2v * glm::dvec4(o + d * t, 1.0))); };
+  const double tb = glm::dot(r.position - o, d), h = step * vol.min_spacing(), g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = tb - h, b = tb + h;
+  for (int it = 0; it < 80; ++it) {
+    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    if (f(x1) > f(x2)) b = x2; else a = x1;
+  }
+  // Inside the box only: outside, sample_index clamps (the value is absent).
+  const glm::dvec3 q(w2v * glm::dvec4(o + d * (0.5 * (a + b)), 1.0));
+  for (int i = 0; i < 3; ++i)
+    if (q[i] < -0.5 || q[i] > vol.dims[i] - 0.5) return r.value;
+  return std::max(r.value, f(0.5 * (a + b)));
+}
+
 Converged converged_reference(const Volume& vol, const OverviewSettings& s, int size, int count) {
   const auto rc = reference::reference_camera(s, vol, size, size);
   const double range = vol.max_value() - vol.min_value();
@@ -87,6 +109,7 @@ Converged converged_reference(const Volume& vol, const OverviewSettings& s, int 
     }
     if (!std::isnan(prev) && !ok) ++c.unconverged;
     c.finest_step = std::min(c.finest_step == 0 ? 1.0 : c.finest_step, step);
+    if (!std::isnan(prev)) prev = std::max(prev, crease_search(vol, rc, p.x, p.y, step));
     p.value = prev;
     c.points.push_back(p);
   }
@@ -141,8 +164,10 @@ struct Row {
 std::vector<Setting> overview_settings(const ClContext& cl) {
   std::vector<Setting> settings;
   for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) settings.push_back({MipMode::Sampled, st, 0, true});
-  for (double st : {0.25, 0.5, 1.0}) settings.push_back({MipMode::Refined, st, 0, true});
-  for (double st : {0.5, 1.0}) settings.push_back({MipMode::Exact, st, 0, true});
+  // Refined and exact walk the cells: the step only places the lattice
+  // that decides which grazing rays count as misses.
+  settings.push_back({MipMode::Refined, kDefaultStep, 0, true});
+  settings.push_back({MipMode::Exact, kDefaultStep, 0, true});
   settings.push_back({MipMode::Refined, kDefaultStep, 0, false});
   if (!cl.info().is_gpu)
     for (int p : {1, 4, 8, 16})

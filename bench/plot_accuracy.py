@@ -23,7 +23,7 @@ def label(r):
         if r["knob"] == "packet":
             return f"p{r['packet']}"
         return f"cutoff {float(r['cutoff']):g}"
-    s = f"{r['mode']} {float(r['step']):g}"
+    s = r["mode"] if r["mode"] != "sampled" else f"step {float(r['step']):g}"
     if r["skip"] == "0":
         s += " no-skip"
     s += f" p{r['packet']}"

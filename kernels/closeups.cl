@@ -16,7 +16,7 @@
 #include "shared/classify.h"
 #include "shared/shading.h"
 
-#include "packet_march.h"
+#include "mip_refine.h"
 
 // Which closeup covers each pixel of the listed tiles (one work-group of
 // CU_TILE x CU_TILE work-items per tile): the last in the list wins (it is
@@ -73,6 +73,7 @@ typedef struct {
   float dx[CU_MAX_CLOSEUP_VOLUMES * LANES], dy[CU_MAX_CLOSEUP_VOLUMES * LANES], dz[CU_MAX_CLOSEUP_VOLUMES * LANES];
   int k0[LANES], k1[LANES];
   int kmin, kmax;
+  float t0[LANES], t1[LANES];  // 3D: the chord marched (NaN: none)
   float rho2[LANES];  // 3D: each lane's squared distance (mm^2) from the closeup's centre, in its plane
 } PacketRays;
 
@@ -106,6 +107,8 @@ void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id
                             vols[0].dims.z, -chord, chord, &t0, &t1);
     }
     packet_lane_range(l, hit, t0, t1, dt, pr->k0, pr->k1, &pr->kmin, &pr->kmax);
+    pr->t0[l] = hit && cu->kind == CU_KIND_3D ? t0 : NAN;
+    pr->t1[l] = hit && cu->kind == CU_KIND_3D ? t1 : NAN;
   }
 }
 
@@ -156,14 +159,16 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     const float hi_s = (sts[0].window_hi - vols[0].value_offset) / vols[0].value_scale;
     const float lo = up ? lo_s - 0.05f - 1e-5f * fabs(lo_s) : -INFINITY;
     const float hi = up ? hi_s + 0.05f + 1e-5f * fabs(hi_s) : INFINITY;
-    float vmax[LANES];
-    int kbest[LANES];
-    mip_march_until(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax,
-                    dt, lo, hi, vmax, kbest CU_STATS_ARG);
+    // The refined max (mip_refine.h): within CU_REFINE_TOLERANCE of the
+    // window of the interpolant's exact max.
+    const float tol = up ? CU_REFINE_TOLERANCE * fabs(hi_s - lo_s) : 0.0f;
+    float vmax[LANES], tbest[LANES];
+    mip_march_cells(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.t0, pr.t1, lo, hi, tol,
+                    vmax, tbest CU_STATS_ARG);
     for (int l = 0; l < LANES; ++l) {
       // A lane whose ray met the volume shows its max, or the window's first
-      // colour where every sample was skipped below the bottom.
-      const float u = kbest[l] != CU_NO_SAMPLE ? window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
+      // colour where every cell was skipped below the bottom.
+      const float u = !isnan(tbest[l]) ? window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
                                                              sts[0].window_lo, sts[0].window_hi)
                                                : 0.0f;
       const float3 rgb = lut_rgb(sts[0].lut, u);
@@ -220,8 +225,8 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
 // indirectly, within a closeup"): the world position of what pixel
 // (px, py) shows, on the pixel's ray through its closeup's volume domain
 // clipped to the primary volume's box, found in the primary volume by the
-// marches that render it: 3D MIP, the max sample (mip_march_until, without
-// the colour-only shortcuts); iso-surface, the surface crossing
+// marches that render it: 3D MIP, the exact max of the interpolant
+// (mip_march_cells, without the colour-only shortcuts); iso-surface, the surface crossing
 // (iso_crossing); DVR and the styles that blend several volumes, the first
 // sample at which the primary volume's opacity, accumulated front to back,
 // reaches half of what the whole ray accumulates (half_opacity_march); 2D,
@@ -257,11 +262,10 @@ __kernel void closeup_position(__global const CuFrame* frame_in, __global const 
   const float dt = cu.step_mm;
   float t_hit = NAN;
   if (cu.style == CU_3D_MIP) {
-    float vmax[LANES];
-    int kbest[LANES];
-    mip_march_until(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax,
-                    dt, -INFINITY, INFINITY, vmax, kbest CU_STATS_ARG);
-    if (kbest[0] != CU_NO_SAMPLE) t_hit = (float)kbest[0] * dt;
+    float vmax[LANES], tbest[LANES];
+    mip_march_cells(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.t0, pr.t1, -INFINITY,
+                    INFINITY, 0.0f, vmax, tbest CU_STATS_ARG);
+    if (pr.k0[0] <= pr.k1[0]) t_hit = tbest[0];
   } else {
     const PacketVolume v = packet_volume(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz);
     if (cu.style == CU_3D_ISO) {

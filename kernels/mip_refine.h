@@ -287,6 +287,7 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
         work &= !skip;
 #if CU_STATS
         CU_COUNT(CU_STAT_BRICK, cu_lanes(skip));
+        CU_COUNT(CU_STAT_TOTAL, cu_lanes(skip));
 #endif
       }
     }

@@ -863,12 +863,48 @@ void half_opacity_march(const PacketVolume* v, const CuStyle* st, __global const
   STOREI(kh, k_out);
 }
 
+void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
+                     const float* ox, const float* oy, const float* oz, const float* dx, const float* dy,
+                     const float* dz, const float* t0a, const float* t1a, float skip_floor, float done_at,
+                     float tolerance, float* vmax_out, float* tbest_out CU_STATS_PARAM);  // mip_refine.h
+
 // The 2D styles on a packet: slice, slab MIP,
 // slab mean and fused. Per volume j, (ox, oy, oz)[j * LANES + l] is lane
 // l's slice point in j's index space and (dx, dy, dz) the slab direction;
 // the slab's samples lie at t = s step, |s| <= half_n, and a sample outside
-// the volume's box counts for nothing. Every lane is shaded (the caller
-// stores its closeup's). Returns premultiplied rgba per lane (opaque where a volume shows, 0 elsewhere).
+// the volume's box counts for nothing. A slab's max (MIP, fused PET) is the
+// refined max of the interpolant over [-half_n step, half_n step] within
+// the box (mip_march_cells, to CU_REFINE_TOLERANCE of the window). Every
+// lane is shaded (the caller stores its closeup's). Returns premultiplied rgba per lane (opaque where a volume shows, 0 elsewhere).
+// The refined max of a slab through one volume, per lane: the interpolant
+// over [-reach, reach] along (dx, dy, dz) from (ox, oy, oz), within the box;
+// *inside where that stretch meets the box.
+void slab_max_cells(const CuVolume* vol, const CuStyle* st, __global const ushort* voxels,
+                    __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
+                    const float* dy, const float* dz, float reach, realv* value, intv* inside) {
+  float t0[LANES], t1[LANES], vm[LANES], tb[LANES];
+  int in[LANES];
+  for (int l = 0; l < LANES; ++l) {
+    float a, b;
+    const bool hit = ray_index_box((float3)(ox[l], oy[l], oz[l]), (float3)(dx[l], dy[l], dz[l]), vol->dims.x,
+                                   vol->dims.y, vol->dims.z, -reach, reach, &a, &b);
+    t0[l] = hit ? a : NAN;
+    t1[l] = hit ? b : NAN;
+    in[l] = hit ? (PACKET > 1 ? -1 : 1) : 0;
+  }
+  const float tol = CU_REFINE_TOLERANCE * fabs(st->window_hi - st->window_lo) / vol->value_scale;
+#if CU_STATS
+  CuCounts walk;  // the walk's cells are not slab samples: not counted
+  for (int i = 0; i < CU_STAT_COUNT; ++i) walk.v[i] = 0;
+  walk.lanes = 0;
+  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, tol, vm, tb, &walk);
+#else
+  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, tol, vm, tb);
+#endif
+  *inside = LOADI(in);
+  *value = vol->value_offset + vol->value_scale * LOADF(vm);
+}
+
 void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __global const ushort* voxels,
                 __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
                 const float* dy, const float* dz, int half_n, float step, float* r_out, float* g_out, float* b_out,
@@ -891,6 +927,19 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
     const PacketVolume v = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES,
                                          dx + j * LANES, dy + j * LANES, dz + j * LANES);
     const bool use_max = style == CU_2D_MIP || (style == CU_2D_FUSED && sts[j].modality == CU_MOD_PT);
+    if (use_max && half_n > 0) {
+#if CU_STATS
+      // Counted as the sampled slab would be: its samples inside the box.
+      for (int k = -half_n; k <= half_n; ++k) {
+        const PacketSample s = packet_sample(&v, (realv)((float)k * step));
+        CU_COUNT(CU_STAT_TAKEN_2D, cu_lanes(packet_present(&v, &s) & mine));
+      }
+#endif
+      slab_max_cells(&vols[j], &sts[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES,
+                     dx + j * LANES, dy + j * LANES, dz + j * LANES, (float)half_n * step, &agg[j],
+                     &inside[j]);
+      continue;
+    }
     realv m = (realv)(use_max ? -INFINITY : 0.0f);
     realv count = (realv)0.0f;
     for (int k = -half_n; k <= half_n; ++k) {

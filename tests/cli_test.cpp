@@ -219,6 +219,7 @@ TEST_F(Cli, SingularSform) {
 TEST_F(Cli, UnknownViewAndLut) {
   error(render_args({"--view", "sideways"}), {"sideways"});
   error(render_args({"--lut", "plasma"}), {"plasma"});
+  error(render_args({"--mip", "fast"}), {"MIP mode", "fast"});
 }
 
 TEST_F(Cli, ReferenceNamesNoVolume) {

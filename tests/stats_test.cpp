@@ -320,7 +320,8 @@ TEST(Stats, EarlyTerminationStopsDvrRaysBehindAnOpaqueSlab) {
 // A closeup marches its own volume domain only (issue 9 item 5: no brick
 // outside it is visited): its rays' samples are those of the sphere's
 // chords, against the closed form 2 sqrt(R^2 - rho^2) / dt per ray (the
-// lattice points of a chord: within one of that), for every 3D style, with the sphere inside a
+// lattice points of a chord: within one of that; the MIP's cells, within
+// the bounds of a cell walk), for every 3D style, with the sphere inside a
 // larger volume, at every packet width.
 TEST(Stats, CloseupRaysSampleTheirVolumeDomainOnly) {
   ClContext& cl = test_context();
@@ -353,7 +354,16 @@ TEST(Stats, CloseupRaysSampleTheirVolumeDomainOnly) {
       pass.run({cu}, dv, a.shown, 40, 40);
       const SampleCounts n = pass.counts();
       EXPECT_NEAR(double(n.rays), double(rays), 0.01 * double(rays)) << p << " " << style;
-      EXPECT_NEAR(double(n.total), expected, double(rays)) << p << " " << style;
+      if (c.style3d == Style3D::Mip) {
+        // The MIP walks the chord's cells: at most sqrt(3) per voxel of
+        // chord against 2 samples per voxel (dt = 0.5 voxel), +3 face
+        // crossings and the border per ray, fewer where it crosses bricks
+        // in one step or stops at the window's top; none outside the sphere.
+        EXPECT_LE(double(n.total), expected + 4.0 * double(rays)) << p;
+        EXPECT_GT(n.taken, 0u) << p;
+      } else {
+        EXPECT_NEAR(double(n.total), expected, double(rays)) << p << " " << style;
+      }
     }
   }
 }

@@ -41,7 +41,7 @@ struct OverviewRequest {
 };
 
 // The refined MIP's largest error, as a fraction of the volume's range.
-constexpr double kRefineTolerance = 5e-4;
+constexpr double kRefineTolerance = CU_REFINE_TOLERANCE;
 
 // The build options of a pass that marches packets (overview, closeups).
 std::string march_options(int packet, bool brick_skip);

@@ -26,6 +26,11 @@ typedef struct CuVolume {
 } CuVolume;
 
 // The overview camera and pass settings (DESIGN.md "Overview camera").
+// The refined MIP's tolerance (overview and closeups): a cell is solved only
+// where its corners exceed the running max by more than this fraction of
+// the volume's range (overview) or of the window (MIP closeups).
+#define CU_REFINE_TOLERANCE 5e-4f
+
 typedef struct CuOverview {
   cu_float4 center;             // xyz: world point at the image centre (mm)
   cu_float4 right, up, forward; // xyz: unit camera axes in world space

@@ -23,9 +23,9 @@
 // 2D closeups count their slab samples apart: pixels, total (every slab
 // sample of every volume) and taken (those inside the volume's box).
 // The refined and exact MIP (mip_refine.h) count trilinear cells instead of
-// samples: total = cells the ray visits, taken = cells whose cubic it
-// solved, brick = bricks it crossed in one step; the rest were rejected by
-// their corners (they cannot raise the max enough).
+// samples: total = the cells the ray visits and the bricks or coarse cells
+// it crosses in one step (brick), taken = cells whose cubic it solved; the
+// rest were rejected by their corners (they cannot raise the max enough).
 #ifndef CLOSEUP_STATS_H
 #define CLOSEUP_STATS_H
 

@@ -1,3 +1,4 @@
+#include <functional>
 #include "tests/reference/closeup_reference.h"
 
 #include <algorithm>
@@ -236,6 +237,32 @@ double iso_crossing(const At& at, double iso, long k0, long k1, double dt) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+// The maximum of f over [t0, t1] and where it lies: f sampled every h, then
+// a golden-section search in the bracket of the best sample (the trilinear
+// interpolant along a ray is smooth between the cell faces, so a fine h
+// brackets its maximum), good to ~1e-9 of the bracket.
+std::pair<double, double> interpolant_max(const std::function<double(double)>& f, double t0, double t1, double h) {
+  const long n = std::max(1L, long(std::ceil((t1 - t0) / h)));
+  double best = -std::numeric_limits<double>::infinity(), tb = t0;
+  for (long i = 0; i <= n; ++i) {
+    const double t = t0 + (t1 - t0) * double(i) / double(n);
+    const double v = f(t);
+    if (v > best) best = v, tb = t;
+  }
+  const double step = (t1 - t0) / double(n), g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = std::max(t0, tb - step), b = std::min(t1, tb + step);
+  for (int it = 0; it < 60; ++it) {
+    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    if (f(x1) > f(x2)) b = x2; else a = x1;
+  }
+  const double tm = 0.5 * (a + b), vm = f(tm);
+  return vm > best ? std::make_pair(vm, tm) : std::make_pair(best, tb);
+}
+
+// The MIPs (3D closeup, slab) take the refined max: the interpolant's
+// maximum over the marched stretch, to within the kernels' tolerance.
+constexpr int kMipSubsteps = 16;
+
 glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, double dx, double dy) {
   const Axes ax = closeup_axes_ref(c);
   const double k = mm_per_px_ref(c);
@@ -250,9 +277,8 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
   auto at = [&](size_t j, double t) { return r[j].value(o + ax.forward * t); };
 
   if (c.style3d == Style3D::Mip) {
-    double best = -std::numeric_limits<double>::infinity();
-    for (long kk = k0; kk <= k1; ++kk) best = std::max(best, at(0, kk * dt));
-    if (!std::isfinite(best)) return glm::dvec4(0);
+    if (k0 > k1) return glm::dvec4(0);  // no lattice sample: a miss, as the kernels count it
+    const double best = interpolant_max([&](double t) { return at(0, t); }, t0, t1, dt / kMipSubsteps).first;
     return glm::dvec4(lut(r[0].s->lut, unit(best, r[0].s->window)), 1);
   }
   if (c.style3d == Style3D::Iso) {
@@ -352,6 +378,10 @@ glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, do
       m = use_max ? std::max(m, v) : m + v;
       ++count;
     }
+    double t0 = -half_n * step, t1 = half_n * step;
+    if (use_max && half_n > 0 && clip_to_box(r[j], p, ax.forward, t0, t1))
+      m = std::max(m, interpolant_max([&](double t) { return r[j].value(p + ax.forward * t); }, t0, t1,
+                                      step / kMipSubsteps).first);
     inside[j] = count > 0;
     agg[j] = use_max ? m : (count ? m / count : 0.0);
   }
@@ -390,10 +420,8 @@ double pick3d(const Closeup& c, const Ref& r, double dt, glm::dvec3 o, glm::dvec
   const long k0 = long(std::ceil(t0 / dt)), k1 = long(std::floor(t1 / dt));
   auto at = [&](double t) { return r.value(o + forward * t); };
   if (c.style3d == Style3D::Mip) {
-    double best = -std::numeric_limits<double>::infinity(), t_best = nan;
-    for (long kk = k0; kk <= k1; ++kk)
-      if (at(kk * dt) > best) best = at(kk * dt), t_best = kk * dt;
-    return t_best;
+    if (k0 > k1) return nan;
+    return interpolant_max(at, t0, t1, dt / kMipSubsteps).second;
   }
   if (c.style3d == Style3D::Iso)
     return iso_crossing(at, c.iso_value.value_or(0.5 * (r.s->window.x + r.s->window.y)), k0, k1, dt);

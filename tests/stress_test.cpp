@@ -29,14 +29,16 @@
 namespace closeup {
 namespace {
 
+// Sampled by default: the reference's max of the samples at the same step.
 OverviewImage render_overview(const Volume& vol, const OverviewSettings& s, int w, int h, int packet,
-                              glm::dvec2 window = {0, 1}) {
+                              glm::dvec2 window = {0, 1}, MipMode mip = MipMode::Sampled) {
   ClContext& cl = test_context();
   DeviceVolumes dv(cl, {&vol});
   OverviewPass pass(cl, packet);
   OverviewRequest req;
   req.step = s.step;
   req.window = window;
+  req.mip = mip;
   pass.run(make_overview_camera(s, vol, w, h), dv, req);
   return pass.read();
 }
@@ -92,8 +94,10 @@ void expect_matches(const OverviewCheck& c, double tol, const std::string& what)
 // origin.
 TEST(Stress, VolumeTranslatedBy1e5MmMatchesTheReference) {
   const glm::ivec3 n(24, 20, 16);
+  std::vector<OverviewImage> exact_at_origin;  // per packet width
   for (double offset : {0.0, 1e5}) {
     const Volume vol = blob_volume(n, oblique_affine({1.0, 1.2, 1.5}, 20.0, glm::dvec3(offset, -offset, offset)), 7);
+    size_t pi = 0;  // the packet width's index
     for (int packet : kPacketWidths) {
       OverviewSettings s;
       s.azimuth_deg = 25;
@@ -101,6 +105,22 @@ TEST(Stress, VolumeTranslatedBy1e5MmMatchesTheReference) {
       s.perspective = packet == 4;
       expect_matches(check_overview(vol, s, 32, 32, packet, 2e-3 * vol.max_value()), 2e-3 * vol.max_value(),
                      "offset " + std::to_string(offset) + " packet " + std::to_string(packet));
+      // The exact MIP's cell walk, translated: the same values as at the
+      // origin (the camera follows the volume).
+      const OverviewImage ex = render_overview(vol, s, 32, 32, packet, {0, 1}, MipMode::Exact);
+      if (offset == 0.0) {
+        exact_at_origin.push_back(ex);
+        continue;
+      }
+      const OverviewImage& o = exact_at_origin[pi++];
+      int same = 0, hits = 0;
+      for (size_t i = 0; i < ex.value.size(); ++i) {
+        if (std::isnan(o.value[i])) continue;
+        ++hits;
+        if (std::abs(ex.value[i] - o.value[i]) <= 2e-3 * vol.max_value()) ++same;
+      }
+      EXPECT_GT(hits, 20);
+      EXPECT_GE(same, hits - hits / 20 - 2) << "packet " << packet;  // grazing rays at the outline may differ
     }
   }
 }

@@ -35,11 +35,15 @@ target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PR
 closeup_layer(closeup_scene host/scene)
 
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# The cine's writers: MP4 (H.264) through FFmpeg's libraries, GIF through giflib.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+find_package(GIF REQUIRED)
 add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp
             analysis/hotspots.cpp analysis/study_identifiers.cpp analysis/report_pdf.cpp
-            analysis/secondary_capture.cpp analysis/animation.cpp)
+            analysis/secondary_capture.cpp analysis/animation.cpp analysis/gif_writer.cpp analysis/mp4_writer.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
-                      PkgConfig::CAIRO PkgConfig::OIIO ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
+                      PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV GIF::GIF
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)
 
@@ -53,7 +57,7 @@ add_custom_command(
   DEPENDS ${CLOSEUP_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 add_library(closeup_gpu STATIC gpu/cl_runtime.cpp gpu/device_volumes.cpp gpu/param_layout.cpp gpu/overview_pass.cpp
-            gpu/closeup_pass.cpp gpu/sample_counters.cpp ${CLOSEUP_KERNEL_CPP})
+            gpu/closeup_pass.cpp gpu/closeup_atlas.cpp gpu/sample_counters.cpp ${CLOSEUP_KERNEL_CPP})
 target_link_libraries(closeup_gpu PUBLIC closeup_scene closeup_kernel_shared OpenCL::OpenCL PRIVATE closeup_warnings)
 target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
 closeup_layer(closeup_gpu host/gpu)
@@ -61,7 +65,7 @@ closeup_layer(closeup_gpu host/gpu)
 add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
             frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp frame/cine.cpp
             frame/frame_stats.cpp)
-target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::OIIO)
+target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::FREETYPE)
 closeup_layer(closeup_frame host/frame)
 
 add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)

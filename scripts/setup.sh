@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config git
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo
   libglfw3-dev libglm-dev libbox2d-dev
-  libopenimageio-dev openimageio-tools fonts-dejavu-core
+  libopenimageio-dev openimageio-tools libfreetype-dev fonts-dejavu-core
   libnifti-dev libnifti2-dev zlib1g-dev libbz2-dev
   nlohmann-json3-dev libgdcm-dev libgdcm-tools libteem-dev libimgui-dev
   libgtest-dev googletest
@@ -17,6 +17,7 @@ packages=(
   clang libclang-rt-14-dev
   valgrind  # the fuzz corpora's replay under valgrind (ctest fuzz_valgrind, scripts/fuzz.sh)
   libcairo2-dev poppler-utils  # reports: PDF with cairo, read back by the tests with pdftotext
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libgif-dev  # the cine: MP4 (H.264 via libx264) and GIF
   # Real test data shipped by Debian (no download): DICOM series and single
   # slices in several transfer syntaxes, NRRD + ITK transforms, Colin27 NIfTI.
   python3-pydicom insighttoolkit5-examples mricron-data

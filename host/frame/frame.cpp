@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <cstring>
 #include <limits>
+#include <mutex>
+#include <thread>
+
+#include <unistd.h>
 
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
@@ -50,9 +56,46 @@ void add_decoration_region(const CuDecoration& d, Region& r) {
 FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet)
     : cl_(cl), count_samples_(count_samples), overview_(cl, packet, true, count_samples),
       closeups_(cl, true, packet, count_samples),
-      composite_(cl.kernel("composite.cl", "", "composite")) {
+      composite_(cl.kernel("composite.cl", "", "composite")), atlas_(cl) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
   warm_up();
+}
+
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress) {
+  const auto t0 = Clock::now();
+  std::mutex m;
+  std::condition_variable done_cv;
+  bool done = false;
+  std::thread notice;
+  if (progress && isatty(fileno(stdout))) {
+    notice = std::thread([&] {
+      std::unique_lock<std::mutex> lock(m);
+      if (!done_cv.wait_for(lock, std::chrono::milliseconds(500), [&] { return done; })) {
+        std::printf("building the OpenCL kernels for %s (once: they are cached)...\n", cl.info().name.c_str());
+        std::fflush(stdout);
+      }
+    });
+  }
+  std::unique_ptr<FrameRenderer> r;
+  try {
+    r = std::make_unique<FrameRenderer>(cl, count_samples);
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      done = true;
+    }
+    done_cv.notify_all();
+    if (notice.joinable()) notice.join();
+    throw;
+  }
+  {
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+  }
+  done_cv.notify_all();
+  if (notice.joinable()) notice.join();
+  r->kernels_ms_ = ms_since(t0);
+  return r;
 }
 
 void FrameRenderer::warm_up() {
@@ -164,6 +207,7 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     scene_of.push_back(i);
   }
   if (set != device_set_ || !device_) {
+    const auto t0 = Clock::now();
     device_.reset();
     device_ = std::make_unique<DeviceVolumes>(cl_, set);
     device_set_ = set;
@@ -172,6 +216,7 @@ void FrameRenderer::upload_volumes(const Scene& scene, const SceneVolumes& vols)
     // New device buffers: what was cast from the old ones is stale.
     keys_.overview.clear();
     keys_.closeups.clear();
+    volumes_upload_ms_ = ms_since(t0);
   }
   scene_of_device_ = scene_of;
   if (data_windows_.size() != set.size()) {
@@ -310,17 +355,73 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
   f.quality = laid_out_.quality;
 }
 
-// Inputs, per closeup: its parameter-buffer entry, its place in the list
-// (its ID, and who is drawn on top) and how each of its volumes is shown (its own
-// display overrides included);
-// for all of them: the image size and the device volumes. Output: the
-// closeup-ID buffer and the closeups' colours. A closeup whose inputs
-// changed re-casts the tiles its old and its new screen domain touch, and
-// nothing else: every other pixel keeps its IDs and colours.
+namespace {
+
+// A closeup's bounding box in pixels, [x0, x1) x [y0, y1): every pixel its
+// screen domain covers (as mark_tiles).
+struct Box {
+  int x0, y0, x1, y1;
+};
+Box box_of(const CuCloseup& c) {
+  const double hw = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.width_px;
+  const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
+  return {int(std::floor(c.screen_x - hw - 1)), int(std::floor(c.screen_y - hh - 1)),
+          int(std::floor(c.screen_x + hw + 1)) + 1, int(std::floor(c.screen_y + hh + 1)) + 1};
+}
+
+// A closeup whose every pixel showed it when it was cast: inside the image,
+// and no pixel within half a pixel of its screen domain showing another
+// closeup (the IDs of the cast). Only such an image is cached.
+bool complete(const CuCloseup& c, int id, const std::vector<int>& ids, int width, int height) {
+  const Box b = box_of(c);
+  if (b.x0 < 0 || b.y0 < 0 || b.x1 > width || b.y1 > height) return false;
+  const float r = c.radius_px + 0.5f, hw = 0.5f * c.width_px + 0.5f, hh = 0.5f * c.height_px + 0.5f;
+  for (int y = b.y0; y < b.y1; ++y)
+    for (int x = b.x0; x < b.x1; ++x) {
+      const int o = ids[size_t(y) * width + x];
+      if (o < 0 || o == id) continue;
+      const float dx = float(x) + 0.5f - c.screen_x, dy = c.screen_y - (float(y) + 0.5f);
+      if (c.kind == CU_KIND_3D ? dx * dx + dy * dy <= r * r : std::fabs(dx) <= hw && std::fabs(dy) <= hh) return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+// The content key of every closeup: its parameter-buffer entry without its
+// screen position, and how each of its volumes is shown (its own display
+// overrides included).
+std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup>& cus,
+                                                     const std::vector<ShownVolume>& shown) const {
+  std::vector<std::string> keys;
+  for (const CuCloseup& c : cus) {
+    CuCloseup anywhere = c;
+    anywhere.screen_x = anywhere.screen_y = 0.0f;
+    DirtyKey k;
+    k.add(volumes_generation_).add(anywhere);  // which data: the generation
+    const int slots[4] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+    for (int j = 0; j < c.volume_count && j < 4; ++j) {
+      const ShownVolume& s = shown[size_t(slots[j])];
+      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+      const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
+      k.add(sh.on).add(sh.ambient).add(sh.diffuse).add(sh.specular).add(sh.shininess).add(sh.gradient_scale);
+      for (const auto& e : s.tf.entries) k.add(e);
+    }
+    keys.push_back(k.str());
+  }
+  return keys;
+}
+
+// Inputs, per closeup: its content key, its screen position and its place
+// in the list (its ID, and who is drawn on top); for all of them: the image
+// size and the device volumes. Output: the closeup-ID buffer, the closeups'
+// colours in image space, and the atlas images the composite places
+// instead (closeup_atlas.h). A closeup that moved or changed re-runs the
+// IDs of the tiles its old and new screen domain touch; of those tiles,
+// only the ones showing a closeup with no cached image are cast.
 void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
-  std::vector<std::string> keys;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
     const Closeup& c = f.closeups[i];
     std::vector<int> dev;
@@ -333,51 +434,80 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   std::vector<ShownVolume> shown = shown_;  // and the closeups' own displays
   apply_closeup_displays(scene, vols, f.closeups, scene_of_device_, shown, cus);
+  const std::vector<std::string> keys = content_keys(cus, shown);
+  size_t frame_pixels = 0;
+  for (const CuCloseup& c : cus) {
+    const Box b = box_of(c);
+    frame_pixels += size_t(b.x1 - b.x0) * size_t(b.y1 - b.y0);
+  }
+  atlas_.begin_frame(frame_pixels);
+  std::vector<cl_int4> placement(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
+  std::vector<bool> placed(cus.size(), false);
   for (size_t i = 0; i < cus.size(); ++i) {
-    DirtyKey k;
-    k.add(i).add(cus[i]);
-    const int slots[4] = {cus[i].styles.x, cus[i].styles.y, cus[i].styles.z, cus[i].styles.w};
-    for (int j = 0; j < cus[i].volume_count && j < 4; ++j) {
-      const ShownVolume& s = shown[size_t(slots[j])];
-      k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
-      const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
-      k.add(sh.on).add(sh.ambient).add(sh.diffuse).add(sh.specular).add(sh.shininess).add(sh.gradient_scale);
-      for (const auto& e : s.tf.entries) k.add(e);
-    }
-    keys.push_back(k.str());
+    const Box b = box_of(cus[i]);
+    const CloseupAtlas::Slot* s = atlas_.find(keys[i]);
+    if (!s || s->width != b.x1 - b.x0 || s->height != b.y1 - b.y0) continue;
+    placed[i] = true;
+    placement[i] = cl_int4{{int(s->offset), b.x0, b.y0, s->width | (s->height << 16)}};
   }
   DirtyKey all;
   all.add(W).add(H);
   const bool full = all.str() != keys_.closeups;
-  std::vector<cl_int2> tiles;
+  std::vector<cl_int2> id_tiles;
   if (!full) {
-    // The tiles of every closeup that changed, was added or was removed:
-    // where it was and where it is now.
+    // The tiles of every closeup that changed, moved, was added or removed,
+    // or is no longer cached: where it was and where it is now.
     std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
     for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
       const bool now = i < keys.size(), before = i < closeup_keys_.size();
-      if (now && before && keys[i] == closeup_keys_[i]) continue;
+      if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
+          cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
+        continue;
       if (before) mark_tiles(cast_closeups_[i], W, H, mark);
       if (now) mark_tiles(cus[i], W, H, mark);
     }
-    tiles = marked_tiles(mark, W, H);
-    if (tiles.empty()) {
+    id_tiles = marked_tiles(mark, W, H);
+    if (id_tiles.empty()) {
       f.ids = ids_;
       return;
     }
   }
   const auto t0 = Clock::now();
-  if (full) closeups_.run(cus, *device_, shown, W, H);
-  else closeups_.run_tiles(cus, *device_, shown, W, H, tiles);
-  if (full) dirty_all(W, H);
-  for (const cl_int2& t : tiles) dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
+  if (full) {
+    closeups_.run(cus, *device_, shown, W, H);
+    ids_ = closeups_.read_ids();
+    dirty_all(W, H);
+  } else {
+    closeups_.run_ids(cus, *device_, shown, id_tiles);
+    ids_ = closeups_.read_ids();  // picking, and which tiles show closeups to cast
+    std::vector<cl_int2> colour_tiles;
+    for (const cl_int2& t : id_tiles) {
+      bool cast = false;
+      for (int y = t.s[1] * kTile; y < std::min(H, (t.s[1] + 1) * kTile) && !cast; ++y)
+        for (int x = t.s[0] * kTile; x < std::min(W, (t.s[0] + 1) * kTile) && !cast; ++x) {
+          const int id = ids_[size_t(y) * W + x];
+          cast = id >= 0 && !placed[size_t(id)];
+        }
+      if (cast) colour_tiles.push_back(t);
+      dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
+    }
+    closeups_.run_colours(*device_, colour_tiles);
+  }
+  // Every pixel showing a closeup with no cached image now holds its
+  // colours: keep those closeups' images that are whole.
+  for (size_t i = 0; i < cus.size(); ++i) {
+    if (placed[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
+    const Box b = box_of(cus[i]);
+    atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
+  }
+  placement_.write(cl_, placement.data(), placement.size() * sizeof(cl_int4));
   f.timings.closeups_ms = ms_since(t0);
-  ids_ = closeups_.read_ids();  // picking; a read-back, not part of the cast
-  f.timings.closeups_cast = true;
+  f.timings.closeups_cast = closeups_.tile_count() > 0;
   f.timings.closeup_tiles = closeups_.tile_count();
   keys_.closeups = all.str();
-  closeup_keys_ = std::move(keys);
+  closeup_keys_ = keys;
   cast_closeups_ = std::move(cus);
+  placed_ = std::move(placed);
   ++runs_.closeups;
   runs_.closeup_tiles += closeups_.tile_count();
   f.ids = ids_;
@@ -458,29 +588,21 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
   std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
   runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
-  std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
+  // Only where a run or segment changed is re-rasterised, uploaded (its
+  // rows) and composited again.
   const size_t n = size_t(W) * H;
   if (W != text_width_ || H != text_height_) {
     text_ = cl_.buffer(CL_MEM_READ_ONLY, n * 2);
     text_width_ = W;
     text_height_ = H;
   }
-  cl_.write(text_, n * 2, text.data());
-  // The composite redraws the rows and columns where the coverage changed.
-  if (text_layer_.size() != text.size()) {
-    dirty_all(W, H);
-  } else {
-    for (int y = 0; y < H; ++y) {
-      const uint8_t* a = &text[size_t(y) * W * 2];
-      const uint8_t* b = &text_layer_[size_t(y) * W * 2];
-      if (std::memcmp(a, b, size_t(W) * 2) == 0) continue;
-      int x0 = 0, x1 = W;
-      while (a[2 * x0] == b[2 * x0] && a[2 * x0 + 1] == b[2 * x0 + 1]) ++x0;
-      while (a[2 * (x1 - 1)] == b[2 * (x1 - 1)] && a[2 * (x1 - 1) + 1] == b[2 * (x1 - 1) + 1]) --x1;
-      dirty_.add(x0, y, x1, y + 1);
-    }
+  const std::vector<PixelRect> changed = text_layer_.update(W, H, runs, marks.segments);
+  const std::vector<uint8_t>& text = text_layer_.pixels();
+  for (const PixelRect& r : changed) {
+    const size_t row = size_t(W) * 2;
+    cl_.write(text_, size_t(r.y1 - r.y0) * row, &text[size_t(r.y0) * row], size_t(r.y0) * row);
+    dirty_.add(r.x0, r.y0, r.x1, r.y1);
   }
-  text_layer_ = std::move(text);
   keys_.text = k.str();
   ++runs_.text;
 }
@@ -523,6 +645,7 @@ void FrameRenderer::composite_pass(Frame& f) {
     }
     dirty_ = Region{};
     set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
+             placement_.mem(), atlas_.buffer(),
              out_);
     if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus

@@ -1,6 +1,7 @@
 #include "bench/bench_common.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "host/core/error.h"
@@ -10,6 +11,24 @@ namespace closeup::bench {
 
 double ms_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+Fit power_fit(const std::vector<double>& x, const std::vector<double>& y) {
+  const size_t n = x.size();
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double lx = std::log(x[i]), ly = std::log(y[i]);
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
+  }
+  Fit f;
+  const double den = n * sxx - sx * sx;
+  if (n < 2 || den <= 0) return f;
+  f.b = (n * sxy - sx * sy) / den;
+  f.a = std::exp((sy - f.b * sx) / n);
+  return f;
 }
 
 double median(std::vector<double> v) {

@@ -29,6 +29,12 @@ struct Options {
 };
 
 double median(std::vector<double> v);
+// Power law y = a x^b by least squares on (log x, log y); a = b = 0 with
+// fewer than two distinct x.
+struct Fit {
+  double a = 0, b = 0;
+};
+Fit power_fit(const std::vector<double>& x, const std::vector<double>& y);
 // Milliseconds since `t` on the steady clock.
 double ms_since(std::chrono::steady_clock::time_point t);
 // `run` once untimed (the warm-up: PoCL compiles a kernel per local size at

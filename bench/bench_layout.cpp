@@ -1,12 +1,14 @@
 // closeup-bench layout: quality figures and time of the force layout for the
 // demo scene and for synthetic body scenes of 16 and 32 closeups, the
-// coherence when one closeup is added, and the time against the number of
-// closeups (50 to 5000).
+// coherence when one closeup is added, and the time of a full layout and of
+// one drag step against the number of closeups (16 to 256), with fitted
+// power laws.
 #include <cstdio>
 
 #include "bench/bench_common.h"
 #include "host/phantom/demo_scene.h"
 #include "layout/layout.h"
+#include "layout/layout_session.h"
 #include "layout/quality.h"
 #include "layout/scenes.h"
 
@@ -56,19 +58,44 @@ int bench_layout(const Options& opt) {
     const layout::Quality q = layout::measure(full, opt.size, opt.size, sc.alpha.data(), 128);
     print_row(n == 16 ? "body-16" : "body-32", size_t(n), q, disp, csv);
   }
-  // Cost against the number of closeups (issue 15: it grew as n^2, 5000 ran
-  // past 120 s): body scenes of n closeups, one run each, default params.
-  std::printf("layout time vs closeups, %dx%d body scene\n", opt.size, opt.size);
-  for (int n : {50, 200, 500, 1000, 5000}) {
+  // Cost against the number of closeups: body scenes of n closeups, the
+  // median of `runs` runs each (after one warm-up), default params; then
+  // one viewer drag step (LayoutSession: move one closeup by 2% of the
+  // image and relayout) at each count.
+  std::printf("layout time vs closeups, %dx%d body scene (median of %d runs)\n", opt.size, opt.size, opt.runs);
+  std::vector<double> counts, full_ms, drag_ms;
+  const std::vector<int> sizes = opt.quick ? std::vector<int>{16, 32, 64} : std::vector<int>{16, 32, 64, 128, 256};
+  for (int n : sizes) {
     layout::Scene sc = layout::body_scene(n, 7, opt.size, opt.size, true);
-    const layout::Result r = layout::run_layout(sc.input);
+    layout::Result r;
+    const double ms = warm_median_ms(opt.runs, [&] { r = layout::run_layout(sc.input); });
     const layout::Quality q = layout::measure(r, opt.size, opt.size, sc.alpha.data(), 128);
-    std::printf("  %5d closeups  layout %9.1f ms  %5d steps%s  fit scale %.3f  overlap %.2f px^2\n", n, r.ms, r.steps,
-                r.settled ? "" : " (not settled)", r.fit_scale, q.overlap_area_px2);
+    layout::LayoutSession session(opt.size, opt.size);
+    session.set_overview_hull(sc.input.overview_hull);
+    // As the viewer starts a drag (ui/controller.cpp): every closeup where
+    // the layout put it, at the size it has on screen.
+    for (layout::Item it : r.items) {
+      it.fixed_size = true;
+      session.add(it);
+    }
+    const layout::LayoutSession::Handle h = session.handles()[0];
+    double dir = 1.0;
+    const double drag = warm_median_ms(opt.runs, [&] {
+      dir = -dir;  // back and forth, so every step drags by the same amount
+      session.move(h, session.item(h).center_px + glm::dvec2(dir * 0.02 * opt.size, 0.0));
+      session.relayout();
+    });
+    counts.push_back(n);
+    full_ms.push_back(ms);
+    drag_ms.push_back(drag);
+    std::printf("  %4d closeups  layout %8.1f ms  %4d steps%s  drag step %7.2f ms  fit scale %.3f  crossing fans %4d\n",
+                n, ms, r.steps, r.settled ? "" : " (not settled)", drag, r.fit_scale, q.crossing_fans);
     csv.row({"scaling-" + std::to_string(n), std::to_string(n), fmt(q.overlap_area_px2), std::to_string(q.outside_image),
              fmt(q.mean_anchor_distance_px), fmt(q.max_anchor_distance_px), fmt(q.foreground_fraction),
-             std::to_string(q.crossing_fans), "", fmt(r.ms)});
+             std::to_string(q.crossing_fans), "", fmt(ms)});
   }
+  const Fit full = power_fit(counts, full_ms), step = power_fit(counts, drag_ms);
+  std::printf("  fit: layout %.3g ms * n^%.2f, drag step %.3g ms * n^%.2f\n", full.a, full.b, step.a, step.b);
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());
   return 0;
 }

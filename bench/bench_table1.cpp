@@ -198,28 +198,6 @@ class Bench {
   int fg_size_ = -1;
 };
 
-// Power law t = a x^b by least squares on (log x, log t).
-struct Fit {
-  double a = 0, b = 0;
-};
-Fit power_fit(const std::vector<double>& x, const std::vector<double>& y) {
-  const size_t n = x.size();
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double lx = std::log(x[i]), ly = std::log(y[i]);
-    sx += lx;
-    sy += ly;
-    sxx += lx * lx;
-    sxy += lx * ly;
-  }
-  Fit f;
-  const double den = n * sxx - sx * sx;
-  if (n < 2 || den <= 0) return f;
-  f.b = (n * sxy - sx * sy) / den;
-  f.a = std::exp((sy - f.b * sx) / n);
-  return f;
-}
-
 struct Row {
   std::string sweep;
   int closeups = 0;

@@ -21,14 +21,6 @@ double sign_or(double v, double fallback) {
   return fallback < 0.0 ? -1.0 : 1.0;
 }
 
-glm::dvec2 closest_on_segment(glm::dvec2 a, glm::dvec2 b, glm::dvec2 p) {
-  const glm::dvec2 e = b - a;
-  const double ee = glm::dot(e, e);
-  if (ee <= 0.0) return a;
-  const double t = std::clamp(glm::dot(p - a, e) / ee, 0.0, 1.0);
-  return a + e * t;
-}
-
 // Gap from rectangle r to circle c; normal from r towards c.
 Gap rect_to_circle(const Outline& r, const Outline& c, glm::dvec2 fallback) {
   const glm::dvec2 d = c.center_px - r.center_px;
@@ -75,6 +67,14 @@ double circle_rect_area(glm::dvec2 c, double r, double x0, double x1, double y0,
 }
 
 }  // namespace
+
+glm::dvec2 closest_on_segment(glm::dvec2 a, glm::dvec2 b, glm::dvec2 p) {
+  const glm::dvec2 e = b - a;
+  const double ee = glm::dot(e, e);
+  if (ee <= 0.0) return a;
+  const double t = std::clamp(glm::dot(p - a, e) / ee, 0.0, 1.0);
+  return a + e * t;
+}
 
 glm::dvec2 half_extent(const Outline& o) {
   return o.shape == Shape::Circle ? glm::dvec2(o.radius_px) : o.half_px;
@@ -192,21 +192,29 @@ PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dve
     r.distance_px = std::numeric_limits<double>::infinity();
     return r;
   }
+  // Squared distances, one division per edge at most: the layout asks this
+  // for every closeup at every step.
   bool inside = n >= 3;
   double best = std::numeric_limits<double>::infinity();
   std::size_t best_edge = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const glm::dvec2 a = poly[i], b = poly[(i + 1) % n];
-    if (cross(b - a, p - a) < 0.0) inside = false;
-    const glm::dvec2 q = closest_on_segment(a, b, p);
-    const double d = glm::distance(p, q);
-    if (d < best) {
-      best = d;
+    const glm::dvec2 a = poly[i], e = poly[i + 1 < n ? i + 1 : 0] - a, v = p - a;
+    const double c = cross(e, v);
+    if (c < 0.0) inside = false;
+    const double t = glm::dot(v, e), ee = glm::dot(e, e);
+    double d2;
+    if (t <= 0.0 || ee <= 0.0) d2 = glm::dot(v, v);
+    else if (t >= ee) d2 = glm::dot(v - e, v - e);
+    else d2 = c * c / ee;
+    if (d2 < best) {
+      best = d2;
       best_edge = i;
-      r.nearest = q;
     }
   }
-  const glm::dvec2 e = poly[(best_edge + 1) % n] - poly[best_edge];
+  const glm::dvec2 a = poly[best_edge], b = poly[(best_edge + 1) % n];
+  r.nearest = closest_on_segment(a, b, p);
+  best = glm::distance(p, r.nearest);
+  const glm::dvec2 e = b - a;
   const double el = glm::length(e);
   const glm::dvec2 edge_normal = el > 0.0 ? glm::dvec2(e.y, -e.x) / el : glm::dvec2(1.0, 0.0);
   if (inside) {

@@ -98,6 +98,9 @@ double overlap_area(const Outline& a, const Outline& b);
 // segment or a point) give the distance to that segment or point.
 double signed_distance_convex_any(const glm::dvec2* v, int n, glm::dvec2 p);
 
+// The point of segment [a, b] nearest to p (a when a = b).
+glm::dvec2 closest_on_segment(glm::dvec2 a, glm::dvec2 b, glm::dvec2 p);
+
 // True when segments p0-p1 and q0-q1 cross properly (intersect in one point
 // interior to both).
 bool segments_cross(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 q0, glm::dvec2 q1);

@@ -27,6 +27,8 @@ namespace closeup::layout {
 namespace {
 
 constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
+constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
+constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
 
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);
@@ -122,6 +124,40 @@ glm::dvec2 pair_fallback(std::size_t a, std::size_t b) {
   return a < b ? d : -d;
 }
 
+// gap_between(o[a], o[b]) with pair_fallback(a, b) where the fallback can
+// matter (the centres share an x or a y); the cos/sin only there.
+Gap pair_gap(const std::vector<Outline>& o, std::size_t a, std::size_t b) {
+  const glm::dvec2 d = o[b].center_px - o[a].center_px;
+  return gap_between(o[a], o[b], d.x == 0.0 || d.y == 0.0 ? pair_fallback(a, b) : glm::dvec2(1.0, 0.0));
+}
+
+// The convex polygon with every vertex dropped that lies within tol_px of
+// the chord between its kept predecessor and its successor: the polygon
+// shrinks by less than tol_px, and a mask's hull (a vertex every pixel or
+// two along curved borders) keeps a few dozen vertices, which is what every
+// force step and start candidate pays for.
+std::vector<glm::dvec2> simplify_convex(const std::vector<glm::dvec2>& poly, double tol_px) {
+  const std::size_t n = poly.size();
+  if (n <= 8) return poly;
+  std::vector<glm::dvec2> out{poly[0]};
+  std::size_t kept = 0;  // index of out.back() in poly
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    // Drop poly[i] only if it and every vertex dropped since `kept` lie
+    // within tol_px of the chord from poly[kept] to poly[i + 1].
+    const glm::dvec2 a = poly[kept], e = poly[i + 1] - a;
+    const double len = glm::length(e);
+    bool drop = len > 0.0;
+    for (std::size_t j = kept + 1; drop && j <= i; ++j)
+      drop = std::abs(e.x * (poly[j].y - a.y) - e.y * (poly[j].x - a.x)) < tol_px * len;
+    if (!drop) {
+      out.push_back(poly[i]);
+      kept = i;
+    }
+  }
+  out.push_back(poly[n - 1]);
+  return out.size() >= 3 ? out : poly;
+}
+
 // Distance from p along unit u to the border of the convex polygon
 // (positive area) that contains p; 0 when p is not inside.
 double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u) {
@@ -185,12 +221,35 @@ Gap image_border_push(const Outline& o, int w, int h, double diag) {
   return Gap{g_min, n / std::max(glm::length(n), 0.5 * sum)};
 }
 
+// Pins (for one run) every unpinned closeup that lies out of reach of the
+// hand moves in flight: farther from a moved closeup's path (the segment
+// from sweep_from to its new centre) than twice its size plus `range`.
+// Without a move in flight nothing changes.
+void freeze_out_of_reach(std::vector<Item>& items, const std::vector<Outline>& o,
+                         const std::vector<glm::dvec2>& sweep_from, double range) {
+  std::vector<std::size_t> moved;
+  for (std::size_t i = 0; i < sweep_from.size(); ++i)
+    if (items[i].pinned && finite2(sweep_from[i])) moved.push_back(i);
+  if (moved.empty()) return;
+  for (std::size_t j = 0; j < items.size(); ++j) {
+    if (items[j].pinned || !items[j].has_position) continue;
+    bool near = false;
+    for (const std::size_t i : moved) {
+      const glm::dvec2 q = closest_on_segment(sweep_from[i], o[i].center_px, o[j].center_px);
+      Outline at = o[i];
+      at.center_px = q;
+      near = near || gap_between(at, o[j]).distance_px < 2.0 * rho(o[i]) + range;
+    }
+    if (!near) items[j].pinned = true;
+  }
+}
+
 // The paper's three forces on closeup j (px/s^2; unit mass).
-// `near_j`: the closeups that may lie within the distribution range of j
+// `near_j`: the closeups that may lie within `range` (px, border to border) of j
 // (NeighbourGrid, ascending); the others exert no distribution force.
 glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::vector<std::size_t>& near_j,
                      const std::vector<Item>& items, const std::vector<glm::dvec2>& hull, int w, int h,
-                     double diag, const Params& p) {
+                     double diag, double range, const Params& p) {
   glm::dvec2 f(0.0);
   const Outline& oj = o[j];
   // Centering F_c = c_c N from both borders, each weighted by how near it is
@@ -210,9 +269,8 @@ glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::ve
     f += p.c_c * diag * fc;
   }
   // Distribution F_d(cu_k, cu_j) = c_d i_k V_kj / |V_kj| from adjacent k.
-  const double range = p.distribution_range_frac * diag;
   for (const std::size_t k : near_j) {
-    const Gap g = gap_between(o[k], oj, pair_fallback(k, j));
+    const Gap g = pair_gap(o, k, j);
     if (g.distance_px >= range) continue;
     const double taper = g.distance_px <= 0.0 ? 1.0 : 1.0 - g.distance_px / range;
     f += p.c_d * diag * items[k].importance * taper * g.normal;
@@ -255,7 +313,7 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
   };
   auto all_clear = [&] {
     for (const auto& [i, j] : overlapping_pairs())
-      if (gap_between(o[i], o[j], pair_fallback(i, j)).distance_px < 0.0) return false;
+      if (pair_gap(o, i, j).distance_px < 0.0) return false;
     return true;
   };
   // The pairs within margin + slack; a pair that comes within the margin
@@ -278,7 +336,7 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
       rebuild();
       for (std::size_t c = 0; c < cand.size(); ++c) {
         const auto [i, j] = cand[c];
-        const Gap g = gap_between(o[i], o[j], pair_fallback(i, j));
+        const Gap g = pair_gap(o, i, j);
         if (g.distance_px >= margin) continue;
         const double m = mobility[i] + mobility[j];
         if (m <= 0.0) continue;
@@ -374,7 +432,8 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   // Box2D's scale (see the physics below): the image's longer side is 40 m.
   const double k = 40.0 / std::max(w, h);
   // Chain vertices must be more than Box2D's slop apart.
-  const std::vector<glm::dvec2> hull = convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k));
+  const std::vector<glm::dvec2> hull =
+      simplify_convex(convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k)), 0.5);
 
   Result res;
   res.items.resize(n);
@@ -480,6 +539,12 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     centres.emplace(centre_key(best, 0, 0), i);
   }
 
+  // A hand move in flight (a drag step) moves only the closeups within
+  // reach of the moved one; the others hold still as if pinned, so a step
+  // costs what its neighbourhood costs, not the whole layout.
+  std::vector<Item> items = in.items;
+  freeze_out_of_reach(items, o, sweep_from, p.distribution_range_frac * diag * res.fit_scale);
+
   // --- physics --------------------------------------------------------------
   // World units: the image's longer side is 40 m (k m per px), well inside
   // the range Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
@@ -487,7 +552,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   auto to_px = [k](b2Vec2 v) { return glm::dvec2(double(v.x) / k, double(v.y) / k); };
 
   std::size_t dynamic_count = 0;
-  for (std::size_t i = 0; i < n; ++i) dynamic_count += in.items[i].pinned ? 0 : 1;
+  for (std::size_t i = 0; i < n; ++i) dynamic_count += items[i].pinned ? 0 : 1;
 
   if (dynamic_count > 0 && p.max_steps > 0) {
     auto world = std::make_unique<b2World>(b2Vec2(0.0f, 0.0f));
@@ -548,11 +613,11 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     std::vector<int> sweep_steps(n, 0);
     int sweep_total = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      const Item& it = in.items[i];
+      const Item& it = items[i];
       b2BodyDef bd;
       bd.type = it.pinned ? b2_kinematicBody : b2_dynamicBody;
       bd.fixedRotation = true;  // rectangles stay axis-aligned
-      bd.allowSleep = false;
+      bd.allowSleep = true;
       bd.linearDamping = float(p.damping);
       glm::dvec2 start = o[i].center_px;
       if (it.pinned && !sweep_from.empty() && finite2(sweep_from[i])) {
@@ -575,69 +640,111 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
 
     // Runs the force model from the current state for up to `budget` steps
     // or until it settles; returns whether it settled.
+    //
+    // Neighbour lists (Verlet): each closeup's list holds the closeups
+    // within range + skin when it was built, and is rebuilt once any closeup
+    // has moved more than skin / 2 since, so it always contains every
+    // closeup within range (sizes only shrink); the extra ones exert no
+    // force, and the sums run in the same ascending order as over a fresh grid.
+    //
+    // Sleep: Box2D puts an island (closeups touching each other) to sleep
+    // once all of it has been slower than its sleep tolerance for half a
+    // second; a sleeping closeup gets no force, and a contact with a moving
+    // one wakes it. Settled parts of a big layout so cost nothing per step.
     std::vector<Outline> now = o;
     NeighbourGrid grid;
+    // Adjacency scales with the closeups: when crowding shrinks them all by
+    // fit_scale, the range within which they repel shrinks by the same factor.
+    const double range = p.distribution_range_frac * diag * res.fit_scale, skin = 0.25 * range;
+    std::vector<std::vector<std::size_t>> lists(n);
+    std::vector<glm::dvec2> listed_at(n);
+    auto build_lists = [&] {
+      grid.build(now, range + skin);
+      for (std::size_t i = 0; i < n; ++i) {
+        listed_at[i] = now[i].center_px;
+        if (!items[i].pinned) grid.near(now[i], lists[i], i);
+      }
+    };
     auto simulate = [&](int budget, int cool_after) {
       int calm = 0;
-      double temperature = 1.0;
+      double temperature = 1.0, window_energy = 0.0, last_window = 0.0;
+      bool stale = true, plateau = false;
       for (int s = 0; s < budget; ++s) {
         const int step = res.steps;  // global: hand moves run over the first steps
         // Some crowded scenes have no resting state (the distribution force
         // is not reciprocal when importances differ, and bodies pressed into
         // contacts by constant forces jitter): fading all forces by one
         // factor keeps their balance and lets that motion die out.
-        if (s >= cool_after && step >= sweep_total)
+        // Cooling starts after cool_after steps, or earlier once the motion
+        // has stopped dying out by itself (a window's mean energy above 0.8
+        // times the one before): a scene with a resting state reaches it at
+        // full strength, a jittering one does not wait for nothing.
+        if ((s >= cool_after || plateau) && step >= sweep_total)
           temperature = std::max(temperature * p.cool_rate, p.min_temperature);
         for (std::size_t i = 0; i < n; ++i) {
-          now[i].center_px = in.items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
+          now[i].center_px = items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
                                                                              : to_px(body[i]->GetPosition());
-          if (in.items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
+          if (items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
             body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
             body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
           }
+          now[i].radius_px = o[i].radius_px;
+          now[i].half_px = o[i].half_px;
+          if (glm::distance(now[i].center_px, listed_at[i]) > 0.5 * skin) stale = true;
         }
-        grid.build(now, p.distribution_range_frac * diag);
+        if (stale) build_lists();
+        stale = false;
         for (std::size_t i = 0; i < n; ++i) {
-          if (in.items[i].pinned) continue;
-          grid.near(now[i], near, i);
-          const glm::dvec2 f = temperature * forces_on(i, now, near, in.items, hull, w, h, diag, p);
-          body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), true);
+          if (items[i].pinned || !body[i]->IsAwake()) continue;
+          const glm::dvec2 f = temperature * forces_on(i, now, lists[i], items, hull, w, h, diag, range, p);
+          body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
         }
         world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
         ++res.steps;
         double energy = 0.0;
         for (std::size_t i = 0; i < n; ++i) {
-          if (in.items[i].pinned) continue;
+          if (items[i].pinned) continue;
           const b2Vec2 v = body[i]->GetLinearVelocity();
           const double vx = v.x / k / diag, vy = v.y / k / diag;  // diagonals per second
           energy += 0.5 * (vx * vx + vy * vy);
         }
         energy /= double(dynamic_count);
         calm = energy < p.settle_energy ? calm + 1 : 0;
+        window_energy += energy;
+        if ((s + 1) % kPlateauWindow == 0) {
+          plateau = plateau || (last_window > 0.0 && window_energy > 0.8 * last_window);
+          last_window = window_energy;
+          window_energy = 0.0;
+        }
         if (s + 1 >= p.min_steps && res.steps >= sweep_total && calm >= p.settle_window) return true;
       }
       return false;
     };
 
-    res.settled = simulate(p.max_steps, p.cool_after_steps);
+    // A drag step runs the move and a second of motion after it: the
+    // viewer lays out again at the next mouse event, from where this one
+    // ended, so the motion goes on over the following steps.
+    const bool dragging = sweep_total > 0;
+    const int budget = dragging ? std::min(p.max_steps, sweep_total + kDragSteps) : p.max_steps;
+    res.settled = simulate(budget, p.cool_after_steps);
     for (std::size_t i = 0; i < n; ++i)
-      if (!in.items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+      if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
     // Jams: where closeups are squeezed between the borders and each other,
     // Box2D settles with them pressed deep into one another. Shrink the less
     // important closeup of each such pair (most important last) and let the
     // physics go on, so the layout it ends with is one it can hold and a
     // re-layout from it stays put.
     const double jam_px = 0.04 / k;  // 8 Box2D slops: ~1 px at 1024 px
-    const int relief_steps = std::max(200, p.max_steps / 4);
+    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
     for (int relief = 0; relief < p.max_reliefs; ++relief) {
       std::vector<bool> shrink(n, false);
       bool any = false;
       grid.build(o, 0.0);
       for (const auto& [i, j] : grid.pairs()) {
-        if (in.items[i].pinned && in.items[j].pinned) continue;
+        if (items[i].pinned && items[j].pinned) continue;
         if (gap_between(o[i], o[j]).distance_px >= -jam_px) continue;
-        std::size_t v = in.items[j].importance <= in.items[i].importance ? j : i;
-        if (in.items[v].pinned) v = v == i ? j : i;
+        std::size_t v = items[j].importance <= items[i].importance ? j : i;
+        if (items[v].pinned) v = v == i ? j : i;
         shrink[v] = any = true;
       }
       if (!any) break;
@@ -649,13 +756,13 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
         }
       res.settled = simulate(relief_steps, relief_steps / 2);
       for (std::size_t i = 0; i < n; ++i)
-        if (!in.items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+        if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
     }
   } else {
     res.settled = true;
   }
 
-  separate(o, in.items, w, h, p.separation_margin_px);
+  separate(o, items, w, h, p.separation_margin_px);
 
   for (std::size_t i = 0; i < n; ++i) {
     Item& it = res.items[i];
@@ -676,3 +783,4 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
 }
 
 }  // namespace closeup::layout
+

@@ -102,11 +102,13 @@ struct Params {
   double time_step_s = 1.0 / 60.0;
   int velocity_iterations = 20;
   int position_iterations = 8;
-  // After cool_after_steps all forces fade by cool_rate per step, down to
-  // min_temperature of their strength: the equilibrium stays, but the
-  // contact jitter of bodies pressed together dies out and the motion settles.
+  // After cool_after_steps, or as soon as the kinetic energy stops falling
+  // (a 25-step window's mean above 0.8 times the previous one), all forces
+  // fade by cool_rate per step, down to min_temperature of their strength:
+  // the equilibrium stays, but the contact jitter of bodies pressed together
+  // dies out and the motion settles.
   int cool_after_steps = 600;
-  double cool_rate = 0.985;
+  double cool_rate = 0.975;
   double min_temperature = 0.01;
   int min_steps = 20;
   int max_steps = 2000;  // main run; each jam relief may run max(200, max_steps / 4) more

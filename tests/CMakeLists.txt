@@ -103,6 +103,13 @@ add_test(NAME bench_table1_smoke
                  ${CMAKE_BINARY_DIR}/bench_table1_smoke --size 64 --scale 0.25 --runs 1)
 set_tests_properties(bench_table1_smoke PROPERTIES
   ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_table1_smoke" TIMEOUT 300)
+# closeup-bench layout --quick at a small size: quality rows, time rows, the
+# fitted power laws and the CSV (tests/bench_layout_smoke.py; no timing).
+add_test(NAME bench_layout_smoke
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_layout_smoke.py $<TARGET_FILE:closeup-bench>
+                 ${CMAKE_BINARY_DIR}/bench_layout_smoke --size 256 --scale 0.25 --runs 1)
+set_tests_properties(bench_layout_smoke PROPERTIES
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_layout_smoke" TIMEOUT 300)
 
 # The libFuzzer targets (fuzz/, built with clang by scripts/fuzz.sh in
 # build-fuzz) run for a short fixed time in every test run and fail on any

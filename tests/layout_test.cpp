@@ -151,7 +151,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0xbe145a897c2f6ab7ull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x60489faf0dca78ddull;
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);

@@ -70,6 +70,15 @@ Fan fan_for(const Outline& o, glm::dvec2 anchor) {
                                   : fan_for_rect(o.center_px, 2.0 * o.half_px, anchor);
 }
 
+bool fans_cross(const Fan& a, const Fan& b) {
+  if (!a.visible || !b.visible) return false;
+  const glm::dvec2 ea[2] = {a.p0, a.p1}, eb[2] = {b.p0, b.p1};
+  for (const glm::dvec2& pa : ea)
+    for (const glm::dvec2& pb : eb)
+      if (segments_cross(a.anchor_px, pa, b.anchor_px, pb)) return true;
+  return false;
+}
+
 double fan_signed_distance(const Fan& fan, glm::dvec2 p) {
   if (!fan.visible) return std::numeric_limits<double>::infinity();
   const glm::dvec2 tri[3] = {fan.anchor_px, fan.p0, fan.p1};

@@ -37,6 +37,11 @@ Fan fan_for_rect(glm::dvec2 center_px, glm::dvec2 size_px, glm::dvec2 anchor_px)
 // Either, from an outline.
 Fan fan_for(const Outline& o, glm::dvec2 anchor_px);
 
+// True when two fans cross as drawn: a leader edge of one (anchor to p0 or
+// anchor to p1) crosses a leader edge of the other at a point interior to
+// both. Invisible fans cross nothing; fans that only touch do not cross.
+bool fans_cross(const Fan& a, const Fan& b);
+
 // Signed distance (px, negative inside) from p to the fan triangle; +inf for
 // an invisible fan.
 double fan_signed_distance(const Fan& fan, glm::dvec2 p);

@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "layout/fan.h"
+
 namespace closeup::layout {
 
 Quality measure(const std::vector<Item>& items, int width, int height, const std::uint8_t* alpha,
@@ -26,10 +28,10 @@ Quality measure(const std::vector<Item>& items, int width, int height, const std
     q.max_anchor_distance_px = std::max(q.max_anchor_distance_px, d);
   }
   if (n > 0) q.mean_anchor_distance_px /= double(n);
+  std::vector<Fan> fans(n);
+  for (std::size_t i = 0; i < n; ++i) fans[i] = fan_for(o[i], items[i].anchor_px);
   for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = i + 1; j < n; ++j)
-      if (segments_cross(items[i].anchor_px, items[i].center_px, items[j].anchor_px, items[j].center_px))
-        ++q.crossing_fans;
+    for (std::size_t j = i + 1; j < n; ++j) q.crossing_fans += fans_cross(fans[i], fans[j]) ? 1 : 0;
 
   q.foreground_fraction = std::numeric_limits<double>::quiet_NaN();
   if (alpha) {

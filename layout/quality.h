@@ -19,7 +19,7 @@ struct Quality {
   // Of the pixels whose centre lies in a closeup, the fraction whose overview
   // alpha exceeds the threshold; NaN without a mask or without closeup pixels.
   double foreground_fraction = 0.0;
-  int crossing_fans = 0;             // pairs whose fan axes (anchor -> centre segments) cross properly
+  int crossing_fans = 0;             // pairs of fans that cross as drawn (layout/fan.h fans_cross: leader edges)
   double layout_ms = 0.0;            // Result::ms: wall-clock time of the layout, ms
 };
 

@@ -271,6 +271,28 @@ TEST(Geometry, HullOfMaskEnclosesEveryForegroundPixel) {
   EXPECT_LT(signed_area(hull), ellipse + perimeter);
 }
 
+TEST(FanCrossing, WedgesCrossWhereTheirLeaderEdgesDo) {
+  // Anchors left and right, closeups swapped: the leaders form an X.
+  const Fan a = fan_for_circle({300.0, 100.0}, 20.0, {100.0, 300.0});
+  const Fan b = fan_for_circle({100.0, 100.0}, 20.0, {300.0, 300.0});
+  EXPECT_TRUE(fans_cross(a, b));
+  EXPECT_TRUE(fans_cross(b, a));
+  // The same closeups over their own anchors: side by side, no crossing.
+  const Fan c = fan_for_circle({100.0, 100.0}, 20.0, {100.0, 300.0});
+  const Fan d = fan_for_circle({300.0, 100.0}, 20.0, {300.0, 300.0});
+  EXPECT_FALSE(fans_cross(c, d));
+  // Centre lines that miss each other while the wedges cross: the thin
+  // fan's anchor lies inside the wide fan, its leaders leave it sideways.
+  const Fan wide = fan_for_circle({200.0, 100.0}, 60.0, {200.0, 300.0});
+  const Fan thin = fan_for_circle({330.0, 160.0}, 10.0, {225.0, 200.0});
+  EXPECT_FALSE(segments_cross(wide.anchor_px, {200.0, 100.0}, thin.anchor_px, {330.0, 160.0}));
+  EXPECT_TRUE(fans_cross(wide, thin));
+  // An invisible fan (anchor inside its closeup) crosses nothing.
+  const Fan hidden = fan_for_circle({200.0, 200.0}, 50.0, {210.0, 200.0});
+  EXPECT_FALSE(hidden.visible);
+  EXPECT_FALSE(fans_cross(hidden, a));
+}
+
 TEST(Geometry, ClampIntoImageMovesThenShrinks) {
   Outline o{Shape::Rect, {-10.0, 50.0}, 0.0, {20.0, 10.0}};
   EXPECT_TRUE(clamp_into_image(o, 100, 100));

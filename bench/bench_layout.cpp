@@ -6,7 +6,13 @@
 #include <cstdio>
 
 #include "bench/bench_common.h"
+#include "host/frame/decoration_style.h"
+#include "host/frame/labels.h"
+#include "host/frame/layout_pass.h"
+#include "host/frame/text_overlay.h"
 #include "host/phantom/demo_scene.h"
+#include "layout/fan.h"
+#include "layout/labels.h"
 #include "layout/layout.h"
 #include "layout/layout_session.h"
 #include "layout/quality.h"
@@ -24,6 +30,32 @@ void print_row(const char* name, size_t n, const layout::Quality& q, double adde
            fmt(q.mean_anchor_distance_px), fmt(q.max_anchor_distance_px), fmt(q.foreground_fraction),
            std::to_string(q.crossing_fans), fmt(added_disp), fmt(q.layout_ms)});
 }
+// The label figures of a placement: pixels on the foreground, labels that
+// touch their closeup, distance label box to closeup.
+void print_labels(const char* name, const std::vector<glm::dvec2>& sizes, const std::vector<layout::Outline>& cs,
+                  const std::vector<layout::PlacedLabel>& placed, int w, int h, const layout::LabelObstacles& obs) {
+  const layout::LabelQuality q = layout::measure_labels(sizes, cs, placed, w, h, obs);
+  std::printf("%-14s labels: %ld px on the foreground, %d of %zu touch their closeup, distance mean %.1f max %.1f px\n",
+              name, q.foreground_px, q.touching, placed.size(), q.mean_distance_px, q.max_distance_px);
+}
+
+// Labels of a laid-out body scene: a typical label text per closeup, placed
+// as the frame places them (layout/labels.h), off the body mask and the fans.
+void body_labels(const char* name, const layout::Scene& sc, const layout::Result& r, int size) {
+  const int font = label_font_px(size, size);
+  std::vector<glm::dvec2> sizes;
+  std::vector<layout::Outline> cs;
+  layout::LabelObstacles obs;
+  obs.foreground = sc.alpha.data();
+  obs.threshold = kForegroundThreshold;
+  for (const layout::Item& it : r.items) {
+    cs.push_back(layout::outline_of(it));
+    obs.fans.push_back(layout::fan_for(cs.back(), it.anchor_px));
+    sizes.push_back(glm::dvec2(text_box("CT+PT  2.0x  SUVmax 10.0", font)));
+  }
+  const auto placed = layout::place_labels(sizes, cs, size, size, decoration_style::kLabelSpacing, obs);
+  print_labels(name, sizes, cs, placed, size, size, obs);
+}
 }  // namespace
 
 int bench_layout(const Options& opt) {
@@ -40,6 +72,26 @@ int bench_layout(const Options& opt) {
     FrameRenderer fr(cl);
     const Frame f = fr.render(s, pf.vols);
     print_row("demo", s.closeups.size(), f.quality, 0.0, csv);
+    // Its labels as the frame places them (the magnification in the text
+    // does not change its size).
+    std::vector<std::string> texts;
+    std::vector<glm::dvec2> sizes;
+    std::vector<layout::Outline> cs;
+    for (const Closeup& c : f.closeups) {
+      texts.push_back(closeup_label(c, s, pf.vols, 2.0));
+      sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(opt.size, opt.size))));
+      cs.push_back(screen_domain(c));
+    }
+    const std::vector<TextRun> runs = label_runs(texts, f.closeups, opt.size, opt.size, fr.foreground(), f.camera);
+    std::vector<layout::PlacedLabel> placed;
+    layout::LabelObstacles obs;
+    obs.foreground = fr.foreground().data();
+    obs.threshold = kForegroundThreshold;
+    for (size_t i = 0; i < runs.size(); ++i) {
+      placed.push_back({runs[i].origin_px, layout::LabelSide::Below});
+      obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
+    }
+    print_labels("demo", sizes, cs, placed, opt.size, opt.size, obs);
   }
   for (int n : {16, 32}) {
     layout::Scene sc = layout::body_scene(n, 7, opt.size, opt.size, true);
@@ -57,6 +109,7 @@ int bench_layout(const Options& opt) {
     const layout::Result full = layout::run_layout(sc.input);
     const layout::Quality q = layout::measure(full, opt.size, opt.size, sc.alpha.data(), 128);
     print_row(n == 16 ? "body-16" : "body-32", size_t(n), q, disp, csv);
+    body_labels(n == 16 ? "body-16" : "body-32", sc, full, opt.size);
   }
   // Cost against the number of closeups: body scenes of n closeups, the
   // median of `runs` runs each (after one warm-up), default params; then

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
+#include <limits>
+#include <tuple>
 
 namespace closeup::layout {
 
@@ -16,41 +19,239 @@ bool overlap(const Box& a, const Box& b) {
   return a.lo.x < b.hi.x && a.hi.x > b.lo.x && a.lo.y < b.hi.y && a.hi.y > b.lo.y;
 }
 
+Outline outline_of_box(const Box& b) {
+  Outline o;
+  o.shape = Shape::Rect;
+  o.center_px = 0.5 * (b.lo + b.hi);
+  o.half_px = 0.5 * (b.hi - b.lo);
+  return o;
+}
+
+// The pixels whose centres lie in [lo, hi) along one axis: [first, end).
+void pixel_span(double lo, double hi, int n, int& first, int& end) {
+  first = std::clamp(int(std::ceil(lo - 0.5)), 0, n);
+  end = std::clamp(int(std::ceil(hi - 0.5)), 0, n);
+}
+
+// Separating axes of an axis-aligned box and a triangle: the box's two axes
+// and the triangle's three edge normals. Open: touching is no overlap.
+bool box_overlaps_triangle(const Box& b, const glm::dvec2 t[3]) {
+  const glm::dvec2 corners[4] = {b.lo, {b.hi.x, b.lo.y}, b.hi, {b.lo.x, b.hi.y}};
+  auto disjoint_on = [&](glm::dvec2 axis) {
+    double b0 = std::numeric_limits<double>::infinity(), b1 = -b0, t0 = b0, t1 = -b0;
+    for (const glm::dvec2& c : corners) {
+      const double d = glm::dot(axis, c);
+      b0 = std::min(b0, d);
+      b1 = std::max(b1, d);
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double d = glm::dot(axis, t[k]);
+      t0 = std::min(t0, d);
+      t1 = std::max(t1, d);
+    }
+    return b1 <= t0 || t1 <= b0;
+  };
+  if (disjoint_on({1.0, 0.0}) || disjoint_on({0.0, 1.0})) return false;
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec2 e = t[(k + 1) % 3] - t[k];
+    if (glm::dot(e, e) > 0.0 && disjoint_on({-e.y, e.x})) return false;
+  }
+  return true;
+}
+
+// Everything a label box is tested against, with the foreground as a
+// summed-area table so that a box costs O(1) against it.
+class FreeSpace {
+ public:
+  FreeSpace(const std::vector<Outline>& closeups, int w, int h, double margin, const LabelObstacles& obs)
+      : closeups_(closeups), w_(w), h_(h), margin_(margin), fans_(obs.fans) {
+    if (!obs.foreground || w <= 0 || h <= 0) return;
+    sat_.assign(std::size_t(w + 1) * (h + 1), 0);
+    for (int y = 0; y < h; ++y) {
+      long row = 0;
+      for (int x = 0; x < w; ++x) {
+        row += obs.foreground[std::size_t(y) * w + x] > obs.threshold ? 1 : 0;
+        sat_[std::size_t(y + 1) * (w + 1) + x + 1] = sat_[std::size_t(y) * (w + 1) + x + 1] + row;
+      }
+    }
+  }
+
+  bool inside(const Box& b) const {
+    return b.lo.x >= margin_ && b.lo.y >= margin_ && b.hi.x <= w_ - margin_ && b.hi.y <= h_ - margin_;
+  }
+  long foreground(const Box& b) const {
+    if (sat_.empty()) return 0;
+    int x0, x1, y0, y1;
+    pixel_span(b.lo.x, b.hi.x, w_, x0, x1);
+    pixel_span(b.lo.y, b.hi.y, h_, y0, y1);
+    if (x1 <= x0 || y1 <= y0) return 0;
+    auto at = [&](int x, int y) { return sat_[std::size_t(y) * (w_ + 1) + x]; };
+    return at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
+  }
+  // Closeups and earlier labels the box covers, and (with_fans) fans.
+  int covered(const Box& b, bool with_fans = true) const {
+    int n = 0;
+    const Outline ob = outline_of_box(b);
+    for (const Outline& c : closeups_) n += gap_between(ob, c).distance_px < 0.0 ? 1 : 0;
+    for (const Box& l : labels_) n += overlap(b, l) ? 1 : 0;
+    return n + (with_fans ? fans_covered(b) : 0);
+  }
+  int fans_covered(const Box& b) const {
+    int n = 0;
+    for (const Fan& f : fans_) {
+      const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
+      n += f.visible && box_overlaps_triangle(b, t) ? 1 : 0;
+    }
+    return n;
+  }
+  // Free: inside, off the foreground, covering nothing (fans: only when
+  // with_fans).
+  bool free(const Box& b, bool with_fans = true) const {
+    return inside(b) && foreground(b) == 0 && covered(b, with_fans) == 0;
+  }
+  void take(const Box& b) { labels_.push_back(b); }
+
+ private:
+  const std::vector<Outline>& closeups_;
+  int w_, h_;
+  double margin_;
+  const std::vector<Fan>& fans_;
+  std::vector<long> sat_;
+  std::vector<Box> labels_;
+};
+
+// Origins touching closeup `c` on side k (0 below, 1 above, 2 right, 3
+// left) at `gap` from its box, slid along that side by `slide` px.
+glm::dvec2 side_origin(const Outline& c, glm::dvec2 tb, int k, double gap, double slide) {
+  const glm::dvec2 m = c.center_px, he = half_extent(c);
+  switch (k) {
+    case 0: return {m.x - tb.x / 2.0 + slide, m.y + he.y + gap};
+    case 1: return {m.x - tb.x / 2.0 + slide, m.y - he.y - gap - tb.y};
+    case 2: return {m.x + he.x + gap, m.y - tb.y / 2.0 + slide};
+    default: return {m.x - he.x - gap - tb.x, m.y - tb.y / 2.0 + slide};
+  }
+}
+
+// The first free place touching the closeup: the four sides centred, then
+// slid along them step by step while the label still faces the closeup.
+// with_fans false: a place may cover fans.
+bool touching_place(const FreeSpace& fs, const Outline& c, glm::dvec2 tb, const LabelSpacing& sp, bool with_fans,
+                    PlacedLabel& out) {
+  const glm::dvec2 he = half_extent(c);
+  const double step = std::max(4.0, 0.25 * std::min(tb.x, tb.y * 4.0));
+  const double reach[4] = {he.x + tb.x / 2.0, he.x + tb.x / 2.0, he.y + tb.y / 2.0, he.y + tb.y / 2.0};
+  const double gaps[4] = {sp.below_above_px, sp.below_above_px, sp.side_px, sp.side_px};
+  const double longest = std::max(reach[0], reach[2]);
+  for (int s = 0; s * step < longest; ++s)
+    for (int k = 0; k < 4; ++k)
+      for (const double sign : {1.0, -1.0}) {
+        if (s * step >= reach[k] || (s == 0 && sign < 0.0)) continue;
+        const glm::dvec2 org = side_origin(c, tb, k, gaps[k], sign * s * step);
+        if (fs.free({org, org + tb}, with_fans)) {
+          out = {org, LabelSide(k)};
+          return true;
+        }
+      }
+  return false;
+}
+
+// The nearest free place off the closeup: the sides at growing gaps.
+// with_fans false: a place may cover fans.
+bool away_place(const FreeSpace& fs, const Outline& c, glm::dvec2 tb, double max_gap, bool with_fans,
+                PlacedLabel& out) {
+  const double step = std::max(4.0, tb.y / 2.0);
+  const glm::dvec2 he = half_extent(c);
+  for (double gap = step; gap <= max_gap; gap += step)
+    for (int k = 0; k < 4; ++k) {
+      const double reach = (k < 2 ? he.x + tb.x / 2.0 : he.y + tb.y / 2.0) + gap;
+      for (double slide = 0.0; slide < reach; slide += step)
+        for (const double sign : {1.0, -1.0}) {
+          if (slide == 0.0 && sign < 0.0) continue;
+          const glm::dvec2 org = side_origin(c, tb, k, gap, sign * slide);
+          if (fs.free({org, org + tb}, with_fans)) {
+            out = {org, LabelSide::Away};
+            return true;
+          }
+        }
+    }
+  return false;
+}
+
+// No free place: the place covering the fewest closeups and labels (text
+// over text is unreadable), then the least foreground, then the fewest
+// fans, then nearest to below the closeup; the
+// candidates are below the closeup moved into the image, then a grid over
+// the whole image.
+PlacedLabel least_covering(const FreeSpace& fs, const Outline& c, glm::dvec2 tb, int w, int h, double m) {
+  const double step = std::max(4.0, tb.y / 2.0);
+  const glm::dvec2 want = side_origin(c, tb, 0, 0.0, 0.0);
+  const glm::dvec2 clamped = glm::clamp(want, glm::dvec2(m), glm::max(glm::dvec2(m), glm::dvec2(w, h) - tb - m));
+  PlacedLabel best{clamped, LabelSide::Clamped};
+  auto score = [&](glm::dvec2 org) {
+    const Box b{org, org + tb};
+    return std::tuple(fs.covered(b, false), fs.foreground(b), fs.fans_covered(b), glm::distance(org, want));
+  };
+  auto best_score = score(clamped);
+  for (double y = m; y + tb.y <= h - m; y += step)
+    for (double x = m; x + tb.x <= w - m; x += step) {
+      const auto sc = score({x, y});
+      if (sc < best_score) {
+        best = {{x, y}, LabelSide::Clamped};
+        best_score = sc;
+      }
+    }
+  return best;
+}
+
 }  // namespace
 
 std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
-                                      int width_px, int height_px, const LabelSpacing& spacing) {
+                                      int width_px, int height_px, const LabelSpacing& spacing,
+                                      const LabelObstacles& obstacles) {
   assert(sizes.size() == closeups.size());
   const double W = width_px, H = height_px, m = spacing.image_margin_px;
-  std::vector<Box> taken;  // every closeup's box, then each label as it is placed
-  for (const Outline& o : closeups) {
-    const glm::dvec2 he = half_extent(o);
-    taken.push_back({o.center_px - he, o.center_px + he});
-  }
+  FreeSpace fs(closeups, width_px, height_px, m, obstacles);
   std::vector<PlacedLabel> out;
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    const glm::dvec2 tb = sizes[i], c = closeups[i].center_px, half = half_extent(closeups[i]);
-    const glm::dvec2 candidates[4] = {{c.x - tb.x / 2.0, c.y + half.y + spacing.below_above_px},
-                                      {c.x - tb.x / 2.0, c.y - half.y - spacing.below_above_px - tb.y},
-                                      {c.x + half.x + spacing.side_px, c.y - tb.y / 2.0},
-                                      {c.x - half.x - spacing.side_px - tb.x, c.y - tb.y / 2.0}};
-    auto free = [&](glm::dvec2 org) {
-      if (org.x < m || org.y < m || org.x + tb.x > W - m || org.y + tb.y > H - m) return false;
-      const Box b{org, org + tb};
-      return std::none_of(taken.begin(), taken.end(), [&](const Box& t) { return overlap(b, t); });
-    };
-    PlacedLabel p{candidates[0], LabelSide::Clamped};
-    for (int k = 0; k < 4; ++k)
-      if (free(candidates[k])) {
-        p = {candidates[k], LabelSide(k)};
-        break;
-      }
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    const glm::dvec2 tb = sizes[i];
+    PlacedLabel p;
+    const double away = 0.25 * std::min(W, H);
+    if (!touching_place(fs, closeups[i], tb, spacing, true, p) &&
+        !touching_place(fs, closeups[i], tb, spacing, false, p) && !away_place(fs, closeups[i], tb, away, true, p) &&
+        !away_place(fs, closeups[i], tb, away, false, p))
+      p = least_covering(fs, closeups[i], tb, width_px, height_px, m);
     p.origin_px.x = std::clamp(p.origin_px.x, m, std::max(m, W - tb.x - m));
     p.origin_px.y = std::clamp(p.origin_px.y, m, std::max(m, H - tb.y - m));
-    taken.push_back({p.origin_px, p.origin_px + tb});
+    fs.take({p.origin_px, p.origin_px + tb});
     out.push_back(p);
   }
   return out;
+}
+
+LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
+                            const std::vector<PlacedLabel>& placed, int width_px, int height_px,
+                            const LabelObstacles& obstacles) {
+  LabelQuality q;
+  const std::size_t n = std::min({sizes.size(), closeups.size(), placed.size()});
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec2 lo = placed[i].origin_px, hi = lo + sizes[i];
+    if (obstacles.foreground)
+      for (int y = 0; y < height_px; ++y)
+        for (int x = 0; x < width_px; ++x)
+          if (x + 0.5 >= lo.x && x + 0.5 < hi.x && y + 0.5 >= lo.y && y + 0.5 < hi.y &&
+              obstacles.foreground[std::size_t(y) * width_px + x] > obstacles.threshold)
+            ++q.foreground_px;
+    Outline box;
+    box.shape = Shape::Rect;
+    box.center_px = 0.5 * (lo + hi);
+    box.half_px = 0.5 * sizes[i];
+    const double d = std::max(0.0, gap_between(box, closeups[i]).distance_px);
+    q.mean_distance_px += d;
+    q.max_distance_px = std::max(q.max_distance_px, d);
+    q.touching += int(placed[i].side) <= int(LabelSide::Left) ? 1 : 0;
+  }
+  if (n > 0) q.mean_distance_px /= double(n);
+  return q;
 }
 
 }  // namespace closeup::layout

@@ -1,18 +1,26 @@
 // Text placement (DESIGN.md gives it to layout/): where each closeup's label
-// box goes. The rule (docs/design-notes.md, Frame): below its closeup, else
-// above, right or left of it, at the first of these places that lies inside
-// the image and covers neither a closeup nor an earlier label; where none
-// is free, below, moved into the image. Plain geometry: the caller measures
-// the text, this only places boxes.
+// box goes. A label sits in free space touching its closeup: below it, else
+// above, right or left of it, first centred on that side, then slid along
+// it; free means inside the image and covering neither the overview's
+// foreground, a closeup, an earlier label nor a fan. Where no such place
+// touches the closeup, the first touching place that covers only fans
+// (a label beside its closeup reads better than one far away); else the
+// nearest free place away from it (up to a quarter of the image), then the
+// nearest such place covering only fans; where there is none at all, the
+// place covering the fewest closeups and labels, then the least foreground
+// (text over text is unreadable). Plain geometry: the caller measures the
+// text, this only places boxes.
 //
 // Units: px, x right, y down (DESIGN.md); a label box is the axis-aligned
 // rectangle [origin, origin + size).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include <glm/glm.hpp>
 
+#include "layout/fan.h"
 #include "layout/geometry.h"
 
 namespace closeup::layout {
@@ -25,8 +33,19 @@ struct LabelSpacing {
   double image_margin_px; // a label keeps this far from the image border
 };
 
-// The place a label took, in the order of preference.
-enum class LabelSide { Below, Above, Right, Left, Clamped };
+// What a label must not cover besides closeups and other labels.
+struct LabelObstacles {
+  // The overview's foreground: width*height bytes, row-major, row 0 at the
+  // top; a pixel whose value exceeds `threshold` is foreground. Null: none.
+  const std::uint8_t* foreground = nullptr;
+  int threshold = 0;
+  std::vector<Fan> fans;  // the fans as drawn (any number, in any order)
+};
+
+// The place a label took. Below..Left: touching its closeup on that side
+// (possibly slid along it); Away: in free space off its closeup; Clamped:
+// no free place anywhere, the place off the foreground that covers least.
+enum class LabelSide { Below, Above, Right, Left, Away, Clamped };
 
 struct PlacedLabel {
   glm::dvec2 origin_px{0.0};  // top-left corner of the label box, px
@@ -35,12 +54,24 @@ struct PlacedLabel {
 
 // Places label i (box size `sizes[i]`, px, >= 0) next to closeup i
 // (`closeups[i]`, its screen domain) in index order, so that earlier labels
-// take their places first. Closeups and labels are compared by their
-// bounding boxes (half_extent). A label that cannot sit anywhere free is
-// put below its closeup and moved into the image (Clamped); it stays inside
-// the image whenever it fits. `sizes` and `closeups` have the same length
-// (asserted). Nothing here throws: any input gives positions.
+// take their places first. Closeups are compared by their exact outlines,
+// fans by their triangles. Every label stays inside the image whenever it
+// fits. `sizes` and `closeups` have the same length (asserted). Nothing here
+// throws: any input gives positions.
 std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
-                                      int width_px, int height_px, const LabelSpacing& spacing);
+                                      int width_px, int height_px, const LabelSpacing& spacing,
+                                      const LabelObstacles& obstacles = {});
+
+// Figures of a label placement: how many label pixels (pixel centres in a
+// label box) lie on the foreground, and how far labels are from their
+// closeups (box to outline, px; 0 when touching within the spacing).
+struct LabelQuality {
+  long foreground_px = 0;
+  double mean_distance_px = 0.0, max_distance_px = 0.0;
+  int touching = 0;  // labels placed on a side of their closeup
+};
+LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
+                            const std::vector<PlacedLabel>& placed, int width_px, int height_px,
+                            const LabelObstacles& obstacles);
 
 }  // namespace closeup::layout

@@ -1,12 +1,16 @@
 // Label placement (layout/labels.h) on real geometry: the order of
-// preference below, above, right, left; labels never cover a closeup or an
-// earlier label when there is room; labels stay inside the image. Expected
-// positions are worked out by hand from the rule in docs/design-notes.md.
+// preference below, above, right, left, then slid along a side, then away;
+// labels never cover the overview's foreground, a closeup, an earlier label
+// or a fan when there is room; labels stay inside the image. Expected
+// positions are worked out by hand from the rule in layout/labels.h.
 #include <gtest/gtest.h>
 
 #include <vector>
 
+#include "layout/fan.h"
 #include "layout/labels.h"
+#include "layout/layout.h"
+#include "layout/scenes.h"
 
 namespace closeup::layout {
 namespace {
@@ -152,6 +156,86 @@ TEST(LabelPlacement, NoRoomStaysInsideTheImage) {
   EXPECT_LE(q[0].origin_px.x + 120, 298.0 + kTol);
   EXPECT_GE(q[0].origin_px.y, 2.0 - kTol);
   EXPECT_LE(q[0].origin_px.y + 14, 98.0 + kTol);
+}
+
+
+// Pixels of the mask under a box, counted directly (not through the
+// summed-area table the placement uses).
+long mask_pixels(const std::vector<std::uint8_t>& alpha, int w, int h, glm::dvec2 lo, glm::dvec2 hi) {
+  long n = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (x + 0.5 >= lo.x && x + 0.5 < hi.x && y + 0.5 >= lo.y && y + 0.5 < hi.y && alpha[size_t(y) * w + x] > 128)
+        ++n;
+  return n;
+}
+
+// The foreground is off limits: a closeup sitting right above the body
+// (the foreground below it) gets its label above instead of below.
+TEST(LabelPlacement, NeverOnTheForeground) {
+  const int w = 400, h = 300;
+  std::vector<std::uint8_t> alpha(size_t(w) * h, 0);
+  for (int y = 150; y < h; ++y)
+    for (int x = 0; x < w; ++x) alpha[size_t(y) * w + x] = 255;
+  const std::vector<Outline> cs{circle(200, 120, 25)};
+  LabelObstacles obs;
+  obs.foreground = alpha.data();
+  obs.threshold = 128;
+  const auto p = place_labels({{60, 14}}, cs, w, h, kSpacing, obs);
+  EXPECT_EQ(p[0].side, LabelSide::Above);
+  EXPECT_NEAR(p[0].origin_px.y, 120.0 - 25.0 - 4.0 - 14.0, kTol);
+  EXPECT_EQ(mask_pixels(alpha, w, h, p[0].origin_px, p[0].origin_px + glm::dvec2(60, 14)), 0);
+}
+
+// A fan is off limits too: the fan of the second closeup runs right under
+// the first closeup, so its label goes elsewhere.
+TEST(LabelPlacement, NeverOnAFan) {
+  const std::vector<Outline> cs{circle(100, 100, 20), circle(300, 100, 20)};
+  LabelObstacles obs;
+  obs.fans = {fan_for(cs[0], {100.0, 60.0}), fan_for(cs[1], {100.0, 135.0})};
+  const std::vector<glm::dvec2> sizes{{50, 14}, {50, 14}};
+  const auto p = place_labels(sizes, cs, 400, 300, kSpacing, obs);
+  EXPECT_NE(p[0].side, LabelSide::Below);  // below (y 124..138) lies on the second fan
+  expect_clear(sizes, cs, p, 400, 300);
+  const LabelQuality q = measure_labels(sizes, cs, p, 400, 300, obs);
+  EXPECT_EQ(q.touching, 2);
+  EXPECT_LE(q.max_distance_px, kSpacing.side_px + kTol);
+}
+
+// Laid-out body scenes: every label off the body; most touch their closeup.
+TEST(LabelPlacement, TwentyBodyScenesKeepLabelsOffTheForeground) {
+  long on_foreground = 0;
+  int touching = 0, labels = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    const int n = 4 + int(seed % 9);
+    const Scene s = body_scene(n, seed, 512, 512);
+    const Result r = run_layout(s.input);
+    std::vector<Outline> cs;
+    std::vector<glm::dvec2> sizes;
+    LabelObstacles obs;
+    obs.foreground = s.alpha.data();
+    obs.threshold = 128;
+    for (const Item& it : r.items) {
+      cs.push_back(outline_of(it));
+      obs.fans.push_back(fan_for(cs.back(), it.anchor_px));
+      sizes.push_back({60.0 + 5.0 * (it.id % 4), 12.0 * (1 + it.id % 2)});
+    }
+    const auto p = place_labels(sizes, cs, 512, 512, kSpacing, obs);
+    for (size_t i = 0; i < p.size(); ++i) {
+      const long fg = mask_pixels(s.alpha, 512, 512, p[i].origin_px, p[i].origin_px + sizes[i]);
+      EXPECT_EQ(fg, 0) << "seed " << seed << " label " << i;
+      on_foreground += fg;
+    }
+    const LabelQuality q = measure_labels(sizes, cs, p, 512, 512, obs);
+    EXPECT_EQ(q.foreground_px, 0);
+    touching += q.touching;
+    labels += int(p.size());
+  }
+  EXPECT_EQ(on_foreground, 0);
+  // Where closeups stack in a column between body and border, no side of
+  // one is free and its label goes away from it (the layout reserves no
+  // room for labels): about a third of them in these scenes.
+  EXPECT_GE(touching, labels / 2) << "most labels touch their closeups";
 }
 
 }  // namespace

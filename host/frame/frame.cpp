@@ -442,11 +442,11 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   const int W = scene.image.width, H = scene.image.height;
   const std::vector<std::string>& labels = labels_of(scene, vols, f);
   DirtyKey k;
-  k.add(W).add(H);
+  k.add(W).add(H).add(foreground_generation_);  // labels keep off the foreground
   for (const std::string& l : labels) k.add(l);
   for (const Closeup& c : f.closeups) {
     const layout::Outline o = screen_domain(c);
-    k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px);
+    k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px).add(f.camera.project(c.center_mm));
   }
   // Orientation markers, triads and scale bars (orientation.h) go with the
   // text: they follow the views' axes and scales.
@@ -457,7 +457,7 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
   }
   if (k.str() == keys_.text) return;
   const OrientationMarks marks = orientation_marks(f.camera, f.closeups, W, H, label_font_px(W, H));
-  std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H);
+  std::vector<TextRun> runs = label_runs(labels, f.closeups, W, H, foreground_, f.camera);
   runs.insert(runs.end(), marks.runs.begin(), marks.runs.end());
   std::vector<uint8_t> text = rasterize_text(W, H, runs, marks.segments);
   const size_t n = size_t(W) * H;

@@ -75,16 +75,23 @@ int label_font_px(int width, int height) {
 }
 
 std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out,
-                                int width, int height) {
+                                int width, int height, const std::vector<uint8_t>& foreground,
+                                const OverviewCamera& camera) {
   const int font = label_font_px(width, height);
   std::vector<glm::dvec2> sizes;
   std::vector<layout::Outline> domains;
+  layout::LabelObstacles obstacles;
+  if (foreground.size() == size_t(width) * size_t(height)) {
+    obstacles.foreground = foreground.data();
+    obstacles.threshold = kForegroundThreshold;
+  }
   for (size_t i = 0; i < labels.size(); ++i) {
     sizes.push_back(glm::dvec2(text_box(labels[i], font)));
     domains.push_back(screen_domain(laid_out[i]));
   }
+  for (const Closeup& c : laid_out) obstacles.fans.push_back(layout::fan_for(screen_domain(c), camera.project(c.center_mm)));
   const std::vector<layout::PlacedLabel> placed =
-      layout::place_labels(sizes, domains, width, height, decoration_style::kLabelSpacing);
+      layout::place_labels(sizes, domains, width, height, decoration_style::kLabelSpacing, obstacles);
   std::vector<TextRun> runs;
   for (size_t i = 0; i < labels.size(); ++i) runs.push_back({labels[i], placed[i].origin_px, font});
   return runs;

@@ -22,8 +22,11 @@ std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolum
 // The labels' font size in a width x height image, px.
 int label_font_px(int width, int height);
 
-// Label i next to closeup i, placed by the rule of layout/labels.h.
+// Label i next to closeup i, placed by the rule of layout/labels.h: off the
+// overview's foreground (`foreground`, width*height, may be empty), the
+// closeups, the other labels and the fans (anchors projected by `camera`).
 std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out,
-                                int width, int height);
+                                int width, int height, const std::vector<uint8_t>& foreground,
+                                const OverviewCamera& camera);
 
 }  // namespace closeup

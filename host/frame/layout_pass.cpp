@@ -13,9 +13,6 @@ namespace closeup {
 
 namespace {
 
-// The threshold (0..255) on the foreground mask for the hull and the quality.
-constexpr int kForegroundThreshold = 128;
-
 // Items are the scene's closeups in order (Item::id = index), so the
 // layout's "items[i]" is the session file's "closeups[i]".
 std::string name_closeups(std::string what) {

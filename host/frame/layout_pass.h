@@ -17,6 +17,10 @@
 
 namespace closeup {
 
+// The threshold (0..255) on the foreground mask: above it a pixel is the
+// overview's foreground (the layout's hull, its quality, the labels' no-go).
+inline constexpr int kForegroundThreshold = 128;
+
 struct LayoutPassInput {
   const Scene* scene = nullptr;           // closeups and the layout constants
   const OverviewCamera* camera = nullptr; // projects the anchors

@@ -503,20 +503,28 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   for (std::size_t j = 0; j < n; ++j)
     if (placed[j]) centres.emplace(centre_key(o[j].center_px, 0, 0), j);
   std::vector<std::size_t> near;
+  // A closeup added to a laid-out set (some have positions) starts at the
+  // free spot nearest to its anchor, so it lands beside what it shows: the
+  // search is centred on the anchor, reaches 20 sizes out, and free spots
+  // win over any overlap (distance weighs 1/500). In a fresh layout it
+  // starts from its point on the ring (initial_position), distance 1/50.
+  const bool adding = std::find(given.begin(), given.end(), true) != given.end();
+  const double distance_weight = adding ? 0.002 : 0.02;
+  const int candidates = adding ? 1600 : 400;
   for (const std::size_t i : order) {
-    const glm::dvec2 start = initial_position(in.items[i], i, hull, w, h);
+    const glm::dvec2 start = adding ? in.items[i].anchor_px : initial_position(in.items[i], i, hull, w, h);
     const double step = 0.5 * std::max(rho(o[i]), 1.0);
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
-    for (int k = 0; k <= 400; ++k) {
+    for (int k = 0; k <= candidates; ++k) {
       const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
       // Score: px of overlap with the placed closeups and with the
-      // overview, plus a fiftieth of the distance from the start point.
-      if (0.02 * rad >= best_score) break;  // no later candidate can win
+      // overview, plus the weighted distance from the start point.
+      if (distance_weight * rad >= best_score) break;  // no later candidate can win
       Outline cand = o[i];
       cand.center_px = start + rad * glm::dvec2(std::cos(ang), std::sin(ang));
       clamp_into_image(cand, w, h);
-      double score = 0.02 * glm::distance(cand.center_px, start);
+      double score = distance_weight * glm::distance(cand.center_px, start);
       if (!hull.empty()) score += std::max(0.0, -gap_to_convex(cand, hull).distance_px);
       given_grid.near(cand, near);
       for (const std::size_t j : near) score += std::max(0.0, -gap_between(cand, o[j]).distance_px);

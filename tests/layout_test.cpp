@@ -224,6 +224,48 @@ TEST(Layout, AddingOneCloseupMovesTheOthersLittle) {
   EXPECT_LT(coherent_sum, 0.6 * scratch_sum);
 }
 
+// A closeup added to a laid-out set starts beside its anchor: at most 1.5
+// of its radii from the free spot nearest to its anchor (found here by brute
+// force on a 4 px grid: inside the image, off the overview's hull, off the
+// other closeups). max_steps = 0 shows the start (the separation still runs).
+TEST(Layout, AddedCloseupStartsNearTheNearestFreeSpotToItsAnchor) {
+  int checked = 0;
+  for (const int n : {8, 16}) {
+    for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+      Scene s = body_scene(n + 1, seed);
+      const Item extra = s.input.items.back();
+      s.input.items.pop_back();
+      const Result before = run_layout(s.input);
+      Input add = s.input;
+      add.items = before.items;
+      add.items.push_back(extra);
+      add.params.max_steps = 0;
+      const Outline started = outline_of(run_layout(add).items.back());
+      double nearest = std::numeric_limits<double>::infinity();
+      glm::dvec2 spot(0.0);
+      const glm::dvec2 he = half_extent(started);
+      for (double y = he.y; y <= 1024.0 - he.y; y += 4.0)
+        for (double x = he.x; x <= 1024.0 - he.x; x += 4.0) {
+          Outline c = started;
+          c.center_px = {x, y};
+          const double d = glm::distance(c.center_px, extra.anchor_px);
+          if (d >= nearest || gap_to_convex(c, s.input.overview_hull).distance_px < 0.0) continue;
+          bool free = true;
+          for (const Item& it : before.items) free = free && gap_between(c, outline_of(it)).distance_px >= 0.0;
+          if (free) {
+            nearest = d;
+            spot = c.center_px;
+          }
+        }
+      if (!std::isfinite(nearest)) continue;  // no free spot at all
+      ++checked;
+      const double radius = std::sqrt(area(started) / std::numbers::pi);
+      EXPECT_LE(glm::distance(started.center_px, spot), 1.5 * radius) << "n=" << n << " seed=" << seed;
+    }
+  }
+  EXPECT_GE(checked, 10);
+}
+
 TEST(Layout, MoreImportantCloseupsEndNearerTheirAnchorsWhenCrowded) {
   for (const bool body : {false, true}) {
     // 16 equal closeups (so only the forces differ) with one shared anchor.

@@ -108,6 +108,35 @@ void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const
                 100.0 * double(n.stopped()) / double(std::max<uint64_t>(1, n.total)));
   }
 }
+// What shading costs (issue 20 item 4): the closeup pass of each shaded
+// style beside its unshaded form, back to back in one run, on the same 16
+// closeups: shading (and gradient modulation) off for every volume; for
+// ghosting, whose factor needs the gradient even unshaded, its unshaded form
+// is fusion of the same volumes. The target: shaded <= 1.5x unshaded.
+constexpr double kShadingTarget = 1.5;
+void shading_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const std::vector<ShownVolume>& shown,
+                  const Phantom& ph, const std::vector<StyleCase>& styles) {
+  std::vector<ShownVolume> flat = shown;
+  for (ShownVolume& s : flat) s.shading = ShadingParams{};  // on = false, gradient_scale = 0
+  CloseupPass pass(cl);
+  for (const StyleCase& sc : styles) {
+    if (!opt.style.empty() && opt.style != sc.name()) continue;
+    StyleCase plain = sc;
+    if (sc.style == int(Style3D::Ghosting)) plain.style = int(Style3D::Fusion);
+    std::vector<CuCloseup> lit, unlit;
+    const double domain = 64 * ph.ct.min_spacing();
+    for (const Closeup& c : grid_closeups(16, opt.size, sc, ph, domain, 120.0))
+      lit.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+    for (const Closeup& c : grid_closeups(16, opt.size, plain, ph, domain, 120.0))
+      unlit.push_back(make_cu_closeup(c, plain.dev, dv, flat, 0.5));
+    const double shaded = warm_median_ms(opt.runs, [&] { pass.run(lit, dv, shown, opt.size, opt.size); });
+    const double unshaded = warm_median_ms(opt.runs, [&] { pass.run(unlit, dv, flat, opt.size, opt.size); });
+    const double ratio = shaded / unshaded;
+    std::printf("shade  16  %-17s shaded %8.1f ms  unshaded (%s) %8.1f ms  %5.2fx (target %.1fx: %s)\n",
+                sc.name().c_str(), shaded, plain.name().c_str(), unshaded, ratio, kShadingTarget,
+                ratio <= kShadingTarget ? "met" : "over");
+  }
+}
 }  // namespace
 
 int bench_closeups(const Options& opt) {
@@ -181,10 +210,18 @@ int bench_closeups(const Options& opt) {
   };
   // The CPU target: 16 closeups of radius 120 px (2D: 240 px squares) over
   // 64^3-voxel (62.5 mm) domains.
-  for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
+  if (!opt.shading_only)
+    for (const StyleCase& sc : cases) run_case("target", 16, sc, 64 * ph.ct.min_spacing(), 120.0);
+  // Shaded against unshaded, for the styles that shade.
+  if (!opt.target_only) {
+    std::vector<StyleCase> shaded;
+    for (const StyleCase& sc : cases)
+      if (sc.is3d && sc.style != int(Style3D::Mip) && sc.style != int(Style3D::Iso)) shaded.push_back(sc);
+    shading_rows(opt, cl, dv, shown, ph, shaded);
+  }
   // The skips, on the target's closeups of the styles that composite.
   for (const StyleCase& sc : cases) {
-    if (opt.target_only) break;
+    if (opt.target_only || opt.shading_only) break;
     if (!sc.is3d || (sc.style != int(Style3D::Dvr) && sc.style != int(Style3D::Fusion))) continue;
     if (!opt.style.empty() && opt.style != sc.name()) continue;
     std::vector<CuCloseup> cus;

@@ -13,12 +13,12 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1 [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--target] [--ct-only] [--camera-out FILE] [--out DIR]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1 [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--target] [--shading] [--ct-only] [--camera-out FILE] [--out DIR]\n");
       return 2;
     }
     const std::string what = argv[1];
     CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "camera-out", "out"},
-              {"quick", "ct-only", "target"});
+              {"quick", "ct-only", "target", "shading"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
     if (auto v = a.number("runs")) opt.runs = int(*v);
@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     opt.out = a.get("out").value_or("");
     opt.ct_only = a.has("ct-only");
     opt.target_only = a.has("target");
+    opt.shading_only = a.has("shading");
     opt.camera_out = a.get("camera-out").value_or("");
     if (opt.size < 16 || opt.size > 8192) throw Error("--size must be in [16, 8192]");
     if (opt.runs < 1 || opt.runs > 1000) throw Error("--runs must be in [1, 1000]");

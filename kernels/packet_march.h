@@ -118,9 +118,22 @@ CU_FN int hmax_i(int v) { return v; }
 #undef CU_LANE_REAL
 #undef CU_LANE_INT
 #undef CU_LANE_FN
+#undef CU_LANE_TO_REAL
+#undef CU_LANE_TO_INT
+#undef CU_LANE_AS_INT
+#undef CU_LANE_AS_REAL
 #define CU_LANE_REAL realv
 #define CU_LANE_INT intv
 #define CU_LANE_FN(name) packet_##name
+#define CU_LANE_TO_REAL(i) TO_REAL(i)
+#define CU_LANE_TO_INT(x) TO_INT(x)
+#if PACKET > 1
+#define CU_LANE_AS_INT(x) CU_CAT(as_int, PACKET)(x)
+#define CU_LANE_AS_REAL(i) CU_CAT(as_float, PACKET)(i)
+#else
+#define CU_LANE_AS_INT(x) as_int(x)
+#define CU_LANE_AS_REAL(i) as_float(i)
+#endif
 #include "shared/lut_lanes.h"
 #include "shared/classify_lanes.h"
 #include "shared/sampling_lanes.h"
@@ -215,13 +228,18 @@ void packet_lane_range(int l, bool hit, float t0, float t1, float dt, int* k0a, 
   }
 }
 
-// Trilinear sample (stored units) of the cells at integer corners
-// (ix, iy, iz) with weights (wx, wy, wz), from the bricked layout
-// (shared/sampling.h): the corners sit at fixed offsets in one CU_BRICK_STORED^3 brick.
-realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
-                       realv wz) {
+// The eight corners (stored units) of each lane's trilinear cell.
+typedef struct {
+  realv v000, v100, v010, v110, v001, v101, v011, v111;  // vXYZ: corner (ix + X, iy + Y, iz + Z)
+} CellCorners;
+
+// The cells at integer corners (ix, iy, iz), from the bricked layout
+// (shared/sampling.h): the corners sit at fixed offsets in one
+// CU_BRICK_STORED^3 brick.
+CellCorners packet_corners_at(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz) {
   const intv b0 = packet_bricked_offset(ix, iy, iz, bnx, bny);
   const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+  CellCorners c;
 #if VOXEL_PAIRS && PACKET > 1
   // CPU path: each 32-bit load fetches a voxel and its x-neighbour, and
   // PACKET of them form one vector gather. Unaligned 32-bit loads are fine
@@ -229,10 +247,10 @@ realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, in
   // element at its end, so b + 1 is always readable.
   const uintv q00 = GATHER(uintv, PAIR_AT, b0), q10 = GATHER(uintv, PAIR_AT, b0 + dy1),
               q01 = GATHER(uintv, PAIR_AT, b0 + dz1), q11 = GATHER(uintv, PAIR_AT, b0 + dz1 + dy1);
-  const realv v000 = TO_REAL_U(q00 & 0xffffu), v100 = TO_REAL_U(q00 >> 16);
-  const realv v010 = TO_REAL_U(q10 & 0xffffu), v110 = TO_REAL_U(q10 >> 16);
-  const realv v001 = TO_REAL_U(q01 & 0xffffu), v101 = TO_REAL_U(q01 >> 16);
-  const realv v011 = TO_REAL_U(q11 & 0xffffu), v111 = TO_REAL_U(q11 >> 16);
+  c.v000 = TO_REAL_U(q00 & 0xffffu), c.v100 = TO_REAL_U(q00 >> 16);
+  c.v010 = TO_REAL_U(q10 & 0xffffu), c.v110 = TO_REAL_U(q10 >> 16);
+  c.v001 = TO_REAL_U(q01 & 0xffffu), c.v101 = TO_REAL_U(q01 >> 16);
+  c.v011 = TO_REAL_U(q11 & 0xffffu), c.v111 = TO_REAL_U(q11 >> 16);
 #else
   int base[LANES];
   float c000[LANES], c100[LANES], c010[LANES], c110[LANES], c001[LANES], c101[LANES], c011[LANES], c111[LANES];
@@ -248,14 +266,26 @@ realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, in
     c011[l] = (float)vox[b + dz1 + dy1];
     c111[l] = (float)vox[b + dz1 + dy1 + 1];
   }
-  const realv v000 = LOADF(c000), v100 = LOADF(c100), v010 = LOADF(c010), v110 = LOADF(c110);
-  const realv v001 = LOADF(c001), v101 = LOADF(c101), v011 = LOADF(c011), v111 = LOADF(c111);
+  c.v000 = LOADF(c000), c.v100 = LOADF(c100), c.v010 = LOADF(c010), c.v110 = LOADF(c110);
+  c.v001 = LOADF(c001), c.v101 = LOADF(c101), c.v011 = LOADF(c011), c.v111 = LOADF(c111);
 #endif
-  const realv e00 = mix(v000, v100, wx), e10 = mix(v010, v110, wx);
-  const realv e01 = mix(v001, v101, wx), e11 = mix(v011, v111, wx);
+  return c;
+}
+
+// The trilinear interpolation in cell c at weights (wx, wy, wz).
+realv packet_corners_value(const CellCorners* c, realv wx, realv wy, realv wz) {
+  const realv e00 = mix(c->v000, c->v100, wx), e10 = mix(c->v010, c->v110, wx);
+  const realv e01 = mix(c->v001, c->v101, wx), e11 = mix(c->v011, c->v111, wx);
   return mix(mix(e00, e10, wy), mix(e01, e11, wy), wz);
 }
 
+// Trilinear sample (stored units) of the cells at integer corners
+// (ix, iy, iz) with weights (wx, wy, wz).
+realv packet_trilinear(__global const ushort* vox, int bnx, int bny, intv ix, intv iy, intv iz, realv wx, realv wy,
+                       realv wz) {
+  const CellCorners c = packet_corners_at(vox, bnx, bny, ix, iy, iz);
+  return packet_corners_value(&c, wx, wy, wz);
+}
 
 // One volume of a packet march: its voxels and bricks, and the packet's rays
 // in its own index space (origins per lane, the direction is the closeup's).
@@ -316,10 +346,20 @@ PacketSample packet_sample(const PacketVolume* v, realv t) {
   return packet_point_sample(v, v->ox + v->dx * t, v->oy + v->dy * t, v->oz + v->dz * t);
 }
 
+// The sample's cell.
+CellCorners packet_sample_corners(const PacketVolume* v, const PacketSample* s) {
+  return packet_corners_at(v->vox, v->bnx, v->bny, s->ix, s->iy, s->iz);
+}
+
+// Physical value of the sample in its cell c.
+realv packet_corners_physical(const PacketVolume* v, const PacketSample* s, const CellCorners* c) {
+  return v->value_offset + v->value_scale * packet_corners_value(c, s->wx, s->wy, s->wz);
+}
+
 // Physical value of the sample.
 realv packet_value(const PacketVolume* v, const PacketSample* s) {
-  return v->value_offset +
-         v->value_scale * packet_trilinear(v->vox, v->bnx, v->bny, s->ix, s->iy, s->iz, s->wx, s->wy, s->wz);
+  const CellCorners c = packet_sample_corners(v, s);
+  return packet_corners_physical(v, s, &c);
 }
 
 // Lanes whose sample lies in the volume's index box (index_inside in
@@ -461,42 +501,80 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
   STOREI(kbest, kbest_out);
 }
 
-// Physical value at index points (x, y, z), one per lane.
-realv packet_value_at(const PacketVolume* v, realv x, realv y, realv z) {
-  const PacketSample s = packet_point_sample(v, x, y, z);
-  return packet_value(v, &s);
+// Four voxels (stored units) per lane at bricked offset b and offsets da,
+// db from it: q00 at b, q10 at b + da, q01 at b + db, q11 at b + da + db.
+void packet_quad(__global const ushort* vox, intv b, int da, int db, realv* q00, realv* q10, realv* q01, realv* q11) {
+#if VOXEL_PAIRS && PACKET > 1
+  if (da == 1) {  // x-neighbours: one 32-bit load per pair (packet_corners_at)
+    const uintv p0 = GATHER(uintv, PAIR_AT, b), p1 = GATHER(uintv, PAIR_AT, b + db);
+    *q00 = TO_REAL_U(p0 & 0xffffu), *q10 = TO_REAL_U(p0 >> 16);
+    *q01 = TO_REAL_U(p1 & 0xffffu), *q11 = TO_REAL_U(p1 >> 16);
+    return;
+  }
+#endif
+#define VOX_AT(i) (float)vox[i]
+  *q00 = GATHERF(VOX_AT, b);
+  *q10 = GATHERF(VOX_AT, b + da);
+  *q01 = GATHERF(VOX_AT, b + db);
+  *q11 = GATHERF(VOX_AT, b + da + db);
 }
 
-// World gradient (per mm) of the field at each lane's sample: central
-// differences of +-1 voxel along the index axes, mapped by the transpose of
-// world_to_index (shared/shading.h).
-void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSample* s, realv* gx, realv* gy,
-                     realv* gz) {
-  const realv x = s->px, y = s->py, z = s->pz;
-  const realv ix = packet_value_at(v, x + 1.0f, y, z) - packet_value_at(v, x - 1.0f, y, z);
-  const realv iy = packet_value_at(v, x, y + 1.0f, z) - packet_value_at(v, x, y - 1.0f, z);
-  const realv iz = packet_value_at(v, x, y, z + 1.0f) - packet_value_at(v, x, y, z - 1.0f);
+// World gradient (per mm) of the field at each lane's sample s in its cell
+// c: central differences of +-1 voxel along the index axes, mapped by the
+// transpose of world_to_index (shared/shading.h). A difference along an
+// axis needs the cell's two faces across it, which the sample already
+// holds, and the voxels one beyond each (clamped to the volume, as the
+// field is), so the three take 24 more voxels, not six trilinear samples'
+// 48: f(p + e) - f(p - e) per corner of the face, then interpolated over
+// the face.
+void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSample* s, const CellCorners* c,
+                     realv* gx, realv* gy, realv* gz) {
+  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+  const realv wx = s->wx, wy = s->wy, wz = s->wz;
+  realv m00, m10, m01, m11, p00, p10, p01, p11;
+  // x: the columns ix - 1 and ix + 2 at rows (iy, iy + 1) and slices (iz, iz + 1).
+  const intv xm = max(s->ix - 1, (intv)0), xp = min(s->ix + 2, (intv)(v->nx - 1));
+  packet_quad(v->vox, packet_bricked_offset(xm, s->iy, s->iz, v->bnx, v->bny), dy1, dz1, &m00, &m10, &m01, &m11);
+  packet_quad(v->vox, packet_bricked_offset(xp, s->iy, s->iz, v->bnx, v->bny), dy1, dz1, &p00, &p10, &p01, &p11);
+  const realv ix = mix(mix(mix(c->v100, p00, wx) - mix(m00, c->v000, wx), mix(c->v110, p10, wx) - mix(m10, c->v010, wx), wy),
+                       mix(mix(c->v101, p01, wx) - mix(m01, c->v001, wx), mix(c->v111, p11, wx) - mix(m11, c->v011, wx), wy),
+                       wz);
+  // y: the rows iy - 1 and iy + 2 at columns (ix, ix + 1) and slices (iz, iz + 1).
+  const intv ym = max(s->iy - 1, (intv)0), yp = min(s->iy + 2, (intv)(v->ny - 1));
+  packet_quad(v->vox, packet_bricked_offset(s->ix, ym, s->iz, v->bnx, v->bny), 1, dz1, &m00, &m10, &m01, &m11);
+  packet_quad(v->vox, packet_bricked_offset(s->ix, yp, s->iz, v->bnx, v->bny), 1, dz1, &p00, &p10, &p01, &p11);
+  const realv iy = mix(mix(mix(c->v010, p00, wy) - mix(m00, c->v000, wy), mix(c->v110, p10, wy) - mix(m10, c->v100, wy), wx),
+                       mix(mix(c->v011, p01, wy) - mix(m01, c->v001, wy), mix(c->v111, p11, wy) - mix(m11, c->v101, wy), wx),
+                       wz);
+  // z: the slices iz - 1 and iz + 2 at columns (ix, ix + 1) and rows (iy, iy + 1).
+  const intv zm = max(s->iz - 1, (intv)0), zp = min(s->iz + 2, (intv)(v->nz - 1));
+  packet_quad(v->vox, packet_bricked_offset(s->ix, s->iy, zm, v->bnx, v->bny), 1, dy1, &m00, &m10, &m01, &m11);
+  packet_quad(v->vox, packet_bricked_offset(s->ix, s->iy, zp, v->bnx, v->bny), 1, dy1, &p00, &p10, &p01, &p11);
+  const realv iz = mix(mix(mix(c->v001, p00, wz) - mix(m00, c->v000, wz), mix(c->v101, p10, wz) - mix(m10, c->v100, wz), wx),
+                       mix(mix(c->v011, p01, wz) - mix(m01, c->v010, wz), mix(c->v111, p11, wz) - mix(m11, c->v110, wz), wx),
+                       wy);
   const float4 w0 = vol->world_to_index[0], w1 = vol->world_to_index[1], w2 = vol->world_to_index[2];
-  *gx = 0.5f * (w0.x * ix + w1.x * iy + w2.x * iz);
-  *gy = 0.5f * (w0.y * ix + w1.y * iy + w2.y * iz);
-  *gz = 0.5f * (w0.z * ix + w1.z * iy + w2.z * iz);
+  const float k = 0.5f * v->value_scale;  // stored units to physical, and the central difference's 1 / 2
+  *gx = k * (w0.x * ix + w1.x * iy + w2.x * iz);
+  *gy = k * (w0.y * ix + w1.y * iy + w2.y * iz);
+  *gz = k * (w0.z * ix + w1.z * iy + w2.z * iz);
 }
 
 // The step-corrected straight colour (r, g, b, a) of a sample of volume v
-// at s becomes its premultiplied colour,
-// shaded by the gradient, its extinction modulated by the gradient's
+// at s (in its cell c) becomes its premultiplied colour, shaded by the gradient, its extinction modulated by the gradient's
 // magnitude and, for ghosting's context (`ghost`), ghosted at squared
 // distance d2 from the closeup's centre (shared/shading.h). The gradient is
 // taken only for lanes at least CU_SHADE_MIN_OPACITY_PER_MM dt opaque (the
 // others have none), and only when a lane in `live` is.
-void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st, const PacketSample* s, float3 forward,
-                  intv live, bool ghost, float kappa, float falloff_mm, realv d2, float dt, realv* r, realv* g,
+void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st, const PacketSample* s,
+                  const CellCorners* c, float3 forward, intv live, bool ghost, float kappa, float falloff_mm,
+                  realv d2, float dt, realv* r, realv* g,
                   realv* b, realv* a) {
   if ((ghost || style_needs_gradient(st)) && ANY(live & (*a > 0.0f))) {
     realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
     const intv bright = *a >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
     if (ANY(live & bright)) {
-      packet_gradient(v, vol, s, &gx, &gy, &gz);
+      packet_gradient(v, vol, s, c, &gx, &gy, &gz);
       gx = select((realv)0.0f, gx, bright);
       gy = select((realv)0.0f, gy, bright);
       gz = select((realv)0.0f, gz, bright);
@@ -547,8 +625,9 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     }
 #endif
     realv cr, cg, cb, a;
-    packet_tf(tf, step_tf_offset, &st, packet_value(&v, &s), &cr, &cg, &cb, &a);  // a already corrected for dt
-    packet_shade(&v, volp, &st, &s, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, dt, &cr, &cg, &cb, &a);
+    const CellCorners c = packet_sample_corners(&v, &s);
+    packet_tf(tf, step_tf_offset, &st, packet_corners_physical(&v, &s, &c), &cr, &cg, &cb, &a);  // a corrected for dt
+    packet_shade(&v, volp, &st, &s, &c, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, dt, &cr, &cg, &cb, &a);
     CU_COUNT_TAKEN(alive);
     const realv keep = select((realv)0.0f, 1.0f - aa, alive);  // cr..a premultiplied
     ar += keep * cr;
@@ -648,7 +727,8 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
       // windowed uptake (none outside the PET's box) and integrated over the
       // step; tinted by the PET's fused LUT.
       realv cr, cg, cb, ca;
-      packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_value(&v[ct], &s[ct]), &cr, &cg, &cb, &ca);
+      const CellCorners c = packet_sample_corners(&v[ct], &s[ct]);
+      packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_corners_physical(&v[ct], &s[ct], &c), &cr, &cg, &cb, &ca);
       realv m = (realv)1.0f;
       if (pt >= 0)
         m = select((realv)0.0f,
@@ -666,7 +746,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
         const intv bright = tau >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
         if (ANY(alive & bright)) {
-          packet_gradient(&v[ct], &vols[ct], &s[ct], &gx, &gy, &gz);
+          packet_gradient(&v[ct], &vols[ct], &s[ct], &c, &gx, &gy, &gz);
           gx = select((realv)0.0f, gx, bright);
           gy = select((realv)0.0f, gy, bright);
           gz = select((realv)0.0f, gz, bright);
@@ -687,10 +767,11 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
       const realv d2 = rho2v + t * t;
       for (int j = 0; j < n; ++j) {
         realv cr, cg, cb, a;
-        packet_tf(tf, step_tf[j], &sts[j], packet_value(&v[j], &s[j]), &cr, &cg, &cb, &a);
+        const CellCorners c = packet_sample_corners(&v[j], &s[j]);
+        packet_tf(tf, step_tf[j], &sts[j], packet_corners_physical(&v[j], &s[j], &c), &cr, &cg, &cb, &a);
         a = select((realv)0.0f, a, packet_present(&v[j], &s[j]));
         const bool ghost = style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT;
-        packet_shade(&v[j], &vols[j], &sts[j], &s[j], forward, alive, ghost, cu->ghost_kappa, cu->ghost_falloff_mm, d2,
+        packet_shade(&v[j], &vols[j], &sts[j], &s[j], &c, forward, alive, ghost, cu->ghost_kappa, cu->ghost_falloff_mm, d2,
                      dt, &cr, &cg, &cb, &a);  // premultiplied from here
         keep *= 1.0f - a;
         sum_r += cr;
@@ -799,8 +880,9 @@ void iso_march(int n, const CuVolume* vols, const CuStyle* sts, float iso, float
   realv cr = (realv)0.0f, cg = (realv)0.0f, cb = (realv)0.0f;
   if (ANY(found)) {
     const PacketSample sh = packet_sample(&v, th);
+    const CellCorners ch = packet_sample_corners(&v, &sh);
     realv gx, gy, gz;
-    packet_gradient(&v, &vols[0], &sh, &gx, &gy, &gz);
+    packet_gradient(&v, &vols[0], &sh, &ch, &gx, &gy, &gz);
     const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
     const realv ndv = packet_gradient_facing(gx, gy, gz, gl, forward, (realv)1.0f);  // two-sided headlight
     cr = (realv)CU_ISO_BASE_R, cg = (realv)CU_ISO_BASE_G, cb = (realv)CU_ISO_BASE_B;

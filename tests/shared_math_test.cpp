@@ -1,5 +1,5 @@
 // The pure functions of kernels/shared (ray.h, lut.h, decorations.h,
-// closeup_ray.h), compiled as C++ exactly as the kernels compile them, against
+// closeup_ray.h, shading.h's powers), compiled as C++ exactly as the kernels compile them, against
 // double-precision formulas written here from DESIGN.md and the headers'
 // stated contracts. The references never call the code under test.
 //
@@ -20,6 +20,7 @@
 #include "kernels/shared/decorations.h"
 #include "kernels/shared/lut.h"
 #include "kernels/shared/ray.h"
+#include "kernels/shared/shading.h"
 
 namespace closeup {
 namespace {
@@ -234,6 +235,47 @@ TEST(SharedMath, OpacityOfDepthIsOneMinusExpOfMinusTheDepth) {
   EXPECT_EQ(opacity_of_depth(1e6f), 1.0f);
   for (const float tau : {1e-6f, 1e-4f, 1e-2f, 0.1f, 0.5f})
     EXPECT_NEAR(opacity_of_depth(tau), -std::expm1(-double(tau)), 1e-5 * -std::expm1(-double(tau))) << tau;
+}
+
+// --- shading.h --------------------------------------------------------------
+
+// The shading model's powers without pow(): log2_positive to 2e-7 absolute
+// (times |log2 x| beyond 1) over 1e-30..1, exp2_nonpositive to 1e-6
+// relative over -126..0 and 0 below, pow_unit(x, e) to 1e-6 absolute over
+// x in [0, 1] for exponents 0 to 128 (0^0 = 1, 0^e = 0), and
+// scale_extinction(a, 2), through the depth -ln(1 - a), as 1 - (1 - a)^2 to
+// 1e-6 absolute (opacity_of_depth's own bound).
+TEST(SharedMath, ShadingPowersMatchTheLibrary) {
+  double worst_log = 0, worst_exp = 0, worst_pow = 0, worst_depth = 0;
+  for (int i = 0; i <= 20000; ++i) {
+    const float x = float(std::pow(10.0, -30.0 * i / 20000.0));
+    const double want = std::log2(double(x));
+    worst_log = std::max(worst_log, std::fabs(double(log2_positive(x)) - want) / std::max(1.0, std::fabs(want)));
+    const float y = float(-126.0 * i / 20000.0);
+    worst_exp = std::max(worst_exp, std::fabs(double(exp2_nonpositive(y)) / std::exp2(double(y)) - 1.0));
+  }
+  EXPECT_LT(worst_log, 2e-7);
+  EXPECT_LT(worst_exp, 1e-6);
+  EXPECT_EQ(exp2_nonpositive(-127.0f), 0.0f);
+  EXPECT_EQ(exp2_nonpositive(0.0f), 1.0f);
+  for (const float e : {0.0f, 0.5f, 1.0f, 2.0f, 7.3f, 24.0f, 32.0f, 128.0f}) {
+    for (int i = 0; i <= 4000; ++i) {
+      const float x = float(i / 4000.0);
+      worst_pow = std::max(worst_pow, std::fabs(double(pow_unit(x, e)) - std::pow(double(x), double(e))));
+    }
+    EXPECT_EQ(pow_unit(1.0f, e), 1.0f) << e;
+  }
+  EXPECT_LT(worst_pow, 1e-6);
+  EXPECT_EQ(pow_unit(0.0f, 0.0f), 1.0f);
+  EXPECT_EQ(pow_unit(0.0f, 3.0f), 0.0f);
+  for (int i = 0; i <= 10000; ++i) {
+    const float a = float(i / 10000.0 * 0.999);
+    // f = 1 keeps a as it is: f = 2 doubles the depth, 1 - (1 - a)^2.
+    const double want = 1.0 - std::pow(1.0 - double(a), 2.0);
+    worst_depth = std::max(worst_depth, std::fabs(double(scale_extinction(a, 2.0f)) - want));
+  }
+  EXPECT_LT(worst_depth, 1e-6);
+  EXPECT_EQ(scale_extinction(0.25f, 1.0f), 0.25f);
 }
 
 // The LUTs as piecewise-linear colour ramps through their named colours.

@@ -36,7 +36,8 @@
 #include "params.h"
 
 #define CU_GRADIENT_EPS 0.01f
-// The gradient (six extra samples) is taken only for a sample whose
+// The gradient (24 voxels beyond the sample's cell, packet_gradient in
+// kernels/packet_march.h) is taken only for a sample whose
 // opacity over its step of dt mm is at least CU_SHADE_MIN_OPACITY_PER_MM dt
 // (PET-modulated CT: whose optical depth is): a fainter sample, which adds
 // next to nothing, is taken to have no normal (lit as facing, ghosted as

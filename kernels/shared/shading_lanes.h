@@ -2,6 +2,45 @@
 // (shared/lanes.h), per sample. Needs classify_lanes.h at the same width
 // (opacity_of_depth). No include guard: included once per width.
 
+// log2 of x > 0 (finite, normal) with multiplications and one division:
+// x = m 2^e from its bits, m in [sqrt(1/2), sqrt(2)), and
+// ln m = 2 atanh(t), t = (m - 1) / (m + 1), |t| < 0.172, by its series to
+// t^9 (the next term is below 1e-9). Powers in the shading model go through
+// this and exp2_nonpositive rather than pow(), which costs several times a
+// whole sample on CPUs.
+CU_FN CU_LANE_REAL CU_LANE_FN(log2_positive)(CU_LANE_REAL x) {
+  const CU_LANE_INT bits = CU_LANE_AS_INT(x);
+  CU_LANE_INT e = ((bits >> 23) & 0xff) - 127;
+  CU_LANE_REAL m = CU_LANE_AS_REAL((bits & 0x007fffff) | 0x3f800000);  // in [1, 2)
+  const CU_LANE_INT big = m > 1.41421356f;
+  m = cu_select(m, 0.5f * m, big);
+  e = cu_select(e, e + 1, big);
+  const CU_LANE_REAL t = (m - 1.0f) / (m + 1.0f), t2 = t * t;
+  const CU_LANE_REAL ln_m =
+      2.0f * t * (1.0f + t2 * (1.0f / 3.0f + t2 * (1.0f / 5.0f + t2 * (1.0f / 7.0f + t2 * (1.0f / 9.0f)))));
+  return CU_LANE_TO_REAL(e) + ln_m * 1.44269504f;  // 1 / ln 2
+}
+
+// 2^y for y <= 0 with multiplications only: y = n + f, n an integer and
+// |f| <= 1/2, 2^f = e^(f ln 2) by its Taylor series to degree 7 (the next
+// term is below 1e-8) and 2^n from its bits; 0 below 2^-126.
+CU_FN CU_LANE_REAL CU_LANE_FN(exp2_nonpositive)(CU_LANE_REAL y) {
+  const CU_LANE_REAL n = floor(fmax(y, (CU_LANE_REAL)-126.0f) + 0.5f);
+  const CU_LANE_REAL g = (y - n) * 0.69314718f;
+  const CU_LANE_REAL p =
+      1.0f +
+      g * (1.0f + g * (0.5f + g * (1.0f / 6.0f + g * (1.0f / 24.0f + g * (1.0f / 120.0f + g * (1.0f / 720.0f + g * (1.0f / 5040.0f)))))));
+  const CU_LANE_REAL two_n = CU_LANE_AS_REAL((CU_LANE_TO_INT(n) + 127) << 23);
+  return cu_select(p * two_n, (CU_LANE_REAL)0.0f, y < -126.0f);
+}
+
+// x^e for x in [0, 1] and e >= 0 (0^0 = 1).
+CU_FN CU_LANE_REAL CU_LANE_FN(pow_unit)(CU_LANE_REAL x, float e) {
+  if (e == 0.0f) return (CU_LANE_REAL)1.0f;
+  const CU_LANE_REAL p = CU_LANE_FN(exp2_nonpositive)(e * CU_LANE_FN(log2_positive)(fmax(x, (CU_LANE_REAL)1e-30f)));
+  return cu_select(p, (CU_LANE_REAL)0.0f, x <= 0.0f);
+}
+
 // The weight of the normal of a gradient of length gl (data units per mm).
 CU_FN CU_LANE_REAL CU_LANE_FN(normal_weight)(CU_LANE_REAL gl, const CuStyle* s) {
   const float eps = fmax(CU_GRADIENT_EPS * (s->tf_hi - s->tf_lo), 1e-30f);
@@ -26,7 +65,7 @@ CU_FN void CU_LANE_FN(shade_channels)(const CuStyle* s, CU_LANE_REAL ndv, CU_LAN
   if (s->shade == 0) return;
   const CU_LANE_REAL k = s->ambient + s->diffuse * ndv;
   const CU_LANE_REAL spec =
-      s->specular > 0.0f ? wn * s->specular * pow(ndv, (CU_LANE_REAL)s->shininess) : (CU_LANE_REAL)0.0f;
+      s->specular > 0.0f ? wn * s->specular * CU_LANE_FN(pow_unit)(ndv, s->shininess) : (CU_LANE_REAL)0.0f;
   *r = clamp(*r * k + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);
   *g = clamp(*g * k + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);
   *b = clamp(*b * k + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);
@@ -55,13 +94,15 @@ CU_FN CU_LANE_REAL CU_LANE_FN(gradient_opacity_factor)(const CuStyle* s, CU_LANE
 CU_FN CU_LANE_REAL CU_LANE_FN(ghost_factor)(CU_LANE_REAL ndv, float kappa, CU_LANE_REAL d2, float falloff_mm) {
   const CU_LANE_REAL q = d2 * (1.0f / (falloff_mm * falloff_mm));
   const CU_LANE_REAL w = 1.0f / (1.0f + q * q);
-  const CU_LANE_REAL g = pow(clamp(1.0f - ndv, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f), (CU_LANE_REAL)kappa);
+  const CU_LANE_REAL g = CU_LANE_FN(pow_unit)(clamp(1.0f - ndv, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f), kappa);
   return 1.0f - w * (1.0f - g);
 }
 
-// A step-corrected opacity a with its extinction scaled by f >= 0.
+// A step-corrected opacity a with its extinction scaled by f >= 0: its
+// depth -ln(1 - a) (to about 1e-7 absolute) times f.
 CU_FN CU_LANE_REAL CU_LANE_FN(scale_extinction)(CU_LANE_REAL a, CU_LANE_REAL f) {
-  const CU_LANE_REAL depth = -f * log1p(-fmin(a, (CU_LANE_REAL)CU_MAX_STEP_OPACITY));
+  const CU_LANE_REAL keep = 1.0f - fmin(a, (CU_LANE_REAL)CU_MAX_STEP_OPACITY);
+  const CU_LANE_REAL depth = -f * 0.69314718f * CU_LANE_FN(log2_positive)(keep);
   return cu_select(CU_LANE_FN(opacity_of_depth)(depth), a, f == 1.0f);
 }
 
@@ -69,7 +110,7 @@ CU_FN CU_LANE_REAL CU_LANE_FN(scale_extinction)(CU_LANE_REAL a, CU_LANE_REAL f) 
 // at facing ndv (shared/shading.h).
 CU_FN void CU_LANE_FN(iso_shade)(CU_LANE_REAL ndv, CU_LANE_REAL* r, CU_LANE_REAL* g, CU_LANE_REAL* b) {
   const CU_LANE_REAL diffuse = CU_ISO_AMBIENT + CU_ISO_DIFFUSE * ndv;
-  const CU_LANE_REAL spec = CU_ISO_SPECULAR * pow(ndv, (CU_LANE_REAL)CU_ISO_SHININESS);
+  const CU_LANE_REAL spec = CU_ISO_SPECULAR * CU_LANE_FN(pow_unit)(ndv, CU_ISO_SHININESS);
   *r = clamp(*r * diffuse + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);
   *g = clamp(*g * diffuse + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);
   *b = clamp(*b * diffuse + spec, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f);

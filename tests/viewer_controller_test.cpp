@@ -216,16 +216,19 @@ TEST(ViewerController, DoubleClickInside3DCloseupRecentresItsVolumeDomain) {
   const glm::dvec3 o = before.center_mm + right * (dx * k) + up * (dy * k);
   const glm::dvec3 rel = got - o;
   EXPECT_LT(glm::length(rel - fwd * glm::dot(rel, fwd)), 1e-3);  // mm off the ray
-  // The max along the ray, on the lattice t = j dt within the sphere.
+  // The max of the trilinear interpolant along the ray within the sphere (a
+  // MIP closeup shows it, and picking reports where it lies): sampled 64
+  // times finer than the march's step, which misses the true max by far less
+  // than the tolerance.
   const Volume& pet = *world().volumes().by_index[1];
   const glm::dmat4 w2v = pet.world_to_voxel();
   auto value = [&](glm::dvec3 w) { return pet.sample_index(glm::dvec3(w2v * glm::dvec4(w, 1.0))); };
   const double R = 0.5 * before.size_mm, half = std::sqrt(std::max(0.0, R * R - (dx * dx + dy * dy) * k * k));
-  const double dt = v.c.scene().overview.step * pet.min_spacing();
+  const double dt = v.c.scene().overview.step * pet.min_spacing() / 64.0;
   double best = -1e300;
   for (int j = int(std::ceil(-half / dt)); j <= int(std::floor(half / dt)); ++j) best = std::max(best, value(o + fwd * (j * dt)));
   const double range = pet.max_value() - pet.min_value();
-  EXPECT_NEAR(value(got), best, 1e-4 * range);
+  EXPECT_NEAR(value(got), best, 5e-4 * range);
   EXPECT_GT(best, pet.min_value() + 0.05 * range);  // the ray meets the bladder's uptake
 }
 

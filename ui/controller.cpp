@@ -97,6 +97,10 @@ FrameOptions Controller::frame_options() const {
   fo.preview = previewing();
   fo.preview_layout = playing_;
   fo.fade_behind = playing_;
+  // While a closeup is dragged, the drag's own layout (LayoutSession) has
+  // placed every closeup: the frame shows them there instead of laying
+  // them out again; the release lays the whole set out.
+  fo.run_layout = drag_ != Drag::Move;
   return fo;
 }
 

@@ -108,16 +108,19 @@ LaidOut lay_out(const LayoutPassInput& in) {
                         0.5 * (scene.layout.max_size_frac - scene.layout.min_size_frac) * std::min(W, H);
     place_at_anchors(closeups, *in.camera, size);
   }
-  for (const Closeup& c : closeups) out.screen_domains.push_back({c.center_px, c.radius_px, c.size_px});
+  // Centres on whole pixels: a closeup's image is then the same wherever it
+  // sits (frame.h, the closeup atlas), shifted by whole pixels.
+  for (const Closeup& c : closeups) {
+    const auto center = c.center_px ? std::optional<glm::dvec2>(glm::round(*c.center_px)) : std::nullopt;
+    out.screen_domains.push_back({center, c.radius_px, c.size_px});
+  }
   return out;
 }
 
 std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const LaidOut& laid_out) {
   for (size_t i = 0; i < closeups.size() && i < laid_out.screen_domains.size(); ++i) {
     const ScreenDomain& d = laid_out.screen_domains[i];
-    // Centres on whole pixels: a closeup's image is then the same wherever
-    // it sits (frame.h, the closeup atlas), shifted by whole pixels.
-    closeups[i].center_px = d.center_px ? std::optional<glm::dvec2>(glm::round(*d.center_px)) : std::nullopt;
+    closeups[i].center_px = d.center_px;
     closeups[i].radius_px = d.radius_px;
     closeups[i].size_px = d.size_px;
   }

@@ -7,11 +7,13 @@
 //
 // One row per interaction and scene, 30 events each (8 with --quick):
 //   interaction NAME p50 X ms p95 Y ms full Z ms
-// where p50 / p95 are the event-to-frame times and `full` the time from the
-// last event to the full-quality frame (the refine after a preview, else
-// that event's own frame), with the tiles re-cast and the pixels composited
-// per event. Between interactions the edits are undone (untimed), so each
-// starts from the same scene.
+// where p50 / p95 are the event-to-frame times (previews while a drag or
+// the wheel moves: FrameOptions::preview_closeups) and `full` the time from
+// the last event to the full-quality frame (the refine after previews: the
+// drag's release, or the wheel's rest; else that event's own frame), with
+// the tiles re-cast and the pixels composited per event. Between
+// interactions the edits are undone (untimed), so each starts from the
+// same scene.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -74,7 +76,21 @@ struct Session {
     if (c.take_changed()) {
       const FrameOptions fo = c.frame_options();
       fr.render_into(f, c.scene(), c.volumes(), fo);
-      cost.preview = fo.preview;
+      cost.preview = f.timings.overview_shift > 0 || f.timings.preview_closeups > 0;
+      cost.tiles = f.timings.closeup_tiles;
+      cost.pixels = f.timings.composite_pixels;
+    }
+    cost.ms = ms_since(t0);
+    return cost;
+  }
+  // The input rests after previews (as the window does after kRestMs
+  // without an event): the refine's frame, timed from the rest.
+  EventCost rest() {
+    const auto t0 = Clock::now();
+    c.rest();
+    EventCost cost;
+    if (c.take_changed()) {
+      fr.render_into(f, c.scene(), c.volumes(), c.frame_options());
       cost.tiles = f.timings.closeup_tiles;
       cost.pixels = f.timings.composite_pixels;
     }
@@ -183,7 +199,8 @@ Row discrete(Session& s, int n, const std::function<InputEvent(int)>& event,
     r.add(last);
     if (after) after();
   }
-  r.full_ms = last.ms;
+  // Previews (wheel steps): the refine once the input rests.
+  r.full_ms = last.preview ? s.rest().ms : last.ms;
   s.undo_all();
   return r;
 }

@@ -51,11 +51,11 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
 
 // The packet's premultiplied colours over the closeup's background, for
 // the lanes in closeup `id`.
-void store_over_background(__global float4* out, int W, int px0, int py0, const int* id_a, int id, float3 background,
-                           const float* r, const float* g, const float* b, const float* a) {
+void store_over_background(__global float4* out, int W, int px0, int py0, int s, const int* id_a, int id,
+                           float3 background, const float* r, const float* g, const float* b, const float* a) {
   for (int l = 0; l < LANES; ++l) {
     if (id_a[l] != id) continue;
-    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
     out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
   }
 }
@@ -76,7 +76,7 @@ typedef struct {
   float rho2[LANES];  // 3D: each lane's squared distance (mm^2) from the closeup's centre, in its plane
 } PacketRays;
 
-void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id_a, int id, int px0, int py0,
+void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id_a, int id, int px0, int py0, int s,
                  bool whole_chord, PacketRays* pr) {
   float3 di[CU_MAX_CLOSEUP_VOLUMES];
   for (int j = 0; j < n; ++j)
@@ -86,7 +86,7 @@ void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id
   pr->kmin = CU_NO_SAMPLE;
   pr->kmax = -CU_NO_SAMPLE;
   for (int l = 0; l < LANES; ++l) {
-    const float2 off = closeup_pixel_offset(px0 + l % PACKET_W, py0 + l / PACKET_W, cu->screen_x, cu->screen_y);
+    const float2 off = closeup_pixel_offset(px0 + ((l % PACKET_W) << s), py0 + ((l / PACKET_W) << s), cu->screen_x, cu->screen_y);
     const float3 o = closeup_plane_point(cu->center.xyz, cu->right.xyz, cu->up.xyz, off, k);
     pr->rho2[l] = (off.x * off.x + off.y * off.y) * k * k;
     for (int j = 0; j < n; ++j) {
@@ -125,20 +125,20 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
   float r[LANES], g[LANES], b[LANES], a[LANES];
   if (cu->kind != CU_KIND_3D) {
     const int half_n = slab_half_count(cu->thickness_mm, dt);
-    packet_rays(cu, n, vols, id_a, id, px0, py0, true, &pr);
+    packet_rays(cu, n, vols, id_a, id, px0, py0, frame->preview_shift, true, &pr);
 #if CU_STATS
     cu_counts->lanes = 0;
     for (int l = 0; l < LANES; ++l) cu_counts->lanes |= (uint)(pr.k0[l] <= pr.k1[l]) << l;
 #endif
     slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b,
                a CU_STATS_ARG);
-    store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
+    store_over_background(out, frame->width, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
     return;
   }
   // Fusion, PET-modulated CT and ghosting march all their volumes; with one
   // volume each is plain DVR, and MIP, DVR and iso march the primary volume.
   const bool multi = n > 1 && (style == CU_3D_FUSION || style == CU_3D_PET_CT || style == CU_3D_GHOSTING);
-  packet_rays(cu, n, vols, id_a, id, px0, py0, multi, &pr);
+  packet_rays(cu, n, vols, id_a, id, px0, py0, frame->preview_shift, multi, &pr);
   if (multi) {
     const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
                                                  cu->tf_step_offsets.w};
@@ -177,7 +177,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
               pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->forward.xyz, r, g, b, a CU_STATS_ARG);
   }
-  store_over_background(out, frame->width, px0, py0, id_a, id, frame->background.xyz, r, g, b, a);
+  store_over_background(out, frame->width, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
 }
 
 // A work-item shades a packet of PACKET_W x PACKET_H pixels (a tile is
@@ -194,11 +194,16 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
   CU_STATS_BEGIN
   const CuFrame frame = *frame_in;
   const int2 tile = tiles[get_group_id(0)];
-  const int px0 = tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W, py0 = tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H;
+  // A preview (preview_shift s > 0) casts every 2^s-th pixel on each axis:
+  // its tiles are tiles of that reduced grid, each lane the top-left pixel
+  // of a 2^s x 2^s block (the composite interpolates the rest).
+  const int s = frame.preview_shift;
+  const int px0 = (tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W) << s;
+  const int py0 = (tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H) << s;
   const int W = frame.width, H = frame.height;
   int id_a[LANES];
   for (int l = 0; l < LANES; ++l) {
-    const int px = px0 + l % PACKET_W, py = py0 + l / PACKET_W;
+    const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
     id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
     // Every pixel of a listed tile is written: off the closeups, 0 (the
     // tile may have shown a closeup that moved away).
@@ -253,7 +258,7 @@ __kernel void closeup_position(__global const CuFrame* frame_in, __global const 
   int id_a[LANES];
   for (int l = 0; l < LANES; ++l) id_a[l] = l == 0 ? id : -1;
   PacketRays pr;
-  packet_rays(&cu, 1, vols, id_a, id, px, py, false, &pr);
+  packet_rays(&cu, 1, vols, id_a, id, px, py, 0, false, &pr);
   const float dt = cu.step_mm;
   float t_hit = NAN;
   if (cu.style == CU_3D_MIP) {

@@ -11,6 +11,35 @@ float sd_outline(float4 o, int circle, float px, float py) {
   return circle ? sd_circle(px, py, o.x, o.y, o.z) : sd_box(px, py, o.x, o.y, o.z, o.w);
 }
 
+// A closeup cast as a preview (placement CU_PLACEMENT_PREVIEW) holds its
+// colours at every second pixel on each axis: pixel (x, y) interpolates
+// bilinearly between the four cast pixels around it that show the same
+// closeup (weights renormalised over those).
+float3 preview_colour(__global const float4* closeups, __global const int* ids, int W, int H, int x, int y, int id) {
+  const int x0 = x & ~1, y0 = y & ~1;
+  const float fx = 0.5f * (float)(x - x0), fy = 0.5f * (float)(y - y0);
+  float3 sum = (float3)(0.0f);
+  float wsum = 0.0f;
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const int sx = x0 + 2 * i, sy = y0 + 2 * j;
+      if (sx >= W || sy >= H || ids[sy * W + sx] != id) continue;
+      const float w = (i ? fx : 1.0f - fx) * (j ? fy : 1.0f - fy);
+      if (w <= 0.0f) continue;
+      sum += w * closeups[sy * W + sx].xyz;
+      wsum += w;
+    }
+  if (wsum > 0.0f) return sum / wsum;
+  // No cast neighbour of this closeup (a sliver at its edge): the nearest
+  // cast pixel of it within the block's neighbourhood.
+  for (int dy = -2; dy <= 2; dy += 2)
+    for (int dx = -2; dx <= 2; dx += 2) {
+      const int sx = x0 + dx, sy = y0 + dy;
+      if (sx >= 0 && sy >= 0 && sx < W && sy < H && ids[sy * W + sx] == id) return closeups[sy * W + sx].xyz;
+    }
+  return closeups[y * W + x].xyz;
+}
+
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
                         __global const uchar4* overview, __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
@@ -63,7 +92,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     const int4 pl = placement[id];
     const int ax = x - pl.y, ay = y - pl.z, aw = pl.w & 0xFFFF, ah = pl.w >> 16;
     const float3 c = pl.x >= 0 && ax >= 0 && ay >= 0 && ax < aw && ay < ah ? atlas[pl.x + ay * aw + ax].xyz
-                                                                          : closeups[o].xyz;
+                     : pl.x == CU_PLACEMENT_PREVIEW ? preview_colour(closeups, ids, comp.width, comp.height, x, y, id)
+                                                    : closeups[o].xyz;
     rgb = mix(rgb, c, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).

@@ -524,6 +524,59 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
   EXPECT_GT(magnified.timings.closeup_tiles, 0u);
 }
 
+// A preview (FrameOptions::preview_closeups) casts the edited closeups at
+// every second pixel per axis, a quarter of the tiles, the composite
+// interpolating the rest; the next full frame refines them, and that frame
+// equals a fresh full render of the same scene within 1/255.
+TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  std::vector<Closeup> two;
+  for (const Closeup& c : s.closeups)
+    if (two.size() < 2 && (two.empty() || c.kind != two[0].kind)) two.push_back(c);
+  ASSERT_EQ(two.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    Closeup& c = two[i];
+    c.center_px = glm::dvec2(60.0 + 130.0 * double(i), 70.0);
+    if (c.kind == CloseupKind::Volume3D) c.radius_px = 36.0;
+    else c.size_px = glm::dvec2(64.0, 48.0);
+  }
+  s.closeups = two;
+  FrameOptions fo;
+  fo.run_layout = false;
+  FrameRenderer fr(cl);
+  fr.render(s, ps.vols, fo);
+  for (Closeup& c : s.closeups) c.size_mm *= 0.8;  // magnified, both: new content
+  FrameOptions moving = fo;
+  moving.preview_closeups = true;
+  const Frame preview = fr.render(s, ps.vols, moving);
+  EXPECT_EQ(preview.timings.preview_closeups, 2);
+  const Frame refined = fr.render(s, ps.vols, fo);
+  EXPECT_EQ(refined.timings.preview_closeups, 0);
+  EXPECT_GT(preview.timings.closeup_tiles, 0u);
+  EXPECT_LT(preview.timings.closeup_tiles * 2, refined.timings.closeup_tiles);
+  FrameRenderer fresh(cl);
+  const Frame want = fresh.render(s, ps.vols, fo);
+  ASSERT_EQ(refined.rgba.size(), want.rgba.size());
+  int worst = 0;
+  double preview_err = 0;
+  for (size_t p = 0; p < want.rgba.size(); ++p) {
+    worst = std::max(worst, std::abs(int(refined.rgba[p]) - int(want.rgba[p])));
+    preview_err += std::abs(int(preview.rgba[p]) - int(want.rgba[p]));
+  }
+  EXPECT_LE(worst, 1);
+  EXPECT_EQ(refined.ids, want.ids);
+  // The preview shows the same closeups, interpolated: near the full
+  // render on average (a mean of a few levels), yet not identical to it.
+  preview_err /= double(want.rgba.size());
+  EXPECT_GT(preview_err, 0.0);
+  EXPECT_LT(preview_err, 4.0);
+  // Resting again: nothing left to refine.
+  const Frame rest = fr.render(s, ps.vols, fo);
+  EXPECT_EQ(rest.timings.closeup_tiles, 0u);
+}
+
 TEST(Frame, LayoutErrorNamesTheCloseup) {
   ClContext& cl = test_context();
   PhantomScene ps;

@@ -417,6 +417,50 @@ TEST(ViewerController, ScrollMagnifiesAndMovesSlices) {
   EXPECT_NEAR(glm::length(v.c.scene().closeups[1].center_mm - (c1.center_mm - 2 * step * c1.normal)), 0.0, 1e-9);
 }
 
+// Wheel steps and a trackball drag show the edited closeup as previews
+// (every second pixel per axis, a quarter of the rays); the rest after the
+// wheel and the drag's release refine it, and the refined frame equals a
+// fresh renderer's frame of the scene within 1/255.
+TEST(ViewerController, WheelAndDragPreviewThenRestRefines) {
+  Viewer v(world().scene());
+  ASSERT_EQ(v.c.scene().closeups[0].kind, CloseupKind::Volume3D);
+  auto matches_fresh = [&] {
+    FrameRenderer fresh(test_context());
+    const Frame want = fresh.render(v.c.scene(), v.c.volumes());
+    if (want.rgba.size() != v.f.rgba.size()) return false;
+    for (size_t p = 0; p < want.rgba.size(); ++p)
+      if (std::abs(int(want.rgba[p]) - int(v.f.rgba[p])) > 1) return false;
+    return true;
+  };
+  for (int i = 0; i < 3; ++i) {
+    v.scroll(v.center(0), 1);
+    EXPECT_TRUE(v.c.refine_pending());
+    EXPECT_EQ(v.f.timings.preview_closeups, 1);
+    EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+  }
+  const size_t preview_tiles = v.f.timings.closeup_tiles;
+  v.c.rest();
+  EXPECT_FALSE(v.c.refine_pending());
+  ASSERT_TRUE(v.c.take_changed());
+  v.render();
+  EXPECT_EQ(v.f.timings.preview_closeups, 0);
+  EXPECT_GT(v.f.timings.closeup_tiles, 2 * preview_tiles);
+  EXPECT_TRUE(matches_fresh());
+  // A trackball drag: previews while it moves, the release refines.
+  const glm::dvec2 c = v.center(0);
+  v.press(c, Button::Right);
+  for (int i = 1; i <= 3; ++i) {
+    v.move(c + glm::dvec2(4.0 * i, 1.0 * i));
+    EXPECT_TRUE(v.c.previewing_closeups());
+    EXPECT_EQ(v.f.timings.preview_closeups, 1) << "step " << i;
+  }
+  v.release(c + glm::dvec2(12, 3), Button::Right);
+  EXPECT_FALSE(v.c.previewing_closeups());
+  EXPECT_EQ(v.f.timings.preview_closeups, 0);
+  EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+  EXPECT_TRUE(matches_fresh());
+}
+
 TEST(ViewerController, DeleteRemovesTheSelectedCloseup) {
   Viewer v(world().scene());
   const std::vector<Closeup> before = v.c.scene().closeups;

@@ -95,9 +95,16 @@ Controller::Controller(Scene scene, SceneVolumes volumes, std::string session_pa
 FrameOptions Controller::frame_options() const {
   FrameOptions fo;
   fo.preview = previewing();
+  fo.preview_closeups = previewing_closeups();
   fo.preview_layout = playing_;
   fo.fade_behind = playing_;
   return fo;
+}
+
+void Controller::rest() {
+  if (!scrolling_) return;
+  scrolling_ = false;
+  changed_ = true;
 }
 
 bool Controller::take_changed() { return std::exchange(changed_, false); }
@@ -163,14 +170,17 @@ void Controller::handle(const InputEvent& e, const ShownFrame& s) {
     stop_cine();
     if (e.type == EventType::Key && e.key == "Space" && !e.mods.ctrl) return;
   }
+  // Any input but the wheel (or a hover) ends a run of wheel steps: its
+  // frame refines them.
+  if (e.type != EventType::Scroll && !(e.type == EventType::Move && drag_ == Drag::None)) rest();
   switch (e.type) {
     case EventType::Press: press(e, s); break;
     case EventType::Move: move(e, s); break;
     case EventType::Release:
       if (drag_ != Drag::None && e.button == drag_button_) {
         move(e, s);
-        // The end of an overview rotation refines its preview frames.
-        if (previewing()) changed_ = true;
+        // The end of a drag refines its preview frames.
+        if (drag_edited_ || previewing()) changed_ = true;
         drag_ = Drag::None;
         layout_.reset();
       }
@@ -403,6 +413,7 @@ void Controller::scroll(const InputEvent& e, const ShownFrame& s) {
   const int id = id_at(s, e.x, e.y);
   if (id < 0 || e.dy == 0) return;
   begin_edit();
+  scrolling_ = true;
   Closeup& c = scene_.closeups[size_t(id)];
   if (e.mods.shift) {
     adopt_layout(s);

@@ -43,6 +43,9 @@ struct ShownFrame {
 // What the keyboard is typing into.
 enum class Entry { None, Annotation, OpenPath };
 
+// How long the wheel must rest before its preview frames are refined.
+constexpr double kRestMs = 120.0;
+
 class Controller {
  public:
   // `session_path`: where Ctrl+S saves (and what Ctrl+O replaces).
@@ -75,6 +78,16 @@ class Controller {
   // resolution, closeups kept) until the drag ends, which renders in full.
   // The cine (Space) previews too, laid out each frame so the closeups glide.
   bool previewing() const { return (drag_ == Drag::RotateOverview && drag_edited_) || playing_; }
+  // While a drag edits or wheel steps follow one another, the closeups an
+  // edit changes are cast as previews (FrameOptions::preview_closeups,
+  // every second pixel per axis); once the input rests (the drag's
+  // release, any other input, or rest() after a pause of the wheel) the
+  // next frame refines them to full quality.
+  bool previewing_closeups() const { return (drag_ != Drag::None && drag_edited_) || scrolling_ || previewing(); }
+  // Wheel steps were shown as previews: their refine waits for rest().
+  bool refine_pending() const { return scrolling_; }
+  // The input has rested (no event for kRestMs): the next frame refines.
+  void rest();
   // How the shown frame is to be rendered now (previews, see above).
   FrameOptions frame_options() const;
 
@@ -127,6 +140,7 @@ class Controller {
   bool stats_ = false;
   bool panel_ = false;
   bool playing_ = false;
+  bool scrolling_ = false;  // wheel steps shown as previews, not yet refined
   Scene cine_start_;         // the scene when play started: each frame turns from it
   double cine_turn_deg_ = 0;
   Entry entry_ = Entry::None;

@@ -161,6 +161,14 @@ class ViewerWindow {
         glfwPollEvents();
         controller_.cine_tick(shown());
         render(false);
+      } else if (controller_.refine_pending()) {
+        // Previews shown: the refine follows once no event came for
+        // kRestMs; an event first postpones it.
+        glfwWaitEventsTimeout(kRestMs / 1000.0);
+        if (queue_.empty()) {
+          controller_.rest();
+          render(false);
+        }
       } else {
         glfwWaitEvents();
       }
@@ -181,6 +189,7 @@ class ViewerWindow {
     render(true);
     for (const InputEvent& e : events) {
       if (e.type == EventType::WaitFrames) {
+        controller_.rest();  // waiting is resting: the previews refine
         for (int i = 0; i < e.frames; ++i) {
           controller_.cine_tick(shown());  // a playing cine turns a step a frame
           render(false);
@@ -195,6 +204,8 @@ class ViewerWindow {
       glfwPollEvents();
       queue_.clear();  // the user's input does not mix into a replay
     }
+    controller_.rest();  // the replay's last previews refine before the screenshot
+    render(false);
     draw();
     if (!opt_.screenshot_path.empty()) screenshot(opt_.screenshot_path);
     glfwSwapBuffers(window_);

@@ -161,7 +161,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
   mark = device_now();
-  closeups_pass(scene, vols, f);
+  closeups_pass(scene, vols, opt, f);
   f.stats.closeups = cost_since(mark);
   const auto t_comp = Clock::now();
   mark = device_now();
@@ -386,6 +386,19 @@ bool complete(const CuCloseup& c, int id, const std::vector<int>& ids, int width
   return true;
 }
 
+// The tiles of the grid reduced 2^shift times per axis that cover `tiles`
+// (full-size tiles), each once.
+std::vector<cl_int2> reduced_tiles(const std::vector<cl_int2>& tiles, int shift) {
+  std::vector<cl_int2> out;
+  for (const cl_int2& t : tiles) {
+    const cl_int2 r{{t.s[0] >> shift, t.s[1] >> shift}};
+    bool seen = false;
+    for (const cl_int2& o : out) seen = seen || (o.s[0] == r.s[0] && o.s[1] == r.s[1]);
+    if (!seen) out.push_back(r);
+  }
+  return out;
+}
+
 }  // namespace
 
 // The content key of every closeup: its parameter-buffer entry without its
@@ -419,7 +432,7 @@ std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup
 // instead (closeup_atlas.h). A closeup that moved or changed re-runs the
 // IDs of the tiles its old and new screen domain touch; of those tiles,
 // only the ones showing a closeup with no cached image are cast.
-void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
+void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
@@ -442,7 +455,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   atlas_.begin_frame(frame_pixels);
   std::vector<cl_int4> placement(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
-  std::vector<bool> placed(cus.size(), false);
+  std::vector<bool> placed(cus.size(), false), preview(cus.size(), false);
   for (size_t i = 0; i < cus.size(); ++i) {
     const Box b = box_of(cus[i]);
     const CloseupAtlas::Slot* s = atlas_.find(keys[i]);
@@ -454,15 +467,18 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   all.add(W).add(H);
   const bool full = all.str() != keys_.closeups;
   std::vector<cl_int2> id_tiles;
+  std::vector<bool> changed;  // per closeup: changed, moved or uncached since the last frame
   if (!full) {
     // The tiles of every closeup that changed, moved, was added or removed,
     // or is no longer cached: where it was and where it is now.
     std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
+    changed.assign(cus.size(), false);
     for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
       const bool now = i < keys.size(), before = i < closeup_keys_.size();
       if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
           cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
         continue;
+      if (now) changed[i] = true;
       if (before) mark_tiles(cast_closeups_[i], W, H, mark);
       if (now) mark_tiles(cus[i], W, H, mark);
     }
@@ -491,12 +507,23 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
       if (cast) colour_tiles.push_back(t);
       dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
     }
-    closeups_.run_colours(*device_, colour_tiles);
+    if (opt.preview_closeups) {
+      // A preview: the reduced grid's tiles over these, every unplaced
+      // closeup marked for the composite's interpolation.
+      colour_tiles = reduced_tiles(colour_tiles, kPreviewShift);
+      for (size_t i = 0; i < cus.size(); ++i)
+        if (changed[i] && !placed[i]) {
+          preview[i] = true;
+          placement[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
+          ++f.timings.preview_closeups;
+        }
+    }
+    closeups_.run_colours(*device_, colour_tiles, opt.preview_closeups ? kPreviewShift : 0);
   }
   // Every pixel showing a closeup with no cached image now holds its
   // colours: keep those closeups' images that are whole.
   for (size_t i = 0; i < cus.size(); ++i) {
-    if (placed[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
+    if (placed[i] || preview[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
     const Box b = box_of(cus[i]);
     atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
   }
@@ -506,6 +533,10 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   f.timings.closeup_tiles = closeups_.tile_count();
   keys_.closeups = all.str();
   closeup_keys_ = keys;
+  // A preview's closeup is not what its key says: the next full frame
+  // casts it again (the refine).
+  for (size_t i = 0; i < cus.size(); ++i)
+    if (preview[i]) closeup_keys_[i] += "|preview";
   cast_closeups_ = std::move(cus);
   placed_ = std::move(placed);
   ++runs_.closeups;

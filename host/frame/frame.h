@@ -39,6 +39,7 @@ struct FrameTimings {
   size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
   int overview_shift = 0;          // the overview shown is cast at 1 / 2^shift of the image's size (preview)
   size_t composite_pixels = 0;     // pixels the composite re-ran this frame (the region the passes changed)
+  int preview_closeups = 0;        // closeups shown as previews (FrameOptions::preview_closeups) this frame
 };
 
 struct Frame {
@@ -68,6 +69,12 @@ struct FrameOptions {
   // domains, so they glide: the viewer's cine), against the foreground of
   // the last full cast.
   bool preview_layout = false;
+  // While an input edits closeups (a drag or scroll): every closeup that
+  // must be cast this frame (its content changed) is cast as a preview,
+  // every 2^kPreviewShift-th pixel on each axis by the same kernel, the
+  // composite interpolating the rest; nothing of it is kept in the atlas.
+  // The next frame without it refines those closeups to full quality.
+  bool preview_closeups = false;
   // Closeups whose anchor has turned behind the body fade (decorations.h
   // behind_fade): the rotating overview of `closeup cine` and of the
   // viewer's play toggle.
@@ -148,7 +155,7 @@ class FrameRenderer {
   int device_index(const Scene& scene, const std::string& name) const;
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
-  void closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f);
+  void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);

@@ -113,7 +113,8 @@ void CloseupPass::resize(int width, int height) {
 void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown,
                          const DeviceVolumes& vols, size_t tile_count) {
   if (shown.size() < vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume at least");
-  CuFrame f{};
+  CuFrame& f = frame_host_;
+  f = CuFrame{};
   f.background = cu_float4{CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B, 1.0f};
   f.width = width_;
   f.height = height_;
@@ -216,7 +217,11 @@ void CloseupPass::run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes
   run_2d(cl_, ids_kernel_.get(), tiles.size() * kTile, kTile, kTile, kTile);
 }
 
-void CloseupPass::run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles) {
+void CloseupPass::run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles, int preview_shift) {
+  if (preview_shift != frame_host_.preview_shift) {
+    frame_host_.preview_shift = preview_shift;
+    cl_.write(frame_, sizeof frame_host_, &frame_host_);
+  }
   tiles_buf_.write(cl_, colour_tiles.data(), colour_tiles.size() * sizeof(cl_int2));
   cast(vols, 0, all_tiles_, colour_tiles.size());
 }

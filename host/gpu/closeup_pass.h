@@ -77,10 +77,13 @@ class CloseupPass {
   // run_tiles in two halves, for a caller that reads the IDs before it
   // chooses which colours to cast: the IDs of the pixels in `tiles` (the
   // image size as the last run's), then the colours of `colour_tiles` from
-  // those IDs (none: the colours stay as they are).
+  // those IDs (none: the colours stay as they are). preview_shift s > 0:
+  // a preview, `colour_tiles` are tiles of the grid reduced 2^s times per
+  // axis and only every 2^s-th pixel on each axis is cast (its block's
+  // top-left), the same kernel at fewer rays.
   void run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
                const std::vector<cl_int2>& tiles);
-  void run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles);
+  void run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles, int preview_shift = 0);
   // What pixel (px, py) of the last run shows, in world mm (w: the ray
   // parameter), for picking inside a closeup: kernels/closeups.cl
   // closeup_position says which sample that is per style. NaN where the
@@ -102,6 +105,7 @@ class CloseupPass {
 
   ClContext& cl_;
   ClKernel ids_kernel_, closeups_kernel_, position_kernel_;
+  CuFrame frame_host_{};  // as last uploaded
   ClMem frame_, ids_, rgba_, all_tiles_, position_;
   ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_, id_tiles_buf_;
   int width_ = 0, height_ = 0;

@@ -113,12 +113,19 @@ typedef struct CuCloseup {
 #define CU_CLOSEUP_BACKGROUND_G 0.06f
 #define CU_CLOSEUP_BACKGROUND_B 0.07f
 
+// The composite's placement of a closeup cast as a preview (every second
+// pixel, interpolated) rather than found in the atlas (offset >= 0) or
+// cast in full (-1).
+#define CU_PLACEMENT_PREVIEW (-2)
+
 // Frame-wide values of the closeup pass.
 typedef struct CuFrame {
   cu_float4 background;         // rgb: closeup background (CU_CLOSEUP_BACKGROUND_*), a: unused
   int width, height;            // image size (px)
   int closeup_count;            // entries in the CuCloseup buffer
   int tile_count;               // CU_TILE^2-pixel tiles in the tile list (work-groups)
+  int preview_shift;            // colours of every 2^shift-th pixel per axis (a preview), tiles in that grid
+  int pad_[3];
 } CuFrame;
 
 // What the composite pass draws for one closeup besides its content:

@@ -6,6 +6,7 @@
 
 #include "shared/params.h"
 #include "shared/decorations.h"
+#include "shared/lut.h"
 
 float sd_outline(float4 o, int circle, float px, float py) {
   return circle ? sd_circle(px, py, o.x, o.y, o.z) : sd_box(px, py, o.x, o.y, o.z, o.w);
@@ -41,7 +42,8 @@ float3 preview_colour(__global const float4* closeups, __global const int* ids, 
 }
 
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
-                        __global const uchar4* overview, __global const int* ids,
+                        __global const uchar4* overview, __global const float* overview_values,
+                        __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
                         __global const int4* placement, __global const float4* atlas,
                         __write_only image2d_t out) {
@@ -56,9 +58,15 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   //    rotates it is cast at a reduced resolution (overview_shift), each of
   //    its pixels covering a 2^shift-pixel square block.
   const int s = comp.overview_shift, ow = (comp.width + (1 << s) - 1) >> s;
-  const uchar4 ov = overview[(y >> s) * ow + (x >> s)];
-  const float oa = (float)ov.w / 255.0f;
-  float3 rgb = mix(comp.background.xyz, convert_float3(ov.xyz) / 255.0f, oa);
+  //    Its colour is the window and LUT applied here to the cast's max
+  //    value (alpha from the cast: 0 where the ray missed; a NaN value
+  //    where every sample lay below the cast's floor, the window's low
+  //    end), quantised to 8 bits as the cast's own colours are.
+  const int oi = (y >> s) * ow + (x >> s);
+  const float oa = (float)overview[oi].w / 255.0f;
+  const float ov = overview_values[oi];
+  const float3 orgb = lut_rgb(comp.lut, isnan(ov) ? 0.0f : window_unit(ov, comp.window_lo, comp.window_hi));
+  float3 rgb = mix(comp.background.xyz, convert_float3(convert_uchar3_sat_rte(orgb * 255.0f)) / 255.0f, oa);
 
   // 2. Shadows (soft: alpha falls linearly across the visible band).
   for (int i = 0; i < n; ++i) {

@@ -32,12 +32,21 @@ namespace {
 namespace fs = std::filesystem;
 
 // The composite kernel alone over the given inputs (no text): the image.
-std::vector<uint8_t> composite_image(const CuComposite& c, const CuDecoration& d, const std::vector<cl_uchar4>& ov,
+// The overview is grey: its values are ov's red channel / 255, shown
+// through the grey LUT over the window [0, 1].
+std::vector<uint8_t> composite_image(const CuComposite& c_in, const CuDecoration& d, const std::vector<cl_uchar4>& ov,
                                      const std::vector<int>& ids, const std::vector<glm::vec4>& content) {
   ClContext& cl = test_context();
+  CuComposite c = c_in;
+  c.window_lo = 0.0f;
+  c.window_hi = 1.0f;
+  c.lut = CU_LUT_GRAY;
   const int W = c.width, H = c.height;
   const size_t n = size_t(W) * H;
   std::vector<uint8_t> text(n * 2, 0);
+  std::vector<float> values(n);
+  for (size_t i = 0; i < n; ++i) values[i] = float(ov[i].s[0]) / 255.0f;
+  ClMem bv = cl.buffer(CL_MEM_READ_ONLY, n * 4, values.data());
   ClMem bc = cl.buffer(CL_MEM_READ_ONLY, sizeof c, &c);
   ClMem bd = cl.buffer(CL_MEM_READ_ONLY, sizeof d, &d);
   ClMem bo = cl.buffer(CL_MEM_READ_ONLY, n * 4, ov.data());
@@ -49,7 +58,7 @@ std::vector<uint8_t> composite_image(const CuComposite& c, const CuDecoration& d
   ClMem ba = cl.buffer(CL_MEM_READ_ONLY, 16);
   ClMem out = cl.image_rgba8(W, H);
   ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bo, bi, bk, bt, bp, ba, out);
+  set_args(k.get(), bc, bd, bo, bv, bi, bk, bt, bp, ba, out);
   run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
   std::vector<uint8_t> rgba(n * 4);
   cl.read_image(out, W, H, rgba.data());
@@ -262,11 +271,12 @@ TEST(Frame, StyleEditRerunsOnlyCloseupsAndComposite) {
   EXPECT_NE(a.rgba, b.rgba);
 }
 
-// Decorations key: the overview's LUT re-casts the overview and, through
-// the palette, the decorations; the foreground (from values and window) and
-// so the layout, the closeups and the labels stay. The demo's overview is
+// Decorations key: the overview's LUT re-colours the kept overview values
+// in the composite (no cast) and, through the palette, re-runs the
+// decorations; the foreground (from values and window) and so the layout,
+// the closeups and the labels stay. The demo's overview is
 // the PET, inverted grey (light background) by default; grey makes it dark.
-TEST(Frame, OverviewLutEditRerunsOverviewAndDecorationsOnly) {
+TEST(Frame, OverviewLutEditRecoloursAndRerunsDecorationsOnly) {
   ClContext& cl = test_context();
   PhantomScene ps;
   FrameRenderer fr(cl);
@@ -278,7 +288,8 @@ TEST(Frame, OverviewLutEditRerunsOverviewAndDecorationsOnly) {
   ps.scene.overview.lut = Lut::Gray;
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
-  EXPECT_EQ(r, (Ran{1, 0, 0, 1, 0, 1}));
+  EXPECT_EQ(r, (Ran{0, 0, 0, 1, 0, 1}));
+  EXPECT_TRUE(b.timings.overview_recoloured);
   for (size_t i = 0; i < a.closeups.size(); ++i) {
     EXPECT_NEAR(a.closeups[i].center_px->x, b.closeups[i].center_px->x, 1e-9);
     EXPECT_NEAR(a.closeups[i].center_px->y, b.closeups[i].center_px->y, 1e-9);
@@ -575,6 +586,59 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
   // Resting again: nothing left to refine.
   const Frame rest = fr.render(s, ps.vols, fo);
   EXPECT_EQ(rest.timings.closeup_tiles, 0u);
+}
+
+// A change of colour alone casts nothing: the overview's window raised (or
+// its LUT changed) re-colours its kept max values in the composite, and the
+// frame equals a fresh renderer's within 1/255; a window whose low end
+// falls below the cast's floor re-casts (values below it were skipped).
+TEST(Frame, OverviewWindowEditRecoloursWithoutACast) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  FrameOptions fo;
+  fo.run_layout = false;  // the closeups stay put: only the overview's colours differ
+  FrameRenderer fr(cl);
+  const Frame a = fr.render(s, ps.vols, fo);
+  auto worst_against_fresh = [&](const Frame& got) {
+    FrameRenderer fresh(cl);
+    const Frame want = fresh.render(s, ps.vols, fo);
+    int worst = 0;
+    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(got.rgba[p]) - int(want.rgba[p])));
+    return worst;
+  };
+  // The overview's exact values (a raw re-cast): their range places the
+  // windows below.
+  const OverviewImage& exact = fr.overview();
+  float lo = INFINITY, hi = -INFINITY;
+  for (float v : exact.value)
+    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+  ASSERT_LT(lo, hi);
+  // fr.overview() re-cast with exact outputs: a raw cast serves any window.
+  const int raw_runs = fr.runs().overview;
+  s.overview.window = glm::dvec2(lo + 0.3 * (hi - lo), lo + 0.6 * (hi - lo));
+  const Frame b = fr.render(s, ps.vols, fo);
+  EXPECT_EQ(fr.runs().overview, raw_runs);
+  EXPECT_TRUE(b.timings.overview_recoloured);
+  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_NE(a.rgba, b.rgba);
+  EXPECT_LE(worst_against_fresh(b), 1);
+  // A colour-only cast at that window, then a higher floor and another
+  // LUT: re-coloured; then a floor below the cast's: re-cast.
+  FrameRenderer fr2(cl);
+  fr2.render(s, ps.vols, fo);
+  const int runs2 = fr2.runs().overview;
+  s.overview.window = glm::dvec2(lo + 0.4 * (hi - lo), lo + 0.9 * (hi - lo));
+  s.overview.lut = Lut::Hot;
+  const Frame c = fr2.render(s, ps.vols, fo);
+  EXPECT_EQ(fr2.runs().overview, runs2);
+  EXPECT_TRUE(c.timings.overview_recoloured);
+  EXPECT_LE(worst_against_fresh(c), 1);
+  s.overview.window = glm::dvec2(lo + 0.1 * (hi - lo), lo + 0.9 * (hi - lo));
+  const Frame d = fr2.render(s, ps.vols, fo);
+  EXPECT_EQ(fr2.runs().overview, runs2 + 1);
+  EXPECT_FALSE(d.timings.overview_recoloured);
+  EXPECT_LE(worst_against_fresh(d), 1);
 }
 
 TEST(Frame, LayoutErrorNamesTheCloseup) {

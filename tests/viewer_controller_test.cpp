@@ -718,7 +718,9 @@ TEST(ViewerController, LutKeyCyclesTheSelectedCloseupsOrTheOverviews) {
   ASSERT_EQ(ref, Lut::InvertedGray);  // the PET overview
   v.key("l");
   EXPECT_EQ(*v.c.scene().overview.lut, Lut::Hot);
-  EXPECT_EQ(v.fr.runs().overview, overviews + 1);
+  // A change of colour alone: the kept overview values are re-coloured, not re-cast.
+  EXPECT_EQ(v.fr.runs().overview, overviews);
+  EXPECT_TRUE(v.f.timings.overview_recoloured);
 }
 
 // n / p step through the hotspot closeups in order (wrapping) and open the

@@ -272,9 +272,22 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   DirtyKey k;
   k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
-  k.add(req.volume).add(req.step).add(int(req.mip)).add(req.window).add(req.lut);
-  // A raw cast serves a colour-only frame too.
-  if (k.str() == keys_.overview && (overview_raw_ || !req.raw)) return;
+  k.add(req.volume).add(req.step).add(int(req.mip));
+  // The window and the LUT are applied by the composite to the kept max
+  // values: a change of colour alone casts nothing, unless the window's low
+  // end falls below the cast's floor (values below it were not cast). A
+  // raw cast serves a colour-only frame too.
+  const double floor = overview_raw_ ? -std::numeric_limits<double>::infinity() : cast_request_.window.x;
+  if (k.str() == keys_.overview && (overview_raw_ || !req.raw) && req.window.x >= floor) {
+    if (req.window != overview_window_ || req.lut != overview_lut_) {
+      overview_window_ = req.window;
+      overview_lut_ = req.lut;
+      f.timings.overview_recoloured = true;
+      dirty_all(W, H);
+      if (cast_shift_ == 0 && overview_image_.value.size() == size_t(W) * H) update_foreground(req.window);
+    }
+    return;
+  }
   const auto t0 = Clock::now();
   overview_.run(cam, *device_, req);
   cast_camera_ = cam;
@@ -293,14 +306,20 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   f.timings.overview_cast = true;
   f.timings.overview_shift = shift;
   keys_.overview = k.str();
+  overview_window_ = req.window;
+  overview_lut_ = req.lut;
   ++runs_.overview;
   dirty_all(W, H);
   // A preview keeps the foreground (and so the layout) of the last full cast.
   if (shift > 0) return;
+  update_foreground(req.window);
+}
+
+void FrameRenderer::update_foreground(glm::dvec2 window) {
   // Foreground: rays that met the volume and show more than the window's
   // floor: the body, not the volume's box.
-  std::vector<uint8_t> fg(size_t(W) * H, 0);
-  const double lo = req.window.x + 0.02 * (req.window.y - req.window.x);
+  std::vector<uint8_t> fg(overview_image_.value.size(), 0);
+  const double lo = window.x + 0.02 * (window.y - window.x);
   for (size_t i = 0; i < fg.size(); ++i) fg[i] = overview_image_.value[i] > lo ? 255 : 0;
   if (fg != foreground_) {
     foreground_ = std::move(fg);
@@ -643,7 +662,7 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
 void FrameRenderer::composite_pass(Frame& f) {
   const int W = f.camera.width, H = f.camera.height;
   DirtyKey k;
-  k.add(W).add(H).add(light_background_).add(cast_shift_);
+  k.add(W).add(H).add(light_background_).add(cast_shift_).add(overview_window_).add(overview_lut_);
   k.add(runs_.overview).add(runs_.closeups).add(runs_.decorations).add(runs_.text);
   if (k.str() != keys_.composite) {
     const decoration_style::Palette& pal = palette(light_background_);
@@ -652,6 +671,9 @@ void FrameRenderer::composite_pass(Frame& f) {
     comp.height = H;
     comp.decoration_count = decoration_count_;
     comp.overview_shift = cast_shift_;
+    comp.window_lo = float(overview_window_.x);
+    comp.window_hi = float(overview_window_.y);
+    comp.lut = int(overview_lut_);
     comp.background = pal.background;
     comp.fan_rgba = pal.fan;
     comp.text_rgba = decoration_style::kTextRgba;
@@ -675,9 +697,8 @@ void FrameRenderer::composite_pass(Frame& f) {
       if (c.x1 > c.x0 && c.y1 > c.y0) rects.push_back(c);
     }
     dirty_ = Region{};
-    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
-             placement_.mem(), atlas_.buffer(),
-             out_);
+    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), overview_.value_buffer(), closeups_.ids(),
+             closeups_.rgba(), text_, placement_.mem(), atlas_.buffer(), out_);
     if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
       for (const Rect& r : rects) {

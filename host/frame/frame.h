@@ -36,6 +36,7 @@ namespace closeup {
 struct FrameTimings {
   double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
   bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
+  bool overview_recoloured = false;  // a new window or LUT applied to the kept overview values, no cast
   size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
   int overview_shift = 0;          // the overview shown is cast at 1 / 2^shift of the image's size (preview)
   size_t composite_pixels = 0;     // pixels the composite re-ran this frame (the region the passes changed)
@@ -154,6 +155,8 @@ class FrameRenderer {
   void upload_volumes(const Scene& scene, const SceneVolumes& vols);
   int device_index(const Scene& scene, const std::string& name) const;
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
+  // The foreground from the kept full-size overview values and `window`.
+  void update_foreground(glm::dvec2 window);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
@@ -188,6 +191,8 @@ class FrameRenderer {
   OverviewRequest cast_request_;
   int cast_shift_ = 0;                   // kPreviewShift after a preview cast, else 0
   bool light_background_ = false;        // the overview LUT is inverted grey
+  glm::dvec2 overview_window_{0, 1};     // the window and LUT the composite colours the overview with
+  Lut overview_lut_ = Lut::Gray;
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
   LaidOut laid_out_;                     // the closeups' screen domains

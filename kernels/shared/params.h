@@ -152,6 +152,11 @@ typedef struct CuComposite {
   int width, height;            // image size (px)
   int decoration_count;         // CuDecoration entries, one per closeup
   int overview_shift;           // the overview buffer is 1 / 2^shift of the image's size per axis (preview)
+  // The overview's window (data units) and LUT: the composite colours the
+  // overview's kept max values, so a change of colour alone casts nothing.
+  float window_lo, window_hi;
+  int lut;                      // CuLut
+  int pad_;
 } CuComposite;
 
 #endif

@@ -492,6 +492,25 @@ TEST(Frame, TextLayerRedrawsOnlyTheChangedRun) {
   EXPECT_EQ(layer.pixels(), rasterize_text(w, h, runs, segs));
 }
 
+// Keeps a 3D and a 2D closeup of the Figure-1 scene, apart, where they are
+// put (none where the scene lacks one kind).
+void two_closeups_apart(Scene& s) {
+  std::vector<Closeup> two;
+  for (const Closeup& c : s.closeups)
+    if (two.size() < 2 && (two.empty() || c.kind != two[0].kind)) two.push_back(c);
+  if (two.size() != 2) {
+    s.closeups.clear();
+    return;
+  }
+  for (size_t i = 0; i < 2; ++i) {
+    Closeup& c = two[i];
+    c.center_px = glm::dvec2(60.0 + 130.0 * double(i), 70.0);
+    if (c.kind == CloseupKind::Volume3D) c.radius_px = 36.0;
+    else c.size_px = glm::dvec2(64.0, 48.0);
+  }
+  s.closeups = two;
+}
+
 // A closeup moved by whole pixels is not cast again: the composite places
 // its cached image (closeup_atlas.h), and the frame equals a full render of
 // the same layout by a fresh renderer within 1/255. A change of its content
@@ -500,18 +519,8 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
   ClContext& cl = test_context();
   PhantomScene ps;
   Scene s = ps.scene;
-  // A 3D and a 2D closeup of the Figure-1 scene, apart, where they are put.
-  std::vector<Closeup> two;
-  for (const Closeup& c : s.closeups)
-    if (two.size() < 2 && (two.empty() || c.kind != two[0].kind)) two.push_back(c);
-  ASSERT_EQ(two.size(), 2u);
-  for (size_t i = 0; i < 2; ++i) {
-    Closeup& c = two[i];
-    c.center_px = glm::dvec2(60.0 + 130.0 * double(i), 70.0);
-    if (c.kind == CloseupKind::Volume3D) c.radius_px = 36.0;
-    else c.size_px = glm::dvec2(64.0, 48.0);
-  }
-  s.closeups = two;
+  two_closeups_apart(s);
+  ASSERT_EQ(s.closeups.size(), 2u);
   FrameOptions fo;
   fo.run_layout = false;
   FrameRenderer fr(cl);
@@ -543,17 +552,8 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
   ClContext& cl = test_context();
   PhantomScene ps;
   Scene s = ps.scene;
-  std::vector<Closeup> two;
-  for (const Closeup& c : s.closeups)
-    if (two.size() < 2 && (two.empty() || c.kind != two[0].kind)) two.push_back(c);
-  ASSERT_EQ(two.size(), 2u);
-  for (size_t i = 0; i < 2; ++i) {
-    Closeup& c = two[i];
-    c.center_px = glm::dvec2(60.0 + 130.0 * double(i), 70.0);
-    if (c.kind == CloseupKind::Volume3D) c.radius_px = 36.0;
-    else c.size_px = glm::dvec2(64.0, 48.0);
-  }
-  s.closeups = two;
+  two_closeups_apart(s);
+  ASSERT_EQ(s.closeups.size(), 2u);
   FrameOptions fo;
   fo.run_layout = false;
   FrameRenderer fr(cl);

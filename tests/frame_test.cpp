@@ -551,41 +551,45 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
 TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
   ClContext& cl = test_context();
   PhantomScene ps;
-  Scene s = ps.scene;
-  two_closeups_apart(s);
-  ASSERT_EQ(s.closeups.size(), 2u);
-  FrameOptions fo;
-  fo.run_layout = false;
-  FrameRenderer fr(cl);
-  fr.render(s, ps.vols, fo);
-  for (Closeup& c : s.closeups) c.size_mm *= 0.8;  // magnified, both: new content
-  FrameOptions moving = fo;
-  moving.preview_closeups = true;
-  const Frame preview = fr.render(s, ps.vols, moving);
-  EXPECT_EQ(preview.timings.preview_closeups, 2);
-  const Frame refined = fr.render(s, ps.vols, fo);
-  EXPECT_EQ(refined.timings.preview_closeups, 0);
-  EXPECT_GT(preview.timings.closeup_tiles, 0u);
-  EXPECT_LT(preview.timings.closeup_tiles * 2, refined.timings.closeup_tiles);
-  FrameRenderer fresh(cl);
-  const Frame want = fresh.render(s, ps.vols, fo);
-  ASSERT_EQ(refined.rgba.size(), want.rgba.size());
-  int worst = 0;
-  double preview_err = 0;
-  for (size_t p = 0; p < want.rgba.size(); ++p) {
-    worst = std::max(worst, std::abs(int(refined.rgba[p]) - int(want.rgba[p])));
-    preview_err += std::abs(int(preview.rgba[p]) - int(want.rgba[p]));
+  // The context's packet, one ray per work-item (GPUs) and 16 (AVX-512).
+  for (int packet : {0, 1, 16}) {
+    SCOPED_TRACE("packet " + std::to_string(packet));
+    Scene s = ps.scene;
+    two_closeups_apart(s);
+    ASSERT_EQ(s.closeups.size(), 2u);
+    FrameOptions fo;
+    fo.run_layout = false;
+    FrameRenderer fr(cl, false, packet);
+    fr.render(s, ps.vols, fo);
+    for (Closeup& c : s.closeups) c.size_mm *= 0.8;  // magnified, both: new content
+    FrameOptions moving = fo;
+    moving.preview_closeups = true;
+    const Frame preview = fr.render(s, ps.vols, moving);
+    EXPECT_EQ(preview.timings.preview_closeups, 2);
+    const Frame refined = fr.render(s, ps.vols, fo);
+    EXPECT_EQ(refined.timings.preview_closeups, 0);
+    EXPECT_GT(preview.timings.closeup_tiles, 0u);
+    EXPECT_LT(preview.timings.closeup_tiles * 2, refined.timings.closeup_tiles);
+    FrameRenderer fresh(cl, false, packet);
+    const Frame want = fresh.render(s, ps.vols, fo);
+    ASSERT_EQ(refined.rgba.size(), want.rgba.size());
+    int worst = 0;
+    double preview_err = 0;
+    for (size_t p = 0; p < want.rgba.size(); ++p) {
+      worst = std::max(worst, std::abs(int(refined.rgba[p]) - int(want.rgba[p])));
+      preview_err += std::abs(int(preview.rgba[p]) - int(want.rgba[p]));
+    }
+    EXPECT_LE(worst, 1);
+    EXPECT_EQ(refined.ids, want.ids);
+    // The preview shows the same closeups, interpolated: near the full
+    // render on average (a mean of a few levels), yet not identical to it.
+    preview_err /= double(want.rgba.size());
+    EXPECT_GT(preview_err, 0.0);
+    EXPECT_LT(preview_err, 4.0);
+    // Resting again: nothing left to refine.
+    const Frame rest = fr.render(s, ps.vols, fo);
+    EXPECT_EQ(rest.timings.closeup_tiles, 0u);
   }
-  EXPECT_LE(worst, 1);
-  EXPECT_EQ(refined.ids, want.ids);
-  // The preview shows the same closeups, interpolated: near the full
-  // render on average (a mean of a few levels), yet not identical to it.
-  preview_err /= double(want.rgba.size());
-  EXPECT_GT(preview_err, 0.0);
-  EXPECT_LT(preview_err, 4.0);
-  // Resting again: nothing left to refine.
-  const Frame rest = fr.render(s, ps.vols, fo);
-  EXPECT_EQ(rest.timings.closeup_tiles, 0u);
 }
 
 // A change of colour alone casts nothing: the overview's window raised (or

@@ -6,13 +6,44 @@
 
 #include "shared/params.h"
 #include "shared/decorations.h"
+#include "shared/lut.h"
 
 float sd_outline(float4 o, int circle, float px, float py) {
   return circle ? sd_circle(px, py, o.x, o.y, o.z) : sd_box(px, py, o.x, o.y, o.z, o.w);
 }
 
+// A closeup cast as a preview (placement CU_PLACEMENT_PREVIEW) holds its
+// colours at every second pixel on each axis: pixel (x, y) interpolates
+// bilinearly between the four cast pixels around it that show the same
+// closeup (weights renormalised over those).
+float3 preview_colour(__global const float4* closeups, __global const int* ids, int W, int H, int x, int y, int id) {
+  const int x0 = x & ~1, y0 = y & ~1;
+  const float fx = 0.5f * (float)(x - x0), fy = 0.5f * (float)(y - y0);
+  float3 sum = (float3)(0.0f);
+  float wsum = 0.0f;
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const int sx = x0 + 2 * i, sy = y0 + 2 * j;
+      if (sx >= W || sy >= H || ids[sy * W + sx] != id) continue;
+      const float w = (i ? fx : 1.0f - fx) * (j ? fy : 1.0f - fy);
+      if (w <= 0.0f) continue;
+      sum += w * closeups[sy * W + sx].xyz;
+      wsum += w;
+    }
+  if (wsum > 0.0f) return sum / wsum;
+  // No cast neighbour of this closeup (a sliver at its edge): the nearest
+  // cast pixel of it within the block's neighbourhood.
+  for (int dy = -2; dy <= 2; dy += 2)
+    for (int dx = -2; dx <= 2; dx += 2) {
+      const int sx = x0 + dx, sy = y0 + dy;
+      if (sx >= 0 && sy >= 0 && sx < W && sy < H && ids[sy * W + sx] == id) return closeups[sy * W + sx].xyz;
+    }
+  return closeups[y * W + x].xyz;
+}
+
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
-                        __global const uchar4* overview, __global const int* ids,
+                        __global const uchar4* overview, __global const float* overview_values,
+                        __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
                         __global const int4* placement, __global const float4* atlas,
                         __write_only image2d_t out) {
@@ -27,9 +58,15 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   //    rotates it is cast at a reduced resolution (overview_shift), each of
   //    its pixels covering a 2^shift-pixel square block.
   const int s = comp.overview_shift, ow = (comp.width + (1 << s) - 1) >> s;
-  const uchar4 ov = overview[(y >> s) * ow + (x >> s)];
-  const float oa = (float)ov.w / 255.0f;
-  float3 rgb = mix(comp.background.xyz, convert_float3(ov.xyz) / 255.0f, oa);
+  //    Its colour is the window and LUT applied here to the cast's max
+  //    value (alpha from the cast: 0 where the ray missed; a NaN value
+  //    where every sample lay below the cast's floor, the window's low
+  //    end), quantised to 8 bits as the cast's own colours are.
+  const int oi = (y >> s) * ow + (x >> s);
+  const float oa = (float)overview[oi].w / 255.0f;
+  const float ov = overview_values[oi];
+  const float3 orgb = lut_rgb(comp.lut, isnan(ov) ? 0.0f : window_unit(ov, comp.window_lo, comp.window_hi));
+  float3 rgb = mix(comp.background.xyz, convert_float3(convert_uchar3_sat_rte(orgb * 255.0f)) / 255.0f, oa);
 
   // 2. Shadows (soft: alpha falls linearly across the visible band).
   for (int i = 0; i < n; ++i) {
@@ -63,7 +100,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     const int4 pl = placement[id];
     const int ax = x - pl.y, ay = y - pl.z, aw = pl.w & 0xFFFF, ah = pl.w >> 16;
     const float3 c = pl.x >= 0 && ax >= 0 && ay >= 0 && ax < aw && ay < ah ? atlas[pl.x + ay * aw + ax].xyz
-                                                                          : closeups[o].xyz;
+                     : pl.x == CU_PLACEMENT_PREVIEW ? preview_colour(closeups, ids, comp.width, comp.height, x, y, id)
+                                                    : closeups[o].xyz;
     rgb = mix(rgb, c, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).

@@ -161,7 +161,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   layout_pass(scene, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
   mark = device_now();
-  closeups_pass(scene, vols, f);
+  closeups_pass(scene, vols, opt, f);
   f.stats.closeups = cost_since(mark);
   const auto t_comp = Clock::now();
   mark = device_now();
@@ -272,9 +272,22 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   DirtyKey k;
   k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
-  k.add(req.volume).add(req.step).add(int(req.mip)).add(req.window).add(req.lut);
-  // A raw cast serves a colour-only frame too.
-  if (k.str() == keys_.overview && (overview_raw_ || !req.raw)) return;
+  k.add(req.volume).add(req.step).add(int(req.mip));
+  // The window and the LUT are applied by the composite to the kept max
+  // values: a change of colour alone casts nothing, unless the window's low
+  // end falls below the cast's floor (values below it were not cast). A
+  // raw cast serves a colour-only frame too.
+  const double floor = overview_raw_ ? -std::numeric_limits<double>::infinity() : cast_request_.window.x;
+  if (k.str() == keys_.overview && (overview_raw_ || !req.raw) && req.window.x >= floor) {
+    if (req.window != overview_window_ || req.lut != overview_lut_) {
+      overview_window_ = req.window;
+      overview_lut_ = req.lut;
+      f.timings.overview_recoloured = true;
+      dirty_all(W, H);
+      if (cast_shift_ == 0 && overview_image_.value.size() == size_t(W) * H) update_foreground(req.window);
+    }
+    return;
+  }
   const auto t0 = Clock::now();
   overview_.run(cam, *device_, req);
   cast_camera_ = cam;
@@ -293,14 +306,20 @@ void FrameRenderer::overview_pass(const Scene& scene, const SceneVolumes& vols, 
   f.timings.overview_cast = true;
   f.timings.overview_shift = shift;
   keys_.overview = k.str();
+  overview_window_ = req.window;
+  overview_lut_ = req.lut;
   ++runs_.overview;
   dirty_all(W, H);
   // A preview keeps the foreground (and so the layout) of the last full cast.
   if (shift > 0) return;
+  update_foreground(req.window);
+}
+
+void FrameRenderer::update_foreground(glm::dvec2 window) {
   // Foreground: rays that met the volume and show more than the window's
   // floor: the body, not the volume's box.
-  std::vector<uint8_t> fg(size_t(W) * H, 0);
-  const double lo = req.window.x + 0.02 * (req.window.y - req.window.x);
+  std::vector<uint8_t> fg(overview_image_.value.size(), 0);
+  const double lo = window.x + 0.02 * (window.y - window.x);
   for (size_t i = 0; i < fg.size(); ++i) fg[i] = overview_image_.value[i] > lo ? 255 : 0;
   if (fg != foreground_) {
     foreground_ = std::move(fg);
@@ -386,6 +405,19 @@ bool complete(const CuCloseup& c, int id, const std::vector<int>& ids, int width
   return true;
 }
 
+// The tiles of the grid reduced 2^shift times per axis that cover `tiles`
+// (full-size tiles), each once.
+std::vector<cl_int2> reduced_tiles(const std::vector<cl_int2>& tiles, int shift) {
+  std::vector<cl_int2> out;
+  for (const cl_int2& t : tiles) {
+    const cl_int2 r{{t.s[0] >> shift, t.s[1] >> shift}};
+    bool seen = false;
+    for (const cl_int2& o : out) seen = seen || (o.s[0] == r.s[0] && o.s[1] == r.s[1]);
+    if (!seen) out.push_back(r);
+  }
+  return out;
+}
+
 }  // namespace
 
 // The content key of every closeup: its parameter-buffer entry without its
@@ -419,7 +451,7 @@ std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup
 // instead (closeup_atlas.h). A closeup that moved or changed re-runs the
 // IDs of the tiles its old and new screen domain touch; of those tiles,
 // only the ones showing a closeup with no cached image are cast.
-void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, Frame& f) {
+void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
@@ -442,7 +474,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   }
   atlas_.begin_frame(frame_pixels);
   std::vector<cl_int4> placement(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
-  std::vector<bool> placed(cus.size(), false);
+  std::vector<bool> placed(cus.size(), false), preview(cus.size(), false);
   for (size_t i = 0; i < cus.size(); ++i) {
     const Box b = box_of(cus[i]);
     const CloseupAtlas::Slot* s = atlas_.find(keys[i]);
@@ -454,15 +486,18 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   all.add(W).add(H);
   const bool full = all.str() != keys_.closeups;
   std::vector<cl_int2> id_tiles;
+  std::vector<bool> changed;  // per closeup: changed, moved or uncached since the last frame
   if (!full) {
     // The tiles of every closeup that changed, moved, was added or removed,
     // or is no longer cached: where it was and where it is now.
     std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
+    changed.assign(cus.size(), false);
     for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
       const bool now = i < keys.size(), before = i < closeup_keys_.size();
       if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
           cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
         continue;
+      if (now) changed[i] = true;
       if (before) mark_tiles(cast_closeups_[i], W, H, mark);
       if (now) mark_tiles(cus[i], W, H, mark);
     }
@@ -491,12 +526,23 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
       if (cast) colour_tiles.push_back(t);
       dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
     }
-    closeups_.run_colours(*device_, colour_tiles);
+    if (opt.preview_closeups) {
+      // A preview: the reduced grid's tiles over these, every unplaced
+      // closeup marked for the composite's interpolation.
+      colour_tiles = reduced_tiles(colour_tiles, kPreviewShift);
+      for (size_t i = 0; i < cus.size(); ++i)
+        if (changed[i] && !placed[i]) {
+          preview[i] = true;
+          placement[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
+          ++f.timings.preview_closeups;
+        }
+    }
+    closeups_.run_colours(*device_, colour_tiles, opt.preview_closeups ? kPreviewShift : 0);
   }
   // Every pixel showing a closeup with no cached image now holds its
   // colours: keep those closeups' images that are whole.
   for (size_t i = 0; i < cus.size(); ++i) {
-    if (placed[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
+    if (placed[i] || preview[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
     const Box b = box_of(cus[i]);
     atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
   }
@@ -506,6 +552,10 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   f.timings.closeup_tiles = closeups_.tile_count();
   keys_.closeups = all.str();
   closeup_keys_ = keys;
+  // A preview's closeup is not what its key says: the next full frame
+  // casts it again (the refine).
+  for (size_t i = 0; i < cus.size(); ++i)
+    if (preview[i]) closeup_keys_[i] += "|preview";
   cast_closeups_ = std::move(cus);
   placed_ = std::move(placed);
   ++runs_.closeups;
@@ -612,7 +662,7 @@ void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, cons
 void FrameRenderer::composite_pass(Frame& f) {
   const int W = f.camera.width, H = f.camera.height;
   DirtyKey k;
-  k.add(W).add(H).add(light_background_).add(cast_shift_);
+  k.add(W).add(H).add(light_background_).add(cast_shift_).add(overview_window_).add(overview_lut_);
   k.add(runs_.overview).add(runs_.closeups).add(runs_.decorations).add(runs_.text);
   if (k.str() != keys_.composite) {
     const decoration_style::Palette& pal = palette(light_background_);
@@ -621,6 +671,9 @@ void FrameRenderer::composite_pass(Frame& f) {
     comp.height = H;
     comp.decoration_count = decoration_count_;
     comp.overview_shift = cast_shift_;
+    comp.window_lo = float(overview_window_.x);
+    comp.window_hi = float(overview_window_.y);
+    comp.lut = int(overview_lut_);
     comp.background = pal.background;
     comp.fan_rgba = pal.fan;
     comp.text_rgba = decoration_style::kTextRgba;
@@ -644,9 +697,8 @@ void FrameRenderer::composite_pass(Frame& f) {
       if (c.x1 > c.x0 && c.y1 > c.y0) rects.push_back(c);
     }
     dirty_ = Region{};
-    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), closeups_.ids(), closeups_.rgba(), text_,
-             placement_.mem(), atlas_.buffer(),
-             out_);
+    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), overview_.value_buffer(), closeups_.ids(),
+             closeups_.rgba(), text_, placement_.mem(), atlas_.buffer(), out_);
     if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
       for (const Rect& r : rects) {

@@ -1,5 +1,6 @@
 // closeup-bench layout: quality figures and time of the force layout for the
-// demo scene and for synthetic body scenes of 16 and 32 closeups, the
+// demo scene and for synthetic body scenes of 16 and 32 closeups (these
+// also without the fan-order repair), the
 // coherence when one closeup is added, and the time of a full layout and of
 // one drag step against the number of closeups (16 to 256), with fitted
 // power laws.
@@ -109,6 +110,13 @@ int bench_layout(const Options& opt) {
     const layout::Result full = layout::run_layout(sc.input);
     const layout::Quality q = layout::measure(full, opt.size, opt.size, sc.alpha.data(), 128);
     print_row(n == 16 ? "body-16" : "body-32", size_t(n), q, disp, csv);
+    // The same scene without the fan-order repair, for comparison.
+    layout::Input unordered = sc.input;
+    unordered.params.fan_order = false;
+    const layout::Result plain = layout::run_layout(unordered);
+    const layout::Quality qp = layout::measure(plain, opt.size, opt.size, sc.alpha.data(), 128);
+    std::printf("%-14s without fan order: crossing fans %2d  anchor mean %6.1f px  layout %7.1f ms\n",
+                n == 16 ? "body-16" : "body-32", qp.crossing_fans, qp.mean_anchor_distance_px, qp.layout_ms);
     body_labels(n == 16 ? "body-16" : "body-32", sc, full, opt.size);
   }
   // Cost against the number of closeups: body scenes of n closeups, the

@@ -5,6 +5,7 @@ add_library(closeup_layout STATIC
   layout.cpp
   neighbour_grid.cpp
   fan.cpp
+  fan_order.cpp
   shadow.cpp
   labels.cpp
   quality.cpp

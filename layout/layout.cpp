@@ -19,6 +19,7 @@
 
 #include <box2d/box2d.h>
 
+#include "layout/fan_order.h"
 #include "layout/layout_internal.h"
 #include "layout/neighbour_grid.h"
 
@@ -29,6 +30,7 @@ namespace {
 constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
 constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
+constexpr int kOrderRounds = 3;     // fan-order repair rounds (swap, settle again) of a fresh layout
 
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);
@@ -285,6 +287,48 @@ glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::ve
     f += p.c_a * diag * items[j].importance * taper * (d / len);
   }
   return f;
+}
+
+// Fan order: in a fresh layout, closeups whose fans cross swap places when
+// that lowers the number of crossing pairs (fan_order.h), and the physics
+// settles again from the swapped order; kept only where the settled result
+// crosses less than before, for at most kOrderRounds rounds. Only closeups
+// that had no position take part, so a re-layout of a laid-out scene keeps
+// its order (coherence).
+template <class ToWorld, class Simulate, class ReadBack>
+void uncross_new_fans(const std::vector<Item>& given, const std::vector<Item>& items, std::vector<Outline>& o,
+                      const std::vector<b2Body*>& body, ToWorld to_world, Simulate& simulate,
+                      ReadBack& read_back, int steps, Result& res) {
+  const std::size_t n = o.size();
+  std::vector<bool> swappable(n);
+  std::vector<glm::dvec2> anchors(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    swappable[i] = !items[i].pinned && !given[i].has_position;
+    anchors[i] = items[i].anchor_px;
+  }
+  auto place_bodies = [&] {
+    for (std::size_t i = 0; i < n; ++i)
+      if (!items[i].pinned) {
+        body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
+        body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+        body[i]->SetAwake(true);
+      }
+  };
+  for (int round = 0; round < kOrderRounds; ++round) {
+    const std::vector<Outline> settled = o;
+    const bool was_settled = res.settled;
+    const int before = detail::crossing_pairs(o, anchors);
+    if (before == 0 || detail::uncross_fans(o, anchors, swappable, 4 * int(n)) == 0) return;
+    place_bodies();
+    res.settled = simulate(steps, steps / 2);
+    read_back();
+    if (detail::crossing_pairs(o, anchors) >= before) {
+      o = settled;
+      res.settled = was_settled;
+      place_bodies();
+      return;
+    }
+  }
 }
 
 // Pushes overlapping pairs apart in double precision, then shrinks the
@@ -735,15 +779,20 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     const bool dragging = sweep_total > 0;
     const int budget = dragging ? std::min(p.max_steps, sweep_total + kDragSteps) : p.max_steps;
     res.settled = simulate(budget, p.cool_after_steps);
-    for (std::size_t i = 0; i < n; ++i)
-      if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+    auto read_back = [&] {
+      for (std::size_t i = 0; i < n; ++i)
+        if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+    };
+    read_back();
+    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
+    if (!dragging && p.fan_order)
+      uncross_new_fans(in.items, items, o, body, to_world, simulate, read_back, relief_steps / 2, res);
     // Jams: where closeups are squeezed between the borders and each other,
     // Box2D settles with them pressed deep into one another. Shrink the less
     // important closeup of each such pair (most important last) and let the
     // physics go on, so the layout it ends with is one it can hold and a
     // re-layout from it stays put.
     const double jam_px = 0.04 / k;  // 8 Box2D slops: ~1 px at 1024 px
-    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
     for (int relief = 0; relief < p.max_reliefs; ++relief) {
       std::vector<bool> shrink(n, false);
       bool any = false;
@@ -763,8 +812,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
           shape_body(i);
         }
       res.settled = simulate(relief_steps, relief_steps / 2);
-      for (std::size_t i = 0; i < n; ++i)
-        if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
+      read_back();
     }
   } else {
     res.settled = true;

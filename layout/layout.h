@@ -27,9 +27,12 @@
 //             anchor_taper_radii of the anchor),
 //     until the kinetic energy stays below settle_energy or max_steps; after
 //     cool_after_steps the forces fade so that jitter dies out.
-//  4. Jams (pairs pressed more than ~1 px into each other): the less
+//  4. Fan order: closeups new to the layout whose fans cross swap places
+//     where that lowers the number of crossing pairs, and the physics
+//     settles again (kept only where that ends with fewer crossings).
+//  5. Jams (pairs pressed more than ~1 px into each other): the less
 //     important closeup shrinks by 8% and the physics goes on (max_reliefs).
-//  5. A double-precision separation pass pushes remaining overlaps apart
+//  6. A double-precision separation pass pushes remaining overlaps apart
 //     (less important closeups move more, pinned ones not) and, only if that
 //     cannot work, shrinks all unpinned closeups by a common factor. It
 //     ignores the silhouette: where space runs out, closeups may cover the
@@ -121,6 +124,10 @@ struct Params {
   // deep in one another are squeezed; the less important of each such pair
   // shrinks by 8% and the physics goes on, at most this many times.
   int max_reliefs = 8;
+
+  // Fan order: in a fresh layout, closeups (without a position) whose fans
+  // cross swap places when that lowers the crossings, and settle again.
+  bool fan_order = true;
 
   // Final separation: every pair ends at least this far apart, px.
   double separation_margin_px = 0.01;

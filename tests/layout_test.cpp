@@ -12,10 +12,15 @@
 
 #include <gtest/gtest.h>
 
+#include "host/frame/frame.h"
+#include "layout/fan.h"
+#include "layout/fan_order.h"
 #include "layout/layout.h"
 #include "layout/layout_session.h"
 #include "layout/quality.h"
 #include "layout/scenes.h"
+#include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 namespace closeup::layout {
 namespace {
@@ -151,7 +156,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0x60489faf0dca78ddull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x9445c5550c3c5abdull;
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);
@@ -442,6 +447,95 @@ TEST(LayoutQuality, FiguresOfAKnownLayout) {
   for (int i = 0; i < 3; ++i) before[i].id = after[i].id = i;
   after[1].center_px += glm::dvec2(3.0, 4.0);
   EXPECT_NEAR(mean_displacement(before, after), 5.0 / 3.0, 1e-12);
+}
+
+// Fan order (boundary labelling): leaders that cross are swapped apart.
+// Crossing fans (as drawn) measured with the fan order on body_scene(n, 7) at
+// 1024 px and on the demo scene at 512 px; the targets are 0, <= 2, 0
+// (not reached: the swap repair lowers body-32 from 41, body-16 stays at 13).
+constexpr int kBody16Crossings = 13;
+constexpr int kBody32Crossings = 36;
+constexpr int kDemoCrossings = 0;
+
+TEST(FanOrder, TwoCloseupsWithAnchorsLeftAndRightEndUpLeftAndRight) {
+  for (const bool body : {false, true}) {
+    Input in;
+    in.width = in.height = 512;
+    if (body)
+      for (int k = 0; k < 48; ++k) {
+        const double t = k * 2.0 * std::numbers::pi / 48.0;
+        in.overview_hull.push_back(glm::dvec2(256.0, 256.0) + glm::dvec2(110.0 * std::cos(t), 200.0 * std::sin(t)));
+      }
+    for (const double x : {200.0, 312.0}) {
+      Item it;
+      it.anchor_px = {x, 256.0 + (x < 256.0 ? 30.0 : -30.0)};
+      it.importance = 0.8;
+      in.items.push_back(it);
+    }
+    const Result r = run_layout(in);
+    expect_valid(in, r, "left/right");
+    EXPECT_LT(r.items[0].center_px.x, 256.0) << (body ? "with body" : "without body");
+    EXPECT_GT(r.items[1].center_px.x, 256.0) << (body ? "with body" : "without body");
+    EXPECT_EQ(measure(r, in.width, in.height).crossing_fans, 0);
+  }
+}
+
+TEST(FanOrder, ACrossingPairGetsSwapped) {
+  // Anchors left and right, closeups the other way round: both leaders run
+  // across the middle and cross; swapped, they do not.
+  std::vector<Outline> o(2);
+  o[0].shape = Shape::Circle;
+  o[0].radius_px = 40.0;
+  o[0].center_px = {450.0, 120.0};
+  o[1].shape = Shape::Rect;
+  o[1].half_px = {50.0, 30.0};
+  o[1].center_px = {60.0, 140.0};
+  const std::vector<glm::dvec2> anchors = {{150.0, 300.0}, {350.0, 300.0}};
+  ASSERT_EQ(detail::crossing_pairs(o, anchors), 1);
+  ASSERT_TRUE(fans_cross(fan_for(o[0], anchors[0]), fan_for(o[1], anchors[1])));
+  // Not swappable: nothing changes.
+  std::vector<Outline> kept = o;
+  EXPECT_EQ(detail::uncross_fans(kept, anchors, {true, false}, 10), 0);
+  EXPECT_EQ(kept[0].center_px, o[0].center_px);
+  EXPECT_EQ(kept[1].center_px, o[1].center_px);
+  // Swappable: the centres trade places, the sizes stay.
+  EXPECT_EQ(detail::uncross_fans(o, anchors, {true, true}, 10), 1);
+  EXPECT_EQ(o[0].center_px, glm::dvec2(60.0, 140.0));
+  EXPECT_EQ(o[1].center_px, glm::dvec2(450.0, 120.0));
+  EXPECT_EQ(o[0].radius_px, 40.0);
+  EXPECT_EQ(o[1].half_px, glm::dvec2(50.0, 30.0));
+  EXPECT_EQ(detail::crossing_pairs(o, anchors), 0);
+}
+
+TEST(FanOrder, BodySceneCrossingsAndCoherence) {
+  for (const int n : {16, 32}) {
+    const Scene s = body_scene(n, 7);
+    Input plain = s.input;
+    plain.params.fan_order = false;
+    const Result ordered = run_layout(s.input), unordered = run_layout(plain);
+    expect_valid(s.input, ordered, "body scene");
+    const int crossings = measure(ordered, s.input.width, s.input.height).crossing_fans;
+    const int before = measure(unordered, s.input.width, s.input.height).crossing_fans;
+    EXPECT_LE(crossings, before) << n << " closeups";
+    if (n == 32) {
+      EXPECT_LT(crossings, before) << "the repair uncrosses some of body-32's fans";
+    }
+    EXPECT_LE(crossings, n == 16 ? kBody16Crossings : kBody32Crossings) << n << " closeups";
+    // An unchanged re-layout from these positions keeps the order.
+    Input again = s.input;
+    again.items = ordered.items;
+    const Result re = run_layout(again);
+    EXPECT_LE(mean_displacement(ordered.items, re.items), 2.0) << n << " closeups";
+    EXPECT_LE(measure(re, s.input.width, s.input.height).crossing_fans, crossings) << n << " closeups";
+  }
+}
+
+TEST(FanOrder, DemoSceneCrossings) {
+  ClContext& cl = test_context();
+  PhantomScene ps(512, 512);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  EXPECT_LE(f.quality.crossing_fans, kDemoCrossings) << f.quality.crossing_fans;
 }
 
 }  // namespace

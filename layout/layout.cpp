@@ -30,7 +30,7 @@ namespace {
 constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
 constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
-constexpr int kOrderRounds = 3;     // fan-order repair rounds (swap, settle again) of a fresh layout
+constexpr int kOrderRounds = 1;     // fan-order repair rounds (swap, settle again) of a fresh layout: later rounds rarely helped
 
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);

@@ -156,7 +156,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0x9445c5550c3c5abdull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x9a1f4cbdd3287705ull;
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);

@@ -1,5 +1,5 @@
 // Closeup pass: every closeup, 2D and 3D, in one dispatch over the
-// CU_TILE x CU_TILE tiles they cover (DESIGN.md "One frame", step 2). Each work-item reads its
+// CU_TILE x CU_TILE tiles they cover (docs/design.md "One frame", step 2). Each work-item reads its
 // pixel's closeup ID, fetches that closeup's parameters from the one
 // parameter buffer, builds its ray (3D: through the spherical volume domain,
 // analytically) or slice point (2D), and runs the closeup's style on its

@@ -1,4 +1,4 @@
-// Composite pass (DESIGN.md "One frame", step 3): overview, shadows, fans,
+// Composite pass (docs/design.md "One frame", step 3): overview, shadows, fans,
 // closeup content, borders, anchor markers and text, in that order, each
 // shape evaluated analytically per pixel from the parameter buffer with a
 // one-pixel anti-aliased edge. Writes an RGBA8 image2d_t: the exported

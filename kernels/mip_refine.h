@@ -1,4 +1,4 @@
-// Refined and exact MIP in packets (DESIGN.md "Accuracy"): the maximum of
+// Refined and exact MIP in packets (docs/design.md "Accuracy"): the maximum of
 // the trilinear interpolant along each ray, not of samples. Inside one
 // trilinear cell the interpolant along a ray is a cubic in t, so its maximum
 // over the ray's stretch in the cell lies at an end of the stretch or at a
@@ -10,7 +10,7 @@
 // is then below the exact one by at most that). Bricks whose max cannot are
 // crossed in one step; neither skip changes a result.
 //
-// Cells along one axis (the clamped sampling of DESIGN.md): region r = -1
+// Cells along one axis (the clamped sampling of docs/design.md): region r = -1
 // is the border half-voxel below voxel 0, r = 0 .. n-2 the cell [r, r + 1],
 // r = n - 1 the border half-voxel above voxel n - 1; in a border region the
 // coordinate is constant. OpenCL C only.

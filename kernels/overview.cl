@@ -1,5 +1,5 @@
 // Overview pass: MIP of one volume with volume-coordinate output
-// (DESIGN.md "One frame", step 1). One work-item casts a packet of
+// (docs/design.md "One frame", step 1). One work-item casts a packet of
 // PACKET_W x PACKET_H rays in lockstep with vector types: PoCL does not
 // vectorise a data-dependent ray loop across work-items, so on CPUs the
 // packet is what fills the SIMD lanes. PACKET=1 (GPUs) is one ray per item.
@@ -10,7 +10,7 @@
 // the window's low end (skip_floor), which changes only values below it.
 // A ray whose max reaches the volume's own max stops there (done_at).
 //
-// MIP_MODE (DESIGN.md "Accuracy"): 0 sampled, the max of the samples;
+// MIP_MODE (docs/design.md "Accuracy"): 0 sampled, the max of the samples;
 // 1 the max of the trilinear interpolant, from the cells each ray crosses
 // (mip_refine.h): exact, or within refine_tolerance of it (refined).
 // Rays whose chord holds no lattice sample count as misses in every mode.

@@ -1,4 +1,4 @@
-// Text placement (DESIGN.md gives it to layout/): where each closeup's label
+// Text placement (docs/design.md gives it to layout/): where each closeup's label
 // box goes. A label sits in free space touching its closeup: below it, else
 // above, right or left of it, first centred on that side, then slid along
 // it; free means inside the image and covering neither the overview's
@@ -11,7 +11,7 @@
 // (text over text is unreadable). Plain geometry: the caller measures the
 // text, this only places boxes.
 //
-// Units: px, x right, y down (DESIGN.md); a label box is the axis-aligned
+// Units: px, x right, y down (docs/design.md); a label box is the axis-aligned
 // rectangle [origin, origin + size).
 #pragma once
 

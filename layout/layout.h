@@ -3,7 +3,7 @@
 // their anchors, without overlaps. Box2D runs it; none of its types appear
 // here. Plain structs in, plain structs out.
 //
-// Units: pixels (px), x right, y down, as in DESIGN.md; time in seconds of
+// Units: pixels (px), x right, y down, as in docs/design.md; time in seconds of
 // simulated time (the physics' fixed step), not wall-clock.
 //
 // The model, step by step (run_layout):

@@ -1,4 +1,4 @@
-// host/scene/camera.h against DESIGN.md "Overview camera": the named views'
+// host/scene/camera.h against docs/design.md "Overview camera": the named views'
 // table, the azimuth and elevation rules, the centre and field-of-view
 // defaults and the pixel ray, each written out from the text.
 #include <gtest/gtest.h>
@@ -32,7 +32,7 @@ Volume box_volume() {
 const glm::dvec3 kBoxCenter(14, 6.5, 14.25);
 const double kBoxDiagonal = std::sqrt(20.0 * 20 + 20 * 20 + 15 * 15);
 
-// DESIGN.md's table, with "image right is" as a vector: right = forward x up.
+// docs/design.md's table, with "image right is" as a vector: right = forward x up.
 TEST(Camera, NamedViewsFollowTheDesignTable) {
   const struct {
     View v;

@@ -437,7 +437,7 @@ TEST_F(Cli, RenderOverviewWritesImageAndRawOutputs) {
   ASSERT_EQ(c, 3);
   ASSERT_EQ(pos.size(), size_t(W) * H * 3);
 
-  // Anterior view (DESIGN.md): forward (0,-1,0), up (0,0,1), right (-1,0,0),
+  // Anterior view (docs/design.md): forward (0,-1,0), up (0,0,1), right (-1,0,0),
   // centred on the box; a ray hits the box when its (x, z) lies inside it.
   const double s = fov / W;
   const glm::dvec3 ctr = box.center();

@@ -1,4 +1,4 @@
-// host/scene/closeup_geometry.h against DESIGN.md ("3D closeup", "2D
+// host/scene/closeup_geometry.h against docs/design.md ("3D closeup", "2D
 // closeup"): expected axes are written out from the text, in double
 // precision, never computed by the code under test.
 #include <gtest/gtest.h>
@@ -19,7 +19,7 @@ void expect_vec(glm::dvec3 got, glm::dvec3 want, const std::string& what) {
                                                   << ") want (" << want.x << ", " << want.y << ", " << want.z << ")";
 }
 
-// DESIGN.md's table: right and up of each preset; the preset's normal axis
+// docs/design.md's table: right and up of each preset; the preset's normal axis
 // (axial z, coronal y, sagittal x) is perpendicular to both.
 struct Preset {
   Alignment a;

@@ -65,7 +65,7 @@ double angle_deg(const glm::dvec3& a, const glm::dvec3& b) {
 
 }  // namespace
 
-// DESIGN.md's table of named views: "image right is ..." names the right
+// docs/design.md's table of named views: "image right is ..." names the right
 // edge; every view but superior/inferior has the head at the top.
 TEST(Orientation, NamedViewMarkersFollowTheDesignTable) {
   struct Row {

@@ -131,7 +131,7 @@ TEST(Overview, MatchesDoublePrecisionReferenceOnRandomCameras) {
 }
 
 // The camera conventions: host/scene/camera.cpp against the reference's own
-// derivation, and the DESIGN.md table's "image right is".
+// derivation, and the docs/design.md table's "image right is".
 TEST(Overview, CameraMatchesConventions) {
   const Volume vol = ball_volume(8, 1.0, 2.0, 1.0f);
   // right = forward x up: "left" (forward +x, up +z) has image right

@@ -354,7 +354,7 @@ TEST(Phantom, MrGridIsRotatedAndShowsTheSamePatient) {
 }
 
 TEST(Phantom, PatientRightIsWorldPlusX) {
-  // DESIGN.md: world is RAS+, +x patient right; the anterior view looks
+  // docs/design.md: world is RAS+, +x patient right; the anterior view looks
   // along (0,-1,0) with up (0,0,1), so image right = forward x up is
   // patient left and the liver (patient right) shows on the image left.
   const glm::dvec3 liver = organ("liver"), heart = organ("heart");

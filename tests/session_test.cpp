@@ -673,7 +673,7 @@ TEST(SessionDefaults, GivenNormalMayRestateTheDerivedOne) {
   expect_vec_near(s.closeups[0].normal, {0, 1, 0}, kTol, "normal");
 }
 
-// overview_rotation against DESIGN.md's formulas worked by hand.
+// overview_rotation against docs/design.md's formulas worked by hand.
 TEST(Scene, OverviewRotationFollowsAzimuthAndElevation) {
   auto rot = [](const glm::dvec4& q, glm::dvec3 v) {
     const glm::dvec3 qv(q.y, q.z, q.w);

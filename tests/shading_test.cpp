@@ -201,7 +201,7 @@ TEST(Shading, ALinearRampIsLitByTheBlinnPhongFactorOfItsGradient) {
   plain.shading = ShadingParams{};  // off
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, 0.2, 0.4, -0.1));
   const Closeup cu = closeup_3d(Style3D::Dvr, glm::dvec3(0.5, -0.5, 0.3), 18, 14, glm::dvec2(16, 16), q);
-  // The camera's forward: the quaternion's -Z column (DESIGN.md "3D closeup").
+  // The camera's forward: the quaternion's -Z column (docs/design.md "3D closeup").
   const double w = q.x, x = q.y, y = q.z, z = q.w;
   const glm::dvec3 forward = -glm::dvec3(2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
   const double ndv = std::fabs(glm::dot(gdir, forward));

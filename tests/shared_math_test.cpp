@@ -1,6 +1,6 @@
 // The pure functions of kernels/shared (ray.h, lut.h, decorations.h,
 // closeup_ray.h, shading.h's powers), compiled as C++ exactly as the kernels compile them, against
-// double-precision formulas written here from DESIGN.md and the headers'
+// double-precision formulas written here from docs/design.md and the headers'
 // stated contracts. The references never call the code under test.
 //
 // Tolerances: the functions run in float (relative rounding 2^-24, about
@@ -40,7 +40,7 @@ dvec3 d3(float3 v) { return dvec3(v.x, v.y, v.z); }
 
 // --- ray.h -----------------------------------------------------------------
 
-// DESIGN.md "Overview camera": pixel (px, py) is the ray through
+// docs/design.md "Overview camera": pixel (px, py) is the ray through
 // c + right (px + 0.5 - W/2) s + up (H/2 - py - 0.5) s.
 TEST(SharedMath, ImagePlanePointIsTheDesignsPixelCentre) {
   const dvec3 c(12.5, -40.0, 7.25), right(-1, 0, 0), up(0, 0, 1);
@@ -110,7 +110,7 @@ TEST(SharedMath, ClipSlabNarrowsToTheSlabAndHandlesRaysParallelToIt) {
   }
 }
 
-// Ray against the index box [-0.5, n - 0.5]^3 (DESIGN.md "A volume").
+// Ray against the index box [-0.5, n - 0.5]^3 (docs/design.md "A volume").
 TEST(SharedMath, RayIndexBoxMatchesTheBoxInDouble) {
   const int nx = 20, ny = 12, nz = 33;
   const double lo = -0.5, hi[3] = {nx - 0.5, ny - 0.5, nz - 0.5};
@@ -404,7 +404,7 @@ TEST(SharedMath, CoverageRampsAcrossOnePixelAboutTheOutline) {
 
 // --- closeup_ray.h ---------------------------------------------------------
 
-// DESIGN.md "3D closeup": dx = px + 0.5 - cx, dy_up = cy - (py + 0.5).
+// docs/design.md "3D closeup": dx = px + 0.5 - cx, dy_up = cy - (py + 0.5).
 TEST(SharedMath, CloseupPixelOffsetIsFromTheScreenCentreWithYUp) {
   for (const auto& [cx, cy] : {std::pair{100.0, 80.0}, {37.25, 411.5}})
     for (const auto& [px, py] : {std::pair{0, 0}, {99, 79}, {100, 80}, {37, 411}, {1023, 767}}) {

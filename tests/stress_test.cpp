@@ -1,7 +1,7 @@
 // Numerical stress suite (issue 11 item 5): the overview and closeup
 // kernels on PoCL at the edges of their input space, each case checked
 // against the double-precision reference (tests/reference, written from
-// DESIGN.md independently of the camera code and the kernels) or a closed
+// docs/design.md independently of the camera code and the kernels) or a closed
 // form, and never NaN or Inf where a ray hits the data. Cases already
 // covered elsewhere are not repeated: axis-aligned rays, face-plane rays,
 // 1-voxel-thick and constant volumes and NaN/Inf voxels (overview_test),

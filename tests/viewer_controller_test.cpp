@@ -189,7 +189,7 @@ TEST(ViewerController, DoubleClickOnHotSpotAddsCloseupAtTheMaxPosition) {
 // Double-click inside a 3D MIP closeup (the PET bladder closeup, off its
 // centre): its volume domain moves to the max sample of that pixel's ray,
 // checked against the ray and the max of the PET along it, both computed
-// here in double precision from DESIGN.md's 3D closeup ray.
+// here in double precision from docs/design.md's 3D closeup ray.
 TEST(ViewerController, DoubleClickInside3DCloseupRecentresItsVolumeDomain) {
   Viewer v(world().scene());
   const int b = 6;  // the demo scene's PET MIP closeup
@@ -633,7 +633,7 @@ TEST(ViewerController, AnchorDragMovesTheCentreNotTheScreenDomain) {
 // Middle-drag inside a 3D closeup pans its volume centre in the closeup's
 // image plane: what was under the press follows the cursor, so the centre
 // moves against the drag by size_mm / (2 radius_px) mm per pixel along the
-// closeup camera's right and up (from its quaternion, DESIGN.md "3D
+// closeup camera's right and up (from its quaternion, docs/design.md "3D
 // closeup"); the anchor (the centre) follows.
 TEST(ViewerController, MiddleDragPansTheVolumeCentreInTheImagePlane) {
   Viewer v(world().scene());

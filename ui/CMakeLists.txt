@@ -1,4 +1,4 @@
-# The interactive viewer (DESIGN.md: "GLFW viewer: shows the shared image,
+# The interactive viewer (docs/design.md: "GLFW viewer: shows the shared image,
 # turns input into edits of the scene"; may use host and layout). The
 # controller, trackball, undo stack and replay reader are plain C++; only
 # frame_texture, help_overlay and viewer_window see GLFW, GL and ImGui.

@@ -1,4 +1,4 @@
-// A volume in world space (DESIGN.md "A volume"): dims, an index_to_world
+// A volume in world space (docs/design.md "A volume"): dims, an index_to_world
 // affine (mm, RAS+), and values in physical units stored compactly as 16 bits
 // with a scale and offset, next to a brick min/max grid (bricks of CU_BRICK^3
 // voxels, kernels/shared/bricks.h) used to skip empty space. Host and device

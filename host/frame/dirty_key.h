@@ -1,4 +1,4 @@
-// A pass's dirty key (DESIGN.md "Skip what a scene doesn't need"): the bytes
+// A pass's dirty key (docs/design.md "Skip what a scene doesn't need"): the bytes
 // of every input of the pass, so that a pass re-runs exactly when one of
 // them changed. Inputs are plain values (no pointers, no padding-dependent
 // structs other than the kernels' parameter structs, which are zero-filled

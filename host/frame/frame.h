@@ -1,4 +1,4 @@
-// One frame of a scene (DESIGN.md "One frame") as a sequence of passes, each
+// One frame of a scene (docs/design.md "One frame") as a sequence of passes, each
 // with its own inputs and its own dirty key, re-run only when that key
 // changed:
 //

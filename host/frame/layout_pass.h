@@ -1,4 +1,4 @@
-// The frame's layout pass (DESIGN.md "One frame", between overview and
+// The frame's layout pass (docs/design.md "One frame", between overview and
 // closeups): the closeups' screen domains, from the force layout
 // (layout/layout.h) around the overview's foreground, or at their anchors.
 // It is the one place where the layout's errors (std::invalid_argument)
@@ -28,7 +28,7 @@ struct LayoutPassInput {
   bool run_layout = true;                 // false: closeups without a screen domain sit at their anchors
 };
 
-// A closeup's screen domain as the scene stores it (DESIGN.md: 3D circle
+// A closeup's screen domain as the scene stores it (docs/design.md: 3D circle
 // centre + radius, 2D rectangle centre + size, px).
 struct ScreenDomain {
   std::optional<glm::dvec2> center_px;

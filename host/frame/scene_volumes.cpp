@@ -48,7 +48,7 @@ SceneVolumes load_scene_volumes(const Scene& scene) {
     const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
     auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
     v->modality = st.modality;
-    // A PET with a known SUV factor is shown in the scene's SUV everywhere (DESIGN.md).
+    // A PET with a known SUV factor is shown in the scene's SUV everywhere (docs/design.md).
     express_in_suv(*v, parse_suv_choice(scene.suv, "suv"));
     if (!st.transform.empty())
       v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);

@@ -1,5 +1,5 @@
 // The scene's volumes as the frame uses them: loaded only where some view
-// uses them (DESIGN.md: a modality no view uses is not uploaded), and how
+// uses them (docs/design.md: a modality no view uses is not uploaded), and how
 // each is shown, with data-derived defaults.
 #pragma once
 

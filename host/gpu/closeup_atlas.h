@@ -1,6 +1,6 @@
 // Closeup images cached by content: a closeup's pixels depend on its
 // camera, size, style, display and volumes, never on where it sits on the
-// screen (its centre snapped to whole pixels, DESIGN.md "One frame"). So
+// screen (its centre snapped to whole pixels, docs/design.md "One frame"). So
 // each closeup's last image is kept in its own rectangle of one device
 // buffer, keyed by that content, and the composite places it wherever the
 // closeup is now: a closeup that moves, or makes way, is not cast again.

@@ -42,7 +42,7 @@ class DeviceVolumes {
   // The kernels work in world mm relative to this point (the centre of the
   // first volume's box), never in absolute world floats: a volume 10^5 mm
   // from the world origin keeps float's full precision near its data
-  // (DESIGN.md "World space"). Hosts subtract it from every world point
+  // (docs/design.md "World space"). Hosts subtract it from every world point
   // they pass to a kernel and add it to every world point read back.
   glm::dvec3 origin_mm() const { return origin_mm_; }
 

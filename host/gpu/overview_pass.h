@@ -1,5 +1,5 @@
 // Runs kernels/overview.cl: the overview MIP with volume-coordinate output,
-// sampled, refined or exact (MipMode, DESIGN.md "Accuracy").
+// sampled, refined or exact (MipMode, docs/design.md "Accuracy").
 #pragma once
 
 #include <cstdint>

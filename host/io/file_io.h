@@ -1,5 +1,5 @@
 // The file I/O every reader and writer shares: one whole-file read with a
-// size limit, one atomic write (DESIGN.md: nothing is written over an
+// size limit, one atomic write (docs/design.md: nothing is written over an
 // existing file except by writing a temporary file and renaming it) and one
 // bounded decompression (a header or a file may claim anything; a zip bomb
 // must not make us allocate it). Errors are closeup::Error with a kind

@@ -247,7 +247,7 @@ size_t type_size(int type) {
   }
 }
 
-// Frame conversion to RAS+ (DESIGN.md): the sign of x and y in the file's
+// Frame conversion to RAS+ (docs/design.md): the sign of x and y in the file's
 // space; DICOM's LPS negates both, Analyze's LAS only x.
 glm::dvec3 frame_signs(const Nrrd* n, const std::string& source) {
   switch (n->space) {

@@ -45,7 +45,7 @@
 // The loader keeps the values in Volume units with Volume::suv_factor to
 // SUVbw; the scene then shows the volume in the chosen SUV (express_in_suv):
 // every window, transfer function, iso value, raw output and label of a PET
-// is in that SUV whenever the factor is known (DESIGN.md "A volume").
+// is in that SUV whenever the factor is known (docs/design.md "A volume").
 #pragma once
 
 #include <optional>

@@ -19,7 +19,7 @@ namespace {
 // A snippet of file text for a message (see printable_snippet).
 std::string snippet(const std::string& s, size_t n = 40) { return printable_snippet(s, n); }
 
-// LPS <-> RAS: negate x and y (DESIGN.md). Its own inverse.
+// LPS <-> RAS: negate x and y (docs/design.md). Its own inverse.
 const glm::dmat4 kLpsToRas(glm::dvec4(-1, 0, 0, 0), glm::dvec4(0, -1, 0, 0), glm::dvec4(0, 0, 1, 0),
                            glm::dvec4(0, 0, 0, 1));
 

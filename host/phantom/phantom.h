@@ -4,7 +4,7 @@
 // PET 128x128x162) with the three tumours of its Figure 1 (throat, chest,
 // abdomen) and a small spot beside the bladder (section 5).
 //
-// Anatomy is built from implicit shapes in world space (RAS+ mm, DESIGN.md:
+// Anatomy is built from implicit shapes in world space (RAS+ mm, docs/design.md:
 // +x patient right, +y anterior, +z superior), painted in a fixed order:
 // ellipsoids and elliptic cylinders, capsules along polylines (ribs,
 // vessels, airways, bowel) and rounded boxes, each with a CT, PET and T1

@@ -1,4 +1,4 @@
-// The overview camera of DESIGN.md: named views, azimuth about world +z,
+// The overview camera of docs/design.md: named views, azimuth about world +z,
 // elevation about the rotated right axis, centre and field of view from the
 // reference volume's world box, square pixels.
 #pragma once
@@ -31,9 +31,9 @@ struct OverviewCamera {
   double depth(const glm::dvec3& world) const { return glm::dot(world - center, forward); }
 };
 
-// forward and up of a named view (DESIGN.md table).
+// forward and up of a named view (docs/design.md table).
 void named_view_axes(View v, glm::dvec3& forward, glm::dvec3& up);
-// The overview's unit axes after azimuth and elevation (DESIGN.md).
+// The overview's unit axes after azimuth and elevation (docs/design.md).
 void overview_axes(const OverviewSettings& s, glm::dvec3& forward, glm::dvec3& up, glm::dvec3& right);
 
 // Throws Error for an image size of zero.

@@ -1,4 +1,4 @@
-// Volume-domain and screen-domain geometry of closeups (DESIGN.md "3D
+// Volume-domain and screen-domain geometry of closeups (docs/design.md "3D
 // closeup", "2D closeup"), shared by the closeup pass, the layout glue, the
 // viewer and the CPU reference.
 #pragma once
@@ -16,7 +16,7 @@ struct CloseupAxes {
 
 // 3D: q maps camera (+X right, +Y up, -Z forward) to world.
 CloseupAxes rotation_axes(const glm::dvec4& q_wxyz);
-// 2D: DESIGN.md's table for axial, coronal and sagittal; oblique: the preset
+// 2D: docs/design.md's table for axial, coronal and sagittal; oblique: the preset
 // whose normal axis is nearest n, turned by the smallest rotation onto n.
 CloseupAxes slice_axes(Alignment a, const glm::dvec3& normal);
 CloseupAxes closeup_axes(const Closeup& c);

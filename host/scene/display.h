@@ -1,5 +1,5 @@
 // Display defaults derived from the data, for volumes whose style leaves
-// the window empty (DESIGN.md: PET windows depend on the SUV factor, which
+// the window empty (docs/design.md: PET windows depend on the SUV factor, which
 // belongs to the data).
 #pragma once
 

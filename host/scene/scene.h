@@ -1,5 +1,5 @@
 // The scene: plain data that the renderer, the layout, the viewer and the
-// session file all read; only edits change it (DESIGN.md "Top level").
+// session file all read; only edits change it (docs/design.md "Top level").
 #pragma once
 
 #include <array>
@@ -27,7 +27,7 @@ enum class View { Anterior, Posterior, Left, Right, Superior, Inferior };
 const char* view_name(View v);                // "anterior", ..., "inferior"
 View parse_view(const std::string& s);        // throws Error naming the value
 
-// How a MIP takes the max along a ray (DESIGN.md "Accuracy"): of its
+// How a MIP takes the max along a ray (docs/design.md "Accuracy"): of its
 // samples; of the trilinear interpolant within 0.05% of the volume's range
 // (refined, the default); or exactly.
 enum class MipMode { Sampled, Refined, Exact };
@@ -124,7 +124,7 @@ struct OverviewSettings {
   MipMode mip = MipMode::Refined;
 };
 
-// Overview camera orientation (DESIGN.md "Overview camera") as the
+// Overview camera orientation (docs/design.md "Overview camera") as the
 // quaternion (w, x, y, z) that maps camera axes (right = +X, up = +Y,
 // forward = -Z) to world: the rotation a new 3D closeup starts with.
 glm::dvec4 overview_rotation(const OverviewSettings& o);
@@ -151,7 +151,7 @@ Style2D parse_style2d(const std::string& s);
 const char* alignment_name(Alignment a);             // "axial", "coronal", "sagittal", "oblique"
 Alignment parse_alignment(const std::string& s);
 
-// Slice normal of an axis-aligned 2D closeup (DESIGN.md "2D closeup"):
+// Slice normal of an axis-aligned 2D closeup (docs/design.md "2D closeup"):
 // axial (0,0,1), coronal (0,1,0), sagittal (1,0,0). Oblique has none of its
 // own: throws Error.
 glm::dvec3 alignment_normal(Alignment a);

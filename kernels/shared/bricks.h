@@ -1,7 +1,7 @@
 // The brick grid, written once for the host's brick min/max grid
 // (host/core/volume.h), the device's bricked voxel layout
 // (kernels/shared/sampling.h) and the kernels' brick skipping. 16^3 bricks
-// beat 8^3 and 32^3 on PoCL (DESIGN.md). Plain C: no includes.
+// beat 8^3 and 32^3 on PoCL (docs/design.md). Plain C: no includes.
 #ifndef CLOSEUP_BRICKS_H
 #define CLOSEUP_BRICKS_H
 

@@ -1,4 +1,4 @@
-// Closeup ray set-up (DESIGN.md "3D closeup", "2D closeup"), shared by the
+// Closeup ray set-up (docs/design.md "3D closeup", "2D closeup"), shared by the
 // closeup pass, the picking of closeup IDs and the CPU reference: the
 // pixel's offset from the screen-domain centre, its point on the closeup's
 // plane, the analytic entry/exit of the spherical volume domain, and a 2D

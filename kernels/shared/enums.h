@@ -11,7 +11,7 @@ enum CuLut { CU_LUT_GRAY = 0, CU_LUT_INVERTED_GRAY = 1, CU_LUT_HOT = 2, CU_LUT_R
 enum CuModality { CU_MOD_CT = 0, CU_MOD_PT = 1, CU_MOD_MR = 2, CU_MOD_OTHER = 3 };
 // A closeup is a 2D slice view (rectangle) or a 3D ray-cast view (circle).
 enum CuKind { CU_KIND_2D = 0, CU_KIND_3D = 1 };
-// Styles of a 3D closeup (DESIGN.md "One frame", step 2).
+// Styles of a 3D closeup (docs/design.md "One frame", step 2).
 enum CuStyle3D { CU_3D_MIP = 0, CU_3D_DVR = 1, CU_3D_ISO = 2, CU_3D_FUSION = 3, CU_3D_PET_CT = 4, CU_3D_GHOSTING = 5 };
 // Styles of a 2D closeup: windowed slice, slab MIP / mean, PET fused over anatomy.
 enum CuStyle2D { CU_2D_SLICE = 0, CU_2D_MIP = 1, CU_2D_MEAN = 2, CU_2D_FUSED = 3 };

@@ -25,7 +25,7 @@ typedef struct CuVolume {
   float pad1, pad2;
 } CuVolume;
 
-// The overview camera and pass settings (DESIGN.md "Overview camera").
+// The overview camera and pass settings (docs/design.md "Overview camera").
 // The refined MIP's tolerance (overview and closeups): a cell is solved only
 // where its corners exceed the running max by more than this fraction of
 // the volume's range (overview) or of the window (MIP closeups).
@@ -78,7 +78,7 @@ typedef struct CuStyle {
 #define CU_TF_ENTRIES 256
 #define CU_MAX_CLOSEUP_VOLUMES 4
 
-// One closeup's volume and screen domains (DESIGN.md "3D closeup", "2D
+// One closeup's volume and screen domains (docs/design.md "3D closeup", "2D
 // closeup"), in the one parameter buffer the closeup pass indexes by ID.
 typedef struct CuCloseup {
   cu_float4 center;             // xyz: volume-domain centre c (world mm)

@@ -6,7 +6,7 @@
 #include "cl_compat.h"
 
 // Point on the image plane for pixel (px, py), py growing downwards
-// (DESIGN.md: c + right (px + 0.5 - W/2) s + up (H/2 - py - 0.5) s).
+// (docs/design.md: c + right (px + 0.5 - W/2) s + up (H/2 - py - 0.5) s).
 CU_FN float3 image_plane_point(float3 c, float3 right, float3 up, int w, int h, float s, int px, int py) {
   const float dx = ((float)px + 0.5f - 0.5f * (float)w) * s;
   const float dy = (0.5f * (float)h - (float)py - 0.5f) * s;

@@ -1,4 +1,4 @@
-// The bricked voxel layout of the device (DESIGN.md); the trilinear
+// The bricked voxel layout of the device (docs/design.md); the trilinear
 // sampling over it, clamped to the edge voxels, is packet_trilinear in
 // kernels/packet_march.h.
 //

@@ -17,7 +17,7 @@ CU_FN CU_LANE_INT CU_LANE_FN(bricked_offset)(CU_LANE_INT i, CU_LANE_INT j, CU_LA
 }
 
 // True where index point (x, y, z) lies in the volume's index box
-// [-0.5, n - 0.5]^3 (DESIGN.md). Outside it a volume is absent: styles that
+// [-0.5, n - 0.5]^3 (docs/design.md). Outside it a volume is absent: styles that
 // combine volumes take nothing from it there rather than its clamped edge
 // value, which would extrude a short field of view across the gap.
 CU_FN CU_LANE_INT CU_LANE_FN(index_inside)(CU_LANE_REAL x, CU_LANE_REAL y, CU_LANE_REAL z, int nx, int ny, int nz) {

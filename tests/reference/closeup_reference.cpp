@@ -81,7 +81,7 @@ glm::dvec4 tf_step(const ShownVolume& s, double v, double dt) {
 }
 
 // ---------------------------------------------------------------------------
-// Closeup geometry, derived here from DESIGN.md ("3D closeup", "2D closeup")
+// Closeup geometry, derived here from docs/design.md ("3D closeup", "2D closeup")
 // without host/scene/closeup_geometry.h, so that a wrong rotation, basis or
 // scale there shows up as a difference from this reference.
 

@@ -1,8 +1,8 @@
 // Double-precision CPU reference of the closeup pass: the same conventions
-// (DESIGN.md "3D closeup", "2D closeup") and style definitions as
+// (docs/design.md "3D closeup", "2D closeup") and style definitions as
 // kernels/closeups.cl, without any skipping or early termination shortcut
 // other than the style's own opacity cut-off. Its closeup axes, slice bases
-// and mm per pixel are derived here from DESIGN.md, not taken from
+// and mm per pixel are derived here from docs/design.md, not taken from
 // host/scene/closeup_geometry.h, so a mistake there cannot cancel out.
 #pragma once
 

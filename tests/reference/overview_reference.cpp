@@ -16,7 +16,7 @@ glm::dvec3 rotate_about(glm::dvec3 v, glm::dvec3 axis, double angle) {  // Rodri
 }  // namespace
 
 RefCamera reference_camera(const OverviewSettings& s, const Volume& ref, int width, int height) {
-  // DESIGN.md table: forward and up per named view.
+  // docs/design.md table: forward and up per named view.
   static const double table[6][6] = {
       {0, -1, 0, 0, 0, 1}, {0, 1, 0, 0, 0, 1}, {1, 0, 0, 0, 0, 1},
       {-1, 0, 0, 0, 0, 1}, {0, 0, -1, 0, 1, 0}, {0, 0, 1, 0, 1, 0},

@@ -1,5 +1,5 @@
 // Double-precision CPU reference of the overview pass, written from
-// DESIGN.md's conventions independently of host/scene/camera.cpp and the kernel:
+// docs/design.md's conventions independently of host/scene/camera.cpp and the kernel:
 // its own view table, rotation, pixel rays, box clipping and lattice.
 #pragma once
 

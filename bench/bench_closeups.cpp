@@ -108,7 +108,7 @@ void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const
                 100.0 * double(n.stopped()) / double(std::max<uint64_t>(1, n.total)));
   }
 }
-// What shading costs (issue 20 item 4): the closeup pass of each shaded
+// What shading costs: the closeup pass of each shaded
 // style beside its unshaded form, back to back in one run, on the same 16
 // closeups: shading (and gradient modulation) off for every volume; for
 // ghosting, whose factor needs the gradient even unshaded, its unshaded form

@@ -27,12 +27,15 @@ struct NameTable {
   E parse(const std::string& s) const {
     for (const auto& [value, text] : entries)
       if (s == text) return value;
-    std::string expected;
+    throw Error("unknown " + std::string(what) + " '" + s + "' (expected " + names() + ")");
+  }
+  std::string names() const {
+    std::string list;
     for (size_t i = 0; i < N; ++i) {
-      if (i) expected += i + 1 == N ? " or " : ", ";
-      expected += entries[i].second;
+      if (i) list += i + 1 == N ? " or " : ", ";
+      list += entries[i].second;
     }
-    throw Error("unknown " + std::string(what) + " '" + s + "' (expected " + expected + ")");
+    return list;
   }
 };
 
@@ -82,6 +85,8 @@ const char* style3d_name(Style3D s) { return kStyles3D.name(s); }
 Style3D parse_style3d(const std::string& s) { return kStyles3D.parse(s); }
 const char* style2d_name(Style2D s) { return kStyles2D.name(s); }
 Style2D parse_style2d(const std::string& s) { return kStyles2D.parse(s); }
+std::string style3d_names() { return kStyles3D.names(); }
+std::string style2d_names() { return kStyles2D.names(); }
 const char* alignment_name(Alignment a) { return kAlignments.name(a); }
 Alignment parse_alignment(const std::string& s) { return kAlignments.parse(s); }
 

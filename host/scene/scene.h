@@ -148,6 +148,9 @@ const char* style3d_name(Style3D s);                 // "mip", "dvr", "iso", "fu
 Style3D parse_style3d(const std::string& s);         // "pet-modulated-ct", "ghosting"
 const char* style2d_name(Style2D s);                 // "slice", "mip", "mean", "fused"
 Style2D parse_style2d(const std::string& s);
+// Every name, as messages list them: "mip, dvr, ... or ghosting".
+std::string style3d_names();
+std::string style2d_names();
 const char* alignment_name(Alignment a);             // "axial", "coronal", "sagittal", "oblique"
 Alignment parse_alignment(const std::string& s);
 

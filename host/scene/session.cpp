@@ -405,229 +405,6 @@ void read_overview(const Reader& r, const Json& j, Scene& scene) {
   o.finish();
 }
 
-template <class E, class Name>
-std::string name_list(int count, Name name) {
-  std::string s;
-  for (int i = 0; i < count; ++i) {
-    if (i) s += i + 1 == count ? " or " : ", ";
-    s += name(E(i));
-  }
-  return s;
-}
-
-// Styles that blend modalities need the modalities they blend.
-void check_style_volumes(const Reader& r, const Object& o, const Closeup& c, const Scene& scene) {
-  const bool blends = c.kind == CloseupKind::Volume3D ? c.style3d == Style3D::Fusion : c.style2d == Style2D::Fused;
-  const char* style = c.kind == CloseupKind::Volume3D ? style3d_name(c.style3d) : style2d_name(c.style2d);
-  if (blends && c.volumes.size() < 2)
-    r.fail(o.path("style") + " '" + style + "' needs at least 2 volumes (got " + std::to_string(c.volumes.size()) +
-           ")");
-  if (c.kind == CloseupKind::Volume3D && c.style3d == Style3D::PetModulatedCt) {
-    bool ct = false, pt = false;
-    for (const std::string& n : c.volumes) {
-      const Modality m = find_volume(scene, n)->modality;
-      ct |= m == Modality::CT;
-      pt |= m == Modality::PT;
-    }
-    if (!ct || !pt) r.fail(o.path("style") + " 'pet-modulated-ct' needs a CT and a PT volume");
-  }
-}
-
-// v / length, except that a vector already of unit length (to rounding) is
-// kept as written: dividing again can flip the last bit, and a saved session
-// would then not read back as the same text.
-template <class V>
-V unit(const V& v, double length) {
-  return std::abs(length - 1.0) <= 1e-14 ? v : v / length;
-}
-
-Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, const Scene& scene) {
-  Object o(r, j, where);
-  Closeup c;
-  c.kind = r.as_name(o.need("kind"), o.path("kind"), parse_closeup_kind);
-  const bool is3d = c.kind == CloseupKind::Volume3D;
-
-  const Json& vols = o.need("volumes");
-  const std::string vp = o.path("volumes");
-  if (!vols.is_array()) r.fail(vp + " must be an array of volume names" + got(vols));
-  if (vols.empty()) r.fail(vp + " must name at least one volume");
-  for (size_t i = 0; i < vols.size(); ++i) {
-    const std::string name = r.as_string(vols[i], at(vp, i));
-    if (!find_volume(scene, name)) r.fail(at(vp, i) + ": no volume named '" + name + "'");
-    if (std::find(c.volumes.begin(), c.volumes.end(), name) != c.volumes.end())
-      r.fail(at(vp, i) + ": '" + name + "' is listed twice");
-    c.volumes.push_back(name);
-  }
-
-  // Keys of the other kind are errors rather than unknown keys: they mean
-  // the kind or the key is wrong, and ignoring them would lose an edit.
-  static const std::vector<std::string> kOnly2D = {"alignment", "normal", "thickness_mm", "slab", "size_px"};
-  static const std::vector<std::string> kOnly3D = {"rotation", "iso_value", "radius_px", "ghosting"};
-  for (const std::string& key : is3d ? kOnly2D : kOnly3D)
-    if (o.has(key)) r.fail(o.path(key) + " applies to " + (is3d ? "2D" : "3D") + " closeups only");
-
-  if (const Json* s = o.get("style")) {
-    const std::string sp = o.path("style");
-    const std::string name = r.as_string(*s, sp);
-    try {
-      if (is3d)
-        c.style3d = parse_style3d(name);
-      else
-        c.style2d = parse_style2d(name);
-    } catch (const Error& e) {
-      bool other_kind = true;
-      try {
-        is3d ? void(parse_style2d(name)) : void(parse_style3d(name));
-      } catch (const Error&) {
-        other_kind = false;
-      }
-      if (!other_kind) r.fail(sp + ": " + e.what());
-      r.fail(sp + " '" + name + "' is a " + (is3d ? "2D" : "3D") + " style; a " + (is3d ? "3D" : "2D") +
-             " closeup takes " +
-             (is3d ? name_list<Style3D>(6, style3d_name) : name_list<Style2D>(4, style2d_name)));
-    }
-  }
-
-  c.center_mm = r.as_vec<3>(o.need("center_mm"), o.path("center_mm"));
-  if (auto s = o.opt_number("size_mm")) {
-    if (!(*s > 0.0)) r.fail(o.path("size_mm") + " must be > 0");
-    c.size_mm = *s;
-  }
-  if (auto i = o.opt_number("importance")) {
-    if (!(*i > 0.0 && *i <= 1.0)) r.fail(o.path("importance") + " must be in (0, 1]");
-    c.importance = *i;
-  }
-  c.center_px = o.opt_vec<2>("center_px");
-  if (auto p = o.opt_bool("pinned")) c.pinned = *p;
-  if (auto a = o.opt_string("annotation")) c.annotation = *a;
-  if (auto h = o.opt_string("hotspot")) {
-    if (*h == "candidate") c.hotspot = HotspotReview::Candidate;
-    else if (*h == "accepted") c.hotspot = HotspotReview::Accepted;
-    else r.fail(o.path("hotspot") + ": unknown hotspot review '" + *h + "' (expected candidate or accepted)");
-  }
-  if (const Json* f = o.get("figures")) {
-    const std::string fp = o.path("figures");
-    if (!f->is_array()) r.fail(fp + " must be an array of figure names" + got(*f));
-    c.figures.emplace();
-    for (size_t i = 0; i < f->size(); ++i) {
-      const std::string name = r.as_string((*f)[i], at(fp, i));
-      if (std::find(kLabelFigures.begin(), kLabelFigures.end(), name) == kLabelFigures.end())
-        r.fail(at(fp, i) + ": unknown figure '" + name + "' (expected suvmax, suvpeak, suvmean, mtv, tlg or domain_suvmax)");
-      c.figures->push_back(name);
-    }
-  }
-
-  if (is3d) {
-    if (auto q = o.opt_vec<4>("rotation")) {
-      const double n = glm::length(*q);
-      if (!(n > 1e-12)) r.fail(o.path("rotation") + " must not be the zero quaternion");
-      c.rotation = unit(*q, n);
-    } else {
-      c.rotation = overview_rotation(scene.overview);
-    }
-    c.iso_value = o.opt_number("iso_value");
-    if (const Json* g = o.get("ghosting")) {
-      Object go(r, *g, o.path("ghosting"));
-      c.ghosting.kappa = go.opt_number("kappa");
-      if (c.ghosting.kappa && !(*c.ghosting.kappa >= 0.0)) r.fail(go.path("kappa") + " must be >= 0");
-      c.ghosting.falloff_mm = go.opt_number("falloff_mm");
-      if (c.ghosting.falloff_mm && !(*c.ghosting.falloff_mm > 0.0)) r.fail(go.path("falloff_mm") + " must be > 0");
-      go.finish();
-    }
-    if (auto rad = o.opt_number("radius_px")) {
-      if (!(*rad > 0.0)) r.fail(o.path("radius_px") + " must be > 0");
-      c.radius_px = *rad;
-    }
-  } else {
-    if (auto a = o.opt_name("alignment", parse_alignment)) c.alignment = *a;
-    const auto n = o.opt_vec<3>("normal");
-    if (c.alignment == Alignment::Oblique) {
-      if (!n) r.fail(o.path("normal") + " is required for an oblique closeup");
-      const double len = glm::length(*n);
-      if (!(len > 1e-12)) r.fail(o.path("normal") + " must not be zero");
-      c.normal = unit(*n, len);
-    } else {
-      c.normal = alignment_normal(c.alignment);
-      // A given normal may only restate the derived one.
-      if (n && !(glm::length(*n) > 1e-12 && glm::length(*n / glm::length(*n) - c.normal) < 1e-9))
-        r.fail(o.path("normal") + " must be (" + std::to_string(int(c.normal.x)) + "," +
-               std::to_string(int(c.normal.y)) + "," + std::to_string(int(c.normal.z)) + ") for " +
-               (c.alignment == Alignment::Axial ? "an " : "a ") + alignment_name(c.alignment) +
-               " closeup; use alignment 'oblique' for another normal");
-    }
-    if (auto t = o.opt_number("thickness_mm")) {
-      if (!(*t >= 0.0)) r.fail(o.path("thickness_mm") + " must be >= 0");
-      c.thickness_mm = *t;
-    }
-    if (const Json* slab = o.get("slab")) {
-      const std::string sp = o.path("slab");
-      const std::string s = r.as_string(*slab, sp);
-      Style2D mode;
-      if (s == "mip")
-        mode = Style2D::Mip;
-      else if (s == "mean")
-        mode = Style2D::Mean;
-      else
-        r.fail(sp + ": unknown slab '" + s + "' (expected mip or mean)");
-      if (c.style2d == Style2D::Slice)
-        c.style2d = mode;
-      else if (c.style2d != mode)
-        r.fail(sp + " '" + s + "' does not fit style '" + style2d_name(c.style2d) +
-               "' (a slab applies to style 'slice')");
-    }
-    if (auto sz = o.opt_vec<2>("size_px")) {
-      if (!(sz->x > 0.0 && sz->y > 0.0)) r.fail(o.path("size_px") + " must be > 0 in both axes");
-      c.size_px = *sz;
-    }
-  }
-  if (const Json* d = o.get("display")) {
-    Object dobj(r, *d, o.path("display"));
-    for (const std::string& name : c.volumes) {
-      const Json* vj = dobj.get(name);
-      if (!vj) continue;
-      Object vo(r, *vj, dobj.path(name));
-      DisplayOverride ov;
-      const Modality m = find_volume(scene, name)->modality;
-      if (const Json* w = vo.get("window")) read_window(r, *w, vo.path("window"), m, ov.window, ov.window_preset);
-      ov.lut = vo.opt_name("lut", parse_lut);
-      if (const Json* tf = vo.get("tf")) ov.tf = read_tf(r, *tf, vo.path("tf"));
-      if (const Json* sh = vo.get("shading")) ov.shading = read_shading(r, *sh, vo.path("shading"));
-      if (const Json* iso = vo.get("iso")) {
-        if (!is3d) r.fail(vo.path("iso") + " applies to 3D closeups only");
-        if (name != c.volumes.front()) r.fail(vo.path("iso") + " applies to the closeup's first volume only");
-        if (c.iso_value) r.fail(vo.path("iso") + " and " + o.path("iso_value") + " are the same value: give one");
-        c.iso_value = r.as_number(*iso, vo.path("iso"));
-      }
-      vo.finish();
-      c.display[name] = ov;
-    }
-    // A key that names no volume of this closeup is an error, not an
-    // unknown key: the edit it holds would be lost.
-    for (auto it = d->begin(); it != d->end(); ++it)
-      if (std::find(c.volumes.begin(), c.volumes.end(), it.key()) == c.volumes.end())
-        r.fail(dobj.path(it.key()) + ": the closeup shows no volume named '" + it.key() + "'");
-  }
-  check_style_volumes(r, o, c, scene);
-  o.finish();
-  return c;
-}
-
-void read_layout(const Reader& r, const Json& j, LayoutConstants& l) {
-  Object o(r, j, "layout");
-  for (auto [key, field] : {std::pair{"c_c", &l.c_c}, std::pair{"c_d", &l.c_d}, std::pair{"c_a", &l.c_a}})
-    if (auto v = o.opt_number(key)) {
-      if (*v < 0.0) r.fail(o.path(key) + " must be >= 0");
-      *field = *v;
-    }
-  for (auto [key, field] : {std::pair{"min_size", &l.min_size_frac}, std::pair{"max_size", &l.max_size_frac}})
-    if (auto v = o.opt_number(key)) {
-      if (!(*v > 0.0 && *v <= 1.0)) r.fail(o.path(key) + " must be in (0, 1] (a fraction of the image size)");
-      *field = *v;
-    }
-  if (l.min_size_frac > l.max_size_frac) r.fail("layout.min_size must be <= layout.max_size");
-  o.finish();
-}
-
 // ---- writing ---------------------------------------------------------------
 
 // A float as the shortest decimal that reads back as the same float, so that
@@ -659,6 +436,387 @@ Json tf_json(const std::vector<TfPoint>& tf) {
   Json a = Json::array();
   for (const TfPoint& p : tf) a.push_back({p.value, tidy(p.r), tidy(p.g), tidy(p.b), tidy(p.a)});
   return a;
+}
+
+// Styles that blend modalities need the modalities they blend.
+void check_style_volumes(const Reader& r, const Object& o, const Closeup& c, const Scene& scene) {
+  const bool blends = c.kind == CloseupKind::Volume3D ? c.style3d == Style3D::Fusion : c.style2d == Style2D::Fused;
+  const char* style = c.kind == CloseupKind::Volume3D ? style3d_name(c.style3d) : style2d_name(c.style2d);
+  if (blends && c.volumes.size() < 2)
+    r.fail(o.path("style") + " '" + style + "' needs at least 2 volumes (got " + std::to_string(c.volumes.size()) +
+           ")");
+  if (c.kind == CloseupKind::Volume3D && c.style3d == Style3D::PetModulatedCt) {
+    bool ct = false, pt = false;
+    for (const std::string& n : c.volumes) {
+      const Modality m = find_volume(scene, n)->modality;
+      ct |= m == Modality::CT;
+      pt |= m == Modality::PT;
+    }
+    if (!ct || !pt) r.fail(o.path("style") + " 'pet-modulated-ct' needs a CT and a PT volume");
+  }
+}
+
+// v / length, except that a vector already of unit length (to rounding) is
+// kept as written: dividing again can flip the last bit, and a saved session
+// would then not read back as the same text.
+template <class V>
+V unit(const V& v, double length) {
+  return std::abs(length - 1.0) <= 1e-14 ? v : v / length;
+}
+
+// ---- closeups: one key table for reader, writer and messages --------------
+
+// One closeup being read: the reader, its JSON object and the scene so far.
+struct CloseupReading {
+  const Reader& r;
+  Object& o;
+  Closeup& c;
+  const Scene& scene;
+  bool is3d() const { return c.kind == CloseupKind::Volume3D; }
+  std::string path(const char* key) const { return o.path(key); }
+};
+
+// Which closeups a key applies to. A key of the other kind is an error
+// rather than an unknown key: it means the kind or the key is wrong, and
+// ignoring it would lose an edit.
+enum class KeyScope { Common, Only3D, Only2D };
+
+// One closeup key: its reader (called with the key's value, nullptr when
+// absent, in table order, so a key may use those above it) and its writer
+// (null Json: not written; no writer: the key folds into another one).
+struct CloseupKey {
+  const char* key;
+  KeyScope scope;
+  void (*read)(CloseupReading& cr, const Json* j);
+  Json (*write)(const Closeup& c);
+};
+
+// Common keys.
+void read_volumes(CloseupReading& cr, const Json* j) {
+  const std::string vp = cr.path("volumes");
+  if (!j) cr.r.fail(vp + " is required");
+  if (!j->is_array()) cr.r.fail(vp + " must be an array of volume names" + got(*j));
+  if (j->empty()) cr.r.fail(vp + " must name at least one volume");
+  for (size_t i = 0; i < j->size(); ++i) {
+    const std::string name = cr.r.as_string((*j)[i], at(vp, i));
+    if (!find_volume(cr.scene, name)) cr.r.fail(at(vp, i) + ": no volume named '" + name + "'");
+    if (std::find(cr.c.volumes.begin(), cr.c.volumes.end(), name) != cr.c.volumes.end())
+      cr.r.fail(at(vp, i) + ": '" + name + "' is listed twice");
+    cr.c.volumes.push_back(name);
+  }
+}
+
+void read_style(CloseupReading& cr, const Json* j) {
+  if (!j) return;
+  const std::string sp = cr.path("style");
+  const std::string name = cr.r.as_string(*j, sp);
+  const bool is3d = cr.is3d();
+  try {
+    if (is3d)
+      cr.c.style3d = parse_style3d(name);
+    else
+      cr.c.style2d = parse_style2d(name);
+  } catch (const Error& e) {
+    bool other_kind = true;
+    try {
+      is3d ? void(parse_style2d(name)) : void(parse_style3d(name));
+    } catch (const Error&) {
+      other_kind = false;
+    }
+    if (!other_kind) cr.r.fail(sp + ": " + e.what());
+    cr.r.fail(sp + " '" + name + "' is a " + (is3d ? "2D" : "3D") + " style; a " + (is3d ? "3D" : "2D") +
+              " closeup takes " + (is3d ? style3d_names() : style2d_names()));
+  }
+}
+
+void read_center(CloseupReading& cr, const Json* j) {
+  if (!j) cr.r.fail(cr.path("center_mm") + " is required");
+  cr.c.center_mm = cr.r.as_vec<3>(*j, cr.path("center_mm"));
+}
+
+// An optional number that must pass `ok`, else fails with "<key> <why>".
+template <class Ok>
+std::optional<double> checked_number(CloseupReading& cr, const Json* j, const char* key, Ok ok, const char* why) {
+  if (!j) return std::nullopt;
+  const double v = cr.r.as_number(*j, cr.path(key));
+  if (!ok(v)) cr.r.fail(cr.path(key) + " " + why);
+  return v;
+}
+
+void read_size(CloseupReading& cr, const Json* j) {
+  if (auto s = checked_number(cr, j, "size_mm", [](double v) { return v > 0.0; }, "must be > 0")) cr.c.size_mm = *s;
+}
+
+void read_importance(CloseupReading& cr, const Json* j) {
+  if (auto i = checked_number(cr, j, "importance", [](double v) { return v > 0.0 && v <= 1.0; },
+                              "must be in (0, 1]"))
+    cr.c.importance = *i;
+}
+
+void read_hotspot(CloseupReading& cr, const Json* j) {
+  if (!j) return;
+  const std::string h = cr.r.as_string(*j, cr.path("hotspot"));
+  if (h == "candidate")
+    cr.c.hotspot = HotspotReview::Candidate;
+  else if (h == "accepted")
+    cr.c.hotspot = HotspotReview::Accepted;
+  else
+    cr.r.fail(cr.path("hotspot") + ": unknown hotspot review '" + h + "' (expected candidate or accepted)");
+}
+
+std::string figure_names() {
+  std::string s;
+  for (size_t i = 0; i < kLabelFigures.size(); ++i)
+    s += (i == 0 ? "" : i + 1 == kLabelFigures.size() ? " or " : ", ") + kLabelFigures[i];
+  return s;
+}
+
+void read_figures(CloseupReading& cr, const Json* f) {
+  if (!f) return;
+  const std::string fp = cr.path("figures");
+  if (!f->is_array()) cr.r.fail(fp + " must be an array of figure names" + got(*f));
+  cr.c.figures.emplace();
+  for (size_t i = 0; i < f->size(); ++i) {
+    const std::string name = cr.r.as_string((*f)[i], at(fp, i));
+    if (std::find(kLabelFigures.begin(), kLabelFigures.end(), name) == kLabelFigures.end())
+      cr.r.fail(at(fp, i) + ": unknown figure '" + name + "' (expected " + figure_names() + ")");
+    cr.c.figures->push_back(name);
+  }
+}
+
+// 3D keys.
+void read_rotation(CloseupReading& cr, const Json* j) {
+  if (!j) {
+    cr.c.rotation = overview_rotation(cr.scene.overview);
+    return;
+  }
+  const glm::dvec4 q = cr.r.as_vec<4>(*j, cr.path("rotation"));
+  const double n = glm::length(q);
+  if (!(n > 1e-12)) cr.r.fail(cr.path("rotation") + " must not be the zero quaternion");
+  cr.c.rotation = unit(q, n);
+}
+
+void read_ghosting(CloseupReading& cr, const Json* j) {
+  if (!j) return;
+  Object go(cr.r, *j, cr.path("ghosting"));
+  Ghosting& g = cr.c.ghosting;
+  g.kappa = go.opt_number("kappa");
+  if (g.kappa && !(*g.kappa >= 0.0)) cr.r.fail(go.path("kappa") + " must be >= 0");
+  g.falloff_mm = go.opt_number("falloff_mm");
+  if (g.falloff_mm && !(*g.falloff_mm > 0.0)) cr.r.fail(go.path("falloff_mm") + " must be > 0");
+  go.finish();
+}
+
+// 2D keys.
+void read_normal(CloseupReading& cr, const Json* j) {
+  Closeup& c = cr.c;
+  const std::optional<glm::dvec3> n = j ? std::optional(cr.r.as_vec<3>(*j, cr.path("normal"))) : std::nullopt;
+  if (c.alignment == Alignment::Oblique) {
+    if (!n) cr.r.fail(cr.path("normal") + " is required for an oblique closeup");
+    const double len = glm::length(*n);
+    if (!(len > 1e-12)) cr.r.fail(cr.path("normal") + " must not be zero");
+    c.normal = unit(*n, len);
+    return;
+  }
+  c.normal = alignment_normal(c.alignment);
+  // A given normal may only restate the derived one.
+  if (n && !(glm::length(*n) > 1e-12 && glm::length(*n / glm::length(*n) - c.normal) < 1e-9))
+    cr.r.fail(cr.path("normal") + " must be (" + std::to_string(int(c.normal.x)) + "," +
+              std::to_string(int(c.normal.y)) + "," + std::to_string(int(c.normal.z)) + ") for " +
+              (c.alignment == Alignment::Axial ? "an " : "a ") + alignment_name(c.alignment) +
+              " closeup; use alignment 'oblique' for another normal");
+}
+
+// "slab": "mip" | "mean" folds into the style (slice + slab mip = style mip).
+void read_slab(CloseupReading& cr, const Json* slab) {
+  if (!slab) return;
+  const std::string sp = cr.path("slab");
+  const std::string s = cr.r.as_string(*slab, sp);
+  Style2D mode;
+  if (s == "mip")
+    mode = Style2D::Mip;
+  else if (s == "mean")
+    mode = Style2D::Mean;
+  else
+    cr.r.fail(sp + ": unknown slab '" + s + "' (expected mip or mean)");
+  if (cr.c.style2d == Style2D::Slice)
+    cr.c.style2d = mode;
+  else if (cr.c.style2d != mode)
+    cr.r.fail(sp + " '" + s + "' does not fit style '" + style2d_name(cr.c.style2d) +
+              "' (a slab applies to style 'slice')");
+}
+
+void read_size_px(CloseupReading& cr, const Json* j) {
+  if (!j) return;
+  const glm::dvec2 sz = cr.r.as_vec<2>(*j, cr.path("size_px"));
+  if (!(sz.x > 0.0 && sz.y > 0.0)) cr.r.fail(cr.path("size_px") + " must be > 0 in both axes");
+  cr.c.size_px = sz;
+}
+
+// Display: per volume of the closeup, its own window, lut, tf, shading, iso.
+DisplayOverride read_display_volume(CloseupReading& cr, const Object& dobj, const Json& vj, const std::string& name) {
+  const Reader& r = cr.r;
+  Object vo(r, vj, dobj.path(name));
+  DisplayOverride ov;
+  const Modality m = find_volume(cr.scene, name)->modality;
+  if (const Json* w = vo.get("window")) read_window(r, *w, vo.path("window"), m, ov.window, ov.window_preset);
+  ov.lut = vo.opt_name("lut", parse_lut);
+  if (const Json* tf = vo.get("tf")) ov.tf = read_tf(r, *tf, vo.path("tf"));
+  if (const Json* sh = vo.get("shading")) ov.shading = read_shading(r, *sh, vo.path("shading"));
+  if (const Json* iso = vo.get("iso")) {
+    if (!cr.is3d()) r.fail(vo.path("iso") + " applies to 3D closeups only");
+    if (name != cr.c.volumes.front()) r.fail(vo.path("iso") + " applies to the closeup's first volume only");
+    if (cr.c.iso_value) r.fail(vo.path("iso") + " and " + cr.path("iso_value") + " are the same value: give one");
+    cr.c.iso_value = r.as_number(*iso, vo.path("iso"));
+  }
+  vo.finish();
+  return ov;
+}
+
+void read_display(CloseupReading& cr, const Json* d) {
+  if (!d) return;
+  Object dobj(cr.r, *d, cr.path("display"));
+  for (const std::string& name : cr.c.volumes)
+    if (const Json* vj = dobj.get(name)) cr.c.display[name] = read_display_volume(cr, dobj, *vj, name);
+  // A key that names no volume of this closeup is an error, not an
+  // unknown key: the edit it holds would be lost.
+  for (auto it = d->begin(); it != d->end(); ++it)
+    if (std::find(cr.c.volumes.begin(), cr.c.volumes.end(), it.key()) == cr.c.volumes.end())
+      cr.r.fail(dobj.path(it.key()) + ": the closeup shows no volume named '" + it.key() + "'");
+}
+
+Json display_json(const Closeup& c) {
+  Json display = Json::object();
+  for (const auto& [name, d] : c.display) {
+    if (d.empty()) continue;
+    Json dj = Json::object();
+    if (Json w = window_json(d.window, d.window_preset); !w.is_null()) dj["window"] = w;
+    if (d.lut) dj["lut"] = lut_name(*d.lut);
+    if (!d.tf.empty()) dj["tf"] = tf_json(d.tf);
+    if (!d.shading.empty()) dj["shading"] = shading_json(d.shading);
+    display[name] = dj;
+  }
+  return display.empty() ? Json() : display;
+}
+
+template <class T>
+Json opt_json(const std::optional<T>& v) {
+  return v ? Json(*v) : Json();
+}
+
+Json ghosting_json(const Closeup& c) {
+  Json g = Json::object();
+  if (c.ghosting.kappa) g["kappa"] = *c.ghosting.kappa;
+  if (c.ghosting.falloff_mm) g["falloff_mm"] = *c.ghosting.falloff_mm;
+  return g.empty() ? Json() : g;
+}
+
+// The closeup keys in the order they are read and written (the order of the
+// format in session.h). "kind" is read before the table, as it decides the
+// scope of the others.
+const CloseupKey kCloseupKeys[] = {
+    {"kind", KeyScope::Common, nullptr, [](const Closeup& c) { return Json(closeup_kind_name(c.kind)); }},
+    {"volumes", KeyScope::Common, read_volumes, [](const Closeup& c) { return Json(c.volumes); }},
+    {"style", KeyScope::Common, read_style,
+     [](const Closeup& c) {
+       return Json(c.kind == CloseupKind::Volume3D ? style3d_name(c.style3d) : style2d_name(c.style2d));
+     }},
+    {"center_mm", KeyScope::Common, read_center, [](const Closeup& c) { return vec_json(c.center_mm); }},
+    {"size_mm", KeyScope::Common, read_size, [](const Closeup& c) { return Json(c.size_mm); }},
+    {"rotation", KeyScope::Only3D, read_rotation, [](const Closeup& c) { return vec_json(c.rotation); }},
+    {"iso_value", KeyScope::Only3D,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.iso_value = cr.r.as_number(*j, cr.path("iso_value"));
+     },
+     [](const Closeup& c) { return opt_json(c.iso_value); }},
+    {"ghosting", KeyScope::Only3D, read_ghosting, ghosting_json},
+    {"alignment", KeyScope::Only2D,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.alignment = cr.r.as_name(*j, cr.path("alignment"), parse_alignment);
+     },
+     [](const Closeup& c) { return Json(alignment_name(c.alignment)); }},
+    {"normal", KeyScope::Only2D, read_normal,
+     [](const Closeup& c) { return c.alignment == Alignment::Oblique ? vec_json(c.normal) : Json(); }},
+    {"thickness_mm", KeyScope::Only2D,
+     [](CloseupReading& cr, const Json* j) {
+       if (auto t = checked_number(cr, j, "thickness_mm", [](double v) { return v >= 0.0; }, "must be >= 0"))
+         cr.c.thickness_mm = *t;
+     },
+     [](const Closeup& c) { return Json(c.thickness_mm); }},
+    {"slab", KeyScope::Only2D, read_slab, nullptr},
+    {"importance", KeyScope::Common, read_importance, [](const Closeup& c) { return Json(c.importance); }},
+    {"center_px", KeyScope::Common,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.center_px = cr.r.as_vec<2>(*j, cr.path("center_px"));
+     },
+     [](const Closeup& c) { return c.center_px ? vec_json(*c.center_px) : Json(); }},
+    {"radius_px", KeyScope::Only3D,
+     [](CloseupReading& cr, const Json* j) {
+       cr.c.radius_px = checked_number(cr, j, "radius_px", [](double v) { return v > 0.0; }, "must be > 0");
+     },
+     [](const Closeup& c) { return opt_json(c.radius_px); }},
+    {"size_px", KeyScope::Only2D, read_size_px,
+     [](const Closeup& c) { return c.size_px ? vec_json(*c.size_px) : Json(); }},
+    {"pinned", KeyScope::Common,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.pinned = cr.r.as_bool(*j, cr.path("pinned"));
+     },
+     [](const Closeup& c) { return Json(c.pinned); }},
+    {"annotation", KeyScope::Common,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.annotation = cr.r.as_string(*j, cr.path("annotation"));
+     },
+     [](const Closeup& c) { return c.annotation.empty() ? Json() : Json(c.annotation); }},
+    {"hotspot", KeyScope::Common, read_hotspot,
+     [](const Closeup& c) {
+       return c.hotspot == HotspotReview::None       ? Json()
+              : c.hotspot == HotspotReview::Accepted ? Json("accepted")
+                                                     : Json("candidate");
+     }},
+    {"display", KeyScope::Common, read_display, display_json},
+    {"figures", KeyScope::Common, read_figures, [](const Closeup& c) { return c.figures ? Json(*c.figures) : Json(); }},
+};
+
+bool in_scope(KeyScope s, bool is3d) { return s == KeyScope::Common || (s == KeyScope::Only3D) == is3d; }
+
+Closeup read_closeup(const Reader& r, const Json& j, const std::string& where, const Scene& scene) {
+  Object o(r, j, where);
+  Closeup c;
+  c.kind = r.as_name(o.need("kind"), o.path("kind"), parse_closeup_kind);
+  CloseupReading cr{r, o, c, scene};
+  const bool is3d = cr.is3d();
+  for (const CloseupKey& k : kCloseupKeys)
+    if (!in_scope(k.scope, is3d) && o.has(k.key))
+      r.fail(o.path(k.key) + " applies to " + (is3d ? "2D" : "3D") + " closeups only");
+  for (const CloseupKey& k : kCloseupKeys)
+    if (k.read && in_scope(k.scope, is3d)) k.read(cr, o.get(k.key));
+  check_style_volumes(r, o, c, scene);
+  o.finish();
+  return c;
+}
+
+Json closeup_json(const Closeup& c) {
+  Json j;
+  for (const CloseupKey& k : kCloseupKeys)
+    if (k.write && in_scope(k.scope, c.kind == CloseupKind::Volume3D))
+      if (Json v = k.write(c); !v.is_null()) j[k.key] = std::move(v);
+  return j;
+}
+
+void read_layout(const Reader& r, const Json& j, LayoutConstants& l) {
+  Object o(r, j, "layout");
+  for (auto [key, field] : {std::pair{"c_c", &l.c_c}, std::pair{"c_d", &l.c_d}, std::pair{"c_a", &l.c_a}})
+    if (auto v = o.opt_number(key)) {
+      if (*v < 0.0) r.fail(o.path(key) + " must be >= 0");
+      *field = *v;
+    }
+  for (auto [key, field] : {std::pair{"min_size", &l.min_size_frac}, std::pair{"max_size", &l.max_size_frac}})
+    if (auto v = o.opt_number(key)) {
+      if (!(*v > 0.0 && *v <= 1.0)) r.fail(o.path(key) + " must be in (0, 1] (a fraction of the image size)");
+      *field = *v;
+    }
+  if (l.min_size_frac > l.max_size_frac) r.fail("layout.min_size must be <= layout.max_size");
+  o.finish();
 }
 
 std::string path_for_file(const VolumeStyle& v, const std::string& base_dir) {
@@ -815,47 +973,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   if (scene.suv != "bw") root["suv"] = scene.suv;
 
   Json cs = Json::array();
-  for (const Closeup& c : scene.closeups) {
-    const bool is3d = c.kind == CloseupKind::Volume3D;
-    Json j;
-    j["kind"] = closeup_kind_name(c.kind);
-    j["volumes"] = c.volumes;
-    j["style"] = is3d ? style3d_name(c.style3d) : style2d_name(c.style2d);
-    j["center_mm"] = vec_json(c.center_mm);
-    j["size_mm"] = c.size_mm;
-    if (is3d) {
-      j["rotation"] = vec_json(c.rotation);
-      if (c.iso_value) j["iso_value"] = *c.iso_value;
-      Json g = Json::object();
-      if (c.ghosting.kappa) g["kappa"] = *c.ghosting.kappa;
-      if (c.ghosting.falloff_mm) g["falloff_mm"] = *c.ghosting.falloff_mm;
-      if (!g.empty()) j["ghosting"] = g;
-    } else {
-      j["alignment"] = alignment_name(c.alignment);
-      if (c.alignment == Alignment::Oblique) j["normal"] = vec_json(c.normal);
-      j["thickness_mm"] = c.thickness_mm;
-    }
-    j["importance"] = c.importance;
-    if (c.center_px) j["center_px"] = vec_json(*c.center_px);
-    if (is3d && c.radius_px) j["radius_px"] = *c.radius_px;
-    if (!is3d && c.size_px) j["size_px"] = vec_json(*c.size_px);
-    j["pinned"] = c.pinned;
-    if (!c.annotation.empty()) j["annotation"] = c.annotation;
-    if (c.hotspot != HotspotReview::None) j["hotspot"] = c.hotspot == HotspotReview::Accepted ? "accepted" : "candidate";
-    Json display = Json::object();
-    for (const auto& [name, d] : c.display) {
-      if (d.empty()) continue;
-      Json dj = Json::object();
-      if (Json w = window_json(d.window, d.window_preset); !w.is_null()) dj["window"] = w;
-      if (d.lut) dj["lut"] = lut_name(*d.lut);
-      if (!d.tf.empty()) dj["tf"] = tf_json(d.tf);
-      if (!d.shading.empty()) dj["shading"] = shading_json(d.shading);
-      display[name] = dj;
-    }
-    if (!display.empty()) j["display"] = display;
-    if (c.figures) j["figures"] = *c.figures;
-    cs.push_back(j);
-  }
+  for (const Closeup& c : scene.closeups) cs.push_back(closeup_json(c));
   root["closeups"] = cs;
 
   const LayoutConstants& l = scene.layout;

@@ -40,12 +40,22 @@ pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavuti
 find_package(GIF REQUIRED)
 add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp
             analysis/hotspots.cpp analysis/study_identifiers.cpp analysis/report_pdf.cpp
-            analysis/secondary_capture.cpp analysis/animation.cpp analysis/gif_writer.cpp analysis/mp4_writer.cpp)
+            analysis/secondary_capture.cpp analysis/animation.cpp analysis/gif_writer.cpp analysis/mp4_writer.cpp
+            analysis/response.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
                       PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV GIF::GIF
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)
+
+# Registration is the one ITK user, in its own library (ITK's templates
+# compile slowly): only the command line and its tests link it.
+find_package(ITK REQUIRED COMPONENTS ITKRegistrationMethodsv4 ITKOptimizersv4 ITKMetricsv4 ITKTransform
+             ITKSpatialObjects ITKImageGrid ITKSmoothing ITKCommon)
+add_library(closeup_registration STATIC analysis/registration.cpp)
+target_link_libraries(closeup_registration PUBLIC closeup_core PRIVATE closeup_warnings ${ITK_LIBRARIES})
+target_include_directories(closeup_registration SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+closeup_layer(closeup_registration host/analysis)
 
 # Kernel sources are embedded in the binary so build/closeup runs from any
 # directory; the runtime resolves their #include "shared/..." from the same table.
@@ -68,14 +78,14 @@ add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/l
 target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::FREETYPE)
 closeup_layer(closeup_frame host/frame)
 
-add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)
+add_library(closeup_phantom STATIC phantom/phantom.cpp phantom/follow_up.cpp phantom/demo_scene.cpp phantom/test_volumes.cpp)
 find_package(Threads REQUIRED)  # the phantom generates its slices on every core
 target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE closeup_warnings Threads::Threads)
 closeup_layer(closeup_phantom host/phantom)
 
 add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp app/cmd_hotspots.cpp app/cmd_report.cpp
             app/cmd_cine.cpp)
-target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_ui PRIVATE closeup_warnings)
+target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_registration closeup_ui PRIVATE closeup_warnings)
 closeup_layer(closeup_app host/app)
 
 add_executable(closeup app/main.cpp)

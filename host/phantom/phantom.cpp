@@ -871,6 +871,18 @@ glm::dvec3 phantom_organ_center_mm(const std::string& name) {
 
 glm::dvec3 phantom_bladder_center_mm() { return phantom_organ_center_mm("bladder"); }
 
+PhantomStudy baseline_study() {
+  PhantomStudy s;
+  s.lesions = lesion_table();
+  return s;
+}
+
+Phantom make_phantom_study(const PhantomStudy& study, double scale) {
+  if (study.pose != glm::dmat4(1.0) || study.noise_stream != 0)
+    throw Error("phantom: other poses and noise streams are not built in this commit");
+  return make_phantom(scale);
+}
+
 Phantom make_phantom(double scale) {
   const PhantomGrids grids = phantom_grids(scale);
   const Body body = anatomy();

@@ -25,6 +25,7 @@
 // on several threads are each written by one thread from the same inputs.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -92,7 +93,31 @@ std::vector<Lesion> phantom_lesions();
 glm::dvec3 phantom_organ_center_mm(const std::string& organ);
 glm::dvec3 phantom_bladder_center_mm();
 
+// One scan of the phantom's patient: where the body lies in the scanner,
+// which lesions it carries and the figures behind its SUV. The body is
+// defined in the baseline scan's world; `pose` maps it into this scan's
+// world (identity: the baseline, where patient and scanner worlds agree).
+struct PhantomStudy {
+  glm::dmat4 pose{1.0};                 // body (baseline world) -> this scan's world, rigid
+  std::vector<Lesion> lesions;          // centres in the body's frame (baseline world)
+  double weight_kg = kPhantomWeightKg;
+  double dose_at_scan_bq = kPhantomInjectedDoseBq;  // injected dose decayed to the scan time
+  PatientBody patient;                  // the PET's PatientWeight/Size/Sex (0: unknown)
+  uint64_t noise_stream = 0;            // 0: the baseline's noise; others draw independent noise
+  bool with_mr = true;                  // false: PET/CT only (mr left empty)
+};
+
+// The baseline scan: identity pose, phantom_lesions(), the constants above,
+// patient size and sex unknown (the demo's scan).
+PhantomStudy baseline_study();
+
 // Generates the three volumes, the slices spread over the machine's cores.
 Phantom make_phantom(double scale = 1.0);
+// The same for any scan of the patient: make_phantom(scale) is
+// make_phantom_study(baseline_study(), scale) bit for bit. The lesions the
+// result lists are in the scan's world (pose applied). Throws Error for a
+// pose that is not rigid or more than kMaxPhantomLesions lesions.
+Phantom make_phantom_study(const PhantomStudy& study, double scale = 1.0);
+constexpr int kMaxPhantomLesions = 8;
 
 }  // namespace closeup

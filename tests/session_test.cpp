@@ -418,7 +418,7 @@ TEST(SessionErrors, EachBadInputNamesItsKeyPath) {
     return R"({"kind": "2d", "volumes": ["PET"], "center_mm": [0, 0, 0], )" + keys + "}";
   };
   const std::vector<ErrorCase> cases = {
-      {"version 2", R"({"closeup_session": 2, "volumes": []})", "unsupported session version 2"},
+      {"version 3", R"({"closeup_session": 3, "volumes": []})", "unsupported session version 3"},
       {"no version", R"({"volumes": []})", "closeup_session is required"},
       {"version text", R"({"closeup_session": "1", "volumes": []})", "closeup_session must be an integer"},
       {"top level array", "[1, 2]", "top level must be an object"},
@@ -773,6 +773,132 @@ TEST(Scene, EnumNamesRoundTrip) {
   EXPECT_THROW(parse_alignment(""), Error);
   EXPECT_THROW(parse_closeup_kind("3D"), Error);
   EXPECT_THROW(alignment_normal(Alignment::Oblique), Error);
+}
+
+
+// Follow-up reading (format v2): two studies, each with its own volumes;
+// the follow-up's transform registers all of its volumes to the baseline.
+const char* kTwoTimePoints = R"({
+  "closeup_session": 2,
+  "timepoints": [
+    {"name": "baseline", "volumes": [
+      {"name": "CT", "path": "bl/ct.nii", "modality": "CT"},
+      {"name": "PET", "path": "bl/pet.nii", "modality": "PT", "window": [0, 8]}]},
+    {"name": "follow-up", "transform": "fu_to_bl.tfm", "volumes": [
+      {"name": "FU_CT", "path": "fu/ct.nii", "modality": "CT"},
+      {"name": "FU_PET", "path": "fu/pet.nii", "modality": "PT", "window": [0, 8]}]}],
+  "overview": {"reference": "PET"},
+  "closeups": [
+    {"kind": "3d", "volumes": ["PET"], "center_mm": [10, 20, 30], "lesion": "L1"},
+    {"kind": "3d", "volumes": ["FU_PET"], "center_mm": [10, 20, 30], "lesion": "L1"},
+    {"kind": "2d", "volumes": ["FU_PET", "FU_CT"], "style": "fused", "center_mm": [-40, 0, 5], "lesion": "L2"}],
+  "response": {"units": "SUL", "patient": "PMD", "hottest_change_pct": -48.5, "lesions": [
+    {"lesion": "L1", "status": "matched", "category": "PMR",
+     "baseline": {"present": true, "suvmax": 12.5, "suvpeak": 9.75, "mtv_ml": 11, "tlg": 80.25},
+     "follow_up": {"present": true, "suvmax": 6.5, "suvpeak": 4.875, "mtv_ml": 9, "tlg": 30},
+     "suvmax_change_pct": -48, "suvpeak_change_pct": -50, "mtv_change_pct": -18.18, "tlg_change_pct": -62.6},
+    {"lesion": "L2", "status": "new", "category": "PMD",
+     "baseline": {"present": false, "suvmax": 0, "suvpeak": 0, "mtv_ml": 0, "tlg": 0},
+     "follow_up": {"present": true, "suvmax": 7, "suvpeak": 5, "mtv_ml": 3, "tlg": 12},
+     "suvmax_change_pct": null, "suvpeak_change_pct": null, "mtv_change_pct": null, "tlg_change_pct": null}]}
+})";
+
+TEST_F(SessionTest, TwoTimePointsReadEachStudyWithItsTransform) {
+  for (const char* f : {"bl/ct.nii", "bl/pet.nii", "fu/ct.nii", "fu/pet.nii", "fu_to_bl.tfm"}) touch(f);
+  write_file(dir_ / "s.json", kTwoTimePoints);
+  const Scene s = load_session((dir_ / "s.json").string());
+  ASSERT_EQ(s.timepoints.size(), 2u);
+  EXPECT_EQ(s.timepoints[0].name, "baseline");
+  EXPECT_EQ(s.timepoints[1].name, "follow-up");
+  EXPECT_EQ(s.timepoints[0].transform, "");
+  EXPECT_EQ(s.timepoints[1].resolved_transform, (dir_ / "fu_to_bl.tfm").lexically_normal().string());
+  ASSERT_EQ(s.volumes.size(), 4u);
+  EXPECT_EQ(s.volumes[1].timepoint, 0u);
+  EXPECT_EQ(s.volumes[1].transform, "");
+  EXPECT_EQ(s.volumes[3].name, "FU_PET");
+  EXPECT_EQ(s.volumes[3].timepoint, 1u);
+  EXPECT_EQ(s.volumes[3].resolved_transform, s.timepoints[1].resolved_transform);
+  EXPECT_EQ(closeup_timepoint(s, s.closeups[0]), 0u);
+  EXPECT_EQ(closeup_timepoint(s, s.closeups[1]), 1u);
+  EXPECT_EQ(find_twin(s, 0), 1);
+  EXPECT_EQ(find_twin(s, 1), 0);
+  EXPECT_EQ(find_twin(s, 2), -1) << "a new lesion has no twin";
+  EXPECT_EQ(s.response.patient, "PMD");
+  ASSERT_EQ(s.response.lesions.size(), 2u);
+  const LesionChange* l1 = find_lesion(s, "L1");
+  ASSERT_NE(l1, nullptr);
+  EXPECT_EQ(l1->category, "PMR");
+  EXPECT_NEAR(l1->baseline.suvpeak, 9.75, kTol);
+  EXPECT_NEAR(*l1->suvpeak_change_pct, -50.0, kTol);
+  EXPECT_FALSE(find_lesion(s, "L2")->suvpeak_change_pct.has_value());
+  EXPECT_FALSE(find_lesion(s, "L2")->baseline.present);
+}
+
+TEST_F(SessionTest, TwoTimePointsRoundTripToTheSameText) {
+  for (const char* f : {"bl/ct.nii", "bl/pet.nii", "fu/ct.nii", "fu/pet.nii", "fu_to_bl.tfm"}) touch(f);
+  write_file(dir_ / "s.json", kTwoTimePoints);
+  const Scene a = load_session((dir_ / "s.json").string());
+  save_session(a, (dir_ / "copy.json").string());
+  const Scene b = load_session((dir_ / "copy.json").string());
+  expect_same_scene(a, b);
+  ASSERT_EQ(b.timepoints.size(), 2u);
+  for (size_t i = 0; i < a.volumes.size(); ++i) {
+    EXPECT_EQ(a.volumes[i].timepoint, b.volumes[i].timepoint);
+    EXPECT_EQ(a.volumes[i].resolved_transform, b.volumes[i].resolved_transform);
+  }
+  for (size_t i = 0; i < a.closeups.size(); ++i) EXPECT_EQ(a.closeups[i].lesion, b.closeups[i].lesion);
+  save_session(b, (dir_ / "copy2.json").string());
+  const std::string text = read_file(dir_ / "copy.json");
+  EXPECT_EQ(text, read_file(dir_ / "copy2.json"));
+  EXPECT_EQ(text.rfind("{\n  \"closeup_session\": 2,", 0), 0u);
+  // The time point's transform is written once, not on each of its volumes.
+  EXPECT_EQ(text.find("fu_to_bl.tfm"), text.rfind("fu_to_bl.tfm"));
+  EXPECT_NE(text.find("\"suvpeak_change_pct\": null"), std::string::npos);
+}
+
+TEST_F(SessionTest, AVersionOneSessionStillOpensAndSavesAsVersionOne) {
+  touch("ct.nii");
+  write_file(dir_ / "s.json", R"({"closeup_session": 1, "volumes": [{"name": "ct", "path": "ct.nii", "modality": "CT"}],
+    "closeups": [{"kind": "3d", "volumes": ["ct"], "center_mm": [1, 2, 3]}]})");
+  const Scene s = load_session((dir_ / "s.json").string());
+  EXPECT_TRUE(s.timepoints.empty());
+  EXPECT_EQ(s.volumes[0].timepoint, 0u);
+  EXPECT_TRUE(s.response.empty());
+  EXPECT_EQ(find_twin(s, 0), -1);
+  const std::string text = session_to_json(s, dir_.string());
+  EXPECT_EQ(text.rfind("{\n  \"closeup_session\": 1,", 0), 0u);
+  EXPECT_EQ(text.find("timepoints"), std::string::npos);
+  EXPECT_EQ(text.find("response"), std::string::npos);
+}
+
+TEST(SessionErrors, TimePointsNameTheirKeyPath) {
+  auto v2 = [](const std::string& timepoints, const std::string& extra = "") {
+    return R"({"closeup_session": 2, "timepoints": )" + timepoints + extra + "}";
+  };
+  const std::string bl = R"({"name": "baseline", "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT"}]})";
+  const std::vector<ErrorCase> cases = {
+      {"timepoints in v1", R"({"closeup_session": 1, "timepoints": [], "volumes": []})", "timepoints needs \"closeup_session\": 2"},
+      {"volumes in v2", v2("[" + bl + "]", R"(, "volumes": [])"), "volumes: a version-2 session lists its volumes in timepoints[].volumes"},
+      {"no time point", v2("[]"), "timepoints must list at least one time point"},
+      {"first with transform",
+       v2(R"([{"name": "b", "transform": "t.tfm", "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT"}]}])"),
+       "timepoints[0].transform: the first time point is the reference world"},
+      {"name twice", v2("[" + bl + "," + bl + "]"), "timepoints[1].name: 'baseline' is already used"},
+      {"volume name twice",
+       v2("[" + bl + R"(, {"name": "fu", "volumes": [{"name": "CT", "path": "ct.nii", "modality": "CT"}]}])"),
+       "timepoints[1].volumes[0].name: 'CT' is already used by timepoints[0].volumes[0]"},
+      {"both transforms",
+       v2("[" + bl + R"(, {"name": "fu", "transform": "t.tfm", "volumes": [{"name": "F", "path": "f.nii", "modality": "CT", "transform": "u.tfm"}]}])"),
+       "timepoints[1].volumes[0].transform: the time point's transform applies to its volumes"},
+      {"bad lesion status", v2("[" + bl + "]", R"(, "response": {"lesions": [{"lesion": "L1", "status": "better"}]})"),
+       "response.lesions[0].status: unknown lesion status 'better'"},
+      {"lesion twice", v2("[" + bl + "]", R"(, "response": {"lesions": [{"lesion": "L1"}, {"lesion": "L1"}]})"),
+       "response.lesions[1].lesion: 'L1' is listed twice"},
+  };
+  for (const ErrorCase& c : cases) {
+    const std::string m = error_of(c.text);
+    EXPECT_NE(m.find(c.expected), std::string::npos) << c.what << ": got \"" << m << "\"";
+  }
 }
 
 }  // namespace

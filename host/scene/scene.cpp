@@ -165,4 +165,25 @@ const VolumeStyle* find_volume(const Scene& scene, const std::string& name) {
   return nullptr;
 }
 
+size_t closeup_timepoint(const Scene& scene, const Closeup& c) {
+  const VolumeStyle* v = c.volumes.empty() ? nullptr : find_volume(scene, c.volumes.front());
+  return v ? v->timepoint : 0;
+}
+
+int find_twin(const Scene& scene, size_t c) {
+  const Closeup& a = scene.closeups.at(c);
+  if (a.lesion.empty()) return -1;
+  const size_t t = closeup_timepoint(scene, a);
+  for (size_t i = 0; i < scene.closeups.size(); ++i)
+    if (i != c && scene.closeups[i].lesion == a.lesion && closeup_timepoint(scene, scene.closeups[i]) != t)
+      return int(i);
+  return -1;
+}
+
+const LesionChange* find_lesion(const Scene& scene, const std::string& lesion) {
+  for (const LesionChange& l : scene.response.lesions)
+    if (l.lesion == lesion) return &l;
+  return nullptr;
+}
+
 }  // namespace closeup

@@ -91,6 +91,9 @@ struct VolumeStyle {
   std::optional<Lut> fused_lut;
   std::vector<TfPoint> tf;                    // sorted by value; empty = derive from data
   Shading shading;                            // 3D closeups; empty = shading_defaults(modality)
+  // The time point (Scene::timepoints) whose study this volume belongs to;
+  // 0 in a scene of one study.
+  size_t timepoint = 0;
 };
 
 // Defaults per modality, filled in by the session loader where a volume
@@ -215,6 +218,11 @@ struct Closeup {
   // The PET figures its label shows (host/analysis/quantitation.h), any of
   // kLabelFigures in this order; unset: {"suvmax"}; empty: none.
   std::optional<std::vector<std::string>> figures;
+  // Follow-up reading: the lesion this closeup shows ("L1", as in
+  // Scene::response), shared by a baseline closeup and its follow-up twin
+  // (the closeup of the same lesion on the other time point's volumes);
+  // empty: not a lesion of the response.
+  std::string lesion;
 };
 
 // Names a closeup's `figures` may hold.
@@ -236,7 +244,48 @@ struct LayoutConstants {
   double max_size_frac = 0.22;
 };
 
+// One study of the patient (docs/design.md "Time points"): a follow-up
+// reading holds the baseline, then the follow-up. Each volume names its
+// time point (VolumeStyle::timepoint) and keeps its own SUV tags (dose,
+// uptake time and weight differ between scans).
+struct TimePoint {
+  std::string name;                           // "baseline", "follow-up"
+  // Registration of this study to the first one's world, for all its
+  // volumes (an ITK transform file or a 4x4 matrix, host/io/transform_io.h);
+  // empty for the first time point. As VolumeStyle::transform.
+  std::string transform, resolved_transform;
+};
+
+// One lesion's figures at one time point, in ResponseSummary::units.
+struct LesionFigures {
+  bool present = false;                       // a hotspot above that scan's PERCIST threshold
+  double suvmax = 0, suvpeak = 0, mtv_ml = 0, tlg = 0;
+};
+
+// One lesion of the response (host/analysis/response.h LesionResponse).
+struct LesionChange {
+  std::string lesion;                         // "L1", ...: the closeups' `lesion`
+  std::string status;                         // "matched", "new", "gone"
+  LesionFigures baseline, follow_up;
+  // Changes in % (follow-up vs baseline); empty where the baseline figure is 0.
+  std::optional<double> suvmax_change_pct, suvpeak_change_pct, mtv_change_pct, tlg_change_pct;
+  std::string category;                       // PERCIST 1.0: "CMR", "PMR", "SMD", "PMD"
+};
+
+// The response of the follow-up to the baseline as `closeup compare`
+// measured it, kept with the session so that the viewer's panel, the labels
+// and the report show the figures that were read. Empty: no response.
+struct ResponseSummary {
+  std::string units;                          // "SUL" or "SUVbw"
+  std::string patient;                        // PERCIST category of the patient (or "NE")
+  std::optional<double> hottest_change_pct;   // the hottest-lesion rule's SULpeak change
+  std::vector<LesionChange> lesions;
+  bool empty() const { return patient.empty() && lesions.empty(); }
+};
+
 struct Scene {
+  // The studies, in reading order; empty: one study (a version-1 session).
+  std::vector<TimePoint> timepoints;
   std::vector<VolumeStyle> volumes;
   ImageSettings image;
   OverviewSettings overview;
@@ -245,9 +294,17 @@ struct Scene {
   // The SUV a PET is shown in (host/io/suv.h): "bw", "lbm" (SUL,
   // Janmahasatian), "lbm-james" or "bsa"; session key "suv".
   std::string suv = "bw";
+  ResponseSummary response;
 };
 
 // The volume with this name, or nullptr.
 const VolumeStyle* find_volume(const Scene& scene, const std::string& name);
+
+// The time point a closeup shows: its first volume's (0 when unknown).
+size_t closeup_timepoint(const Scene& scene, const Closeup& c);
+// The index of c's twin (same lesion, other time point), or -1.
+int find_twin(const Scene& scene, size_t c);
+// The response row of a lesion, or nullptr.
+const LesionChange* find_lesion(const Scene& scene, const std::string& lesion);
 
 }  // namespace closeup

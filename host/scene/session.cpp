@@ -335,6 +335,17 @@ void read_window(const Reader& r, const Json& j, const std::string& path, Modali
   preset.clear();
 }
 
+// A transform file's path as given and resolved against `base`.
+void read_transform(const Reader& r, const std::string& t, const std::string& path, const fs::path& base,
+                    bool check_files, std::string& given, std::string& resolved) {
+  if (t.empty() || t.find('\0') != std::string::npos) r.fail(path + " must be a file path");
+  given = t;
+  const fs::path tg(t);
+  resolved = (tg.is_absolute() ? tg : base / tg).lexically_normal().string();
+  std::error_code ec;
+  if (check_files && !fs::exists(resolved, ec)) r.fail(path + ": no such file " + resolved);
+}
+
 VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where, const fs::path& base,
                         bool check_files) {
   Object o(r, j, where);
@@ -353,15 +364,7 @@ VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where
     if (!exists) r.fail(o.path("path") + ": no such file or folder " + v.resolved_path);
   }
   v.modality = r.as_name(o.need("modality"), o.path("modality"), parse_modality);
-  if (auto t = o.opt_string("transform")) {
-    if (t->empty() || t->find('\0') != std::string::npos) r.fail(o.path("transform") + " must be a file path");
-    v.transform = *t;
-    const fs::path tg(*t);
-    v.resolved_transform = (tg.is_absolute() ? tg : base / tg).lexically_normal().string();
-    std::error_code ec;
-    if (check_files && !fs::exists(v.resolved_transform, ec))
-      r.fail(o.path("transform") + ": no such file " + v.resolved_transform);
-  }
+  if (auto t = o.opt_string("transform")) read_transform(r, *t, o.path("transform"), base, check_files, v.transform, v.resolved_transform);
   if (const Json* w = o.get("window")) read_window(r, *w, o.path("window"), v.modality, v.window, v.window_preset);
   v.lut = o.opt_name("lut", parse_lut);
   v.fused_lut = o.opt_name("fused_lut", parse_lut);
@@ -370,6 +373,54 @@ VolumeStyle read_volume(const Reader& r, const Json& j, const std::string& where
   o.finish();
   fill_style_defaults(v);
   return v;
+}
+
+// The volumes of one study (time point `tp`), appended to the scene's;
+// names are unique across all studies (closeups name their volumes).
+void read_volume_list(const Reader& r, const Json& vols, const std::string& where, const fs::path& base,
+                      bool check_files, Scene& scene, size_t tp = 0) {
+  if (!vols.is_array()) r.fail(where + " must be an array" + got(vols));
+  if (vols.empty()) r.fail(where + " must list at least one volume");
+  for (size_t i = 0; i < vols.size(); ++i) {
+    VolumeStyle v = read_volume(r, vols[i], at(where, i), base, check_files);
+    v.timepoint = tp;
+    std::vector<size_t> index_in_study(scene.timepoints.size() + 1, 0);
+    for (const VolumeStyle& other : scene.volumes) {
+      const size_t k = index_in_study[other.timepoint]++;
+      if (other.name != v.name) continue;
+      const std::string other_where =
+          scene.timepoints.empty() ? where : at("timepoints", other.timepoint) + ".volumes";
+      r.fail(at(where, i) + ".name: '" + v.name + "' is already used by " + at(other_where, k));
+    }
+    if (tp < scene.timepoints.size() && !scene.timepoints[tp].transform.empty()) {
+      if (!v.transform.empty())
+        r.fail(at(where, i) + ".transform: the time point's transform applies to its volumes: give one");
+      v.transform = scene.timepoints[tp].transform;
+      v.resolved_transform = scene.timepoints[tp].resolved_transform;
+    }
+    scene.volumes.push_back(std::move(v));
+  }
+}
+
+// "timepoints": [{name, transform?, volumes}], the first without transform.
+void read_timepoints(const Reader& r, const Json& tps, const fs::path& base, bool check_files, Scene& scene) {
+  if (!tps.is_array()) r.fail("timepoints must be an array" + got(tps));
+  if (tps.empty()) r.fail("timepoints must list at least one time point");
+  for (size_t i = 0; i < tps.size(); ++i) {
+    Object o(r, tps[i], at("timepoints", i));
+    TimePoint tp;
+    tp.name = o.req_string("name");
+    if (tp.name.empty()) r.fail(o.path("name") + " must not be empty");
+    for (const TimePoint& other : scene.timepoints)
+      if (other.name == tp.name) r.fail(o.path("name") + ": '" + tp.name + "' is already used by another time point");
+    if (auto t = o.opt_string("transform")) {
+      if (i == 0) r.fail(o.path("transform") + ": the first time point is the reference world and has no transform");
+      read_transform(r, *t, o.path("transform"), base, check_files, tp.transform, tp.resolved_transform);
+    }
+    scene.timepoints.push_back(tp);
+    read_volume_list(r, o.need("volumes"), o.path("volumes"), base, check_files, scene, i);
+    o.finish();
+  }
 }
 
 void read_overview(const Reader& r, const Json& j, Scene& scene) {
@@ -775,6 +826,11 @@ const CloseupKey kCloseupKeys[] = {
      }},
     {"display", KeyScope::Common, read_display, display_json},
     {"figures", KeyScope::Common, read_figures, [](const Closeup& c) { return c.figures ? Json(*c.figures) : Json(); }},
+    {"lesion", KeyScope::Common,
+     [](CloseupReading& cr, const Json* j) {
+       if (j) cr.c.lesion = cr.r.as_string(*j, cr.path("lesion"));
+     },
+     [](const Closeup& c) { return c.lesion.empty() ? Json() : Json(c.lesion); }},
 };
 
 bool in_scope(KeyScope s, bool is3d) { return s == KeyScope::Common || (s == KeyScope::Only3D) == is3d; }
@@ -856,6 +912,120 @@ void write_pretty(std::string& out, const Json& j, int indent) {
   }
 }
 
+
+// A file path as the session writes it (path_for_file).
+std::string file_json(const std::string& given, const std::string& resolved, const std::string& base_dir) {
+  VolumeStyle t;
+  t.path = given;
+  t.resolved_path = resolved;
+  return path_for_file(t, base_dir);
+}
+
+// The volumes of time point `tp` (all of them in a scene of one study); a
+// volume's transform is written only where it is not its time point's.
+Json volumes_json(const Scene& scene, const std::string& base_dir, size_t tp, const TimePoint* timepoint) {
+  Json vols = Json::array();
+  for (const VolumeStyle& v : scene.volumes) {
+    if (timepoint && v.timepoint != tp) continue;
+    Json j;
+    j["name"] = v.name;
+    j["path"] = path_for_file(v, base_dir);
+    j["modality"] = modality_name(v.modality);
+    const bool inherited = timepoint && !timepoint->transform.empty() && v.transform == timepoint->transform;
+    if (!v.transform.empty() && !inherited) j["transform"] = file_json(v.transform, v.resolved_transform, base_dir);
+    if (Json w = window_json(v.window, v.window_preset); !w.is_null()) j["window"] = w;
+    if (v.lut) j["lut"] = lut_name(*v.lut);
+    if (v.fused_lut) j["fused_lut"] = lut_name(*v.fused_lut);
+    if (!v.tf.empty()) j["tf"] = tf_json(v.tf);
+    if (!v.shading.empty()) j["shading"] = shading_json(v.shading);
+    vols.push_back(j);
+  }
+  return vols;
+}
+
+// ---- the response ------------------------------------------------------------
+
+// "response": {units, patient, hottest_change_pct, lesions: [{lesion, status,
+// category, baseline {present, suvmax, suvpeak, mtv_ml, tlg}, follow_up {...},
+// suvmax_change_pct, suvpeak_change_pct, mtv_change_pct, tlg_change_pct}]};
+// a change is null where the baseline figure is 0.
+const std::pair<const char*, double LesionFigures::*> kFigureKeys[] = {
+    {"suvmax", &LesionFigures::suvmax}, {"suvpeak", &LesionFigures::suvpeak},
+    {"mtv_ml", &LesionFigures::mtv_ml}, {"tlg", &LesionFigures::tlg}};
+const std::pair<const char*, std::optional<double> LesionChange::*> kChangeKeys[] = {
+    {"suvmax_change_pct", &LesionChange::suvmax_change_pct}, {"suvpeak_change_pct", &LesionChange::suvpeak_change_pct},
+    {"mtv_change_pct", &LesionChange::mtv_change_pct}, {"tlg_change_pct", &LesionChange::tlg_change_pct}};
+
+Json figures_json(const LesionFigures& f) {
+  Json j;
+  j["present"] = f.present;
+  for (const auto& [key, field] : kFigureKeys) j[key] = f.*field;
+  return j;
+}
+
+Json response_json(const ResponseSummary& rs) {
+  Json j;
+  j["units"] = rs.units;
+  j["patient"] = rs.patient;
+  j["hottest_change_pct"] = rs.hottest_change_pct ? Json(*rs.hottest_change_pct) : Json();
+  Json ls = Json::array();
+  for (const LesionChange& l : rs.lesions) {
+    Json lj;
+    lj["lesion"] = l.lesion;
+    lj["status"] = l.status;
+    lj["category"] = l.category;
+    lj["baseline"] = figures_json(l.baseline);
+    lj["follow_up"] = figures_json(l.follow_up);
+    for (const auto& [key, field] : kChangeKeys) lj[key] = (l.*field) ? Json(*(l.*field)) : Json();
+    ls.push_back(lj);
+  }
+  j["lesions"] = ls;
+  return j;
+}
+
+std::optional<double> opt_change(const Reader& r, Object& o, const char* key) {
+  const Json* j = o.get(key);
+  if (!j || j->is_null()) return std::nullopt;
+  return r.as_number(*j, o.path(key));
+}
+
+LesionFigures read_figures_at(const Reader& r, const Json& j, const std::string& path) {
+  Object o(r, j, path);
+  LesionFigures f;
+  if (auto p = o.opt_bool("present")) f.present = *p;
+  for (const auto& [key, field] : kFigureKeys)
+    if (auto v = o.opt_number(key)) f.*field = *v;
+  o.finish();
+  return f;
+}
+
+void read_response(const Reader& r, const Json& j, ResponseSummary& rs) {
+  Object o(r, j, "response");
+  rs.units = o.opt_string("units").value_or("");
+  rs.patient = o.opt_string("patient").value_or("");
+  rs.hottest_change_pct = opt_change(r, o, "hottest_change_pct");
+  if (const Json* ls = o.get("lesions")) {
+    if (!ls->is_array()) r.fail(o.path("lesions") + " must be an array" + got(*ls));
+    for (size_t i = 0; i < ls->size(); ++i) {
+      Object lo(r, (*ls)[i], at(o.path("lesions"), i));
+      LesionChange l;
+      l.lesion = lo.req_string("lesion");
+      if (std::any_of(rs.lesions.begin(), rs.lesions.end(), [&](const LesionChange& x) { return x.lesion == l.lesion; }))
+        r.fail(lo.path("lesion") + ": '" + l.lesion + "' is listed twice");
+      l.status = lo.opt_string("status").value_or("matched");
+      if (l.status != "matched" && l.status != "new" && l.status != "gone")
+        r.fail(lo.path("status") + ": unknown lesion status '" + l.status + "' (expected matched, new or gone)");
+      l.category = lo.opt_string("category").value_or("");
+      if (const Json* b = lo.get("baseline")) l.baseline = read_figures_at(r, *b, lo.path("baseline"));
+      if (const Json* f = lo.get("follow_up")) l.follow_up = read_figures_at(r, *f, lo.path("follow_up"));
+      for (const auto& [key, field] : kChangeKeys) l.*field = opt_change(r, lo, key);
+      lo.finish();
+      rs.lesions.push_back(l);
+    }
+  }
+  o.finish();
+}
+
 }  // namespace
 
 Scene parse_session(const std::string& json_text, const std::string& base_dir, const std::string& source_name,
@@ -868,20 +1038,17 @@ Scene parse_session(const std::string& json_text, const std::string& base_dir, c
   // keys it added.
   const Json& version = top.need("closeup_session");
   if (!version.is_number_integer()) r.fail("closeup_session must be an integer" + got(version));
-  if (version.get<long long>() != kSessionVersion)
+  if (version.get<long long>() != 1 && version.get<long long>() != kSessionVersion)
     r.fail("unsupported session version " + version.dump());
 
   Scene scene;
   const fs::path base = absolute_dir(base_dir);
-  const Json& vols = top.need("volumes");
-  if (!vols.is_array()) r.fail("volumes must be an array" + got(vols));
-  if (vols.empty()) r.fail("volumes must list at least one volume");
-  for (size_t i = 0; i < vols.size(); ++i) {
-    VolumeStyle v = read_volume(r, vols[i], at("volumes", i), base, check_files);
-    for (size_t k = 0; k < scene.volumes.size(); ++k)
-      if (scene.volumes[k].name == v.name)
-        r.fail(at("volumes", i) + ".name: '" + v.name + "' is already used by " + at("volumes", k));
-    scene.volumes.push_back(std::move(v));
+  if (version.get<long long>() == 1) {
+    if (top.has("timepoints")) r.fail("timepoints needs \"closeup_session\": 2");
+    read_volume_list(r, top.need("volumes"), "volumes", base, check_files, scene);
+  } else {
+    if (top.has("volumes")) r.fail("volumes: a version-2 session lists its volumes in timepoints[].volumes");
+    read_timepoints(r, top.need("timepoints"), base, check_files, scene);
   }
 
   if (const Json* img = top.get("image")) {
@@ -913,6 +1080,7 @@ Scene parse_session(const std::string& json_text, const std::string& base_dir, c
   }
 
   if (const Json* l = top.get("layout")) read_layout(r, *l, scene.layout);
+  if (const Json* rs = top.get("response")) read_response(r, *rs, scene.response);
   if (auto suv = top.opt_string("suv")) {
     try {
       scene.suv = suv_choice_name(parse_suv_choice(*suv, "suv"));
@@ -931,28 +1099,22 @@ Scene load_session(const std::string& path) {
 
 std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   Json root;
-  root["closeup_session"] = kSessionVersion;
-
-  Json vols = Json::array();
-  for (const VolumeStyle& v : scene.volumes) {
-    Json j;
-    j["name"] = v.name;
-    j["path"] = path_for_file(v, base_dir);
-    j["modality"] = modality_name(v.modality);
-    if (!v.transform.empty()) {
-      VolumeStyle t;
-      t.path = v.transform;
-      t.resolved_path = v.resolved_transform;
-      j["transform"] = path_for_file(t, base_dir);
+  if (scene.timepoints.empty()) {
+    root["closeup_session"] = 1;
+    root["volumes"] = volumes_json(scene, base_dir, 0, nullptr);
+  } else {
+    root["closeup_session"] = kSessionVersion;
+    Json tps = Json::array();
+    for (size_t i = 0; i < scene.timepoints.size(); ++i) {
+      const TimePoint& tp = scene.timepoints[i];
+      Json j;
+      j["name"] = tp.name;
+      if (!tp.transform.empty()) j["transform"] = file_json(tp.transform, tp.resolved_transform, base_dir);
+      j["volumes"] = volumes_json(scene, base_dir, i, &tp);
+      tps.push_back(j);
     }
-    if (Json w = window_json(v.window, v.window_preset); !w.is_null()) j["window"] = w;
-    if (v.lut) j["lut"] = lut_name(*v.lut);
-    if (v.fused_lut) j["fused_lut"] = lut_name(*v.fused_lut);
-    if (!v.tf.empty()) j["tf"] = tf_json(v.tf);
-    if (!v.shading.empty()) j["shading"] = shading_json(v.shading);
-    vols.push_back(j);
+    root["timepoints"] = tps;
   }
-  root["volumes"] = vols;
 
   root["image"] = {{"width", scene.image.width}, {"height", scene.image.height}};
 
@@ -975,6 +1137,7 @@ std::string session_to_json(const Scene& scene, const std::string& base_dir) {
   Json cs = Json::array();
   for (const Closeup& c : scene.closeups) cs.push_back(closeup_json(c));
   root["closeups"] = cs;
+  if (!scene.response.empty()) root["response"] = response_json(scene.response);
 
   const LayoutConstants& l = scene.layout;
   root["layout"] = {{"c_c", l.c_c}, {"c_d", l.c_d}, {"c_a", l.c_a},

@@ -24,6 +24,24 @@
 //             (one of its own), over the volume's style; iso (3D, first
 //             volume) is another way to write its iso_value
 //   layout    {c_c, c_d, c_a, min_size, max_size}              (optional)
+//
+// Format v2 (`"closeup_session": 2`, follow-up reading, docs/design.md "Time
+// points"): as v1, but the volumes are listed per study instead of at the top:
+//   timepoints [{name, transform?, volumes [as v1]}]
+//             in reading order (baseline, follow-up); the first is the
+//             reference world; a later one's transform (ITK .tfm or 4x4,
+//             host/io/transform_io.h) registers all its volumes to it.
+//             Volume names are unique across time points.
+//   closeups[].lesion   the lesion ("L1") a closeup shows; a baseline closeup
+//             and its follow-up twin share it
+//   response  {units, patient, hottest_change_pct, lesions [{lesion, status
+//             "matched"|"new"|"gone", category, baseline {present, suvmax,
+//             suvpeak, mtv_ml, tlg}, follow_up {...}, suvmax_change_pct,
+//             suvpeak_change_pct, mtv_change_pct, tlg_change_pct}]}
+//             (optional) the figures `closeup compare` measured
+//             (host/analysis/response.h); a change is null where the
+//             baseline figure is 0
+// A scene without time points is written as v1.
 // Missing optional keys take the defaults in scene.h; volumes without
 // window/lut/fused_lut/tf get default_style(modality)'s. A 2D closeup's
 // `slab` folds into its style (slice + slab mip = style mip).
@@ -40,7 +58,9 @@
 
 namespace closeup {
 
-constexpr int kSessionVersion = 1;
+// The newest format, written when the scene holds time points; a scene of
+// one study is written as version 1, which every reader opens.
+constexpr int kSessionVersion = 2;
 
 // Reads and parses a session file; relative volume paths resolve against
 // the file's folder, and every volume path must exist (file or folder).

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <string>
 #include <unistd.h>
 
@@ -22,6 +23,7 @@
 #include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
 #include "host/scene/session.h"
+#include "host/scene/twins.h"
 #include "layout/geometry.h"
 #include "tests/test_device.h"
 #include "ui/closeup_panel.h"
@@ -84,6 +86,7 @@ struct Viewer {
       : fr(test_context()), c(std::move(s), world().volumes(), std::move(session)) {
     render();
   }
+  Viewer(Scene s, SceneVolumes vols) : fr(test_context()), c(std::move(s), std::move(vols), "unused.json") { render(); }
   // As the window does: previews while the overview is dragged round.
   void render() { fr.render_into(f, c.scene(), c.volumes(), c.frame_options()); }
   // One frame of a playing cine, as the window's loop does.
@@ -345,6 +348,119 @@ TEST(ViewerController, RotationTransferMakesRotationsEqual) {
   v.key("v", true);
   EXPECT_EQ(v.c.scene().closeups[3].rotation, r0);
   EXPECT_NE(v.c.scene().closeups[3].rotation, before3);
+}
+
+// A follow-up reading on the phantom: the follow-up PET is the baseline's
+// PET lying 6 mm further left (its registration moves it back), each
+// baseline closeup of the PET with its twin on it.
+struct FollowUpViewer {
+  Scene scene;
+  SceneVolumes vols;
+  FollowUpViewer() {
+    scene = world().scene();
+    FollowUpStudy fu;
+    VolumeStyle pet = *find_volume(scene, "PET");
+    pet.name = "FU_PET";
+    fu.volumes = {pet};
+    add_follow_up(scene, fu);
+    add_twins(scene);
+    vols = world().volumes();
+    auto moved = std::make_unique<Volume>(world().ph.pet);
+    moved->index_to_world[3] += glm::dvec4(6, 0, 0, 0);
+    moved->registration = glm::dmat4(1.0);
+    moved->registration[3] = glm::dvec4(-6, 0, 0, 1);
+    vols.by_index.push_back(std::move(moved));
+  }
+};
+
+size_t tiles_of(const std::vector<Closeup>& cs, int W, int H) {
+  std::set<std::pair<int, int>> t;
+  for (const Closeup& c : cs) {
+    const glm::dvec2 half = c.kind == CloseupKind::Volume3D ? glm::dvec2(*c.radius_px) : 0.5 * *c.size_px;
+    const glm::dvec2 lo = glm::max(glm::floor((*c.center_px - half - 1.0) / 16.0), glm::dvec2(0));
+    const glm::dvec2 hi = glm::min(glm::floor((*c.center_px + half + 1.0) / 16.0),
+                                   glm::dvec2((W + 15) / 16 - 1, (H + 15) / 16 - 1));
+    for (int y = int(lo.y); y <= int(hi.y); ++y)
+      for (int x = int(lo.x); x <= int(hi.x); ++x) t.insert({x, y});
+  }
+  return t.size();
+}
+
+// Rotating a 3D closeup turns its twin with it and re-casts the two of them
+// only; unlinked (j), the twin stays.
+TEST(ViewerController, LinkedRotationReCastsExactlyTheTwoTwins) {
+  FollowUpViewer fu;
+  int a = -1, b = -1;
+  for (size_t i = 0; i < fu.scene.closeups.size() && a < 0; ++i)
+    if (fu.scene.closeups[i].kind == CloseupKind::Volume3D && find_twin(fu.scene, i) >= 0 &&
+        closeup_timepoint(fu.scene, fu.scene.closeups[i]) == 0) {
+      a = int(i);
+      b = find_twin(fu.scene, i);
+    }
+  ASSERT_GE(a, 0) << "the phantom scene has a 3D PET closeup";
+  Viewer v(fu.scene, std::move(fu.vols));
+  ASSERT_TRUE(v.c.twins_linked());
+  const std::vector<Closeup> before = v.f.closeups;
+  const glm::dvec2 ca = v.center(a);
+  ASSERT_EQ(v.id_at(ca), a);
+  const PassRuns r0 = v.fr.runs();
+  v.press(ca, Button::Right);
+  for (int k = 1; k <= 4; ++k) v.move(ca + glm::dvec2(3.0 * k, 2.0 * k));
+  v.release(ca + glm::dvec2(12, 8), Button::Right);
+  v.c.rest();
+  if (v.c.take_changed()) v.render();
+  const Scene& s = v.c.scene();
+  EXPECT_NE(s.closeups[size_t(a)].rotation, before[size_t(a)].rotation);
+  EXPECT_EQ(s.closeups[size_t(b)].rotation, s.closeups[size_t(a)].rotation);
+  for (size_t i = 0; i < s.closeups.size(); ++i)
+    if (int(i) != a && int(i) != b) {
+      EXPECT_EQ(s.closeups[i].rotation, before[i].rotation) << i;
+    }
+  // No layout change: every closeup kept its screen domain, and the tiles
+  // cast are those of the two twins, more than one of them covers.
+  for (size_t i = 0; i < s.closeups.size(); ++i) EXPECT_EQ(*v.f.closeups[i].center_px, *before[i].center_px) << i;
+  const size_t two = tiles_of({v.f.closeups[size_t(a)], v.f.closeups[size_t(b)]}, 256, 192);
+  EXPECT_LE(v.fr.runs().closeup_tiles - r0.closeup_tiles, 6 * two) << "the drag's frames and the refine";
+  EXPECT_LE(v.f.timings.closeup_tiles, two);
+  EXPECT_GT(v.f.timings.closeup_tiles, std::max(tiles_of({v.f.closeups[size_t(a)]}, 256, 192),
+                                                 tiles_of({v.f.closeups[size_t(b)]}, 256, 192)));
+
+  // Unlinked: the same drag turns one closeup and casts only it.
+  v.key("j");
+  EXPECT_FALSE(v.c.twins_linked());
+  const glm::dvec4 twin_rotation = s.closeups[size_t(b)].rotation;
+  v.press(ca, Button::Right);
+  v.move(ca + glm::dvec2(-9, 4));
+  v.release(ca + glm::dvec2(-9, 4), Button::Right);
+  v.c.rest();
+  if (v.c.take_changed()) v.render();
+  EXPECT_EQ(v.c.scene().closeups[size_t(b)].rotation, twin_rotation);
+  EXPECT_NE(v.c.scene().closeups[size_t(a)].rotation, twin_rotation);
+  EXPECT_LE(v.f.timings.closeup_tiles, tiles_of({v.f.closeups[size_t(a)]}, 256, 192));
+  // Linked again, the twin takes the selected closeup's view (one undo entry).
+  v.click(v.center(a));
+  v.key("j");
+  EXPECT_EQ(v.c.scene().closeups[size_t(b)].rotation, v.c.scene().closeups[size_t(a)].rotation);
+}
+
+// Magnifying (wheel) a closeup magnifies its twin; the twin shows the
+// follow-up at the same world point (the registration undoes the shift).
+TEST(ViewerController, LinkedWheelMagnifiesBothTwins) {
+  FollowUpViewer fu;
+  Viewer v(fu.scene, std::move(fu.vols));
+  int a = -1;
+  for (size_t i = 0; i < v.c.scene().closeups.size() && a < 0; ++i)
+    if (find_twin(v.c.scene(), i) >= 0 && v.c.scene().closeups[i].kind == CloseupKind::Volume3D) a = int(i);
+  ASSERT_GE(a, 0);
+  const int b = find_twin(v.c.scene(), size_t(a));
+  const double size = v.c.scene().closeups[size_t(a)].size_mm;
+  v.scroll(v.center(a), 2);
+  EXPECT_LT(v.c.scene().closeups[size_t(a)].size_mm, size);
+  EXPECT_EQ(v.c.scene().closeups[size_t(b)].size_mm, v.c.scene().closeups[size_t(a)].size_mm);
+  EXPECT_EQ(v.c.scene().closeups[size_t(b)].center_mm, v.c.scene().closeups[size_t(a)].center_mm);
+  v.key("z", true);  // undo: both back, one entry
+  EXPECT_EQ(v.c.scene().closeups[size_t(a)].size_mm, size);
+  EXPECT_EQ(v.c.scene().closeups[size_t(b)].size_mm, size);
 }
 
 // Every edit undoes to the exact scene before it and redoes to the one after.

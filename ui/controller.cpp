@@ -14,6 +14,7 @@
 #include "layout/geometry.h"
 #include "layout/layout.h"
 #include "ui/trackball.h"
+#include "host/scene/twins.h"
 
 namespace closeup::ui {
 
@@ -177,6 +178,36 @@ void Controller::handle(const InputEvent& e, const ShownFrame& s) {
   // Any input but the wheel (or a hover) ends a run of wheel steps: its
   // frame refines them.
   if (e.type != EventType::Scroll && !(e.type == EventType::Move && drag_ == Drag::None)) rest();
+  const int edited = twins_linked_ ? edited_closeup(e, s) : -1;
+  const size_t closeups_before = scene_.closeups.size();
+  dispatch(e, s);
+  if (edited >= 0 && scene_.closeups.size() == closeups_before && follow_twin(scene_, size_t(edited))) changed_ = true;
+}
+
+int Controller::edited_closeup(const InputEvent& e, const ShownFrame& s) const {
+  switch (e.type) {
+    case EventType::Move:
+    case EventType::Release:
+      return drag_ == Drag::RotateCloseup || drag_ == Drag::Pan || drag_ == Drag::MoveAnchor ? drag_closeup_ : -1;
+    case EventType::Scroll:
+    case EventType::DoubleClick:
+      return e.mods.shift ? -1 : id_at(s, e.x, e.y);
+    case EventType::Key: return e.mods.ctrl ? -1 : selected_;
+    default: return -1;
+  }
+}
+
+void Controller::toggle_link() {
+  twins_linked_ = !twins_linked_;
+  // Linking again: the twin takes the selected closeup's view.
+  if (!twins_linked_ || selected_ < 0) return;
+  Scene linked = scene_;
+  if (!follow_twin(linked, size_t(selected_))) return;
+  begin_edit();
+  scene_ = std::move(linked);
+}
+
+void Controller::dispatch(const InputEvent& e, const ShownFrame& s) {
   switch (e.type) {
     case EventType::Press: press(e, s); break;
     case EventType::Move: move(e, s); break;
@@ -476,7 +507,12 @@ void Controller::key(const InputEvent& e, const ShownFrame& s) {
     }
     return;
   }
-  if (!c) return;
+  if (k == "j") return toggle_link();
+  if (c) closeup_key(k, *c, s);
+}
+
+void Controller::closeup_key(const std::string& k, Closeup& cref, const ShownFrame& s) {
+  Closeup* c = &cref;
   if (k == "y" || k == "x") {
     if (c->hotspot != HotspotReview::None) review_candidate(k == "y", s);
     return;

@@ -96,18 +96,29 @@ class Controller {
   // frame on screen; a key or any edit stops it (the full frame follows).
   // The play is one undo entry.
   bool playing() const { return playing_; }
+
+  // Follow-up reading (host/scene/twins.h): while linked (key j toggles),
+  // rotating, magnifying, panning or scrolling a closeup moves its twin.
+  bool twins_linked() const { return twins_linked_; }
   void cine_tick(const ShownFrame& shown);
 
  private:
   enum class Drag { None, Move, MoveAnchor, Pan, RotateOverview, RotateCloseup, WindowLevel };
 
+  void dispatch(const InputEvent& e, const ShownFrame& s);
   void press(const InputEvent& e, const ShownFrame& s);
   void move(const InputEvent& e, const ShownFrame& s);
   void double_click(const InputEvent& e, const ShownFrame& s);
   void scroll(const InputEvent& e, const ShownFrame& s);
   void key(const InputEvent& e, const ShownFrame& s);
   void entry_key(const InputEvent& e);
+  // The keys that edit the selected closeup `c`.
+  void closeup_key(const std::string& k, Closeup& c, const ShownFrame& s);
   void ctrl_key(const std::string& k, const ShownFrame& s);
+  // The closeup event e edits (a drag's, the one under the wheel or the
+  // double-click, the selected one for keys), or -1.
+  int edited_closeup(const InputEvent& e, const ShownFrame& s) const;
+  void toggle_link();
 
   // Pushes the scene onto the undo stack; the caller then edits it.
   void begin_edit();
@@ -140,6 +151,7 @@ class Controller {
   bool stats_ = false;
   bool panel_ = false;
   bool playing_ = false;
+  bool twins_linked_ = true;
   bool scrolling_ = false;  // wheel steps shown as previews, not yet refined
   Scene cine_start_;         // the scene when play started: each frame turns from it
   double cine_turn_deg_ = 0;

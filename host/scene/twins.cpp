@@ -1,0 +1,101 @@
+#include "host/scene/twins.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "host/core/error.h"
+
+namespace closeup {
+
+void add_follow_up(Scene& scene, const FollowUpStudy& fu) {
+  if (!scene.timepoints.empty()) throw Error("the scene already holds time points");
+  if (fu.volumes.empty()) throw Error("the follow-up study has no volume");
+  scene.timepoints = {TimePoint{fu.baseline_name, "", ""}, TimePoint{fu.name, fu.transform, fu.resolved_transform}};
+  for (VolumeStyle& v : scene.volumes) v.timepoint = 0;
+  for (VolumeStyle v : fu.volumes) {
+    if (find_volume(scene, v.name)) throw Error("volume name '" + v.name + "' is used by the baseline and the follow-up");
+    v.timepoint = 1;
+    v.transform = fu.transform;
+    v.resolved_transform = fu.resolved_transform;
+    for (const VolumeStyle& b : scene.volumes)
+      if (b.timepoint == 0 && b.modality == v.modality && !v.window && v.window_preset.empty()) {
+        v.window = b.window;
+        v.window_preset = b.window_preset;
+        break;
+      }
+    scene.volumes.push_back(std::move(v));
+  }
+}
+
+std::string counterpart_volume(const Scene& scene, const std::string& name, size_t to) {
+  const VolumeStyle* v = find_volume(scene, name);
+  if (!v) return "";
+  for (const VolumeStyle& o : scene.volumes)
+    if (o.timepoint == to && o.modality == v->modality) return o.name;
+  return "";
+}
+
+Closeup make_twin(const Scene& scene, const Closeup& c, size_t to) {
+  Closeup t = c;
+  t.volumes.clear();
+  t.display.clear();
+  for (const std::string& n : c.volumes) {
+    const std::string m = counterpart_volume(scene, n, to);
+    if (m.empty() || std::find(t.volumes.begin(), t.volumes.end(), m) != t.volumes.end()) continue;
+    t.volumes.push_back(m);
+    if (auto it = c.display.find(n); it != c.display.end()) t.display[m] = it->second;
+  }
+  if (t.volumes.empty()) throw Error("the follow-up has no volume of the modalities the closeup shows");
+  t.center_px.reset();
+  t.radius_px.reset();
+  t.size_px.reset();
+  t.pinned = false;
+  t.hotspot = HotspotReview::None;
+  return t;
+}
+
+void add_twins(Scene& scene) {
+  std::vector<Closeup> out;
+  int n = 0;
+  for (size_t i = 0; i < scene.closeups.size(); ++i) {
+    Closeup c = scene.closeups[i];
+    if (closeup_timepoint(scene, c) != 0) {
+      out.push_back(c);
+      continue;
+    }
+    ++n;
+    const bool has_twin = find_twin(scene, i) >= 0;
+    const bool has_counterpart = std::any_of(c.volumes.begin(), c.volumes.end(), [&](const std::string& v) {
+      return !counterpart_volume(scene, v, 1).empty();
+    });
+    if (c.lesion.empty() && has_counterpart) {
+      char id[16];
+      std::snprintf(id, sizeof id, "C%d", n);
+      c.lesion = id;
+    }
+    out.push_back(c);
+    if (!has_twin && has_counterpart) out.push_back(make_twin(scene, c, 1));
+  }
+  scene.closeups = std::move(out);
+}
+
+bool follow_twin(Scene& scene, size_t from) {
+  if (from >= scene.closeups.size()) return false;
+  const int t = find_twin(scene, from);
+  if (t < 0) return false;
+  const Closeup& a = scene.closeups[from];
+  Closeup& b = scene.closeups[size_t(t)];
+  if (a.kind != b.kind) return false;  // a twin turned into the other kind has its own view
+  const bool same = b.center_mm == a.center_mm && b.size_mm == a.size_mm && b.rotation == a.rotation &&
+                    b.alignment == a.alignment && b.normal == a.normal && b.thickness_mm == a.thickness_mm;
+  if (same) return false;
+  b.center_mm = a.center_mm;
+  b.size_mm = a.size_mm;
+  b.rotation = a.rotation;
+  b.alignment = a.alignment;
+  b.normal = a.normal;
+  b.thickness_mm = a.thickness_mm;
+  return true;
+}
+
+}  // namespace closeup

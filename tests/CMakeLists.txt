@@ -54,6 +54,8 @@ closeup_test(registration_test registration_test.cpp)
 closeup_test(nifti_io_test nifti_io_test.cpp)
 closeup_test(session_test session_test.cpp)
 closeup_test(phantom_test phantom_test.cpp)
+closeup_test(follow_up_registration_test follow_up_registration_test.cpp)
+closeup_test(response_test response_test.cpp)
 closeup_test(nrrd_io_test nrrd_io_test.cpp)
 find_package(BZip2 REQUIRED)  # the test writes its own gzip and bzip2 data
 target_link_libraries(nrrd_io_test PRIVATE BZip2::BZip2 ZLIB::ZLIB)

@@ -6,14 +6,17 @@
 // grid to 2 mm) and converted to ITK images in LPS (ITK's convention:
 // origin, spacing and direction from Volume::voxel_to_world, conjugated by
 // D = diag(-1, -1, 1)). The metric is Mattes mutual information over a body
-// mask (fixed voxels above body_hu, eroded by nothing: the skin is the
-// strongest edge), sampled on a regular grid of sampling_fraction of the
-// mask's voxels with a fixed seed, so results repeat. The transform starts
-// from the images' centres of mass (CenteredTransformInitializer, moments)
-// unless `initial` is given, then a regular-step gradient descent over a
-// multi-resolution pyramid (shrink 4, 2, 1 of the working grid, Gaussian
+// mask (fixed voxels above body_hu: the skin is the strongest edge), sampled
+// on a regular grid (jittered with a fixed seed, so results repeat) with the
+// same number of samples at each level: sampling_fraction of the finest
+// level's voxels, those inside the mask kept. The transform starts from the
+// shift between the body masks' centres of mass (rotation about the fixed
+// body's centre) unless `initial` is given, then a regular-step gradient
+// descent (scales from physical shifts) over a multi-resolution pyramid
+// (shrink 4, 2, 1 of the working grid, Gaussian
 // smoothing 2, 1, 0 voxels). Rigid: VersorRigid3DTransform; affine:
-// AffineTransform (12 parameters), itself started from the rigid result.
+// AffineTransform (12 parameters), started from the rigid result and refined
+// over the pyramid's two finest levels.
 //
 // The result is the world-to-world matrix that goes into the follow-up
 // volumes' Volume::registration (docs/design.md "A volume": volume world ->
@@ -41,7 +44,7 @@ struct RegistrationOptions {
   double working_spacing_mm = 2.0;   // grids block-averaged to about this before the pyramid
   int levels = 3;                    // shrink factors 2^(levels-1) .. 1
   double body_hu = -500;             // the fixed image's mask: voxels above this (HU)
-  double sampling_fraction = 0.10;   // of the mask's voxels, on a regular grid
+  double sampling_fraction = 0.02;   // at the finest level, of the working grid (masked), regular grid
   int histogram_bins = 50;
   int max_iterations = 200;          // per level
   double min_step = 1e-4;            // the optimiser's convergence (its step, in scaled units)
@@ -58,7 +61,9 @@ struct RegistrationResult {
 };
 
 // Registers `follow_up_ct` (moving) to `baseline_ct` (fixed), both CTs in
-// HU; their own Volume::registration is part of their world. Throws Error
+// HU. The baseline's world includes its Volume::registration; the
+// follow-up's is its own (index_to_world): the result replaces its
+// registration, and `initial` is given in the same terms. Throws Error
 // when a CT holds no body voxel or ITK fails (its message on one line).
 RegistrationResult register_ct(const Volume& baseline_ct, const Volume& follow_up_ct,
                                const RegistrationOptions& opt = {});

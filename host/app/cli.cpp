@@ -25,6 +25,7 @@
 #include "host/io/volume_io.h"
 #include "host/frame/frame.h"
 #include "host/phantom/demo_scene.h"
+#include "host/phantom/follow_up.h"
 #include "host/io/dicom/series.h"
 #include "host/io/transform_io.h"
 #include "host/scene/session.h"
@@ -88,9 +89,13 @@ commands:
   series DIR
       Lists the DICOM series in a folder (load one as --volume NAME=DIR#UID),
       and for each PET how its SUV is derived.
-  phantom --out DIR [--scale S]
+  phantom --out DIR [--scale S] [--follow-up]
       Writes the phantom's CT, PET and MRI as NIfTI (ct.nii.gz, pet.nii.gz,
       mr.nii.gz) and the MRI's registration transform (mr_to_ct.tfm).
+      --follow-up: also the same patient's follow-up PET/CT (fu_ct.nii.gz,
+      fu_pet.nii.gz: shifted and turned, another dose and uptake time, lesions
+      shrunk, grown, new and gone), its true registration to the baseline
+      (fu_true_transform.tfm) and the truth table (fu_truth.csv).
   devices
       Lists OpenCL platforms and devices, and the packet width each would use.
 
@@ -416,16 +421,30 @@ int cmd_demo(int argc, char** argv) {
 }
 
 int cmd_phantom(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "scale"}, {});
+  CliArgs a(argc, argv, 2, {"out", "scale"}, {"follow-up"});
   const auto dir = a.get("out");
   if (!dir) throw Error("phantom needs --out DIR");
   const double scale = a.number("scale").value_or(1.0);
   if (!(scale > 0.0 && scale <= 2.0)) throw Error("--scale must be in (0, 2]");
-  const Phantom ph = make_phantom(scale);
-  const PhantomFiles f = write_phantom_files(ph, *dir, true);
-  for (const auto& [v, path] : {std::pair{&ph.ct, f.ct}, {&ph.pet, f.pet}, {&ph.mr, f.mr}})
-    std::printf("wrote %s (%dx%dx%d %s)\n", path.c_str(), v->dims.x, v->dims.y, v->dims.z, modality_name(v->modality));
-  std::printf("wrote %s (the MRI's registration: --transform MR=%s)\n", f.mr_transform.c_str(), f.mr_transform.c_str());
+  auto wrote = [](const Volume& v, const std::string& path) {
+    std::printf("wrote %s (%dx%dx%d %s)\n", path.c_str(), v.dims.x, v.dims.y, v.dims.z, modality_name(v.modality));
+  };
+  {
+    const Phantom ph = make_phantom(scale);
+    const PhantomFiles f = write_phantom_files(ph, *dir, true);
+    for (const auto& [v, path] : {std::pair{&ph.ct, f.ct}, {&ph.pet, f.pet}, {&ph.mr, f.mr}}) wrote(*v, path);
+    std::printf("wrote %s (the MRI's registration: --transform MR=%s)\n", f.mr_transform.c_str(), f.mr_transform.c_str());
+  }
+  if (!a.has("follow-up")) return 0;
+  const Phantom fu = make_follow_up_phantom(scale);
+  const FollowUpFiles f = write_follow_up_files(fu, *dir, true);
+  wrote(fu.ct, f.ct);
+  wrote(fu.pet, f.pet);
+  const FollowUpTruth t = follow_up_truth();
+  std::printf("wrote %s (the follow-up's true registration: shift %.0f %.0f %.0f mm, turn %.0f %.0f %.0f deg about x y z)\n",
+              f.true_transform.c_str(), t.shift_mm.x, t.shift_mm.y, t.shift_mm.z, t.rotation_deg.x, t.rotation_deg.y,
+              t.rotation_deg.z);
+  std::printf("wrote %s (lesions: the expected changes and PERCIST categories)\n", f.truth_csv.c_str());
   return 0;
 }
 

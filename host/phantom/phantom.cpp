@@ -70,7 +70,7 @@ constexpr TissueValues kTissues[kTissueCount] = {
 // Lesions: soft-tissue density, hypointense on T1; uptake from the lesion.
 constexpr int kLesionHu = 45;
 constexpr double kLesionT1 = 350;
-constexpr int kLabelCount = kTissueCount + 4;
+constexpr int kLabelCount = kTissueCount + kMaxPhantomLesions;
 static_assert(kLabelCount <= 64, "labels are bits of a 64-bit mask");
 
 // ---------------------------------------------------------------------------
@@ -397,7 +397,7 @@ void add_tree(Body& b, SplitMix64& rng, glm::dvec3 root, glm::dvec3 dir, double 
   }
 }
 
-Body anatomy() {
+Body anatomy(const std::vector<Lesion>& lesions) {
   Body b;
   const std::vector<Vertebra> spine = vertebrae();
   // Trunk: a 340 x 240 mm elliptic cylinder up to z = 45 with rounded
@@ -538,7 +538,6 @@ Body anatomy() {
   b.ellipsoid(kWhite, hc, {51, 68, 42}, z_range(142, kInf));
   for (double side : {-1.0, 1.0}) b.ellipsoid(kCsf, {side * 9, 0, 180}, {5, 20, 11});
   // Lesions last: they replace whatever tissue they sit in.
-  const std::vector<Lesion>& lesions = lesion_table();
   for (size_t n = 0; n < lesions.size(); ++n)
     b.ellipsoid(uint8_t(kTissueCount + n), lesions[n].center_mm, glm::dvec3(lesions[n].radius_mm));
   return b;
@@ -636,8 +635,10 @@ uint64_t mix64(uint64_t x) {  // splitmix64's finaliser
 }
 
 // Roughly standard normal (sum of four uniforms, unit variance, |g| < 3.5).
-double hash_gauss(uint64_t voxel, uint64_t stream) {
-  const uint64_t h = mix64(voxel * 4 + stream);
+// `salt` 0 is the baseline scan's noise; another scan of the patient adds
+// its own salt, so its noise is independent.
+double hash_gauss(uint64_t voxel, uint64_t stream, uint64_t salt = 0) {
+  const uint64_t h = mix64(voxel * 4 + stream + salt);
   double sum = 0;
   for (int c = 0; c < 4; ++c) sum += (double((h >> (16 * c)) & 0xffff) + 0.5) / 65536.0;
   return (sum - 2.0) * std::sqrt(3.0);
@@ -693,23 +694,75 @@ PhantomGrid axis_aligned_grid(glm::ivec3 full_dims, glm::dvec3 extent_mm, double
 }
 
 // ---------------------------------------------------------------------------
+// A scan: the body placed in the scanner by the study's pose. Rows of
+// samples in the scan's world are painted as the rows of the body's frame
+// they map to (a rigid pose keeps lines straight and spacings equal).
+
+struct Scan {
+  Body body;
+  bool posed = false;                 // false: the body's frame is the scan's world
+  glm::dmat4 to_body{1.0};            // scan world -> body, the pose's inverse
+  uint64_t salt = 0;                  // the noise's (hash_gauss)
+  std::vector<double> suv;            // per label: uptake before blur
+
+  glm::dvec3 point(const glm::dvec3& p) const { return posed ? glm::dvec3(to_body * glm::dvec4(p, 1.0)) : p; }
+  glm::dvec3 direction(const glm::dvec3& d) const { return posed ? glm::dvec3(to_body * glm::dvec4(d, 0.0)) : d; }
+  // The primitives that may meet a box of the scan's world.
+  std::vector<const Primitive*> shapes(const Box3& world) const {
+    if (!posed) return cull(body, world);
+    Box3 b{glm::dvec3(kInf), glm::dvec3(-kInf)};
+    for (int c = 0; c < 8; ++c) {
+      const glm::dvec3 corner((c & 1) ? world.hi.x : world.lo.x, (c & 2) ? world.hi.y : world.lo.y,
+                              (c & 4) ? world.hi.z : world.lo.z);
+      b.lo = glm::min(b.lo, point(corner));
+      b.hi = glm::max(b.hi, point(corner));
+    }
+    return cull(body, b);
+  }
+  void paint(const std::vector<const Primitive*>& shapes, glm::dvec3 p0, glm::dvec3 d, int n, uint8_t* out) const {
+    paint_row(shapes, point(p0), direction(d), n, out);
+  }
+};
+
+Scan make_scan(const PhantomStudy& study) {
+  if (int(study.lesions.size()) > kMaxPhantomLesions)
+    throw Error("phantom: " + std::to_string(study.lesions.size()) + " lesions, at most " +
+                std::to_string(kMaxPhantomLesions));
+  const glm::dmat3 r(study.pose);
+  const glm::dmat3 err = glm::transpose(r) * r - glm::dmat3(1.0);
+  double worst = 0;
+  for (int c = 0; c < 3; ++c) worst = std::max(worst, glm::length(err[c]));
+  const glm::dvec4 last(study.pose[0][3], study.pose[1][3], study.pose[2][3], study.pose[3][3]);
+  if (worst > 1e-9 || glm::determinant(r) < 0 || last != glm::dvec4(0, 0, 0, 1))
+    throw Error("phantom: the study's pose is not a rigid transform");
+  Scan s;
+  s.body = anatomy(study.lesions);
+  s.posed = study.pose != glm::dmat4(1.0);
+  s.to_body = glm::inverse(study.pose);
+  s.salt = study.noise_stream == 0 ? 0 : mix64(study.noise_stream);
+  for (const TissueValues& v : kTissues) s.suv.push_back(v.suv);
+  for (const Lesion& l : study.lesions) s.suv.push_back(l.suv);
+  return s;
+}
+
+// ---------------------------------------------------------------------------
 // Volumes.
 
 // CT (axis-aligned: its rows run along +x): the label's HU, its texture and 10 HU of voxel noise (none in the air
 // outside the body), clamped to the int16 scanner range.
 constexpr double kCtNoiseHu = 10.0;
-Volume make_ct(const PhantomGrid& g, const Body& body) {
+Volume make_ct(const PhantomGrid& g, const Scan& scan) {
   const glm::ivec3 n = g.dims;
   std::vector<int16_t> raw(size_t(n.x) * n.y * n.z);
   const glm::dvec3 di(g.index_to_world[0]), dj(g.index_to_world[1]);
   parallel_slices(n.z, [&](int k) {
     const glm::dvec3 o(g.index_to_world * glm::dvec4(0, 0, k, 1));
-    const std::vector<const Primitive*> shapes = cull(body, sample_bounds(o, di, dj, n.x, n.y));
+    const std::vector<const Primitive*> shapes = scan.shapes(sample_bounds(o, di, dj, n.x, n.y));
     std::vector<uint8_t> labels(n.x);
     std::vector<double> tex_row(n.x);
     for (int j = 0; j < n.y; ++j) {
       const glm::dvec3 p0 = o + dj * double(j);
-      paint_row(shapes, p0, di, n.x, labels.data());
+      scan.paint(shapes, p0, di, n.x, labels.data());
       texture_row(p0, di.x, n.x, tex_row.data());
       const size_t base = (size_t(k) * n.y + j) * n.x;
       for (int i = 0; i < n.x; ++i) {
@@ -720,7 +773,7 @@ Volume make_ct(const PhantomGrid& g, const Body& body) {
         }
         double hu = kLesionHu, tex = 5;
         if (l < kTissueCount) hu = kTissues[l].hu, tex = kTissues[l].texture;
-        hu += tex * tex_row[i] + kCtNoiseHu * hash_gauss(base + i, 0);
+        hu += tex * tex_row[i] + kCtNoiseHu * hash_gauss(base + i, 0, scan.salt);
         raw[base + i] = int16_t(std::clamp(std::lround(hu), -1024L, 3071L));
       }
     }
@@ -761,10 +814,8 @@ void blur_axis(std::vector<float>& data, glm::ivec3 n, int axis, double sigma) {
 // is proportional to the value (Poisson-like counts): sigma = sqrt(c * SUV),
 // c chosen for 5% at SUV 2.5 (7.9% at SUV 1, 1.3% in the bladder).
 constexpr double kPetNoiseGain = 0.05 * 0.05 * 2.5;
-Volume make_pet(const PhantomGrid& g, const Body& body) {
-  std::vector<double> suv;
-  for (const TissueValues& v : kTissues) suv.push_back(v.suv);
-  for (const Lesion& l : lesion_table()) suv.push_back(l.suv);
+Volume make_pet(const PhantomGrid& g, const Scan& scan, const PhantomStudy& study) {
+  const std::vector<double>& suv = scan.suv;
   const glm::ivec3 n = g.dims;
   const glm::dvec3 sp(glm::length(glm::dvec3(g.index_to_world[0])), glm::length(glm::dvec3(g.index_to_world[1])),
                       glm::length(glm::dvec3(g.index_to_world[2])));
@@ -779,7 +830,7 @@ Volume make_pet(const PhantomGrid& g, const Body& body) {
   parallel_slices(n.z, [&](int k) {
     const glm::dvec3 lo(g.index_to_world * glm::dvec4(-0.5, -0.5, k - 0.5, 1));
     const glm::dvec3 hi(g.index_to_world * glm::dvec4(n.x - 0.5, n.y - 0.5, k + 0.5, 1));
-    const std::vector<const Primitive*> shapes = cull(body, {glm::min(lo, hi), glm::max(lo, hi)});
+    const std::vector<const Primitive*> shapes = scan.shapes({glm::min(lo, hi), glm::max(lo, hi)});
     std::vector<uint8_t> labels(size_t(n.x) * sub.x);
     std::vector<double> acc(n.x);
     for (int j = 0; j < n.y; ++j) {
@@ -788,7 +839,7 @@ Volume make_pet(const PhantomGrid& g, const Body& body) {
         for (int b = 0; b < sub.y; ++b) {
           const double y = j - 0.5 + (b + 0.5) / sub.y, z = k - 0.5 + (c + 0.5) / sub.z;
           const glm::dvec3 p0(g.index_to_world * glm::dvec4(-0.5 + 0.5 / sub.x, y, z, 1));
-          paint_row(shapes, p0, d, n.x * sub.x, labels.data());
+          scan.paint(shapes, p0, d, n.x * sub.x, labels.data());
           for (int i = 0; i < n.x; ++i)
             for (int u = 0; u < sub.x; ++u) acc[i] += suv[labels[i * sub.x + u]];
         }
@@ -800,19 +851,20 @@ Volume make_pet(const PhantomGrid& g, const Body& body) {
   const double sigma_mm = kPhantomPetFwhmMm / (2 * std::sqrt(2 * std::log(2.0)));
   for (int a = 0; a < 3; ++a) blur_axis(act, n, a, sigma_mm / sp[a]);
 
-  const double suv_factor = kPhantomWeightKg * 1000.0 / kPhantomInjectedDoseBq;
+  const double suv_factor = study.weight_kg * 1000.0 / study.dose_at_scan_bq;
   for (size_t i = 0; i < act.size(); ++i) {
     const double mean = std::max(0.0, double(act[i]));
-    const double s = std::max(0.0, mean + std::sqrt(kPetNoiseGain * mean) * hash_gauss(i, 1));
+    const double s = std::max(0.0, mean + std::sqrt(kPetNoiseGain * mean) * hash_gauss(i, 1, scan.salt));
     act[i] = float(s / suv_factor);
   }
   Volume v = make_volume<float>("phantom PET", Modality::PT, n, g.index_to_world, act.data());
   v.units = "Bq/ml";
   v.suv_factor = suv_factor;
+  v.patient = study.patient;
   return v;
 }
 
-Volume make_mr(const PhantomGrid& g, const Body& body) {
+Volume make_mr(const PhantomGrid& g, const Scan& scan) {
   const glm::ivec3 n = g.dims;
   std::vector<uint16_t> raw(size_t(n.x) * n.y * n.z);
   const glm::dvec3 di(g.index_to_world[0]), dj(g.index_to_world[1]);
@@ -820,15 +872,15 @@ Volume make_mr(const PhantomGrid& g, const Body& body) {
   constexpr double kSigma = 8.0;
   parallel_slices(n.z, [&](int k) {
     const glm::dvec3 o(g.index_to_world * glm::dvec4(0, 0, k, 1));
-    const std::vector<const Primitive*> shapes = cull(body, sample_bounds(o, di, dj, n.x, n.y));
+    const std::vector<const Primitive*> shapes = scan.shapes(sample_bounds(o, di, dj, n.x, n.y));
     std::vector<uint8_t> labels(n.x);
     for (int j = 0; j < n.y; ++j) {
-      paint_row(shapes, o + dj * double(j), di, n.x, labels.data());
+      scan.paint(shapes, o + dj * double(j), di, n.x, labels.data());
       const size_t base = (size_t(k) * n.y + j) * n.x;
       for (int i = 0; i < n.x; ++i) {
         const double t1 = labels[i] < kTissueCount ? kTissues[labels[i]].t1 : kLesionT1;
-        const double re = t1 + kSigma * hash_gauss(base + i, 2);
-        const double im = kSigma * hash_gauss(base + i, 3);
+        const double re = t1 + kSigma * hash_gauss(base + i, 2, scan.salt);
+        const double im = kSigma * hash_gauss(base + i, 3, scan.salt);
         raw[base + i] = uint16_t(std::clamp(std::lround(std::sqrt(re * re + im * im)), 0L, 65535L));
       }
     }
@@ -878,22 +930,19 @@ PhantomStudy baseline_study() {
 }
 
 Phantom make_phantom_study(const PhantomStudy& study, double scale) {
-  if (study.pose != glm::dmat4(1.0) || study.noise_stream != 0)
-    throw Error("phantom: other poses and noise streams are not built in this commit");
-  return make_phantom(scale);
-}
-
-Phantom make_phantom(double scale) {
   const PhantomGrids grids = phantom_grids(scale);
-  const Body body = anatomy();
+  const Scan scan = make_scan(study);
   Phantom p;
-  p.ct = make_ct(grids.ct, body);
-  p.pet = make_pet(grids.pet, body);
-  p.mr = make_mr(grids.mr, body);
-  p.lesions = lesion_table();
-  p.patient_weight_kg = kPhantomWeightKg;
-  p.injected_dose_bq = kPhantomInjectedDoseBq;
+  p.ct = make_ct(grids.ct, scan);
+  p.pet = make_pet(grids.pet, scan, study);
+  if (study.with_mr) p.mr = make_mr(grids.mr, scan);
+  p.lesions = study.lesions;
+  for (Lesion& l : p.lesions) l.center_mm = glm::dvec3(study.pose * glm::dvec4(l.center_mm, 1.0));
+  p.patient_weight_kg = study.weight_kg;
+  p.injected_dose_bq = study.dose_at_scan_bq;
   return p;
 }
+
+Phantom make_phantom(double scale) { return make_phantom_study(baseline_study(), scale); }
 
 }  // namespace closeup

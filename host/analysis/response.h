@@ -23,9 +23,11 @@
 // the follow-up):
 //   new                                    PMD (a new FDG-avid lesion)
 //   f <= L (uptake at or below the liver)  CMR
-//   f >= 1.3 b and f - b >= 0.8            PMD  (a rise of more than 30% and 0.8 SUL;
-//   f <= 0.7 b and b - f >= 0.8            PMR   exactly 30% counts, as does exactly 0.8)
+//   f - b > 0.3 b and f - b > 0.8          PMD (a rise of more than 30% and more than 0.8 SUL)
+//   b - f >= 0.3 b and b - f >= 0.8        PMR (a fall of at least 30% and at least 0.8 SUL)
 //   otherwise                              SMD
+// (so a rise of exactly 30% or 0.8 SUL is SMD, a fall of exactly 30% with
+// 0.8 SUL is PMR, as PERCIST 1.0 words them).
 // For the patient, the hottest-lesion rule: b is the hottest measurable
 // baseline lesion's SULpeak, f the hottest follow-up lesion's (any lesion,
 // not necessarily the same one); any new lesion makes PMD; CMR needs every

@@ -84,7 +84,7 @@ target_link_libraries(closeup_phantom PUBLIC closeup_scene closeup_io PRIVATE cl
 closeup_layer(closeup_phantom host/phantom)
 
 add_library(closeup_app STATIC app/cli.cpp app/cli_args.cpp app/cmd_measure.cpp app/cmd_hotspots.cpp app/cmd_report.cpp
-            app/cmd_cine.cpp)
+            app/cmd_cine.cpp app/cmd_compare.cpp)
 target_link_libraries(closeup_app PUBLIC closeup_frame closeup_phantom closeup_registration closeup_ui PRIVATE closeup_warnings)
 closeup_layer(closeup_app host/app)
 

@@ -42,9 +42,20 @@ namespace {
 const char* kUsage = R"(usage: closeup COMMAND [options]
 
 commands:
-  demo [--out DIR] [--device D]
+  demo [--out DIR] [--device D] [--follow-up]
       Renders the paper's Figure-1 scene on the built-in phantom into DIR
       (default out/): demo.png, demo.session.json, raw outputs, the phantom.
+      --follow-up: the phantom's baseline and follow-up compared (as closeup
+      compare) and rendered as the paired view: follow_up.png,
+      follow_up.session.json, response.csv.
+  compare BASELINE.session.json --volume FU_PET=PATH --volume FU_CT=PATH --out S.json
+          [--csv response.csv] [--transform FILE] [--affine] [--tolerance MM]
+      Follow-up reading: registers the follow-up CT to the baseline's (rigid,
+      Mattes MI; --affine; --transform FILE uses a given ITK transform),
+      measures each lesion at both times (SULpeak, SULmax, MTV, TLG) with its
+      PERCIST 1.0 category and the patient's, and writes a session of two
+      time points: each baseline closeup with its twin on the follow-up, new
+      lesions with their own, the response table (and --csv).
   render SESSION.json --out IMAGE [--raw-out DIR] [--save-session OUT.json] [--stats]
       Renders a session (the interactive report), laying out its closeups.
       --stats prints what the frame cost per pass: dispatches, bytes up and
@@ -151,6 +162,8 @@ int cmd_devices(int argc, char** argv) {
   return 0;
 }
 
+}  // namespace
+
 // Modality from the volume's name when its file says nothing.
 Modality guess_modality(const std::string& name) {
   std::string n;
@@ -161,6 +174,8 @@ Modality guess_modality(const std::string& name) {
     return Modality::MR;
   return Modality::Other;
 }
+
+namespace {
 
 
 void write_raw_outputs(const std::string& dir, const OverviewImage& img) {
@@ -398,9 +413,10 @@ int cmd_layout(int argc, char** argv) {
 }
 
 int cmd_demo(int argc, char** argv) {
-  CliArgs a(argc, argv, 2, {"out", "device", "packet"}, {"verbose"});
+  CliArgs a(argc, argv, 2, {"out", "device", "packet"}, {"verbose", "follow-up"});
   const std::string dir = a.get("out").value_or("out");
   ensure_directory(dir);
+  if (a.has("follow-up")) return demo_follow_up(a, dir);
   const auto t0 = std::chrono::steady_clock::now();
   const Phantom ph = make_phantom(1.0);
   // The session refers to files: write the phantom next to it so the report reopens.
@@ -505,6 +521,7 @@ int run_cli(int argc, char** argv) {
     if (cmd == "hotspots") return cmd_hotspots(argc, argv);
     if (cmd == "report") return cmd_report(argc, argv);
     if (cmd == "cine") return cmd_cine(argc, argv);
+    if (cmd == "compare") return cmd_compare(argc, argv);
     if (cmd == "series") {
       if (argc != 3) throw Error("series needs one folder: closeup series DIR");
       std::fputs(format_series_table(argv[2], list_series(argv[2])).c_str(), stdout);

@@ -16,6 +16,8 @@ Scene scene_from_arguments(const CliArgs& a, const char* cmd);
 // --suv bw|lbm|lbm-james|bsa into scene.suv (the session's "suv" key); a
 // command that takes SESSION.json or --volume gets it from scene_from_arguments.
 void apply_suv_option(const CliArgs& a, Scene& scene);
+// Modality from a volume's name when its file says nothing ("FU_PET": PT).
+Modality guess_modality(const std::string& name);
 // Refuses an image size the device cannot hold.
 void check_frame_fits(const DeviceInfo& d, int width, int height);
 
@@ -24,5 +26,9 @@ int cmd_measure(int argc, char** argv);
 int cmd_hotspots(int argc, char** argv);
 int cmd_report(int argc, char** argv);
 int cmd_cine(int argc, char** argv);
+int cmd_compare(int argc, char** argv);        // cmd_compare.cpp
+// `closeup demo --follow-up --out DIR`: the phantom's baseline and follow-up,
+// compared, rendered as the paired view (cmd_compare.cpp).
+int demo_follow_up(const CliArgs& a, const std::string& dir);
 
 }  // namespace closeup

@@ -9,6 +9,7 @@
 #include "host/frame/decoration_style.h"
 #include "host/frame/layout_pass.h"
 #include "host/scene/closeup_geometry.h"
+#include "host/scene/twins.h"
 #include "layout/labels.h"
 
 namespace closeup {
@@ -72,6 +73,7 @@ std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolum
   std::string s = mods + buf;
   // Over exactly what the closeup shows: its volume domain (3D) or slab (2D).
   if (pet && pet_units(*pet).suv) s += figure_text(c, SuvGrid(*pet));
+  if (const std::string r = response_label(scene, c); !r.empty()) s += "\n" + r;
   if (!c.annotation.empty()) s += "\n" + c.annotation;
   return s;
 }

@@ -79,6 +79,61 @@ void add_twins(Scene& scene) {
   scene.closeups = std::move(out);
 }
 
+void assign_lesions(Scene& scene, const std::vector<LesionPlace>& lesions, double tolerance_mm, double size_mm) {
+  struct Pair {
+    double d;
+    size_t closeup, lesion;
+  };
+  std::vector<Pair> pairs;
+  for (size_t i = 0; i < scene.closeups.size(); ++i) {
+    if (closeup_timepoint(scene, scene.closeups[i]) != 0 || !scene.closeups[i].lesion.empty()) continue;
+    for (size_t k = 0; k < lesions.size(); ++k) {
+      if (lesions[k].status == "new") continue;
+      const double d = glm::length(scene.closeups[i].center_mm - lesions[k].at_mm);
+      if (d <= tolerance_mm) pairs.push_back({d, i, k});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.d < b.d; });
+  std::vector<bool> closeup_used(scene.closeups.size()), lesion_used(lesions.size());
+  for (const Pair& p : pairs) {
+    if (closeup_used[p.closeup] || lesion_used[p.lesion]) continue;
+    closeup_used[p.closeup] = lesion_used[p.lesion] = true;
+    scene.closeups[p.closeup].lesion = lesions[p.lesion].lesion;
+  }
+  std::string pet;
+  for (const VolumeStyle& v : scene.volumes)
+    if (v.timepoint == 1 && v.modality == Modality::PT && pet.empty()) pet = v.name;
+  if (pet.empty()) return;
+  for (const LesionPlace& l : lesions) {
+    if (l.status != "new") continue;
+    Closeup c;
+    c.kind = CloseupKind::Volume3D;
+    c.style3d = Style3D::Mip;
+    c.volumes = {pet};
+    c.center_mm = l.at_mm;
+    c.size_mm = size_mm;
+    c.rotation = overview_rotation(scene.overview);
+    c.lesion = l.lesion;
+    scene.closeups.push_back(c);
+  }
+}
+
+std::string response_label(const Scene& scene, const Closeup& c) {
+  if (scene.timepoints.empty() || c.lesion.empty()) return "";
+  const size_t tp = closeup_timepoint(scene, c);
+  std::string s = (tp < scene.timepoints.size() ? scene.timepoints[tp].name : "") + " " + c.lesion;
+  const LesionChange* l = find_lesion(scene, c.lesion);
+  if (!l || tp == 0) return s;
+  if (l->status != "matched") s += " " + l->status;
+  if (!l->category.empty()) s += " " + l->category;
+  if (l->suvpeak_change_pct) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " %+.0f%%", *l->suvpeak_change_pct);
+    s += buf;
+  }
+  return s;
+}
+
 bool follow_twin(Scene& scene, size_t from) {
   if (from >= scene.closeups.size()) return false;
   const int t = find_twin(scene, from);

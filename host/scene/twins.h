@@ -43,6 +43,24 @@ Closeup make_twin(const Scene& scene, const Closeup& c, size_t to);
 // position among the baseline closeups, from 1) for both.
 void add_twins(Scene& scene);
 
+// Where a lesion of the response lies, in the baseline's world.
+struct LesionPlace {
+  std::string lesion;                         // "L1"
+  std::string status;                         // "matched", "new", "gone"
+  glm::dvec3 at_mm{0.0};                      // baseline maximum; new: the follow-up's, registered
+};
+
+// Names each baseline closeup (time point 0, before add_twins) after the
+// nearest matched or gone lesion within tolerance_mm of its centre, each
+// lesion used once, nearest pairs first; then gives each new lesion a
+// closeup of its own on the follow-up (a 3D MIP of the follow-up's PET,
+// `size_mm`, the overview's orientation), appended.
+void assign_lesions(Scene& scene, const std::vector<LesionPlace>& lesions, double tolerance_mm, double size_mm = 60.0);
+
+// The label line of a follow-up reading: "baseline L1", "follow-up L1 PMR
+// -50%", "follow-up L3 gone CMR", "follow-up L5 new PMD"; "" outside one.
+std::string response_label(const Scene& scene, const Closeup& c);
+
 // Copies closeup `from`'s view (centre, size, rotation, alignment, normal,
 // slab thickness) to its twin. True when the twin changed.
 bool follow_twin(Scene& scene, size_t from);

@@ -30,7 +30,7 @@ target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_
 closeup_layer(closeup_io host/io)
 
 add_library(closeup_scene STATIC scene/scene.cpp scene/session.cpp scene/camera.cpp scene/closeup_geometry.cpp
-            scene/display.cpp scene/transfer_function.cpp scene/window_preset.cpp scene/twins.cpp)
+            scene/display.cpp scene/transfer_function.cpp scene/window_preset.cpp scene/twins.cpp scene/response_table.cpp)
 target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PRIVATE closeup_io closeup_warnings nlohmann_json::nlohmann_json)
 closeup_layer(closeup_scene host/scene)
 

@@ -2,6 +2,9 @@
 
 #include <cstdio>
 
+#include "host/scene/response_table.h"
+#include "host/scene/twins.h"
+
 
 namespace closeup::ui {
 
@@ -53,6 +56,13 @@ std::vector<std::string> closeup_panel_lines(const Scene& scene, const SceneVolu
   if (!c.annotation.empty()) out.push_back("annotation: " + c.annotation);
   if (c.hotspot != HotspotReview::None)
     out.push_back(c.hotspot == HotspotReview::Accepted ? "hotspot: accepted" : "hotspot: candidate (y accept, x reject)");
+  // A follow-up reading: the closeup's time point and lesion, then the
+  // whole response table.
+  if (const std::string r = response_label(scene, c); !r.empty()) {
+    const int twin = find_twin(scene, size_t(index));
+    out.push_back(r + (twin >= 0 ? ", twin: closeup " + std::to_string(twin) : std::string(", no twin")));
+  }
+  for (const std::string& l : response_lines(scene.response)) out.push_back(l);
   return out;
 }
 

@@ -1,6 +1,8 @@
 // The viewer's panel of the selected closeup's parameters (read-only):
 // kind, modalities, style, volume centre and size, importance, window,
-// annotation and hotspot review, as text lines. Plain C++: the overlay
+// annotation and hotspot review, and in a follow-up reading its time point,
+// lesion and twin and the response table (host/scene/response_table.h), as
+// text lines. Plain C++: the overlay
 // draws these lines, a test reads them.
 #pragma once
 

@@ -12,6 +12,7 @@
 
 #include "host/analysis/closeup_table.h"
 #include "host/analysis/study_identifiers.h"
+#include "host/scene/scene.h"
 
 namespace closeup {
 
@@ -27,10 +28,13 @@ struct ReportContent {
   ReportImage frame;
   std::vector<CloseupRow> rows;
   std::string mtv_threshold;        // "41%", for the table's note
+  // A follow-up reading's response (Scene::response): its table follows
+  // the closeups'; empty: none.
+  ResponseSummary response;
 };
 
-// A4 pages: the header and identifiers, the frame, then the table (over as
-// many pages as it needs). Throws Error when the file cannot be written.
+// A4 pages: the header and identifiers, the frame, then the closeups' table
+// and the response's (over as many pages as they need). Throws Error when the file cannot be written.
 void write_report_pdf(const ReportContent& r, const std::string& path);
 
 // A Secondary Capture Image Storage file (1.2.840.10008.5.1.4.1.1.7), RGB,

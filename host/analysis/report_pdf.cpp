@@ -8,6 +8,7 @@
 #include "host/analysis/report.h"
 #include "host/core/error.h"
 #include "host/io/file_io.h"
+#include "host/scene/response_table.h"
 
 namespace closeup {
 
@@ -54,19 +55,10 @@ struct Pdf {
   }
 };
 
-}  // namespace
-
-void write_report_pdf(const ReportContent& r, const std::string& path) {
-  AtomicPath out(path);
-  Pdf pdf;
-  pdf.surface = cairo_pdf_surface_create(out.temp().c_str(), kPageW, kPageH);
-  if (cairo_surface_status(pdf.surface) != CAIRO_STATUS_SUCCESS)
-    throw Error(path + ": cannot write the PDF (" + cairo_status_to_string(cairo_surface_status(pdf.surface)) + ")");
-  pdf.cr = cairo_create(pdf.surface);
-  cairo_t* cr = pdf.cr;
-  const double width = kPageW - 2 * kMargin;
-
-  cairo_set_source_rgb(cr, 0, 0, 0);
+// The title, the session and the study's identifiers (or that they are not
+// known: never a made-up patient).
+void draw_header(Pdf& pdf, const ReportContent& r, double width) {
+  cairo_set_source_rgb(pdf.cr, 0, 0, 0);
   pdf.font(16, true);
   pdf.text(kMargin, pdf.y + 16, r.title);
   pdf.y += 24;
@@ -75,7 +67,6 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
     pdf.text(kMargin, pdf.y + 9, pdf.fit("Session: " + r.session_name, width));
     pdf.y += 13;
   }
-  // The study, or that it is not known (never a made-up patient).
   const auto fields = r.study.fields();
   if (fields.empty()) {
     pdf.text(kMargin, pdf.y + 9, "Study identifiers: not known (the volumes carry none)");
@@ -90,41 +81,78 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
     }
   }
   pdf.y += 6;
+}
 
-  // The frame, as large as the page allows (cairo wants premultiplied BGRA; the frame is opaque-composited).
-  if (r.frame.width > 0 && r.frame.height > 0) {
-    cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, r.frame.width, r.frame.height);
-    cairo_surface_flush(img);
-    unsigned char* data = cairo_image_surface_get_data(img);
-    const int stride = cairo_image_surface_get_stride(img);
-    for (int y = 0; y < r.frame.height; ++y)
-      for (int x = 0; x < r.frame.width; ++x) {
-        const uint8_t* p = &r.frame.rgba[(size_t(y) * r.frame.width + x) * 4];
-        uint32_t* q = reinterpret_cast<uint32_t*>(data + size_t(y) * stride) + x;
-        const uint32_t a = p[3];
-        *q = (a << 24) | ((p[0] * a / 255) << 16) | ((p[1] * a / 255) << 8) | (p[2] * a / 255);
-      }
-    cairo_surface_mark_dirty(img);
-    const double room = kPageH - kMargin - pdf.y - 60;
-    const double scale = std::min(width / r.frame.width, room / r.frame.height);
-    const double w = r.frame.width * scale, h = r.frame.height * scale;
-    cairo_save(cr);
-    cairo_translate(cr, kMargin + (width - w) / 2, pdf.y);
-    cairo_scale(cr, scale, scale);
-    cairo_set_source_surface(cr, img, 0, 0);
-    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_GOOD);
-    cairo_paint(cr);
-    cairo_restore(cr);
-    cairo_surface_destroy(img);
-    pdf.y += h + 12;
+// The frame, as large as the page allows above `reserve` pt (cairo wants
+// premultiplied BGRA; the frame is opaque-composited).
+void draw_frame(Pdf& pdf, const ReportImage& frame, double width, double reserve) {
+  if (frame.width <= 0 || frame.height <= 0) return;
+  cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, frame.width, frame.height);
+  cairo_surface_flush(img);
+  unsigned char* data = cairo_image_surface_get_data(img);
+  const int stride = cairo_image_surface_get_stride(img);
+  for (int y = 0; y < frame.height; ++y)
+    for (int x = 0; x < frame.width; ++x) {
+      const uint8_t* p = &frame.rgba[(size_t(y) * frame.width + x) * 4];
+      uint32_t* q = reinterpret_cast<uint32_t*>(data + size_t(y) * stride) + x;
+      const uint32_t a = p[3];
+      *q = (a << 24) | ((p[0] * a / 255) << 16) | ((p[1] * a / 255) << 8) | (p[2] * a / 255);
+    }
+  cairo_surface_mark_dirty(img);
+  const double room = kPageH - kMargin - pdf.y - reserve;
+  const double scale = std::min(width / frame.width, room / frame.height);
+  const double w = frame.width * scale, h = frame.height * scale;
+  cairo_t* cr = pdf.cr;
+  cairo_save(cr);
+  cairo_translate(cr, kMargin + (width - w) / 2, pdf.y);
+  cairo_scale(cr, scale, scale);
+  cairo_set_source_surface(cr, img, 0, 0);
+  cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_GOOD);
+  cairo_paint(cr);
+  cairo_restore(cr);
+  cairo_surface_destroy(img);
+  pdf.y += h + 12;
+}
+
+// A table's columns: widths in pt, 0 for the one that takes the rest.
+struct Table {
+  std::vector<double> widths;
+  double rest = 0;
+  Table(std::vector<double> w, double width) : widths(std::move(w)) {
+    double used = 0;
+    for (double x : widths) used += x;
+    rest = width - used;
   }
+  void row(Pdf& pdf, const std::vector<std::string>& cells, bool bold) const {
+    pdf.need(12);
+    pdf.font(7.5, bold);
+    double x = kMargin;
+    for (size_t i = 0; i < cells.size() && i < widths.size(); ++i) {
+      const double w = widths[i] > 0 ? widths[i] : rest;
+      pdf.text(x, pdf.y + 8, pdf.fit(cells[i], w - 3));
+      x += w;
+    }
+    pdf.y += 11;
+  }
+};
 
-  // The table of closeups.
-  struct Column {
-    const char* head;
-    double width;
-  };
-  // The figures' names in the PET's unit (SUVmax, SULmax).
+void draw_title(Pdf& pdf, const char* title) {
+  pdf.need(40);
+  pdf.font(11, true);
+  pdf.text(kMargin, pdf.y + 11, title);
+  pdf.y += 16;
+}
+
+void draw_note(Pdf& pdf, const std::string& note, double width) {
+  pdf.need(24);
+  pdf.font(7, false);
+  pdf.y += 4;
+  pdf.text(kMargin, pdf.y + 7, pdf.fit(note, width));
+  pdf.y += 12;
+}
+
+// The table of closeups, in the PET's unit (SUVmax, SULmax).
+void draw_closeups(Pdf& pdf, const ReportContent& r, double width) {
   std::string unit = "SUV", units = "SUV";
   for (const CloseupRow& c : r.rows)
     if (c.measured && c.q.units.suv) {
@@ -132,51 +160,57 @@ void write_report_pdf(const ReportContent& r, const std::string& path) {
       units = c.q.units.units;
       break;
     }
-  const std::string heads[3] = {unit + "max", unit + "peak", unit + "mean"};
-  const Column cols[] = {{"#", 16}, {"kind", 22}, {"shows", 40}, {"style", 82}, {heads[0].c_str(), 40},
-                         {heads[1].c_str(), 42}, {heads[2].c_str(), 44}, {"MTV ml", 40}, {"TLG", 42}, {"annotation", 0}};
-  double used = 0;
-  for (const Column& c : cols) used += c.width;
-  const double annotation_w = width - used;
-  auto row = [&](const std::vector<std::string>& cells, bool bold) {
-    pdf.need(12);
-    pdf.font(7.5, bold);
-    double x = kMargin;
-    for (size_t i = 0; i < cells.size(); ++i) {
-      const double w = cols[i].width > 0 ? cols[i].width : annotation_w;
-      pdf.text(x, pdf.y + 8, pdf.fit(cells[i], w - 3));
-      x += w;
-    }
-    pdf.y += 11;
-  };
-  pdf.need(40);
-  pdf.font(11, true);
-  pdf.text(kMargin, pdf.y + 11, "Closeups");
-  pdf.y += 16;
-  std::vector<std::string> head;
-  for (const Column& c : cols) head.push_back(c.head);
-  row(head, true);
+  const Table t({16, 22, 40, 82, 40, 42, 44, 40, 42, 0}, width);
+  draw_title(pdf, "Closeups");
+  t.row(pdf, {"#", "kind", "shows", "style", unit + "max", unit + "peak", unit + "mean", "MTV ml", "TLG", "annotation"},
+        true);
   for (const CloseupRow& c : r.rows) {
     // An annotation on several lines shows as one.
     std::string note = row_note(c);
     if (!note.empty() && !c.annotation.empty()) note += "; ";
     note += c.annotation;
     std::replace(note.begin(), note.end(), '\n', ' ');
-    row({std::to_string(c.index), c.kind, c.modalities, c.style, figure_cell(c, "suvmax"), figure_cell(c, "suvpeak"),
-         figure_cell(c, "suvmean"), figure_cell(c, "mtv"), figure_cell(c, "tlg"), note},
-        false);
+    t.row(pdf, {std::to_string(c.index), c.kind, c.modalities, c.style, figure_cell(c, "suvmax"),
+                figure_cell(c, "suvpeak"), figure_cell(c, "suvmean"), figure_cell(c, "mtv"), figure_cell(c, "tlg"), note},
+          false);
   }
-  pdf.need(24);
-  pdf.font(7, false);
-  pdf.y += 4;
   bool stored_units = false;
   for (const CloseupRow& c : r.rows) stored_units |= c.measured && !c.q.units.suv;
-  const std::string note = units + " figures of the lesion each closeup shows (never a physiological organ); " + unit +
-                           "peak: 1 cm3 sphere; MTV, TLG: voxels at " + r.mtv_threshold + " of its " + unit + "max." +
-                           (stored_units ? " A PET without an SUV factor is in its stored units." : "");
-  pdf.text(kMargin, pdf.y + 7, pdf.fit(note, width));
+  draw_note(pdf, units + " figures of the lesion each closeup shows (never a physiological organ); " + unit +
+                     "peak: 1 cm3 sphere; MTV, TLG: voxels at " + r.mtv_threshold + " of its " + unit + "max." +
+                     (stored_units ? " A PET without an SUV factor is in its stored units." : ""),
+            width);
+}
 
-  cairo_show_page(cr);
+// The response of a follow-up reading (host/scene/response_table.h).
+void draw_response(Pdf& pdf, const ResponseSummary& response, double width) {
+  const std::vector<std::vector<std::string>> cells = response_cells(response);
+  if (cells.empty()) return;
+  pdf.y += 6;
+  draw_title(pdf, "Response (PERCIST 1.0)");
+  const Table t({34, 44, 44, 44, 34, 40, 40, 44, 44, 38, 38, 0}, width);
+  for (size_t i = 0; i < cells.size(); ++i) t.row(pdf, cells[i], i == 0 || i + 1 == cells.size());
+  draw_note(pdf, response.units + " at each scan with its own SUV tags; BL baseline, FU follow-up (registered); " +
+                     "change of the peak; patient: the hottest-lesion rule, a new lesion is PMD.",
+            width);
+}
+
+}  // namespace
+
+void write_report_pdf(const ReportContent& r, const std::string& path) {
+  AtomicPath out(path);
+  Pdf pdf;
+  pdf.surface = cairo_pdf_surface_create(out.temp().c_str(), kPageW, kPageH);
+  if (cairo_surface_status(pdf.surface) != CAIRO_STATUS_SUCCESS)
+    throw Error(path + ": cannot write the PDF (" + cairo_status_to_string(cairo_surface_status(pdf.surface)) + ")");
+  pdf.cr = cairo_create(pdf.surface);
+  const double width = kPageW - 2 * kMargin;
+  draw_header(pdf, r, width);
+  draw_frame(pdf, r.frame, width, 60);
+  draw_closeups(pdf, r, width);
+  draw_response(pdf, r.response, width);
+
+  cairo_show_page(pdf.cr);
   cairo_destroy(pdf.cr);
   pdf.cr = nullptr;
   cairo_surface_finish(pdf.surface);

@@ -40,6 +40,7 @@ int cmd_report(int argc, char** argv) {
   laid.closeups = f.closeups;  // the 2D slabs' heights as shown
   r.rows = closeup_rows(laid, [&](const std::string& n) { return vols.get(scene, n); }, t);
   r.mtv_threshold = mtv_threshold_name(t);
+  r.response = scene.response;
   write_report_pdf(r, *out);
   std::printf("wrote %s (%zu closeups; study identifiers %s)\n", out->c_str(), r.rows.size(),
               study.known() ? ("from " + study.source).c_str() : "not known");

@@ -86,7 +86,12 @@ void assign_lesions(Scene& scene, const std::vector<LesionPlace>& lesions, doubl
   };
   std::vector<Pair> pairs;
   for (size_t i = 0; i < scene.closeups.size(); ++i) {
-    if (closeup_timepoint(scene, scene.closeups[i]) != 0 || !scene.closeups[i].lesion.empty()) continue;
+    const Closeup& c = scene.closeups[i];
+    const bool pet = std::any_of(c.volumes.begin(), c.volumes.end(), [&](const std::string& n) {
+      const VolumeStyle* v = find_volume(scene, n);
+      return v && v->modality == Modality::PT;
+    });
+    if (!pet || closeup_timepoint(scene, c) != 0 || !c.lesion.empty()) continue;
     for (size_t k = 0; k < lesions.size(); ++k) {
       if (lesions[k].status == "new") continue;
       const double d = glm::length(scene.closeups[i].center_mm - lesions[k].at_mm);

@@ -50,7 +50,8 @@ struct LesionPlace {
   glm::dvec3 at_mm{0.0};                      // baseline maximum; new: the follow-up's, registered
 };
 
-// Names each baseline closeup (time point 0, before add_twins) after the
+// Names each baseline closeup that shows a PET (time point 0, before
+// add_twins) after the
 // nearest matched or gone lesion within tolerance_mm of its centre, each
 // lesion used once, nearest pairs first; then gives each new lesion a
 // closeup of its own on the follow-up (a 3D MIP of the follow-up's PET,

@@ -86,6 +86,7 @@ int bench_accuracy(const Options& opt);
 void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph);
 int bench_interaction(const Options& opt);
 int bench_table1(const Options& opt);
+int bench_follow_up(const Options& opt);  // registration and response on the phantom pair
 
 // Whole frames of the phantom (overview + closeups + composite), every
 // pass re-run each time.

@@ -265,7 +265,9 @@ std::string response_csv(const ResponseResult& r) {
   LesionAtTime hb, hf;  // the patient: the hottest lesions' figures, MTV and TLG summed
   for (const LesionResponse& l : r.lesions) {
     const double change[4] = {l.suvmax_change_pct, l.suvpeak_change_pct, l.mtv_change_pct, l.tlg_change_pct};
-    row("L" + std::to_string(l.id), lesion_status_name(l.status), l.measurable ? "yes" : "no", l.baseline,
+    std::string name = "L";
+    name += std::to_string(l.id);
+    row(name, lesion_status_name(l.status), l.measurable ? "yes" : "no", l.baseline,
         l.status != LesionStatus::New, l.follow_up, true, change, l.category);
     if (l.id == r.baseline_hottest_id) hb = {true, l.baseline.suvmax, l.baseline.suvpeak, 0, 0, l.baseline.at_mm};
     if (l.id == r.follow_up_hottest_id) hf = {true, l.follow_up.suvmax, l.follow_up.suvpeak, 0, 0, l.follow_up.at_mm};

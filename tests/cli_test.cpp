@@ -21,7 +21,9 @@
 #include "host/gpu/cl_runtime.h"
 #include "host/io/image_io.h"
 #include "host/io/nifti_io.h"
+#include "host/phantom/follow_up.h"
 #include "host/phantom/phantom.h"
+#include "host/io/transform_io.h"
 #include "host/core/volume.h"
 #include "tests/child_process.h"
 #include "tests/dicom_writer.h"
@@ -663,6 +665,38 @@ TEST_F(Cli, PetWithoutSuvSaysSoOnceOnStdout) {
   const size_t at = r.out.find("note: PET 'PET' has no SUV factor");
   EXPECT_NE(at, std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("note:", at + 1), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace closeup
+
+namespace closeup {
+namespace {
+
+TEST_F(Cli, PhantomFollowUpWritesTheSecondStudy) {
+  const std::string dir = file("phantom");
+  const RunResult r = expect_success(dir_, {"phantom", "--out", dir, "--scale", "0.25", "--follow-up"});
+  EXPECT_NE(r.out.find("fu_ct.nii.gz"), std::string::npos) << r.out;
+  // The follow-up scan: the same grids as the baseline, PET in Bq/ml with its own SUV factor.
+  const Volume ct = load_nifti(dir + "/fu_ct.nii.gz", "CT"), pet = load_nifti(dir + "/fu_pet.nii.gz", "PET");
+  const Phantom fu = make_follow_up_phantom(0.25);
+  EXPECT_EQ(ct.dims, fu.ct.dims);
+  EXPECT_EQ(ct.stored, fu.ct.stored);
+  EXPECT_EQ(pet.units, "Bq/ml");
+  EXPECT_NEAR(pet.suv_factor / fu.pet.suv_factor, 1.0, 1e-5);
+  EXPECT_GT(std::fabs(pet.suv_factor / load_nifti(dir + "/pet.nii.gz", "PET").suv_factor - 1.0), 0.1);
+  // Its true registration, readable as a transform, and the truth table.
+  const glm::dmat4 t = load_transform(dir + "/fu_true_transform.tfm");
+  const glm::dmat4 truth = follow_up_truth().follow_up_to_baseline;
+  for (int c = 0; c < 4; ++c)
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(t[c][k], truth[c][k], 1e-9);
+  std::ifstream csv(dir + "/fu_truth.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("lesion,change,baseline_x_mm", 0), 0u);
+  int lesions = 0;
+  while (std::getline(csv, line)) lesions += line.rfind("patient,", 0) != 0 && line.rfind("transform,", 0) != 0;
+  EXPECT_EQ(lesions, int(follow_up_truth().lesions.size()));
 }
 
 }  // namespace

@@ -463,6 +463,51 @@ TEST(ViewerController, LinkedWheelMagnifiesBothTwins) {
   EXPECT_EQ(v.c.scene().closeups[size_t(b)].size_mm, size);
 }
 
+// f shows the baseline alone (its PET as the overview, its closeups), the
+// follow-up alone, then both again: the same scene as before; a save while
+// one time point is shown writes every closeup.
+TEST(ViewerController, TimePointKeyShowsBaselineFollowUpBoth) {
+  FollowUpViewer fu;
+  const std::string both = session_to_json(fu.scene, "");
+  Viewer v(fu.scene, std::move(fu.vols));
+  auto all_at = [&](size_t tp) {
+    for (const Closeup& c : v.c.scene().closeups)
+      if (!c.lesion.empty() && closeup_timepoint(v.c.scene(), c) != tp) return false;
+    return true;
+  };
+  v.key("f");
+  EXPECT_EQ(v.c.time_view(), Controller::TimeView::Baseline);
+  EXPECT_TRUE(all_at(0));
+  EXPECT_LT(v.c.scene().closeups.size(), fu.scene.closeups.size());
+  EXPECT_EQ(v.c.scene().overview.reference, "PET");
+  EXPECT_EQ(session_to_json(v.c.full_scene(), ""), both);
+  v.key("f");
+  EXPECT_EQ(v.c.time_view(), Controller::TimeView::FollowUp);
+  EXPECT_TRUE(all_at(1));
+  EXPECT_EQ(v.c.scene().overview.reference, "FU_PET");
+  // An edit while the follow-up is shown stays when both come back.
+  v.scroll(v.center(0), 1);
+  const Closeup edited = v.c.scene().closeups[0];
+  const std::string saved = session_to_json(v.c.full_scene(), "");
+  v.key("f");
+  EXPECT_EQ(v.c.time_view(), Controller::TimeView::Both);
+  EXPECT_EQ(session_to_json(v.c.scene(), ""), saved);
+  EXPECT_EQ(v.c.scene().closeups.size(), fu.scene.closeups.size());
+  EXPECT_EQ(v.c.scene().overview.reference, "PET");
+  // Both twins: the follow-up's edited, the baseline's following it (linked).
+  int twins = 0;
+  for (const Closeup& c : v.c.scene().closeups)
+    twins += c.lesion == edited.lesion && c.size_mm == edited.size_mm && c.center_mm == edited.center_mm;
+  EXPECT_EQ(twins, 2) << edited.lesion;
+}
+
+TEST(ViewerController, TimePointKeyInASessionOfOneStudySaysSo) {
+  Viewer v(world().scene());
+  v.key("f");
+  EXPECT_EQ(v.c.time_view(), Controller::TimeView::Both);
+  EXPECT_NE(v.c.error().find("holds one study"), std::string::npos) << v.c.error();
+}
+
 // Every edit undoes to the exact scene before it and redoes to the one after.
 TEST(ViewerController, UndoRedoRestoresTheExactScene) {
   Viewer v(world().scene());

@@ -181,7 +181,12 @@ void Controller::handle(const InputEvent& e, const ShownFrame& s) {
   const int edited = twins_linked_ ? edited_closeup(e, s) : -1;
   const size_t closeups_before = scene_.closeups.size();
   dispatch(e, s);
-  if (edited >= 0 && scene_.closeups.size() == closeups_before && follow_twin(scene_, size_t(edited))) changed_ = true;
+  if (edited < 0 || scene_.closeups.size() != closeups_before) return;
+  if (follow_twin(scene_, size_t(edited))) changed_ = true;
+  // A twin set aside (one time point shown) follows as well.
+  for (Closeup& c : aside_)
+    if (!c.lesion.empty() && c.lesion == scene_.closeups[size_t(edited)].lesion)
+      copy_view(scene_.closeups[size_t(edited)], c);
 }
 
 int Controller::edited_closeup(const InputEvent& e, const ShownFrame& s) const {
@@ -205,6 +210,59 @@ void Controller::toggle_link() {
   if (!follow_twin(linked, size_t(selected_))) return;
   begin_edit();
   scene_ = std::move(linked);
+}
+
+Scene Controller::full_scene() const {
+  Scene full = scene_;
+  if (time_view_ == TimeView::Both) return full;
+  full.overview.reference = both_reference_;
+  for (const Closeup& c : aside_) {
+    const size_t tp = closeup_timepoint(full, c);
+    bool present = false;  // an undo past the toggle may have brought it back
+    size_t twin = full.closeups.size();
+    for (size_t i = 0; i < full.closeups.size(); ++i) {
+      if (full.closeups[i].lesion != c.lesion) continue;
+      if (closeup_timepoint(full, full.closeups[i]) == tp) present = true;
+      else twin = i;
+    }
+    if (present) continue;
+    // Beside its twin: the baseline before, the follow-up after.
+    const size_t at = twin == full.closeups.size() ? twin : tp == 0 ? twin : twin + 1;
+    full.closeups.insert(full.closeups.begin() + ptrdiff_t(at), c);
+  }
+  return full;
+}
+
+void Controller::show_both() {
+  scene_ = full_scene();
+  aside_.clear();
+  time_view_ = TimeView::Both;
+}
+
+void Controller::cycle_time_view() {
+  if (scene_.timepoints.size() < 2) {
+    error_ = "f shows the baseline or the follow-up of a follow-up reading (closeup compare); this session holds one study";
+    return;
+  }
+  const TimeView next = time_view_ == TimeView::Both       ? TimeView::Baseline
+                        : time_view_ == TimeView::Baseline ? TimeView::FollowUp
+                                                           : TimeView::Both;
+  show_both();
+  selected_ = -1;
+  changed_ = true;
+  if (next == TimeView::Both) return;
+  time_view_ = next;
+  both_reference_ = scene_.overview.reference;
+  const size_t tp = next == TimeView::Baseline ? 0 : 1;
+  std::vector<Closeup> shown;
+  for (const Closeup& c : scene_.closeups)
+    (c.lesion.empty() || closeup_timepoint(scene_, c) == tp ? shown : aside_).push_back(c);
+  scene_.closeups = std::move(shown);
+  // The overview of that time point: its volume of the reference's modality.
+  const VolumeStyle* ref = find_volume(scene_, both_reference_);
+  if (ref && ref->timepoint != tp)
+    if (const std::string other = counterpart_volume(scene_, ref->name, tp); !other.empty())
+      scene_.overview.reference = other;
 }
 
 void Controller::dispatch(const InputEvent& e, const ShownFrame& s) {
@@ -508,6 +566,7 @@ void Controller::key(const InputEvent& e, const ShownFrame& s) {
     return;
   }
   if (k == "j") return toggle_link();
+  if (k == "f") return cycle_time_view();
   if (c) closeup_key(k, *c, s);
 }
 
@@ -680,6 +739,7 @@ void Controller::open_session(const std::string& path) {
   try {
     Scene s = load_session(path);
     SceneVolumes v = load_scene_volumes(s);
+    show_both();
     before_open_ = std::make_unique<BeforeOpen>(
         BeforeOpen{std::move(scene_), std::move(volumes_), session_path_, undo_, selected_});
     scene_ = std::move(s);
@@ -696,7 +756,7 @@ void Controller::open_session(const std::string& path) {
 
 void Controller::save() {
   try {
-    save_session(scene_, session_path_);
+    save_session(full_scene(), session_path_);
     std::printf("wrote %s\n", session_path_.c_str());
     std::fflush(stdout);
   } catch (const Error& err) {

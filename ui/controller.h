@@ -100,6 +100,14 @@ class Controller {
   // Follow-up reading (host/scene/twins.h): while linked (key j toggles),
   // rotating, magnifying, panning or scrolling a closeup moves its twin.
   bool twins_linked() const { return twins_linked_; }
+  // Which time points are shown (key f: both, the baseline, the follow-up,
+  // both again): one alone shows its own PET as the overview and only its
+  // own lesion closeups (those of the other time point wait aside; saving
+  // writes them all).
+  enum class TimeView { Both, Baseline, FollowUp };
+  TimeView time_view() const { return time_view_; }
+  // The whole scene, the closeups set aside included: what Ctrl+S saves.
+  Scene full_scene() const;
   void cine_tick(const ShownFrame& shown);
 
  private:
@@ -119,6 +127,9 @@ class Controller {
   // double-click, the selected one for keys), or -1.
   int edited_closeup(const InputEvent& e, const ShownFrame& s) const;
   void toggle_link();
+  void cycle_time_view();
+  // Back to both time points: the closeups set aside return.
+  void show_both();
 
   // Pushes the scene onto the undo stack; the caller then edits it.
   void begin_edit();
@@ -152,6 +163,9 @@ class Controller {
   bool panel_ = false;
   bool playing_ = false;
   bool twins_linked_ = true;
+  TimeView time_view_ = TimeView::Both;
+  std::vector<Closeup> aside_;      // the other time point's closeups, while one is shown
+  std::string both_reference_;      // the overview's reference while both are shown
   bool scrolling_ = false;  // wheel steps shown as previews, not yet refined
   Scene cine_start_;         // the scene when play started: each frame turns from it
   double cine_turn_deg_ = 0;

@@ -30,6 +30,8 @@ const std::vector<std::pair<std::string, std::string>>& key_help() {
       {"l", "next LUT of the selected closeup (none: the overview)"},
       {"n / p", "next / previous hotspot candidate"},
       {"y / x", "accept / reject the selected candidate (reject removes it; undo)"},
+      {"f", "follow-up reading: show both time points / the baseline / the follow-up"},
+      {"j", "link / unlink twins (a twin follows its closeup's rotation, zoom, slice)"},
       {"Space", "play / stop the rotating overview (cine)"},
       {"i", "panel of the selected closeup's parameters"},
       {"t", "stats: frame time and what was re-rendered"},

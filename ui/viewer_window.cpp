@@ -209,7 +209,7 @@ class ViewerWindow {
     draw();
     if (!opt_.screenshot_path.empty()) screenshot(opt_.screenshot_path);
     glfwSwapBuffers(window_);
-    if (!opt_.save_session_path.empty()) save_session(controller_.scene(), opt_.save_session_path);
+    if (!opt_.save_session_path.empty()) save_session(controller_.full_scene(), opt_.save_session_path);
   }
 
  private:

@@ -139,12 +139,7 @@ std::string response_label(const Scene& scene, const Closeup& c) {
   return s;
 }
 
-bool follow_twin(Scene& scene, size_t from) {
-  if (from >= scene.closeups.size()) return false;
-  const int t = find_twin(scene, from);
-  if (t < 0) return false;
-  const Closeup& a = scene.closeups[from];
-  Closeup& b = scene.closeups[size_t(t)];
+bool copy_view(const Closeup& a, Closeup& b) {
   if (a.kind != b.kind) return false;  // a twin turned into the other kind has its own view
   const bool same = b.center_mm == a.center_mm && b.size_mm == a.size_mm && b.rotation == a.rotation &&
                     b.alignment == a.alignment && b.normal == a.normal && b.thickness_mm == a.thickness_mm;
@@ -156,6 +151,12 @@ bool follow_twin(Scene& scene, size_t from) {
   b.normal = a.normal;
   b.thickness_mm = a.thickness_mm;
   return true;
+}
+
+bool follow_twin(Scene& scene, size_t from) {
+  if (from >= scene.closeups.size()) return false;
+  const int t = find_twin(scene, from);
+  return t >= 0 && copy_view(scene.closeups[from], scene.closeups[size_t(t)]);
 }
 
 }  // namespace closeup

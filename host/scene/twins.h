@@ -62,8 +62,10 @@ void assign_lesions(Scene& scene, const std::vector<LesionPlace>& lesions, doubl
 // -50%", "follow-up L3 gone CMR", "follow-up L5 new PMD"; "" outside one.
 std::string response_label(const Scene& scene, const Closeup& c);
 
-// Copies closeup `from`'s view (centre, size, rotation, alignment, normal,
-// slab thickness) to its twin. True when the twin changed.
+// Copies closeup a's view (centre, size, rotation, alignment, normal, slab
+// thickness) to b, when both are of one kind. True when b changed.
+bool copy_view(const Closeup& a, Closeup& b);
+// copy_view from closeup `from` to its twin. True when the twin changed.
 bool follow_twin(Scene& scene, size_t from);
 
 }  // namespace closeup

@@ -20,6 +20,7 @@
 #include "host/phantom/phantom.h"
 #include "layout/fan.h"
 #include "layout/shadow.h"
+#include "tests/closeup_tiles.h"
 #include "tests/test_device.h"
 #include "tests/test_scenes.h"
 
@@ -327,22 +328,6 @@ void expect_same_as_full_cast(const Scene& scene, const SceneVolumes& vols, cons
   int off = 0;
   for (size_t i = 0; i < f.rgba.size(); ++i) off += std::abs(int(f.rgba[i]) - int(g.rgba[i])) > 1;
   EXPECT_EQ(off, 0);
-}
-
-// The tiles (CU_TILE px, tile (tx, ty) covers x in [16 tx, 16 tx + 16)) that
-// the bounding boxes of two screen domains touch, one px of margin each
-// side: what moving a closeup from `a` to `b` must re-cast.
-size_t tiles_of(const std::vector<Closeup>& cs, int W, int H) {
-  std::set<std::pair<int, int>> t;
-  for (const Closeup& c : cs) {
-    const glm::dvec2 half = c.kind == CloseupKind::Volume3D ? glm::dvec2(*c.radius_px) : 0.5 * *c.size_px;
-    const glm::dvec2 lo = glm::max(glm::floor((*c.center_px - half - 1.0) / 16.0), glm::dvec2(0));
-    const glm::dvec2 hi = glm::min(glm::floor((*c.center_px + half + 1.0) / 16.0),
-                                   glm::dvec2((W + 15) / 16 - 1, (H + 15) / 16 - 1));
-    for (int y = int(lo.y); y <= int(hi.y); ++y)
-      for (int x = int(lo.x); x <= int(hi.x); ++x) t.insert({x, y});
-  }
-  return t.size();
 }
 
 // Per-closeup dirty keys: moving one closeup re-casts at most the tiles its

@@ -25,6 +25,7 @@
 #include "host/scene/session.h"
 #include "host/scene/twins.h"
 #include "layout/geometry.h"
+#include "tests/closeup_tiles.h"
 #include "tests/test_device.h"
 #include "ui/closeup_panel.h"
 #include "ui/controller.h"
@@ -373,19 +374,6 @@ struct FollowUpViewer {
   }
 };
 
-size_t tiles_of(const std::vector<Closeup>& cs, int W, int H) {
-  std::set<std::pair<int, int>> t;
-  for (const Closeup& c : cs) {
-    const glm::dvec2 half = c.kind == CloseupKind::Volume3D ? glm::dvec2(*c.radius_px) : 0.5 * *c.size_px;
-    const glm::dvec2 lo = glm::max(glm::floor((*c.center_px - half - 1.0) / 16.0), glm::dvec2(0));
-    const glm::dvec2 hi = glm::min(glm::floor((*c.center_px + half + 1.0) / 16.0),
-                                   glm::dvec2((W + 15) / 16 - 1, (H + 15) / 16 - 1));
-    for (int y = int(lo.y); y <= int(hi.y); ++y)
-      for (int x = int(lo.x); x <= int(hi.x); ++x) t.insert({x, y});
-  }
-  return t.size();
-}
-
 // Rotating a 3D closeup turns its twin with it and re-casts the two of them
 // only; unlinked (j), the twin stays.
 TEST(ViewerController, LinkedRotationReCastsExactlyTheTwoTwins) {
@@ -506,6 +494,60 @@ TEST(ViewerController, TimePointKeyInASessionOfOneStudySaysSo) {
   v.key("f");
   EXPECT_EQ(v.c.time_view(), Controller::TimeView::Both);
   EXPECT_NE(v.c.error().find("holds one study"), std::string::npos) << v.c.error();
+}
+
+// In a follow-up reading the panel says the closeup's time point, lesion,
+// category and twin, then lists the response table; the labels carry the
+// same line.
+TEST(ViewerController, PanelShowsTheLesionAndTheResponseTable) {
+  FollowUpViewer fu;
+  int a = -1;
+  for (size_t i = 0; i < fu.scene.closeups.size() && a < 0; ++i)
+    if (find_twin(fu.scene, i) >= 0 && closeup_timepoint(fu.scene, fu.scene.closeups[i]) == 1) a = int(i);
+  ASSERT_GE(a, 0);
+  const std::string lesion = fu.scene.closeups[size_t(a)].lesion;
+  LesionChange l;
+  l.lesion = lesion;
+  l.status = "matched";
+  l.category = "PMR";
+  l.baseline = {true, 12.0, 10.0, 11.0, 80.0};
+  l.follow_up = {true, 6.0, 5.0, 9.0, 30.0};
+  l.suvpeak_change_pct = -50.0;
+  LesionChange n;
+  n.lesion = "L9";
+  n.status = "new";
+  n.category = "PMD";
+  n.follow_up = {true, 7.0, 6.0, 2.0, 10.0};
+  fu.scene.response = {"SUL", "PMD", 35.0, {l, n}};
+  const std::vector<std::string> lines = closeup_panel_lines(fu.scene, fu.vols, a);
+  const std::string twin = std::to_string(find_twin(fu.scene, size_t(a)));
+  const auto has = [&](const std::string& text) {
+    return std::any_of(lines.begin(), lines.end(), [&](const std::string& x) { return x.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(has("follow-up " + lesion + " PMR -50%, twin: closeup " + twin));
+  EXPECT_TRUE(has("response (SUL, PERCIST 1.0): patient PMD"));
+  EXPECT_TRUE(has("SULpeak BL"));
+  // A row per lesion in aligned columns: id, status, the figures, category.
+  const auto row = [&](const std::string& id, const std::vector<std::string>& parts) {
+    return std::any_of(lines.begin(), lines.end(), [&](const std::string& x) {
+      if (x.rfind(id + " ", 0) != 0) return false;
+      size_t at = 0;
+      for (const std::string& p : parts)
+        if ((at = x.find(p, at)) == std::string::npos) return false;
+      return true;
+    });
+  };
+  EXPECT_TRUE(row(lesion, {"matched", "10.00", "5.00", "-50%", "12.00", "6.00", "11.0", "9.0", "80.0", "30.0", "PMR"}));
+  EXPECT_TRUE(row("L9", {"new", "-", "6.00", "-", "PMD"}));
+  EXPECT_TRUE(has("patient"));
+  EXPECT_EQ(response_label(fu.scene, fu.scene.closeups[size_t(find_twin(fu.scene, size_t(a)))]), "baseline " + lesion);
+  Closeup gone = fu.scene.closeups[size_t(a)];
+  fu.scene.response.lesions[0].status = "gone";
+  fu.scene.response.lesions[0].category = "CMR";
+  EXPECT_EQ(response_label(fu.scene, gone), "follow-up " + lesion + " gone CMR -50%");
+  // Outside a follow-up reading: no such lines.
+  const std::vector<std::string> one = closeup_panel_lines(world().scene(), fu.vols, 0);
+  for (const std::string& x : one) EXPECT_EQ(x.find("response"), std::string::npos) << x;
 }
 
 // Every edit undoes to the exact scene before it and redoes to the one after.

@@ -214,6 +214,183 @@ class Body {
 };
 
 // ---------------------------------------------------------------------------
+// The anatomy as data: one table of parts in painter's order, each a shape
+// of one tissue, with the generators (spine, ribs, the lungs' vessel and
+// airway trees) as rows of their own. Coordinates are world mm (RAS+) of
+// the patient's right side for mirrored rows; a run of mirrored rows is
+// painted for the left side (x negated, turns about z reversed), then for
+// the right, as one anatomical pair.
+
+enum class Form : uint8_t {
+  kEllipsoid,      // c, semi-axes `size`, clipped to z_lo..z_hi, turned
+  kCylinderZ,      // an elliptic cylinder: c.xy, semi-axes size.xy, over z_lo..z_hi
+  kTube,           // radius r along `path`
+  kRoundBox,       // half-size `size`, corners rounded by r
+  kBoneEllipsoid,  // cortex `cortex` mm thick over marrow
+  kBoneTube,
+  kSpine,          // generators (code below)
+  kRibs,
+  kLungTrees,
+};
+
+struct Part {
+  Form form = Form::kEllipsoid;
+  uint8_t label = kAir;
+  const char* name = nullptr;     // others use its centre or path by this name
+  const char* at = nullptr;       // the centre (or path) of the named part
+  glm::dvec3 c{0.0};
+  glm::dvec3 size{0.0};
+  std::vector<glm::dvec3> path{};
+  double r = 0;
+  double cortex = 0;
+  double z_lo = -kInf, z_hi = kInf;
+  double turn_deg = 0;            // the shape's frame turned about `axis`
+  glm::dvec3 axis{0, 0, 1};
+  LabelMask over = kAnyLabel;     // the labels it may replace
+  bool mirrored = false;
+};
+
+// Blood vessels pass through everything but the airways.
+constexpr LabelMask kVesselOver = kAnyLabel & ~(bit(kGas) | bit(kCartilage));
+constexpr double kTrunkTopZ = 45;  // the trunk's cylinder ends here; rounded shoulders above
+
+using F = Form;
+const std::vector<Part> kParts = {
+    // Trunk: a 340 x 240 mm elliptic cylinder with rounded shoulders: 2 mm
+    // skin, 15 mm subcutaneous fat, a 12 mm muscle wall, visceral soft tissue.
+    {.form = F::kCylinderZ, .label = kSkin, .size = {170, 120, 0}, .z_lo = -250, .z_hi = kTrunkTopZ},
+    {.label = kSkin, .c = {0, 0, kTrunkTopZ}, .size = {170, 120, 35}, .z_lo = kTrunkTopZ},
+    {.form = F::kCylinderZ, .label = kFat, .size = {168, 118, 0}, .z_lo = -250, .z_hi = kTrunkTopZ},
+    {.label = kFat, .c = {0, 0, kTrunkTopZ}, .size = {168, 118, 33}, .z_lo = kTrunkTopZ},
+    {.form = F::kCylinderZ, .label = kMuscle, .size = {153, 103, 0}, .z_lo = -250, .z_hi = kTrunkTopZ},
+    {.label = kMuscle, .c = {0, 0, kTrunkTopZ}, .size = {153, 103, 31}, .z_lo = kTrunkTopZ},
+    {.form = F::kCylinderZ, .label = kSoft, .size = {141, 91, 0}, .z_lo = -250, .z_hi = kTrunkTopZ},
+    {.label = kSoft, .c = {0, 0, kTrunkTopZ}, .size = {141, 91, 29}, .z_lo = kTrunkTopZ},
+    // Erector spinae and psoas.
+    {.form = F::kCylinderZ, .label = kMuscle, .c = {38, -88, 0}, .size = {26, 18, 0}, .z_lo = -230,
+     .z_hi = kTrunkTopZ + 20, .mirrored = true},
+    {.label = kMuscle, .c = {42, -45, -175}, .size = {17, 17, 60}, .z_lo = -250, .z_hi = -120, .mirrored = true},
+    // Neck and head: skin, fat, muscle; scalp over the skull.
+    {.form = F::kCylinderZ, .label = kSkin, .c = {0, -10, 0}, .size = {54, 57, 0}, .z_lo = 35, .z_hi = 150},
+    {.form = F::kCylinderZ, .label = kFat, .c = {0, -10, 0}, .size = {52, 55, 0}, .z_lo = 35, .z_hi = 150},
+    {.form = F::kCylinderZ, .label = kMuscle, .c = {0, -10, 0}, .size = {46, 49, 0}, .z_lo = 35, .z_hi = 150},
+    {.form = F::kCylinderZ, .label = kSoft, .size = {34, 32, 0}, .z_lo = 35, .z_hi = 150},
+    {.label = kSkin, .name = "head", .c = {0, 0, 176}, .size = {72, 90, 62}},
+    {.label = kFat, .at = "head", .size = {70, 88, 60}},
+    // Airway: trachea (cartilage ring, air) down to the carina; the oesophagus behind it.
+    {.form = F::kTube, .label = kCartilage, .name = "trachea", .path = {{0, 14, 135}, {0, 14, 70}, {0, 4, 35}, {0, -2, 15}},
+     .r = 10.5},
+    {.form = F::kTube, .label = kGas, .at = "trachea", .r = 8.5},
+    {.form = F::kTube, .label = kMuscle, .path = {{0, -12, 125}, {0, -14, 60}, {-4, -28, 10}, {-8, -22, -70}}, .r = 6.5},
+    // Abdomen: liver on the patient's right (+x), stomach (gas over its
+    // content) and spleen on the left, kidneys posterior (the right one a
+    // little lower) with their renal pelvis and ureters down to the
+    // bladder. The lungs are painted over their tops: the diaphragm's dome.
+    {.label = kLiver, .name = "liver", .c = {65, 10, -90}, .size = {80, 85, 55}},
+    {.label = kStomachWall, .name = "stomach", .c = {-60, 40, -90}, .size = {40, 35, 35}},
+    {.label = kStomachContent, .at = "stomach", .size = {35, 30, 30}},
+    {.label = kGas, .at = "stomach", .size = {35, 30, 30}, .z_lo = -72, .over = bit(kStomachContent)},
+    {.label = kSpleen, .name = "spleen", .c = {-100, -35, -90}, .size = {30, 40, 42}},
+    {.label = kKidney, .name = "kidney_left", .c = {-62, -55, -118}, .size = {24, 22, 36}, .turn_deg = -20},
+    {.label = kRenalPelvis, .c = {-51, -51, -118}, .size = {8, 7, 14}},
+    {.form = F::kTube, .label = kUreter, .path = {{-46, -49, -124}, {-44, -42, -158}, {-38, -30, -190}, {-30, -5, -206},
+                                                  {-20, 25, -212}}, .r = 2.5},
+    {.label = kKidney, .name = "kidney_right", .c = {62, -55, -128}, .size = {24, 22, 36}, .turn_deg = 20},
+    {.label = kRenalPelvis, .c = {51, -51, -128}, .size = {8, 7, 14}},
+    {.form = F::kTube, .label = kUreter, .path = {{46, -49, -134}, {44, -42, -168}, {38, -30, -190}, {30, -5, -206},
+                                                  {20, 25, -212}}, .r = 2.5},
+    // Bowel: ascending, transverse and descending colon (wall, stool, gas)
+    // framing loops of small bowel (wall over fluid content).
+    {.form = F::kTube, .label = kBowelWall, .name = "colon",
+     .path = {{88, 5, -205}, {92, 10, -150}, {80, 55, -140}, {0, 72, -150}, {-85, 55, -140}, {-98, 10, -160}, {-90, 5, -205}},
+     .r = 17},
+    {.form = F::kTube, .label = kStool, .at = "colon", .r = 14},
+    {.form = F::kTube, .label = kGas, .at = "colon", .r = 14, .over = bit(kStool)},
+    {.label = kStool, .c = {-95, 8, -185}, .size = {16, 16, 30}, .over = bit(kGas)},
+    {.form = F::kTube, .label = kBowelWall, .name = "small_bowel",
+     .path = {{55, 50, -162}, {-55, 50, -160}, {-55, 20, -172}, {55, 22, -175}, {60, 55, -185}, {-50, 58, -190},
+              {-40, 25, -198}, {40, 25, -196}},
+     .r = 10},
+    {.form = F::kTube, .label = kBowelContent, .at = "small_bowel", .r = 8},
+    // Chest: lungs (the left smaller: the heart sits left), the heart with
+    // its four chambers (the left ventricle's wall hot), the great vessels.
+    {.label = kLung, .name = "lung_right", .c = {80, 0, -10}, .size = {58, 85, 62}},
+    {.label = kLung, .name = "lung_left", .c = {-80, 0, -10}, .size = {56, 85, 60}},
+    {.label = kHeartWall, .c = {-20, 30, -30}, .size = {50, 45, 42}},
+    {.label = kMyocardium, .name = "left_ventricle", .c = {-32, 28, -34}, .size = {31, 31, 37}, .over = bit(kHeartWall)},
+    {.label = kBlood, .at = "left_ventricle", .size = {20, 20, 26}},
+    {.label = kBlood, .c = {8, 45, -32}, .size = {18, 12, 24}},    // right ventricle
+    {.label = kBlood, .c = {-15, 2, -8}, .size = {20, 12, 13}},    // left atrium
+    {.label = kBlood, .c = {26, 18, -14}, .size = {14, 14, 18}},   // right atrium
+    {.form = F::kTube, .label = kBlood, .name = "aorta",
+     .path = {{-8, 22, -18}, {-5, 26, 20}, {-8, 12, 38}, {-14, -12, 36}, {-15, -25, 20}, {-15, -25, -140}, {-12, -28, -185}},
+     .r = 11, .over = kVesselOver},
+    // Iliac and renal arteries, from the aorta (left, then right).
+    {.form = F::kTube, .label = kBlood, .path = {{-12, -28, -185}, {-40, -22, -212}, {-72, 8, -243}}, .r = 6, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{-14, -26, -120}, {-48, -50, -118}}, .r = 3.5, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{-12, -28, -185}, {40, -22, -212}, {72, 8, -243}}, .r = 6, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{-14, -26, -128}, {48, -50, -128}}, .r = 3.5, .over = kVesselOver},
+    // The arch's branches: right carotid and subclavian (from one trunk), left carotid, left subclavian.
+    {.form = F::kTube, .label = kBlood, .path = {{-4, 18, 40}, {16, 10, 55}, {36, 0, 65}, {38, -5, 140}}, .r = 5, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{16, 10, 55}, {70, 0, 58}, {125, -5, 50}}, .r = 5, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{-11, 5, 40}, {-35, 0, 62}, {-38, -5, 140}}, .r = 5, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{-15, -8, 40}, {-70, -2, 58}, {-125, -5, 50}}, .r = 5, .over = kVesselOver},
+    {.form = F::kTube, .label = kBlood, .path = {{45, 8, 140}, {46, 8, 62}, {20, 25, 40}}, .r = 6, .over = kVesselOver,
+     .mirrored = true},  // jugulars
+    {.form = F::kTube, .label = kBlood, .path = {{22, -30, -200}, {22, -28, -100}, {26, 18, -30}}, .r = 12,
+     .over = kVesselOver},  // inferior vena cava
+    {.form = F::kTube, .label = kBlood, .path = {{-14, -28, -110}, {-10, 10, -118}, {10, 30, -128}}, .r = 4,
+     .over = kVesselOver},  // celiac / mesenteric
+    {.form = F::kTube, .label = kBlood, .path = {{30, -12, -100}, {55, -25, -88}, {95, -20, -70}}, .r = 7,
+     .over = bit(kLiver)},  // portal vein in the liver
+    {.form = F::kTube, .label = kBlood, .path = {{8, 45, -20}, {0, 40, 5}, {0, 25, 12}}, .r = 12,
+     .over = kVesselOver},  // pulmonary trunk
+    {.form = F::kLungTrees},
+    // Pelvis: iliac wings, femoral heads and necks, pubic rami; the
+    // sacrum; sigmoid and rectum; the bladder (wall over urine) low on the midline.
+    {.form = F::kBoneEllipsoid, .c = {100, -30, -192}, .size = {42, 9, 38}, .cortex = 2.0, .z_lo = -230, .turn_deg = -35,
+     .mirrored = true},
+    {.form = F::kBoneEllipsoid, .name = "femoral_head", .c = {92, 10, -236}, .size = {22, 22, 22}, .cortex = 2.5,
+     .mirrored = true},
+    {.form = F::kBoneTube, .path = {{92, 10, -236}, {125, 0, -250}}, .r = 15, .cortex = 2.5, .mirrored = true},
+    {.form = F::kBoneTube, .path = {{80, 20, -232}, {40, 55, -240}, {6, 66, -240}}, .r = 8, .cortex = 2.0, .mirrored = true},
+    {.form = F::kBoneEllipsoid, .c = {0, -72, -212}, .size = {38, 14, 32}, .cortex = 2.0, .turn_deg = -25, .axis = {1, 0, 0}},
+    {.form = F::kTube, .label = kBowelWall, .name = "rectum", .path = {{-80, 5, -205}, {-40, -20, -215}, {0, -42, -228}, {0, -42, -250}},
+     .r = 14},
+    {.form = F::kTube, .label = kStool, .at = "rectum", .r = 11},
+    {.label = kMuscle, .name = "bladder", .c = {0, 35, -212}, .size = {43, 36, 29}},
+    {.label = kUrine, .at = "bladder", .size = {40, 33, 26}},
+    // Bones over the soft organs: spine, ribs, sternum, clavicles,
+    // scapulae (a thin plate on the posterior chest wall facing back and
+    // out, its spine and acromion reaching the clavicle).
+    {.form = F::kSpine},
+    {.form = F::kRibs},
+    {.form = F::kRoundBox, .label = kCortical, .name = "sternum", .c = {0, 96, -5}, .size = {14, 6, 45}, .r = 3},
+    {.form = F::kRoundBox, .label = kMarrow, .at = "sternum", .size = {12, 4, 43}, .r = 2},
+    {.form = F::kBoneTube, .path = {{18, 92, 44}, {60, 86, 50}, {100, 55, 56}, {128, 20, 56}}, .r = 6, .cortex = 2,
+     .mirrored = true},
+    {.form = F::kBoneEllipsoid, .c = {92, -92, 5}, .size = {38, 5, 48}, .cortex = 1.5, .turn_deg = 28, .mirrored = true},
+    {.form = F::kBoneTube, .path = {{58, -104, 38}, {110, -88, 46}, {132, -40, 54}, {128, 20, 56}}, .r = 5, .cortex = 1.5,
+     .mirrored = true},
+    // Skull: the vault with diploe (cortex, marrow, cortex) over CSF; the
+    // brain, gray matter over white, with two ventricles.
+    {.label = kCortical, .at = "head", .size = {66, 84, 57}, .z_lo = 128},
+    {.label = kMarrow, .at = "head", .size = {64.2, 82.2, 55.2}, .z_lo = 128},
+    {.label = kCortical, .at = "head", .size = {62.6, 80.6, 53.6}, .z_lo = 128},
+    {.label = kCsf, .at = "head", .size = {60.5, 78.5, 51.5}, .z_lo = 134},
+    {.label = kGray, .at = "head", .size = {59, 77, 50}, .z_lo = 135},
+    {.label = kWhite, .at = "head", .size = {51, 68, 42}, .z_lo = 142},
+    {.label = kCsf, .c = {9, 0, 180}, .size = {5, 20, 11}, .mirrored = true},
+};
+const std::vector<Part>& parts() { return kParts; }
+
+const Part& part(const std::string& name) {
+  for (const Part& p : parts())
+    if (p.name && name == p.name) return p;
+  throw Error("phantom: no part '" + name + "'");
+}
+
+// ---------------------------------------------------------------------------
 // The skeleton's layout, shared by the shapes and the named points.
 
 // 24 vertebrae (C1-C7, T1-T12, L1-L5) from the skull base down: pitch 12 mm
@@ -279,35 +456,37 @@ const std::vector<Organ>& organ_table() {
     const std::vector<Vertebra> spine = vertebrae();
     const Vertebra &l3 = spine[21], &t8 = spine[14];
     const glm::dvec3 rib6 = rib_path(spine, 5, 1.0)[8];  // right sixth rib, on its side
+    // Points of a part: its centre (or a point of its path) moved by `off`.
+    auto in = [](const char* name, glm::dvec3 off = glm::dvec3(0.0)) { return part(name).c + off; };
+    auto on = [](const char* name, int point, glm::dvec3 off = glm::dvec3(0.0)) { return part(name).path[point] + off; };
     return std::vector<Organ>{
-        {"brain", {0, 35, 185}},            // white matter, clear of the ventricles
-        {"skull", {64.8, 0, 176}},          // the vault's outer table, on its side
-        {"heart", {-32, 28, -34}},          // the left ventricle's blood pool
-        {"myocardium", {-57.5, 28, -34}},   // the left ventricle's lateral wall
-        {"lung_right", {60, 15, -35}},      // clear of vessels and bronchi (by search)
+        {"brain", in("head", {0, 35, 9})},            // white matter, clear of the ventricles
+        {"skull", in("head", {64.8, 0, 0})},          // the vault's outer table, on its side
+        {"heart", in("left_ventricle")},              // the left ventricle's blood pool
+        {"myocardium", in("left_ventricle", {-25.5, 0, 0})},  // the left ventricle's lateral wall
+        {"lung_right", {60, 15, -35}},                // clear of vessels and bronchi (by search)
         {"lung_left", {-60, -50, 0}},
-        {"liver", {65, 10, -90}},
-        {"stomach", {-60, 40, -90}},
-        {"spleen", {-100, -35, -90}},
-        {"kidney_right", {70, -55, -128}},  // parenchyma, lateral of the renal pelvis
-        {"kidney_left", {-70, -55, -118}},
-        {"bladder", {0, 35, -212}},
-        {"aorta", {-15, -25, -80}},
-        {"vertebra", {0, l3.y, body_z(l3)}},  // mid-body of L3
-        {"fat", {0, 110.5, -100}},          // anterior abdominal subcutaneous fat
-        {"soft_tissue", {0, 96, -100}},     // anterior abdominal wall muscle
+        {"liver", in("liver")},
+        {"stomach", in("stomach")},
+        {"spleen", in("spleen")},
+        {"kidney_right", in("kidney_right", {8, 0, 0})},  // parenchyma, lateral of the renal pelvis
+        {"kidney_left", in("kidney_left", {-8, 0, 0})},
+        {"bladder", in("bladder")},
+        {"aorta", on("aorta", 4, {0, 0, -100})},       // the descending aorta
+        {"vertebra", {0, l3.y, body_z(l3)}},          // mid-body of L3
+        {"fat", {0, 110.5, -100}},                    // anterior abdominal subcutaneous fat
+        {"soft_tissue", {0, 96, -100}},               // anterior abdominal wall muscle
         {"disc", {0, l3.y, 0.5 * (l3.z_bottom + body_z(l3) - body_half_height(l3))}},  // L3/L4
         {"spinal_cord", {0, t8.y - t8.rb - (0.45 * t8.rb + 2.5), body_z(t8)}},
         {"rib", rib6},
-        {"sternum", {0, 96, -5}},
-        {"femoral_head", {92, 10, -236}},
-        {"trachea", {0, 14, 100}},
-        {"colon", {0, 72, -150}},           // gas in the transverse colon
+        {"sternum", in("sternum")},
+        {"femoral_head", in("femoral_head")},         // the right one
+        {"trachea", on("trachea", 0, {0, 0, -35})},
+        {"colon", on("colon", 3)},                    // gas in the transverse colon
     };
   }();
   return organs;
 }
-glm::dvec3 organ(const char* name) { return phantom_organ_center_mm(name); }
 
 // Figure 1's three tumours (throat, chest, abdomen) and section 5's small
 // spot beside the bladder: its edge is about 3 mm from the bladder wall, so
@@ -397,147 +576,70 @@ void add_tree(Body& b, SplitMix64& rng, glm::dvec3 root, glm::dvec3 dir, double 
   }
 }
 
-Body anatomy(const std::vector<Lesion>& lesions) {
-  Body b;
-  const std::vector<Vertebra> spine = vertebrae();
-  // Trunk: a 340 x 240 mm elliptic cylinder up to z = 45 with rounded
-  // shoulders above: 2 mm skin, 15 mm subcutaneous fat, a 12 mm muscle wall
-  // and visceral soft tissue inside; paraspinal and psoas muscles.
-  const double top = 45;
-  const glm::dvec2 layers[] = {{170, 120}, {168, 118}, {153, 103}, {141, 91}};
-  const uint8_t layer_label[] = {kSkin, kFat, kMuscle, kSoft};
-  for (int l = 0; l < 4; ++l) {
-    b.cylinder_z(layer_label[l], {0, 0}, layers[l], -250, top);
-    b.ellipsoid(layer_label[l], {0, 0, top}, {layers[l], 35.0 - 2.0 * l}, z_range(top, kInf));
-  }
-  for (double side : {-1.0, 1.0}) {
-    b.cylinder_z(kMuscle, {side * 38, -88}, {26, 18}, -230, top + 20);      // erector spinae
-    b.ellipsoid(kMuscle, {side * 42, -45, -175}, {17, 17, 60}, z_range(-250, -120));  // psoas
-  }
-  // Neck and head: skin, fat, muscle; scalp over the skull.
-  b.cylinder_z(kSkin, {0, -10}, {54, 57}, 35, 150);
-  b.cylinder_z(kFat, {0, -10}, {52, 55}, 35, 150);
-  b.cylinder_z(kMuscle, {0, -10}, {46, 49}, 35, 150);
-  b.cylinder_z(kSoft, {0, 0}, {34, 32}, 35, 150);
-  b.ellipsoid(kSkin, {0, 0, 176}, {72, 90, 62});
-  b.ellipsoid(kFat, {0, 0, 176}, {70, 88, 60});
-  // Airway: trachea (cartilage ring, air) down to the carina, main bronchi
-  // to each hilum; the oesophagus behind it.
-  const std::vector<glm::dvec3> trachea = {{0, 14, 135}, {0, 14, 70}, {0, 4, 35}, {0, -2, 15}};
-  b.tube(kCartilage, trachea, 10.5);
-  b.tube(kGas, trachea, 8.5);
-  b.tube(kMuscle, {{0, -12, 125}, {0, -14, 60}, {-4, -28, 10}, {-8, -22, -70}}, 6.5);
-  // Abdomen: liver on the patient's right (+x), stomach and spleen on the
-  // left, kidneys posterior (the right one a little lower), with their
-  // renal pelvis and ureters down to the bladder. The lungs are painted over
-  // their tops: the diaphragm's dome.
-  b.ellipsoid(kLiver, organ("liver"), {80, 85, 55});
-  b.ellipsoid(kStomachWall, {-60, 40, -90}, {40, 35, 35});
-  b.ellipsoid(kStomachContent, {-60, 40, -90}, {35, 30, 30});
-  b.ellipsoid(kGas, {-60, 40, -90}, {35, 30, 30}, z_range(-72, kInf), glm::dmat3(1.0), bit(kStomachContent));
-  b.ellipsoid(kSpleen, {-100, -35, -90}, {30, 40, 42});
-  for (double side : {-1.0, 1.0}) {
-    const double z = side > 0 ? -128 : -118;
-    const glm::dvec3 c{side * 62, -55, z};
-    b.ellipsoid(kKidney, c, {24, 22, 36}, all_space(), frame(side * 20, {0, 0, 1}));
-    b.ellipsoid(kRenalPelvis, c + glm::dvec3(-side * 11, 4, 0), {8, 7, 14});
-    b.tube(kUreter, {c + glm::dvec3(-side * 16, 6, -6), {side * 44, -42, z - 40}, {side * 38, -30, -190},
-                     {side * 30, -5, -206}, {side * 20, 25, -212}},
-           2.5);
-  }
-  // Bowel: ascending, transverse and descending colon framing loops of small
-  // bowel (wall over fluid content, gas and stool in the colon).
-  const std::vector<glm::dvec3> colon = {{88, 5, -205}, {92, 10, -150}, {80, 55, -140}, {0, 72, -150},
-                                         {-85, 55, -140}, {-98, 10, -160}, {-90, 5, -205}};
-  b.tube(kBowelWall, colon, 17);
-  b.tube(kStool, colon, 14);
-  b.tube(kGas, colon, 14, bit(kStool));
-  b.ellipsoid(kStool, {-95, 8, -185}, {16, 16, 30}, all_space(), glm::dmat3(1.0), bit(kGas));
-  const std::vector<glm::dvec3> small_bowel = {{55, 50, -162}, {-55, 50, -160}, {-55, 20, -172}, {55, 22, -175},
-                                               {60, 55, -185}, {-50, 58, -190}, {-40, 25, -198}, {40, 25, -196}};
-  b.tube(kBowelWall, small_bowel, 10);
-  b.tube(kBowelContent, small_bowel, 8);
-  // Chest: lungs, heart with its four chambers, the great vessels.
-  const glm::dvec3 lung_rc{80, 0, -10}, lung_rs{58, 85, 62}, lung_lc{-80, 0, -10}, lung_ls{56, 85, 60};
-  b.ellipsoid(kLung, lung_rc, lung_rs);
-  b.ellipsoid(kLung, lung_lc, lung_ls);  // smaller: the heart sits left
-  b.ellipsoid(kHeartWall, {-20, 30, -30}, {50, 45, 42});
-  b.ellipsoid(kMyocardium, organ("heart"), {31, 31, 37}, all_space(), glm::dmat3(1.0), bit(kHeartWall));
-  b.ellipsoid(kBlood, organ("heart"), {20, 20, 26});      // left ventricle
-  b.ellipsoid(kBlood, {8, 45, -32}, {18, 12, 24});       // right ventricle
-  b.ellipsoid(kBlood, {-15, 2, -8}, {20, 12, 13});       // left atrium
-  b.ellipsoid(kBlood, {26, 18, -14}, {14, 14, 18});      // right atrium
-  const LabelMask vessel_over = kAnyLabel & ~(bit(kGas) | bit(kCartilage));
-  const std::vector<glm::dvec3> aorta = {{-8, 22, -18}, {-5, 26, 20}, {-8, 12, 38}, {-14, -12, 36},
-                                         {-15, -25, 20}, {-15, -25, -140}, {-12, -28, -185}};
-  b.tube(kBlood, aorta, 11, vessel_over);
-  for (double side : {-1.0, 1.0}) {
-    b.tube(kBlood, {{-12, -28, -185}, {side * 40, -22, -212}, {side * 72, 8, -243}}, 6, vessel_over);  // iliacs
-    b.tube(kBlood, {{-14, -26, side > 0 ? -128.0 : -120.0}, {side * 48, -50, side > 0 ? -128.0 : -118.0}}, 3.5,
-           vessel_over);  // renal arteries
-  }
-  const double arch_x[] = {-4, -11, -15};
-  b.tube(kBlood, {{arch_x[0], 18, 40}, {16, 10, 55}, {36, 0, 65}, {38, -5, 140}}, 5, vessel_over);  // right carotid
-  b.tube(kBlood, {{16, 10, 55}, {70, 0, 58}, {125, -5, 50}}, 5, vessel_over);                       // right subclavian
-  b.tube(kBlood, {{arch_x[1], 5, 40}, {-35, 0, 62}, {-38, -5, 140}}, 5, vessel_over);               // left carotid
-  b.tube(kBlood, {{arch_x[2], -8, 40}, {-70, -2, 58}, {-125, -5, 50}}, 5, vessel_over);             // left subclavian
-  for (double side : {-1.0, 1.0}) b.tube(kBlood, {{side * 45, 8, 140}, {side * 46, 8, 62}, {side * 20, 25, 40}}, 6, vessel_over);  // jugulars
-  b.tube(kBlood, {{22, -30, -200}, {22, -28, -100}, {26, 18, -30}}, 12, vessel_over);  // inferior vena cava
-  b.tube(kBlood, {{-14, -28, -110}, {-10, 10, -118}, {10, 30, -128}}, 4, vessel_over);  // celiac / mesenteric
-  b.tube(kBlood, {{30, -12, -100}, {55, -25, -88}, {95, -20, -70}}, 7, bit(kLiver));     // portal vein in the liver
-  b.tube(kBlood, {{8, 45, -20}, {0, 40, 5}, {0, 25, 12}}, 12, vessel_over);              // pulmonary trunk
-  // Lungs: main bronchi from the carina, pulmonary arteries from the trunk,
-  // each branching inside its lung (only over lung: the tree stops at the
-  // pleura).
+// The lungs' trees: main bronchi from the carina, pulmonary arteries from
+// the trunk, each branching inside its lung (only over lung: the tree stops
+// at the pleura), from a fixed seed.
+void add_lung_trees(Body& b) {
   SplitMix64 rng(0x5EED0FC10E5Eull);
   for (double side : {-1.0, 1.0}) {
-    const glm::dvec3 lc = side > 0 ? lung_rc : lung_lc, ls = side > 0 ? lung_rs : lung_ls;
+    const Part& lung = part(side > 0 ? "lung_right" : "lung_left");
     const glm::dvec3 hilum{side * 45, -5, 0};
     b.capsule(kCartilage, {0, -2, 15}, hilum, 7.5, 6.5);
     b.capsule(kGas, {0, -2, 15}, hilum, 5.5, 4.5);
-    b.capsule(kBlood, {0, 25, 12}, hilum + glm::dvec3(0, 12, -2), 9, 7, vessel_over & ~bit(kMyocardium));
+    b.capsule(kBlood, {0, 25, 12}, hilum + glm::dvec3(0, 12, -2), 9, 7, kVesselOver & ~bit(kMyocardium));
     for (const glm::dvec3& d : {glm::dvec3(side, 0, 0.8), glm::dvec3(side, 0.4, -0.6), glm::dvec3(side, -0.6, -0.5)}) {
-      add_tree(b, rng, hilum + glm::dvec3(0, 12, -2), glm::normalize(d), 32, 5.5, 5, kBlood, 0, lc, ls);
-      add_tree(b, rng, hilum, glm::normalize(d + glm::dvec3(0, -0.3, 0)), 28, 4.0, 3, kGas, 1.2, lc, ls);
+      add_tree(b, rng, hilum + glm::dvec3(0, 12, -2), glm::normalize(d), 32, 5.5, 5, kBlood, 0, lung.c, lung.size);
+      add_tree(b, rng, hilum, glm::normalize(d + glm::dvec3(0, -0.3, 0)), 28, 4.0, 3, kGas, 1.2, lung.c, lung.size);
     }
   }
-  // Pelvis: iliac wings, sacrum, pubic rami, femoral heads and necks;
-  // the bladder (wall over urine) low on the midline, the rectum behind it.
-  for (double side : {-1.0, 1.0}) {
-    b.bone_ellipsoid({side * 100, -30, -192}, {42, 9, 38}, 2.0, frame(-side * 35, {0, 0, 1}), z_range(-230, kInf));
-    b.bone_ellipsoid({side * 92, 10, -236}, {22, 22, 22}, 2.5);  // femoral head
-    b.bone_tube({{side * 92, 10, -236}, {side * 125, 0, -250}}, 15, 2.5);
-    b.bone_tube({{side * 80, 20, -232}, {side * 40, 55, -240}, {side * 6, 66, -240}}, 8, 2.0);  // pubic ramus
+}
+
+// One part of the table on one side (+1: as written; -1: mirrored to the
+// patient's left: x negated, turns about z reversed).
+void add_part(Body& b, const Part& p, double side) {
+  const Part* base = p.at ? &part(p.at) : nullptr;
+  auto placed = [&](glm::dvec3 v) { return p.mirrored ? glm::dvec3(side * v.x, v.y, v.z) : v; };
+  const glm::dvec3 c = placed(base ? base->c : p.c);
+  std::vector<glm::dvec3> path = base && p.path.empty() ? base->path : p.path;
+  for (glm::dvec3& q : path) q = placed(q);
+  const glm::dmat3 rot = p.turn_deg == 0 ? glm::dmat3(1.0) : frame((p.mirrored ? side : 1.0) * p.turn_deg, p.axis);
+  const Box3 clip = z_range(p.z_lo, p.z_hi);
+  switch (p.form) {
+    case Form::kEllipsoid: b.ellipsoid(p.label, c, p.size, clip, rot, p.over); break;
+    case Form::kCylinderZ: b.cylinder_z(p.label, {c.x, c.y}, {p.size.x, p.size.y}, p.z_lo, p.z_hi, p.over); break;
+    case Form::kTube: b.tube(p.label, path, p.r, p.over); break;
+    case Form::kRoundBox: b.round_box(p.label, c, p.size, p.r, rot); break;
+    case Form::kBoneEllipsoid: b.bone_ellipsoid(c, p.size, p.cortex, rot, clip); break;
+    case Form::kBoneTube: b.bone_tube(path, p.r, p.cortex); break;
+    default: break;  // generators: anatomy() runs them
   }
-  b.bone_ellipsoid({0, -72, -212}, {38, 14, 32}, 2.0, frame(-25, {1, 0, 0}));  // sacrum
-  b.tube(kBowelWall, {{-80, 5, -205}, {-40, -20, -215}, {0, -42, -228}, {0, -42, -250}}, 14);  // sigmoid, rectum
-  b.tube(kStool, {{-80, 5, -205}, {-40, -20, -215}, {0, -42, -228}, {0, -42, -250}}, 11);
-  b.ellipsoid(kMuscle, organ("bladder"), {43, 36, 29});
-  b.ellipsoid(kUrine, organ("bladder"), {40, 33, 26});
-  // Bones over the soft organs: spine, ribs, sternum, clavicles, scapulae.
-  add_spine(b, spine);
-  add_ribs(b, spine);
-  b.round_box(kCortical, {0, 96, -5}, {14, 6, 45}, 3);  // sternum
-  b.round_box(kMarrow, {0, 96, -5}, {12, 4, 43}, 2);
-  for (double side : {-1.0, 1.0}) {
-    b.bone_tube({{side * 18, 92, 44}, {side * 60, 86, 50}, {side * 100, 55, 56}, {side * 128, 20, 56}}, 6, 2);
-    // Scapula: a thin plate on the posterior chest wall, facing back and out,
-    // with its spine and acromion reaching the clavicle.
-    b.bone_ellipsoid({side * 92, -92, 5}, {38, 5, 48}, 1.5, frame(side * 28, {0, 0, 1}));
-    b.bone_tube({{side * 58, -104, 38}, {side * 110, -88, 46}, {side * 132, -40, 54}, {side * 128, 20, 56}}, 5, 1.5);
+}
+
+// The table painted in order (a run of mirrored rows left, then right),
+// the generators at their rows, the lesions last: they replace whatever
+// tissue they sit in.
+Body anatomy(const std::vector<Lesion>& lesions) {
+  Body b;
+  const std::vector<Vertebra> spine = vertebrae();
+  const std::vector<Part>& table = parts();
+  for (size_t i = 0; i < table.size();) {
+    const Part& p = table[i];
+    size_t end = i + 1;
+    if (p.form == Form::kSpine) {
+      add_spine(b, spine);
+    } else if (p.form == Form::kRibs) {
+      add_ribs(b, spine);
+    } else if (p.form == Form::kLungTrees) {
+      add_lung_trees(b);
+    } else if (!p.mirrored) {
+      add_part(b, p, 1.0);
+    } else {
+      while (end < table.size() && table[end].mirrored) ++end;
+      for (double side : {-1.0, 1.0})
+        for (size_t k = i; k < end; ++k) add_part(b, table[k], side);
+    }
+    i = end;
   }
-  // Skull: vault with diploe (cortex, marrow, cortex), a base plate; the
-  // brain (gray matter over white, CSF around it, two ventricles).
-  const glm::dvec3 hc{0, 0, 176};
-  const Box3 vault = z_range(128, kInf);
-  b.ellipsoid(kCortical, hc, {66, 84, 57}, vault);
-  b.ellipsoid(kMarrow, hc, {64.2, 82.2, 55.2}, vault);
-  b.ellipsoid(kCortical, hc, {62.6, 80.6, 53.6}, vault);
-  b.ellipsoid(kCsf, hc, {60.5, 78.5, 51.5}, z_range(134, kInf));
-  b.ellipsoid(kGray, hc, {59, 77, 50}, z_range(135, kInf));
-  b.ellipsoid(kWhite, hc, {51, 68, 42}, z_range(142, kInf));
-  for (double side : {-1.0, 1.0}) b.ellipsoid(kCsf, {side * 9, 0, 180}, {5, 20, 11});
-  // Lesions last: they replace whatever tissue they sit in.
   for (size_t n = 0; n < lesions.size(); ++n)
     b.ellipsoid(uint8_t(kTissueCount + n), lesions[n].center_mm, glm::dvec3(lesions[n].radius_mm));
   return b;

@@ -18,6 +18,7 @@
 
 #include "host/core/error.h"
 #include "host/phantom/demo_scene.h"
+#include "host/phantom/follow_up.h"
 #include "host/phantom/phantom.h"
 
 namespace closeup {
@@ -457,6 +458,78 @@ TEST(DemoScene, ReadmeListsTheLesionTable) {
                   l.center_mm.z, l.radius_mm, l.suv);
     EXPECT_NE(readme.find(row), std::string::npos) << row;
   }
+}
+
+
+// The follow-up scan (follow_up.h): the same body in another pose, with its
+// own lesions and SUV figures.
+const Phantom& follow_up_small() {
+  static const Phantom p = make_follow_up_phantom(0.25);
+  return p;
+}
+glm::dvec3 posed(glm::dvec3 body) {
+  return glm::dvec3(glm::inverse(follow_up_truth().follow_up_to_baseline) * glm::dvec4(body, 1.0));
+}
+
+TEST(FollowUpPhantom, TheBodyMovesWithThePose) {
+  // Organs read the same CT values at their posed places, and not at the
+  // unposed ones (the pose moves them by more than their size).
+  for (const char* name : {"liver", "bladder", "spleen", "lung_right", "brain"}) {
+    SCOPED_TRACE(name);
+    const double base = mean_at(small().ct, organ(name));
+    EXPECT_NEAR(mean_at(follow_up_small().ct, posed(organ(name))), base, 25.0);
+  }
+  EXPECT_GT(std::fabs(mean_at(follow_up_small().ct, organ("aorta")) - mean_at(small().ct, organ("aorta"))), 80.0);
+  EXPECT_EQ(follow_up_small().ct.dims, small().ct.dims);  // the same scanner box
+  EXPECT_TRUE(follow_up_small().mr.stored.empty());      // PET/CT only
+}
+
+TEST(FollowUpPhantom, LesionsAndSuvFiguresFollowTheTruth) {
+  const FollowUpTruth t = follow_up_truth();
+  const Phantom& fu = make_follow_up_phantom(0.5);
+  const Phantom base = make_phantom_study(follow_up_baseline_study(), 0.5);
+  for (const FollowUpLesion& l : t.lesions) {
+    SCOPED_TRACE(l.name);
+    const glm::dvec3 in_base = l.at_baseline ? l.baseline_mm
+                                             : glm::dvec3(t.follow_up_to_baseline * glm::dvec4(l.follow_up_mm, 1.0));
+    const double before = suv_at(base, in_base);
+    const double after = l.at_follow_up ? suv_at(fu, l.follow_up_mm) : suv_at(fu, posed(l.baseline_mm));
+    if (l.change == "gone") {
+      EXPECT_LT(after, 0.3 * before);
+    } else if (l.change == "new") {
+      EXPECT_GT(after, 3.0 * before);
+    } else if (l.change == "shrunk") {
+      EXPECT_NEAR(after / before, 0.5, 0.1);
+    } else if (l.change == "grown") {
+      EXPECT_GT(after / before, 1.3);
+    }
+  }
+  // Its lesions are listed in its own world.
+  for (const Lesion& l : fu.lesions) {
+    const auto it =
+        std::find_if(t.lesions.begin(), t.lesions.end(), [&](const FollowUpLesion& x) { return x.name == l.name; });
+    ASSERT_NE(it, t.lesions.end());
+    EXPECT_LT(glm::length(l.center_mm - it->follow_up_mm), 1e-9);
+  }
+  // Another weight and decayed dose: another SUV factor, the same liver SUV.
+  EXPECT_NEAR(fu.pet.suv_factor, t.follow_up_weight_kg * 1000 / t.follow_up_dose_at_scan_bq, 1e-15);
+  EXPECT_NEAR(t.follow_up_dose_at_scan_bq, 300e6 * std::pow(0.5, 75 / 109.77), 1.0);
+  EXPECT_NEAR(suv_at(fu, posed(organ("liver"))), suv_at(base, organ("liver")), 0.25);
+  EXPECT_EQ(fu.pet.patient.sex, 'M');
+}
+
+TEST(FollowUpPhantom, BaselineStudyIsTheDemoPhantom) {
+  EXPECT_EQ(hash_volume(make_phantom_study(baseline_study(), 0.25).ct), hash_volume(small().ct));
+  EXPECT_EQ(hash_volume(make_phantom_study(follow_up_baseline_study(), 0.25).pet), hash_volume(small().pet));
+}
+
+TEST(FollowUpPhantom, RejectsBadStudies) {
+  PhantomStudy s = baseline_study();
+  s.pose[0][0] = 1.1;  // a stretch, not a rigid pose
+  EXPECT_THROW(make_phantom_study(s, 0.125), Error);
+  s = baseline_study();
+  s.lesions.resize(kMaxPhantomLesions + 1, s.lesions[0]);
+  EXPECT_THROW(make_phantom_study(s, 0.125), Error);
 }
 
 }  // namespace

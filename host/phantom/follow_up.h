@@ -3,10 +3,10 @@
 // (host/analysis/registration.h, response.h) can be checked against the
 // truth.
 //
-//   pose      the patient lies shifted (+22, -15, +18 mm) and turned 4
-//             degrees about z (the table's axis is z: supine patient turned
-//             towards the left) and 2 about x (head tilted), in the same
-//             scanner box;
+//   pose      the patient lies shifted (+22, -15, +18 mm) and turned 2
+//             degrees about x (head tilted), 1 about y and 4 about z (the
+//             table's axis: rolled a little), in the same scanner box (the
+//             top of the head leaves the field of view);
 //   SUV tags  another patient weight (72 kg instead of 75), an injected
 //             dose of 300 MBq at 75 min uptake instead of 370 MBq at the scan
 //             (decayed with F-18's 109.77 min half-life), patient size 1.78 m

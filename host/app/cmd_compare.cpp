@@ -231,6 +231,7 @@ int demo_follow_up(const CliArgs& a, const std::string& dir) {
   const FollowUpFiles ff = write_follow_up_files(make_follow_up_phantom(1.0), data, false);
   CompareRequest q;
   q.baseline = figure1_scene(bl, bf);
+  q.baseline.image = {1400, 1050};  // twice the closeups: room for the pairs beside the body
   for (const auto& [name, path, m] : {std::tuple{"FU_CT", ff.ct, Modality::CT}, {"FU_PET", ff.pet, Modality::PT}}) {
     VolumeStyle v = default_style(m);
     v.name = name;

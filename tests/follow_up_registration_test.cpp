@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "host/analysis/registration.h"
+#include "host/io/transform_io.h"
 #include "host/phantom/follow_up.h"
 #include "host/phantom/phantom.h"
 #include "tests/error_of.h"
@@ -50,6 +51,20 @@ TEST(FollowUpRegistration, RigidRecoversTheKnownShiftAndTurn) {
   // Rigid: the linear part is a rotation.
   const glm::dmat3 m(r.follow_up_to_baseline);
   EXPECT_NEAR(glm::determinant(m), 1.0, 1e-9);
+  // Stored as an ITK transform file (as a session keeps it), it reads back
+  // as the same registration, and as the follow-up CT's registration it
+  // lines the vertebra up with the baseline's.
+  const std::string tfm = testing::TempDir() + "/follow_up_to_baseline.tfm";
+  save_itk_transform(r.follow_up_to_baseline, tfm);
+  const glm::dmat4 back = load_transform(tfm);
+  for (int c = 0; c < 4; ++c)
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(back[c][k], r.follow_up_to_baseline[c][k], 1e-9);
+  Volume fu = p.follow_up.ct;
+  fu.registration = back;
+  const glm::dvec3 at = phantom_organ_center_mm("vertebra");
+  auto hu = [&](const Volume& v) { return v.sample_index(glm::dvec3(v.world_to_voxel() * glm::dvec4(at, 1.0))); };
+  EXPECT_NEAR(hu(fu), hu(p.baseline.ct), 80.0);   // marrow, 400 HU, both sides of the noise
+  EXPECT_GT(std::fabs(hu(p.follow_up.ct) - hu(p.baseline.ct)), 150.0);  // unregistered: elsewhere
 }
 
 TEST(FollowUpRegistration, AffineStaysCloseToTheRigidTruth) {

@@ -7,21 +7,20 @@
 // trades time for error — the step (0.125 to 4 voxels), the MIP mode
 // (sampled, refined, exact), packet width, brick skipping — and measures
 // each setting's median frame time, its time against `sampled` at the same
-// step (the same run) and its error
-// against a converged double-precision reference. Writes one CSV per
-// volume and, through bench/plot_accuracy.py (matplotlib), one plot per
-// volume: error (log) against time, the Pareto front marked, the default
-// circled.
+// step (the same run) and its error against an exact double-precision
+// reference. Writes one CSV per volume and, through bench/plot_accuracy.py
+// (matplotlib), one plot per volume: error (log) against time, the Pareto
+// front marked, the default circled.
 //
-// The converged reference: for a fixed random set of pixels, the double
-// reference (tests/reference, its own camera and lattice) at steps halved
-// from 1/64 voxel until halving changes the pixel by at most 1e-5 of the
-// data range (or 1/16384 voxel, counted as unconverged), then a
-// golden-section search along the ray in the bracket of its best sample.
-// Dense samples lie on the trilinear interpolant, so this converges to its
-// maximum along the ray; the search settles the creases on cell faces,
-// where sampling converges only linearly (on sharp volumes two halvings can
-// agree while both stay below the crease).
+// The reference, at a fixed random set of pixels: tests/reference's
+// reference_pixel_exact (its own camera, box clipping and trilinear), the
+// maximum of the trilinear interpolant along the ray found piece by piece
+// between the ray's crossings of the voxel-centre planes, in closed form.
+// It needs no step, so it holds on sharp volumes too, where dense samples
+// converge only linearly at the creases on cell faces (a reference made of
+// halved steps can settle while it is still below such a crease). Each run
+// prints how far dense samples at 1/64 voxel rise above it (they lie on the
+// interpolant, so by no more than rounding).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -55,65 +54,31 @@ constexpr double kDefaultStep = 0.5;
 
 struct RefPoint {
   int x, y;
-  double value;  // converged max along the ray (NaN: miss)
+  double value;  // the interpolant's max along the ray (NaN: miss)
 };
 
-struct Converged {
+struct Reference {
   std::vector<RefPoint> points;
-  int unconverged = 0;
-  double finest_step = 0;
+  double dense_above = 0;  // largest (dense sample - reference) at the same pixels: <= rounding if it holds
 };
 
-// The interpolant's max along pixel (x, y)'s ray near its best sample at
-// `step` (voxels): golden section over that sample's +-1 step bracket.
-double crease_search(const Volume& vol, const reference::RefCamera& rc, int x, int y, double step) {
-  const reference::RefPixel r = reference::reference_pixel(vol, rc, step, x, y);
-  glm::dvec3 o, d;
-  rc.ray(x, y, o, d);
-  const glm::dmat4 w2v = vol.world_to_voxel();
-  auto f = [&](double t) { return vol.sample_index(glm::dvec3(w2v * glm::dvec4(o + d * t, 1.0))); };
-  const double tb = glm::dot(r.position - o, d), h = step * vol.min_spacing(), g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double a = tb - h, b = tb + h;
-  for (int it = 0; it < 80; ++it) {
-    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    if (f(x1) > f(x2)) b = x2; else a = x1;
-  }
-  // Inside the box only: outside, sample_index clamps (the value is absent).
-  const glm::dvec3 q(w2v * glm::dvec4(o + d * (0.5 * (a + b)), 1.0));
-  for (int i = 0; i < 3; ++i)
-    if (q[i] < -0.5 || q[i] > vol.dims[i] - 0.5) return r.value;
-  return std::max(r.value, f(0.5 * (a + b)));
-}
-
-Converged converged_reference(const Volume& vol, const OverviewSettings& s, int size, int count) {
+// The reference at `count` random pixels: the interpolant's exact max along
+// each ray (reference_pixel_exact), checked against dense samples at 1/64
+// voxel, which lie on the interpolant and so can never exceed it.
+Reference exact_reference(const Volume& vol, const OverviewSettings& s, int size, int count) {
   const auto rc = reference::reference_camera(s, vol, size, size);
-  const double range = vol.max_value() - vol.min_value();
   SplitMix64 rng(7);
-  Converged c;
+  Reference r;
   for (int i = 0; i < count; ++i) {
     RefPoint p;
     p.x = rng.uniform_int(0, size - 1);
     p.y = rng.uniform_int(0, size - 1);
-    double step = 1.0 / 64.0;
-    double prev = reference::reference_pixel(vol, rc, step, p.x, p.y).value;
-    bool ok = false;
-    while (!std::isnan(prev) && step > 1.0 / 16384.0) {
-      step *= 0.5;
-      const double v = reference::reference_pixel(vol, rc, step, p.x, p.y).value;
-      const bool settled = std::abs(v - prev) <= 1e-5 * range;
-      prev = std::max(prev, v);  // both are samples of the interpolant: the larger is nearer its max
-      if (settled) {
-        ok = true;
-        break;
-      }
-    }
-    if (!std::isnan(prev) && !ok) ++c.unconverged;
-    c.finest_step = std::min(c.finest_step == 0 ? 1.0 : c.finest_step, step);
-    if (!std::isnan(prev)) prev = std::max(prev, crease_search(vol, rc, p.x, p.y, step));
-    p.value = prev;
-    c.points.push_back(p);
+    p.value = reference::reference_pixel_exact(vol, rc, kDefaultStep, p.x, p.y).value;
+    if (!std::isnan(p.value))
+      r.dense_above = std::max(r.dense_above, reference::reference_pixel(vol, rc, 1.0 / 64.0, p.x, p.y).value - p.value);
+    r.points.push_back(p);
   }
-  return c;
+  return r;
 }
 
 struct Errors {
@@ -121,7 +86,7 @@ struct Errors {
   int misses = 0;  // pixels where one of the two hit and the other did not
 };
 
-Errors errors(const OverviewImage& img, const Converged& ref) {
+Errors errors(const OverviewImage& img, const Reference& ref) {
   std::vector<double> e;
   Errors out;
   double sq = 0;
@@ -197,12 +162,13 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     s.elevation_deg = 20;
     const OverviewCamera cam = make_overview_camera(s, vol, opt.size, opt.size);
     const auto t_ref = Clock::now();
-    const Converged ref = converged_reference(vol, s, opt.size, opt.quick ? 300 : 1500);
+    const Reference ref = exact_reference(vol, s, opt.size, opt.quick ? 300 : 1500);
     const double ref_s = std::chrono::duration<double>(Clock::now() - t_ref).count();
     const double range = vol.max_value() - vol.min_value();
-    std::printf("\n%s %dx%dx%d, range %.1f: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
-                cs.name, vol.dims.x, vol.dims.y, vol.dims.z, range, ref.points.size(), 1.0 / ref.finest_step,
-                ref.unconverged, ref_s);
+    std::printf("\n%s %dx%dx%d, range %.1f: exact reference at %zu pixels (dense samples at 1/64 voxel above it by at "
+                "most %.3g%% of the range, %.1f s)\n",
+                cs.name, vol.dims.x, vol.dims.y, vol.dims.z, range, ref.points.size(), 100.0 * ref.dense_above / range,
+                ref_s);
     std::printf("%-8s %6s %6s %5s %10s %9s %12s %10s %10s %10s %10s %12s %7s\n", "mode", "step", "packet", "skip",
                 "ms/frame", "x sampled", "rmse", "p99", "max", "p99 %", "max %", "packet diff", "front");
     DeviceVolumes dv(cl, {&vol});

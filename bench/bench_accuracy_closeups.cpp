@@ -1,10 +1,10 @@
-// closeup-bench accuracy, closeup passes (issue 11 items 3 and 7): for each
+// closeup-bench accuracy, closeup passes: for each
 // 3D closeup style (mip, dvr, iso, fusion, pet-modulated-ct, ghosting) and
 // the 2D slab styles (slab MIP, slab mean), time against colour error over
 // the settings the closeup pass has: the step (3D: along the ray; 2D: the
 // slab sampling along the normal), brick skipping on/off, the packet width
 // (1/4/8/16 on CPUs: time, and the largest colour difference between widths
-// for the same frame, item 7), and for the compositing styles the early
+// for the same frame), and for the compositing styles the early
 // termination threshold (CuCloseup::opacity_cutoff, set per closeup).
 //
 // No knob: the brick size (CU_BRICK_SHIFT, a compile-time constant shared by
@@ -15,7 +15,8 @@
 // The converged reference, per sampled pixel: tests/reference's
 // closeup_pixel (double precision, front-to-back compositing, its own axes
 // and lattice) at steps halved from 1/4 voxel until halving changes no colour
-// channel by more than 1e-4 (or 1/512 voxel, counted as unconverged). That
+// channel by more than 1e-4 (or 1/512 voxel, counted as unconverged); its
+// MIP styles take the interpolant's exact max (no step error). That
 // reference is the one place where a shading term enters the styles'
 // definitions (its render3d); the bench only calls it. Errors: colour 0-1
 // per channel, RMSE over channels, 99th percentile and max of each pixel's
@@ -184,12 +185,9 @@ struct Row {
 };
 
 
-}  // namespace
-
-// Writes DIR/closeup_<style>.csv for each style (plots: plot_accuracy.py).
-void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
-  const int size = std::min(opt.size, opt.quick ? 256 : 512);  // 4 closeups of r = size/4: enough pixels
-  DeviceVolumes dv(cl, {&ph.ct, &ph.pet});
+// The shown volumes of the closeups: CT with a soft-tissue window and its
+// default TF, PET inverted gray (hot when fused) over its data window.
+std::vector<ShownVolume> shown_volumes(const Phantom& ph) {
   std::vector<ShownVolume> shown(2);
   shown[0].modality = Modality::CT;
   shown[0].window = {-160, 240};
@@ -199,6 +197,79 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
   shown[1].lut = Lut::InvertedGray;
   shown[1].fused_lut = Lut::Hot;
   shown[1].tf = make_tf_table(default_tf(Modality::PT, shown[1].window));
+  return shown;
+}
+
+// What every style sweeps: the step, skipping off, the other packet widths.
+std::vector<Setting> common_settings(const Options& opt, const ClContext& cl) {
+  std::vector<Setting> settings;
+  for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
+                             : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
+    settings.push_back({"step", st});
+  settings.push_back({"skip", kDefaultStep, false});
+  if (!cl.info().is_gpu)
+    for (int p : {1, 4, 8, 16})
+      if (p != cl.packet()) settings.push_back({"packet", kDefaultStep, true, p});
+  return settings;
+}
+
+// One setting of one style: time, colour errors, and its differences from
+// the reference at its own step (step rows) and from the default (packet rows).
+Row measure(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const std::vector<ShownVolume>& shown,
+            const StyleCase& sc, const std::vector<Closeup>& cs, const std::vector<const Volume*>& vols,
+            const std::vector<const ShownVolume*>& sh, const Converged& ref, int size, const Setting& st,
+            std::vector<glm::vec4>& base_rgba) {
+  CloseupPass pass(cl, st.skip, st.packet);
+  std::vector<CuCloseup> cus;
+  for (const Closeup& c : cs) {
+    cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, st.step));
+    cus.back().opacity_cutoff = st.cutoff;
+  }
+  Row row;
+  row.ms = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
+  const auto rgba = pass.read_rgba();
+  row.s = st;
+  row.packet = pass.packet();
+  row.err = errors(rgba, size, ref);
+  if (st.is_default()) base_rgba = rgba;
+  if (st.knob == "step")
+    for (const RefPixel& p : ref.pixels) {
+      const glm::dvec3 v(reference::closeup_pixel(cs[size_t(p.id)], vols, sh, st.step, p.x, p.y, kBackground));
+      const glm::dvec3 d = glm::abs(glm::dvec3(rgba[size_t(p.y) * size + p.x]) - v);
+      row.same_step_diff = std::max({row.same_step_diff, d.x, d.y, d.z});
+    }
+  if (st.knob == "packet" && !base_rgba.empty())
+    for (size_t i = 0; i < rgba.size(); ++i) {
+      const glm::vec4 d = glm::abs(rgba[i] - base_rgba[i]);
+      row.packet_diff = std::max({row.packet_diff, double(d.x), double(d.y), double(d.z)});
+    }
+  return row;
+}
+
+// The table on stdout and DIR/closeup_<style>.csv.
+void write_rows(const Options& opt, const StyleCase& sc, const std::vector<Row>& rows) {
+  CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
+                "pass,style,knob,mode,step,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
+                "max_pct,packet_diff,same_step_diff,front,default");
+  for (const Row& r : rows) {
+    const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
+    std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
+                r.s.step, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
+                r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
+    csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), std::to_string(r.packet),
+             r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
+             fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
+             fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
+  }
+}
+
+}  // namespace
+
+// Writes DIR/closeup_<style>.csv for each style (plots: plot_accuracy.py).
+void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
+  const int size = std::min(opt.size, opt.quick ? 256 : 512);  // 4 closeups of r = size/4: enough pixels
+  DeviceVolumes dv(cl, {&ph.ct, &ph.pet});
+  const std::vector<ShownVolume> shown = shown_volumes(ph);
   const StyleCase cases[] = {{true, int(Style3D::Mip), {0}},
                              {true, int(Style3D::Dvr), {0}},
                              {true, int(Style3D::Iso), {0}},
@@ -213,14 +284,7 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
   if (!any)
     throw Error("accuracy: --style must be overview, closeups, mip, dvr, iso, fusion, pet-modulated-ct, ghosting, slab-mip or "
                 "slab-mean, got '" + opt.style + "'");
-  std::vector<Setting> settings;
-  for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
-                             : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
-    settings.push_back({"step", st});
-  settings.push_back({"skip", kDefaultStep, false});
-  if (!cl.info().is_gpu)
-    for (int p : {1, 4, 8, 16})
-      if (p != cl.packet()) settings.push_back({"packet", kDefaultStep, true, p});
+  const std::vector<Setting> settings = common_settings(opt, cl);
   std::printf("\ncloseups, time against colour error, %dx%d, 4 closeups of r = %d px over 62.5 mm, %d runs (median)\n",
               size, size, size / 4 - 2, opt.runs);
   for (const StyleCase& sc : cases) {
@@ -244,49 +308,9 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
       for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
     std::vector<Row> rows;
     std::vector<glm::vec4> base_rgba;  // the default setting's colours (packet differences)
-    for (const Setting& st : ss) {
-      CloseupPass pass(cl, st.skip, st.packet);
-      std::vector<CuCloseup> cus;
-      for (const Closeup& c : cs) {
-        cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, st.step));
-        cus.back().opacity_cutoff = st.cutoff;
-      }
-      const double ms = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
-      const auto rgba = pass.read_rgba();
-      Row row;
-      row.s = st;
-      row.packet = pass.packet();
-      row.ms = ms;
-      row.err = errors(rgba, size, ref);
-      if (st.is_default()) base_rgba = rgba;
-      if (st.knob == "step")
-        for (const RefPixel& p : ref.pixels) {
-          const glm::dvec3 v(reference::closeup_pixel(cs[size_t(p.id)], vols, sh, st.step, p.x, p.y, kBackground));
-          const glm::dvec3 d = glm::abs(glm::dvec3(rgba[size_t(p.y) * size + p.x]) - v);
-          row.same_step_diff = std::max({row.same_step_diff, d.x, d.y, d.z});
-        }
-      if (st.knob == "packet" && !base_rgba.empty()) {
-        for (size_t i = 0; i < rgba.size(); ++i) {
-          const glm::vec4 d = glm::abs(rgba[i] - base_rgba[i]);
-          row.packet_diff = std::max({row.packet_diff, double(d.x), double(d.y), double(d.z)});
-        }
-      }
-      rows.push_back(row);
-    }
+    for (const Setting& st : ss) rows.push_back(measure(opt, cl, dv, shown, sc, cs, vols, sh, ref, size, st, base_rgba));
     mark_front(rows);
-    CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
-                  "pass,style,knob,mode,step,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
-                  "max_pct,packet_diff,same_step_diff,front,default");
-    for (const Row& r : rows) {
-      const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
-      std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
-                  r.s.step, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
-                  r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
-      csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), std::to_string(r.packet),
-               r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
-               fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
-               fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
-    }
+    write_rows(opt, sc, rows);
   }
 }
 

@@ -23,42 +23,9 @@
 #define REFINE_BRICK_MAX(i) (float)brk[i].y
 #define REFINE_COARSE_MAX(i) (float)crs[i].y  // crs: its coarse level
 
-// The 8 corners of each lane's cell at base voxel (ix, iy, iz), x fastest:
-// k[0] = (0,0,0), k[1] = (1,0,0), k[2] = (0,1,0), ... k[7] = (1,1,1).
-void packet_corners(const PacketVolume* v, intv ix, intv iy, intv iz, realv* k) {
-  __global const ushort* vox = v->vox;
-  const intv b0 =
-      (((ix >> CU_BRICK_SHIFT) + v->bnx * ((iy >> CU_BRICK_SHIFT) + v->bny * (iz >> CU_BRICK_SHIFT))) *
-       CU_BRICK_VOXELS) +
-      (ix & (CU_BRICK - 1)) + CU_BRICK_STORED * ((iy & (CU_BRICK - 1)) + CU_BRICK_STORED * (iz & (CU_BRICK - 1)));
-  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
-#if VOXEL_PAIRS && PACKET > 1
-  // One unaligned 32-bit load per x-pair (packet_trilinear).
-  const uintv q00 = GATHER(uintv, PAIR_AT, b0), q10 = GATHER(uintv, PAIR_AT, b0 + dy1),
-              q01 = GATHER(uintv, PAIR_AT, b0 + dz1), q11 = GATHER(uintv, PAIR_AT, b0 + dz1 + dy1);
-  k[0] = TO_REAL_U(q00 & 0xffffu), k[1] = TO_REAL_U(q00 >> 16);
-  k[2] = TO_REAL_U(q10 & 0xffffu), k[3] = TO_REAL_U(q10 >> 16);
-  k[4] = TO_REAL_U(q01 & 0xffffu), k[5] = TO_REAL_U(q01 >> 16);
-  k[6] = TO_REAL_U(q11 & 0xffffu), k[7] = TO_REAL_U(q11 >> 16);
-#else
-#define VOX_AT(i) (float)vox[i]
-  k[0] = GATHERF(VOX_AT, b0), k[1] = GATHERF(VOX_AT, b0 + 1);
-  k[2] = GATHERF(VOX_AT, b0 + dy1), k[3] = GATHERF(VOX_AT, b0 + dy1 + 1);
-  k[4] = GATHERF(VOX_AT, b0 + dz1), k[5] = GATHERF(VOX_AT, b0 + dz1 + 1);
-  k[6] = GATHERF(VOX_AT, b0 + dz1 + dy1), k[7] = GATHERF(VOX_AT, b0 + dz1 + dy1 + 1);
-#endif
-}
-
-// The interpolant of corners k at local coordinates (u, v, w) in [0, 1]
-// (the same mixes as packet_trilinear).
-realv corner_mix(const realv* k, realv u, realv v, realv w) {
-  const realv e00 = mix(k[0], k[1], u), e10 = mix(k[2], k[3], u);
-  const realv e01 = mix(k[4], k[5], u), e11 = mix(k[6], k[7], u);
-  return mix(mix(e00, e10, v), mix(e01, e11, v), w);
-}
-
-realv corner_max(const realv* k) {
-  return fmax(fmax(fmax(k[0], k[1]), fmax(k[2], k[3])), fmax(fmax(k[4], k[5]), fmax(k[6], k[7])));
+// The largest of a cell's 8 corners.
+realv corner_max(const CellCorners* k) {
+  return fmax(fmax(fmax(k->v000, k->v100), fmax(k->v010, k->v110)), fmax(fmax(k->v001, k->v101), fmax(k->v011, k->v111)));
 }
 
 // One lane's cell in its ray's terms: the region per axis, the t-interval
@@ -116,21 +83,23 @@ PacketCell packet_cell(const PacketVolume* v, const PacketInverse* inv, intv rx,
 
 // The maximum of cell c's interpolant (corners k, their max cmax) along
 // each lane's ray over [c.lo, c.hi]: raises *best (and *tbest, the t of
-// the max) in the lanes of `mask` where it is larger. Candidates: both ends
-// and the roots of the cubic's derivative inside; a value never exceeds
+// the max) in the lanes of `mask` where it is larger. Along the ray the
+// interpolant is the cubic f(s) = f0 + c1 s + c2 s^2 + c3 s^3, s = t - lo;
+// its max lies at an end or at a root of f' inside. A value never exceeds
 // the corners (rounding clamped).
-void packet_cell_max(const PacketCell* c, const realv* k, realv cmax, intv mask, realv* best, realv* tbest) {
+void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv mask, realv* best, realv* tbest) {
   const realv u0 = c->ua, v0 = c->va, w0 = c->wa, du = c->bu, dv = c->bv, dw = c->bw;
   // Trilinear as a0 + a1 u + a2 v + a3 w + a4 uv + a5 uw + a6 vw + a7 uvw.
-  const realv a1 = k[1] - k[0], a2 = k[2] - k[0], a3 = k[4] - k[0];
-  const realv a4 = k[3] - k[2] - k[1] + k[0], a5 = k[5] - k[4] - k[1] + k[0], a6 = k[6] - k[4] - k[2] + k[0];
-  const realv a7 = k[7] - k[6] - k[5] - k[3] + k[4] + k[2] + k[1] - k[0];
-  // f'(s) = q0 + q1 s + q2 s^2, s = t - lo.
-  const realv q0 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
+  const realv a1 = k->v100 - k->v000, a2 = k->v010 - k->v000, a3 = k->v001 - k->v000;
+  const realv a4 = k->v110 - k->v010 - a1, a5 = k->v101 - k->v001 - a1, a6 = k->v011 - k->v001 - a2;
+  const realv a7 = k->v111 - k->v011 - k->v101 + k->v001 - a4;
+  // The cubic's coefficients: f' = c1 + 2 c2 s + 3 c3 s^2.
+  const realv f0 = packet_corners_value(k, u0, v0, w0);
+  const realv c1 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
                    a6 * (v0 * dw + w0 * dv) + a7 * (du * v0 * w0 + dv * u0 * w0 + dw * u0 * v0);
-  const realv q1 =
-      2.0f * (a4 * du * dv + a5 * du * dw + a6 * dv * dw + a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0));
-  const realv q2 = 3.0f * a7 * du * dv * dw;
+  const realv c2 = a4 * du * dv + a5 * du * dw + a6 * dv * dw + a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0);
+  const realv c3 = a7 * du * dv * dw;
+  const realv q0 = c1, q1 = 2.0f * c2, q2 = 3.0f * c3;
   const realv L = c->hi - c->lo;
   const intv quad = fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f);
   const realv disc = q1 * q1 - 4.0f * q2 * q0;
@@ -144,9 +113,7 @@ void packet_cell_max(const PacketCell* c, const realv* k, realv cmax, intv mask,
   const realv cand[4] = {(realv)0.0f, L, s0, s1};
   for (int i = 0; i < 4; ++i) {
     const realv s = cand[i];
-    const realv f = fmin(cmax, corner_mix(k, clamp(u0 + du * s, (realv)0.0f, (realv)1.0f),
-                                          clamp(v0 + dv * s, (realv)0.0f, (realv)1.0f),
-                                          clamp(w0 + dw * s, (realv)0.0f, (realv)1.0f)));
+    const realv f = fmin(cmax, f0 + s * (c1 + s * (c2 + s * c3)));
     const intv better = mask & (f > *best);
     *best = select(*best, f, better);
     *tbest = select(*tbest, c->lo + s, better);
@@ -160,13 +127,12 @@ void packet_refine_cell(const PacketVolume* v, const PacketCell* c, intv mask, f
                         realv* best, realv* tbest CU_STATS_PARAM) {
   mask &= c->lo <= c->hi;
   if (!ANY(mask)) return;
-  realv k[8];
-  packet_corners(v, clamp(c->rx, (intv)0, TO_INT(v->hx)), clamp(c->ry, (intv)0, TO_INT(v->hy)),
-                 clamp(c->rz, (intv)0, TO_INT(v->hz)), k);
-  const realv cmax = corner_max(k);
+  const CellCorners k = packet_corners_at(v->vox, v->bnx, v->bny, clamp(c->rx, (intv)0, TO_INT(v->hx)),
+                                          clamp(c->ry, (intv)0, TO_INT(v->hy)), clamp(c->rz, (intv)0, TO_INT(v->hz)));
+  const realv cmax = corner_max(&k);
   const intv gate = mask & (cmax > fmax(*best + tolerance, (realv)floor));
   CU_COUNT_TAKEN(gate);
-  if (ANY(gate)) packet_cell_max(c, k, cmax, gate, best, tbest);
+  if (ANY(gate)) packet_cell_max(c, &k, cmax, gate, best, tbest);
 }
 
 // Steps each lane in `mask` from its cell into the next along its ray:

@@ -216,6 +216,77 @@ TEST(ExactMip, RefinedMatchesExactAndPositionsHoldTheirValues) {
   }
 }
 
+// The exact double reference (reference_pixel_exact: the interpolant's max
+// piece by piece in closed form, its own camera and trilinear) checked on
+// its own, then against the kernels on sharp data: it equals the closed
+// form on one cell, is never below dense samples (they lie on the
+// interpolant) and never far above them; exact matches it within float
+// rounding and refined within its tolerance, at every packet width.
+TEST(ExactMip, MatchesTheExactReferenceOnSharpVolumes) {
+  {
+    const float raw[8] = {0, 1000, 1000, 1000, 1000, 1000, 1000, 0};
+    const Volume cell = make_volume<float>("cell", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw);
+    OverviewSettings s;
+    s.azimuth_deg = 37;
+    s.elevation_deg = 23;
+    const auto rc = reference::reference_camera(s, cell, 24, 24);
+    int n = 0;
+    for (int y = 0; y < 24; ++y)
+      for (int x = 0; x < 24; ++x) {
+        const reference::RefPixel r = reference::reference_pixel_exact(cell, rc, 1e-3, x, y);
+        if (std::isnan(r.value)) continue;
+        glm::dvec3 o, d;
+        rc.ray(x, y, o, d);
+        double t0 = -1e300, t1 = 1e300;
+        for (int a = 0; a < 3; ++a) {
+          double ta = (-0.5 - o[a]) / d[a], tb = (1.5 - o[a]) / d[a];
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+        }
+        ++n;
+        EXPECT_NEAR(r.value, closed_form_max(o, d, t0, t1), 1e-6) << x << "," << y;
+        EXPECT_NEAR(cell_value(r.position), r.value, 1e-6) << x << "," << y;
+      }
+    EXPECT_GT(n, 200);
+  }
+  const Volume vol = random_volume({13, 11, 9}, oblique_affine({1.3, 0.9, 2.2}, 31.0, {4, -3, 2}), 8);
+  const double range = vol.max_value() - vol.min_value();
+  OverviewSettings s;
+  s.azimuth_deg = 41;
+  s.elevation_deg = -27;
+  s.step = 0.5;
+  const int W = 36, H = 32;
+  const auto rc = reference::reference_camera(s, vol, W, H);
+  std::vector<double> ref(size_t(W) * H);
+  int below = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      ref[i] = reference::reference_pixel_exact(vol, rc, s.step, x, y).value;
+      if (std::isnan(ref[i])) continue;
+      const double dense = reference::reference_pixel(vol, rc, 1.0 / 256.0, x, y).value;
+      EXPECT_GE(ref[i], dense - 1e-9 * range) << i;
+      // Dense samples 1/256 voxel apart are within slope x step of the max.
+      EXPECT_LE(ref[i], dense + 1000.0 / 256.0) << i;
+      if (ref[i] > dense + 1e-4 * range) ++below;
+    }
+  EXPECT_GT(below, 0);  // sharp creases: dense samples do fall short of the max
+  for (int packet : kPacketWidths)
+    for (MipMode mode : {MipMode::Exact, MipMode::Refined}) {
+      SCOPED_TRACE(std::string(mip_mode_name(mode)) + " packet " + std::to_string(packet));
+      const OverviewImage img = render(vol, s, W, H, mode, packet);
+      int hits = 0;
+      for (size_t i = 0; i < ref.size(); ++i) {
+        if (std::isnan(ref[i]) || std::isnan(img.value[i])) continue;  // grazing rays: counted below
+        ++hits;
+        EXPECT_LE(img.value[i], ref[i] + 1e-5 * range) << i;
+        const double tol = mode == MipMode::Exact ? 1e-5 : kRefineTolerance + 1e-5;
+        EXPECT_GE(img.value[i], ref[i] - tol * range) << i;
+      }
+      EXPECT_GT(hits, W * H / 4);
+    }
+}
+
 Scene session_with(const std::string& overview) {
   return parse_session(R"({"closeup_session": 1, "volumes": [{"name": "PT", "path": "pt.nii", "modality": "PT"}],
       "overview": {"reference": "PT")" + overview + "}}",

@@ -1,4 +1,3 @@
-#include <functional>
 #include "tests/reference/closeup_reference.h"
 
 #include <algorithm>
@@ -8,6 +7,7 @@
 #include "kernels/shared/classify.h"       // CU_PET_MODULATION_GAIN
 #include "kernels/shared/closeup_ray.h"    // slab_half_count: the slab's sample count
 #include "kernels/shared/shading.h"        // the model's bounds and the iso style's constants
+#include "tests/reference/overview_reference.h"  // interpolant_max
 
 namespace closeup::reference {
 
@@ -237,31 +237,16 @@ double iso_crossing(const At& at, double iso, long k0, long k1, double dt) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-// The maximum of f over [t0, t1] and where it lies: f sampled every h, then
-// a golden-section search in the bracket of the best sample (the trilinear
-// interpolant along a ray is smooth between the cell faces, so a fine h
-// brackets its maximum), good to ~1e-9 of the bracket.
-std::pair<double, double> interpolant_max(const std::function<double(double)>& f, double t0, double t1, double h) {
-  const long n = std::max(1L, long(std::ceil((t1 - t0) / h)));
-  double best = -std::numeric_limits<double>::infinity(), tb = t0;
-  for (long i = 0; i <= n; ++i) {
-    const double t = t0 + (t1 - t0) * double(i) / double(n);
-    const double v = f(t);
-    if (v > best) best = v, tb = t;
-  }
-  const double step = (t1 - t0) / double(n), g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double a = std::max(t0, tb - step), b = std::min(t1, tb + step);
-  for (int it = 0; it < 60; ++it) {
-    const double x1 = b - g * (b - a), x2 = a + g * (b - a);
-    if (f(x1) > f(x2)) b = x2; else a = x1;
-  }
-  const double tm = 0.5 * (a + b), vm = f(tm);
-  return vm > best ? std::make_pair(vm, tm) : std::make_pair(best, tb);
+// The MIPs (3D closeup, slab) take the exact max of the interpolant over
+// the marched stretch (overview_reference.h interpolant_max: closed form
+// piece by piece); the kernels' refined max is within their tolerance of it.
+// Returns the max and the t where it lies along o + t forward.
+std::pair<double, double> interpolant_max_on(const Ref& r, glm::dvec3 o, glm::dvec3 forward, double t0, double t1) {
+  const glm::dvec3 oi(r.w2i * glm::dvec4(o, 1.0)), di(r.w2i * glm::dvec4(forward, 0.0));
+  double t = t0;
+  const double m = interpolant_max(*r.v, oi, di, t0, t1, &t);
+  return {m, t};
 }
-
-// The MIPs (3D closeup, slab) take the refined max: the interpolant's
-// maximum over the marched stretch, to within the kernels' tolerance.
-constexpr int kMipSubsteps = 16;
 
 glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, double dx, double dy) {
   const Axes ax = closeup_axes_ref(c);
@@ -278,7 +263,7 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
 
   if (c.style3d == Style3D::Mip) {
     if (k0 > k1) return glm::dvec4(0);  // no lattice sample: a miss, as the kernels count it
-    const double best = interpolant_max([&](double t) { return at(0, t); }, t0, t1, dt / kMipSubsteps).first;
+    const double best = interpolant_max_on(r[0], o, ax.forward, t0, t1).first;
     return glm::dvec4(lut(r[0].s->lut, unit(best, r[0].s->window)), 1);
   }
   if (c.style3d == Style3D::Iso) {
@@ -380,8 +365,7 @@ glm::dvec4 render2d(const Closeup& c, const std::vector<Ref>& r, double step, do
     }
     double t0 = -half_n * step, t1 = half_n * step;
     if (use_max && half_n > 0 && clip_to_box(r[j], p, ax.forward, t0, t1))
-      m = std::max(m, interpolant_max([&](double t) { return r[j].value(p + ax.forward * t); }, t0, t1,
-                                      step / kMipSubsteps).first);
+      m = std::max(m, interpolant_max_on(r[j], p, ax.forward, t0, t1).first);
     inside[j] = count > 0;
     agg[j] = use_max ? m : (count ? m / count : 0.0);
   }
@@ -421,7 +405,7 @@ double pick3d(const Closeup& c, const Ref& r, double dt, glm::dvec3 o, glm::dvec
   auto at = [&](double t) { return r.value(o + forward * t); };
   if (c.style3d == Style3D::Mip) {
     if (k0 > k1) return nan;
-    return interpolant_max(at, t0, t1, dt / kMipSubsteps).second;
+    return interpolant_max_on(r, o, forward, t0, t1).second;
   }
   if (c.style3d == Style3D::Iso)
     return iso_crossing(at, c.iso_value.value_or(0.5 * (r.s->window.x + r.s->window.y)), k0, k1, dt);

@@ -35,4 +35,18 @@ std::vector<RefPixel> reference_overview(const Volume& vol, const RefCamera& cam
 // One pixel only (for spot checks on big images).
 RefPixel reference_pixel(const Volume& vol, const RefCamera& cam, double step, int px, int py);
 
+// The maximum of the trilinear interpolant of `vol` (its stored values,
+// physical units) along the index-space ray oi + t di over [t0, t1], and the
+// t where it lies (t_max may be null). By the pieces of the ray between its
+// crossings of the voxel-centre planes: on each piece the interpolant is a
+// polynomial of degree <= 3 in t, fitted here through four of its values and
+// maximised in closed form. No step, so it is exact on sharp volumes too,
+// where dense samples converge only linearly at the creases on cell faces.
+double interpolant_max(const Volume& vol, glm::dvec3 oi, glm::dvec3 di, double t0, double t1, double* t_max);
+
+// The MIP of pixel (px, py) as the maximum of the interpolant along its ray
+// inside the box (interpolant_max); `k` is -1. A ray through the box with no
+// lattice sample at `step` is a miss, as the passes count it.
+RefPixel reference_pixel_exact(const Volume& vol, const RefCamera& cam, double step, int px, int py);
+
 }  // namespace closeup::reference

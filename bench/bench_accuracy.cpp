@@ -7,7 +7,8 @@
 // trades time for error — the step (0.125 to 4 voxels), the MIP mode
 // (sampled, refined, exact), packet width, brick skipping — and measures
 // each setting's median frame time, its time against `sampled` at the same
-// step (the same run) and its error against an exact double-precision
+// step (the two run alternately, so that a changing load weighs on both
+// alike) and its error against an exact double-precision
 // reference. Writes one CSV per volume and, through bench/plot_accuracy.py
 // (matplotlib), one plot per volume: error (log) against time, the Pareto
 // front marked, the default circled.
@@ -109,6 +110,25 @@ Errors errors(const OverviewImage& img, const Reference& ref) {
   return out;
 }
 
+// Median time of `run` against that of `base`, the two run alternately
+// (`runs` each after a warm-up), so that a load changing during the run
+// weighs on both alike.
+template <class Base, class Run>
+double alternating_ratio(int runs, Base&& base, Run&& run) {
+  base();
+  run();
+  std::vector<double> a, b;
+  for (int r = 0; r < runs; ++r) {
+    auto t0 = Clock::now();
+    base();
+    a.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    t0 = Clock::now();
+    run();
+    b.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  return median(b) / median(a);
+}
+
 struct Setting {
   MipMode mode;
   double step;
@@ -122,7 +142,7 @@ struct Row {
   double ms = 0;
   Errors err;
   double packet_diff = 0;  // largest value difference from the device's packet width (same settings)
-  double vs_sampled = 0;   // ms against sampled at the same step (packet 0, skipping)
+  double vs_sampled = 1;   // time against sampled at the same step (packet 0, skipping), run alternately
   bool front = false, is_default = false;
 };
 
@@ -174,6 +194,7 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     DeviceVolumes dv(cl, {&vol});
     std::vector<Row> rows;
     std::vector<float> base_value;  // the default setting's values (packet differences)
+    OverviewPass sampled(cl);       // the baseline of "x sampled"
     for (const Setting& st : settings) {
       OverviewPass pass(cl, st.packet, st.skip);
       OverviewRequest req;
@@ -182,6 +203,11 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
       req.window = data_window(vol);
       Row row;
       row.ms = warm_median_ms(opt.runs, [&] { pass.run(cam, dv, req); });
+      if (st.mode != MipMode::Sampled || st.packet != 0 || !st.skip) {
+        OverviewRequest base_req = req;
+        base_req.mip = MipMode::Sampled;
+        row.vs_sampled = alternating_ratio(opt.runs, [&] { sampled.run(cam, dv, base_req); }, [&] { pass.run(cam, dv, req); });
+      }
       row.s = st;
       row.packet = pass.packet();
       const OverviewImage img = pass.read();
@@ -194,9 +220,6 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
             row.packet_diff = std::max(row.packet_diff, double(std::abs(img.value[i] - base_value[i])));
       rows.push_back(row);
     }
-    for (Row& r : rows)
-      for (const Row& b : rows)
-        if (b.s.mode == MipMode::Sampled && b.s.step == r.s.step && b.s.packet == 0 && b.s.skip) r.vs_sampled = r.ms / b.ms;
     mark_front(rows);
     CsvWriter csv((fs::path(opt.out) / (std::string("overview_") + cs.name + ".csv")).string(),
                   "pass,volume,mode,step,packet,skip,ms_median,vs_sampled,rmse,p99,max,rmse_pct,p99_pct,max_pct,misses,packet_diff,front,"

@@ -68,10 +68,27 @@ double closed_form_max(glm::dvec3 o, glm::dvec3 d, double t0, double t1) {
   return std::max(best, cell_value(o + d * (0.5 * (a + b))));
 }
 
+// That cell as a volume.
+Volume cell_volume() {
+  const float raw[8] = {0, 1000, 1000, 1000, 1000, 1000, 1000, 0};
+  return make_volume<float>("cell", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw);
+}
+
+// The ray's chord [t0, t1] through the cell volume's box [-0.5, 1.5]^3
+// (identity affine: index = world).
+void cell_chord(glm::dvec3 o, glm::dvec3 d, double& t0, double& t1) {
+  t0 = -1e300, t1 = 1e300;
+  for (int a = 0; a < 3; ++a) {
+    double ta = (-0.5 - o[a]) / d[a], tb = (1.5 - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+}
+
 // Exact finds it on every ray, refined within its tolerance.
 TEST(ExactMip, ACellWhoseMaximumLiesBetweenSamplesIsFound) {
-  const float raw[8] = {0, 1000, 1000, 1000, 1000, 1000, 1000, 0};
-  const Volume vol = make_volume<float>("cell", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw);
+  const Volume vol = cell_volume();
   OverviewSettings s;
   s.azimuth_deg = 37;
   s.elevation_deg = 23;
@@ -91,14 +108,8 @@ TEST(ExactMip, ACellWhoseMaximumLiesBetweenSamplesIsFound) {
         for (int x = 0; x < W; ++x) {
           glm::dvec3 o, d;
           rc.ray(x, y, o, d);
-          // The box [-0.5, 1.5]^3 (identity affine: index = world).
-          double t0 = -1e300, t1 = 1e300;
-          for (int a = 0; a < 3; ++a) {
-            double ta = (-0.5 - o[a]) / d[a], tb = (1.5 - o[a]) / d[a];
-            if (ta > tb) std::swap(ta, tb);
-            t0 = std::max(t0, ta);
-            t1 = std::min(t1, tb);
-          }
+          double t0, t1;
+          cell_chord(o, d, t0, t1);
           const size_t i = size_t(y) * W + x;
           if (t0 >= t1 - 1.0) continue;  // grazing corners with at most one sample: either answer is fine
           ASSERT_FALSE(std::isnan(img.value[i])) << x << "," << y;
@@ -224,8 +235,7 @@ TEST(ExactMip, RefinedMatchesExactAndPositionsHoldTheirValues) {
 // rounding and refined within its tolerance, at every packet width.
 TEST(ExactMip, MatchesTheExactReferenceOnSharpVolumes) {
   {
-    const float raw[8] = {0, 1000, 1000, 1000, 1000, 1000, 1000, 0};
-    const Volume cell = make_volume<float>("cell", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw);
+    const Volume cell = cell_volume();
     OverviewSettings s;
     s.azimuth_deg = 37;
     s.elevation_deg = 23;
@@ -237,12 +247,8 @@ TEST(ExactMip, MatchesTheExactReferenceOnSharpVolumes) {
         if (std::isnan(r.value)) continue;
         glm::dvec3 o, d;
         rc.ray(x, y, o, d);
-        double t0 = -1e300, t1 = 1e300;
-        for (int a = 0; a < 3; ++a) {
-          double ta = (-0.5 - o[a]) / d[a], tb = (1.5 - o[a]) / d[a];
-          if (ta > tb) std::swap(ta, tb);
-          t0 = std::max(t0, ta), t1 = std::min(t1, tb);
-        }
+        double t0, t1;
+        cell_chord(o, d, t0, t1);
         ++n;
         EXPECT_NEAR(r.value, closed_form_max(o, d, t0, t1), 1e-6) << x << "," << y;
         EXPECT_NEAR(cell_value(r.position), r.value, 1e-6) << x << "," << y;

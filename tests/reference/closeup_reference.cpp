@@ -7,7 +7,7 @@
 #include "kernels/shared/classify.h"       // CU_PET_MODULATION_GAIN
 #include "kernels/shared/closeup_ray.h"    // slab_half_count: the slab's sample count
 #include "kernels/shared/shading.h"        // the model's bounds and the iso style's constants
-#include "tests/reference/overview_reference.h"  // interpolant_max
+#include "tests/reference/overview_reference.h"  // index_chord, interpolant_max
 
 namespace closeup::reference {
 
@@ -204,19 +204,7 @@ void split_pet(const std::vector<Ref>& r, int& base, int& pt) {
 // Clips the ray o + t forward, t in [t0, t1], to the index box of volume r
 // ([-0.5, n - 0.5] per axis); false when it misses.
 bool clip_to_box(const Ref& r, glm::dvec3 o, glm::dvec3 forward, double& t0, double& t1) {
-  const glm::dvec3 oi(r.w2i * glm::dvec4(o, 1)), di(r.w2i * glm::dvec4(forward, 0));
-  for (int a = 0; a < 3; ++a) {
-    const double lo = -0.5, hi = r.v->dims[a] - 0.5;
-    if (di[a] == 0) {
-      if (oi[a] < lo || oi[a] > hi) return false;
-      continue;
-    }
-    double ta = (lo - oi[a]) / di[a], tb = (hi - oi[a]) / di[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return t0 <= t1;
+  return index_chord(*r.v, glm::dvec3(r.w2i * glm::dvec4(o, 1)), glm::dvec3(r.w2i * glm::dvec4(forward, 0)), t0, t1);
 }
 
 // The first crossing of the iso value between lattice samples k0..k1 along

@@ -30,8 +30,13 @@ double trilinear(const Volume& vol, glm::dvec3 q) {
   return vol.value_offset + vol.value_scale * f;
 }
 
-// The ray's chord through the index box [-0.5, n - 0.5]^3 (index-space
-// origin oi, direction di); false when it misses.
+glm::dvec3 rotate_about(glm::dvec3 v, glm::dvec3 axis, double angle) {  // Rodrigues
+  axis = glm::normalize(axis);
+  return v * std::cos(angle) + glm::cross(axis, v) * std::sin(angle) +
+         axis * glm::dot(axis, v) * (1 - std::cos(angle));
+}
+}  // namespace
+
 bool index_chord(const Volume& vol, glm::dvec3 oi, glm::dvec3 di, double& t0, double& t1) {
   for (int a = 0; a < 3; ++a) {
     const double lo = -0.5, hi = vol.dims[a] - 0.5;
@@ -46,13 +51,6 @@ bool index_chord(const Volume& vol, glm::dvec3 oi, glm::dvec3 di, double& t0, do
   }
   return t0 <= t1;
 }
-
-glm::dvec3 rotate_about(glm::dvec3 v, glm::dvec3 axis, double angle) {  // Rodrigues
-  axis = glm::normalize(axis);
-  return v * std::cos(angle) + glm::cross(axis, v) * std::sin(angle) +
-         axis * glm::dot(axis, v) * (1 - std::cos(angle));
-}
-}  // namespace
 
 RefCamera reference_camera(const OverviewSettings& s, const Volume& ref, int width, int height) {
   // docs/design.md table: forward and up per named view.
@@ -103,14 +101,30 @@ void RefCamera::ray(int px, int py, glm::dvec3& o, glm::dvec3& d) const {
   }
 }
 
+namespace {
+// Pixel (px, py)'s ray: world (o, d), index space (oi, di), and its chord
+// [t0, t1] through the box; false when it misses.
+struct PixelRay {
+  glm::dvec3 o, d, oi, di;
+  double t0, t1;
+};
+bool pixel_ray(const Volume& vol, const RefCamera& cam, int px, int py, PixelRay& r) {
+  cam.ray(px, py, r.o, r.d);
+  const glm::dmat4 w2i = glm::inverse(vol.voxel_to_world());
+  r.oi = glm::dvec3(w2i * glm::dvec4(r.o, 1.0));
+  r.di = glm::dvec3(w2i * glm::dvec4(r.d, 0.0));
+  r.t0 = cam.perspective ? 0.0 : -1e300;
+  r.t1 = 1e300;
+  return index_chord(vol, r.oi, r.di, r.t0, r.t1);
+}
+}  // namespace
+
 RefPixel reference_pixel(const Volume& vol, const RefCamera& cam, double step, int px, int py) {
   RefPixel out{kNaN, glm::dvec3(kNaN), kNaN, -1};
-  glm::dvec3 o, d;
-  cam.ray(px, py, o, d);
-  const glm::dmat4 w2i = glm::inverse(vol.voxel_to_world());
-  const glm::dvec3 oi(w2i * glm::dvec4(o, 1.0)), di(w2i * glm::dvec4(d, 0.0));
-  double t0 = cam.perspective ? 0.0 : -1e300, t1 = 1e300;
-  if (!index_chord(vol, oi, di, t0, t1)) return out;
+  PixelRay ray;
+  if (!pixel_ray(vol, cam, px, py, ray)) return out;
+  const glm::dvec3 o = ray.o, d = ray.d, oi = ray.oi, di = ray.di;
+  const double t0 = ray.t0, t1 = ray.t1;
   const double dt = step * vol.min_spacing();
   const long k0 = long(std::ceil(t0 / dt)), k1 = long(std::floor(t1 / dt));
   double best = -std::numeric_limits<double>::infinity();
@@ -178,17 +192,13 @@ double interpolant_max(const Volume& vol, glm::dvec3 oi, glm::dvec3 di, double t
 
 RefPixel reference_pixel_exact(const Volume& vol, const RefCamera& cam, double step, int px, int py) {
   RefPixel out{kNaN, glm::dvec3(kNaN), kNaN, -1};
-  glm::dvec3 o, d;
-  cam.ray(px, py, o, d);
-  const glm::dmat4 w2i = glm::inverse(vol.voxel_to_world());
-  const glm::dvec3 oi(w2i * glm::dvec4(o, 1.0)), di(w2i * glm::dvec4(d, 0.0));
-  double t0 = cam.perspective ? 0.0 : -1e300, t1 = 1e300;
-  if (!index_chord(vol, oi, di, t0, t1)) return out;
+  PixelRay ray;
+  if (!pixel_ray(vol, cam, px, py, ray)) return out;
   const double dt = step * vol.min_spacing();
-  if (std::ceil(t0 / dt) > std::floor(t1 / dt)) return out;
+  if (std::ceil(ray.t0 / dt) > std::floor(ray.t1 / dt)) return out;
   double tb = 0;
-  out.value = interpolant_max(vol, oi, di, t0, t1, &tb);
-  out.position = o + d * tb;
+  out.value = interpolant_max(vol, ray.oi, ray.di, ray.t0, ray.t1, &tb);
+  out.position = ray.o + ray.d * tb;
   out.depth = glm::dot(out.position - cam.center, cam.forward);
   return out;
 }

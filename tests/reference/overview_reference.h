@@ -35,6 +35,10 @@ std::vector<RefPixel> reference_overview(const Volume& vol, const RefCamera& cam
 // One pixel only (for spot checks on big images).
 RefPixel reference_pixel(const Volume& vol, const RefCamera& cam, double step, int px, int py);
 
+// The chord [t0, t1] (narrowed from what is passed in) of the index-space
+// ray oi + t di through the box [-0.5, n - 0.5]^3; false when it misses.
+bool index_chord(const Volume& vol, glm::dvec3 oi, glm::dvec3 di, double& t0, double& t1);
+
 // The maximum of the trilinear interpolant of `vol` (its stored values,
 // physical units) along the index-space ray oi + t di over [t0, t1], and the
 // t where it lies (t_max may be null). By the pieces of the ray between its

@@ -105,7 +105,7 @@ void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv
   const realv disc = q1 * q1 - 4.0f * q2 * q0;
   // Numerically stable pair of roots; the linear root where f' is linear.
   const realv qq = -0.5f * (q1 + copysign(sqrt(fmax(disc, (realv)0.0f)), q1));
-  const realv r0 = select(-q0 / q1, qq / q2, quad);
+  const realv r0 = select(-q0, qq, quad) / select(q1, q2, quad);
   const realv r1 = select(r0, q0 / qq, quad & (qq != 0.0f));
   const intv real_roots = select(q1 != 0.0f, disc >= 0.0f, quad);
   const realv s0 = select((realv)0.0f, r0, real_roots & (r0 > 0.0f) & (r0 < L));

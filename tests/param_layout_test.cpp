@@ -1,8 +1,11 @@
-// The parameter structs are written once (kernels/shared/params.h); the
-// device compiler must lay them out exactly as the host does.
+// The parameter structs are written once (kernels/shared/params.h), each
+// with its field list; the device compiler must lay out every listed field
+// exactly as the host does.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "kernels/shared/params.h"
@@ -11,39 +14,41 @@
 namespace closeup {
 namespace {
 
-TEST(ParamLayout, KernelReportsTheHostsSizesAndOffsets) {
+struct Entry {
+  std::string what;
+  int value;
+};
+
+// The host's layout in the order kernels/layout_report.cl reports it.
+std::vector<Entry> host_layout() {
+  std::vector<Entry> e;
+#define CU_HOST_FIELD(S, f)                                                    \
+  e.push_back({#S "." #f " offset", int(offsetof(S, f))}); \
+  e.push_back({#S "." #f " size", int(sizeof(S::f))});
+#define CU_HOST_STRUCT(S, FIELDS)                 \
+  e.push_back({"sizeof " #S, int(sizeof(S))}); \
+  FIELDS(CU_HOST_FIELD)
+  CU_PARAM_STRUCTS(CU_HOST_STRUCT)
+#undef CU_HOST_STRUCT
+#undef CU_HOST_FIELD
+  e.push_back({"end marker", -1});
+  return e;
+}
+
+TEST(ParamLayout, KernelReportsTheHostsOffsetsAndSizesOfEveryField) {
   ClContext& cl = test_context();
-  const std::vector<int> host = {
-      int(sizeof(CuVolume)),    int(offsetof(CuVolume, dims)),       int(offsetof(CuVolume, brick_dims)),
-      int(offsetof(CuVolume, voxel_offset)), int(offsetof(CuVolume, value_scale)), int(offsetof(CuVolume, min_spacing_mm)),
-      int(sizeof(CuOverview)),  int(offsetof(CuOverview, width)),    int(offsetof(CuOverview, perspective)),
-      int(offsetof(CuOverview, volume)), int(offsetof(CuOverview, pixel_mm)),
-      int(offsetof(CuOverview, lut)), int(offsetof(CuOverview, skip_floor)),
-      int(sizeof(CuStyle)),     int(offsetof(CuStyle, tf_offset)),   int(offsetof(CuStyle, modality)),
-      int(sizeof(CuCloseup)),   int(offsetof(CuCloseup, volumes)),   int(offsetof(CuCloseup, tf_step_offsets)),
-      int(offsetof(CuCloseup, styles)),
-      int(offsetof(CuCloseup, screen_x)), int(offsetof(CuCloseup, radius_px)), int(offsetof(CuCloseup, size_mm)),
-      int(offsetof(CuCloseup, kind)), int(offsetof(CuCloseup, style)), int(offsetof(CuCloseup, volume_count)),
-      int(offsetof(CuCloseup, mm_per_px)), int(offsetof(CuCloseup, ghost_kappa)),
-      int(sizeof(CuFrame)),     int(offsetof(CuFrame, background)), int(offsetof(CuFrame, width)),
-      int(offsetof(CuFrame, closeup_count)), int(offsetof(CuFrame, tile_count)),
-      int(sizeof(CuDecoration)), int(offsetof(CuDecoration, kind)), int(offsetof(CuDecoration, fan_visible)),
-      int(offsetof(CuDecoration, shadow_band_px)), int(offsetof(CuDecoration, marker_px)),
-      int(sizeof(CuComposite)), int(offsetof(CuComposite, text_rgba)), int(offsetof(CuComposite, width)),
-      int(offsetof(CuComposite, decoration_count)),
-      -1};
+  const std::vector<Entry> host = host_layout();
+  const size_t largest = std::max({sizeof(CuVolume), sizeof(CuOverview), sizeof(CuStyle), sizeof(CuCloseup),
+                                   sizeof(CuFrame), sizeof(CuDecoration), sizeof(CuComposite)});
   ClKernel k = cl.kernel("layout_report.cl", "", "layout_report");
-  std::vector<ClMem> bufs;
-  for (size_t bytes : {sizeof(CuVolume), sizeof(CuOverview), sizeof(CuStyle), sizeof(CuCloseup), sizeof(CuFrame),
-                       sizeof(CuDecoration), sizeof(CuComposite)})
-    bufs.push_back(cl.buffer(CL_MEM_READ_ONLY, bytes));
-  ClMem out = cl.buffer(CL_MEM_WRITE_ONLY, 64 * sizeof(int));
-  set_args(k.get(), bufs[0], bufs[1], bufs[2], bufs[3], bufs[4], bufs[5], bufs[6], out);
+  ClMem base = cl.buffer(CL_MEM_READ_ONLY, largest);
+  ClMem out = cl.buffer(CL_MEM_WRITE_ONLY, host.size() * sizeof(int));
+  set_args(k.get(), base, out);
   const size_t one = 1;
   CLOSEUP_CL(clEnqueueNDRangeKernel(cl.queue(), k.get(), 1, nullptr, &one, &one, 0, nullptr, nullptr));
-  std::vector<int> dev(64, 0);
+  std::vector<int> dev(host.size(), 0);
   cl.read(out, dev.size() * sizeof(int), dev.data());
-  for (size_t i = 0; i < host.size(); ++i) EXPECT_EQ(dev[i], host[i]) << "entry " << i;
+  for (size_t i = 0; i < host.size(); ++i) EXPECT_EQ(dev[i], host[i].value) << host[i].what;
 }
 
 }  // namespace

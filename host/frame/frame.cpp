@@ -19,6 +19,7 @@
 #include "host/frame/text_overlay.h"
 #include "host/scene/closeup_geometry.h"
 #include "host/scene/display.h"
+#include "kernels/shared/packet.h"
 
 namespace closeup {
 
@@ -431,8 +432,8 @@ std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup
     anywhere.screen_x = anywhere.screen_y = 0.0f;
     DirtyKey k;
     k.add(volumes_generation_).add(anywhere);  // which data: the generation
-    const int slots[4] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
-    for (int j = 0; j < c.volume_count && j < 4; ++j) {
+    const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+    for (int j = 0; j < c.volume_count && j < CU_MAX_CLOSEUP_VOLUMES; ++j) {
       const ShownVolume& s = shown[size_t(slots[j])];
       k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
       const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
@@ -690,10 +691,11 @@ void FrameRenderer::composite_pass(Frame& f) {
     if (keys_.composite.empty() || (!out_shared_ && rgba_.size() != size_t(W) * H * 4)) dirty_all(W, H);
     // Only the rectangles the passes changed: every other pixel of the
     // image (and of the read-back copy) keeps what the last composite wrote.
-    // In 16-pixel steps (the work-group), clipped to the image.
+    // In CU_TILE-pixel steps (the work-group), clipped to the image.
     std::vector<Rect> rects;
     for (const Rect& r : dirty_.rects) {
-      const Rect c{std::max(0, r.x0) / 16 * 16, std::max(0, r.y0) / 16 * 16, std::min(W, r.x1), std::min(H, r.y1)};
+      const Rect c{std::max(0, r.x0) / CU_TILE * CU_TILE, std::max(0, r.y0) / CU_TILE * CU_TILE, std::min(W, r.x1),
+                   std::min(H, r.y1)};
       if (c.x1 > c.x0 && c.y1 > c.y0) rects.push_back(c);
     }
     dirty_ = Region{};
@@ -703,8 +705,9 @@ void FrameRenderer::composite_pass(Frame& f) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
       for (const Rect& r : rects) {
         const size_t offset[2] = {size_t(r.x0), size_t(r.y0)};
-        const size_t global[2] = {size_t(r.x1 - r.x0 + 15) / 16 * 16, size_t(r.y1 - r.y0 + 15) / 16 * 16};
-        const size_t local[2] = {16, 16};
+        const size_t global[2] = {size_t(r.x1 - r.x0 + CU_TILE - 1) / CU_TILE * CU_TILE,
+                                  size_t(r.y1 - r.y0 + CU_TILE - 1) / CU_TILE * CU_TILE};
+        const size_t local[2] = {CU_TILE, CU_TILE};
         cl_.enqueue(composite_.get(), 2, offset, global, local);
         f.timings.composite_pixels += size_t(r.x1 - r.x0) * size_t(r.y1 - r.y0);
       }

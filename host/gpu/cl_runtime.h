@@ -71,9 +71,6 @@ DeviceInfo choose_device(const std::string& spec);
 // ~/.cache/closeup/build.log ("" when none of them is set).
 std::string build_log_path();
 
-// Options that every command shares: the device, the packet width (0 = the
-// device's own, else $CLOSEUP_PACKET when set) and whether successful
-// builds print their compiler log on stderr (--verbose).
 // A GL context for the OpenCL context to share with (cl_khr_gl_sharing on
 // GLX): the GLXContext and the X11 Display*, as integers so that this
 // header needs neither GL nor X11. Zero: no sharing.
@@ -82,6 +79,9 @@ struct GlShare {
   intptr_t x11_display = 0;
 };
 
+// Options that every command shares: the device, the packet width (0 = the
+// device's own, else $CLOSEUP_PACKET when set) and whether successful
+// builds print their compiler log on stderr (--verbose).
 struct ClOptions {
   std::string device;
   int packet = 0;

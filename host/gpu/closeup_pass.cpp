@@ -7,6 +7,7 @@
 
 #include "host/scene/closeup_geometry.h"
 #include "host/core/error.h"
+#include "kernels/shared/stats.h"
 
 namespace closeup {
 
@@ -131,9 +132,22 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   for (size_t i = 0; i < shown.size(); ++i) {
     const ShownVolume& s = shown[i];
     const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
-    st[i] = CuStyle{float(s.window.x), float(s.window.y), int(s.lut), int(s.fused_lut), s.tf.lo, s.tf.hi,
-                    int(tf.size()), int(s.modality), sh.on ? 1 : 0, float(sh.ambient), float(sh.diffuse),
-                    float(sh.specular), float(sh.shininess), float(sh.gradient_scale), 0, 0};
+    st[i] = CuStyle{.window_lo = float(s.window.x),
+                    .window_hi = float(s.window.y),
+                    .lut = int(s.lut),
+                    .fused_lut = int(s.fused_lut),
+                    .tf_lo = s.tf.lo,
+                    .tf_hi = s.tf.hi,
+                    .tf_offset = int(tf.size()),
+                    .modality = int(s.modality),
+                    .shade = sh.on ? 1 : 0,
+                    .ambient = float(sh.ambient),
+                    .diffuse = float(sh.diffuse),
+                    .specular = float(sh.specular),
+                    .shininess = float(sh.shininess),
+                    .gradient_scale = float(sh.gradient_scale),
+                    .pad0 = 0,
+                    .pad1 = 0};
     if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");
     tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
     prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());
@@ -141,16 +155,17 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   std::vector<CuCloseup> with_tf = cus;
   std::map<std::pair<int, float>, int> corrected;
   for (CuCloseup& c : with_tf) {
-    int* slots[4] = {&c.tf_step_offsets.x, &c.tf_step_offsets.y, &c.tf_step_offsets.z, &c.tf_step_offsets.w};
-    const int vols_of[4] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};  // the style each slot uses
-    for (int j = 0; j < 4; ++j) {
+    int* slots[CU_MAX_CLOSEUP_VOLUMES] = {&c.tf_step_offsets.x, &c.tf_step_offsets.y, &c.tf_step_offsets.z,
+                                          &c.tf_step_offsets.w};
+    const int style_of[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+    for (int j = 0; j < CU_MAX_CLOSEUP_VOLUMES; ++j) {
       *slots[j] = -1;
       if (j >= c.volume_count) continue;
-      const auto key = std::make_pair(vols_of[j], c.step_mm);
+      const auto key = std::make_pair(style_of[j], c.step_mm);
       auto it = corrected.find(key);
       if (it == corrected.end()) {
         it = corrected.emplace(key, int(tf.size())).first;
-        for (const glm::vec4& e : step_corrected(shown[size_t(vols_of[j])].tf, c.step_mm)) tf.push_back(e);
+        for (const glm::vec4& e : step_corrected(shown[size_t(style_of[j])].tf, c.step_mm)) tf.push_back(e);
       }
       *slots[j] = it->second;
     }
@@ -172,7 +187,7 @@ void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& 
   set_args(closeups_kernel_.get(), frame_, params_.mem(), ids_, tiles_buf_.mem(), vols.params(), styles_.mem(),
            vols.voxels(), vols.bricks(), tf_.mem(), tf_prefix_.mem(), rgba_);
   if (counters_) {
-    set_arg(closeups_kernel_.get(), 11, counters_->mem());  // the counting build's last argument
+    set_arg(closeups_kernel_.get(), CU_CLOSEUPS_COUNTS_ARG, counters_->mem());
     counters_->zero(cl_);
   }
   const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "host/core/error.h"
+#include "kernels/shared/stats.h"
 
 namespace closeup {
 
@@ -89,7 +90,7 @@ void OverviewPass::prepare(const OverviewCamera& cam, const DeviceVolumes& vols,
 
 // The counting build's kernels take the counters as their last argument.
 void OverviewPass::set_counter_arg(cl_kernel k) {
-  if (counters_) set_arg(k, 7, counters_->mem());
+  if (counters_) set_arg(k, CU_OVERVIEW_COUNTS_ARG, counters_->mem());
 }
 
 void OverviewPass::run(const OverviewCamera& cam, const DeviceVolumes& vols, const OverviewRequest& req) {

@@ -1,54 +1,58 @@
-// The parameter structs are written once in kernels/shared/params.h; these
-// checks pin the layout the kernels see (tests/param_layout_test.cpp has a
-// kernel report its own sizeof/offsetof and compares with the host's).
+// The parameter structs are written once in kernels/shared/params.h, each
+// with its field list. These checks, generated from that list, pin the
+// layout the kernels rely on: every field where the fields before it end
+// (no padding, so OpenCL C lays it out the same), the list complete, each
+// struct a multiple of 16 bytes. tests/param_layout_test.cpp has the device
+// compiler report the same list's offsets and sizes.
 #include <cstddef>
 
 #include "kernels/shared/params.h"
 
+namespace {
+
+struct FieldSpan {
+  size_t offset, size;
+};
+
+constexpr bool same_name(const char* a, const char* b) {
+  while (*a && *a == *b) ++a, ++b;
+  return *a == *b;
+}
+
+// Where the field `name` must start: the sum of the sizes before it.
+template <size_t N>
+constexpr size_t packed_offset(const FieldSpan (&spans)[N], const char* const (&names)[N], const char* name) {
+  size_t end = 0;
+  for (size_t i = 0; i < N && !same_name(names[i], name); ++i) end += spans[i].size;
+  return end;
+}
+
+template <size_t N>
+constexpr size_t packed_size(const FieldSpan (&spans)[N]) {
+  size_t end = 0;
+  for (size_t i = 0; i < N; ++i) end += spans[i].size;
+  return end;
+}
+
+#define CU_FIELD_SPAN(S, f) FieldSpan{offsetof(S, f), sizeof(S::f)},
+#define CU_FIELD_NAME(S, f) #f,
+#define CU_FIELD_ASSERT(S, f)                                                          \
+  static_assert(offsetof(S, f) == packed_offset(S##_spans, S##_names, #f),             \
+                #S "." #f ": not where the fields listed before it end (padding before " \
+                "it, or a field missing from " #S "'s list in kernels/shared/params.h)");
+#define CU_STRUCT_ASSERTS(S, FIELDS)                                                          \
+  constexpr FieldSpan S##_spans[] = {FIELDS(CU_FIELD_SPAN)};                                  \
+  constexpr const char* S##_names[] = {FIELDS(CU_FIELD_NAME)};                                \
+  FIELDS(CU_FIELD_ASSERT)                                                                     \
+  static_assert(packed_size(S##_spans) == sizeof(S),                                          \
+                #S ": fields after the last one its list in kernels/shared/params.h names"); \
+  static_assert(sizeof(S) % 16 == 0, #S ": not a multiple of 16 bytes");
+
+CU_PARAM_STRUCTS(CU_STRUCT_ASSERTS)
+
 static_assert(sizeof(cu_float4) == 16 && alignof(cu_float4) == 16);
-static_assert(sizeof(CuVolume) == 112);
-static_assert(offsetof(CuVolume, dims) == 48);
-static_assert(offsetof(CuVolume, brick_dims) == 64);
-static_assert(offsetof(CuVolume, voxel_offset) == 80);
-static_assert(offsetof(CuVolume, value_scale) == 88);
-static_assert(offsetof(CuVolume, min_spacing_mm) == 96);
-static_assert(sizeof(CuOverview) == 128);
-static_assert(offsetof(CuOverview, width) == 64);
-static_assert(offsetof(CuOverview, perspective) == 72);
-static_assert(offsetof(CuOverview, volume) == 76);
-static_assert(offsetof(CuOverview, pixel_mm) == 80);
-static_assert(offsetof(CuOverview, lut) == 100);
-static_assert(offsetof(CuOverview, skip_floor) == 104);
-static_assert(sizeof(CuStyle) == 64);
-static_assert(offsetof(CuStyle, shade) == 32);
-static_assert(offsetof(CuStyle, gradient_scale) == 52);
-static_assert(offsetof(CuStyle, tf_offset) == 24);
-static_assert(sizeof(CuCloseup) == 176);
-static_assert(offsetof(CuCloseup, volumes) == 64);
-static_assert(offsetof(CuCloseup, tf_step_offsets) == 80);
-static_assert(offsetof(CuCloseup, styles) == 96);
-static_assert(offsetof(CuCloseup, screen_x) == 112);
-static_assert(offsetof(CuCloseup, radius_px) == 120);
-static_assert(offsetof(CuCloseup, size_mm) == 132);
-static_assert(offsetof(CuCloseup, kind) == 136);
-static_assert(offsetof(CuCloseup, style) == 140);
-static_assert(offsetof(CuCloseup, volume_count) == 144);
-static_assert(offsetof(CuCloseup, mm_per_px) == 148);
-static_assert(offsetof(CuCloseup, ghost_kappa) == 168);
-static_assert(offsetof(CuCloseup, ghost_falloff_mm) == 172);
-static_assert(sizeof(CuFrame) == 48);
-static_assert(offsetof(CuFrame, background) == 0);
-static_assert(offsetof(CuFrame, width) == 16);
-static_assert(offsetof(CuFrame, closeup_count) == 24);
-static_assert(offsetof(CuFrame, tile_count) == 28);
-static_assert(offsetof(CuFrame, preview_shift) == 32);
-static_assert(sizeof(CuDecoration) == 112);
-static_assert(offsetof(CuDecoration, kind) == 80);
-static_assert(offsetof(CuDecoration, fan_visible) == 84);
-static_assert(offsetof(CuDecoration, shadow_band_px) == 88);
-static_assert(offsetof(CuDecoration, marker_px) == 100);
-static_assert(sizeof(CuComposite) == 80);
-static_assert(offsetof(CuComposite, window_lo) == 64);
-static_assert(offsetof(CuComposite, text_rgba) == 32);
-static_assert(offsetof(CuComposite, width) == 48);
-static_assert(offsetof(CuComposite, decoration_count) == 56);
+// A closeup's volume slots are the lanes of a cu_int4.
+static_assert(sizeof(cu_int4) / sizeof(int) == CU_MAX_CLOSEUP_VOLUMES,
+              "CuCloseup's per-slot cu_int4 fields hold CU_MAX_CLOSEUP_VOLUMES slots");
+
+}  // namespace

@@ -25,12 +25,27 @@ typedef struct CuVolume {
   float pad1, pad2;
 } CuVolume;
 
-// The overview camera and pass settings (docs/design.md "Overview camera").
+// Each struct is followed by its fields in order (CU_PARAM_STRUCTS below:
+// the one list the layout checks are generated from).
+#define CU_VOLUME_FIELDS(F) \
+  F(CuVolume, world_to_index) \
+  F(CuVolume, dims) \
+  F(CuVolume, brick_dims) \
+  F(CuVolume, voxel_offset) \
+  F(CuVolume, brick_offset) \
+  F(CuVolume, value_scale) \
+  F(CuVolume, value_offset) \
+  F(CuVolume, min_spacing_mm) \
+  F(CuVolume, coarse_offset) \
+  F(CuVolume, pad1) \
+  F(CuVolume, pad2)
+
 // The refined MIP's tolerance (overview and closeups): a cell is solved only
 // where its corners exceed the running max by more than this fraction of
 // the volume's range (overview) or of the window (MIP closeups).
 #define CU_REFINE_TOLERANCE 5e-4f
 
+// The overview camera and pass settings (docs/design.md "Overview camera").
 typedef struct CuOverview {
   cu_float4 center;             // xyz: world point at the image centre (mm)
   cu_float4 right, up, forward; // xyz: unit camera axes in world space
@@ -52,6 +67,27 @@ typedef struct CuOverview {
   float refine_tolerance;
   int pad0, pad1, pad2;
 } CuOverview;
+#define CU_OVERVIEW_FIELDS(F) \
+  F(CuOverview, center) \
+  F(CuOverview, right) \
+  F(CuOverview, up) \
+  F(CuOverview, forward) \
+  F(CuOverview, width) \
+  F(CuOverview, height) \
+  F(CuOverview, perspective) \
+  F(CuOverview, volume) \
+  F(CuOverview, pixel_mm) \
+  F(CuOverview, step_mm) \
+  F(CuOverview, eye_distance_mm) \
+  F(CuOverview, window_lo) \
+  F(CuOverview, window_hi) \
+  F(CuOverview, lut) \
+  F(CuOverview, skip_floor) \
+  F(CuOverview, done_at) \
+  F(CuOverview, refine_tolerance) \
+  F(CuOverview, pad0) \
+  F(CuOverview, pad1) \
+  F(CuOverview, pad2)
 
 
 // How a volume is shown: first one per volume, parallel to the CuVolume
@@ -74,6 +110,23 @@ typedef struct CuStyle {
   float gradient_scale;
   int pad0, pad1;
 } CuStyle;
+#define CU_STYLE_FIELDS(F) \
+  F(CuStyle, window_lo) \
+  F(CuStyle, window_hi) \
+  F(CuStyle, lut) \
+  F(CuStyle, fused_lut) \
+  F(CuStyle, tf_lo) \
+  F(CuStyle, tf_hi) \
+  F(CuStyle, tf_offset) \
+  F(CuStyle, modality) \
+  F(CuStyle, shade) \
+  F(CuStyle, ambient) \
+  F(CuStyle, diffuse) \
+  F(CuStyle, specular) \
+  F(CuStyle, shininess) \
+  F(CuStyle, gradient_scale) \
+  F(CuStyle, pad0) \
+  F(CuStyle, pad1)
 
 #define CU_TF_ENTRIES 256
 #define CU_MAX_CLOSEUP_VOLUMES 4
@@ -111,6 +164,30 @@ typedef struct CuCloseup {
   float ghost_kappa;
   float ghost_falloff_mm;
 } CuCloseup;
+#define CU_CLOSEUP_FIELDS(F) \
+  F(CuCloseup, center) \
+  F(CuCloseup, right) \
+  F(CuCloseup, up) \
+  F(CuCloseup, forward) \
+  F(CuCloseup, volumes) \
+  F(CuCloseup, tf_step_offsets) \
+  F(CuCloseup, styles) \
+  F(CuCloseup, screen_x) \
+  F(CuCloseup, screen_y) \
+  F(CuCloseup, radius_px) \
+  F(CuCloseup, width_px) \
+  F(CuCloseup, height_px) \
+  F(CuCloseup, size_mm) \
+  F(CuCloseup, kind) \
+  F(CuCloseup, style) \
+  F(CuCloseup, volume_count) \
+  F(CuCloseup, mm_per_px) \
+  F(CuCloseup, step_mm) \
+  F(CuCloseup, thickness_mm) \
+  F(CuCloseup, iso_value) \
+  F(CuCloseup, opacity_cutoff) \
+  F(CuCloseup, ghost_kappa) \
+  F(CuCloseup, ghost_falloff_mm)
 
 // The closeup background: a closeup is an opaque window over this colour
 // (rgb in [0, 1]).
@@ -132,6 +209,14 @@ typedef struct CuFrame {
   int preview_shift;            // colours of every 2^shift-th pixel per axis (a preview), tiles in that grid
   int pad_[3];
 } CuFrame;
+#define CU_FRAME_FIELDS(F) \
+  F(CuFrame, background) \
+  F(CuFrame, width) \
+  F(CuFrame, height) \
+  F(CuFrame, closeup_count) \
+  F(CuFrame, tile_count) \
+  F(CuFrame, preview_shift) \
+  F(CuFrame, pad_)
 
 // What the composite pass draws for one closeup besides its content:
 // outline, border, shadow, fan and anchor marker, all in pixels (y down).
@@ -149,6 +234,20 @@ typedef struct CuDecoration {
   float fade;                   // opacity of its content, border and fan: < 1 when its anchor turned behind the body
   int pad1;
 } CuDecoration;
+#define CU_DECORATION_FIELDS(F) \
+  F(CuDecoration, outline) \
+  F(CuDecoration, shadow) \
+  F(CuDecoration, fan_a) \
+  F(CuDecoration, fan_b) \
+  F(CuDecoration, border_rgba) \
+  F(CuDecoration, kind) \
+  F(CuDecoration, fan_visible) \
+  F(CuDecoration, shadow_band_px) \
+  F(CuDecoration, shadow_alpha) \
+  F(CuDecoration, border_px) \
+  F(CuDecoration, marker_px) \
+  F(CuDecoration, fade) \
+  F(CuDecoration, pad1)
 
 typedef struct CuComposite {
   cu_float4 background;         // rgb where the overview misses (the LUT's own background)
@@ -163,5 +262,30 @@ typedef struct CuComposite {
   int lut;                      // CuLut
   int pad_;
 } CuComposite;
+#define CU_COMPOSITE_FIELDS(F) \
+  F(CuComposite, background) \
+  F(CuComposite, fan_rgba) \
+  F(CuComposite, text_rgba) \
+  F(CuComposite, width) \
+  F(CuComposite, height) \
+  F(CuComposite, decoration_count) \
+  F(CuComposite, overview_shift) \
+  F(CuComposite, window_lo) \
+  F(CuComposite, window_hi) \
+  F(CuComposite, lut) \
+  F(CuComposite, pad_)
+
+// Each parameter struct with its field list: S(struct, FIELDS) where
+// FIELDS(F) expands F(struct, field) for every field. Add a field to a
+// struct and to its list together; the host's static asserts name a field
+// that is missing from the list or padded.
+#define CU_PARAM_STRUCTS(S) \
+  S(CuVolume, CU_VOLUME_FIELDS) \
+  S(CuOverview, CU_OVERVIEW_FIELDS) \
+  S(CuStyle, CU_STYLE_FIELDS) \
+  S(CuCloseup, CU_CLOSEUP_FIELDS) \
+  S(CuFrame, CU_FRAME_FIELDS) \
+  S(CuDecoration, CU_DECORATION_FIELDS) \
+  S(CuComposite, CU_COMPOSITE_FIELDS)
 
 #endif

@@ -39,6 +39,12 @@
 #define CU_STAT_LOOKUPS 7  // MIP: the packet's (or ray's) look-ups in the brick grid and its coarse level
 #define CU_STAT_COUNT 8  // counters in a pass's buffer (ulong each)
 
+// The counting build's counters argument (CU_STATS_KERNEL_PARAM, each
+// counting kernel's last): its index in the `overview` kernel
+// (overview.cl) and in the `closeups` kernel (closeups.cl).
+#define CU_OVERVIEW_COUNTS_ARG 7
+#define CU_CLOSEUPS_COUNTS_ARG 11
+
 #ifdef __OPENCL_VERSION__
 
 #ifndef CU_STATS

@@ -8,6 +8,8 @@ namespace {
 WarningSink g_sink = nullptr;
 }
 
+void fail(ErrorKind kind, const std::string& location, const std::string& why) { throw Error(kind, location, why); }
+
 std::string printable_snippet(const std::string& s, size_t n) {
   std::string out = s.substr(0, n);
   for (char& c : out)

@@ -41,6 +41,10 @@ class Error : public std::runtime_error {
   std::string location_;
 };
 
+// Throws Error(kind, location, why): how code below main() reports what
+// the user got wrong or what failed.
+[[noreturn]] void fail(ErrorKind kind, const std::string& location, const std::string& why);
+
 // At most n characters of file text for a message, control and non-ASCII
 // bytes shown as '?', so an Error quoting a file stays one printable line.
 std::string printable_snippet(const std::string& s, size_t n = 40);

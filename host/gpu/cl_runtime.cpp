@@ -55,7 +55,7 @@ void cl_check(cl_int code, const char* call) {
   if (code == CL_SUCCESS) return;
   std::ostringstream s;
   s << "OpenCL call failed: " << call << ": " << cl_error_name(code) << " (" << code << ")";
-  throw Error(s.str());
+  fail(ErrorKind::Device, "", s.str());
 }
 
 namespace {

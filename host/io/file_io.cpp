@@ -21,10 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-[[noreturn]] void fail(ErrorKind kind, const std::string& path, const std::string& why) {
-  throw Error(kind, path, why);
-}
-
 // A name no other process or writer in this process uses: the pid and a
 // counter, hidden, in the target's folder so that the rename stays on one
 // file system (and is atomic).

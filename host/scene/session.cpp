@@ -34,8 +34,8 @@ constexpr size_t kMaxSessionBytes = size_t(64) << 20;
 constexpr long long kMaxImageSide = 16384;
 constexpr int kMaxDepth = 64;
 // Closeups per session, and image pixels times closeups: the layout's cost
-// and the frame's per-closeup decorations grow with both (issue 15 measured
-// 1000 closeups at minutes, README "Hostile input"); a 1024 x 1024 image
+// and the frame's per-closeup decorations grow with both (1000 closeups
+// took minutes; docs/usage.md "Hostile input"); a 1024 x 1024 image
 // holds at most 256 closeups, a 4096 x 4096 one 16.
 constexpr size_t kMaxCloseups = 256;
 constexpr double kMaxPixelCloseups = 1024.0 * 1024.0 * 256.0;
@@ -55,7 +55,7 @@ class Reader {
  public:
   explicit Reader(std::string source) : source_(std::move(source)) {}
 
-  [[noreturn]] void fail(const std::string& message) const { throw Error(source_ + ": " + message); }
+  [[noreturn]] void fail(const std::string& message) const { closeup::fail(ErrorKind::Session, source_, message); }
   void warn_unknown(const std::string& path) const { warn(source_ + ": unknown key " + path); }
 
   std::string as_string(const Json& j, const std::string& path) const {

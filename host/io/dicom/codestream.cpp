@@ -15,18 +15,18 @@ uint32_t le32(std::string_view d, size_t p) {
          (uint32_t(uint8_t(d[p + 3])) << 24);
 }
 
-[[noreturn]] void fail(const char* codec, const std::string& why) { throw Error(std::string(codec) + " " + why); }
-
 // The frame header of a JPEG or JPEG-LS stream: the marker segments from SOI
 // up to the first frame marker that `is_frame` accepts; scan data (after SOS)
 // is never reached because a frame header comes first.
 template <typename IsFrame>
 CodestreamImage frame_header(std::string_view d, const char* codec, IsFrame is_frame) {
-  if (d.size() < 4 || be16(d, 0) != 0xffd8) fail(codec, "data: no start-of-image marker (FFD8)");
+  if (d.size() < 4 || be16(d, 0) != 0xffd8)
+    fail(ErrorKind::Format, "", std::string(codec) + " " + "data: no start-of-image marker (FFD8)");
   size_t p = 2;
   while (true) {
-    if (p + 2 > d.size()) fail(codec, "data: ends before its frame header");
-    if (uint8_t(d[p]) != 0xff) fail(codec, "data: expected a marker at byte " + std::to_string(p));
+    if (p + 2 > d.size()) fail(ErrorKind::Format, "", std::string(codec) + " " + "data: ends before its frame header");
+    if (uint8_t(d[p]) != 0xff)
+      fail(ErrorKind::Format, "", std::string(codec) + " " + "data: expected a marker at byte " + std::to_string(p));
     const uint8_t m = uint8_t(d[p + 1]);
     if (m == 0xff) {  // fill byte
       ++p;
@@ -34,19 +34,22 @@ CodestreamImage frame_header(std::string_view d, const char* codec, IsFrame is_f
     }
     p += 2;
     if (m == 0x01 || (m >= 0xd0 && m <= 0xd8)) continue;  // TEM, RSTn, SOI: no length
-    if (m == 0xd9 || m == 0xda) fail(codec, "data: no frame header before its scan");
-    if (p + 2 > d.size()) fail(codec, "data: truncated marker segment");
+    if (m == 0xd9 || m == 0xda)
+      fail(ErrorKind::Format, "", std::string(codec) + " " + "data: no frame header before its scan");
+    if (p + 2 > d.size()) fail(ErrorKind::Format, "", std::string(codec) + " " + "data: truncated marker segment");
     const size_t len = be16(d, p);
-    if (len < 2 || p + len > d.size()) fail(codec, "data: marker segment runs past the data");
+    if (len < 2 || p + len > d.size())
+      fail(ErrorKind::Format, "", std::string(codec) + " " + "data: marker segment runs past the data");
     if (is_frame(m)) {
-      if (len < 8) fail(codec, "frame header: too short");
+      if (len < 8) fail(ErrorKind::Format, "", std::string(codec) + " " + "frame header: too short");
       CodestreamImage im;
       im.precision = uint8_t(d[p + 2]);
       im.rows = int(be16(d, p + 3));
       im.columns = int(be16(d, p + 5));
       im.components = uint8_t(d[p + 7]);
       if (im.precision < 2 || im.precision > 16)
-        fail(codec, "frame header: precision " + std::to_string(im.precision) + " bits");
+        fail(ErrorKind::Format, "",
+             std::string(codec) + " " + "frame header: precision " + std::to_string(im.precision) + " bits");
       // IJG's 8-bit decoder writes bytes, its 12- and 16-bit ones and CharLS above 8 bits two bytes.
       im.sample_bytes = im.precision <= 8 ? 1 : 2;
       return im;
@@ -59,21 +62,22 @@ CodestreamImage frame_header(std::string_view d, const char* codec, IsFrame is_f
 CodestreamImage siz(std::string_view d) {
   const char* codec = "JPEG 2000";
   if (d.size() < 4 || be16(d, 0) != 0xff4f || be16(d, 2) != 0xff51)
-    fail(codec, "codestream: does not start with SOC and SIZ (FF4F FF51)");
+    fail(ErrorKind::Format, "", std::string(codec) + " " + "codestream: does not start with SOC and SIZ (FF4F FF51)");
   const size_t p = 4;  // Lsiz
-  if (d.size() < p + 38) fail(codec, "SIZ: truncated");
+  if (d.size() < p + 38) fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: truncated");
   const size_t len = be16(d, p);
   const uint32_t x1 = be32(d, p + 4), y1 = be32(d, p + 8), x0 = be32(d, p + 12), y0 = be32(d, p + 16);
   const uint32_t csiz = be16(d, p + 36);
-  if (csiz < 1 || len != 38 + 3 * csiz || d.size() < p + len) fail(codec, "SIZ: length does not match its components");
-  if (x0 >= x1 || y0 >= y1) fail(codec, "SIZ: empty image area");
+  if (csiz < 1 || len != 38 + 3 * csiz || d.size() < p + len)
+    fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: length does not match its components");
+  if (x0 >= x1 || y0 >= y1) fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: empty image area");
   CodestreamImage im;
   im.components = int(csiz);
   for (uint32_t c = 0; c < csiz; ++c) {
     const size_t q = p + 38 + 3 * c;
     const int prec = (uint8_t(d[q]) & 0x7f) + 1;
     const uint32_t dx = uint8_t(d[q + 1]), dy = uint8_t(d[q + 2]);
-    if (dx == 0 || dy == 0) fail(codec, "SIZ: component subsampling of 0");
+    if (dx == 0 || dy == 0) fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: component subsampling of 0");
     // A component's size on the reference grid (T.800 B.2): ceil(x1/dx) - ceil(x0/dx).
     const auto ceil_div = [](uint32_t a, uint32_t b) { return uint32_t((uint64_t(a) + b - 1) / b); };
     const int w = int(ceil_div(x1, dx) - ceil_div(x0, dx)), h = int(ceil_div(y1, dy) - ceil_div(y0, dy));
@@ -82,10 +86,11 @@ CodestreamImage siz(std::string_view d) {
       im.rows = h;
       im.precision = prec;
     } else if (w != im.columns || h != im.rows || prec != im.precision) {
-      fail(codec, "SIZ: components of different sizes or precisions");
+      fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: components of different sizes or precisions");
     }
   }
-  if (im.precision > 32) fail(codec, "SIZ: precision " + std::to_string(im.precision) + " bits");
+  if (im.precision > 32)
+    fail(ErrorKind::Format, "", std::string(codec) + " " + "SIZ: precision " + std::to_string(im.precision) + " bits");
   // GDCM writes each sample as 8, 16 or 32 bits by the codestream's precision.
   im.sample_bytes = im.precision <= 8 ? 1 : im.precision <= 16 ? 2 : 4;
   return im;
@@ -120,25 +125,27 @@ CodestreamImage jpeg2000_image(std::string_view data) {
     } else if (len == 0) {
       len = data.size() - p;
     }
-    if (len < header || len > data.size() - p) fail("JPEG 2000", "JP2 file: box '" + std::string(type) + "' runs past the data");
+    if (len < header || len > data.size() - p)
+      fail(ErrorKind::Format, "", "JPEG 2000 JP2 file: box '" + std::string(type) + "' runs past the data");
     if (type == "jp2c") return siz(data.substr(p + header, len - header));
     if (type == "jp2h" && data.substr(p + header, len - header).find("pclr") != std::string_view::npos)
-      fail("JPEG 2000", "JP2 file: a colour palette (pclr) is not a volume");
+      fail(ErrorKind::Format, "", "JPEG 2000 JP2 file: a colour palette (pclr) is not a volume");
     p += len;
   }
-  fail("JPEG 2000", "JP2 file: no codestream box (jp2c)");
+  fail(ErrorKind::Format, "", "JPEG 2000 JP2 file: no codestream box (jp2c)");
 }
 
 CodestreamImage rle_image(std::string_view data) {
-  if (data.size() < 64) fail("RLE", "header: fewer than 64 bytes");
+  if (data.size() < 64) fail(ErrorKind::Format, "", "RLE header: fewer than 64 bytes");
   const uint32_t n = le32(data, 0);
-  if (n < 1 || n > 15) fail("RLE", "header: " + std::to_string(n) + " segments");
+  if (n < 1 || n > 15) fail(ErrorKind::Format, "", "RLE header: " + std::to_string(n) + " segments");
   uint32_t last = 0;
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t off = le32(data, 4 + 4 * i);
     if (off < 64 || off <= last || off >= data.size())
-      fail("RLE", "header: segment " + std::to_string(i + 1) + " starts at byte " + std::to_string(off) + " of " +
-                      std::to_string(data.size()));
+      fail(ErrorKind::Format, "",
+           "RLE header: segment " + std::to_string(i + 1) + " starts at byte " + std::to_string(off) + " of " +
+               std::to_string(data.size()));
     last = off;
   }
   CodestreamImage im;

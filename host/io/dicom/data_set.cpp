@@ -16,6 +16,9 @@ namespace {
 
 constexpr int kMaxNesting = 32;
 
+// Where a parse error is: " at byte N" of the data set.
+std::string at_byte(size_t pos) { return " at byte " + std::to_string(pos); }
+
 std::string hex4(uint16_t v) {
   char buf[8];
   std::snprintf(buf, sizeof buf, "%04X", v);
@@ -43,9 +46,11 @@ class Parser {
       pos = element(pos, b.size(), 0, mctx, &el);
       if (e == 0x0000 && el.length == 4) meta_end = pos + u32(el.offset, true);
       if (e == 0x0010) f_.transfer_syntax = trimmed(el);
-      if (meta_end != 0 && pos > meta_end) fail("file meta group is longer than its group length", start);
+      if (meta_end != 0 && pos > meta_end)
+        fail(ErrorKind::Format, "", "file meta group is longer than its group length" + at_byte(start));
     }
-    if (meta_end != 0 && pos != meta_end) fail("file meta group length does not match its elements", pos);
+    if (meta_end != 0 && pos != meta_end)
+      fail(ErrorKind::Format, "", "file meta group length does not match its elements" + at_byte(pos));
     const std::string& ts = f_.transfer_syntax;
     if (meta) {
       f_.explicit_vr = ts != "1.2.840.10008.1.2";
@@ -57,11 +62,12 @@ class Parser {
     } else {
       // No file meta (ACR-NEMA style): the byte order from the first group
       // number, explicit VR when a VR follows the tag.
-      if (b.size() - pos < 8) fail("too short for a DICOM data set", pos);
+      if (b.size() - pos < 8) fail(ErrorKind::Format, "", "too short for a DICOM data set" + at_byte(pos));
       const uint16_t le = u16(pos, true), be = u16(pos, false);
       if (le <= 0x0010) f_.little = true;
       else if (be <= 0x0010) f_.little = false;
-      else fail("not a DICOM file", pos);
+      else
+        fail(ErrorKind::Format, "", "not a DICOM file" + at_byte(pos));
       f_.explicit_vr = is_vr(std::string_view(f_.bytes).substr(pos + 4, 2));
     }
     Ctx top{f_.little, f_.explicit_vr, &f_.top};
@@ -123,24 +129,24 @@ class Parser {
       default: return false;
     }
   }
-  [[noreturn]] static void fail(const std::string& why, size_t pos) {
-    throw Error(why + " at byte " + std::to_string(pos));
-  }
 
   // One element at pos within [pos, end); returns the position after it.
   size_t element(size_t pos, size_t end, int depth, const Ctx& ctx, Element* out) {
-    if (depth > kMaxNesting) fail("sequences nested more than 32 deep", pos);
-    if (end - pos < 8) fail("truncated element header", pos);
+    if (depth > kMaxNesting) fail(ErrorKind::Format, "", "sequences nested more than 32 deep" + at_byte(pos));
+    if (end - pos < 8) fail(ErrorKind::Format, "", "truncated element header" + at_byte(pos));
     const uint16_t group = u16(pos, ctx.little), elem = u16(pos + 2, ctx.little);
-    if (group == 0xfffe) fail("item tag (FFFE," + hex4(elem) + ") outside a sequence", pos);
+    if (group == 0xfffe)
+      fail(ErrorKind::Format, "", "item tag (FFFE," + hex4(elem) + ") outside a sequence" + at_byte(pos));
     Element el;
     size_t header = 8;
     uint32_t len;
     if (ctx.expl) {
       el.vr = f_.bytes.substr(pos + 4, 2);
-      if (!is_vr(el.vr)) fail("malformed value representation of (" + hex4(group) + "," + hex4(elem) + ")", pos + 4);
+      if (!is_vr(el.vr))
+        fail(ErrorKind::Format, "",
+             "malformed value representation of (" + hex4(group) + "," + hex4(elem) + ")" + at_byte(pos + 4));
       if (is_long_vr(el.vr)) {
-        if (end - pos < 12) fail("truncated element header", pos);
+        if (end - pos < 12) fail(ErrorKind::Format, "", "truncated element header" + at_byte(pos));
         header = 12;
         len = u32(pos + 8, ctx.little);
       } else {
@@ -168,9 +174,9 @@ class Parser {
                            std::to_string(end - value) + " remain";
         return end;
       }
-      fail("element (" + hex4(group) + "," + hex4(elem) + ") claims " + std::to_string(len) + " bytes, " +
-               std::to_string(end - value) + " remain",
-           pos);
+      fail(ErrorKind::Format, "",
+           "element (" + hex4(group) + "," + hex4(elem) + ") claims " + std::to_string(len) + " bytes, " +
+               std::to_string(end - value) + " remain" + at_byte(pos));
     }
     el.length = len;
     if (top_pixels) {
@@ -192,13 +198,14 @@ class Parser {
   // to `end`. With `keep_first`, the first item's elements are recorded as the
   // radiopharmaceutical item.
   size_t items(size_t pos, size_t end, int depth, Ctx ctx, bool keep_first) {
-    if (depth > kMaxNesting) fail("sequences nested more than 32 deep", pos);
+    if (depth > kMaxNesting) fail(ErrorKind::Format, "", "sequences nested more than 32 deep" + at_byte(pos));
     bool first = true;
     while (pos < end) {
-      if (end - pos < 8) fail("truncated item header", pos);
+      if (end - pos < 8) fail(ErrorKind::Format, "", "truncated item header" + at_byte(pos));
       const uint16_t group = u16(pos, ctx.little), elem = u16(pos + 2, ctx.little);
       const uint32_t len = u32(pos + 4, ctx.little);
-      if (group != 0xfffe || (elem != 0xe000 && elem != 0xe0dd)) fail("expected an item tag", pos);
+      if (group != 0xfffe || (elem != 0xe000 && elem != 0xe0dd))
+        fail(ErrorKind::Format, "", "expected an item tag" + at_byte(pos));
       if (elem == 0xe0dd) return pos + 8;  // sequence delimiter
       Ctx item = ctx;
       item.record = (keep_first && first) ? &f_.radiopharmaceutical : nullptr;
@@ -206,7 +213,7 @@ class Parser {
       size_t value = pos + 8;
       if (len == 0xffffffffu) {
         while (true) {  // elements up to the item delimiter (FFFE,E00D)
-          if (end - value < 8) fail("item without delimiter", value);
+          if (end - value < 8) fail(ErrorKind::Format, "", "item without delimiter" + at_byte(value));
           if (u16(value, ctx.little) == 0xfffe && u16(value + 2, ctx.little) == 0xe00d) {
             value += 8;
             break;
@@ -215,7 +222,8 @@ class Parser {
         }
         pos = value;
       } else {
-        if (len > end - value) fail("item claims " + std::to_string(len) + " bytes", pos);
+        if (len > end - value)
+          fail(ErrorKind::Format, "", "item claims " + std::to_string(len) + " bytes" + at_byte(pos));
         size_t p = value;
         while (p < value + len) p = element(p, value + len, depth + 1, item, nullptr);
         pos = value + len;

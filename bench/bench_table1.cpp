@@ -1,4 +1,4 @@
-// closeup-bench table1: the paper's Table 1 reproduced (issue 11 item 4),
+// closeup-bench table1: the paper's Table 1 reproduced,
 // and how the cost grows.
 //
 // Table 1: a 1024x1024 frame of the phantom's PET/CT (CT 512x512x162, PET
@@ -232,6 +232,55 @@ Style3D parse_style(const std::string& s) {
               "'");
 }
 
+// One power law t = a x^b fitted to one sweep's times.
+struct FitRow {
+  std::string sweep, x, y;
+  Fit f;
+};
+
+// Fits each sweep's full-frame and closeup times against its variable, and
+// prints the exponents.
+std::vector<FitRow> fit_power_laws(const std::vector<Row>& rows) {
+  std::vector<FitRow> fits;
+  auto fit = [&](const std::string& sweep, const std::string& xname, auto xof) {
+    for (const char* yname : {"frame_ms", "closeups_ms"}) {
+      std::vector<double> x, y;
+      for (const Row& r : rows)
+        if (r.sweep == sweep) {
+          x.push_back(xof(r));
+          y.push_back(std::string(yname) == "frame_ms" ? r.t.frame_ms : r.t.closeups_ms);
+        }
+      fits.push_back({sweep, xname, yname, power_fit(x, y)});
+    }
+  };
+  fit("table1", "closeups", [](const Row& r) { return double(r.closeups); });
+  fit("count_fixed_r", "closeups", [](const Row& r) { return double(r.closeups); });
+  fit("image_size", "image_px", [](const Row& r) { return double(r.image); });
+  fit("volume_size", "ct_voxels", [](const Row& r) { return double(r.ct_voxels); });
+  std::printf("\npower-law fits t = a x^b (least squares on log-log)\n");
+  for (const FitRow& f : fits)
+    std::printf("  %-14s %-12s against %-10s exponent b = %6.3f (a = %.4g)\n", f.sweep.c_str(), f.y.c_str(),
+                f.x.c_str(), f.f.b, f.f.a);
+  return fits;
+}
+
+// The rows and fits as CSV in `out`, then their plot (bench/plot_table1.py).
+void write_table1(const std::string& out, const std::vector<Row>& rows, const std::vector<FitRow>& fits) {
+  fs::create_directories(out);
+  const std::string csv = (fs::path(out) / "table1.csv").string();
+  const std::string fcsv = (fs::path(out) / "table1_fits.csv").string();
+  {
+    CsvWriter w(csv, kHeader);
+    for (const Row& r : rows) w.row(cells(r));
+    CsvWriter wf(fcsv, "sweep,x,y,exponent,prefactor");
+    for (const FitRow& f : fits) wf.row({f.sweep, f.x, f.y, fmt(f.f.b), fmt(f.f.a)});
+  }  // written (renamed into place) here, before the plot reads them
+  const std::string script = std::string(CLOSEUP_SOURCE_DIR) + "/bench/plot_table1.py";
+  const std::string cmd = "/usr/bin/python3 '" + script + "' '" + out + "'";
+  if (std::system(cmd.c_str()) != 0) throw Error("plotting failed: " + cmd);
+  std::printf("\nwrote %s, %s and table1.png\n", csv.c_str(), fcsv.c_str());
+}
+
 }  // namespace
 
 int bench_table1(const Options& opt) {
@@ -326,47 +375,8 @@ int bench_table1(const Options& opt) {
                 w.t.closeups_ms);
   }
 
-  // Power-law fits.
-  struct FitRow {
-    std::string sweep, x, y;
-    Fit f;
-  };
-  std::vector<FitRow> fits;
-  auto fit = [&](const std::string& sweep, const std::string& xname, auto xof) {
-    for (const char* yname : {"frame_ms", "closeups_ms"}) {
-      std::vector<double> x, y;
-      for (const Row& r : rows)
-        if (r.sweep == sweep) {
-          x.push_back(xof(r));
-          y.push_back(std::string(yname) == "frame_ms" ? r.t.frame_ms : r.t.closeups_ms);
-        }
-      fits.push_back({sweep, xname, yname, power_fit(x, y)});
-    }
-  };
-  fit("table1", "closeups", [](const Row& r) { return double(r.closeups); });
-  fit("count_fixed_r", "closeups", [](const Row& r) { return double(r.closeups); });
-  fit("image_size", "image_px", [](const Row& r) { return double(r.image); });
-  fit("volume_size", "ct_voxels", [](const Row& r) { return double(r.ct_voxels); });
-  std::printf("\npower-law fits t = a x^b (least squares on log-log)\n");
-  for (const FitRow& f : fits)
-    std::printf("  %-14s %-12s against %-10s exponent b = %6.3f (a = %.4g)\n", f.sweep.c_str(), f.y.c_str(),
-                f.x.c_str(), f.f.b, f.f.a);
-
-  if (!opt.out.empty()) {
-    fs::create_directories(opt.out);
-    const std::string csv = (fs::path(opt.out) / "table1.csv").string();
-    const std::string fcsv = (fs::path(opt.out) / "table1_fits.csv").string();
-    {
-      CsvWriter w(csv, kHeader);
-      for (const Row& r : rows) w.row(cells(r));
-      CsvWriter wf(fcsv, "sweep,x,y,exponent,prefactor");
-      for (const FitRow& f : fits) wf.row({f.sweep, f.x, f.y, fmt(f.f.b), fmt(f.f.a)});
-    }  // written (renamed into place) here, before the plot reads them
-    const std::string script = std::string(CLOSEUP_SOURCE_DIR) + "/bench/plot_table1.py";
-    const std::string cmd = "/usr/bin/python3 '" + script + "' '" + opt.out + "'";
-    if (std::system(cmd.c_str()) != 0) throw Error("plotting failed: " + cmd);
-    std::printf("\nwrote %s, %s and table1.png\n", csv.c_str(), fcsv.c_str());
-  }
+  const std::vector<FitRow> fits = fit_power_laws(rows);
+  if (!opt.out.empty()) write_table1(opt.out, rows, fits);
   return 0;
 }
 

@@ -12,7 +12,8 @@ set(CLOSEUP_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=u
 # what the readers need (the io layer and the session's scene files), so a half-finished
 # renderer or CLI file never stops the fuzzers from building. A source that
 # does not exist yet is left out, and so is every target that needs it.
-set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/dicom/data_set io/dicom/pixel_data
+set(CLOSEUP_FUZZ_IO_SOURCES core/error core/volume io/volume_io io/nrrd_io io/nrrd_teem_guards io/nrrd_teem_messages
+    io/dicom/data_set io/dicom/pixel_data
     io/dicom/codestream io/dicom/series io/suv io/transform_io io/nifti_io io/file_io)
 set(CLOSEUP_FUZZ_SESSION_SOURCES scene/session scene/scene scene/camera scene/transfer_function scene/window_preset)
 set(io_sources "")

@@ -2,7 +2,7 @@
 # (closeup_layer, top-level CMakeLists.txt, makes a wrong-way include fail):
 #
 #   core     error type, the Volume
-#   io       loaders and writers: NIfTI, NRRD, DICOM, transforms, images, SUV
+#   io       loaders and writers: NIfTI, NRRD, DICOM, transforms, images, GIF, SUV
 #   scene    scene, session file, cameras, closeup geometry, display defaults, TFs
 #   analysis quantitation (SUVmax, SUVpeak, MTV, TLG), hotspots, reports
 #   gpu      OpenCL runtime, device volumes, parameter layout, the passes
@@ -22,10 +22,12 @@ find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
 find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
 find_library(TEEM_LIBRARY teem REQUIRED)
-add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/dicom/data_set.cpp io/dicom/pixel_data.cpp
-            io/dicom/codestream.cpp io/dicom/series.cpp io/volume_io.cpp io/transform_io.cpp io/image_io.cpp io/suv.cpp io/file_io.cpp)
+find_package(GIF REQUIRED)  # the cine's GIF writer
+add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/nrrd_teem_guards.cpp io/nrrd_teem_messages.cpp io/dicom/data_set.cpp io/dicom/pixel_data.cpp
+            io/dicom/codestream.cpp io/dicom/series.cpp io/volume_io.cpp io/transform_io.cpp io/image_io.cpp io/suv.cpp io/file_io.cpp
+            io/gif_writer.cpp)
 target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti PkgConfig::OIIO
-                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB)
+                      ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB GIF::GIF)
 target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 closeup_layer(closeup_io host/io)
 
@@ -35,14 +37,13 @@ target_link_libraries(closeup_scene PUBLIC closeup_core closeup_kernel_shared PR
 closeup_layer(closeup_scene host/scene)
 
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-# The cine's writers: MP4 (H.264) through FFmpeg's libraries, GIF through giflib.
+# The cine's MP4 writer (H.264) through FFmpeg's libraries.
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
-find_package(GIF REQUIRED)
 add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cpp analysis/closeup_table.cpp
             analysis/hotspots.cpp analysis/study_identifiers.cpp analysis/report_pdf.cpp
-            analysis/secondary_capture.cpp analysis/animation.cpp analysis/gif_writer.cpp analysis/mp4_writer.cpp)
+            analysis/secondary_capture.cpp analysis/animation.cpp analysis/mp4_writer.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
-                      PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV GIF::GIF
+                      PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)

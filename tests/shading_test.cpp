@@ -39,19 +39,6 @@ PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const
   return {pass.read_ids(), pass.read_rgba()};
 }
 
-Closeup closeup_3d(Style3D style, glm::dvec3 center, double size_mm, double radius_px, glm::dvec2 center_px,
-                   glm::dvec4 rotation = glm::dvec4(1, 0, 0, 0)) {
-  Closeup c;
-  c.kind = CloseupKind::Volume3D;
-  c.style3d = style;
-  c.center_mm = center;
-  c.size_mm = size_mm;
-  c.radius_px = radius_px;
-  c.center_px = center_px;
-  c.rotation = rotation;
-  return c;
-}
-
 // Pixels of closeup 0 whose colour differs from the reference by more than
 // 1/255 (colour distance), of all its pixels.
 struct Diff {
@@ -119,9 +106,7 @@ TEST(Shading, ShadedStylesMatchTheReference) {
     if (variant >= 1) shown[0].shading = variant == 1 ? strong : modulated;
     if (variant == 2) shown[1].shading = strong;
     for (Style3D style : {Style3D::Dvr, Style3D::Fusion, Style3D::PetModulatedCt, Style3D::Ghosting}) {
-      Closeup c = closeup_3d(style, glm::dvec3(rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-3, 3)),
-                             30 + 10 * rng.uniform(), 20, glm::dvec2(24, 24),
-                             glm::normalize(glm::dvec4(1, rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))));
+      Closeup c = closeup_3d({.style = style, .center_mm = glm::dvec3(rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-3, 3)), .size_mm = 30 + 10 * rng.uniform(), .center_px = glm::dvec2(24, 24), .radius_px = 20, .rotation = glm::normalize(glm::dvec4(1, rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)))});
       if (variant == 2) c.ghosting.falloff_mm = 8.0;
       if (variant == 1) c.ghosting.kappa = 0.7;
       const std::vector<int> set = style == Style3D::Dvr ? std::vector<int>{0} : std::vector<int>{0, 1};
@@ -152,8 +137,7 @@ TEST(Shading, ShadingOffReproducesTheUnshadedImage) {
   off[0].shading = none;
   off[1].shading = none;
   for (Style3D style : {Style3D::Dvr, Style3D::Fusion, Style3D::PetModulatedCt}) {
-    const Closeup c = closeup_3d(style, glm::dvec3(1, 0, -1), 36, 20, glm::dvec2(24, 24),
-                                 glm::normalize(glm::dvec4(1, 0.3, -0.2, 0.1)));
+    const Closeup c = closeup_3d({.style = style, .center_mm = glm::dvec3(1, 0, -1), .size_mm = 36, .center_px = glm::dvec2(24, 24), .radius_px = 20, .rotation = glm::normalize(glm::dvec4(1, 0.3, -0.2, 0.1))});
     const std::vector<int> set = style == Style3D::Dvr ? std::vector<int>{0} : std::vector<int>{0, 1};
     std::vector<const Volume*> vols = {&p.ct};
     std::vector<const ShownVolume*> sh = {&off[0]};
@@ -200,7 +184,7 @@ TEST(Shading, ALinearRampIsLitByTheBlinnPhongFactorOfItsGradient) {
   shaded.shading = sp;
   plain.shading = ShadingParams{};  // off
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, 0.2, 0.4, -0.1));
-  const Closeup cu = closeup_3d(Style3D::Dvr, glm::dvec3(0.5, -0.5, 0.3), 18, 14, glm::dvec2(16, 16), q);
+  const Closeup cu = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.5, -0.5, 0.3), .size_mm = 18, .center_px = glm::dvec2(16, 16), .radius_px = 14, .rotation = q});
   // The camera's forward: the quaternion's -Z column (docs/design.md "3D closeup").
   const double w = q.x, x = q.y, y = q.z, z = q.w;
   const glm::dvec3 forward = -glm::dvec3(2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
@@ -243,7 +227,7 @@ TEST(Shading, ABallIsBrightAtItsCentreAndDarkTowardsItsSilhouette) {
   diffuse.diffuse = 1;
   diffuse.specular = 0;
   s.shading = diffuse;
-  const Closeup c = closeup_3d(Style3D::Dvr, glm::dvec3(0.0), 28, 14, glm::dvec2(16, 16));  // 1 mm per px
+  const Closeup c = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.0), .size_mm = 28, .center_px = glm::dvec2(16, 16), .radius_px = 14});  // 1 mm per px
   for (int packet : kPacketWidths) {
     SCOPED_TRACE("packet " + std::to_string(packet));
     const PassOutput r = run_pass(cl, {&vol}, {s}, {c}, {{0}}, 32, 32, 0.25, packet);
@@ -286,8 +270,7 @@ TEST(Shading, AUniformBlockIsLitAsFacingWithoutNaN) {
   sp.specular = 0.8;  // must not show: there is no normal
   sp.gradient_scale = 0;
   s.shading = sp;
-  const Closeup c = closeup_3d(Style3D::Dvr, glm::dvec3(0.0), 30, 15, glm::dvec2(16, 16),
-                               glm::normalize(glm::dvec4(1, 0.4, 0.1, -0.3)));
+  const Closeup c = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.0), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = glm::normalize(glm::dvec4(1, 0.4, 0.1, -0.3))});
   for (int packet : kPacketWidths) {
     SCOPED_TRACE("packet " + std::to_string(packet));
     const PassOutput r = run_pass(cl, {&vol}, {s}, {c}, {{0}}, 32, 32, 0.25, packet);
@@ -352,7 +335,7 @@ TEST(Ghosting, TheFocusShowsThroughTheShellWhoseRimStays) {
   ClContext& cl = test_context();
   const ShellScene sc;
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, 0.2, -0.1, 0.15));
-  const Closeup ghost = closeup_3d(Style3D::Ghosting, glm::dvec3(0.0), 30, 15, glm::dvec2(16, 16), q);  // 1 mm per px
+  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting, .center_mm = glm::dvec3(0.0), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = q});  // 1 mm per px
   Closeup fusion = ghost;
   fusion.style3d = Style3D::Fusion;
   for (int packet : kPacketWidths) {
@@ -401,7 +384,7 @@ TEST(Ghosting, TheImageDoesNotDependOnTheStep) {
   ClContext& cl = test_context();
   const ShellScene sc;
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, -0.3, 0.25, 0.1));
-  const Closeup ghost = closeup_3d(Style3D::Ghosting, glm::dvec3(0.5, 0, -0.5), 30, 15, glm::dvec2(16, 16), q);
+  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting, .center_mm = glm::dvec3(0.5, 0, -0.5), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = q});
   struct StepDiff {
     double worst = 0, mean = 0;
   };

@@ -25,6 +25,7 @@
 #include "tests/reference/closeup_reference.h"
 #include "tests/reference/overview_reference.h"
 #include "tests/test_device.h"
+#include "tests/test_scenes.h"
 
 namespace closeup {
 namespace {
@@ -264,18 +265,8 @@ ShownVolume shown_for(const Volume& v, Modality m, glm::dvec2 window, std::vecto
   return s;
 }
 
-Closeup closeup_3d(Style3D style, glm::dvec3 center_mm, double size_mm, glm::dvec2 center_px, double radius_px) {
-  Closeup c;
-  c.kind = CloseupKind::Volume3D;
-  c.style3d = style;
-  c.center_mm = center_mm;
-  c.size_mm = size_mm;
-  c.center_px = center_px;
-  c.radius_px = radius_px;
-  c.rotation = glm::dvec4(0.9, 0.2, -0.3, 0.1);
-  c.iso_value = 500;
-  return c;
-}
+// The stress closeups' camera: an oblique turn, so no ray runs along a grid axis.
+const glm::dvec4 kTurned(0.9, 0.2, -0.3, 0.1);
 
 const glm::dvec3 kBackground(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
 
@@ -287,7 +278,7 @@ TEST(Stress, CloseupDomainEntirelyOutsideTheData) {
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, vol.max_value()});
   std::vector<Closeup> cs;
   for (Style3D st : {Style3D::Mip, Style3D::Dvr, Style3D::Iso})
-    cs.push_back(closeup_3d(st, {500, -400, 300}, 20, glm::dvec2(10 + 20 * cs.size(), 10), 9));
+    cs.push_back(closeup_3d({.style = st, .center_mm = {500, -400, 300}, .size_mm = 20, .center_px = glm::dvec2(10 + 20 * cs.size(), 10), .radius_px = 9, .rotation = kTurned, .iso_value = 500}));
   Closeup c2;
   c2.kind = CloseupKind::Slice2D;
   c2.style2d = Style2D::Mip;
@@ -324,7 +315,7 @@ TEST(Stress, CloseupDomainEntirelyOutsideTheData) {
 TEST(Stress, CloseupLargerThanTheImage) {
   const Volume vol = blob_volume({16, 16, 16}, glm::dmat4(1.0), 9);
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, vol.max_value()});
-  const std::vector<Closeup> cs = {closeup_3d(Style3D::Mip, {7.5, 7.5, 7.5}, 24, {20, 16}, 120)};
+  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Mip, .center_mm = {7.5, 7.5, 7.5}, .size_mm = 24, .center_px = glm::dvec2{20, 16}, .radius_px = 120, .rotation = kTurned, .iso_value = 500})};
   for (int packet : kPacketWidths) {
     const CloseupRender r = render_closeups(cs, vol, shown, 40, 32, packet);
     double worst = 0;
@@ -357,7 +348,7 @@ TEST(Stress, OpacityOneInOneSampleAndUnsortedTransferFunctions) {
     EXPECT_NEAR(a.entries[i].w, b.entries[i].w, 1e-6) << i;
   }
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, 1000}, sorted);
-  const std::vector<Closeup> cs = {closeup_3d(Style3D::Dvr, {0, 0, 0}, 14, {16, 16}, 15)};
+  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Dvr, .center_mm = {0, 0, 0}, .size_mm = 14, .center_px = glm::dvec2{16, 16}, .radius_px = 15, .rotation = kTurned, .iso_value = 500})};
   for (int packet : kPacketWidths) {
     const CloseupRender r = render_closeups(cs, vol, shown, 32, 32, packet);
     int inside = 0;

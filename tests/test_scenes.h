@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,34 @@
 #include "host/scene/transfer_function.h"
 
 namespace closeup {
+
+// A 3D closeup as the kernel suites build it: the fields they set, each
+// at Closeup's own default unless named (C++20 designated initialisers:
+// closeup_3d({.style = Style3D::Dvr, .center_mm = c, .size_mm = 30})).
+struct Closeup3d {
+  Style3D style = Style3D::Mip;
+  glm::dvec3 center_mm{0.0};
+  double size_mm = 0.0;
+  std::optional<glm::dvec2> center_px;  // none: where the layout puts it
+  std::optional<double> radius_px;
+  glm::dvec4 rotation{1, 0, 0, 0};
+  std::vector<std::string> volumes;  // none: the scene's volumes
+  std::optional<double> iso_value;
+};
+
+inline Closeup closeup_3d(const Closeup3d& s) {
+  Closeup c;
+  c.kind = CloseupKind::Volume3D;
+  c.style3d = s.style;
+  c.center_mm = s.center_mm;
+  c.size_mm = s.size_mm;
+  c.center_px = s.center_px;
+  c.radius_px = s.radius_px;
+  c.rotation = s.rotation;
+  c.volumes = s.volumes;
+  c.iso_value = s.iso_value;
+  return c;
+}
 
 // The analytic patient of host/phantom/test_volumes.h on a CT-like and a
 // PET-like grid, turned and offset against each other, with the CT shown

@@ -117,7 +117,9 @@ std::string event(const std::string& type, glm::dvec2 p, const std::string& extr
 }
 
 TEST(ViewerE2e, ReplayScreenshotMatchesRenderOfTheSavedSession) {
-  if (!on_path("Xvfb")) GTEST_SKIP() << "Xvfb is not installed (apt-get install xvfb): no X server to open the viewer on";
+  // No X server is a failure, never a skip (the rule of tests/test_device.h):
+  // CI must not pass without opening the viewer.
+  ASSERT_TRUE(on_path("Xvfb")) << "Xvfb is not installed (apt-get install xvfb): no X server to open the viewer on";
   const fs::path dir = fs::temp_directory_path() / ("viewer_e2e_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const Phantom ph = make_phantom(0.25);

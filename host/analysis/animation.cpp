@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cctype>
 
-#include "host/analysis/gif_writer.h"
+#include "host/io/gif_writer.h"
 #include "host/analysis/mp4_writer.h"
 #include "host/core/error.h"
 

@@ -1,6 +1,6 @@
 // The cine's output file, chosen by its extension: an MP4 (H.264, for
 // presentation software; host/analysis/mp4_writer.h) or an animated GIF with
-// one shared palette (host/analysis/gif_writer.h). Full frames either way,
+// one shared palette (host/io/gif_writer.h). Full frames either way,
 // so nothing of a closeup's earlier position stays behind; written to a
 // temporary and renamed.
 #pragma once

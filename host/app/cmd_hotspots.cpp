@@ -51,15 +51,14 @@ std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene
   return out;
 }
 
-}  // namespace
+const std::vector<std::string> kValued = {"volume", "reference", "transform", "suv",  "pet",  "threshold", "liver",
+                                          "merge-mm", "mtv-threshold", "csv", "out", "size", "device", "packet"};
 
-int cmd_hotspots(int argc, char** argv) {
-  CliArgs a(argc, argv, 2,
-            {"volume", "reference", "transform", "suv", "pet", "threshold", "liver", "merge-mm", "mtv-threshold", "csv", "out",
-             "size", "device", "packet"},
-            {"verbose"}, {"volume", "transform"});
-  Scene scene;
-  // The PET is the reference when none is given.
+// The command's arguments, with the PET as the overview's reference when
+// neither a session nor --reference names one (--pet, else the --volume
+// whose name says PET, PT or SUV).
+CliArgs hotspot_arguments(int argc, char** argv) {
+  const CliArgs a(argc, argv, 2, kValued, {"verbose"}, {"volume", "transform"});
   std::vector<std::string> args(argv, argv + argc);
   if (a.positional().empty() && !a.has("reference")) {
     std::string ref = a.get("pet").value_or("");
@@ -77,20 +76,10 @@ int cmd_hotspots(int argc, char** argv) {
   }
   std::vector<char*> ptrs;
   for (std::string& s : args) ptrs.push_back(s.data());
-  const CliArgs b(int(ptrs.size()), ptrs.data(), 2,
-                  {"volume", "reference", "transform", "suv", "pet", "threshold", "liver", "merge-mm", "mtv-threshold",
-                   "csv", "out", "size", "device", "packet"},
-                  {"verbose"}, {"volume", "transform"});
-  scene = scene_from_arguments(b, "hotspots");
+  return CliArgs(int(ptrs.size()), ptrs.data(), 2, kValued, {"verbose"}, {"volume", "transform"});
+}
 
-  std::string pet = b.get("pet").value_or("");
-  if (pet.empty())
-    for (const VolumeStyle& v : scene.volumes)
-      if (v.modality == Modality::PT && pet.empty()) pet = v.name;
-  const VolumeStyle* pst = find_volume(scene, pet);
-  if (pet.empty() || !pst) throw Error(pet.empty() ? "hotspots: the scene has no PET volume (give --pet NAME)"
-                                                   : "--pet '" + pet + "' names no volume");
-
+HotspotOptions hotspot_options(const CliArgs& b) {
   HotspotOptions o;
   if (auto t = b.get("threshold")) {
     if (*t == "percist")
@@ -106,6 +95,45 @@ int cmd_hotspots(int argc, char** argv) {
     o.merge_mm = *m;
   }
   if (auto s = b.get("mtv-threshold")) o.mtv = parse_mtv_threshold(*s, "--mtv-threshold");
+  return o;
+}
+
+// The session of --out: one closeup per candidate, laid out by the frame's
+// layout pass (it needs the overview's silhouette).
+void write_hotspot_session(const CliArgs& b, const Scene& scene, const HotspotResult& r, const std::string& pet,
+                           const std::string& out) {
+  Scene s = scene;
+  s.closeups = hotspot_closeups(r, scene, pet);
+  if (auto size = b.size("size")) {
+    if (size->x <= 0 || size->y <= 0) throw Error("--size '" + *b.get("size") + "' must be at least 1x1");
+    s.image.width = size->x;
+    s.image.height = size->y;
+  }
+  ClContext cl(cl_options(b));
+  check_frame_fits(cl.info(), s.image.width, s.image.height);
+  const SceneVolumes all = load_scene_volumes(s);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(s, all);
+  s.closeups = f.closeups;
+  save_session(s, out);
+  std::printf("wrote %s (%zu closeups; render it with closeup render %s --out IMAGE)\n", out.c_str(),
+              s.closeups.size(), out.c_str());
+}
+
+}  // namespace
+
+int cmd_hotspots(int argc, char** argv) {
+  const CliArgs b = hotspot_arguments(argc, argv);
+  const Scene scene = scene_from_arguments(b, "hotspots");
+
+  std::string pet = b.get("pet").value_or("");
+  if (pet.empty())
+    for (const VolumeStyle& v : scene.volumes)
+      if (v.modality == Modality::PT && pet.empty()) pet = v.name;
+  const VolumeStyle* pst = find_volume(scene, pet);
+  if (pet.empty() || !pst) throw Error(pet.empty() ? "hotspots: the scene has no PET volume (give --pet NAME)"
+                                                   : "--pet '" + pet + "' names no volume");
+  const HotspotOptions o = hotspot_options(b);
 
   // Load the PET (alone: the CT is only named in the session written).
   Scene pet_only = scene;
@@ -145,25 +173,7 @@ int cmd_hotspots(int argc, char** argv) {
     write_file_atomic(*csv, hotspots_csv(r));
     std::printf("wrote %s\n", csv->c_str());
   }
-  if (auto out = b.get("out")) {
-    Scene s = scene;
-    s.closeups = hotspot_closeups(r, scene, pet);
-    if (auto v = b.size("size")) {
-      if (v->x <= 0 || v->y <= 0) throw Error("--size '" + *b.get("size") + "' must be at least 1x1");
-      s.image.width = v->x;
-      s.image.height = v->y;
-    }
-    // Laid out by the frame's layout pass (it needs the overview's silhouette).
-    ClContext cl(cl_options(b));
-    check_frame_fits(cl.info(), s.image.width, s.image.height);
-    const SceneVolumes all = load_scene_volumes(s);
-    FrameRenderer fr(cl);
-    const Frame f = fr.render(s, all);
-    s.closeups = f.closeups;
-    save_session(s, *out);
-    std::printf("wrote %s (%zu closeups; render it with closeup render %s --out IMAGE)\n", out->c_str(),
-                s.closeups.size(), out->c_str());
-  }
+  if (auto out = b.get("out")) write_hotspot_session(b, scene, r, pet, *out);
   return 0;
 }
 

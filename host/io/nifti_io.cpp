@@ -1,3 +1,19 @@
+// The NIfTI reader and writer. Why the header is parsed here rather than by
+// niftilib's nifti_image_read (over znzlib): nifti_image_read takes a file
+// name, while the fuzzer reads from memory; it allocates what dim[] claims
+// before it knows the data is there (a lying header or a gzip bomb makes it
+// allocate gigabytes); it reports failures on stderr and returns NULL without
+// a reason; and it accepts headers this loader refuses (non-finite pixdim or
+// affines). niftilib still supplies the header structs, the byte swapping
+// and the quaternion maths.
+//
+// Why MemoryInput inflates gzip itself rather than through file_io's
+// inflate_bounded: files are read through zlib's gzread, which ends the data
+// where a gzip stream is cut short and ignores trailing bytes that are not
+// another member. MemoryInput reads bytes in memory the same way, so the
+// same bytes fail with the same message from a file and from memory
+// (tests/nifti_io_test.cpp checks this); inflate_bounded refuses both and
+// inflates the whole stream before the header can be checked against it.
 #include "host/io/nifti_io.h"
 
 #include <nifti2_io.h>
@@ -42,10 +58,6 @@ static_assert(sizeof(nifti_2_header) == kNifti2HeaderSize, "niftilib's NIfTI-2 h
 void silence_niftilib() {
   static std::once_flag once;
   std::call_once(once, [] { nifti_set_debug_level(0); });
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& why) {
-  throw Error(path + ": " + why);
 }
 
 std::string errno_text() { return std::error_code(errno, std::generic_category()).message(); }
@@ -131,7 +143,7 @@ class FileInput final : public Input {
     f_ = gzdopen(fd_, "rb");
     if (!f_) {
       ::close(fd_);
-      fail(path, "cannot open: " + errno_text());
+      fail(ErrorKind::File, path, "cannot open: " + errno_text());
     }
     gzbuffer(f_, 1 << 17);
   }
@@ -149,8 +161,8 @@ class FileInput final : public Input {
       // anything else is corruption (or an I/O error).
       int code = Z_OK;
       if (r <= 0) gzerror(f_, &code);
-      if (code == Z_ERRNO) fail(path_, "read error: " + errno_text());
-      if (code != Z_OK && code != Z_BUF_ERROR) fail(path_, "corrupt gzip data: " + message());
+      if (code == Z_ERRNO) fail(ErrorKind::File, path_, "read error: " + errno_text());
+      if (code != Z_OK && code != Z_BUF_ERROR) fail(ErrorKind::Format, path_, "corrupt gzip data: " + message());
       if (r <= 0) break;
       got += size_t(r);
     }
@@ -183,7 +195,7 @@ class MemoryInput final : public Input {
   MemoryInput(std::string_view bytes, const std::string& source) : in_(bytes), source_(source) {
     gz_ = bytes.size() >= 2 && uint8_t(bytes[0]) == 0x1f && uint8_t(bytes[1]) == 0x8b;
     if (gz_) {
-      if (inflateInit2(&zs_, 15 + 16) != Z_OK) fail(source, "cannot start zlib");
+      if (inflateInit2(&zs_, 15 + 16) != Z_OK) fail(ErrorKind::Format, source, "cannot start zlib");
       zs_.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in_.data()));
       zs_.avail_in = unsigned(std::min(in_.size(), kIoChunk));
     }
@@ -221,7 +233,7 @@ class MemoryInput final : public Input {
       } else if (rc == Z_BUF_ERROR) {
         ended_ = true;  // no progress with room to write: the stream is cut short
       } else if (rc != Z_OK) {
-        fail(source_, std::string("corrupt gzip data: ") + (zs_.msg ? zs_.msg : "inflate failed"));
+        fail(ErrorKind::Format, source_, std::string("corrupt gzip data: ") + (zs_.msg ? zs_.msg : "inflate failed"));
       }
     }
     return got;
@@ -246,8 +258,8 @@ Header read_header(Input& f, const std::string& path) {
   unsigned char buf[kNifti2HeaderSize];
   size_t got = read_some(f, buf, 4);
   if (got < 4)
-    fail(path, "truncated header: the file holds " + std::to_string(got) +
-                   " bytes, a NIfTI header needs 348");
+    fail(ErrorKind::Format, path,
+         "truncated header: the file holds " + std::to_string(got) + " bytes, a NIfTI header needs 348");
   int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, buf, 4);
   Header h;
@@ -258,14 +270,15 @@ Header read_header(Input& f, const std::string& path) {
     h.version = 2;
     h.header_size = kNifti2HeaderSize;
   } else {
-    fail(path, "not a NIfTI file: sizeof_hdr (offset 0) is " + std::to_string(sizeof_hdr) +
-                   ", expected 348 or 540");
+    fail(ErrorKind::Format, path,
+         "not a NIfTI file: sizeof_hdr (offset 0) is " + std::to_string(sizeof_hdr) + ", expected 348 or 540");
   }
   h.swapped = sizeof_hdr != h.header_size;
   got += read_some(f, buf + 4, size_t(h.header_size - 4));
   if (got < size_t(h.header_size))
-    fail(path, "truncated header: the file holds " + std::to_string(got) + " bytes, a NIfTI-" +
-                   std::to_string(h.version) + " header needs " + std::to_string(h.header_size));
+    fail(ErrorKind::Format, path,
+         "truncated header: the file holds " + std::to_string(got) + " bytes, a NIfTI-" + std::to_string(h.version) +
+             " header needs " + std::to_string(h.header_size));
 
   if (h.version == 1) {
     nifti_1_header n1;
@@ -273,9 +286,9 @@ Header read_header(Input& f, const std::string& path) {
     if (h.swapped) nifti_swap_as_nifti1(&n1);
     const char* m = n1.magic;
     if (std::memcmp(m, "ni1\0", 4) == 0)
-      fail(path, "a NIfTI-1 .hdr/.img pair (magic 'ni1') is not supported; convert it to .nii");
+      fail(ErrorKind::Format, path, "a NIfTI-1 .hdr/.img pair (magic 'ni1') is not supported; convert it to .nii");
     if (std::memcmp(m, "n+1\0", 4) != 0)
-      fail(path, "not a NIfTI file: magic (offset 344) is not 'n+1'");
+      fail(ErrorKind::Format, path, "not a NIfTI file: magic (offset 344) is not 'n+1'");
     copy_common(n1, h);
   } else {
     nifti_2_header n2;
@@ -283,12 +296,12 @@ Header read_header(Input& f, const std::string& path) {
     if (h.swapped) nifti_swap_as_nifti2(&n2);
     const char* m = n2.magic;
     if (std::memcmp(m, "ni2\0", 4) == 0)
-      fail(path, "a NIfTI-2 .hdr/.img pair (magic 'ni2') is not supported; convert it to .nii");
+      fail(ErrorKind::Format, path, "a NIfTI-2 .hdr/.img pair (magic 'ni2') is not supported; convert it to .nii");
     if (std::memcmp(m, "n+2\0", 4) != 0)
-      fail(path, "not a NIfTI file: magic (offset 4) is not 'n+2'");
+      fail(ErrorKind::Format, path, "not a NIfTI file: magic (offset 4) is not 'n+2'");
     // The "\r\n\032\n" tail catches text-mode transfers that rewrote line ends.
     if (std::memcmp(m + 4, "\r\n\032\n", 4) != 0)
-      fail(path, "not a NIfTI file: magic (offset 4) is damaged (text-mode transfer?)");
+      fail(ErrorKind::Format, path, "not a NIfTI file: magic (offset 4) is damaged (text-mode transfer?)");
     copy_common(n2, h);
   }
   return h;
@@ -320,9 +333,9 @@ double spatial_unit_to_mm(int xyzt_units) {
 void check_spacing(const Header& h, const std::string& path) {
   for (int i = 1; i <= 3; ++i) {
     const double d = h.pixdim[i];
-    if (!std::isfinite(d)) fail(path, "pixdim[" + std::to_string(i) + "] is not finite");
+    if (!std::isfinite(d)) fail(ErrorKind::Format, path, "pixdim[" + std::to_string(i) + "] is not finite");
     if (!(d > 0))
-      fail(path, "pixdim[" + std::to_string(i) + "] is " + num(d) + ": voxel spacing must be > 0");
+      fail(ErrorKind::Format, path, "pixdim[" + std::to_string(i) + "] is " + num(d) + ": voxel spacing must be > 0");
   }
 }
 
@@ -347,7 +360,7 @@ glm::dmat4 header_affine(const Header& h, const std::string& path) {
     glm::dmat4 a(1.0);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) {
-        if (!std::isfinite(h.srow[r][c])) fail(path, "sform (srow_x/y/z) is not finite");
+        if (!std::isfinite(h.srow[r][c])) fail(ErrorKind::Format, path, "sform (srow_x/y/z) is not finite");
         a[c][r] = h.srow[r][c];
       }
     return a;
@@ -357,7 +370,7 @@ glm::dmat4 header_affine(const Header& h, const std::string& path) {
     const double q[6] = {h.quatern_b,  h.quatern_c,  h.quatern_d,
                          h.qoffset[0], h.qoffset[1], h.qoffset[2]};
     for (double x : q)
-      if (!std::isfinite(x)) fail(path, "qform (quatern_b/c/d, qoffset_x/y/z) is not finite");
+      if (!std::isfinite(x)) fail(ErrorKind::Format, path, "qform (quatern_b/c/d, qoffset_x/y/z) is not finite");
     const double bcd2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
     if (bcd2 > 1.0 + 1e-4)
       warn(path + ": qform quaternion has b^2+c^2+d^2 = " + num(bcd2) + " > 1; normalised");
@@ -389,8 +402,9 @@ std::vector<T> read_values(Input& f, size_t count, bool size_checked, const std:
     const size_t got = read_some(f, v.data() + have, want);
     if (got < want) {
       const size_t total = have * sizeof(T) + got;
-      fail(path, "truncated data: " + std::to_string(total) + " of " +
-                     std::to_string(count * sizeof(T)) + " data bytes present");
+      fail(ErrorKind::Format, path,
+           "truncated data: " + std::to_string(total) + " of " + std::to_string(count * sizeof(T)) +
+               " data bytes present");
     }
     have = target;
   }
@@ -458,11 +472,11 @@ bool ends_with_gz(const std::string& path) {
 // half-written file there.
 void write_file(const std::string& path, const std::vector<unsigned char>& header, const void* data,
                 size_t data_bytes) {
-  if (fs::path(path).filename().empty()) fail(path, "cannot write: not a file name");
+  if (fs::path(path).filename().empty()) fail(ErrorKind::File, path, "cannot write: not a file name");
   AtomicPath out(path);
   // "T" writes a plain file through the same gz calls.
   gzFile f = gzopen(out.temp().c_str(), ends_with_gz(path) ? "wb6" : "wbT");
-  if (!f) fail(path, "cannot create temporary file " + out.temp() + ": " + errno_text());
+  if (!f) fail(ErrorKind::File, path, "cannot create temporary file " + out.temp() + ": " + errno_text());
   auto put = [&](const void* p, size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
     for (size_t done = 0; done < n;) {
@@ -474,7 +488,7 @@ void write_file(const std::string& path, const std::vector<unsigned char>& heade
   };
   const bool ok = put(header.data(), header.size()) && put(data, data_bytes);
   const int rc = gzclose(f);
-  if (!ok || rc != Z_OK) fail(path, "write failed: " + errno_text());
+  if (!ok || rc != Z_OK) fail(ErrorKind::File, path, "write failed: " + errno_text());
   out.commit();
 }
 
@@ -568,57 +582,101 @@ std::string make_tag(const Volume& v, const std::string& path) {
 namespace {
 
 // The loader on any input; `path` names it in messages.
+// The header's dimensions, each checked: 1 to 7 of them, each >= 1, the
+// first three and the rest each under 2^31 in product.
+struct Extent {
+  int64_t ndim = 0;
+  int64_t d[8] = {};
+  int64_t voxels = 1;  // d[1] * d[2] * d[3]
+  int64_t frames = 1;  // d[4] * ... * d[7]
+};
+
+Extent checked_extent(const Header& h, const std::string& path) {
+  Extent e;
+  const int64_t ndim = e.ndim = h.dim[0];
+  if (ndim < 1 || ndim > 7)
+    fail(ErrorKind::Format, path, "dim[0] (number of dimensions) is " + std::to_string(ndim) + ", expected 1..7");
+  int64_t* d = e.d;
+  for (int i = 1; i < 8; ++i) {
+    d[i] = i <= ndim ? h.dim[i] : 1;
+    if (d[i] < 1)
+      fail(ErrorKind::Format, path,
+           "dim[" + std::to_string(i) + "] is " + std::to_string(d[i]) + ": dimensions must be >= 1");
+  }
+  // 2^31 voxels is validate_geometry's limit too; checking each factor first
+  // keeps the product from overflowing.
+  constexpr int64_t kMaxVoxels = int64_t(std::numeric_limits<int32_t>::max());
+  int64_t& voxels = e.voxels;
+  for (int i = 1; i <= 3; ++i) {
+    if (d[i] > kMaxVoxels || voxels * d[i] > kMaxVoxels)
+      fail(ErrorKind::Format, path,
+           "dimensions " + std::to_string(d[1]) + "x" + std::to_string(d[2]) + "x" + std::to_string(d[3]) +
+               " overflow: more than 2^31 voxels");
+    voxels *= d[i];
+  }
+  int64_t& frames = e.frames;
+  for (int i = 4; i <= 7; ++i) {
+    if (d[i] > kMaxVoxels || frames * d[i] > kMaxVoxels)
+      fail(ErrorKind::Format, path, "dimensions 4 to 7 overflow: more than 2^31 volumes");
+    frames *= d[i];
+  }
+  return e;
+}
+
+// Bytes per voxel of a supported datatype that bitpix agrees with.
+int checked_bytes_per_voxel(const Header& h, const std::string& path) {
+  const int nbyper = bytes_per_voxel(h.datatype);
+  if (nbyper == 0) {
+    if (nifti_is_valid_datatype(h.datatype))
+      fail(ErrorKind::Format, path,
+           "unsupported datatype " + std::to_string(h.datatype) + " (" + nifti_datatype_string(h.datatype) +
+               "); expected u8, i8, i16, u16, i32, u32, f32 or f64");
+    fail(ErrorKind::Format, path, "unknown datatype " + std::to_string(h.datatype));
+  }
+  if (h.bitpix != 8 * nbyper)
+    fail(ErrorKind::Format, path,
+         "bitpix " + std::to_string(h.bitpix) + " is inconsistent with datatype " + nifti_datatype_string(h.datatype) +
+             " (expected " + std::to_string(8 * nbyper) + ")");
+
+  return nbyper;
+}
+
+// Where the data starts: a whole number of bytes after the header.
+int64_t checked_vox_offset(const Header& h, const std::string& path) {
+  const double vo = h.vox_offset;
+  if (!std::isfinite(vo) || vo < h.header_size || vo != std::floor(vo) || vo > 0x1p52)
+    fail(ErrorKind::Format, path,
+         "vox_offset " + num(vo) + " is invalid (must be a whole number >= " + std::to_string(h.header_size) + ")");
+  return int64_t(vo);
+
+}
+
+// Reads past the extensions up to vox_offset (reading, so that it works
+// for gzip too).
+void skip_to_data(Input& file, const Header& h, int64_t vox_offset, const std::string& path) {
+  int64_t pos = h.header_size;
+  unsigned char skip[4096];
+  while (pos < vox_offset) {
+    const size_t n = size_t(std::min<int64_t>(vox_offset - pos, int64_t(sizeof skip)));
+    const size_t got = read_some(file, skip, n);
+    if (got < n)
+      fail(ErrorKind::Format, path,
+           "truncated data: the file ends at byte " + std::to_string(pos + int64_t(got)) + ", before vox_offset " +
+               std::to_string(vox_offset));
+    pos += int64_t(n);
+  }
+
+}
+
 Volume load_from(Input& file, const std::string& path, const std::string& name, std::optional<Modality> modality) {
   silence_niftilib();
   const Header h = read_header(file, path);
 
   // --- validate everything before allocating anything ----------------------
-  const int64_t ndim = h.dim[0];
-  if (ndim < 1 || ndim > 7)
-    fail(path, "dim[0] (number of dimensions) is " + std::to_string(ndim) + ", expected 1..7");
-  int64_t d[8];
-  for (int i = 1; i < 8; ++i) {
-    d[i] = i <= ndim ? h.dim[i] : 1;
-    if (d[i] < 1)
-      fail(path, "dim[" + std::to_string(i) + "] is " + std::to_string(d[i]) +
-                     ": dimensions must be >= 1");
-  }
-  // 2^31 voxels is validate_geometry's limit too; checking each factor first
-  // keeps the product from overflowing.
-  constexpr int64_t kMaxVoxels = int64_t(std::numeric_limits<int32_t>::max());
-  int64_t voxels = 1;
-  for (int i = 1; i <= 3; ++i) {
-    if (d[i] > kMaxVoxels || voxels * d[i] > kMaxVoxels)
-      fail(path, "dimensions " + std::to_string(d[1]) + "x" + std::to_string(d[2]) + "x" +
-                     std::to_string(d[3]) + " overflow: more than 2^31 voxels");
-    voxels *= d[i];
-  }
-  int64_t frames = 1;
-  for (int i = 4; i <= 7; ++i) {
-    if (d[i] > kMaxVoxels || frames * d[i] > kMaxVoxels)
-      fail(path, "dimensions 4 to 7 overflow: more than 2^31 volumes");
-    frames *= d[i];
-  }
-
-  const int nbyper = bytes_per_voxel(h.datatype);
-  if (nbyper == 0) {
-    if (nifti_is_valid_datatype(h.datatype))
-      fail(path, "unsupported datatype " + std::to_string(h.datatype) + " (" +
-                     nifti_datatype_string(h.datatype) +
-                     "); expected u8, i8, i16, u16, i32, u32, f32 or f64");
-    fail(path, "unknown datatype " + std::to_string(h.datatype));
-  }
-  if (h.bitpix != 8 * nbyper)
-    fail(path, "bitpix " + std::to_string(h.bitpix) + " is inconsistent with datatype " +
-                   nifti_datatype_string(h.datatype) + " (expected " + std::to_string(8 * nbyper) +
-                   ")");
-
-  const double vo = h.vox_offset;
-  if (!std::isfinite(vo) || vo < h.header_size || vo != std::floor(vo) || vo > 0x1p52)
-    fail(path, "vox_offset " + num(vo) +
-                   " is invalid (must be a whole number >= " + std::to_string(h.header_size) + ")");
-  const int64_t vox_offset = int64_t(vo);
-
+  const Extent e = checked_extent(h, path);
+  const int64_t* d = e.d;
+  const int nbyper = checked_bytes_per_voxel(h, path);
+  const int64_t vox_offset = checked_vox_offset(h, path);
   const glm::ivec3 dims{static_cast<int>(d[1]), static_cast<int>(d[2]), static_cast<int>(d[3])};
   // The file's values and the volume's, before anything is allocated (the
   // other loaders check the same limit).
@@ -640,33 +698,22 @@ Volume load_from(Input& file, const std::string& path, const std::string& name, 
     inter = 0.0;
   }
 
-  const size_t count = size_t(voxels);
+  const size_t count = size_t(e.voxels);
   const size_t data_bytes = count * size_t(nbyper);
   // For a plain file the size is known: refuse before allocating.
   const std::optional<uint64_t> size = file.plain_size();
   const bool size_checked = size.has_value();
   if (size_checked) {
     if (*size < uint64_t(vox_offset) + data_bytes)
-      fail(path, "truncated data: the file is " + std::to_string(*size) + " bytes, vox_offset " +
-                     std::to_string(vox_offset) + " + " + std::to_string(data_bytes) +
-                     " data bytes needed");
+      fail(ErrorKind::Format, path,
+           "truncated data: the file is " + std::to_string(*size) + " bytes, vox_offset " + std::to_string(vox_offset) +
+               " + " + std::to_string(data_bytes) + " data bytes needed");
   }
-  if (frames > 1)
-    warn(path + ": " + std::to_string(ndim) + "D image with " + std::to_string(frames) +
+  if (e.frames > 1)
+    warn(path + ": " + std::to_string(e.ndim) + "D image with " + std::to_string(e.frames) +
          " volumes; using the first");
 
-  // Skip extensions up to vox_offset (reading, so it works for gzip too).
-  int64_t pos = h.header_size;
-  unsigned char skip[4096];
-  while (pos < vox_offset) {
-    const size_t n = size_t(std::min<int64_t>(vox_offset - pos, int64_t(sizeof skip)));
-    const size_t got = read_some(file, skip, n);
-    if (got < n)
-      fail(path, "truncated data: the file ends at byte " + std::to_string(pos + int64_t(got)) +
-                     ", before vox_offset " + std::to_string(vox_offset));
-    pos += int64_t(n);
-  }
-
+  skip_to_data(file, h, vox_offset, path);
   const Tag tag = parse_tag(h.descrip, path);
   const Modality m = modality ? *modality : tag.modality.value_or(Modality::Other);
   auto read = [&](auto type_tag) {
@@ -706,23 +753,23 @@ Volume load_nifti_memory(std::string_view bytes, const std::string& source, cons
 void write_nifti_raw(const std::string& path, const NiftiRawSpec& s) {
   silence_niftilib();
   if (s.version != 1 && s.version != 2)
-    fail(path, "cannot write NIfTI version " + std::to_string(s.version));
+    fail(ErrorKind::Format, path, "cannot write NIfTI version " + std::to_string(s.version));
   if (s.dims.empty() || s.dims.size() > 7)
-    fail(path, "cannot write " + std::to_string(s.dims.size()) + " dimensions (1..7)");
+    fail(ErrorKind::Format, path, "cannot write " + std::to_string(s.dims.size()) + " dimensions (1..7)");
   int nbyper = 0, swapsize = 0;
   nifti_datatype_sizes(s.datatype, &nbyper, &swapsize);
-  if (nbyper == 0) fail(path, "cannot write unknown datatype " + std::to_string(s.datatype));
+  if (nbyper == 0) fail(ErrorKind::Format, path, "cannot write unknown datatype " + std::to_string(s.datatype));
   size_t count = 1;
   for (int64_t n : s.dims) {
     if (n < 1 || (s.version == 1 && n > 32767))
-      fail(path, "cannot write dimension " + std::to_string(n) + " in NIfTI-" +
-                     std::to_string(s.version));
+      fail(ErrorKind::Format, path,
+           "cannot write dimension " + std::to_string(n) + " in NIfTI-" + std::to_string(s.version));
     count *= size_t(n);
   }
   if (s.data.size() != count * size_t(nbyper))
-    fail(path, "data holds " + std::to_string(s.data.size()) + " bytes, dims need " +
-                   std::to_string(count * size_t(nbyper)));
-  if (s.descrip.size() > 79) fail(path, "descrip is longer than 79 characters");
+    fail(ErrorKind::Format, path,
+         "data holds " + std::to_string(s.data.size()) + " bytes, dims need " + std::to_string(count * size_t(nbyper)));
+  if (s.descrip.size() > 79) fail(ErrorKind::Format, path, "descrip is longer than 79 characters");
 
   const std::vector<unsigned char> header = header_bytes(s, nbyper);
   if (s.big_endian && swapsize > 1) {
@@ -738,8 +785,9 @@ void save_nifti(const Volume& v, const std::string& path) {
   silence_niftilib();
   validate_geometry(path, v.dims, v.index_to_world);
   if (v.stored.size() != v.voxel_count())
-    fail(path, "volume '" + v.name + "' holds " + std::to_string(v.stored.size()) + " values for " +
-                   std::to_string(v.voxel_count()) + " voxels");
+    fail(ErrorKind::Format, path,
+         "volume '" + v.name + "' holds " + std::to_string(v.stored.size()) + " values for " +
+             std::to_string(v.voxel_count()) + " voxels");
 
   if (v.registration != glm::dmat4(1.0))
     warn(path + ": the registration transform of '" + v.name + "' is not saved");

@@ -5,7 +5,7 @@
 // from the DICOM header but fill them from the codestream: the Debian 3.0.21
 // JPEG 2000 decoder writes columns x rows x precision of the codestream
 // into a buffer of the DICOM header's size (a heap overflow when the
-// codestream is larger: the corruption dicom_fuzz found), and the JPEG-LS
+// codestream is larger), and the JPEG-LS
 // path aborts on an assertion when the codestream is smaller. So every
 // compressed slice's own header is read here and must agree with the DICOM
 // header before GDCM sees it.

@@ -360,69 +360,77 @@ Volume pick_and_build(const Scan& scan, const std::string& uid, const std::strin
   return build_series(scan.sources, it->second, source, name);
 }
 
-}  // namespace
+// A slice's header error: "<slice file>: <why>".
+[[noreturn]] void refuse(const SliceHeader& s, const std::string& why) { fail(ErrorKind::Format, s.source, why); }
 
-SeriesGeometry assemble_series(const std::vector<SliceHeader>& slices, const std::string& source) {
-  if (slices.empty()) throw Error(source + ": series holds no slices");
-  const SliceHeader& a = slices.front();
-  auto fail = [&](const SliceHeader& s, const std::string& why) { throw Error(s.source + ": " + why); };
-
-  // Every slice must look like the first.
+// Every slice must look like the first (`a`).
+void check_slices_alike(const std::vector<SliceHeader>& slices, const SliceHeader& a) {
   for (const SliceHeader& s : slices) {
-    if (s.rows < 1 || s.columns < 1) fail(s, "Rows/Columns (0028,0010/0011): image is empty");
+    if (s.rows < 1 || s.columns < 1) refuse(s, "Rows/Columns (0028,0010/0011): image is empty");
     if (s.frames != 1)
-      fail(s, "NumberOfFrames (0028,0008): " + std::to_string(s.frames) +
+      refuse(s, "NumberOfFrames (0028,0008): " + std::to_string(s.frames) +
                   " frames; multi-frame files are not supported (export single-frame slices)");
     if (s.samples_per_pixel != 1)
-      fail(s, "SamplesPerPixel (0028,0002): " + std::to_string(s.samples_per_pixel) + " (colour images are not volumes)");
+      refuse(s, "SamplesPerPixel (0028,0002): " + std::to_string(s.samples_per_pixel) + " (colour images are not volumes)");
     if (s.bits_allocated != 8 && s.bits_allocated != 16 && s.bits_allocated != 32)
-      fail(s, "BitsAllocated (0028,0100): " + std::to_string(s.bits_allocated) + " is not 8, 16 or 32");
+      refuse(s, "BitsAllocated (0028,0100): " + std::to_string(s.bits_allocated) + " is not 8, 16 or 32");
     if (s.rows != a.rows || s.columns != a.columns)
-      fail(s, "mixed sizes in one series: " + std::to_string(s.columns) + "x" + std::to_string(s.rows) + " here, " +
+      refuse(s, "mixed sizes in one series: " + std::to_string(s.columns) + "x" + std::to_string(s.rows) + " here, " +
                   std::to_string(a.columns) + "x" + std::to_string(a.rows) + " in " + a.source);
     if (s.bits_allocated != a.bits_allocated)
-      fail(s, "mixed BitsAllocated in one series: " + std::to_string(s.bits_allocated) + " here, " +
+      refuse(s, "mixed BitsAllocated in one series: " + std::to_string(s.bits_allocated) + " here, " +
                   std::to_string(a.bits_allocated) + " in " + a.source);
-    if (!s.has_position) fail(s, "ImagePositionPatient (0020,0032) missing (not a cross-sectional image)");
-    if (!s.has_orientation) fail(s, "ImageOrientationPatient (0020,0037) missing (not a cross-sectional image)");
+    if (!s.has_position) refuse(s, "ImagePositionPatient (0020,0032) missing (not a cross-sectional image)");
+    if (!s.has_orientation) refuse(s, "ImageOrientationPatient (0020,0037) missing (not a cross-sectional image)");
     for (int c = 0; c < 3; ++c)
-      if (!std::isfinite(s.position[c])) fail(s, "ImagePositionPatient (0020,0032): not finite");
+      if (!std::isfinite(s.position[c])) refuse(s, "ImagePositionPatient (0020,0032): not finite");
     for (int c = 0; c < 3; ++c)
       if (!std::isfinite(s.row_dir[c]) || !std::isfinite(s.col_dir[c]))
-        fail(s, "ImageOrientationPatient (0020,0037): not finite");
+        refuse(s, "ImageOrientationPatient (0020,0037): not finite");
     if (s.has_spacing && !(s.pixel_spacing.x > 0 && s.pixel_spacing.y > 0 && std::isfinite(s.pixel_spacing.x) &&
                            std::isfinite(s.pixel_spacing.y)))
-      fail(s, "PixelSpacing (0028,0030): " + fmt(s.pixel_spacing.x, 6) + "\\" + fmt(s.pixel_spacing.y, 6) +
+      refuse(s, "PixelSpacing (0028,0030): " + fmt(s.pixel_spacing.x, 6) + "\\" + fmt(s.pixel_spacing.y, 6) +
                   " must be > 0");
   }
+}
+
+// The series' in-plane frame: unit row and column directions, the normal
+// and the pixel spacing, the same in every slice.
+struct SliceFrame {
+  glm::dvec3 r, c, n;
+  glm::dvec2 ps;
+};
+
+SliceFrame slice_frame(const std::vector<SliceHeader>& slices, const SliceHeader& a) {
   const double rl = glm::length(a.row_dir), cl = glm::length(a.col_dir);
-  if (!(rl > 1e-6 && cl > 1e-6)) fail(a, "ImageOrientationPatient (0020,0037): zero direction");
+  if (!(rl > 1e-6 && cl > 1e-6)) refuse(a, "ImageOrientationPatient (0020,0037): zero direction");
   const glm::dvec3 r = a.row_dir / rl, c = a.col_dir / cl;
   if (std::fabs(glm::dot(r, c)) > 1e-3)
-    fail(a, "ImageOrientationPatient (0020,0037): row and column directions are not orthogonal");
+    refuse(a, "ImageOrientationPatient (0020,0037): row and column directions are not orthogonal");
   const glm::dvec3 n = glm::normalize(glm::cross(r, c));
   glm::dvec2 ps = a.has_spacing ? a.pixel_spacing : glm::dvec2(1.0);
   if (!a.has_spacing) warn(a.source + ": PixelSpacing (0028,0030) missing; 1 mm assumed");
   for (const SliceHeader& s : slices) {
     const double sr = glm::length(s.row_dir), sc = glm::length(s.col_dir);
-    if (!(sr > 1e-6 && sc > 1e-6)) fail(s, "ImageOrientationPatient (0020,0037): zero direction");
+    if (!(sr > 1e-6 && sc > 1e-6)) refuse(s, "ImageOrientationPatient (0020,0037): zero direction");
     if (glm::length(s.row_dir / sr - r) > 1e-4 || glm::length(s.col_dir / sc - c) > 1e-4)
-      fail(s, "mixed orientations in one series: ImageOrientationPatient (0020,0037) differs from " + a.source);
+      refuse(s, "mixed orientations in one series: ImageOrientationPatient (0020,0037) differs from " + a.source);
     const glm::dvec2 sps = s.has_spacing ? s.pixel_spacing : glm::dvec2(1.0);
     if (std::fabs(sps.x - ps.x) > 1e-4 * ps.x || std::fabs(sps.y - ps.y) > 1e-4 * ps.y)
-      fail(s, "mixed pixel spacings in one series: PixelSpacing (0028,0030) differs from " + a.source);
+      refuse(s, "mixed pixel spacings in one series: PixelSpacing (0028,0030) differs from " + a.source);
   }
+  return {r, c, n, ps};
+}
 
-  // Sort along the normal.
-  SeriesGeometry g;
+// Places the sorted slices (`d`: each slice's distance along the normal)
+// on the volume's z axis: g.slot, g.nz and g.spacing, filling missing
+// slices where the gaps allow; returns the step between z slots (world mm,
+// LPS), sheared along a gantry tilt.
+glm::dvec3 place_slices(const std::vector<SliceHeader>& slices, const std::vector<double>& d, const SliceFrame& f,
+                        const std::string& source, SeriesGeometry& g) {
   const size_t count = slices.size();
-  std::vector<double> d(count);
-  for (size_t i = 0; i < count; ++i) d[i] = glm::dot(n, slices[i].position);
-  g.order.resize(count);
-  for (size_t i = 0; i < count; ++i) g.order[i] = i;
-  std::stable_sort(g.order.begin(), g.order.end(), [&](size_t x, size_t y) { return d[x] < d[y]; });
-
-  const glm::dvec3 col_x = r * ps.y, col_y = c * ps.x;  // PixelSpacing = (row spacing, column spacing)
+  const glm::dvec3& n = f.n;
+  const glm::dvec2& ps = f.ps;
   glm::dvec3 step;
   const SliceHeader& s0 = slices[g.order.front()];
   if (count == 1) {
@@ -509,6 +517,31 @@ SeriesGeometry assemble_series(const std::vector<SliceHeader>& slices, const std
     }
     g.spacing = mean;
   }
+  return step;
+}
+
+}  // namespace
+
+SeriesGeometry assemble_series(const std::vector<SliceHeader>& slices, const std::string& source) {
+  if (slices.empty()) throw Error(source + ": series holds no slices");
+  const SliceHeader& a = slices.front();
+  check_slices_alike(slices, a);
+  const SliceFrame f = slice_frame(slices, a);
+  const glm::dvec3 &r = f.r, &c = f.c, &n = f.n;
+  const glm::dvec2 ps = f.ps;
+
+  // Sort along the normal.
+  SeriesGeometry g;
+  const size_t count = slices.size();
+  std::vector<double> d(count);
+  for (size_t i = 0; i < count; ++i) d[i] = glm::dot(n, slices[i].position);
+  g.order.resize(count);
+  for (size_t i = 0; i < count; ++i) g.order[i] = i;
+  std::stable_sort(g.order.begin(), g.order.end(), [&](size_t x, size_t y) { return d[x] < d[y]; });
+
+  const glm::dvec3 col_x = r * ps.y, col_y = c * ps.x;  // PixelSpacing = (row spacing, column spacing)
+  const glm::dvec3 step = place_slices(slices, d, f, source, g);
+  const SliceHeader& s0 = slices[g.order.front()];
 
   // LPS -> RAS: negate x and y.
   const glm::dvec3 flip(-1, -1, 1);

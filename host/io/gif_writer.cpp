@@ -1,4 +1,4 @@
-#include "host/analysis/gif_writer.h"
+#include "host/io/gif_writer.h"
 
 #include <gif_lib.h>
 

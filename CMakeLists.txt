@@ -12,12 +12,16 @@ option(CLOSEUP_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(CLOSEUP_TESTS "Build the GoogleTest suite" ON)
 option(CLOSEUP_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(CLOSEUP_DEV_SKIP_MISSING "Leave out tests whose sources are missing (shared dev checkouts)" OFF)
+option(CLOSEUP_WERROR "Warnings are errors in our own code (CI turns it on)" OFF)
 
 # Warnings for our own code only; -ffp-contract=off so host-side float maths
 # (the shared kernel functions compiled as C++) repeats exactly.
 add_library(closeup_warnings INTERFACE)
-target_compile_options(closeup_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter
+target_compile_options(closeup_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter
                        -ffp-contract=off)
+if(CLOSEUP_WERROR)
+  target_compile_options(closeup_warnings INTERFACE -Werror)
+endif()
 if(CLOSEUP_SANITIZE)
   target_compile_options(closeup_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(closeup_warnings INTERFACE -fsanitize=address,undefined)
@@ -74,11 +78,7 @@ closeup_layer(closeup_kernel_shared kernels/shared)
 add_subdirectory(layout)
 add_subdirectory(host)
 add_subdirectory(ui)
-# The double-precision CPU reference of every pass: tests compare kernels
-# with it, benchmarks report their error against it.
-add_library(closeup_reference STATIC tests/reference/overview_reference.cpp tests/reference/closeup_reference.cpp)
-target_link_libraries(closeup_reference PUBLIC closeup_scene closeup_gpu PRIVATE closeup_warnings)
-closeup_layer(closeup_reference tests/reference)
+add_subdirectory(tests/reference)  # closeup_reference, for tests and benchmarks
 add_subdirectory(bench)
 if(CLOSEUP_TESTS)
   enable_testing()

@@ -43,5 +43,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # Configure and build (Release, tests on). Re-running only rebuilds what changed.
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+# CLOSEUP_WERROR=ON (set by .ci/run) makes every warning an error; a user's
+# build only warns.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCLOSEUP_WERROR="${CLOSEUP_WERROR:-OFF}" >/dev/null
 cmake --build build -j"$(nproc)"

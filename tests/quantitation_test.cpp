@@ -7,6 +7,8 @@
 // known volume (the 50% iso-volume is the sphere's), a 2D slab that must not
 // see a hotter ball outside it, and a small lesion blurred into a hotter
 // neighbour's glow.
+#include "host/analysis/quantitation.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +19,6 @@
 
 #include "host/analysis/basins.h"
 #include "host/analysis/closeup_table.h"
-#include "host/analysis/quantitation.h"
 #include "host/frame/labels.h"
 #include "host/scene/session.h"
 #include "tests/error_of.h"
@@ -101,9 +102,12 @@ TEST(Quantitation, UniformBallGivesItsValueAndVoxelVolume) {
   // The absolute threshold above the ball's SUV leaves no lesion; below it, the same ball.
   QuantitationRequest req;
   req.threshold = parse_mtv_threshold("6", "t");
-  EXPECT_TRUE(quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), g, req).lesion.region.empty());
+  EXPECT_TRUE(quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), g, req)
+                  .lesion.region.empty());
   req.threshold = parse_mtv_threshold("2.5", "t");
-  EXPECT_EQ(quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), g, req).lesion.region.size(), size_t(ball_voxels));
+  EXPECT_EQ(quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), g, req)
+                .lesion.region.size(),
+            size_t(ball_voxels));
 }
 
 TEST(Quantitation, DomainClipsTheBall) {
@@ -112,7 +116,8 @@ TEST(Quantitation, DomainClipsTheBall) {
   const int n = 40;
   const double sp = 2.0;
   const Volume v = grid_volume(n, sp, [&](glm::dvec3 p) { return glm::length(p) <= 16.0 ? 4.0 : 0.0; }, 1.0);
-  const Quantitation q = quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 20.0, .volumes = {"PET"}}), SuvGrid(v));
+  const Quantitation q =
+      quantify_closeup(closeup_3d({.center_mm = {0, 0, 0}, .size_mm = 20.0, .volumes = {"PET"}}), SuvGrid(v));
   EXPECT_EQ(q.lesion.region.size(), size_t(count_within(n, sp, {0, 0, 0}, 10.0)));
 }
 
@@ -124,7 +129,8 @@ TEST(Quantitation, PeakOfALinearFieldIsItsValueAtTheHighestCentre) {
   const double sp = 2.0;
   const Volume v = grid_volume(n, sp, [](glm::dvec3 p) { return 1.0 + 0.05 * (p.z + 100.0); }, 1.0);
   const glm::dvec3 c(-1.0, 1.0, 3.0);  // a voxel centre (the grid's centres are odd mm)
-  const Quantitation q = quantify_closeup(closeup_3d({.center_mm = c, .size_mm = 22.0, .volumes = {"PET"}}), SuvGrid(v));
+  const Quantitation q =
+      quantify_closeup(closeup_3d({.center_mm = c, .size_mm = 22.0, .volumes = {"PET"}}), SuvGrid(v));
   const double top = 1.0 + 0.05 * (c.z + 10.0 + 100.0);
   EXPECT_NEAR(q.suvmax, top, 1e-3);
   EXPECT_NEAR(q.suvpeak, top, 1e-3);
@@ -155,7 +161,8 @@ TEST(Quantitation, HalfMaxVolumeOfPartialVolumeSpheresIsTheSphereVolume) {
     QuantitationRequest req;
     req.peak = false;
     req.threshold = parse_mtv_threshold("50%", "t");
-    const Quantitation q = quantify_closeup(closeup_3d({.center_mm = shift, .size_mm = 50.0, .volumes = {"PET"}}), SuvGrid(v), req);
+    const Quantitation q =
+        quantify_closeup(closeup_3d({.center_mm = shift, .size_mm = 50.0, .volumes = {"PET"}}), SuvGrid(v), req);
     const double truth = 4.0 / 3.0 * kPi * r * r * r / 1000.0;
     EXPECT_NEAR(q.lesion.mtv_ml, truth, 0.05 * truth) << "r " << r;
     EXPECT_NEAR(q.suvmax, 8.0, 1e-3) << "r " << r;
@@ -183,11 +190,13 @@ TEST(Quantitation, SliceMeasuresItsSlabNotTheSphereAroundIt) {
   EXPECT_EQ(slab.domain_voxels, size_t(31 * 31 * 3));
   // The sphere's domain holds both; its lesion is A, the basin at its
   // centre, and B is only the domain's maximum.
-  const Quantitation sphere = quantify_closeup(closeup_3d({.center_mm = {1, 1, 1}, .size_mm = 60.0, .volumes = {"PET"}}), g);
+  const Quantitation sphere =
+      quantify_closeup(closeup_3d({.center_mm = {1, 1, 1}, .size_mm = 60.0, .volumes = {"PET"}}), g);
   EXPECT_NEAR(sphere.suvmax, 6.0, 1e-3);
   EXPECT_NEAR(sphere.domain_suvmax, 20.0, 1e-3);
   // Centred in the background between them, nearer B: B is the lesion.
-  EXPECT_NEAR(quantify_closeup(closeup_3d({.center_mm = {4, 1, 10}, .size_mm = 60.0, .volumes = {"PET"}}), g).suvmax, 20.0, 1e-3);
+  EXPECT_NEAR(quantify_closeup(closeup_3d({.center_mm = {4, 1, 10}, .size_mm = 60.0, .volumes = {"PET"}}), g).suvmax,
+              20.0, 1e-3);
   // A single-sample slice covers the one voxel layer it cuts.
   EXPECT_EQ(quantify_closeup(closeup_axial({1, 1, 1}, 60.0, 0.0), g).domain_voxels, size_t(31 * 31));
 
@@ -197,7 +206,8 @@ TEST(Quantitation, SliceMeasuresItsSlabNotTheSphereAroundIt) {
   const SceneVolumes& vols = ps.vols;
   Closeup c2 = closeup_axial({1, 1, 1}, 60.0, 6.0);
   EXPECT_EQ(closeup_label(c2, scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
-  EXPECT_EQ(closeup_label(closeup_3d({.center_mm = {1, 1, 1}, .size_mm = 60.0, .volumes = {"PET"}}), scene, vols, 2.0), "PT  2.0x  SUVmax 6.0");
+  EXPECT_EQ(closeup_label(closeup_3d({.center_mm = {1, 1, 1}, .size_mm = 60.0, .volumes = {"PET"}}), scene, vols, 2.0),
+            "PT  2.0x  SUVmax 6.0");
   Closeup both = closeup_3d({.center_mm = {1, 1, 1}, .size_mm = 60.0, .volumes = {"PET"}});
   both.figures = std::vector<std::string>{"suvmax", "domain_suvmax"};
   EXPECT_EQ(closeup_label(both, scene, vols, 2.0), "PT  2.0x  SUVmax 6.0  domain SUVmax 20.0");
@@ -258,7 +268,8 @@ TEST(Quantitation, LesionBesideAHotterOrganIsMeasuredWithoutIt) {
     return v;
   };
   const Volume alone = make(false), beside = make(true);
-  const Closeup k = closeup_3d({.center_mm = {-4, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}});  // the domain holds much of the bladder
+  const Closeup k = closeup_3d(
+      {.center_mm = {-4, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}});  // the domain holds much of the bladder
   const Quantitation qa = quantify_closeup(k, SuvGrid(alone)), qb = quantify_closeup(k, SuvGrid(beside));
   EXPECT_GT(qb.domain_suvmax, 30.0);              // the domain's maximum is the bladder's
   EXPECT_LT(qb.suvmax, qb.domain_suvmax / 4.0);   // the lesion's SUVmax is its own
@@ -269,7 +280,10 @@ TEST(Quantitation, LesionBesideAHotterOrganIsMeasuredWithoutIt) {
   std::snprintf(expect, sizeof expect, "PT  1.0x  SUVmax %.1f", qb.suvmax);
   EXPECT_EQ(closeup_label(k, ps.scene, ps.vols, 1.0), expect);
   // Centred in the background on the lesion's far side, the lesion is still the nearest uptake.
-  EXPECT_EQ(quantify_closeup(closeup_3d({.center_mm = {-16, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), SuvGrid(beside)).suvmax, qb.suvmax);
+  EXPECT_EQ(
+      quantify_closeup(closeup_3d({.center_mm = {-16, 0, 0}, .size_mm = 60.0, .volumes = {"PET"}}), SuvGrid(beside))
+          .suvmax,
+      qb.suvmax);
   EXPECT_NEAR(qb.lesion.suvmax, qa.lesion.suvmax, 0.35 * qa.lesion.suvmax);
   EXPECT_GT(qa.lesion.mtv_ml, 0.2);
   EXPECT_NEAR(qb.lesion.mtv_ml, qa.lesion.mtv_ml, 0.35 * qa.lesion.mtv_ml);

@@ -106,7 +106,20 @@ TEST(Shading, ShadedStylesMatchTheReference) {
     if (variant >= 1) shown[0].shading = variant == 1 ? strong : modulated;
     if (variant == 2) shown[1].shading = strong;
     for (Style3D style : {Style3D::Dvr, Style3D::Fusion, Style3D::PetModulatedCt, Style3D::Ghosting}) {
-      Closeup c = closeup_3d({.style = style, .center_mm = glm::dvec3(rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-3, 3)), .size_mm = 30 + 10 * rng.uniform(), .center_px = glm::dvec2(24, 24), .radius_px = 20, .rotation = glm::normalize(glm::dvec4(1, rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)))});
+      // Drawn one at a time, so the order of the draws is defined.
+      glm::dvec3 centre;
+      centre.x = rng.uniform(-4, 4);
+      centre.y = rng.uniform(-4, 4);
+      centre.z = rng.uniform(-3, 3);
+      const double size_mm = 30 + 10 * rng.uniform();
+      glm::dvec4 turn(1, 0, 0, 0);
+      for (int a = 1; a < 4; ++a) turn[a] = rng.uniform(-1, 1);
+      Closeup c = closeup_3d({.style = style,
+                              .center_mm = centre,
+                              .size_mm = size_mm,
+                              .center_px = glm::dvec2(24, 24),
+                              .radius_px = 20,
+                              .rotation = glm::normalize(turn)});
       if (variant == 2) c.ghosting.falloff_mm = 8.0;
       if (variant == 1) c.ghosting.kappa = 0.7;
       const std::vector<int> set = style == Style3D::Dvr ? std::vector<int>{0} : std::vector<int>{0, 1};
@@ -137,7 +150,12 @@ TEST(Shading, ShadingOffReproducesTheUnshadedImage) {
   off[0].shading = none;
   off[1].shading = none;
   for (Style3D style : {Style3D::Dvr, Style3D::Fusion, Style3D::PetModulatedCt}) {
-    const Closeup c = closeup_3d({.style = style, .center_mm = glm::dvec3(1, 0, -1), .size_mm = 36, .center_px = glm::dvec2(24, 24), .radius_px = 20, .rotation = glm::normalize(glm::dvec4(1, 0.3, -0.2, 0.1))});
+    const Closeup c = closeup_3d({.style = style,
+                                  .center_mm = glm::dvec3(1, 0, -1),
+                                  .size_mm = 36,
+                                  .center_px = glm::dvec2(24, 24),
+                                  .radius_px = 20,
+                                  .rotation = glm::normalize(glm::dvec4(1, 0.3, -0.2, 0.1))});
     const std::vector<int> set = style == Style3D::Dvr ? std::vector<int>{0} : std::vector<int>{0, 1};
     std::vector<const Volume*> vols = {&p.ct};
     std::vector<const ShownVolume*> sh = {&off[0]};
@@ -184,7 +202,12 @@ TEST(Shading, ALinearRampIsLitByTheBlinnPhongFactorOfItsGradient) {
   shaded.shading = sp;
   plain.shading = ShadingParams{};  // off
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, 0.2, 0.4, -0.1));
-  const Closeup cu = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.5, -0.5, 0.3), .size_mm = 18, .center_px = glm::dvec2(16, 16), .radius_px = 14, .rotation = q});
+  const Closeup cu = closeup_3d({.style = Style3D::Dvr,
+                                 .center_mm = glm::dvec3(0.5, -0.5, 0.3),
+                                 .size_mm = 18,
+                                 .center_px = glm::dvec2(16, 16),
+                                 .radius_px = 14,
+                                 .rotation = q});
   // The camera's forward: the quaternion's -Z column (docs/design.md "3D closeup").
   const double w = q.x, x = q.y, y = q.z, z = q.w;
   const glm::dvec3 forward = -glm::dvec3(2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y));
@@ -227,7 +250,11 @@ TEST(Shading, ABallIsBrightAtItsCentreAndDarkTowardsItsSilhouette) {
   diffuse.diffuse = 1;
   diffuse.specular = 0;
   s.shading = diffuse;
-  const Closeup c = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.0), .size_mm = 28, .center_px = glm::dvec2(16, 16), .radius_px = 14});  // 1 mm per px
+  const Closeup c = closeup_3d({.style = Style3D::Dvr,
+                                .center_mm = glm::dvec3(0.0),
+                                .size_mm = 28,
+                                .center_px = glm::dvec2(16, 16),
+                                .radius_px = 14});  // 1 mm per px
   for (int packet : kPacketWidths) {
     SCOPED_TRACE("packet " + std::to_string(packet));
     const PassOutput r = run_pass(cl, {&vol}, {s}, {c}, {{0}}, 32, 32, 0.25, packet);
@@ -270,7 +297,12 @@ TEST(Shading, AUniformBlockIsLitAsFacingWithoutNaN) {
   sp.specular = 0.8;  // must not show: there is no normal
   sp.gradient_scale = 0;
   s.shading = sp;
-  const Closeup c = closeup_3d({.style = Style3D::Dvr, .center_mm = glm::dvec3(0.0), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = glm::normalize(glm::dvec4(1, 0.4, 0.1, -0.3))});
+  const Closeup c = closeup_3d({.style = Style3D::Dvr,
+                                .center_mm = glm::dvec3(0.0),
+                                .size_mm = 30,
+                                .center_px = glm::dvec2(16, 16),
+                                .radius_px = 15,
+                                .rotation = glm::normalize(glm::dvec4(1, 0.4, 0.1, -0.3))});
   for (int packet : kPacketWidths) {
     SCOPED_TRACE("packet " + std::to_string(packet));
     const PassOutput r = run_pass(cl, {&vol}, {s}, {c}, {{0}}, 32, 32, 0.25, packet);
@@ -335,7 +367,12 @@ TEST(Ghosting, TheFocusShowsThroughTheShellWhoseRimStays) {
   ClContext& cl = test_context();
   const ShellScene sc;
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, 0.2, -0.1, 0.15));
-  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting, .center_mm = glm::dvec3(0.0), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = q});  // 1 mm per px
+  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting,
+                                    .center_mm = glm::dvec3(0.0),
+                                    .size_mm = 30,
+                                    .center_px = glm::dvec2(16, 16),
+                                    .radius_px = 15,
+                                    .rotation = q});  // 1 mm per px
   Closeup fusion = ghost;
   fusion.style3d = Style3D::Fusion;
   for (int packet : kPacketWidths) {
@@ -384,7 +421,12 @@ TEST(Ghosting, TheImageDoesNotDependOnTheStep) {
   ClContext& cl = test_context();
   const ShellScene sc;
   const glm::dvec4 q = glm::normalize(glm::dvec4(1, -0.3, 0.25, 0.1));
-  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting, .center_mm = glm::dvec3(0.5, 0, -0.5), .size_mm = 30, .center_px = glm::dvec2(16, 16), .radius_px = 15, .rotation = q});
+  const Closeup ghost = closeup_3d({.style = Style3D::Ghosting,
+                                    .center_mm = glm::dvec3(0.5, 0, -0.5),
+                                    .size_mm = 30,
+                                    .center_px = glm::dvec2(16, 16),
+                                    .radius_px = 15,
+                                    .rotation = q});
   struct StepDiff {
     double worst = 0, mean = 0;
   };

@@ -1,4 +1,4 @@
-// Numerical stress suite (issue 11 item 5): the overview and closeup
+// Numerical stress suite: the overview and closeup
 // kernels on PoCL at the edges of their input space, each case checked
 // against the double-precision reference (tests/reference, written from
 // docs/design.md independently of the camera code and the kernels) or a closed
@@ -278,7 +278,13 @@ TEST(Stress, CloseupDomainEntirelyOutsideTheData) {
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, vol.max_value()});
   std::vector<Closeup> cs;
   for (Style3D st : {Style3D::Mip, Style3D::Dvr, Style3D::Iso})
-    cs.push_back(closeup_3d({.style = st, .center_mm = {500, -400, 300}, .size_mm = 20, .center_px = glm::dvec2(10 + 20 * cs.size(), 10), .radius_px = 9, .rotation = kTurned, .iso_value = 500}));
+    cs.push_back(closeup_3d({.style = st,
+                             .center_mm = {500, -400, 300},
+                             .size_mm = 20,
+                             .center_px = glm::dvec2(10 + 20 * cs.size(), 10),
+                             .radius_px = 9,
+                             .rotation = kTurned,
+                             .iso_value = 500}));
   Closeup c2;
   c2.kind = CloseupKind::Slice2D;
   c2.style2d = Style2D::Mip;
@@ -315,7 +321,13 @@ TEST(Stress, CloseupDomainEntirelyOutsideTheData) {
 TEST(Stress, CloseupLargerThanTheImage) {
   const Volume vol = blob_volume({16, 16, 16}, glm::dmat4(1.0), 9);
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, vol.max_value()});
-  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Mip, .center_mm = {7.5, 7.5, 7.5}, .size_mm = 24, .center_px = glm::dvec2{20, 16}, .radius_px = 120, .rotation = kTurned, .iso_value = 500})};
+  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Mip,
+                                               .center_mm = {7.5, 7.5, 7.5},
+                                               .size_mm = 24,
+                                               .center_px = glm::dvec2{20, 16},
+                                               .radius_px = 120,
+                                               .rotation = kTurned,
+                                               .iso_value = 500})};
   for (int packet : kPacketWidths) {
     const CloseupRender r = render_closeups(cs, vol, shown, 40, 32, packet);
     double worst = 0;
@@ -348,7 +360,13 @@ TEST(Stress, OpacityOneInOneSampleAndUnsortedTransferFunctions) {
     EXPECT_NEAR(a.entries[i].w, b.entries[i].w, 1e-6) << i;
   }
   const ShownVolume shown = shown_for(vol, Modality::PT, {0, 1000}, sorted);
-  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Dvr, .center_mm = {0, 0, 0}, .size_mm = 14, .center_px = glm::dvec2{16, 16}, .radius_px = 15, .rotation = kTurned, .iso_value = 500})};
+  const std::vector<Closeup> cs = {closeup_3d({.style = Style3D::Dvr,
+                                               .center_mm = {0, 0, 0},
+                                               .size_mm = 14,
+                                               .center_px = glm::dvec2{16, 16},
+                                               .radius_px = 15,
+                                               .rotation = kTurned,
+                                               .iso_value = 500})};
   for (int packet : kPacketWidths) {
     const CloseupRender r = render_closeups(cs, vol, shown, 32, 32, packet);
     int inside = 0;

@@ -1,4 +1,4 @@
-// closeup-bench accuracy, closeup passes (issue 11 items 3 and 7): for each
+// closeup-bench accuracy, closeup passes: for each
 // 3D closeup style (mip, dvr, iso, fusion, pet-modulated-ct, ghosting) and
 // the 2D slab styles (slab MIP, slab mean), time against colour error over
 // the settings the closeup pass has: the step (3D: along the ray; 2D: the

@@ -1,4 +1,4 @@
-// closeup-bench closeups: the CPU target rows of issue 9 over the phantom's
+// closeup-bench closeups: the CPU target rows over the phantom's
 // CT (512x512x162) and PET (128x128x162) — 16 3D closeups of r = 120 px over
 // 62.5 mm per 3D style, 16 2D closeups of 240 px over 62.5 mm per 2D style —
 // printing ms per frame for the closeup pass alone and for the whole frame
@@ -77,10 +77,10 @@ std::vector<Closeup> grid_closeups(int n, int size, const StyleCase& sc, const P
   return out;
 }
 
-// Issue 9's CPU targets (ms): the closeup pass and the whole frame.
+// The CPU targets (ms): the closeup pass and the whole frame.
 constexpr double kTarget3dMs = 100.0, kTarget2dMs = 30.0, kTargetFrameMs = 250.0;
 
-// What each skip is worth (issue 11 item 6): the closeup pass with brick
+// What each skip is worth: the closeup pass with brick
 // skipping and early ray termination each switched off in turn (the
 // termination by an opacity cutoff out of reach), its median time and, from
 // one run of the counting build, the samples it took and skipped.

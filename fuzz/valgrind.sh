@@ -4,8 +4,8 @@
 # libFuzzer (fuzz/replay.cmake: BUILD/fuzz-replay/<target>_replay). valgrind
 # sees invalid reads and writes and uses of uninitialised memory inside the
 # uninstrumented libraries (GDCM and its codecs, teem, niftilib, zlib) that
-# the fuzz build's AddressSanitizer cannot: the DICOM heap corruption of
-# issue 15 was a write inside GDCM. `fuzz/valgrind.sh BUILD [DIR...]`: extra
+# the fuzz build's AddressSanitizer cannot (a write inside GDCM's codecs,
+# for one). `fuzz/valgrind.sh BUILD [DIR...]`: extra
 # folders are replayed by every target they are named after
 # (DIR/<target>/). Fails (exit 1) on the first error, printing valgrind's
 # report; a missing valgrind or replay binary is an error, not a skip.

@@ -2,7 +2,7 @@
 // bounding boxes, so that the layout's pairwise work (the distribution
 // force, jams, the separation pass, start positions) looks at each closeup's
 // neighbours instead of at every other closeup: O(n) per pass for closeups
-// of similar size, not O(n^2) (issue 15: 5000 closeups ran past 120 s).
+// of similar size, not O(n^2).
 //
 // Exact, not approximate: two outlines whose border-to-border gap is below
 // `range` always have boxes, grown by range / 2, that share a cell, so every

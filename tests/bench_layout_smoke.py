@@ -9,36 +9,26 @@ import csv
 import math
 import os
 import re
-import shutil
-import subprocess
-import sys
+
+from bench_smoke import fail as bench_fail, run_bench
 
 
 def fail(msg):
-    sys.exit(f"bench_layout_smoke: {msg}")
+    bench_fail("bench_layout_smoke", msg)
 
 
 def main():
-    if len(sys.argv) < 3:
-        fail("usage: bench_layout_smoke.py CLOSEUP_BENCH OUT_DIR [bench args...]")
-    bench, out = sys.argv[1], sys.argv[2]
-    shutil.rmtree(out, ignore_errors=True)  # no result of an earlier run may pass for this one's
-    os.makedirs(out)
+    stdout, out = run_bench("bench_layout_smoke", ["layout", "--quick", "--csv", "{out}/layout.csv"])
     path = os.path.join(out, "layout.csv")
-    p = subprocess.run([bench, "layout", "--quick", "--csv", path] + sys.argv[3:], capture_output=True, text=True)
-    if p.returncode != 0:
-        fail(f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}")
-    if p.stderr.strip():
-        fail(f"a successful run printed on stderr:\n{p.stderr}")
     for name in ("demo", "body-16", "body-32"):
-        if not re.search(rf"^{name}\s", p.stdout, re.M):
-            fail(f"no '{name}' quality row in:\n{p.stdout}")
-    times = re.findall(r"^\s+(\d+) closeups\s+layout\s+([\d.]+) ms.*drag step\s+([\d.]+) ms", p.stdout, re.M)
+        if not re.search(rf"^{name}\s", stdout, re.M):
+            fail(f"no '{name}' quality row in:\n{stdout}")
+    times = re.findall(r"^\s+(\d+) closeups\s+layout\s+([\d.]+) ms.*drag step\s+([\d.]+) ms", stdout, re.M)
     if len(times) < 3:
-        fail(f"fewer than 3 time rows in:\n{p.stdout}")
-    fit = re.search(r"fit: layout (\S+) ms \* n\^(\S+), drag step (\S+) ms \* n\^(\S+)", p.stdout)
+        fail(f"fewer than 3 time rows in:\n{stdout}")
+    fit = re.search(r"fit: layout (\S+) ms \* n\^(\S+), drag step (\S+) ms \* n\^(\S+)", stdout)
     if not fit or not all(math.isfinite(float(v)) for v in fit.groups()):
-        fail(f"no finite power-law fit in:\n{p.stdout}")
+        fail(f"no finite power-law fit in:\n{stdout}")
     with open(path, newline="") as f:
         rows = [r for r in csv.DictReader(f) if r["scene"].startswith("scaling-")]
     if len(rows) != len(times) or not all(float(r["layout_ms"]) > 0.0 for r in rows):

@@ -8,39 +8,30 @@ usage: bench_table1_smoke.py CLOSEUP_BENCH OUT_DIR [bench args...]"""
 import csv
 import math
 import os
-import shutil
-import subprocess
-import sys
+
+from bench_smoke import fail as bench_fail, run_bench
 
 
 def fail(msg):
-    sys.exit(f"bench_table1_smoke: {msg}")
+    bench_fail("bench_table1_smoke", msg)
 
 
 def main():
-    if len(sys.argv) < 3:
-        fail("usage: bench_table1_smoke.py CLOSEUP_BENCH OUT_DIR [bench args...]")
-    bench, out = sys.argv[1], sys.argv[2]
-    shutil.rmtree(out, ignore_errors=True)  # no result of an earlier run may pass for this one's
-    p = subprocess.run([bench, "table1", "--quick", "--out", out] + sys.argv[3:], capture_output=True, text=True)
-    if p.returncode != 0:
-        fail(f"exit {p.returncode}\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}")
-    if p.stderr.strip():
-        fail(f"a successful run printed on stderr:\n{p.stderr}")
+    stdout, out = run_bench("bench_table1_smoke", ["table1", "--quick", "--out", "{out}"])
 
     # The printed Table 1 rows: closeup count, radius, two times, two fps, the
     # paper's fps, then (overview, composite) ms.
     printed = {}
-    for line in p.stdout.splitlines():
+    for line in stdout.splitlines():
         f = line.split()
         if len(f) == 9 and f[0].isdigit() and f[7].startswith("("):
             printed[int(f[0])] = f
     if sorted(printed) != [1, 4, 16]:
-        fail(f"expected printed rows for 1, 4 and 16 closeups, got {sorted(printed)}\n{p.stdout}")
+        fail(f"expected printed rows for 1, 4 and 16 closeups, got {sorted(printed)}\n{stdout}")
     if printed[16][6] != "11":
         fail(f"the 16-closeup row must show the paper's 11 fps, got {printed[16]}")
-    if p.stdout.count("exponent b =") != 8:
-        fail(f"expected 8 fitted exponents\n{p.stdout}")
+    if stdout.count("exponent b =") != 8:
+        fail(f"expected 8 fitted exponents\n{stdout}")
 
     rows = list(csv.DictReader(open(os.path.join(out, "table1.csv"))))
     sweeps = {r["sweep"] for r in rows}

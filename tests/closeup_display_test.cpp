@@ -1,4 +1,4 @@
-// Each closeup's own display (Closeup::display, issue 12 item 2): a closeup
+// Each closeup's own display (Closeup::display): a closeup
 // that overrides a volume's window or LUT looks exactly as the same closeup
 // does when the volume itself is shown that way, and the other closeups are
 // not touched; the overview's default window comes from its MIP's values.

@@ -458,7 +458,7 @@ TEST(Closeups, BrickSkippingChangesNothing) {
   }
 }
 
-// No extrusion (issue 12 item 5): a PET with a short axial field over a long
+// No extrusion: a PET with a short axial field over a long
 // CT. Where a 3D closeup's rays lie beyond the PET's box the PET is absent,
 // not its edge slice (here a high uptake that would light up PET-modulated
 // CT and tint fusion): fusion there is the CT's DVR, PET-modulated CT shows

@@ -1,4 +1,4 @@
-// Determinism (issue 11 item 7): the same scene on the same device renders
+// Determinism: the same scene on the same device renders
 // the same bytes every time — fresh renderers, fresh device buffers, the
 // Figure-1 scene on the phantom with every pass — and the packet widths
 // agree with each other within float rounding, in every MIP mode

@@ -1,6 +1,6 @@
 // Writes synthetic DICOM series with GDCM for the tests (CT and PET slices,
 // any geometry, extra tags and a radiopharmaceutical item): used by
-// dicom_io_test and by the SUV end-to-end test.
+// dicom_io_test, the SUV end-to-end test and report_test.
 #pragma once
 
 #include <gdcmDataSet.h>

@@ -1,5 +1,5 @@
-// Importance stays the source of a closeup's screen size (paper section 3.2,
-// issue 12 item 6): after a session is saved with its laid-out sizes and
+// Importance stays the source of a closeup's screen size (paper section
+// 3.2): after a session is saved with its laid-out sizes and
 // reopened, an unpinned closeup's size still follows its importance; only a
 // pinned one keeps the size it was saved with. Runs the frame's layout pass
 // on a plain foreground mask (no OpenCL).

@@ -27,6 +27,17 @@ namespace {
 
 bool finite(glm::dvec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 
+// A body silhouette: `vertices` points on the ellipse of semi-axes `radii`
+// about `centre` (px).
+std::vector<glm::dvec2> ellipse_hull(glm::dvec2 centre, glm::dvec2 radii, int vertices) {
+  std::vector<glm::dvec2> hull;
+  for (int k = 0; k < vertices; ++k) {
+    const double t = k * 2.0 * std::numbers::pi / vertices;
+    hull.push_back(centre + glm::dvec2(radii.x * std::cos(t), radii.y * std::sin(t)));
+  }
+  return hull;
+}
+
 // The guarantees every layout must meet, whatever the scene.
 void expect_valid(int width, int height, const Result& r, const std::string& what) {
   for (std::size_t i = 0; i < r.items.size(); ++i) {
@@ -276,11 +287,7 @@ TEST(Layout, MoreImportantCloseupsEndNearerTheirAnchorsWhenCrowded) {
     // 16 equal closeups (so only the forces differ) with one shared anchor.
     Input in;
     in.width = in.height = 512;
-    if (body)
-      for (int k = 0; k < 64; ++k) {
-        const double t = k * 2.0 * std::numbers::pi / 64.0;
-        in.overview_hull.push_back(glm::dvec2(256.0, 256.0) + glm::dvec2(100.0 * std::cos(t), 180.0 * std::sin(t)));
-      }
+    if (body) in.overview_hull = ellipse_hull({256.0, 256.0}, {100.0, 180.0}, 64);
     for (int i = 0; i < 16; ++i) {
       Item it;
       it.anchor_px = {256.0, 256.0};
@@ -451,7 +458,7 @@ TEST(LayoutQuality, FiguresOfAKnownLayout) {
 
 // Fan order (boundary labelling): leaders that cross are swapped apart.
 // Crossing fans (as drawn) measured with the fan order on body_scene(n, 7) at
-// 1024 px and on the demo scene at 512 px; the targets are 0, <= 2, 0
+// 1024 px and on the demo scene at 512 px; the targets are 0, <= 2, 0
 // (not reached: the swap repair lowers body-32 from 41, body-16 stays at 13).
 constexpr int kBody16Crossings = 13;
 constexpr int kBody32Crossings = 36;
@@ -461,11 +468,7 @@ TEST(FanOrder, TwoCloseupsWithAnchorsLeftAndRightEndUpLeftAndRight) {
   for (const bool body : {false, true}) {
     Input in;
     in.width = in.height = 512;
-    if (body)
-      for (int k = 0; k < 48; ++k) {
-        const double t = k * 2.0 * std::numbers::pi / 48.0;
-        in.overview_hull.push_back(glm::dvec2(256.0, 256.0) + glm::dvec2(110.0 * std::cos(t), 200.0 * std::sin(t)));
-      }
+    if (body) in.overview_hull = ellipse_hull({256.0, 256.0}, {110.0, 200.0}, 48);
     for (const double x : {200.0, 312.0}) {
       Item it;
       it.anchor_px = {x, 256.0 + (x < 256.0 ? 30.0 : -30.0)};

@@ -1,4 +1,4 @@
-// Orientation and scale marks (host/frame/orientation.h, issue 12 item 3):
+// Orientation and scale marks (host/frame/orientation.h):
 // the markers agree with where the camera actually puts each patient
 // direction on the screen, for every named view and random azimuths and
 // elevations; the 2D presets read in the radiological convention; a slice

@@ -32,6 +32,7 @@ extern "C" {
 #include "host/io/image_io.h"
 #include "host/scene/session.h"
 #include "host/frame/scene_volumes.h"
+#include "tests/dicom_writer.h"
 
 namespace closeup {
 namespace {
@@ -41,19 +42,8 @@ namespace fs = std::filesystem;
 constexpr const char* kStudyUid = "1.2.826.0.1.3680043.2.1125.66.7";
 constexpr const char* kSeriesUid = "1.2.826.0.1.3680043.2.1125.77.7";
 
-void put(gdcm::DataSet& ds, uint16_t g, uint16_t e, gdcm::VR vr, std::string value) {
-  if (value.size() % 2) value += vr == gdcm::VR::UI ? '\0' : ' ';
-  gdcm::DataElement de(gdcm::Tag(g, e));
-  de.SetVR(vr);
-  de.SetByteValue(value.data(), uint32_t(value.size()));
-  ds.Replace(de);
-}
-void put_us(gdcm::DataSet& ds, uint16_t g, uint16_t e, uint16_t v) {
-  gdcm::DataElement de(gdcm::Tag(g, e));
-  de.SetVR(gdcm::VR::US);
-  de.SetByteValue(reinterpret_cast<const char*>(&v), 2);
-  ds.Replace(de);
-}
+using closeup_test::put;  // tests/dicom_writer.h
+using closeup_test::put_us;
 
 // A 24x24x16 PET series (4 mm voxels, Units GML: the values are SUV) with a
 // ball of SUV 5 in a background of 1.

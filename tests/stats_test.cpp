@@ -1,4 +1,4 @@
-// The skip counters (issue 11 item 6): what a frame dispatched, uploaded and
+// The skip counters: what a frame dispatched, uploaded and
 // read back, and what the marching passes sampled and skipped, asserted on
 // real kernels at every packet width. Counting must not change a pixel.
 #include <gtest/gtest.h>
@@ -149,7 +149,7 @@ TEST(Stats, OverviewSamplesAreTakenOrSkippedInBricks) {
   EXPECT_EQ(rays, hits);
 }
 
-// Beyond bricks (issue 9 item 5): an overview ray stops once its max
+// Beyond bricks: an overview ray stops once its max
 // reaches the volume's max. On a uniform ball (its value is the volume's
 // max) the rays through it stop at the ball, and no output changes: values,
 // positions and colours have the same bytes as without the stop, sampled
@@ -194,7 +194,7 @@ TEST(Stats, OverviewRaysStopAtTheVolumesMaxChangingNothing) {
   }
 }
 
-// Beyond bricks (issue 9 item 5): the coarse level of the brick grid (4^3
+// Beyond bricks: the coarse level of the brick grid (4^3
 // bricks a cell). MIP rays cross empty coarse cells in one look-up, with
 // the same outputs to the byte (overview raw and colour-only, sampled and
 // by cells; MIP closeups) and the same samples or cells taken, in fewer
@@ -319,7 +319,7 @@ TEST(Stats, EarlyTerminationStopsDvrRaysBehindAnOpaqueSlab) {
   }
 }
 
-// A closeup marches its own volume domain only (issue 9 item 5: no brick
+// A closeup marches its own volume domain only (no brick
 // outside it is visited): its rays' samples are those of the sphere's
 // chords, against the closed form 2 sqrt(R^2 - rho^2) / dt per ray (the
 // lattice points of a chord: within one of that; the MIP's cells, within

@@ -1,4 +1,4 @@
-// Hotspots (issue 14 item 1): candidate lesions in a PET, proposed as
+// Hotspots: candidate lesions in a PET, proposed as
 // closeups.
 //
 //   1. Threshold T: an SUV (default 2.5), or PERCIST's 1.5 x liver mean +

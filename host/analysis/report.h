@@ -1,4 +1,4 @@
-// The report that goes back to the PACS (issue 14 item 3): a PDF (cairo) of
+// The report that goes back to the PACS: a PDF (cairo) of
 // the rendered frame, the study's identifiers when known and a table of the
 // closeups (kind, modalities, style, SUV figures, annotation); and the frame
 // as a DICOM Secondary Capture image (GDCM) in a new series of the source

@@ -331,7 +331,7 @@ int cmd_render(int argc, char** argv) {
   if (auto v = a.triple("center-mm")) s.center_mm = *v;
   if (auto v = a.number("step")) {
     // Below 1e-3 voxels a ray's sample count can leave the kernels' 32-bit
-    // lattice (issue 15: --step 1e-9 sampled only ~2 mm of each ray).
+    // lattice (--step 1e-9 would sample only ~2 mm of each ray).
     if (!(*v >= 1e-3) || !std::isfinite(*v)) throw Error("--step must be >= 0.001 voxels and finite");
     s.step = *v;
   }

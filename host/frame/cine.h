@@ -1,4 +1,4 @@
-// The rotating overview MIP (issue 14, the classic rotating PET MIP) one
+// The rotating overview MIP (the classic rotating PET MIP) one
 // frame at a time, shared by `closeup cine` and the viewer's play toggle:
 // the overview turns about the patient's long axis (world z: the azimuth),
 // each frame's layout starts from the previous frame's screen domains so

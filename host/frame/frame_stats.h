@@ -1,4 +1,4 @@
-// What one frame cost (issue 11 item 6): per pass, the dispatches, the
+// What one frame cost: per pass, the dispatches, the
 // bytes uploaded and read back, the tiles and rays cast and, when the
 // renderer counts samples (FrameRenderer's count_samples), the samples
 // taken and skipped. `closeup render --stats` prints it; the viewer's stats

@@ -1,4 +1,4 @@
-// Orientation and scale on every image (issue 12 item 3): which way the
+// Orientation and scale on every image: which way the
 // patient lies and how big things are, as a radiologist expects to read
 // them before anything else.
 //

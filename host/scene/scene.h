@@ -178,7 +178,7 @@ struct Ghosting {
   std::optional<double> falloff_mm;           // > 0
 };
 
-// Where a closeup stands in the hotspot reading (issue 14): `closeup
+// Where a closeup stands in the hotspot reading: `closeup
 // hotspots --out` proposes every candidate lesion as a closeup (Candidate);
 // in the viewer the reader accepts it (Accepted) or rejects it, which
 // removes the closeup (undo brings it back). None: not a hotspot closeup.

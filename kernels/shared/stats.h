@@ -1,4 +1,4 @@
-// Sample counters (issue 11 item 6): what a marching pass sampled and what
+// Sample counters: what a marching pass sampled and what
 // it skipped, so tests and benchmarks can prove a skip happened. Compiled in
 // only with -DCU_STATS=1 (a second program build that the passes ask for
 // when statistics are wanted): without it every macro below is empty and

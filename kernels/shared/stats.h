@@ -1,4 +1,4 @@
-// Sample counters (issue 11 item 6): what a marching pass sampled and what
+// Sample counters: what a marching pass sampled and what
 // it skipped, so tests and benchmarks can prove a skip happened. Compiled in
 // only with -DCU_STATS=1 (a second program build that the passes ask for
 // when statistics are wanted): without it every macro below is empty and
@@ -38,6 +38,12 @@
 #define CU_STAT_TAKEN_2D 6
 #define CU_STAT_LOOKUPS 7  // MIP: the packet's (or ray's) look-ups in the brick grid and its coarse level
 #define CU_STAT_COUNT 8  // counters in a pass's buffer (ulong each)
+
+// The counting build's counters argument (CU_STATS_KERNEL_PARAM, each
+// counting kernel's last): its index in the `overview` kernel
+// (overview.cl) and in the `closeups` kernel (closeups.cl).
+#define CU_OVERVIEW_COUNTS_ARG 7
+#define CU_CLOSEUPS_COUNTS_ARG 11
 
 #ifdef __OPENCL_VERSION__
 

@@ -41,7 +41,11 @@ float3 preview_colour(__global const float4* closeups, __global const int* ids, 
   return closeups[y * W + x].xyz;
 }
 
+// Each decoration loop visits only the decorations that can touch the
+// pixel's 16 x 16 tile (tile_first / tile_decos, in index order: the host's
+// decoration_tiles), so a pixel far from every closeup evaluates none.
 __kernel void composite(__global const CuComposite* comp_in, __global const CuDecoration* decos,
+                        __global const int* tile_first, __global const int* tile_decos,
                         __global const uchar4* overview, __global const float* overview_values,
                         __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
@@ -52,7 +56,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   if (x >= comp.width || y >= comp.height) return;
   const int o = y * comp.width + x;
   const float px = (float)x + 0.5f, py = (float)y + 0.5f;
-  const int n = comp.decoration_count;
+  const int tile = (y >> 4) * ((comp.width + 15) >> 4) + (x >> 4);
+  const int first = tile_first[tile], last = tile_first[tile + 1];
 
   // 1. Overview, over the LUT's background where rays missed; while it
   //    rotates it is cast at a reduced resolution (overview_shift), each of
@@ -69,7 +74,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   float3 rgb = mix(comp.background.xyz, convert_float3(convert_uchar3_sat_rte(orgb * 255.0f)) / 255.0f, oa);
 
   // 2. Shadows (soft: alpha falls linearly across the visible band).
-  for (int i = 0; i < n; ++i) {
+  for (int k = first; k < last; ++k) {
+    const int i = tile_decos[k];
     const CuDecoration d = decos[i];
     const float sd = sd_outline(d.shadow, d.kind, px, py);
     if (sd >= 0.0f) continue;
@@ -77,7 +83,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     rgb = mix(rgb, (float3)(0.0f), a);
   }
   // 3. Fans.
-  for (int i = 0; i < n; ++i) {
+  for (int k = first; k < last; ++k) {
+    const int i = tile_decos[k];
     const CuDecoration d = decos[i];
     if (!d.fan_visible) continue;
     // Beyond a pixel outside its bounding box a fan covers nothing (the
@@ -105,7 +112,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     rgb = mix(rgb, c, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).
-  for (int i = 0; i < n; ++i) {
+  for (int k = first; k < last; ++k) {
+    const int i = tile_decos[k];
     const CuDecoration d = decos[i];
     const float sd = sd_outline(d.outline, d.kind, px, py);
     // A band of border_px centred on the outline.
@@ -113,7 +121,8 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
     // Only where this closeup is on top, or outside every closeup.
     if (b > 0.0f && (id < 0 || id <= i)) rgb = mix(rgb, d.border_rgba.xyz, d.border_rgba.w * d.fade * b);
   }
-  for (int i = 0; i < n; ++i) {
+  for (int k = first; k < last; ++k) {
+    const int i = tile_decos[k];
     const CuDecoration d = decos[i];
     const float sd = sd_circle(px, py, d.fan_a.x, d.fan_a.y, d.marker_px);
     rgb = mix(rgb, (float3)(0.05f), coverage(sd - 1.0f));

@@ -56,9 +56,14 @@ std::vector<uint8_t> composite_image(const CuComposite& c_in, const CuDecoration
   const cl_int4 in_image{{-1, 0, 0, 0}};  // the content from `content`, not an atlas
   ClMem bp = cl.buffer(CL_MEM_READ_ONLY, sizeof in_image, &in_image);
   ClMem ba = cl.buffer(CL_MEM_READ_ONLY, 16);
+  // Each tile's decorations, as the renderer lists them.
+  const DecorationTiles tiles = decoration_tiles({d}, W, H);
+  ClMem bf = cl.buffer(CL_MEM_READ_ONLY, tiles.first.size() * sizeof(int), tiles.first.data());
+  ClMem bl = cl.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, tiles.list.size()) * sizeof(int),
+                       tiles.list.empty() ? nullptr : tiles.list.data());
   ClMem out = cl.image_rgba8(W, H);
   ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bo, bv, bi, bk, bt, bp, ba, out);
+  set_args(k.get(), bc, bd, bf, bl, bo, bv, bi, bk, bt, bp, ba, out);
   run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
   std::vector<uint8_t> rgba(n * 4);
   cl.read_image(out, W, H, rgba.data());

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <future>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -81,9 +82,9 @@ std::string utf8(unsigned cp) {
 
 class ViewerWindow {
  public:
-  ViewerWindow(ClContext& cl, Scene scene, SceneVolumes volumes, const ViewerOptions& opt)
-      : opt_(opt), controller_(std::move(scene), std::move(volumes), opt.session_path) {
-    const Scene& s = controller_.scene();
+  // The window opens and the kernels build while `volumes` load.
+  ViewerWindow(ClContext& cl, Scene scene, std::future<LoadedVolumes> volumes, const ViewerOptions& opt) : opt_(opt) {
+    const Scene& s = scene;
     glfwSetErrorCallback(on_glfw_error);
     if (!glfwInit()) throw Error("cannot open the viewer window: " + g_glfw_error);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
@@ -129,14 +130,27 @@ class ViewerWindow {
       why_not = cl.info().name + " has no cl_khr_gl_sharing";
     }
     render_cl_ = render_cl;
-    renderer_ = make_frame_renderer(*render_cl, opt.count_samples, true);
+    // The kernels build on another thread; when that lasts (a cold cache
+    // compiles them from source), the window says so meanwhile.
+    std::future<std::unique_ptr<FrameRenderer>> building = std::async(
+        std::launch::async, [render_cl, &opt] { return make_frame_renderer(*render_cl, opt.count_samples, true); });
+    while (building.wait_for(std::chrono::milliseconds(300)) != std::future_status::ready) {
+      draw_notice("building the OpenCL kernels for " + render_cl->info().name + " (once: they are cached)...");
+      glfwSwapBuffers(window_);
+      glfwPollEvents();
+    }
+    renderer_ = building.get();
     share_texture();
     if (shared_cl_)
       std::printf("viewer: the composite writes the window's texture (cl_khr_gl_sharing on %s)\n",
                   cl.info().name.c_str());
     else
       std::printf("viewer: frames are read back and uploaded through a pixel-buffer object (%s)\n", why_not.c_str());
+    LoadedVolumes loaded = volumes.get();
+    for (const std::string& n : loaded.notes) std::printf("note: %s\n", n.c_str());
     std::fflush(stdout);
+    volumes_load_ms_ = loaded.load_ms;
+    controller_.emplace(std::move(scene), std::move(loaded.volumes), opt.session_path);
   }
 
   ~ViewerWindow() {
@@ -155,18 +169,28 @@ class ViewerWindow {
     while (!glfwWindowShouldClose(window_)) {
       draw();
       glfwSwapBuffers(window_);
+      shown_first();
       // Idle: nothing runs until the next event. The cine plays a frame per
-      // loop (its input still stops it).
-      if (controller_.playing()) {
+      // loop (its input still stops it). The first frame, a preview, is
+      // refined at once; then picking is compiled (an event goes first).
+      if (refine_first_ || !picking_ready_) {
         glfwPollEvents();
-        controller_.cine_tick(shown());
+        if (queue_.empty() && refine_first_) {
+          render(false);
+        } else if (queue_.empty()) {
+          renderer_->prepare_picking();
+          picking_ready_ = true;
+        }
+      } else if (controller_->playing()) {
+        glfwPollEvents();
+        controller_->cine_tick(shown());
         render(false);
-      } else if (controller_.refine_pending()) {
+      } else if (controller_->refine_pending()) {
         // Previews shown: the refine follows once no event came for
         // kRestMs; an event first postpones it.
         glfwWaitEventsTimeout(kRestMs / 1000.0);
         if (queue_.empty()) {
-          controller_.rest();
+          controller_->rest();
           render(false);
         }
       } else {
@@ -178,7 +202,7 @@ class ViewerWindow {
         // A burst of moves is one move: the drag's end point is what counts
         // (the trackball integrates over the jump just as well).
         if (e.type == EventType::Move && !queue_.empty() && queue_.front().type == EventType::Move) continue;
-        controller_.handle(e, shown());
+        controller_->handle(e, shown());
         render(false);
       }
     }
@@ -187,11 +211,14 @@ class ViewerWindow {
   void run_replay(const std::vector<InputEvent>& events) {
     replaying_ = true;
     render(true);
+    draw();
+    glfwSwapBuffers(window_);
+    shown_first();
     for (const InputEvent& e : events) {
       if (e.type == EventType::WaitFrames) {
-        controller_.rest();  // waiting is resting: the previews refine
+        controller_->rest();  // waiting is resting: the previews refine
         for (int i = 0; i < e.frames; ++i) {
-          controller_.cine_tick(shown());  // a playing cine turns a step a frame
+          controller_->cine_tick(shown());  // a playing cine turns a step a frame
           render(false);
           draw();
           glfwSwapBuffers(window_);
@@ -199,17 +226,17 @@ class ViewerWindow {
         }
         continue;
       }
-      controller_.handle(e, shown());
+      controller_->handle(e, shown());
       render(false);  // before the next event, so its picking sees this edit
       glfwPollEvents();
       queue_.clear();  // the user's input does not mix into a replay
     }
-    controller_.rest();  // the replay's last previews refine before the screenshot
+    controller_->rest();  // the replay's last previews refine before the screenshot
     render(false);
     draw();
     if (!opt_.screenshot_path.empty()) screenshot(opt_.screenshot_path);
     glfwSwapBuffers(window_);
-    if (!opt_.save_session_path.empty()) save_session(controller_.scene(), opt_.save_session_path);
+    if (!opt_.save_session_path.empty()) save_session(controller_->scene(), opt_.save_session_path);
   }
 
  private:
@@ -222,11 +249,19 @@ class ViewerWindow {
                               texture_->height());
   }
 
-  // Renders when the scene changed. A scene the renderer refuses (a style
-  // its volumes cannot show, say) is taken back and the error shown.
+  // The first frame is on screen: when, counted from the process's start.
+  void shown_first() {
+    if (startup_.shown_ms == 0) startup_.shown_ms = ms_since_process_start();
+  }
+
+  // Renders when the scene changed, or the first frame's refine is due. A
+  // scene the renderer refuses (a style its volumes cannot show, say) is
+  // taken back and the error shown. The first frame is a preview (its
+  // closeups at a quarter of the rays): it is on screen sooner, and the
+  // next frame refines it.
   void render(bool first) {
-    if (!controller_.take_changed() && !first) return;
-    const ImageSettings& im = controller_.scene().image;
+    if (!controller_->take_changed() && !first && !refine_first_) return;
+    const ImageSettings& im = controller_->scene().image;
     if (im.width != texture_->width() || im.height != texture_->height()) {
       // A session opened with another image size: the window follows it.
       glfwSetWindowSize(window_, im.width, im.height);
@@ -234,17 +269,18 @@ class ViewerWindow {
       share_texture();
     }
     if (shared_cl_) glFinish();  // GL is done with the texture before OpenCL takes it
-    const FrameOptions fo = controller_.frame_options();  // reduced while the overview is dragged round
+    FrameOptions fo = controller_->frame_options();  // reduced while the overview is dragged round
+    if (first) fo.preview_closeups = true;
     const auto t0 = std::chrono::steady_clock::now();
     const PassRuns runs0 = renderer_->runs();
     const size_t dispatches0 = render_cl_->dispatches();
     try {
-      renderer_->render_into(frame_, controller_.scene(), controller_.volumes(), fo);
+      renderer_->render_into(frame_, controller_->scene(), controller_->volumes(), fo);
     } catch (const Error& e) {
       if (first) throw;
-      controller_.refuse_last_edit(e.what());
-      controller_.take_changed();
-      renderer_->render_into(frame_, controller_.scene(), controller_.volumes(), fo);
+      controller_->refuse_last_edit(e.what());
+      controller_->take_changed();
+      renderer_->render_into(frame_, controller_->scene(), controller_->volumes(), fo);
     }
     if (!shared_cl_) texture_->upload(frame_.rgba.data());
     FrameCost cost;
@@ -255,9 +291,13 @@ class ViewerWindow {
     cost.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (first) {
       startup_.kernels_ms = renderer_->kernels_ms();
-      startup_.volumes_load_ms = opt_.volumes_load_ms;
+      startup_.volumes_load_ms = volumes_load_ms_;
       startup_.volumes_upload_ms = renderer_->volumes_upload_ms();
       startup_.first_frame_ms = cost.frame_ms;
+      refine_first_ = true;
+    } else if (refine_first_) {
+      refine_first_ = false;
+      startup_.refine_ms = cost.frame_ms;
       if (opt_.count_samples) {
         std::printf("%s\n", format_startup(startup_).c_str());
         std::fflush(stdout);
@@ -280,7 +320,28 @@ class ViewerWindow {
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    draw_overlay(controller_, frame_, stats_);
+    draw_overlay(*controller_, frame_, stats_);
+    ImGui::Render();
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  }
+
+  // One line in the middle of an empty window (before the first frame).
+  void draw_notice(const std::string& line) {
+    int w = 0, h = 0;
+    glfwGetFramebufferSize(window_, &w, &h);
+    glViewport(0, 0, w, h);
+    glClearColor(0, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT);
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    const ImVec2 size = ImGui::GetIO().DisplaySize;
+    ImGui::SetNextWindowPos(ImVec2(0.5f * size.x, 0.5f * size.y), ImGuiCond_Always, ImVec2(0.5f, 0.5f));
+    ImGui::SetNextWindowBgAlpha(0.0f);
+    const ImGuiWindowFlags flags = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
+                                   ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_NoSavedSettings;
+    if (ImGui::Begin("notice", nullptr, flags)) ImGui::TextUnformatted(line.c_str());
+    ImGui::End();
     ImGui::Render();
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   }
@@ -360,7 +421,8 @@ class ViewerWindow {
   }
 
   ViewerOptions opt_;
-  Controller controller_;
+  std::optional<Controller> controller_;  // once the volumes are loaded
+  double volumes_load_ms_ = 0.0;
   GLFWwindow* window_ = nullptr;
   std::unique_ptr<ClContext> shared_cl_;  // the GL-sharing context, where the device has cl_khr_gl_sharing
   ClContext* render_cl_ = nullptr;        // the context the renderer dispatches on
@@ -369,6 +431,8 @@ class ViewerWindow {
   static constexpr size_t kRecentFrames = 120;
   std::vector<double> recent_ms_;         // host time of the last kRecentFrames frames rendered
   StartupCost startup_;
+  bool refine_first_ = false;   // the first frame (a preview) is shown, its refine not yet
+  bool picking_ready_ = false;  // the picking kernel is compiled (FrameRenderer::prepare_picking)
   std::unique_ptr<FrameTexture> texture_;
   Frame frame_;
   std::deque<InputEvent> queue_;
@@ -379,7 +443,7 @@ class ViewerWindow {
 
 }  // namespace
 
-void run_viewer(ClContext& cl, Scene scene, SceneVolumes volumes, const ViewerOptions& opt) {
+void run_viewer(ClContext& cl, Scene scene, std::future<LoadedVolumes> volumes, const ViewerOptions& opt) {
   std::optional<std::vector<InputEvent>> replay;
   if (!opt.replay_path.empty()) replay = load_replay(opt.replay_path);  // a bad file fails before the window opens
   ViewerWindow w(cl, std::move(scene), std::move(volumes), opt);

@@ -6,7 +6,9 @@
 // through FrameTexture and draws the ImGui overlay on top.
 #pragma once
 
+#include <future>
 #include <string>
+#include <vector>
 
 #include "host/frame/scene_volumes.h"
 #include "host/gpu/cl_runtime.h"
@@ -25,15 +27,23 @@ struct ViewerOptions {
   // The stats toggle (t) also shows the samples taken and skipped: the
   // kernels' counting build (`closeup view --stats`).
   bool count_samples = false;
-  // How long loading the volumes took before the window opened: the stats
-  // (and, with count_samples, stdout after the first frame) show it with the
-  // rest of the start-up (host/frame/frame_stats.h StartupCost).
-  double volumes_load_ms = 0.0;
+};
+
+// The scene's volumes as loaded on another thread while the window opens
+// and the kernels build: how long the loading took (the stats, and with
+// count_samples stdout after the first frame, show it with the rest of the
+// start-up: host/frame/frame_stats.h StartupCost) and the notes on their
+// units that the viewer prints once they are in.
+struct LoadedVolumes {
+  SceneVolumes volumes;
+  double load_ms = 0.0;
+  std::vector<std::string> notes;
 };
 
 // Runs until the window is closed or the replay ends. Throws Error (one
-// line) when no window can be opened, the scene cannot be rendered or the
-// replay file is bad (checked before the window opens).
-void run_viewer(ClContext& cl, Scene scene, SceneVolumes volumes, const ViewerOptions& opt);
+// line) when no window can be opened, the volumes cannot be loaded (the
+// future's error), the scene cannot be rendered or the replay file is bad
+// (checked before the window opens).
+void run_viewer(ClContext& cl, Scene scene, std::future<LoadedVolumes> volumes, const ViewerOptions& opt);
 
 }  // namespace closeup::ui

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -215,11 +216,16 @@ struct RenderOutputs {
 Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   StartupCost startup;
-  const auto t_load = std::chrono::steady_clock::now();
-  const SceneVolumes vols = load_scene_volumes(scene);
-  startup.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
-  print_unit_notes(scene, vols);
+  // The volumes load while the kernels build.
+  std::future<SceneVolumes> loading = std::async(std::launch::async, [&startup, s = scene] {
+    const auto t_load = std::chrono::steady_clock::now();
+    SceneVolumes v = load_scene_volumes(s);
+    startup.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
+    return v;
+  });
   const std::unique_ptr<FrameRenderer> renderer = make_frame_renderer(cl, out.stats, true);
+  const SceneVolumes vols = loading.get();
+  print_unit_notes(scene, vols);
   FrameRenderer& fr = *renderer;
   const auto t_frame = std::chrono::steady_clock::now();
   Frame f = fr.render(scene, vols);
@@ -453,11 +459,16 @@ int cmd_view(int argc, char** argv) {
   }
   ClContext cl(cl_options(a));
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
-  const auto t_load = std::chrono::steady_clock::now();
-  SceneVolumes vols = load_scene_volumes(scene);
-  o.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
-  print_unit_notes(scene, vols);
-  ui::run_viewer(cl, std::move(scene), std::move(vols), o);
+  // The volumes load while the viewer opens its window and builds its kernels.
+  std::future<ui::LoadedVolumes> loading = std::async(std::launch::async, [s = scene] {
+    const auto t_load = std::chrono::steady_clock::now();
+    ui::LoadedVolumes l;
+    l.volumes = load_scene_volumes(s);
+    l.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
+    l.notes = unit_notes(s, l.volumes);
+    return l;
+  });
+  ui::run_viewer(cl, std::move(scene), std::move(loading), o);
   if (!o.screenshot_path.empty()) std::printf("wrote %s\n", o.screenshot_path.c_str());
   if (!o.save_session_path.empty()) std::printf("wrote %s\n", o.save_session_path.c_str());
   return 0;

@@ -1,6 +1,7 @@
 #include "host/frame/decorations.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "host/frame/dirty_key.h"
 #include "host/frame/layout_pass.h"
@@ -80,6 +81,53 @@ std::vector<CuDecoration> make_decorations(const DecorationInputs& in) {
     d.marker_px = style::kMarkerPx;
     d.fade = in.fade_behind ? float(behind_fade(dc.depth)) : 1.0f;
     out.push_back(d);
+  }
+  return out;
+}
+
+std::vector<DecorationBox> decoration_boxes(const CuDecoration& d) {
+  std::vector<DecorationBox> out;
+  const float m = d.border_px + 3.0f;
+  auto box = [&](float x0, float y0, float x1, float y1) {
+    out.push_back({int(std::floor(x0 - m)), int(std::floor(y0 - m)), int(std::ceil(x1 + m)), int(std::ceil(y1 + m))});
+  };
+  auto outline = [&](const cu_float4& o) {
+    const float hw = o.z, hh = d.kind == CU_KIND_3D ? o.z : o.w;
+    box(o.x - hw, o.y - hh, o.x + hw, o.y + hh);
+  };
+  outline(d.outline);
+  outline(d.shadow);
+  if (d.fan_visible)
+    box(std::min({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::min({d.fan_a.y, d.fan_a.w, d.fan_b.y}),
+        std::max({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::max({d.fan_a.y, d.fan_a.w, d.fan_b.y}));
+  box(d.fan_a.x - d.marker_px - 1.0f, d.fan_a.y - d.marker_px - 1.0f, d.fan_a.x + d.marker_px + 1.0f,
+      d.fan_a.y + d.marker_px + 1.0f);
+  return out;
+}
+
+DecorationTiles decoration_tiles(const std::vector<CuDecoration>& decos, int width, int height) {
+  const int tx = (width + kCompositeTile - 1) / kCompositeTile, ty = (height + kCompositeTile - 1) / kCompositeTile;
+  std::vector<std::vector<int>> per_tile(size_t(std::max(0, tx * ty)));
+  std::vector<int> seen(per_tile.size(), -1);  // the last decoration listed in each tile
+  for (size_t i = 0; i < decos.size(); ++i)
+    for (const DecorationBox& b : decoration_boxes(decos[i])) {
+      const int x0 = std::max(0, b.x0 / kCompositeTile), x1 = std::min(tx - 1, (b.x1 - 1) / kCompositeTile);
+      const int y0 = std::max(0, b.y0 / kCompositeTile), y1 = std::min(ty - 1, (b.y1 - 1) / kCompositeTile);
+      if (b.x1 <= 0 || b.y1 <= 0) continue;
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const size_t t = size_t(y) * tx + x;
+          if (seen[t] == int(i)) continue;
+          seen[t] = int(i);
+          per_tile[t].push_back(int(i));
+        }
+    }
+  DecorationTiles out;
+  out.first.reserve(per_tile.size() + 1);
+  out.first.push_back(0);
+  for (const std::vector<int>& l : per_tile) {
+    out.list.insert(out.list.end(), l.begin(), l.end());
+    out.first.push_back(int(out.list.size()));
   }
   return out;
 }

@@ -49,4 +49,23 @@ DecorationInputs decoration_inputs(const std::vector<Closeup>& laid_out, const O
 std::string decorations_key(const DecorationInputs& in);
 std::vector<CuDecoration> make_decorations(const DecorationInputs& in);
 
+// The pixel boxes [x0, x1) x [y0, y1) a decoration can touch in the
+// composite: its outline and border, its shadow, its fan and its anchor
+// marker, with the one-pixel anti-aliased edges.
+struct DecorationBox {
+  int x0, y0, x1, y1;
+};
+std::vector<DecorationBox> decoration_boxes(const CuDecoration& d);
+
+// Which decorations each composite tile (kCompositeTile^2 pixels, the
+// composite's work-group, rows of tiles top to bottom) can touch, so that
+// a pixel evaluates those only: tile t's indices are
+// list[first[t] .. first[t + 1]), in index order (the composite's order).
+constexpr int kCompositeTile = 16;
+struct DecorationTiles {
+  std::vector<int> first;  // tiles + 1 entries
+  std::vector<int> list;
+};
+DecorationTiles decoration_tiles(const std::vector<CuDecoration>& decos, int width, int height);
+
 }  // namespace closeup

@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -29,26 +30,37 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Adds the pixels a decoration can touch in the composite: its outline and
-// border, its shadow, its fan and its anchor marker, with the one-pixel
-// anti-aliased edges.
-template <class Region>
-void add_decoration_region(const CuDecoration& d, Region& r) {
-  const float m = d.border_px + 3.0f;
-  auto box = [&](float x0, float y0, float x1, float y1) {
-    r.add(int(std::floor(x0 - m)), int(std::floor(y0 - m)), int(std::ceil(x1 + m)), int(std::ceil(y1 + m)));
-  };
-  auto outline = [&](const cu_float4& o) {
-    const float hw = o.z, hh = d.kind == CU_KIND_3D ? o.z : o.w;
-    box(o.x - hw, o.y - hh, o.x + hw, o.y + hh);
-  };
-  outline(d.outline);
-  outline(d.shadow);
-  if (d.fan_visible)
-    box(std::min({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::min({d.fan_a.y, d.fan_a.w, d.fan_b.y}),
-        std::max({d.fan_a.x, d.fan_a.z, d.fan_b.x}), std::max({d.fan_a.y, d.fan_a.w, d.fan_b.y}));
-  box(d.fan_a.x - d.marker_px - 1.0f, d.fan_a.y - d.marker_px - 1.0f, d.fan_a.x + d.marker_px + 1.0f,
-      d.fan_a.y + d.marker_px + 1.0f);
+// The warm-up's tiny scene: a 32 x 32 image of a 2 x 2 x 2 volume with a
+// 3D and a 2D closeup, so every pass runs once with the local sizes real
+// frames use.
+struct WarmScene {
+  Scene scene;
+  SceneVolumes vols;
+};
+WarmScene warm_scene() {
+  static const uint8_t raw[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  WarmScene w;
+  Scene& s = w.scene;
+  s.image = {32, 32};
+  VolumeStyle v;
+  v.name = "warm-up";
+  v.modality = Modality::Other;
+  s.volumes = {v};
+  s.overview.reference = v.name;
+  Closeup c3;
+  c3.kind = CloseupKind::Volume3D;
+  c3.volumes = {v.name};
+  c3.center_px = glm::dvec2(8, 8);
+  c3.radius_px = 6;
+  c3.size_mm = 2;
+  Closeup c2 = c3;
+  c2.kind = CloseupKind::Slice2D;
+  c2.center_px = glm::dvec2(24, 24);
+  c2.size_px = glm::dvec2(10, 10);
+  s.closeups = {c3, c2};
+  w.vols.by_index.push_back(std::make_unique<Volume>(
+      make_volume<uint8_t>(v.name, Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw)));
+  return w;
 }
 
 }  // namespace
@@ -99,35 +111,15 @@ std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_sam
 }
 
 void FrameRenderer::warm_up() {
-  // A tiny scene that takes every pass once with the local sizes real
-  // frames use: overview, closeup IDs, a 3D and a 2D closeup, the composite.
-  const uint8_t raw[8] = {0, 1, 2, 3, 4, 5, 6, 7};
-  Scene s;
-  s.image = {32, 32};
-  VolumeStyle v;
-  v.name = "warm-up";
-  v.modality = Modality::Other;
-  s.volumes = {v};
-  s.overview.reference = v.name;
-  Closeup c3;
-  c3.kind = CloseupKind::Volume3D;
-  c3.volumes = {v.name};
-  c3.center_px = glm::dvec2(8, 8);
-  c3.radius_px = 6;
-  c3.size_mm = 2;
-  Closeup c2 = c3;
-  c2.kind = CloseupKind::Slice2D;
-  c2.center_px = glm::dvec2(24, 24);
-  c2.size_px = glm::dvec2(10, 10);
-  s.closeups = {c3, c2};
-  SceneVolumes vols;
-  vols.by_index.push_back(std::make_unique<Volume>(
-      make_volume<uint8_t>(v.name, Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw)));
+  WarmScene w = warm_scene();
+  Scene& s = w.scene;
+  const SceneVolumes& vols = w.vols;
   FrameOptions fo;
   fo.run_layout = false;
   render(s, vols, fo);
-  // Picking inside a closeup is one work-item (a local size of its own).
-  closeup_at(8, 8);
+  // Picking inside a closeup (one work-item, a local size of its own) is
+  // compiled at its first use or by prepare_picking(): a first frame does
+  // not wait for it.
   fo.preview = true;
   s.overview.azimuth_deg = 10;
   render(s, vols, fo);
@@ -352,6 +344,10 @@ glm::vec4 FrameRenderer::overview_at(int x, int y, float* value) {
   return overview_.pick(cast_camera_, *device_, cast_request_, px, py, value);
 }
 
+void FrameRenderer::prepare_picking() {
+  if (device_ && !ids_.empty()) closeups_.position_at(*device_, -1, -1);  // off the image: the kernel returns at once
+}
+
 glm::vec4 FrameRenderer::closeup_at(int x, int y) {
   if (!device_ || ids_.empty()) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
   return closeups_.position_at(*device_, x, y);
@@ -508,7 +504,18 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
     }
   }
   const auto t0 = Clock::now();
-  if (full) {
+  if (full && opt.preview_closeups) {
+    // A first frame as a preview: every closeup at the reduced grid.
+    closeups_.run(cus, *device_, shown, W, H, false);
+    ids_ = closeups_.read_ids();
+    dirty_all(W, H);
+    closeups_.run_colours(*device_, reduced_tiles(covered_tiles(cus, W, H), kPreviewShift), kPreviewShift);
+    for (size_t i = 0; i < cus.size(); ++i) {
+      preview[i] = true;
+      placement[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
+      ++f.timings.preview_closeups;
+    }
+  } else if (full) {
     closeups_.run(cus, *device_, shown, W, H);
     ids_ = closeups_.read_ids();
     dirty_all(W, H);
@@ -580,8 +587,10 @@ void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions
   for (size_t i = 0; i < std::max(decos.size(), decorations_.size()); ++i) {
     const bool now = i < decos.size(), before = i < decorations_.size();
     if (!recount && std::memcmp(&decos[i], &decorations_[i], sizeof(CuDecoration)) == 0) continue;
-    if (now) add_decoration_region(decos[i], dirty_);
-    if (before) add_decoration_region(decorations_[i], dirty_);
+    if (now)
+      for (const DecorationBox& b : decoration_boxes(decos[i])) dirty_.add(b.x0, b.y0, b.x1, b.y1);
+    if (before)
+      for (const DecorationBox& b : decoration_boxes(decorations_[i])) dirty_.add(b.x0, b.y0, b.x1, b.y1);
   }
   decorations_ = std::move(decos);
   keys_.decorations = key;
@@ -594,6 +603,8 @@ const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, con
   // figures, annotation and magnification.
   labels_.resize(f.closeups.size());
   label_keys_.resize(f.closeups.size());
+  std::vector<size_t> stale;  // the closeups whose label must be made again
+  std::vector<std::string> stale_keys;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
     const Closeup& c = f.closeups[i];
     const double magnification = closeup_magnification(c, f.camera);
@@ -609,9 +620,30 @@ const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, con
       for (const std::string& fig : *c.figures) k.add(fig);
     std::string key = k.str();
     if (key == label_keys_[i]) continue;
-    labels_[i] = closeup_label(c, scene, vols, magnification);
-    label_keys_[i] = std::move(key);
+    stale.push_back(i);
+    stale_keys.push_back(std::move(key));
   }
+  // A label's PET figures sum over the closeup's voxels: the labels are
+  // made on as many threads as the host has cores (a first frame makes all).
+  const size_t threads = std::min<size_t>(stale.size(), std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::exception_ptr> failed(threads);
+  auto make = [&](size_t t) {
+    try {
+      for (size_t j = t; j < stale.size(); j += threads) {
+        const Closeup& c = f.closeups[stale[j]];
+        labels_[stale[j]] = closeup_label(c, scene, vols, closeup_magnification(c, f.camera));
+      }
+    } catch (...) {
+      failed[t] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(make, t);
+  if (threads > 0) make(0);
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
+  for (size_t j = 0; j < stale.size(); ++j) label_keys_[stale[j]] = std::move(stale_keys[j]);
   return labels_;
 }
 
@@ -697,8 +729,14 @@ void FrameRenderer::composite_pass(Frame& f) {
       if (c.x1 > c.x0 && c.y1 > c.y0) rects.push_back(c);
     }
     dirty_ = Region{};
-    set_args(composite_.get(), comp_, decos_.mem(), overview_.rgba_buffer(), overview_.value_buffer(), closeups_.ids(),
-             closeups_.rgba(), text_, placement_.mem(), atlas_.buffer(), out_);
+    if (tiles_for_.x != runs_.decorations || tiles_for_.y != W || tiles_for_.z != H) {
+      const DecorationTiles t = decoration_tiles(decorations_, W, H);
+      tile_first_.write(cl_, t.first.data(), t.first.size() * sizeof(int));
+      tile_decos_.write(cl_, t.list.data(), t.list.size() * sizeof(int));
+      tiles_for_ = glm::ivec3(runs_.decorations, W, H);
+    }
+    set_args(composite_.get(), comp_, decos_.mem(), tile_first_.mem(), tile_decos_.mem(), overview_.rgba_buffer(),
+             overview_.value_buffer(), closeups_.ids(), closeups_.rgba(), text_, placement_.mem(), atlas_.buffer(), out_);
     if (!rects.empty()) {
       if (out_shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus
       for (const Rect& r : rects) {

@@ -98,9 +98,10 @@ std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_sam
 
 class FrameRenderer {
  public:
-  // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
-  // kernel per local size at its first enqueue), so the first real frame is
-  // not a compile.
+  // Builds every kernel and runs each of the frame's passes once on a tiny
+  // frame (PoCL compiles a kernel per local size at its first enqueue), so
+  // the first real frame is not a compile; picking compiles at its first
+  // use (prepare_picking).
   // count_samples: the passes' statistics build (Frame::stats holds their
   // sample counts; the images are the same). packet: rays per work-item
   // (0: the context's choice).
@@ -122,6 +123,10 @@ class FrameRenderer {
   // What a closeup shows at window pixel (x, y) of the last frame (world mm
   // of its first visible sample, CloseupPass::position_at); NaN where none.
   glm::vec4 closeup_at(int x, int y);
+  // Compiles the picking kernel (PoCL compiles at a kernel's first
+  // enqueue) without picking: the viewer's first idle moment, so that the
+  // first click inside a closeup does not wait for it. Needs a frame.
+  void prepare_picking();
   // The composite then writes `image` (an OpenCL image made from the
   // viewer's GL texture, cl_khr_gl_sharing, of the scene's image size),
   // acquired and released around each dispatch; nothing is read back and
@@ -226,6 +231,10 @@ class FrameRenderer {
   std::vector<uint8_t> rgba_;            // the composite
   ClMem comp_, text_, out_;               // out_: the composite's RGBA8 image
   ClGrowBuffer decos_;
+  // Per composite tile, the decorations it can touch (decorations.h
+  // decoration_tiles), made for the decorations run and image size tiles_for_.
+  ClGrowBuffer tile_first_, tile_decos_;
+  glm::ivec3 tiles_for_{-1, 0, 0};
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
   bool out_shared_ = false;              // out_ is the viewer's GL texture
 };

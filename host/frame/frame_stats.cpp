@@ -5,6 +5,14 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+#include <unistd.h>
 
 namespace closeup {
 
@@ -84,7 +92,36 @@ std::string format_startup(const StartupCost& s) {
   std::snprintf(buf, sizeof buf,
                 "startup: kernels %.0f ms, volumes loaded %.0f ms, bricked and uploaded %.0f ms, first frame %.0f ms",
                 s.kernels_ms, s.volumes_load_ms, s.volumes_upload_ms, s.first_frame_ms);
-  return buf;
+  std::string line = buf;
+  if (s.refine_ms > 0) {
+    std::snprintf(buf, sizeof buf, ", full quality %.0f ms after it", s.refine_ms);
+    line += buf;
+  }
+  if (s.shown_ms > 0) {
+    std::snprintf(buf, sizeof buf, ", shown %.0f ms after the process started", s.shown_ms);
+    line += buf;
+  }
+  return line;
+}
+
+double ms_since_process_start() {
+  // Field 22 of /proc/self/stat: the start in clock ticks after boot; the
+  // command name (field 2) may hold spaces, so fields count from its ')'.
+  std::ifstream in("/proc/self/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t close = stat.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string field;
+  for (int i = 3; i <= 22 && fields >> field; ++i) {
+    if (i < 22) continue;
+    timespec now{};
+    const long ticks = sysconf(_SC_CLK_TCK);
+    if (ticks <= 0 || clock_gettime(CLOCK_BOOTTIME, &now) != 0) return 0;
+    const double start_s = std::strtod(field.c_str(), nullptr) / double(ticks);
+    return std::max(0.0, 1000.0 * (double(now.tv_sec) + 1e-9 * double(now.tv_nsec) - start_s));
+  }
+  return 0;
 }
 
 std::string format_frame_percentiles(const std::vector<double>& ms) {

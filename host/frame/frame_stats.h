@@ -38,13 +38,22 @@ std::vector<std::string> format_frame_stats(const FrameStats& s);
 
 // What the first frame waited for, host wall time: building the kernels
 // (with their first enqueue, where PoCL compiles per local size; a cold
-// PoCL cache compiles them from source), loading the volumes, bricking and
-// uploading them, and the first frame's passes.
+// PoCL cache compiles them from source), loading the volumes (beside the
+// kernels' build, on another thread), bricking and uploading them, and the
+// first frame's passes. The viewer's first frame is a preview (its
+// closeups at a quarter of the rays): refine_ms is the full-quality frame
+// that follows it; shown_ms is when the first frame was on screen (or
+// written), counted from the process's start.
 struct StartupCost {
   double kernels_ms = 0, volumes_load_ms = 0, volumes_upload_ms = 0, first_frame_ms = 0;
+  double refine_ms = 0, shown_ms = 0;  // 0: not measured
 };
-// "startup: kernels 812 ms, volumes loaded 640 ms, bricked and uploaded 95 ms, first frame 310 ms".
+// "startup: kernels 812 ms, volumes loaded 640 ms, bricked and uploaded 95 ms, first frame 310 ms"
+// then, where measured, ", full quality 120 ms after it" and ", shown 1400 ms after the process started".
 std::string format_startup(const StartupCost& s);
+// Wall time since this process started (Linux: /proc/self/stat, 10 ms
+// resolution); 0 where it cannot be read.
+double ms_since_process_start();
 // "frames: p50 12.3 ms, p95 30.1 ms, max 41.0 ms (of the last 120)": host
 // wall time of the frames in `ms` (empty: "").
 std::string format_frame_percentiles(const std::vector<double>& ms);

@@ -18,6 +18,7 @@
 #include "kernels/shared/packet.h"
 
 #include "host/core/error.h"
+#include "host/gpu/program_cache.h"
 
 namespace closeup {
 
@@ -217,14 +218,15 @@ PacketChoice ClContext::choose_packet(int requested) {
   if (!info_.is_cpu) return {1, "not a CPU: one ray per work-item"};
   // The device's reported native width follows the host it runs on, not the
   // CPU its compiler targets (PoCL reports 16 under POCL_KERNELLIB_NAME=avx2
-  // on an AVX-512 host): ask the compiler itself.
-  const ClMem out = buffer(CL_MEM_WRITE_ONLY, sizeof(cl_int));
-  ClKernel k = kernel("device_probe.cl", "", "vector_width_probe");
-  set_args(k.get(), out);
-  const size_t one = 1;
-  CLOSEUP_CL(clEnqueueNDRangeKernel(queue_.get(), k.get(), 1, nullptr, &one, &one, 0, nullptr, nullptr));
-  cl_int width = 0;
-  read(out, sizeof width, &width);
+  // on an AVX-512 host): ask the compiler itself, by the name of the one
+  // kernel the probe program keeps (kernels/device_probe.cl).
+  cl_program probe = program("device_probe.cl", "");
+  size_t n_names = 0;
+  CLOSEUP_CL(clGetProgramInfo(probe, CL_PROGRAM_KERNEL_NAMES, 0, nullptr, &n_names));
+  std::string names(n_names, '\0');
+  CLOSEUP_CL(clGetProgramInfo(probe, CL_PROGRAM_KERNEL_NAMES, n_names, names.data(), nullptr));
+  const size_t at = names.find("width_");
+  const int width = at == std::string::npos ? 0 : std::atoi(names.c_str() + at + 6);
   if (CU_PACKET_VALID(width) && width > 1)
     return {width, std::string("compiler target has ") + target_name(width)};
   const cl_uint n = info_.native_float_width;
@@ -330,6 +332,45 @@ std::string build_log_path() {
   return "";
 }
 
+namespace {
+
+// Builds `prog` for `device` (checked, the compiler's log reported as a
+// successful build's log or thrown with the error).
+void build(cl_program prog, cl_device_id device, const std::string& options, const std::string& what, bool verbose) {
+  std::string printed;  // what the compiler wrote to stderr itself (PoCL's clang does)
+  cl_int rc = CL_SUCCESS;
+  {
+    StderrCapture capture;
+    rc = clBuildProgram(prog, 1, &device, options.c_str(), nullptr, nullptr);
+    printed = capture.finish();
+  }
+  size_t n = 0;
+  clGetProgramBuildInfo(prog, device, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
+  std::string log(n, '\0');
+  clGetProgramBuildInfo(prog, device, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
+  while (!log.empty() && (log.back() == '\0' || std::isspace(static_cast<unsigned char>(log.back())))) log.pop_back();
+  if (!printed.empty()) log += (log.empty() ? "" : "\n") + printed;
+  if (rc != CL_SUCCESS) {
+    // One line: the log's newlines become '|'.
+    for (char& c : log)
+      if (c == '\n') c = '|';
+    throw Error("OpenCL call failed: " + what + ": " + cl_error_name(rc) + "; build log: " + log);
+  }
+  if (!log.empty()) report_build_log(what, log, verbose);
+}
+
+// The program's binary for its one device (empty where the driver has none).
+std::vector<unsigned char> program_binary(cl_program prog) {
+  size_t size = 0;
+  if (clGetProgramInfo(prog, CL_PROGRAM_BINARY_SIZES, sizeof size, &size, nullptr) != CL_SUCCESS || size == 0) return {};
+  std::vector<unsigned char> binary(size);
+  unsigned char* data = binary.data();
+  if (clGetProgramInfo(prog, CL_PROGRAM_BINARIES, sizeof data, &data, nullptr) != CL_SUCCESS) return {};
+  return binary;
+}
+
+}  // namespace
+
 cl_program ClContext::program(const std::string& file, const std::string& options) {
   const std::string source = kernel_source(file);
   const std::string full_options = options + " -cl-std=CL1.2";
@@ -337,31 +378,34 @@ cl_program ClContext::program(const std::string& file, const std::string& option
                           std::to_string(std::hash<std::string>{}(source));
   auto it = programs_.find(key);
   if (it != programs_.end()) return it->second.get();
+  const std::string what = "clBuildProgram(" + file + " " + options + ")";
+  // A binary kept by an earlier process (program_cache.h), made by this
+  // driver from this very source and these options; else from source.
+  const std::string disk_key = info_.platform + "|" + info_.name + "|" + info_.version + "|" +
+                               device_string(device_, CL_DRIVER_VERSION) + "|" + full_options + "|" + source;
+  const ProgramCache cache;
   cl_int rc = CL_SUCCESS;
+  if (const auto binary = cache.load(disk_key)) {
+    const unsigned char* data = binary->data();
+    const size_t len = binary->size();
+    cl_int status = CL_SUCCESS;
+    ClProgram prog(clCreateProgramWithBinary(context_.get(), 1, &device_, &len, &data, &status, &rc));
+    if (rc == CL_SUCCESS && status == CL_SUCCESS) {
+      try {
+        build(prog.get(), device_, full_options, what + " on " + info_.name, verbose_);
+        programs_[key] = prog;
+        return prog.get();
+      } catch (const Error&) {
+        // A binary the driver no longer takes: built from source below.
+      }
+    }
+  }
   const char* text = source.c_str();
   const size_t len = source.size();
   ClProgram prog(clCreateProgramWithSource(context_.get(), 1, &text, &len, &rc));
   cl_check(rc, "clCreateProgramWithSource");
-  std::string printed;  // what the compiler wrote to stderr itself (PoCL's clang does)
-  {
-    StderrCapture capture;
-    rc = clBuildProgram(prog.get(), 1, &device_, full_options.c_str(), nullptr, nullptr);
-    printed = capture.finish();
-  }
-  size_t n = 0;
-  clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, 0, nullptr, &n);
-  std::string log(n, '\0');
-  clGetProgramBuildInfo(prog.get(), device_, CL_PROGRAM_BUILD_LOG, n, log.data(), nullptr);
-  while (!log.empty() && (log.back() == '\0' || std::isspace(static_cast<unsigned char>(log.back())))) log.pop_back();
-  if (!printed.empty()) log += (log.empty() ? "" : "\n") + printed;
-  const std::string what = "clBuildProgram(" + file + " " + options + ")";
-  if (rc != CL_SUCCESS) {
-    // One line: the log's newlines become '|'.
-    for (char& c : log)
-      if (c == '\n') c = '|';
-    throw Error("OpenCL call failed: " + what + ": " + cl_error_name(rc) + "; build log: " + log);
-  }
-  if (!log.empty()) report_build_log(what + " on " + info_.name, log, verbose_);
+  build(prog.get(), device_, full_options, what + " on " + info_.name, verbose_);
+  cache.store(disk_key, program_binary(prog.get()));
   programs_[key] = prog;
   return prog.get();
 }

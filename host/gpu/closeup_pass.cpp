@@ -181,7 +181,7 @@ void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& 
 }
 
 void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
-                      const std::vector<ShownVolume>& shown, int width, int height) {
+                      const std::vector<ShownVolume>& shown, int width, int height, bool colours) {
   if (width != width_ || height != height_) resize(width, height);
   const std::vector<cl_int2> tiles = covered_tiles(cus, width, height);
   upload(cus, shown, vols, tiles.size());
@@ -191,7 +191,7 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
                                  size_t(width) * height * 4 * sizeof(float), 0, nullptr, nullptr));
   tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
   const size_t all = size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
-  cast(vols, all, all_tiles_, tiles.size());
+  cast(vols, all, all_tiles_, colours ? tiles.size() : 0);
 }
 
 void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,

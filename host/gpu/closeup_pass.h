@@ -64,11 +64,12 @@ class CloseupPass {
   // unless count_samples).
   const SampleCounts& counts() const { return counts_; }
   // Casts every closeup: the IDs of every pixel, the colours of the tiles
-  // the closeups cover, 0 elsewhere (cleared on the device).
+  // the closeups cover (with `colours`: else none, for run_colours to
+  // cast), 0 elsewhere (cleared on the device).
   // `shown`: one per device volume (index = device index), then the styles
   // of closeup display overrides that CuCloseup::styles points at.
   void run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
-           int width, int height);
+           int width, int height, bool colours = true);
   // Re-casts the IDs and colours of the pixels in `tiles` (kTile x kTile
   // tiles, (tx, ty)) from `cus`; every other pixel keeps what the last run
   // left. At a new image size it casts everything (run).

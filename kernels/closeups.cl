@@ -49,14 +49,23 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
   }
 }
 
+// Where a cast writes: image pixel (px, py) lands at out[(py - oy) *
+// stride + (px - ox)] (the whole image: ox = oy = 0, stride its width; a
+// closeup's own image: its box's top-left pixel and its width).
+typedef struct {
+  __global float4* out;
+  int stride, ox, oy;
+} CastTarget;
+
 // The packet's premultiplied colours over the closeup's background, for
 // the lanes in closeup `id`.
-void store_over_background(__global float4* out, int W, int px0, int py0, int s, const int* id_a, int id,
-                           float3 background, const float* r, const float* g, const float* b, const float* a) {
+void store_over_background(CastTarget t, int px0, int py0, int s, const int* id_a, int id, float3 background,
+                           const float* r, const float* g, const float* b, const float* a) {
   for (int l = 0; l < LANES; ++l) {
     if (id_a[l] != id) continue;
     const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
-    out[py * W + px] = (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
+    t.out[(py - t.oy) * t.stride + (px - t.ox)] =
+        (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
   }
 }
 
@@ -118,7 +127,7 @@ void packet_rays(const CuCloseup* cu, int n, const CuVolume* vols, const int* id
 void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* id_a, int px0, int py0,
                   __global const CuVolume* volumes, __global const CuStyle* styles_in, __global const ushort* voxels,
                   __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                  __global float4* out CU_STATS_PARAM) {
+                  CastTarget out CU_STATS_PARAM) {
   const int n = cu->volume_count, style = cu->style;
   const float dt = cu->step_mm;
   CuVolume vols[CU_MAX_CLOSEUP_VOLUMES];
@@ -135,7 +144,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
 #endif
     slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b,
                a CU_STATS_ARG);
-    store_over_background(out, frame->width, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
+    store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
     return;
   }
   // Fusion, PET-modulated CT and ghosting march all their volumes; with one
@@ -182,37 +191,72 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
               pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->forward.xyz, r, g, b, a CU_STATS_ARG);
   }
-  store_over_background(out, frame->width, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
+  store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
 }
 
 // A work-item shades a packet of PACKET_W x PACKET_H pixels (a tile is
 // (CU_TILE / PACKET_W) x (CU_TILE / PACKET_H) work-items; one pixel at
-// PACKET=1), every style as PACKET rays in lockstep (shade_packet). A packet that straddles
-// closeups is marched once per closeup it covers, the other lanes masked;
-// lanes off every closeup (id -1: outside the circle or the frame) write
-// nothing.
+// PACKET=1), every style as PACKET rays in lockstep (shade_packet). A tile
+// (tiles[g]: x, y, z, w) is one of two kinds:
+// - x < 0: tile (y, z) of the image (of the grid reduced 2^preview_shift
+//   times per axis in a preview), each pixel showing the closeup its ID
+//   says, into `out` (the whole image). A packet that straddles closeups
+//   is marched once per closeup it covers, the other lanes masked; lanes
+//   off every closeup (id -1: outside the circle or the frame) write 0.
+// - x = id >= 0: tile (y, z) of closeup id's bounding box, every pixel of
+//   it inside the closeup's screen domain whatever lies over it (the test
+//   of closeup_ids, so the pixels the composite reads where the closeup
+//   is on top are exactly those cast), into the closeup's own image in
+//   the atlas (targets[id]: its first float4, the box's top-left image
+//   pixel, width | height << 16). Full quality only.
 __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseup* closeups,
-                       __global const int* ids, __global const int2* tiles, __global const CuVolume* volumes,
-                       __global const CuStyle* styles_in, __global const ushort* voxels,
-                       __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
-                       __global float4* out CU_STATS_KERNEL_PARAM) {
+                       __global const int* ids, __global const int4* tiles, __global const int4* targets,
+                       __global const CuVolume* volumes, __global const CuStyle* styles_in,
+                       __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
+                       __global const float* tf_prefix, __global float4* out,
+                       __global float4* atlas CU_STATS_KERNEL_PARAM) {
   CU_STATS_BEGIN
-  const CuFrame frame = *frame_in;
-  const int2 tile = tiles[get_group_id(0)];
-  // A preview (preview_shift s > 0) casts every 2^s-th pixel on each axis:
-  // its tiles are tiles of that reduced grid, each lane the top-left pixel
-  // of a 2^s x 2^s block (the composite interpolates the rest).
-  const int s = frame.preview_shift;
-  const int px0 = (tile.x * CU_TILE + (int)get_local_id(0) * PACKET_W) << s;
-  const int py0 = (tile.y * CU_TILE + (int)get_local_id(1) * PACKET_H) << s;
+  CuFrame frame = *frame_in;
+  const int4 tile = tiles[get_group_id(0)];
   const int W = frame.width, H = frame.height;
   int id_a[LANES];
-  for (int l = 0; l < LANES; ++l) {
-    const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
-    id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
-    // Every pixel of a listed tile is written: off the closeups, 0 (the
-    // tile may have shown a closeup that moved away).
-    if (id_a[l] < 0 && px < W && py < H) out[py * W + px] = (float4)(0.0f);
+  int px0, py0;
+  CastTarget target;
+  if (tile.x >= 0) {
+    const int id = tile.x;
+    const int4 t = targets[id];
+    const int w = t.w & 0xFFFF, h = t.w >> 16;
+    const int lx0 = tile.y * CU_TILE + (int)get_local_id(0) * PACKET_W;
+    const int ly0 = tile.z * CU_TILE + (int)get_local_id(1) * PACKET_H;
+    const CuCloseup cu = closeups[id];
+    for (int l = 0; l < LANES; ++l) {
+      const int lx = lx0 + l % PACKET_W, ly = ly0 + l / PACKET_W;
+      const float2 off = closeup_pixel_offset(t.y + lx, t.z + ly, cu.screen_x, cu.screen_y);
+      const bool in = lx < w && ly < h &&
+                      (cu.kind == CU_KIND_3D ? off.x * off.x + off.y * off.y <= cu.radius_px * cu.radius_px
+                                             : fabs(off.x) <= 0.5f * cu.width_px && fabs(off.y) <= 0.5f * cu.height_px);
+      id_a[l] = in ? id : -1;
+    }
+    frame.preview_shift = 0;
+    px0 = t.y + lx0;
+    py0 = t.z + ly0;
+    target = (CastTarget){atlas + t.x, w, t.y, t.z};
+  } else {
+    // A preview (preview_shift s > 0) casts every 2^s-th pixel on each
+    // axis: its tiles are tiles of that reduced grid, each lane the
+    // top-left pixel of a 2^s x 2^s block (the composite interpolates the
+    // rest).
+    const int s = frame.preview_shift;
+    px0 = (tile.y * CU_TILE + (int)get_local_id(0) * PACKET_W) << s;
+    py0 = (tile.z * CU_TILE + (int)get_local_id(1) * PACKET_H) << s;
+    for (int l = 0; l < LANES; ++l) {
+      const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
+      id_a[l] = px < W && py < H ? ids[py * W + px] : -1;
+      // Every pixel of a listed tile is written: off the closeups, 0 (the
+      // tile may have shown a closeup that moved away).
+      if (id_a[l] < 0 && px < W && py < H) out[py * W + px] = (float4)(0.0f);
+    }
+    target = (CastTarget){out, W, 0, 0};
   }
   // Each closeup the packet covers, in lane order of first appearance.
   for (int l = 0; l < LANES; ++l) {
@@ -221,7 +265,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     for (int e = 0; e < l; ++e) first = first && id_a[e] != id;
     if (!first) continue;
     const CuCloseup cu = closeups[id];
-    shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, out CU_STATS_ARG);
+    shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, target CU_STATS_ARG);
   }
   CU_STATS_FLUSH;
 }

@@ -549,6 +549,42 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
   EXPECT_GT(magnified.timings.closeup_tiles, 0u);
 }
 
+// Closeups that touch or overlap are cached whole all the same: each is
+// cast into its own image whatever lies over it, and the composite shows
+// the one on top. Dragging either across the other casts no tile, and
+// every frame equals a full render of the same layout by a fresh renderer
+// within 1/255.
+TEST(Frame, DraggedCloseupAmongTouchingOnesIsNotCastAgain) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  two_closeups_apart(s);
+  ASSERT_EQ(s.closeups.size(), 2u);
+  s.closeups[1].center_px = glm::dvec2(118.0, 80.0);  // over the first one's edge
+  FrameOptions fo;
+  fo.run_layout = false;
+  FrameRenderer fr(cl);
+  const Frame first = fr.render(s, ps.vols, fo);
+  EXPECT_GT(first.timings.closeup_tiles, 0u);
+  const auto shows = [](const Frame& f, int id) { return std::count(f.ids.begin(), f.ids.end(), id); };
+  ASSERT_GT(shows(first, 0), 0);
+  ASSERT_GT(shows(first, 1), 0);
+  for (int step = 0; step < 6; ++step) {
+    SCOPED_TRACE("step " + std::to_string(step));
+    const size_t dragged = step < 3 ? 1 : 0;  // the one on top, then the one under it
+    *s.closeups[dragged].center_px += dragged == 1 ? glm::dvec2(-9.0, 3.0) : glm::dvec2(8.0, -2.0);
+    const Frame moved = fr.render(s, ps.vols, fo);
+    EXPECT_EQ(moved.timings.closeup_tiles, 0u);
+    FrameRenderer fresh(cl);
+    const Frame want = fresh.render(s, ps.vols, fo);
+    ASSERT_EQ(moved.rgba.size(), want.rgba.size());
+    EXPECT_EQ(moved.ids, want.ids);
+    int worst = 0;
+    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(moved.rgba[p]) - int(want.rgba[p])));
+    EXPECT_LE(worst, 1);
+  }
+}
+
 // A preview (FrameOptions::preview_closeups) casts the edited closeups at
 // every second pixel per axis, a quarter of the tiles, the composite
 // interpolating the rest; the next full frame refines them, and that frame

@@ -344,6 +344,26 @@ glm::vec4 FrameRenderer::overview_at(int x, int y, float* value) {
   return overview_.pick(cast_camera_, *device_, cast_request_, px, py, value);
 }
 
+std::vector<glm::vec4> FrameRenderer::closeup_rgba() {
+  std::vector<glm::vec4> img = closeups_.read_rgba();  // previews, and images that did not fit
+  if (img.size() != ids_.size()) return img;
+  std::vector<glm::vec4> atlas(atlas_.capacity());
+  if (!atlas.empty()) cl_.read(atlas_.buffer(), atlas.size() * sizeof(glm::vec4), atlas.data());
+  const int W = closeups_.width();
+  for (size_t p = 0; p < img.size(); ++p) {
+    const int id = ids_[p];
+    if (id < 0) {
+      img[p] = glm::vec4(0.0f);
+      continue;
+    }
+    const cl_int4 pl = placement_host_[size_t(id)];
+    if (pl.s[0] < 0) continue;
+    const int w = pl.s[3] & 0xFFFF, ax = int(p % size_t(W)) - pl.s[1], ay = int(p / size_t(W)) - pl.s[2];
+    img[p] = atlas[size_t(pl.s[0]) + size_t(ay) * size_t(w) + size_t(ax)];
+  }
+  return img;
+}
+
 void FrameRenderer::prepare_picking() {
   if (device_ && !ids_.empty()) closeups_.position_at(*device_, -1, -1);  // off the image: the kernel returns at once
 }
@@ -382,23 +402,6 @@ Box box_of(const CuCloseup& c) {
   const double hh = c.kind == CU_KIND_3D ? c.radius_px : 0.5 * c.height_px;
   return {int(std::floor(c.screen_x - hw - 1)), int(std::floor(c.screen_y - hh - 1)),
           int(std::floor(c.screen_x + hw + 1)) + 1, int(std::floor(c.screen_y + hh + 1)) + 1};
-}
-
-// A closeup whose every pixel showed it when it was cast: inside the image,
-// and no pixel within half a pixel of its screen domain showing another
-// closeup (the IDs of the cast). Only such an image is cached.
-bool complete(const CuCloseup& c, int id, const std::vector<int>& ids, int width, int height) {
-  const Box b = box_of(c);
-  if (b.x0 < 0 || b.y0 < 0 || b.x1 > width || b.y1 > height) return false;
-  const float r = c.radius_px + 0.5f, hw = 0.5f * c.width_px + 0.5f, hh = 0.5f * c.height_px + 0.5f;
-  for (int y = b.y0; y < b.y1; ++y)
-    for (int x = b.x0; x < b.x1; ++x) {
-      const int o = ids[size_t(y) * width + x];
-      if (o < 0 || o == id) continue;
-      const float dx = float(x) + 0.5f - c.screen_x, dy = c.screen_y - (float(y) + 0.5f);
-      if (c.kind == CU_KIND_3D ? dx * dx + dy * dy <= r * r : std::fabs(dx) <= hw && std::fabs(dy) <= hh) return false;
-    }
-  return true;
 }
 
 // The tiles of the grid reduced 2^shift times per axis that cover `tiles`
@@ -440,15 +443,10 @@ std::vector<std::string> FrameRenderer::content_keys(const std::vector<CuCloseup
   return keys;
 }
 
-// Inputs, per closeup: its content key, its screen position and its place
-// in the list (its ID, and who is drawn on top); for all of them: the image
-// size and the device volumes. Output: the closeup-ID buffer, the closeups'
-// colours in image space, and the atlas images the composite places
-// instead (closeup_atlas.h). A closeup that moved or changed re-runs the
-// IDs of the tiles its old and new screen domain touch; of those tiles,
-// only the ones showing a closeup with no cached image are cast.
-void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
-  const int W = scene.image.width, H = scene.image.height;
+// The device entries of the laid-out closeups (errors named as in the
+// session file), with the closeups' own displays in `shown`.
+std::vector<CuCloseup> FrameRenderer::device_closeups(const Scene& scene, const SceneVolumes& vols, const Frame& f,
+                                                      std::vector<ShownVolume>& shown) const {
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < f.closeups.size(); ++i) {
     const Closeup& c = f.closeups[i];
@@ -457,11 +455,48 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
     try {
       cus.push_back(make_cu_closeup(c, dev, *device_, shown_, scene.overview.step));
     } catch (const Error& e) {
-      throw Error("closeups[" + std::to_string(i) + "]: " + e.what());  // named as in the session file
+      throw Error("closeups[" + std::to_string(i) + "]: " + e.what());
     }
   }
-  std::vector<ShownVolume> shown = shown_;  // and the closeups' own displays
+  shown = shown_;
   apply_closeup_displays(scene, vols, f.closeups, scene_of_device_, shown, cus);
+  return cus;
+}
+
+// The tiles whose IDs must be cast again: those of every closeup that
+// changed, moved, was added or removed, or is no longer cached, where it
+// was and where it is now (`changed` marks the closeups now).
+std::vector<cl_int2> FrameRenderer::changed_tiles(const std::vector<CuCloseup>& cus,
+                                                  const std::vector<std::string>& keys,
+                                                  const std::vector<bool>& placed, int width, int height,
+                                                  std::vector<bool>& changed) const {
+  std::vector<uint8_t> mark(size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile), 0);
+  changed.assign(cus.size(), false);
+  for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
+    const bool now = i < keys.size(), before = i < closeup_keys_.size();
+    if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
+        cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
+      continue;
+    if (now) changed[i] = true;
+    if (before) mark_tiles(cast_closeups_[i], width, height, mark);
+    if (now) mark_tiles(cus[i], width, height, mark);
+  }
+  return marked_tiles(mark, width, height);
+}
+
+// Inputs, per closeup: its content key, its screen position and its place
+// in the list (its ID, and who is drawn on top); for all of them: the image
+// size and the device volumes. Output: the closeup-ID buffer and each
+// closeup's image: its own, whole, in the atlas (closeup_atlas.h; the
+// composite places it and resolves overlaps by the IDs), or a preview in
+// image space. A closeup that moved or changed re-runs the IDs of the
+// tiles its old and new screen domain touch; only a closeup with no cached
+// image is cast, whatever lies over it: one that moves or makes way, even
+// under or over another, is not.
+void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
+  const int W = scene.image.width, H = scene.image.height;
+  std::vector<ShownVolume> shown;
+  const std::vector<CuCloseup> cus = device_closeups(scene, vols, f, shown);
   const std::vector<std::string> keys = content_keys(cus, shown);
   size_t frame_pixels = 0;
   for (const CuCloseup& c : cus) {
@@ -469,91 +504,41 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
     frame_pixels += size_t(b.x1 - b.x0) * size_t(b.y1 - b.y0);
   }
   atlas_.begin_frame(frame_pixels);
-  std::vector<cl_int4> placement(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
-  std::vector<bool> placed(cus.size(), false), preview(cus.size(), false);
+  placement_host_.assign(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
+  std::vector<bool> placed(cus.size(), false), preview(cus.size(), false), changed(cus.size(), true);
   for (size_t i = 0; i < cus.size(); ++i) {
     const Box b = box_of(cus[i]);
     const CloseupAtlas::Slot* s = atlas_.find(keys[i]);
     if (!s || s->width != b.x1 - b.x0 || s->height != b.y1 - b.y0) continue;
     placed[i] = true;
-    placement[i] = cl_int4{{int(s->offset), b.x0, b.y0, s->width | (s->height << 16)}};
+    placement_host_[i] = cl_int4{{int(s->offset), b.x0, b.y0, s->width | (s->height << 16)}};
   }
   DirtyKey all;
   all.add(W).add(H);
   const bool full = all.str() != keys_.closeups;
   std::vector<cl_int2> id_tiles;
-  std::vector<bool> changed;  // per closeup: changed, moved or uncached since the last frame
   if (!full) {
-    // The tiles of every closeup that changed, moved, was added or removed,
-    // or is no longer cached: where it was and where it is now.
-    std::vector<uint8_t> mark(size_t((W + kTile - 1) / kTile) * ((H + kTile - 1) / kTile), 0);
-    changed.assign(cus.size(), false);
-    for (size_t i = 0; i < std::max(keys.size(), closeup_keys_.size()); ++i) {
-      const bool now = i < keys.size(), before = i < closeup_keys_.size();
-      if (now && before && keys[i] == closeup_keys_[i] && cus[i].screen_x == cast_closeups_[i].screen_x &&
-          cus[i].screen_y == cast_closeups_[i].screen_y && (placed[i] || i >= placed_.size() || !placed_[i]))
-        continue;
-      if (now) changed[i] = true;
-      if (before) mark_tiles(cast_closeups_[i], W, H, mark);
-      if (now) mark_tiles(cus[i], W, H, mark);
-    }
-    id_tiles = marked_tiles(mark, W, H);
+    id_tiles = changed_tiles(cus, keys, placed, W, H, changed);
     if (id_tiles.empty()) {
       f.ids = ids_;
       return;
     }
   }
   const auto t0 = Clock::now();
-  if (full && opt.preview_closeups) {
-    // A first frame as a preview: every closeup at the reduced grid.
+  if (full) {
     closeups_.run(cus, *device_, shown, W, H, false);
-    ids_ = closeups_.read_ids();
-    dirty_all(W, H);
-    closeups_.run_colours(*device_, reduced_tiles(covered_tiles(cus, W, H), kPreviewShift), kPreviewShift);
-    for (size_t i = 0; i < cus.size(); ++i) {
-      preview[i] = true;
-      placement[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
-      ++f.timings.preview_closeups;
-    }
-  } else if (full) {
-    closeups_.run(cus, *device_, shown, W, H);
-    ids_ = closeups_.read_ids();
     dirty_all(W, H);
   } else {
     closeups_.run_ids(cus, *device_, shown, id_tiles);
-    ids_ = closeups_.read_ids();  // picking, and which tiles show closeups to cast
-    std::vector<cl_int2> colour_tiles;
-    for (const cl_int2& t : id_tiles) {
-      bool cast = false;
-      for (int y = t.s[1] * kTile; y < std::min(H, (t.s[1] + 1) * kTile) && !cast; ++y)
-        for (int x = t.s[0] * kTile; x < std::min(W, (t.s[0] + 1) * kTile) && !cast; ++x) {
-          const int id = ids_[size_t(y) * W + x];
-          cast = id >= 0 && !placed[size_t(id)];
-        }
-      if (cast) colour_tiles.push_back(t);
-      dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
-    }
-    if (opt.preview_closeups) {
-      // A preview: the reduced grid's tiles over these, every unplaced
-      // closeup marked for the composite's interpolation.
-      colour_tiles = reduced_tiles(colour_tiles, kPreviewShift);
-      for (size_t i = 0; i < cus.size(); ++i)
-        if (changed[i] && !placed[i]) {
-          preview[i] = true;
-          placement[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
-          ++f.timings.preview_closeups;
-        }
-    }
-    closeups_.run_colours(*device_, colour_tiles, opt.preview_closeups ? kPreviewShift : 0);
+    for (const cl_int2& t : id_tiles) dirty_.add(t.s[0] * kTile, t.s[1] * kTile, (t.s[0] + 1) * kTile, (t.s[1] + 1) * kTile);
   }
-  // Every pixel showing a closeup with no cached image now holds its
-  // colours: keep those closeups' images that are whole.
-  for (size_t i = 0; i < cus.size(); ++i) {
-    if (placed[i] || preview[i] || !complete(cus[i], int(i), ids_, W, H)) continue;
-    const Box b = box_of(cus[i]);
-    atlas_.store(keys[i], closeups_.rgba(), W, b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0);
+  ids_ = closeups_.read_ids();  // picking, and where each closeup is on top
+  if (opt.preview_closeups) {
+    cast_previews(cus, full ? covered_tiles(cus, W, H) : id_tiles, placed, changed, preview, f);
+  } else {
+    cast_images(cus, keys, placed, W, H);
   }
-  placement_.write(cl_, placement.data(), placement.size() * sizeof(cl_int4));
+  placement_.write(cl_, placement_host_.data(), placement_host_.size() * sizeof(cl_int4));
   f.timings.closeups_ms = ms_since(t0);
   f.timings.closeups_cast = closeups_.tile_count() > 0;
   f.timings.closeup_tiles = closeups_.tile_count();
@@ -563,15 +548,65 @@ void FrameRenderer::closeups_pass(const Scene& scene, const SceneVolumes& vols, 
   // casts it again (the refine).
   for (size_t i = 0; i < cus.size(); ++i)
     if (preview[i]) closeup_keys_[i] += "|preview";
-  cast_closeups_ = std::move(cus);
+  cast_closeups_ = cus;
   placed_ = std::move(placed);
   ++runs_.closeups;
   runs_.closeup_tiles += closeups_.tile_count();
   f.ids = ids_;
 }
 
-// Inputs: screen domains, anchors and their depths, the background.
-// Output: the composite's decoration buffer.
+// A preview: the closeups that changed and have no image, at every
+// 2^kPreviewShift-th pixel per axis of the tiles showing them (the
+// reduced grid's tiles over `tiles`), in image space; the composite
+// interpolates.
+void FrameRenderer::cast_previews(const std::vector<CuCloseup>& cus, const std::vector<cl_int2>& tiles,
+                                  const std::vector<bool>& placed, const std::vector<bool>& changed,
+                                  std::vector<bool>& preview, Frame& f) {
+  const int W = f.camera.width, H = f.camera.height;
+  std::vector<cl_int2> colour_tiles;
+  for (const cl_int2& t : tiles) {
+    bool cast = false;
+    for (int y = t.s[1] * kTile; y < std::min(H, (t.s[1] + 1) * kTile) && !cast; ++y)
+      for (int x = t.s[0] * kTile; x < std::min(W, (t.s[0] + 1) * kTile) && !cast; ++x) {
+        const int id = ids_[size_t(y) * W + x];
+        cast = id >= 0 && !placed[size_t(id)];
+      }
+    if (cast) colour_tiles.push_back(t);
+  }
+  for (size_t i = 0; i < cus.size(); ++i)
+    if (changed[i] && !placed[i]) {
+      preview[i] = true;
+      placement_host_[i] = cl_int4{{CU_PLACEMENT_PREVIEW, 0, 0, 0}};
+      ++f.timings.preview_closeups;
+    }
+  closeups_.run_colours(*device_, reduced_tiles(colour_tiles, kPreviewShift), kPreviewShift);
+}
+
+// Full quality: every closeup with no image gets a rectangle in the atlas
+// and is cast into it whole. One that does not fit (the atlas holds twice
+// the frame's closeup pixels, so none should) is cast in image space.
+void FrameRenderer::cast_images(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
+                                std::vector<bool>& placed, int width, int height) {
+  std::vector<cl_int4> tiles;
+  std::vector<uint8_t> unplaced;
+  for (size_t i = 0; i < cus.size(); ++i) {
+    if (placed[i]) continue;
+    const Box b = box_of(cus[i]);
+    const int w = b.x1 - b.x0, h = b.y1 - b.y0;
+    const CloseupAtlas::Slot* s = atlas_.reserve(keys[i], w, h);
+    if (!s) {
+      mark_tiles(cus[i], width, height, unplaced);
+      continue;
+    }
+    placed[i] = true;
+    placement_host_[i] = cl_int4{{int(s->offset), b.x0, b.y0, w | (h << 16)}};
+    for (int ty = 0; ty * kTile < h; ++ty)
+      for (int tx = 0; tx * kTile < w; ++tx) tiles.push_back(cl_int4{{int(i), tx, ty, 0}});
+  }
+  closeups_.run_images(*device_, tiles, placement_host_, atlas_.buffer());
+  if (!unplaced.empty()) closeups_.run_colours(*device_, marked_tiles(unplaced, width, height), 0);
+}
+
 void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f) {
   const DecorationInputs in =
       decoration_inputs(f.closeups, f.camera, reference.world_bounds(), light_background_, opt.fade_behind);

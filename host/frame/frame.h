@@ -146,8 +146,10 @@ class FrameRenderer {
   // make_frame_renderer), and of the last bricking and upload of the volumes.
   double kernels_ms() const { return kernels_ms_; }
   double volumes_upload_ms() const { return volumes_upload_ms_; }
-  // The closeup pass's float colours of the last frame (raw output).
-  std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
+  // The closeup pass's float colours of the last frame (raw output): per
+  // pixel, what the closeup on top shows (its atlas image, or its preview
+  // where it was one), 0 where no closeup is.
+  std::vector<glm::vec4> closeup_rgba();
 
  private:
   friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
@@ -164,6 +166,16 @@ class FrameRenderer {
   void update_foreground(glm::dvec2 window);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
+  std::vector<CuCloseup> device_closeups(const Scene& scene, const SceneVolumes& vols, const Frame& f,
+                                         std::vector<ShownVolume>& shown) const;
+  std::vector<cl_int2> changed_tiles(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
+                                     const std::vector<bool>& placed, int width, int height,
+                                     std::vector<bool>& changed) const;
+  void cast_previews(const std::vector<CuCloseup>& cus, const std::vector<cl_int2>& tiles,
+                     const std::vector<bool>& placed, const std::vector<bool>& changed, std::vector<bool>& preview,
+                     Frame& f);
+  void cast_images(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
+                   std::vector<bool>& placed, int width, int height);
   std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
@@ -206,6 +218,7 @@ class FrameRenderer {
   std::vector<bool> placed_;               // per closeup: last frame showed its atlas image
   CloseupAtlas atlas_;                     // closeup images by content, placed by the composite
   ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
+  std::vector<cl_int4> placement_host_;    // as uploaded
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)

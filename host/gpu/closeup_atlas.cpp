@@ -44,10 +44,10 @@ size_t CloseupAtlas::find_gap(size_t n) const {
   return at + n <= capacity_ ? at : npos;
 }
 
-bool CloseupAtlas::store(const std::string& key, const ClMem& image, int image_width, int x, int y, int w, int h) {
+const CloseupAtlas::Slot* CloseupAtlas::reserve(const std::string& key, int w, int h) {
   slots_.erase(key);
-  const size_t n = size_t(w) * h;
-  if (w <= 0 || h <= 0 || n > capacity_) return false;
+  const size_t n = size_t(std::max(0, w)) * size_t(std::max(0, h));
+  if (w <= 0 || h <= 0 || n > capacity_) return nullptr;
   size_t at = find_gap(n);
   while (at == npos) {
     // Evict the least recently used image that this frame does not show.
@@ -55,16 +55,11 @@ bool CloseupAtlas::store(const std::string& key, const ClMem& image, int image_w
     for (auto it = slots_.begin(); it != slots_.end(); ++it)
       if (it->second.last_used < frame_ && (lru == slots_.end() || it->second.last_used < lru->second.last_used))
         lru = it;
-    if (lru == slots_.end()) return false;
+    if (lru == slots_.end()) return nullptr;
     slots_.erase(lru);
     at = find_gap(n);
   }
-  const size_t src[3] = {size_t(x) * kFloat4, size_t(y), 0}, dst[3] = {at * kFloat4, 0, 0};
-  const size_t region[3] = {size_t(w) * kFloat4, size_t(h), 1};
-  CLOSEUP_CL(clEnqueueCopyBufferRect(cl_.queue(), image.get(), buffer_.get(), src, dst, region,
-                                     size_t(image_width) * kFloat4, 0, size_t(w) * kFloat4, 0, 0, nullptr, nullptr));
-  slots_[key] = Slot{at, w, h, frame_};
-  return true;
+  return &(slots_[key] = Slot{at, w, h, frame_});
 }
 
 void CloseupAtlas::reallocate(size_t capacity) {

@@ -29,11 +29,13 @@ class CloseupAtlas {
   void begin_frame(size_t frame_pixels);
   // The image kept for `key`, marked used by this frame; nullptr if none.
   const Slot* find(const std::string& key);
-  // Keeps the w x h rectangle at (x, y) of `image` (float4 per pixel, a
-  // whole image `image_width` wide) as the image of `key`, evicting the
-  // least recently used images not used by this frame to make room. False
-  // (nothing kept) when it does not fit.
-  bool store(const std::string& key, const ClMem& image, int image_width, int x, int y, int w, int h);
+  // A w x h rectangle for the image of `key`, for its closeup to be cast
+  // into (kernels/closeups.cl closeup_images), evicting the least recently
+  // used images not used by this frame to make room; nullptr (nothing
+  // kept) when it does not fit.
+  const Slot* reserve(const std::string& key, int w, int h);
+  // Forgets the image of `key` (a cast that did not complete).
+  void drop(const std::string& key) { slots_.erase(key); }
   const ClMem& buffer() const { return buffer_; }
   size_t capacity() const { return capacity_; }  // float4s
   size_t used() const;                            // float4s held by images

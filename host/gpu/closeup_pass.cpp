@@ -161,22 +161,32 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   tf_prefix_.write(cl_, prefix.data(), prefix.size() * sizeof(float));
 }
 
-void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list, size_t colour_tiles) {
+void CloseupPass::cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list,
+                       const std::vector<cl_int2>& colour_tiles) {
   // A tile is one work-group: CU_TILE x CU_TILE pixels, one per work-item
   // for the IDs, in packets of PW x PH rays for the colours.
   set_args(ids_kernel_.get(), frame_, params_.mem(), id_tile_list, ids_);
   if (id_tiles > 0) run_2d(cl_, ids_kernel_.get(), id_tiles * kTile, kTile, kTile, kTile);
-  tiles_ = colour_tiles;
+  std::vector<cl_int4> tiles;
+  tiles.reserve(colour_tiles.size());
+  for (const cl_int2& t : colour_tiles) tiles.push_back(cl_int4{{-1, t.s[0], t.s[1], 0}});
+  colours(vols, tiles, rgba_);
+}
+
+void CloseupPass::colours(const DeviceVolumes& vols, const std::vector<cl_int4>& tiles, const ClMem& atlas) {
+  tiles_ = tiles.size();
   counts_ = SampleCounts{};
-  if (colour_tiles == 0) return;
-  set_args(closeups_kernel_.get(), frame_, params_.mem(), ids_, tiles_buf_.mem(), vols.params(), styles_.mem(),
-           vols.voxels(), vols.bricks(), tf_.mem(), tf_prefix_.mem(), rgba_);
+  if (tiles.empty()) return;
+  colour_tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int4));
+  if (!targets_buf_.mem()) targets_buf_.write(cl_, nullptr, 0);
+  set_args(closeups_kernel_.get(), frame_, params_.mem(), ids_, colour_tiles_buf_.mem(), targets_buf_.mem(),
+           vols.params(), styles_.mem(), vols.voxels(), vols.bricks(), tf_.mem(), tf_prefix_.mem(), rgba_, atlas);
   if (counters_) {
-    set_arg(closeups_kernel_.get(), 11, counters_->mem());  // the counting build's last argument
+    set_arg(closeups_kernel_.get(), 13, counters_->mem());  // the counting build's last argument
     counters_->zero(cl_);
   }
   const size_t ix = kTile / CU_PACKET_WIDTH(packet_), iy = kTile / CU_PACKET_HEIGHT(packet_);
-  run_2d(cl_, closeups_kernel_.get(), colour_tiles * ix, iy, ix, iy);
+  run_2d(cl_, closeups_kernel_.get(), tiles.size() * ix, iy, ix, iy);
   if (counters_) counts_ = counters_->read(cl_);
 }
 
@@ -189,9 +199,8 @@ void CloseupPass::run(const std::vector<CuCloseup>& cus, const DeviceVolumes& vo
   const cl_float zero = 0.0f;
   CLOSEUP_CL(clEnqueueFillBuffer(cl_.queue(), rgba_.get(), &zero, sizeof zero, 0,
                                  size_t(width) * height * 4 * sizeof(float), 0, nullptr, nullptr));
-  tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
   const size_t all = size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile);
-  cast(vols, all, all_tiles_, colours ? tiles.size() : 0);
+  cast(vols, all, all_tiles_, colours ? tiles : std::vector<cl_int2>{});
 }
 
 void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
@@ -202,7 +211,7 @@ void CloseupPass::run_tiles(const std::vector<CuCloseup>& cus, const DeviceVolum
   tiles_buf_.write(cl_, tiles.data(), tiles.size() * sizeof(cl_int2));
   // The kernel writes every pixel of its tiles, 0 off the closeups, so the
   // tiles a closeup left are cleared too.
-  cast(vols, tiles.size(), tiles_buf_.mem(), tiles.size());
+  cast(vols, tiles.size(), tiles_buf_.mem(), tiles);
 }
 
 void CloseupPass::run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols,
@@ -222,8 +231,17 @@ void CloseupPass::run_colours(const DeviceVolumes& vols, const std::vector<cl_in
     frame_host_.preview_shift = preview_shift;
     cl_.write(frame_, sizeof frame_host_, &frame_host_);
   }
-  tiles_buf_.write(cl_, colour_tiles.data(), colour_tiles.size() * sizeof(cl_int2));
-  cast(vols, 0, all_tiles_, colour_tiles.size());
+  cast(vols, 0, all_tiles_, colour_tiles);
+}
+
+void CloseupPass::run_images(const DeviceVolumes& vols, const std::vector<cl_int4>& tiles,
+                             const std::vector<cl_int4>& targets, const ClMem& atlas) {
+  if (frame_host_.preview_shift != 0) {
+    frame_host_.preview_shift = 0;
+    cl_.write(frame_, sizeof frame_host_, &frame_host_);
+  }
+  targets_buf_.write(cl_, targets.data(), targets.size() * sizeof(cl_int4));
+  colours(vols, tiles, atlas);
 }
 
 glm::vec4 CloseupPass::position_at(const DeviceVolumes& vols, int px, int py) {

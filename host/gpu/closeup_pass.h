@@ -85,6 +85,14 @@ class CloseupPass {
   void run_ids(const std::vector<CuCloseup>& cus, const DeviceVolumes& vols, const std::vector<ShownVolume>& shown,
                const std::vector<cl_int2>& tiles);
   void run_colours(const DeviceVolumes& vols, const std::vector<cl_int2>& colour_tiles, int preview_shift = 0);
+  // Casts closeup images whole, each into its own rectangle of `atlas`
+  // (closeup_atlas.h), whatever lies over it: `tiles` lists (closeup, tile
+  // x, tile y, 0) of kTile x kTile tiles of their bounding boxes,
+  // `targets` per closeup (every closeup of the last upload) its
+  // rectangle: first float4, the box's top-left image pixel, width |
+  // height << 16. Full quality; after run or run_ids of the same closeups.
+  void run_images(const DeviceVolumes& vols, const std::vector<cl_int4>& tiles, const std::vector<cl_int4>& targets,
+                  const ClMem& atlas);
   // What pixel (px, py) of the last run shows, in world mm (w: the ray
   // parameter), for picking inside a closeup: kernels/closeups.cl
   // closeup_position says which sample that is per style. NaN where the
@@ -92,6 +100,7 @@ class CloseupPass {
   glm::vec4 position_at(const DeviceVolumes& vols, int px, int py);
   std::vector<int> read_ids();
   std::vector<glm::vec4> read_rgba();   // opaque where an ID is set; 0 elsewhere
+  int width() const { return width_; }  // of the last run's image
   const ClMem& ids() const { return ids_; }
   const ClMem& rgba() const { return rgba_; }
   size_t tile_count() const { return tiles_; }  // tiles whose colours the last run cast
@@ -100,15 +109,20 @@ class CloseupPass {
   // Uploads the frame, the parameters, the styles and the TF pool.
   void upload(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown, const DeviceVolumes& vols,
               size_t tile_count);
-  // IDs, then colours, of the tiles in tiles_buf_.
-  void cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list, size_t colour_tiles);
+  // IDs of `id_tiles` tiles of `id_tile_list`, then the colours of
+  // `colour_tiles` (image tiles, into rgba_).
+  void cast(const DeviceVolumes& vols, size_t id_tiles, const ClMem& id_tile_list,
+            const std::vector<cl_int2>& colour_tiles);
+  // The closeups kernel over `tiles` (kernels/closeups.cl: image tiles
+  // (-1, x, y) or closeup tiles (id, x, y)) into rgba_ or `atlas`.
+  void colours(const DeviceVolumes& vols, const std::vector<cl_int4>& tiles, const ClMem& atlas);
   void resize(int width, int height);
 
   ClContext& cl_;
   ClKernel ids_kernel_, closeups_kernel_, position_kernel_;
   CuFrame frame_host_{};  // as last uploaded
   ClMem frame_, ids_, rgba_, all_tiles_, position_;
-  ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_, id_tiles_buf_;
+  ClGrowBuffer params_, styles_, tf_, tf_prefix_, tiles_buf_, id_tiles_buf_, colour_tiles_buf_, targets_buf_;
   int width_ = 0, height_ = 0;
   size_t tiles_ = 0;
   int packet_ = 1;

@@ -135,11 +135,13 @@ class FrameRenderer {
   // The overview foreground mask (W x H, 0 / 255) the layout pass keeps the
   // closeups off: the viewer's drag layout uses the same one.
   const std::vector<uint8_t>& foreground() const { return foreground_; }
-  // Forgets what was run: the next frame re-runs every pass (benchmarks).
+  // Forgets what was run: the next frame re-runs every pass and casts every
+  // closeup again (benchmarks).
   void invalidate() {
     keys_ = {};
     closeup_keys_.clear();
     placed_.clear();
+    atlas_.clear();
   }
   const PassRuns& runs() const { return runs_; }
   // Host wall time of building the kernels and their warm-up (measured by

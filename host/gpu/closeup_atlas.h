@@ -34,8 +34,8 @@ class CloseupAtlas {
   // used images not used by this frame to make room; nullptr (nothing
   // kept) when it does not fit.
   const Slot* reserve(const std::string& key, int w, int h);
-  // Forgets the image of `key` (a cast that did not complete).
-  void drop(const std::string& key) { slots_.erase(key); }
+  // Forgets every image (the next frame casts every closeup again).
+  void clear() { slots_.clear(); }
   const ClMem& buffer() const { return buffer_; }
   size_t capacity() const { return capacity_; }  // float4s
   size_t used() const;                            // float4s held by images

@@ -57,7 +57,9 @@ struct Pair {
     const ChildResult ph = run_closeup(dir, {"phantom", "--out", dir.string(), "--scale", "0.5", "--follow-up"});
     EXPECT_EQ(ph.exit_code, 0) << ph.err;
     auto at = [](const double* p) {
-      return "[" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " + std::to_string(p[2]) + "]";
+      std::string s = "[";
+      for (int i = 0; i < 3; ++i) s += (i ? ", " : "") + std::to_string(p[i]);
+      return s + "]";
     };
     std::ofstream(dir / "bl.json") << R"({"closeup_session": 1, "volumes": [
         {"name": "CT", "path": "ct.nii.gz", "modality": "CT"},

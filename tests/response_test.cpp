@@ -140,11 +140,12 @@ TEST(Response, PhantomAgainstItsTruth) {
                               : tl.change == "new"  ? LesionStatus::New : LesionStatus::Matched;
     EXPECT_EQ(l->status, status);
     EXPECT_EQ(percist_name(l->category), tl.expected_category);
-    if (std::isfinite(tl.expected_peak_change_pct))
+    if (std::isfinite(tl.expected_peak_change_pct)) {
       EXPECT_NEAR(l->suvpeak_change_pct, tl.expected_peak_change_pct, tl.peak_change_tolerance_pct);
-    if (status == LesionStatus::Matched) EXPECT_LT(l->match_distance_mm, 6.0);  // a PET voxel and a half
-    if (tl.change == "grown") EXPECT_GT(l->mtv_change_pct, 50.0);  // 12 -> 15 mm: the volume nearly doubles
-    if (tl.change == "gone") EXPECT_EQ(l->mtv_change_pct, -100.0);
+    }
+    if (status == LesionStatus::Matched) { EXPECT_LT(l->match_distance_mm, 6.0); }  // a PET voxel and a half
+    if (tl.change == "grown") { EXPECT_GT(l->mtv_change_pct, 50.0); }  // 12 -> 15 mm: the volume nearly doubles
+    if (tl.change == "gone") { EXPECT_EQ(l->mtv_change_pct, -100.0); }
   }
   EXPECT_EQ(percist_name(r.patient), t.expected_patient_category);
 }
@@ -185,8 +186,9 @@ TEST(Response, CsvHasItsDocumentedHeaderAndOneRowPerLesion) {
   EXPECT_EQ(rows.back().rfind("patient,", 0), 0u);
   EXPECT_NE(rows.back().find(",PMD,SUL"), std::string::npos);
   for (size_t i = 0; i < r.lesions.size(); ++i)
-    if (r.lesions[i].status == LesionStatus::New)  // no baseline figures: empty fields
+    if (r.lesions[i].status == LesionStatus::New) {  // no baseline figures: empty fields
       EXPECT_EQ(rows[i].rfind("L" + std::to_string(r.lesions[i].id) + ",new,no,,,,,", 0), 0u) << rows[i];
+    }
 }
 
 TEST(Response, BadInputIsOneClearError) {

@@ -485,15 +485,15 @@ TEST(Stats, PhantomSkipsMostSamples) {
     raw.run_layout = false;  // the closeup where it was put
     const Frame f = fr.render(ps.scene, ps.vols, raw);
     const SampleCounts& o = f.stats.overview_samples;
-    const SampleCounts& c = f.stats.closeup_samples;
+    const SampleCounts& cs = f.stats.closeup_samples;
     std::printf("packet %d: overview MIP %.1f%% skipped (bricks %.1f%%); DVR closeups %.1f%% skipped (bricks %.1f%%, "
                 "stopped %.1f%%)\n",
-                p, 100 * o.skipped_fraction(), 100.0 * double(o.brick) / double(o.total), 100 * c.skipped_fraction(),
-                100.0 * double(c.brick) / double(c.total), 100.0 * double(c.stopped()) / double(c.total));
+                p, 100 * o.skipped_fraction(), 100.0 * double(o.brick) / double(o.total), 100 * cs.skipped_fraction(),
+                100.0 * double(cs.brick) / double(cs.total), 100.0 * double(cs.stopped()) / double(cs.total));
     EXPECT_GT(o.skipped_fraction(), 0.30) << p;
-    EXPECT_GT(c.skipped_fraction(), 0.30) << p;
-    EXPECT_GT(double(c.brick) / double(c.total), 0.20) << p;
-    EXPECT_GT(double(c.stopped()) / double(c.total), 0.02) << p;  // early termination in the body
+    EXPECT_GT(cs.skipped_fraction(), 0.30) << p;
+    EXPECT_GT(double(cs.brick) / double(cs.total), 0.20) << p;
+    EXPECT_GT(double(cs.stopped()) / double(cs.total), 0.02) << p;  // early termination in the body
   }
 }
 

@@ -98,9 +98,10 @@ std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_sam
 
 class FrameRenderer {
  public:
-  // Builds every kernel and runs each once on a tiny frame (PoCL compiles a
-  // kernel per local size at its first enqueue), so the first real frame is
-  // not a compile.
+  // Builds every kernel and runs each of the frame's passes once on a tiny
+  // frame (PoCL compiles a kernel per local size at its first enqueue), so
+  // the first real frame is not a compile; picking compiles at its first
+  // use (prepare_picking).
   // count_samples: the passes' statistics build (Frame::stats holds their
   // sample counts; the images are the same). packet: rays per work-item
   // (0: the context's choice).
@@ -122,6 +123,10 @@ class FrameRenderer {
   // What a closeup shows at window pixel (x, y) of the last frame (world mm
   // of its first visible sample, CloseupPass::position_at); NaN where none.
   glm::vec4 closeup_at(int x, int y);
+  // Compiles the picking kernel (PoCL compiles at a kernel's first
+  // enqueue) without picking: the viewer's first idle moment, so that the
+  // first click inside a closeup does not wait for it. Needs a frame.
+  void prepare_picking();
   // The composite then writes `image` (an OpenCL image made from the
   // viewer's GL texture, cl_khr_gl_sharing, of the scene's image size),
   // acquired and released around each dispatch; nothing is read back and
@@ -130,19 +135,23 @@ class FrameRenderer {
   // The overview foreground mask (W x H, 0 / 255) the layout pass keeps the
   // closeups off: the viewer's drag layout uses the same one.
   const std::vector<uint8_t>& foreground() const { return foreground_; }
-  // Forgets what was run: the next frame re-runs every pass (benchmarks).
+  // Forgets what was run: the next frame re-runs every pass and casts every
+  // closeup again (benchmarks).
   void invalidate() {
     keys_ = {};
     closeup_keys_.clear();
     placed_.clear();
+    atlas_.clear();
   }
   const PassRuns& runs() const { return runs_; }
   // Host wall time of building the kernels and their warm-up (measured by
   // make_frame_renderer), and of the last bricking and upload of the volumes.
   double kernels_ms() const { return kernels_ms_; }
   double volumes_upload_ms() const { return volumes_upload_ms_; }
-  // The closeup pass's float colours of the last frame (raw output).
-  std::vector<glm::vec4> closeup_rgba() { return closeups_.read_rgba(); }
+  // The closeup pass's float colours of the last frame (raw output): per
+  // pixel, what the closeup on top shows (its atlas image, or its preview
+  // where it was one), 0 where no closeup is.
+  std::vector<glm::vec4> closeup_rgba();
 
  private:
   friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
@@ -159,6 +168,16 @@ class FrameRenderer {
   void update_foreground(glm::dvec2 window);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
+  std::vector<CuCloseup> device_closeups(const Scene& scene, const SceneVolumes& vols, const Frame& f,
+                                         std::vector<ShownVolume>& shown) const;
+  std::vector<cl_int2> changed_tiles(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
+                                     const std::vector<bool>& placed, int width, int height,
+                                     std::vector<bool>& changed) const;
+  void cast_previews(const std::vector<CuCloseup>& cus, const std::vector<cl_int2>& tiles,
+                     const std::vector<bool>& placed, const std::vector<bool>& changed, std::vector<bool>& preview,
+                     Frame& f);
+  void cast_images(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
+                   std::vector<bool>& placed, int width, int height);
   std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
@@ -201,6 +220,7 @@ class FrameRenderer {
   std::vector<bool> placed_;               // per closeup: last frame showed its atlas image
   CloseupAtlas atlas_;                     // closeup images by content, placed by the composite
   ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
+  std::vector<cl_int4> placement_host_;    // as uploaded
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
   int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
@@ -226,6 +246,10 @@ class FrameRenderer {
   std::vector<uint8_t> rgba_;            // the composite
   ClMem comp_, text_, out_;               // out_: the composite's RGBA8 image
   ClGrowBuffer decos_;
+  // Per composite tile, the decorations it can touch (decorations.h
+  // decoration_tiles), made for the decorations run and image size tiles_for_.
+  ClGrowBuffer tile_first_, tile_decos_;
+  glm::ivec3 tiles_for_{-1, 0, 0};
   int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
   bool out_shared_ = false;              // out_ is the viewer's GL texture
 };

@@ -43,7 +43,7 @@
 // counting kernel's last): its index in the `overview` kernel
 // (overview.cl) and in the `closeups` kernel (closeups.cl).
 #define CU_OVERVIEW_COUNTS_ARG 7
-#define CU_CLOSEUPS_COUNTS_ARG 11
+#define CU_CLOSEUPS_COUNTS_ARG 13
 
 #ifdef __OPENCL_VERSION__
 

@@ -115,13 +115,7 @@ CU_FN int hmax_i(int v) { return v; }
 // packet_gradient_opacity_factor, packet_ghost_factor,
 // packet_scale_extinction, packet_iso_shade, ...). At PACKET=1 they are the
 // scalar functions over again.
-#undef CU_LANE_REAL
-#undef CU_LANE_INT
-#undef CU_LANE_FN
-#undef CU_LANE_TO_REAL
-#undef CU_LANE_TO_INT
-#undef CU_LANE_AS_INT
-#undef CU_LANE_AS_REAL
+#include "shared/lane_forget.h"
 #define CU_LANE_REAL realv
 #define CU_LANE_INT intv
 #define CU_LANE_FN(name) packet_##name

@@ -595,6 +595,28 @@ TEST_F(NiftiIo, ModalityUnitsAndSuvFromDescripTag) {
   EXPECT_TRUE(any_warning_contains("unknown modality"));
 }
 
+// The patient's weight, size and sex (for SUL) ride in aux_file; another
+// tool's aux_file (a file name) or a malformed field leaves them unknown.
+TEST_F(NiftiIo, PatientFiguresFromAuxFile) {
+  NiftiRawSpec s = small_spec();
+  s.aux_file = "kg=123.4;m=1.234;sex=F";
+  write_nifti_raw(file("pt.nii"), s);
+  Volume v = load_nifti(file("pt.nii"), "pt");
+  EXPECT_DOUBLE_EQ(v.patient.weight_kg, 123.4);
+  EXPECT_DOUBLE_EQ(v.patient.size_m, 1.234);
+  EXPECT_EQ(v.patient.sex, 'F');
+  for (const char* other : {"scan.hdr", "kg=-3;m=1.7", "kg=70;sex=X", "m=abc", "kg=70;;m=1.7"}) {
+    s.aux_file = other;
+    write_nifti_raw(file("other.nii"), s);
+    v = load_nifti(file("other.nii"), "pt");
+    EXPECT_EQ(v.patient.weight_kg, 0.0) << other;
+    EXPECT_EQ(v.patient.size_m, 0.0) << other;
+    EXPECT_EQ(v.patient.sex, 0) << other;
+  }
+  s.aux_file = std::string(24, 'x');
+  EXPECT_THROW(write_nifti_raw(file("long.nii"), s), Error);
+}
+
 // ---- save_nifti ---------------------------------------------------------------
 
 // A PET-like float volume on a rotated, translated grid with qfac -1.
@@ -611,6 +633,7 @@ Volume pet_volume() {
   Volume v = make_volume<float>("pet", Modality::PT, dims, a, raw.data());
   v.units = "Bq/ml";
   v.suv_factor = 1.0 / 4951.7;
+  v.patient = {72.5, 1.785, 'F'};
   return v;
 }
 
@@ -619,6 +642,9 @@ void expect_same_volume(const Volume& got, const Volume& want) {
   EXPECT_EQ(got.modality, want.modality);
   EXPECT_EQ(got.units, want.units);
   EXPECT_DOUBLE_EQ(got.suv_factor, want.suv_factor);
+  EXPECT_DOUBLE_EQ(got.patient.weight_kg, want.patient.weight_kg);
+  EXPECT_DOUBLE_EQ(got.patient.size_m, want.patient.size_m);
+  EXPECT_EQ(got.patient.sex, want.patient.sex);
   expect_affine_near(got.index_to_world, want.index_to_world, 1e-9);
   double worst = 0, amax = 0;
   for (size_t i = 0; i < want.voxel_count(); ++i) {

@@ -86,6 +86,7 @@ struct Header {
   double srow[3][4] = {};
   int xyzt_units = 0;
   std::string descrip;
+  std::string aux_file;
 };
 
 template <class H>
@@ -115,6 +116,7 @@ void copy_common(const H& h, Header& out) {
   out.xyzt_units = h.xyzt_units;
   // descrip need not be NUL-terminated.
   out.descrip.assign(h.descrip, strnlen(h.descrip, sizeof(h.descrip)));
+  out.aux_file.assign(h.aux_file, strnlen(h.aux_file, sizeof(h.aux_file)));
 }
 
 int32_t bswap32(int32_t v) {
@@ -461,6 +463,29 @@ Tag parse_tag(const std::string& descrip, const std::string& path) {
   return t;
 }
 
+// "kg=72;m=1.78;sex=M", as save_nifti writes a PET's patient figures into
+// aux_file. Anything else there (other tools keep a file name) is not ours
+// and is left alone; a field that does not parse stays unknown.
+PatientBody parse_patient(const std::string& aux) {
+  std::istringstream s(aux);
+  std::string item;
+  PatientBody found;
+  bool ours = !aux.empty();
+  while (ours && std::getline(s, item, ';')) {
+    const size_t eq = item.find('=');
+    const std::string key = eq == std::string::npos ? "" : item.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : item.substr(eq + 1);
+    char* end = nullptr;
+    const double x = std::strtod(value.c_str(), &end);
+    const bool number = !value.empty() && *end == '\0' && std::isfinite(x) && x > 0;
+    if (key == "kg" && number) found.weight_kg = x;
+    else if (key == "m" && number) found.size_m = x;
+    else if (key == "sex" && (value == "M" || value == "F")) found.sex = value[0];
+    else ours = false;
+  }
+  return ours ? found : PatientBody{};
+}
+
 // ---- writing --------------------------------------------------------------
 
 bool ends_with_gz(const std::string& path) {
@@ -522,6 +547,7 @@ void fill_common(H& h, const NiftiRawSpec& s, int nbyper) {
     CLOSEUP_PUT(h.srow_z[c], s.sform[c][2]);
   }
   std::snprintf(h.descrip, sizeof h.descrip, "%s", s.descrip.c_str());
+  std::snprintf(h.aux_file, sizeof h.aux_file, "%s", s.aux_file.c_str());
 }
 #undef CLOSEUP_PUT
 
@@ -559,6 +585,24 @@ std::string tag_safe(const std::string& s) {
   for (char& c : out)
     if (c == ';' || c == '=' || c < 0x20 || c > 0x7e) c = '_';
   return out;
+}
+
+// The patient's known figures, "" when none is known; %.4g keeps the
+// longest ("kg=123.4;m=1.234;sex=F") within aux_file's 23 characters.
+std::string patient_tag(const PatientBody& b) {
+  std::string tag;
+  auto add = [&](const std::string& item) { tag += (tag.empty() ? "" : ";") + item; };
+  char n[32];
+  if (b.weight_kg > 0 && std::isfinite(b.weight_kg)) {
+    std::snprintf(n, sizeof n, "kg=%.4g", b.weight_kg);
+    add(n);
+  }
+  if (b.size_m > 0 && std::isfinite(b.size_m)) {
+    std::snprintf(n, sizeof n, "m=%.4g", b.size_m);
+    add(n);
+  }
+  if (b.sex == 'M' || b.sex == 'F') add(std::string("sex=") + b.sex);
+  return tag;
 }
 
 std::string make_tag(const Volume& v, const std::string& path) {
@@ -734,6 +778,7 @@ Volume load_from(Input& file, const std::string& path, const std::string& name, 
   }
   v.units = tag.units;
   v.suv_factor = tag.suv_factor;
+  v.patient = parse_patient(h.aux_file);
   return v;
 }
 
@@ -770,6 +815,7 @@ void write_nifti_raw(const std::string& path, const NiftiRawSpec& s) {
     fail(ErrorKind::Format, path,
          "data holds " + std::to_string(s.data.size()) + " bytes, dims need " + std::to_string(count * size_t(nbyper)));
   if (s.descrip.size() > 79) fail(ErrorKind::Format, path, "descrip is longer than 79 characters");
+  if (s.aux_file.size() > 23) fail(ErrorKind::Format, path, "aux_file is longer than 23 characters");
 
   const std::vector<unsigned char> header = header_bytes(s, nbyper);
   if (s.big_endian && swapsize > 1) {
@@ -825,6 +871,7 @@ void save_nifti(const Volume& v, const std::string& path) {
     s.qoffset = {qx, qy, qz};
   }
   s.descrip = make_tag(v, path);
+  s.aux_file = patient_tag(v.patient);
 
   const std::vector<unsigned char> header = header_bytes(s, 2);
   write_file(path, header, v.stored.data(), v.stored.size() * sizeof(uint16_t));

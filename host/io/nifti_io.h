@@ -28,7 +28,8 @@ namespace closeup {
 // scaling). Of a 4D+ file only the first volume is read (with a warning).
 // Modality: `modality` if given, else the `closeup:modality=..` tag in
 // descrip (see save_nifti), else Other; units and suv_factor come from that
-// tag. Every failure throws Error with one line: "<path>: <reason>".
+// tag, the patient's weight, size and sex (SUL, SUVbsa) from the
+// `kg=..;m=..;sex=..` tag in aux_file. Every failure throws Error with one line: "<path>: <reason>".
 Volume load_nifti(const std::string& path, const std::string& name,
                   std::optional<Modality> modality = {});
 
@@ -43,7 +44,9 @@ Volume load_nifti_memory(std::string_view bytes, const std::string& source, cons
 // scl_slope = value_scale and scl_inter = value_offset, sform and qform both
 // from index_to_world (qform_code 0 when the affine has shear and no
 // quaternion can represent it), xyzt_units mm, and descrip
-// "closeup:modality=PT;units=Bq/ml;suvbw=0.000202". `registration` is not
+// "closeup:modality=PT;units=Bq/ml;suvbw=0.000202"; a PET's known patient
+// figures go to aux_file as "kg=72;m=1.78;sex=M" (descrip has no room for
+// them, and without them a PET reads in SUVbw, not SUL). `registration` is not
 // written. A path ending in ".gz" is compressed. Written to a temporary file
 // in the same folder, then renamed over `path`.
 void save_nifti(const Volume& v, const std::string& path);
@@ -69,6 +72,7 @@ struct NiftiRawSpec {
   int sform_code = 0;       // > 0: srow_x/y/z are the first three rows of `sform`
   glm::dmat4 sform{1.0};    // glm: [col][row]
   std::string descrip;      // at most 79 characters
+  std::string aux_file;     // at most 23 characters
 
   template <class T>
   void set_voxels(const std::vector<T>& values) {

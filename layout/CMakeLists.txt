@@ -6,6 +6,7 @@ add_library(closeup_layout STATIC
   neighbour_grid.cpp
   fan.cpp
   fan_order.cpp
+  boundary_order.cpp
   shadow.cpp
   labels.cpp
   quality.cpp

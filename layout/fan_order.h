@@ -24,4 +24,14 @@ int crossing_pairs(const std::vector<Outline>& o, const std::vector<glm::dvec2>&
 int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
                  const std::vector<bool>& swappable, int max_swaps);
 
+// Moves closeups whose fans cross others to the nearest spot (a
+// golden-angle spiral out to `reach_radii` of their own size) where their
+// fan crosses fewer, free of the image border, of `hull` (convex; empty:
+// none) and of every other closeup by `margin_px`. Closeups with
+// movable[i] false stay. Most crossings first, ties by index; rounds until
+// no move helps or max_rounds. Returns the moves made.
+int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
+                       const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
+                       double margin_px, double reach_radii, int max_rounds);
+
 }  // namespace closeup::layout::detail

@@ -307,4 +307,17 @@ bool segments_cross(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 q0, glm::dvec2 q1) 
          ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0));
 }
 
+// Distance from p along unit u to the border of the convex polygon
+// (positive area) that contains p; 0 when p is not inside.
+double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u) {
+  double t = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+    const glm::dvec2 n(b.y - a.y, a.x - b.x);  // outward
+    const double dn = glm::dot(n, u);
+    if (dn > 0.0) t = std::min(t, std::max(glm::dot(n, a - p) / dn, 0.0));
+  }
+  return std::isfinite(t) ? t : 0.0;
+}
+
 }  // namespace closeup::layout

@@ -80,6 +80,10 @@ PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dve
 // point (exact for circles and wherever the nearest feature is an edge).
 Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly);
 
+// Distance from p along unit u to the border of the convex polygon
+// (positive area) that contains p; 0 when p is not inside.
+double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u);
+
 // The overview silhouette: convex hull of the pixels whose alpha exceeds
 // `threshold` (0..255), built from the outer corners of each row's leftmost
 // and rightmost such pixel. alpha is row-major, width*height bytes, row 0 at

@@ -19,6 +19,7 @@
 
 #include <box2d/box2d.h>
 
+#include "layout/boundary_order.h"
 #include "layout/fan_order.h"
 #include "layout/layout_internal.h"
 #include "layout/neighbour_grid.h"
@@ -30,7 +31,10 @@ namespace {
 constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
 constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
-constexpr int kOrderRounds = 1;     // fan-order repair rounds (swap, settle again) of a fresh layout: later rounds rarely helped
+constexpr double kRingGapFrac = 0.02;  // boundary-order starts: gap between neighbours, image diagonals
+constexpr double kUncrossGapPx = 1.0;      // a closeup moved off a crossing keeps this far from the others, px
+constexpr double kUncrossReachRadii = 4.0; // ... and moves at most this many of its sizes
+constexpr int kUncrossRounds = 6;          // ... in at most this many rounds over the crossing closeups
 
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);
@@ -160,19 +164,6 @@ std::vector<glm::dvec2> simplify_convex(const std::vector<glm::dvec2>& poly, dou
   return out.size() >= 3 ? out : poly;
 }
 
-// Distance from p along unit u to the border of the convex polygon
-// (positive area) that contains p; 0 when p is not inside.
-double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u) {
-  double t = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < poly.size(); ++i) {
-    const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
-    const glm::dvec2 n(b.y - a.y, a.x - b.x);  // outward
-    const double dn = glm::dot(n, u);
-    if (dn > 0.0) t = std::min(t, std::max(glm::dot(n, a - p) / dn, 0.0));
-  }
-  return std::isfinite(t) ? t : 0.0;
-}
-
 // Where a closeup without a position starts: at its anchor when that lies
 // outside the overview silhouette, else halfway between silhouette and image
 // border on the ray from the silhouette's centre through the anchor.
@@ -289,46 +280,21 @@ glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::ve
   return f;
 }
 
-// Fan order: in a fresh layout, closeups whose fans cross swap places when
-// that lowers the number of crossing pairs (fan_order.h), and the physics
-// settles again from the swapped order; kept only where the settled result
-// crosses less than before, for at most kOrderRounds rounds. Only closeups
-// that had no position take part, so a re-layout of a laid-out scene keeps
-// its order (coherence).
-template <class ToWorld, class Simulate, class ReadBack>
-void uncross_new_fans(const std::vector<Item>& given, const std::vector<Item>& items, std::vector<Outline>& o,
-                      const std::vector<b2Body*>& body, ToWorld to_world, Simulate& simulate,
-                      ReadBack& read_back, int steps, Result& res) {
+// Closeups that had a position (given[i].has_position, not pinned) and lie
+// there free: inside the image, off the silhouette and off every other
+// closeup.
+std::vector<bool> resting(const std::vector<Outline>& o, const std::vector<Item>& items,
+                          const std::vector<Item>& given, const std::vector<glm::dvec2>& hull, int w, int h) {
   const std::size_t n = o.size();
-  std::vector<bool> swappable(n);
-  std::vector<glm::dvec2> anchors(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    swappable[i] = !items[i].pinned && !given[i].has_position;
-    anchors[i] = items[i].anchor_px;
-  }
-  auto place_bodies = [&] {
-    for (std::size_t i = 0; i < n; ++i)
-      if (!items[i].pinned) {
-        body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
-        body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
-        body[i]->SetAwake(true);
-      }
-  };
-  for (int round = 0; round < kOrderRounds; ++round) {
-    const std::vector<Outline> settled = o;
-    const bool was_settled = res.settled;
-    const int before = detail::crossing_pairs(o, anchors);
-    if (before == 0 || detail::uncross_fans(o, anchors, swappable, 4 * int(n)) == 0) return;
-    place_bodies();
-    res.settled = simulate(steps, steps / 2);
-    read_back();
-    if (detail::crossing_pairs(o, anchors) >= before) {
-      o = settled;
-      res.settled = was_settled;
-      place_bodies();
-      return;
-    }
-  }
+  std::vector<bool> rest(n, false);
+  for (std::size_t i = 0; i < n; ++i)
+    rest[i] = given[i].has_position && !items[i].pinned && gap_to_image(o[i], w, h).distance_px >= 0.0 &&
+              (hull.empty() || gap_to_convex(o[i], hull).distance_px >= 0.0);
+  NeighbourGrid grid;
+  grid.build(o, 0.0);
+  for (const auto& [i, j] : grid.pairs())
+    if (gap_between(o[i], o[j]).distance_px < 0.0) rest[i] = rest[j] = false;
+  return rest;
 }
 
 // Pushes overlapping pairs apart in double precision, then shrinks the
@@ -549,15 +515,34 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   std::vector<std::size_t> near;
   // A closeup added to a laid-out set (some have positions) starts at the
   // free spot nearest to its anchor, so it lands beside what it shows: the
-  // search is centred on the anchor, reaches 20 sizes out, and free spots
+  // search is centred on the anchor, reaches 20 sizes out in steps fine enough
+  // to find narrow gaps (1/8 size), and free spots
   // win over any overlap (distance weighs 1/500). In a fresh layout it
   // starts from its point on the ring (initial_position), distance 1/50.
   const bool adding = std::find(given.begin(), given.end(), true) != given.end();
   const double distance_weight = adding ? 0.002 : 0.02;
-  const int candidates = adding ? 1600 : 400;
+  const int candidates = adding ? 25600 : 400;
+  // A fresh layout around a silhouette starts in boundary order: the
+  // closeups around the overview in their anchors' angular order; those it
+  // leaves (anchors at the centre) start as below.
+  if (!adding && !hull.empty() && p.fan_order) {
+    std::vector<glm::dvec2> anchors(n);
+    std::vector<double> weights(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      anchors[i] = in.items[i].anchor_px;
+      weights[i] = in.items[i].importance;
+    }
+    const std::vector<std::size_t> left =
+        detail::boundary_order_starts(o, anchors, weights, order, hull, w, h, kRingGapFrac * diag * res.fit_scale);
+    std::vector<bool> swappable(n, false);
+    for (const std::size_t i : order) swappable[i] = true;
+    for (const std::size_t i : left) swappable[i] = false;
+    detail::uncross_fans(o, anchors, swappable, 4 * int(n));
+    order = left;
+  }
   for (const std::size_t i : order) {
     const glm::dvec2 start = adding ? in.items[i].anchor_px : initial_position(in.items[i], i, hull, w, h);
-    const double step = 0.5 * std::max(rho(o[i]), 1.0);
+    const double step = (adding ? 0.125 : 0.5) * std::max(rho(o[i]), 1.0);
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
     for (int k = 0; k <= candidates; ++k) {
@@ -596,6 +581,11 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   // costs what its neighbourhood costs, not the whole layout.
   std::vector<Item> items = in.items;
   freeze_out_of_reach(items, o, sweep_from, p.distribution_range_frac * diag * res.fit_scale);
+  // A re-layout moves only what needs it: a closeup that had a position and
+  // lies there free (inside the image, off the silhouette and the other
+  // closeups) starts asleep, and only a closeup that touches it wakes it.
+  const bool hand_move = std::any_of(sweep_from.begin(), sweep_from.end(), [](glm::dvec2 v) { return finite2(v); });
+  const std::vector<bool> at_rest = hand_move ? std::vector<bool>(n, false) : resting(o, items, in.items, hull, w, h);
 
   // --- physics --------------------------------------------------------------
   // World units: the image's longer side is 40 m (k m per px), well inside
@@ -670,6 +660,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       bd.type = it.pinned ? b2_kinematicBody : b2_dynamicBody;
       bd.fixedRotation = true;  // rectangles stay axis-aligned
       bd.allowSleep = true;
+      bd.awake = !at_rest[i];
       bd.linearDamping = float(p.damping);
       glm::dvec2 start = o[i].center_px;
       if (it.pinned && !sweep_from.empty() && finite2(sweep_from[i])) {
@@ -785,8 +776,6 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     };
     read_back();
     const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
-    if (!dragging && p.fan_order)
-      uncross_new_fans(in.items, items, o, body, to_world, simulate, read_back, relief_steps / 2, res);
     // Jams: where closeups are squeezed between the borders and each other,
     // Box2D settles with them pressed deep into one another. Shrink the less
     // important closeup of each such pair (most important last) and let the
@@ -819,6 +808,20 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   }
 
   separate(o, items, w, h, p.separation_margin_px);
+  // Fans that still cross: unpinned closeups move to the nearest free spot
+  // (or, failing that, shrink) where they cross fewer. Not during a hand
+  // move (the drag's own steps), nor without physics (max_steps 0: the
+  // start and the separation alone).
+  if (p.fan_order && !hand_move && p.max_steps > 0) {
+    std::vector<bool> movable(n);
+    std::vector<glm::dvec2> anchors(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      movable[i] = !items[i].pinned;
+      anchors[i] = items[i].anchor_px;
+    }
+    detail::move_off_crossings(o, anchors, movable, hull, w, h, std::max(p.separation_margin_px, kUncrossGapPx),
+                               kUncrossReachRadii, kUncrossRounds);
+  }
 
   for (std::size_t i = 0; i < n; ++i) {
     Item& it = res.items[i];

@@ -10,11 +10,16 @@
 //  1. Sizes from importance (or fixed by hand); if the unpinned closeups
 //     would cover more than max_fill of the free area, all of them shrink by
 //     one factor (Result::fit_scale).
-//  2. Start: where a closeup already is (has_position, pinned); a new one
-//     starts on the ray from the silhouette's centre through its anchor,
-//     halfway between silhouette and image border, moved to the nearest spot
-//     free of the silhouette and of the closeups already placed; new ones
-//     take their spots in order of importance.
+//  2. Start: where a closeup already is (has_position, pinned). In a fresh
+//     layout around a silhouette (no closeup has a position), the closeups
+//     start in boundary order: on the ring halfway between silhouette and
+//     image border, in their anchors' angular order around the silhouette's
+//     centre, spread so that neighbours keep a gap (layout/boundary_order.h),
+//     and pairs whose fans still cross swap places where that lowers the
+//     crossings (layout/fan_order.h). Otherwise a new closeup starts at the
+//     free spot nearest to its anchor (added to a laid-out set) or to its
+//     point on the ring (no silhouette: its anchor); new ones take their
+//     spots in order of importance.
 //  3. Physics: the image border and the silhouette are static one-sided
 //     chains (a closeup can leave the body but not enter it); each step
 //     applies, in item order,
@@ -27,16 +32,21 @@
 //             anchor_taper_radii of the anchor),
 //     until the kinetic energy stays below settle_energy or max_steps; after
 //     cool_after_steps the forces fade so that jitter dies out.
-//  4. Fan order: closeups new to the layout whose fans cross swap places
-//     where that lowers the number of crossing pairs, and the physics
-//     settles again (kept only where that ends with fewer crossings).
-//  5. Jams (pairs pressed more than ~1 px into each other): the less
+//  4. Jams (pairs pressed more than ~1 px into each other): the less
 //     important closeup shrinks by 8% and the physics goes on (max_reliefs).
-//  6. A double-precision separation pass pushes remaining overlaps apart
+//  5. A double-precision separation pass pushes remaining overlaps apart
 //     (less important closeups move more, pinned ones not) and, only if that
 //     cannot work, shrinks all unpinned closeups by a common factor. It
 //     ignores the silhouette: where space runs out, closeups may cover the
 //     body rather than each other.
+//  6. Fan order: an unpinned closeup whose fan still crosses others moves
+//     to the nearest spot (within four of its sizes), free of the image border, the silhouette
+//     and the other closeups, where it crosses fewer; where no such spot
+//     exists at its size, at 85%, 70% or 55% of it. When every place
+//     crosses, the fewest crossings win (layout/fan_order.h).
+// A re-layout moves only what needs it: a closeup with a position that lies
+// free there (inside the image, off the silhouette and the other closeups)
+// starts asleep in the physics and moves only when another pushes it.
 //
 // Bad input (non-finite numbers, importance outside (0, 1], non-positive
 // sizes, empty image) throws std::invalid_argument with one line naming the
@@ -125,8 +135,8 @@ struct Params {
   // shrinks by 8% and the physics goes on, at most this many times.
   int max_reliefs = 8;
 
-  // Fan order: in a fresh layout, closeups (without a position) whose fans
-  // cross swap places when that lowers the crossings, and settle again.
+  // Fan order: a fresh layout starts in boundary order, and closeups without
+  // a position whose fans cross move (or shrink) to cross fewer (steps 2, 6).
   bool fan_order = true;
 
   // Final separation: every pair ends at least this far apart, px.

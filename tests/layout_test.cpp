@@ -156,7 +156,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0x9a1f4cbdd3287705ull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x66a80062477dccd1ull;
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);
@@ -451,10 +451,10 @@ TEST(LayoutQuality, FiguresOfAKnownLayout) {
 
 // Fan order (boundary labelling): leaders that cross are swapped apart.
 // Crossing fans (as drawn) measured with the fan order on body_scene(n, 7) at
-// 1024 px and on the demo scene at 512 px; the targets are 0, <= 2, 0
-// (not reached: the swap repair lowers body-32 from 41, body-16 stays at 13).
-constexpr int kBody16Crossings = 13;
-constexpr int kBody32Crossings = 36;
+// 1024 px and on the demo scene at 512 px (without it: 13 and 41); the
+// issue's targets are 0, <= 2, 0 (body-32 not reached).
+constexpr int kBody16Crossings = 2;
+constexpr int kBody32Crossings = 7;
 constexpr int kDemoCrossings = 0;
 
 TEST(FanOrder, TwoCloseupsWithAnchorsLeftAndRightEndUpLeftAndRight) {
@@ -505,6 +505,41 @@ TEST(FanOrder, ACrossingPairGetsSwapped) {
   EXPECT_EQ(o[0].radius_px, 40.0);
   EXPECT_EQ(o[1].half_px, glm::dvec2(50.0, 30.0));
   EXPECT_EQ(detail::crossing_pairs(o, anchors), 0);
+}
+
+TEST(FanOrder, ACrossingCloseupMovesToAFreeSpotThatCrossesNothing) {
+  // Closeup 1 sits right of closeup 0 while its anchor lies left of 0's:
+  // their fans cross. Room above lets 1 move to where they do not.
+  std::vector<Outline> o(2);
+  o[0].radius_px = 40.0;
+  o[0].center_px = {200.0, 80.0};
+  o[1].radius_px = 30.0;
+  o[1].center_px = {300.0, 80.0};
+  const std::vector<glm::dvec2> anchors = {{260.0, 300.0}, {150.0, 300.0}};
+  ASSERT_EQ(detail::crossing_pairs(o, anchors), 1);
+  std::vector<Outline> kept = o;
+  EXPECT_EQ(detail::move_off_crossings(kept, anchors, {false, false}, {}, 512, 512, 1.0, 4.0, 4), 0);
+  EXPECT_EQ(kept[1].center_px, o[1].center_px);
+  EXPECT_GE(detail::move_off_crossings(o, anchors, {false, true}, {}, 512, 512, 1.0, 8.0, 4), 1);
+  EXPECT_EQ(detail::crossing_pairs(o, anchors), 0);
+  EXPECT_EQ(o[0].center_px, glm::dvec2(200.0, 80.0));  // not movable
+  EXPECT_GE(gap_between(o[0], o[1]).distance_px, 1.0);
+  EXPECT_GE(gap_to_image(o[1], 512, 512).distance_px, 0.0);
+}
+
+// Anchors that allow it (spread evenly round the body): no fans cross, up
+// to 12 closeups (16 such closeups still leave one crossing on some scenes).
+TEST(FanOrder, AnchorsRoundTheBodyGiveNoCrossings) {
+  for (const int n : {4, 8, 12}) {
+    Scene s = body_scene(n, 11);
+    for (int i = 0; i < n; ++i) {
+      const double t = 2.0 * std::numbers::pi * (i + 0.5) / n;
+      s.input.items[i].anchor_px = glm::dvec2(512.0, 512.0) + glm::dvec2(160.0 * std::cos(t), 300.0 * std::sin(t));
+    }
+    const Result r = run_layout(s.input);
+    expect_valid(s.input, r, "round the body");
+    EXPECT_EQ(measure(r, 1024, 1024).crossing_fans, 0) << n << " closeups";
+  }
 }
 
 TEST(FanOrder, BodySceneCrossingsAndCoherence) {

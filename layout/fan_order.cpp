@@ -1,6 +1,7 @@
 #include "layout/fan_order.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <limits>
 
@@ -85,10 +86,11 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
     fans[i] = fan_for(o[i], anchors[i]);
     boxes[i] = box_of(fans[i]);
   }
-  // Crossings of fan f (closeup i's, boxed b) with every other fan.
-  auto crossings_of = [&](std::size_t i, const Fan& f, const FanBox& b) {
+  // Crossings of fan f (closeup i's, boxed b) with every other fan, counted
+  // up to `limit` (a candidate that reaches it cannot win).
+  auto crossings_of = [&](std::size_t i, const Fan& f, const FanBox& b, int limit = INT_MAX) {
     int c = 0;
-    for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t k = 0; k < n && c < limit; ++k)
       if (k != i && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
     return c;
   };
@@ -120,15 +122,16 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         cand.radius_px *= scale;
         cand.half_px *= scale;
         cand.center_px += rad * glm::dvec2(std::cos(ang), std::sin(ang));
+        // Cheapest tests first: the image, the other closeups, the fans,
+        // the silhouette (a few dozen edges) last.
         if (gap_to_image(cand, w, h).distance_px < 0.0) continue;
-        if (!hull.empty() && gap_to_convex(cand, hull).distance_px < 0.0) continue;
         grid.near(cand, near, i);
         bool free = true;
         for (const std::size_t j : near) free = free && gap_between(cand, o[j]).distance_px >= margin_px;
         if (!free) continue;
         const Fan f = fan_for(cand, anchors[i]);
-        const int c = crossings_of(i, f, box_of(f));
-        if (c < best) {
+        const int c = crossings_of(i, f, box_of(f), best);
+        if (c < best && (hull.empty() || gap_to_convex(cand, hull).distance_px >= 0.0)) {
           best = c;
           best_at = cand;
         }

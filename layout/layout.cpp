@@ -808,15 +808,16 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   }
 
   separate(o, items, w, h, p.separation_margin_px);
-  // Fans that still cross: unpinned closeups move to the nearest free spot
-  // (or, failing that, shrink) where they cross fewer. Not during a hand
+  // Fans that still cross: unpinned closeups that did not start at rest
+  // move to the nearest free spot (or, failing that, shrink) where they
+  // cross fewer. Not during a hand
   // move (the drag's own steps), nor without physics (max_steps 0: the
   // start and the separation alone).
   if (p.fan_order && !hand_move && p.max_steps > 0) {
     std::vector<bool> movable(n);
     std::vector<glm::dvec2> anchors(n);
     for (std::size_t i = 0; i < n; ++i) {
-      movable[i] = !items[i].pinned;
+      movable[i] = !items[i].pinned && !at_rest[i];
       anchors[i] = items[i].anchor_px;
     }
     detail::move_off_crossings(o, anchors, movable, hull, w, h, std::max(p.separation_margin_px, kUncrossGapPx),

@@ -39,11 +39,12 @@
 //     cannot work, shrinks all unpinned closeups by a common factor. It
 //     ignores the silhouette: where space runs out, closeups may cover the
 //     body rather than each other.
-//  6. Fan order: an unpinned closeup whose fan still crosses others moves
-//     to the nearest spot (within four of its sizes), free of the image border, the silhouette
-//     and the other closeups, where it crosses fewer; where no such spot
-//     exists at its size, at 85%, 70% or 55% of it. When every place
-//     crosses, the fewest crossings win (layout/fan_order.h).
+//  6. Fan order: an unpinned closeup that did not start at rest (below)
+//     and whose fan still crosses others moves to the nearest spot within
+//     four of its sizes, free of the image border, the silhouette and the
+//     other closeups, where it crosses fewer; where no such spot exists at
+//     its size, at 85%, 70% or 55% of it. When every place crosses, the
+//     fewest crossings win (layout/fan_order.h).
 // A re-layout moves only what needs it: a closeup with a position that lies
 // free there (inside the image, off the silhouette and the other closeups)
 // starts asleep in the physics and moves only when another pushes it.

@@ -115,12 +115,11 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       const double step = reach_radii * size / std::sqrt(double(kMoveCandidates));
       int best = now;
       Outline best_at = o[i];
-      for (const double scale : kMoveScales)
-      for (int k = scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
+      for (const double size_scale : kMoveScales)
+      for (int k = size_scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
         const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
         Outline cand = o[i];
-        cand.radius_px *= scale;
-        cand.half_px *= scale;
+        layout::scale(cand, size_scale);
         cand.center_px += rad * glm::dvec2(std::cos(ang), std::sin(ang));
         // Cheapest tests first: the image, the other closeups, the fans,
         // the silhouette (a few dozen edges) last.

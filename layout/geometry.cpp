@@ -133,13 +133,17 @@ Gap gap_to_image(const Outline& o, int width_px, int height_px) {
   return Gap{gaps[best], normals[best]};
 }
 
+void scale(Outline& o, double f) {
+  o.radius_px *= f;
+  o.half_px *= f;
+}
+
 bool clamp_into_image(Outline& o, int width_px, int height_px) {
   bool changed = false;
   glm::dvec2 h = half_extent(o);
   const double s = std::min({1.0, width_px / (2.0 * h.x), height_px / (2.0 * h.y)});
   if (s < 1.0) {
-    o.radius_px *= s;
-    o.half_px *= s;
+    scale(o, s);
     h = half_extent(o);
     changed = true;
   }

@@ -25,6 +25,8 @@ struct Outline {
   glm::dvec2 half_px{0.0};    // Rect: half width, half height, px (>= 0)
 };
 
+// Scales the outline's size (radius or half size) by f about its centre.
+void scale(Outline& o, double f);
 // Half extents of the outline's bounding box, px.
 glm::dvec2 half_extent(const Outline& o);
 // Area in px^2.

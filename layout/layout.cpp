@@ -31,6 +31,17 @@ namespace {
 constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
 constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
+constexpr double kJamShrink = 0.92;        // a jammed closeup shrinks by this factor per relief
+constexpr double kJamDepthM = 0.04;        // jammed: pressed this deep (Box2D m, 8 slops: ~1 px at 1024 px)
+constexpr double kWorldSizeM = 40.0;       // the image's longer side in Box2D metres
+constexpr double kCornerBlendFrac = 0.02;  // softmin length of the image edges' normals, image diagonals
+// Start search (golden-angle spiral): candidates, step (closeup radii) and
+// the weight of distance (per px, against px of overlap), for a closeup in a
+// fresh layout and one added to a laid-out set.
+constexpr int kFreshCandidates = 400, kAddCandidates = 25600;
+constexpr double kFreshStepRadii = 0.5, kAddStepRadii = 0.125;
+constexpr double kFreshDistanceWeight = 0.02, kAddDistanceWeight = 0.002;
+constexpr double kSeparationShrink = 0.9;  // the separation's common shrink per round it cannot clear
 constexpr double kRingGapFrac = 0.02;  // boundary-order starts: gap between neighbours, image diagonals
 constexpr double kUncrossGapPx = 1.0;      // a closeup moved off a crossing keeps this far from the others, px
 constexpr double kUncrossReachRadii = 4.0; // ... and moves at most this many of its sizes
@@ -201,7 +212,7 @@ Gap image_border_push(const Outline& o, int w, int h, double diag) {
   const double gaps[4] = {c.x - he.x, w - c.x - he.x, c.y - he.y, h - c.y - he.y};
   const glm::dvec2 normals[4] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
   const double g_min = std::min({gaps[0], gaps[1], gaps[2], gaps[3]});
-  const double lambda = 0.02 * diag;
+  const double lambda = kCornerBlendFrac * diag;
   glm::dvec2 n(0.0);
   double sum = 0.0;
   for (int e = 0; e < 4; ++e) {
@@ -386,8 +397,7 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
     }
     for (std::size_t i = 0; i < n; ++i)
       if (movable[i]) {
-        o[i].radius_px *= 0.9;
-        o[i].half_px *= 0.9;
+        scale(o[i], kSeparationShrink);
       }
   }
 }
@@ -440,7 +450,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   const double diag = std::hypot(double(w), double(h));
   const std::size_t n = in.items.size();
   // Box2D's scale (see the physics below): the image's longer side is 40 m.
-  const double k = 40.0 / std::max(w, h);
+  const double k = kWorldSizeM / std::max(w, h);
   // Chain vertices must be more than Box2D's slop apart.
   const std::vector<glm::dvec2> hull =
       simplify_convex(convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k)), 0.5);
@@ -466,8 +476,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     res.fit_scale = std::sqrt(p.max_fill * free_area / wanted);
     for (std::size_t i = 0; i < n; ++i)
       if (!in.items[i].pinned) {
-        o[i].radius_px *= res.fit_scale;
-        o[i].half_px *= res.fit_scale;
+        scale(o[i], res.fit_scale);
       }
   }
   // The size each closeup would have without jams; a re-layout starts from
@@ -475,8 +484,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   std::vector<Outline> unsqueezed = o;
   for (std::size_t i = 0; i < n; ++i)
     if (in.items[i].has_position && !in.items[i].pinned) {
-      o[i].radius_px *= in.items[i].squeeze;
-      o[i].half_px *= in.items[i].squeeze;
+      scale(o[i], in.items[i].squeeze);
     }
 
   // Start positions: current ones where known (coherence). A new closeup
@@ -520,8 +528,8 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   // win over any overlap (distance weighs 1/500). In a fresh layout it
   // starts from its point on the ring (initial_position), distance 1/50.
   const bool adding = std::find(given.begin(), given.end(), true) != given.end();
-  const double distance_weight = adding ? 0.002 : 0.02;
-  const int candidates = adding ? 25600 : 400;
+  const double distance_weight = adding ? kAddDistanceWeight : kFreshDistanceWeight;
+  const int candidates = adding ? kAddCandidates : kFreshCandidates;
   // A fresh layout around a silhouette starts in boundary order: the
   // closeups around the overview in their anchors' angular order; those it
   // leaves (anchors at the centre) start as below.
@@ -542,11 +550,11 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   }
   for (const std::size_t i : order) {
     const glm::dvec2 start = adding ? in.items[i].anchor_px : initial_position(in.items[i], i, hull, w, h);
-    const double step = (adding ? 0.125 : 0.5) * std::max(rho(o[i]), 1.0);
+    const double step = (adding ? kAddStepRadii : kFreshStepRadii) * std::max(rho(o[i]), 1.0);
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
-    for (int k = 0; k <= candidates; ++k) {
-      const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
+    for (int m = 0; m <= candidates; ++m) {
+      const double ang = kGoldenAngle * m, rad = step * std::sqrt(double(m));
       // Score: px of overlap with the placed closeups and with the
       // overview, plus the weighted distance from the start point.
       if (distance_weight * rad >= best_score) break;  // no later candidate can win
@@ -781,7 +789,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     // important closeup of each such pair (most important last) and let the
     // physics go on, so the layout it ends with is one it can hold and a
     // re-layout from it stays put.
-    const double jam_px = 0.04 / k;  // 8 Box2D slops: ~1 px at 1024 px
+    const double jam_px = kJamDepthM / k;
     for (int relief = 0; relief < p.max_reliefs; ++relief) {
       std::vector<bool> shrink(n, false);
       bool any = false;
@@ -796,8 +804,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       if (!any) break;
       for (std::size_t i = 0; i < n; ++i)
         if (shrink[i]) {
-          o[i].radius_px *= 0.92;
-          o[i].half_px *= 0.92;
+          scale(o[i], kJamShrink);
           shape_body(i);
         }
       res.settled = simulate(relief_steps, relief_steps / 2);

@@ -51,8 +51,7 @@ Shadow shadow_for(const Outline& o, glm::dvec2 anchor, double depth_norm, const 
 Outline shadow_outline(const Outline& o, const Shadow& s) {
   Outline r = o;
   r.center_px = s.center_px;
-  r.radius_px *= s.scale;
-  r.half_px *= s.scale;
+  scale(r, s.scale);
   return r;
 }
 

@@ -10,6 +10,7 @@
 #include "host/core/error.h"
 #include "host/frame/cine.h"
 #include "host/frame/decoration_style.h"
+#include "host/frame/layout_pass.h"
 #include "host/scene/session.h"
 #include "layout/geometry.h"
 #include "layout/layout.h"
@@ -29,8 +30,6 @@ constexpr double kImportanceStep = 0.05;
 // A press this close to an anchor marker's centre grabs the anchor (the
 // marker's radius, its 1 px ring and a pixel of slack).
 constexpr double kAnchorGrabPx = decoration_style::kMarkerPx + 2.0;
-// The layout's foreground threshold (host/frame/layout_pass.cpp).
-constexpr int kForegroundThreshold = 128;
 
 // The closeup-ID buffer at a window pixel: -1 outside closeups or the image.
 int id_at(const ShownFrame& s, double x, double y) {
@@ -275,31 +274,13 @@ void Controller::start_move(const ShownFrame& s) {
   // is, at its size, so only the dragged one and those it pushes move.
   const Frame& f = *s.frame;
   const int W = scene_.image.width, H = scene_.image.height;
-  layout::Params p;
-  p.c_c *= scene_.layout.c_c;
-  p.c_d *= scene_.layout.c_d;
-  p.c_a *= scene_.layout.c_a;
-  p.min_size_frac = scene_.layout.min_size_frac;
-  p.max_size_frac = scene_.layout.max_size_frac;
-  layout_ = std::make_unique<layout::LayoutSession>(W, H, p);
+  layout_ = std::make_unique<layout::LayoutSession>(W, H, layout_params(scene_));
   const std::vector<uint8_t>& fg = s.renderer->foreground();
   if (fg.size() == size_t(W) * H)
     layout_->set_overview_hull(layout::convex_hull_of_mask(fg.data(), W, H, kForegroundThreshold));
   handles_.clear();
-  for (const Closeup& c : f.closeups) {
-    layout::Item it;
-    it.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
-    it.anchor_px = f.camera.project(c.center_mm);
-    it.importance = c.importance;
-    it.fixed_size = true;
-    it.radius_px = c.radius_px.value_or(1.0);
-    it.size_px = c.size_px.value_or(glm::dvec2(1.0));
-    if (c.kind == CloseupKind::Slice2D) it.aspect = it.size_px.x / std::max(1e-9, it.size_px.y);
-    it.center_px = c.center_px.value_or(it.anchor_px);
-    it.has_position = true;
-    it.pinned = c.pinned;
-    handles_.push_back(layout_->add(it));
-  }
+  for (size_t i = 0; i < f.closeups.size(); ++i)
+    handles_.push_back(layout_->add(layout_item(f.closeups[i], f.camera, int(i), true)));
 }
 
 void Controller::move(const InputEvent& e, const ShownFrame& s) {

@@ -29,35 +29,8 @@ layout::Input layout_input(const LayoutPassInput& in, const std::vector<Closeup>
   li.width = W;
   li.height = H;
   li.overview_hull = layout::convex_hull_of_mask(in.foreground->data(), W, H, kForegroundThreshold);
-  li.params.c_c *= scene.layout.c_c;
-  li.params.c_d *= scene.layout.c_d;
-  li.params.c_a *= scene.layout.c_a;
-  li.params.min_size_frac = scene.layout.min_size_frac;
-  li.params.max_size_frac = scene.layout.max_size_frac;
-  for (size_t i = 0; i < closeups.size(); ++i) {
-    const Closeup& c = closeups[i];
-    layout::Item it;
-    it.id = int(i);
-    it.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
-    it.anchor_px = in.camera->project(c.center_mm);
-    it.importance = c.importance;
-    it.pinned = c.pinned && c.center_px.has_value();
-    it.has_position = c.center_px.has_value();
-    if (c.center_px) it.center_px = *c.center_px;
-    // Importance is the source of size (paper 3.2): a size given with the
-    // closeup (a saved session) holds only when the user pinned it; a 2D
-    // closeup's saved size still gives its aspect.
-    if (c.kind == CloseupKind::Volume3D && c.radius_px && c.pinned) {
-      it.fixed_size = true;
-      it.radius_px = *c.radius_px;
-    }
-    if (c.kind == CloseupKind::Slice2D && c.size_px) {
-      it.fixed_size = c.pinned;
-      it.size_px = *c.size_px;
-      it.aspect = c.size_px->x / std::max(1e-9, c.size_px->y);
-    }
-    li.items.push_back(it);
-  }
+  li.params = layout_params(scene);
+  for (size_t i = 0; i < closeups.size(); ++i) li.items.push_back(layout_item(closeups[i], *in.camera, int(i), false));
   return li;
 }
 
@@ -68,6 +41,47 @@ void add_optional(DirtyKey& k, const std::optional<T>& v) {
 }
 
 }  // namespace
+
+layout::Params layout_params(const Scene& scene) {
+  layout::Params p;
+  p.c_c *= scene.layout.c_c;
+  p.c_d *= scene.layout.c_d;
+  p.c_a *= scene.layout.c_a;
+  p.min_size_frac = scene.layout.min_size_frac;
+  p.max_size_frac = scene.layout.max_size_frac;
+  return p;
+}
+
+layout::Item layout_item(const Closeup& c, const OverviewCamera& camera, int id, bool as_shown) {
+  layout::Item it;
+  it.id = id;
+  it.shape = c.kind == CloseupKind::Volume3D ? layout::Shape::Circle : layout::Shape::Rect;
+  it.anchor_px = camera.project(c.center_mm);
+  it.importance = c.importance;
+  it.pinned = c.pinned && (as_shown || c.center_px.has_value());
+  it.has_position = as_shown || c.center_px.has_value();
+  it.center_px = c.center_px.value_or(it.anchor_px);
+  if (as_shown) {
+    it.fixed_size = true;
+    it.radius_px = c.radius_px.value_or(1.0);
+    it.size_px = c.size_px.value_or(glm::dvec2(1.0));
+    if (c.kind == CloseupKind::Slice2D) it.aspect = it.size_px.x / std::max(1e-9, it.size_px.y);
+    return it;
+  }
+  // Importance is the source of size (paper 3.2): a size given with the
+  // closeup (a saved session) holds only when the user pinned it; a 2D
+  // closeup's saved size still gives its aspect.
+  if (c.kind == CloseupKind::Volume3D && c.radius_px && c.pinned) {
+    it.fixed_size = true;
+    it.radius_px = *c.radius_px;
+  }
+  if (c.kind == CloseupKind::Slice2D && c.size_px) {
+    it.fixed_size = c.pinned;
+    it.size_px = *c.size_px;
+    it.aspect = c.size_px->x / std::max(1e-9, c.size_px->y);
+  }
+  return it;
+}
 
 std::string layout_key(const LayoutPassInput& in, int foreground_generation) {
   const Scene& s = *in.scene;

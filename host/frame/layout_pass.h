@@ -13,6 +13,7 @@
 #include "host/scene/camera.h"
 #include "host/scene/scene.h"
 #include "layout/geometry.h"
+#include "layout/layout.h"
 #include "layout/quality.h"
 
 namespace closeup {
@@ -52,6 +53,18 @@ std::string layout_key(const LayoutPassInput& in, int foreground_generation);
 // Throws Error (one line, naming the closeup as the session file does,
 // "closeups[2]") when the layout rejects its input.
 LaidOut lay_out(const LayoutPassInput& in);
+
+// The layout's constants for a scene: layout::Params scaled by the scene's
+// layout settings (force factors, size range).
+layout::Params layout_params(const Scene& scene);
+
+// Closeup c as the layout sees it (id = `id`): its anchor projected by
+// `camera`, shape, importance, and its screen domain where it has one (a
+// pinned closeup with a position stays there). as_shown false (the frame's
+// layout): importance sets the size unless the closeup is pinned (a 2D
+// closeup's saved size still gives its aspect). as_shown true (a drag in
+// the viewer): the closeup is where and as large as it is on screen.
+layout::Item layout_item(const Closeup& c, const OverviewCamera& camera, int id, bool as_shown);
 
 // A laid-out closeup's screen domain as layout/ sees it (a circle for 3D, a
 // rectangle for 2D); a missing size counts as 0.

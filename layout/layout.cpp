@@ -9,7 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -440,117 +439,76 @@ Outline outline_of(const Item& item) {
 
 Result run_layout(const Input& in) { return detail::run_layout(in, {}); }
 
-Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_from) {
-  const auto t_start = std::chrono::steady_clock::now();
-  validate(in);
-  if (!sweep_from.empty() && sweep_from.size() != in.items.size())
-    bad("sweep_from", "needs one entry per item");
-  const Params& p = in.params;
-  const int w = in.width, h = in.height;
-  const double diag = std::hypot(double(w), double(h));
-  const std::size_t n = in.items.size();
-  // Box2D's scale (see the physics below): the image's longer side is 40 m.
-  const double k = kWorldSizeM / std::max(w, h);
-  // Chain vertices must be more than Box2D's slop apart.
-  const std::vector<glm::dvec2> hull =
-      simplify_convex(convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k)), 0.5);
+namespace {
 
-  Result res;
-  res.items.resize(n);
-  std::vector<Outline> o(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    res.items[i] = sized(in.items[i], w, h, p);
+// What every stage of one layout run reads: the input, its image, the
+// simplified silhouette.
+struct Run {
+  const Input& in;
+  const Params& p;
+  int w, h;
+  std::size_t n;
+  double diag;
+  double k;  // Box2D metres per px: the image's longer side is kWorldSizeM
+  std::vector<glm::dvec2> hull;
+};
+
+// Step 1: sizes from importance, the common crowding factor (res.fit_scale)
+// and the squeeze a re-layout starts from. Fills res.items' sizes, returns
+// the outlines (centred, no positions yet) and, in unsqueezed, the sizes
+// without jams.
+std::vector<Outline> fit_sizes(const Run& fr, Result& res, std::vector<Outline>& unsqueezed) {
+  const Input& in = fr.in;
+  const int w = fr.w, h = fr.h;
+  res.items.resize(fr.n);
+  std::vector<Outline> o(fr.n);
+  for (std::size_t i = 0; i < fr.n; ++i) {
+    res.items[i] = sized(in.items[i], w, h, fr.p);
     o[i] = outline_of(res.items[i]);
     o[i].center_px = glm::dvec2(0.5 * w, 0.5 * h);
     clamp_into_image(o[i], w, h);  // no closeup larger than the image
   }
-
   // Crowding: shrink the unpinned closeups by one factor when they would
   // cover more than max_fill of the free area.
-  double free_area = w * double(h) - (hull.empty() ? 0.0 : area_inside_image(hull, w, h));
+  double free_area = w * double(h) - (fr.hull.empty() ? 0.0 : area_inside_image(fr.hull, w, h));
   free_area = std::max(free_area, 0.25 * w * double(h));
   double pinned_area = 0.0, wanted = 0.0;
-  for (std::size_t i = 0; i < n; ++i) (in.items[i].pinned ? pinned_area : wanted) += area(o[i]);
+  for (std::size_t i = 0; i < fr.n; ++i) (in.items[i].pinned ? pinned_area : wanted) += area(o[i]);
   free_area = std::max(free_area - pinned_area, 0.05 * w * double(h));
-  if (wanted > p.max_fill * free_area) {
-    res.fit_scale = std::sqrt(p.max_fill * free_area / wanted);
-    for (std::size_t i = 0; i < n; ++i)
-      if (!in.items[i].pinned) {
-        scale(o[i], res.fit_scale);
-      }
+  if (wanted > fr.p.max_fill * free_area) {
+    res.fit_scale = std::sqrt(fr.p.max_fill * free_area / wanted);
+    for (std::size_t i = 0; i < fr.n; ++i)
+      if (!in.items[i].pinned) scale(o[i], res.fit_scale);
   }
   // The size each closeup would have without jams; a re-layout starts from
   // the squeeze the last one left (coherence).
-  std::vector<Outline> unsqueezed = o;
-  for (std::size_t i = 0; i < n; ++i)
-    if (in.items[i].has_position && !in.items[i].pinned) {
-      scale(o[i], in.items[i].squeeze);
-    }
+  unsqueezed = o;
+  for (std::size_t i = 0; i < fr.n; ++i)
+    if (in.items[i].has_position && !in.items[i].pinned) scale(o[i], in.items[i].squeeze);
+  return o;
+}
 
-  // Start positions: current ones where known (coherence). A new closeup
-  // starts at the spot nearest to its start point (on a golden-angle spiral
-  // around it) that is free of the overview and of the closeups that already
-  // had positions, so it slots into a gap instead of landing on them and
-  // shoving them away; with no free spot, the least overlapping. New
-  // closeups among themselves only avoid coinciding: the physics sorts them.
-  std::vector<bool> placed(n, false);
-  for (std::size_t i = 0; i < n; ++i)
-    if (in.items[i].pinned || in.items[i].has_position) {
-      o[i].center_px = in.items[i].center_px;
-      clamp_into_image(o[i], w, h);
-      placed[i] = true;
-    }
-  const std::vector<bool> given = placed;
-  // More important closeups take the spots nearest their start first: in a
-  // jam nobody passes through the others, so start order decides who ends
-  // nearest the anchor.
-  std::vector<std::size_t> order;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!placed[i]) order.push_back(i);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return in.items[a].importance > in.items[b].importance;
-  });
-  // The closeups with positions, to score overlaps with; the centres placed
-  // so far on a 1-px grid, to find coincident ones.
-  NeighbourGrid given_grid;
-  given_grid.build(o, 0.0, given);
-  std::unordered_multimap<std::int64_t, std::size_t> centres;
-  auto centre_key = [](glm::dvec2 c, int dx, int dy) {
-    return (std::int64_t(std::floor(c.x)) + dx) * 4294967311LL + (std::int64_t(std::floor(c.y)) + dy);
-  };
-  for (std::size_t j = 0; j < n; ++j)
-    if (placed[j]) centres.emplace(centre_key(o[j].center_px, 0, 0), j);
-  std::vector<std::size_t> near;
-  // A closeup added to a laid-out set (some have positions) starts at the
-  // free spot nearest to its anchor, so it lands beside what it shows: the
-  // search is centred on the anchor, reaches 20 sizes out in steps fine enough
-  // to find narrow gaps (1/8 size), and free spots
-  // win over any overlap (distance weighs 1/500). In a fresh layout it
-  // starts from its point on the ring (initial_position), distance 1/50.
-  const bool adding = std::find(given.begin(), given.end(), true) != given.end();
-  const double distance_weight = adding ? kAddDistanceWeight : kFreshDistanceWeight;
-  const int candidates = adding ? kAddCandidates : kFreshCandidates;
-  // A fresh layout around a silhouette starts in boundary order: the
-  // closeups around the overview in their anchors' angular order; those it
-  // leaves (anchors at the centre) start as below.
-  if (!adding && !hull.empty() && p.fan_order) {
-    std::vector<glm::dvec2> anchors(n);
-    std::vector<double> weights(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      anchors[i] = in.items[i].anchor_px;
-      weights[i] = in.items[i].importance;
-    }
-    const std::vector<std::size_t> left =
-        detail::boundary_order_starts(o, anchors, weights, order, hull, w, h, kRingGapFrac * diag * res.fit_scale);
-    std::vector<bool> swappable(n, false);
-    for (const std::size_t i : order) swappable[i] = true;
-    for (const std::size_t i : left) swappable[i] = false;
-    detail::uncross_fans(o, anchors, swappable, 4 * int(n));
-    order = left;
+// Step 2, a closeup without a position: the spot nearest to `start` on a
+// golden-angle spiral around it, free of the overview and of the closeups
+// that had positions (given_grid), away from coincident centres; with no
+// free spot, the least overlapping.
+class SpiralSearch {
+ public:
+  SpiralSearch(const Run& fr, const std::vector<Outline>& o, const std::vector<bool>& given, bool adding)
+      : fr_(fr), o_(o), adding_(adding) {
+    given_grid_.build(o, 0.0, given);
+    for (std::size_t j = 0; j < o.size(); ++j)
+      if (given[j]) centres_.emplace(key(o[j].center_px, 0, 0), j);
   }
-  for (const std::size_t i : order) {
-    const glm::dvec2 start = adding ? in.items[i].anchor_px : initial_position(in.items[i], i, hull, w, h);
-    const double step = (adding ? kAddStepRadii : kFreshStepRadii) * std::max(rho(o[i]), 1.0);
+  glm::dvec2 find(std::size_t i, glm::dvec2 start) {
+    // A closeup added to a laid-out set starts at the free spot nearest to
+    // its anchor, so it lands beside what it shows: the search reaches 20
+    // sizes out in steps fine enough to find narrow gaps, and free spots win
+    // over any overlap. In a fresh layout it starts from its point on the
+    // ring (initial_position).
+    const double distance_weight = adding_ ? kAddDistanceWeight : kFreshDistanceWeight;
+    const int candidates = adding_ ? kAddCandidates : kFreshCandidates;
+    const double step = (adding_ ? kAddStepRadii : kFreshStepRadii) * std::max(rho(o_[i]), 1.0);
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
     for (int m = 0; m <= candidates; ++m) {
@@ -558,20 +516,20 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       // Score: px of overlap with the placed closeups and with the
       // overview, plus the weighted distance from the start point.
       if (distance_weight * rad >= best_score) break;  // no later candidate can win
-      Outline cand = o[i];
+      Outline cand = o_[i];
       cand.center_px = start + rad * glm::dvec2(std::cos(ang), std::sin(ang));
-      clamp_into_image(cand, w, h);
+      clamp_into_image(cand, fr_.w, fr_.h);
       double score = distance_weight * glm::distance(cand.center_px, start);
-      if (!hull.empty()) score += std::max(0.0, -gap_to_convex(cand, hull).distance_px);
-      given_grid.near(cand, near);
-      for (const std::size_t j : near) score += std::max(0.0, -gap_between(cand, o[j]).distance_px);
+      if (!fr_.hull.empty()) score += std::max(0.0, -gap_to_convex(cand, fr_.hull).distance_px);
+      given_grid_.near(cand, near_);
+      for (const std::size_t j : near_) score += std::max(0.0, -gap_between(cand, o_[j]).distance_px);
       // Coincident centres would leave the contact normal undefined.
       int coincident = 0;
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          const auto range = centres.equal_range(centre_key(cand.center_px, dx, dy));
+          const auto range = centres_.equal_range(key(cand.center_px, dx, dy));
           for (auto it = range.first; it != range.second; ++it)
-            if (glm::distance(cand.center_px, o[it->second].center_px) < 1.0) ++coincident;
+            if (glm::distance(cand.center_px, o_[it->second].center_px) < 1.0) ++coincident;
         }
       for (int c = 0; c < coincident; ++c) score += 1.0;
       if (score < best_score) {
@@ -579,259 +537,352 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
         best = cand.center_px;
       }
     }
-    o[i].center_px = best;
-    placed[i] = true;
-    centres.emplace(centre_key(best, 0, 0), i);
+    centres_.emplace(key(best, 0, 0), i);
+    return best;
   }
 
-  // A hand move in flight (a drag step) moves only the closeups within
-  // reach of the moved one; the others hold still as if pinned, so a step
-  // costs what its neighbourhood costs, not the whole layout.
-  std::vector<Item> items = in.items;
-  freeze_out_of_reach(items, o, sweep_from, p.distribution_range_frac * diag * res.fit_scale);
-  // A re-layout moves only what needs it: a closeup that had a position and
-  // lies there free (inside the image, off the silhouette and the other
-  // closeups) starts asleep, and only a closeup that touches it wakes it.
-  const bool hand_move = std::any_of(sweep_from.begin(), sweep_from.end(), [](glm::dvec2 v) { return finite2(v); });
-  const std::vector<bool> at_rest = hand_move ? std::vector<bool>(n, false) : resting(o, items, in.items, hull, w, h);
+ private:
+  // Centres on a 1-px grid, to find coincident ones.
+  static std::int64_t key(glm::dvec2 c, int dx, int dy) {
+    return (std::int64_t(std::floor(c.x)) + dx) * 4294967311LL + (std::int64_t(std::floor(c.y)) + dy);
+  }
+  const Run& fr_;
+  const std::vector<Outline>& o_;
+  bool adding_;
+  NeighbourGrid given_grid_;
+  std::unordered_multimap<std::int64_t, std::size_t> centres_;
+  std::vector<std::size_t> near_;
+};
 
-  // --- physics --------------------------------------------------------------
-  // World units: the image's longer side is 40 m (k m per px), well inside
-  // the range Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
-  auto to_world = [k](glm::dvec2 v) { return b2Vec2(float(v.x * k), float(v.y * k)); };
-  auto to_px = [k](b2Vec2 v) { return glm::dvec2(double(v.x) / k, double(v.y) / k); };
-
-  std::size_t dynamic_count = 0;
-  for (std::size_t i = 0; i < n; ++i) dynamic_count += items[i].pinned ? 0 : 1;
-
-  if (dynamic_count > 0 && p.max_steps > 0) {
-    auto world = std::make_unique<b2World>(b2Vec2(0.0f, 0.0f));
-    {
-      b2BodyDef bd;  // static
-      b2Body* border = world->CreateBody(&bd);
-      b2FixtureDef fd;
-      fd.friction = 0.0f;
-      fd.restitution = 0.0f;
-      // Image border: reversed order (negative area) so the chain's
-      // one-sided normals point into the image.
-      const b2Vec2 image[4] = {to_world({0, 0}), to_world({0, double(h)}),
-                               to_world({double(w), double(h)}), to_world({double(w), 0})};
-      b2ChainShape image_chain;
-      image_chain.CreateLoop(image, 4);
-      fd.shape = &image_chain;
-      border->CreateFixture(&fd);
-      // Overview silhouette: positive area so its normals point outwards; a
-      // closeup whose centre is inside passes out freely and cannot re-enter.
-      if (!hull.empty()) {
-        std::vector<b2Vec2> hv;
-        for (const glm::dvec2& v : hull) hv.push_back(to_world(v));
-        b2ChainShape hull_chain;
-        hull_chain.CreateLoop(hv.data(), int(hv.size()));
-        fd.shape = &hull_chain;
-        border->CreateFixture(&fd);
-      }
+// Step 2: start positions. Current ones where known (coherence); a fresh
+// layout around a silhouette in boundary order (then crossing pairs swap);
+// any other new closeup by the spiral search, more important ones first (in
+// a jam nobody passes through the others, so start order decides who ends
+// nearest the anchor). New closeups among themselves only avoid coinciding:
+// the physics sorts them. Returns which closeups had a position.
+std::vector<bool> start_positions(const Run& fr, double fit_scale, std::vector<Outline>& o) {
+  const Input& in = fr.in;
+  const std::size_t n = fr.n;
+  std::vector<bool> given(n, false);
+  for (std::size_t i = 0; i < n; ++i)
+    if (in.items[i].pinned || in.items[i].has_position) {
+      o[i].center_px = in.items[i].center_px;
+      clamp_into_image(o[i], fr.w, fr.h);
+      given[i] = true;
     }
-    std::vector<b2Body*> body(n);
-    // (Re)builds body i's shape from o[i]; unit mass for dynamic bodies, so
-    // the forces are the accelerations.
-    auto shape_body = [&](std::size_t i) {
-      const float min_extent = 4.0f * b2_linearSlop;
-      if (b2Fixture* old = body[i]->GetFixtureList()) body[i]->DestroyFixture(old);
-      b2FixtureDef fd;
-      fd.friction = 0.0f;
-      fd.restitution = 0.0f;
-      fd.density = 1.0f;
-      b2CircleShape circle;
-      b2PolygonShape box;
-      if (o[i].shape == Shape::Circle) {
-        circle.m_radius = std::max(float(o[i].radius_px * k), min_extent);
-        fd.shape = &circle;
-      } else {
-        box.SetAsBox(std::max(float(o[i].half_px.x * k), min_extent),
-                     std::max(float(o[i].half_px.y * k), min_extent));
-        fd.shape = &box;
-      }
-      body[i]->CreateFixture(&fd);
-      if (body[i]->GetType() == b2_dynamicBody) {
-        b2MassData md;
-        md.mass = 1.0f;
-        md.center = b2Vec2(0.0f, 0.0f);
-        md.I = 1.0f;
-        body[i]->SetMassData(&md);
-      }
-    };
-    std::vector<int> sweep_steps(n, 0);
-    int sweep_total = 0;
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!given[i]) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return in.items[a].importance > in.items[b].importance;
+  });
+  const bool adding = std::find(given.begin(), given.end(), true) != given.end();
+  // A fresh layout around a silhouette starts in boundary order: the
+  // closeups around the overview in their anchors' angular order; those it
+  // leaves (anchors at the centre) start by the search.
+  if (!adding && !fr.hull.empty() && fr.p.fan_order) {
+    std::vector<glm::dvec2> anchors(n);
+    std::vector<double> weights(n);
     for (std::size_t i = 0; i < n; ++i) {
-      const Item& it = items[i];
+      anchors[i] = in.items[i].anchor_px;
+      weights[i] = in.items[i].importance;
+    }
+    const std::vector<std::size_t> left = detail::boundary_order_starts(
+        o, anchors, weights, order, fr.hull, fr.w, fr.h, kRingGapFrac * fr.diag * fit_scale);
+    std::vector<bool> swappable(n, false);
+    for (const std::size_t i : order) swappable[i] = true;
+    for (const std::size_t i : left) swappable[i] = false;
+    detail::uncross_fans(o, anchors, swappable, 4 * int(n));
+    order = left;
+  }
+  SpiralSearch search(fr, o, given, adding);
+  for (const std::size_t i : order)
+    o[i].center_px =
+        search.find(i, adding ? in.items[i].anchor_px : initial_position(in.items[i], i, fr.hull, fr.w, fr.h));
+  return given;
+}
+
+// Step 3: the Box2D world of one layout run: the borders as static chains,
+// one body per closeup (kinematic when pinned, asleep when at rest), the
+// force model each step, and the jam reliefs. Reads and writes the outlines
+// `o` it was built from; counts its steps in res.steps.
+class Physics {
+ public:
+  Physics(const Run& fr, const std::vector<Item>& items, std::vector<Outline>& o,
+          const std::vector<glm::dvec2>& sweep_from, const std::vector<bool>& at_rest, Result& res)
+      : fr_(fr), p_(fr.p), items_(items), o_(o), res_(res), world_(b2Vec2(0.0f, 0.0f)), body_(fr.n),
+        sweep_steps_(fr.n, 0), now_(o),
+        // Adjacency scales with the closeups: when crowding shrinks them all
+        // by fit_scale, the range within which they repel shrinks by the same factor.
+        range_(fr.p.distribution_range_frac * fr.diag * res.fit_scale), skin_(0.25 * range_),
+        lists_(fr.n), listed_at_(fr.n) {
+    for (std::size_t i = 0; i < fr.n; ++i) dynamic_count_ += items[i].pinned ? 0 : 1;
+    build_borders();
+    build_bodies(sweep_from, at_rest);
+  }
+
+  // A drag step runs its sweep; otherwise 0.
+  int sweep_total() const { return sweep_total_; }
+
+  // Runs the force model from the current state for up to `budget` steps
+  // or until it settles; returns whether it settled. Cooling starts after
+  // cool_after steps or at the first plateau of the kinetic energy.
+  //
+  // Some crowded scenes have no resting state (the distribution force is
+  // not reciprocal when importances differ, and bodies pressed into
+  // contacts by constant forces jitter): fading all forces by one factor
+  // keeps their balance and lets that motion die out. Cooling starts after
+  // cool_after steps, or earlier once the motion has stopped dying out by
+  // itself (a window's mean energy above 0.8 times the one before): a scene
+  // with a resting state reaches it at full strength, a jittering one does
+  // not wait for nothing.
+  //
+  // Sleep: Box2D puts an island (closeups touching each other) to sleep
+  // once all of it has been slower than its sleep tolerance for half a
+  // second; a sleeping closeup gets no force, and a contact with a moving
+  // one wakes it. Settled parts of a big layout so cost nothing per step.
+  bool simulate(int budget, int cool_after) {
+    int calm = 0;
+    double temperature = 1.0, window_energy = 0.0, last_window = 0.0;
+    bool plateau = false;
+    stale_ = true;
+    for (int s = 0; s < budget; ++s) {
+      const int step = res_.steps;  // global: hand moves run over the first steps
+      if ((s >= cool_after || plateau) && step >= sweep_total_)
+        temperature = std::max(temperature * p_.cool_rate, p_.min_temperature);
+      track_positions(step);
+      apply_forces(temperature);
+      world_.Step(float(p_.time_step_s), p_.velocity_iterations, p_.position_iterations);
+      ++res_.steps;
+      const double energy = kinetic_energy();
+      calm = energy < p_.settle_energy ? calm + 1 : 0;
+      window_energy += energy;
+      if ((s + 1) % kPlateauWindow == 0) {
+        plateau = plateau || (last_window > 0.0 && window_energy > 0.8 * last_window);
+        last_window = window_energy;
+        window_energy = 0.0;
+      }
+      if (s + 1 >= p_.min_steps && res_.steps >= sweep_total_ && calm >= p_.settle_window) return true;
+    }
+    return false;
+  }
+
+  // The bodies' positions into o (unpinned closeups).
+  void read_back() {
+    for (std::size_t i = 0; i < fr_.n; ++i)
+      if (!items_[i].pinned) o_[i].center_px = to_px(body_[i]->GetPosition());
+  }
+
+  // Step 4, jams: where closeups are squeezed between the borders and each
+  // other, Box2D settles with them pressed deep into one another. Shrink the
+  // less important closeup of each such pair (most important last) and let
+  // the physics go on, so the layout it ends with is one it can hold and a
+  // re-layout from it stays put. Returns whether the last run settled.
+  bool relieve_jams(int steps, bool settled) {
+    const double jam_px = kJamDepthM / fr_.k;
+    NeighbourGrid grid;
+    for (int relief = 0; relief < p_.max_reliefs; ++relief) {
+      std::vector<bool> shrink(fr_.n, false);
+      bool any = false;
+      grid.build(o_, 0.0);
+      for (const auto& [i, j] : grid.pairs()) {
+        if (items_[i].pinned && items_[j].pinned) continue;
+        if (gap_between(o_[i], o_[j]).distance_px >= -jam_px) continue;
+        std::size_t v = items_[j].importance <= items_[i].importance ? j : i;
+        if (items_[v].pinned) v = v == i ? j : i;
+        shrink[v] = any = true;
+      }
+      if (!any) break;
+      for (std::size_t i = 0; i < fr_.n; ++i)
+        if (shrink[i]) {
+          scale(o_[i], kJamShrink);
+          shape_body(i);
+        }
+      settled = simulate(steps, steps / 2);
+      read_back();
+    }
+    return settled;
+  }
+
+ private:
+  // World units: the image's longer side is kWorldSizeM (k m per px), well
+  // inside the range Box2D is tuned for (its slop, 5 mm, is then ~0.13 px at 1024 px).
+  b2Vec2 to_world(glm::dvec2 v) const { return b2Vec2(float(v.x * fr_.k), float(v.y * fr_.k)); }
+  glm::dvec2 to_px(b2Vec2 v) const { return glm::dvec2(double(v.x) / fr_.k, double(v.y) / fr_.k); }
+
+  void build_borders() {
+    b2BodyDef bd;  // static
+    b2Body* border = world_.CreateBody(&bd);
+    b2FixtureDef fd;
+    fd.friction = 0.0f;
+    fd.restitution = 0.0f;
+    const int w = fr_.w, h = fr_.h;
+    // Image border: reversed order (negative area) so the chain's
+    // one-sided normals point into the image.
+    const b2Vec2 image[4] = {to_world({0, 0}), to_world({0, double(h)}), to_world({double(w), double(h)}),
+                             to_world({double(w), 0})};
+    b2ChainShape image_chain;
+    image_chain.CreateLoop(image, 4);
+    fd.shape = &image_chain;
+    border->CreateFixture(&fd);
+    // Overview silhouette: positive area so its normals point outwards; a
+    // closeup whose centre is inside passes out freely and cannot re-enter.
+    if (!fr_.hull.empty()) {
+      std::vector<b2Vec2> hv;
+      for (const glm::dvec2& v : fr_.hull) hv.push_back(to_world(v));
+      b2ChainShape hull_chain;
+      hull_chain.CreateLoop(hv.data(), int(hv.size()));
+      fd.shape = &hull_chain;
+      border->CreateFixture(&fd);
+    }
+  }
+
+  void build_bodies(const std::vector<glm::dvec2>& sweep_from, const std::vector<bool>& at_rest) {
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      const Item& it = items_[i];
       b2BodyDef bd;
       bd.type = it.pinned ? b2_kinematicBody : b2_dynamicBody;
       bd.fixedRotation = true;  // rectangles stay axis-aligned
       bd.allowSleep = true;
       bd.awake = !at_rest[i];
-      bd.linearDamping = float(p.damping);
-      glm::dvec2 start = o[i].center_px;
+      bd.linearDamping = float(p_.damping);
+      glm::dvec2 start = o_[i].center_px;
       if (it.pinned && !sweep_from.empty() && finite2(sweep_from[i])) {
-        const double dist = glm::distance(sweep_from[i], o[i].center_px);
+        const double dist = glm::distance(sweep_from[i], o_[i].center_px);
         // At most a fifth of the closeup's size per step, so it pushes the
         // others rather than tunnelling into them.
-        const double per_step = std::max(0.2 * rho(o[i]), 1.0);
-        sweep_steps[i] = int(std::ceil(dist / per_step));
-        if (sweep_steps[i] > 0) start = sweep_from[i];
-        sweep_total = std::max(sweep_total, sweep_steps[i]);
+        const double per_step = std::max(0.2 * rho(o_[i]), 1.0);
+        sweep_steps_[i] = int(std::ceil(dist / per_step));
+        if (sweep_steps_[i] > 0) start = sweep_from[i];
+        sweep_total_ = std::max(sweep_total_, sweep_steps_[i]);
       }
       bd.position = to_world(start);
-      body[i] = world->CreateBody(&bd);
+      body_[i] = world_.CreateBody(&bd);
       shape_body(i);
-      if (sweep_steps[i] > 0) {
-        const glm::dvec2 v = (o[i].center_px - sweep_from[i]) / (sweep_steps[i] * p.time_step_s);
-        body[i]->SetLinearVelocity(b2Vec2(float(v.x * k), float(v.y * k)));
+      if (sweep_steps_[i] > 0) {
+        const glm::dvec2 v = (o_[i].center_px - sweep_from[i]) / (sweep_steps_[i] * p_.time_step_s);
+        body_[i]->SetLinearVelocity(b2Vec2(float(v.x * fr_.k), float(v.y * fr_.k)));
       }
     }
-
-    // Runs the force model from the current state for up to `budget` steps
-    // or until it settles; returns whether it settled.
-    //
-    // Neighbour lists (Verlet): each closeup's list holds the closeups
-    // within range + skin when it was built, and is rebuilt once any closeup
-    // has moved more than skin / 2 since, so it always contains every
-    // closeup within range (sizes only shrink); the extra ones exert no
-    // force, and the sums run in the same ascending order as over a fresh grid.
-    //
-    // Sleep: Box2D puts an island (closeups touching each other) to sleep
-    // once all of it has been slower than its sleep tolerance for half a
-    // second; a sleeping closeup gets no force, and a contact with a moving
-    // one wakes it. Settled parts of a big layout so cost nothing per step.
-    std::vector<Outline> now = o;
-    NeighbourGrid grid;
-    // Adjacency scales with the closeups: when crowding shrinks them all by
-    // fit_scale, the range within which they repel shrinks by the same factor.
-    const double range = p.distribution_range_frac * diag * res.fit_scale, skin = 0.25 * range;
-    std::vector<std::vector<std::size_t>> lists(n);
-    std::vector<glm::dvec2> listed_at(n);
-    auto build_lists = [&] {
-      grid.build(now, range + skin);
-      for (std::size_t i = 0; i < n; ++i) {
-        listed_at[i] = now[i].center_px;
-        if (!items[i].pinned) grid.near(now[i], lists[i], i);
-      }
-    };
-    auto simulate = [&](int budget, int cool_after) {
-      int calm = 0;
-      double temperature = 1.0, window_energy = 0.0, last_window = 0.0;
-      bool stale = true, plateau = false;
-      for (int s = 0; s < budget; ++s) {
-        const int step = res.steps;  // global: hand moves run over the first steps
-        // Some crowded scenes have no resting state (the distribution force
-        // is not reciprocal when importances differ, and bodies pressed into
-        // contacts by constant forces jitter): fading all forces by one
-        // factor keeps their balance and lets that motion die out.
-        // Cooling starts after cool_after steps, or earlier once the motion
-        // has stopped dying out by itself (a window's mean energy above 0.8
-        // times the one before): a scene with a resting state reaches it at
-        // full strength, a jittering one does not wait for nothing.
-        if ((s >= cool_after || plateau) && step >= sweep_total)
-          temperature = std::max(temperature * p.cool_rate, p.min_temperature);
-        for (std::size_t i = 0; i < n; ++i) {
-          now[i].center_px = items[i].pinned && step >= sweep_steps[i] ? o[i].center_px
-                                                                             : to_px(body[i]->GetPosition());
-          if (items[i].pinned && step == sweep_steps[i] && sweep_steps[i] > 0) {
-            body[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
-            body[i]->SetTransform(to_world(o[i].center_px), 0.0f);
-          }
-          now[i].radius_px = o[i].radius_px;
-          now[i].half_px = o[i].half_px;
-          if (glm::distance(now[i].center_px, listed_at[i]) > 0.5 * skin) stale = true;
-        }
-        if (stale) build_lists();
-        stale = false;
-        for (std::size_t i = 0; i < n; ++i) {
-          if (items[i].pinned || !body[i]->IsAwake()) continue;
-          const glm::dvec2 f = temperature * forces_on(i, now, lists[i], items, hull, w, h, diag, range, p);
-          body[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
-        }
-        world->Step(float(p.time_step_s), p.velocity_iterations, p.position_iterations);
-        ++res.steps;
-        double energy = 0.0;
-        for (std::size_t i = 0; i < n; ++i) {
-          if (items[i].pinned) continue;
-          const b2Vec2 v = body[i]->GetLinearVelocity();
-          const double vx = v.x / k / diag, vy = v.y / k / diag;  // diagonals per second
-          energy += 0.5 * (vx * vx + vy * vy);
-        }
-        energy /= double(dynamic_count);
-        calm = energy < p.settle_energy ? calm + 1 : 0;
-        window_energy += energy;
-        if ((s + 1) % kPlateauWindow == 0) {
-          plateau = plateau || (last_window > 0.0 && window_energy > 0.8 * last_window);
-          last_window = window_energy;
-          window_energy = 0.0;
-        }
-        if (s + 1 >= p.min_steps && res.steps >= sweep_total && calm >= p.settle_window) return true;
-      }
-      return false;
-    };
-
-    // A drag step runs the move and a second of motion after it: the
-    // viewer lays out again at the next mouse event, from where this one
-    // ended, so the motion goes on over the following steps.
-    const bool dragging = sweep_total > 0;
-    const int budget = dragging ? std::min(p.max_steps, sweep_total + kDragSteps) : p.max_steps;
-    res.settled = simulate(budget, p.cool_after_steps);
-    auto read_back = [&] {
-      for (std::size_t i = 0; i < n; ++i)
-        if (!items[i].pinned) o[i].center_px = to_px(body[i]->GetPosition());
-    };
-    read_back();
-    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
-    // Jams: where closeups are squeezed between the borders and each other,
-    // Box2D settles with them pressed deep into one another. Shrink the less
-    // important closeup of each such pair (most important last) and let the
-    // physics go on, so the layout it ends with is one it can hold and a
-    // re-layout from it stays put.
-    const double jam_px = kJamDepthM / k;
-    for (int relief = 0; relief < p.max_reliefs; ++relief) {
-      std::vector<bool> shrink(n, false);
-      bool any = false;
-      grid.build(o, 0.0);
-      for (const auto& [i, j] : grid.pairs()) {
-        if (items[i].pinned && items[j].pinned) continue;
-        if (gap_between(o[i], o[j]).distance_px >= -jam_px) continue;
-        std::size_t v = items[j].importance <= items[i].importance ? j : i;
-        if (items[v].pinned) v = v == i ? j : i;
-        shrink[v] = any = true;
-      }
-      if (!any) break;
-      for (std::size_t i = 0; i < n; ++i)
-        if (shrink[i]) {
-          scale(o[i], kJamShrink);
-          shape_body(i);
-        }
-      res.settled = simulate(relief_steps, relief_steps / 2);
-      read_back();
-    }
-  } else {
-    res.settled = true;
   }
 
-  separate(o, items, w, h, p.separation_margin_px);
-  // Fans that still cross: unpinned closeups that did not start at rest
-  // move to the nearest free spot (or, failing that, shrink) where they
-  // cross fewer. Not during a hand
-  // move (the drag's own steps), nor without physics (max_steps 0: the
-  // start and the separation alone).
-  if (p.fan_order && !hand_move && p.max_steps > 0) {
-    std::vector<bool> movable(n);
-    std::vector<glm::dvec2> anchors(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      movable[i] = !items[i].pinned && !at_rest[i];
-      anchors[i] = items[i].anchor_px;
+  // (Re)builds body i's shape from o[i]; unit mass for dynamic bodies, so
+  // the forces are the accelerations.
+  void shape_body(std::size_t i) {
+    const float min_extent = 4.0f * b2_linearSlop;
+    b2Body* b = body_[i];
+    if (b2Fixture* old = b->GetFixtureList()) b->DestroyFixture(old);
+    b2FixtureDef fd;
+    fd.friction = 0.0f;
+    fd.restitution = 0.0f;
+    fd.density = 1.0f;
+    b2CircleShape circle;
+    b2PolygonShape box;
+    if (o_[i].shape == Shape::Circle) {
+      circle.m_radius = std::max(float(o_[i].radius_px * fr_.k), min_extent);
+      fd.shape = &circle;
+    } else {
+      box.SetAsBox(std::max(float(o_[i].half_px.x * fr_.k), min_extent),
+                   std::max(float(o_[i].half_px.y * fr_.k), min_extent));
+      fd.shape = &box;
     }
-    detail::move_off_crossings(o, anchors, movable, hull, w, h, std::max(p.separation_margin_px, kUncrossGapPx),
-                               kUncrossReachRadii, kUncrossRounds);
+    b->CreateFixture(&fd);
+    if (b->GetType() == b2_dynamicBody) {
+      b2MassData md;
+      md.mass = 1.0f;
+      md.center = b2Vec2(0.0f, 0.0f);
+      md.I = 1.0f;
+      b->SetMassData(&md);
+    }
   }
 
-  for (std::size_t i = 0; i < n; ++i) {
+  // The closeups as they are at `step` (pinned ones where they were put,
+  // swept ones on their way), and the neighbour lists (Verlet): each
+  // closeup's list holds the closeups within range + skin when it was
+  // built, and is rebuilt once any closeup has moved more than skin / 2
+  // since, so it always contains every closeup within range (sizes only
+  // shrink); the extra ones exert no force, and the sums run in the same
+  // ascending order as over a fresh grid.
+  void track_positions(int step) {
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      now_[i].center_px =
+          items_[i].pinned && step >= sweep_steps_[i] ? o_[i].center_px : to_px(body_[i]->GetPosition());
+      if (items_[i].pinned && step == sweep_steps_[i] && sweep_steps_[i] > 0) {
+        body_[i]->SetLinearVelocity(b2Vec2(0.0f, 0.0f));
+        body_[i]->SetTransform(to_world(o_[i].center_px), 0.0f);
+      }
+      now_[i].radius_px = o_[i].radius_px;
+      now_[i].half_px = o_[i].half_px;
+      if (glm::distance(now_[i].center_px, listed_at_[i]) > 0.5 * skin_) stale_ = true;
+    }
+    if (!stale_) return;
+    grid_.build(now_, range_ + skin_);
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      listed_at_[i] = now_[i].center_px;
+      if (!items_[i].pinned) grid_.near(now_[i], lists_[i], i);
+    }
+    stale_ = false;
+  }
+
+  void apply_forces(double temperature) {
+    const double k = fr_.k;
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      if (items_[i].pinned || !body_[i]->IsAwake()) continue;
+      const glm::dvec2 f =
+          temperature * forces_on(i, now_, lists_[i], items_, fr_.hull, fr_.w, fr_.h, fr_.diag, range_, p_);
+      body_[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
+    }
+  }
+
+  // Mean kinetic energy per unpinned closeup, 0.5 v^2 with v in image
+  // diagonals per second.
+  double kinetic_energy() const {
+    double energy = 0.0;
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      if (items_[i].pinned) continue;
+      const b2Vec2 v = body_[i]->GetLinearVelocity();
+      const double vx = v.x / fr_.k / fr_.diag, vy = v.y / fr_.k / fr_.diag;
+      energy += 0.5 * (vx * vx + vy * vy);
+    }
+    return energy / double(dynamic_count_);
+  }
+
+  const Run& fr_;
+  const Params& p_;
+  const std::vector<Item>& items_;
+  std::vector<Outline>& o_;
+  Result& res_;
+  b2World world_;
+  std::vector<b2Body*> body_;
+  std::vector<int> sweep_steps_;
+  int sweep_total_ = 0;
+  std::size_t dynamic_count_ = 0;
+  std::vector<Outline> now_;
+  NeighbourGrid grid_;
+  double range_, skin_;
+  std::vector<std::vector<std::size_t>> lists_;
+  std::vector<glm::dvec2> listed_at_;
+  bool stale_ = true;
+};
+
+// Step 6: fans that still cross: unpinned closeups that did not start at
+// rest move to the nearest free spot (or, failing that, shrink) where they
+// cross fewer.
+void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bool>& at_rest,
+             std::vector<Outline>& o) {
+  std::vector<bool> movable(fr.n);
+  std::vector<glm::dvec2> anchors(fr.n);
+  for (std::size_t i = 0; i < fr.n; ++i) {
+    movable[i] = !items[i].pinned && !at_rest[i];
+    anchors[i] = items[i].anchor_px;
+  }
+  detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h,
+                             std::max(fr.p.separation_margin_px, kUncrossGapPx), kUncrossReachRadii, kUncrossRounds);
+}
+
+// The result's items from the final outlines.
+void write_result(const std::vector<Outline>& o, const std::vector<Outline>& unsqueezed, Result& res) {
+  for (std::size_t i = 0; i < o.size(); ++i) {
     Item& it = res.items[i];
     it.center_px = o[i].center_px;
     it.has_position = true;
@@ -845,9 +896,62 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
       it.radius_px = std::min(o[i].half_px.x, o[i].half_px.y);
     }
   }
+}
+
+}  // namespace
+
+Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_from) {
+  const auto t_start = std::chrono::steady_clock::now();
+  validate(in);
+  if (!sweep_from.empty() && sweep_from.size() != in.items.size())
+    bad("sweep_from", "needs one entry per item");
+  const Params& p = in.params;
+  const int w = in.width, h = in.height;
+  const double k = kWorldSizeM / std::max(w, h);
+  // Chain vertices must be more than Box2D's slop apart.
+  const Run fr{in, p, w, h, in.items.size(), std::hypot(double(w), double(h)), k,
+                 simplify_convex(convex_hull(in.overview_hull, std::max(0.5, 4.0 * b2_linearSlop / k)), 0.5)};
+  const std::size_t n = fr.n;
+
+  Result res;
+  std::vector<Outline> unsqueezed;
+  std::vector<Outline> o = fit_sizes(fr, res, unsqueezed);
+  start_positions(fr, res.fit_scale, o);
+
+  // A hand move in flight (a drag step) moves only the closeups within
+  // reach of the moved one; the others hold still as if pinned, so a step
+  // costs what its neighbourhood costs, not the whole layout.
+  std::vector<Item> items = in.items;
+  freeze_out_of_reach(items, o, sweep_from, p.distribution_range_frac * fr.diag * res.fit_scale);
+  // A re-layout moves only what needs it: a closeup that had a position and
+  // lies there free (inside the image, off the silhouette and the other
+  // closeups) starts asleep, and only a closeup that touches it wakes it.
+  const bool hand_move = std::any_of(sweep_from.begin(), sweep_from.end(), [](glm::dvec2 v) { return finite2(v); });
+  const std::vector<bool> at_rest = hand_move ? std::vector<bool>(n, false) : resting(o, items, in.items, fr.hull, w, h);
+
+  const bool any_dynamic = std::any_of(items.begin(), items.end(), [](const Item& it) { return !it.pinned; });
+  if (any_dynamic && p.max_steps > 0) {
+    Physics physics(fr, items, o, sweep_from, at_rest, res);
+    // A drag step runs the move and a second of motion after it: the
+    // viewer lays out again at the next mouse event, from where this one
+    // ended, so the motion goes on over the following steps.
+    const bool dragging = physics.sweep_total() > 0;
+    const int budget = dragging ? std::min(p.max_steps, physics.sweep_total() + kDragSteps) : p.max_steps;
+    res.settled = physics.simulate(budget, p.cool_after_steps);
+    physics.read_back();
+    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
+    res.settled = physics.relieve_jams(relief_steps, res.settled);
+  } else {
+    res.settled = true;
+  }
+
+  separate(o, items, w, h, p.separation_margin_px);
+  // Not during a hand move (the drag's own steps), nor without physics
+  // (max_steps 0: the start and the separation alone).
+  if (p.fan_order && !hand_move && p.max_steps > 0) uncross(fr, items, at_rest, o);
+  write_result(o, unsqueezed, res);
   res.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
   return res;
 }
 
 }  // namespace closeup::layout
-

@@ -15,3 +15,5 @@ add_library(closeup_layout STATIC
 )
 target_link_libraries(closeup_layout PRIVATE closeup_warnings box2d::box2d)
 closeup_layer(closeup_layout layout)
+# Shadowed names are errors waiting to happen in the layout's nested loops.
+target_compile_options(closeup_layout PRIVATE -Wshadow)

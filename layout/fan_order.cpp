@@ -78,7 +78,7 @@ bool boxes_meet(const FanBox& a, const FanBox& b) {
 
 int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
                        const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
-                       double margin_px, double reach_radii, int max_rounds) {
+                       double margin_px, double reach_radii, int max_rounds, long max_tests) {
   const std::size_t n = o.size();
   std::vector<Fan> fans(n);
   std::vector<FanBox> boxes(n);
@@ -97,6 +97,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
   NeighbourGrid grid;
   std::vector<std::size_t> near;
   int moves = 0;
+  long tested = 0;
   for (int round = 0; round < max_rounds; ++round) {
     std::vector<int> count(n, 0);
     for (std::size_t i = 0; i < n; ++i) count[i] = crossings_of(i, fans[i], boxes[i]);
@@ -128,6 +129,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         bool free = true;
         for (const std::size_t j : near) free = free && gap_between(cand, o[j]).distance_px >= margin_px;
         if (!free) continue;
+        if (tested++ >= max_tests) break;
         const Fan f = fan_for(cand, anchors[i]);
         const int c = crossings_of(i, f, box_of(f), best);
         if (c < best && (hull.empty() || gap_to_convex(cand, hull).distance_px >= 0.0)) {
@@ -144,7 +146,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         moved = true;
       }
     }
-    if (!moved) break;
+    if (!moved || tested >= max_tests) break;
   }
   return moves;
 }

@@ -29,9 +29,10 @@ int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors
 // fan crosses fewer, free of the image border, of `hull` (convex; empty:
 // none) and of every other closeup by `margin_px`. Closeups with
 // movable[i] false stay. Most crossings first, ties by index; rounds until
-// no move helps or max_rounds. Returns the moves made.
+// no move helps, max_rounds, or max_tests candidate spots had their
+// crossings counted (the work bound for large sets). Returns the moves made.
 int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
                        const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
-                       double margin_px, double reach_radii, int max_rounds);
+                       double margin_px, double reach_radii, int max_rounds, long max_tests);
 
 }  // namespace closeup::layout::detail

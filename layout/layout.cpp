@@ -45,6 +45,7 @@ constexpr double kRingGapFrac = 0.02;  // boundary-order starts: gap between nei
 constexpr double kUncrossGapPx = 1.0;      // a closeup moved off a crossing keeps this far from the others, px
 constexpr double kUncrossReachRadii = 4.0; // ... and moves at most this many of its sizes
 constexpr int kUncrossRounds = 6;          // ... in at most this many rounds over the crossing closeups
+constexpr long kUncrossTests = 60000;      // ... counting crossings at no more than this many spots
 
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);
@@ -877,7 +878,8 @@ void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bo
     anchors[i] = items[i].anchor_px;
   }
   detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h,
-                             std::max(fr.p.separation_margin_px, kUncrossGapPx), kUncrossReachRadii, kUncrossRounds);
+                             std::max(fr.p.separation_margin_px, kUncrossGapPx), kUncrossReachRadii, kUncrossRounds,
+                             kUncrossTests);
 }
 
 // The result's items from the final outlines.

@@ -518,9 +518,9 @@ TEST(FanOrder, ACrossingCloseupMovesToAFreeSpotThatCrossesNothing) {
   const std::vector<glm::dvec2> anchors = {{260.0, 300.0}, {150.0, 300.0}};
   ASSERT_EQ(detail::crossing_pairs(o, anchors), 1);
   std::vector<Outline> kept = o;
-  EXPECT_EQ(detail::move_off_crossings(kept, anchors, {false, false}, {}, 512, 512, 1.0, 4.0, 4), 0);
+  EXPECT_EQ(detail::move_off_crossings(kept, anchors, {false, false}, {}, 512, 512, 1.0, 4.0, 4, 100000), 0);
   EXPECT_EQ(kept[1].center_px, o[1].center_px);
-  EXPECT_GE(detail::move_off_crossings(o, anchors, {false, true}, {}, 512, 512, 1.0, 8.0, 4), 1);
+  EXPECT_GE(detail::move_off_crossings(o, anchors, {false, true}, {}, 512, 512, 1.0, 8.0, 4, 100000), 1);
   EXPECT_EQ(detail::crossing_pairs(o, anchors), 0);
   EXPECT_EQ(o[0].center_px, glm::dvec2(200.0, 80.0));  // not movable
   EXPECT_GE(gap_between(o[0], o[1]).distance_px, 1.0);

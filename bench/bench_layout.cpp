@@ -104,6 +104,7 @@ int bench_layout(const Options& opt) {
     for (size_t i = 0; i + 1 < again.items.size(); ++i) {
       again.items[i].center_px = before.items[i].center_px;
       again.items[i].has_position = true;
+      again.items[i].squeeze = before.items[i].squeeze;  // as LayoutSession and the layout pass carry it
     }
     const layout::Result after = layout::run_layout(again);
     const double disp = layout::mean_displacement(before.items, after.items);

@@ -620,6 +620,7 @@ class Physics {
     for (std::size_t i = 0; i < fr.n; ++i) dynamic_count_ += items[i].pinned ? 0 : 1;
     build_borders();
     build_bodies(sweep_from, at_rest);
+    measure_rest_forces(at_rest);
   }
 
   // A drag step runs its sweep; otherwise 0.
@@ -825,12 +826,29 @@ class Physics {
     stale_ = false;
   }
 
+  // A closeup that starts at rest takes its start as its equilibrium: the
+  // forces on it count from those it felt there, so a neighbour that wakes
+  // it moves it aside, not on to where the forces alone would have put it
+  // (its start may come from a crossing move or the separation).
+  void measure_rest_forces(const std::vector<bool>& at_rest) {
+    rest_force_.assign(fr_.n, glm::dvec2(0.0));
+    if (std::none_of(at_rest.begin(), at_rest.end(), [](bool b) { return b; })) return;
+    NeighbourGrid grid;
+    grid.build(now_, range_ + skin_);
+    std::vector<std::size_t> near;
+    for (std::size_t i = 0; i < fr_.n; ++i) {
+      if (!at_rest[i] || items_[i].pinned) continue;
+      grid.near(now_[i], near, i);
+      rest_force_[i] = forces_on(i, now_, near, items_, fr_.hull, fr_.w, fr_.h, fr_.diag, range_, p_);
+    }
+  }
+
   void apply_forces(double temperature) {
     const double k = fr_.k;
     for (std::size_t i = 0; i < fr_.n; ++i) {
       if (items_[i].pinned || !body_[i]->IsAwake()) continue;
-      const glm::dvec2 f =
-          temperature * forces_on(i, now_, lists_[i], items_, fr_.hull, fr_.w, fr_.h, fr_.diag, range_, p_);
+      const glm::dvec2 f = temperature * (forces_on(i, now_, lists_[i], items_, fr_.hull, fr_.w, fr_.h, fr_.diag,
+                                                    range_, p_) - rest_force_[i]);
       body_[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
     }
   }
@@ -863,6 +881,7 @@ class Physics {
   double range_, skin_;
   std::vector<std::vector<std::size_t>> lists_;
   std::vector<glm::dvec2> listed_at_;
+  std::vector<glm::dvec2> rest_force_;  // per closeup: the forces at its start when it started at rest
   bool stale_ = true;
 };
 

@@ -565,6 +565,30 @@ TEST(FanOrder, BodySceneCrossingsAndCoherence) {
   }
 }
 
+// Adding one closeup to a laid-out body scene whose fans were uncrossed
+// (some closeups moved off their crossings or shrank) moves the others
+// little when the re-layout gets each closeup's position and squeeze (as
+// LayoutSession and the frame's layout pass give them).
+TEST(FanOrder, AddingOneKeepsTheUncrossedOthersInPlace) {
+  const double diag = std::hypot(1024.0, 1024.0);
+  for (const int n : {16, 32}) {
+    const Scene s = body_scene(n, 7);
+    Input first = s.input;
+    first.items.pop_back();
+    const Result before = run_layout(first);
+    Input again = s.input;
+    for (std::size_t i = 0; i + 1 < s.input.items.size(); ++i) {
+      Item& it = again.items[i];
+      it.center_px = before.items[i].center_px;
+      it.has_position = true;
+      it.squeeze = before.items[i].squeeze;
+    }
+    const Result after = run_layout(again);
+    expect_valid(again, after, "after adding");
+    EXPECT_LT(mean_displacement(before.items, after.items), 0.01 * diag) << n << " closeups";
+  }
+}
+
 TEST(FanOrder, DemoSceneCrossings) {
   ClContext& cl = test_context();
   PhantomScene ps(512, 512);

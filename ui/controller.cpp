@@ -146,6 +146,7 @@ void Controller::adopt_layout(const ShownFrame& s) {
     c.center_px = shown.center_px;
     c.radius_px = shown.radius_px;
     c.size_px = shown.size_px;
+    c.squeeze = shown.squeeze;
   }
 }
 

@@ -80,6 +80,10 @@ layout::Item layout_item(const Closeup& c, const OverviewCamera& camera, int id,
     it.size_px = *c.size_px;
     it.aspect = c.size_px->x / std::max(1e-9, c.size_px->y);
   }
+  // Laid out before (a screen domain with its size): the squeeze it had, so
+  // that a re-layout moves the others only where something changed.
+  const bool sized_before = c.kind == CloseupKind::Volume3D ? c.radius_px.has_value() : c.size_px.has_value();
+  if (it.has_position && !it.pinned && sized_before) it.squeeze = std::clamp(c.squeeze, 1e-9, 1.0);
   return it;
 }
 
@@ -95,6 +99,7 @@ std::string layout_key(const LayoutPassInput& in, int foreground_generation) {
     add_optional(k, c.center_px);
     add_optional(k, c.radius_px);
     add_optional(k, c.size_px);
+    k.add(c.squeeze);
   }
   return k.str();
 }
@@ -112,6 +117,7 @@ LaidOut lay_out(const LayoutPassInput& in) {
         c.center_px = it.center_px;
         if (c.kind == CloseupKind::Volume3D) c.radius_px = it.radius_px;
         else c.size_px = it.size_px;
+        c.squeeze = it.squeeze;
       }
       out.quality = layout::measure(r, W, H, in.foreground->data(), kForegroundThreshold);
     } catch (const std::invalid_argument& e) {
@@ -126,7 +132,7 @@ LaidOut lay_out(const LayoutPassInput& in) {
   // sits (frame.h, the closeup atlas), shifted by whole pixels.
   for (const Closeup& c : closeups) {
     const auto center = c.center_px ? std::optional<glm::dvec2>(glm::round(*c.center_px)) : std::nullopt;
-    out.screen_domains.push_back({center, c.radius_px, c.size_px});
+    out.screen_domains.push_back({center, c.radius_px, c.size_px, c.squeeze});
   }
   return out;
 }
@@ -137,6 +143,7 @@ std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const La
     closeups[i].center_px = d.center_px;
     closeups[i].radius_px = d.radius_px;
     closeups[i].size_px = d.size_px;
+    closeups[i].squeeze = d.squeeze;
   }
   return closeups;
 }

@@ -35,6 +35,7 @@ struct ScreenDomain {
   std::optional<glm::dvec2> center_px;
   std::optional<double> radius_px;
   std::optional<glm::dvec2> size_px;
+  double squeeze = 1.0;  // layout::Item::squeeze
 };
 
 struct LaidOut {
@@ -62,7 +63,8 @@ layout::Params layout_params(const Scene& scene);
 // `camera`, shape, importance, and its screen domain where it has one (a
 // pinned closeup with a position stays there). as_shown false (the frame's
 // layout): importance sets the size unless the closeup is pinned (a 2D
-// closeup's saved size still gives its aspect). as_shown true (a drag in
+// closeup's saved size still gives its aspect; one with a screen domain
+// starts from the squeeze the last layout gave it). as_shown true (a drag in
 // the viewer): the closeup is where and as large as it is on screen.
 layout::Item layout_item(const Closeup& c, const OverviewCamera& camera, int id, bool as_shown);
 

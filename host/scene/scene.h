@@ -204,6 +204,10 @@ struct Closeup {
   std::optional<glm::dvec2> center_px;
   std::optional<double> radius_px;
   std::optional<glm::dvec2> size_px;
+  // How much the layout shrank it below its importance's size
+  // (layout::Item::squeeze); the next layout starts from it while the
+  // screen domain is kept. Not saved.
+  double squeeze = 1.0;
   bool pinned = false;                        // the layout leaves its screen domain alone
   std::string annotation;                     // free text shown next to the closeup
   HotspotReview hotspot = HotspotReview::None;

@@ -4,6 +4,7 @@
 // coherence when one closeup is added, and the time of a full layout and of
 // one drag step against the number of closeups (16 to 256), with fitted
 // power laws.
+#include <algorithm>
 #include <cstdio>
 
 #include "bench/bench_common.h"
@@ -56,6 +57,13 @@ void body_labels(const char* name, const layout::Scene& sc, const layout::Result
   }
   const auto placed = layout::place_labels(sizes, cs, size, size, decoration_style::kLabelSpacing, obs);
   print_labels(name, sizes, cs, placed, size, size, obs);
+  // The same where a closeup shrinks to make room beside it for its label.
+  std::vector<double> shrunk;
+  const auto roomy =
+      layout::place_labels_making_room(sizes, cs, size, size, decoration_style::kLabelSpacing, obs, &shrunk);
+  const long n_shrunk = std::count_if(shrunk.begin(), shrunk.end(), [](double f) { return f < 1.0; });
+  std::printf("%-14s closeups making room for labels: %ld shrunk\n", name, n_shrunk);
+  print_labels(name, sizes, cs, roomy, size, size, obs);
 }
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <tuple>
 
@@ -203,21 +204,32 @@ PlacedLabel least_covering(const FreeSpace& fs, const Outline& c, glm::dvec2 tb,
   return best;
 }
 
-}  // namespace
+// The label placement; `room` true: a closeup shrinks (kRoomFactors)
+// before its label leaves it, and closeups[i] keeps the size used.
+constexpr double kRoomFactors[] = {0.85, 0.70, 0.55};
 
-std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
-                                      int width_px, int height_px, const LabelSpacing& spacing,
-                                      const LabelObstacles& obstacles) {
+std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector<Outline>& closeups, int width_px,
+                               int height_px, const LabelSpacing& spacing, const LabelObstacles& obstacles, bool room,
+                               std::vector<double>* shrunk) {
   assert(sizes.size() == closeups.size());
   const double W = width_px, H = height_px, m = spacing.image_margin_px;
   FreeSpace fs(closeups, width_px, height_px, m, obstacles);
   std::vector<PlacedLabel> out;
+  if (shrunk) shrunk->assign(sizes.size(), 1.0);
   for (std::size_t i = 0; i < sizes.size(); ++i) {
     const glm::dvec2 tb = sizes[i];
     PlacedLabel p;
     const double away = 0.25 * std::min(W, H);
-    if (!touching_place(fs, closeups[i], tb, spacing, true, p) &&
-        !touching_place(fs, closeups[i], tb, spacing, false, p) && !away_place(fs, closeups[i], tb, away, true, p) &&
+    bool touching = touching_place(fs, closeups[i], tb, spacing, true, p);
+    for (std::size_t f = 0; room && !touching && f < std::size(kRoomFactors); ++f) {
+      const Outline full = closeups[i];
+      scale(closeups[i], kRoomFactors[f]);
+      touching = touching_place(fs, closeups[i], tb, spacing, true, p);
+      if (touching && shrunk) (*shrunk)[i] = kRoomFactors[f];
+      if (!touching) closeups[i] = full;
+    }
+    if (!touching && !touching_place(fs, closeups[i], tb, spacing, false, p) &&
+        !away_place(fs, closeups[i], tb, away, true, p) &&
         !away_place(fs, closeups[i], tb, away, false, p))
       p = least_covering(fs, closeups[i], tb, width_px, height_px, m);
     p.origin_px.x = std::clamp(p.origin_px.x, m, std::max(m, W - tb.x - m));
@@ -226,6 +238,22 @@ std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, cons
     out.push_back(p);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
+                                      int width_px, int height_px, const LabelSpacing& spacing,
+                                      const LabelObstacles& obstacles) {
+  std::vector<Outline> cs = closeups;
+  return place(sizes, cs, width_px, height_px, spacing, obstacles, false, nullptr);
+}
+
+std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>& sizes,
+                                                  std::vector<Outline>& closeups, int width_px, int height_px,
+                                                  const LabelSpacing& spacing, const LabelObstacles& obstacles,
+                                                  std::vector<double>* shrunk) {
+  return place(sizes, closeups, width_px, height_px, spacing, obstacles, true, shrunk);
 }
 
 LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,

@@ -62,6 +62,16 @@ std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, cons
                                       int width_px, int height_px, const LabelSpacing& spacing,
                                       const LabelObstacles& obstacles = {});
 
+// As place_labels, but before a label goes away from its closeup (or over
+// a fan), the closeup gives way: it shrinks about its centre to 85%, 70%
+// or 55% of its size where that frees a place touching it. `closeups`
+// holds the sizes used on return; `shrunk`, when given, gets each
+// closeup's factor (1: unchanged).
+std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>& sizes,
+                                                  std::vector<Outline>& closeups, int width_px, int height_px,
+                                                  const LabelSpacing& spacing, const LabelObstacles& obstacles = {},
+                                                  std::vector<double>* shrunk = nullptr);
+
 // Figures of a label placement: how many label pixels (pixel centres in a
 // label box) lie on the foreground, and how far labels are from their
 // closeups (box to outline, px; 0 when touching within the spacing).

@@ -228,6 +228,12 @@ TEST(LabelPlacement, TwentyBodyScenesKeepLabelsOffTheForeground) {
     }
     const LabelQuality q = measure_labels(sizes, cs, p, 512, 512, obs);
     EXPECT_EQ(q.foreground_px, 0);
+    // Where closeups make room for their labels, too.
+    std::vector<Outline> roomy = cs;
+    const auto pr = place_labels_making_room(sizes, roomy, 512, 512, kSpacing, obs);
+    const LabelQuality qr = measure_labels(sizes, roomy, pr, 512, 512, obs);
+    EXPECT_EQ(qr.foreground_px, 0) << "seed " << seed << ", making room";
+    EXPECT_GE(qr.touching, q.touching) << "seed " << seed;
     touching += q.touching;
     labels += int(p.size());
   }
@@ -236,6 +242,72 @@ TEST(LabelPlacement, TwentyBodyScenesKeepLabelsOffTheForeground) {
   // one is free and its label goes away from it (the layout reserves no
   // room for labels): about a third of them in these scenes.
   EXPECT_GE(touching, labels / 2) << "most labels touch their closeups";
+}
+
+// No side of the closeup is free at full size, nor at 85%: at 70% (radius
+// 35, box 65..135 x 20..90) the label fits below it, centred: origin
+// (100 - 30, 90 + 4), its bottom at 108 = 110 - margin.
+TEST(LabelPlacement, TheCloseupShrinksBeforeItsLabelLeavesIt) {
+  const std::vector<glm::dvec2> sizes = {{60.0, 14.0}};
+  const std::vector<Outline> full = {circle(100.0, 55.0, 50.0)};
+  const auto plain = place_labels(sizes, full, 200, 110, kSpacing);
+  EXPECT_GE(int(plain[0].side), int(LabelSide::Away)) << "no touching place at full size";
+  std::vector<Outline> cs = full;
+  std::vector<double> shrunk;
+  const auto p = place_labels_making_room(sizes, cs, 200, 110, kSpacing, {}, &shrunk);
+  ASSERT_EQ(shrunk.size(), 1u);
+  EXPECT_NEAR(shrunk[0], 0.70, kTol);
+  EXPECT_NEAR(cs[0].radius_px, 35.0, kTol);
+  EXPECT_NEAR(glm::distance(cs[0].center_px, full[0].center_px), 0.0, kTol);
+  EXPECT_EQ(p[0].side, LabelSide::Below);
+  EXPECT_NEAR(p[0].origin_px.x, 70.0, kTol);
+  EXPECT_NEAR(p[0].origin_px.y, 94.0, kTol);
+  expect_clear(sizes, cs, p, 200, 110);
+}
+
+// Crowded body scenes at 1024 px with labels as wide as the frame's
+// ("CT+PT  2.0x  SUVmax 10.0" at 14 px: 212 x 14): where closeups make room, no label
+// pixel lies on the foreground, no label covers a closeup or another label,
+// more labels touch their closeups and they lie nearer on average.
+TEST(LabelPlacement, CrowdedBodyScenesMakeRoomOffTheForeground) {
+  for (const int n : {16, 32}) {
+    const Scene s = body_scene(n, 7, 1024, 1024, true);
+    const Result r = run_layout(s.input);
+    std::vector<Outline> cs;
+    std::vector<glm::dvec2> sizes;
+    LabelObstacles obs;
+    obs.foreground = s.alpha.data();
+    obs.threshold = 128;
+    for (const Item& it : r.items) {
+      cs.push_back(outline_of(it));
+      obs.fans.push_back(fan_for(cs.back(), it.anchor_px));
+      sizes.push_back({212.0, 14.0});
+    }
+    const LabelQuality before = measure_labels(sizes, cs, place_labels(sizes, cs, 1024, 1024, kSpacing, obs), 1024,
+                                               1024, obs);
+    std::vector<Outline> roomy = cs;
+    const auto p = place_labels_making_room(sizes, roomy, 1024, 1024, kSpacing, obs);
+    for (size_t i = 0; i < p.size(); ++i) {
+      EXPECT_EQ(mask_pixels(s.alpha, 1024, 1024, p[i].origin_px, p[i].origin_px + sizes[i]), 0)
+          << n << " closeups, label " << i;
+      EXPECT_LE(roomy[i].radius_px, cs[i].radius_px + kTol);
+    }
+    // Against the closeups' exact outlines (the rule's test; a label may
+    // sit in the corner of a circle's bounding box) and the other labels.
+    for (size_t i = 0; i < p.size(); ++i) {
+      const Outline label = rect(p[i].origin_px.x + sizes[i].x / 2, p[i].origin_px.y + sizes[i].y / 2, sizes[i].x,
+                                 sizes[i].y);
+      for (size_t j = 0; j < roomy.size(); ++j)
+        EXPECT_GE(gap_between(label, roomy[j]).distance_px, -1e-6) << n << " closeups: label " << i << ", closeup " << j;
+      for (size_t j = 0; j < i; ++j)
+        EXPECT_FALSE(overlap({p[i].origin_px, p[i].origin_px + sizes[i]}, {p[j].origin_px, p[j].origin_px + sizes[j]}))
+            << n << " closeups: label " << i << " covers label " << j;
+    }
+    const LabelQuality after = measure_labels(sizes, roomy, p, 1024, 1024, obs);
+    EXPECT_EQ(after.foreground_px, 0) << n << " closeups";
+    EXPECT_GE(after.touching, before.touching) << n << " closeups";
+    EXPECT_LE(after.mean_distance_px, before.mean_distance_px) << n << " closeups";
+  }
 }
 
 }  // namespace

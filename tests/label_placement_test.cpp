@@ -202,6 +202,26 @@ TEST(LabelPlacement, NeverOnAFan) {
   EXPECT_LE(q.max_distance_px, kSpacing.side_px + kTol);
 }
 
+// A laid-out body scene's closeups, fans and foreground as the labels'
+// obstacles, with label i of size label_size(item i).
+struct LabelScene {
+  std::vector<Outline> closeups;
+  std::vector<glm::dvec2> sizes;
+  LabelObstacles obstacles;
+};
+template <class SizeOf>
+LabelScene label_scene(const Scene& s, SizeOf label_size) {
+  LabelScene ls;
+  ls.obstacles.foreground = s.alpha.data();
+  ls.obstacles.threshold = 128;
+  for (const Item& it : run_layout(s.input).items) {
+    ls.closeups.push_back(outline_of(it));
+    ls.obstacles.fans.push_back(fan_for(ls.closeups.back(), it.anchor_px));
+    ls.sizes.push_back(label_size(it));
+  }
+  return ls;
+}
+
 // Laid-out body scenes: every label off the body; most touch their closeup.
 TEST(LabelPlacement, TwentyBodyScenesKeepLabelsOffTheForeground) {
   long on_foreground = 0;
@@ -209,17 +229,12 @@ TEST(LabelPlacement, TwentyBodyScenesKeepLabelsOffTheForeground) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const int n = 4 + int(seed % 9);
     const Scene s = body_scene(n, seed, 512, 512);
-    const Result r = run_layout(s.input);
-    std::vector<Outline> cs;
-    std::vector<glm::dvec2> sizes;
-    LabelObstacles obs;
-    obs.foreground = s.alpha.data();
-    obs.threshold = 128;
-    for (const Item& it : r.items) {
-      cs.push_back(outline_of(it));
-      obs.fans.push_back(fan_for(cs.back(), it.anchor_px));
-      sizes.push_back({60.0 + 5.0 * (it.id % 4), 12.0 * (1 + it.id % 2)});
-    }
+    const LabelScene ls = label_scene(s, [](const Item& it) {
+      return glm::dvec2(60.0 + 5.0 * (it.id % 4), 12.0 * (1 + it.id % 2));
+    });
+    const std::vector<Outline>& cs = ls.closeups;
+    const std::vector<glm::dvec2>& sizes = ls.sizes;
+    const LabelObstacles& obs = ls.obstacles;
     const auto p = place_labels(sizes, cs, 512, 512, kSpacing, obs);
     for (size_t i = 0; i < p.size(); ++i) {
       const long fg = mask_pixels(s.alpha, 512, 512, p[i].origin_px, p[i].origin_px + sizes[i]);
@@ -272,17 +287,10 @@ TEST(LabelPlacement, TheCloseupShrinksBeforeItsLabelLeavesIt) {
 TEST(LabelPlacement, CrowdedBodyScenesMakeRoomOffTheForeground) {
   for (const int n : {16, 32}) {
     const Scene s = body_scene(n, 7, 1024, 1024, true);
-    const Result r = run_layout(s.input);
-    std::vector<Outline> cs;
-    std::vector<glm::dvec2> sizes;
-    LabelObstacles obs;
-    obs.foreground = s.alpha.data();
-    obs.threshold = 128;
-    for (const Item& it : r.items) {
-      cs.push_back(outline_of(it));
-      obs.fans.push_back(fan_for(cs.back(), it.anchor_px));
-      sizes.push_back({212.0, 14.0});
-    }
+    const LabelScene ls = label_scene(s, [](const Item&) { return glm::dvec2(212.0, 14.0); });
+    const std::vector<Outline>& cs = ls.closeups;
+    const std::vector<glm::dvec2>& sizes = ls.sizes;
+    const LabelObstacles& obs = ls.obstacles;
     const LabelQuality before = measure_labels(sizes, cs, place_labels(sizes, cs, 1024, 1024, kSpacing, obs), 1024,
                                                1024, obs);
     std::vector<Outline> roomy = cs;

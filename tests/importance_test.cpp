@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "host/frame/layout_pass.h"
@@ -118,4 +119,28 @@ TEST(Importance, PinnedCloseupsKeepTheirSavedSize) {
   EXPECT_NEAR(second.screen_domains[1].size_px->y, first.screen_domains[1].size_px->y, 1e-9);
   // And its place.
   EXPECT_NEAR(second.screen_domains[0].center_px->x, first.screen_domains[0].center_px->x, 1e-9);
+}
+
+// A laid-out closeup carries the squeeze its layout gave it into the next
+// one (so adding a closeup moves the others little), until its size follows
+// its importance again (the viewer drops the screen size on an importance
+// change): then it is back at size_for_importance.
+TEST(Importance, AReLayoutStartsFromTheSqueezeItLeft) {
+  Scene s = two_closeups();
+  const OverviewCamera cam = camera_for(s);
+  const std::vector<uint8_t> fg(size_t(kSide) * kSide, 0);
+  const LaidOut first = run(s, cam, fg);
+  EXPECT_NEAR(first.screen_domains[0].squeeze, 1.0, 1e-9);  // room for both: no squeeze
+  s.closeups = with_screen_domains(s.closeups, first);
+  s.closeups[0].squeeze = 0.7;  // as a crowded layout would have left it
+  const std::string key_before = layout_key(LayoutPassInput{&s, &cam, &fg, true}, 0);
+  const LaidOut second = run(s, cam, fg);
+  EXPECT_NEAR(*second.screen_domains[0].radius_px, 0.7 * *first.screen_domains[0].radius_px, 1e-6);
+  EXPECT_NEAR(second.screen_domains[0].squeeze, 0.7, 1e-9);
+  s.closeups[0].squeeze = 0.5;
+  EXPECT_NE(layout_key(LayoutPassInput{&s, &cam, &fg, true}, 0), key_before);  // the pass sees the squeeze
+  s.closeups[0].radius_px.reset();  // its size follows its importance again
+  const LaidOut third = run(s, cam, fg);
+  EXPECT_NEAR(*third.screen_domains[0].radius_px, *first.screen_domains[0].radius_px, 1e-6);
+  EXPECT_NEAR(third.screen_domains[0].squeeze, 1.0, 1e-9);
 }

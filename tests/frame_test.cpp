@@ -15,6 +15,10 @@
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
 #include "host/frame/frame.h"
+#include "host/frame/labels.h"
+#include "host/frame/layout_pass.h"
+#include "host/scene/closeup_geometry.h"
+#include "layout/labels.h"
 #include "host/frame/text_overlay.h"
 #include "host/io/image_io.h"
 #include "host/phantom/phantom.h"
@@ -669,6 +673,40 @@ TEST(Frame, DemoLayoutHasNoOverlapAndStaysInside) {
   EXPECT_LE(f.quality.overlap_area_px2, 1e-6);
   EXPECT_EQ(f.quality.outside_image, 0);
   for (const Closeup& c : f.closeups) EXPECT_TRUE(c.center_px.has_value());
+}
+
+// The demo's labels, as the frame places them: no label pixel on the
+// overview's foreground, none over another label.
+TEST(Frame, DemoLabelsStayOffTheForeground) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  // At 512 px the demo's labels (up to ~280 px wide at the 11 px minimum
+  // font) fit beside their closeups; at 256 px some cannot fit at all.
+  ps.scene.image = {512, 512};
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  const int W = ps.scene.image.width, H = ps.scene.image.height;
+  std::vector<std::string> texts;
+  std::vector<glm::dvec2> sizes;
+  std::vector<layout::Outline> cs;
+  layout::LabelObstacles obs;
+  obs.foreground = fr.foreground().data();
+  obs.threshold = kForegroundThreshold;
+  for (const Closeup& c : f.closeups) {
+    texts.push_back(closeup_label(c, ps.scene, ps.vols, closeup_magnification(c, f.camera)));
+    sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(W, H))));
+    cs.push_back(screen_domain(c));
+  }
+  const std::vector<TextRun> runs = label_runs(texts, f.closeups, W, H, fr.foreground(), f.camera);
+  ASSERT_EQ(runs.size(), f.closeups.size());
+  std::vector<layout::PlacedLabel> placed;
+  for (const TextRun& r : runs) placed.push_back({r.origin_px, layout::LabelSide::Below});
+  EXPECT_EQ(layout::measure_labels(sizes, cs, placed, W, H, obs).foreground_px, 0);
+  for (size_t i = 0; i < runs.size(); ++i)
+    for (size_t j = 0; j < i; ++j) {
+      const glm::dvec2 a0 = runs[i].origin_px, a1 = a0 + sizes[i], b0 = runs[j].origin_px, b1 = b0 + sizes[j];
+      EXPECT_FALSE(a0.x < b1.x && a1.x > b0.x && a0.y < b1.y && a1.y > b0.y) << "label " << i << " over label " << j;
+    }
 }
 
 // Image regression of the Figure-1 composite (phantom at 1/4 scale, 256^2):

@@ -6,6 +6,7 @@ add_library(closeup_layout STATIC
   neighbour_grid.cpp
   fan.cpp
   fan_order.cpp
+  boundary_order.cpp
   shadow.cpp
   labels.cpp
   quality.cpp
@@ -14,3 +15,5 @@ add_library(closeup_layout STATIC
 )
 target_link_libraries(closeup_layout PRIVATE closeup_warnings box2d::box2d)
 closeup_layer(closeup_layout layout)
+# Shadowed names are errors waiting to happen in the layout's nested loops.
+target_compile_options(closeup_layout PRIVATE -Wshadow)

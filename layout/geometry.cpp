@@ -133,13 +133,17 @@ Gap gap_to_image(const Outline& o, int width_px, int height_px) {
   return Gap{gaps[best], normals[best]};
 }
 
+void scale(Outline& o, double f) {
+  o.radius_px *= f;
+  o.half_px *= f;
+}
+
 bool clamp_into_image(Outline& o, int width_px, int height_px) {
   bool changed = false;
   glm::dvec2 h = half_extent(o);
   const double s = std::min({1.0, width_px / (2.0 * h.x), height_px / (2.0 * h.y)});
   if (s < 1.0) {
-    o.radius_px *= s;
-    o.half_px *= s;
+    scale(o, s);
     h = half_extent(o);
     changed = true;
   }
@@ -305,6 +309,19 @@ bool segments_cross(glm::dvec2 p0, glm::dvec2 p1, glm::dvec2 q0, glm::dvec2 q1) 
   const double o3 = cross(q1 - q0, p0 - q0), o4 = cross(q1 - q0, p1 - q0);
   return ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0)) &&
          ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0));
+}
+
+// Distance from p along unit u to the border of the convex polygon
+// (positive area) that contains p; 0 when p is not inside.
+double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u) {
+  double t = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const glm::dvec2 a = poly[i], b = poly[(i + 1) % poly.size()];
+    const glm::dvec2 n(b.y - a.y, a.x - b.x);  // outward
+    const double dn = glm::dot(n, u);
+    if (dn > 0.0) t = std::min(t, std::max(glm::dot(n, a - p) / dn, 0.0));
+  }
+  return std::isfinite(t) ? t : 0.0;
 }
 
 }  // namespace closeup::layout

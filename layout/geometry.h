@@ -25,6 +25,8 @@ struct Outline {
   glm::dvec2 half_px{0.0};    // Rect: half width, half height, px (>= 0)
 };
 
+// Scales the outline's size (radius or half size) by f about its centre.
+void scale(Outline& o, double f);
 // Half extents of the outline's bounding box, px.
 glm::dvec2 half_extent(const Outline& o);
 // Area in px^2.
@@ -79,6 +81,10 @@ PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dve
 // of the centre minus the outline's support along the normal at the nearest
 // point (exact for circles and wherever the nearest feature is an edge).
 Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly);
+
+// Distance from p along unit u to the border of the convex polygon
+// (positive area) that contains p; 0 when p is not inside.
+double exit_distance(const std::vector<glm::dvec2>& poly, glm::dvec2 p, glm::dvec2 u);
 
 // The overview silhouette: convex hull of the pixels whose alpha exceeds
 // `threshold` (0..255), built from the outer corners of each row's leftmost

@@ -150,6 +150,7 @@ void expect_same_scene(const Scene& a, const Scene& b) {
     expect_vec_near(c.center_mm, d.center_mm, kTol, w + ".center_mm");
     EXPECT_NEAR(c.size_mm, d.size_mm, kTol) << w;
     EXPECT_NEAR(c.importance, d.importance, kTol) << w;
+    EXPECT_NEAR(c.squeeze, d.squeeze, kTol) << w;
     expect_opt_near(c.center_px, d.center_px, w + ".center_px");
     EXPECT_EQ(c.pinned, d.pinned) << w;
     EXPECT_EQ(c.annotation, d.annotation) << w;
@@ -278,6 +279,7 @@ TEST_F(SessionTest, RoundTripOfASceneBuiltInCode) {
   c.style3d = Style3D::Iso;
   c.rotation = {0.5, 0.5, 0.5, 0.5};
   c.iso_value = 250.125;
+  c.squeeze = 0.7;  // the layout's shrink: a reopened session lays out the same
   a.closeups.push_back(c);
   save_session(a, (dir_ / "s.json").string());
   const Scene b = load_session((dir_ / "s.json").string());
@@ -500,6 +502,7 @@ TEST(SessionErrors, EachBadInputNamesItsKeyPath) {
        "closeups[0].rotation must be an array of 4"},
       {"importance 0", base_with("", "", closeup3(R"("importance": 0)")), "closeups[0].importance must be in (0, 1]"},
       {"importance 1.5", base_with("", "", closeup3(R"("importance": 1.5)")), "closeups[0].importance"},
+      {"squeeze 0", base_with("", "", closeup3(R"("squeeze": 0)")), "closeups[0].squeeze must be in (0, 1]"},
       {"radius", base_with("", "", closeup3(R"("radius_px": -3)")), "closeups[0].radius_px must be > 0"},
       {"pinned type", base_with("", "", closeup3(R"("pinned": "yes")")), "closeups[0].pinned must be true or false"},
       {"annotation type", base_with("", "", closeup3(R"("annotation": 5)")), "closeups[0].annotation must be a string"},

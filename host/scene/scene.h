@@ -212,7 +212,8 @@ struct Closeup {
   std::optional<glm::dvec2> size_px;
   // How much the layout shrank it below its importance's size
   // (layout::Item::squeeze); the next layout starts from it while the
-  // screen domain is kept. Not saved.
+  // screen domain is kept. Saved (key "squeeze", when below 1) so that a
+  // reopened session lays out to the same picture.
   double squeeze = 1.0;
   bool pinned = false;                        // the layout leaves its screen domain alone
   std::string annotation;                     // free text shown next to the closeup

@@ -808,6 +808,13 @@ const CloseupKey kCloseupKeys[] = {
      [](const Closeup& c) { return opt_json(c.radius_px); }},
     {"size_px", KeyScope::Only2D, read_size_px,
      [](const Closeup& c) { return c.size_px ? vec_json(*c.size_px) : Json(); }},
+    {"squeeze", KeyScope::Common,
+     [](CloseupReading& cr, const Json* j) {
+       if (auto q = checked_number(cr, j, "squeeze", [](double v) { return v > 0.0 && v <= 1.0; },
+                                   "must be in (0, 1]"))
+         cr.c.squeeze = *q;
+     },
+     [](const Closeup& c) { return c.squeeze < 1.0 ? Json(c.squeeze) : Json(); }},
     {"pinned", KeyScope::Common,
      [](CloseupReading& cr, const Json* j) {
        if (j) cr.c.pinned = cr.r.as_bool(*j, cr.path("pinned"));

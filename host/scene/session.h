@@ -18,7 +18,7 @@
 //   closeups  [{kind "2d"|"3d", volumes [names], style, center_mm, size_mm,
 //              3D: rotation [w,x,y,z], iso_value, radius_px;
 //              2D: alignment, normal, thickness_mm, slab "mip"|"mean", size_px;
-//              importance, center_px, pinned, annotation,
+//              importance, center_px, squeeze (the layout's shrink, (0, 1]), pinned, annotation,
 //              display {VOLUME: {window, lut, tf, iso}}}]      (optional)
 //             display: this closeup's own way of showing the named volumes
 //             (one of its own), over the volume's style; iso (3D, first

@@ -235,18 +235,21 @@ void run_scene(CsvWriter& csv, const std::string& name, Session& s, int n) {
     s.render();
     std::printf("unchanged frame: %.2f ms, %d passes re-run\n", ms_since(t0), s.fr.runs().composite - int(d0));
   }
-  const glm::dvec2 c3 = centre_of(s, t.closeup_3d), c2 = centre_of(s, t.closeup_2d);
-  const glm::dvec2 inward = c3.x < 0.5 * W ? glm::dvec2(1, 0) : glm::dvec2(-1, 0);
+  // Where the closeups are now: an undone edit can leave the layout
+  // elsewhere, so every row aims at the closeup's current centre.
+  auto c3 = [&] { return centre_of(s, t.closeup_3d); };
+  auto c2 = [&] { return centre_of(s, t.closeup_2d); };
+  const glm::dvec2 inward = c3().x < 0.5 * W ? glm::dvec2(1, 0) : glm::dvec2(-1, 0);
 
   print_row(csv, name, "add", discrete(s, n, [&](int) { return pointer(EventType::DoubleClick, t.body); }, {},
                                        [&] { s.send(key_event("z", true)); }));
   print_row(csv, name, "remove",
             discrete(s, n, [&](int) { return key_event("Delete"); }, [&] { select(s, t.closeup_3d); },
                      [&] { s.send(key_event("z", true)); }));
-  print_row(csv, name, "move", drag(s, c3, inward * 3.0, Button::Left, false, n));
-  print_row(csv, name, "rotate-3d", drag(s, c3, glm::dvec2(3, 1), Button::Right, false, n));
+  print_row(csv, name, "move", drag(s, c3(), inward * 3.0, Button::Left, false, n));
+  print_row(csv, name, "rotate-3d", drag(s, c3(), glm::dvec2(3, 1), Button::Right, false, n));
   print_row(csv, name, "magnify", discrete(s, n, [&](int) {
-              InputEvent e = pointer(EventType::Scroll, c3);
+              InputEvent e = pointer(EventType::Scroll, c3());
               e.dy = 0.25;  // a trackpad's quarter wheel steps
               return e;
             }));
@@ -263,11 +266,11 @@ void run_scene(CsvWriter& csv, const std::string& name, Session& s, int n) {
                                               s.send(e);
                                             }));
   print_row(csv, name, "slice", discrete(s, n, [&](int) {
-              InputEvent e = pointer(EventType::Scroll, c2);
+              InputEvent e = pointer(EventType::Scroll, c2());
               e.dy = 1.0;
               return e;
             }));
-  print_row(csv, name, "pan", drag(s, c3, glm::dvec2(2, 1), Button::Middle, false, n));
+  print_row(csv, name, "pan", drag(s, c3(), glm::dvec2(2, 1), Button::Middle, false, n));
   print_row(csv, name, "overview-rotate", drag(s, t.background, glm::dvec2(4, 1), Button::Left, false, n));
 }
 

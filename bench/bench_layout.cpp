@@ -65,43 +65,46 @@ void body_labels(const char* name, const layout::Scene& sc, const layout::Result
   std::printf("%-14s closeups making room for labels: %ld shrunk\n", name, n_shrunk);
   print_labels(name, sizes, cs, roomy, size, size, obs);
 }
+// The demo scene through the whole frame (its overview gives the hull):
+// its layout quality and its labels as the frame places them.
+void demo_layout(const Options& opt, CsvWriter& csv) {
+  const Phantom ph = make_phantom(opt.scale);
+  PhantomFrame pf(ph);
+  pf.vols.by_index[2] = std::make_unique<Volume>(ph.mr);
+  Scene s = pf.scene;
+  s.image = {opt.size, opt.size};
+  ClContext cl(ClOptions{opt.device, opt.packet});
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(s, pf.vols);
+  print_row("demo", s.closeups.size(), f.quality, 0.0, csv);
+  // Its labels as the frame places them (the magnification in the text
+  // does not change its size).
+  std::vector<std::string> texts;
+  std::vector<glm::dvec2> sizes;
+  std::vector<layout::Outline> cs;
+  for (const Closeup& c : f.closeups) {
+    texts.push_back(closeup_label(c, s, pf.vols, 2.0));
+    sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(opt.size, opt.size))));
+    cs.push_back(screen_domain(c));
+  }
+  const std::vector<TextRun> runs = label_runs(texts, f.closeups, opt.size, opt.size, fr.foreground(), f.camera);
+  std::vector<layout::PlacedLabel> placed;
+  layout::LabelObstacles obs;
+  obs.foreground = fr.foreground().data();
+  obs.threshold = kForegroundThreshold;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    placed.push_back({runs[i].origin_px, layout::LabelSide::Below});
+    obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
+  }
+  print_labels("demo", sizes, cs, placed, opt.size, opt.size, obs);
+}
+
 }  // namespace
 
 int bench_layout(const Options& opt) {
   CsvWriter csv(opt.csv, "scene,closeups,overlap_px2,outside,anchor_mean_px,anchor_max_px,foreground_frac,crossing_fans,added_displacement_px,layout_ms");
   std::printf("layout quality, %dx%d\n", opt.size, opt.size);
-  // The demo scene, through the whole frame (its overview gives the hull).
-  {
-    const Phantom ph = make_phantom(opt.scale);
-    PhantomFrame pf(ph);
-    pf.vols.by_index[2] = std::make_unique<Volume>(ph.mr);
-    Scene s = pf.scene;
-    s.image = {opt.size, opt.size};
-    ClContext cl(ClOptions{opt.device, opt.packet});
-    FrameRenderer fr(cl);
-    const Frame f = fr.render(s, pf.vols);
-    print_row("demo", s.closeups.size(), f.quality, 0.0, csv);
-    // Its labels as the frame places them (the magnification in the text
-    // does not change its size).
-    std::vector<std::string> texts;
-    std::vector<glm::dvec2> sizes;
-    std::vector<layout::Outline> cs;
-    for (const Closeup& c : f.closeups) {
-      texts.push_back(closeup_label(c, s, pf.vols, 2.0));
-      sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(opt.size, opt.size))));
-      cs.push_back(screen_domain(c));
-    }
-    const std::vector<TextRun> runs = label_runs(texts, f.closeups, opt.size, opt.size, fr.foreground(), f.camera);
-    std::vector<layout::PlacedLabel> placed;
-    layout::LabelObstacles obs;
-    obs.foreground = fr.foreground().data();
-    obs.threshold = kForegroundThreshold;
-    for (size_t i = 0; i < runs.size(); ++i) {
-      placed.push_back({runs[i].origin_px, layout::LabelSide::Below});
-      obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
-    }
-    print_labels("demo", sizes, cs, placed, opt.size, opt.size, obs);
-  }
+  demo_layout(opt, csv);
   for (int n : {16, 32}) {
     layout::Scene sc = layout::body_scene(n, 7, opt.size, opt.size, true);
     // Coherence: lay out n - 1, then add the last one starting from there.

@@ -104,7 +104,6 @@ TEST(Frame, CompositeShadowAndFanMatchTheLayoutGeometry) {
   CuComposite c{};
   c.width = W;
   c.height = H;
-  c.decoration_count = 1;
   c.background = cu_float4{1, 1, 1, 1};
   c.fan_rgba = cu_float4{0.2f, 0.4f, 0.8f, 0.5f};
   c.text_rgba = cu_float4{1, 1, 1, 1};
@@ -166,7 +165,6 @@ TEST(Frame, CloseupsBehindTheBodyFade) {
   CuComposite c{};
   c.width = W;
   c.height = H;
-  c.decoration_count = 1;
   c.background = cu_float4{1, 1, 1, 1};
   c.text_rgba = cu_float4{1, 1, 1, 1};
   const size_t n = size_t(W) * H;

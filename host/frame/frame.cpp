@@ -615,7 +615,6 @@ void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions
   if (key == keys_.decorations) return;
   std::vector<CuDecoration> decos = make_decorations(in);
   decos_.write(cl_, decos.data(), decos.size() * sizeof(CuDecoration));
-  decoration_count_ = int(decos.size());
   // The composite redraws where a decoration was or is now. A border is
   // drawn only where its closeup is on top (by index), so a change in the
   // count redraws every decoration's place.
@@ -737,7 +736,6 @@ void FrameRenderer::composite_pass(Frame& f) {
     CuComposite comp{};
     comp.width = W;
     comp.height = H;
-    comp.decoration_count = decoration_count_;
     comp.overview_shift = cast_shift_;
     comp.window_lo = float(overview_window_.x);
     comp.window_hi = float(overview_window_.y);

@@ -222,7 +222,6 @@ class FrameRenderer {
   ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
   std::vector<cl_int4> placement_host_;    // as uploaded
   std::vector<int> ids_;                 // the closeup-ID buffer, read back
-  int decoration_count_ = 0;
   std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
   TextLayer text_layer_;                   // as uploaded (where it changed)
   // Per closeup: its label and the inputs it was made from (a label's PET

@@ -254,13 +254,12 @@ typedef struct CuComposite {
   cu_float4 fan_rgba;           // fan colour and opacity
   cu_float4 text_rgba;          // text colour
   int width, height;            // image size (px)
-  int decoration_count;         // CuDecoration entries, one per closeup
   int overview_shift;           // the overview buffer is 1 / 2^shift of the image's size per axis (preview)
   // The overview's window (data units) and LUT: the composite colours the
   // overview's kept max values, so a change of colour alone casts nothing.
   float window_lo, window_hi;
   int lut;                      // CuLut
-  int pad_;
+  int pad_[2];
 } CuComposite;
 #define CU_COMPOSITE_FIELDS(F) \
   F(CuComposite, background) \
@@ -268,7 +267,6 @@ typedef struct CuComposite {
   F(CuComposite, text_rgba) \
   F(CuComposite, width) \
   F(CuComposite, height) \
-  F(CuComposite, decoration_count) \
   F(CuComposite, overview_shift) \
   F(CuComposite, window_lo) \
   F(CuComposite, window_hi) \

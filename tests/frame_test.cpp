@@ -36,6 +36,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The largest difference of any channel of any pixel (of 255); the sizes
+// must agree (checked by the caller).
+int worst_channel_difference(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  int worst = 0;
+  for (size_t p = 0; p < b.size(); ++p) worst = std::max(worst, std::abs(int(a[p]) - int(b[p])));
+  return worst;
+}
+
 // The composite kernel alone over the given inputs (no text): the image.
 // The overview is grey: its values are ov's red channel / 255, shown
 // through the grey LUT over the window [0, 1].
@@ -526,8 +534,7 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
     FrameRenderer fresh(cl);
     const Frame want = fresh.render(s, ps.vols, fo);
     ASSERT_EQ(moved.rgba.size(), want.rgba.size());
-    int worst = 0;
-    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(moved.rgba[p]) - int(want.rgba[p])));
+    const int worst = worst_channel_difference(moved.rgba, want.rgba);
     EXPECT_LE(worst, 1) << "closeup " << i;
     EXPECT_EQ(moved.ids, want.ids);
   }
@@ -566,8 +573,7 @@ TEST(Frame, DraggedCloseupAmongTouchingOnesIsNotCastAgain) {
     const Frame want = fresh.render(s, ps.vols, fo);
     ASSERT_EQ(moved.rgba.size(), want.rgba.size());
     EXPECT_EQ(moved.ids, want.ids);
-    int worst = 0;
-    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(moved.rgba[p]) - int(want.rgba[p])));
+    const int worst = worst_channel_difference(moved.rgba, want.rgba);
     EXPECT_LE(worst, 1);
   }
 }
@@ -635,9 +641,7 @@ TEST(Frame, OverviewWindowEditRecoloursWithoutACast) {
   auto worst_against_fresh = [&](const Frame& got) {
     FrameRenderer fresh(cl);
     const Frame want = fresh.render(s, ps.vols, fo);
-    int worst = 0;
-    for (size_t p = 0; p < want.rgba.size(); ++p) worst = std::max(worst, std::abs(int(got.rgba[p]) - int(want.rgba[p])));
-    return worst;
+    return worst_channel_difference(got.rgba, want.rgba);
   };
   // The overview's exact values (a raw re-cast): their range places the
   // windows below.

@@ -69,7 +69,7 @@ add_custom_command(
   COMMENT "Embedding OpenCL kernels")
 add_library(closeup_gpu STATIC gpu/cl_runtime.cpp gpu/device_volumes.cpp gpu/param_layout.cpp gpu/overview_pass.cpp
             gpu/closeup_pass.cpp gpu/closeup_atlas.cpp gpu/sample_counters.cpp gpu/program_cache.cpp ${CLOSEUP_KERNEL_CPP})
-target_link_libraries(closeup_gpu PUBLIC closeup_scene closeup_kernel_shared OpenCL::OpenCL PRIVATE closeup_warnings)
+target_link_libraries(closeup_gpu PUBLIC closeup_scene closeup_kernel_shared OpenCL::OpenCL PRIVATE closeup_io closeup_warnings)
 target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
 closeup_layer(closeup_gpu host/gpu)
 

@@ -1,6 +1,7 @@
 #include "host/gpu/program_cache.h"
 
-#include <unistd.h>
+#include "host/core/error.h"
+#include "host/io/file_io.h"
 
 #include <cstdint>
 #include <cstdio>
@@ -54,26 +55,19 @@ std::optional<std::vector<unsigned char>> ProgramCache::load(const std::string& 
   return binary;
 }
 
+// Best effort: a cache that cannot be written is only slower next time.
 void ProgramCache::store(const std::string& key, const std::vector<unsigned char>& binary) const {
   if (!enabled() || binary.empty()) return;
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
-  const std::string path = path_of(key), tmp = path + ".tmp" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return;
-    const uint64_t n = key.size();
-    out.write(reinterpret_cast<const char*>(&n), sizeof n);
-    out.write(key.data(), std::streamsize(key.size()));
-    out.write(reinterpret_cast<const char*>(binary.data()), std::streamsize(binary.size()));
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp, ec);
-      return;
-    }
+  const uint64_t n = key.size();
+  std::string bytes(reinterpret_cast<const char*>(&n), sizeof n);
+  bytes += key;
+  bytes.append(reinterpret_cast<const char*>(binary.data()), binary.size());
+  try {
+    write_file_atomic(path_of(key), bytes);
+  } catch (const Error&) {
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) std::filesystem::remove(tmp, ec);
 }
 
 }  // namespace closeup

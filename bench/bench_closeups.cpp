@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -114,6 +115,26 @@ void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const
 // ghosting, whose factor needs the gradient even unshaded, its unshaded form
 // is fusion of the same volumes. The target: shaded <= 1.5x unshaded.
 constexpr double kShadingTarget = 1.5;
+// Median wall and process CPU time (ms, every thread of the process: PoCL's
+// workers run in it) of `runs` warm runs. On a shared machine the CPU time
+// is the steadier of the two: another process's load stretches the wall
+// time, not the work done.
+struct WallCpu {
+  double wall, cpu;
+};
+template <class Run>
+WallCpu warm_median_wall_cpu(int runs, Run&& run) {
+  run();
+  std::vector<double> wall, cpu;
+  for (int r = 0; r < runs; ++r) {
+    const std::clock_t c0 = std::clock();
+    const auto t0 = Clock::now();
+    run();
+    wall.push_back(ms_since(t0));
+    cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
+  }
+  return {median(wall), median(cpu)};
+}
 void shading_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const std::vector<ShownVolume>& shown,
                   const Phantom& ph, const std::vector<StyleCase>& styles) {
   std::vector<ShownVolume> flat = shown;
@@ -129,12 +150,13 @@ void shading_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, co
       lit.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
     for (const Closeup& c : grid_closeups(16, opt.size, plain, ph, domain, 120.0))
       unlit.push_back(make_cu_closeup(c, plain.dev, dv, flat, 0.5));
-    const double shaded = warm_median_ms(opt.runs, [&] { pass.run(lit, dv, shown, opt.size, opt.size); });
-    const double unshaded = warm_median_ms(opt.runs, [&] { pass.run(unlit, dv, flat, opt.size, opt.size); });
-    const double ratio = shaded / unshaded;
-    std::printf("shade  16  %-17s shaded %8.1f ms  unshaded (%s) %8.1f ms  %5.2fx (target %.1fx: %s)\n",
-                sc.name().c_str(), shaded, plain.name().c_str(), unshaded, ratio, kShadingTarget,
-                ratio <= kShadingTarget ? "met" : "over");
+    const WallCpu shaded = warm_median_wall_cpu(opt.runs, [&] { pass.run(lit, dv, shown, opt.size, opt.size); });
+    const WallCpu unshaded = warm_median_wall_cpu(opt.runs, [&] { pass.run(unlit, dv, flat, opt.size, opt.size); });
+    const double ratio = shaded.wall / unshaded.wall, cpu_ratio = shaded.cpu / unshaded.cpu;
+    std::printf("shade  16  %-17s shaded %8.1f ms  unshaded (%s) %8.1f ms  %5.2fx; cpu %8.1f / %8.1f ms  %5.2fx "
+                "(target %.1fx: %s)\n",
+                sc.name().c_str(), shaded.wall, plain.name().c_str(), unshaded.wall, ratio, shaded.cpu, unshaded.cpu,
+                cpu_ratio, kShadingTarget, cpu_ratio <= kShadingTarget ? "met" : "over");
   }
 }
 }  // namespace

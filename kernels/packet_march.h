@@ -495,22 +495,61 @@ void mip_march_until(const CuVolume* volp, __global const ushort* voxels, __glob
   STOREI(kbest, kbest_out);
 }
 
-// Four voxels (stored units) per lane at bricked offset b and offsets da,
-// db from it: q00 at b, q10 at b + da, q01 at b + db, q11 at b + da + db.
-void packet_quad(__global const ushort* vox, intv b, int da, int db, realv* q00, realv* q10, realv* q01, realv* q11) {
+// The 24 voxels beyond a cell that its central differences need (stored
+// units), per lane: x[0..3] the column ix - 1 at rows (iy, iy + 1) x slices
+// (iz, iz + 1), x[4..7] the column ix + 2; y the rows iy - 1 and iy + 2 at
+// columns (ix, ix + 1) x slices; z the slices iz - 1 and iz + 2 at columns
+// x rows. Clamped to the volume, as the field is.
+typedef struct {
+  float x[8][LANES], y[8][LANES], z[8][LANES];
+} GradientStencil;
+
+// Loads the stencil of each lane's cell, one lane at a time: PoCL makes
+// tighter code of scalar loads into per-lane arrays than of vector gathers
+// (measured: bench/README.md "Shading against unshaded"), and the y and z
+// neighbours come two at a time (x-neighbours, one 32-bit load where
+// VOXEL_PAIRS allows).
+void gradient_stencil_load(const PacketVolume* v, const PacketSample* s, GradientStencil* g) {
+  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+  const intv xm = max(s->ix - 1, (intv)0), xp = min(s->ix + 2, (intv)(v->nx - 1));
+  const intv ym = max(s->iy - 1, (intv)0), yp = min(s->iy + 2, (intv)(v->ny - 1));
+  const intv zm = max(s->iz - 1, (intv)0), zp = min(s->iz + 2, (intv)(v->nz - 1));
+  int oxm[LANES], oxp[LANES], oym[LANES], oyp[LANES], ozm[LANES], ozp[LANES];
+  STOREI(packet_bricked_offset(xm, s->iy, s->iz, v->bnx, v->bny), oxm);
+  STOREI(packet_bricked_offset(xp, s->iy, s->iz, v->bnx, v->bny), oxp);
+  STOREI(packet_bricked_offset(s->ix, ym, s->iz, v->bnx, v->bny), oym);
+  STOREI(packet_bricked_offset(s->ix, yp, s->iz, v->bnx, v->bny), oyp);
+  STOREI(packet_bricked_offset(s->ix, s->iy, zm, v->bnx, v->bny), ozm);
+  STOREI(packet_bricked_offset(s->ix, s->iy, zp, v->bnx, v->bny), ozp);
+  __global const ushort* vox = v->vox;
 #if VOXEL_PAIRS && PACKET > 1
-  if (da == 1) {  // x-neighbours: one 32-bit load per pair (packet_corners_at)
-    const uintv p0 = GATHER(uintv, PAIR_AT, b), p1 = GATHER(uintv, PAIR_AT, b + db);
-    *q00 = TO_REAL_U(p0 & 0xffffu), *q10 = TO_REAL_U(p0 >> 16);
-    *q01 = TO_REAL_U(p1 & 0xffffu), *q11 = TO_REAL_U(p1 >> 16);
-    return;
+#define STENCIL_PAIR(q, d, l, i)                          \
+  {                                                       \
+    const uint pair = *(__global const uint*)(vox + (i)); \
+    q[d][l] = (float)(pair & 0xffffu);                    \
+    q[(d) + 1][l] = (float)(pair >> 16);                  \
+  }
+#else
+#define STENCIL_PAIR(q, d, l, i)         \
+  {                                      \
+    q[d][l] = (float)vox[i];             \
+    q[(d) + 1][l] = (float)vox[(i) + 1]; \
   }
 #endif
-#define VOX_AT(i) (float)vox[i]
-  *q00 = GATHERF(VOX_AT, b);
-  *q10 = GATHERF(VOX_AT, b + da);
-  *q01 = GATHERF(VOX_AT, b + db);
-  *q11 = GATHERF(VOX_AT, b + da + db);
+  for (int l = 0; l < LANES; ++l) {
+    g->x[0][l] = (float)vox[oxm[l]], g->x[1][l] = (float)vox[oxm[l] + dy1];
+    g->x[2][l] = (float)vox[oxm[l] + dz1], g->x[3][l] = (float)vox[oxm[l] + dy1 + dz1];
+    g->x[4][l] = (float)vox[oxp[l]], g->x[5][l] = (float)vox[oxp[l] + dy1];
+    g->x[6][l] = (float)vox[oxp[l] + dz1], g->x[7][l] = (float)vox[oxp[l] + dy1 + dz1];
+    STENCIL_PAIR(g->y, 0, l, oym[l])
+    STENCIL_PAIR(g->y, 2, l, oym[l] + dz1)
+    STENCIL_PAIR(g->y, 4, l, oyp[l])
+    STENCIL_PAIR(g->y, 6, l, oyp[l] + dz1)
+    STENCIL_PAIR(g->z, 0, l, ozm[l])
+    STENCIL_PAIR(g->z, 2, l, ozm[l] + dy1)
+    STENCIL_PAIR(g->z, 4, l, ozp[l])
+    STENCIL_PAIR(g->z, 6, l, ozp[l] + dy1)
+  }
 }
 
 // World gradient (per mm) of the field at each lane's sample s in its cell
@@ -518,32 +557,30 @@ void packet_quad(__global const ushort* vox, intv b, int da, int db, realv* q00,
 // transpose of world_to_index (shared/shading.h). A difference along an
 // axis needs the cell's two faces across it, which the sample already
 // holds, and the voxels one beyond each (clamped to the volume, as the
-// field is), so the three take 24 more voxels, not six trilinear samples'
-// 48: f(p + e) - f(p - e) per corner of the face, then interpolated over
-// the face.
+// field is), so the three take 24 more voxels (GradientStencil), not six
+// trilinear samples' 48: f(p + e) - f(p - e) per corner of the face, then
+// interpolated over the face.
 void packet_gradient(const PacketVolume* v, const CuVolume* vol, const PacketSample* s, const CellCorners* c,
                      realv* gx, realv* gy, realv* gz) {
-  const int dy1 = CU_BRICK_STORED, dz1 = CU_BRICK_STORED * CU_BRICK_STORED;
+  GradientStencil stencil;
+  GradientStencil* g = &stencil;
+  gradient_stencil_load(v, s, g);
   const realv wx = s->wx, wy = s->wy, wz = s->wz;
-  realv m00, m10, m01, m11, p00, p10, p01, p11;
-  // x: the columns ix - 1 and ix + 2 at rows (iy, iy + 1) and slices (iz, iz + 1).
-  const intv xm = max(s->ix - 1, (intv)0), xp = min(s->ix + 2, (intv)(v->nx - 1));
-  packet_quad(v->vox, packet_bricked_offset(xm, s->iy, s->iz, v->bnx, v->bny), dy1, dz1, &m00, &m10, &m01, &m11);
-  packet_quad(v->vox, packet_bricked_offset(xp, s->iy, s->iz, v->bnx, v->bny), dy1, dz1, &p00, &p10, &p01, &p11);
+  // x: columns ix - 1 (m) and ix + 2 (p) at rows (iy, iy + 1) and slices (iz, iz + 1).
+  realv m00 = LOADF(g->x[0]), m10 = LOADF(g->x[1]), m01 = LOADF(g->x[2]), m11 = LOADF(g->x[3]);
+  realv p00 = LOADF(g->x[4]), p10 = LOADF(g->x[5]), p01 = LOADF(g->x[6]), p11 = LOADF(g->x[7]);
   const realv ix = mix(mix(mix(c->v100, p00, wx) - mix(m00, c->v000, wx), mix(c->v110, p10, wx) - mix(m10, c->v010, wx), wy),
                        mix(mix(c->v101, p01, wx) - mix(m01, c->v001, wx), mix(c->v111, p11, wx) - mix(m11, c->v011, wx), wy),
                        wz);
-  // y: the rows iy - 1 and iy + 2 at columns (ix, ix + 1) and slices (iz, iz + 1).
-  const intv ym = max(s->iy - 1, (intv)0), yp = min(s->iy + 2, (intv)(v->ny - 1));
-  packet_quad(v->vox, packet_bricked_offset(s->ix, ym, s->iz, v->bnx, v->bny), 1, dz1, &m00, &m10, &m01, &m11);
-  packet_quad(v->vox, packet_bricked_offset(s->ix, yp, s->iz, v->bnx, v->bny), 1, dz1, &p00, &p10, &p01, &p11);
+  // y: rows iy - 1 and iy + 2 at columns (ix, ix + 1) and slices (iz, iz + 1).
+  m00 = LOADF(g->y[0]), m10 = LOADF(g->y[1]), m01 = LOADF(g->y[2]), m11 = LOADF(g->y[3]);
+  p00 = LOADF(g->y[4]), p10 = LOADF(g->y[5]), p01 = LOADF(g->y[6]), p11 = LOADF(g->y[7]);
   const realv iy = mix(mix(mix(c->v010, p00, wy) - mix(m00, c->v000, wy), mix(c->v110, p10, wy) - mix(m10, c->v100, wy), wx),
                        mix(mix(c->v011, p01, wy) - mix(m01, c->v001, wy), mix(c->v111, p11, wy) - mix(m11, c->v101, wy), wx),
                        wz);
-  // z: the slices iz - 1 and iz + 2 at columns (ix, ix + 1) and rows (iy, iy + 1).
-  const intv zm = max(s->iz - 1, (intv)0), zp = min(s->iz + 2, (intv)(v->nz - 1));
-  packet_quad(v->vox, packet_bricked_offset(s->ix, s->iy, zm, v->bnx, v->bny), 1, dy1, &m00, &m10, &m01, &m11);
-  packet_quad(v->vox, packet_bricked_offset(s->ix, s->iy, zp, v->bnx, v->bny), 1, dy1, &p00, &p10, &p01, &p11);
+  // z: slices iz - 1 and iz + 2 at columns (ix, ix + 1) and rows (iy, iy + 1).
+  m00 = LOADF(g->z[0]), m10 = LOADF(g->z[1]), m01 = LOADF(g->z[2]), m11 = LOADF(g->z[3]);
+  p00 = LOADF(g->z[4]), p10 = LOADF(g->z[5]), p01 = LOADF(g->z[6]), p11 = LOADF(g->z[7]);
   const realv iz = mix(mix(mix(c->v001, p00, wz) - mix(m00, c->v000, wz), mix(c->v101, p10, wz) - mix(m10, c->v100, wz), wx),
                        mix(mix(c->v011, p01, wz) - mix(m01, c->v010, wz), mix(c->v111, p11, wz) - mix(m11, c->v110, wz), wx),
                        wy);
@@ -575,9 +612,11 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
     }
     const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
     const realv ndv = packet_light_sample(st, gx, gy, gz, gl, forward, r, g, b);
-    realv f = packet_gradient_opacity_factor(st, gl);
-    if (ghost) f *= packet_ghost_factor(ndv, kappa, d2, falloff_mm);
-    *a = packet_scale_extinction(*a, f);
+    if (ghost || st->gradient_scale > 0.0f) {  // otherwise the factor is 1
+      realv f = packet_gradient_opacity_factor(st, gl);
+      if (ghost) f *= packet_ghost_factor(ndv, kappa, d2, falloff_mm);
+      *a = packet_scale_extinction(*a, f);
+    }
   }
   *r *= *a;
   *g *= *a;

@@ -34,9 +34,21 @@ CU_FN CU_LANE_REAL CU_LANE_FN(exp2_nonpositive)(CU_LANE_REAL y) {
   return cu_select(p * two_n, (CU_LANE_REAL)0.0f, y < -126.0f);
 }
 
-// x^e for x in [0, 1] and e >= 0 (0^0 = 1).
+// x^e for x in [0, 1] and e >= 0 (0^0 = 1). A whole exponent up to 32
+// (the default shininess and ghosting's kappa) by repeated squaring: a few
+// multiplications instead of the log and exp (the exponent is uniform, so
+// the loop is too).
 CU_FN CU_LANE_REAL CU_LANE_FN(pow_unit)(CU_LANE_REAL x, float e) {
   if (e == 0.0f) return (CU_LANE_REAL)1.0f;
+  if (e <= 32.0f && e == floor(e)) {
+    CU_LANE_REAL p = (CU_LANE_REAL)1.0f, q = fmax(x, (CU_LANE_REAL)0.0f);
+    for (int n = (int)e;; n >>= 1) {
+      if (n & 1) p *= q;
+      if (n <= 1) break;
+      q *= q;
+    }
+    return p;
+  }
   const CU_LANE_REAL p = CU_LANE_FN(exp2_nonpositive)(e * CU_LANE_FN(log2_positive)(fmax(x, (CU_LANE_REAL)1e-30f)));
   return cu_select(p, (CU_LANE_REAL)0.0f, x <= 0.0f);
 }

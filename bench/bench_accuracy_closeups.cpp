@@ -36,6 +36,7 @@
 #include "host/phantom/random.h"
 #include "host/scene/display.h"
 #include "host/scene/transfer_function.h"
+#include "kernels/shared/classify.h"
 #include "kernels/shared/params.h"
 #include "tests/reference/closeup_reference.h"
 
@@ -161,13 +162,14 @@ Errors errors(const std::vector<glm::vec4>& rgba, int size, const Converged& ref
 }
 
 struct Setting {
-  std::string knob;  // "step", "skip", "packet", "cutoff"
+  std::string knob;  // "step" (fixed), "adaptive", "skip", "packet", "cutoff"
   double step = kDefaultStep;
   bool skip = true;
   int packet = 0;    // 0: the device's choice
   float cutoff = kOpacityCutoff;
+  float refine = CU_ADAPTIVE_BOUND;  // CuCloseup::refine_bound (0: the fixed step)
   bool is_default() const {
-    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff;
+    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff && refine == CU_ADAPTIVE_BOUND;
   }
 };
 
@@ -205,7 +207,7 @@ std::vector<Setting> common_settings(const Options& opt, const ClContext& cl) {
   std::vector<Setting> settings;
   for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
                              : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
-    settings.push_back({"step", st});
+    settings.push_back({"step", st, true, 0, kOpacityCutoff, 0.0f});
   settings.push_back({"skip", kDefaultStep, false});
   if (!cl.info().is_gpu)
     for (int p : {1, 4, 8, 16})
@@ -224,6 +226,7 @@ Row measure(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const st
   for (const Closeup& c : cs) {
     cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, st.step));
     cus.back().opacity_cutoff = st.cutoff;
+    cus.back().refine_bound = sc.composites() ? st.refine : 0.0f;
   }
   Row row;
   row.ms = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
@@ -249,14 +252,14 @@ Row measure(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const st
 // The table on stdout and DIR/closeup_<style>.csv.
 void write_rows(const Options& opt, const StyleCase& sc, const std::vector<Row>& rows) {
   CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
-                "pass,style,knob,mode,step,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
+                "pass,style,knob,mode,step,refine,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
                 "max_pct,packet_diff,same_step_diff,front,default");
   for (const Row& r : rows) {
     const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
-    std::printf("%-7s %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
-                r.s.step, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
+    std::printf("%-8s %6.3f %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
+                r.s.step, double(r.s.refine), r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
                 r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
-    csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), std::to_string(r.packet),
+    csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), fmt(r.s.refine), std::to_string(r.packet),
              r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
              fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
              fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
@@ -301,11 +304,15 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     std::printf("\n%s: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
                 sc.name().c_str(), ref.pixels.size(), 1.0 / ref.finest_step, ref.unconverged,
                 std::chrono::duration<double>(Clock::now() - t_ref).count());
-    std::printf("%-7s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "skip", "packet",
+    std::printf("%-8s %6s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "refine", "skip", "packet",
                 "cutoff", "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "vs ref@step", "front");
     std::vector<Setting> ss = settings;
-    if (sc.composites())
+    if (sc.composites()) {
       for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
+      // The adaptive step (kernels/shared/classify.h) at a few bounds, the default included.
+      for (double st : {0.5, 1.0})
+        for (float b : {0.0025f, CU_ADAPTIVE_BOUND, 0.01f, 0.02f}) ss.push_back({"adaptive", st, true, 0, kOpacityCutoff, b});
+    }
     std::vector<Row> rows;
     std::vector<glm::vec4> base_rgba;  // the default setting's colours (packet differences)
     for (const Setting& st : ss) rows.push_back(measure(opt, cl, dv, shown, sc, cs, vols, sh, ref, size, st, base_rgba));

@@ -189,7 +189,8 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
               pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a CU_STATS_ARG);
   } else {
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
-              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->forward.xyz, r, g, b, a CU_STATS_ARG);
+              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->refine_bound, cu->forward.xyz, r, g,
+              b, a CU_STATS_ARG);
   }
   store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
 }

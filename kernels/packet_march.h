@@ -623,26 +623,94 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
   *b *= *a;
 }
 
+// Lanes m add the premultiplied sample (r, g, b, a) behind what they hold
+// (ar, ag, ab, aa), front to back.
+void packet_composite(intv m, realv r, realv g, realv b, realv a, realv* ar, realv* ag, realv* ab, realv* aa) {
+  const realv keep = select((realv)0.0f, 1.0f - *aa, m);
+  *ar += keep * r;
+  *ag += keep * g;
+  *ab += keep * b;
+  *aa += keep * a;
+}
+
+// The adaptive step's test (shared/classify.h): lanes whose premultiplied
+// sample (r, g, b, a) differs from the previous one (pr, pg, pb, pa) by
+// more than `bound` on a channel.
+intv packet_changes_fast(realv r, realv g, realv b, realv a, realv pr, realv pg, realv pb, realv pa, float bound) {
+  const realv d = fmax(fmax(fabs(r - pr), fabs(g - pg)), fmax(fabs(b - pb), fabs(a - pa)));
+  return d > bound;
+}
+
+// A lattice sample waiting for the adaptive step's test on both sides of
+// its step (the next sample decides too): premultiplied (r, g, b, a) of
+// lattice index k - 1 for the lanes `on`, and `fine`: its step is refined.
+typedef struct {
+  realv r, g, b, a;
+  intv on, fine;
+} PendingSample;
+
+void pending_clear(PendingSample* q) {
+  q->r = q->g = q->b = q->a = (realv)0.0f;
+  q->on = q->fine = (intv)0;
+}
+
+// One DVR sample of volume v at s, classified by the TF table at `offset`
+// (opacity for a step of dt) and shaded: premultiplied (r, g, b, a) over a
+// step of dt, or over a sub-step of it (`sub`: dt / CU_SUB_STEPS).
+void dvr_sample(const PacketVolume* v, const CuVolume* volp, const CuStyle* st, __global const float4* tf, int offset,
+                const PacketSample* s, float dt, bool sub, float3 forward, intv live, realv* r, realv* g, realv* b,
+                realv* a) {
+  const CellCorners c = packet_sample_corners(v, s);
+  packet_tf(tf, offset, st, packet_corners_physical(v, s, &c), r, g, b, a);
+  if (sub) *a = packet_sub_step_opacity(*a);
+  packet_shade(v, volp, st, s, &c, forward, live, false, 0.0f, 1.0f, (realv)0.0f, sub ? dt / CU_SUB_STEPS : dt, r, g,
+               b, a);
+}
+
+// DVR's pending sample q of lattice index kq joins the accumulation (ar,
+// ag, ab, aa): as it is where q->fine is clear, else its step again at the
+// midpoints of its CU_SUB_STEPS sub-steps (shared/classify.h). Lanes at the
+// opacity cutoff take nothing. The counters count lattice samples only.
+void dvr_settle(const PacketVolume* v, const CuVolume* volp, const CuStyle* st, __global const float4* tf, int offset,
+                float3 forward, int kq, float dt, float cutoff, const PendingSample* q, realv* ar, realv* ag,
+                realv* ab, realv* aa) {
+  const intv fine = q->on & q->fine;
+  if (ANY(fine))
+    for (int j = 0; j < CU_SUB_STEPS; ++j) {
+      const PacketSample sj = packet_sample(v, (realv)(((float)kq + sub_step_offset(j)) * dt));
+      const intv mj = fine & (*aa < cutoff);
+      realv r, g, b, a;
+      dvr_sample(v, volp, st, tf, offset, &sj, dt, true, forward, mj, &r, &g, &b, &a);
+      packet_composite(mj, r, g, b, a, ar, ag, ab, aa);
+    }
+  packet_composite(q->on & (!fine) & (*aa < cutoff), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+}
+
 // Front-to-back emission-absorption of LANES rays through one volume
 // classified by its TF (a table whose opacity is corrected for dt), with early
 // termination at `cutoff` per lane and the packet ending when every lane has
 // terminated. Bricks whose value range the TF maps to full transparency are
 // skipped for the packet. Same inputs as mip_march_until, and the closeup's
-// forward axis for shading (packet_shade); returns premultiplied rgba per lane.
+// forward axis for shading (packet_shade) and adaptive step bound
+// (shared/classify.h; 0: fixed step); returns premultiplied rgba per lane.
 void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __global const ushort* voxels,
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
-               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float3 forward,
-               float* r_out, float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
+               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float refine_bound,
+               float3 forward, float* r_out, float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
   CU_COUNT_RAYS(k0a, k1a);
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
-  int k_same = kmin - 1;
+  PendingSample q;  // the previous lattice sample (index kq), composited once the next one has been tested
+  pending_clear(&q);
+  int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
+    // Early termination as if the pending sample were composited (it is,
+    // at the coarse step: the same opacity as compositing it at once).
+    const intv alive = packet_alive(k0v, k1v, k, aa + select((realv)0.0f, 1.0f - aa, q.on) * q.a, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
@@ -650,6 +718,11 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       realv lo, hi;
       const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
       if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
+        // What is skipped is transparent: the pending sample's test against it.
+        if (refine_bound > 0.0f) q.fine |= packet_changes_fast(q.r, q.g, q.b, q.a, (realv)0.0f, (realv)0.0f, (realv)0.0f, (realv)0.0f,
+                                                             refine_bound);
+        dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+        pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
@@ -658,17 +731,18 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     }
 #endif
     realv cr, cg, cb, a;
-    const CellCorners c = packet_sample_corners(&v, &s);
-    packet_tf(tf, step_tf_offset, &st, packet_corners_physical(&v, &s, &c), &cr, &cg, &cb, &a);  // a corrected for dt
-    packet_shade(&v, volp, &st, &s, &c, forward, alive, false, 0.0f, 1.0f, (realv)0.0f, dt, &cr, &cg, &cb, &a);
+    dvr_sample(&v, volp, &st, tf, step_tf_offset, &s, dt, false, forward, alive, &cr, &cg, &cb, &a);
     CU_COUNT_TAKEN(alive);
-    const realv keep = select((realv)0.0f, 1.0f - aa, alive);  // cr..a premultiplied
-    ar += keep * cr;
-    ag += keep * cg;
-    ab += keep * cb;
-    aa += keep * a;
-    ++k;
+    // A fast change refines the steps on both of its sides.
+    const intv fast = refine_bound > 0.0f ? alive & ((intv)k > k0v) &
+                                               packet_changes_fast(cr, cg, cb, a, q.r, q.g, q.b, q.a, refine_bound)
+                                         : (intv)0;
+    q.fine |= fast;
+    dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+    q.r = cr, q.g = cg, q.b = cb, q.a = a, q.on = alive, q.fine = fast;
+    kq = k++;
   }
+  dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);
@@ -687,6 +761,117 @@ void pet_ct_slots(int n, const CuStyle* st, int* ct, int* pt) {
   if (*ct < 0) *ct = 0;
 }
 
+// The rays of a multimodal closeup (multi_march) and what classifies them.
+typedef struct {
+  int style, n, ct, pt;  // pt, ct: PET-modulated CT's slots (pet_ct_slots)
+  const CuVolume* vols;
+  const CuStyle* sts;
+  const int* step_tf;
+  __global const float4* tf;
+  const CuCloseup* cu;
+  PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
+  realv rho2;  // each lane's squared distance from the closeup's centre across the ray (mm^2)
+} MultiRays;
+
+// PET-modulated CT's sample at s (per volume slot) over a step of dt mm
+// (shared/classify.h): premultiplied (r, g, b, a). The CT classified by its
+// TF per mm, its extinction scaled by the PET's windowed uptake (none
+// outside the PET's box) and integrated over the step; tinted by the PET's
+// fused LUT; shaded by the CT's gradient, its extinction modulated by the
+// gradient's magnitude.
+void pet_ct_sample(const MultiRays* m, const PacketSample* s, float dt, intv live, realv* sr, realv* sg, realv* sb,
+                   realv* sa) {
+  const int ct = m->ct, pt = m->pt;
+  const CuStyle* sts = m->sts;
+  realv cr, cg, cb, ca;
+  const CellCorners c = packet_sample_corners(&m->v[ct], &s[ct]);
+  packet_tf(m->tf, sts[ct].tf_offset, &sts[ct], packet_corners_physical(&m->v[ct], &s[ct], &c), &cr, &cg, &cb, &ca);
+  realv u = (realv)1.0f;
+  if (pt >= 0)
+    u = select((realv)0.0f, packet_window_unit(packet_value(&m->v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
+               packet_present(&m->v[pt], &s[pt]));
+  realv tau = packet_pet_modulated_depth(ca, u, dt);
+  realv lr, lg, lb;
+  packet_lut_channels(sts[pt >= 0 ? pt : ct].fused_lut, u, &lr, &lg, &lb);
+  *sr = mix(cr, lr, u);
+  *sg = mix(cg, lg, u);
+  *sb = mix(cb, lb, u);
+  if (style_needs_gradient(&sts[ct]) && ANY(live & (tau > 0.0f))) {
+    realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
+    const intv bright = tau >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
+    if (ANY(live & bright)) {
+      packet_gradient(&m->v[ct], &m->vols[ct], &s[ct], &c, &gx, &gy, &gz);
+      gx = select((realv)0.0f, gx, bright);
+      gy = select((realv)0.0f, gy, bright);
+      gz = select((realv)0.0f, gz, bright);
+    }
+    const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
+    packet_light_sample(&sts[ct], gx, gy, gz, gl, m->cu->forward.xyz, sr, sg, sb);
+    tau *= packet_gradient_opacity_factor(&sts[ct], gl);
+  }
+  *sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&m->v[ct], &s[ct]));
+  *sr *= *sa;
+  *sg *= *sa;
+  *sb *= *sa;
+}
+
+// A multimodal sample at s (per volume slot), ray parameter t: premultiplied
+// (r, g, b, a) over a step of dt, or over a sub-step of it (`sub`: dt /
+// CU_SUB_STEPS). PET-modulated CT as pet_ct_sample; the others take every
+// volume by its own step-corrected TF, shaded, ghosting ghosting the
+// context (everything but PET), and mix them by opacity.
+void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, bool sub, intv live, realv* sr,
+                  realv* sg, realv* sb, realv* sa) {
+  const float dts = sub ? dt / CU_SUB_STEPS : dt;
+  if (m->style == CU_3D_PET_CT) {
+    pet_ct_sample(m, s, dts, live, sr, sg, sb, sa);
+    return;
+  }
+  const CuCloseup* cu = m->cu;
+  realv keep = (realv)1.0f, sum_r = (realv)0.0f, sum_g = (realv)0.0f, sum_b = (realv)0.0f, asum = (realv)0.0f;
+  const realv d2 = m->rho2 + t * t;
+  for (int j = 0; j < m->n; ++j) {
+    const CuStyle* st = &m->sts[j];
+    realv cr, cg, cb, a;
+    const CellCorners c = packet_sample_corners(&m->v[j], &s[j]);
+    packet_tf(m->tf, m->step_tf[j], st, packet_corners_physical(&m->v[j], &s[j], &c), &cr, &cg, &cb, &a);
+    if (sub) a = packet_sub_step_opacity(a);
+    a = select((realv)0.0f, a, packet_present(&m->v[j], &s[j]));
+    const bool ghost = m->style == CU_3D_GHOSTING && st->modality != CU_MOD_PT;
+    packet_shade(&m->v[j], &m->vols[j], st, &s[j], &c, cu->forward.xyz, live, ghost, cu->ghost_kappa,
+                 cu->ghost_falloff_mm, d2, dts, &cr, &cg, &cb, &a);  // premultiplied from here
+    keep *= 1.0f - a;
+    sum_r += cr;
+    sum_g += cg;
+    sum_b += cb;
+    asum += a;
+  }
+  const intv some = asum > 0.0f;
+  *sa = select((realv)0.0f, 1.0f - keep, some);
+  const realv norm = select((realv)0.0f, *sa / asum, some);
+  *sr = sum_r * norm;
+  *sg = sum_g * norm;
+  *sb = sum_b * norm;
+}
+
+// The multimodal pending sample q of lattice index kq joins the
+// accumulation, as dvr_settle.
+void multi_settle(const MultiRays* m, int kq, float dt, float cutoff, const PendingSample* q, realv* ar, realv* ag,
+                  realv* ab, realv* aa) {
+  const intv fine = q->on & q->fine;
+  if (ANY(fine))
+    for (int i = 0; i < CU_SUB_STEPS; ++i) {
+      const realv ti = (realv)(((float)kq + sub_step_offset(i)) * dt);
+      PacketSample si[CU_MAX_CLOSEUP_VOLUMES];
+      for (int j = 0; j < m->n; ++j) si[j] = packet_sample(&m->v[j], ti);
+      const intv mi = fine & (*aa < cutoff);
+      realv r, g, b, a;
+      multi_sample(m, si, ti, dt, true, mi, &r, &g, &b, &a);
+      packet_composite(mi, r, g, b, a, ar, ag, ab, aa);
+    }
+  packet_composite(q->on & (!fine) & (*aa < cutoff), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+}
+
 // Front-to-back emission-absorption of LANES rays through all n volumes of a
 // multimodal closeup in lockstep (fusion, ghosting, PET-modulated CT). Per
 // volume j, ox[j * LANES + l] ... is lane l's ray in j's index space; the
@@ -694,30 +879,37 @@ void pet_ct_slots(int n, const CuStyle* st, int* ct, int* pt) {
 // nothing) where a sample lies outside its box.
 // A brick crossing is skipped for the packet only where every volume allows
 // it for every live lane; the packet resumes at the
-// nearest brick exit over the volumes. Returns premultiplied rgba per lane.
+// nearest brick exit over the volumes. The step adapts as in dvr_march
+// (CuCloseup::refine_bound). Returns premultiplied rgba per lane.
 void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, const int* step_tf,
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
                  __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
                  const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
                  float cutoff, const CuCloseup* cu, const float* rho2, float* r_out, float* g_out, float* b_out,
                  float* a_out CU_STATS_PARAM) {
-  PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
+  MultiRays mr;
+  mr.style = style, mr.n = n, mr.vols = vols, mr.sts = sts, mr.step_tf = step_tf, mr.tf = tf, mr.cu = cu;
   for (int j = 0; j < n; ++j)
-    v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
-                         dy + j * LANES, dz + j * LANES);
+    mr.v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
+                            dy + j * LANES, dz + j * LANES);
+  mr.rho2 = LOADF(rho2);
+  const PacketVolume* v = mr.v;
   const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
   CU_COUNT_RAYS(k0a, k1a);
   const bool pet_ct = style == CU_3D_PET_CT;
   int ct, pt;
   pet_ct_slots(n, sts, &ct, &pt);
-
-  const float3 forward = cu->forward.xyz;
-  const realv rho2v = LOADF(rho2);
+  mr.ct = ct, mr.pt = pt;
+  const float bound = cu->refine_bound;
 
   realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
-  int k_same = kmin - 1;
+  PendingSample q;  // the previous lattice sample (index kq), as in dvr_march
+  pending_clear(&q);
+  int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
+    // Early termination as if the pending sample were composited (it is,
+    // at the coarse step: the same opacity as compositing it at once).
+    const intv alive = packet_alive(k0v, k1v, k, aa + select((realv)0.0f, 1.0f - aa, q.on) * q.a, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const realv t = (realv)((float)k * dt);
     PacketSample s[CU_MAX_CLOSEUP_VOLUMES];
@@ -746,6 +938,11 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         }
       }
       if (ALL(transparent | (!alive))) {
+        // What is skipped is transparent: the pending sample's test against it.
+        if (bound > 0.0f) q.fine |= packet_changes_fast(q.r, q.g, q.b, q.a, (realv)0.0f, (realv)0.0f, (realv)0.0f, (realv)0.0f,
+                                                             bound);
+        multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+        pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
         continue;
@@ -755,77 +952,16 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
 #endif
     realv sr, sg, sb, sa;  // the sample's premultiplied colour
     CU_COUNT_TAKEN(alive);
-    if (pet_ct) {
-      // CT classified by its TF per mm, its extinction scaled by the PET's
-      // windowed uptake (none outside the PET's box) and integrated over the
-      // step; tinted by the PET's fused LUT.
-      realv cr, cg, cb, ca;
-      const CellCorners c = packet_sample_corners(&v[ct], &s[ct]);
-      packet_tf(tf, sts[ct].tf_offset, &sts[ct], packet_corners_physical(&v[ct], &s[ct], &c), &cr, &cg, &cb, &ca);
-      realv m = (realv)1.0f;
-      if (pt >= 0)
-        m = select((realv)0.0f,
-                   packet_window_unit(packet_value(&v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
-                   packet_present(&v[pt], &s[pt]));
-      realv tau = packet_pet_modulated_depth(ca, m, dt);
-      realv lr, lg, lb;
-      packet_lut_channels(sts[pt >= 0 ? pt : ct].fused_lut, m, &lr, &lg, &lb);
-      sr = mix(cr, lr, m);
-      sg = mix(cg, lg, m);
-      sb = mix(cb, lb, m);
-      // Shaded by the CT's gradient, its extinction
-      // modulated by the gradient's magnitude.
-      if (style_needs_gradient(&sts[ct]) && ANY(alive & (tau > 0.0f))) {
-        realv gx = (realv)0.0f, gy = (realv)0.0f, gz = (realv)0.0f;
-        const intv bright = tau >= CU_SHADE_MIN_OPACITY_PER_MM * dt;  // lanes that take a gradient
-        if (ANY(alive & bright)) {
-          packet_gradient(&v[ct], &vols[ct], &s[ct], &c, &gx, &gy, &gz);
-          gx = select((realv)0.0f, gx, bright);
-          gy = select((realv)0.0f, gy, bright);
-          gz = select((realv)0.0f, gz, bright);
-        }
-        const realv gl = sqrt(gx * gx + gy * gy + gz * gz);
-        const CuStyle* sc = &sts[ct];
-        packet_light_sample(sc, gx, gy, gz, gl, forward, &sr, &sg, &sb);
-        tau *= packet_gradient_opacity_factor(sc, gl);
-      }
-      sa = select((realv)0.0f, packet_opacity_of_depth(tau), packet_present(&v[ct], &s[ct]));
-      sr *= sa;
-      sg *= sa;
-      sb *= sa;
-    } else {
-      // Every volume by its own step-corrected TF, shaded; ghosting ghosts
-      // the context (everything but PET).
-      realv keep = (realv)1.0f, sum_r = (realv)0.0f, sum_g = (realv)0.0f, sum_b = (realv)0.0f, asum = (realv)0.0f;
-      const realv d2 = rho2v + t * t;
-      for (int j = 0; j < n; ++j) {
-        realv cr, cg, cb, a;
-        const CellCorners c = packet_sample_corners(&v[j], &s[j]);
-        packet_tf(tf, step_tf[j], &sts[j], packet_corners_physical(&v[j], &s[j], &c), &cr, &cg, &cb, &a);
-        a = select((realv)0.0f, a, packet_present(&v[j], &s[j]));
-        const bool ghost = style == CU_3D_GHOSTING && sts[j].modality != CU_MOD_PT;
-        packet_shade(&v[j], &vols[j], &sts[j], &s[j], &c, forward, alive, ghost, cu->ghost_kappa, cu->ghost_falloff_mm, d2,
-                     dt, &cr, &cg, &cb, &a);  // premultiplied from here
-        keep *= 1.0f - a;
-        sum_r += cr;
-        sum_g += cg;
-        sum_b += cb;
-        asum += a;
-      }
-      const intv some = asum > 0.0f;
-      sa = select((realv)0.0f, 1.0f - keep, some);
-      const realv norm = select((realv)0.0f, sa / asum, some);
-      sr = sum_r * norm;
-      sg = sum_g * norm;
-      sb = sum_b * norm;
-    }
-    const realv w = select((realv)0.0f, 1.0f - aa, alive);
-    ar += w * sr;
-    ag += w * sg;
-    ab += w * sb;
-    aa += w * sa;
-    ++k;
+    multi_sample(&mr, s, t, dt, false, alive, &sr, &sg, &sb, &sa);
+    // A fast change refines the steps on both of its sides.
+    const intv fast = bound > 0.0f ? alive & ((intv)k > k0v) & packet_changes_fast(sr, sg, sb, sa, q.r, q.g, q.b, q.a, bound)
+                                   : (intv)0;
+    q.fine |= fast;
+    multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+    q.r = sr, q.g = sg, q.b = sb, q.a = sa, q.on = alive, q.fine = fast;
+    kq = k++;
   }
+  multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);

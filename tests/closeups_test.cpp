@@ -2,6 +2,7 @@
 // reference, and known answers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "host/scene/camera.h"
@@ -72,6 +73,7 @@ Diff compare_closeups(ClContext& cl, const Fixture& fx, const std::vector<Closeu
   DeviceVolumes dv(cl, {&fx.ct, &fx.pt});
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], vol_sets[i], dv, fx.shown, step));
+  for (CuCloseup& c : cus) c.refine_bound = 0.0f;  // the fixed step, the reference's lattice
   CloseupPass pass(cl, skip, packet);
   pass.run(cus, dv, fx.shown, w, h);
   const auto ids = pass.read_ids();
@@ -212,6 +214,7 @@ PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const
   DeviceVolumes dv(cl, vols);
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], sets[i], dv, shown, step));
+  for (CuCloseup& c : cus) c.refine_bound = 0.0f;  // the fixed step, the reference's lattice
   CloseupPass pass(cl, skip, packet);
   pass.run(cus, dv, shown, w, h);
   return {pass.read_ids(), pass.read_rgba()};
@@ -386,6 +389,66 @@ TEST(Closeups, DvrOfAUniformBlockMatchesTheClosedForm) {
       ++n;
     }
   EXPECT_GT(n, 400);
+}
+
+// The adaptive step (kernels/shared/classify.h) on a sharp-edged volume: a
+// CT ball of bone-like 200 in a 4 mm shell of 60, in air, voxels of
+// 1.5-1.6 mm, seen by DVR, fusion (with the analytic PET) and PET-modulated
+// CT at step 0.5 with the default bound, against the reference at step 0.05
+// (converged: its own error there is far below the tolerance). Tolerance:
+// the 99th percentile of the colour distance 0.006 (the fixed step's is
+// 0.010-0.022 here), and at most half the fixed step's at the same step
+// (what the sub-steps are for), at every packet width.
+TEST(Closeups, TheAdaptiveStepFollowsAFineReferenceOnASharpEdge) {
+  ClContext& cl = test_context();
+  Fixture fx;
+  const glm::ivec3 nc(36, 32, 30);
+  const Volume ct = sample_world<int16_t>("CT", Modality::CT, nc, centred_affine({1.5, 1.5, 1.6}, 8, 4, {0, 0, 0}, nc),
+                                          [](glm::dvec3 p) {
+                                            const double r = glm::length(p - glm::dvec3(1, -2, 0.5));
+                                            return r < 9.0 ? 200.0 : r < 13.0 ? 60.0 : -1000.0;
+                                          });
+  const int w = 48, h = 48;
+  const double step = 0.5, fine = 0.05;
+  DeviceVolumes dv(cl, {&ct, &fx.pt});
+  for (Style3D style : {Style3D::Dvr, Style3D::Fusion, Style3D::PetModulatedCt}) {
+    Closeup3d spec;
+    spec.style = style;
+    spec.center_mm = glm::dvec3(2, -1, 0);
+    spec.size_mm = 32;
+    spec.center_px = glm::dvec2(24, 24);
+    spec.radius_px = 22;
+    spec.rotation = glm::normalize(glm::dvec4(1, 0.3, -0.2, 0.1));
+    const Closeup c = closeup_3d(spec);
+    const std::vector<int> set = style == Style3D::Dvr ? std::vector<int>{0} : std::vector<int>{0, 1};
+    std::vector<const Volume*> vols = {&ct};
+    std::vector<const ShownVolume*> shown = {&fx.shown[0]};
+    if (set.size() > 1) vols.push_back(&fx.pt), shown.push_back(&fx.shown[1]);
+    std::vector<glm::dvec3> ref(size_t(w) * h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        ref[size_t(y) * w + x] = glm::dvec3(reference::closeup_pixel(c, vols, shown, fine, x, y, kBackground));
+    for (int packet : kPacketWidths) {
+      SCOPED_TRACE(std::string(style3d_name(style)) + " packet " + std::to_string(packet));
+      double p99[2];
+      for (int adaptive = 0; adaptive < 2; ++adaptive) {
+        CuCloseup cu = make_cu_closeup(c, set, dv, fx.shown, step);
+        if (!adaptive) cu.refine_bound = 0.0f;
+        CloseupPass pass(cl, true, packet);
+        pass.run({cu}, dv, fx.shown, w, h);
+        const auto ids = pass.read_ids();
+        const auto rgba = pass.read_rgba();
+        std::vector<double> err;
+        for (size_t o = 0; o < ids.size(); ++o)
+          if (ids[o] == 0) err.push_back(glm::length(ref[o] - glm::dvec3(rgba[o])));
+        ASSERT_GT(err.size(), 1000u);
+        std::sort(err.begin(), err.end());
+        p99[adaptive] = err[size_t(0.99 * double(err.size() - 1))];
+      }
+      EXPECT_LE(p99[1], 0.006) << "fixed step: " << p99[0];
+      EXPECT_LE(p99[1], 0.5 * p99[0]) << "adaptive " << p99[1] << ", fixed " << p99[0];
+    }
+  }
 }
 
 // Two volumes of different grids and orientations holding the same linear

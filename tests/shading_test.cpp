@@ -34,6 +34,7 @@ PassOutput run_pass(ClContext& cl, const std::vector<const Volume*>& vols, const
   DeviceVolumes dv(cl, vols);
   std::vector<CuCloseup> cus;
   for (size_t i = 0; i < cs.size(); ++i) cus.push_back(make_cu_closeup(cs[i], sets[i], dv, shown, step));
+  for (CuCloseup& c : cus) c.refine_bound = 0.0f;  // the fixed step, the reference's lattice
   CloseupPass pass(cl, true, packet);
   pass.run(cus, dv, shown, w, h);
   return {pass.read_ids(), pass.read_rgba()};

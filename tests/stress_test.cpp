@@ -250,6 +250,7 @@ CloseupRender render_closeups(const std::vector<Closeup>& cs, const Volume& vol,
   DeviceVolumes dv(cl, {&vol});
   std::vector<CuCloseup> cus;
   for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, {0}, dv, {shown}, step));
+  for (CuCloseup& c : cus) c.refine_bound = 0.0f;  // the fixed step, the reference's lattice
   CloseupPass pass(cl, true, packet);
   pass.run(cus, dv, {shown}, w, h);
   return {pass.read_ids(), pass.read_rgba()};

@@ -7,6 +7,7 @@
 
 #include "host/scene/closeup_geometry.h"
 #include "host/core/error.h"
+#include "kernels/shared/classify.h"
 #include "kernels/shared/stats.h"
 
 namespace closeup {
@@ -56,6 +57,7 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   p.opacity_cutoff = kOpacityCutoff;
   p.ghost_kappa = float(c.ghosting.kappa.value_or(kGhostKappa));
   p.ghost_falloff_mm = float(c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm));
+  p.refine_bound = CU_ADAPTIVE_BOUND;  // the adaptive step (kernels/shared/classify.h)
   return p;
 }
 

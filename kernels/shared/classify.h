@@ -35,6 +35,24 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
 // doubling. Depths from CU_OPAQUE_DEPTH on (exp(-32) ~ 1e-14) are opaque.
 #define CU_OPAQUE_DEPTH 32.0f
 
+// The adaptive step of the compositing styles (docs/design.md "Adaptive
+// step"): the ray samples the lattice t = k dt, each sample standing for
+// the step [t - dt / 2, t + dt / 2] (the midpoint rule). Where two
+// consecutive samples' premultiplied colour or opacity differ by more than
+// CuCloseup::refine_bound (on any channel; a skipped, transparent brick
+// counts as a sample of 0), the steps of both are sampled again at the
+// midpoints of CU_SUB_STEPS sub-steps, each with its sub-step's opacity, in
+// place of the samples: a march holds each sample back until the next one
+// has been tested. Refining a step keeps the midpoint rule, so a partly
+// refined ray gains no bias; refining both sides of a change keeps the
+// coarse samples' errors from losing their partner. Uniform or transparent
+// stretches keep the coarse step. CU_ADAPTIVE_BOUND is the closeups'
+// default bound.
+#define CU_SUB_STEPS 4
+#define CU_ADAPTIVE_BOUND 0.005f
+// Sub-step j's midpoint from its sample, in steps: (2 j + 1 - CU_SUB_STEPS) / (2 CU_SUB_STEPS).
+CU_FN float sub_step_offset(int j) { return (float)(2 * j + 1 - CU_SUB_STEPS) / (2.0f * CU_SUB_STEPS); }
+
 #include "lane_scalar.h"
 #include "classify_lanes.h"
 

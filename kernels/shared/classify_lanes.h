@@ -28,3 +28,11 @@ CU_FN CU_LANE_REAL CU_LANE_FN(opacity_of_depth)(CU_LANE_REAL tau) {
 CU_FN CU_LANE_REAL CU_LANE_FN(pet_modulated_depth)(CU_LANE_REAL ct_alpha_per_mm, CU_LANE_REAL u, float dt) {
   return fmax(ct_alpha_per_mm, (CU_LANE_REAL)0.0f) * (CU_PET_MODULATION_GAIN * dt) * u * u;
 }
+
+// The opacity over one of CU_SUB_STEPS (4) sub-steps of a step whose
+// opacity is a: 1 - (1 - a)^(1/4), as a / ((1 + x)(1 + x^2)) with
+// x = (1 - a)^(1/4), free of the cancellation of 1 - x for faint samples.
+CU_FN CU_LANE_REAL CU_LANE_FN(sub_step_opacity)(CU_LANE_REAL a) {
+  const CU_LANE_REAL x = sqrt(sqrt(1.0f - clamp(a, (CU_LANE_REAL)0.0f, (CU_LANE_REAL)1.0f)));
+  return a / ((1.0f + x) * (1.0f + x * x));
+}

@@ -163,6 +163,11 @@ typedef struct CuCloseup {
   // closeup's centre over ghost_falloff_mm.
   float ghost_kappa;
   float ghost_falloff_mm;
+  // The compositing styles' adaptive step (shared/classify.h): the change
+  // between consecutive samples above which their interval is sampled again
+  // at CU_SUB_STEPS sub-steps; 0: the fixed step.
+  float refine_bound;
+  float pad1, pad2, pad3;
 } CuCloseup;
 #define CU_CLOSEUP_FIELDS(F) \
   F(CuCloseup, center) \
@@ -187,7 +192,11 @@ typedef struct CuCloseup {
   F(CuCloseup, iso_value) \
   F(CuCloseup, opacity_cutoff) \
   F(CuCloseup, ghost_kappa) \
-  F(CuCloseup, ghost_falloff_mm)
+  F(CuCloseup, ghost_falloff_mm) \
+  F(CuCloseup, refine_bound) \
+  F(CuCloseup, pad1) \
+  F(CuCloseup, pad2) \
+  F(CuCloseup, pad3)
 
 // The closeup background: a closeup is an opaque window over this colour
 // (rgb in [0, 1]).

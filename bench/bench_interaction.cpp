@@ -76,9 +76,9 @@ struct Session {
     if (c.take_changed()) {
       const FrameOptions fo = c.frame_options();
       fr.render_into(f, c.scene(), c.volumes(), fo);
-      cost.preview = f.timings.overview_shift > 0 || f.timings.preview_closeups > 0;
-      cost.tiles = f.timings.closeup_tiles;
-      cost.pixels = f.timings.composite_pixels;
+      cost.preview = f.stats.overview_shift > 0 || f.stats.preview_closeups > 0;
+      cost.tiles = f.stats.closeup_tiles;
+      cost.pixels = f.stats.composite_pixels;
     }
     cost.ms = ms_since(t0);
     return cost;
@@ -91,8 +91,8 @@ struct Session {
     EventCost cost;
     if (c.take_changed()) {
       fr.render_into(f, c.scene(), c.volumes(), c.frame_options());
-      cost.tiles = f.timings.closeup_tiles;
-      cost.pixels = f.timings.composite_pixels;
+      cost.tiles = f.stats.closeup_tiles;
+      cost.pixels = f.stats.composite_pixels;
     }
     cost.ms = ms_since(t0);
     return cost;

@@ -177,10 +177,10 @@ class Bench {
       const auto t0 = Clock::now();
       const Frame f = pf_.renderer->render(s, pf_.vols, fo);
       frame.push_back(ms_since(t0));
-      cu.push_back(f.timings.closeups_ms);
-      ov.push_back(f.timings.overview_ms);
-      comp.push_back(f.timings.composite_ms);  // decorations, text and composite
-      out.tiles = f.timings.closeup_tiles;
+      cu.push_back(f.stats.closeups_ms);
+      ov.push_back(f.stats.overview_ms);
+      comp.push_back(f.stats.composite_ms);  // decorations, text and composite
+      out.tiles = f.stats.closeup_tiles;
     }
     out.frame_ms = median(frame);
     out.closeups_ms = median(cu);

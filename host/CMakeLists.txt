@@ -68,12 +68,12 @@ add_custom_command(
   DEPENDS ${CLOSEUP_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 add_library(closeup_gpu STATIC gpu/cl_runtime.cpp gpu/device_volumes.cpp gpu/param_layout.cpp gpu/overview_pass.cpp
-            gpu/closeup_pass.cpp gpu/closeup_atlas.cpp gpu/sample_counters.cpp gpu/program_cache.cpp ${CLOSEUP_KERNEL_CPP})
+            gpu/closeup_pass.cpp gpu/composite_pass.cpp gpu/closeup_atlas.cpp gpu/sample_counters.cpp gpu/program_cache.cpp ${CLOSEUP_KERNEL_CPP})
 target_link_libraries(closeup_gpu PUBLIC closeup_scene closeup_kernel_shared OpenCL::OpenCL PRIVATE closeup_io closeup_warnings)
 target_compile_definitions(closeup_gpu PUBLIC CL_TARGET_OPENCL_VERSION=120)
 closeup_layer(closeup_gpu host/gpu)
 
-add_library(closeup_frame STATIC frame/frame.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
+add_library(closeup_frame STATIC frame/frame.cpp frame/frame_passes.cpp frame/displays.cpp frame/scene_volumes.cpp frame/layout_pass.cpp frame/decorations.cpp
             frame/labels.cpp frame/text_overlay.cpp frame/orientation.cpp frame/cine.cpp
             frame/frame_stats.cpp)
 target_link_libraries(closeup_frame PUBLIC closeup_gpu closeup_io closeup_layout closeup_analysis PRIVATE closeup_warnings PkgConfig::FREETYPE)

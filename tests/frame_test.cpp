@@ -18,6 +18,7 @@
 #include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/scene/closeup_geometry.h"
+#include "host/scene/window_preset.h"
 #include "layout/labels.h"
 #include "host/frame/text_overlay.h"
 #include "host/io/image_io.h"
@@ -199,20 +200,20 @@ TEST(Frame, DirtyTrackingSkipsWhatDidNotChange) {
   PhantomScene ps;
   FrameRenderer fr(cl);
   const Frame a = fr.render(ps.scene, ps.vols);
-  EXPECT_TRUE(a.timings.overview_cast);
-  EXPECT_TRUE(a.timings.closeups_cast);
+  EXPECT_TRUE(a.stats.overview_cast);
+  EXPECT_TRUE(a.stats.closeups_cast);
   const Frame b = fr.render(ps.scene, ps.vols);
-  EXPECT_FALSE(b.timings.overview_cast);
-  EXPECT_FALSE(b.timings.closeups_cast);
+  EXPECT_FALSE(b.stats.overview_cast);
+  EXPECT_FALSE(b.stats.closeups_cast);
   EXPECT_EQ(a.rgba, b.rgba);
   ps.scene.closeups[0].size_mm *= 0.5;  // magnify the first closeup
   const Frame c = fr.render(ps.scene, ps.vols);
-  EXPECT_FALSE(c.timings.overview_cast);
-  EXPECT_TRUE(c.timings.closeups_cast);
+  EXPECT_FALSE(c.stats.overview_cast);
+  EXPECT_TRUE(c.stats.closeups_cast);
   EXPECT_NE(a.rgba, c.rgba);
   ps.scene.overview.azimuth_deg = 20;
   const Frame d = fr.render(ps.scene, ps.vols);
-  EXPECT_TRUE(d.timings.overview_cast);
+  EXPECT_TRUE(d.stats.overview_cast);
 }
 
 // What each pass has run, to compare two frames' worth of dirty tracking.
@@ -257,15 +258,15 @@ TEST(Frame, AnnotationEditRerunsOnlyTextAndComposite) {
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
   EXPECT_EQ(r, (Ran{0, 0, 0, 0, 1, 1}));
-  EXPECT_FALSE(b.timings.overview_cast);
-  EXPECT_FALSE(b.timings.closeups_cast);
+  EXPECT_FALSE(b.stats.overview_cast);
+  EXPECT_FALSE(b.stats.closeups_cast);
   EXPECT_EQ(b.closeups[0].annotation, "a much longer annotation than before");
   EXPECT_NE(a.rgba, b.rgba);  // the new text shows
   EXPECT_EQ(a.ids, b.ids);    // and moved no closeup
   // Only the label's rows and columns are composited again, and the image
   // is the one a fresh renderer makes.
-  EXPECT_GT(b.timings.composite_pixels, 0u);
-  EXPECT_LT(b.timings.composite_pixels, size_t(256 * 256) / 2);  // the long label spans ~60% of the width
+  EXPECT_GT(b.stats.composite_pixels, 0u);
+  EXPECT_LT(b.stats.composite_pixels, size_t(256 * 256) / 2);  // the long label spans ~60% of the width
   FrameRenderer fresh(cl);
   EXPECT_EQ(fresh.render(ps.scene, ps.vols).rgba, b.rgba);
 }
@@ -305,7 +306,7 @@ TEST(Frame, OverviewLutEditRecoloursAndRerunsDecorationsOnly) {
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
   EXPECT_EQ(r, (Ran{0, 0, 0, 1, 0, 1}));
-  EXPECT_TRUE(b.timings.overview_recoloured);
+  EXPECT_TRUE(b.stats.overview_recoloured);
   for (size_t i = 0; i < a.closeups.size(); ++i) {
     EXPECT_NEAR(a.closeups[i].center_px->x, b.closeups[i].center_px->x, 1e-9);
     EXPECT_NEAR(a.closeups[i].center_px->y, b.closeups[i].center_px->y, 1e-9);
@@ -345,6 +346,34 @@ void expect_same_as_full_cast(const Scene& scene, const SceneVolumes& vols, cons
   EXPECT_EQ(off, 0);
 }
 
+// Display stage: resolved when what it reads changes (the volumes' styles,
+// the closeups' own displays), before any cast; an unchanged frame and a
+// layout-only edit resolve nothing. A closeup's own "auto" window (from its
+// region's values) re-resolves and re-casts that closeup, not the
+// overview, and the frame equals a full render.
+TEST(Frame, DisplaysResolveOnlyWhenTheirInputsChange) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  FrameRenderer fr(cl);
+  fr.render(ps.scene, ps.vols);
+  const PassRuns r0 = fr.runs();
+  fr.render(ps.scene, ps.vols);
+  EXPECT_EQ(fr.runs().displays, r0.displays);
+  ps.scene.closeups[1].importance = ps.scene.closeups[1].importance > 0.5 ? 0.2 : 0.9;
+  fr.render(ps.scene, ps.vols);
+  EXPECT_EQ(fr.runs().layout, r0.layout + 1);
+  EXPECT_EQ(fr.runs().displays, r0.displays);
+  Closeup& c = ps.scene.closeups[1];
+  ASSERT_FALSE(c.volumes.empty());
+  c.display[c.volumes[0]].window_preset = kAutoWindow;
+  const PassRuns r1 = fr.runs();
+  const Frame b = fr.render(ps.scene, ps.vols);
+  EXPECT_EQ(fr.runs().displays, r1.displays + 1);
+  EXPECT_EQ(fr.runs().overview, r1.overview);
+  EXPECT_GT(b.stats.closeup_tiles, 0u);
+  expect_same_as_full_cast(ps.scene, ps.vols, b, {});
+}
+
 // Per-closeup dirty keys: moving one closeup re-casts at most the tiles its
 // old and new screen domains touch (counted; none where its image is placed
 // from the atlas), changing its style at most its own tiles, deleting one at
@@ -367,23 +396,23 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   ps.scene.closeups[0].center_px = *was.center_px + glm::dvec2(-9, 13);
   const Frame b = fr.render(ps.scene, ps.vols, fo);
   const Closeup now = b.closeups[0];
-  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_FALSE(b.stats.overview_cast);
   EXPECT_EQ(fr.runs().closeups - before.closeups, 1);
-  EXPECT_LE(b.timings.closeup_tiles, tiles_of({was, now}, 256, 256));
-  EXPECT_EQ(fr.runs().closeup_tiles - before.closeup_tiles, b.timings.closeup_tiles);
-  EXPECT_LT(b.timings.closeup_tiles, all_tiles);
+  EXPECT_LE(b.stats.closeup_tiles, tiles_of({was, now}, 256, 256));
+  EXPECT_EQ(fr.runs().closeup_tiles - before.closeup_tiles, b.stats.closeup_tiles);
+  EXPECT_LT(b.stats.closeup_tiles, all_tiles);
   EXPECT_NE(a.ids, b.ids);
   // The composite re-ran only within the box around what changed (here the
   // moved closeup's fan and its label's old and new places span most of this
   // small image), and the image still equals a full composite (below).
-  EXPECT_GT(b.timings.composite_pixels, 0u);
-  EXPECT_LT(b.timings.composite_pixels, size_t(256 * 256));
+  EXPECT_GT(b.stats.composite_pixels, 0u);
+  EXPECT_LT(b.stats.composite_pixels, size_t(256 * 256));
   expect_same_as_full_cast(ps.scene, ps.vols, b, fo);
 
   ps.scene.closeups[3].style3d = ps.scene.closeups[3].style3d == Style3D::Dvr ? Style3D::Mip : Style3D::Dvr;
   const Frame c = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_GT(c.timings.closeup_tiles, 0u);
-  EXPECT_LE(c.timings.closeup_tiles, tiles_of({c.closeups[3]}, 256, 256));
+  EXPECT_GT(c.stats.closeup_tiles, 0u);
+  EXPECT_LE(c.stats.closeup_tiles, tiles_of({c.closeups[3]}, 256, 256));
   expect_same_as_full_cast(ps.scene, ps.vols, c, fo);
 
   // Adding a closeup (last, on top; of volumes already on the device) casts
@@ -394,19 +423,19 @@ TEST(Frame, MovingOneCloseupRecastsOnlyItsTiles) {
   extra.size_mm *= 0.9;  // not closeup 0's image (that one is cached)
   ps.scene.closeups.push_back(extra);
   const Frame d = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_GT(d.timings.closeup_tiles, 0u);
-  EXPECT_LE(d.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  EXPECT_GT(d.stats.closeup_tiles, 0u);
+  EXPECT_LE(d.stats.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
   expect_same_as_full_cast(ps.scene, ps.vols, d, fo);
   ps.scene.closeups.pop_back();
   const Frame d2 = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_LE(d2.timings.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
+  EXPECT_LE(d2.stats.closeup_tiles, tiles_of({d.closeups.back()}, 256, 256));
   EXPECT_EQ(d2.ids, c.ids);
   expect_same_as_full_cast(ps.scene, ps.vols, d2, fo);
 
   // Unchanged: nothing cast.
   const Frame e = fr.render(ps.scene, ps.vols, fo);
-  EXPECT_FALSE(e.timings.closeups_cast);
-  EXPECT_EQ(e.timings.closeup_tiles, 0u);
+  EXPECT_FALSE(e.stats.closeups_cast);
+  EXPECT_EQ(e.stats.closeup_tiles, 0u);
 }
 
 // The layout's errors reach the user once, as an Error naming the closeup
@@ -525,12 +554,12 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
   fo.run_layout = false;
   FrameRenderer fr(cl);
   const Frame first = fr.render(s, ps.vols, fo);
-  EXPECT_GT(first.timings.closeup_tiles, 0u);
+  EXPECT_GT(first.stats.closeup_tiles, 0u);
   for (size_t i = 0; i < 2; ++i) {
     *s.closeups[i].center_px += glm::dvec2(7.0, 23.0 - 9.0 * double(i));
     const Frame moved = fr.render(s, ps.vols, fo);
-    EXPECT_EQ(moved.timings.closeup_tiles, 0u) << "closeup " << i;
-    EXPECT_GT(moved.timings.composite_pixels, 0u);
+    EXPECT_EQ(moved.stats.closeup_tiles, 0u) << "closeup " << i;
+    EXPECT_GT(moved.stats.composite_pixels, 0u);
     FrameRenderer fresh(cl);
     const Frame want = fresh.render(s, ps.vols, fo);
     ASSERT_EQ(moved.rgba.size(), want.rgba.size());
@@ -540,7 +569,7 @@ TEST(Frame, MovedCloseupIsPlacedFromItsCachedImage) {
   }
   s.closeups[0].size_mm *= 0.8;  // magnified: new content
   const Frame magnified = fr.render(s, ps.vols, fo);
-  EXPECT_GT(magnified.timings.closeup_tiles, 0u);
+  EXPECT_GT(magnified.stats.closeup_tiles, 0u);
 }
 
 // Closeups that touch or overlap are cached whole all the same: each is
@@ -559,7 +588,7 @@ TEST(Frame, DraggedCloseupAmongTouchingOnesIsNotCastAgain) {
   fo.run_layout = false;
   FrameRenderer fr(cl);
   const Frame first = fr.render(s, ps.vols, fo);
-  EXPECT_GT(first.timings.closeup_tiles, 0u);
+  EXPECT_GT(first.stats.closeup_tiles, 0u);
   const auto shows = [](const Frame& f, int id) { return std::count(f.ids.begin(), f.ids.end(), id); };
   ASSERT_GT(shows(first, 0), 0);
   ASSERT_GT(shows(first, 1), 0);
@@ -568,7 +597,7 @@ TEST(Frame, DraggedCloseupAmongTouchingOnesIsNotCastAgain) {
     const size_t dragged = step < 3 ? 1 : 0;  // the one on top, then the one under it
     *s.closeups[dragged].center_px += dragged == 1 ? glm::dvec2(-9.0, 3.0) : glm::dvec2(8.0, -2.0);
     const Frame moved = fr.render(s, ps.vols, fo);
-    EXPECT_EQ(moved.timings.closeup_tiles, 0u);
+    EXPECT_EQ(moved.stats.closeup_tiles, 0u);
     FrameRenderer fresh(cl);
     const Frame want = fresh.render(s, ps.vols, fo);
     ASSERT_EQ(moved.rgba.size(), want.rgba.size());
@@ -599,11 +628,11 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
     FrameOptions moving = fo;
     moving.preview_closeups = true;
     const Frame preview = fr.render(s, ps.vols, moving);
-    EXPECT_EQ(preview.timings.preview_closeups, 2);
+    EXPECT_EQ(preview.stats.preview_closeups, 2);
     const Frame refined = fr.render(s, ps.vols, fo);
-    EXPECT_EQ(refined.timings.preview_closeups, 0);
-    EXPECT_GT(preview.timings.closeup_tiles, 0u);
-    EXPECT_LT(preview.timings.closeup_tiles * 2, refined.timings.closeup_tiles);
+    EXPECT_EQ(refined.stats.preview_closeups, 0);
+    EXPECT_GT(preview.stats.closeup_tiles, 0u);
+    EXPECT_LT(preview.stats.closeup_tiles * 2, refined.stats.closeup_tiles);
     FrameRenderer fresh(cl, false, packet);
     const Frame want = fresh.render(s, ps.vols, fo);
     ASSERT_EQ(refined.rgba.size(), want.rgba.size());
@@ -622,7 +651,7 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
     EXPECT_LT(preview_err, 4.0);
     // Resting again: nothing left to refine.
     const Frame rest = fr.render(s, ps.vols, fo);
-    EXPECT_EQ(rest.timings.closeup_tiles, 0u);
+    EXPECT_EQ(rest.stats.closeup_tiles, 0u);
   }
 }
 
@@ -655,8 +684,8 @@ TEST(Frame, OverviewWindowEditRecoloursWithoutACast) {
   s.overview.window = glm::dvec2(lo + 0.3 * (hi - lo), lo + 0.6 * (hi - lo));
   const Frame b = fr.render(s, ps.vols, fo);
   EXPECT_EQ(fr.runs().overview, raw_runs);
-  EXPECT_TRUE(b.timings.overview_recoloured);
-  EXPECT_FALSE(b.timings.overview_cast);
+  EXPECT_TRUE(b.stats.overview_recoloured);
+  EXPECT_FALSE(b.stats.overview_cast);
   EXPECT_NE(a.rgba, b.rgba);
   EXPECT_LE(worst_against_fresh(b), 1);
   // A colour-only cast at that window, then a higher floor and another
@@ -668,12 +697,12 @@ TEST(Frame, OverviewWindowEditRecoloursWithoutACast) {
   s.overview.lut = Lut::Hot;
   const Frame c = fr2.render(s, ps.vols, fo);
   EXPECT_EQ(fr2.runs().overview, runs2);
-  EXPECT_TRUE(c.timings.overview_recoloured);
+  EXPECT_TRUE(c.stats.overview_recoloured);
   EXPECT_LE(worst_against_fresh(c), 1);
   s.overview.window = glm::dvec2(lo + 0.1 * (hi - lo), lo + 0.9 * (hi - lo));
   const Frame d = fr2.render(s, ps.vols, fo);
   EXPECT_EQ(fr2.runs().overview, runs2 + 1);
-  EXPECT_FALSE(d.timings.overview_recoloured);
+  EXPECT_FALSE(d.stats.overview_recoloured);
   EXPECT_LE(worst_against_fresh(d), 1);
 }
 

@@ -11,6 +11,7 @@
 #include "host/phantom/demo_scene.h"
 #include "host/phantom/phantom.h"
 #include "host/phantom/test_volumes.h"
+#include "host/scene/display.h"
 #include "host/scene/scene.h"
 #include "host/scene/transfer_function.h"
 

@@ -250,8 +250,8 @@ TEST(ViewerController, OverviewDragPreviewsThenRefines) {
   for (int i = 1; i <= 3; ++i) {
     v.move(bg + glm::dvec2(8.0 * i, 2.0 * i));
     EXPECT_TRUE(v.c.previewing());
-    EXPECT_TRUE(v.f.timings.overview_cast);
-    EXPECT_EQ(v.f.timings.overview_shift, kPreviewShift);
+    EXPECT_TRUE(v.f.stats.overview_cast);
+    EXPECT_EQ(v.f.stats.overview_shift, kPreviewShift);
     for (size_t j = 0; j < laid.size(); ++j) EXPECT_EQ(v.f.closeups[j].center_px, laid[j].center_px);
   }
   EXPECT_EQ(v.fr.runs().overview, r0.overview + 3);
@@ -260,8 +260,8 @@ TEST(ViewerController, OverviewDragPreviewsThenRefines) {
   EXPECT_GT(v.fr.runs().decorations, r0.decorations);  // the fans follow the anchors
   v.release(bg + glm::dvec2(24, 6));
   EXPECT_FALSE(v.c.previewing());
-  EXPECT_TRUE(v.f.timings.overview_cast);
-  EXPECT_EQ(v.f.timings.overview_shift, 0);
+  EXPECT_TRUE(v.f.stats.overview_cast);
+  EXPECT_EQ(v.f.stats.overview_shift, 0);
   EXPECT_EQ(v.fr.runs().layout, r0.layout + 1);
   EXPECT_NE(v.c.scene().overview.azimuth_deg, world().scene().overview.azimuth_deg);
   // The refined frame is the frame of the scene, as a fresh renderer makes it.
@@ -409,8 +409,8 @@ TEST(ViewerController, LinkedRotationReCastsExactlyTheTwoTwins) {
   for (size_t i = 0; i < s.closeups.size(); ++i) EXPECT_EQ(*v.f.closeups[i].center_px, *before[i].center_px) << i;
   const size_t two = tiles_of({v.f.closeups[size_t(a)], v.f.closeups[size_t(b)]}, 256, 192);
   EXPECT_LE(v.fr.runs().closeup_tiles - r0.closeup_tiles, 6 * two) << "the drag's frames and the refine";
-  EXPECT_LE(v.f.timings.closeup_tiles, two);
-  EXPECT_GT(v.f.timings.closeup_tiles, std::max(tiles_of({v.f.closeups[size_t(a)]}, 256, 192),
+  EXPECT_LE(v.f.stats.closeup_tiles, two);
+  EXPECT_GT(v.f.stats.closeup_tiles, std::max(tiles_of({v.f.closeups[size_t(a)]}, 256, 192),
                                                  tiles_of({v.f.closeups[size_t(b)]}, 256, 192)));
 
   // Unlinked: the same drag turns one closeup and casts only it.
@@ -424,7 +424,7 @@ TEST(ViewerController, LinkedRotationReCastsExactlyTheTwoTwins) {
   if (v.c.take_changed()) v.render();
   EXPECT_EQ(v.c.scene().closeups[size_t(b)].rotation, twin_rotation);
   EXPECT_NE(v.c.scene().closeups[size_t(a)].rotation, twin_rotation);
-  EXPECT_LE(v.f.timings.closeup_tiles, tiles_of({v.f.closeups[size_t(a)]}, 256, 192));
+  EXPECT_LE(v.f.stats.closeup_tiles, tiles_of({v.f.closeups[size_t(a)]}, 256, 192));
   // Linked again, the twin takes the selected closeup's view (one undo entry).
   v.click(v.center(a));
   v.key("j");
@@ -641,16 +641,16 @@ TEST(ViewerController, WheelAndDragPreviewThenRestRefines) {
   for (int i = 0; i < 3; ++i) {
     v.scroll(v.center(0), 1);
     EXPECT_TRUE(v.c.refine_pending());
-    EXPECT_EQ(v.f.timings.preview_closeups, 1);
-    EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+    EXPECT_EQ(v.f.stats.preview_closeups, 1);
+    EXPECT_GT(v.f.stats.closeup_tiles, 0u);
   }
-  const size_t preview_tiles = v.f.timings.closeup_tiles;
+  const size_t preview_tiles = v.f.stats.closeup_tiles;
   v.c.rest();
   EXPECT_FALSE(v.c.refine_pending());
   ASSERT_TRUE(v.c.take_changed());
   v.render();
-  EXPECT_EQ(v.f.timings.preview_closeups, 0);
-  EXPECT_GT(v.f.timings.closeup_tiles, 2 * preview_tiles);
+  EXPECT_EQ(v.f.stats.preview_closeups, 0);
+  EXPECT_GT(v.f.stats.closeup_tiles, 2 * preview_tiles);
   EXPECT_TRUE(matches_fresh());
   // A trackball drag: previews while it moves, the release refines.
   const glm::dvec2 c = v.center(0);
@@ -658,12 +658,12 @@ TEST(ViewerController, WheelAndDragPreviewThenRestRefines) {
   for (int i = 1; i <= 3; ++i) {
     v.move(c + glm::dvec2(4.0 * i, 1.0 * i));
     EXPECT_TRUE(v.c.previewing_closeups());
-    EXPECT_EQ(v.f.timings.preview_closeups, 1) << "step " << i;
+    EXPECT_EQ(v.f.stats.preview_closeups, 1) << "step " << i;
   }
   v.release(c + glm::dvec2(12, 3), Button::Right);
   EXPECT_FALSE(v.c.previewing_closeups());
-  EXPECT_EQ(v.f.timings.preview_closeups, 0);
-  EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+  EXPECT_EQ(v.f.stats.preview_closeups, 0);
+  EXPECT_GT(v.f.stats.closeup_tiles, 0u);
   EXPECT_TRUE(matches_fresh());
 }
 
@@ -926,7 +926,7 @@ TEST(ViewerController, LutKeyCyclesTheSelectedCloseupsOrTheOverviews) {
   EXPECT_EQ(*v.c.scene().overview.lut, Lut::Hot);
   // A change of colour alone: the kept overview values are re-coloured, not re-cast.
   EXPECT_EQ(v.fr.runs().overview, overviews);
-  EXPECT_TRUE(v.f.timings.overview_recoloured);
+  EXPECT_TRUE(v.f.stats.overview_recoloured);
 }
 
 // n / p step through the hotspot closeups in order (wrapping) and open the
@@ -1023,7 +1023,7 @@ TEST(ViewerController, CinePlaysInPreviewAndStopsOnAKey) {
   const int layouts = v.fr.runs().layout;
   for (int i = 0; i < 3; ++i) v.tick();
   EXPECT_NEAR(v.c.scene().overview.azimuth_deg, az0 + 3 * kCineStepDeg, 1e-9);
-  EXPECT_EQ(v.f.timings.overview_shift, kPreviewShift);
+  EXPECT_EQ(v.f.stats.overview_shift, kPreviewShift);
   EXPECT_EQ(v.fr.runs().layout, layouts + 3);
   const glm::dquat turn = glm::angleAxis(glm::radians(3 * kCineStepDeg), glm::dvec3(0, 0, 1));
   const glm::dquat want = turn * glm::dquat(r0.x, r0.y, r0.z, r0.w);
@@ -1033,7 +1033,7 @@ TEST(ViewerController, CinePlaysInPreviewAndStopsOnAKey) {
   EXPECT_TRUE(v.c.playing());
   v.key("Space");
   EXPECT_FALSE(v.c.playing());
-  EXPECT_EQ(v.f.timings.overview_shift, 0);  // the full frame
+  EXPECT_EQ(v.f.stats.overview_shift, 0);  // the full frame
   v.tick();  // stopped: nothing turns
   EXPECT_NEAR(v.c.scene().overview.azimuth_deg, az0 + 3 * kCineStepDeg, 1e-9);
   v.key("Space");
@@ -1054,7 +1054,7 @@ TEST(ViewerController, StatsLinesSayWhatWasReRendered) {
   const PassRuns r0 = v.fr.runs();
   v.scroll(v.center(0), 1);
   FrameCost cost;
-  cost.timings = v.f.timings;
+  cost.stats = v.f.stats;
   cost.ran = runs_between(r0, v.fr.runs());
   cost.dispatches = 3;
   cost.frame_ms = 12.5;
@@ -1075,7 +1075,7 @@ TEST(ViewerController, StatsLinesSayWhatWasReRendered) {
   EXPECT_EQ(lines[0], "frame 12.5 ms, 3 dispatches");
   EXPECT_EQ(cost.ran.overview, 0);
   EXPECT_EQ(cost.ran.closeups, 1);
-  EXPECT_GT(v.f.timings.closeup_tiles, 0u);
+  EXPECT_GT(v.f.stats.closeup_tiles, 0u);
   const std::string all = [&] {
     std::string a;
     for (const std::string& l : lines) a += l + "\n";
@@ -1084,7 +1084,7 @@ TEST(ViewerController, StatsLinesSayWhatWasReRendered) {
   ASSERT_EQ(lines[1].rfind("passes run:", 0), 0u) << all;
   EXPECT_NE(lines[1].find(" closeups"), std::string::npos) << all;
   EXPECT_EQ(all.find("overview"), std::string::npos) << all;
-  EXPECT_NE(all.find(std::to_string(v.f.timings.closeup_tiles) + " tiles cast"), std::string::npos) << all;
+  EXPECT_NE(all.find(std::to_string(v.f.stats.closeup_tiles) + " tiles cast"), std::string::npos) << all;
   FrameCost idle;
   idle.frame_ms = 0.1;
   EXPECT_EQ(stats_lines(idle).back(), "unchanged: nothing re-rendered");

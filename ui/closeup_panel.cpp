@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "host/frame/displays.h"
 #include "host/scene/response_table.h"
 #include "host/scene/twins.h"
 

@@ -6,6 +6,7 @@ namespace closeup::ui {
 
 PassRuns runs_between(const PassRuns& b, const PassRuns& a) {
   PassRuns d;
+  d.displays = a.displays - b.displays;
   d.overview = a.overview - b.overview;
   d.layout = a.layout - b.layout;
   d.closeups = a.closeups - b.closeups;
@@ -25,7 +26,7 @@ std::string format(const char* fmt, double a, double b = 0, double c = 0) {
 }  // namespace
 
 std::vector<std::string> stats_lines(const FrameCost& c) {
-  const FrameTimings& t = c.timings;
+  const FrameStats& t = c.stats;
   const PassRuns& r = c.ran;
   std::vector<std::string> out;
   out.push_back(format("frame %.1f ms, %.0f dispatches", c.frame_ms, double(c.dispatches)));

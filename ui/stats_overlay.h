@@ -13,12 +13,11 @@
 
 namespace closeup::ui {
 
-// What one frame cost: its renderer's timings, the passes it ran (the
+// What one frame cost: its renderer's stats, the passes it ran (the
 // difference of FrameRenderer::runs() across it), the OpenCL dispatches it
 // enqueued and the wall time from the edit to the image.
 struct FrameCost {
-  FrameTimings timings;
-  FrameStats stats;  // dispatches, bytes, tiles and (counted) samples per pass
+  FrameStats stats;  // times, dispatches, bytes, tiles and (counted) samples per pass
   PassRuns ran;
   size_t dispatches = 0;
   double frame_ms = 0.0;

@@ -284,8 +284,7 @@ class ViewerWindow {
     }
     if (!shared_cl_) texture_->upload(frame_.rgba.data());
     FrameCost cost;
-    cost.timings = frame_.timings;
-    cost.stats = frame_.stats;
+      cost.stats = frame_.stats;
     cost.ran = runs_between(runs0, renderer_->runs());
     cost.dispatches = render_cl_->dispatches() - dispatches0;
     cost.frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

@@ -5,6 +5,7 @@
 // before they are set).
 #pragma once
 
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -17,6 +18,13 @@ class DirtyKey {
   DirtyKey& add(const T& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     s_.write(reinterpret_cast<const char*>(&v), sizeof v);
+    return *this;
+  }
+  // Whether it is set, then its value (an unset optional's bytes are not its value).
+  template <class T>
+  DirtyKey& add(const std::optional<T>& v) {
+    add(v.has_value());
+    if (v) add(*v);
     return *this;
   }
   DirtyKey& add(const std::string& text) {

@@ -1,13 +1,14 @@
 // One frame of a scene (docs/design.md "One frame") as a sequence of passes, each
-// with its own inputs and its own dirty key, re-run only when that key
-// changed:
+// an object holding its own inputs' dirty key and its outputs
+// (frame_passes.h), re-run only when that key changed:
 //
+//   displays     how each volume is shown in each view      (displays.h)
 //   overview     the overview MIP and its foreground       (gpu/overview_pass)
 //   layout       the closeups' screen domains               (layout_pass.h)
 //   closeups     every closeup in one dispatch              (gpu/closeup_pass)
 //   decorations  shadows, fans, borders, anchor markers     (decorations.h)
 //   text         the labels, placed and rasterised          (labels.h)
-//   composite    all of it into the RGBA8 image             (kernels/composite.cl)
+//   composite    all of it into the RGBA8 image             (gpu/composite_pass)
 //
 // So an unchanged overview is not re-cast, an unchanged closeup set is not
 // re-run, an annotation edit re-runs only the text and the composite, and an
@@ -18,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "host/frame/displays.h"
+#include "host/frame/frame_passes.h"
 #include "host/frame/frame_stats.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
@@ -25,6 +28,7 @@
 #include "host/gpu/cl_runtime.h"
 #include "host/gpu/closeup_atlas.h"
 #include "host/gpu/closeup_pass.h"
+#include "host/gpu/composite_pass.h"
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
 #include "host/scene/camera.h"
@@ -33,24 +37,13 @@
 
 namespace closeup {
 
-struct FrameTimings {
-  double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
-  bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
-  bool overview_recoloured = false;  // a new window or LUT applied to the kept overview values, no cast
-  size_t closeup_tiles = 0;        // CU_TILE^2-pixel tiles whose closeup colours this frame cast
-  int overview_shift = 0;          // the overview shown is cast at 1 / 2^shift of the image's size (preview)
-  size_t composite_pixels = 0;     // pixels the composite re-ran this frame (the region the passes changed)
-  int preview_closeups = 0;        // closeups shown as previews (FrameOptions::preview_closeups) this frame
-};
-
 struct Frame {
   OverviewCamera camera;
   std::vector<Closeup> closeups;   // with their screen domains after the layout
   std::vector<int> ids;            // per pixel, -1 where no closeup
   std::vector<uint8_t> rgba;       // the composite, W x H x 4
   layout::Quality quality;         // of the layout
-  FrameTimings timings;
-  FrameStats stats;                // what the frame cost the device (frame_stats.h)
+  FrameStats stats;                // what the frame cost and cast (frame_stats.h)
 };
 
 struct FrameOptions {
@@ -89,7 +82,7 @@ constexpr int kPreviewShift = 1;
 // How many times each pass has run since the renderer was made (its warm-up
 // frame included): what dirty tracking saves is observable here.
 struct PassRuns {
-  int overview = 0, layout = 0, closeups = 0, decorations = 0, text = 0, composite = 0;
+  int displays = 0, overview = 0, layout = 0, closeups = 0, decorations = 0, text = 0, composite = 0;
   size_t closeup_tiles = 0;  // tiles cast by all closeup passes together
 };
 
@@ -134,15 +127,10 @@ class FrameRenderer {
   void share_output(ClMem image, int width, int height);
   // The overview foreground mask (W x H, 0 / 255) the layout pass keeps the
   // closeups off: the viewer's drag layout uses the same one.
-  const std::vector<uint8_t>& foreground() const { return foreground_; }
+  const std::vector<uint8_t>& foreground() const { return overview_out_.foreground; }
   // Forgets what was run: the next frame re-runs every pass and casts every
   // closeup again (benchmarks).
-  void invalidate() {
-    keys_ = {};
-    closeup_keys_.clear();
-    placed_.clear();
-    atlas_.clear();
-  }
+  void invalidate();
   const PassRuns& runs() const { return runs_; }
   // Host wall time of building the kernels and their warm-up (measured by
   // make_frame_renderer), and of the last bricking and upload of the volumes.
@@ -155,21 +143,17 @@ class FrameRenderer {
 
  private:
   friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
-  // The dirty keys: the inputs each pass last ran with.
-  struct Keys {
-    std::string overview, layout, closeups, decorations, text, composite;
-  };
 
   void warm_up();
   void upload_volumes(const Scene& scene, const SceneVolumes& vols);
   int device_index(const Scene& scene, const std::string& name) const;
-  void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
+  void displays_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
+  void overview_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   // The foreground from the kept full-size overview values and `window`.
   void update_foreground(glm::dvec2 window);
   void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
-  void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
-  std::vector<CuCloseup> device_closeups(const Scene& scene, const SceneVolumes& vols, const Frame& f,
-                                         std::vector<ShownVolume>& shown) const;
+  void closeups_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
+  std::vector<CuCloseup> device_closeups(const Scene& scene, const Frame& f) const;
   std::vector<cl_int2> changed_tiles(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
                                      const std::vector<bool>& placed, int width, int height,
                                      std::vector<bool>& changed) const;
@@ -178,7 +162,6 @@ class FrameRenderer {
                      Frame& f);
   void cast_images(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
                    std::vector<bool>& placed, int width, int height);
-  std::vector<std::string> content_keys(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown) const;
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
   void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
   const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
@@ -192,65 +175,23 @@ class FrameRenderer {
   double kernels_ms_ = 0, volumes_upload_ms_ = 0;
   OverviewPass overview_;
   CloseupPass closeups_;
-  ClKernel composite_;
-  Keys keys_;
+  CompositePass composite_;
   PassRuns runs_;
   // Device volumes: those in use, uploaded once while the set is the same.
   std::unique_ptr<DeviceVolumes> device_;
-  std::vector<const Volume*> device_set_;
-  std::vector<size_t> scene_of_device_;  // scene index of each device volume
-  std::vector<ShownVolume> shown_;       // per device volume
-  // The data-derived default window of each device volume (percentiles of
-  // all its voxels: computed once per device set, not per frame).
-  std::vector<glm::dvec2> data_windows_;
-  // Pass outputs kept for the frames that do not re-run the pass.
-  OverviewImage overview_image_;         // raw outputs when overview_raw_, else only `value` (full size)
-  bool overview_raw_ = false;            // the last overview cast had exact raw outputs, all read
-  OverviewCamera cast_camera_;           // of the last overview cast (reduced in a preview)
-  OverviewRequest cast_request_;
-  int cast_shift_ = 0;                   // kPreviewShift after a preview cast, else 0
-  bool light_background_ = false;        // the overview LUT is inverted grey
-  glm::dvec2 overview_window_{0, 1};     // the window and LUT the composite colours the overview with
-  Lut overview_lut_ = Lut::Gray;
-  std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
-  int foreground_generation_ = 0;        // changes whenever foreground_ does
-  LaidOut laid_out_;                     // the closeups' screen domains
-  std::vector<std::string> closeup_keys_;  // per closeup: its content key (content_keys) last frame
-  std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry last frame (where it was)
-  std::vector<bool> placed_;               // per closeup: last frame showed its atlas image
-  CloseupAtlas atlas_;                     // closeup images by content, placed by the composite
-  ClGrowBuffer placement_;                 // per closeup: where the composite finds its image
-  std::vector<cl_int4> placement_host_;    // as uploaded
-  std::vector<int> ids_;                 // the closeup-ID buffer, read back
-  std::vector<CuDecoration> decorations_;  // as uploaded (what changed, and where)
-  TextLayer text_layer_;                   // as uploaded (where it changed)
-  // Per closeup: its label and the inputs it was made from (a label's PET
-  // figures sum over the closeup's voxels: too slow to redo every frame).
-  std::vector<std::string> label_keys_, labels_;
-  int volumes_generation_ = 0;             // changes whenever device_ is re-made (other volumes)
+  DisplayVolumes device_set_;  // the scene index of each device volume, the set's generation
+  // Each pass's key and outputs (frame_passes.h), kept for the frames that
+  // do not re-run it.
+  Displays displays_;
+  OverviewOutputs overview_out_;
+  LayoutOutputs layout_out_;
+  CloseupOutputs closeups_out_;
+  CloseupAtlas atlas_;  // closeup images by content, placed by the composite
+  DecorationOutputs decorations_out_;
+  TextOutputs text_out_;
   // Where the composite must be re-run, grown by each pass that ran since
-  // the last composite: a few disjoint rectangles of pixels [x0, x1) x
-  // [y0, y1) (a moved closeup, its fan and its label are apart from the
-  // others; one bounding box of them all would cover most of the image).
-  struct Rect {
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-  };
-  struct Region {
-    std::vector<Rect> rects;
-    void add(int ax0, int ay0, int ax1, int ay1);
-    bool empty() const { return rects.empty(); }
-  };
-  Region dirty_;
-  void dirty_all(int width, int height) { dirty_.add(0, 0, width, height); }
-  std::vector<uint8_t> rgba_;            // the composite
-  ClMem comp_, text_, out_;               // out_: the composite's RGBA8 image
-  ClGrowBuffer decos_;
-  // Per composite tile, the decorations it can touch (decorations.h
-  // decoration_tiles), made for the decorations run and image size tiles_for_.
-  ClGrowBuffer tile_first_, tile_decos_;
-  glm::ivec3 tiles_for_{-1, 0, 0};
-  int text_width_ = 0, text_height_ = 0, out_width_ = 0, out_height_ = 0;
-  bool out_shared_ = false;              // out_ is the viewer's GL texture
+  // the last composite.
+  CompositeRegion dirty_;
 };
 
 // A FrameRenderer; when `progress` and stdout is a terminal, one line says

@@ -1,7 +1,7 @@
-// What one frame cost: per pass, the dispatches, the
-// bytes uploaded and read back, the tiles and rays cast and, when the
-// renderer counts samples (FrameRenderer's count_samples), the samples
-// taken and skipped. `closeup render --stats` prints it; the viewer's stats
+// What one frame cost: per pass, its host wall time, the dispatches, the
+// bytes uploaded and read back, what it cast (tiles, the overview's
+// resolution, the pixels composited) and, when the renderer counts samples
+// (FrameRenderer's count_samples), the samples taken and skipped. `closeup render --stats` prints it; the viewer's stats
 // show the same lines (format_frame_stats).
 #pragma once
 
@@ -25,8 +25,14 @@ struct FrameStats {
   // volumes: the device volumes' upload; composite: decorations, text and
   // the composite with its read-back.
   PassCost volumes, overview, closeups, composite;
-  bool overview_cast = false, closeups_cast = false;
-  size_t closeup_tiles = 0;       // CU_TILE^2-pixel tiles the closeup pass cast
+  // Host wall time per pass; composite_ms: decorations, text and the composite.
+  double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
+  bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
+  bool overview_recoloured = false;  // a new window or LUT applied to the kept overview values, no cast
+  size_t closeup_tiles = 0;       // CU_TILE^2-pixel tiles whose closeup colours this frame cast
+  int overview_shift = 0;         // the overview shown is cast at 1 / 2^shift of the image's size (preview)
+  size_t composite_pixels = 0;    // pixels the composite re-ran this frame (the region the passes changed)
+  int preview_closeups = 0;       // closeups shown as previews (FrameOptions::preview_closeups) this frame
   bool samples_counted = false;   // the counts below were taken
   SampleCounts overview_samples;  // trilinear cells with the exact MIP
   SampleCounts closeup_samples;   // 3D closeups' samples, and the 2D ones' slab samples

@@ -1,6 +1,6 @@
 // The scene's volumes as the frame uses them: loaded only where some view
-// uses them (docs/design.md: a modality no view uses is not uploaded), and how
-// each is shown, with data-derived defaults.
+// uses them (docs/design.md: a modality no view uses is not uploaded). How
+// each is shown is the display stage's (displays.h).
 #pragma once
 
 #include <map>
@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "host/core/volume.h"
-#include "host/gpu/closeup_pass.h"
 #include "host/scene/scene.h"
 
 namespace closeup {
@@ -35,25 +34,5 @@ std::vector<std::string> unit_notes(const Scene& scene, const SceneVolumes& vols
 std::vector<size_t> used_volumes(const Scene& scene);
 // Index of the scene volume called `name`, -1 when there is none.
 int scene_index(const Scene& s, const std::string& name);
-
-// How scene volume `style` is shown, with data-derived defaults.
-ShownVolume shown_volume(const VolumeStyle& style, const Volume& v);
-
-// The overview's window: its own (numbers or a fixed preset); else for a
-// PET the PET's window (`reference_shown`: a fixed SUV scale); else, and for
-// "auto", the 1st to 99.5th percentile of the MIP's own values (display.h
-// axis_mip along `forward`).
-glm::dvec2 overview_window(const Scene& scene, const SceneVolumes& vols, const ShownVolume& reference_shown,
-                           const glm::dvec3& forward);
-
-// Gives each closeup that shows a volume its own way (Closeup::display, or
-// a window "auto" that comes from the closeup's own region) a style of its
-// own: appended to `shown` (one per device volume on entry), with the
-// closeup's CuCloseup::styles slot pointing at it. `scene_of_device[d]` is
-// the scene index of device volume d; `closeups` are the laid-out ones, in
-// the order of `cus`.
-void apply_closeup_displays(const Scene& scene, const SceneVolumes& vols, const std::vector<Closeup>& closeups,
-                            const std::vector<size_t>& scene_of_device, std::vector<ShownVolume>& shown,
-                            std::vector<CuCloseup>& cus);
 
 }  // namespace closeup

@@ -141,11 +141,10 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
                     .tf_offset = int(tf.size()),
                     .modality = int(s.modality),
                     .shade = sh.on ? 1 : 0,
-                    .ambient = float(sh.ambient),
-                    .diffuse = float(sh.diffuse),
-                    .specular = float(sh.specular),
-                    .shininess = float(sh.shininess),
-                    .gradient_scale = float(sh.gradient_scale),
+    // CuStyle's shading fields are in CLOSEUP_SHADING_TERMS' order.
+#define CLOSEUP_SHADING_STYLE(name, value) .name = float(sh.name),
+                    CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_STYLE)
+#undef CLOSEUP_SHADING_STYLE
                     .pad0 = 0,
                     .pad1 = 0};
     if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");

@@ -4,7 +4,6 @@
 // every other pixel keeps its values in the persistent output buffers.
 #pragma once
 
-#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -13,21 +12,11 @@
 #include "host/gpu/device_volumes.h"
 #include "host/gpu/overview_pass.h"
 #include "host/gpu/sample_counters.h"
+#include "host/scene/display.h"
 #include "host/scene/scene.h"
-#include "host/scene/transfer_function.h"
 #include "kernels/shared/params.h"
 
 namespace closeup {
-
-// How one device volume is shown in closeups.
-struct ShownVolume {
-  Modality modality = Modality::Other;
-  glm::dvec2 window{0, 1};
-  Lut lut = Lut::Gray, fused_lut = Lut::Gray;
-  TfTable tf;
-  // 3D closeups' shading (kernels/shared/shading.h); empty: shading_defaults(modality).
-  std::optional<ShadingParams> shading;
-};
 
 constexpr int kTile = CU_TILE;       // tile edge (px) = work-group edge
 constexpr float kOpacityCutoff = 0.99f;

@@ -10,8 +10,21 @@
 
 #include "host/core/volume.h"
 #include "host/scene/scene.h"
+#include "host/scene/transfer_function.h"
 
 namespace closeup {
+
+// How one volume is shown in a view: its window, LUTs, transfer function
+// and shading, resolved from its style, a closeup's display overrides and
+// the data (host/frame/displays.h).
+struct ShownVolume {
+  Modality modality = Modality::Other;
+  glm::dvec2 window{0, 1};
+  Lut lut = Lut::Gray, fused_lut = Lut::Gray;
+  TfTable tf;
+  // 3D closeups' shading (kernels/shared/shading.h); empty: shading_defaults(modality).
+  std::optional<ShadingParams> shading;
+};
 
 // Physical value below which `fraction` of the voxels lie (histogram of the
 // 16-bit stored values: exact to one storage step).

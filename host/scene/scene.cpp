@@ -108,11 +108,10 @@ ShadingParams shading_defaults(Modality m) {
 
 ShadingParams resolve_shading(ShadingParams p, const Shading& s) {
   if (s.on) p.on = *s.on;
-  if (s.ambient) p.ambient = *s.ambient;
-  if (s.diffuse) p.diffuse = *s.diffuse;
-  if (s.specular) p.specular = *s.specular;
-  if (s.shininess) p.shininess = *s.shininess;
-  if (s.gradient_scale) p.gradient_scale = *s.gradient_scale;
+#define CLOSEUP_SHADING_OVER(name, value) \
+  if (s.name) p.name = *s.name;
+  CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_OVER)
+#undef CLOSEUP_SHADING_OVER
   return p;
 }
 

@@ -45,21 +45,39 @@ struct TfPoint {
 // with a headlight from the sample's world gradient). What is left empty
 // takes the value below it: a closeup's override, then the volume's style,
 // then shading_defaults(modality).
+// The shading terms besides on/off, one list (name, default) that
+// ShadingParams, Shading, their comparison and resolution, the kernels'
+// CuStyle (closeup_pass.cpp) and the closeups' content keys all take:
+// ambient, diffuse and specular weights, the specular exponent, and the
+// gradient-magnitude opacity modulation (extinction scaled by
+// min(1, |gradient| / gradient_scale), gradient in data units per mm; 0: off).
+#define CLOSEUP_SHADING_TERMS(X) \
+  X(ambient, 0.3)                \
+  X(diffuse, 0.7)                \
+  X(specular, 0.25)              \
+  X(shininess, 24.0)             \
+  X(gradient_scale, 0.0)
+
 struct Shading {
   std::optional<bool> on;
-  std::optional<double> ambient, diffuse, specular, shininess;
-  // Gradient-magnitude opacity modulation: extinction scaled by
-  // min(1, |gradient| / gradient_scale), gradient in data units per mm;
-  // 0: off.
-  std::optional<double> gradient_scale;
-  bool empty() const { return !on && !ambient && !diffuse && !specular && !shininess && !gradient_scale; }
+#define CLOSEUP_SHADING_OPTIONAL(name, value) std::optional<double> name;
+  CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_OPTIONAL)
+#undef CLOSEUP_SHADING_OPTIONAL
+  bool empty() const {
+#define CLOSEUP_SHADING_UNSET(name, value) &&!name
+    return !on CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_UNSET);
+#undef CLOSEUP_SHADING_UNSET
+  }
 };
 struct ShadingParams {
   bool on = false;
-  double ambient = 0.3, diffuse = 0.7, specular = 0.25, shininess = 24.0, gradient_scale = 0.0;
+#define CLOSEUP_SHADING_FIELD(name, value) double name = value;
+  CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_FIELD)
+#undef CLOSEUP_SHADING_FIELD
   bool operator==(const ShadingParams& o) const {
-    return on == o.on && ambient == o.ambient && diffuse == o.diffuse && specular == o.specular &&
-           shininess == o.shininess && gradient_scale == o.gradient_scale;
+#define CLOSEUP_SHADING_EQUAL(name, value) &&name == o.name
+    return on == o.on CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_EQUAL);
+#undef CLOSEUP_SHADING_EQUAL
   }
 };
 // On for CT, MR and other anatomy, off for PET (its uptake has no surfaces

@@ -274,11 +274,9 @@ Shading read_shading(const Reader& r, const Json& j, const std::string& path) {
     if (v && !(*v >= 0.0)) r.fail(o.path(key) + " must be >= 0");
     return v;
   };
-  s.ambient = non_negative("ambient");
-  s.diffuse = non_negative("diffuse");
-  s.specular = non_negative("specular");
-  s.shininess = non_negative("shininess");
-  s.gradient_scale = non_negative("gradient_scale");
+#define CLOSEUP_SHADING_READ(name, value) s.name = non_negative(#name);
+  CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_READ)
+#undef CLOSEUP_SHADING_READ
   o.finish();
   return s;
 }
@@ -286,11 +284,10 @@ Shading read_shading(const Reader& r, const Json& j, const std::string& path) {
 Json shading_json(const Shading& s) {
   Json j = Json::object();
   if (s.on) j["on"] = *s.on;
-  if (s.ambient) j["ambient"] = *s.ambient;
-  if (s.diffuse) j["diffuse"] = *s.diffuse;
-  if (s.specular) j["specular"] = *s.specular;
-  if (s.shininess) j["shininess"] = *s.shininess;
-  if (s.gradient_scale) j["gradient_scale"] = *s.gradient_scale;
+#define CLOSEUP_SHADING_WRITE(name, value) \
+  if (s.name) j[#name] = *s.name;
+  CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_WRITE)
+#undef CLOSEUP_SHADING_WRITE
   return j;
 }
 

@@ -1,0 +1,74 @@
+#include "host/frame/frame_passes.h"
+
+#include <limits>
+
+#include "host/frame/dirty_key.h"
+#include "host/scene/closeup_geometry.h"
+
+namespace closeup {
+
+bool OverviewOutputs::serves(const std::string& k, const OverviewRequest& req) const {
+  const double floor = raw ? -std::numeric_limits<double>::infinity() : request.window.x;
+  return k == key && (raw || !req.raw) && req.window.x >= floor;
+}
+
+std::string overview_key(const OverviewCamera& cam, const OverviewRequest& req) {
+  DirtyKey k;
+  k.add(cam.center).add(cam.forward).add(cam.up).add(cam.pixel_mm).add(cam.width).add(cam.height).add(cam.perspective);
+  k.add(req.volume).add(req.step).add(int(req.mip));
+  return k.str();
+}
+
+std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolume>& shown, int volumes_generation) {
+  CuCloseup anywhere = c;
+  anywhere.screen_x = anywhere.screen_y = 0.0f;
+  DirtyKey k;
+  k.add(volumes_generation).add(anywhere);
+  const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+  for (int j = 0; j < c.volume_count && j < CU_MAX_CLOSEUP_VOLUMES; ++j) {
+    const ShownVolume& s = shown[size_t(slots[j])];
+    k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+    const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
+    k.add(sh.on);
+#define CLOSEUP_SHADING_KEY(name, value) k.add(sh.name);
+    CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_KEY)
+#undef CLOSEUP_SHADING_KEY
+    for (const auto& e : s.tf.entries) k.add(e);
+  }
+  return k.str();
+}
+
+std::string label_key(const Closeup& c, const Scene& scene, double magnification, int volumes_generation) {
+  DirtyKey k;
+  k.add(volumes_generation).add(c.kind).add(c.style3d).add(c.style2d).add(c.center_mm).add(c.size_mm);
+  k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm).add(magnification).add(c.annotation);
+  for (const std::string& n : c.volumes) {
+    const VolumeStyle* st = find_volume(scene, n);
+    k.add(n).add(st ? st->modality : Modality::Other);
+  }
+  k.add(c.figures.has_value());
+  if (c.figures)
+    for (const std::string& fig : *c.figures) k.add(fig);
+  return k.str();
+}
+
+std::string text_key(const std::vector<std::string>& labels, const std::vector<Closeup>& closeups,
+                     const OverviewCamera& camera, int width, int height, int foreground_generation) {
+  DirtyKey k;
+  k.add(width).add(height).add(foreground_generation);  // labels keep off the foreground
+  for (const std::string& l : labels) k.add(l);
+  for (const Closeup& c : closeups) {
+    const layout::Outline o = screen_domain(c);
+    k.add(o.shape).add(o.center_px).add(o.radius_px).add(o.half_px).add(camera.project(c.center_mm));
+  }
+  // Orientation markers, triads and scale bars (orientation.h) go with the
+  // text: they follow the views' axes and scales.
+  k.add(camera.right).add(camera.up).add(camera.pixel_mm);
+  for (const Closeup& c : closeups) {
+    const CloseupAxes ax = closeup_axes(c);
+    k.add(ax.right).add(ax.up).add(closeup_mm_per_px(c));
+  }
+  return k.str();
+}
+
+}  // namespace closeup

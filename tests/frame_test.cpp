@@ -655,6 +655,53 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
   }
 }
 
+// Content keys by what a style reads: a change of a volume's window leaves
+// the image of a DVR closeup (its colours come from its transfer function)
+// and re-casts only a slice of the same volume; a change of the transfer
+// function re-casts the DVR. Each time the frame equals a fresh renderer's
+// within 1/255.
+TEST(Frame, WindowEditKeepsTheImagesOfStylesThatDoNotReadIt) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  const int ct = scene_index(s, "CT");
+  ASSERT_GE(ct, 0);
+  ASSERT_FALSE(s.volumes[size_t(ct)].tf.empty());  // its own transfer function, not one derived from the window
+  const glm::dvec3 at = s.closeups.front().center_mm;
+  Closeup slice;
+  slice.kind = CloseupKind::Slice2D;
+  slice.style2d = Style2D::Slice;
+  slice.volumes = {"CT"};
+  slice.alignment = Alignment::Axial;
+  slice.normal = alignment_normal(Alignment::Axial);
+  slice.center_mm = at;
+  slice.size_mm = 60;
+  Closeup dvr = slice;
+  dvr.kind = CloseupKind::Volume3D;
+  dvr.style3d = Style3D::Dvr;
+  s.closeups = {dvr, slice};
+  FrameRenderer fr(cl);
+  fr.render(s, ps.vols);
+  auto expect_fresh = [&](const Frame& got) {
+    FrameRenderer fresh(cl);
+    const Frame want = fresh.render(s, ps.vols);
+    EXPECT_EQ(got.ids, want.ids);
+    ASSERT_EQ(got.rgba.size(), want.rgba.size());
+    EXPECT_LE(worst_channel_difference(got.rgba, want.rgba), 1);
+  };
+  s.volumes[size_t(ct)].window = glm::dvec2(-300, 500);
+  const PassRuns before = fr.runs();
+  const Frame b = fr.render(s, ps.vols);
+  EXPECT_EQ(fr.runs().overview, before.overview);  // the overview shows the PET
+  EXPECT_GT(b.stats.closeup_tiles, 0u);
+  EXPECT_LE(b.stats.closeup_tiles, tiles_of({b.closeups[1]}, 256, 256));
+  expect_fresh(b);
+  s.volumes[size_t(ct)].tf.back().a *= 0.5f;
+  const Frame c = fr.render(s, ps.vols);
+  EXPECT_GT(c.stats.closeup_tiles, 0u);
+  expect_fresh(c);
+}
+
 // A change of colour alone casts nothing: the overview's window raised (or
 // its LUT changed) re-colours its kept max values in the composite, and the
 // frame equals a fresh renderer's within 1/255; a window whose low end

@@ -19,15 +19,37 @@ std::string overview_key(const OverviewCamera& cam, const OverviewRequest& req) 
   return k.str();
 }
 
+bool reads_window(const CuCloseup& c, const std::vector<ShownVolume>& shown, int slot) {
+  // kernels/closeups.cl shade_packet: a 3D closeup marched by dvr_march
+  // (DVR, and the blending styles with one volume) or by multi_march's
+  // fusion and ghosting classifies every sample by its transfer function
+  // alone; multi_march's PET-modulated CT reads the (first) PET's window and
+  // fused LUT, or every volume's where none is a PET.
+  if (c.kind != CU_KIND_3D) return true;
+  const bool blends = c.style == CU_3D_FUSION || c.style == CU_3D_GHOSTING || c.style == CU_3D_PET_CT;
+  if (c.style == CU_3D_DVR || (blends && c.volume_count == 1)) return false;
+  if (c.style == CU_3D_FUSION || c.style == CU_3D_GHOSTING) return false;
+  if (c.style != CU_3D_PET_CT) return true;
+  const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+  bool any_pet = false;
+  for (int j = 0; j < c.volume_count && j < CU_MAX_CLOSEUP_VOLUMES; ++j)
+    any_pet = any_pet || shown[size_t(slots[j])].modality == Modality::PT;
+  return !any_pet || shown[size_t(slots[slot])].modality == Modality::PT;
+}
+
 std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolume>& shown, int volumes_generation) {
   CuCloseup anywhere = c;
   anywhere.screen_x = anywhere.screen_y = 0.0f;
+  // The iso value (derived from the window where the closeup gives none) is
+  // read by the iso-surface alone.
+  if (!(c.kind == CU_KIND_3D && c.style == CU_3D_ISO)) anywhere.iso_value = 0.0f;
   DirtyKey k;
   k.add(volumes_generation).add(anywhere);
   const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
   for (int j = 0; j < c.volume_count && j < CU_MAX_CLOSEUP_VOLUMES; ++j) {
     const ShownVolume& s = shown[size_t(slots[j])];
-    k.add(s.modality).add(s.window).add(s.lut).add(s.fused_lut).add(s.tf.lo).add(s.tf.hi);
+    k.add(s.modality).add(s.tf.lo).add(s.tf.hi);
+    if (reads_window(c, shown, j)) k.add(s.window).add(s.lut).add(s.fused_lut);
     const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
     k.add(sh.on);
 #define CLOSEUP_SHADING_KEY(name, value) k.add(sh.name);

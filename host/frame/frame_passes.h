@@ -63,9 +63,16 @@ struct CloseupOutputs {
   ClGrowBuffer placement_buffer;
   std::vector<int> ids;                   // the closeup-ID buffer, read back
 };
+// Whether a closeup's colours read the window and LUTs of its volume in
+// slot `slot` (`shown`: indexed by its style slots): every style's but
+// those that classify samples by their transfer functions alone (DVR,
+// fusion, ghosting), and PET-modulated CT's only for its PET.
+bool reads_window(const CuCloseup& c, const std::vector<ShownVolume>& shown, int slot);
 // A closeup's content: its parameter-buffer entry without its screen
 // position, how each of its volumes is shown (`shown`: indexed by its
-// style slots) and which data (the device set's generation).
+// style slots; the window and LUTs only where reads_window) and which data
+// (the device set's generation). A change of colour that the style does not
+// read keeps its image.
 std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolume>& shown, int volumes_generation);
 
 // The decorations, as uploaded (key: decorations_key), and the tiles of the

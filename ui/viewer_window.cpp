@@ -83,7 +83,8 @@ std::string utf8(unsigned cp) {
 class ViewerWindow {
  public:
   // The window opens and the kernels build while `volumes` load.
-  ViewerWindow(ClContext& cl, Scene scene, std::future<LoadedVolumes> volumes, const ViewerOptions& opt) : opt_(opt) {
+  ViewerWindow(ClContext& cl, Scene scene, std::future<LoadedVolumes> volumes, const ViewerOptions& opt)
+      : opt_(opt), cl_(&cl) {
     const Scene& s = scene;
     glfwSetErrorCallback(on_glfw_error);
     if (!glfwInit()) throw Error("cannot open the viewer window: " + g_glfw_error);
@@ -154,6 +155,7 @@ class ViewerWindow {
   }
 
   ~ViewerWindow() {
+    if (storing_.valid()) storing_.wait();
     renderer_.reset();  // its OpenCL image of the texture goes first
     shared_cl_.reset();
     texture_.reset();
@@ -180,6 +182,7 @@ class ViewerWindow {
         } else if (queue_.empty()) {
           renderer_->prepare_picking();
           picking_ready_ = true;
+          start_storing_binaries();
         }
       } else if (controller_->playing()) {
         glfwPollEvents();
@@ -231,6 +234,7 @@ class ViewerWindow {
       glfwPollEvents();
       queue_.clear();  // the user's input does not mix into a replay
     }
+    start_storing_binaries();
     controller_->rest();  // the replay's last previews refine before the screenshot
     render(false);
     draw();
@@ -247,6 +251,17 @@ class ViewerWindow {
     if (shared_cl_)
       renderer_->share_output(shared_cl_->image_from_gl_texture(texture_->texture()), texture_->width(),
                               texture_->height());
+  }
+
+  // The program binaries a cold start left unstored (ClOptions::defer_binaries)
+  // are kept on a thread of their own, once the first frame and its refine
+  // are shown: seconds of PoCL compiling that the next start is spared.
+  void start_storing_binaries() {
+    if (storing_.valid()) return;
+    storing_ = std::async(std::launch::async, [cl = cl_, shared = shared_cl_.get()] {
+      cl->store_binaries();
+      if (shared) shared->store_binaries();
+    });
   }
 
   // The first frame is on screen: when, counted from the process's start.
@@ -421,9 +436,11 @@ class ViewerWindow {
   }
 
   ViewerOptions opt_;
+  std::future<void> storing_;  // start_storing_binaries(), waited for before the contexts go
   std::optional<Controller> controller_;  // once the volumes are loaded
   double volumes_load_ms_ = 0.0;
   GLFWwindow* window_ = nullptr;
+  ClContext* cl_ = nullptr;               // the context the viewer was given
   std::unique_ptr<ClContext> shared_cl_;  // the GL-sharing context, where the device has cl_khr_gl_sharing
   ClContext* render_cl_ = nullptr;        // the context the renderer dispatches on
   std::unique_ptr<FrameRenderer> renderer_;

@@ -492,9 +492,8 @@ int cmd_view(int argc, char** argv) {
     scene = scene_from_arguments(a, "view");
     o.session_path = a.positional().empty() ? "view.session.json" : a.positional()[0];
   }
-  ClContext cl(cl_options(a));
-  check_frame_fits(cl.info(), scene.image.width, scene.image.height);
-  // The volumes load while the viewer opens its window and builds its kernels.
+  // The volumes load while the OpenCL context is made (its packet probe is
+  // a program build) and the viewer opens its window and builds its kernels.
   std::future<ui::LoadedVolumes> loading = std::async(std::launch::async, [s = scene] {
     const auto t_load = std::chrono::steady_clock::now();
     ui::LoadedVolumes l;
@@ -503,6 +502,10 @@ int cmd_view(int argc, char** argv) {
     l.notes = unit_notes(s, l.volumes);
     return l;
   });
+  ClOptions co = cl_options(a);
+  co.defer_binaries = true;  // kept once the first frame is shown (run_viewer)
+  ClContext cl(co);
+  check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   ui::run_viewer(cl, std::move(scene), std::move(loading), o);
   if (!o.screenshot_path.empty()) std::printf("wrote %s\n", o.screenshot_path.c_str());
   if (!o.save_session_path.empty()) std::printf("wrote %s\n", o.save_session_path.c_str());

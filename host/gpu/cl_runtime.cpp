@@ -376,8 +376,11 @@ cl_program ClContext::program(const std::string& file, const std::string& option
   const std::string full_options = options + " -cl-std=CL1.2";
   const std::string key = info_.platform + "|" + info_.name + "|" + full_options + "|" +
                           std::to_string(std::hash<std::string>{}(source));
-  auto it = programs_.find(key);
-  if (it != programs_.end()) return it->second.get();
+  {
+    std::lock_guard<std::mutex> lock(programs_mutex_);
+    auto it = programs_.find(key);
+    if (it != programs_.end()) return it->second.get();
+  }
   const std::string what = "clBuildProgram(" + file + " " + options + ")";
   // A binary kept by an earlier process (program_cache.h), made by this
   // driver from this very source and these options; else from source.
@@ -393,8 +396,8 @@ cl_program ClContext::program(const std::string& file, const std::string& option
     if (rc == CL_SUCCESS && status == CL_SUCCESS) {
       try {
         build(prog.get(), device_, full_options, what + " on " + info_.name, verbose_);
-        programs_[key] = prog;
-        return prog.get();
+        std::lock_guard<std::mutex> lock(programs_mutex_);
+        return programs_.emplace(key, prog).first->second.get();
       } catch (const Error&) {
         // A binary the driver no longer takes: built from source below.
       }
@@ -405,9 +408,21 @@ cl_program ClContext::program(const std::string& file, const std::string& option
   ClProgram prog(clCreateProgramWithSource(context_.get(), 1, &text, &len, &rc));
   cl_check(rc, "clCreateProgramWithSource");
   build(prog.get(), device_, full_options, what + " on " + info_.name, verbose_);
-  cache.store(disk_key, program_binary(prog.get()));
-  programs_[key] = prog;
-  return prog.get();
+  if (!options_.defer_binaries) cache.store(disk_key, program_binary(prog.get()));
+  std::lock_guard<std::mutex> lock(programs_mutex_);
+  const auto [it, added] = programs_.emplace(key, prog);
+  if (added && options_.defer_binaries) unstored_.emplace_back(disk_key, prog);
+  return it->second.get();
+}
+
+void ClContext::store_binaries() {
+  std::vector<std::pair<std::string, ClProgram>> todo;
+  {
+    std::lock_guard<std::mutex> lock(programs_mutex_);
+    todo.swap(unstored_);
+  }
+  const ProgramCache cache;
+  for (const auto& [disk_key, prog] : todo) cache.store(disk_key, program_binary(prog.get()));
 }
 
 ClKernel ClContext::kernel(const std::string& file, const std::string& options, const char* name) {

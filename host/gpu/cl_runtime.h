@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,11 @@ struct ClOptions {
   int packet = 0;
   bool verbose = false;
   GlShare gl{};  // set: the context is created with the GL context's properties
+  // Programs built from source keep their binaries (program_cache.h) only
+  // when store_binaries() is called, not as they are built: on PoCL, taking
+  // a program's binary compiles each of its kernels once more, for any
+  // local size, which costs a cold start more than the build itself.
+  bool defer_binaries = false;
 };
 
 // "1", "4", "8" or "16", else Error naming `what` (an option or variable).
@@ -112,8 +118,14 @@ class ClContext {
 
   // Builds kernels/<file> (embedded) with `options`; cached by a hash of
   // device, options and the expanded source. Throws with the build log.
+  // Safe to call from several threads at once.
   cl_program program(const std::string& file, const std::string& options);
   ClKernel kernel(const std::string& file, const std::string& options, const char* name);
+  // Keeps the binaries of the programs built from source since the last
+  // call (with ClOptions::defer_binaries; else there are none): seconds of
+  // compiling on PoCL after a cold start, so a caller runs it on a thread
+  // of its own once its first frame is shown.
+  void store_binaries();
 
   ClMem buffer(cl_mem_flags flags, size_t bytes, const void* host = nullptr);
   void write(const ClMem& buf, size_t bytes, const void* data, size_t offset = 0);
@@ -156,7 +168,9 @@ class ClContext {
   cl_device_id device_ = nullptr;
   ClContextHandle context_;
   ClQueue queue_;
+  std::mutex programs_mutex_;  // programs_ and unstored_
   std::map<std::string, ClProgram> programs_;
+  std::vector<std::pair<std::string, ClProgram>> unstored_;  // (program cache key, program)
   size_t dispatches_ = 0;
   size_t uploaded_ = 0, read_back_ = 0;
 };

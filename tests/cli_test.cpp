@@ -27,6 +27,7 @@
 #include "host/core/volume.h"
 #include "tests/child_process.h"
 #include "tests/dicom_writer.h"
+#include "tests/nifti_writer.h"
 
 #ifndef CLOSEUP_BINARY
 #error "CLOSEUP_BINARY must name the built closeup program (tests/CMakeLists.txt)"

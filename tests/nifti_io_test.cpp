@@ -29,6 +29,7 @@
 #include "host/core/error.h"
 #include "host/core/volume.h"
 #include "host/io/volume_io.h"
+#include "tests/nifti_writer.h"
 
 namespace closeup {
 namespace {
@@ -320,7 +321,7 @@ TEST_F(NiftiIo, QformOnlyWithRotationAndQfacMinusOne) {
   s.pixdim = {-1, 0.8, 1.2, 2.5, 1, 1, 1, 1};
   for (int version : {1, 2}) {
     s.version = version;
-    const std::string path = file("q" + std::to_string(version) + ".nii");
+    const std::string path = file(std::string("q") + std::to_string(version) + ".nii");
     write_nifti_raw(path, s);
     const Volume v = load_nifti(path, "q");
     // NIfTI-1 stores the quaternion and spacing as float.

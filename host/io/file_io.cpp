@@ -126,62 +126,76 @@ void AtomicPath::commit() {
   committed_ = true;
 }
 
-std::string inflate_bounded(std::string_view in, size_t limit, Deflate format, const std::string& what) {
-  z_stream zs{};
+struct Inflater::Stream {
+  z_stream z{};
+};
+
+Inflater::Inflater(std::string_view in, Deflate format, Trailing trailing)
+    : zs_(std::make_unique<Stream>()), in_(in), format_(format), trailing_(trailing) {
   // -15: raw deflate; 15 + 32: zlib or gzip, told apart by their header.
-  if (inflateInit2(&zs, format == Deflate::Raw ? -15 : 15 + 32) != Z_OK)
-    fail(ErrorKind::Other, "", what + ": zlib initialisation failed");
-  std::string out(std::min<size_t>(limit, std::max<size_t>(in.size() * 4, 4096)), '\0');
-  size_t in_pos = 0, out_pos = 0;
-  std::string problem;
-  ErrorKind kind = ErrorKind::Format;
-  while (true) {
-    if (out_pos == out.size()) {
-      if (out.size() >= limit) {
-        // Full: the stream may still end here, which is not an overflow.
-        char probe;
-        zs.next_out = reinterpret_cast<Bytef*>(&probe);
-        zs.avail_out = 1;
-        zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
-        zs.avail_in = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
-        const int ret = inflate(&zs, Z_NO_FLUSH);
-        if (ret == Z_STREAM_END && zs.avail_out == 1) break;
-        problem = "inflates to more than the limit of " + std::to_string(limit) + " bytes";
-        kind = ErrorKind::Limit;
-        break;
-      }
-      out.resize(std::min(limit, out.size() * 2));
-    }
-    const uInt in_chunk = uInt(std::min<size_t>(in.size() - in_pos, 1u << 30));
-    const uInt out_chunk = uInt(std::min<size_t>(out.size() - out_pos, 1u << 30));
-    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data() + in_pos));
+  if (inflateInit2(&zs_->z, format == Deflate::Raw ? -15 : 15 + 32) != Z_OK)
+    fail(ErrorKind::Other, "", "zlib initialisation failed");
+}
+
+Inflater::~Inflater() { inflateEnd(&zs_->z); }
+
+// A stream ended: the data ends too unless another gzip member follows.
+void Inflater::member_ended() {
+  const size_t left = in_.size() - pos_;
+  const bool magic = left >= 2 && uint8_t(in_[pos_]) == 0x1f && uint8_t(in_[pos_ + 1]) == 0x8b;
+  if (format_ == Deflate::Raw || left == 0 || (trailing_ == Trailing::Ignored && !magic)) {
+    state_ = State::Ended;
+  } else if (inflateReset(&zs_->z) != Z_OK) {
+    state_ = State::Corrupt;
+    problem_ = "cannot restart after a gzip member";
+  }
+}
+
+size_t Inflater::read(void* dst, size_t n) {
+  z_stream& zs = zs_->z;
+  auto* out = static_cast<Bytef*>(dst);
+  size_t got = 0;
+  while (got < n && state_ == State::Open) {
+    // zlib counts in unsigned int: at most 1 GiB a call each way.
+    const uInt in_chunk = uInt(std::min<size_t>(in_.size() - pos_, 1u << 30));
+    const uInt out_chunk = uInt(std::min<size_t>(n - got, 1u << 30));
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in_.data() + pos_));
     zs.avail_in = in_chunk;
-    zs.next_out = reinterpret_cast<Bytef*>(out.data() + out_pos);
+    zs.next_out = out + got;
     zs.avail_out = out_chunk;
     const int ret = inflate(&zs, Z_NO_FLUSH);
-    in_pos += in_chunk - zs.avail_in;
-    out_pos += out_chunk - zs.avail_out;
+    const size_t used = in_chunk - zs.avail_in, made = out_chunk - zs.avail_out;
+    pos_ += used;
+    got += made;
     if (ret == Z_STREAM_END) {
-      // Another gzip member may follow (gzip allows concatenation).
-      if (format == Deflate::Raw || in_pos >= in.size()) break;
-      if (inflateReset(&zs) != Z_OK) {
-        problem = "cannot restart after a gzip member";
-        break;
-      }
-      continue;
-    }
-    if (ret != Z_OK && ret != Z_BUF_ERROR) {
-      problem = "is corrupt (" + std::string(zs.msg ? zs.msg : "zlib error " + std::to_string(ret)) + ")";
-      break;
-    }
-    if (in_chunk - zs.avail_in == 0 && out_chunk - zs.avail_out == 0) {
-      problem = "is truncated";
-      break;
+      member_ended();
+    } else if (ret != Z_OK && ret != Z_BUF_ERROR) {
+      state_ = State::Corrupt;
+      problem_ = zs.msg ? zs.msg : "zlib error " + std::to_string(ret);
+    } else if (used == 0 && made == 0) {
+      state_ = State::Truncated;  // no progress with room to write: the input ends inside the stream
     }
   }
-  inflateEnd(&zs);
-  if (!problem.empty()) fail(kind, "", what + " " + problem);
-  out.resize(out_pos);
+  return got;
+}
+
+std::string inflate_bounded(std::string_view in, size_t limit, Deflate format, const std::string& what) {
+  Inflater z(in, format);
+  std::string out;
+  while (z.state() == Inflater::State::Open) {
+    if (out.size() >= limit) {
+      // Full: the stream may still end here, which is not an overflow.
+      char probe;
+      if (z.read(&probe, 1) > 0)
+        fail(ErrorKind::Limit, "", what + " inflates to more than the limit of " + std::to_string(limit) + " bytes");
+      break;
+    }
+    const size_t have = out.size();
+    out.resize(std::min(limit, std::max({have * 2, in.size() * 4, size_t(4096)})));
+    out.resize(have + z.read(out.data() + have, out.size() - have));
+  }
+  if (z.state() == Inflater::State::Truncated) fail(ErrorKind::Format, "", what + " is truncated");
+  if (z.state() == Inflater::State::Corrupt) fail(ErrorKind::Format, "", what + " is corrupt (" + z.problem() + ")");
   return out;
 }
 

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -56,5 +57,38 @@ class AtomicPath {
 // `what` names the data in messages.
 enum class Deflate { Raw, GzipOrZlib };
 std::string inflate_bounded(std::string_view in, size_t limit, Deflate format, const std::string& what);
+
+// The same inflation piece by piece, as a reader asks for the bytes: a
+// reader that checks a header before its data inflates no more than it
+// asks for, whatever the stream holds. Bytes after a gzip member are
+// another member; `trailing` says what other bytes there are: corrupt data
+// (inflate_bounded), or the end of the data, ignored (as zlib's gzread
+// reads a file). Callers word their own errors from state().
+class Inflater {
+ public:
+  enum class Trailing { Corrupt, Ignored };
+  enum class State { Open, Ended, Truncated, Corrupt };
+  Inflater(std::string_view in, Deflate format, Trailing trailing = Trailing::Corrupt);
+  ~Inflater();
+  Inflater(const Inflater&) = delete;
+  Inflater& operator=(const Inflater&) = delete;
+  // Up to n bytes into dst; fewer only where the data stops, state() says
+  // why: Ended (its end), Truncated (the input ends inside a stream) or
+  // Corrupt (problem() has zlib's message).
+  size_t read(void* dst, size_t n);
+  State state() const { return state_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  void member_ended();
+  struct Stream;  // zlib's z_stream
+  std::unique_ptr<Stream> zs_;
+  std::string_view in_;
+  size_t pos_ = 0;
+  Deflate format_;
+  Trailing trailing_;
+  State state_ = State::Open;
+  std::string problem_;
+};
 
 }  // namespace closeup

@@ -6,14 +6,6 @@
 // a reason; and it accepts headers this loader refuses (non-finite pixdim or
 // affines). niftilib still supplies the header structs, the byte swapping
 // and the quaternion maths.
-//
-// Why MemoryInput inflates gzip itself rather than through file_io's
-// inflate_bounded: files are read through zlib's gzread, which ends the data
-// where a gzip stream is cut short and ignores trailing bytes that are not
-// another member. MemoryInput reads bytes in memory the same way, so the
-// same bytes fail with the same message from a file and from memory
-// (tests/nifti_io_test.cpp checks this); inflate_bounded refuses both and
-// inflates the whole stream before the header can be checked against it.
 #include "host/io/nifti_io.h"
 
 #include <nifti2_io.h>
@@ -191,22 +183,16 @@ class FileInput final : public Input {
 };
 
 // Bytes in memory; gzip (concatenated members too, as gzread reads them)
-// when they start with its magic, inflated as they are read.
+// when they start with its magic, inflated as they are read (file_io's
+// Inflater, with gzread's rules: a stream cut short ends the data, and
+// trailing bytes that are not another member are ignored), so the same
+// bytes fail with the same message from a file and from memory.
 class MemoryInput final : public Input {
  public:
   MemoryInput(std::string_view bytes, const std::string& source) : in_(bytes), source_(source) {
-    gz_ = bytes.size() >= 2 && uint8_t(bytes[0]) == 0x1f && uint8_t(bytes[1]) == 0x8b;
-    if (gz_) {
-      if (inflateInit2(&zs_, 15 + 16) != Z_OK) fail(ErrorKind::Format, source, "cannot start zlib");
-      zs_.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in_.data()));
-      zs_.avail_in = unsigned(std::min(in_.size(), kIoChunk));
-    }
+    if (bytes.size() >= 2 && uint8_t(bytes[0]) == 0x1f && uint8_t(bytes[1]) == 0x8b)
+      gz_.emplace(bytes, Deflate::GzipOrZlib, Inflater::Trailing::Ignored);
   }
-  ~MemoryInput() override {
-    if (gz_) inflateEnd(&zs_);
-  }
-  MemoryInput(const MemoryInput&) = delete;
-  MemoryInput& operator=(const MemoryInput&) = delete;
 
   size_t read(void* dst, size_t n) override {
     if (!gz_) {
@@ -215,29 +201,9 @@ class MemoryInput final : public Input {
       pos_ += got;
       return got;
     }
-    auto* p = static_cast<unsigned char*>(dst);
-    size_t got = 0;
-    while (got < n && !ended_) {
-      const size_t used = size_t(reinterpret_cast<const char*>(zs_.next_in) - in_.data());
-      if (zs_.avail_in == 0) zs_.avail_in = unsigned(std::min(in_.size() - used, kIoChunk));
-      zs_.next_out = p + got;
-      zs_.avail_out = unsigned(std::min(n - got, kIoChunk));
-      const unsigned room = zs_.avail_out;
-      const int rc = inflate(&zs_, Z_NO_FLUSH);
-      got += room - zs_.avail_out;
-      if (rc == Z_STREAM_END) {
-        // Another member follows only where its magic does; other trailing
-        // bytes are ignored, as gzread ignores them.
-        const size_t end = size_t(reinterpret_cast<const char*>(zs_.next_in) - in_.data());
-        const bool member = in_.size() - end >= 2 && uint8_t(in_[end]) == 0x1f && uint8_t(in_[end + 1]) == 0x8b;
-        if (member) inflateReset(&zs_);
-        else ended_ = true;
-      } else if (rc == Z_BUF_ERROR) {
-        ended_ = true;  // no progress with room to write: the stream is cut short
-      } else if (rc != Z_OK) {
-        fail(ErrorKind::Format, source_, std::string("corrupt gzip data: ") + (zs_.msg ? zs_.msg : "inflate failed"));
-      }
-    }
+    const size_t got = gz_->read(dst, n);
+    if (gz_->state() == Inflater::State::Corrupt)
+      fail(ErrorKind::Format, source_, "corrupt gzip data: " + gz_->problem());
     return got;
   }
   std::optional<uint64_t> plain_size() const override {
@@ -249,8 +215,7 @@ class MemoryInput final : public Input {
   std::string_view in_;
   std::string source_;
   size_t pos_ = 0;
-  bool gz_ = false, ended_ = false;
-  z_stream zs_{};
+  std::optional<Inflater> gz_;
 };
 
 // Reads up to n bytes; returns how many arrived (fewer only at the end of the data).
@@ -517,68 +482,6 @@ void write_file(const std::string& path, const std::vector<unsigned char>& heade
   out.commit();
 }
 
-// Assigns with a cast to the field's own type (float in NIfTI-1, double in
-// NIfTI-2); a macro because NIfTI-2's packed fields cannot bind to references.
-#define CLOSEUP_PUT(field, value) \
-  ((field) = static_cast<std::remove_reference_t<decltype(field)>>(value))
-
-template <class H>
-void fill_common(H& h, const NiftiRawSpec& s, int nbyper) {
-  CLOSEUP_PUT(h.dim[0], s.dims.size());
-  for (int i = 1; i < 8; ++i)
-    CLOSEUP_PUT(h.dim[i], i <= int(s.dims.size()) ? s.dims[size_t(i - 1)] : 1);
-  for (int i = 0; i < 8; ++i) CLOSEUP_PUT(h.pixdim[i], s.pixdim[size_t(i)]);
-  CLOSEUP_PUT(h.datatype, s.datatype);
-  CLOSEUP_PUT(h.bitpix, 8 * nbyper);
-  CLOSEUP_PUT(h.scl_slope, s.scl_slope);
-  CLOSEUP_PUT(h.scl_inter, s.scl_inter);
-  CLOSEUP_PUT(h.xyzt_units, s.xyzt_units);
-  CLOSEUP_PUT(h.qform_code, s.qform_code);
-  CLOSEUP_PUT(h.sform_code, s.sform_code);
-  CLOSEUP_PUT(h.quatern_b, s.quatern_b);
-  CLOSEUP_PUT(h.quatern_c, s.quatern_c);
-  CLOSEUP_PUT(h.quatern_d, s.quatern_d);
-  CLOSEUP_PUT(h.qoffset_x, s.qoffset.x);
-  CLOSEUP_PUT(h.qoffset_y, s.qoffset.y);
-  CLOSEUP_PUT(h.qoffset_z, s.qoffset.z);
-  for (int c = 0; c < 4; ++c) {
-    CLOSEUP_PUT(h.srow_x[c], s.sform[c][0]);
-    CLOSEUP_PUT(h.srow_y[c], s.sform[c][1]);
-    CLOSEUP_PUT(h.srow_z[c], s.sform[c][2]);
-  }
-  std::snprintf(h.descrip, sizeof h.descrip, "%s", s.descrip.c_str());
-  std::snprintf(h.aux_file, sizeof h.aux_file, "%s", s.aux_file.c_str());
-}
-#undef CLOSEUP_PUT
-
-std::vector<unsigned char> header_bytes(const NiftiRawSpec& s, int nbyper) {
-  // Header, then the 4-byte extension flag (all zero: no extensions), then the
-  // data at vox_offset = header size + 4 (a multiple of 16 for both versions).
-  std::vector<unsigned char> out;
-  if (s.version == 1) {
-    nifti_1_header h;
-    std::memset(&h, 0, sizeof h);
-    h.sizeof_hdr = kNifti1HeaderSize;
-    fill_common(h, s, nbyper);
-    h.vox_offset = float(kNifti1HeaderSize + 4);
-    std::memcpy(h.magic, "n+1\0", 4);
-    if (s.big_endian) nifti_swap_as_nifti1(&h);
-    out.resize(sizeof h + 4, 0);
-    std::memcpy(out.data(), &h, sizeof h);
-  } else {
-    nifti_2_header h;
-    std::memset(&h, 0, sizeof h);
-    h.sizeof_hdr = kNifti2HeaderSize;
-    fill_common(h, s, nbyper);
-    h.vox_offset = kNifti2HeaderSize + 4;
-    std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
-    if (s.big_endian) nifti_swap_as_nifti2(&h);
-    out.resize(sizeof h + 4, 0);
-    std::memcpy(out.data(), &h, sizeof h);
-  }
-  return out;
-}
-
 // Tag values may not contain the separators; anything odd becomes '_'.
 std::string tag_safe(const std::string& s) {
   std::string out = s;
@@ -795,38 +698,6 @@ Volume load_nifti_memory(std::string_view bytes, const std::string& source, cons
   return load_from(in, source, name, modality);
 }
 
-void write_nifti_raw(const std::string& path, const NiftiRawSpec& s) {
-  silence_niftilib();
-  if (s.version != 1 && s.version != 2)
-    fail(ErrorKind::Format, path, "cannot write NIfTI version " + std::to_string(s.version));
-  if (s.dims.empty() || s.dims.size() > 7)
-    fail(ErrorKind::Format, path, "cannot write " + std::to_string(s.dims.size()) + " dimensions (1..7)");
-  int nbyper = 0, swapsize = 0;
-  nifti_datatype_sizes(s.datatype, &nbyper, &swapsize);
-  if (nbyper == 0) fail(ErrorKind::Format, path, "cannot write unknown datatype " + std::to_string(s.datatype));
-  size_t count = 1;
-  for (int64_t n : s.dims) {
-    if (n < 1 || (s.version == 1 && n > 32767))
-      fail(ErrorKind::Format, path,
-           "cannot write dimension " + std::to_string(n) + " in NIfTI-" + std::to_string(s.version));
-    count *= size_t(n);
-  }
-  if (s.data.size() != count * size_t(nbyper))
-    fail(ErrorKind::Format, path,
-         "data holds " + std::to_string(s.data.size()) + " bytes, dims need " + std::to_string(count * size_t(nbyper)));
-  if (s.descrip.size() > 79) fail(ErrorKind::Format, path, "descrip is longer than 79 characters");
-  if (s.aux_file.size() > 23) fail(ErrorKind::Format, path, "aux_file is longer than 23 characters");
-
-  const std::vector<unsigned char> header = header_bytes(s, nbyper);
-  if (s.big_endian && swapsize > 1) {
-    std::vector<uint8_t> swapped = s.data;
-    nifti_swap_Nbytes(int64_t(swapped.size() / size_t(swapsize)), swapsize, swapped.data());
-    write_file(path, header, swapped.data(), swapped.size());
-  } else {
-    write_file(path, header, s.data.data(), s.data.size());
-  }
-}
-
 void save_nifti(const Volume& v, const std::string& path) {
   silence_niftilib();
   validate_geometry(path, v.dims, v.index_to_world);
@@ -838,15 +709,24 @@ void save_nifti(const Volume& v, const std::string& path) {
   if (v.registration != glm::dmat4(1.0))
     warn(path + ": the registration transform of '" + v.name + "' is not saved");
 
-  NiftiRawSpec s;
-  s.version = 2;  // double-precision affine and scaling: the round trip is exact
-  s.datatype = DT_UINT16;
-  s.dims = {v.dims.x, v.dims.y, v.dims.z};
-  s.scl_slope = v.value_scale;
-  s.scl_inter = v.value_offset;
-  s.xyzt_units = NIFTI_UNITS_MM;
-  s.sform_code = NIFTI_XFORM_SCANNER_ANAT;
-  s.sform = v.index_to_world;
+  // NIfTI-2: double-precision affine and scaling, so the round trip is exact.
+  nifti_2_header h;
+  std::memset(&h, 0, sizeof h);
+  h.sizeof_hdr = kNifti2HeaderSize;
+  std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
+  h.datatype = DT_UINT16;
+  h.bitpix = 16;
+  h.dim[0] = 3;
+  for (int i = 1; i < 8; ++i) h.dim[i] = i <= 3 ? v.dims[i - 1] : 1;
+  h.scl_slope = v.value_scale;
+  h.scl_inter = v.value_offset;
+  h.xyzt_units = NIFTI_UNITS_MM;
+  h.sform_code = NIFTI_XFORM_SCANNER_ANAT;
+  for (int c = 0; c < 4; ++c) {
+    h.srow_x[c] = v.index_to_world[c][0];
+    h.srow_y[c] = v.index_to_world[c][1];
+    h.srow_z[c] = v.index_to_world[c][2];
+  }
 
   // The qform can only hold rotation, positive spacing and a flip of the third
   // axis; use it when it reproduces the affine.
@@ -861,19 +741,25 @@ void save_nifti(const Volume& v, const std::string& path) {
   const glm::dmat4& a = v.index_to_world;
   const glm::dvec3 sp(glm::length(glm::dvec3(a[0])), glm::length(glm::dvec3(a[1])),
                       glm::length(glm::dvec3(a[2])));
-  const bool qform_ok = err <= 1e-6 * std::max({sp.x, sp.y, sp.z});
-  s.pixdim = {qfac, sp.x, sp.y, sp.z, 1, 1, 1, 1};
-  if (qform_ok) {
-    s.qform_code = NIFTI_XFORM_SCANNER_ANAT;
-    s.quatern_b = qb;
-    s.quatern_c = qc;
-    s.quatern_d = qd;
-    s.qoffset = {qx, qy, qz};
+  const double pixdim[8] = {qfac, sp.x, sp.y, sp.z, 1, 1, 1, 1};
+  for (int i = 0; i < 8; ++i) h.pixdim[i] = pixdim[i];
+  if (err <= 1e-6 * std::max({sp.x, sp.y, sp.z})) {
+    h.qform_code = NIFTI_XFORM_SCANNER_ANAT;
+    h.quatern_b = qb;
+    h.quatern_c = qc;
+    h.quatern_d = qd;
+    h.qoffset_x = qx;
+    h.qoffset_y = qy;
+    h.qoffset_z = qz;
   }
-  s.descrip = make_tag(v, path);
-  s.aux_file = patient_tag(v.patient);
+  std::snprintf(h.descrip, sizeof h.descrip, "%s", make_tag(v, path).c_str());
+  std::snprintf(h.aux_file, sizeof h.aux_file, "%s", patient_tag(v.patient).c_str());
 
-  const std::vector<unsigned char> header = header_bytes(s, 2);
+  // The header, the 4-byte extension flag (all zero: no extensions), then the
+  // data at vox_offset = 544, a multiple of 16.
+  h.vox_offset = kNifti2HeaderSize + 4;
+  std::vector<unsigned char> header(sizeof h + 4, 0);
+  std::memcpy(header.data(), &h, sizeof h);
   write_file(path, header, v.stored.data(), v.stored.size() * sizeof(uint16_t));
 }
 

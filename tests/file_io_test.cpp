@@ -231,6 +231,40 @@ TEST(FileIo, BoundedInflateRefusesCorruptAndTruncatedInput) {
   EXPECT_EQ(e3.find('\n'), std::string::npos);
 }
 
+// Piece by piece: the reads add up to the whole stream and stop where it
+// stops, saying why; the trailing rule decides what follows a gzip member.
+TEST(FileIo, InflaterReadsInPiecesAndSaysWhyItStopped) {
+  std::string text;
+  for (int i = 0; i < 3000; ++i) text += std::to_string(i * 31 % 977) + ";";
+  const std::string gz = gzip(text.substr(0, 1000)) + gzip(text.substr(1000));
+  Inflater z(gz, Deflate::GzipOrZlib);
+  std::string got;
+  char piece[333];
+  while (size_t n = z.read(piece, sizeof piece)) got.append(piece, n);
+  EXPECT_EQ(got, text);
+  EXPECT_EQ(z.state(), Inflater::State::Ended);
+
+  // Bytes after the member that are not another: corrupt, or ignored.
+  const std::string tail = gzip(text) + "not gzip";
+  std::string out(text.size() + 10, '\0');
+  Inflater strict(tail, Deflate::GzipOrZlib);
+  strict.read(out.data(), out.size());
+  EXPECT_EQ(strict.state(), Inflater::State::Corrupt);
+  EXPECT_FALSE(strict.problem().empty());
+  Inflater lenient(tail, Deflate::GzipOrZlib, Inflater::Trailing::Ignored);
+  EXPECT_EQ(lenient.read(out.data(), out.size()), text.size());
+  EXPECT_EQ(lenient.state(), Inflater::State::Ended);
+
+  // Cut short: what is there arrives, then Truncated.
+  const std::string whole = gzip(text);
+  Inflater cut(std::string_view(whole).substr(0, whole.size() / 2), Deflate::GzipOrZlib);
+  const size_t n = cut.read(out.data(), out.size());
+  EXPECT_GT(n, 0u);
+  EXPECT_LT(n, text.size());
+  EXPECT_EQ(out.substr(0, n), text.substr(0, n));
+  EXPECT_EQ(cut.state(), Inflater::State::Truncated);
+}
+
 TEST(FileIo, ErrorKeepsThePlainConstructorAndRendersKindlessLocation) {
   const Error plain("some message");
   EXPECT_EQ(plain.kind(), ErrorKind::Other);

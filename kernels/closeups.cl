@@ -18,6 +18,13 @@
 
 #include "mip_refine.h"
 
+// The marches this build holds (CuMarch bits, shared/enums.h); the host
+// builds a program whose marches cover every closeup it casts.
+#ifndef CU_MARCHES
+#define CU_MARCHES CU_MARCH_ALL
+#endif
+#define CU_HAS(march) ((CU_MARCHES & (march)) != 0)
+
 // Which closeup covers each pixel of the listed tiles (one work-group of
 // CU_TILE x CU_TILE work-items per tile): the last in the list wins (it is
 // drawn on top). The same buffer answers picking.
@@ -136,6 +143,7 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
   PacketRays pr;
   float r[LANES], g[LANES], b[LANES], a[LANES];
   if (cu->kind != CU_KIND_3D) {
+#if CU_HAS(CU_MARCH_2D)
     const int half_n = slab_half_count(cu->thickness_mm, dt);
     packet_rays(cu, n, vols, id_a, id, px0, py0, frame->preview_shift, true, &pr);
 #if CU_STATS
@@ -145,17 +153,22 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b,
                a CU_STATS_ARG);
     store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
+#endif
     return;
   }
   // Fusion, PET-modulated CT and ghosting march all their volumes; with one
   // volume each is plain DVR, and MIP, DVR and iso march the primary volume.
   const bool multi = n > 1 && (style == CU_3D_FUSION || style == CU_3D_PET_CT || style == CU_3D_GHOSTING);
   packet_rays(cu, n, vols, id_a, id, px0, py0, frame->preview_shift, multi, &pr);
-  if (multi) {
+  if (false) {
+#if CU_HAS(CU_MARCH_MULTI)
+  } else if (multi) {
     const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
                                                  cu->tf_step_offsets.w};
     multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
                 pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu, pr.rho2, r, g, b, a CU_STATS_ARG);
+#endif
+#if CU_HAS(CU_MARCH_MIP)
   } else if (style == CU_3D_MIP) {
     // Only the colour counts: values below the window's bottom all map to
     // its first colour and those above its top to its last, so the march
@@ -184,12 +197,17 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
       const bool some = pr.k0[l] <= pr.k1[l];
       r[l] = some ? rgb.x : 0.0f, g[l] = some ? rgb.y : 0.0f, b[l] = some ? rgb.z : 0.0f, a[l] = some ? 1.0f : 0.0f;
     }
+#endif
+#if CU_HAS(CU_MARCH_ISO)
   } else if (style == CU_3D_ISO) {
     iso_march(n, vols, sts, cu->iso_value, cu->forward.xyz, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
               pr.k0, pr.k1, pr.kmin, pr.kmax, dt, r, g, b, a CU_STATS_ARG);
+#endif
+#if CU_HAS(CU_MARCH_DVR)
   } else {
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
               pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->forward.xyz, r, g, b, a CU_STATS_ARG);
+#endif
   }
   store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
 }

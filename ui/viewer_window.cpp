@@ -133,8 +133,14 @@ class ViewerWindow {
     render_cl_ = render_cl;
     // The kernels build on another thread; when that lasts (a cold cache
     // compiles them from source), the window says so meanwhile.
-    std::future<std::unique_ptr<FrameRenderer>> building = std::async(
-        std::launch::async, [render_cl, &opt] { return make_frame_renderer(*render_cl, opt.count_samples, true); });
+    // Only the marches the scene's closeups use (the others build in the
+    // background once the first frame is shown: start_background).
+    first_marches_ = closeup_marches(s.closeups);
+    if (first_marches_ == 0) first_marches_ = CU_MARCH_ALL;
+    std::future<std::unique_ptr<FrameRenderer>> building =
+        std::async(std::launch::async, [render_cl, &opt, m = first_marches_] {
+          return make_frame_renderer(*render_cl, opt.count_samples, true, m);
+        });
     while (building.wait_for(std::chrono::milliseconds(300)) != std::future_status::ready) {
       draw_notice("building the OpenCL kernels for " + render_cl->info().name + " (once: they are cached)...");
       glfwSwapBuffers(window_);
@@ -155,7 +161,7 @@ class ViewerWindow {
   }
 
   ~ViewerWindow() {
-    if (storing_.valid()) storing_.wait();
+    if (background_.valid()) background_.wait();
     renderer_.reset();  // its OpenCL image of the texture goes first
     shared_cl_.reset();
     texture_.reset();
@@ -174,15 +180,17 @@ class ViewerWindow {
       shown_first();
       // Idle: nothing runs until the next event. The cine plays a frame per
       // loop (its input still stops it). The first frame, a preview, is
-      // refined at once; then picking is compiled (an event goes first).
-      if (refine_first_ || !picking_ready_) {
+      // refined at once; then the background build starts, and once it is
+      // done picking is compiled (an event goes first).
+      if (!refine_first_) start_background();
+      if (refine_first_) {
         glfwPollEvents();
-        if (queue_.empty() && refine_first_) {
-          render(false);
-        } else if (queue_.empty()) {
+        if (queue_.empty()) render(false);
+      } else if (!picking_ready_ && background_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+        glfwPollEvents();
+        if (queue_.empty()) {
           renderer_->prepare_picking();
           picking_ready_ = true;
-          start_storing_binaries();
         }
       } else if (controller_->playing()) {
         glfwPollEvents();
@@ -196,6 +204,8 @@ class ViewerWindow {
           controller_->rest();
           render(false);
         }
+      } else if (!picking_ready_) {
+        glfwWaitEventsTimeout(0.1);  // until an event or the background build's end
       } else {
         glfwWaitEvents();
       }
@@ -234,7 +244,7 @@ class ViewerWindow {
       glfwPollEvents();
       queue_.clear();  // the user's input does not mix into a replay
     }
-    start_storing_binaries();
+    start_background();
     controller_->rest();  // the replay's last previews refine before the screenshot
     render(false);
     draw();
@@ -253,15 +263,39 @@ class ViewerWindow {
                               texture_->height());
   }
 
-  // The program binaries a cold start left unstored (ClOptions::defer_binaries)
-  // are kept on a thread of their own, once the first frame and its refine
-  // are shown: seconds of PoCL compiling that the next start is spared.
-  void start_storing_binaries() {
-    if (storing_.valid()) return;
-    storing_ = std::async(std::launch::async, [cl = cl_, shared = shared_cl_.get()] {
+  // Once the first frame and its refine are shown, on a thread of its own:
+  // the closeup program of every march (its kernels compiled by a tiny
+  // frame in a context of its own, into the driver's cache, so a restyle to
+  // a march the first frame's program lacks finds them built), then the
+  // binaries a cold start left unstored (ClOptions::defer_binaries; on
+  // PoCL, seconds of compiling that the next start is spared).
+  void start_background() {
+    if (background_.valid()) return;
+    ClOptions o = render_cl_->options();
+    o.packet = render_cl_->packet();
+    o.gl = GlShare{};
+    o.defer_binaries = true;
+    background_ = std::async(std::launch::async, [o, all = first_marches_ == CU_MARCH_ALL,
+                                                  stats = opt_.count_samples, cl = cl_, shared = shared_cl_.get()] {
+      if (!all) {
+        ClContext bg(o);
+        make_frame_renderer(bg, stats, false, CU_MARCH_ALL);
+        bg.store_binaries();
+      }
       cl->store_binaries();
       if (shared) shared->store_binaries();
     });
+  }
+
+  // A scene whose closeups need a march the first frame's program lacks
+  // waits for the background build of them all, saying so meanwhile.
+  void wait_for_marches() {
+    if (!background_.valid() || (closeup_marches(controller_->scene().closeups) & ~first_marches_) == 0) return;
+    while (background_.wait_for(std::chrono::milliseconds(300)) != std::future_status::ready) {
+      draw_notice("building the OpenCL kernels of the other styles for " + render_cl_->info().name + "...");
+      glfwSwapBuffers(window_);
+      glfwPollEvents();
+    }
   }
 
   // The first frame is on screen: when, counted from the process's start.
@@ -283,6 +317,7 @@ class ViewerWindow {
       texture_ = std::make_unique<FrameTexture>(im.width, im.height);
       share_texture();
     }
+    wait_for_marches();
     if (shared_cl_) glFinish();  // GL is done with the texture before OpenCL takes it
     FrameOptions fo = controller_->frame_options();  // reduced while the overview is dragged round
     if (first) fo.preview_closeups = true;
@@ -436,7 +471,8 @@ class ViewerWindow {
   }
 
   ViewerOptions opt_;
-  std::future<void> storing_;  // start_storing_binaries(), waited for before the contexts go
+  std::future<void> background_;  // start_background(), waited for before the contexts go
+  int first_marches_ = CU_MARCH_ALL;  // of the closeup program the first frame was built with
   std::optional<Controller> controller_;  // once the volumes are loaded
   double volumes_load_ms_ = 0.0;
   GLFWwindow* window_ = nullptr;

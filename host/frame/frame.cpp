@@ -33,13 +33,14 @@ double ms_since(Clock::time_point t0) {
 
 // The warm-up's tiny scene: a 32 x 32 image of a 2 x 2 x 2 volume with a
 // 3D and a 2D closeup, so every pass runs once with the local sizes real
-// frames use.
+// frames use; their styles are among `marches` (the closeup program's).
 struct WarmScene {
   Scene scene;
   SceneVolumes vols;
 };
-WarmScene warm_scene() {
+WarmScene warm_scene(int marches) {
   static const uint8_t raw[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  if (marches == 0) marches = CU_MARCH_ALL;  // as CloseupPass builds it
   WarmScene w;
   Scene& s = w.scene;
   s.image = {32, 32};
@@ -58,23 +59,35 @@ WarmScene warm_scene() {
   c2.kind = CloseupKind::Slice2D;
   c2.center_px = glm::dvec2(24, 24);
   c2.size_px = glm::dvec2(10, 10);
-  s.closeups = {c3, c2};
-  w.vols.by_index.push_back(std::make_unique<Volume>(
-      make_volume<uint8_t>(v.name, Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw)));
+  c3.style3d = marches & CU_MARCH_MIP ? Style3D::Mip
+               : marches & CU_MARCH_DVR ? Style3D::Dvr
+               : marches & CU_MARCH_ISO ? Style3D::Iso
+                                        : Style3D::Fusion;
+  if (c3.style3d == Style3D::Fusion) {  // CU_MARCH_MULTI: two volumes
+    VolumeStyle v2 = v;
+    v2.name = "warm-up 2";
+    s.volumes.push_back(v2);
+    c3.volumes.push_back(v2.name);
+  }
+  if (marches & ~CU_MARCH_2D) s.closeups.push_back(c3);
+  if (marches & CU_MARCH_2D) s.closeups.push_back(c2);
+  for (const VolumeStyle& vs : s.volumes)
+    w.vols.by_index.push_back(std::make_unique<Volume>(
+        make_volume<uint8_t>(vs.name, Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw)));
   return w;
 }
 
 }  // namespace
 
-FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet)
+FrameRenderer::FrameRenderer(ClContext& cl, bool count_samples, int packet, int marches)
     : cl_(cl), count_samples_(count_samples), overview_(cl, packet, true, count_samples),
-      closeups_(cl, true, packet, count_samples),
+      closeups_(cl, true, packet, count_samples, marches),
       composite_(cl.kernel("composite.cl", "", "composite")), atlas_(cl) {
   comp_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuComposite));
-  warm_up();
+  warm_up(marches);
 }
 
-std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress) {
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress, int marches) {
   const auto t0 = Clock::now();
   std::mutex m;
   std::condition_variable done_cv;
@@ -91,7 +104,7 @@ std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_sam
   }
   std::unique_ptr<FrameRenderer> r;
   try {
-    r = std::make_unique<FrameRenderer>(cl, count_samples);
+    r = std::make_unique<FrameRenderer>(cl, count_samples, 0, marches);
   } catch (...) {
     {
       std::lock_guard<std::mutex> lock(m);
@@ -111,8 +124,8 @@ std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_sam
   return r;
 }
 
-void FrameRenderer::warm_up() {
-  WarmScene w = warm_scene();
+void FrameRenderer::warm_up(int marches) {
+  WarmScene w = warm_scene(marches);
   Scene& s = w.scene;
   const SceneVolumes& vols = w.vols;
   FrameOptions fo;
@@ -124,6 +137,11 @@ void FrameRenderer::warm_up() {
   fo.preview = true;
   s.overview.azimuth_deg = 10;
   render(s, vols, fo);
+  // Later frames composite only what changed, at an offset: PoCL compiles
+  // that dispatch apart from one at offset zero (the renders above).
+  const size_t offset[2] = {CU_TILE, CU_TILE}, tile[2] = {CU_TILE, CU_TILE};
+  cl_.enqueue(composite_.get(), 2, offset, tile, tile);
+  cl_.finish();
   // Forget the tiny frame: the first real one re-uploads and re-runs.
   device_.reset();
   device_set_.clear();

@@ -94,7 +94,8 @@ struct PassRuns {
 };
 
 class FrameRenderer;
-std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress,
+                                                   int marches = CU_MARCH_ALL);
 
 class FrameRenderer {
  public:
@@ -105,7 +106,8 @@ class FrameRenderer {
   // count_samples: the passes' statistics build (Frame::stats holds their
   // sample counts; the images are the same). packet: rays per work-item
   // (0: the context's choice).
-  explicit FrameRenderer(ClContext& cl, bool count_samples = false, int packet = 0);
+  // marches: the closeup program's marches to build first (CloseupPass).
+  explicit FrameRenderer(ClContext& cl, bool count_samples = false, int packet = 0, int marches = CU_MARCH_ALL);
   Frame render(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt = {});
   // The same into `f`, reusing its buffers: the viewer's frames, where a
   // fresh 1024^2 ID buffer and image every frame cost more than the
@@ -154,13 +156,14 @@ class FrameRenderer {
   std::vector<glm::vec4> closeup_rgba();
 
  private:
-  friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
+  friend std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress,
+                                                            int marches);
   // The dirty keys: the inputs each pass last ran with.
   struct Keys {
     std::string overview, layout, closeups, decorations, text, composite;
   };
 
-  void warm_up();
+  void warm_up(int marches);
   void upload_volumes(const Scene& scene, const SceneVolumes& vols);
   int device_index(const Scene& scene, const std::string& name) const;
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
@@ -255,7 +258,8 @@ class FrameRenderer {
 
 // A FrameRenderer; when `progress` and stdout is a terminal, one line says
 // that the kernels are being built if that lasts more than half a second
-// (a cold PoCL cache compiles every kernel from source).
-std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress);
+// (a cold PoCL cache compiles every kernel from source). `marches`: as
+// FrameRenderer's (a scene's, closeup_marches, for its first frame).
+std::unique_ptr<FrameRenderer> make_frame_renderer(ClContext& cl, bool count_samples, bool progress, int marches);
 
 }  // namespace closeup

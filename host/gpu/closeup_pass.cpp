@@ -88,15 +88,39 @@ std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width,
   return marked_tiles(mark, width, height);
 }
 
-CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet, bool count_samples)
+int closeup_march(bool is3d, int style, int volume_count) {
+  if (!is3d) return CU_MARCH_2D;
+  if (volume_count > 1 && (style == CU_3D_FUSION || style == CU_3D_PET_CT || style == CU_3D_GHOSTING))
+    return CU_MARCH_MULTI;
+  return style == CU_3D_MIP ? CU_MARCH_MIP : style == CU_3D_ISO ? CU_MARCH_ISO : CU_MARCH_DVR;
+}
+
+int closeup_marches(const std::vector<Closeup>& closeups) {
+  int m = 0;
+  for (const Closeup& c : closeups) {
+    const bool is3d = c.kind == CloseupKind::Volume3D;
+    m |= closeup_march(is3d, is3d ? int(c.style3d) : int(c.style2d), int(c.volumes.size()));
+  }
+  return m;
+}
+
+CloseupPass::CloseupPass(ClContext& cl, bool brick_skip, int packet, bool count_samples, int marches)
     : cl_(cl), packet_(packet == 0 ? cl.packet() : packet) {
   if (count_samples) counters_ = std::make_unique<SampleCounters>(cl);
-  const std::string opts = march_options(packet_, brick_skip) + (counters_ ? counters_->build_option() : "");
-  ids_kernel_ = cl.kernel("closeups.cl", opts, "closeup_ids");
-  closeups_kernel_ = cl.kernel("closeups.cl", opts, "closeups");
-  position_kernel_ = cl.kernel("closeups.cl", opts, "closeup_position");
+  options_ = march_options(packet_, brick_skip) + (counters_ ? counters_->build_option() : "");
+  use_marches(marches);
   frame_ = cl.buffer(CL_MEM_READ_ONLY, sizeof(CuFrame));
   position_ = cl.buffer(CL_MEM_WRITE_ONLY, sizeof(cl_float4));
+}
+
+void CloseupPass::use_marches(int marches) {
+  if (marches_ != 0 && (marches & ~marches_) == 0) return;
+  // A program of some marches only when it is the first; after it, all of them.
+  const int build = marches_ == 0 && marches != 0 ? marches : CU_MARCH_ALL;
+  const std::string opts = options_ + (build == CU_MARCH_ALL ? "" : " -DCU_MARCHES=" + std::to_string(build));
+  ids_kernel_ = cl_.kernel("closeups.cl", opts, "closeup_ids");
+  closeups_kernel_ = cl_.kernel("closeups.cl", opts, "closeups");
+  marches_ = build;
 }
 
 void CloseupPass::resize(int width, int height) {
@@ -114,6 +138,9 @@ void CloseupPass::resize(int width, int height) {
 void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<ShownVolume>& shown,
                          const DeviceVolumes& vols, size_t tile_count) {
   if (shown.size() < vols.cu().size()) throw Error("closeup pass: one ShownVolume per device volume at least");
+  int marches = 0;
+  for (const CuCloseup& c : cus) marches |= closeup_march(c.kind == CU_KIND_3D, c.style, c.volume_count);
+  use_marches(marches);
   CuFrame& f = frame_host_;
   f = CuFrame{};
   f.background = cu_float4{CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B, 1.0f};
@@ -261,6 +288,7 @@ void CloseupPass::run_images(const DeviceVolumes& vols, const std::vector<cl_int
 
 glm::vec4 CloseupPass::position_at(const DeviceVolumes& vols, int px, int py) {
   if (width_ == 0) return glm::vec4(std::numeric_limits<float>::quiet_NaN());
+  if (!position_kernel_) position_kernel_ = cl_.kernel("closeups.cl", options_, "closeup_position");
   set_args(position_kernel_.get(), frame_, params_.mem(), ids_, vols.params(), styles_.mem(), vols.voxels(),
            vols.bricks(), tf_.mem(), cl_int(px), cl_int(py), position_);
   const size_t one = 1;

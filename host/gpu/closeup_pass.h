@@ -43,6 +43,13 @@ constexpr double kGhostFalloffOfDiameter = 1.0;
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& device_volumes, const DeviceVolumes& vols,
                           const std::vector<ShownVolume>& shown, double step);
 
+// The march that casts a closeup (a CuMarch bit, kernels/shared/enums.h),
+// as kernels/closeups.cl chooses it: by kind, style and volume count.
+int closeup_march(bool is3d, int style, int volume_count);
+// The marches a scene's closeups need: a closeup pass built with them
+// (CloseupPass's `marches`) casts the scene's first frame.
+int closeup_marches(const std::vector<Closeup>& closeups);
+
 // kTile x kTile tiles touched by the closeups' screen domains (bounding boxes).
 std::vector<cl_int2> covered_tiles(const std::vector<CuCloseup>& cus, int width, int height);
 
@@ -58,7 +65,11 @@ class CloseupPass {
   // GPUs); 0 takes the context's choice (ClContext::packet()).
   // count_samples: the kernels' statistics build, and counts() says what
   // each cast sampled and skipped.
-  explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0, bool count_samples = false);
+  // marches: the CuMarch bits its program is built with first (compiling
+  // fewer is faster); a cast that needs another switches to the program of
+  // every march. Picking always uses that one, built at its first use.
+  explicit CloseupPass(ClContext& cl, bool brick_skip = true, int packet = 0, bool count_samples = false,
+                       int marches = CU_MARCH_ALL);
   int packet() const { return packet_; }
   // What the colours of the last run / run_tiles sampled and skipped (zero
   // unless count_samples).
@@ -117,8 +128,13 @@ class CloseupPass {
   // (-1, x, y) or closeup tiles (id, x, y)) into rgba_ or `atlas`.
   void colours(const DeviceVolumes& vols, const std::vector<cl_int4>& tiles, const ClMem& atlas);
   void resize(int width, int height);
+  // The kernels of the program that holds at least `marches` (the one of
+  // every march unless those built cover them already).
+  void use_marches(int marches);
 
   ClContext& cl_;
+  std::string options_;  // of the program of every march
+  int marches_ = 0;      // those the kernels hold
   ClKernel ids_kernel_, closeups_kernel_, position_kernel_;
   CuFrame frame_host_{};  // as last uploaded
   ClMem frame_, ids_, rgba_, all_tiles_, position_;

@@ -87,30 +87,25 @@ void fill(H& h, const NiftiRawSpec& s, int nbyper) {
 }
 #undef CLOSEUP_PUT
 
+// One version's header (H: nifti_1_header or nifti_2_header), swapped by
+// `swap` for the other byte order, then the 4-byte extension flag.
 template <class H>
-std::vector<unsigned char> bytes_of(const H& h) {
+std::vector<unsigned char> header_as(const NiftiRawSpec& s, int nbyper, const char* magic, size_t magic_size,
+                                     void (*swap)(H*)) {
+  H h;
+  std::memset(&h, 0, sizeof h);
+  h.sizeof_hdr = sizeof h;
+  fill(h, s, nbyper);
+  std::memcpy(h.magic, magic, magic_size);
+  if (s.big_endian) swap(&h);
   std::vector<unsigned char> out(sizeof h + 4, 0);
   std::memcpy(out.data(), &h, sizeof h);
   return out;
 }
 
 inline std::vector<unsigned char> header(const NiftiRawSpec& s, int nbyper) {
-  if (s.version == 1) {
-    nifti_1_header h;
-    std::memset(&h, 0, sizeof h);
-    h.sizeof_hdr = 348;
-    fill(h, s, nbyper);
-    std::memcpy(h.magic, "n+1\0", 4);
-    if (s.big_endian) nifti_swap_as_nifti1(&h);
-    return bytes_of(h);
-  }
-  nifti_2_header h;
-  std::memset(&h, 0, sizeof h);
-  h.sizeof_hdr = 540;
-  fill(h, s, nbyper);
-  std::memcpy(h.magic, "n+2\0\r\n\032\n", 8);
-  if (s.big_endian) nifti_swap_as_nifti2(&h);
-  return bytes_of(h);
+  if (s.version == 1) return header_as<nifti_1_header>(s, nbyper, "n+1\0", 4, nifti_swap_as_nifti1);
+  return header_as<nifti_2_header>(s, nbyper, "n+2\0\r\n\032\n", 8, nifti_swap_as_nifti2);
 }
 
 }  // namespace nifti_writer_detail

@@ -111,4 +111,10 @@ void CompositePass::share_output(ClMem image, int width, int height) {
   key_.clear();
 }
 
+void CompositePass::warm_up_offset() {
+  const size_t offset[2] = {CU_TILE, CU_TILE}, tile[2] = {CU_TILE, CU_TILE};
+  cl_.enqueue(kernel_.get(), 2, offset, tile, tile);
+  cl_.finish();
+}
+
 }  // namespace closeup

@@ -62,6 +62,10 @@ class CompositePass {
   // cl_khr_gl_sharing, of the frame's size), acquired and released around
   // each dispatch, and reads nothing back.
   void share_output(ClMem image, int width, int height);
+  // Dispatches the last run's arguments once at a tile offset: PoCL
+  // compiles a dispatch at an offset apart from one at offset zero, and the
+  // first frame's composite runs at zero.
+  void warm_up_offset();
   // The next run composites the whole image.
   void forget() { key_.clear(); }
 

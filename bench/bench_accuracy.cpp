@@ -28,6 +28,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -142,13 +144,15 @@ struct Row {
   double ms = 0;
   Errors err;
   double packet_diff = 0;  // largest value difference from the device's packet width (same settings)
-  double vs_sampled = 1;   // time against sampled at the same step (packet 0, skipping), run alternately
+  double vs_sampled = 1;   // time against sampled at the same step and packet width (skipping on), run alternately
   bool front = false, is_default = false;
 };
 
-std::vector<Setting> overview_settings(const ClContext& cl) {
+// --quick: sampled at the default step only.
+std::vector<Setting> overview_settings(const ClContext& cl, bool quick) {
   std::vector<Setting> settings;
-  for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0}) settings.push_back({MipMode::Sampled, st, 0, true});
+  for (double st : {0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
+    if (!quick || st == kDefaultStep) settings.push_back({MipMode::Sampled, st, 0, true});
   // Refined and exact walk the cells: the step only places the lattice
   // that decides which grazing rays count as misses.
   settings.push_back({MipMode::Refined, kDefaultStep, 0, true});
@@ -163,12 +167,16 @@ std::vector<Setting> overview_settings(const ClContext& cl) {
 // The overview MIP of the phantom's CT and PET, of Colin27 and of nibabel's
 // test volumes: DIR/overview_<volume>.csv.
 void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
+  const std::vector<std::string> names = {"ct", "pet", "mr", "nib_standard", "nib_anatomical"};
+  if (!opt.volume.empty() && std::find(names.begin(), names.end(), opt.volume) == names.end())
+    throw Error("--volume must be one of ct, pet, mr, nib_standard, nib_anatomical");
   const Volume mr = load_volume(kColin27, "MR", Modality::MR);
   const Volume nib_standard = load_volume(std::string(kNibabelData) + "standard.nii.gz", "standard", Modality::Other);
   const Volume nib_anat = load_volume(std::string(kNibabelData) + "anatomical.nii", "anatomical", Modality::MR);
-  std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median)\n",
+  std::printf("overview MIP, time against error, on %s (packet %d: %s); %dx%d, azimuth 30, elevation 20, %d runs (median); "
+              "x sampled: against sampled at the same step and packet width, skipping on, run alternately\n",
               cl.info().name.c_str(), cl.packet(), cl.packet_choice().reason.c_str(), opt.size, opt.size, opt.runs);
-  const std::vector<Setting> settings = overview_settings(cl);
+  const std::vector<Setting> settings = overview_settings(cl, opt.quick);
 
   struct Case {
     const char* name;
@@ -176,6 +184,7 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
   };
   for (const Case& cs : {Case{"ct", &ph.ct}, Case{"pet", &ph.pet}, Case{"mr", &mr},
                          Case{"nib_standard", &nib_standard}, Case{"nib_anatomical", &nib_anat}}) {
+    if (!opt.volume.empty() && opt.volume != cs.name) continue;
     const Volume& vol = *cs.vol;
     OverviewSettings s;
     s.azimuth_deg = 30;
@@ -194,7 +203,8 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     DeviceVolumes dv(cl, {&vol});
     std::vector<Row> rows;
     std::vector<float> base_value;  // the default setting's values (packet differences)
-    OverviewPass sampled(cl);       // the baseline of "x sampled"
+    // The baseline of "x sampled": sampled at the row's packet width, skipping on.
+    std::map<int, std::unique_ptr<OverviewPass>> sampled;
     for (const Setting& st : settings) {
       OverviewPass pass(cl, st.packet, st.skip);
       OverviewRequest req;
@@ -206,7 +216,9 @@ void overview_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
       if (st.mode != MipMode::Sampled || st.packet != 0 || !st.skip) {
         OverviewRequest base_req = req;
         base_req.mip = MipMode::Sampled;
-        row.vs_sampled = alternating_ratio(opt.runs, [&] { sampled.run(cam, dv, base_req); }, [&] { pass.run(cam, dv, req); });
+        std::unique_ptr<OverviewPass>& base = sampled[pass.packet()];
+        if (!base) base = std::make_unique<OverviewPass>(cl, pass.packet(), true);
+        row.vs_sampled = alternating_ratio(opt.runs, [&] { base->run(cam, dv, base_req); }, [&] { pass.run(cam, dv, req); });
       }
       row.s = st;
       row.packet = pass.packet();

@@ -24,6 +24,7 @@ struct Options {
                             // "closeups" or one closeup style); table1: the 3D style (fusion)
   std::string out;          // accuracy, table1: output folder for CSVs and plots
   bool ct_only = false;     // overview: only the CT (the VTK comparison's volume)
+  std::string volume;       // accuracy: only this overview volume ("" = all: ct, pet, mr, nib_standard, nib_anatomical)
   bool target_only = false; // closeups: only the target rows (not what each skip is worth)
   bool shading_only = false; // closeups: only the shaded-against-unshaded rows
   std::string camera_out;   // overview: write the CT's camera as JSON here (bench/vtk_mip.py)

@@ -13,11 +13,11 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1|follow-up [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--target] [--shading] [--ct-only] [--camera-out FILE] [--out DIR]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1|follow-up [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--volume V] [--target] [--shading] [--ct-only] [--camera-out FILE] [--out DIR]\n");
       return 2;
     }
     const std::string what = argv[1];
-    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "camera-out", "out"},
+    CliArgs a(argc, argv, 2, {"size", "runs", "scale", "device", "packet", "csv", "style", "volume", "camera-out", "out"},
               {"quick", "ct-only", "target", "shading"});
     bench::Options opt;
     if (auto v = a.number("size")) opt.size = int(*v);
@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
     opt.csv = a.get("csv").value_or("");
     opt.quick = a.has("quick");
     opt.style = a.get("style").value_or("");
+    opt.volume = a.get("volume").value_or("");
     opt.out = a.get("out").value_or("");
     opt.ct_only = a.has("ct-only");
     opt.target_only = a.has("target");

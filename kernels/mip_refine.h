@@ -19,6 +19,30 @@
 
 #include "packet_march.h"
 
+// Whether any lane of mask m is set: an OR fold down to one int, without
+// a branch per lane.
+#if PACKET == 16
+#define REFINE_ANY(m) refine_any16(m)
+#elif PACKET == 8
+#define REFINE_ANY(m) refine_any8(m)
+#elif PACKET == 4
+#define REFINE_ANY(m) refine_any4(m)
+#else
+#define REFINE_ANY(m) (m)
+#endif
+#if PACKET >= 4
+bool refine_any4(int4 m) {
+  const int2 a = m.lo | m.hi;
+  return (a.x | a.y) < 0;
+}
+#endif
+#if PACKET >= 8
+bool refine_any8(int8 m) { return refine_any4(m.lo | m.hi); }
+#endif
+#if PACKET == 16
+bool refine_any16(int16 m) { return refine_any8(m.lo | m.hi); }
+#endif
+
 // A brick's max, in the gathers below (brk: the volume's brick grid).
 #define REFINE_BRICK_MAX(i) (float)brk[i].y
 #define REFINE_COARSE_MAX(i) (float)crs[i].y  // crs: its coarse level
@@ -44,19 +68,14 @@ typedef struct {
 
 intv axis_region(realv x, realv h) { return TO_INT(clamp(floor(x), (realv)-1.0f, h)); }
 
-// The t-interval of region r along one axis (origin o, direction d, its
-// inverse id, last index h), intersected into [*lo, *hi]; *exit: where the
-// ray leaves the region (inf when parallel).
-void axis_interval(realv o, realv d, realv id, intv r, realv h, realv* lo, realv* hi, realv* exit) {
+// Where the ray (origin o, direction d, its inverse id) leaves region r
+// along one axis (last index h): inf where it never does (parallel, or the
+// border region it runs out through).
+realv axis_exit(realv o, realv d, realv id, intv r, realv h) {
   const realv rf = TO_REAL(r);
-  const realv xl = select((realv)(-INFINITY), rf, r >= 0);
-  const realv xh = select((realv)INFINITY, rf + 1.0f, rf < h);
-  const realv ta = (xl - o) * id, tb = (xh - o) * id;
-  const intv flat = d == 0.0f;
-  const realv enter = select(select(tb, ta, d > 0.0f), (realv)(-INFINITY), flat);
-  *exit = select(select(ta, tb, d > 0.0f), (realv)INFINITY, flat);
-  *lo = fmax(*lo, enter);
-  *hi = fmin(*hi, *exit);
+  const intv up = d > 0.0f;
+  const intv open = select(r < 0, rf >= h, up) | (d == 0.0f);
+  return select((select(rf, rf + 1.0f, up) - o) * id, (realv)INFINITY, open);
 }
 
 // Lane's local coordinate along one axis at t = lo in region r.
@@ -66,55 +85,67 @@ void axis_local(realv o, realv d, intv r, realv h, realv lo, realv* ua, realv* b
   *bu = select((realv)0.0f, d, inside);
 }
 
-// Cell (rx, ry, rz) of each lane, clipped to [lo, hi].
+// Cell (rx, ry, rz) of each lane from t = lo, where the lane entered it, to
+// where it leaves it or t1: *ex, *ey, *ez, where it leaves along each axis.
 PacketCell packet_cell(const PacketVolume* v, const PacketInverse* inv, intv rx, intv ry, intv rz, realv lo,
-                       realv hi, realv* ex, realv* ey, realv* ez) {
+                       realv t1, realv* ex, realv* ey, realv* ez) {
   PacketCell c;
   c.rx = rx, c.ry = ry, c.rz = rz;
-  c.lo = lo, c.hi = hi;
-  axis_interval(v->ox, v->dx, inv->ix, rx, v->hx, &c.lo, &c.hi, ex);
-  axis_interval(v->oy, v->dy, inv->iy, ry, v->hy, &c.lo, &c.hi, ey);
-  axis_interval(v->oz, v->dz, inv->iz, rz, v->hz, &c.lo, &c.hi, ez);
-  axis_local(v->ox, v->dx, rx, v->hx, c.lo, &c.ua, &c.bu);
-  axis_local(v->oy, v->dy, ry, v->hy, c.lo, &c.va, &c.bv);
-  axis_local(v->oz, v->dz, rz, v->hz, c.lo, &c.wa, &c.bw);
+  *ex = axis_exit(v->ox, v->dx, inv->ix, rx, v->hx);
+  *ey = axis_exit(v->oy, v->dy, inv->iy, ry, v->hy);
+  *ez = axis_exit(v->oz, v->dz, inv->iz, rz, v->hz);
+  c.lo = lo;
+  c.hi = fmin(fmin(fmin(t1, *ex), *ey), *ez);
+  axis_local(v->ox, v->dx, rx, v->hx, lo, &c.ua, &c.bu);
+  axis_local(v->oy, v->dy, ry, v->hy, lo, &c.va, &c.bv);
+  axis_local(v->oz, v->dz, rz, v->hz, lo, &c.wa, &c.bw);
   return c;
 }
 
 // The maximum of cell c's interpolant (corners k, their max cmax) along
 // each lane's ray over [c.lo, c.hi]: raises *best (and *tbest, the t of
 // the max) in the lanes of `mask` where it is larger. Along the ray the
-// interpolant is the cubic f(s) = f0 + c1 s + c2 s^2 + c3 s^3, s = t - lo;
-// its max lies at an end or at a root of f' inside. A value never exceeds
-// the corners (rounding clamped).
+// interpolant is the cubic f(s) = f0 + c1 s + c2 s^2 + c3 s^3, s = t - lo,
+// built axis by axis: the x-edges are linear in s, their y-mixes quadratic,
+// the z-mix cubic. Its max lies at an end or at a root of f' inside. A
+// value never exceeds the corners (rounding clamped).
 void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv mask, realv* best, realv* tbest) {
   const realv u0 = c->ua, v0 = c->va, w0 = c->wa, du = c->bu, dv = c->bv, dw = c->bw;
-  // Trilinear as a0 + a1 u + a2 v + a3 w + a4 uv + a5 uw + a6 vw + a7 uvw.
-  const realv a1 = k->v100 - k->v000, a2 = k->v010 - k->v000, a3 = k->v001 - k->v000;
-  const realv a4 = k->v110 - k->v010 - a1, a5 = k->v101 - k->v001 - a1, a6 = k->v011 - k->v001 - a2;
-  const realv a7 = k->v111 - k->v011 - k->v101 + k->v001 - a4;
-  // The cubic's coefficients: f' = c1 + 2 c2 s + 3 c3 s^2.
-  const realv f0 = packet_corners_value(k, u0, v0, w0);
-  const realv c1 = a1 * du + a2 * dv + a3 * dw + a4 * (u0 * dv + v0 * du) + a5 * (u0 * dw + w0 * du) +
-                   a6 * (v0 * dw + w0 * dv) + a7 * (du * v0 * w0 + dv * u0 * w0 + dw * u0 * v0);
-  const realv c2 = a4 * du * dv + a5 * du * dw + a6 * dv * dw + a7 * (du * dv * w0 + du * dw * v0 + dv * dw * u0);
-  const realv c3 = a7 * du * dv * dw;
+  // x-edges: e_yz(s) = a_yz + b_yz s.
+  const realv x00 = k->v100 - k->v000, x10 = k->v110 - k->v010, x01 = k->v101 - k->v001, x11 = k->v111 - k->v011;
+  const realv a00 = k->v000 + x00 * u0, a10 = k->v010 + x10 * u0, a01 = k->v001 + x01 * u0, a11 = k->v011 + x11 * u0;
+  const realv b00 = x00 * du, b10 = x10 * du, b01 = x01 * du, b11 = x11 * du;
+  // y-mixes: g_z(s) = g_z0 + g_z1 s + g_z2 s^2.
+  const realv p0 = a10 - a00, q0y = b10 - b00, p1 = a11 - a01, q1y = b11 - b01;
+  const realv g00 = a00 + p0 * v0, g01 = b00 + p0 * dv + q0y * v0, g02 = q0y * dv;
+  const realv g10 = a01 + p1 * v0, g11 = b01 + p1 * dv + q1y * v0, g12 = q1y * dv;
+  // z-mix: the cubic.
+  const realv r0 = g10 - g00, r1 = g11 - g01, r2 = g12 - g02;
+  const realv f0 = g00 + r0 * w0;
+  const realv c1 = g01 + r0 * dw + r1 * w0;
+  const realv c2 = g02 + r1 * dw + r2 * w0;
+  const realv c3 = r2 * dw;
+  // f' = q0 + q1 s + q2 s^2.
   const realv q0 = c1, q1 = 2.0f * c2, q2 = 3.0f * c3;
   const realv L = c->hi - c->lo;
   const intv quad = fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f);
   const realv disc = q1 * q1 - 4.0f * q2 * q0;
   // Numerically stable pair of roots; the linear root where f' is linear.
   const realv qq = -0.5f * (q1 + copysign(sqrt(fmax(disc, (realv)0.0f)), q1));
-  const realv r0 = select(-q0, qq, quad) / select(q1, q2, quad);
-  const realv r1 = select(r0, q0 / qq, quad & (qq != 0.0f));
+  const realv s0r = select(-q0, qq, quad) / select(q1, q2, quad);
+  const realv s1r = select(s0r, q0 / qq, quad & (qq != 0.0f));
   const intv real_roots = select(q1 != 0.0f, disc >= 0.0f, quad);
-  const realv s0 = select((realv)0.0f, r0, real_roots & (r0 > 0.0f) & (r0 < L));
-  const realv s1 = select((realv)0.0f, r1, real_roots & (r1 > 0.0f) & (r1 < L));
-  const realv cand[4] = {(realv)0.0f, L, s0, s1};
-  for (int i = 0; i < 4; ++i) {
+  const realv s0 = select((realv)0.0f, s0r, real_roots & (s0r > 0.0f) & (s0r < L));
+  const realv s1 = select((realv)0.0f, s1r, real_roots & (s1r > 0.0f) & (s1r < L));
+  // The ends first (f(0) = f0), then the roots; a tie keeps the first.
+  intv better = mask & (fmin(cmax, f0) > *best);
+  *best = select(*best, fmin(cmax, f0), better);
+  *tbest = select(*tbest, c->lo, better);
+  const realv cand[3] = {L, s0, s1};
+  for (int i = 0; i < 3; ++i) {
     const realv s = cand[i];
     const realv f = fmin(cmax, f0 + s * (c1 + s * (c2 + s * c3)));
-    const intv better = mask & (f > *best);
+    better = mask & (f > *best);
     *best = select(*best, f, better);
     *tbest = select(*tbest, c->lo + s, better);
   }
@@ -126,13 +157,13 @@ void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv
 void packet_refine_cell(const PacketVolume* v, const PacketCell* c, intv mask, float floor, float tolerance,
                         realv* best, realv* tbest CU_STATS_PARAM) {
   mask &= c->lo <= c->hi;
-  if (!ANY(mask)) return;
+  if (!REFINE_ANY(mask)) return;
   const CellCorners k = packet_corners_at(v->vox, v->bnx, v->bny, clamp(c->rx, (intv)0, TO_INT(v->hx)),
                                           clamp(c->ry, (intv)0, TO_INT(v->hy)), clamp(c->rz, (intv)0, TO_INT(v->hz)));
   const realv cmax = corner_max(&k);
   const intv gate = mask & (cmax > fmax(*best + tolerance, (realv)floor));
   CU_COUNT_TAKEN(gate);
-  if (ANY(gate)) packet_cell_max(c, &k, cmax, gate, best, tbest);
+  if (REFINE_ANY(gate)) packet_cell_max(c, &k, cmax, gate, best, tbest);
 }
 
 // Steps each lane in `mask` from its cell into the next along its ray:
@@ -144,6 +175,14 @@ void packet_next_cell(const PacketVolume* v, intv mask, realv ex, realv ey, real
   *rx += select((intv)0, select((intv)-1, (intv)1, v->dx > 0.0f), on_x);
   *ry += select((intv)0, select((intv)-1, (intv)1, v->dy > 0.0f), on_y);
   *rz += select((intv)0, select((intv)-1, (intv)1, v->dz > 0.0f), on_z);
+}
+
+// The index of the box of 2^shift cells per axis around each lane's cell
+// (a brick, or a coarse cell of bricks) in its grid of gnx x gny x ... boxes.
+intv packet_box_index(const PacketVolume* v, intv rx, intv ry, intv rz, int shift, int gnx, int gny) {
+  const intv bx = clamp(rx, (intv)0, TO_INT(v->hx)) >> shift, by = clamp(ry, (intv)0, TO_INT(v->hy)) >> shift,
+             bz = clamp(rz, (intv)0, TO_INT(v->hz)) >> shift;
+  return bx + gnx * (by + gny * bz);
 }
 
 // The box of 2^shift cells per axis around each lane's cell (a brick, or a
@@ -201,46 +240,50 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
 #endif
   const int nx = volp->dims.x, ny = volp->dims.y, nz = volp->dims.z;
 #if BRICK_SKIP
-  intv bcur = (intv)-1, ccur = (intv)-1;  // the brick and coarse cell each lane's max was looked up for
+  // The max of the brick and of the coarse cell each lane was last looked up
+  // in, and where the lane leaves them (-inf: look up at the next cell).
   realv bmaxv = (realv)INFINITY, cmaxv = (realv)INFINITY;
+  realv bleave = (realv)(-INFINITY), cleave = (realv)(-INFINITY);
 #endif
   for (int guard = 2 * (nx + ny + nz) + 16; guard > 0; --guard) {
-    alive &= (t < t1v) & (rx >= -1) & (ry >= -1) & (rz >= -1) & (TO_REAL(rx) <= v.hx) & (TO_REAL(ry) <= v.hy) &
-             (TO_REAL(rz) <= v.hz);
+    // A lane's regions stay in [-1, h]: it steps out of a border region only
+    // where it leaves the volume, at t1.
+    alive &= t < t1v;
 #if BRICK_SKIP
     alive &= best < done_at;
 #endif
-    if (!ANY(alive)) break;
+    if (!REFINE_ANY(alive)) break;
     intv work = alive;
 #if BRICK_SKIP
     {
-      const realv threshold = fmax(best + tolerance, (realv)skip_floor);
-      const intv bx = clamp(rx, (intv)0, TO_INT(v.hx)) >> CU_BRICK_SHIFT,
-                 by = clamp(ry, (intv)0, TO_INT(v.hy)) >> CU_BRICK_SHIFT,
-                 bz = clamp(rz, (intv)0, TO_INT(v.hz)) >> CU_BRICK_SHIFT;
-      intv coarse_skip = (intv)0;
-      if (v.has_coarse) {
-        const intv ci = (bx >> CU_COARSE_SHIFT) + v.cnx * ((by >> CU_COARSE_SHIFT) + v.cny * (bz >> CU_COARSE_SHIFT));
-        const intv changed = alive & (ci != ccur);
-        if (ANY(changed)) {
+      // A lane looks its brick's max up again once it reaches where it
+      // leaves the brick (a tie there repeats a look-up, nothing else), and
+      // its coarse cell's, inside which the brick lies, likewise.
+      const intv enter = alive & (t >= bleave);
+      if (REFINE_ANY(enter)) {
+        intv ax, next;
+        const intv renew = enter & (t >= cleave);
+        if (v.has_coarse && REFINE_ANY(renew)) {
+          const intv ci = packet_box_index(&v, rx, ry, rz, CU_BRICK_SHIFT + CU_COARSE_SHIFT, v.cnx, v.cny);
           __global const ushort2* crs = v.coarse;
           CU_COUNT(CU_STAT_LOOKUPS, 1);
-          cmaxv = select(cmaxv, GATHERF(REFINE_COARSE_MAX, ci), changed);
-          ccur = select(ccur, ci, changed);
+          cmaxv = select(cmaxv, GATHERF(REFINE_COARSE_MAX, ci), renew);
+          cleave = select(cleave, packet_box_leave(&v, &inv, rx, ry, rz, (intv)(CU_BRICK_SHIFT + CU_COARSE_SHIFT), &ax, &next),
+                          renew);
         }
-        coarse_skip = alive & (cmaxv <= threshold);
-      }
-      const intv bi = bx + v.bnx * (by + v.bny * bz);
-      const intv changed = alive & !coarse_skip & (bi != bcur);
-      if (ANY(changed)) {
+        const intv bi = packet_box_index(&v, rx, ry, rz, CU_BRICK_SHIFT, v.bnx, v.bny);
         __global const ushort2* brk = v.brk;
         CU_COUNT(CU_STAT_LOOKUPS, 1);
-        bmaxv = select(bmaxv, GATHERF(REFINE_BRICK_MAX, bi), changed);
-        bcur = select(bcur, bi, changed);
+        bmaxv = select(bmaxv, GATHERF(REFINE_BRICK_MAX, bi), enter);
+        bleave = select(bleave, packet_box_leave(&v, &inv, rx, ry, rz, (intv)CU_BRICK_SHIFT, &ax, &next), enter);
       }
-      const intv skip = coarse_skip | (alive & (bmaxv <= threshold));
-      if (ANY(skip)) {
+      // A brick, or its whole coarse cell, whose max cannot raise the max
+      // by more than the tolerance is crossed in one step.
+      const realv threshold = fmax(best + tolerance, (realv)skip_floor);
+      const intv skip = alive & (bmaxv <= threshold);
+      if (REFINE_ANY(skip)) {
         intv ax, next;
+        const intv coarse_skip = skip & (cmaxv <= threshold);
         const intv shift = select((intv)CU_BRICK_SHIFT, (intv)(CU_BRICK_SHIFT + CU_COARSE_SHIFT), coarse_skip);
         const realv tn = fmax(packet_box_leave(&v, &inv, rx, ry, rz, shift, &ax, &next), t);
         const intv px = axis_region(v.ox + v.dx * tn, v.hx), py = axis_region(v.oy + v.dy * tn, v.hy),
@@ -249,6 +292,7 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
         ry = select(ry, select(py, next, ax == 1), skip);
         rz = select(rz, select(pz, next, ax == 2), skip);
         t = select(t, tn, skip);
+        bleave = select(bleave, (realv)(-INFINITY), skip);  // a new brick
         alive &= !(skip & (ax < 0));
         work &= !skip;
 #if CU_STATS
@@ -258,7 +302,7 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
       }
     }
 #endif
-    if (!ANY(work)) continue;
+    if (!REFINE_ANY(work)) continue;
     realv ex, ey, ez;
     const PacketCell c = packet_cell(&v, &inv, rx, ry, rz, t, t1v, &ex, &ey, &ez);
 #if CU_STATS

@@ -219,7 +219,8 @@ realv packet_box_leave(const PacketVolume* v, const PacketInverse* inv, intv rx,
 // each cell whose corners exceed the running max by more than `tolerance`
 // (stored units; 0: exact), so the result is below the exact max by at most
 // that. A lane crosses a coarse cell or a brick whose max cannot do so in one
-// step (their maxima are looked up once per lane as it enters them), and
+// step (their maxima are looked up once per lane as it enters them; only in
+// volumes whose brick grid says it pays, CuVolume::walk_skips_bricks), and
 // stops once its max reaches done_at (BRICK_SKIP). Per lane: the max in
 // stored units and its t (NaN when none).
 void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __global const ushort2* bricks,
@@ -240,6 +241,7 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
 #endif
   const int nx = volp->dims.x, ny = volp->dims.y, nz = volp->dims.z;
 #if BRICK_SKIP
+  const bool skips = volp->walk_skips_bricks != 0;  // the host's choice for this volume
   // The max of the brick and of the coarse cell each lane was last looked up
   // in, and where the lane leaves them (-inf: look up at the next cell).
   realv bmaxv = (realv)INFINITY, cmaxv = (realv)INFINITY;
@@ -255,7 +257,7 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
     if (!REFINE_ANY(alive)) break;
     intv work = alive;
 #if BRICK_SKIP
-    {
+    if (skips) {
       // A lane looks its brick's max up again once it reaches where it
       // leaves the brick (a tie there repeats a look-up, nothing else), and
       // its coarse cell's, inside which the brick lies, likewise.

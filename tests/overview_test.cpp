@@ -307,6 +307,7 @@ TEST(Overview, NonFiniteVoxelsAreIgnored) {
 TEST(Overview, BrickSkippingChangesNothing) {
   ClContext& cl = test_context();
   const Volume vol = blob_volume({70, 60, 50}, oblique_affine({1.0, 1.0, 2.0}, 10.0, {0, 0, 0}), 99);
+  ASSERT_TRUE(walk_skips_bricks(vol.bricks));  // the cell walk's skipping is exercised too
   const glm::dvec2 win{vol.min_value() + 0.4 * (vol.max_value() - vol.min_value()), vol.max_value()};
   for (int packet : kPacketWidths)
   for (MipMode mip : {MipMode::Sampled, MipMode::Refined, MipMode::Exact}) {
@@ -333,6 +334,36 @@ TEST(Overview, BrickSkippingChangesNothing) {
     EXPECT_EQ(a.rgba, b.rgba);
     EXPECT_EQ(a.rgba, c.rgba);  // colour-only: floor skipping keeps every colour
   }
+}
+
+// The cell walk looks bricks up where the brick grid says it pays: bricks
+// certain to be skippable (a max at or below another brick's min), or a grid
+// large enough for rays to leave bricks behind their running max; not on a
+// small grid whose bricks all overlap in value.
+TEST(Overview, TheCellWalkSkipsBricksWhereTheGridSaysItPays) {
+  BrickGrid small;
+  small.dims = {3, 3, 2};
+  for (int i = 0; i < 18; ++i) {
+    small.min.push_back(uint16_t(10 + i));   // noise: every brick reaches low ...
+    small.max.push_back(uint16_t(500 + i));  // ... and high
+  }
+  EXPECT_FALSE(walk_skips_bricks(small));
+  BrickGrid with_air = small;
+  with_air.min[5] = 600;  // a brick entirely above the others' maxima
+  EXPECT_TRUE(walk_skips_bricks(with_air));
+  BrickGrid large;
+  large.dims = {4, 4, 4};
+  large.min.assign(64, 10);
+  large.max.assign(64, 500);
+  EXPECT_TRUE(walk_skips_bricks(large));
+  EXPECT_FALSE(walk_skips_bricks(BrickGrid{}));
+  // On the device: the choice travels with each volume.
+  const Volume ball = ball_volume(20, 2.0, 6.0, 7.5f);  // 2^3 bricks, all holding the ball and the space around it
+  const Volume blob = blob_volume({70, 60, 50}, oblique_affine({1.0, 1.0, 2.0}, 10.0, {0, 0, 0}), 99);
+  ASSERT_EQ(ball.bricks.max.size(), 8u);
+  DeviceVolumes dv(test_context(), {&ball, &blob});
+  EXPECT_EQ(dv.cu()[0].walk_skips_bricks, walk_skips_bricks(ball.bricks) ? 1 : 0);
+  EXPECT_EQ(dv.cu()[1].walk_skips_bricks, 1);
 }
 }  // namespace
 }  // namespace closeup

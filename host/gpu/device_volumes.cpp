@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <glm/gtc/matrix_transform.hpp>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -12,6 +13,14 @@
 #include "kernels/shared/sampling.h"
 
 namespace closeup {
+
+bool walk_skips_bricks(const BrickGrid& b) {
+  if (b.max.empty()) return false;
+  const double count = double(b.max.size());
+  if (std::cbrt(count) >= kWalkSkipBricksPerRay) return true;
+  const uint16_t top_min = *std::max_element(b.min.begin(), b.min.end());
+  return std::any_of(b.max.begin(), b.max.end(), [&](uint16_t m) { return m <= top_min; });
+}
 
 CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset, glm::dvec3 origin_mm) {
   CuVolume c{};
@@ -28,6 +37,7 @@ CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offse
   c.value_offset = float(v.value_offset);
   c.min_spacing_mm = float(v.min_spacing());
   c.coarse_offset = CU_NO_COARSE;  // DeviceVolumes sets it where it uploads the coarse level
+  c.walk_skips_bricks = walk_skips_bricks(v.bricks) ? 1 : 0;
   return c;
 }
 

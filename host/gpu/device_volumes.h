@@ -17,6 +17,19 @@ namespace closeup {
 CuVolume to_cu_volume(const Volume& v, cl_uint voxel_offset, cl_uint brick_offset,
                       glm::dvec3 origin_mm = glm::dvec3(0.0));
 
+// Whether the MIP cell walk should look up the bricks of a volume with brick
+// grid b (CuVolume::walk_skips_bricks). A look-up costs the whole packet
+// where any of its rays enters a brick, and pays only where a brick's max
+// lies below what the ray has met. The walk skips where the grid shows
+// bricks that are certain to be skippable (a max at or below another
+// brick's min: a ray that has crossed that brick skips them), or where rays
+// cross enough bricks (kWalkSkipBricksPerRay, the cube root of the count)
+// for their running max to leave bricks behind; not on a small grid of
+// bricks that all overlap in value (small noisy volumes: the max of each
+// brick's noise stays above what the smooth interpolant reaches).
+constexpr double kWalkSkipBricksPerRay = 4.0;
+bool walk_skips_bricks(const BrickGrid& b);
+
 class DeviceVolumes {
  public:
   // Uploads `volumes` (in this order: index i in kernels = volumes[i]).

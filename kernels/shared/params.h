@@ -22,7 +22,10 @@ typedef struct CuVolume {
   float value_offset;
   float min_spacing_mm;         // smallest voxel spacing (mm)
   cu_uint coarse_offset;        // first coarse cell (shared/bricks.h) in the brick pool; CU_NO_COARSE: none
-  float pad1, pad2;
+  float pad1;
+  // 1: the MIP cell walk (mip_refine.h) looks bricks up and crosses those that
+  // cannot raise the max; 0: it walks every cell (walk_skips_bricks, host).
+  int walk_skips_bricks;
 } CuVolume;
 
 // Each struct is followed by its fields in order (CU_PARAM_STRUCTS below:
@@ -38,7 +41,7 @@ typedef struct CuVolume {
   F(CuVolume, min_spacing_mm) \
   F(CuVolume, coarse_offset) \
   F(CuVolume, pad1) \
-  F(CuVolume, pad2)
+  F(CuVolume, walk_skips_bricks)
 
 // The refined MIP's tolerance (overview and closeups): a cell is solved only
 // where its corners exceed the running max by more than this fraction of

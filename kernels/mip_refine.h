@@ -102,6 +102,13 @@ PacketCell packet_cell(const PacketVolume* v, const PacketInverse* inv, intv rx,
   return c;
 }
 
+// Raises *best to f (and *tbest to t) in the lanes of mask where f is larger.
+void packet_raise(intv mask, realv f, realv t, realv* best, realv* tbest) {
+  const intv better = mask & (f > *best);
+  *best = select(*best, f, better);
+  *tbest = select(*tbest, t, better);
+}
+
 // The maximum of cell c's interpolant (corners k, their max cmax) along
 // each lane's ray over [c.lo, c.hi]: raises *best (and *tbest, the t of
 // the max) in the lanes of `mask` where it is larger. Along the ray the
@@ -125,9 +132,20 @@ void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv
   const realv c1 = g01 + r0 * dw + r1 * w0;
   const realv c2 = g02 + r1 * dw + r2 * w0;
   const realv c3 = r2 * dw;
-  // f' = q0 + q1 s + q2 s^2.
-  const realv q0 = c1, q1 = 2.0f * c2, q2 = 3.0f * c3;
+  // The ends first (f(0) = f0); a tie keeps the first.
   const realv L = c->hi - c->lo;
+  packet_raise(mask, fmin(cmax, f0), c->lo, best, tbest);
+  packet_raise(mask, fmin(cmax, f0 + L * (c1 + L * (c2 + L * c3))), c->hi, best, tbest);
+  // In Bernstein form on [0, L] the cubic lies below the largest of its four
+  // coefficients: f0, f0 + c1 L / 3, f0 + (2 c1 L + c2 L^2) / 3, f(L). Only
+  // where an inner one beats the running max (which now holds the ends) can
+  // a max inside the cell raise it.
+  const realv l1 = c1 * L, l2 = c2 * L * L;
+  const realv bern1 = f0 + l1 * (1.0f / 3.0f), bern2 = bern1 + (l1 + l2) * (1.0f / 3.0f);
+  const intv inner = mask & (fmax(bern1, bern2) > *best);
+  if (!REFINE_ANY(inner)) return;
+  // The roots of f' = q0 + q1 s + q2 s^2.
+  const realv q0 = c1, q1 = 2.0f * c2, q2 = 3.0f * c3;
   const intv quad = fabs(q2) > 1e-12f * (fabs(q1) + fabs(q0) + 1e-30f);
   const realv disc = q1 * q1 - 4.0f * q2 * q0;
   // Numerically stable pair of roots; the linear root where f' is linear.
@@ -137,18 +155,8 @@ void packet_cell_max(const PacketCell* c, const CellCorners* k, realv cmax, intv
   const intv real_roots = select(q1 != 0.0f, disc >= 0.0f, quad);
   const realv s0 = select((realv)0.0f, s0r, real_roots & (s0r > 0.0f) & (s0r < L));
   const realv s1 = select((realv)0.0f, s1r, real_roots & (s1r > 0.0f) & (s1r < L));
-  // The ends first (f(0) = f0), then the roots; a tie keeps the first.
-  intv better = mask & (fmin(cmax, f0) > *best);
-  *best = select(*best, fmin(cmax, f0), better);
-  *tbest = select(*tbest, c->lo, better);
-  const realv cand[3] = {L, s0, s1};
-  for (int i = 0; i < 3; ++i) {
-    const realv s = cand[i];
-    const realv f = fmin(cmax, f0 + s * (c1 + s * (c2 + s * c3)));
-    better = mask & (f > *best);
-    *best = select(*best, f, better);
-    *tbest = select(*tbest, c->lo + s, better);
-  }
+  packet_raise(inner, fmin(cmax, f0 + s0 * (c1 + s0 * (c2 + s0 * c3))), c->lo + s0, best, tbest);
+  packet_raise(inner, fmin(cmax, f0 + s1 * (c1 + s1 * (c2 + s1 * c3))), c->lo + s1, best, tbest);
 }
 
 // Loads cell c's corners and solves it where its corners could raise the

@@ -266,9 +266,12 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
     intv work = alive;
 #if BRICK_SKIP
     if (skips) {
-      // A lane looks its brick's max up again once it reaches where it
-      // leaves the brick (a tie there repeats a look-up, nothing else), and
-      // its coarse cell's, inside which the brick lies, likewise.
+      // A lane looks its coarse cell's max up again once it reaches where
+      // it leaves the cell, and its brick's where it leaves the brick and the
+      // coarse cell cannot be skipped (a tie at a face repeats a look-up,
+      // nothing else). A brick, or its whole coarse cell, whose max cannot
+      // raise the max by more than the tolerance is crossed in one step.
+      const realv threshold = fmax(best + tolerance, (realv)skip_floor);
       const intv enter = alive & (t >= bleave);
       if (REFINE_ANY(enter)) {
         intv ax, next;
@@ -281,19 +284,21 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
           cleave = select(cleave, packet_box_leave(&v, &inv, rx, ry, rz, (intv)(CU_BRICK_SHIFT + CU_COARSE_SHIFT), &ax, &next),
                           renew);
         }
-        const intv bi = packet_box_index(&v, rx, ry, rz, CU_BRICK_SHIFT, v.bnx, v.bny);
-        __global const ushort2* brk = v.brk;
-        CU_COUNT(CU_STAT_LOOKUPS, 1);
-        bmaxv = select(bmaxv, GATHERF(REFINE_BRICK_MAX, bi), enter);
-        bleave = select(bleave, packet_box_leave(&v, &inv, rx, ry, rz, (intv)CU_BRICK_SHIFT, &ax, &next), enter);
+        const intv look = enter & (cmaxv > threshold);
+        if (REFINE_ANY(look)) {
+          const intv bi = packet_box_index(&v, rx, ry, rz, CU_BRICK_SHIFT, v.bnx, v.bny);
+          __global const ushort2* brk = v.brk;
+          CU_COUNT(CU_STAT_LOOKUPS, 1);
+          bmaxv = select(bmaxv, GATHERF(REFINE_BRICK_MAX, bi), look);
+          bleave = select(bleave, packet_box_leave(&v, &inv, rx, ry, rz, (intv)CU_BRICK_SHIFT, &ax, &next), look);
+        }
       }
-      // A brick, or its whole coarse cell, whose max cannot raise the max
-      // by more than the tolerance is crossed in one step.
-      const realv threshold = fmax(best + tolerance, (realv)skip_floor);
-      const intv skip = alive & (bmaxv <= threshold);
+      // (A lane that skipped its coarse cell's look-up skips the cell: its
+      // brick's max is not read.)
+      const intv coarse_skip = alive & (cmaxv <= threshold);
+      const intv skip = coarse_skip | (alive & (bmaxv <= threshold));
       if (REFINE_ANY(skip)) {
         intv ax, next;
-        const intv coarse_skip = skip & (cmaxv <= threshold);
         const intv shift = select((intv)CU_BRICK_SHIFT, (intv)(CU_BRICK_SHIFT + CU_COARSE_SHIFT), coarse_skip);
         const realv tn = fmax(packet_box_leave(&v, &inv, rx, ry, rz, shift, &ax, &next), t);
         const intv px = axis_region(v.ox + v.dx * tn, v.hx), py = axis_region(v.oy + v.dy * tn, v.hy),

@@ -1,18 +1,20 @@
 // closeup-bench layout: quality figures and time of the force layout for the
-// demo scene and for synthetic body scenes of 16 and 32 closeups (these
-// also without the fan-order repair), the
-// coherence when one closeup is added, and the time of a full layout and of
-// one drag step against the number of closeups (16 to 256), with fitted
-// power laws.
+// demo scene and its hotspot session through the frame (labels and salient
+// pixels hidden included) and for synthetic body scenes of 16 and 32
+// closeups (these also without the fan-order repair), the coherence when one
+// closeup is added, and the time of a full layout and of one drag step
+// against the number of closeups (16 to 256), with fitted power laws.
 #include <algorithm>
 #include <cstdio>
 
 #include "bench/bench_common.h"
+#include "host/analysis/hotspots.h"
 #include "host/frame/decoration_style.h"
 #include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/text_overlay.h"
 #include "host/phantom/demo_scene.h"
+#include "host/scene/closeup_geometry.h"
 #include "layout/fan.h"
 #include "layout/labels.h"
 #include "layout/layout.h"
@@ -37,8 +39,10 @@ void print_row(const char* name, size_t n, const layout::Quality& q, double adde
 void print_labels(const char* name, const std::vector<glm::dvec2>& sizes, const std::vector<layout::Outline>& cs,
                   const std::vector<layout::PlacedLabel>& placed, int w, int h, const layout::LabelObstacles& obs) {
   const layout::LabelQuality q = layout::measure_labels(sizes, cs, placed, w, h, obs);
-  std::printf("%-14s labels: %ld px on the foreground, %d of %zu touch their closeup, distance mean %.1f max %.1f px\n",
-              name, q.foreground_px, q.touching, placed.size(), q.mean_distance_px, q.max_distance_px);
+  std::printf("%-14s labels: %ld px on the foreground, over %d closeups %d labels %d fans, %d of %zu touch their "
+              "closeup, distance mean %.1f max %.1f px\n",
+              name, q.foreground_px, q.over_closeups, q.over_labels, q.over_fans, q.touching, placed.size(),
+              q.mean_distance_px, q.max_distance_px);
 }
 
 // Labels of a laid-out body scene: a typical label text per closeup, placed
@@ -53,20 +57,61 @@ void body_labels(const char* name, const layout::Scene& sc, const layout::Result
   for (const layout::Item& it : r.items) {
     cs.push_back(layout::outline_of(it));
     obs.fans.push_back(layout::fan_for(cs.back(), it.anchor_px));
+    obs.anchors.push_back(it.anchor_px);
     sizes.push_back(glm::dvec2(text_box("CT+PT  2.0x  SUVmax 10.0", font)));
   }
   const auto placed = layout::place_labels(sizes, cs, size, size, decoration_style::kLabelSpacing, obs);
   print_labels(name, sizes, cs, placed, size, size, obs);
   // The same where a closeup shrinks to make room beside it for its label.
   std::vector<double> shrunk;
+  const std::vector<layout::Outline> laid = cs;
   const auto roomy =
       layout::place_labels_making_room(sizes, cs, size, size, decoration_style::kLabelSpacing, obs, &shrunk);
   const long n_shrunk = std::count_if(shrunk.begin(), shrunk.end(), [](double f) { return f < 1.0; });
-  std::printf("%-14s closeups making room for labels: %ld shrunk\n", name, n_shrunk);
+  long n_moved = 0;
+  for (size_t i = 0; i < cs.size(); ++i) {
+    n_moved += cs[i].center_px != laid[i].center_px ? 1 : 0;
+    obs.fans[i] = layout::fan_for(cs[i], obs.anchors[i]);
+  }
+  std::printf("%-14s closeups making room for labels: %ld shrunk, %ld moved\n", name, n_shrunk, n_moved);
   print_labels(name, sizes, cs, roomy, size, size, obs);
 }
-// The demo scene through the whole frame (its overview gives the hull):
-// its layout quality and its labels as the frame places them.
+// A scene through the whole frame (its overview gives the hull and the
+// saliency map): its layout quality and its labels as the frame places
+// them, closeups making room for them.
+void frame_layout(const char* name, const Scene& s, const SceneVolumes& vols, FrameRenderer& fr, CsvWriter& csv) {
+  const Frame f = fr.render(s, vols);
+  print_row(name, s.closeups.size(), f.quality, 0.0, csv);
+  std::printf("%-14s salient px hidden %ld\n", name, f.quality.salient_hidden_px);
+  const int W = s.image.width, H = s.image.height;
+  std::vector<std::string> texts;
+  std::vector<glm::dvec2> sizes;
+  std::vector<layout::Outline> cs;
+  for (const Closeup& c : f.closeups) {
+    texts.push_back(closeup_label(c, s, vols, closeup_magnification(c, f.camera)));
+    sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(W, H))));
+    cs.push_back(screen_domain(c));
+  }
+  const std::vector<TextRun> runs = label_runs(texts, f.closeups, W, H, fr.foreground(), f.camera);
+  std::vector<layout::PlacedLabel> placed;
+  layout::LabelObstacles obs;
+  obs.foreground = fr.foreground().data();
+  obs.threshold = kForegroundThreshold;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    layout::Outline box;
+    box.shape = layout::Shape::Rect;
+    box.center_px = runs[i].origin_px + 0.5 * sizes[i];
+    box.half_px = 0.5 * sizes[i];
+    const double gap = layout::gap_between(box, cs[i]).distance_px;
+    placed.push_back({runs[i].origin_px, gap <= decoration_style::kLabelSpacing.side_px + 1e-6
+                                             ? layout::LabelSide::Below : layout::LabelSide::Away});
+    obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
+  }
+  print_labels(name, sizes, cs, placed, W, H, obs);
+}
+
+// The demo scene and the hotspot session (`closeup hotspots --out`) of its
+// PET, at opt.size.
 void demo_layout(const Options& opt, CsvWriter& csv) {
   const Phantom ph = make_phantom(opt.scale);
   PhantomFrame pf(ph);
@@ -75,28 +120,10 @@ void demo_layout(const Options& opt, CsvWriter& csv) {
   s.image = {opt.size, opt.size};
   ClContext cl(ClOptions{opt.device, opt.packet});
   FrameRenderer fr(cl);
-  const Frame f = fr.render(s, pf.vols);
-  print_row("demo", s.closeups.size(), f.quality, 0.0, csv);
-  // Its labels as the frame places them (the magnification in the text
-  // does not change its size).
-  std::vector<std::string> texts;
-  std::vector<glm::dvec2> sizes;
-  std::vector<layout::Outline> cs;
-  for (const Closeup& c : f.closeups) {
-    texts.push_back(closeup_label(c, s, pf.vols, 2.0));
-    sizes.push_back(glm::dvec2(text_box(texts.back(), label_font_px(opt.size, opt.size))));
-    cs.push_back(screen_domain(c));
-  }
-  const std::vector<TextRun> runs = label_runs(texts, f.closeups, opt.size, opt.size, fr.foreground(), f.camera);
-  std::vector<layout::PlacedLabel> placed;
-  layout::LabelObstacles obs;
-  obs.foreground = fr.foreground().data();
-  obs.threshold = kForegroundThreshold;
-  for (size_t i = 0; i < runs.size(); ++i) {
-    placed.push_back({runs[i].origin_px, layout::LabelSide::Below});
-    obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
-  }
-  print_labels("demo", sizes, cs, placed, opt.size, opt.size, obs);
+  frame_layout("demo", s, pf.vols, fr, csv);
+  s.closeups = hotspot_closeups(find_hotspots(ph.pet), s, "PET");
+  FrameRenderer fr_hot(cl);
+  frame_layout("hotspots", s, pf.vols, fr_hot, csv);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@ add_library(closeup_layout STATIC
   boundary_order.cpp
   shadow.cpp
   labels.cpp
+  saliency.cpp
   quality.cpp
   layout_session.cpp
   scenes.cpp

@@ -65,7 +65,7 @@ bool box_overlaps_triangle(const Box& b, const glm::dvec2 t[3]) {
 class FreeSpace {
  public:
   FreeSpace(const std::vector<Outline>& closeups, int w, int h, double margin, const LabelObstacles& obs)
-      : closeups_(closeups), w_(w), h_(h), margin_(margin), fans_(obs.fans) {
+      : closeups_(closeups), w_(w), h_(h), margin_(margin), fans_(obs.fans), anchors_(obs.anchors) {
     if (!obs.foreground || w <= 0 || h <= 0) return;
     sat_.assign(std::size_t(w + 1) * (h + 1), 0);
     for (int y = 0; y < h; ++y) {
@@ -112,11 +112,57 @@ class FreeSpace {
   }
   void take(const Box& b) { labels_.push_back(b); }
 
+  // Foreground pixels whose centres lie inside outline o.
+  long foreground_in(const Outline& o) const {
+    if (sat_.empty()) return 0;
+    const glm::dvec2 he = half_extent(o), m = o.center_px;
+    int y0, y1;
+    pixel_span(m.y - he.y, m.y + he.y, h_, y0, y1);
+    long n = 0;
+    for (int y = y0; y < y1; ++y) {
+      double half = he.x;
+      if (o.shape == Shape::Circle) {
+        const double dy = y + 0.5 - m.y, r2 = o.radius_px * o.radius_px - dy * dy;
+        if (r2 <= 0.0) continue;
+        half = std::sqrt(r2);
+      }
+      n += foreground({{m.x - half, y + 0.5 - 1e-9}, {m.x + half, y + 0.5 + 1e-9}});
+    }
+    return n;
+  }
+  // Whether closeup i may stand at `at`: inside the image, `gap` px off the
+  // other closeups, off the labels placed so far, on no more foreground
+  // than `fg_limit`, its fan (from its anchor) covering no placed label and
+  // crossing no more fans than `cross_limit`.
+  bool closeup_fits(std::size_t i, const Outline& at, double gap, long fg_limit, int cross_limit) const {
+    if (gap_to_image(at, w_, h_).distance_px < 0.0) return false;
+    for (std::size_t j = 0; j < closeups_.size(); ++j)
+      if (j != i && gap_between(at, closeups_[j]).distance_px < gap) return false;
+    for (const Box& l : labels_)
+      if (gap_between(outline_of_box(l), at).distance_px < 0.0) return false;
+    if (foreground_in(at) > fg_limit) return false;
+    const Fan f = fan_for(at, anchors_[i]);
+    const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
+    for (const Box& l : labels_)
+      if (f.visible && box_overlaps_triangle(l, t)) return false;
+    return crossings(i, f) <= cross_limit;
+  }
+  int crossings(std::size_t i, const Fan& f) const {
+    int c = 0;
+    for (std::size_t k = 0; k < fans_.size(); ++k) c += k != i && fans_cross(f, fans_[k]) ? 1 : 0;
+    return c;
+  }
+  bool can_move() const { return anchors_.size() == closeups_.size() && fans_.size() == closeups_.size(); }
+  const Fan& fan(std::size_t i) const { return fans_[i]; }
+  void set_fan(std::size_t i, const Fan& f) { fans_[i] = f; }
+  glm::dvec2 anchor(std::size_t i) const { return anchors_[i]; }
+
  private:
   const std::vector<Outline>& closeups_;
   int w_, h_;
   double margin_;
-  const std::vector<Fan>& fans_;
+  std::vector<Fan> fans_;
+  std::vector<glm::dvec2> anchors_;
   std::vector<long> sat_;
   std::vector<Box> labels_;
 };
@@ -204,13 +250,47 @@ PlacedLabel least_covering(const FreeSpace& fs, const Outline& c, glm::dvec2 tb,
   return best;
 }
 
-// The label placement; `room` true: a closeup shrinks (kRoomFactors)
-// before its label leaves it, and closeups[i] keeps the size used.
+// The label placement; room[i] true: closeup i shrinks (kRoomFactors)
+// before its label leaves it, else moves (kMoveCandidates spots of a
+// golden-angle spiral out to kMoveReachSizes of its size, at kMoveFactors
+// of it, centres on whole pixels), and closeups[i] keeps the size and place used.
 constexpr double kRoomFactors[] = {0.85, 0.70, 0.55};
+constexpr double kMoveFactors[] = {1.0, 0.85, 0.70};
+constexpr int kMoveCandidates = 160;
+constexpr double kMoveReachSizes = 3.0;
+constexpr double kMoveGapPx = 1.0;  // a moved closeup keeps this far from the others
+constexpr double kGoldenAngle = 2.39996322972865332;
+
+// Closeup i moved where its label finds a free place touching it (the
+// nearest such spot, largest size first); false, unchanged, when none.
+bool move_for_label(FreeSpace& fs, std::vector<Outline>& closeups, std::size_t i, glm::dvec2 tb,
+                    const LabelSpacing& sp, PlacedLabel& out) {
+  if (!fs.can_move()) return false;
+  const Outline was = closeups[i];
+  const Fan was_fan = fs.fan(i);
+  const long fg_limit = fs.foreground_in(was);
+  const int cross_limit = fs.crossings(i, was_fan);
+  const glm::dvec2 he = half_extent(was);
+  const double step = kMoveReachSizes * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kMoveCandidates));
+  for (const double f : kMoveFactors)
+    for (int k = 1; k <= kMoveCandidates; ++k) {
+      Outline at = was;
+      scale(at, f);
+      const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
+      at.center_px = glm::round(was.center_px + rad * glm::dvec2(std::cos(ang), std::sin(ang)));
+      if (!fs.closeup_fits(i, at, kMoveGapPx, fg_limit, cross_limit)) continue;
+      closeups[i] = at;
+      fs.set_fan(i, fan_for(at, fs.anchor(i)));
+      if (touching_place(fs, at, tb, sp, true, out)) return true;
+      closeups[i] = was;
+      fs.set_fan(i, was_fan);
+    }
+  return false;
+}
 
 std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector<Outline>& closeups, int width_px,
-                               int height_px, const LabelSpacing& spacing, const LabelObstacles& obstacles, bool room,
-                               std::vector<double>* shrunk) {
+                               int height_px, const LabelSpacing& spacing, const LabelObstacles& obstacles,
+                               const std::vector<bool>& room, std::vector<double>* shrunk) {
   assert(sizes.size() == closeups.size());
   const double W = width_px, H = height_px, m = spacing.image_margin_px;
   FreeSpace fs(closeups, width_px, height_px, m, obstacles);
@@ -221,19 +301,25 @@ std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector
     PlacedLabel p;
     const double away = 0.25 * std::min(W, H);
     bool touching = touching_place(fs, closeups[i], tb, spacing, true, p);
-    for (std::size_t f = 0; room && !touching && f < std::size(kRoomFactors); ++f) {
+    const bool give_way = i < room.size() && room[i];
+    for (std::size_t f = 0; give_way && !touching && f < std::size(kRoomFactors); ++f) {
       const Outline full = closeups[i];
       scale(closeups[i], kRoomFactors[f]);
       touching = touching_place(fs, closeups[i], tb, spacing, true, p);
       if (touching && shrunk) (*shrunk)[i] = kRoomFactors[f];
       if (!touching) closeups[i] = full;
     }
-    if (!touching && !touching_place(fs, closeups[i], tb, spacing, false, p) &&
-        !away_place(fs, closeups[i], tb, away, true, p) &&
-        !away_place(fs, closeups[i], tb, away, false, p))
-      p = least_covering(fs, closeups[i], tb, width_px, height_px, m);
+    if (give_way && !touching) touching = move_for_label(fs, closeups, i, tb, spacing, p);
+    if (!touching && !away_place(fs, closeups[i], tb, away, true, p)) {
+      const PlacedLabel anywhere = least_covering(fs, closeups[i], tb, width_px, height_px, m);
+      if (fs.free({anywhere.origin_px, anywhere.origin_px + tb})) p = {anywhere.origin_px, LabelSide::Away};
+      else if (!touching_place(fs, closeups[i], tb, spacing, false, p) &&
+               !away_place(fs, closeups[i], tb, away, false, p))
+        p = anywhere;
+    }
     p.origin_px.x = std::clamp(p.origin_px.x, m, std::max(m, W - tb.x - m));
     p.origin_px.y = std::clamp(p.origin_px.y, m, std::max(m, H - tb.y - m));
+    p.free = fs.free({p.origin_px, p.origin_px + tb});
     fs.take({p.origin_px, p.origin_px + tb});
     out.push_back(p);
   }
@@ -246,14 +332,16 @@ std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, cons
                                       int width_px, int height_px, const LabelSpacing& spacing,
                                       const LabelObstacles& obstacles) {
   std::vector<Outline> cs = closeups;
-  return place(sizes, cs, width_px, height_px, spacing, obstacles, false, nullptr);
+  return place(sizes, cs, width_px, height_px, spacing, obstacles, {}, nullptr);
 }
 
 std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>& sizes,
                                                   std::vector<Outline>& closeups, int width_px, int height_px,
                                                   const LabelSpacing& spacing, const LabelObstacles& obstacles,
-                                                  std::vector<double>* shrunk) {
-  return place(sizes, closeups, width_px, height_px, spacing, obstacles, true, shrunk);
+                                                  std::vector<double>* shrunk, const std::vector<bool>& pinned) {
+  std::vector<bool> room(closeups.size(), true);
+  for (std::size_t i = 0; i < pinned.size() && i < room.size(); ++i) room[i] = !pinned[i];
+  return place(sizes, closeups, width_px, height_px, spacing, obstacles, room, shrunk);
 }
 
 LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
@@ -277,6 +365,13 @@ LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vec
     q.mean_distance_px += d;
     q.max_distance_px = std::max(q.max_distance_px, d);
     q.touching += int(placed[i].side) <= int(LabelSide::Left) ? 1 : 0;
+    const Box b{lo, hi};
+    for (const Outline& c : closeups) q.over_closeups += gap_between(box, c).distance_px < 0.0 ? 1 : 0;
+    for (std::size_t j = 0; j < i; ++j) q.over_labels += overlap(b, {placed[j].origin_px, placed[j].origin_px + sizes[j]}) ? 1 : 0;
+    for (const Fan& f : obstacles.fans) {
+      const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
+      q.over_fans += f.visible && box_overlaps_triangle(b, t) ? 1 : 0;
+    }
   }
   if (n > 0) q.mean_distance_px /= double(n);
   return q;

@@ -3,13 +3,12 @@
 // above, right or left of it, first centred on that side, then slid along
 // it; free means inside the image and covering neither the overview's
 // foreground, a closeup, an earlier label nor a fan. Where no such place
-// touches the closeup, the first touching place that covers only fans
-// (a label beside its closeup reads better than one far away); else the
-// nearest free place away from it (up to a quarter of the image), then the
-// nearest such place covering only fans; where there is none at all, the
-// place covering the fewest closeups and labels, then the least foreground
-// (text over text is unreadable). Plain geometry: the caller measures the
-// text, this only places boxes.
+// touches the closeup, the nearest free place away from it (up to a
+// quarter of the image, then anywhere); else the first touching place
+// that covers only fans, then the nearest place away covering only fans;
+// where there is none at all, the place covering the fewest closeups and
+// labels, then the least foreground (text over text is unreadable). Plain
+// geometry: the caller measures the text, this only places boxes.
 //
 // Units: px, x right, y down (docs/design.md); a label box is the axis-aligned
 // rectangle [origin, origin + size).
@@ -40,6 +39,9 @@ struct LabelObstacles {
   const std::uint8_t* foreground = nullptr;
   int threshold = 0;
   std::vector<Fan> fans;  // the fans as drawn (any number, in any order)
+  // Optional: closeup i's anchor, with fans[i] closeup i's fan (one each).
+  // place_labels_making_room may then move a closeup (its fan follows).
+  std::vector<glm::dvec2> anchors;
 };
 
 // The place a label took. Below..Left: touching its closeup on that side
@@ -50,6 +52,7 @@ enum class LabelSide { Below, Above, Right, Left, Away, Clamped };
 struct PlacedLabel {
   glm::dvec2 origin_px{0.0};  // top-left corner of the label box, px
   LabelSide side = LabelSide::Below;
+  bool free = true;           // inside the image, covering no foreground, closeup, earlier label nor fan
 };
 
 // Places label i (box size `sizes[i]`, px, >= 0) next to closeup i
@@ -64,13 +67,19 @@ std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, cons
 
 // As place_labels, but before a label goes away from its closeup (or over
 // a fan), the closeup gives way: it shrinks about its centre to 85%, 70%
-// or 55% of its size where that frees a place touching it. `closeups`
-// holds the sizes used on return; `shrunk`, when given, gets each
-// closeup's factor (1: unchanged).
+// or 55% of its size where that frees a place touching it; else, given
+// obstacles.anchors, it moves (up to three of its sizes, at 100/85/70% of
+// its size, centre on a whole pixel) to the nearest spot where its label
+// touches it, inside the image, off the other closeups and placed labels,
+// on no more foreground and crossing no more fans than before, its fan
+// covering no placed label. `closeups` holds the sizes and places used on
+// return; `shrunk`, when given, gets each closeup's size factor (1: unchanged).
+// A closeup with pinned[i] true (where given) neither shrinks nor moves.
 std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>& sizes,
                                                   std::vector<Outline>& closeups, int width_px, int height_px,
                                                   const LabelSpacing& spacing, const LabelObstacles& obstacles = {},
-                                                  std::vector<double>* shrunk = nullptr);
+                                                  std::vector<double>* shrunk = nullptr,
+                                                  const std::vector<bool>& pinned = {});
 
 // Figures of a label placement: how many label pixels (pixel centres in a
 // label box) lie on the foreground, and how far labels are from their
@@ -79,6 +88,9 @@ struct LabelQuality {
   long foreground_px = 0;
   double mean_distance_px = 0.0, max_distance_px = 0.0;
   int touching = 0;  // labels placed on a side of their closeup
+  // Overlaps (open: touching is none): label-closeup pairs (the closeups'
+  // exact outlines), label-label pairs and label-fan pairs (visible fans).
+  int over_closeups = 0, over_labels = 0, over_fans = 0;
 };
 LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
                             const std::vector<PlacedLabel>& placed, int width_px, int height_px,

@@ -22,6 +22,7 @@
 #include "layout/fan_order.h"
 #include "layout/layout_internal.h"
 #include "layout/neighbour_grid.h"
+#include "layout/saliency.h"
 
 namespace closeup::layout {
 
@@ -101,7 +102,11 @@ void validate(const Input& in) {
     }
     if ((it.has_position || it.pinned) && !finite2(it.center_px)) bad(f + "center_px", "not finite");
     if (!(it.squeeze > 0.0 && it.squeeze <= 1.0)) bad(f + "squeeze", "must be in (0, 1], got " + num(it.squeeze));
+    if (!(std::isfinite(it.shows_radius_px) && it.shows_radius_px >= 0.0))
+      bad(f + "shows_radius_px", "must be finite and >= 0, got " + num(it.shows_radius_px));
   }
+  if (!in.saliency.empty() && in.saliency.size() != std::size_t(in.width) * std::size_t(in.height))
+    bad("saliency", "needs width*height values, got " + std::to_string(in.saliency.size()));
 }
 
 // Area of the convex polygon clipped to the image (Sutherland-Hodgman).
@@ -901,6 +906,21 @@ void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bo
                              kUncrossTests);
 }
 
+// Step 7: closeups that hide bright structure of the overview which no
+// closeup shows move (or shrink) to hide less, crossing no more fans.
+void uncover(const Run& fr, const std::vector<Item>& items, const std::vector<bool>& at_rest,
+             std::vector<Outline>& o) {
+  std::vector<bool> movable(fr.n);
+  std::vector<glm::dvec2> anchors(fr.n);
+  for (std::size_t i = 0; i < fr.n; ++i) {
+    movable[i] = !items[i].pinned && !at_rest[i];
+    anchors[i] = items[i].anchor_px;
+  }
+  const SaliencyCost cost(fr.in.saliency, fr.w, fr.h, shown_discs(items));
+  detail::move_off_salient(o, anchors, movable, cost, fr.w, fr.h, std::max(fr.p.separation_margin_px, kUncrossGapPx),
+                           kUncrossReachRadii);
+}
+
 // The result's items from the final outlines.
 void write_result(const std::vector<Outline>& o, const std::vector<Outline>& unsqueezed, Result& res) {
   for (std::size_t i = 0; i < o.size(); ++i) {
@@ -970,6 +990,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   // Not during a hand move (the drag's own steps), nor without physics
   // (max_steps 0: the start and the separation alone).
   if (p.fan_order && !hand_move && p.max_steps > 0) uncross(fr, items, at_rest, o);
+  if (!in.saliency.empty() && !hand_move && p.max_steps > 0) uncover(fr, items, at_rest, o);
   write_result(o, unsqueezed, res);
   res.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
   return res;

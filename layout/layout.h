@@ -54,6 +54,7 @@
 // field, e.g. "layout: items[3].importance: must be in (0, 1], got 1.5".
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -84,6 +85,10 @@ struct Item {
   // last one ended. LayoutSession resets it to 1 when size or importance change.
   double squeeze = 1.0;
   int id = -1;                   // caller's tag, passed through unchanged
+  // What the closeup shows, in the overview: a disc of this radius about
+  // the anchor (its domain's projection, px; 0: none). Bright structure
+  // there is not hidden when another closeup covers it (layout/saliency.h).
+  double shows_radius_px = 0.0;
 };
 
 struct Params {
@@ -152,6 +157,10 @@ struct Input {
   std::vector<glm::dvec2> overview_hull;
   std::vector<Item> items;  // processed in this order (determinism)
   Params params;
+  // The overview's displayed intensity (width*height bytes, row-major, row 0
+  // at the top; empty: none): after the fans, closeups that hide bright
+  // structure move to hide less (layout/saliency.h).
+  std::vector<std::uint8_t> saliency;
 };
 
 struct Result {

@@ -6,11 +6,12 @@
 #include <stdexcept>
 
 #include "layout/fan.h"
+#include "layout/saliency.h"
 
 namespace closeup::layout {
 
 Quality measure(const std::vector<Item>& items, int width, int height, const std::uint8_t* alpha,
-                int alpha_threshold) {
+                int alpha_threshold, const std::vector<std::uint8_t>& saliency) {
   Quality q;
   const std::size_t n = items.size();
   std::vector<Outline> o(n);
@@ -53,11 +54,14 @@ Quality measure(const std::vector<Item>& items, int width, int height, const std
     }
     if (inside > 0) q.foreground_fraction = double(fg) / double(inside);
   }
+  const SaliencyCost cost(saliency, width, height, shown_discs(items));
+  for (std::size_t i = 0; i < n; ++i) q.salient_hidden_px += cost.hidden_pixels(o[i]);
   return q;
 }
 
-Quality measure(const Result& r, int width, int height, const std::uint8_t* alpha, int alpha_threshold) {
-  Quality q = measure(r.items, width, height, alpha, alpha_threshold);
+Quality measure(const Result& r, int width, int height, const std::uint8_t* alpha, int alpha_threshold,
+                const std::vector<std::uint8_t>& saliency) {
+  Quality q = measure(r.items, width, height, alpha, alpha_threshold, saliency);
   q.layout_ms = r.ms;
   return q;
 }

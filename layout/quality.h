@@ -21,14 +21,20 @@ struct Quality {
   double foreground_fraction = 0.0;
   int crossing_fans = 0;             // pairs of fans that cross as drawn (layout/fan.h fans_cross: leader edges)
   double layout_ms = 0.0;            // Result::ms: wall-clock time of the layout, ms
+  // Salient pixels (layout/saliency.h: displayed intensity above
+  // kSalientLevel, outside what the closeups show) that closeups hide; 0
+  // without an intensity map.
+  long salient_hidden_px = 0;
 };
 
 // Figures for a laid-out set of items in a width x height image. alpha:
 // optional overview alpha, row-major width*height bytes, row 0 at the top.
+// saliency: optional displayed intensity, width*height bytes (Input::saliency).
 Quality measure(const std::vector<Item>& items, int width, int height,
-                const std::uint8_t* alpha = nullptr, int alpha_threshold = 0);
+                const std::uint8_t* alpha = nullptr, int alpha_threshold = 0,
+                const std::vector<std::uint8_t>& saliency = {});
 Quality measure(const Result& r, int width, int height, const std::uint8_t* alpha = nullptr,
-                int alpha_threshold = 0);
+                int alpha_threshold = 0, const std::vector<std::uint8_t>& saliency = {});
 
 // Coherence: mean distance (px) that the closeups present in both layouts
 // moved between `before` and `after`, matched by id where both ids are >= 0,

@@ -18,6 +18,7 @@
 #include "layout/layout.h"
 #include "layout/layout_session.h"
 #include "layout/quality.h"
+#include "layout/saliency.h"
 #include "layout/scenes.h"
 #include "tests/test_device.h"
 #include "tests/test_scenes.h"
@@ -185,6 +186,73 @@ TEST(Layout, DeterministicBitForBit) {
   EXPECT_EQ(hash_positions(a), hash_positions(c));
   // And a different scene hashes differently (the hash sees the positions).
   EXPECT_NE(hash_positions(a), hash_positions(run_layout(body_scene(24, 43).input)));
+}
+
+// A disc of `value` (radius r px about c) in a w x h intensity map.
+void paint_disc(std::vector<std::uint8_t>& map, int w, glm::dvec2 c, double r, std::uint8_t value) {
+  const int h = int(map.size()) / w;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      if (glm::distance(glm::dvec2(x + 0.5, y + 0.5), c) < r) map[std::size_t(y) * w + x] = value;
+}
+
+// Pixels of `map` above kSalientLevel inside the closeup's outline, counted
+// here pixel by pixel (not through SaliencyCost).
+long salient_inside(const std::vector<std::uint8_t>& map, int w, const Outline& o) {
+  long n = 0;
+  const int h = int(map.size()) / w;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      n += map[std::size_t(y) * w + x] > kSalientLevel && signed_distance(o, {x + 0.5, y + 0.5}) < 0.0 ? 1 : 0;
+  return n;
+}
+
+// A closeup that would sit on a bright spot it does not show (the spot lies
+// beside its anchor, outside the disc it magnifies) moves off it; the
+// quality figure counts the hidden pixels.
+TEST(Saliency, ABrightSpotNoCloseupShowsStaysUncovered) {
+  Input in;
+  in.width = in.height = 512;
+  Item a;
+  a.anchor_px = {200.0, 256.0};
+  a.fixed_size = true;
+  a.radius_px = 50.0;
+  a.shows_radius_px = 10.0;
+  in.items = {a};
+  std::vector<std::uint8_t> map(512 * 512, 40);  // dim body everywhere
+  paint_disc(map, 512, {230.0, 256.0}, 8.0, 250);  // the spot: 30 px right of the anchor
+  const Result plain = run_layout(in);
+  ASSERT_GT(salient_inside(map, 512, outline_of(plain.items[0])), 0) << "without the map the closeup hides the spot";
+  in.saliency = map;
+  const Result r = run_layout(in);
+  expect_valid(512, 512, r, "saliency");
+  EXPECT_EQ(salient_inside(map, 512, outline_of(r.items[0])), 0);
+  EXPECT_EQ(measure(r, 512, 512, nullptr, 0, map).salient_hidden_px, 0);
+  EXPECT_GT(measure(plain, 512, 512, nullptr, 0, map).salient_hidden_px, 0);
+  // It stays near its anchor: within its size plus the spot's.
+  EXPECT_LT(glm::distance(r.items[0].center_px, a.anchor_px), 2.0 * 50.0 + 8.0 + 10.0);
+}
+
+// A bright spot that a closeup shows (inside the disc about its anchor)
+// costs nothing to cover: SaliencyCost zeroes it, the layout leaves it.
+TEST(Saliency, ASpotACloseupShowsCostsNothing) {
+  std::vector<std::uint8_t> map(100 * 100, 0);
+  paint_disc(map, 100, {50.0, 50.0}, 5.0, 255);
+  Outline o;
+  o.shape = Shape::Circle;
+  o.center_px = {50.0, 50.0};
+  o.radius_px = 20.0;
+  const SaliencyCost none(map, 100, 100, {});
+  EXPECT_EQ(none.hidden_pixels(o), salient_inside(map, 100, o));
+  EXPECT_NEAR(none.hidden(o), double(salient_inside(map, 100, o)) * (255 - kSalientLevel), 1e-9);
+  const SaliencyCost shown(map, 100, 100, {{{50.0, 50.0}, 6.0}});
+  EXPECT_EQ(shown.hidden_pixels(o), 0);
+  // A rectangle: the same count as its pixel centres say.
+  Outline r;
+  r.shape = Shape::Rect;
+  r.center_px = {47.3, 52.1};
+  r.half_px = {4.2, 7.9};
+  EXPECT_EQ(none.hidden_pixels(r), salient_inside(map, 100, r));
 }
 
 TEST(Layout, SettlesHalfwayBetweenImageBorderAndOverview) {

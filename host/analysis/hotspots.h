@@ -40,6 +40,7 @@
 #include <glm/glm.hpp>
 
 #include "host/analysis/quantitation.h"
+#include "host/scene/scene.h"
 
 namespace closeup {
 
@@ -115,5 +116,12 @@ std::string hotspots_table(const HotspotResult& r);
 // "H1 SUVmax 12.0 MTV 8.4 ml" (+ " (bladder)" when physiological); `prefix`
 // names the unit of the figures ("SUV", "SUL": "SULmax").
 std::string hotspot_annotation(const Hotspot& h, const std::string& prefix = "SUV");
+
+// The closeups `closeup hotspots --out` proposes: one 3D closeup per
+// candidate, ghosting of CT+PET (a PET MIP without a CT in the scene) about
+// its maximum, a little more than twice its region's size, importance from
+// SUVpeak (physiological uptake down-weighted), its figures in the
+// annotation, marked as a candidate for review. `pet`: the PET's volume name.
+std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene, const std::string& pet);
 
 }  // namespace closeup

@@ -20,37 +20,6 @@ namespace closeup {
 
 namespace {
 
-// One 3D closeup per candidate: ghosting of CT+PET (a PET MIP without a CT)
-// about the maximum, a little more than twice the region's size, importance
-// from SUVpeak (physiological uptake down-weighted), the figures in the
-// annotation.
-std::vector<Closeup> hotspot_closeups(const HotspotResult& r, const Scene& scene, const std::string& pet) {
-  std::string ct;
-  for (const VolumeStyle& v : scene.volumes)
-    if (v.modality == Modality::CT && ct.empty()) ct = v.name;
-  double top = 0;
-  for (const Hotspot& h : r.hotspots)
-    if (!h.physiological()) top = std::max(top, h.suvpeak);
-  std::vector<Closeup> out;
-  for (const Hotspot& h : r.hotspots) {
-    Closeup c;
-    c.kind = CloseupKind::Volume3D;
-    c.volumes = ct.empty() ? std::vector<std::string>{pet} : std::vector<std::string>{ct, pet};
-    c.style3d = ct.empty() ? Style3D::Mip : Style3D::Ghosting;
-    c.center_mm = h.max_mm;
-    const double extent = glm::length(h.hi_mm - h.lo_mm);
-    c.size_mm = std::clamp(2.5 * extent, 40.0, 120.0);
-    c.rotation = overview_rotation(scene.overview);
-    const double rel = top > 0 ? std::min(1.0, h.suvpeak / top) : 1.0;
-    c.importance = std::clamp(h.physiological() ? 0.15 : 0.3 + 0.7 * rel, 0.05, 1.0);
-    c.annotation = hotspot_annotation(h, r.units.prefix);
-    c.hotspot = HotspotReview::Candidate;  // the viewer steps through these (n / p) to accept or reject
-    c.figures = std::vector<std::string>{};  // the annotation carries them
-    out.push_back(c);
-  }
-  return out;
-}
-
 const std::vector<std::string> kValued = {"volume", "reference", "transform", "suv",  "pet",  "threshold", "liver",
                                           "merge-mm", "mtv-threshold", "csv", "out", "size", "device", "packet"};
 

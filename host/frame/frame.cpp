@@ -151,7 +151,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   overview_pass(scene, vols, opt, f);
   f.stats.overview = cost_since(mark);
   const auto t_layout = Clock::now();
-  layout_pass(scene, opt, f);
+  layout_pass(scene, vols, opt, f);
   f.timings.layout_ms = ms_since(t_layout);
   mark = device_now();
   closeups_pass(scene, vols, opt, f);
@@ -314,8 +314,11 @@ void FrameRenderer::update_foreground(glm::dvec2 window) {
   std::vector<uint8_t> fg(overview_image_.value.size(), 0);
   const double lo = window.x + 0.02 * (window.y - window.x);
   for (size_t i = 0; i < fg.size(); ++i) fg[i] = overview_image_.value[i] > lo ? 255 : 0;
-  if (fg != foreground_) {
+  // The layout's cost map: what the overview shows brightest in its window.
+  std::vector<uint8_t> sal = overview_saliency(overview_image_.value, window);
+  if (fg != foreground_ || sal != saliency_) {
     foreground_ = std::move(fg);
+    saliency_ = std::move(sal);
     ++foreground_generation_;
   }
 }
@@ -375,9 +378,10 @@ glm::vec4 FrameRenderer::closeup_at(int x, int y) {
 }
 
 // Inputs: the closeups' anchors, importances, pins and screen domains, the
-// layout constants, the foreground. Output: the laid-out closeups.
-void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f) {
-  const LayoutPassInput in{&scene, &f.camera, &foreground_, opt.run_layout};
+// layout constants, the foreground, the labels' text. Output: the laid-out
+// closeups, shrunk where their labels need room.
+void FrameRenderer::layout_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
+  const LayoutPassInput in{&scene, &f.camera, &foreground_, opt.run_layout, &saliency_};
   const std::string key = layout_key(in, foreground_generation_);
   // A preview keeps the screen domains of the last layout (its key stays
   // old, so the next full frame lays out again).
@@ -388,6 +392,13 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
     ++runs_.layout;
   }
   f.closeups = with_screen_domains(scene.closeups, laid_out_);
+  // Room for the labels beside their closeups (a layout of its own only).
+  if (opt.run_layout)
+    f.closeups = with_screen_domains(scene.closeups, label_room_.update(laid_out_, scene, f.camera, foreground_,
+                                                                         foreground_generation_,
+                                                                         [&]() -> const std::vector<std::string>& {
+                                                                           return labels_of(scene, vols, f);
+                                                                         }));
   f.quality = laid_out_.quality;
 }
 

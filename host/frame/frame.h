@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "host/frame/frame_stats.h"
+#include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
 #include "host/frame/text_overlay.h"
@@ -166,7 +167,7 @@ class FrameRenderer {
   void overview_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   // The foreground from the kept full-size overview values and `window`.
   void update_foreground(glm::dvec2 window);
-  void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
+  void layout_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   std::vector<CuCloseup> device_closeups(const Scene& scene, const SceneVolumes& vols, const Frame& f,
                                          std::vector<ShownVolume>& shown) const;
@@ -213,8 +214,10 @@ class FrameRenderer {
   glm::dvec2 overview_window_{0, 1};     // the window and LUT the composite colours the overview with
   Lut overview_lut_ = Lut::Gray;
   std::vector<uint8_t> foreground_;      // overview foreground mask (layout hull, quality)
+  std::vector<uint8_t> saliency_;        // overview values in their window (layout cost map)
   int foreground_generation_ = 0;        // changes whenever foreground_ does
   LaidOut laid_out_;                     // the closeups' screen domains
+  LabelRoom label_room_;                 // ... with room for their labels
   std::vector<std::string> closeup_keys_;  // per closeup: its content key (content_keys) last frame
   std::vector<CuCloseup> cast_closeups_;   // per closeup: its entry last frame (where it was)
   std::vector<bool> placed_;               // per closeup: last frame showed its atlas image

@@ -7,6 +7,7 @@
 
 #include "host/analysis/quantitation.h"
 #include "host/frame/decoration_style.h"
+#include "host/frame/dirty_key.h"
 #include "host/frame/layout_pass.h"
 #include "host/scene/closeup_geometry.h"
 #include "host/scene/twins.h"
@@ -82,24 +83,118 @@ int label_font_px(int width, int height) {
   return std::max(decoration_style::kLabelMinFontPx, std::min(width, height) / decoration_style::kLabelFontDivisor);
 }
 
+namespace {
+
+// What layout::place_labels reads for the frame's labels: the text boxes,
+// the closeups' outlines and the obstacles (foreground, fans as drawn).
+struct LabelInputs {
+  std::vector<glm::dvec2> sizes;
+  std::vector<layout::Outline> domains;
+  std::vector<glm::dvec2> anchors;
+  layout::LabelObstacles obstacles;
+};
+
+LabelInputs label_inputs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out, int width,
+                         int height, const std::vector<uint8_t>& foreground, const OverviewCamera& camera) {
+  const int font = label_font_px(width, height);
+  LabelInputs in;
+  if (foreground.size() == size_t(width) * size_t(height)) {
+    in.obstacles.foreground = foreground.data();
+    in.obstacles.threshold = kForegroundThreshold;
+  }
+  for (size_t i = 0; i < labels.size(); ++i) {
+    in.sizes.push_back(glm::dvec2(text_box(labels[i], font)));
+    in.domains.push_back(screen_domain(laid_out[i]));
+    in.anchors.push_back(camera.project(laid_out[i].center_mm));
+  }
+  return in;
+}
+
+void set_fans(LabelInputs& in) {
+  in.obstacles.fans.clear();
+  for (size_t i = 0; i < in.domains.size(); ++i) in.obstacles.fans.push_back(layout::fan_for(in.domains[i], in.anchors[i]));
+}
+
+std::vector<layout::PlacedLabel> place(const LabelInputs& in, int width, int height) {
+  return layout::place_labels(in.sizes, in.domains, width, height, decoration_style::kLabelSpacing, in.obstacles);
+}
+
+bool all_touching_and_free(const std::vector<layout::PlacedLabel>& placed) {
+  return std::all_of(placed.begin(), placed.end(), [](const layout::PlacedLabel& p) {
+    return p.free && int(p.side) <= int(layout::LabelSide::Left);
+  });
+}
+
+// Rounds of making room: a shrink changes the fans and frees places that
+// earlier labels may then take, so the plain placement (label_runs) is
+// checked again after each.
+constexpr int kRoomRounds = 3;
+
+}  // namespace
+
+LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene_closeups,
+                             const std::vector<std::string>& labels, int width, int height,
+                             const std::vector<uint8_t>& foreground, const OverviewCamera& camera) {
+  const std::vector<Closeup> closeups = with_screen_domains(scene_closeups, laid_out);
+  if (labels.size() != closeups.size() || closeups.empty()) return laid_out;
+  LabelInputs in = label_inputs(labels, closeups, width, height, foreground, camera);
+  std::vector<bool> pinned;
+  for (const Closeup& c : closeups) pinned.push_back(c.pinned);
+  for (int round = 0; round < kRoomRounds; ++round) {
+    set_fans(in);
+    if (all_touching_and_free(place(in, width, height))) break;
+    const std::vector<layout::Outline> before = in.domains;
+    in.obstacles.anchors = in.anchors;
+    layout::place_labels_making_room(in.sizes, in.domains, width, height, decoration_style::kLabelSpacing,
+                                     in.obstacles, nullptr, pinned);
+    bool any = false;
+    for (size_t i = 0; i < in.domains.size(); ++i) {
+      const layout::Outline& o = in.domains[i];
+      if (o.center_px == before[i].center_px && o.radius_px == before[i].radius_px && o.half_px == before[i].half_px)
+        continue;
+      any = true;
+      ScreenDomain& d = laid_out.screen_domains[i];
+      d.center_px = o.center_px;
+      if (d.radius_px) d.radius_px = o.radius_px;
+      if (d.size_px) d.size_px = 2.0 * o.half_px;
+    }
+    if (!any) break;
+  }
+  return laid_out;
+}
+
+const LaidOut& LabelRoom::update(const LaidOut& laid_out, const Scene& scene, const OverviewCamera& camera,
+                                 const std::vector<uint8_t>& foreground, int foreground_generation,
+                                 const std::function<const std::vector<std::string>&()>& labels) {
+  DirtyKey k;
+  k.add(scene.image.width).add(scene.image.height).add(foreground_generation).add(laid_out.screen_domains.size());
+  for (const ScreenDomain& d : laid_out.screen_domains) {
+    k.add(d.center_px.has_value()).add(d.center_px.value_or(glm::dvec2(0.0)));
+    k.add(d.radius_px.value_or(-1.0)).add(d.size_px.value_or(glm::dvec2(-1.0)));
+  }
+  for (const Closeup& c : scene.closeups) {
+    k.add(camera.project(c.center_mm)).add(c.kind).add(c.pinned).add(c.center_mm).add(c.size_mm).add(c.rotation);
+    k.add(c.alignment).add(c.normal).add(c.thickness_mm).add(c.annotation).add(c.lesion).add(c.volumes.size());
+    for (const std::string& v : c.volumes) k.add(v);
+    k.add(c.figures.has_value());
+    if (c.figures)
+      for (const std::string& fig : *c.figures) k.add(fig);
+  }
+  std::string key = k.str();
+  if (key == key_) return roomy_;
+  roomy_ = with_room_for_labels(laid_out, scene.closeups, labels(), scene.image.width, scene.image.height, foreground,
+                                camera);
+  key_ = std::move(key);
+  return roomy_;
+}
+
 std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out,
                                 int width, int height, const std::vector<uint8_t>& foreground,
                                 const OverviewCamera& camera) {
+  LabelInputs in = label_inputs(labels, laid_out, width, height, foreground, camera);
+  set_fans(in);
+  const std::vector<layout::PlacedLabel> placed = place(in, width, height);
   const int font = label_font_px(width, height);
-  std::vector<glm::dvec2> sizes;
-  std::vector<layout::Outline> domains;
-  layout::LabelObstacles obstacles;
-  if (foreground.size() == size_t(width) * size_t(height)) {
-    obstacles.foreground = foreground.data();
-    obstacles.threshold = kForegroundThreshold;
-  }
-  for (size_t i = 0; i < labels.size(); ++i) {
-    sizes.push_back(glm::dvec2(text_box(labels[i], font)));
-    domains.push_back(screen_domain(laid_out[i]));
-  }
-  for (const Closeup& c : laid_out) obstacles.fans.push_back(layout::fan_for(screen_domain(c), camera.project(c.center_mm)));
-  const std::vector<layout::PlacedLabel> placed =
-      layout::place_labels(sizes, domains, width, height, decoration_style::kLabelSpacing, obstacles);
   std::vector<TextRun> runs;
   for (size_t i = 0; i < labels.size(); ++i) runs.push_back({labels[i], placed[i].origin_px, font});
   return runs;

@@ -2,9 +2,11 @@
 // (layout/labels.h places the boxes), rasterised by text_overlay.h.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
 #include "host/frame/text_overlay.h"
 #include "host/scene/camera.h"
@@ -22,6 +24,33 @@ std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolum
 
 // The labels' font size in a width x height image, px.
 int label_font_px(int width, int height);
+
+// The laid-out screen domains with room for the labels (`labels[i]` the text
+// of scene closeup i): where label_runs would find no free place touching
+// a closeup, that closeup shrinks about its centre (to 85%, 70% or 55%)
+// or moves nearby before its label leaves it (layout::place_labels_making_room,
+// up to three rounds). Runs between the layout and the closeups, so that the
+// closeups are drawn at the sizes their labels left them.
+// Pinned closeups keep their size and place.
+LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene_closeups,
+                             const std::vector<std::string>& labels, int width, int height,
+                             const std::vector<uint8_t>& foreground, const OverviewCamera& camera);
+
+// The frame's room step with its dirty key: with_room_for_labels again only
+// when the laid-out screen domains, the anchors, the foreground or what the
+// labels read from the scene (volumes, domain, figures, annotation, lesion)
+// changed; `labels` is asked for the texts only then (for the closeups
+// before the room is made: their magnification).
+class LabelRoom {
+ public:
+  const LaidOut& update(const LaidOut& laid_out, const Scene& scene, const OverviewCamera& camera,
+                        const std::vector<uint8_t>& foreground, int foreground_generation,
+                        const std::function<const std::vector<std::string>&()>& labels);
+
+ private:
+  std::string key_;
+  LaidOut roomy_;
+};
 
 // Label i next to closeup i, placed by the rule of layout/labels.h: off the
 // overview's foreground (`foreground`, width*height, may be empty), the

@@ -1,6 +1,7 @@
 #include "host/frame/layout_pass.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "host/core/error.h"
@@ -30,6 +31,7 @@ layout::Input layout_input(const LayoutPassInput& in, const std::vector<Closeup>
   li.height = H;
   li.overview_hull = layout::convex_hull_of_mask(in.foreground->data(), W, H, kForegroundThreshold);
   li.params = layout_params(scene);
+  if (in.saliency && in.saliency->size() == size_t(W) * size_t(H)) li.saliency = *in.saliency;
   for (size_t i = 0; i < closeups.size(); ++i) li.items.push_back(layout_item(closeups[i], *in.camera, int(i), false));
   return li;
 }
@@ -61,6 +63,7 @@ layout::Item layout_item(const Closeup& c, const OverviewCamera& camera, int id,
   it.pinned = c.pinned && (as_shown || c.center_px.has_value());
   it.has_position = as_shown || c.center_px.has_value();
   it.center_px = c.center_px.value_or(it.anchor_px);
+  it.shows_radius_px = 0.5 * c.size_mm / camera.pixel_mm;
   if (as_shown) {
     it.fixed_size = true;
     it.radius_px = c.radius_px.value_or(1.0);
@@ -119,7 +122,8 @@ LaidOut lay_out(const LayoutPassInput& in) {
         else c.size_px = it.size_px;
         c.squeeze = it.squeeze;
       }
-      out.quality = layout::measure(r, W, H, in.foreground->data(), kForegroundThreshold);
+      out.quality = layout::measure(r, W, H, in.foreground->data(), kForegroundThreshold,
+                                    in.saliency ? *in.saliency : std::vector<uint8_t>{});
     } catch (const std::invalid_argument& e) {
       throw Error(name_closeups(e.what()));
     }
@@ -135,6 +139,16 @@ LaidOut lay_out(const LayoutPassInput& in) {
     out.screen_domains.push_back({center, c.radius_px, c.size_px, c.squeeze});
   }
   return out;
+}
+
+std::vector<uint8_t> overview_saliency(const std::vector<float>& values, glm::dvec2 window) {
+  std::vector<uint8_t> s(values.size(), 0);
+  const double lo = window.x, span = std::max(1e-30, window.y - window.x);
+  for (size_t i = 0; i < values.size(); ++i) {
+    const double t = (double(values[i]) - lo) / span;  // NaN (a ray that missed): 0
+    if (t > 0.0) s[i] = uint8_t(std::lround(255.0 * std::min(t, 1.0)));
+  }
+  return s;
 }
 
 std::vector<Closeup> with_screen_domains(std::vector<Closeup> closeups, const LaidOut& laid_out) {

@@ -27,7 +27,16 @@ struct LayoutPassInput {
   const OverviewCamera* camera = nullptr; // projects the anchors
   const std::vector<uint8_t>* foreground = nullptr;  // W x H overview foreground mask (0 / 255)
   bool run_layout = true;                 // false: closeups without a screen domain sit at their anchors
+  // W x H overview values in their window, 0..255 (overview_saliency);
+  // null or empty: closeups avoid the silhouette only.
+  const std::vector<uint8_t>* saliency = nullptr;
 };
+
+// The overview's saliency map for the layout (layout/saliency.h): each
+// pixel's MIP value placed in the display window [window.x, window.y],
+// 0..255, so that the structures the overview shows brightest in its
+// window cost the most to hide.
+std::vector<uint8_t> overview_saliency(const std::vector<float>& values, glm::dvec2 window);
 
 // A closeup's screen domain as the scene stores it (docs/design.md: 3D circle
 // centre + radius, 2D rectangle centre + size, px).

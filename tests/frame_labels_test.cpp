@@ -1,0 +1,179 @@
+// The frame's labels as the frame places them (layout pass, room for the
+// labels, label_runs): every label box off the overview's foreground, off
+// every closeup, every other label and every fan, on the demo scene, a
+// hotspot session and 20 random scenes. The overlap checks here are the
+// test's own geometry (box against circle, box, triangle), not layout/'s.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "host/analysis/hotspots.h"
+#include "host/frame/frame.h"
+#include "host/frame/labels.h"
+#include "host/frame/layout_pass.h"
+#include "host/frame/text_overlay.h"
+#include "host/scene/closeup_geometry.h"
+#include "layout/fan.h"
+#include "tests/test_device.h"
+#include "tests/test_scenes.h"
+
+namespace closeup {
+namespace {
+
+struct Box {
+  glm::dvec2 lo, hi;
+};
+
+bool boxes_overlap(const Box& a, const Box& b) {
+  return a.lo.x < b.hi.x && a.hi.x > b.lo.x && a.lo.y < b.hi.y && a.hi.y > b.lo.y;
+}
+
+// Open overlap of a box and a closeup's screen domain (circle or box),
+// 1e-6 px tolerance for labels that touch.
+bool box_over_closeup(const Box& b, const Closeup& c) {
+  const glm::dvec2 m = *c.center_px;
+  if (c.kind == CloseupKind::Volume3D) {
+    const glm::dvec2 q = glm::clamp(m, b.lo, b.hi);
+    return glm::distance(q, m) < *c.radius_px - 1e-6;
+  }
+  const glm::dvec2 h = 0.5 * *c.size_px - 1e-6;
+  return boxes_overlap(b, {m - h, m + h});
+}
+
+// Open overlap of a box and a triangle: does any point of one lie strictly
+// inside the other, or do edges properly cross (sampled along the edges at
+// 0.25 px, enough for px-sized decisions).
+bool box_over_triangle(const Box& b, const glm::dvec2 t[3]) {
+  auto in_tri = [&](glm::dvec2 p) {
+    double s[3];
+    for (int k = 0; k < 3; ++k) {
+      const glm::dvec2 e = t[(k + 1) % 3] - t[k], d = p - t[k];
+      s[k] = e.x * d.y - e.y * d.x;
+    }
+    return (s[0] > 1e-9 && s[1] > 1e-9 && s[2] > 1e-9) || (s[0] < -1e-9 && s[1] < -1e-9 && s[2] < -1e-9);
+  };
+  auto in_box = [&](glm::dvec2 p) { return p.x > b.lo.x && p.x < b.hi.x && p.y > b.lo.y && p.y < b.hi.y; };
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec2 a = t[k], e = t[(k + 1) % 3] - a;
+    const int n = std::max(1, int(std::ceil(glm::length(e) / 0.25)));
+    for (int s = 0; s <= n; ++s)
+      if (in_box(a + e * (double(s) / n))) return true;
+  }
+  const glm::dvec2 corners[4] = {b.lo, {b.hi.x, b.lo.y}, b.hi, {b.lo.x, b.hi.y}};
+  for (const glm::dvec2& p : corners)
+    if (in_tri(p)) return true;
+  return false;
+}
+
+// Counts of what the frame's labels cover in one laid-out frame.
+struct Covered {
+  long foreground_px = 0;
+  int closeups = 0, labels = 0, fans = 0;
+};
+
+Covered frame_labels(const Scene& scene, const SceneVolumes& vols, const std::vector<Closeup>& laid_out,
+                     const OverviewCamera& camera, const std::vector<uint8_t>& fg) {
+  const int W = scene.image.width, H = scene.image.height;
+  std::vector<std::string> texts;
+  for (const Closeup& c : laid_out) texts.push_back(closeup_label(c, scene, vols, closeup_magnification(c, camera)));
+  const std::vector<TextRun> runs = label_runs(texts, laid_out, W, H, fg, camera);
+  Covered cov;
+  std::vector<Box> boxes;
+  for (const TextRun& r : runs) boxes.push_back({r.origin_px, r.origin_px + glm::dvec2(text_box(r.text, r.font_px))});
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const Box& b = boxes[i];
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        if (x + 0.5 >= b.lo.x && x + 0.5 < b.hi.x && y + 0.5 >= b.lo.y && y + 0.5 < b.hi.y &&
+            fg[size_t(y) * W + x] > kForegroundThreshold)
+          ++cov.foreground_px;
+    for (const Closeup& c : laid_out) cov.closeups += box_over_closeup(b, c) ? 1 : 0;
+    for (size_t j = 0; j < i; ++j) cov.labels += boxes_overlap(b, boxes[j]) ? 1 : 0;
+    for (const Closeup& c : laid_out) {
+      const layout::Fan f = layout::fan_for(screen_domain(c), camera.project(c.center_mm));
+      const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
+      cov.fans += f.visible && box_over_triangle(b, t) ? 1 : 0;
+    }
+  }
+  return cov;
+}
+
+void expect_clear(const Covered& c, const std::string& what) {
+  EXPECT_EQ(c.foreground_px, 0) << what;
+  EXPECT_EQ(c.closeups, 0) << what << ": label over a closeup";
+  EXPECT_EQ(c.labels, 0) << what << ": label over a label";
+  EXPECT_EQ(c.fans, 0) << what << ": label over a fan";
+}
+
+TEST(FrameLabels, DemoSceneLabelsCoverNothing) {
+  ClContext& cl = test_context();
+  PhantomScene ps(1024, 1024);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  expect_clear(frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground()), "demo");
+}
+
+TEST(FrameLabels, HotspotSessionLabelsCoverNothing) {
+  ClContext& cl = test_context();
+  PhantomScene ps(1024, 1024);
+  // The session `closeup hotspots --out` writes (hotspot_closeups).
+  ps.scene.closeups = hotspot_closeups(find_hotspots(ps.ph.pet), ps.scene, "PET");
+  ASSERT_GE(ps.scene.closeups.size(), 3u);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  expect_clear(frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground()), "hotspot session");
+}
+
+// Random closeups anchored in the phantom's body (PET voxels above a tenth
+// of its maximum), 4 to 12 of them, random importance and annotations, laid
+// out by the frame's layout pass and given room for their labels as the
+// frame does, against the demo overview's foreground.
+TEST(FrameLabels, TwentyRandomScenesLabelsCoverNothing) {
+  ClContext& cl = test_context();
+  PhantomScene ps(1024, 1024);
+  FrameRenderer fr(cl);
+  const Frame demo = fr.render(ps.scene, ps.vols);
+  const std::vector<uint8_t> fg = fr.foreground();
+  const Volume& pet = ps.ph.pet;
+  const double top = pet.max_value();
+  const glm::dmat4 to_world = pet.voxel_to_world();
+  std::vector<glm::dvec3> body;
+  for (int z = 0; z < pet.dims.z; ++z)
+    for (int y = 0; y < pet.dims.y; ++y)
+      for (int x = 0; x < pet.dims.x; ++x)
+        if (pet.value(x, y, z) > 0.1 * top) body.push_back(glm::dvec3(to_world * glm::dvec4(x, y, z, 1.0)));
+  ASSERT_FALSE(body.empty());
+  const std::vector<std::string> notes = {"", "lesion", "node, left axilla", "suspicious focus, follow up in 3 months"};
+  std::mt19937 rng(20261220);
+  for (int scene_no = 0; scene_no < 20; ++scene_no) {
+    Scene s = ps.scene;
+    s.closeups.clear();
+    const int n = 4 + int(rng() % 9);
+    for (int i = 0; i < n; ++i) {
+      Closeup c = ps.scene.closeups[size_t(i) % ps.scene.closeups.size()];
+      c.center_px.reset();
+      c.radius_px.reset();
+      c.size_px.reset();
+      c.center_mm = body[rng() % body.size()];
+      c.importance = 0.2 + 0.8 * double(rng() % 1000) / 1000.0;
+      c.annotation = notes[rng() % notes.size()];
+      s.closeups.push_back(c);
+    }
+    const LayoutPassInput in{&s, &demo.camera, &fg, true};
+    LaidOut laid = lay_out(in);
+    std::vector<std::string> texts;
+    const std::vector<Closeup> shown = with_screen_domains(s.closeups, laid);
+    for (const Closeup& c : shown) texts.push_back(closeup_label(c, s, ps.vols, closeup_magnification(c, demo.camera)));
+    laid = with_room_for_labels(laid, s.closeups, texts, 1024, 1024, fg, demo.camera);
+    expect_clear(frame_labels(s, ps.vols, with_screen_domains(s.closeups, laid), demo.camera, fg),
+                 "random scene " + std::to_string(scene_no) + " (" + std::to_string(n) + " closeups)");
+  }
+}
+
+}  // namespace
+}  // namespace closeup

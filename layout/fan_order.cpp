@@ -59,7 +59,6 @@ int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors
 
 namespace {
 
-constexpr double kGoldenAngle = 2.39996322972865332;  // rad
 constexpr int kMoveCandidates = 240;                   // spiral points tried per closeup, size and round
 constexpr double kMoveScales[] = {1.0, 0.85, 0.7, 0.55};     // sizes tried, largest first
 
@@ -118,10 +117,10 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       Outline best_at = o[i];
       for (const double size_scale : kMoveScales)
       for (int k = size_scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
-        const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
+        const double rad = step * std::sqrt(double(k));
         Outline cand = o[i];
         layout::scale(cand, size_scale);
-        cand.center_px += rad * glm::dvec2(std::cos(ang), std::sin(ang));
+        cand.center_px += rad * golden_direction(k);
         // Cheapest tests first: the image, the other closeups, the fans,
         // the silhouette (a few dozen edges) last.
         if (gap_to_image(cand, w, h).distance_px < 0.0) continue;

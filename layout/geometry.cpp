@@ -2,12 +2,28 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
 namespace closeup::layout {
+
+glm::dvec2 golden_direction(int k) {
+  constexpr int kTabled = 1024;
+  static const std::vector<glm::dvec2> table = [] {
+    std::vector<glm::dvec2> t(kTabled);
+    for (int j = 0; j < kTabled; ++j) {
+      const double ang = kGoldenAngle * j;
+      t[std::size_t(j)] = glm::dvec2(std::cos(ang), std::sin(ang));
+    }
+    return t;
+  }();
+  if (k >= 0 && k < kTabled) return table[std::size_t(k)];
+  const double ang = kGoldenAngle * k;
+  return glm::dvec2(std::cos(ang), std::sin(ang));
+}
 
 namespace {
 

@@ -25,6 +25,13 @@ struct Outline {
   glm::dvec2 half_px{0.0};    // Rect: half width, half height, px (>= 0)
 };
 
+// Golden-angle spiral (the searches for a free spot): the unit direction
+// of point k, (cos, sin) of k times pi (3 - sqrt 5); point k lies at
+// sqrt(k) steps from the centre in that direction. Tabled (the first 1024
+// points), bit for bit the same values as computed.
+inline constexpr double kGoldenAngle = 2.39996322972865332;  // rad
+glm::dvec2 golden_direction(int k);
+
 // Scales the outline's size (radius or half size) by f about its centre.
 void scale(Outline& o, double f);
 // Half extents of the outline's bounding box, px.

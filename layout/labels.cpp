@@ -259,7 +259,6 @@ constexpr double kMoveFactors[] = {1.0, 0.85, 0.70};
 constexpr int kMoveCandidates = 160;
 constexpr double kMoveReachSizes = 3.0;
 constexpr double kMoveGapPx = 1.0;  // a moved closeup keeps this far from the others
-constexpr double kGoldenAngle = 2.39996322972865332;
 
 // Closeup i moved where its label finds a free place touching it (the
 // nearest such spot, largest size first); false, unchanged, when none.
@@ -276,8 +275,8 @@ bool move_for_label(FreeSpace& fs, std::vector<Outline>& closeups, std::size_t i
     for (int k = 1; k <= kMoveCandidates; ++k) {
       Outline at = was;
       scale(at, f);
-      const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
-      at.center_px = glm::round(was.center_px + rad * glm::dvec2(std::cos(ang), std::sin(ang)));
+      const double rad = step * std::sqrt(double(k));
+      at.center_px = glm::round(was.center_px + rad * golden_direction(k));
       if (!fs.closeup_fits(i, at, kMoveGapPx, fg_limit, cross_limit)) continue;
       closeups[i] = at;
       fs.set_fan(i, fan_for(at, fs.anchor(i)));

@@ -28,7 +28,6 @@ namespace closeup::layout {
 
 namespace {
 
-constexpr double kGoldenAngle = 2.39996322972865332;  // rad, pi (3 - sqrt 5)
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
 constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
 constexpr double kJamShrink = 0.92;        // a jammed closeup shrinks by this factor per relief
@@ -518,12 +517,12 @@ class SpiralSearch {
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
     for (int m = 0; m <= candidates; ++m) {
-      const double ang = kGoldenAngle * m, rad = step * std::sqrt(double(m));
+      const double rad = step * std::sqrt(double(m));
       // Score: px of overlap with the placed closeups and with the
       // overview, plus the weighted distance from the start point.
       if (distance_weight * rad >= best_score) break;  // no later candidate can win
       Outline cand = o_[i];
-      cand.center_px = start + rad * glm::dvec2(std::cos(ang), std::sin(ang));
+      cand.center_px = start + rad * golden_direction(m);
       clamp_into_image(cand, fr_.w, fr_.h);
       double score = distance_weight * glm::distance(cand.center_px, start);
       if (!fr_.hull.empty()) score += std::max(0.0, -gap_to_convex(cand, fr_.hull).distance_px);

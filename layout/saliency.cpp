@@ -78,7 +78,6 @@ std::vector<ShownDisc> shown_discs(const std::vector<Item>& items) {
 namespace closeup::layout::detail {
 
 namespace {
-constexpr double kGoldenAngle = 2.39996322972865332;  // rad
 constexpr int kCandidates = 240;                       // spiral points per size
 constexpr double kScales[] = {1.0, 0.85, 0.7, 0.55};   // sizes tried, largest first
 }  // namespace
@@ -112,10 +111,10 @@ int move_off_salient(std::vector<Outline>& o, const std::vector<glm::dvec2>& anc
     Outline best_at = o[i];
     for (const double s : kScales) {
       for (int k = s < 1.0 ? 0 : 1; k <= kCandidates && best > 0.0; ++k) {
-        const double ang = kGoldenAngle * k, rad = step * std::sqrt(double(k));
+        const double rad = step * std::sqrt(double(k));
         Outline cand = o[i];
         scale(cand, s);
-        cand.center_px += rad * glm::dvec2(std::cos(ang), std::sin(ang));
+        cand.center_px += rad * golden_direction(k);
         if (gap_to_image(cand, w, h).distance_px < 0.0) continue;
         const double c = cost.hidden(cand);
         if (c >= best) continue;

@@ -179,7 +179,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   overview_pass(scene, opt, f);
   f.stats.overview = cost_since(mark);
   const auto t_layout = Clock::now();
-  layout_pass(scene, opt, f);
+  layout_pass(scene, vols, opt, f);
   f.stats.layout_ms = ms_since(t_layout);
   mark = device_now();
   closeups_pass(scene, opt, f);
@@ -329,8 +329,11 @@ void FrameRenderer::update_foreground(glm::dvec2 window) {
   std::vector<uint8_t> fg(o.image.value.size(), 0);
   const double lo = window.x + 0.02 * (window.y - window.x);
   for (size_t i = 0; i < fg.size(); ++i) fg[i] = o.image.value[i] > lo ? 255 : 0;
-  if (fg != o.foreground) {
+  // The layout's cost map: what the overview shows brightest in its window.
+  std::vector<uint8_t> sal = overview_saliency(o.image.value, window);
+  if (fg != o.foreground || sal != o.saliency) {
     o.foreground = std::move(fg);
+    o.saliency = std::move(sal);
     ++o.foreground_generation;
   }
 }
@@ -389,9 +392,10 @@ glm::vec4 FrameRenderer::closeup_at(int x, int y) {
 }
 
 // Inputs: the closeups' anchors, importances, pins and screen domains, the
-// layout constants, the foreground. Output: the laid-out closeups.
-void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f) {
-  const LayoutPassInput in{&scene, &f.camera, &overview_out_.foreground, opt.run_layout};
+// layout constants, the foreground, the labels' text. Output: the laid-out
+// closeups, shrunk where their labels need room.
+void FrameRenderer::layout_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f) {
+  const LayoutPassInput in{&scene, &f.camera, &overview_out_.foreground, opt.run_layout, &overview_out_.saliency};
   const std::string key = layout_key(in, overview_out_.foreground_generation);
   // A preview keeps the screen domains of the last layout (its key stays
   // old, so the next full frame lays out again).
@@ -403,6 +407,14 @@ void FrameRenderer::layout_pass(const Scene& scene, const FrameOptions& opt, Fra
     ++runs_.layout;
   }
   f.closeups = with_screen_domains(scene.closeups, l.laid_out);
+  // Room for the labels beside their closeups (a layout of its own only).
+  if (opt.run_layout)
+    f.closeups = with_screen_domains(scene.closeups, l.label_room.update(l.laid_out, scene, f.camera,
+                                                                         overview_out_.foreground,
+                                                                         overview_out_.foreground_generation,
+                                                                         [&]() -> const std::vector<std::string>& {
+                                                                           return labels_of(scene, vols, f);
+                                                                         }));
   f.quality = l.laid_out.quality;
 }
 namespace {

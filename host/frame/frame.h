@@ -22,6 +22,7 @@
 #include "host/frame/displays.h"
 #include "host/frame/frame_passes.h"
 #include "host/frame/frame_stats.h"
+#include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/scene_volumes.h"
 #include "host/frame/text_overlay.h"
@@ -154,7 +155,7 @@ class FrameRenderer {
   void overview_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   // The foreground from the kept full-size overview values and `window`.
   void update_foreground(glm::dvec2 window);
-  void layout_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
+  void layout_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   std::vector<CuCloseup> device_closeups(const Scene& scene, const Frame& f) const;
   std::vector<cl_int2> changed_tiles(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,

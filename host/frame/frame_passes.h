@@ -11,6 +11,7 @@
 
 #include <glm/glm.hpp>
 
+#include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/frame/text_overlay.h"
 #include "host/gpu/cl_runtime.h"
@@ -36,7 +37,8 @@ struct OverviewOutputs {
   Lut lut = Lut::Gray;
   bool light_background = false;    // the LUT is inverted grey
   std::vector<uint8_t> foreground;  // mask (W x H, 0 / 255) the layout keeps the closeups off
-  int foreground_generation = 0;    // changes whenever `foreground` does
+  std::vector<uint8_t> saliency;    // the values in their window: the layout's cost map
+  int foreground_generation = 0;    // changes whenever `foreground` or `saliency` does
   // Whether a cast of `key` asking for `req` is the last cast recoloured:
   // the same key, raw outputs if asked for, and the window's low end not
   // below the cast's floor (values below it were not cast).
@@ -50,6 +52,7 @@ std::string overview_key(const OverviewCamera& cam, const OverviewRequest& req);
 struct LayoutOutputs {
   std::string key;
   LaidOut laid_out;
+  LabelRoom label_room;  // ... with room for their labels
 };
 
 // The closeups: the ID buffer, each closeup's image (in the atlas, or in

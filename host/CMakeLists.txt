@@ -26,8 +26,16 @@ find_package(GIF REQUIRED)  # the cine's GIF writer
 add_library(closeup_io STATIC io/nifti_io.cpp io/nrrd_io.cpp io/nrrd_teem_guards.cpp io/nrrd_teem_messages.cpp io/dicom/data_set.cpp io/dicom/pixel_data.cpp
             io/dicom/codestream.cpp io/dicom/series.cpp io/volume_io.cpp io/transform_io.cpp io/image_io.cpp io/suv.cpp io/file_io.cpp
             io/gif_writer.cpp)
-target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti PkgConfig::OIIO
+target_link_libraries(closeup_io PUBLIC closeup_core PRIVATE closeup_warnings closeup_nifti ${CMAKE_DL_LIBS}
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY} ${TEEM_LIBRARY} ZLIB::ZLIB GIF::GIF)
+# OpenImageIO brings ~260 shared libraries whose relocation was most of a
+# start before main(): image_io loads it as this module at its first use,
+# from the executable's folder or this build folder.
+add_library(closeup_image_oiio MODULE io/image_oiio.cpp)
+target_link_libraries(closeup_image_oiio PRIVATE PkgConfig::OIIO closeup_warnings)
+set_target_properties(closeup_image_oiio PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_compile_definitions(closeup_io PRIVATE CLOSEUP_MODULE_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(closeup_io closeup_image_oiio)
 target_include_directories(closeup_io SYSTEM PRIVATE ${GDCM_INCLUDE_DIR} ${TEEM_INCLUDE_DIR})
 closeup_layer(closeup_io host/io)
 
@@ -44,7 +52,7 @@ add_library(closeup_analysis STATIC analysis/quantitation.cpp analysis/basins.cp
             analysis/secondary_capture.cpp analysis/animation.cpp analysis/mp4_writer.cpp
             analysis/response.cpp)
 target_link_libraries(closeup_analysis PUBLIC closeup_scene closeup_io closeup_core PRIVATE closeup_warnings
-                      PkgConfig::CAIRO PkgConfig::OIIO PkgConfig::LIBAV
+                      PkgConfig::CAIRO PkgConfig::LIBAV
                       ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_include_directories(closeup_analysis SYSTEM PRIVATE ${GDCM_INCLUDE_DIR})
 closeup_layer(closeup_analysis host/analysis)

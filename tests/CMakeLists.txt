@@ -114,6 +114,10 @@ pkg_check_modules(LIBAV_TEST REQUIRED IMPORTED_TARGET libavcodec libavformat lib
 find_package(GIF REQUIRED)
 closeup_test_gdcm(report_test)
 target_link_libraries(report_test PRIVATE PkgConfig::OIIO PkgConfig::LIBAV_TEST GIF::GIF)
+# Tests that read images with OpenImageIO themselves (the product loads it as
+# a module: host/io/image_oiio.cpp).
+target_link_libraries(frame_test PRIVATE PkgConfig::OIIO)
+target_link_libraries(viewer_e2e_test PRIVATE PkgConfig::OIIO)
 closeup_test(kill_test kill_test.cpp LINKS closeup_phantom)
 # Their designated initialisers name only the fields a test sets
 # (tests/test_scenes.h closeup_3d).

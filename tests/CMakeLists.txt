@@ -86,7 +86,8 @@ closeup_test(layout_test layout_test.cpp LINKS closeup_frame closeup_phantom)
 closeup_test(fan_test fan_test.cpp LINKS closeup_layout)
 closeup_test(shadow_test shadow_test.cpp LINKS closeup_layout)
 closeup_test(label_placement_test label_placement_test.cpp LINKS closeup_layout)
-closeup_test(cli_test cli_test.cpp LINKS closeup_gpu closeup_phantom)
+closeup_test(frame_labels_test frame_labels_test.cpp LINKS closeup_frame closeup_phantom)
+closeup_test(cli_test cli_test.cpp LINKS closeup_gpu closeup_phantom closeup_nifti)
 closeup_test_gdcm(cli_test)
 closeup_test(camera_test camera_test.cpp LINKS closeup_scene)
 closeup_test(importance_test importance_test.cpp LINKS closeup_frame)
@@ -114,6 +115,10 @@ pkg_check_modules(LIBAV_TEST REQUIRED IMPORTED_TARGET libavcodec libavformat lib
 find_package(GIF REQUIRED)
 closeup_test_gdcm(report_test)
 target_link_libraries(report_test PRIVATE PkgConfig::OIIO PkgConfig::LIBAV_TEST GIF::GIF)
+# Tests that read images with OpenImageIO themselves (the product loads it as
+# a module: host/io/image_oiio.cpp).
+target_link_libraries(frame_test PRIVATE PkgConfig::OIIO)
+target_link_libraries(viewer_e2e_test PRIVATE PkgConfig::OIIO)
 closeup_test(kill_test kill_test.cpp LINKS closeup_phantom)
 # Their designated initialisers name only the fields a test sets
 # (tests/test_scenes.h closeup_3d).

@@ -10,6 +10,21 @@
 
 namespace closeup::layout::detail {
 
+namespace {
+
+// Bounding boxes of fans, to skip the exact test for fans far apart.
+struct FanBox {
+  glm::dvec2 lo, hi;
+};
+FanBox box_of(const Fan& f) {
+  return {glm::min(f.anchor_px, glm::min(f.p0, f.p1)), glm::max(f.anchor_px, glm::max(f.p0, f.p1))};
+}
+bool boxes_meet(const FanBox& a, const FanBox& b) {
+  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y;
+}
+
+}  // namespace
+
 int crossing_pairs(const std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors) {
   std::vector<Fan> fans(o.size());
   for (std::size_t i = 0; i < o.size(); ++i) fans[i] = fan_for(o[i], anchors[i]);
@@ -23,12 +38,18 @@ int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors
                  const std::vector<bool>& swappable, int max_swaps) {
   const std::size_t n = o.size();
   std::vector<Fan> fans(n);
-  for (std::size_t i = 0; i < n; ++i) fans[i] = fan_for(o[i], anchors[i]);
-  // Crossings of fan i (given as fan f) with every fan but i and skip.
+  std::vector<FanBox> boxes(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    fans[i] = fan_for(o[i], anchors[i]);
+    boxes[i] = box_of(fans[i]);
+  }
+  // Crossings of fan i (given as fan f) with every fan but i and skip; fans
+  // whose boxes do not meet cannot cross, so only those that meet are tested.
   auto crossings_of = [&](std::size_t i, const Fan& f, std::size_t skip) {
+    const FanBox b = box_of(f);
     int c = 0;
     for (std::size_t k = 0; k < n; ++k)
-      if (k != i && k != skip) c += fans_cross(f, fans[k]) ? 1 : 0;
+      if (k != i && k != skip && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
     return c;
   };
   int swaps = 0;
@@ -37,7 +58,7 @@ int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors
     for (std::size_t i = 0; i < n && swaps < max_swaps; ++i) {
       if (!swappable[i]) continue;
       for (std::size_t j = i + 1; j < n && swaps < max_swaps; ++j) {
-        if (!swappable[j] || !fans_cross(fans[i], fans[j])) continue;
+        if (!swappable[j] || !boxes_meet(boxes[i], boxes[j]) || !fans_cross(fans[i], fans[j])) continue;
         Outline oi = o[i], oj = o[j];
         std::swap(oi.center_px, oj.center_px);
         const Fan fi = fan_for(oi, anchors[i]), fj = fan_for(oj, anchors[j]);
@@ -49,6 +70,8 @@ int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors
         o[j].center_px = oj.center_px;
         fans[i] = fi;
         fans[j] = fj;
+        boxes[i] = box_of(fi);
+        boxes[j] = box_of(fj);
         ++swaps;
         improved = true;
       }
@@ -61,17 +84,6 @@ namespace {
 
 constexpr int kMoveCandidates = 240;                   // spiral points tried per closeup, size and round
 constexpr double kMoveScales[] = {1.0, 0.85, 0.7, 0.55};     // sizes tried, largest first
-
-// Bounding boxes of fans, to skip the exact test for fans far apart.
-struct FanBox {
-  glm::dvec2 lo, hi;
-};
-FanBox box_of(const Fan& f) {
-  return {glm::min(f.anchor_px, glm::min(f.p0, f.p1)), glm::max(f.anchor_px, glm::max(f.p0, f.p1))};
-}
-bool boxes_meet(const FanBox& a, const FanBox& b) {
-  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y;
-}
 
 }  // namespace
 
@@ -93,10 +105,34 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       if (k != i && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
     return c;
   };
+  // The same count over `reach` only: the fans (ascending) whose boxes meet
+  // the box that every candidate fan of the moving closeup lies in.
+  std::vector<std::size_t> reach;
+  auto crossings_in_reach = [&](const Fan& f, const FanBox& b, int limit) {
+    int c = 0;
+    for (std::size_t r = 0; r < reach.size() && c < limit; ++r)
+      if (boxes_meet(b, boxes[reach[r]])) c += fans_cross(f, fans[reach[r]]) ? 1 : 0;
+    return c;
+  };
   NeighbourGrid grid;
   std::vector<std::size_t> near;
   int moves = 0;
   long tested = 0;
+  // A search that found nothing finds nothing again while no closeup moves
+  // within its reach: each move leaves the box around where the moved
+  // closeup and its fan were and are, and a closeup whose last search
+  // failed (after `changed` moves, spending `spent` tests) is searched again
+  // only when a later move's box meets the box its search depends on, or
+  // when the tests left might not cover a repeat. The result is the same.
+  std::vector<FanBox> changed;
+  constexpr std::size_t kNever = SIZE_MAX;
+  std::vector<std::size_t> failed_after(n, kNever);
+  std::vector<long> spent(n, 0);
+  auto outline_box = [&](const Outline& c) {
+    const glm::dvec2 e = half_extent(c) + glm::dvec2(margin_px);
+    return FanBox{c.center_px - e, c.center_px + e};
+  };
+  auto join = [](const FanBox& a, const FanBox& b) { return FanBox{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)}; };
   for (int round = 0; round < max_rounds; ++round) {
     std::vector<int> count(n, 0);
     for (std::size_t i = 0; i < n; ++i) count[i] = crossings_of(i, fans[i], boxes[i]);
@@ -115,6 +151,20 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       const double step = reach_radii * size / std::sqrt(double(kMoveCandidates));
       int best = now;
       Outline best_at = o[i];
+      // Candidates lie within reach_radii sizes of the centre, at most this size.
+      const glm::dvec2 extent = glm::dvec2(reach_radii * size + 1.0) + he;
+      const FanBox all{glm::min(anchors[i], o[i].center_px - extent), glm::max(anchors[i], o[i].center_px + extent)};
+      const FanBox depends{all.lo - glm::dvec2(margin_px), all.hi + glm::dvec2(margin_px)};
+      if (failed_after[i] != kNever && tested + spent[i] < max_tests &&
+          std::none_of(changed.begin() + long(failed_after[i]), changed.end(),
+                       [&](const FanBox& b) { return boxes_meet(b, depends); })) {
+        tested += spent[i];
+        continue;
+      }
+      const long tested_before = tested;
+      reach.clear();
+      for (std::size_t k = 0; k < n; ++k)
+        if (k != i && boxes_meet(all, boxes[k])) reach.push_back(k);
       for (const double size_scale : kMoveScales)
       for (int k = size_scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
         const double rad = step * std::sqrt(double(k));
@@ -130,19 +180,25 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         if (!free) continue;
         if (tested++ >= max_tests) break;
         const Fan f = fan_for(cand, anchors[i]);
-        const int c = crossings_of(i, f, box_of(f), best);
+        const int c = crossings_in_reach(f, box_of(f), best);
         if (c < best && (hull.empty() || gap_to_convex(cand, hull).distance_px >= 0.0)) {
           best = c;
           best_at = cand;
         }
       }
       if (best < now) {
+        const FanBox was = join(boxes[i], outline_box(o[i]));
         o[i] = best_at;
         fans[i] = fan_for(o[i], anchors[i]);
         boxes[i] = box_of(fans[i]);
+        changed.push_back(join(was, join(boxes[i], outline_box(o[i]))));
+        failed_after[i] = kNever;
         grid.build(o, margin_px);
         ++moves;
         moved = true;
+      } else {
+        failed_after[i] = changed.size();
+        spent[i] = tested - tested_before;
       }
     }
     if (!moved || tested >= max_tests) break;

@@ -71,7 +71,7 @@ void validate(const Input& in) {
   for (auto [name, v] : {std::pair{"c_c", p.c_c}, {"c_d", p.c_d}, {"c_a", p.c_a},
                          {"distribution_range_frac", p.distribution_range_frac},
                          {"anchor_taper_radii", p.anchor_taper_radii}, {"damping", p.damping},
-                         {"settle_energy", p.settle_energy},
+                         {"settle_energy", p.settle_energy}, {"settle_step_frac", p.settle_step_frac},
                          {"separation_margin_px", p.separation_margin_px}})
     if (!(std::isfinite(v) && v >= 0.0)) bad(std::string("params.") + name, "must be finite and >= 0, got " + num(v));
   if (!(p.cool_rate > 0.0 && p.cool_rate <= 1.0)) bad("params.cool_rate", "must be in (0, 1], got " + num(p.cool_rate));
@@ -652,6 +652,7 @@ class Physics {
     double temperature = 1.0, window_energy = 0.0, last_window = 0.0;
     bool plateau = false;
     stale_ = true;
+    const double settle_px = p_.settle_step_frac * fr_.diag;
     for (int s = 0; s < budget; ++s) {
       const int step = res_.steps;  // global: hand moves run over the first steps
       if ((s >= cool_after || plateau) && step >= sweep_total_)
@@ -661,7 +662,7 @@ class Physics {
       world_.Step(float(p_.time_step_s), p_.velocity_iterations, p_.position_iterations);
       ++res_.steps;
       const double energy = kinetic_energy();
-      calm = energy < p_.settle_energy ? calm + 1 : 0;
+      calm = energy < p_.settle_energy || max_step_px() < settle_px ? calm + 1 : 0;
       window_energy += energy;
       if ((s + 1) % kPlateauWindow == 0) {
         plateau = plateau || (last_window > 0.0 && window_energy > 0.8 * last_window);
@@ -855,6 +856,14 @@ class Physics {
                                                     range_, p_) - rest_force_[i]);
       body_[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
     }
+  }
+
+  // The largest distance an unpinned closeup moved in the last step, px.
+  double max_step_px() const {
+    double v2 = 0.0;
+    for (std::size_t i = 0; i < fr_.n; ++i)
+      if (!items_[i].pinned) v2 = std::max(v2, double(body_[i]->GetLinearVelocity().LengthSquared()));
+    return std::sqrt(v2) / fr_.k * p_.time_step_s;
   }
 
   // Mean kinetic energy per unpinned closeup, 0.5 v^2 with v in image

@@ -30,7 +30,8 @@
 //             distribution_range (tapering to 0 there),
 //       F_a = c_a i (anchor - centre)/|anchor - centre| (tapered within
 //             anchor_taper_radii of the anchor),
-//     until the kinetic energy stays below settle_energy or max_steps; after
+//     until the kinetic energy stays below settle_energy, or no closeup moves
+//     more than settle_step_frac per step, or max_steps; after
 //     cool_after_steps the forces fade so that jitter dies out.
 //  4. Jams (pairs pressed more than ~1 px into each other): the less
 //     important closeup shrinks by 8% and the physics goes on (max_reliefs).
@@ -134,6 +135,10 @@ struct Params {
   // Settled when the mean kinetic energy per closeup, 0.5 v^2 with v in
   // image diagonals per second, stays below this for settle_window steps.
   double settle_energy = 2e-7;
+  // ... or while no closeup moves more than this per step (image
+  // diagonals; 3.5e-5 is 0.05 px at 1024 px): the bodies have settled even
+  // where a few still creep, and the separation and fan passes follow.
+  double settle_step_frac = 3.5e-5;
   int settle_window = 10;
 
   // Jams: closeups that the physics leaves more than ~1 px (at 1024 px)

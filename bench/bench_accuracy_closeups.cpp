@@ -167,9 +167,9 @@ struct Setting {
   bool skip = true;
   int packet = 0;    // 0: the device's choice
   float cutoff = kOpacityCutoff;
-  float refine = CU_ADAPTIVE_BOUND;  // CuCloseup::refine_bound (0: the fixed step)
+  float refine = CU_DEFAULT_REFINE_BOUND;  // CuCloseup::refine_bound (0: the fixed step)
   bool is_default() const {
-    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff && refine == CU_ADAPTIVE_BOUND;
+    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff && refine == CU_DEFAULT_REFINE_BOUND;
   }
 };
 
@@ -309,7 +309,7 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     std::vector<Setting> ss = settings;
     if (sc.composites()) {
       for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
-      // The adaptive step (kernels/shared/classify.h) at a few bounds, the default included.
+      // The adaptive step (kernels/shared/classify.h) at a few bounds.
       for (double st : {0.5, 1.0})
         for (float b : {0.0025f, CU_ADAPTIVE_BOUND, 0.01f, 0.02f}) ss.push_back({"adaptive", st, true, 0, kOpacityCutoff, b});
     }

@@ -96,6 +96,12 @@ glm::dvec2 half_extent(const Outline& o) {
   return o.shape == Shape::Circle ? glm::dvec2(o.radius_px) : o.half_px;
 }
 
+double row_half_width(const Outline& o, double y_centre) {
+  if (o.shape != Shape::Circle) return o.half_px.x;
+  const double dy = y_centre - o.center_px.y, r2 = o.radius_px * o.radius_px - dy * dy;
+  return r2 <= 0.0 ? -1.0 : std::sqrt(r2);
+}
+
 double area(const Outline& o) {
   return o.shape == Shape::Circle ? std::numbers::pi * o.radius_px * o.radius_px
                                   : 4.0 * o.half_px.x * o.half_px.y;

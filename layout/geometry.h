@@ -36,6 +36,9 @@ glm::dvec2 golden_direction(int k);
 void scale(Outline& o, double f);
 // Half extents of the outline's bounding box, px.
 glm::dvec2 half_extent(const Outline& o);
+// Half the width of the outline along the image row whose centre is at
+// height y_centre, px; negative where the row misses it.
+double row_half_width(const Outline& o, double y_centre);
 // Area in px^2.
 double area(const Outline& o);
 // Signed distance from p to the outline's border, px: negative inside.

@@ -120,12 +120,8 @@ class FreeSpace {
     pixel_span(m.y - he.y, m.y + he.y, h_, y0, y1);
     long n = 0;
     for (int y = y0; y < y1; ++y) {
-      double half = he.x;
-      if (o.shape == Shape::Circle) {
-        const double dy = y + 0.5 - m.y, r2 = o.radius_px * o.radius_px - dy * dy;
-        if (r2 <= 0.0) continue;
-        half = std::sqrt(r2);
-      }
+      const double half = row_half_width(o, y + 0.5);
+      if (half < 0.0) continue;
       n += foreground({{m.x - half, y + 0.5 - 1e-9}, {m.x + half, y + 0.5 + 1e-9}});
     }
     return n;

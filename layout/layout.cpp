@@ -898,17 +898,26 @@ class Physics {
   bool stale_ = true;
 };
 
+// Which closeups steps 6 and 7 may move (unpinned, not started at rest),
+// and every closeup's anchor.
+void movable_and_anchors(const std::vector<Item>& items, const std::vector<bool>& at_rest, std::vector<bool>& movable,
+                         std::vector<glm::dvec2>& anchors) {
+  movable.assign(items.size(), false);
+  anchors.assign(items.size(), glm::dvec2(0.0));
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    movable[i] = !items[i].pinned && !at_rest[i];
+    anchors[i] = items[i].anchor_px;
+  }
+}
+
 // Step 6: fans that still cross: unpinned closeups that did not start at
 // rest move to the nearest free spot (or, failing that, shrink) where they
 // cross fewer.
 void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bool>& at_rest,
              std::vector<Outline>& o) {
-  std::vector<bool> movable(fr.n);
-  std::vector<glm::dvec2> anchors(fr.n);
-  for (std::size_t i = 0; i < fr.n; ++i) {
-    movable[i] = !items[i].pinned && !at_rest[i];
-    anchors[i] = items[i].anchor_px;
-  }
+  std::vector<bool> movable;
+  std::vector<glm::dvec2> anchors;
+  movable_and_anchors(items, at_rest, movable, anchors);
   detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h,
                              std::max(fr.p.separation_margin_px, kUncrossGapPx), kUncrossReachRadii, kUncrossRounds,
                              kUncrossTests);
@@ -918,12 +927,9 @@ void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bo
 // closeup shows move (or shrink) to hide less, crossing no more fans.
 void uncover(const Run& fr, const std::vector<Item>& items, const std::vector<bool>& at_rest,
              std::vector<Outline>& o) {
-  std::vector<bool> movable(fr.n);
-  std::vector<glm::dvec2> anchors(fr.n);
-  for (std::size_t i = 0; i < fr.n; ++i) {
-    movable[i] = !items[i].pinned && !at_rest[i];
-    anchors[i] = items[i].anchor_px;
-  }
+  std::vector<bool> movable;
+  std::vector<glm::dvec2> anchors;
+  movable_and_anchors(items, at_rest, movable, anchors);
   const SaliencyCost cost(fr.in.saliency, fr.w, fr.h, shown_discs(items));
   detail::move_off_salient(o, anchors, movable, cost, fr.w, fr.h, std::max(fr.p.separation_margin_px, kUncrossGapPx),
                            kUncrossReachRadii);

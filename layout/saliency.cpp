@@ -42,12 +42,8 @@ void SaliencyCost::rows_of(const Outline& o, F&& f) const {
   const glm::dvec2 he = half_extent(o), m = o.center_px;
   const int y0 = std::max(0, int(std::ceil(m.y - he.y - 0.5))), y1 = std::min(h_, int(std::ceil(m.y + he.y - 0.5)));
   for (int y = y0; y < y1; ++y) {
-    double half = he.x;
-    if (o.shape == Shape::Circle) {
-      const double dy = y + 0.5 - m.y, r2 = o.radius_px * o.radius_px - dy * dy;
-      if (r2 <= 0.0) continue;
-      half = std::sqrt(r2);
-    }
+    const double half = row_half_width(o, y + 0.5);
+    if (half < 0.0) continue;
     const int x0 = std::clamp(int(std::ceil(m.x - half - 0.5)), 0, w_);
     const int x1 = std::clamp(int(std::ceil(m.x + half - 0.5)), 0, w_);
     if (x1 > x0) f(std::size_t(y) * (w_ + 1), x0, x1);

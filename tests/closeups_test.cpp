@@ -13,6 +13,7 @@
 #include "host/phantom/random.h"
 #include "host/phantom/test_volumes.h"
 #include "host/scene/transfer_function.h"
+#include "kernels/shared/classify.h"
 #include "tests/reference/closeup_reference.h"
 #include "tests/test_device.h"
 #include "tests/test_scenes.h"
@@ -433,7 +434,7 @@ TEST(Closeups, TheAdaptiveStepFollowsAFineReferenceOnASharpEdge) {
       double p99[2];
       for (int adaptive = 0; adaptive < 2; ++adaptive) {
         CuCloseup cu = make_cu_closeup(c, set, dv, fx.shown, step);
-        if (!adaptive) cu.refine_bound = 0.0f;
+        cu.refine_bound = adaptive ? CU_ADAPTIVE_BOUND : 0.0f;
         CloseupPass pass(cl, true, packet);
         pass.run({cu}, dv, fx.shown, w, h);
         const auto ids = pass.read_ids();

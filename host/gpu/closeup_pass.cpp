@@ -57,7 +57,7 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   p.opacity_cutoff = kOpacityCutoff;
   p.ghost_kappa = float(c.ghosting.kappa.value_or(kGhostKappa));
   p.ghost_falloff_mm = float(c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm));
-  p.refine_bound = CU_ADAPTIVE_BOUND;  // the adaptive step (kernels/shared/classify.h)
+  p.refine_bound = CU_DEFAULT_REFINE_BOUND;  // the fixed step (kernels/shared/classify.h)
   return p;
 }
 

@@ -46,10 +46,15 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
 // has been tested. Refining a step keeps the midpoint rule, so a partly
 // refined ray gains no bias; refining both sides of a change keeps the
 // coarse samples' errors from losing their partner. Uniform or transparent
-// stretches keep the coarse step. CU_ADAPTIVE_BOUND is the closeups'
-// default bound.
+// stretches keep the coarse step. CU_ADAPTIVE_BOUND is the bound the
+// accuracy benchmark measures; the closeups default to CU_DEFAULT_REFINE_BOUND,
+// the fixed step: whether a step refines is a threshold on a float
+// difference, so rays near it refine at one packet width and not another
+// (colours then differ by up to the coarse step's error), and at this bound
+// DVR, fusion and ghosting still exceed 0.5% p99 (bench/README.md).
 #define CU_SUB_STEPS 4
 #define CU_ADAPTIVE_BOUND 0.005f
+#define CU_DEFAULT_REFINE_BOUND 0.0f
 // Sub-step j's midpoint from its sample, in steps: (2 j + 1 - CU_SUB_STEPS) / (2 CU_SUB_STEPS).
 CU_FN float sub_step_offset(int j) { return (float)(2 * j + 1 - CU_SUB_STEPS) / (2.0f * CU_SUB_STEPS); }
 

@@ -635,41 +635,45 @@ void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions
   ++runs_.decorations;
 }
 const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f) {
-  std::vector<std::string>& labels = text_out_.labels;
-  std::vector<std::string>& label_keys = text_out_.label_keys;
-  labels.resize(f.closeups.size());
-  label_keys.resize(f.closeups.size());
-  std::vector<size_t> stale;  // the closeups whose label must be made again
+  TextOutputs& t = text_out_;
+  const size_t n = f.closeups.size();
+  t.labels.resize(n), t.label_keys.resize(n), t.figures.resize(n), t.figure_keys.resize(n);
+  std::vector<size_t> stale;  // the closeups whose PET figures must be made again
   std::vector<std::string> stale_keys;
-  for (size_t i = 0; i < f.closeups.size(); ++i) {
-    const Closeup& c = f.closeups[i];
-    std::string key = label_key(c, scene, closeup_magnification(c, f.camera), device_set_.generation);
-    if (key == label_keys[i]) continue;
+  for (size_t i = 0; i < n; ++i) {
+    std::string key = figures_key(f.closeups[i], scene, device_set_.generation);
+    if (key == t.figure_keys[i]) continue;
     stale.push_back(i);
     stale_keys.push_back(std::move(key));
   }
-  // A label's PET figures sum over the closeup's voxels: the labels are
-  // made on as many threads as the host has cores (a first frame makes all).
+  // A label's PET figures sum over the closeup's voxels: they are made on
+  // as many threads as the host has cores (a first frame makes all).
   const size_t threads = std::min<size_t>(stale.size(), std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::exception_ptr> failed(threads);
-  auto make = [&](size_t t) {
+  auto make = [&](size_t th) {
     try {
-      for (size_t j = t; j < stale.size(); j += threads) {
-        const Closeup& c = f.closeups[stale[j]];
-        labels[stale[j]] = closeup_label(c, scene, vols, closeup_magnification(c, f.camera));
-      }
+      for (size_t j = th; j < stale.size(); j += threads)
+        t.figures[stale[j]] = closeup_figures(f.closeups[stale[j]], scene, vols);
     } catch (...) {
-      failed[t] = std::current_exception();
+      failed[th] = std::current_exception();
     }
   };
   std::vector<std::thread> pool;
-  for (size_t t = 1; t < threads; ++t) pool.emplace_back(make, t);
+  for (size_t th = 1; th < threads; ++th) pool.emplace_back(make, th);
   if (threads > 0) make(0);
-  for (std::thread& t : pool) t.join();
+  for (std::thread& th : pool) th.join();
   for (const std::exception_ptr& e : failed)
     if (e) std::rethrow_exception(e);
-  for (size_t j = 0; j < stale.size(); ++j) label_keys[stale[j]] = std::move(stale_keys[j]);
-  return labels;
+  for (size_t j = 0; j < stale.size(); ++j) t.figure_keys[stale[j]] = std::move(stale_keys[j]);
+  for (size_t i = 0; i < n; ++i) {
+    const Closeup& c = f.closeups[i];
+    const double mag = closeup_magnification(c, f.camera);
+    std::string key = label_key(c, scene, mag, device_set_.generation);
+    if (key == t.label_keys[i]) continue;
+    t.labels[i] = closeup_label(c, scene, mag, t.figures[i]);
+    t.label_keys[i] = std::move(key);
+  }
+  return t.labels;
 }
 // Inputs: the labels' text, the screen domains, the image size. Output:
 // the text coverage layer on the device.

@@ -60,10 +60,11 @@ std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolum
   return k.str();
 }
 
-std::string label_key(const Closeup& c, const Scene& scene, double magnification, int volumes_generation) {
-  DirtyKey k;
+namespace {
+
+void add_label_inputs(DirtyKey& k, const Closeup& c, const Scene& scene, int volumes_generation) {
   k.add(volumes_generation).add(c.kind).add(c.style3d).add(c.style2d).add(c.center_mm).add(c.size_mm);
-  k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm).add(magnification).add(c.annotation);
+  k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm);
   for (const std::string& n : c.volumes) {
     const VolumeStyle* st = find_volume(scene, n);
     k.add(n).add(st ? st->modality : Modality::Other);
@@ -71,6 +72,20 @@ std::string label_key(const Closeup& c, const Scene& scene, double magnification
   k.add(c.figures.has_value());
   if (c.figures)
     for (const std::string& fig : *c.figures) k.add(fig);
+}
+
+}  // namespace
+
+std::string label_key(const Closeup& c, const Scene& scene, double magnification, int volumes_generation) {
+  DirtyKey k;
+  add_label_inputs(k, c, scene, volumes_generation);
+  k.add(magnification).add(c.annotation);
+  return k.str();
+}
+
+std::string figures_key(const Closeup& c, const Scene& scene, int volumes_generation) {
+  DirtyKey k;
+  add_label_inputs(k, c, scene, volumes_generation);
   return k.str();
 }
 

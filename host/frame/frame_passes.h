@@ -94,14 +94,17 @@ struct TextOutputs {
   TextLayer layer;                         // as uploaded (where it changed)
   ClMem buffer;
   int width = 0, height = 0;               // of `buffer`
-  // Per closeup: its label and label_key (a label's PET figures sum over
-  // the closeup's voxels: too slow to redo every frame).
-  std::vector<std::string> label_keys, labels;
+  // Per closeup: its label, its PET figures (closeup_figures: they sum
+  // over the closeup's voxels, too slow to redo every frame) and their keys.
+  std::vector<std::string> label_keys, labels, figure_keys, figures;
 };
 // What closeup_label reads: the closeup's volume domain or slab, its style,
 // volumes (their modalities, and which data: the generation), figures,
 // annotation and magnification.
 std::string label_key(const Closeup& c, const Scene& scene, double magnification, int volumes_generation);
+// What closeup_figures reads: label_key's inputs but the magnification and
+// the annotation.
+std::string figures_key(const Closeup& c, const Scene& scene, int volumes_generation);
 // The text's inputs: the labels, the screen domains and anchors, the views'
 // axes and scales, the image size and the foreground the labels keep off.
 std::string text_key(const std::vector<std::string>& labels, const std::vector<Closeup>& closeups,

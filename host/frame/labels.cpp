@@ -59,24 +59,32 @@ std::string figure_text(const Closeup& c, const SuvGrid& pet) {
 
 }  // namespace
 
-std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification) {
+std::string closeup_figures(const Closeup& c, const Scene& scene, const SceneVolumes& vols) {
+  for (const std::string& n : c.volumes) {
+    const Volume* v = vols.get(scene, n);
+    // Over exactly what the closeup shows: its volume domain (3D) or slab (2D).
+    if (v && v->modality == Modality::PT) return pet_units(*v).suv ? figure_text(c, SuvGrid(*v)) : std::string();
+  }
+  return {};
+}
+
+std::string closeup_label(const Closeup& c, const Scene& scene, double magnification, const std::string& figures) {
   std::string mods;
-  const Volume* pet = nullptr;
   for (const std::string& n : c.volumes) {
     const VolumeStyle* st = find_volume(scene, n);
     const std::string m = st ? (st->modality == Modality::Other ? n : modality_name(st->modality)) : n;
     if (mods.find(m) == std::string::npos) mods += (mods.empty() ? "" : "+") + m;
-    const Volume* v = vols.get(scene, n);
-    if (v && v->modality == Modality::PT && !pet) pet = v;
   }
   char buf[64];
   std::snprintf(buf, sizeof buf, "  %.1fx", magnification);
-  std::string s = mods + buf;
-  // Over exactly what the closeup shows: its volume domain (3D) or slab (2D).
-  if (pet && pet_units(*pet).suv) s += figure_text(c, SuvGrid(*pet));
+  std::string s = mods + buf + figures;
   if (const std::string r = response_label(scene, c); !r.empty()) s += "\n" + r;
   if (!c.annotation.empty()) s += "\n" + c.annotation;
   return s;
+}
+
+std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification) {
+  return closeup_label(c, scene, magnification, closeup_figures(c, scene, vols));
 }
 
 int label_font_px(int width, int height) {

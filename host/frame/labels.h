@@ -21,6 +21,12 @@ namespace closeup {
 // never a physiological organ; "physiological uptake only (bladder)" when
 // that is all it shows), then its annotation when it has one.
 std::string closeup_label(const Closeup& c, const Scene& scene, const SceneVolumes& vols, double magnification);
+// The same from the label's PET figures, made apart (closeup_figures): they
+// sum over the closeup's voxels, and neither the magnification nor the
+// annotation changes them.
+std::string closeup_label(const Closeup& c, const Scene& scene, double magnification, const std::string& figures);
+// The PET figures of closeup_label (empty without a PET read in SUV).
+std::string closeup_figures(const Closeup& c, const Scene& scene, const SceneVolumes& vols);
 
 // The labels' font size in a width x height image, px.
 int label_font_px(int width, int height);

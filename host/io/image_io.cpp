@@ -1,7 +1,6 @@
 #include "host/io/image_io.h"
 
 #include <dlfcn.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>

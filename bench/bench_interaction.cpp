@@ -11,10 +11,14 @@
 // the wheel moves: FrameOptions::preview_closeups) and `full` the time from
 // the last event to the full-quality frame (the refine after previews: the
 // drag's release, or the wheel's rest; else that event's own frame), with
-// the tiles re-cast and the pixels composited per event. Between
+// the tiles re-cast and the pixels composited per event, then a line of
+// the host stages (FrameStats: displays, overview, layout and of it the
+// labels' room, the labels' texts and figures, closeups, text, and
+// decorations + text + composite), mean ms per event. Between
 // interactions the edits are undone (untimed), so each starts from the
 // same scene.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -52,11 +56,22 @@ ui::InputEvent key_event(const std::string& k, bool ctrl = false) {
   return e;
 }
 
+// The host stages of a frame (FrameStats), ms: displays, overview, layout
+// (of it the labels' room), the labels' texts and figures, closeups, text,
+// and decorations + text + composite.
+constexpr int kStages = 8;
+const char* const kStageNames[kStages] = {"displays", "overview", "layout", "room", "labels", "closeups", "text",
+                                          "composite"};
+std::array<double, kStages> stages_of(const FrameStats& s) {
+  return {s.displays_ms, s.overview_ms, s.layout_ms, s.room_ms, s.labels_ms, s.closeups_ms, s.text_ms, s.composite_ms};
+}
+
 // What one event cost, from the event to its frame.
 struct EventCost {
   double ms = 0;
   size_t tiles = 0, pixels = 0;
   bool preview = false;  // the frame was rendered as a preview
+  std::array<double, kStages> stages{};
 };
 
 // The controller and the renderer as the window has them.
@@ -79,6 +94,7 @@ struct Session {
       cost.preview = f.stats.overview_shift > 0 || f.stats.preview_closeups > 0;
       cost.tiles = f.stats.closeup_tiles;
       cost.pixels = f.stats.composite_pixels;
+      cost.stages = stages_of(f.stats);
     }
     cost.ms = ms_since(t0);
     return cost;
@@ -114,10 +130,12 @@ struct Row {
   std::vector<double> ms;
   double tiles = 0, pixels = 0;
   double full_ms = 0;
+  std::array<double, kStages> stages{};  // summed over the events
   void add(const EventCost& c) {
     ms.push_back(c.ms);
     tiles += double(c.tiles);
     pixels += double(c.pixels);
+    for (int i = 0; i < kStages; ++i) stages[size_t(i)] += c.stages[size_t(i)];
   }
 };
 
@@ -217,8 +235,17 @@ void print_row(CsvWriter& csv, const std::string& scene, const std::string& name
               "per event)\n",
               name.c_str(), percentile(r.ms, 0.5), percentile(r.ms, 0.95), r.full_ms, scene.c_str(), r.tiles / n,
               r.pixels / n);
-  csv.row({scene, name, std::to_string(r.ms.size()), fmt(percentile(r.ms, 0.5)), fmt(percentile(r.ms, 0.95)),
-           fmt(r.full_ms), fmt(r.tiles / n), fmt(r.pixels / n)});
+  std::string stages = "  stages, mean ms per event:";
+  std::vector<std::string> cells = {scene, name, std::to_string(r.ms.size()), fmt(percentile(r.ms, 0.5)),
+                                    fmt(percentile(r.ms, 0.95)), fmt(r.full_ms), fmt(r.tiles / n), fmt(r.pixels / n)};
+  for (int i = 0; i < kStages; ++i) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " %s %.1f", kStageNames[i], r.stages[size_t(i)] / n);
+    stages += buf;
+    cells.push_back(fmt(r.stages[size_t(i)] / n));
+  }
+  std::printf("%s\n", stages.c_str());
+  csv.row(cells);
 }
 
 void run_scene(CsvWriter& csv, const std::string& name, Session& s, int n) {
@@ -310,7 +337,9 @@ SceneVolumes copy_of(const SceneVolumes& v) {
 }  // namespace
 
 int bench_interaction(const Options& opt) {
-  CsvWriter csv(opt.csv, "scene,interaction,events,p50_ms,p95_ms,full_ms,tiles_per_event,pixels_per_event");
+  CsvWriter csv(opt.csv,
+                "scene,interaction,events,p50_ms,p95_ms,full_ms,tiles_per_event,pixels_per_event,displays_ms,overview_ms,"
+                "layout_ms,room_ms,labels_ms,closeups_ms,text_ms,composite_ms");
   const int n = opt.quick ? 8 : 30;
   const Phantom ph = make_phantom(opt.scale);
   PhantomFrame pf(ph);

@@ -13,6 +13,7 @@
 #include "shared/closeup_ray.h"
 #include "shared/sampling.h"
 #include "shared/lut.h"
+#include "shared/value_colour.h"
 #include "shared/classify.h"
 #include "shared/shading.h"
 
@@ -58,10 +59,13 @@ void closeup_volumes(const CuCloseup* cu, __global const CuVolume* volumes, __gl
 
 // Where a cast writes: image pixel (px, py) lands at out[(py - oy) *
 // stride + (px - ox)] (the whole image: ox = oy = 0, stride its width; a
-// closeup's own image: its box's top-left pixel and its width).
+// closeup's own image: its box's top-left pixel and its width). A
+// closeup's own image keeps the values of the styles the composite
+// colours (keeps_values: its atlas image, shared/value_colour.h).
 typedef struct {
   __global float4* out;
   int stride, ox, oy;
+  int keeps_values;
 } CastTarget;
 
 // The packet's premultiplied colours over the closeup's background, for
@@ -73,6 +77,19 @@ void store_over_background(CastTarget t, int px0, int py0, int s, const int* id_
     const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
     t.out[(py - t.oy) * t.stride + (px - t.ox)] =
         (float4)((float3)(r[l], g[l], b[l]) + (1.0f - a[l]) * background, 1.0f);
+  }
+}
+
+// The packet's kept values (x, y) for the lanes in closeup `id`: as they
+// are where the target keeps values, else coloured by `vc` over the
+// closeup's background.
+void store_values(CastTarget t, int px0, int py0, int s, const int* id_a, int id, const CuValueColour* vc,
+                  float3 background, const float* x, const float* y) {
+  for (int l = 0; l < LANES; ++l) {
+    if (id_a[l] != id) continue;
+    const int px = px0 + ((l % PACKET_W) << s), py = py0 + ((l / PACKET_W) << s);
+    t.out[(py - t.oy) * t.stride + (px - t.ox)] =
+        t.keeps_values ? (float4)(x[l], y[l], 0.0f, 1.0f) : (float4)(value_rgb(vc, x[l], y[l], background), 1.0f);
   }
 }
 
@@ -142,6 +159,8 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
   closeup_volumes(cu, volumes, styles_in, vols, sts);
   PacketRays pr;
   float r[LANES], g[LANES], b[LANES], a[LANES];
+  const CuValueColour vc = value_colour_of(cu->kind, style, n, sts);
+  float x[LANES], y[LANES];  // the values of the styles vc colours
   if (cu->kind != CU_KIND_3D) {
 #if CU_HAS(CU_MARCH_2D)
     const int half_n = slab_half_count(cu->thickness_mm, dt);
@@ -150,9 +169,9 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     cu_counts->lanes = 0;
     for (int l = 0; l < LANES; ++l) cu_counts->lanes |= (uint)(pr.k0[l] <= pr.k1[l]) << l;
 #endif
-    slab_march(style, n, vols, sts, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, r, g, b,
-               a CU_STATS_ARG);
-    store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);
+    slab_march(style, n, vols, sts, &vc, voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, half_n, dt, x, y
+               CU_STATS_ARG);
+    store_values(out, px0, py0, frame->preview_shift, id_a, id, &vc, frame->background.xyz, x, y);
 #endif
     return;
   }
@@ -170,33 +189,21 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
 #endif
 #if CU_HAS(CU_MARCH_MIP)
   } else if (style == CU_3D_MIP) {
-    // Only the colour counts: values below the window's bottom all map to
-    // its first colour and those above its top to its last, so the march
-    // skips bricks below the bottom and stops a lane past the top. Both
-    // bounds lie a little outside the window in stored units (the mapping
-    // is increasing when value_scale > 0), so that rounding in the map back
-    // to values cannot change a colour.
-    const bool up = vols[0].value_scale > 0.0f;
-    const float lo_s = (sts[0].window_lo - vols[0].value_offset) / vols[0].value_scale;
-    const float hi_s = (sts[0].window_hi - vols[0].value_offset) / vols[0].value_scale;
-    const float lo = up ? lo_s - 0.05f - 1e-5f * fabs(lo_s) : -INFINITY;
-    const float hi = up ? hi_s + 0.05f + 1e-5f * fabs(hi_s) : INFINITY;
-    // The refined max (mip_refine.h): within CU_REFINE_TOLERANCE of the
-    // window of the interpolant's exact max.
-    const float tol = up ? CU_REFINE_TOLERANCE * fabs(hi_s - lo_s) : 0.0f;
+    // The exact max of the interpolant (mip_march_cells), whatever the
+    // window: the closeup keeps it and the composite colours it, so a
+    // change of window or LUT casts nothing.
     float vmax[LANES], tbest[LANES];
-    mip_march_cells(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.t0, pr.t1, lo, hi, tol,
-                    vmax, tbest CU_STATS_ARG);
+    mip_march_cells(&vols[0], voxels, bricks, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz, pr.t0, pr.t1, -INFINITY,
+                    INFINITY, 0.0f, vmax, tbest CU_STATS_ARG);
     for (int l = 0; l < LANES; ++l) {
-      // A lane whose ray met the volume shows its max, or the window's first
-      // colour where every cell was skipped below the bottom.
-      const float u = !isnan(tbest[l]) ? window_unit(vols[0].value_offset + vols[0].value_scale * vmax[l],
-                                                             sts[0].window_lo, sts[0].window_hi)
-                                               : 0.0f;
-      const float3 rgb = lut_rgb(sts[0].lut, u);
+      // A lane whose ray met the volume shows its max (-inf: below every
+      // window, if every cell was skipped), one that missed it nothing.
       const bool some = pr.k0[l] <= pr.k1[l];
-      r[l] = some ? rgb.x : 0.0f, g[l] = some ? rgb.y : 0.0f, b[l] = some ? rgb.z : 0.0f, a[l] = some ? 1.0f : 0.0f;
+      x[l] = !some ? NAN : !isnan(tbest[l]) ? vols[0].value_offset + vols[0].value_scale * vmax[l] : -INFINITY;
+      y[l] = NAN;
     }
+    store_values(out, px0, py0, frame->preview_shift, id_a, id, &vc, frame->background.xyz, x, y);
+    return;
 #endif
 #if CU_HAS(CU_MARCH_ISO)
   } else if (style == CU_3D_ISO) {
@@ -259,7 +266,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     frame.preview_shift = 0;
     px0 = t.y + lx0;
     py0 = t.z + ly0;
-    target = (CastTarget){atlas + t.x, w, t.y, t.z};
+    target = (CastTarget){atlas + t.x, w, t.y, t.z, 1};
   } else {
     // A preview (preview_shift s > 0) casts every 2^s-th pixel on each
     // axis: its tiles are tiles of that reduced grid, each lane the
@@ -275,7 +282,7 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
       // tile may have shown a closeup that moved away).
       if (id_a[l] < 0 && px < W && py < H) out[py * W + px] = (float4)(0.0f);
     }
-    target = (CastTarget){out, W, 0, 0};
+    target = (CastTarget){out, W, 0, 0, 0};
   }
   // Each closeup the packet covers, in lane order of first appearance.
   for (int l = 0; l < LANES; ++l) {

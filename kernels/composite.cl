@@ -7,6 +7,7 @@
 #include "shared/params.h"
 #include "shared/decorations.h"
 #include "shared/lut.h"
+#include "shared/value_colour.h"
 
 float sd_outline(float4 o, int circle, float px, float py) {
   return circle ? sd_circle(px, py, o.x, o.y, o.z) : sd_box(px, py, o.x, o.y, o.z, o.w);
@@ -50,7 +51,7 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
                         __global const int* ids,
                         __global const float4* closeups, __global const uchar2* text,
                         __global const int4* placement, __global const float4* atlas,
-                        __write_only image2d_t out) {
+                        __global const CuValueColour* value_colours, __write_only image2d_t out) {
   const CuComposite comp = *comp_in;
   const int x = (int)get_global_id(0), y = (int)get_global_id(1);
   if (x >= comp.width || y >= comp.height) return;
@@ -99,16 +100,25 @@ __kernel void composite(__global const CuComposite* comp_in, __global const CuDe
   //    on top: its cached image placed where the closeup is now
   //    (placement: first float4 in the atlas, top-left pixel, width and
   //    height packed as w | h << 16), else what the closeup pass wrote
-  //    where the ID is set (offset -1).
+  //    where the ID is set (offset -1). An image that keeps values
+  //    (value_colours[id], shared/value_colour.h) is coloured here with
+  //    the closeup's window and LUT.
   const int id = ids[o];
   if (id >= 0) {
     const CuDecoration d = decos[id];
     const float sd = sd_outline(d.outline, d.kind, px, py);
     const int4 pl = placement[id];
     const int ax = x - pl.y, ay = y - pl.z, aw = pl.w & 0xFFFF, ah = pl.w >> 16;
-    const float3 c = pl.x >= 0 && ax >= 0 && ay >= 0 && ax < aw && ay < ah ? atlas[pl.x + ay * aw + ax].xyz
-                     : pl.x == CU_PLACEMENT_PREVIEW ? preview_colour(closeups, ids, comp.width, comp.height, x, y, id)
-                                                    : closeups[o].xyz;
+    float3 c;
+    if (pl.x >= 0 && ax >= 0 && ay >= 0 && ax < aw && ay < ah) {
+      const float4 kept = atlas[pl.x + ay * aw + ax];
+      const CuValueColour vc = value_colours[id];
+      const float3 background = (float3)(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B);
+      c = vc.mode == CU_COLOURS_CAST ? kept.xyz : value_rgb(&vc, kept.x, kept.y, background);
+    } else {
+      c = pl.x == CU_PLACEMENT_PREVIEW ? preview_colour(closeups, ids, comp.width, comp.height, x, y, id)
+                                       : closeups[o].xyz;
+    }
     rgb = mix(rgb, c, d.fade * coverage(sd));
   }
   // 5. Borders, and 6. anchor markers (a dot with a dark ring).

@@ -12,6 +12,7 @@
 #include "shared/sampling.h"
 #include "shared/classify.h"
 #include "shared/lut.h"
+#include "shared/value_colour.h"
 #include "shared/shading.h"
 
 #include "shared/packet.h"
@@ -1119,18 +1120,11 @@ void mip_march_cells(const CuVolume* volp, __global const ushort* voxels, __glob
                      const float* dz, const float* t0a, const float* t1a, float skip_floor, float done_at,
                      float tolerance, float* vmax_out, float* tbest_out CU_STATS_PARAM);  // mip_refine.h
 
-// The 2D styles on a packet: slice, slab MIP,
-// slab mean and fused. Per volume j, (ox, oy, oz)[j * LANES + l] is lane
-// l's slice point in j's index space and (dx, dy, dz) the slab direction;
-// the slab's samples lie at t = s step, |s| <= half_n, and a sample outside
-// the volume's box counts for nothing. A slab's max (MIP, fused PET) is the
-// refined max of the interpolant over [-half_n step, half_n step] within
-// the box (mip_march_cells, to CU_REFINE_TOLERANCE of the window). Every
-// lane is shaded (the caller stores its closeup's). Returns premultiplied rgba per lane (opaque where a volume shows, 0 elsewhere).
-// The refined max of a slab through one volume, per lane: the interpolant
+// The exact max of a slab through one volume, per lane: the interpolant
 // over [-reach, reach] along (dx, dy, dz) from (ox, oy, oz), within the box;
-// *inside where that stretch meets the box.
-void slab_max_cells(const CuVolume* vol, const CuStyle* st, __global const ushort* voxels,
+// *inside where that stretch meets the box. Exact, so that the value kept
+// does not depend on the window it is shown through.
+void slab_max_cells(const CuVolume* vol, __global const ushort* voxels,
                     __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
                     const float* dy, const float* dz, float reach, realv* value, intv* inside) {
   float t0[LANES], t1[LANES], vm[LANES], tb[LANES];
@@ -1143,23 +1137,32 @@ void slab_max_cells(const CuVolume* vol, const CuStyle* st, __global const ushor
     t1[l] = hit ? b : NAN;
     in[l] = hit ? (PACKET > 1 ? -1 : 1) : 0;
   }
-  const float tol = CU_REFINE_TOLERANCE * fabs(st->window_hi - st->window_lo) / vol->value_scale;
 #if CU_STATS
   CuCounts walk;  // the walk's cells are not slab samples: not counted
   for (int i = 0; i < CU_STAT_COUNT; ++i) walk.v[i] = 0;
   walk.lanes = 0;
-  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, tol, vm, tb, &walk);
+  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, 0.0f, vm, tb, &walk);
 #else
-  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, tol, vm, tb);
+  mip_march_cells(vol, voxels, bricks, ox, oy, oz, dx, dy, dz, t0, t1, -INFINITY, INFINITY, 0.0f, vm, tb);
 #endif
   *inside = LOADI(in);
   *value = vol->value_offset + vol->value_scale * LOADF(vm);
 }
 
-void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __global const ushort* voxels,
+// The 2D styles on a packet: slice, slab MIP, slab mean and fused. Per
+// volume j, (ox, oy, oz)[j * LANES + l] is lane l's slice point in j's index
+// space and (dx, dy, dz) the slab direction; the slab's samples lie at t =
+// s step, |s| <= half_n, and a sample outside the volume's box counts for
+// nothing. A slab's max (MIP, fused PET) is the exact max of the
+// interpolant over [-half_n step, half_n step] within the box. Every lane
+// is marched (the caller stores its closeup's). Returns per lane the values
+// the closeup shows (shared/value_colour.h, from the slots `vc` names): x the
+// shown volume's (fused: the anatomy's), y the fused PET's, NaN where the
+// slab misses that volume's box; no window or LUT is applied.
+void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, const CuValueColour* vc,
+                __global const ushort* voxels,
                 __global const ushort2* bricks, const float* ox, const float* oy, const float* oz, const float* dx,
-                const float* dy, const float* dz, int half_n, float step, float* r_out, float* g_out, float* b_out,
-                float* a_out CU_STATS_PARAM) {
+                const float* dy, const float* dz, int half_n, float step, float* x_out, float* y_out CU_STATS_PARAM) {
 #if CU_STATS
   // The closeup's own lanes (cu_counts->lanes, set by the caller).
   intv mine;
@@ -1186,7 +1189,7 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
         CU_COUNT(CU_STAT_TAKEN_2D, cu_lanes(packet_present(&v, &s) & mine));
       }
 #endif
-      slab_max_cells(&vols[j], &sts[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES,
+      slab_max_cells(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES,
                      dx + j * LANES, dy + j * LANES, dz + j * LANES, (float)half_n * step, &agg[j],
                      &inside[j]);
       continue;
@@ -1205,40 +1208,14 @@ void slab_march(int style, int n, const CuVolume* vols, const CuStyle* sts, __gl
     inside[j] = count > 0.0f;
     agg[j] = use_max ? m : select((realv)0.0f, m / count, inside[j]);
   }
-  realv r, g, b, a;
-  if (style != CU_2D_FUSED || n == 1) {
-    const int lut = style == CU_2D_FUSED ? sts[0].fused_lut : sts[0].lut;
-    packet_lut_channels(lut, packet_window_unit(agg[0], sts[0].window_lo, sts[0].window_hi), &r, &g, &b);
-    a = select((realv)0.0f, (realv)1.0f, inside[0]);
-  } else {
-    // Fused: the anatomy in grey, PET through its fused LUT on top.
-    int base = -1, pt = -1;
-    for (int j = 0; j < n; ++j) {
-      if (sts[j].modality == CU_MOD_PT && pt < 0) pt = j;
-      else if (base < 0) base = j;
-    }
-    r = g = b = a = (realv)0.0f;
-    if (base >= 0) {
-      const realv u = packet_window_unit(agg[base], sts[base].window_lo, sts[base].window_hi);
-      r = g = b = select((realv)0.0f, u, inside[base]);
-      a = select((realv)0.0f, (realv)1.0f, inside[base]);
-    }
-    if (pt >= 0) {
-      const realv u = select((realv)0.0f, packet_window_unit(agg[pt], sts[pt].window_lo, sts[pt].window_hi), inside[pt]);
-      realv lr, lg, lb;
-      packet_lut_channels(sts[pt].fused_lut, u, &lr, &lg, &lb);
-      r = mix(r, lr, u);
-      g = mix(g, lg, u);
-      b = mix(b, lb, u);
-      a = fmax(a, u);
-    }
-    a = select((realv)0.0f, (realv)1.0f, a > 0.0f);
+  const realv none = (realv)NAN;
+  realv x = none, y = none;
+  for (int j = 0; j < n; ++j) {
+    if (j == vc->x_slot) x = select(none, agg[j], inside[j]);
+    if (j == vc->y_slot) y = select(none, agg[j], inside[j]);
   }
-  // Opaque where shown; premultiplied like the 3D styles (0 elsewhere).
-  STOREF(r * a, r_out);
-  STOREF(g * a, g_out);
-  STOREF(b * a, b_out);
-  STOREF(a, a_out);
+  STOREF(x, x_out);
+  STOREF(y, y_out);
 }
 
 #endif

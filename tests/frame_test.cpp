@@ -70,6 +70,8 @@ std::vector<uint8_t> composite_image(const CuComposite& c_in, const CuDecoration
   const cl_int4 in_image{{-1, 0, 0, 0}};  // the content from `content`, not an atlas
   ClMem bp = cl.buffer(CL_MEM_READ_ONLY, sizeof in_image, &in_image);
   ClMem ba = cl.buffer(CL_MEM_READ_ONLY, 16);
+  const CuValueColour as_cast{};  // CU_COLOURS_CAST: no image keeps values here
+  ClMem bvc = cl.buffer(CL_MEM_READ_ONLY, sizeof as_cast, &as_cast);
   // Each tile's decorations, as the renderer lists them.
   const DecorationTiles tiles = decoration_tiles({d}, W, H);
   ClMem bf = cl.buffer(CL_MEM_READ_ONLY, tiles.first.size() * sizeof(int), tiles.first.data());
@@ -77,7 +79,7 @@ std::vector<uint8_t> composite_image(const CuComposite& c_in, const CuDecoration
                        tiles.list.empty() ? nullptr : tiles.list.data());
   ClMem out = cl.image_rgba8(W, H);
   ClKernel k = cl.kernel("composite.cl", "", "composite");
-  set_args(k.get(), bc, bd, bf, bl, bo, bv, bi, bk, bt, bp, ba, out);
+  set_args(k.get(), bc, bd, bf, bl, bo, bv, bi, bk, bt, bp, ba, bvc, out);
   run_2d(cl, k.get(), size_t(W), size_t(H), 16, 16);
   std::vector<uint8_t> rgba(n * 4);
   cl.read_image(out, W, H, rgba.data());
@@ -655,11 +657,24 @@ TEST(Frame, PreviewThenRefineEqualsTheFullRender) {
   }
 }
 
+// An axial slice of the CT through `at`, 60 mm wide.
+Closeup axial_ct_slice(const glm::dvec3& at) {
+  Closeup c;
+  c.kind = CloseupKind::Slice2D;
+  c.style2d = Style2D::Slice;
+  c.volumes = {"CT"};
+  c.alignment = Alignment::Axial;
+  c.normal = alignment_normal(Alignment::Axial);
+  c.center_mm = at;
+  c.size_mm = 60;
+  return c;
+}
+
 // Content keys by what a style reads: a change of a volume's window leaves
 // the image of a DVR closeup (its colours come from its transfer function)
-// and re-casts only a slice of the same volume; a change of the transfer
-// function re-casts the DVR. Each time the frame equals a fresh renderer's
-// within 1/255.
+// and of a slice of the same volume (it keeps values, re-coloured by the
+// composite); a change of the transfer function re-casts the DVR alone.
+// Each time the frame equals a fresh renderer's within 1/255.
 TEST(Frame, WindowEditKeepsTheImagesOfStylesThatDoNotReadIt) {
   ClContext& cl = test_context();
   PhantomScene ps;
@@ -668,14 +683,7 @@ TEST(Frame, WindowEditKeepsTheImagesOfStylesThatDoNotReadIt) {
   ASSERT_GE(ct, 0);
   ASSERT_FALSE(s.volumes[size_t(ct)].tf.empty());  // its own transfer function, not one derived from the window
   const glm::dvec3 at = s.closeups.front().center_mm;
-  Closeup slice;
-  slice.kind = CloseupKind::Slice2D;
-  slice.style2d = Style2D::Slice;
-  slice.volumes = {"CT"};
-  slice.alignment = Alignment::Axial;
-  slice.normal = alignment_normal(Alignment::Axial);
-  slice.center_mm = at;
-  slice.size_mm = 60;
+  Closeup slice = axial_ct_slice(at);
   Closeup dvr = slice;
   dvr.kind = CloseupKind::Volume3D;
   dvr.style3d = Style3D::Dvr;
@@ -693,13 +701,76 @@ TEST(Frame, WindowEditKeepsTheImagesOfStylesThatDoNotReadIt) {
   const PassRuns before = fr.runs();
   const Frame b = fr.render(s, ps.vols);
   EXPECT_EQ(fr.runs().overview, before.overview);  // the overview shows the PET
-  EXPECT_GT(b.stats.closeup_tiles, 0u);
-  EXPECT_LE(b.stats.closeup_tiles, tiles_of({b.closeups[1]}, 256, 256));
+  EXPECT_EQ(b.stats.closeup_tiles, 0u);
   expect_fresh(b);
   s.volumes[size_t(ct)].tf.back().a *= 0.5f;
   const Frame c = fr.render(s, ps.vols);
   EXPECT_GT(c.stats.closeup_tiles, 0u);
+  EXPECT_LE(c.stats.closeup_tiles, tiles_of({c.closeups[0]}, 256, 256));
   expect_fresh(c);
+}
+
+// A change of colour alone casts nothing for the styles that show values
+// through a window and a LUT: a 2D slice, a slab MIP, a fused slice of CT
+// and PET and a 3D MIP keep their values in their atlas images and the
+// composite colours them (shared/value_colour.h). A volume's window, a
+// closeup's own window and its LUT each re-cast 0 tiles, change the
+// image, and the frame equals a fresh full render within 1/255 with the
+// same IDs.
+TEST(Frame, WindowAndLutEditsRecolourSlicesAndMipsWithoutACast) {
+  ClContext& cl = test_context();
+  PhantomScene ps;
+  Scene s = ps.scene;
+  const int ct = scene_index(s, "CT"), pet = scene_index(s, "PET");
+  ASSERT_GE(ct, 0);
+  ASSERT_GE(pet, 0);
+  const glm::dvec3 at = s.closeups.front().center_mm;
+  Closeup slice = axial_ct_slice(at);
+  slice.size_px = glm::dvec2(64, 48);
+  Closeup slab = slice;
+  slab.style2d = Style2D::Mip;
+  slab.thickness_mm = 12;
+  Closeup fused = slice;
+  fused.style2d = Style2D::Fused;
+  fused.volumes = {"CT", "PET"};
+  Closeup mip = slice;
+  mip.kind = CloseupKind::Volume3D;
+  mip.style3d = Style3D::Mip;
+  mip.volumes = {"PET"};
+  mip.radius_px = 36;
+  s.closeups = {slice, slab, fused, mip};
+  const glm::dvec2 places[4] = {{50, 40}, {150, 40}, {50, 140}, {160, 150}};
+  for (size_t i = 0; i < 4; ++i) s.closeups[i].center_px = places[i];
+  FrameOptions fo;
+  fo.run_layout = false;
+  FrameRenderer fr(cl);
+  Frame last = fr.render(s, ps.vols, fo);
+  ASSERT_GT(last.stats.closeup_tiles, 0u);
+  for (int i = 0; i < 4; ++i) ASSERT_GT(std::count(last.ids.begin(), last.ids.end(), i), 0) << "closeup " << i;
+  const auto expect_recoloured = [&](const std::string& edit) {
+    SCOPED_TRACE(edit);
+    const Frame f = fr.render(s, ps.vols, fo);
+    EXPECT_EQ(f.stats.closeup_tiles, 0u);
+    EXPECT_GT(f.stats.composite_pixels, 0u);
+    EXPECT_NE(f.rgba, last.rgba);
+    FrameRenderer fresh(cl);
+    const Frame want = fresh.render(s, ps.vols, fo);
+    EXPECT_EQ(f.ids, want.ids);
+    ASSERT_EQ(f.rgba.size(), want.rgba.size());
+    EXPECT_LE(worst_channel_difference(f.rgba, want.rgba), 1);
+    last = f;
+  };
+  const glm::dvec2 ct_window = s.volumes[size_t(ct)].window.value_or(glm::dvec2(-160, 240));
+  s.volumes[size_t(ct)].window = ct_window + glm::dvec2(-200, 300);  // the slice, the slab and the fused CT
+  expect_recoloured("CT window");
+  s.closeups[3].display["PET"].window = glm::dvec2(0.5, 3.0);  // the MIP's own window
+  expect_recoloured("MIP window");
+  s.closeups[3].display["PET"].lut = Lut::Hot;
+  expect_recoloured("MIP LUT");
+  s.closeups[0].display["CT"].lut = Lut::InvertedGray;
+  expect_recoloured("slice LUT");
+  s.closeups[2].display["PET"].window = glm::dvec2(0.2, 2.0);  // the fused PET
+  expect_recoloured("fused PET window");
 }
 
 // A change of colour alone casts nothing: the overview's window raised (or

@@ -22,6 +22,7 @@
 #include "host/scene/closeup_geometry.h"
 #include "host/scene/display.h"
 #include "kernels/shared/packet.h"
+#include "kernels/shared/value_colour.h"
 
 namespace closeup {
 
@@ -174,7 +175,9 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   PassCost mark = device_now();
   upload_volumes(scene, vols);
   f.stats.volumes = cost_since(mark);
+  const auto t_displays = Clock::now();
   displays_pass(scene, vols, f);
+  f.stats.displays_ms = ms_since(t_displays);
   mark = device_now();
   overview_pass(scene, opt, f);
   f.stats.overview = cost_since(mark);
@@ -189,7 +192,12 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   decorations_pass(*ref, opt, f);
   // A preview that keeps the closeups where they are keeps their labels:
   // only the orientation marks would turn, and the release refines them.
-  if (!(opt.preview && !opt.preview_layout && !text_out_.key.empty())) text_pass(scene, vols, f);
+  if (!(opt.preview && !opt.preview_layout && !text_out_.key.empty())) {
+    const auto t_text = Clock::now();
+    const double labels_before = f.stats.labels_ms;
+    text_pass(scene, vols, opt.preview || opt.preview_closeups, f);
+    f.stats.text_ms = ms_since(t_text) - (f.stats.labels_ms - labels_before);
+  }
   composite_pass(f);
   f.stats.composite = cost_since(mark);
   f.stats.composite_ms = ms_since(t_comp);
@@ -377,7 +385,9 @@ std::vector<glm::vec4> FrameRenderer::closeup_rgba() {
     const cl_int4 pl = closeups_out_.placement[size_t(id)];
     if (pl.s[0] < 0) continue;
     const int w = pl.s[3] & 0xFFFF, ax = int(p % size_t(W)) - pl.s[1], ay = int(p / size_t(W)) - pl.s[2];
-    img[p] = atlas[size_t(pl.s[0]) + size_t(ay) * size_t(w) + size_t(ax)];
+    const glm::vec4 kept = atlas[size_t(pl.s[0]) + size_t(ay) * size_t(w) + size_t(ax)];
+    const CuValueColour& vc = closeups_out_.value_colours[size_t(id)];
+    img[p] = vc.mode == CU_COLOURS_CAST ? kept : glm::vec4(value_rgb(&vc, kept.x, kept.y, glm::vec3(CU_CLOSEUP_BACKGROUND_R, CU_CLOSEUP_BACKGROUND_G, CU_CLOSEUP_BACKGROUND_B)), 1.0f);
   }
   return img;
 }
@@ -407,14 +417,23 @@ void FrameRenderer::layout_pass(const Scene& scene, const SceneVolumes& vols, co
     ++runs_.layout;
   }
   f.closeups = with_screen_domains(scene.closeups, l.laid_out);
-  // Room for the labels beside their closeups (a layout of its own only).
-  if (opt.run_layout)
-    f.closeups = with_screen_domains(scene.closeups, l.label_room.update(l.laid_out, scene, f.camera,
-                                                                         overview_out_.foreground,
-                                                                         overview_out_.foreground_generation,
-                                                                         [&]() -> const std::vector<std::string>& {
-                                                                           return labels_of(scene, vols, f);
-                                                                         }));
+  // Room for the labels beside their closeups (a layout of its own only);
+  // a preview that keeps the layout keeps the room it had.
+  if (keep && l.shown.screen_domains.size() == scene.closeups.size()) {
+    f.closeups = with_screen_domains(scene.closeups, l.shown);
+  } else if (opt.run_layout) {
+    const auto t_room = Clock::now();
+    const double labels_before = f.stats.labels_ms;
+    const bool keep_figures = opt.preview || opt.preview_closeups;
+    l.shown = l.label_room.update(l.laid_out, scene, f.camera, overview_out_.foreground,
+                                  overview_out_.foreground_generation, [&]() -> const std::vector<std::string>& {
+                                    return labels_of(scene, vols, keep_figures, f);
+                                  });
+    f.closeups = with_screen_domains(scene.closeups, l.shown);
+    f.stats.room_ms = ms_since(t_room) - (f.stats.labels_ms - labels_before);
+  } else {
+    l.shown = l.laid_out;
+  }
   f.quality = l.laid_out.quality;
 }
 namespace {
@@ -466,24 +485,54 @@ std::vector<CuCloseup> FrameRenderer::device_closeups(const Scene& scene, const 
 }
 
 // The tiles whose IDs must be cast again: those of every closeup that
-// changed, moved, was added or removed, or is no longer cached, where it
-// was and where it is now (`changed` marks the closeups now).
+// changed, moved, was added or removed, or is no longer cached, or was
+// cast in image space and is coloured anew (`recoloured`: an atlas image
+// is re-coloured by the composite), where it was and where it is now
+// (`changed` marks the closeups now).
 std::vector<cl_int2> FrameRenderer::changed_tiles(const std::vector<CuCloseup>& cus,
                                                   const std::vector<std::string>& keys,
-                                                  const std::vector<bool>& placed, int width, int height,
+                                                  const std::vector<bool>& placed,
+                                                  const std::vector<bool>& recoloured, int width, int height,
                                                   std::vector<bool>& changed) const {
   std::vector<uint8_t> mark(size_t((width + kTile - 1) / kTile) * ((height + kTile - 1) / kTile), 0);
   changed.assign(cus.size(), false);
   for (size_t i = 0; i < std::max(keys.size(), closeups_out_.content_keys.size()); ++i) {
     const bool now = i < keys.size(), before = i < closeups_out_.content_keys.size();
     if (now && before && keys[i] == closeups_out_.content_keys[i] && cus[i].screen_x == closeups_out_.cast[i].screen_x &&
-        cus[i].screen_y == closeups_out_.cast[i].screen_y && (placed[i] || i >= closeups_out_.placed.size() || !closeups_out_.placed[i]))
+        cus[i].screen_y == closeups_out_.cast[i].screen_y &&
+        (placed[i] || ((i >= closeups_out_.placed.size() || !closeups_out_.placed[i]) && !recoloured[i])))
       continue;
     if (now) changed[i] = true;
     if (before) mark_tiles(closeups_out_.cast[i], width, height, mark);
     if (now) mark_tiles(cus[i], width, height, mark);
   }
   return marked_tiles(mark, width, height);
+}
+
+// How the composite colours each closeup's image (value_colour), uploaded
+// where it changed, whose pixels the composite then redraws: a change of
+// window or LUT alone re-colours an image that keeps values. Returns which
+// closeups are coloured anew.
+std::vector<bool> FrameRenderer::update_value_colours(const std::vector<CuCloseup>& cus, int width, int height) {
+  CloseupOutputs& o = closeups_out_;
+  std::vector<CuValueColour> vcs;
+  for (const CuCloseup& c : cus) vcs.push_back(value_colour(c, displays_.shown));
+  std::vector<bool> recoloured(cus.size(), false);
+  bool any = vcs.size() != o.value_colours.size() || !o.value_colour_buffer.mem();
+  for (size_t i = 0; i < cus.size(); ++i) {
+    recoloured[i] = i >= o.value_colours.size() || std::memcmp(&vcs[i], &o.value_colours[i], sizeof(CuValueColour)) != 0;
+    if (!recoloured[i]) continue;
+    any = true;
+    const Box b = box_of(cus[i]);
+    dirty_.add(std::max(0, b.x0), std::max(0, b.y0), std::min(width, b.x1), std::min(height, b.y1));
+  }
+  if (any) {
+    const std::vector<CuValueColour> upload = vcs.empty() ? std::vector<CuValueColour>(1, CuValueColour{}) : vcs;
+    o.value_colour_buffer.write(cl_, upload.data(), upload.size() * sizeof(CuValueColour));
+    ++o.value_colour_generation;
+  }
+  o.value_colours = std::move(vcs);
+  return recoloured;
 }
 
 // Inputs, per closeup: its content key, its screen position and its place
@@ -508,6 +557,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const FrameOptions& opt, F
   }
   atlas_.begin_frame(frame_pixels);
   closeups_out_.placement.assign(std::max<size_t>(1, cus.size()), cl_int4{{-1, 0, 0, 0}});
+  const std::vector<bool> recoloured = update_value_colours(cus, W, H);
   std::vector<bool> placed(cus.size(), false), preview(cus.size(), false), changed(cus.size(), true);
   for (size_t i = 0; i < cus.size(); ++i) {
     const Box b = box_of(cus[i]);
@@ -521,7 +571,7 @@ void FrameRenderer::closeups_pass(const Scene& scene, const FrameOptions& opt, F
   const bool full = all.str() != closeups_out_.key;
   std::vector<cl_int2> id_tiles;
   if (!full) {
-    id_tiles = changed_tiles(cus, keys, placed, W, H, changed);
+    id_tiles = changed_tiles(cus, keys, placed, recoloured, W, H, changed);
     if (id_tiles.empty()) {
       f.ids = closeups_out_.ids;
       return;
@@ -634,7 +684,9 @@ void FrameRenderer::decorations_pass(const Volume& reference, const FrameOptions
   d.key = key;
   ++runs_.decorations;
 }
-const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f) {
+const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, const SceneVolumes& vols,
+                                                        bool keep_figures, Frame& f) {
+  const auto t0 = Clock::now();
   TextOutputs& t = text_out_;
   const size_t n = f.closeups.size();
   t.labels.resize(n), t.label_keys.resize(n), t.figures.resize(n), t.figure_keys.resize(n);
@@ -642,7 +694,7 @@ const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, con
   std::vector<std::string> stale_keys;
   for (size_t i = 0; i < n; ++i) {
     std::string key = figures_key(f.closeups[i], scene, device_set_.generation);
-    if (key == t.figure_keys[i]) continue;
+    if (key == t.figure_keys[i] || (keep_figures && !t.figure_keys[i].empty())) continue;
     stale.push_back(i);
     stale_keys.push_back(std::move(key));
   }
@@ -668,18 +720,19 @@ const std::vector<std::string>& FrameRenderer::labels_of(const Scene& scene, con
   for (size_t i = 0; i < n; ++i) {
     const Closeup& c = f.closeups[i];
     const double mag = closeup_magnification(c, f.camera);
-    std::string key = label_key(c, scene, mag, device_set_.generation);
+    std::string key = label_key(c, scene, mag, device_set_.generation) + '\x1f' + t.figures[i];
     if (key == t.label_keys[i]) continue;
     t.labels[i] = closeup_label(c, scene, mag, t.figures[i]);
     t.label_keys[i] = std::move(key);
   }
+  f.stats.labels_ms += ms_since(t0);
   return t.labels;
 }
 // Inputs: the labels' text, the screen domains, the image size. Output:
 // the text coverage layer on the device.
-void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f) {
+void FrameRenderer::text_pass(const Scene& scene, const SceneVolumes& vols, bool keep_figures, Frame& f) {
   const int W = scene.image.width, H = scene.image.height;
-  const std::vector<std::string>& labels = labels_of(scene, vols, f);
+  const std::vector<std::string>& labels = labels_of(scene, vols, keep_figures, f);
   const std::vector<uint8_t>& foreground = overview_out_.foreground;
   TextOutputs& t = text_out_;
   std::string key = text_key(labels, f.closeups, f.camera, W, H, overview_out_.foreground_generation);
@@ -722,7 +775,8 @@ void FrameRenderer::composite_pass(Frame& f) {
   comp.fan_rgba = pal.fan;
   comp.text_rgba = decoration_style::kTextRgba;
   const std::string key =
-      CompositePass::key(comp, {o.light_background, runs_.overview, runs_.closeups, runs_.decorations, runs_.text});
+      CompositePass::key(comp, {o.light_background, runs_.overview, runs_.closeups, runs_.decorations, runs_.text,
+                                closeups_out_.value_colour_generation});
   if (composite_.stale(key)) {
     DecorationOutputs& d = decorations_out_;
     if (d.tiles_for != glm::ivec3(runs_.decorations, W, H)) {
@@ -732,7 +786,7 @@ void FrameRenderer::composite_pass(Frame& f) {
     }
     const CompositeLayers layers{&d.buffer.mem(), &overview_.rgba_buffer(), &overview_.value_buffer(), &closeups_.ids(),
                                  &closeups_.rgba(), &text_out_.buffer, &closeups_out_.placement_buffer.mem(),
-                                 &atlas_.buffer()};
+                                 &atlas_.buffer(), &closeups_out_.value_colour_buffer.mem()};
     f.stats.composite_pixels = composite_.run(key, comp, layers, dirty_);
     ++runs_.composite;
   }

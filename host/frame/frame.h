@@ -158,17 +158,23 @@ class FrameRenderer {
   void layout_pass(const Scene& scene, const SceneVolumes& vols, const FrameOptions& opt, Frame& f);
   void closeups_pass(const Scene& scene, const FrameOptions& opt, Frame& f);
   std::vector<CuCloseup> device_closeups(const Scene& scene, const Frame& f) const;
+  std::vector<bool> update_value_colours(const std::vector<CuCloseup>& cus, int width, int height);
   std::vector<cl_int2> changed_tiles(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
-                                     const std::vector<bool>& placed, int width, int height,
-                                     std::vector<bool>& changed) const;
+                                     const std::vector<bool>& placed, const std::vector<bool>& recoloured,
+                                     int width, int height, std::vector<bool>& changed) const;
   void cast_previews(const std::vector<CuCloseup>& cus, const std::vector<cl_int2>& tiles,
                      const std::vector<bool>& placed, const std::vector<bool>& changed, std::vector<bool>& preview,
                      Frame& f);
   void cast_images(const std::vector<CuCloseup>& cus, const std::vector<std::string>& keys,
                    std::vector<bool>& placed, int width, int height);
   void decorations_pass(const Volume& reference, const FrameOptions& opt, const Frame& f);
-  void text_pass(const Scene& scene, const SceneVolumes& vols, const Frame& f);
-  const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, const Frame& f);
+  void text_pass(const Scene& scene, const SceneVolumes& vols, bool keep_figures, Frame& f);
+  // The labels' texts, each made again only where its key changed (its PET
+  // figures only where theirs did, and not at all with `keep_figures`, a
+  // preview: the next full frame makes them); the time goes to
+  // f.stats.labels_ms.
+  const std::vector<std::string>& labels_of(const Scene& scene, const SceneVolumes& vols, bool keep_figures,
+                                            Frame& f);
   void composite_pass(Frame& f);
   // The device work since `before` (dispatches, transfers) as a PassCost.
   PassCost cost_since(const PassCost& before) const;

@@ -20,12 +20,13 @@ std::string overview_key(const OverviewCamera& cam, const OverviewRequest& req) 
 }
 
 bool reads_window(const CuCloseup& c, const std::vector<ShownVolume>& shown, int slot) {
-  // kernels/closeups.cl shade_packet: a 3D closeup marched by dvr_march
+  // kernels/closeups.cl shade_packet: a 2D closeup or a 3D MIP keeps its
+  // values (shared/value_colour.h); a 3D closeup marched by dvr_march
   // (DVR, and the blending styles with one volume) or by multi_march's
   // fusion and ghosting classifies every sample by its transfer function
   // alone; multi_march's PET-modulated CT reads the (first) PET's window and
   // fused LUT, or every volume's where none is a PET.
-  if (c.kind != CU_KIND_3D) return true;
+  if (c.kind != CU_KIND_3D || c.style == CU_3D_MIP) return false;
   const bool blends = c.style == CU_3D_FUSION || c.style == CU_3D_GHOSTING || c.style == CU_3D_PET_CT;
   if (c.style == CU_3D_DVR || (blends && c.volume_count == 1)) return false;
   if (c.style == CU_3D_FUSION || c.style == CU_3D_GHOSTING) return false;
@@ -43,12 +44,19 @@ std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolum
   // The iso value (derived from the window where the closeup gives none) is
   // read by the iso-surface alone.
   if (!(c.kind == CU_KIND_3D && c.style == CU_3D_ISO)) anywhere.iso_value = 0.0f;
+  // A 2D closeup or a 3D MIP keeps values (shared/value_colour.h): of how
+  // its volumes are shown it reads only which is a PET (not which style
+  // entry says so, nor transfer functions or shading).
+  const bool keeps_values = c.kind != CU_KIND_3D || c.style == CU_3D_MIP;
+  if (keeps_values) anywhere.styles = cu_int4{0, 0, 0, 0};
   DirtyKey k;
   k.add(volumes_generation).add(anywhere);
   const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
   for (int j = 0; j < c.volume_count && j < CU_MAX_CLOSEUP_VOLUMES; ++j) {
     const ShownVolume& s = shown[size_t(slots[j])];
-    k.add(s.modality).add(s.tf.lo).add(s.tf.hi);
+    k.add(s.modality);
+    if (keeps_values) continue;
+    k.add(s.tf.lo).add(s.tf.hi);
     if (reads_window(c, shown, j)) k.add(s.window).add(s.lut).add(s.fused_lut);
     const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
     k.add(sh.on);
@@ -62,9 +70,11 @@ std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolum
 
 namespace {
 
+// Neither reads the style; a 3D closeup's volume domain is a sphere: its
+// figures and label do not turn with it (a 2D closeup's slab does).
 void add_label_inputs(DirtyKey& k, const Closeup& c, const Scene& scene, int volumes_generation) {
-  k.add(volumes_generation).add(c.kind).add(c.style3d).add(c.style2d).add(c.center_mm).add(c.size_mm);
-  k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm);
+  k.add(volumes_generation).add(c.kind).add(c.center_mm).add(c.size_mm).add(c.lesion);
+  if (c.kind == CloseupKind::Slice2D) k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm);
   for (const std::string& n : c.volumes) {
     const VolumeStyle* st = find_volume(scene, n);
     k.add(n).add(st ? st->modality : Modality::Other);

@@ -53,6 +53,7 @@ struct LayoutOutputs {
   std::string key;
   LaidOut laid_out;
   LabelRoom label_room;  // ... with room for their labels
+  LaidOut shown;         // the last frame's screen domains, with that room (a preview keeps them)
 };
 
 // The closeups: the ID buffer, each closeup's image (in the atlas, or in
@@ -65,11 +66,18 @@ struct CloseupOutputs {
   std::vector<cl_int4> placement;         // per closeup: where its image is, as uploaded
   ClGrowBuffer placement_buffer;
   std::vector<int> ids;                   // the closeup-ID buffer, read back
+  // Per closeup: how the composite colours its image (value_colour), as
+  // uploaded; a change of them alone re-colours (value_colour_generation).
+  std::vector<CuValueColour> value_colours;
+  ClGrowBuffer value_colour_buffer;
+  int value_colour_generation = 0;
 };
-// Whether a closeup's colours read the window and LUTs of its volume in
-// slot `slot` (`shown`: indexed by its style slots): every style's but
-// those that classify samples by their transfer functions alone (DVR,
-// fusion, ghosting), and PET-modulated CT's only for its PET.
+// Whether a closeup's cast reads the window and LUTs of its volume in slot
+// `slot` (`shown`: indexed by its style slots): PET-modulated CT's for its
+// PET (every volume's where none is a PET) and iso-surfaces'. The styles
+// that classify samples by their transfer functions alone (DVR, fusion,
+// ghosting) do not, nor those whose images keep values that the composite
+// colours (2D, 3D MIP: value_colour).
 bool reads_window(const CuCloseup& c, const std::vector<ShownVolume>& shown, int slot);
 // A closeup's content: its parameter-buffer entry without its screen
 // position, how each of its volumes is shown (`shown`: indexed by its
@@ -98,9 +106,10 @@ struct TextOutputs {
   // over the closeup's voxels, too slow to redo every frame) and their keys.
   std::vector<std::string> label_keys, labels, figure_keys, figures;
 };
-// What closeup_label reads: the closeup's volume domain or slab, its style,
-// volumes (their modalities, and which data: the generation), figures,
-// annotation and magnification.
+// What closeup_label reads but its figures' text: the closeup's volume
+// domain (a 3D closeup's sphere, however it turns) or slab, its volumes
+// (their modalities, and which data: the generation), which figures, its
+// lesion, annotation and magnification.
 std::string label_key(const Closeup& c, const Scene& scene, double magnification, int volumes_generation);
 // What closeup_figures reads: label_key's inputs but the magnification and
 // the annotation.

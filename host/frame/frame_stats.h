@@ -27,6 +27,11 @@ struct FrameStats {
   PassCost volumes, overview, closeups, composite;
   // Host wall time per pass; composite_ms: decorations, text and the composite.
   double overview_ms = 0, layout_ms = 0, closeups_ms = 0, composite_ms = 0;
+  // ... and of the stages within them: the display stage (before the
+  // overview); the labels' room (LabelRoom, within layout_ms); the labels'
+  // texts and PET figures (within layout_ms or composite_ms, whichever made
+  // them first); the text layer (within composite_ms).
+  double displays_ms = 0, room_ms = 0, labels_ms = 0, text_ms = 0;
   bool overview_cast = false, closeups_cast = false;  // what this frame actually dispatched
   bool overview_recoloured = false;  // a new window or LUT applied to the kept overview values, no cast
   size_t closeup_tiles = 0;       // CU_TILE^2-pixel tiles whose closeup colours this frame cast

@@ -174,23 +174,23 @@ LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene
 const LaidOut& LabelRoom::update(const LaidOut& laid_out, const Scene& scene, const OverviewCamera& camera,
                                  const std::vector<uint8_t>& foreground, int foreground_generation,
                                  const std::function<const std::vector<std::string>&()>& labels) {
+  // What with_room_for_labels reads: the image size, the foreground, the
+  // laid-out screen domains, each closeup's kind, pin and projected anchor,
+  // and the labels' texts (kept by the frame per closeup, so asking for
+  // them costs only their keys): an edit that leaves all of these, such as
+  // turning a 3D closeup, makes no room again.
+  const std::vector<std::string>& texts = labels();
   DirtyKey k;
   k.add(scene.image.width).add(scene.image.height).add(foreground_generation).add(laid_out.screen_domains.size());
   for (const ScreenDomain& d : laid_out.screen_domains) {
     k.add(d.center_px.has_value()).add(d.center_px.value_or(glm::dvec2(0.0)));
     k.add(d.radius_px.value_or(-1.0)).add(d.size_px.value_or(glm::dvec2(-1.0)));
   }
-  for (const Closeup& c : scene.closeups) {
-    k.add(camera.project(c.center_mm)).add(c.kind).add(c.pinned).add(c.center_mm).add(c.size_mm).add(c.rotation);
-    k.add(c.alignment).add(c.normal).add(c.thickness_mm).add(c.annotation).add(c.lesion).add(c.volumes.size());
-    for (const std::string& v : c.volumes) k.add(v);
-    k.add(c.figures.has_value());
-    if (c.figures)
-      for (const std::string& fig : *c.figures) k.add(fig);
-  }
+  for (const Closeup& c : scene.closeups) k.add(camera.project(c.center_mm)).add(c.kind).add(c.pinned);
+  for (const std::string& t : texts) k.add(t);
   std::string key = k.str();
   if (key == key_) return roomy_;
-  roomy_ = with_room_for_labels(laid_out, scene.closeups, labels(), scene.image.width, scene.image.height, foreground,
+  roomy_ = with_room_for_labels(laid_out, scene.closeups, texts, scene.image.width, scene.image.height, foreground,
                                 camera);
   key_ = std::move(key);
   return roomy_;

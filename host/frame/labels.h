@@ -43,10 +43,10 @@ LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene
                              const std::vector<uint8_t>& foreground, const OverviewCamera& camera);
 
 // The frame's room step with its dirty key: with_room_for_labels again only
-// when the laid-out screen domains, the anchors, the foreground or what the
-// labels read from the scene (volumes, domain, figures, annotation, lesion)
-// changed; `labels` is asked for the texts only then (for the closeups
-// before the room is made: their magnification).
+// when the laid-out screen domains, the anchors, the pins, the foreground
+// or the labels' texts changed; `labels` gives the texts (for the closeups
+// before the room is made: their magnification), asked every frame, so it
+// must keep them between frames.
 class LabelRoom {
  public:
   const LaidOut& update(const LaidOut& laid_out, const Scene& scene, const OverviewCamera& camera,

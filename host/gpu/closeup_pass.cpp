@@ -9,6 +9,7 @@
 #include "host/core/error.h"
 #include "kernels/shared/classify.h"
 #include "kernels/shared/stats.h"
+#include "kernels/shared/value_colour.h"
 
 namespace closeup {
 
@@ -59,6 +60,33 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   p.ghost_falloff_mm = float(c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm));
   p.refine_bound = CU_DEFAULT_REFINE_BOUND;  // the fixed step (kernels/shared/classify.h)
   return p;
+}
+
+CuStyle cu_style(const ShownVolume& s, int tf_offset) {
+  const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
+  return CuStyle{.window_lo = float(s.window.x),
+                 .window_hi = float(s.window.y),
+                 .lut = int(s.lut),
+                 .fused_lut = int(s.fused_lut),
+                 .tf_lo = s.tf.lo,
+                 .tf_hi = s.tf.hi,
+                 .tf_offset = tf_offset,
+                 .modality = int(s.modality),
+                 .shade = sh.on ? 1 : 0,
+  // CuStyle's shading fields are in CLOSEUP_SHADING_TERMS' order.
+#define CLOSEUP_SHADING_STYLE(name, value) .name = float(sh.name),
+                 CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_STYLE)
+#undef CLOSEUP_SHADING_STYLE
+                 .pad0 = 0,
+                 .pad1 = 0};
+}
+
+CuValueColour value_colour(const CuCloseup& c, const std::vector<ShownVolume>& shown) {
+  const int slots[CU_MAX_CLOSEUP_VOLUMES] = {c.styles.x, c.styles.y, c.styles.z, c.styles.w};
+  CuStyle sts[CU_MAX_CLOSEUP_VOLUMES]{};
+  const int n = std::min(c.volume_count, CU_MAX_CLOSEUP_VOLUMES);
+  for (int j = 0; j < n; ++j) sts[j] = cu_style(shown.at(size_t(slots[j])), 0);
+  return value_colour_of(c.kind, c.style, n, sts);
 }
 
 void mark_tiles(const CuCloseup& c, int width, int height, std::vector<uint8_t>& mark) {
@@ -160,22 +188,7 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   std::vector<float> prefix;
   for (size_t i = 0; i < shown.size(); ++i) {
     const ShownVolume& s = shown[i];
-    const ShadingParams sh = s.shading.value_or(shading_defaults(s.modality));
-    st[i] = CuStyle{.window_lo = float(s.window.x),
-                    .window_hi = float(s.window.y),
-                    .lut = int(s.lut),
-                    .fused_lut = int(s.fused_lut),
-                    .tf_lo = s.tf.lo,
-                    .tf_hi = s.tf.hi,
-                    .tf_offset = int(tf.size()),
-                    .modality = int(s.modality),
-                    .shade = sh.on ? 1 : 0,
-    // CuStyle's shading fields are in CLOSEUP_SHADING_TERMS' order.
-#define CLOSEUP_SHADING_STYLE(name, value) .name = float(sh.name),
-                    CLOSEUP_SHADING_TERMS(CLOSEUP_SHADING_STYLE)
-#undef CLOSEUP_SHADING_STYLE
-                    .pad0 = 0,
-                    .pad1 = 0};
+    st[i] = cu_style(s, int(tf.size()));
     if (s.tf.entries.size() != CU_TF_ENTRIES) throw Error("closeup pass: transfer function table missing");
     tf.insert(tf.end(), s.tf.entries.begin(), s.tf.entries.end());
     prefix.insert(prefix.end(), s.tf.prefix.begin(), s.tf.prefix.end());

@@ -32,6 +32,14 @@ constexpr double kGhostFalloffOfDiameter = 1.0;
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& device_volumes, const DeviceVolumes& vols,
                           const std::vector<ShownVolume>& shown, double step);
 
+// How a volume is shown, as the kernels read it; its transfer function's
+// table starts at `tf_offset` in the TF pool.
+CuStyle cu_style(const ShownVolume& s, int tf_offset);
+// How the composite colours closeup `c`'s image (shared/value_colour.h):
+// its values through its windows and LUTs (`shown`: indexed by its style
+// slots), or its colours as cast.
+CuValueColour value_colour(const CuCloseup& c, const std::vector<ShownVolume>& shown);
+
 // The march that casts a closeup (a CuMarch bit, kernels/shared/enums.h),
 // as kernels/closeups.cl chooses it: by kind, style and volume count.
 int closeup_march(bool is3d, int style, int volume_count);

@@ -80,7 +80,8 @@ size_t CompositePass::run(const std::string& key, const CuComposite& comp, const
   dirty = CompositeRegion{};
   key_ = key;
   set_args(kernel_.get(), comp_, *in.decorations, tile_first_.mem(), tile_decos_.mem(), *in.overview_rgba,
-           *in.overview_values, *in.ids, *in.closeups, *in.text, *in.placement, *in.atlas, out_);
+           *in.overview_values, *in.ids, *in.closeups, *in.text, *in.placement, *in.atlas, *in.value_colours,
+           out_);
   size_t pixels = 0;
   if (rects.empty()) return pixels;
   if (shared_) cl_.acquire_gl(out_);  // the GL texture itself: nothing crosses the bus

@@ -40,6 +40,7 @@ struct CompositeLayers {
   const ClMem* text;             // text coverage, 2 bytes per pixel
   const ClMem* placement;        // per closeup: where its image lies in the atlas
   const ClMem* atlas;            // the closeup images (closeup_atlas.h)
+  const ClMem* value_colours;    // per closeup: how its image is coloured (CuValueColour)
 };
 
 class CompositePass {

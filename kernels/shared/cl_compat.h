@@ -55,6 +55,7 @@ using std::fabs;
 using std::floor;
 using std::fmax;
 using std::fmin;
+using std::isnan;
 using std::exp;
 using std::log1p;
 using std::pow;

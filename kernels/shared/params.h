@@ -285,6 +285,37 @@ typedef struct CuComposite {
   F(CuComposite, lut) \
   F(CuComposite, pad_)
 
+// How the composite colours a closeup's image. Every 2D style and the 3D
+// MIP show values through a window and a LUT: their images in the atlas
+// keep those values, not colours, so a change of window or LUT alone casts
+// nothing (shared/value_colour.h). x is the shown volume's value (fused:
+// the anatomy's), y the fused PET's; NaN where no sample lies in the box.
+#define CU_COLOURS_CAST 0   // the image holds colours (the other 3D styles)
+#define CU_COLOURS_VALUE 1  // rgb = LUT(window(x))
+#define CU_COLOURS_FUSED 2  // x in grey, y through its LUT over it
+typedef struct CuValueColour {
+  int mode;                     // CU_COLOURS_*
+  int x_slot, y_slot;           // the closeup's volume slots x and y come from (-1: none)
+  int lut;                      // CuLut of x (value mode)
+  float window_lo, window_hi;   // x's window (data units)
+  int pet_lut;                  // fused: CuLut of y
+  float pet_window_lo, pet_window_hi;  // fused: y's window (data units)
+  int pad0, pad1, pad2;
+} CuValueColour;
+#define CU_VALUE_COLOUR_FIELDS(F) \
+  F(CuValueColour, mode) \
+  F(CuValueColour, x_slot) \
+  F(CuValueColour, y_slot) \
+  F(CuValueColour, lut) \
+  F(CuValueColour, window_lo) \
+  F(CuValueColour, window_hi) \
+  F(CuValueColour, pet_lut) \
+  F(CuValueColour, pet_window_lo) \
+  F(CuValueColour, pet_window_hi) \
+  F(CuValueColour, pad0) \
+  F(CuValueColour, pad1) \
+  F(CuValueColour, pad2)
+
 // Each parameter struct with its field list: S(struct, FIELDS) where
 // FIELDS(F) expands F(struct, field) for every field. Add a field to a
 // struct and to its list together; the host's static asserts name a field
@@ -296,6 +327,7 @@ typedef struct CuComposite {
   S(CuCloseup, CU_CLOSEUP_FIELDS) \
   S(CuFrame, CU_FRAME_FIELDS) \
   S(CuDecoration, CU_DECORATION_FIELDS) \
-  S(CuComposite, CU_COMPOSITE_FIELDS)
+  S(CuComposite, CU_COMPOSITE_FIELDS) \
+  S(CuValueColour, CU_VALUE_COLOUR_FIELDS)
 
 #endif

@@ -25,9 +25,25 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
   std::sort(order.begin(), order.end(),
             [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
 
-  std::vector<int> label(v.voxel_count(), -1);
-  std::vector<uint8_t> member(v.voxel_count(), 0);
-  for (size_t i : voxels) member[i] = 1;
+  // Labels over the voxels' bounding box only, -1 until a voxel is flooded
+  // (a voxel outside the set is never flooded).
+  Basins out;
+  out.grid = v.dims;
+  glm::ivec3 box_lo(std::numeric_limits<int>::max()), box_hi(-1);
+  for (size_t i : voxels) {
+    const glm::ivec3 p = g.ijk(i);
+    box_lo = glm::min(box_lo, p);
+    box_hi = glm::max(box_hi, p);
+  }
+  if (voxels.empty()) box_lo = box_hi = glm::ivec3(0, 0, -1);
+  out.lo = box_lo;
+  out.size = glm::max(box_hi - box_lo + 1, glm::ivec3(0));
+  std::vector<int>& label = out.label;
+  label.assign(size_t(out.size.x) * size_t(out.size.y) * size_t(out.size.z), -1);
+  auto box_index = [&](const glm::ivec3& p) {
+    const glm::ivec3 q = p - box_lo;
+    return (size_t(q.z) * size_t(out.size.y) + size_t(q.y)) * size_t(out.size.x) + size_t(q.x);
+  };
   // A voxel's mean with its 26 neighbours (inside the grid): what the merge
   // compares, so that one noisy voxel neither makes nor breaks a valley.
   auto local_mean = [&g](size_t at) { return g.local_mean(at); };
@@ -45,14 +61,15 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
       for (int dj = -1; dj <= 1; ++dj)
         for (int di = -1; di <= 1; ++di) {
           const glm::ivec3 q = p + glm::ivec3(di, dj, dk);
-          if ((di | dj | dk) == 0 || q.x < 0 || q.y < 0 || q.z < 0 || q.x >= v.dims.x || q.y >= v.dims.y ||
-              q.z >= v.dims.z)
+          if ((di | dj | dk) == 0 || q.x < box_lo.x || q.y < box_lo.y || q.z < box_lo.z || q.x > box_hi.x ||
+              q.y > box_hi.y || q.z > box_hi.z)
             continue;
+          const int ln = label[box_index(q)];
+          if (ln < 0) continue;
           const size_t n = v.index(q.x, q.y, q.z);
-          if (!member[n] || label[n] < 0) continue;
-          touching[n_touching++] = label[n];
+          touching[n_touching++] = ln;
           if (best < 0 || g.suv(n) > best_val) {
-            best = label[n];
+            best = ln;
             best_val = g.suv(n);
           }
         }
@@ -61,7 +78,7 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
       maxima.push_back(at);
       height.push_back(-std::numeric_limits<double>::infinity());
     }
-    label[at] = best;
+    label[box_index(p)] = best;
     const double m = local_mean(at);
     height[best] = std::max(height[best], m);
     for (int t = 0; t < n_touching; ++t)
@@ -94,7 +111,6 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     height[hi] = std::max(height[a], height[b]);
   }
   // Compact the roots into basin ids 0..n-1.
-  Basins out;
   std::vector<int> id(maxima.size(), -1);
   for (size_t m = 0; m < maxima.size(); ++m) {
     const int r = find_root(parent, int(m));
@@ -103,8 +119,8 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
       out.max_voxel.push_back(top[r]);
     }
   }
-  for (size_t i : voxels) label[i] = id[find_root(parent, label[i])];
-  out.label = std::move(label);
+  for (int& l : label)
+    if (l >= 0) l = id[find_root(parent, l)];
   return out;
 }
 

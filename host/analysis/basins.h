@@ -21,6 +21,8 @@
 #include <limits>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 #include "host/analysis/quantitation.h"
 
 namespace closeup {
@@ -31,10 +33,26 @@ struct BasinOptions {
   double distance_floor = -std::numeric_limits<double>::infinity();  // both maxima at least this
 };
 
+// The basins over the flooded voxels' bounding box in the grid (a closeup's
+// domain is a small part of the volume: nothing is allocated per voxel of
+// the whole grid).
 struct Basins {
-  std::vector<int> label;             // per voxel of the grid: basin, -1 outside the flooded set
+  glm::ivec3 grid{0};                 // the grid's dimensions
+  glm::ivec3 lo{0}, size{0};          // the bounding box: first voxel and extent
+  std::vector<int> label;             // per voxel of the box (x fastest): basin, -1 outside the flooded set
   std::vector<size_t> max_voxel;      // per basin: its highest voxel
-  int of(size_t voxel) const { return label[voxel]; }
+  // The basin of a voxel of the grid (linear index), -1 outside the flooded set.
+  int of(size_t voxel) const {
+    const glm::ivec3 p(int(voxel % size_t(grid.x)), int((voxel / size_t(grid.x)) % size_t(grid.y)),
+                       int(voxel / (size_t(grid.x) * size_t(grid.y))));
+    return at(p);
+  }
+  // The same by grid coordinates.
+  int at(const glm::ivec3& p) const {
+    const glm::ivec3 q = p - lo;
+    if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= size.x || q.y >= size.y || q.z >= size.z) return -1;
+    return label[(size_t(q.z) * size_t(size.y) + size_t(q.y)) * size_t(size.x) + size_t(q.x)];
+  }
 };
 
 // Floods `voxels` (linear indices of the grid; any order) and merges.

@@ -176,9 +176,10 @@ const LaidOut& LabelRoom::update(const LaidOut& laid_out, const Scene& scene, co
                                  const std::function<const std::vector<std::string>&()>& labels) {
   // What with_room_for_labels reads: the image size, the foreground, the
   // laid-out screen domains, each closeup's kind, pin and projected anchor,
-  // and the labels' texts (kept by the frame per closeup, so asking for
-  // them costs only their keys): an edit that leaves all of these, such as
-  // turning a 3D closeup, makes no room again.
+  // and the sizes of the labels' text boxes (the texts are kept by the
+  // frame per closeup, so asking for them costs only their keys): an edit
+  // that leaves all of these, such as turning a 3D closeup or a
+  // magnification whose label keeps its width, makes no room again.
   const std::vector<std::string>& texts = labels();
   DirtyKey k;
   k.add(scene.image.width).add(scene.image.height).add(foreground_generation).add(laid_out.screen_domains.size());
@@ -187,7 +188,8 @@ const LaidOut& LabelRoom::update(const LaidOut& laid_out, const Scene& scene, co
     k.add(d.radius_px.value_or(-1.0)).add(d.size_px.value_or(glm::dvec2(-1.0)));
   }
   for (const Closeup& c : scene.closeups) k.add(camera.project(c.center_mm)).add(c.kind).add(c.pinned);
-  for (const std::string& t : texts) k.add(t);
+  const int font = label_font_px(scene.image.width, scene.image.height);
+  for (const std::string& t : texts) k.add(text_box(t, font));
   std::string key = k.str();
   if (key == key_) return roomy_;
   roomy_ = with_room_for_labels(laid_out, scene.closeups, texts, scene.image.width, scene.image.height, foreground,

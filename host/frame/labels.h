@@ -44,7 +44,7 @@ LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene
 
 // The frame's room step with its dirty key: with_room_for_labels again only
 // when the laid-out screen domains, the anchors, the pins, the foreground
-// or the labels' texts changed; `labels` gives the texts (for the closeups
+// or the sizes of the labels' texts changed; `labels` gives the texts (for the closeups
 // before the room is made: their magnification), asked every frame, so it
 // must keep them between frames.
 class LabelRoom {

@@ -43,9 +43,10 @@ typedef struct CuVolume {
   F(CuVolume, pad1) \
   F(CuVolume, walk_skips_bricks)
 
-// The refined MIP's tolerance (overview and closeups): a cell is solved only
-// where its corners exceed the running max by more than this fraction of
-// the volume's range (overview) or of the window (MIP closeups).
+// The refined MIP's tolerance (the overview): a cell is solved only where
+// its corners exceed the running max by more than this fraction of the
+// volume's range. MIP closeups and slab maxima are exact (their kept values
+// serve any window).
 #define CU_REFINE_TOLERANCE 5e-4f
 
 // The overview camera and pass settings (docs/design.md "Overview camera").

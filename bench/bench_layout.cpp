@@ -190,6 +190,11 @@ int bench_layout(const Options& opt) {
     drag_ms.push_back(drag);
     std::printf("  %4d closeups  layout %8.1f ms  %4d steps%s  drag step %7.2f ms  fit scale %.3f  crossing fans %4d\n",
                 n, ms, r.steps, r.settled ? "" : " (not settled)", drag, r.fit_scale, q.crossing_fans);
+    // Where the last run's time went (layout.h Result::stage_ms).
+    const layout::Result::StageMs& st = r.stage_ms;
+    std::printf("        stages of the last run (%.1f ms): start %.1f  forces %.1f  Box2D %.1f  separation %.1f  "
+                "fan order %.1f  saliency %.1f ms\n",
+                r.ms, st.start, st.forces, st.box2d, st.separation, st.fan_order, st.saliency);
     csv.row({"scaling-" + std::to_string(n), std::to_string(n), fmt(q.overlap_area_px2), std::to_string(q.outside_image),
              fmt(q.mean_anchor_distance_px), fmt(q.max_anchor_distance_px), fmt(q.foreground_fraction),
              std::to_string(q.crossing_fans), "", fmt(ms)});

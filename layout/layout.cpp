@@ -47,6 +47,10 @@ constexpr double kUncrossReachRadii = 4.0; // ... and moves at most this many of
 constexpr int kUncrossRounds = 6;          // ... in at most this many rounds over the crossing closeups
 constexpr long kUncrossTests = 60000;      // ... counting crossings at no more than this many spots
 
+double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
 [[noreturn]] void bad(const std::string& field, const std::string& why) {
   throw std::invalid_argument("layout: " + field + ": " + why);
 }
@@ -657,9 +661,13 @@ class Physics {
       const int step = res_.steps;  // global: hand moves run over the first steps
       if ((s >= cool_after || plateau) && step >= sweep_total_)
         temperature = std::max(temperature * p_.cool_rate, p_.min_temperature);
+      const auto t0 = std::chrono::steady_clock::now();
       track_positions(step);
       apply_forces(temperature);
+      const auto t1 = std::chrono::steady_clock::now();
       world_.Step(float(p_.time_step_s), p_.velocity_iterations, p_.position_iterations);
+      res_.stage_ms.forces += ms_between(t0, t1);
+      res_.stage_ms.box2d += ms_between(t1, std::chrono::steady_clock::now());
       ++res_.steps;
       const double energy = kinetic_energy();
       calm = energy < p_.settle_energy || max_step_px() < settle_px ? calm + 1 : 0;
@@ -972,6 +980,7 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
   std::vector<Outline> unsqueezed;
   std::vector<Outline> o = fit_sizes(fr, res, unsqueezed);
   start_positions(fr, res.fit_scale, o);
+  res.stage_ms.start = ms_between(t_start, std::chrono::steady_clock::now());
 
   // A hand move in flight (a drag step) moves only the closeups within
   // reach of the moved one; the others hold still as if pinned, so a step
@@ -1000,13 +1009,23 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     res.settled = true;
   }
 
+  auto t = std::chrono::steady_clock::now();
+  // Each stage's time, up to now.
+  auto lap = [&t](double& ms) {
+    const auto now = std::chrono::steady_clock::now();
+    ms = ms_between(t, now);
+    t = now;
+  };
   separate(o, items, w, h, p.separation_margin_px);
+  lap(res.stage_ms.separation);
   // Not during a hand move (the drag's own steps), nor without physics
   // (max_steps 0: the start and the separation alone).
   if (p.fan_order && !hand_move && p.max_steps > 0) uncross(fr, items, at_rest, o);
+  lap(res.stage_ms.fan_order);
   if (!in.saliency.empty() && !hand_move && p.max_steps > 0) uncover(fr, items, at_rest, o);
+  lap(res.stage_ms.saliency);
   write_result(o, unsqueezed, res);
-  res.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
+  res.ms = ms_between(t_start, std::chrono::steady_clock::now());
   return res;
 }
 

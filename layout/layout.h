@@ -174,6 +174,12 @@ struct Result {
   int steps = 0;            // physics steps run, jam reliefs included
   bool settled = false;     // motion fell below settle_energy before max_steps
   double ms = 0.0;          // wall-clock time of run_layout, ms (measurement only)
+  // Wall-clock time of its stages, ms (measurement only): sizes and start
+  // positions (steps 1-2), the force loop and Box2D's steps (3-4), the
+  // separation (5), the fan order's moves (6), the saliency moves (7).
+  struct StageMs {
+    double start = 0.0, forces = 0.0, box2d = 0.0, separation = 0.0, fan_order = 0.0, saliency = 0.0;
+  } stage_ms;
 };
 
 // Diameter (px) of a circle closeup of this importance in a width x height

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Smoke test of `closeup-bench layout --quick` at a tiny size: it must exit
 0 with nothing on stderr, print its quality rows, a time row per closeup
-count and the fitted power laws, and write a CSV whose scaling rows hold
+count with its stage row and the fitted power laws, and write a CSV whose scaling rows hold
 positive times. No timing is checked (timings belong in benchmarks).
 
 usage: bench_layout_smoke.py CLOSEUP_BENCH OUT_DIR [bench args...]"""
@@ -26,6 +26,13 @@ def main():
     times = re.findall(r"^\s+(\d+) closeups\s+layout\s+([\d.]+) ms.*drag step\s+([\d.]+) ms", stdout, re.M)
     if len(times) < 3:
         fail(f"fewer than 3 time rows in:\n{stdout}")
+    stages = re.findall(r"^\s+stages of the last run \(([\d.]+) ms\): start ([\d.]+)\s+forces ([\d.]+)\s+Box2D ([\d.]+)"
+                        r"\s+separation ([\d.]+)\s+fan order ([\d.]+)\s+saliency ([\d.]+) ms", stdout, re.M)
+    if len(stages) != len(times):
+        fail(f"not one stage row per time row in:\n{stdout}")
+    for (n, _, _), (total, *st) in zip(times, stages):
+        if sum(float(v) for v in st) > float(total) + 0.1 * len(st):  # printed to 0.1 ms
+            fail(f"{n} closeups: stages {st} add up to more than the run's {total} ms")
     fit = re.search(r"fit: layout (\S+) ms \* n\^(\S+), drag step (\S+) ms \* n\^(\S+)", stdout)
     if not fit or not all(math.isfinite(float(v)) for v in fit.groups()):
         fail(f"no finite power-law fit in:\n{stdout}")

@@ -119,9 +119,9 @@ struct Params {
   double damping = 4.0;  // linear damping, 1/s
 
   // Simulation: fixed step and iteration counts (determinism). Ten velocity
-  // iterations settle the crowded rings in as many steps as twenty did, with
-  // as many crossing fans (27 body scenes of 16-128 closeups), at
-  // half the contact solver's cost.
+  // iterations settle crowded rings in about as many steps as twenty did,
+  // with as many crossing fans (27 body scenes of 16-128 closeups), at half
+  // the contact solver's cost.
   double time_step_s = 1.0 / 60.0;
   int velocity_iterations = 10;
   int position_iterations = 8;

@@ -118,9 +118,12 @@ struct Params {
   double anchor_taper_radii = 0.5;
   double damping = 4.0;  // linear damping, 1/s
 
-  // Simulation: fixed step and iteration counts (determinism).
+  // Simulation: fixed step and iteration counts (determinism). Ten velocity
+  // iterations settle crowded rings in about as many steps as twenty did,
+  // with as many crossing fans (27 body scenes of 16-128 closeups), at half
+  // the contact solver's cost.
   double time_step_s = 1.0 / 60.0;
-  int velocity_iterations = 20;
+  int velocity_iterations = 10;
   int position_iterations = 8;
   // After cool_after_steps, or as soon as the kinetic energy stops falling
   // (a 25-step window's mean above 0.8 times the previous one), all forces
@@ -174,6 +177,12 @@ struct Result {
   int steps = 0;            // physics steps run, jam reliefs included
   bool settled = false;     // motion fell below settle_energy before max_steps
   double ms = 0.0;          // wall-clock time of run_layout, ms (measurement only)
+  // Wall-clock time of its stages, ms (measurement only): sizes and start
+  // positions (steps 1-2), the force loop and Box2D's steps (3-4), the
+  // separation (5), the fan order's moves (6), the saliency moves (7).
+  struct StageMs {
+    double start = 0.0, forces = 0.0, box2d = 0.0, separation = 0.0, fan_order = 0.0, saliency = 0.0;
+  } stage_ms;
 };
 
 // Diameter (px) of a circle closeup of this importance in a width x height

@@ -5,6 +5,7 @@
 // PoCL); the demo's labels and `measure` rows against the hotspots of the
 // same lesions.
 #include <gtest/gtest.h>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <thread>
 #include <vector>
 
 #include "host/analysis/closeup_table.h"
@@ -90,6 +92,24 @@ TEST(Hotspots, DemoLabelsAndMeasureShowTheirLesionsFigures) {
   EXPECT_NE(label.find("physiological uptake only (bladder)"), std::string::npos) << label;
   EXPECT_EQ(label.find("  SUVmax"), std::string::npos) << label;
   EXPECT_NE(label.find("domain SUVmax 4"), std::string::npos) << label;  // the bladder's 41.6 only as the domain's
+}
+
+TEST(Hotspots, PhysiologicalUptakeAskedAtOnceIsMadeOnce) {
+  // The labels of several closeups ask on several threads, and the viewer
+  // asks as its PET loads: the second asker waits for the map being made.
+  Volume pet = phantom().pet;
+  ASSERT_TRUE(express_in_suv(pet));
+  pet.stored[0] ^= 1;  // content of its own: no other test's map is cached for it
+  const SuvGrid g(pet);
+  std::shared_ptr<const PhysiologicalUptake> a, b;
+  std::thread other([&] { a = physiological_uptake(g); });
+  b = physiological_uptake(g);
+  other.join();
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a.get(), b.get());
+  EXPECT_FALSE(a->names.empty());
+  EXPECT_EQ(a->organ.size(), pet.voxel_count());
+  EXPECT_EQ(physiological_uptake(g).get(), a.get());
 }
 
 TEST(Hotspots, PhantomTumoursAndTheSpotBesideTheBladderAreFound) {

@@ -22,6 +22,22 @@ TEST(Volume, IntegerSourcesAreStoredExactly) {
   EXPECT_GT(w.value_scale, 0.0);
 }
 
+TEST(Volume, IntegerVoxelsWhosePhysicalValueOverflowsAreIgnored) {
+  // Integer sources take their range in their own type; a voxel whose
+  // physical value is not finite (slope * raw overflows) is still left out
+  // of it, as a NaN of a float source is.
+  std::vector<int32_t> raw = {0, 0, 0, 0, 0, 0, 0, 1000000000};
+  const Volume v = make_volume<int32_t>("i", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), raw.data(), 1e300, 0.0);
+  EXPECT_EQ(v.nonfinite_voxels, 1u);
+  for (size_t i = 0; i + 1 < raw.size(); ++i) EXPECT_DOUBLE_EQ(v.value(i), 0.0);
+  // A range that needs more than 16 bits is quantised from the same range.
+  std::vector<uint32_t> wide = {0, 70000, 140000, 35000, 1, 2, 3, 4};
+  const Volume w = make_volume<uint32_t>("w", Modality::Other, {2, 2, 2}, glm::dmat4(1.0), wide.data(), 1.0, 0.0);
+  EXPECT_DOUBLE_EQ(w.value_offset, 0.0);
+  EXPECT_DOUBLE_EQ(w.value_scale, 140000.0 / 65535.0);
+  for (size_t i = 0; i < wide.size(); ++i) EXPECT_NEAR(w.value(i), double(wide[i]), 0.5 * w.value_scale);
+}
+
 TEST(Volume, FloatSourcesAreQuantisedWithinHalfAStep) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-3.0f, 250.0f);

@@ -157,6 +157,7 @@ class ViewerWindow {
     for (const std::string& n : loaded.notes) std::printf("note: %s\n", n.c_str());
     std::fflush(stdout);
     volumes_load_ms_ = loaded.load_ms;
+    ahead_ = std::move(loaded.ahead);
     controller_.emplace(std::move(scene), std::move(loaded.volumes), opt.session_path);
   }
 
@@ -471,6 +472,7 @@ class ViewerWindow {
 
   ViewerOptions opt_;
   std::future<void> background_;  // start_background(), waited for before the contexts go
+  std::vector<std::future<void>> ahead_;  // LoadedVolumes::ahead
   int first_marches_ = CU_MARCH_ALL;  // of the closeup program the first frame was built with
   std::optional<Controller> controller_;  // once the volumes are loaded
   double volumes_load_ms_ = 0.0;

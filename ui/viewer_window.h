@@ -38,6 +38,9 @@ struct LoadedVolumes {
   SceneVolumes volumes;
   double load_ms = 0.0;
   std::vector<std::string> notes;
+  // Work on the volumes' copies started while they loaded (the labels' PET
+  // uptake maps): the viewer keeps it running, and waits for it as it closes.
+  std::vector<std::future<void>> ahead;
 };
 
 // Runs until the window is closed or the replay ends. Throws Error (one

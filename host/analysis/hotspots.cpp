@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <future>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -29,11 +30,20 @@ void for_sphere(const SuvGrid& g, const glm::dvec3& c_mm, double r, F&& f) {
   const glm::dvec3 reach = r / v.spacing() + 1.0;
   const glm::ivec3 a = glm::max(glm::ivec3(glm::floor(ci - reach)), glm::ivec3(0));
   const glm::ivec3 b = glm::min(glm::ivec3(glm::ceil(ci + reach)), v.dims - 1);
+  // The offset from the centre steps by the affine's columns along a row
+  // (the voxel-to-world map is affine): no matrix product per voxel.
   const glm::dmat4 i2w = v.voxel_to_world();
+  const glm::dvec3 step_i(i2w[0]);
+  const double r2 = r * r;
   for (int k = a.z; k <= b.z; ++k)
-    for (int j = a.y; j <= b.y; ++j)
-      for (int i = a.x; i <= b.x; ++i)
-        if (glm::length(glm::dvec3(i2w * glm::dvec4(i, j, k, 1.0)) - c_mm) <= r) f(v.index(i, j, k));
+    for (int j = a.y; j <= b.y; ++j) {
+      const glm::dvec3 row = glm::dvec3(i2w * glm::dvec4(a.x, j, k, 1.0)) - c_mm;
+      const size_t first = v.index(a.x, j, k);
+      for (int i = a.x; i <= b.x; ++i) {
+        const glm::dvec3 d = row + double(i - a.x) * step_i;
+        if (glm::dot(d, d) <= r2) f(first + size_t(i - a.x));
+      }
+    }
 }
 
 struct SphereStats {
@@ -381,17 +391,10 @@ const std::string* PhysiologicalUptake::organ_at(size_t voxel) const {
   return &names[organ[voxel] - 1];
 }
 
-std::shared_ptr<const PhysiologicalUptake> physiological_uptake(const SuvGrid& g) {
-  static std::mutex mutex;
-  static std::vector<std::pair<uint64_t, std::shared_ptr<const PhysiologicalUptake>>> cache;  // newest last
-  constexpr size_t kCached = 4;
-  if (!g.units().suv) return std::make_shared<PhysiologicalUptake>();  // SUV thresholds mean nothing here
-  const uint64_t key = content_hash(g);
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (const auto& [k, map] : cache)
-      if (k == key) return map;
-  }
+namespace {
+
+// The uptake map of one PET (physiological_uptake without its cache).
+std::shared_ptr<const PhysiologicalUptake> make_physiological_uptake(const SuvGrid& g) {
   const HotspotRun run = run_hotspots(g, HotspotOptions{});
   auto map = std::make_shared<PhysiologicalUptake>();
   std::vector<uint8_t> organ_of_basin(run.basins.max_voxel.size(), 0);
@@ -403,10 +406,47 @@ std::shared_ptr<const PhysiologicalUptake> physiological_uptake(const SuvGrid& g
   }
   map->organ.assign(g.volume().voxel_count(), 0);
   for (size_t i : run.flooded) map->organ[i] = organ_of_basin[size_t(run.basins.of(i))];
-  std::lock_guard<std::mutex> lock(mutex);
-  cache.push_back({key, map});
-  if (cache.size() > kCached) cache.erase(cache.begin());
   return map;
+}
+
+}  // namespace
+
+std::shared_ptr<const PhysiologicalUptake> physiological_uptake(const SuvGrid& g) {
+  using Map = std::shared_ptr<const PhysiologicalUptake>;
+  static std::mutex mutex;
+  // Newest last. A map being made is in it already: a second caller (the
+  // labels of several closeups made on several threads, or a label and the
+  // start of a command, which makes it while other volumes load) waits for it instead of
+  // making it again.
+  static std::vector<std::pair<uint64_t, std::shared_future<Map>>> cache;
+  constexpr size_t kCached = 4;
+  if (!g.units().suv) return std::make_shared<PhysiologicalUptake>();  // SUV thresholds mean nothing here
+  const uint64_t key = content_hash(g);
+  std::promise<Map> made;
+  {
+    std::unique_lock<std::mutex> lock(mutex);
+    for (const auto& [k, map] : cache)
+      if (k == key) {
+        const std::shared_future<Map> wait = map;
+        lock.unlock();
+        return wait.get();
+      }
+    cache.push_back({key, made.get_future().share()});
+    if (cache.size() > kCached) cache.erase(cache.begin());
+  }
+  try {
+    Map map = make_physiological_uptake(g);
+    made.set_value(map);
+    return map;
+  } catch (...) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      cache.erase(std::remove_if(cache.begin(), cache.end(), [&](const auto& e) { return e.first == key; }),
+                  cache.end());
+    }
+    made.set_exception(std::current_exception());
+    throw;
+  }
 }
 
 std::string hotspot_annotation(const Hotspot& h, const std::string& prefix) {

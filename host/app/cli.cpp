@@ -7,9 +7,13 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <new>
+#include <set>
 #include <string>
 
+#include "host/analysis/hotspots.h"
+#include "host/analysis/quantitation.h"
 #include "host/scene/camera.h"
 #include "host/gpu/cl_runtime.h"
 #include "host/app/cli_args.h"
@@ -227,6 +231,26 @@ void print_unit_notes(const Scene& scene, const SceneVolumes& vols) {
   for (const std::string& n : unit_notes(scene, vols)) std::printf("note: %s\n", n.c_str());
 }
 
+// Loads the scene's volumes (load_scene_volumes) and, as soon as a PET that
+// a closeup shows is loaded, starts making its physiological uptake map on a
+// thread of its own (`ahead`): the labels' PET figures need it (hotspots.h),
+// half a second of one core for a whole-body PET, so it runs beside the
+// other volumes' loading and the kernel build instead of inside the first
+// frame, whose labels then find it made, or wait for it. Each thread works
+// on a copy of its PET, so the futures may outlive the volumes (a failed
+// load): the caller keeps them until the first frame is made.
+SceneVolumes load_volumes_ahead(const Scene& scene, std::vector<std::future<void>>& ahead) {
+  std::set<std::string> shown;
+  for (const Closeup& c : scene.closeups) shown.insert(c.volumes.begin(), c.volumes.end());
+  std::mutex m;
+  return load_scene_volumes(scene, [&](const Volume& v) {
+    if (v.modality != Modality::PT || !shown.count(v.name) || !pet_units(v).suv) return;
+    auto pet = std::make_shared<const Volume>(v);
+    std::lock_guard<std::mutex> lock(m);
+    ahead.push_back(std::async(std::launch::async, [pet] { physiological_uptake(SuvGrid(*pet)); }));
+  });
+}
+
 struct RenderOutputs {
   std::string image, raw_dir, session;
   bool stats = false;  // count samples and print the frame's stats (--stats)
@@ -237,9 +261,10 @@ Frame render_scene(ClContext& cl, Scene& scene, const RenderOutputs& out) {
   check_frame_fits(cl.info(), scene.image.width, scene.image.height);
   StartupCost startup;
   // The volumes load while the kernels build.
-  std::future<SceneVolumes> loading = std::async(std::launch::async, [&startup, s = scene] {
+  std::vector<std::future<void>> ahead;
+  std::future<SceneVolumes> loading = std::async(std::launch::async, [&startup, &ahead, s = scene] {
     const auto t_load = std::chrono::steady_clock::now();
-    SceneVolumes v = load_scene_volumes(s);
+    SceneVolumes v = load_volumes_ahead(s, ahead);
     startup.volumes_load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
     return v;
   });
@@ -497,7 +522,7 @@ int cmd_view(int argc, char** argv) {
   std::future<ui::LoadedVolumes> loading = std::async(std::launch::async, [s = scene] {
     const auto t_load = std::chrono::steady_clock::now();
     ui::LoadedVolumes l;
-    l.volumes = load_scene_volumes(s);
+    l.volumes = load_volumes_ahead(s, l.ahead);
     l.load_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_load).count();
     l.notes = unit_notes(s, l.volumes);
     return l;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 #include <type_traits>
@@ -160,10 +161,22 @@ Volume make_volume(std::string name, Modality modality, glm::ivec3 dims, const g
   const size_t n = v.voxel_count();
   v.stored.resize(n);
 
-  // Range of the raw values over the finite ones.
+  // Range of the raw values over the finite ones. Integers are all finite,
+  // and so are their physical values when the extremes' are (the mapping is
+  // monotonic): their range is taken in T, which the compiler vectorises.
   double rmin = std::numeric_limits<double>::infinity(), rmax = -rmin;
   size_t nonfinite = 0;
-  for (size_t i = 0; i < n; ++i) {
+  bool scanned = false;
+  if constexpr (std::is_integral_v<T>) {
+    const auto [lo, hi] = std::minmax_element(raw, raw + n);
+    const double a = double(*lo), b = double(*hi);
+    if (std::isfinite(a * slope + intercept) && std::isfinite(b * slope + intercept)) {
+      rmin = a;
+      rmax = b;
+      scanned = true;
+    }
+  }
+  for (size_t i = 0; i < n && !scanned; ++i) {
     const double r = double(raw[i]);
     if (!std::isfinite(r) || !std::isfinite(r * slope + intercept)) {
       ++nonfinite;
@@ -190,10 +203,13 @@ Volume make_volume(std::string name, Modality modality, glm::ivec3 dims, const g
     const bool flip = slope < 0;
     v.value_scale = std::fabs(slope);
     v.value_offset = intercept + slope * (flip ? rmax : rmin);
-    for (size_t i = 0; i < n; ++i) {
-      const double r = double(raw[i]);
-      v.stored[i] = uint16_t(flip ? rmax - r : r - rmin);
-    }
+    // In integers (exact: the range fits 16 bits), which vectorise.
+    const int64_t base = int64_t(flip ? rmax : rmin);
+    uint16_t* out = v.stored.data();
+    if (flip)
+      for (size_t i = 0; i < n; ++i) out[i] = uint16_t(base - int64_t(raw[i]));
+    else
+      for (size_t i = 0; i < n; ++i) out[i] = uint16_t(int64_t(raw[i]) - base);
   } else {
     const double pmin = std::min(rmin * slope + intercept, rmax * slope + intercept);
     const double pmax = std::max(rmin * slope + intercept, rmax * slope + intercept);

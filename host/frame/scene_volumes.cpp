@@ -1,6 +1,8 @@
 #include "host/frame/scene_volumes.h"
 
 #include <algorithm>
+#include <exception>
+#include <future>
 
 #include "host/core/error.h"
 #include "host/io/suv.h"
@@ -36,10 +38,10 @@ std::vector<size_t> used_volumes(const Scene& scene) {
   return out;
 }
 
-SceneVolumes load_scene_volumes(const Scene& scene) {
+SceneVolumes load_scene_volumes(const Scene& scene, const std::function<void(const Volume&)>& loaded) {
   SceneVolumes sv;
   sv.by_index.resize(scene.volumes.size());
-  for (size_t i : used_volumes(scene)) {
+  auto load_one = [&](size_t i) {
     const VolumeStyle& st = scene.volumes[i];
     const std::string& path = st.resolved_path.empty() ? st.path : st.resolved_path;
     auto v = std::make_unique<Volume>(load_volume(path, st.name, st.modality));
@@ -48,8 +50,29 @@ SceneVolumes load_scene_volumes(const Scene& scene) {
     express_in_suv(*v, parse_suv_choice(scene.suv, "suv"));
     if (!st.transform.empty())
       v->registration = load_transform(st.resolved_transform.empty() ? st.transform : st.resolved_transform);
+    if (loaded) loaded(*v);
     sv.by_index[i] = std::move(v);
+  };
+  // Each volume on a thread of its own (decoding and the brick grid are CPU
+  // work, the files independent): the first here, the others beside it. An
+  // error is the first volume's in the scene's order, whatever finished first.
+  const std::vector<size_t> used = used_volumes(scene);
+  std::vector<std::future<void>> others;
+  for (size_t k = 1; k < used.size(); ++k) others.push_back(std::async(std::launch::async, load_one, used[k]));
+  std::exception_ptr failed;
+  try {
+    if (!used.empty()) load_one(used[0]);
+  } catch (...) {
+    failed = std::current_exception();
   }
+  for (std::future<void>& f : others) {
+    try {
+      f.get();
+    } catch (...) {
+      if (!failed) failed = std::current_exception();
+    }
+  }
+  if (failed) std::rethrow_exception(failed);
   return sv;
 }
 

@@ -3,6 +3,7 @@
 // each is shown is the display stage's (displays.h).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -25,7 +26,9 @@ struct SceneVolumes {
   mutable std::map<std::string, std::optional<glm::dvec2>> derived_windows;
 };
 // A PET with an SUV factor comes out in the scene's SUV (Scene::suv, host/io/suv.h express_in_suv).
-SceneVolumes load_scene_volumes(const Scene& scene);
+// The volumes load at once, each on a thread; `loaded` (if set) is called
+// with each as soon as it is ready, on its loading thread.
+SceneVolumes load_scene_volumes(const Scene& scene, const std::function<void(const Volume&)>& loaded = {});
 // One line for each loaded PET that is not in SUV (no SUV factor), or in
 // SUL or SUVbsa: the commands print them once on stdout, so that a user
 // reading Bq/ml (or SUL) knows.

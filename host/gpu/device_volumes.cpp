@@ -7,7 +7,10 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 #include "host/core/error.h"
 #include "kernels/shared/sampling.h"
@@ -115,7 +118,10 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
                 " with a max allocation of " + mib(double(max_alloc)) +
                 (cap ? " (capped by CLOSEUP_DEVICE_MEMORY_BYTES=" + std::to_string(cap) + ")" : std::string()));
   }
-  std::vector<uint16_t> vox(nvox + 1, 0);
+  // Every voxel of the pool but the spare one is written below (each brick
+  // whole), so it is not zero-filled first.
+  std::unique_ptr<uint16_t[]> vox(new uint16_t[nvox + 1]);
+  vox[nvox] = 0;
   // The coarse cells follow every volume's bricks in the same pool.
   std::vector<std::vector<uint16_t>> coarse_of;
   size_t ncoarse = 0;
@@ -132,23 +138,30 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
   size_t vo = 0, bo = 0;
   for (const Volume* v : volumes) {
     // Brick by brick, each CU_BRICK_STORED^3 with its high-side apron clamped to the edge
-    // (kernels/shared/sampling.h).
+    // (kernels/shared/sampling.h), in slabs of bricks on every core.
     const glm::ivec3 nb = v->bricks.dims;
-    uint16_t* dst = vox.data() + vo;
-    for (int bz = 0; bz < nb.z; ++bz)
-      for (int by = 0; by < nb.y; ++by)
-        for (int bx = 0; bx < nb.x; ++bx) {
-          uint16_t* brick = dst + size_t((bz * nb.y + by) * nb.x + bx) * CU_BRICK_VOXELS;
-          for (int lz = 0; lz < CU_BRICK_STORED; ++lz) {
-            const int k = std::min(bz * CU_BRICK + lz, v->dims.z - 1);
-            for (int ly = 0; ly < CU_BRICK_STORED; ++ly) {
-              const int j = std::min(by * CU_BRICK + ly, v->dims.y - 1);
-              const uint16_t* row = &v->stored[v->index(0, j, k)];
-              uint16_t* out = brick + (lz * CU_BRICK_STORED + ly) * CU_BRICK_STORED;
-              for (int lx = 0; lx < CU_BRICK_STORED; ++lx) out[lx] = row[std::min(bx * CU_BRICK + lx, v->dims.x - 1)];
+    uint16_t* dst = vox.get() + vo;
+    auto slab = [v, nb, dst](int bz0, int bz1) {
+      for (int bz = bz0; bz < bz1; ++bz)
+        for (int by = 0; by < nb.y; ++by)
+          for (int bx = 0; bx < nb.x; ++bx) {
+            uint16_t* brick = dst + size_t((bz * nb.y + by) * nb.x + bx) * CU_BRICK_VOXELS;
+            for (int lz = 0; lz < CU_BRICK_STORED; ++lz) {
+              const int k = std::min(bz * CU_BRICK + lz, v->dims.z - 1);
+              for (int ly = 0; ly < CU_BRICK_STORED; ++ly) {
+                const int j = std::min(by * CU_BRICK + ly, v->dims.y - 1);
+                const uint16_t* row = &v->stored[v->index(0, j, k)];
+                uint16_t* out = brick + (lz * CU_BRICK_STORED + ly) * CU_BRICK_STORED;
+                for (int lx = 0; lx < CU_BRICK_STORED; ++lx) out[lx] = row[std::min(bx * CU_BRICK + lx, v->dims.x - 1)];
+              }
             }
           }
-        }
+    };
+    const int threads = std::max(1, std::min(nb.z, int(std::thread::hardware_concurrency())));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(slab, nb.z * t / threads, nb.z * (t + 1) / threads);
+    slab(0, nb.z / threads);
+    for (std::thread& t : pool) t.join();
     vo += v->bricks.min.size() * CU_BRICK_VOXELS;
     for (size_t i = 0; i < v->bricks.min.size(); ++i) {
       br[2 * (bo + i)] = v->bricks.min[i];
@@ -156,7 +169,7 @@ DeviceVolumes::DeviceVolumes(ClContext& cl, const std::vector<const Volume*>& vo
     }
     bo += v->bricks.min.size();
   }
-  voxels_ = cl.buffer(CL_MEM_READ_ONLY, vox.size() * sizeof(uint16_t), vox.data());
+  voxels_ = cl.buffer(CL_MEM_READ_ONLY, vox_bytes, vox.get());
   bricks_ = cl.buffer(CL_MEM_READ_ONLY, br.size() * sizeof(uint16_t), br.data());
   params_ = cl.buffer(CL_MEM_READ_ONLY, std::max<size_t>(1, cu_.size()) * sizeof(CuVolume), cu_.data());
 }

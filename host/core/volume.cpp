@@ -168,8 +168,12 @@ Volume make_volume(std::string name, Modality modality, glm::ivec3 dims, const g
   size_t nonfinite = 0;
   bool scanned = false;
   if constexpr (std::is_integral_v<T>) {
-    const auto [lo, hi] = std::minmax_element(raw, raw + n);
-    const double a = double(*lo), b = double(*hi);
+    T lo = raw[0], hi = raw[0];  // (n >= 1: validated) a plain min/max loop, which vectorises
+    for (size_t i = 1; i < n; ++i) {
+      lo = std::min(lo, raw[i]);
+      hi = std::max(hi, raw[i]);
+    }
+    const double a = double(lo), b = double(hi);
     if (std::isfinite(a * slope + intercept) && std::isfinite(b * slope + intercept)) {
       rmin = a;
       rmax = b;

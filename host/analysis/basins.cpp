@@ -1,9 +1,10 @@
 #include "host/analysis/basins.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <limits>
-#include <map>
 #include <numeric>
+#include <unordered_map>
 
 namespace closeup {
 
@@ -33,8 +34,11 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
   auto local_mean = [&g](size_t at) { return g.local_mean(at); };
   std::vector<size_t> maxima;
   std::vector<double> height;  // per basin: its highest local mean
-  // (low id, high id) -> the highest touching voxel's value and local mean
-  std::map<std::pair<int, int>, std::pair<double, double>> saddle;
+  // (low id, high id) -> the highest touching voxel's value and local mean,
+  // the ids packed in one key (hashed: the voxel loop asks once per touching
+  // neighbour, and a tree walk there was most of the function's time).
+  std::unordered_map<uint64_t, std::pair<double, double>> saddle;
+  auto pack = [](int lo, int hi) { return uint64_t(uint32_t(lo)) << 32 | uint32_t(hi); };
   for (const auto& [val, at] : order) {
     const glm::ivec3 p = g.ijk(at);
     int best = -1;
@@ -66,14 +70,18 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     height[best] = std::max(height[best], m);
     for (int t = 0; t < n_touching; ++t)
       if (touching[t] != best) {
-        const std::pair<int, int> key{std::min(best, touching[t]), std::max(best, touching[t])};
-        saddle.emplace(key, std::pair{val, m});  // the first is the highest: voxels come highest first
+        const uint64_t key = pack(std::min(best, touching[t]), std::max(best, touching[t]));
+        saddle.try_emplace(key, val, m);  // the first is the highest: voxels come highest first
       }
   }
 
   // Merge, highest saddle first; a merged basin keeps the higher maximum.
+  // In the order of their ids first (the sort below is not stable: equal
+  // saddles stay in id order, whatever the hash table's order).
   std::vector<std::pair<std::pair<double, double>, std::pair<int, int>>> pairs;
-  for (const auto& [k, s] : saddle) pairs.push_back({s, k});
+  pairs.reserve(saddle.size());
+  for (const auto& [k, s] : saddle) pairs.push_back({s, {int(k >> 32), int(uint32_t(k))}});
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
   std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first.first > b.first.first; });
   std::vector<int> parent(maxima.size());
   std::iota(parent.begin(), parent.end(), 0);

@@ -4,6 +4,8 @@
 #include <climits>
 #include <cmath>
 #include <limits>
+#include <set>
+#include <utility>
 
 #include "layout/fan.h"
 #include "layout/neighbour_grid.h"
@@ -84,12 +86,55 @@ namespace {
 
 constexpr int kMoveCandidates = 240;                   // spiral points tried per closeup, size and round
 constexpr double kMoveScales[] = {1.0, 0.85, 0.7, 0.55};     // sizes tried, largest first
+constexpr int kSwapCandidates = 24;                    // spiral points tried per closeup and size of a swap
+constexpr double kUntangleReachRadii = 8.0;            // a crossing pair placed again: this many sizes out
+constexpr long kUntangleTests = 30000;                 // ... counting crossings at no more than this many spots
+constexpr int kPairSpots = 12;                         // ... trying this many spots for the one placed first
 
 FanBox join(const FanBox& a, const FanBox& b) { return FanBox{glm::min(a.lo, b.lo), glm::max(a.hi, b.hi)}; }
 
+// The silhouette's signed distance at the centres of kDepthCell-px cells,
+// so that most candidates are decided without the exact test: a centre
+// inside the silhouette overlaps it, and an outline whose farthest point
+// from its centre is nearer than the centre's distance clears it (the
+// distance changes by at most the cell's half diagonal within a cell).
+constexpr int kDepthCell = 32;
+class HullDepth {
+ public:
+  HullDepth(const std::vector<glm::dvec2>& hull, int w, int h) : hull_(hull), w_(w), h_(h) {}
+  bool off(const Outline& c) {
+    if (hull_.empty()) return true;
+    if (depth_.empty()) build();
+    const glm::dvec2 m = c.center_px / double(kDepthCell);
+    const int cx = int(std::floor(m.x)), cy = int(std::floor(m.y));
+    if (cx >= 0 && cy >= 0 && cx < nx_ && cy < ny_) {
+      const double d = depth_[std::size_t(cy) * nx_ + cx], slack = 0.7072 * kDepthCell;
+      const glm::dvec2 he = half_extent(c);
+      const double far = c.shape == Shape::Circle ? c.radius_px : glm::length(he);
+      if (d + slack < 0.0) return false;
+      if (d - slack >= far) return true;
+    }
+    return gap_to_convex(c, hull_).distance_px >= 0.0;
+  }
+
+ private:
+  void build() {
+    nx_ = (w_ + kDepthCell - 1) / kDepthCell;
+    ny_ = (h_ + kDepthCell - 1) / kDepthCell;
+    depth_.resize(std::size_t(nx_) * ny_);
+    for (int y = 0; y < ny_; ++y)
+      for (int x = 0; x < nx_; ++x)
+        depth_[std::size_t(y) * nx_ + x] =
+            distance_to_convex(hull_, (glm::dvec2(x, y) + 0.5) * double(kDepthCell)).distance_px;
+  }
+  const std::vector<glm::dvec2>& hull_;
+  int w_, h_, nx_ = 0, ny_ = 0;
+  std::vector<double> depth_;
+};
+
 // The fans and boxes of every closeup, and where one closeup may move.
 struct FanSearch {
-  const std::vector<Outline>& o;
+  std::vector<Outline>& o;
   const std::vector<glm::dvec2>& hull;
   int w, h;
   double margin_px;
@@ -100,14 +145,78 @@ struct FanSearch {
   // The fans (ascending) whose boxes meet the box that every candidate fan
   // of the moving closeup lies in.
   std::vector<std::size_t> reach;
+  HullDepth depth{hull, w, h};
 
-  // Crossings of fan f (closeup i's, boxed b) with every other fan, counted
-  // up to `limit` (a candidate that reaches it cannot win).
-  int crossings_of(std::size_t i, const Fan& f, const FanBox& b, int limit = INT_MAX) const {
+  // Crossings of fan f (closeup i's, boxed b) with every other fan but
+  // `skip`, counted up to `limit` (a candidate that reaches it cannot win).
+  int crossings_of(std::size_t i, const Fan& f, const FanBox& b, int limit = INT_MAX,
+                   std::size_t skip = SIZE_MAX) const {
     int c = 0;
     for (std::size_t k = 0; k < fans.size() && c < limit; ++k)
-      if (k != i && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
+      if (k != i && k != skip && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
     return c;
+  }
+  // Whether closeup i may stand at `cand` as far as the image and the other
+  // closeups (but `skip`) go: inside the image, margin_px off the others.
+  bool free_of_closeups(std::size_t i, const Outline& cand, std::size_t skip = SIZE_MAX) {
+    if (gap_to_image(cand, w, h).distance_px < 0.0) return false;
+    grid.near(cand, near, i);
+    for (const std::size_t j : near)
+      if (j != skip && gap_between(cand, o[j]).distance_px < margin_px) return false;
+    return true;
+  }
+  bool off_hull(const Outline& cand) { return depth.off(cand); }
+  // The first spot of a short spiral around `at` (out to half closeup i's
+  // size) where closeup i, scaled by size_scale, is free of the image
+  // border, the silhouette and the other closeups but `skip`, and
+  // margin_px off `also` (when given).
+  bool spot_near(std::size_t i, glm::dvec2 at, double size_scale, std::size_t skip, const Outline* also,
+                 Outline& out) {
+    Outline cand = o[i];
+    layout::scale(cand, size_scale);
+    const glm::dvec2 he = half_extent(cand);
+    const double step = 0.5 * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kSwapCandidates));
+    for (int k = 0; k <= kSwapCandidates; ++k) {
+      cand.center_px = at + step * std::sqrt(double(k)) * golden_direction(k);
+      if (!free_of_closeups(i, cand, skip)) continue;
+      if (also && gap_between(cand, *also).distance_px < margin_px) continue;
+      if (!off_hull(cand)) continue;
+      out = cand;
+      return true;
+    }
+    return false;
+  }
+  // Closeups i and j, whose fans cross, trade places (each near the
+  // other's centre, at the largest of kMoveScales that fits) when that
+  // lowers the crossings of the two; true when they did.
+  bool swap_places(std::size_t i, std::size_t j, const std::vector<glm::dvec2>& anchors) {
+    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_of(i, fans[i], boxes[i], INT_MAX, j) +
+                       crossings_of(j, fans[j], boxes[j], INT_MAX, i);
+    if (before == 0) return false;
+    for (const double si : kMoveScales) {
+      Outline oi;
+      if (!spot_near(i, o[j].center_px, si, j, nullptr, oi)) continue;
+      const Fan fi = fan_for(oi, anchors[i]);
+      const FanBox bi = box_of(fi);
+      const int ci = crossings_of(i, fi, bi, before, j);
+      if (ci >= before) continue;
+      for (const double sj : kMoveScales) {
+        Outline oj;
+        if (!spot_near(j, o[i].center_px, sj, i, &oi, oj)) continue;
+        const Fan fj = fan_for(oj, anchors[j]);
+        const FanBox bj = box_of(fj);
+        const int after = ci + (fans_cross(fi, fj) ? 1 : 0) + crossings_of(j, fj, bj, before, i);
+        if (after >= before) continue;
+        o[i] = oi;
+        o[j] = oj;
+        fans[i] = fi;
+        fans[j] = fj;
+        boxes[i] = bi;
+        boxes[j] = bj;
+        return true;
+      }
+    }
+    return false;
   }
   // The same count over `reach` only.
   int crossings_in_reach(const Fan& f, const FanBox& b, int limit) const {
@@ -120,10 +229,75 @@ struct FanSearch {
     const glm::dvec2 e = half_extent(c) + glm::dvec2(margin_px);
     return FanBox{c.center_px - e, c.center_px + e};
   }
+  // The box every candidate fan of closeup i lies in when its centre moves
+  // at most reach_radii of its sizes.
+  FanBox reach_box(std::size_t i, glm::dvec2 anchor, double reach_radii) const {
+    const glm::dvec2 he = half_extent(o[i]);
+    const glm::dvec2 extent = glm::dvec2(reach_radii * std::max({he.x, he.y, 1.0}) + 1.0) + he;
+    return FanBox{glm::min(anchor, o[i].center_px - extent), glm::max(anchor, o[i].center_px + extent)};
+  }
+  // best_spot out to reach_radii of closeup i's size, over the fans in reach.
+  int search(std::size_t i, glm::dvec2 anchor, double reach_radii, int best, Outline& best_at, long& tested,
+             long max_tests, std::vector<Outline>* spots = nullptr) {
+    const FanBox all = reach_box(i, anchor, reach_radii);
+    reach.clear();
+    for (std::size_t k = 0; k < fans.size(); ++k)
+      if (k != i && boxes_meet(all, boxes[k])) reach.push_back(k);
+    const glm::dvec2 he = half_extent(o[i]);
+    const double step = reach_radii * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kMoveCandidates));
+    return best_spot(i, anchor, step, best, best_at, tested, max_tests, spots);
+  }
+  // Closeups i and j, whose fans cross, placed again together: one of them
+  // (either first) at each of the nearest kPairSpots free spots where it
+  // crosses fewer than the two did (the other left out), the other then
+  // where it crosses least; kept at the first such pair of places that
+  // lowers the crossings of the two (true then). Rebuilds the grid.
+  bool replace_pair(std::size_t i, std::size_t j, const std::vector<glm::dvec2>& anchors, double reach_radii,
+                    long& tested, long max_tests) {
+    const Outline was_i = o[i], was_j = o[j];
+    auto put = [&](std::size_t k, const Outline& at) {
+      o[k] = at;
+      fans[k] = fan_for(at, anchors[k]);
+      boxes[k] = box_of(fans[k]);
+    };
+    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_of(i, fans[i], boxes[i], INT_MAX, j) +
+                       crossings_of(j, fans[j], boxes[j], INT_MAX, i);
+    std::vector<bool> use(o.size(), true);
+    bool kept = false;
+    for (const auto& [first, second] : {std::pair(i, j), std::pair(j, i)}) {
+      use[i] = use[j] = false;
+      grid.build(o, margin_px, use);
+      fans[second] = Fan{};
+      std::vector<Outline> spots;
+      Outline unused = o[first];
+      search(first, anchors[first], reach_radii, before, unused, tested, max_tests, &spots);
+      use[first] = true;
+      for (std::size_t s = 0; s < spots.size() && !kept && tested < max_tests; ++s) {
+        put(first, spots[s]);
+        put(second, second == i ? was_i : was_j);
+        fans[second] = Fan{};
+        grid.build(o, margin_px, use);
+        // The second must cross fewer than the first left it (its count
+        // includes the first's fan, its free test the first's place).
+        const int left = before - crossings_of(first, fans[first], boxes[first], INT_MAX, second);
+        Outline at = o[second];
+        if (search(second, anchors[second], reach_radii, left, at, tested, max_tests) >= left) continue;
+        put(second, at);
+        kept = true;
+      }
+      if (kept) break;
+      put(i, was_i);
+      put(j, was_j);
+    }
+    grid.build(o, margin_px);
+    return kept;
+  }
   // The spiral's free spots for closeup i (at each of kMoveScales): the one
   // whose fan crosses fewest, below `best`, into best_at; counts the tests.
+  // With `spots`: the first kPairSpots that cross fewer than `best`, in
+  // spiral order, instead.
   int best_spot(std::size_t i, glm::dvec2 anchor, double step, int best, Outline& best_at, long& tested,
-                long max_tests) {
+                long max_tests, std::vector<Outline>* spots = nullptr) {
     for (const double size_scale : kMoveScales)
       for (int k = size_scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
         const double rad = step * std::sqrt(double(k));
@@ -132,15 +306,14 @@ struct FanSearch {
         cand.center_px += rad * golden_direction(k);
         // Cheapest tests first: the image, the other closeups, the fans,
         // the silhouette (a few dozen edges) last.
-        if (gap_to_image(cand, w, h).distance_px < 0.0) continue;
-        grid.near(cand, near, i);
-        bool free = true;
-        for (const std::size_t j : near) free = free && gap_between(cand, o[j]).distance_px >= margin_px;
-        if (!free) continue;
+        if (!free_of_closeups(i, cand)) continue;
         if (tested++ >= max_tests) break;
         const Fan f = fan_for(cand, anchor);
         const int c = crossings_in_reach(f, box_of(f), best);
-        if (c < best && (hull.empty() || gap_to_convex(cand, hull).distance_px >= 0.0)) {
+        if (c < best && off_hull(cand) && spots) {
+          spots->push_back(cand);
+          if (spots->size() >= std::size_t(kPairSpots)) return best;
+        } else if (c < best && off_hull(cand)) {
           best = c;
           best_at = cand;
         }
@@ -187,13 +360,8 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
     for (const std::size_t i : order) {
       const int now = fs.crossings_of(i, fans[i], boxes[i]);
       if (now == 0) continue;
-      const glm::dvec2 he = half_extent(o[i]);
-      const double size = std::max({he.x, he.y, 1.0});
-      const double step = reach_radii * size / std::sqrt(double(kMoveCandidates));
       Outline best_at = o[i];
-      // Candidates lie within reach_radii sizes of the centre, at most this size.
-      const glm::dvec2 extent = glm::dvec2(reach_radii * size + 1.0) + he;
-      const FanBox all{glm::min(anchors[i], o[i].center_px - extent), glm::max(anchors[i], o[i].center_px + extent)};
+      const FanBox all = fs.reach_box(i, anchors[i], reach_radii);
       const FanBox depends{all.lo - glm::dvec2(margin_px), all.hi + glm::dvec2(margin_px)};
       if (failed_after[i] != kNever && tested + spent[i] < max_tests &&
           std::none_of(changed.begin() + long(failed_after[i]), changed.end(),
@@ -202,10 +370,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         continue;
       }
       const long tested_before = tested;
-      fs.reach.clear();
-      for (std::size_t k = 0; k < n; ++k)
-        if (k != i && boxes_meet(all, boxes[k])) fs.reach.push_back(k);
-      const int best = fs.best_spot(i, anchors[i], step, now, best_at, tested, max_tests);
+      const int best = fs.search(i, anchors[i], reach_radii, now, best_at, tested, max_tests);
       if (best < now) {
         const FanBox was = join(boxes[i], fs.outline_box(o[i]));
         o[i] = best_at;
@@ -224,6 +389,39 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
     if (!moved || tested >= max_tests) break;
   }
   return moves;
+}
+
+int swap_crossing_places(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
+                         const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
+                         double margin_px, int max_swaps) {
+  const std::size_t n = o.size();
+  FanSearch fs{o, hull, w, h, margin_px, std::vector<Fan>(n), std::vector<FanBox>(n), {}, {}, {}};
+  for (std::size_t i = 0; i < n; ++i) {
+    fs.fans[i] = fan_for(o[i], anchors[i]);
+    fs.boxes[i] = box_of(fs.fans[i]);
+  }
+  fs.grid.build(o, margin_px);
+  int swaps = 0;
+  long tested = 0;
+  std::set<std::pair<std::size_t, std::size_t>> failed;
+  for (bool improved = true; improved && swaps < max_swaps;) {
+    improved = false;
+    for (std::size_t i = 0; i < n && swaps < max_swaps; ++i) {
+      if (!movable[i]) continue;
+      for (std::size_t j = i + 1; j < n && swaps < max_swaps; ++j) {
+        if (!movable[j] || !boxes_meet(fs.boxes[i], fs.boxes[j]) || !fans_cross(fs.fans[i], fs.fans[j])) continue;
+        if (fs.swap_places(i, j, anchors)) {
+          fs.grid.build(o, margin_px);
+        } else if (failed.count({i, j}) || !fs.replace_pair(i, j, anchors, kUntangleReachRadii, tested, kUntangleTests)) {
+          failed.insert({i, j});  // not tried again
+          continue;
+        }
+        ++swaps;
+        improved = true;
+      }
+    }
+  }
+  return swaps;
 }
 
 }  // namespace closeup::layout::detail

@@ -35,4 +35,19 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
                        const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
                        double margin_px, double reach_radii, int max_rounds, long max_tests);
 
+// Pairs (i, j) of movable closeups whose fans cross trade places where that
+// lowers the crossings of the two: each goes to the first free spot (of the
+// image border, `hull` and every other closeup by margin_px) near the
+// other's centre, at 100/85/70/55% of its size, largest first. Where no
+// trade helps, the two are placed again together: one (either first) at
+// each of the nearest free spots, out to eight of its sizes, where it
+// crosses fewer than the two did, the other then where it crosses least
+// (a bounded number of spots is counted). What the crossing moves cannot
+// do alone: two closeups in each other's way, with no free spot for either
+// while the other stays. Ascending pair order, rounds until nothing helps
+// or max_swaps changes were made; returns the changes.
+int swap_crossing_places(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
+                         const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
+                         double margin_px, int max_swaps);
+
 }  // namespace closeup::layout::detail

@@ -918,9 +918,19 @@ void uncross(const Run& fr, const std::vector<Item>& items, const std::vector<bo
   std::vector<bool> movable;
   std::vector<glm::dvec2> anchors;
   movable_and_anchors(items, at_rest, movable, anchors);
-  detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h,
-                             std::max(fr.p.separation_margin_px, kUncrossGapPx), kUncrossReachRadii, kUncrossRounds,
+  const double gap = std::max(fr.p.separation_margin_px, kUncrossGapPx);
+  detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h, gap, kUncrossReachRadii, kUncrossRounds,
                              kUncrossTests);
+  // Pairs in each other's place trade places (not those that had a place:
+  // a re-layout keeps them where the reader saw them); what that frees
+  // moves again.
+  std::vector<bool> swappable = movable;
+  for (std::size_t i = 0; i < fr.n; ++i) swappable[i] = movable[i] && !items[i].has_position;
+  if (detail::swap_crossing_places(o, anchors, swappable, fr.hull, fr.w, fr.h, gap, 4 * int(fr.n)) > 0) {
+    detail::move_off_crossings(o, anchors, movable, fr.hull, fr.w, fr.h, gap, kUncrossReachRadii, kUncrossRounds,
+                               kUncrossTests);
+    detail::swap_crossing_places(o, anchors, swappable, fr.hull, fr.w, fr.h, gap, 4 * int(fr.n));
+  }
 }
 
 // Step 7: closeups that hide bright structure of the overview which no

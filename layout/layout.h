@@ -45,7 +45,10 @@
 //     four of its sizes, free of the image border, the silhouette and the
 //     other closeups, where it crosses fewer; where no such spot exists at
 //     its size, at 85%, 70% or 55% of it. When every place crosses, the
-//     fewest crossings win (layout/fan_order.h).
+//     fewest crossings win. Then pairs of closeups without a position whose
+//     fans still cross trade places, or are placed again one after the
+//     other (out to eight sizes), where that lowers their crossings, and
+//     the moves run once more (layout/fan_order.h).
 // A re-layout moves only what needs it: a closeup with a position that lies
 // free there (inside the image, off the silhouette and the other closeups)
 // starts asleep in the physics and moves only when another pushes it.

@@ -39,10 +39,10 @@ void print_row(const char* name, size_t n, const layout::Quality& q, double adde
 void print_labels(const char* name, const std::vector<glm::dvec2>& sizes, const std::vector<layout::Outline>& cs,
                   const std::vector<layout::PlacedLabel>& placed, int w, int h, const layout::LabelObstacles& obs) {
   const layout::LabelQuality q = layout::measure_labels(sizes, cs, placed, w, h, obs);
-  std::printf("%-14s labels: %ld px on the foreground, over %d closeups %d labels %d fans, %d of %zu touch their "
-              "closeup, distance mean %.1f max %.1f px\n",
-              name, q.foreground_px, q.over_closeups, q.over_labels, q.over_fans, q.touching, placed.size(),
-              q.mean_distance_px, q.max_distance_px);
+  std::printf("%-14s labels: %ld px on the foreground, over %d closeups %d labels %d fans %d marks, %d of %zu touch "
+              "their closeup, distance mean %.1f max %.1f px\n",
+              name, q.foreground_px, q.over_closeups, q.over_labels, q.over_fans, q.over_marks, q.touching,
+              placed.size(), q.mean_distance_px, q.max_distance_px);
 }
 
 // Labels of a laid-out body scene: a typical label text per closeup, placed
@@ -97,7 +97,9 @@ void frame_layout(const char* name, const Scene& s, const SceneVolumes& vols, Fr
   layout::LabelObstacles obs;
   obs.foreground = fr.foreground().data();
   obs.threshold = kForegroundThreshold;
+  obs.marks = label_marks(f.camera, W, H);
   for (size_t i = 0; i < runs.size(); ++i) {
+    sizes[i] = glm::dvec2(text_box(runs[i].text, label_font_px(W, H)));  // as placed: maybe wrapped
     layout::Outline box;
     box.shape = layout::Shape::Rect;
     box.center_px = runs[i].origin_px + 0.5 * sizes[i];
@@ -121,6 +123,24 @@ void demo_layout(const Options& opt, CsvWriter& csv) {
   ClContext cl(ClOptions{opt.device, opt.packet});
   FrameRenderer fr(cl);
   frame_layout("demo", s, pf.vols, fr, csv);
+  // The demo plus 16 closeups at random points of the CT's central half
+  // (3D DVR, 50 mm): 24 closeups, a crowded fresh layout.
+  Scene crowded = pf.scene;
+  crowded.image = {opt.size, opt.size};
+  const Box3 box = ph.ct.world_bounds();
+  layout::SceneRng rng(23);
+  for (int k = 0; k < 16; ++k) {
+    Closeup c;
+    for (int a = 0; a < 3; ++a) c.center_mm[a] = box.lo[a] + (0.25 + 0.5 * rng.uniform()) * (box.hi[a] - box.lo[a]);
+    c.rotation = overview_rotation(crowded.overview);
+    c.kind = CloseupKind::Volume3D;
+    c.style3d = Style3D::Dvr;
+    c.volumes = {"CT"};
+    c.size_mm = 50;
+    crowded.closeups.push_back(c);
+  }
+  FrameRenderer fr_crowded(cl);
+  frame_layout("demo+16", crowded, pf.vols, fr_crowded, csv);
   s.closeups = hotspot_closeups(find_hotspots(ph.pet), s, "PET");
   FrameRenderer fr_hot(cl);
   frame_layout("hotspots", s, pf.vols, fr_hot, csv);

@@ -66,6 +66,7 @@ class FreeSpace {
  public:
   FreeSpace(const std::vector<Outline>& closeups, int w, int h, double margin, const LabelObstacles& obs)
       : closeups_(closeups), w_(w), h_(h), margin_(margin), fans_(obs.fans), anchors_(obs.anchors) {
+    for (const LabelObstacles::Mark& m : obs.marks) marks_.push_back({m.lo, m.hi});
     if (!obs.foreground || w <= 0 || h <= 0) return;
     sat_.assign(std::size_t(w + 1) * (h + 1), 0);
     for (int y = 0; y < h; ++y) {
@@ -89,12 +90,13 @@ class FreeSpace {
     auto at = [&](int x, int y) { return sat_[std::size_t(y) * (w_ + 1) + x]; };
     return at(x1, y1) - at(x0, y1) - at(x1, y0) + at(x0, y0);
   }
-  // Closeups and earlier labels the box covers, and (with_fans) fans.
+  // Closeups, marks and earlier labels the box covers, and (with_fans) fans.
   int covered(const Box& b, bool with_fans = true) const {
     int n = 0;
     const Outline ob = outline_of_box(b);
     for (const Outline& c : closeups_) n += gap_between(ob, c).distance_px < 0.0 ? 1 : 0;
     for (const Box& l : labels_) n += overlap(b, l) ? 1 : 0;
+    for (const Box& m : marks_) n += overlap(b, m) ? 1 : 0;
     return n + (with_fans ? fans_covered(b) : 0);
   }
   int fans_covered(const Box& b) const {
@@ -161,6 +163,7 @@ class FreeSpace {
   std::vector<glm::dvec2> anchors_;
   std::vector<long> sat_;
   std::vector<Box> labels_;
+  std::vector<Box> marks_;
 };
 
 // Origins touching closeup `c` on side k (0 below, 1 above, 2 right, 3
@@ -195,6 +198,17 @@ bool touching_place(const FreeSpace& fs, const Outline& c, glm::dvec2 tb, const 
           return true;
         }
       }
+  return false;
+}
+
+// touching_place for each of a label's forms in turn; out.form says which.
+bool touching_place_any(const FreeSpace& fs, const Outline& c, const std::vector<glm::dvec2>& forms,
+                        const LabelSpacing& sp, bool with_fans, PlacedLabel& out) {
+  for (std::size_t f = 0; f < forms.size(); ++f)
+    if (touching_place(fs, c, forms[f], sp, with_fans, out)) {
+      out.form = int(f);
+      return true;
+    }
   return false;
 }
 
@@ -258,8 +272,8 @@ constexpr double kMoveGapPx = 1.0;  // a moved closeup keeps this far from the o
 
 // Closeup i moved where its label finds a free place touching it (the
 // nearest such spot, largest size first); false, unchanged, when none.
-bool move_for_label(FreeSpace& fs, std::vector<Outline>& closeups, std::size_t i, glm::dvec2 tb,
-                    const LabelSpacing& sp, PlacedLabel& out) {
+bool move_for_label(FreeSpace& fs, std::vector<Outline>& closeups, std::size_t i,
+                    const std::vector<glm::dvec2>& forms, const LabelSpacing& sp, PlacedLabel& out) {
   if (!fs.can_move()) return false;
   const Outline was = closeups[i];
   const Fan was_fan = fs.fan(i);
@@ -276,35 +290,38 @@ bool move_for_label(FreeSpace& fs, std::vector<Outline>& closeups, std::size_t i
       if (!fs.closeup_fits(i, at, kMoveGapPx, fg_limit, cross_limit)) continue;
       closeups[i] = at;
       fs.set_fan(i, fan_for(at, fs.anchor(i)));
-      if (touching_place(fs, at, tb, sp, true, out)) return true;
+      if (touching_place_any(fs, at, forms, sp, true, out)) return true;
       closeups[i] = was;
       fs.set_fan(i, was_fan);
     }
   return false;
 }
 
-std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector<Outline>& closeups, int width_px,
-                               int height_px, const LabelSpacing& spacing, const LabelObstacles& obstacles,
-                               const std::vector<bool>& room, std::vector<double>* shrunk) {
-  assert(sizes.size() == closeups.size());
+std::vector<PlacedLabel> place(const std::vector<std::vector<glm::dvec2>>& forms, std::vector<Outline>& closeups,
+                               int width_px, int height_px, const LabelSpacing& spacing,
+                               const LabelObstacles& obstacles, const std::vector<bool>& room,
+                               std::vector<double>* shrunk) {
+  assert(forms.size() == closeups.size());
   const double W = width_px, H = height_px, m = spacing.image_margin_px;
   FreeSpace fs(closeups, width_px, height_px, m, obstacles);
   std::vector<PlacedLabel> out;
-  if (shrunk) shrunk->assign(sizes.size(), 1.0);
-  for (std::size_t i = 0; i < sizes.size(); ++i) {
-    const glm::dvec2 tb = sizes[i];
+  if (shrunk) shrunk->assign(forms.size(), 1.0);
+  for (std::size_t i = 0; i < forms.size(); ++i) {
+    assert(!forms[i].empty());
     PlacedLabel p;
     const double away = 0.25 * std::min(W, H);
-    bool touching = touching_place(fs, closeups[i], tb, spacing, true, p);
+    bool touching = touching_place_any(fs, closeups[i], forms[i], spacing, true, p);
     const bool give_way = i < room.size() && room[i];
     for (std::size_t f = 0; give_way && !touching && f < std::size(kRoomFactors); ++f) {
       const Outline full = closeups[i];
       scale(closeups[i], kRoomFactors[f]);
-      touching = touching_place(fs, closeups[i], tb, spacing, true, p);
+      touching = touching_place_any(fs, closeups[i], forms[i], spacing, true, p);
       if (touching && shrunk) (*shrunk)[i] = kRoomFactors[f];
       if (!touching) closeups[i] = full;
     }
-    if (give_way && !touching) touching = move_for_label(fs, closeups, i, tb, spacing, p);
+    if (give_way && !touching) touching = move_for_label(fs, closeups, i, forms[i], spacing, p);
+    // Away from the closeup (or over fans): the first form.
+    const glm::dvec2 tb = touching ? forms[i][std::size_t(p.form)] : forms[i][0];
     if (!touching && !away_place(fs, closeups[i], tb, away, true, p)) {
       const PlacedLabel anywhere = least_covering(fs, closeups[i], tb, width_px, height_px, m);
       if (fs.free({anywhere.origin_px, anywhere.origin_px + tb})) p = {anywhere.origin_px, LabelSide::Away};
@@ -312,6 +329,7 @@ std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector
                !away_place(fs, closeups[i], tb, away, false, p))
         p = anywhere;
     }
+    if (!touching) p.form = 0;
     p.origin_px.x = std::clamp(p.origin_px.x, m, std::max(m, W - tb.x - m));
     p.origin_px.y = std::clamp(p.origin_px.y, m, std::max(m, H - tb.y - m));
     p.free = fs.free({p.origin_px, p.origin_px + tb});
@@ -321,22 +339,43 @@ std::vector<PlacedLabel> place(const std::vector<glm::dvec2>& sizes, std::vector
   return out;
 }
 
+// One form per label.
+std::vector<std::vector<glm::dvec2>> single_forms(const std::vector<glm::dvec2>& sizes) {
+  std::vector<std::vector<glm::dvec2>> forms;
+  for (const glm::dvec2& s : sizes) forms.push_back({s});
+  return forms;
+}
+
 }  // namespace
 
 std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
                                       int width_px, int height_px, const LabelSpacing& spacing,
                                       const LabelObstacles& obstacles) {
+  return place_labels(single_forms(sizes), closeups, width_px, height_px, spacing, obstacles);
+}
+
+std::vector<PlacedLabel> place_labels(const std::vector<std::vector<glm::dvec2>>& forms,
+                                      const std::vector<Outline>& closeups, int width_px, int height_px,
+                                      const LabelSpacing& spacing, const LabelObstacles& obstacles) {
   std::vector<Outline> cs = closeups;
-  return place(sizes, cs, width_px, height_px, spacing, obstacles, {}, nullptr);
+  return place(forms, cs, width_px, height_px, spacing, obstacles, {}, nullptr);
 }
 
 std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>& sizes,
                                                   std::vector<Outline>& closeups, int width_px, int height_px,
                                                   const LabelSpacing& spacing, const LabelObstacles& obstacles,
                                                   std::vector<double>* shrunk, const std::vector<bool>& pinned) {
+  return place_labels_making_room(single_forms(sizes), closeups, width_px, height_px, spacing, obstacles, shrunk,
+                                  pinned);
+}
+
+std::vector<PlacedLabel> place_labels_making_room(const std::vector<std::vector<glm::dvec2>>& forms,
+                                                  std::vector<Outline>& closeups, int width_px, int height_px,
+                                                  const LabelSpacing& spacing, const LabelObstacles& obstacles,
+                                                  std::vector<double>* shrunk, const std::vector<bool>& pinned) {
   std::vector<bool> room(closeups.size(), true);
   for (std::size_t i = 0; i < pinned.size() && i < room.size(); ++i) room[i] = !pinned[i];
-  return place(sizes, closeups, width_px, height_px, spacing, obstacles, room, shrunk);
+  return place(forms, closeups, width_px, height_px, spacing, obstacles, room, shrunk);
 }
 
 LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
@@ -367,6 +406,7 @@ LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vec
       const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
       q.over_fans += f.visible && box_overlaps_triangle(b, t) ? 1 : 0;
     }
+    for (const LabelObstacles::Mark& mk : obstacles.marks) q.over_marks += overlap(b, {mk.lo, mk.hi}) ? 1 : 0;
   }
   if (n > 0) q.mean_distance_px /= double(n);
   return q;

@@ -2,7 +2,8 @@
 // box goes. A label sits in free space touching its closeup: below it, else
 // above, right or left of it, first centred on that side, then slid along
 // it; free means inside the image and covering neither the overview's
-// foreground, a closeup, an earlier label nor a fan. Where no such place
+// foreground, a closeup, an earlier label, a fan nor a mark drawn over the
+// overview (its scale bar and orientation letters). Where no such place
 // touches the closeup, the nearest free place away from it (up to a
 // quarter of the image, then anywhere); else the first touching place
 // that covers only fans, then the nearest place away covering only fans;
@@ -42,6 +43,12 @@ struct LabelObstacles {
   // Optional: closeup i's anchor, with fans[i] closeup i's fan (one each).
   // place_labels_making_room may then move a closeup (its fan follows).
   std::vector<glm::dvec2> anchors;
+  // Boxes drawn over the overview that text must not cover (its scale bar
+  // and orientation letters): [lo, hi), px.
+  struct Mark {
+    glm::dvec2 lo, hi;
+  };
+  std::vector<Mark> marks;
 };
 
 // The place a label took. Below..Left: touching its closeup on that side
@@ -52,7 +59,8 @@ enum class LabelSide { Below, Above, Right, Left, Away, Clamped };
 struct PlacedLabel {
   glm::dvec2 origin_px{0.0};  // top-left corner of the label box, px
   LabelSide side = LabelSide::Below;
-  bool free = true;           // inside the image, covering no foreground, closeup, earlier label nor fan
+  bool free = true;           // inside the image, covering no foreground, closeup, earlier label, fan nor mark
+  int form = 0;               // which of the label's forms (place_labels with forms) took the place
 };
 
 // Places label i (box size `sizes[i]`, px, >= 0) next to closeup i
@@ -64,6 +72,14 @@ struct PlacedLabel {
 std::vector<PlacedLabel> place_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
                                       int width_px, int height_px, const LabelSpacing& spacing,
                                       const LabelObstacles& obstacles = {});
+
+// The same where label i may take any of forms[i] (box sizes, e.g. its text
+// on one, two or three lines; at least one each), preferred in that order:
+// a place touching the closeup in any form wins over a place away from it,
+// which takes the first form. PlacedLabel::form says which was used.
+std::vector<PlacedLabel> place_labels(const std::vector<std::vector<glm::dvec2>>& forms,
+                                      const std::vector<Outline>& closeups, int width_px, int height_px,
+                                      const LabelSpacing& spacing, const LabelObstacles& obstacles = {});
 
 // As place_labels, but before a label goes away from its closeup (or over
 // a fan), the closeup gives way: it shrinks about its centre to 85%, 70%
@@ -80,6 +96,13 @@ std::vector<PlacedLabel> place_labels_making_room(const std::vector<glm::dvec2>&
                                                   const LabelSpacing& spacing, const LabelObstacles& obstacles = {},
                                                   std::vector<double>* shrunk = nullptr,
                                                   const std::vector<bool>& pinned = {});
+// With forms, as place_labels with forms: every form is tried touching the
+// closeup before it shrinks, at each size before it moves.
+std::vector<PlacedLabel> place_labels_making_room(const std::vector<std::vector<glm::dvec2>>& forms,
+                                                  std::vector<Outline>& closeups, int width_px, int height_px,
+                                                  const LabelSpacing& spacing, const LabelObstacles& obstacles = {},
+                                                  std::vector<double>* shrunk = nullptr,
+                                                  const std::vector<bool>& pinned = {});
 
 // Figures of a label placement: how many label pixels (pixel centres in a
 // label box) lie on the foreground, and how far labels are from their
@@ -89,8 +112,9 @@ struct LabelQuality {
   double mean_distance_px = 0.0, max_distance_px = 0.0;
   int touching = 0;  // labels placed on a side of their closeup
   // Overlaps (open: touching is none): label-closeup pairs (the closeups'
-  // exact outlines), label-label pairs and label-fan pairs (visible fans).
-  int over_closeups = 0, over_labels = 0, over_fans = 0;
+  // exact outlines), label-label pairs, label-fan pairs (visible fans) and
+  // label-mark pairs (obstacles.marks).
+  int over_closeups = 0, over_labels = 0, over_fans = 0, over_marks = 0;
 };
 LabelQuality measure_labels(const std::vector<glm::dvec2>& sizes, const std::vector<Outline>& closeups,
                             const std::vector<PlacedLabel>& placed, int width_px, int height_px,

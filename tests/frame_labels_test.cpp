@@ -1,7 +1,8 @@
 // The frame's labels as the frame places them (layout pass, room for the
 // labels, label_runs): every label box off the overview's foreground, off
-// every closeup, every other label and every fan, on the demo scene, a
-// hotspot session and 20 random scenes. The overlap checks here are the
+// every closeup, every other label, every fan and the overview's scale bar
+// and orientation letters, on the demo scene, a hotspot session and 20
+// random scenes; long labels wrap at spaces. The overlap checks here are the
 // test's own geometry (box against circle, box, triangle), not layout/'s.
 #include <algorithm>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "host/frame/frame.h"
 #include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
+#include "host/frame/orientation.h"
 #include "host/frame/text_overlay.h"
 #include "host/scene/closeup_geometry.h"
 #include "layout/fan.h"
@@ -73,8 +75,22 @@ bool box_over_triangle(const Box& b, const glm::dvec2 t[3]) {
 // Counts of what the frame's labels cover in one laid-out frame.
 struct Covered {
   long foreground_px = 0;
-  int closeups = 0, labels = 0, fans = 0;
+  int closeups = 0, labels = 0, fans = 0, marks = 0;
+  int touching = 0;  // labels within the side spacing of their closeup's box
 };
+
+// The overview's scale bar and orientation letters as drawn (text boxes and
+// line bounds), without any halo.
+std::vector<Box> overview_marks(const OverviewCamera& camera, int W, int H) {
+  const OrientationMarks m = orientation_marks(camera, {}, W, H, label_font_px(W, H));
+  std::vector<Box> boxes;
+  for (const TextRun& r : m.runs) boxes.push_back({r.origin_px, r.origin_px + glm::dvec2(text_box(r.text, r.font_px))});
+  for (const Segment& sg : m.segments) {
+    const glm::dvec2 h(0.5 * sg.width_px);
+    boxes.push_back({glm::min(sg.a, sg.b) - h, glm::max(sg.a, sg.b) + h});
+  }
+  return boxes;
+}
 
 Covered frame_labels(const Scene& scene, const SceneVolumes& vols, const std::vector<Closeup>& laid_out,
                      const OverviewCamera& camera, const std::vector<uint8_t>& fg) {
@@ -83,6 +99,7 @@ Covered frame_labels(const Scene& scene, const SceneVolumes& vols, const std::ve
   for (const Closeup& c : laid_out) texts.push_back(closeup_label(c, scene, vols, closeup_magnification(c, camera)));
   const std::vector<TextRun> runs = label_runs(texts, laid_out, W, H, fg, camera);
   Covered cov;
+  const std::vector<Box> marks = overview_marks(camera, W, H);
   std::vector<Box> boxes;
   for (const TextRun& r : runs) boxes.push_back({r.origin_px, r.origin_px + glm::dvec2(text_box(r.text, r.font_px))});
   for (size_t i = 0; i < boxes.size(); ++i) {
@@ -99,6 +116,12 @@ Covered frame_labels(const Scene& scene, const SceneVolumes& vols, const std::ve
       const glm::dvec2 t[3] = {f.anchor_px, f.p0, f.p1};
       cov.fans += f.visible && box_over_triangle(b, t) ? 1 : 0;
     }
+    for (const Box& m : marks) cov.marks += boxes_overlap(b, m) ? 1 : 0;
+    const glm::dvec2 m = *laid_out[i].center_px;
+    const glm::dvec2 h = laid_out[i].kind == CloseupKind::Volume3D ? glm::dvec2(*laid_out[i].radius_px)
+                                                                     : 0.5 * *laid_out[i].size_px;
+    const glm::dvec2 gap = glm::max(glm::max(b.lo - (m + h), (m - h) - b.hi), glm::dvec2(0.0));
+    cov.touching += std::max(gap.x, gap.y) <= 6.0 + 1e-6 ? 1 : 0;
   }
   return cov;
 }
@@ -108,6 +131,7 @@ void expect_clear(const Covered& c, const std::string& what) {
   EXPECT_EQ(c.closeups, 0) << what << ": label over a closeup";
   EXPECT_EQ(c.labels, 0) << what << ": label over a label";
   EXPECT_EQ(c.fans, 0) << what << ": label over a fan";
+  EXPECT_EQ(c.marks, 0) << what << ": label over the scale bar or an orientation letter";
 }
 
 TEST(FrameLabels, DemoSceneLabelsCoverNothing) {
@@ -118,6 +142,17 @@ TEST(FrameLabels, DemoSceneLabelsCoverNothing) {
   expect_clear(frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground()), "demo");
 }
 
+// Touching labels measured 2026-12-20 (1024 px): the demo 8 of 8 and the
+// hotspot session 8 of 9 (before long labels wrapped and the marks were
+// obstacles: 7 of 8 and 3 of 9).
+TEST(FrameLabels, DemoSceneLabelsTouchTheirCloseups) {
+  ClContext& cl = test_context();
+  PhantomScene ps(1024, 1024);
+  FrameRenderer fr(cl);
+  const Frame f = fr.render(ps.scene, ps.vols);
+  EXPECT_EQ(frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground()).touching, int(f.closeups.size()));
+}
+
 TEST(FrameLabels, HotspotSessionLabelsCoverNothing) {
   ClContext& cl = test_context();
   PhantomScene ps(1024, 1024);
@@ -126,7 +161,37 @@ TEST(FrameLabels, HotspotSessionLabelsCoverNothing) {
   ASSERT_GE(ps.scene.closeups.size(), 3u);
   FrameRenderer fr(cl);
   const Frame f = fr.render(ps.scene, ps.vols);
-  expect_clear(frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground()), "hotspot session");
+  const Covered c = frame_labels(ps.scene, ps.vols, f.closeups, f.camera, fr.foreground());
+  expect_clear(c, "hotspot session");
+  EXPECT_GE(c.touching, int(f.closeups.size()) - 1) << "hotspot labels touching their closeups";
+}
+
+// A label's forms: its text as it is, then broken at spaces onto fewer
+// columns, each narrower, every word kept in order.
+TEST(FrameLabels, LongLabelsWrapAtSpaces) {
+  const std::string text = "CT+PT  2.0x  physiological uptake only (bladder)\nspot beside bladder";
+  const int font = label_font_px(1024, 1024);
+  const std::vector<std::string> forms = label_forms(text, font);
+  ASSERT_GE(forms.size(), 2u);
+  ASSERT_LE(forms.size(), 3u);
+  EXPECT_EQ(forms[0], text);
+  auto words = [](std::string s) {
+    std::replace(s.begin(), s.end(), '\n', ' ');
+    std::vector<std::string> w;
+    for (size_t k = 0; (k = s.find_first_not_of(' ', k)) != std::string::npos;) {
+      const size_t e = std::min(s.find(' ', k), s.size());
+      w.push_back(s.substr(k, e - k));
+      k = e;
+    }
+    return w;
+  };
+  for (size_t f = 1; f < forms.size(); ++f) {
+    EXPECT_LT(text_box(forms[f], font).x, text_box(forms[f - 1], font).x) << "form " << f;
+    EXPECT_GT(std::count(forms[f].begin(), forms[f].end(), '\n'), std::count(text.begin(), text.end(), '\n'));
+    EXPECT_EQ(words(forms[f]), words(text)) << "form " << f;
+  }
+  // A short label stays on one line.
+  EXPECT_EQ(label_forms("CT  2.0x", font).size(), 1u);
 }
 
 // Random closeups anchored in the phantom's body (PET voxels above a tenth

@@ -202,6 +202,55 @@ TEST(LabelPlacement, NeverOnAFan) {
   EXPECT_LE(q.max_distance_px, kSpacing.side_px + kTol);
 }
 
+// Marks drawn over the overview (a scale bar, an orientation letter) are
+// off limits: the place below the closeup holds a scale bar, so the label
+// goes elsewhere, touching the closeup and clear of the bar.
+TEST(LabelPlacement, NeverOnAScaleBarOrAnOrientationLetter) {
+  const std::vector<Outline> cs{circle(200, 150, 30)};
+  const std::vector<glm::dvec2> sizes{{80, 14}};
+  LabelObstacles obs;
+  obs.marks = {{{150.0, 186.0}, {250.0, 196.0}}, {{238.0, 143.0}, {250.0, 157.0}}};
+  const auto p = place_labels(sizes, cs, 400, 300, kSpacing, obs);
+  EXPECT_NE(p[0].side, LabelSide::Below);
+  EXPECT_TRUE(p[0].free);
+  const LabelQuality q = measure_labels(sizes, cs, p, 400, 300, obs);
+  EXPECT_EQ(q.over_marks, 0);
+  EXPECT_EQ(q.touching, 1);
+  // Without the marks the label lies below, over the bar: counted.
+  const auto plain = place_labels(sizes, cs, 400, 300, kSpacing);
+  EXPECT_EQ(plain[0].side, LabelSide::Below);
+  EXPECT_EQ(measure_labels(sizes, cs, plain, 400, 300, obs).over_marks, 1);
+}
+
+// A label that fits beside its closeup only on two lines takes that form
+// (PlacedLabel::form) rather than a place away from the closeup: the
+// closeup stands in a free column 120 px wide between foreground.
+TEST(LabelPlacement, ALongLabelTakesItsWrappedFormToTouchItsCloseup) {
+  const int w = 400, h = 300;
+  std::vector<std::uint8_t> alpha(size_t(w) * h, 255);
+  for (int y = 0; y < h; ++y)
+    for (int x = 140; x < 260; ++x) alpha[size_t(y) * w + x] = 0;
+  const std::vector<Outline> cs{circle(200, 150, 40)};
+  LabelObstacles obs;
+  obs.foreground = alpha.data();
+  obs.threshold = 128;
+  const std::vector<std::vector<glm::dvec2>> forms{{{200, 14}, {104, 28}, {70, 42}}};
+  const auto p = place_labels(forms, cs, w, h, kSpacing, obs);
+  EXPECT_EQ(p[0].form, 1);
+  EXPECT_EQ(p[0].side, LabelSide::Below);
+  EXPECT_TRUE(p[0].free);
+  EXPECT_EQ(mask_pixels(alpha, w, h, p[0].origin_px, p[0].origin_px + forms[0][1]), 0);
+  // On one line only it cannot touch: it goes away, or over the body.
+  const auto one = place_labels({{200, 14}}, cs, w, h, kSpacing, obs);
+  EXPECT_GT(int(one[0].side), int(LabelSide::Left));
+  // Making room: the wrapped form touches at full size, nothing shrinks.
+  std::vector<Outline> roomy = cs;
+  std::vector<double> shrunk;
+  const auto r = place_labels_making_room(forms, roomy, w, h, kSpacing, obs, &shrunk);
+  EXPECT_EQ(r[0].form, 1);
+  EXPECT_EQ(shrunk[0], 1.0);
+}
+
 // A laid-out body scene's closeups, fans and foreground as the labels'
 // obstacles, with label i of size label_size(item i).
 struct LabelScene {

@@ -9,6 +9,7 @@
 #include "host/frame/decoration_style.h"
 #include "host/frame/dirty_key.h"
 #include "host/frame/layout_pass.h"
+#include "host/frame/orientation.h"
 #include "host/scene/closeup_geometry.h"
 #include "host/scene/twins.h"
 #include "layout/labels.h"
@@ -93,10 +94,13 @@ int label_font_px(int width, int height) {
 
 namespace {
 
-// What layout::place_labels reads for the frame's labels: the text boxes,
-// the closeups' outlines and the obstacles (foreground, fans as drawn).
+// What layout::place_labels reads for the frame's labels: each label's
+// forms (its text on one to kMaxLabelLines lines) and their boxes, the
+// closeups' outlines and the obstacles (foreground, fans as drawn, the
+// overview's scale bar and orientation letters).
 struct LabelInputs {
-  std::vector<glm::dvec2> sizes;
+  std::vector<std::vector<std::string>> texts;
+  std::vector<std::vector<glm::dvec2>> forms;
   std::vector<layout::Outline> domains;
   std::vector<glm::dvec2> anchors;
   layout::LabelObstacles obstacles;
@@ -110,8 +114,11 @@ LabelInputs label_inputs(const std::vector<std::string>& labels, const std::vect
     in.obstacles.foreground = foreground.data();
     in.obstacles.threshold = kForegroundThreshold;
   }
+  in.obstacles.marks = label_marks(camera, width, height);
   for (size_t i = 0; i < labels.size(); ++i) {
-    in.sizes.push_back(glm::dvec2(text_box(labels[i], font)));
+    in.texts.push_back(label_forms(labels[i], font));
+    in.forms.emplace_back();
+    for (const std::string& t : in.texts.back()) in.forms.back().push_back(glm::dvec2(text_box(t, font)));
     in.domains.push_back(screen_domain(laid_out[i]));
     in.anchors.push_back(camera.project(laid_out[i].center_mm));
   }
@@ -124,7 +131,7 @@ void set_fans(LabelInputs& in) {
 }
 
 std::vector<layout::PlacedLabel> place(const LabelInputs& in, int width, int height) {
-  return layout::place_labels(in.sizes, in.domains, width, height, decoration_style::kLabelSpacing, in.obstacles);
+  return layout::place_labels(in.forms, in.domains, width, height, decoration_style::kLabelSpacing, in.obstacles);
 }
 
 bool all_touching_and_free(const std::vector<layout::PlacedLabel>& placed) {
@@ -153,7 +160,7 @@ LaidOut with_room_for_labels(LaidOut laid_out, const std::vector<Closeup>& scene
     if (all_touching_and_free(place(in, width, height))) break;
     const std::vector<layout::Outline> before = in.domains;
     in.obstacles.anchors = in.anchors;
-    layout::place_labels_making_room(in.sizes, in.domains, width, height, decoration_style::kLabelSpacing,
+    layout::place_labels_making_room(in.forms, in.domains, width, height, decoration_style::kLabelSpacing,
                                      in.obstacles, nullptr, pinned);
     bool any = false;
     for (size_t i = 0; i < in.domains.size(); ++i) {
@@ -204,8 +211,81 @@ std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const st
   const std::vector<layout::PlacedLabel> placed = place(in, width, height);
   const int font = label_font_px(width, height);
   std::vector<TextRun> runs;
-  for (size_t i = 0; i < labels.size(); ++i) runs.push_back({labels[i], placed[i].origin_px, font});
+  for (size_t i = 0; i < labels.size(); ++i) runs.push_back({in.texts[i][size_t(placed[i].form)], placed[i].origin_px, font});
   return runs;
+}
+
+namespace {
+
+// A label tries its text on up to this many times fewer columns (label_forms),
+// when it is wider than this many font sizes.
+constexpr int kMaxLabelLines = 3;
+constexpr double kWrapMinEms = 10.0;
+
+// A text's lines, and its words with the spaces before each ("  " between
+// a label's fields, " " within one).
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  size_t start = 0;
+  for (size_t nl; (nl = text.find('\n', start)) != std::string::npos; start = nl + 1) lines.push_back(text.substr(start, nl - start));
+  lines.push_back(text.substr(start));
+  return lines;
+}
+
+// Line `line` broken at spaces into lines no wider than max_px where the
+// words allow (a longer word keeps a line of its own).
+std::vector<std::string> break_line(const std::string& line, double max_px, int font_px) {
+  std::vector<std::string> out;
+  std::string cur, gap;
+  size_t k = 0;
+  while (k < line.size()) {
+    const size_t word_start = line.find_first_not_of(' ', k);
+    if (word_start == std::string::npos) break;
+    const size_t word_end = std::min(line.find(' ', word_start), line.size());
+    const std::string word = line.substr(word_start, word_end - word_start);
+    gap = line.substr(k, word_start - k);
+    if (cur.empty()) cur = out.empty() ? gap + word : word;
+    else if (text_box(cur + gap + word, font_px).x <= max_px) cur += gap + word;
+    else {
+      out.push_back(cur);
+      cur = word;
+    }
+    k = word_end;
+  }
+  if (!cur.empty() || out.empty()) out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> label_forms(const std::string& text, int font_px) {
+  std::vector<std::string> forms = {text};
+  const std::vector<std::string> lines = split_lines(text);
+  const double width = text_box(text, font_px).x;
+  for (int k = 2; k <= kMaxLabelLines && width > kWrapMinEms * font_px; ++k) {
+    std::string wrapped;
+    for (const std::string& line : lines)
+      for (const std::string& part : break_line(line, std::ceil(width / k), font_px))
+        wrapped += (wrapped.empty() ? "" : "\n") + part;
+    // Only a form narrower than the last one is worth a try.
+    if (text_box(wrapped, font_px).x < text_box(forms.back(), font_px).x) forms.push_back(wrapped);
+  }
+  return forms;
+}
+
+std::vector<layout::LabelObstacles::Mark> label_marks(const OverviewCamera& camera, int width, int height) {
+  const int font = label_font_px(width, height);
+  const OrientationMarks marks = orientation_marks(camera, {}, width, height, font);
+  std::vector<layout::LabelObstacles::Mark> boxes;
+  // The text layer's halo reaches past a glyph or a line.
+  const glm::dvec2 halo(decoration_style::kLabelHaloPx);
+  for (const TextRun& r : marks.runs)
+    boxes.push_back({r.origin_px - halo, r.origin_px + glm::dvec2(text_box(r.text, r.font_px)) + halo});
+  for (const Segment& sg : marks.segments) {
+    const glm::dvec2 pad = halo + glm::dvec2(0.5 * sg.width_px);
+    boxes.push_back({glm::min(sg.a, sg.b) - pad, glm::max(sg.a, sg.b) + pad});
+  }
+  return boxes;
 }
 
 }  // namespace closeup

@@ -11,6 +11,7 @@
 #include "host/frame/text_overlay.h"
 #include "host/scene/camera.h"
 #include "host/scene/scene.h"
+#include "layout/labels.h"
 
 namespace closeup {
 
@@ -58,9 +59,23 @@ class LabelRoom {
   LaidOut roomy_;
 };
 
+// A label's forms, as layout::place_labels tries them: the text as it is,
+// then, when it is wider than ten font sizes, broken at spaces onto about a
+// half and a third of its width (each existing line broken alike), each
+// kept only when narrower than the one before.
+std::vector<std::string> label_forms(const std::string& text, int font_px);
+
+// The boxes of what the text layer draws over the overview besides labels
+// (orientation.h: its scale bar and edge letters, halo included), which
+// labels must not cover.
+std::vector<layout::LabelObstacles::Mark> label_marks(const OverviewCamera& camera, int width, int height);
+
 // Label i next to closeup i, placed by the rule of layout/labels.h: off the
 // overview's foreground (`foreground`, width*height, may be empty), the
-// closeups, the other labels and the fans (anchors projected by `camera`).
+// closeups, the other labels, the fans (anchors projected by `camera`) and
+// the overview's scale bar and orientation letters; a label that finds no
+// place touching its closeup on one line tries two, then three
+// (label_forms), and the run holds the text as placed.
 std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const std::vector<Closeup>& laid_out,
                                 int width, int height, const std::vector<uint8_t>& foreground,
                                 const OverviewCamera& camera);

@@ -110,6 +110,10 @@ void frame_layout(const char* name, const Scene& s, const SceneVolumes& vols, Fr
     obs.fans.push_back(layout::fan_for(cs[i], f.camera.project(f.closeups[i].center_mm)));
   }
   print_labels(name, sizes, cs, placed, W, H, obs);
+  int crossing = 0;
+  for (size_t i = 0; i < obs.fans.size(); ++i)
+    for (size_t j = i + 1; j < obs.fans.size(); ++j) crossing += layout::fans_cross(obs.fans[i], obs.fans[j]) ? 1 : 0;
+  std::printf("%-14s crossing fans as drawn (after the labels' room): %d\n", name, crossing);
 }
 
 // The demo scene and the hotspot session (`closeup hotspots --out`) of its

@@ -315,8 +315,17 @@ std::vector<PlacedLabel> place(const std::vector<std::vector<glm::dvec2>>& forms
     for (std::size_t f = 0; give_way && !touching && f < std::size(kRoomFactors); ++f) {
       const Outline full = closeups[i];
       scale(closeups[i], kRoomFactors[f]);
+      // A closeup shrunk with its fan known crosses no more fans than before.
+      if (fs.can_move()) {
+        const Fan smaller = fan_for(closeups[i], fs.anchor(i));
+        if (fs.crossings(i, smaller) > fs.crossings(i, fs.fan(i))) {
+          closeups[i] = full;
+          continue;
+        }
+      }
       touching = touching_place_any(fs, closeups[i], forms[i], spacing, true, p);
       if (touching && shrunk) (*shrunk)[i] = kRoomFactors[f];
+      if (touching && fs.can_move()) fs.set_fan(i, fan_for(closeups[i], fs.anchor(i)));
       if (!touching) closeups[i] = full;
     }
     if (give_way && !touching) touching = move_for_label(fs, closeups, i, forms[i], spacing, p);

@@ -578,17 +578,22 @@ TEST(FanOrder, ACrossingPairGetsSwapped) {
   EXPECT_EQ(detail::crossing_pairs(o, anchors), 0);
 }
 
+// Circles (x, y, radius), px.
+std::vector<Outline> circles(std::initializer_list<glm::dvec3> xyr) {
+  std::vector<Outline> o;
+  for (const glm::dvec3& c : xyr) {
+    o.emplace_back();
+    o.back().center_px = {c.x, c.y};
+    o.back().radius_px = c.z;
+  }
+  return o;
+}
+
 TEST(FanOrder, ALaidOutCrossingPairTradesFreePlaces) {
   // After the layout: anchors left and right, closeups of different sizes
   // the other way round, a third closeup between them. Each goes near the
   // other's centre at a size that is free there, and the fans uncross.
-  std::vector<Outline> o(3);
-  o[0].radius_px = 40.0;
-  o[0].center_px = {400.0, 100.0};
-  o[1].radius_px = 60.0;
-  o[1].center_px = {100.0, 100.0};
-  o[2].radius_px = 40.0;
-  o[2].center_px = {256.0, 60.0};
+  std::vector<Outline> o = circles({{400.0, 100.0, 40.0}, {100.0, 100.0, 60.0}, {256.0, 60.0, 40.0}});
   const std::vector<glm::dvec2> anchors = {{150.0, 300.0}, {350.0, 300.0}, {256.0, 300.0}};
   ASSERT_EQ(detail::crossing_pairs(o, anchors), 3);
   std::vector<Outline> kept = o;
@@ -610,11 +615,7 @@ TEST(FanOrder, ALaidOutCrossingPairTradesFreePlaces) {
 TEST(FanOrder, ACrossingCloseupMovesToAFreeSpotThatCrossesNothing) {
   // Closeup 1 sits right of closeup 0 while its anchor lies left of 0's:
   // their fans cross. Room above lets 1 move to where they do not.
-  std::vector<Outline> o(2);
-  o[0].radius_px = 40.0;
-  o[0].center_px = {200.0, 80.0};
-  o[1].radius_px = 30.0;
-  o[1].center_px = {300.0, 80.0};
+  std::vector<Outline> o = circles({{200.0, 80.0, 40.0}, {300.0, 80.0, 30.0}});
   const std::vector<glm::dvec2> anchors = {{260.0, 300.0}, {150.0, 300.0}};
   ASSERT_EQ(detail::crossing_pairs(o, anchors), 1);
   std::vector<Outline> kept = o;

@@ -254,19 +254,21 @@ TEST(Frame, AnnotationEditRerunsOnlyTextAndComposite) {
   FrameRenderer fr(cl);
   const Frame a = fr.render(ps.scene, ps.vols);
   const PassRuns before = fr.runs();
-  ps.scene.closeups[0].annotation = "a much longer annotation than before";
+  // Short enough to keep a free place beside its closeup (a label that
+  // finds none makes room: its closeup shrinks or moves, and is drawn again).
+  ps.scene.closeups[0].annotation = "a longer note";
   const Frame b = fr.render(ps.scene, ps.vols);
   const Ran r = ran_since(before, fr.runs());
   EXPECT_EQ(r, (Ran{0, 0, 0, 0, 1, 1}));
   EXPECT_FALSE(b.stats.overview_cast);
   EXPECT_FALSE(b.stats.closeups_cast);
-  EXPECT_EQ(b.closeups[0].annotation, "a much longer annotation than before");
+  EXPECT_EQ(b.closeups[0].annotation, "a longer note");
   EXPECT_NE(a.rgba, b.rgba);  // the new text shows
   EXPECT_EQ(a.ids, b.ids);    // and moved no closeup
   // Only the label's rows and columns are composited again, and the image
   // is the one a fresh renderer makes.
   EXPECT_GT(b.stats.composite_pixels, 0u);
-  EXPECT_LT(b.stats.composite_pixels, size_t(256 * 256) / 2);  // the long label spans ~60% of the width
+  EXPECT_LT(b.stats.composite_pixels, size_t(256 * 256) / 2);  // the label's rows and columns only
   FrameRenderer fresh(cl);
   EXPECT_EQ(fresh.render(ps.scene, ps.vols).rgba, b.rgba);
 }

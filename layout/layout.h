@@ -121,12 +121,12 @@ struct Params {
   double anchor_taper_radii = 0.5;
   double damping = 4.0;  // linear damping, 1/s
 
-  // Simulation: fixed step and iteration counts (determinism). Ten velocity
-  // iterations settle crowded rings in about as many steps as twenty did,
-  // with as many crossing fans (27 body scenes of 16-128 closeups), at half
-  // the contact solver's cost.
+  // Simulation: fixed step and iteration counts (determinism). Twenty velocity
+  // iterations: ten halve the contact solver's cost, but with the crossing
+  // pairs' trade pass they leave body-32 one crossing above its bound and
+  // body-256 a third more crossings (bench/README.md, layout sixth pass).
   double time_step_s = 1.0 / 60.0;
-  int velocity_iterations = 10;
+  int velocity_iterations = 20;
   int position_iterations = 8;
   // After cool_after_steps, or as soon as the kinetic energy stops falling
   // (a 25-step window's mean above 0.8 times the previous one), all forces

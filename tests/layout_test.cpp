@@ -168,7 +168,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0xab26d1f0c458592bull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x50831cbd808fc673ull;
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);

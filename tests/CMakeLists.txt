@@ -7,7 +7,8 @@ closeup_layer(closeup_test_support tests)
 target_link_libraries(closeup_test_support INTERFACE GTest::gtest)
 
 # One executable per area, each run as one ctest entry with its own PoCL
-# kernel cache (PoCL's cache can break when processes share it).
+# kernel cache (PoCL's cache can break when processes share it), or its
+# family's (closeup_cache_family below).
 #   closeup_test(NAME SOURCE... LINKS LAYER...)
 # A test links only the layers it tests (and what those link): a layout
 # test links closeup_layout, never OpenCL, GDCM or ImGui. Without LINKS it
@@ -52,9 +53,10 @@ find_file(CLOSEUP_POCL_AVX2_LIB kernel-x86_64-pc-linux-gnu-avx2.bc PATHS /usr/sh
 if(CLOSEUP_CPUINFO MATCHES " avx2 " AND CLOSEUP_POCL_AVX2_LIB)
   set(CLOSEUP_AVX2_TWINS ON)
 endif()
+#   closeup_avx2_twin(NAME [ARG...]): the twin runs NAME with ARGs.
 function(closeup_avx2_twin name)
   if(TARGET ${name} AND CLOSEUP_AVX2_TWINS)
-    add_test(NAME ${name}_avx2 COMMAND ${name})
+    add_test(NAME ${name}_avx2 COMMAND ${name} ${ARGN})
     set_tests_properties(${name}_avx2 PROPERTIES
       ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name}_avx2;CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR};POCL_KERNELLIB_NAME=avx2;POCL_LLVM_CPU_NAME=haswell"
       TIMEOUT 900)
@@ -135,9 +137,38 @@ foreach(t cli_test viewer_e2e_test kill_test stats_test follow_up_reading_test)
   endif()
 endforeach()
 
-foreach(t overview_test closeups_test shading_test frame_test param_layout_test cli_test stress_test closeup_display_test stats_test)
+foreach(t overview_test closeups_test shading_test frame_test param_layout_test stress_test closeup_display_test stats_test)
   closeup_avx2_twin(${t})
 endforeach()
+# cli_test is the command line's behaviour and builds the kernels on every
+# CPU target itself (Cli.KernelsBuildWithoutWarningsOnEveryCpuTarget); its
+# twin runs the cases that check what the kernels computed.
+closeup_avx2_twin(cli_test --gtest_filter=Cli.RenderOverviewWritesImageAndRawOutputs:Cli.DicomPetWithSuvTagsReadsInSuv:Cli.SulAndSuvBsaFromTheOptionAndTheSession:Cli.WindowPresets)
+
+# The kernel tests share a PoCL cache by family, one test of a family at a
+# time (RESOURCE_LOCK: PoCL's cache can break when processes write it at
+# once), so that a kernel that several tests build (the same source, build
+# options and work-group size) is compiled once per family instead of once
+# per test: compiling is most of a kernel test's time on a cold cache
+# (stats_test: about 350 s cold, 11 s warm). A twin shares its test's family:
+# PoCL's and the program cache's keys hold the device and its target, so a
+# twin whose AVX2 target is this CPU's own finds its test's binaries, and
+# elsewhere builds its own. Three families, so that ctest -j2 always has
+# two to run from: the tests of every packet width, the frame's, and
+# cli_test's (most of its time is the cold builds in caches of its own).
+#   closeup_cache_family(FAMILY TEST...): TEST and its twin join FAMILY.
+function(closeup_cache_family family)
+  foreach(t ${ARGN})
+    foreach(u ${t} ${t}_avx2)
+      if(TEST ${u})
+        get_test_property(${u} ENVIRONMENT env)
+        list(FILTER env EXCLUDE REGEX "^POCL_CACHE_DIR=")
+        list(APPEND env "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${family}")
+        set_tests_properties(${u} PROPERTIES ENVIRONMENT "${env}" RESOURCE_LOCK pocl-cache-${family})
+      endif()
+    endforeach()
+  endforeach()
+endfunction()
 
 # closeup-bench table1 --quick at a tiny size: its rows print and its CSVs
 # hold positive times (tests/bench_table1_smoke.py; a smoke test, no timing).
@@ -154,11 +185,22 @@ add_test(NAME bench_layout_smoke
 set_tests_properties(bench_layout_smoke PROPERTIES
   ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_layout_smoke" TIMEOUT 300)
 
+closeup_cache_family(packets overview_test closeups_test shading_test stress_test stats_test determinism_test
+                     exact_mip_test)
+closeup_cache_family(frames frame_test closeup_display_test param_layout_test layout_test viewer_controller_test
+                     viewer_e2e_test hotspots_test report_test kill_test frame_labels_test follow_up_reading_test
+                     bench_table1_smoke bench_layout_smoke)
+closeup_cache_family(cli cli_test)
+
 # The libFuzzer targets (fuzz/, built with clang by scripts/fuzz.sh in
-# build-fuzz) run for a short fixed time in every test run and fail on any
-# finding; `scripts/fuzz.sh 600` runs them longer.
-add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 20)
-set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800)
+# build-fuzz) run for a short fixed time (5 s each: thousands of runs) in
+# every test run and fail on any finding; `scripts/fuzz.sh 600` runs them
+# longer. valgrind replays what the run added (FUZZ_VALGRIND=new):
+# fuzz_valgrind below replays the committed corpora and the hostile files.
+# It starts first (COST) when ctest has no times of earlier runs, as in a
+# fresh clone: it builds build-fuzz, beside the kernel tests.
+add_test(NAME fuzz_smoke COMMAND ${CMAKE_SOURCE_DIR}/scripts/fuzz.sh 5)
+set_tests_properties(fuzz_smoke PROPERTIES ENVIRONMENT "FUZZ_VALGRIND=new" TIMEOUT 1800 COST 1000)
 
 # The fuzz targets without libFuzzer (fuzz/replay.cmake), and valgrind over
 # every committed corpus (fuzz/corpus/): it sees invalid reads and writes

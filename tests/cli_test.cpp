@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -357,10 +358,24 @@ bool pocl_has_kernellib(const std::string& name) {
   return false;
 }
 
+bool cpu_runs(const CpuTarget& t) { return pocl_has_kernellib(t.kernellib) && (!*t.flag || cpu_has(t.flag)); }
+
+// The packet width of the target PoCL picks by default: $POCL_KERNELLIB_NAME
+// where it names one, else the widest this CPU runs (the table's order);
+// 0 when none is known.
+int default_target_packet() {
+  const char* chosen = std::getenv("POCL_KERNELLIB_NAME");
+  for (const CpuTarget& t : kCpuTargets)
+    if (cpu_runs(t) && (!chosen || std::strcmp(chosen, t.kernellib) == 0)) return t.packet;
+  return 0;
+}
+
 // Every packet width, each with an empty kernel cache (a first run), prints
 // nothing on stderr and draws the same picture as one ray per work-item; a
 // width the CPU does not have (16 on an AVX2 target) makes the compiler
-// warn, and the warning goes to the build log file, not to the user.
+// warn, and the warning goes to the build log file, not to the user. Where
+// the default target is narrower than 16 its 16-wide run shows that route;
+// on an AVX-512 target a 16-wide run on the AVX2 target does.
 TEST_F(Cli, QuietFirstRunAtEveryPacketWidth) {
   const std::string log = file("build.log");
   std::vector<float> first;
@@ -379,12 +394,15 @@ TEST_F(Cli, QuietFirstRunAtEveryPacketWidth) {
     for (size_t i = 0; i < img.size(); ++i) worst = std::max(worst, double(std::abs(img[i] - first[i])));
     EXPECT_LE(worst, 1.0 / 255.0 + 1e-6) << "packet " << packet << " differs from packet 1";
   }
-  if (!cpu_has("avx2") || !pocl_has_kernellib("avx2")) GTEST_SKIP() << "no AVX2 target to check the warning route";
-  fs::remove(log);
-  expect_success(dir_, render_args({"--size", "40x30", "--packet", "16"}),
-                 {"POCL_CACHE_DIR=" + file("cache-avx2"), "POCL_KERNELLIB_NAME=avx2", "CLOSEUP_BUILD_LOG=" + log});
+  const int native = default_target_packet();
+  if (native == 0 || native == 16) {
+    if (!cpu_has("avx2") || !pocl_has_kernellib("avx2")) GTEST_SKIP() << "no AVX2 target to check the warning route";
+    fs::remove(log);
+    expect_success(dir_, render_args({"--size", "40x30", "--packet", "16"}),
+                   {"POCL_CACHE_DIR=" + file("cache-avx2"), "POCL_KERNELLIB_NAME=avx2", "CLOSEUP_BUILD_LOG=" + log});
+  }
   EXPECT_NE(read_text(log).find("changes the ABI"), std::string::npos)
-      << "16-wide packets on an AVX2 target should have warned into " << log;
+      << "16-wide packets on a narrower target should have warned into " << log;
 }
 
 // On every CPU target PoCL offers (that this CPU can run), the device's
@@ -393,7 +411,7 @@ TEST_F(Cli, QuietFirstRunAtEveryPacketWidth) {
 TEST_F(Cli, KernelsBuildWithoutWarningsOnEveryCpuTarget) {
   int checked = 0;
   for (const CpuTarget& t : kCpuTargets) {
-    if (!pocl_has_kernellib(t.kernellib) || (*t.flag && !cpu_has(t.flag))) continue;
+    if (!cpu_runs(t)) continue;
     SCOPED_TRACE(t.kernellib);
     const std::vector<std::string> env{"POCL_CACHE_DIR=" + file(std::string("cache-") + t.kernellib),
                                        std::string("POCL_KERNELLIB_NAME=") + t.kernellib};

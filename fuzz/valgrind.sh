@@ -5,13 +5,21 @@
 # sees invalid reads and writes and uses of uninitialised memory inside the
 # uninstrumented libraries (GDCM and its codecs, teem, niftilib, zlib) that
 # the fuzz build's AddressSanitizer cannot (a write inside GDCM's codecs,
-# for one). `fuzz/valgrind.sh BUILD [DIR...]`: extra
+# for one). `fuzz/valgrind.sh [--extra-only] BUILD [DIR...]`: extra
 # folders are replayed by every target they are named after
-# (DIR/<target>/). Fails (exit 1) on the first error, printing valgrind's
-# report; a missing valgrind or replay binary is an error, not a skip.
+# (DIR/<target>/); with --extra-only, only those folders (scripts/fuzz.sh
+# under ctest: the fuzz_valgrind entry replays the committed corpora and the
+# hostile files in the same run). Fails (exit 1) on the first error, printing
+# valgrind's report; a missing valgrind or replay binary is an error, not a
+# skip.
 set -euo pipefail
 
-build=${1:?usage: fuzz/valgrind.sh BUILD_DIR [EXTRA_CORPUS_ROOT...]}
+extra_only=0
+if [ "${1:-}" = --extra-only ]; then
+  extra_only=1
+  shift
+fi
+build=${1:?usage: fuzz/valgrind.sh [--extra-only] BUILD_DIR [EXTRA_CORPUS_ROOT...]}
 shift
 extra=("$@")
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,14 +31,19 @@ for t in nrrd_fuzz dicom_fuzz dicom_assembly_fuzz transform_fuzz nifti_fuzz sess
   bin=$build/fuzz-replay/${t}_replay
   [ -x "$bin" ] || { echo "fuzz/valgrind.sh: $bin is missing (build the ${t}_replay target)" >&2; exit 1; }
   inputs=()
-  [ -d "$root/fuzz/corpus/$t" ] && inputs+=("$root/fuzz/corpus/$t")
-  case $t in
-    nrrd_fuzz) inputs+=("$hostile"/nrrd_*.nrrd) ;;
-    dicom_fuzz) inputs+=("$hostile"/dicom_*.dcm) ;;
-    transform_fuzz) inputs+=("$hostile"/transform_*) ;;
-  esac
-  for e in "${extra[@]}"; do [ -d "$e/$t" ] && inputs+=("$e/$t"); done
-  [ ${#inputs[@]} -gt 0 ] || continue
+  if [ $extra_only -eq 0 ]; then
+    [ -d "$root/fuzz/corpus/$t" ] && inputs+=("$root/fuzz/corpus/$t")
+    case $t in
+      nrrd_fuzz) inputs+=("$hostile"/nrrd_*.nrrd) ;;
+      dicom_fuzz) inputs+=("$hostile"/dicom_*.dcm) ;;
+      transform_fuzz) inputs+=("$hostile"/transform_*) ;;
+    esac
+  fi
+  for e in "${extra[@]}"; do [ -n "$(ls -A "$e/$t" 2>/dev/null)" ] && inputs+=("$e/$t"); done
+  if [ ${#inputs[@]} -eq 0 ]; then
+    [ $extra_only -eq 1 ] && echo "valgrind: $t has no new inputs"
+    continue
+  fi
   log=$(mktemp)
   start=$(date +%s)
   # --error-exitcode: any error valgrind reports fails the run, leaks aside

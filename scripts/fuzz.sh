@@ -7,7 +7,9 @@
 # Prints runs and runs per second per target. Then replays the committed
 # corpora, the hostile files and what this run added to each corpus under
 # valgrind (fuzz/valgrind.sh, targets built without libFuzzer in build/),
-# which sees writes inside the uninstrumented libraries.
+# which sees writes inside the uninstrumented libraries; with
+# FUZZ_VALGRIND=new only what this run added (ctest's fuzz_smoke: its
+# fuzz_valgrind entry replays the committed corpora and hostile files).
 # Fails (exit 1) on any finding: a crash, sanitizer report, leak, timeout,
 # out-of-memory or valgrind error; the input that caused it is kept in
 # build-fuzz/findings/.
@@ -177,5 +179,7 @@ replay=()
 for t in nrrd_fuzz dicom_fuzz dicom_assembly_fuzz transform_fuzz nifti_fuzz session_fuzz; do replay+=("${t}_replay"); done
 cmake --build "$root/build" --target "${replay[@]}" -j"$jobs" >"$build/replay-build.log" 2>&1 ||
   { tail -30 "$build/replay-build.log"; exit 1; }
-"$root/fuzz/valgrind.sh" "$root/build" "$build/new" || status=1
+only=()
+[ "${FUZZ_VALGRIND:-all}" = new ] && only=(--extra-only)
+"$root/fuzz/valgrind.sh" "${only[@]}" "$root/build" "$build/new" || status=1
 exit $status

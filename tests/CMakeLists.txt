@@ -9,12 +9,12 @@ target_link_libraries(closeup_test_support INTERFACE GTest::gtest)
 # One executable per area, each run as one ctest entry with its own PoCL
 # kernel cache (PoCL's cache can break when processes share it), or its
 # family's (closeup_cache_family below).
-#   closeup_test(NAME SOURCE... LINKS LAYER...)
+#   closeup_test(NAME SOURCE... LINKS LAYER... [ARGS ARG...])
 # A test links only the layers it tests (and what those link): a layout
 # test links closeup_layout, never OpenCL, GDCM or ImGui. Without LINKS it
 # links the whole program (closeup_app).
 function(closeup_test name)
-  cmake_parse_arguments(T "" "" "LINKS" ${ARGN})
+  cmake_parse_arguments(T "" "" "LINKS;ARGS" ${ARGN})
   set(sources ${T_UNPARSED_ARGUMENTS})
   if(NOT T_LINKS)
     set(T_LINKS closeup_app)
@@ -31,7 +31,7 @@ function(closeup_test name)
   endif()
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${T_LINKS} closeup_test_support closeup_warnings GTest::gtest_main)
-  add_test(NAME ${name} COMMAND ${name})
+  add_test(NAME ${name} COMMAND ${name} ${T_ARGS})
   set_tests_properties(${name} PROPERTIES
     ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/${name};CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
     TIMEOUT 900)
@@ -89,8 +89,20 @@ closeup_test(fan_test fan_test.cpp LINKS closeup_layout)
 closeup_test(shadow_test shadow_test.cpp LINKS closeup_layout)
 closeup_test(label_placement_test label_placement_test.cpp LINKS closeup_layout)
 closeup_test(frame_labels_test frame_labels_test.cpp LINKS closeup_frame closeup_phantom)
-closeup_test(cli_test cli_test.cpp LINKS closeup_gpu closeup_phantom closeup_nifti)
+# The cases that build the kernels into empty caches of their own (every
+# packet width, every CPU target: most of the program's tests' time) run as
+# an entry of their own, beside the rest: some ten cold builds of every
+# kernel, 724 s on the loaded machine, so a longer timeout.
+set(CLOSEUP_CLI_COLD_BUILDS Cli.QuietFirstRunAtEveryPacketWidth:Cli.KernelsBuildWithoutWarningsOnEveryCpuTarget)
+closeup_test(cli_test cli_test.cpp LINKS closeup_gpu closeup_phantom closeup_nifti
+             ARGS --gtest_filter=-${CLOSEUP_CLI_COLD_BUILDS})
 closeup_test_gdcm(cli_test)
+if(TARGET cli_test)
+  add_test(NAME cli_cold_builds_test COMMAND cli_test --gtest_filter=${CLOSEUP_CLI_COLD_BUILDS})
+  set_tests_properties(cli_cold_builds_test PROPERTIES
+    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/cli_cold_builds_test;CLOSEUP_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    TIMEOUT 1800)
+endif()
 closeup_test(camera_test camera_test.cpp LINKS closeup_scene)
 closeup_test(importance_test importance_test.cpp LINKS closeup_frame)
 closeup_test(suv_test suv_test.cpp LINKS closeup_scene closeup_io)
@@ -154,8 +166,8 @@ closeup_avx2_twin(cli_test --gtest_filter=Cli.RenderOverviewWritesImageAndRawOut
 # PoCL's and the program cache's keys hold the device and its target, so a
 # twin whose AVX2 target is this CPU's own finds its test's binaries, and
 # elsewhere builds its own. Three families, so that ctest -j2 always has
-# two to run from: the tests of every packet width, the frame's, and
-# cli_test's (most of its time is the cold builds in caches of its own).
+# two to run from (and cli_cold_builds_test, whose caches are its own): the
+# tests of every packet width, the frame's, and cli_test's.
 #   closeup_cache_family(FAMILY TEST...): TEST and its twin join FAMILY.
 function(closeup_cache_family family)
   foreach(t ${ARGN})

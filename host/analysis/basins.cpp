@@ -15,28 +15,33 @@ int find_root(std::vector<int>& parent, int a) {
   return a;
 }
 
-}  // namespace
+// What flooding the voxels from the highest down leaves: one basin per local
+// maximum, each basin's highest local mean, and per touching pair of basins
+// (low id, high id, packed in one key) the highest touching voxel's value and
+// local mean. Hashed: the voxel loop asks once per touching neighbour, and a
+// tree walk there was most of the search's time.
+struct Flood {
+  std::vector<size_t> maxima;
+  std::vector<double> height;
+  std::unordered_map<uint64_t, std::pair<double, double>> saddle;
+};
 
-Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const BasinOptions& opt) {
+uint64_t pack_pair(int lo, int hi) { return uint64_t(uint32_t(lo)) << 32 | uint32_t(hi); }
+
+// Labels the voxels' bounding box (out.lo, out.size, out.label), -1 where no
+// voxel of the set is, flooding in `order` (highest first). The merge compares
+// a voxel's mean with its 26 neighbours, so that one noisy voxel neither makes
+// nor breaks a valley.
+Flood flood(const SuvGrid& g, const std::vector<std::pair<double, size_t>>& order, Basins& out) {
   const Volume& v = g.volume();
-  std::vector<std::pair<double, size_t>> order;
-  order.reserve(voxels.size());
-  for (size_t i : voxels) order.push_back({g.suv(i), i});
-  // Highest first; ties in index order, so the result does not depend on the input's order.
-  std::sort(order.begin(), order.end(),
-            [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
-
-  // Labels over the voxels' bounding box only, -1 until a voxel is flooded
-  // (a voxel outside the set is never flooded).
-  Basins out;
-  out.grid = v.dims;
   glm::ivec3 box_lo(std::numeric_limits<int>::max()), box_hi(-1);
-  for (size_t i : voxels) {
-    const glm::ivec3 p = g.ijk(i);
+  for (const auto& o : order) {
+    const glm::ivec3 p = g.ijk(o.second);
     box_lo = glm::min(box_lo, p);
     box_hi = glm::max(box_hi, p);
   }
-  if (voxels.empty()) box_lo = box_hi = glm::ivec3(0, 0, -1);
+  if (order.empty()) box_lo = box_hi = glm::ivec3(0, 0, -1);
+  out.grid = v.dims;
   out.lo = box_lo;
   out.size = glm::max(box_hi - box_lo + 1, glm::ivec3(0));
   std::vector<int>& label = out.label;
@@ -45,16 +50,7 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     const glm::ivec3 q = p - box_lo;
     return (size_t(q.z) * size_t(out.size.y) + size_t(q.y)) * size_t(out.size.x) + size_t(q.x);
   };
-  // A voxel's mean with its 26 neighbours (inside the grid): what the merge
-  // compares, so that one noisy voxel neither makes nor breaks a valley.
-  auto local_mean = [&g](size_t at) { return g.local_mean(at); };
-  std::vector<size_t> maxima;
-  std::vector<double> height;  // per basin: its highest local mean
-  // (low id, high id) -> the highest touching voxel's value and local mean,
-  // the ids packed in one key (hashed: the voxel loop asks once per touching
-  // neighbour, and a tree walk there was most of the function's time).
-  std::unordered_map<uint64_t, std::pair<double, double>> saddle;
-  auto pack = [](int lo, int hi) { return uint64_t(uint32_t(lo)) << 32 | uint32_t(hi); };
+  Flood f;
   for (const auto& [val, at] : order) {
     const glm::ivec3 p = g.ijk(at);
     int best = -1;
@@ -78,31 +74,45 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
           }
         }
     if (best < 0) {
-      best = int(maxima.size());
-      maxima.push_back(at);
-      height.push_back(-std::numeric_limits<double>::infinity());
+      best = int(f.maxima.size());
+      f.maxima.push_back(at);
+      f.height.push_back(-std::numeric_limits<double>::infinity());
     }
     label[box_index(p)] = best;
-    const double m = local_mean(at);
-    height[best] = std::max(height[best], m);
+    const double m = g.local_mean(at);
+    f.height[best] = std::max(f.height[best], m);
     for (int t = 0; t < n_touching; ++t)
-      if (touching[t] != best) {
-        const uint64_t key = pack(std::min(best, touching[t]), std::max(best, touching[t]));
-        saddle.try_emplace(key, val, m);  // the first is the highest: voxels come highest first
-      }
+      if (touching[t] != best)  // the first is the highest: voxels come highest first
+        f.saddle.try_emplace(pack_pair(std::min(best, touching[t]), std::max(best, touching[t])), val, m);
   }
+  return f;
+}
+
+}  // namespace
+
+Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const BasinOptions& opt) {
+  std::vector<std::pair<double, size_t>> order;
+  order.reserve(voxels.size());
+  for (size_t i : voxels) order.push_back({g.suv(i), i});
+  // Highest first; ties in index order, so the result does not depend on the input's order.
+  std::sort(order.begin(), order.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  Basins out;
+  Flood f = flood(g, order, out);
 
   // Merge, highest saddle first; a merged basin keeps the higher maximum.
-  // In the order of their ids first (the sort below is not stable: equal
-  // saddles stay in id order, whatever the hash table's order).
+  // Equal saddles in the order of their basin ids (whatever the hash
+  // table's order).
   std::vector<std::pair<std::pair<double, double>, std::pair<int, int>>> pairs;
-  pairs.reserve(saddle.size());
-  for (const auto& [k, s] : saddle) pairs.push_back({s, {int(k >> 32), int(uint32_t(k))}});
+  pairs.reserve(f.saddle.size());
+  for (const auto& [k, s] : f.saddle) pairs.push_back({s, {int(k >> 32), int(uint32_t(k))}});
   std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
-  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first.first > b.first.first; });
-  std::vector<int> parent(maxima.size());
+  std::stable_sort(pairs.begin(), pairs.end(),
+                   [](const auto& a, const auto& b) { return a.first.first > b.first.first; });
+  std::vector<int> parent(f.maxima.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::vector<size_t> top = maxima;
+  const std::vector<size_t>& top = f.maxima;
+  std::vector<double>& height = f.height;
   for (const auto& [s, k] : pairs) {
     const int a = find_root(parent, k.first), b = find_root(parent, k.second);
     if (a == b) continue;
@@ -119,15 +129,15 @@ Basins find_basins(const SuvGrid& g, const std::vector<size_t>& voxels, const Ba
     height[hi] = std::max(height[a], height[b]);
   }
   // Compact the roots into basin ids 0..n-1.
-  std::vector<int> id(maxima.size(), -1);
-  for (size_t m = 0; m < maxima.size(); ++m) {
+  std::vector<int> id(f.maxima.size(), -1);
+  for (size_t m = 0; m < f.maxima.size(); ++m) {
     const int r = find_root(parent, int(m));
     if (id[r] < 0) {
       id[r] = int(out.max_voxel.size());
       out.max_voxel.push_back(top[r]);
     }
   }
-  for (int& l : label)
+  for (int& l : out.label)
     if (l >= 0) l = id[find_root(parent, l)];
   return out;
 }

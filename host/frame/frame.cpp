@@ -195,7 +195,7 @@ void FrameRenderer::render_into(Frame& f, const Scene& scene, const SceneVolumes
   if (!(opt.preview && !opt.preview_layout && !text_out_.key.empty())) {
     const auto t_text = Clock::now();
     const double labels_before = f.stats.labels_ms;
-    text_pass(scene, vols, opt.preview || opt.preview_closeups, f);
+    text_pass(scene, vols, opt.keeps_figures(), f);
     f.stats.text_ms = ms_since(t_text) - (f.stats.labels_ms - labels_before);
   }
   composite_pass(f);
@@ -424,10 +424,9 @@ void FrameRenderer::layout_pass(const Scene& scene, const SceneVolumes& vols, co
   } else if (opt.run_layout) {
     const auto t_room = Clock::now();
     const double labels_before = f.stats.labels_ms;
-    const bool keep_figures = opt.preview || opt.preview_closeups;
     l.shown = l.label_room.update(l.laid_out, scene, f.camera, overview_out_.foreground,
                                   overview_out_.foreground_generation, [&]() -> const std::vector<std::string>& {
-                                    return labels_of(scene, vols, keep_figures, f);
+                                    return labels_of(scene, vols, opt.keeps_figures(), f);
                                   });
     f.closeups = with_screen_domains(scene.closeups, l.shown);
     f.stats.room_ms = ms_since(t_room) - (f.stats.labels_ms - labels_before);

@@ -74,6 +74,11 @@ struct FrameOptions {
   // behind_fade): the rotating overview of `closeup cine` and of the
   // viewer's play toggle.
   bool fade_behind = false;
+
+  // Either preview: the labels keep the PET figures they have (a closeup's
+  // figures quantify its voxels, too slow for every step of a hand); the
+  // next full frame makes them.
+  bool keeps_figures() const { return preview || preview_closeups; }
 };
 
 // The overview of a preview frame is cast at 1 / 2^kPreviewShift of the

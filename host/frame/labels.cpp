@@ -95,7 +95,8 @@ int label_font_px(int width, int height) {
 namespace {
 
 // What layout::place_labels reads for the frame's labels: each label's
-// forms (its text on one to kMaxLabelLines lines) and their boxes, the
+// forms (its text as it is, then each of its lines broken to a half or a
+// third of the label's width: label_forms) and their boxes, the
 // closeups' outlines and the obstacles (foreground, fans as drawn, the
 // overview's scale bar and orientation letters).
 struct LabelInputs {

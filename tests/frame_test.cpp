@@ -15,6 +15,7 @@
 #include "host/core/error.h"
 #include "host/frame/decorations.h"
 #include "host/frame/frame.h"
+#include "host/frame/frame_passes.h"
 #include "host/frame/labels.h"
 #include "host/frame/layout_pass.h"
 #include "host/scene/closeup_geometry.h"
@@ -335,6 +336,25 @@ TEST(Frame, ImportanceEditRerunsLayoutButNotOverview) {
   EXPECT_EQ(r.text, 1);
   ASSERT_EQ(b.closeups[1].kind, CloseupKind::Slice2D);
   EXPECT_GT(std::abs(a.closeups[1].size_px->x - b.closeups[1].size_px->x), 0.5);  // px
+}
+
+// A 2D closeup's slab is as high as its rectangle's aspect makes it, so its
+// PET figures follow the aspect: a new aspect makes them again (its key
+// changes, and the figures do differ), a uniform scale of the rectangle
+// (the layout shrinking it) keeps them.
+TEST(Frame, SliceFiguresFollowTheRectanglesAspect) {
+  PhantomScene ps;
+  Closeup c = ps.scene.closeups[1];
+  ASSERT_EQ(c.kind, CloseupKind::Slice2D);
+  c.figures = std::vector<std::string>{"suvmean", "mtv"};
+  c.size_px = glm::dvec2(120, 120);
+  const std::string square_key = figures_key(c, ps.scene, 0);
+  const std::string square = closeup_figures(c, ps.scene, ps.vols);
+  c.size_px = glm::dvec2(240, 240);
+  EXPECT_EQ(figures_key(c, ps.scene, 0), square_key);
+  c.size_px = glm::dvec2(240, 6);  // a slab 1/40 as high: it cuts the lesion
+  EXPECT_NE(figures_key(c, ps.scene, 0), square_key);
+  EXPECT_NE(closeup_figures(c, ps.scene, ps.vols), square);
 }
 
 // The frame after partial re-casts (and closeups placed from their cached

@@ -135,8 +135,7 @@ std::vector<size_t> closeup_domain(const Closeup& c, const SuvGrid& g) {
     up = ax.up;
     normal = glm::normalize(ax.forward);
     half_w = r;
-    const double aspect = c.size_px && c.size_px->x > 0 ? c.size_px->y / c.size_px->x : 1.0;
-    half_h = r * aspect;
+    half_h = r * slice_aspect(c);
     // A voxel's extent along the normal: the projections of its index steps.
     const glm::dmat3 lin(i2w);
     const double layer = 0.5 * (std::fabs(glm::dot(normal, lin[0])) + std::fabs(glm::dot(normal, lin[1])) +

@@ -7,6 +7,7 @@
 
 #include "host/core/error.h"
 #include "host/frame/dirty_key.h"
+#include "host/scene/closeup_geometry.h"
 #include "host/scene/window_preset.h"
 
 namespace closeup {
@@ -76,7 +77,7 @@ void apply_closeup_displays(const Scene& scene, const SceneVolumes& vols, const 
       if (d.window) s.window = *d.window;
       if (region) {
         const Volume& v = *vols.by_index[si];
-        const double aspect = c.size_px ? c.size_px->y / std::max(1e-9, c.size_px->x) : 1.0;
+        const double aspect = slice_aspect(c);
         DirtyKey k;
         k.add(std::string("closeup")).add(si).add(int(c.kind)).add(c.center_mm).add(c.size_mm).add(aspect);
         if (c.kind == CloseupKind::Slice2D) k.add(c.normal).add(c.thickness_mm).add(int(c.alignment));

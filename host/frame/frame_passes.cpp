@@ -1,5 +1,6 @@
 #include "host/frame/frame_passes.h"
 
+#include <cmath>
 #include <limits>
 
 #include "host/frame/dirty_key.h"
@@ -71,10 +72,14 @@ std::string closeup_content_key(const CuCloseup& c, const std::vector<ShownVolum
 namespace {
 
 // Neither reads the style; a 3D closeup's volume domain is a sphere: its
-// figures and label do not turn with it (a 2D closeup's slab does).
+// figures and label do not turn with it (a 2D closeup's slab does, and its
+// height follows the rectangle's aspect).
 void add_label_inputs(DirtyKey& k, const Closeup& c, const Scene& scene, int volumes_generation) {
   k.add(volumes_generation).add(c.kind).add(c.center_mm).add(c.size_mm).add(c.lesion);
-  if (c.kind == CloseupKind::Slice2D) k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm);
+  // The aspect to 1e-6: a rectangle the layout scales keeps its figures
+  // though its ratio may move by an ulp.
+  if (c.kind == CloseupKind::Slice2D)
+    k.add(c.rotation).add(c.alignment).add(c.normal).add(c.thickness_mm).add(std::round(slice_aspect(c) * 1e6));
   for (const std::string& n : c.volumes) {
     const VolumeStyle* st = find_volume(scene, n);
     k.add(n).add(st ? st->modality : Modality::Other);

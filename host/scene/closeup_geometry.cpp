@@ -67,6 +67,8 @@ CloseupAxes closeup_axes(const Closeup& c) {
   return c.kind == CloseupKind::Volume3D ? rotation_axes(c.rotation) : slice_axes(c.alignment, c.normal);
 }
 
+double slice_aspect(const Closeup& c) { return c.size_px && c.size_px->x > 0 ? c.size_px->y / c.size_px->x : 1.0; }
+
 double closeup_mm_per_px(const Closeup& c) {
   if (c.kind == CloseupKind::Volume3D) {
     const double r = c.radius_px.value_or(0.0);

@@ -24,6 +24,9 @@ CloseupAxes closeup_axes(const Closeup& c);
 // Quaternion (w, x, y, z) of an orthonormal right/up/forward frame.
 glm::dvec4 axes_rotation(const CloseupAxes& a);
 
+// A 2D closeup's screen rectangle, height over width (1 before the layout
+// gave it one): its slab's height in mm is size_mm times this.
+double slice_aspect(const Closeup& c);
 // mm per screen pixel: 3D d / (2 r), 2D d / w.
 double closeup_mm_per_px(const Closeup& c);
 // Magnification shown in the text overlay: overview mm per px / closeup's.

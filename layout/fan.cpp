@@ -72,10 +72,28 @@ Fan fan_for(const Outline& o, glm::dvec2 anchor) {
 
 bool fans_cross(const Fan& a, const Fan& b) {
   if (!a.visible || !b.visible) return false;
+  // segments_cross(A, pa, B, pb) for the four pairs of leader edges, with
+  // the sides that two pairs share computed once: edge A-pa's side of B,
+  // edge B-pb's side of A (the same products as segments_cross).
   const glm::dvec2 ea[2] = {a.p0, a.p1}, eb[2] = {b.p0, b.p1};
-  for (const glm::dvec2& pa : ea)
-    for (const glm::dvec2& pb : eb)
-      if (segments_cross(a.anchor_px, pa, b.anchor_px, pb)) return true;
+  const glm::dvec2 A = a.anchor_px, B = b.anchor_px;
+  auto straddle = [](double s, double t) { return (s > 0.0 && t < 0.0) || (s < 0.0 && t > 0.0); };
+  double b_side_of_a[2];  // edge B-pb's side of A
+  bool b_known[2] = {false, false};
+  for (const glm::dvec2& pa : ea) {
+    const glm::dvec2 ua = pa - A;
+    const double side_b = cross(ua, B - A);
+    if (side_b == 0.0) continue;  // B on the line: straddles nothing
+    for (int e = 0; e < 2; ++e) {
+      if (!straddle(side_b, cross(ua, eb[e] - A))) continue;
+      const glm::dvec2 ub = eb[e] - B;
+      if (!b_known[e]) {
+        b_side_of_a[e] = cross(ub, A - B);
+        b_known[e] = true;
+      }
+      if (straddle(b_side_of_a[e], cross(ub, pa - B))) return true;
+    }
+  }
   return false;
 }
 

@@ -8,7 +8,6 @@
 #include <utility>
 
 #include "layout/fan.h"
-#include "layout/neighbour_grid.h"
 
 namespace closeup::layout::detail {
 
@@ -132,16 +131,111 @@ class HullDepth {
   std::vector<double> depth_;
 };
 
+// Where the closeups stand, for the free-spot tests: a uniform grid over
+// the image, each closeup listed in the cells that its box, grown by
+// margin / 2, covers. Two outlines closer than the margin have grown boxes
+// that share a cell, so a spot's test looks only at the closeups in its
+// cells. Kept up to date as single closeups move or leave, instead of
+// rebuilt over all of them.
+class Occupancy {
+ public:
+  Occupancy(const std::vector<Outline>& o, int w, int h, double margin) : half_margin_(0.5 * std::max(margin, 0.0)) {
+    // Cells about the median closeup's grown size: a closeup covers one to
+    // four cells, a spot's test a few dozen closeups at most.
+    std::vector<double> sizes;
+    for (const Outline& c : o) sizes.push_back(2.0 * (std::max(half_extent(c).x, half_extent(c).y) + half_margin_));
+    double cell = 1.0;
+    if (!sizes.empty()) {
+      std::nth_element(sizes.begin(), sizes.begin() + long(sizes.size() / 2), sizes.end());
+      cell = sizes[sizes.size() / 2];
+    }
+    cell_ = std::max({cell, 1.0, std::max(w, h) / 256.0});
+    nx_ = std::max(1, int(std::ceil(w / cell_)));
+    ny_ = std::max(1, int(std::ceil(h / cell_)));
+    cells_.resize(std::size_t(nx_) * std::size_t(ny_));
+    at_.assign(o.size(), Box{1, 0, 0, 0});
+    seen_.assign(o.size(), 0);
+    for (std::size_t i = 0; i < o.size(); ++i) insert(i, o[i]);
+  }
+  // Lists closeup i (not listed) standing at `c`.
+  void insert(std::size_t i, const Outline& c) {
+    at_[i] = cells_of(c);
+    const Box& b = at_[i];
+    for (int y = b.y0; y <= b.y1; ++y)
+      for (int x = b.x0; x <= b.x1; ++x) cells_[std::size_t(y) * nx_ + x].push_back(std::uint32_t(i));
+  }
+  // Unlists closeup i (when listed).
+  void remove(std::size_t i) {
+    const Box& b = at_[i];
+    for (int y = b.y0; y <= b.y1; ++y)
+      for (int x = b.x0; x <= b.x1; ++x) {
+        std::vector<std::uint32_t>& cell = cells_[std::size_t(y) * nx_ + x];
+        cell.erase(std::find(cell.begin(), cell.end(), std::uint32_t(i)));
+      }
+    at_[i] = Box{1, 0, 0, 0};
+  }
+  void move(std::size_t i, const Outline& c) {
+    remove(i);
+    insert(i, c);
+  }
+  // True when hit(j) holds for a listed closeup j in q's cells (each asked
+  // at most once).
+  template <class Hit>
+  bool any_near(const Outline& q, Hit&& hit) const {
+    if (++query_ == 0) {  // the stamp wrapped: forget every earlier query
+      std::fill(seen_.begin(), seen_.end(), 0);
+      query_ = 1;
+    }
+    const Box b = cells_of(q);
+    for (int y = b.y0; y <= b.y1; ++y)
+      for (int x = b.x0; x <= b.x1; ++x)
+        for (const std::uint32_t j : cells_[std::size_t(y) * nx_ + x]) {
+          if (seen_[j] == query_) continue;
+          seen_[j] = query_;
+          if (hit(std::size_t(j))) return true;
+        }
+    return false;
+  }
+
+ private:
+  struct Box {
+    int x0, y0, x1, y1;  // cells covered, inclusive; x0 > x1 when not listed
+  };
+  Box cells_of(const Outline& c) const {
+    const glm::dvec2 e = half_extent(c) + half_margin_;
+    auto cell = [&](double v, int cells) {
+      const double k = std::floor(v / cell_);
+      return int(std::clamp(std::isnan(k) ? 0.0 : k, 0.0, double(cells - 1)));
+    };
+    return Box{cell(c.center_px.x - e.x, nx_), cell(c.center_px.y - e.y, ny_), cell(c.center_px.x + e.x, nx_),
+               cell(c.center_px.y + e.y, ny_)};
+  }
+  double half_margin_, cell_ = 1.0;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::vector<std::uint32_t>> cells_;
+  std::vector<Box> at_;
+  mutable std::vector<std::uint32_t> seen_;
+  mutable std::uint32_t query_ = 0;
+};
+
 // The fans and boxes of every closeup, and where one closeup may move.
 struct FanSearch {
+  FanSearch(std::vector<Outline>& outlines, const std::vector<glm::dvec2>& anchors,
+            const std::vector<glm::dvec2>& silhouette, int width, int height, double margin)
+      : o(outlines), hull(silhouette), w(width), h(height), margin_px(margin), fans(o.size()), boxes(o.size()),
+        occupied(o, w, h, margin) {
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      fans[i] = fan_for(o[i], anchors[i]);
+      boxes[i] = box_of(fans[i]);
+    }
+  }
   std::vector<Outline>& o;
   const std::vector<glm::dvec2>& hull;
   int w, h;
   double margin_px;
   std::vector<Fan> fans;
   std::vector<FanBox> boxes;
-  NeighbourGrid grid;
-  std::vector<std::size_t> near;
+  Occupancy occupied;  // where the closeups stand (those being placed again left out)
   // The fans (ascending) whose boxes meet the box that every candidate fan
   // of the moving closeup lies in.
   std::vector<std::size_t> reach;
@@ -160,10 +254,9 @@ struct FanSearch {
   // closeups (but `skip`) go: inside the image, margin_px off the others.
   bool free_of_closeups(std::size_t i, const Outline& cand, std::size_t skip = SIZE_MAX) {
     if (gap_to_image(cand, w, h).distance_px < 0.0) return false;
-    grid.near(cand, near, i);
-    for (const std::size_t j : near)
-      if (j != skip && gap_between(cand, o[j]).distance_px < margin_px) return false;
-    return true;
+    return !occupied.any_near(cand, [&](std::size_t j) {
+      return j != i && j != skip && gap_between(cand, o[j]).distance_px < margin_px;
+    });
   }
   bool off_hull(const Outline& cand) { return depth.off(cand); }
   // The first spot of a short spiral around `at` (out to half closeup i's
@@ -209,6 +302,8 @@ struct FanSearch {
         if (after >= before) continue;
         o[i] = oi;
         o[j] = oj;
+        occupied.move(i, oi);
+        occupied.move(j, oj);
         fans[i] = fi;
         fans[j] = fj;
         boxes[i] = bi;
@@ -251,7 +346,7 @@ struct FanSearch {
   // (either first) at each of the nearest kPairSpots free spots where it
   // crosses fewer than the two did (the other left out), the other then
   // where it crosses least; kept at the first such pair of places that
-  // lowers the crossings of the two (true then). Rebuilds the grid.
+  // lowers the crossings of the two (true then).
   bool replace_pair(std::size_t i, std::size_t j, const std::vector<glm::dvec2>& anchors, double reach_radii,
                     long& tested, long max_tests) {
     const Outline was_i = o[i], was_j = o[j];
@@ -262,21 +357,20 @@ struct FanSearch {
     };
     const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_of(i, fans[i], boxes[i], INT_MAX, j) +
                        crossings_of(j, fans[j], boxes[j], INT_MAX, i);
-    std::vector<bool> use(o.size(), true);
     bool kept = false;
     for (const auto& [first, second] : {std::pair(i, j), std::pair(j, i)}) {
-      use[i] = use[j] = false;
-      grid.build(o, margin_px, use);
+      occupied.remove(i);
+      occupied.remove(j);
       fans[second] = Fan{};
       std::vector<Outline> spots;
       Outline unused = o[first];
       search(first, anchors[first], reach_radii, before, unused, tested, max_tests, &spots);
-      use[first] = true;
       for (std::size_t s = 0; s < spots.size() && !kept && tested < max_tests; ++s) {
+        if (s > 0) occupied.remove(first);
         put(first, spots[s]);
         put(second, second == i ? was_i : was_j);
         fans[second] = Fan{};
-        grid.build(o, margin_px, use);
+        occupied.insert(first, o[first]);
         // The second must cross fewer than the first left it (its count
         // includes the first's fan, its free test the first's place).
         const int left = before - crossings_of(first, fans[first], boxes[first], INT_MAX, second);
@@ -285,11 +379,16 @@ struct FanSearch {
         put(second, at);
         kept = true;
       }
-      if (kept) break;
+      if (kept) {
+        occupied.insert(second, o[second]);
+        break;
+      }
+      if (!spots.empty()) occupied.remove(first);
       put(i, was_i);
       put(j, was_j);
+      occupied.insert(i, o[i]);
+      occupied.insert(j, o[j]);
     }
-    grid.build(o, margin_px);
     return kept;
   }
   // The spiral's free spots for closeup i (at each of kMoveScales): the one
@@ -328,13 +427,9 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
                        const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
                        double margin_px, double reach_radii, int max_rounds, long max_tests) {
   const std::size_t n = o.size();
-  FanSearch fs{o, hull, w, h, margin_px, std::vector<Fan>(n), std::vector<FanBox>(n), {}, {}, {}};
+  FanSearch fs(o, anchors, hull, w, h, margin_px);
   std::vector<Fan>& fans = fs.fans;
   std::vector<FanBox>& boxes = fs.boxes;
-  for (std::size_t i = 0; i < n; ++i) {
-    fans[i] = fan_for(o[i], anchors[i]);
-    boxes[i] = box_of(fans[i]);
-  }
   int moves = 0;
   long tested = 0;
   // A search that found nothing finds nothing again while no closeup moves
@@ -355,7 +450,6 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       if (movable[i] && count[i] > 0) order.push_back(i);
     if (order.empty()) break;
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] > count[b]; });
-    fs.grid.build(o, margin_px);
     bool moved = false;
     for (const std::size_t i : order) {
       const int now = fs.crossings_of(i, fans[i], boxes[i]);
@@ -378,7 +472,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
         boxes[i] = box_of(fans[i]);
         changed.push_back(join(was, join(boxes[i], fs.outline_box(o[i]))));
         failed_after[i] = kNever;
-        fs.grid.build(o, margin_px);
+        fs.occupied.move(i, o[i]);
         ++moves;
         moved = true;
       } else {
@@ -395,12 +489,7 @@ int swap_crossing_places(std::vector<Outline>& o, const std::vector<glm::dvec2>&
                          const std::vector<bool>& movable, const std::vector<glm::dvec2>& hull, int w, int h,
                          double margin_px, int max_swaps) {
   const std::size_t n = o.size();
-  FanSearch fs{o, hull, w, h, margin_px, std::vector<Fan>(n), std::vector<FanBox>(n), {}, {}, {}};
-  for (std::size_t i = 0; i < n; ++i) {
-    fs.fans[i] = fan_for(o[i], anchors[i]);
-    fs.boxes[i] = box_of(fs.fans[i]);
-  }
-  fs.grid.build(o, margin_px);
+  FanSearch fs(o, anchors, hull, w, h, margin_px);
   int swaps = 0;
   long tested = 0;
   std::set<std::pair<std::size_t, std::size_t>> failed;
@@ -410,9 +499,8 @@ int swap_crossing_places(std::vector<Outline>& o, const std::vector<glm::dvec2>&
       if (!movable[i]) continue;
       for (std::size_t j = i + 1; j < n && swaps < max_swaps; ++j) {
         if (!movable[j] || !boxes_meet(fs.boxes[i], fs.boxes[j]) || !fans_cross(fs.fans[i], fs.fans[j])) continue;
-        if (fs.swap_places(i, j, anchors)) {
-          fs.grid.build(o, margin_px);
-        } else if (failed.count({i, j}) || !fs.replace_pair(i, j, anchors, kUntangleReachRadii, tested, kUntangleTests)) {
+        if (!fs.swap_places(i, j, anchors) &&
+            (failed.count({i, j}) || !fs.replace_pair(i, j, anchors, kUntangleReachRadii, tested, kUntangleTests))) {
           failed.insert({i, j});  // not tried again
           continue;
         }

@@ -1,6 +1,7 @@
 #include "layout/fan_order.h"
 
 #include <algorithm>
+#include <array>
 #include <climits>
 #include <cmath>
 #include <limits>
@@ -103,18 +104,15 @@ class HullDepth {
   HullDepth(const std::vector<glm::dvec2>& hull, int w, int h) : hull_(hull), w_(w), h_(h) {}
   bool off(const Outline& c) {
     if (hull_.empty()) return true;
-    if (depth_.empty()) build();
-    const glm::dvec2 m = c.center_px / double(kDepthCell);
-    const int cx = int(std::floor(m.x)), cy = int(std::floor(m.y));
-    if (cx >= 0 && cy >= 0 && cx < nx_ && cy < ny_) {
-      const double d = depth_[std::size_t(cy) * nx_ + cx], slack = 0.7072 * kDepthCell;
-      const glm::dvec2 he = half_extent(c);
-      const double far = c.shape == Shape::Circle ? c.radius_px : glm::length(he);
-      if (d + slack < 0.0) return false;
-      if (d - slack >= far) return true;
-    }
+    const double d = cell_depth(c);
+    if (d + kSlack < 0.0) return false;
+    const glm::dvec2 he = half_extent(c);
+    const double far = c.shape == Shape::Circle ? c.radius_px : glm::length(he);
+    if (d - kSlack >= far) return true;
     return gap_to_convex(c, hull_).distance_px >= 0.0;
   }
+  // The cheap half of !off: the centre lies deep inside the silhouette.
+  bool surely_on(const Outline& c) { return !hull_.empty() && cell_depth(c) + kSlack < 0.0; }
 
  private:
   void build() {
@@ -125,6 +123,15 @@ class HullDepth {
       for (int x = 0; x < nx_; ++x)
         depth_[std::size_t(y) * nx_ + x] =
             distance_to_convex(hull_, (glm::dvec2(x, y) + 0.5) * double(kDepthCell)).distance_px;
+  }
+  static constexpr double kSlack = 0.7072 * kDepthCell;
+  // The depth at the centre's cell; NaN (no decision) outside the grid.
+  double cell_depth(const Outline& c) {
+    if (depth_.empty()) build();
+    const glm::dvec2 m = c.center_px / double(kDepthCell);
+    const int cx = int(std::floor(m.x)), cy = int(std::floor(m.y));
+    if (cx >= 0 && cy >= 0 && cx < nx_ && cy < ny_) return depth_[std::size_t(cy) * nx_ + cx];
+    return std::numeric_limits<double>::quiet_NaN();
   }
   const std::vector<glm::dvec2>& hull_;
   int w_, h_, nx_ = 0, ny_ = 0;
@@ -218,6 +225,45 @@ class Occupancy {
   mutable std::uint32_t query_ = 0;
 };
 
+// A fan (index k) as seen from the anchor A of a closeup that moves: a
+// leader edge from A (direction d, length l) crosses the fan's edges only
+// where it enters the fan's triangle, so only when d lies in the cone from
+// A over the triangle and l exceeds the triangle's distance from A. A
+// conservative test (a relative 1e-9 of slack, far above rounding), so that
+// the exact fans_cross decides every pair it lets through as before.
+struct SeenFan {
+  SeenFan(std::size_t index, const Fan& f, glm::dvec2 A) : k(index) {
+    const glm::dvec2 v[3] = {f.anchor_px - A, f.p0 - A, f.p1 - A};
+    near = fan_signed_distance(f, A);
+    // The cone's bounding directions: the vertex that has the others on
+    // its left, the one that has them on its right. A inside the triangle
+    // (or nearly: no such vertex) sees it all round.
+    int lo_at = -1, hi_at = -1;
+    for (int m = 0; m < 3; ++m) {
+      const glm::dvec2 a = v[(m + 1) % 3], b = v[(m + 2) % 3];
+      if (cross(v[m], a) >= 0.0 && cross(v[m], b) >= 0.0) lo_at = m;
+      if (cross(a, v[m]) >= 0.0 && cross(b, v[m]) >= 0.0) hi_at = m;
+    }
+    around = !(near > 0.0) || lo_at < 0 || hi_at < 0 || lo_at == hi_at;
+    if (around) return;
+    lo = v[lo_at];
+    hi = v[hi_at];
+    lo_len = glm::length(lo);
+    hi_len = glm::length(hi);
+  }
+  bool may_meet(glm::dvec2 d, double l) const {
+    if (around) return true;
+    constexpr double kSlack = 1e-9;
+    return l * (1.0 + kSlack) + kSlack >= near && cross(lo, d) >= -kSlack * lo_len * l &&
+           cross(d, hi) >= -kSlack * hi_len * l;
+  }
+  static double cross(glm::dvec2 a, glm::dvec2 b) { return a.x * b.y - a.y * b.x; }
+  std::size_t k;
+  bool around = true;
+  double near = 0.0, lo_len = 0.0, hi_len = 0.0;
+  glm::dvec2 lo{0.0}, hi{0.0};
+};
+
 // The fans and boxes of every closeup, and where one closeup may move.
 struct FanSearch {
   FanSearch(std::vector<Outline>& outlines, const std::vector<glm::dvec2>& anchors,
@@ -237,8 +283,8 @@ struct FanSearch {
   std::vector<FanBox> boxes;
   Occupancy occupied;  // where the closeups stand (those being placed again left out)
   // The fans (ascending) whose boxes meet the box that every candidate fan
-  // of the moving closeup lies in.
-  std::vector<std::size_t> reach;
+  // of the moving closeup lies in, as seen from its anchor.
+  std::vector<SeenFan> reach;
   HullDepth depth{hull, w, h};
 
   // Crossings of fan f (closeup i's, boxed b) with every other fan but
@@ -253,7 +299,9 @@ struct FanSearch {
   // Whether closeup i may stand at `cand` as far as the image and the other
   // closeups (but `skip`) go: inside the image, margin_px off the others.
   bool free_of_closeups(std::size_t i, const Outline& cand, std::size_t skip = SIZE_MAX) {
-    if (gap_to_image(cand, w, h).distance_px < 0.0) return false;
+    // gap_to_image(cand, w, h).distance_px < 0, the four sides' gaps.
+    const glm::dvec2 he = half_extent(cand), c = cand.center_px;
+    if (c.x - he.x < 0.0 || w - c.x - he.x < 0.0 || c.y - he.y < 0.0 || h - c.y - he.y < 0.0) return false;
     return !occupied.any_near(cand, [&](std::size_t j) {
       return j != i && j != skip && gap_between(cand, o[j]).distance_px < margin_px;
     });
@@ -313,11 +361,18 @@ struct FanSearch {
     }
     return false;
   }
-  // The same count over `reach` only.
+  // The same count over `reach` only, for a fan from the anchor `reach`
+  // was seen from.
   int crossings_in_reach(const Fan& f, const FanBox& b, int limit) const {
+    if (!f.visible) return 0;
+    const glm::dvec2 d0 = f.p0 - f.anchor_px, d1 = f.p1 - f.anchor_px;
+    const double l0 = glm::length(d0), l1 = glm::length(d1);
     int c = 0;
-    for (std::size_t r = 0; r < reach.size() && c < limit; ++r)
-      if (boxes_meet(b, boxes[reach[r]])) c += fans_cross(f, fans[reach[r]]) ? 1 : 0;
+    for (std::size_t r = 0; r < reach.size() && c < limit; ++r) {
+      const SeenFan& s = reach[r];
+      if (!boxes_meet(b, boxes[s.k]) || !(s.may_meet(d0, l0) || s.may_meet(d1, l1))) continue;
+      c += fans_cross(f, fans[s.k]) ? 1 : 0;
+    }
     return c;
   }
   FanBox outline_box(const Outline& c) const {
@@ -337,7 +392,7 @@ struct FanSearch {
     const FanBox all = reach_box(i, anchor, reach_radii);
     reach.clear();
     for (std::size_t k = 0; k < fans.size(); ++k)
-      if (k != i && boxes_meet(all, boxes[k])) reach.push_back(k);
+      if (k != i && fans[k].visible && boxes_meet(all, boxes[k])) reach.push_back(SeenFan(k, fans[k], anchor));
     const glm::dvec2 he = half_extent(o[i]);
     const double step = reach_radii * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kMoveCandidates));
     return best_spot(i, anchor, step, best, best_at, tested, max_tests, spots);
@@ -397,16 +452,37 @@ struct FanSearch {
   // spiral order, instead.
   int best_spot(std::size_t i, glm::dvec2 anchor, double step, int best, Outline& best_at, long& tested,
                 long max_tests, std::vector<Outline>* spots = nullptr) {
-    for (const double size_scale : kMoveScales)
+    // Whether each spiral point is free at each size: a smaller outline
+    // about the same centre lies inside a larger one, so a point taken at
+    // the smallest size is taken at every size, and one free at a size is
+    // free at every smaller one. A point is asked at the smallest size
+    // first (once), then at the sizes above it until one is free.
+    constexpr double kSmallest = kMoveScales[std::size(kMoveScales) - 1];
+    constexpr signed char kUnknown = -1;
+    std::array<signed char, kMoveCandidates + 1> free_at_smallest, free_at_larger{};
+    free_at_smallest.fill(kUnknown);
+    Outline smallest = o[i];
+    layout::scale(smallest, kSmallest);
+    auto at = [&](const Outline& sized, int k) {
+      Outline cand = sized;
+      cand.center_px += step * std::sqrt(double(k)) * golden_direction(k);
+      return cand;
+    };
+    for (const double size_scale : kMoveScales) {
+      Outline sized = o[i];
+      layout::scale(sized, size_scale);
       for (int k = size_scale < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
-        const double rad = step * std::sqrt(double(k));
-        Outline cand = o[i];
-        layout::scale(cand, size_scale);
-        cand.center_px += rad * golden_direction(k);
-        // Cheapest tests first: the image, the other closeups, the fans,
-        // the silhouette (a few dozen edges) last.
-        if (!free_of_closeups(i, cand)) continue;
+        const Outline cand = at(sized, k);
+        // Cheapest tests first: the image, the other closeups, a centre
+        // deep in the silhouette, the fans, the silhouette's edges last.
+        if (free_at_smallest[k] == kUnknown) free_at_smallest[k] = free_of_closeups(i, at(smallest, k)) ? 1 : 0;
+        if (!free_at_smallest[k]) continue;
+        if (size_scale != kSmallest && !free_at_larger[k]) {
+          if (!free_of_closeups(i, cand)) continue;
+          free_at_larger[k] = 1;
+        }
         if (tested++ >= max_tests) break;
+        if (depth.surely_on(cand)) continue;
         const Fan f = fan_for(cand, anchor);
         const int c = crossings_in_reach(f, box_of(f), best);
         if (c < best && off_hull(cand) && spots) {
@@ -417,6 +493,7 @@ struct FanSearch {
           best_at = cand;
         }
       }
+    }
     return best;
   }
 };

@@ -363,13 +363,14 @@ struct FanSearch {
   }
   // The same count over `reach` only, for a fan from the anchor `reach`
   // was seen from.
-  int crossings_in_reach(const Fan& f, const FanBox& b, int limit) const {
+  int crossings_in_reach(const Fan& f, const FanBox& b, int limit) const { return crossings_in(reach, f, b, limit); }
+  int crossings_in(const std::vector<SeenFan>& seen, const Fan& f, const FanBox& b, int limit) const {
     if (!f.visible) return 0;
     const glm::dvec2 d0 = f.p0 - f.anchor_px, d1 = f.p1 - f.anchor_px;
     const double l0 = glm::length(d0), l1 = glm::length(d1);
     int c = 0;
-    for (std::size_t r = 0; r < reach.size() && c < limit; ++r) {
-      const SeenFan& s = reach[r];
+    for (std::size_t r = 0; r < seen.size() && c < limit; ++r) {
+      const SeenFan& s = seen[r];
       if (!boxes_meet(b, boxes[s.k]) || !(s.may_meet(d0, l0) || s.may_meet(d1, l1))) continue;
       c += fans_cross(f, fans[s.k]) ? 1 : 0;
     }
@@ -389,13 +390,81 @@ struct FanSearch {
   // best_spot out to reach_radii of closeup i's size, over the fans in reach.
   int search(std::size_t i, glm::dvec2 anchor, double reach_radii, int best, Outline& best_at, long& tested,
              long max_tests, std::vector<Outline>* spots = nullptr) {
-    const FanBox all = reach_box(i, anchor, reach_radii);
-    reach.clear();
+    see_reach(i, anchor, reach_box(i, anchor, reach_radii), SIZE_MAX, reach);
+    return best_spot(i, anchor, spiral_step(i, reach_radii), best, best_at, tested, max_tests, spots);
+  }
+  // The visible fans but i's and left_out's whose boxes meet `all`, seen
+  // from `anchor`.
+  void see_reach(std::size_t i, glm::dvec2 anchor, const FanBox& all, std::size_t left_out,
+                 std::vector<SeenFan>& seen) const {
+    seen.clear();
     for (std::size_t k = 0; k < fans.size(); ++k)
-      if (k != i && fans[k].visible && boxes_meet(all, boxes[k])) reach.push_back(SeenFan(k, fans[k], anchor));
+      if (k != i && k != left_out && fans[k].visible && boxes_meet(all, boxes[k]))
+        seen.push_back(SeenFan(k, fans[k], anchor));
+  }
+  double spiral_step(std::size_t i, double reach_radii) const {
     const glm::dvec2 he = half_extent(o[i]);
-    const double step = reach_radii * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kMoveCandidates));
-    return best_spot(i, anchor, step, best, best_at, tested, max_tests, spots);
+    return reach_radii * std::max({he.x, he.y, 1.0}) / std::sqrt(double(kMoveCandidates));
+  }
+  // A search of closeup i (standing where it stood when the survey began)
+  // repeated while one other closeup, `left_out`, takes one place after
+  // another: what each spiral point is as far as every closeup and fan
+  // but left_out's goes (free, deep in the silhouette, its fan's crossings,
+  // off the silhouette) is worked out once, when a search first asks.
+  struct Survey {
+    struct Spot {
+      signed char free = -1, deep = 0, off = -1;  // -1: not asked yet
+      Outline at;
+      Fan fan;
+      FanBox box{};
+      int crossings = 0;  // with the fans in reach but left_out's, all counted
+    };
+    std::size_t left_out;
+    glm::dvec2 anchor;
+    FanBox all;
+    double step;
+    std::vector<SeenFan> seen;
+    std::vector<Spot> spot = std::vector<Spot>(std::size(kMoveScales) * (kMoveCandidates + 1));
+  };
+  Survey survey(std::size_t i, glm::dvec2 anchor, double reach_radii, std::size_t left_out) const {
+    Survey sv{left_out, anchor, reach_box(i, anchor, reach_radii), spiral_step(i, reach_radii), {}};
+    see_reach(i, anchor, sv.all, left_out, sv.seen);
+    return sv;
+  }
+  // search(i, sv.anchor, ...) with left_out where it now stands: the same
+  // spots in the same order, the same tests counted, the same result.
+  int search_again(std::size_t i, Survey& sv, int best, Outline& best_at, long& tested, long max_tests) {
+    const std::size_t out = sv.left_out;
+    const bool out_in_reach = fans[out].visible && boxes_meet(sv.all, boxes[out]);
+    for (std::size_t si = 0; si < std::size(kMoveScales); ++si) {
+      Outline sized = o[i];
+      layout::scale(sized, kMoveScales[si]);
+      for (int k = kMoveScales[si] < 1.0 ? 0 : 1; k <= kMoveCandidates && best > 0; ++k) {
+        Survey::Spot& p = sv.spot[si * (kMoveCandidates + 1) + std::size_t(k)];
+        if (p.free < 0) {
+          p.at = sized;
+          p.at.center_px += sv.step * std::sqrt(double(k)) * golden_direction(k);
+          p.free = free_of_closeups(i, p.at, out) ? 1 : 0;
+          p.deep = p.free && depth.surely_on(p.at) ? 1 : 0;
+          if (p.free && !p.deep) {
+            p.fan = fan_for(p.at, sv.anchor);
+            p.box = box_of(p.fan);
+            p.crossings = crossings_in(sv.seen, p.fan, p.box, INT_MAX);
+          }
+        }
+        if (!p.free || gap_between(p.at, o[out]).distance_px < margin_px) continue;
+        if (tested++ >= max_tests) break;
+        if (p.deep) continue;
+        const int c =
+            p.crossings + (out_in_reach && boxes_meet(p.box, boxes[out]) && fans_cross(p.fan, fans[out]) ? 1 : 0);
+        if (c >= best) continue;
+        if (p.off < 0) p.off = off_hull(p.at) ? 1 : 0;
+        if (!p.off) continue;
+        best = c;
+        best_at = p.at;
+      }
+    }
+    return best;
   }
   // Closeups i and j, whose fans cross, placed again together: one of them
   // (either first) at each of the nearest kPairSpots free spots where it
@@ -420,6 +489,7 @@ struct FanSearch {
       std::vector<Outline> spots;
       Outline unused = o[first];
       search(first, anchors[first], reach_radii, before, unused, tested, max_tests, &spots);
+      Survey again = survey(second, anchors[second], reach_radii, first);
       for (std::size_t s = 0; s < spots.size() && !kept && tested < max_tests; ++s) {
         if (s > 0) occupied.remove(first);
         put(first, spots[s]);
@@ -430,7 +500,7 @@ struct FanSearch {
         // includes the first's fan, its free test the first's place).
         const int left = before - crossings_of(first, fans[first], boxes[first], INT_MAX, second);
         Outline at = o[second];
-        if (search(second, anchors[second], reach_radii, left, at, tested, max_tests) >= left) continue;
+        if (search_again(second, again, left, at, tested, max_tests) >= left) continue;
         put(second, at);
         kept = true;
       }
@@ -463,9 +533,11 @@ struct FanSearch {
     free_at_smallest.fill(kUnknown);
     Outline smallest = o[i];
     layout::scale(smallest, kSmallest);
+    std::array<glm::dvec2, kMoveCandidates + 1> offset;
+    for (int k = 0; k <= kMoveCandidates; ++k) offset[k] = step * std::sqrt(double(k)) * golden_direction(k);
     auto at = [&](const Outline& sized, int k) {
       Outline cand = sized;
-      cand.center_px += step * std::sqrt(double(k)) * golden_direction(k);
+      cand.center_px += offset[k];
       return cand;
     };
     for (const double size_scale : kMoveScales) {

@@ -274,7 +274,41 @@ struct FanSearch {
       fans[i] = fan_for(o[i], anchors[i]);
       boxes[i] = box_of(fans[i]);
     }
+    crossing_.assign(o.size() * o.size(), kUnknown);
   }
+  // Whether the fans of i and j cross now (boxes_meet and fans_cross),
+  // remembered until either changes.
+  bool crosses(std::size_t i, std::size_t j) {
+    signed char& c = crossing_[i * fans.size() + j];
+    if (c == kUnknown) {
+      c = boxes_meet(boxes[i], boxes[j]) && fans_cross(fans[i], fans[j]) ? 1 : 0;
+      crossing_[j * fans.size() + i] = c;
+    }
+    return c != 0;
+  }
+  // Crossings of closeup i's fan with every other fan but `skip`'s.
+  int crossings_now(std::size_t i, std::size_t skip = SIZE_MAX) {
+    int c = 0;
+    for (std::size_t k = 0; k < fans.size(); ++k)
+      if (k != i && k != skip) c += crosses(i, k) ? 1 : 0;
+    return c;
+  }
+  // Closeup k's fan becomes f; hide_fan: k has no fan while it is placed again.
+  void set_fan(std::size_t k, const Fan& f) {
+    fans[k] = f;
+    boxes[k] = box_of(f);
+    forget(k);
+  }
+  void hide_fan(std::size_t k) {
+    fans[k] = Fan{};
+    forget(k);
+  }
+  void forget(std::size_t k) {
+    const std::size_t n = fans.size();
+    std::fill(crossing_.begin() + long(k * n), crossing_.begin() + long(k * n + n), kUnknown);
+    for (std::size_t m = 0; m < n; ++m) crossing_[m * n + k] = kUnknown;
+  }
+  static constexpr signed char kUnknown = -1;
   std::vector<Outline>& o;
   const std::vector<glm::dvec2>& hull;
   int w, h;
@@ -282,20 +316,12 @@ struct FanSearch {
   std::vector<Fan> fans;
   std::vector<FanBox> boxes;
   Occupancy occupied;  // where the closeups stand (those being placed again left out)
+  std::vector<signed char> crossing_;  // n x n: whether two fans cross, kUnknown until asked
   // The fans (ascending) whose boxes meet the box that every candidate fan
   // of the moving closeup lies in, as seen from its anchor.
-  std::vector<SeenFan> reach;
+  std::vector<SeenFan> reach, reach_other;
   HullDepth depth{hull, w, h};
 
-  // Crossings of fan f (closeup i's, boxed b) with every other fan but
-  // `skip`, counted up to `limit` (a candidate that reaches it cannot win).
-  int crossings_of(std::size_t i, const Fan& f, const FanBox& b, int limit = INT_MAX,
-                   std::size_t skip = SIZE_MAX) const {
-    int c = 0;
-    for (std::size_t k = 0; k < fans.size() && c < limit; ++k)
-      if (k != i && k != skip && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
-    return c;
-  }
   // Whether closeup i may stand at `cand` as far as the image and the other
   // closeups (but `skip`) go: inside the image, margin_px off the others.
   bool free_of_closeups(std::size_t i, const Outline& cand, std::size_t skip = SIZE_MAX) {
@@ -330,32 +356,43 @@ struct FanSearch {
   // Closeups i and j, whose fans cross, trade places (each near the
   // other's centre, at the largest of kMoveScales that fits) when that
   // lowers the crossings of the two; true when they did.
+  // The box that closeup i's fans from `anchor` lie in when spot_near
+  // puts it near `at` (at any size, a pixel to spare).
+  FanBox spot_box(std::size_t i, glm::dvec2 anchor, glm::dvec2 at) const {
+    const glm::dvec2 he = half_extent(o[i]);
+    const glm::dvec2 e = he + glm::dvec2(0.5 * std::max({he.x, he.y, 1.0}) + 1.0);
+    return FanBox{glm::min(anchor, at - e), glm::max(anchor, at + e)};
+  }
   bool swap_places(std::size_t i, std::size_t j, const std::vector<glm::dvec2>& anchors) {
-    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_of(i, fans[i], boxes[i], INT_MAX, j) +
-                       crossings_of(j, fans[j], boxes[j], INT_MAX, i);
+    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_now(i, j) + crossings_now(j, i);
     if (before == 0) return false;
+    // Each one's spots and fans lie in spot_box; the fans but the pair's
+    // that meet it, seen from its anchor, when it first has a spot.
+    bool seen_i = false, seen_j = false;
     for (const double si : kMoveScales) {
       Outline oi;
       if (!spot_near(i, o[j].center_px, si, j, nullptr, oi)) continue;
       const Fan fi = fan_for(oi, anchors[i]);
       const FanBox bi = box_of(fi);
-      const int ci = crossings_of(i, fi, bi, before, j);
+      if (!seen_i) see_reach(i, anchors[i], spot_box(i, anchors[i], o[j].center_px), j, reach);
+      seen_i = true;
+      const int ci = crossings_in(reach, fi, bi, before);
       if (ci >= before) continue;
       for (const double sj : kMoveScales) {
         Outline oj;
         if (!spot_near(j, o[i].center_px, sj, i, &oi, oj)) continue;
         const Fan fj = fan_for(oj, anchors[j]);
         const FanBox bj = box_of(fj);
-        const int after = ci + (fans_cross(fi, fj) ? 1 : 0) + crossings_of(j, fj, bj, before, i);
+        if (!seen_j) see_reach(j, anchors[j], spot_box(j, anchors[j], o[i].center_px), i, reach_other);
+        seen_j = true;
+        const int after = ci + (fans_cross(fi, fj) ? 1 : 0) + crossings_in(reach_other, fj, bj, before);
         if (after >= before) continue;
         o[i] = oi;
         o[j] = oj;
         occupied.move(i, oi);
         occupied.move(j, oj);
-        fans[i] = fi;
-        fans[j] = fj;
-        boxes[i] = bi;
-        boxes[j] = bj;
+        set_fan(i, fi);
+        set_fan(j, fj);
         return true;
       }
     }
@@ -476,16 +513,14 @@ struct FanSearch {
     const Outline was_i = o[i], was_j = o[j];
     auto put = [&](std::size_t k, const Outline& at) {
       o[k] = at;
-      fans[k] = fan_for(at, anchors[k]);
-      boxes[k] = box_of(fans[k]);
+      set_fan(k, fan_for(at, anchors[k]));
     };
-    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_of(i, fans[i], boxes[i], INT_MAX, j) +
-                       crossings_of(j, fans[j], boxes[j], INT_MAX, i);
+    const int before = (fans_cross(fans[i], fans[j]) ? 1 : 0) + crossings_now(i, j) + crossings_now(j, i);
     bool kept = false;
     for (const auto& [first, second] : {std::pair(i, j), std::pair(j, i)}) {
       occupied.remove(i);
       occupied.remove(j);
-      fans[second] = Fan{};
+      hide_fan(second);
       std::vector<Outline> spots;
       Outline unused = o[first];
       search(first, anchors[first], reach_radii, before, unused, tested, max_tests, &spots);
@@ -494,11 +529,11 @@ struct FanSearch {
         if (s > 0) occupied.remove(first);
         put(first, spots[s]);
         put(second, second == i ? was_i : was_j);
-        fans[second] = Fan{};
+        hide_fan(second);
         occupied.insert(first, o[first]);
         // The second must cross fewer than the first left it (its count
         // includes the first's fan, its free test the first's place).
-        const int left = before - crossings_of(first, fans[first], boxes[first], INT_MAX, second);
+        const int left = before - crossings_now(first, second);
         Outline at = o[second];
         if (search_again(second, again, left, at, tested, max_tests) >= left) continue;
         put(second, at);
@@ -528,7 +563,6 @@ struct FanSearch {
     // free at every smaller one. A point is asked at the smallest size
     // first (once), then at the sizes above it until one is free.
     constexpr double kSmallest = kMoveScales[std::size(kMoveScales) - 1];
-    constexpr signed char kUnknown = -1;
     std::array<signed char, kMoveCandidates + 1> free_at_smallest, free_at_larger{};
     free_at_smallest.fill(kUnknown);
     Outline smallest = o[i];
@@ -577,7 +611,6 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
                        double margin_px, double reach_radii, int max_rounds, long max_tests) {
   const std::size_t n = o.size();
   FanSearch fs(o, anchors, hull, w, h, margin_px);
-  std::vector<Fan>& fans = fs.fans;
   std::vector<FanBox>& boxes = fs.boxes;
   int moves = 0;
   long tested = 0;
@@ -593,7 +626,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
   std::vector<long> spent(n, 0);
   for (int round = 0; round < max_rounds; ++round) {
     std::vector<int> count(n, 0);
-    for (std::size_t i = 0; i < n; ++i) count[i] = fs.crossings_of(i, fans[i], boxes[i]);
+    for (std::size_t i = 0; i < n; ++i) count[i] = fs.crossings_now(i);
     std::vector<std::size_t> order;
     for (std::size_t i = 0; i < n; ++i)
       if (movable[i] && count[i] > 0) order.push_back(i);
@@ -601,7 +634,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return count[a] > count[b]; });
     bool moved = false;
     for (const std::size_t i : order) {
-      const int now = fs.crossings_of(i, fans[i], boxes[i]);
+      const int now = fs.crossings_now(i);
       if (now == 0) continue;
       Outline best_at = o[i];
       const FanBox all = fs.reach_box(i, anchors[i], reach_radii);
@@ -617,8 +650,7 @@ int move_off_crossings(std::vector<Outline>& o, const std::vector<glm::dvec2>& a
       if (best < now) {
         const FanBox was = join(boxes[i], fs.outline_box(o[i]));
         o[i] = best_at;
-        fans[i] = fan_for(o[i], anchors[i]);
-        boxes[i] = box_of(fans[i]);
+        fs.set_fan(i, fan_for(o[i], anchors[i]));
         changed.push_back(join(was, join(boxes[i], fs.outline_box(o[i]))));
         failed_after[i] = kNever;
         fs.occupied.move(i, o[i]);
@@ -647,7 +679,7 @@ int swap_crossing_places(std::vector<Outline>& o, const std::vector<glm::dvec2>&
     for (std::size_t i = 0; i < n && swaps < max_swaps; ++i) {
       if (!movable[i]) continue;
       for (std::size_t j = i + 1; j < n && swaps < max_swaps; ++j) {
-        if (!movable[j] || !boxes_meet(fs.boxes[i], fs.boxes[j]) || !fans_cross(fs.fans[i], fs.fans[j])) continue;
+        if (!movable[j] || !fs.crosses(i, j)) continue;
         if (!fs.swap_places(i, j, anchors) &&
             (failed.count({i, j}) || !fs.replace_pair(i, j, anchors, kUntangleReachRadii, tested, kUntangleTests))) {
           failed.insert({i, j});  // not tried again

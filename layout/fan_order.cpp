@@ -25,6 +25,64 @@ bool boxes_meet(const FanBox& a, const FanBox& b) {
   return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y;
 }
 
+// Every closeup's fan and its box, and whether two fans cross now
+// (boxes_meet and fans_cross: fans whose boxes do not meet cannot cross),
+// remembered until either changes.
+struct FanSet {
+  FanSet(const std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors)
+      : fans(o.size()), boxes(o.size()), crossing_(o.size() * o.size(), kUnknown) {
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      fans[i] = fan_for(o[i], anchors[i]);
+      boxes[i] = box_of(fans[i]);
+    }
+  }
+  bool crosses(std::size_t i, std::size_t j) {
+    signed char& c = crossing_[i * fans.size() + j];
+    if (c == kUnknown) {
+      c = boxes_meet(boxes[i], boxes[j]) && fans_cross(fans[i], fans[j]) ? 1 : 0;
+      crossing_[j * fans.size() + i] = c;
+    }
+    return c != 0;
+  }
+  // Crossings of closeup i's fan with every other fan but `skip`'s.
+  int crossings_now(std::size_t i, std::size_t skip = SIZE_MAX) {
+    int c = 0;
+    for (std::size_t k = 0; k < fans.size(); ++k)
+      if (k != i && k != skip) c += crosses(i, k) ? 1 : 0;
+    return c;
+  }
+  // Crossings of fan f (closeup i's, boxed b, not its fan now) with every
+  // other fan but `skip`'s, counted up to `limit`.
+  int crossings_of(std::size_t i, const Fan& f, const FanBox& b, std::size_t skip, int limit) const {
+    int c = 0;
+    for (std::size_t k = 0; k < fans.size() && c < limit; ++k)
+      if (k != i && k != skip && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
+    return c;
+  }
+  // Closeup k's fan becomes f; hide_fan: k has no fan while it is placed again.
+  void set_fan(std::size_t k, const Fan& f) {
+    fans[k] = f;
+    boxes[k] = box_of(f);
+    forget(k);
+  }
+  void hide_fan(std::size_t k) {
+    fans[k] = Fan{};
+    forget(k);
+  }
+
+  std::vector<Fan> fans;
+  std::vector<FanBox> boxes;
+  static constexpr signed char kUnknown = -1;
+
+ private:
+  void forget(std::size_t k) {
+    const std::size_t n = fans.size();
+    std::fill(crossing_.begin() + long(k * n), crossing_.begin() + long(k * n + n), kUnknown);
+    for (std::size_t m = 0; m < n; ++m) crossing_[m * n + k] = kUnknown;
+  }
+  std::vector<signed char> crossing_;  // n x n
+};
+
 }  // namespace
 
 int crossing_pairs(const std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors) {
@@ -39,41 +97,27 @@ int crossing_pairs(const std::vector<Outline>& o, const std::vector<glm::dvec2>&
 int uncross_fans(std::vector<Outline>& o, const std::vector<glm::dvec2>& anchors,
                  const std::vector<bool>& swappable, int max_swaps) {
   const std::size_t n = o.size();
-  std::vector<Fan> fans(n);
-  std::vector<FanBox> boxes(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    fans[i] = fan_for(o[i], anchors[i]);
-    boxes[i] = box_of(fans[i]);
-  }
-  // Crossings of fan i (given as fan f) with every fan but i and skip; fans
-  // whose boxes do not meet cannot cross, so only those that meet are tested.
-  auto crossings_of = [&](std::size_t i, const Fan& f, std::size_t skip) {
-    const FanBox b = box_of(f);
-    int c = 0;
-    for (std::size_t k = 0; k < n; ++k)
-      if (k != i && k != skip && boxes_meet(b, boxes[k])) c += fans_cross(f, fans[k]) ? 1 : 0;
-    return c;
-  };
+  FanSet fs(o, anchors);
   int swaps = 0;
   for (bool improved = true; improved && swaps < max_swaps;) {
     improved = false;
     for (std::size_t i = 0; i < n && swaps < max_swaps; ++i) {
       if (!swappable[i]) continue;
       for (std::size_t j = i + 1; j < n && swaps < max_swaps; ++j) {
-        if (!swappable[j] || !boxes_meet(boxes[i], boxes[j]) || !fans_cross(fans[i], fans[j])) continue;
+        if (!swappable[j] || !fs.crosses(i, j)) continue;
         Outline oi = o[i], oj = o[j];
         std::swap(oi.center_px, oj.center_px);
         const Fan fi = fan_for(oi, anchors[i]), fj = fan_for(oj, anchors[j]);
         // The pair's own crossing (1 before) plus its crossings with the rest.
-        const int before = 1 + crossings_of(i, fans[i], j) + crossings_of(j, fans[j], i);
-        const int after = (fans_cross(fi, fj) ? 1 : 0) + crossings_of(i, fi, j) + crossings_of(j, fj, i);
+        const int before = 1 + fs.crossings_now(i, j) + fs.crossings_now(j, i);
+        int after = fans_cross(fi, fj) ? 1 : 0;
+        after += fs.crossings_of(i, fi, box_of(fi), j, before - after);
+        after += fs.crossings_of(j, fj, box_of(fj), i, before - after);
         if (after >= before) continue;
         o[i].center_px = oi.center_px;
         o[j].center_px = oj.center_px;
-        fans[i] = fi;
-        fans[j] = fj;
-        boxes[i] = box_of(fi);
-        boxes[j] = box_of(fj);
+        fs.set_fan(i, fi);
+        fs.set_fan(j, fj);
         ++swaps;
         improved = true;
       }
@@ -265,58 +309,16 @@ struct SeenFan {
 };
 
 // The fans and boxes of every closeup, and where one closeup may move.
-struct FanSearch {
+struct FanSearch : FanSet {
   FanSearch(std::vector<Outline>& outlines, const std::vector<glm::dvec2>& anchors,
             const std::vector<glm::dvec2>& silhouette, int width, int height, double margin)
-      : o(outlines), hull(silhouette), w(width), h(height), margin_px(margin), fans(o.size()), boxes(o.size()),
-        occupied(o, w, h, margin) {
-    for (std::size_t i = 0; i < o.size(); ++i) {
-      fans[i] = fan_for(o[i], anchors[i]);
-      boxes[i] = box_of(fans[i]);
-    }
-    crossing_.assign(o.size() * o.size(), kUnknown);
-  }
-  // Whether the fans of i and j cross now (boxes_meet and fans_cross),
-  // remembered until either changes.
-  bool crosses(std::size_t i, std::size_t j) {
-    signed char& c = crossing_[i * fans.size() + j];
-    if (c == kUnknown) {
-      c = boxes_meet(boxes[i], boxes[j]) && fans_cross(fans[i], fans[j]) ? 1 : 0;
-      crossing_[j * fans.size() + i] = c;
-    }
-    return c != 0;
-  }
-  // Crossings of closeup i's fan with every other fan but `skip`'s.
-  int crossings_now(std::size_t i, std::size_t skip = SIZE_MAX) {
-    int c = 0;
-    for (std::size_t k = 0; k < fans.size(); ++k)
-      if (k != i && k != skip) c += crosses(i, k) ? 1 : 0;
-    return c;
-  }
-  // Closeup k's fan becomes f; hide_fan: k has no fan while it is placed again.
-  void set_fan(std::size_t k, const Fan& f) {
-    fans[k] = f;
-    boxes[k] = box_of(f);
-    forget(k);
-  }
-  void hide_fan(std::size_t k) {
-    fans[k] = Fan{};
-    forget(k);
-  }
-  void forget(std::size_t k) {
-    const std::size_t n = fans.size();
-    std::fill(crossing_.begin() + long(k * n), crossing_.begin() + long(k * n + n), kUnknown);
-    for (std::size_t m = 0; m < n; ++m) crossing_[m * n + k] = kUnknown;
-  }
-  static constexpr signed char kUnknown = -1;
+      : FanSet(outlines, anchors), o(outlines), hull(silhouette), w(width), h(height), margin_px(margin),
+        occupied(o, w, h, margin) {}
   std::vector<Outline>& o;
   const std::vector<glm::dvec2>& hull;
   int w, h;
   double margin_px;
-  std::vector<Fan> fans;
-  std::vector<FanBox> boxes;
   Occupancy occupied;  // where the closeups stand (those being placed again left out)
-  std::vector<signed char> crossing_;  // n x n: whether two fans cross, kUnknown until asked
   // The fans (ascending) whose boxes meet the box that every candidate fan
   // of the moving closeup lies in, as seen from its anchor.
   std::vector<SeenFan> reach, reach_other;

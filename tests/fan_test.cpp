@@ -293,6 +293,35 @@ TEST(FanCrossing, WedgesCrossWhereTheirLeaderEdgesDo) {
   EXPECT_FALSE(fans_cross(hidden, a));
 }
 
+TEST(FanCrossing, AgreesWithItsFourLeaderEdgeTestsOnRandomFans) {
+  // fans_cross against its definition: some leader edge of one properly
+  // crosses some leader edge of the other (segments_cross, four pairs).
+  // Half the scenes snap anchors and closeups to a 16 px grid, so that
+  // anchors on another leader's line and collinear edges occur too.
+  SceneRng rng(11);
+  int crossing = 0;
+  for (int t = 0; t < 20000; ++t) {
+    const bool snap = t % 2 == 1;
+    auto coord = [&](double span) { return snap ? 16.0 * std::floor(rng.uniform() * span / 16.0) : rng.uniform() * span; };
+    auto fan = [&] {
+      const glm::dvec2 anchor(coord(512.0), coord(512.0)), centre(coord(512.0), coord(512.0));
+      return rng.uniform() < 0.5 ? fan_for_circle(centre, 8.0 + coord(64.0), anchor)
+                                 : fan_for_rect(centre, {16.0 + coord(96.0), 16.0 + coord(96.0)}, anchor);
+    };
+    const Fan a = fan(), b = fan();
+    bool reference = false;
+    if (a.visible && b.visible)
+      for (const glm::dvec2 pa : {a.p0, a.p1})
+        for (const glm::dvec2 pb : {b.p0, b.p1}) reference |= segments_cross(a.anchor_px, pa, b.anchor_px, pb);
+    ASSERT_EQ(fans_cross(a, b), reference) << "pair " << t;
+    ASSERT_EQ(fans_cross(b, a), reference) << "pair " << t;
+    crossing += reference ? 1 : 0;
+  }
+  // Both answers occur often enough to mean something.
+  EXPECT_GT(crossing, 2000);
+  EXPECT_LT(crossing, 18000);
+}
+
 TEST(Geometry, ClampIntoImageMovesThenShrinks) {
   Outline o{Shape::Rect, {-10.0, 50.0}, 0.0, {20.0, 10.0}};
   EXPECT_TRUE(clamp_into_image(o, 100, 100));

@@ -211,35 +211,14 @@ std::vector<glm::dvec2> convex_hull(std::vector<glm::dvec2> pts, double min_spac
   return out;
 }
 
-PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dvec2 p) {
+namespace {
+
+// distance_to_convex's answer once the nearest edge is known.
+PolygonDistance on_edge(const std::vector<glm::dvec2>& poly, glm::dvec2 p, std::size_t edge, bool inside) {
   PolygonDistance r;
-  const std::size_t n = poly.size();
-  if (n == 0) {
-    r.distance_px = std::numeric_limits<double>::infinity();
-    return r;
-  }
-  // Squared distances, one division per edge at most: the layout asks this
-  // for every closeup at every step.
-  bool inside = n >= 3;
-  double best = std::numeric_limits<double>::infinity();
-  std::size_t best_edge = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const glm::dvec2 a = poly[i], e = poly[i + 1 < n ? i + 1 : 0] - a, v = p - a;
-    const double c = cross(e, v);
-    if (c < 0.0) inside = false;
-    const double t = glm::dot(v, e), ee = glm::dot(e, e);
-    double d2;
-    if (t <= 0.0 || ee <= 0.0) d2 = glm::dot(v, v);
-    else if (t >= ee) d2 = glm::dot(v - e, v - e);
-    else d2 = c * c / ee;
-    if (d2 < best) {
-      best = d2;
-      best_edge = i;
-    }
-  }
-  const glm::dvec2 a = poly[best_edge], b = poly[(best_edge + 1) % n];
+  const glm::dvec2 a = poly[edge], b = poly[(edge + 1) % poly.size()];
   r.nearest = closest_on_segment(a, b, p);
-  best = glm::distance(p, r.nearest);
+  const double best = glm::distance(p, r.nearest);
   const glm::dvec2 e = b - a;
   const double el = glm::length(e);
   const glm::dvec2 edge_normal = el > 0.0 ? glm::dvec2(e.y, -e.x) / el : glm::dvec2(1.0, 0.0);
@@ -253,8 +232,68 @@ PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dve
   return r;
 }
 
+// Every edge: the nearest one (the first of equals) into `edge`.
+PolygonDistance scan_edges(const std::vector<glm::dvec2>& poly, glm::dvec2 p, std::size_t& edge) {
+  const std::size_t n = poly.size();
+  if (n == 0) {
+    PolygonDistance r;
+    r.distance_px = std::numeric_limits<double>::infinity();
+    return r;
+  }
+  // Squared distances, one division per edge at most: the layout asks this
+  // for every closeup at every step.
+  bool inside = n >= 3;
+  double best = std::numeric_limits<double>::infinity();
+  edge = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec2 a = poly[i], e = poly[i + 1 < n ? i + 1 : 0] - a, v = p - a;
+    const double c = cross(e, v);
+    if (c < 0.0) inside = false;
+    const double t = glm::dot(v, e), ee = glm::dot(e, e);
+    double d2;
+    if (t <= 0.0 || ee <= 0.0) d2 = glm::dot(v, v);
+    else if (t >= ee) d2 = glm::dot(v - e, v - e);
+    else d2 = c * c / ee;
+    if (d2 < best) {
+      best = d2;
+      edge = i;
+    }
+  }
+  return on_edge(poly, p, edge, inside);
+}
+
+}  // namespace
+
+PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dvec2 p) {
+  std::size_t edge = 0;
+  return scan_edges(poly, p, edge);
+}
+
+PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dvec2 p, std::size_t& hint) {
+  const std::size_t n = poly.size();
+  // Outside an edge's line and over its inside: every other border point
+  // lies on the polygon's side of that line (convexity), so the foot on
+  // this edge is the nearest point.
+  for (const std::size_t step : {std::size_t(0), std::size_t(1), n - 1}) {
+    if (n < 3 || hint >= n) break;
+    const std::size_t i = (hint + step) % n;
+    const glm::dvec2 a = poly[i], e = poly[i + 1 < n ? i + 1 : 0] - a, v = p - a;
+    const double t = glm::dot(v, e);
+    if (cross(e, v) < 0.0 && t > 0.0 && t < glm::dot(e, e)) {
+      hint = i;
+      return on_edge(poly, p, i, false);
+    }
+  }
+  return scan_edges(poly, p, hint);
+}
+
 Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly) {
-  const PolygonDistance pd = distance_to_convex(poly, o.center_px);
+  std::size_t edge = SIZE_MAX;
+  return gap_to_convex(o, poly, edge);
+}
+
+Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly, std::size_t& hint) {
+  const PolygonDistance pd = distance_to_convex(poly, o.center_px, hint);
   const glm::dvec2 h = half_extent(o);
   const double support = o.shape == Shape::Circle
                              ? o.radius_px

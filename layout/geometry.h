@@ -86,11 +86,20 @@ struct PolygonDistance {
   glm::dvec2 outward{1.0, 0.0};
 };
 PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dvec2 p);
+// The same, for a point that moves a little between queries: `hint` (in
+// and out; any value at first) is the nearest edge of the last query. Where
+// p lies outside that edge or a neighbour of it, over its inside, that edge
+// is the nearest one (convexity) and the others are not looked at; else all
+// are, as above, and hint becomes the nearest. The answers agree (up to
+// rounding where two edges are equally near).
+PolygonDistance distance_to_convex(const std::vector<glm::dvec2>& poly, glm::dvec2 p, std::size_t& hint);
 
 // Approximate gap between an outline and a convex polygon: signed distance
 // of the centre minus the outline's support along the normal at the nearest
 // point (exact for circles and wherever the nearest feature is an edge).
 Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly);
+// The same from the hinted nearest edge (distance_to_convex above).
+Gap gap_to_convex(const Outline& o, const std::vector<glm::dvec2>& poly, std::size_t& hint);
 
 // Distance from p along unit u to the border of the convex polygon
 // (positive area) that contains p; 0 when p is not inside.

@@ -259,16 +259,17 @@ void freeze_out_of_reach(std::vector<Item>& items, const std::vector<Outline>& o
 // The paper's three forces on closeup j (px/s^2; unit mass).
 // `near_j`: the closeups that may lie within `range` (px, border to border) of j
 // (NeighbourGrid, ascending); the others exert no distribution force.
+// `hull_edge`: the silhouette edge nearest to j at the last call (in/out).
 glm::dvec2 forces_on(std::size_t j, const std::vector<Outline>& o, const std::vector<std::size_t>& near_j,
                      const std::vector<Item>& items, const std::vector<glm::dvec2>& hull, int w, int h,
-                     double diag, double range, const Params& p) {
+                     double diag, double range, const Params& p, std::size_t& hull_edge) {
   glm::dvec2 f(0.0);
   const Outline& oj = o[j];
   // Centering F_c = c_c N from both borders, each weighted by how near it is
   // relative to the other: the sum vanishes halfway between them.
   if (!hull.empty()) {
     const Gap gi = image_border_push(oj, w, h, diag);
-    const Gap go = gap_to_convex(oj, hull);
+    const Gap go = gap_to_convex(oj, hull, hull_edge);
     glm::dvec2 fc;
     if (go.distance_px <= 0.0) {
       fc = go.normal;
@@ -624,7 +625,7 @@ class Physics {
         // Adjacency scales with the closeups: when crowding shrinks them all
         // by fit_scale, the range within which they repel shrinks by the same factor.
         range_(fr.p.distribution_range_frac * fr.diag * res.fit_scale), skin_(0.25 * range_),
-        lists_(fr.n), listed_at_(fr.n) {
+        lists_(fr.n), listed_at_(fr.n), hull_edge_(fr.n, SIZE_MAX) {
     for (std::size_t i = 0; i < fr.n; ++i) dynamic_count_ += items[i].pinned ? 0 : 1;
     build_borders();
     build_bodies(sweep_from, at_rest);
@@ -813,11 +814,11 @@ class Physics {
 
   // The closeups as they are at `step` (pinned ones where they were put,
   // swept ones on their way), and the neighbour lists (Verlet): each
-  // closeup's list holds the closeups within range + skin when it was
-  // built, and is rebuilt once any closeup has moved more than skin / 2
-  // since, so it always contains every closeup within range (sizes only
-  // shrink); the extra ones exert no force, and the sums run in the same
-  // ascending order as over a fresh grid.
+  // closeup's list holds the closeups whose bounding boxes lay within
+  // range + skin of its own when it was built, and is rebuilt once any
+  // closeup has moved more than skin / 2 since, so it always contains every
+  // closeup within range (sizes only shrink); the extra ones exert no
+  // force, and the sums run in the same ascending order as over a fresh grid.
   void track_positions(int step) {
     for (std::size_t i = 0; i < fr_.n; ++i) {
       now_[i].center_px =
@@ -834,7 +835,16 @@ class Physics {
     grid_.build(now_, range_ + skin_);
     for (std::size_t i = 0; i < fr_.n; ++i) {
       listed_at_[i] = now_[i].center_px;
-      if (!items_[i].pinned) grid_.near(now_[i], lists_[i], i);
+      if (items_[i].pinned) continue;
+      grid_.near(now_[i], lists_[i], i);
+      // The grid's cell-mates farther than that can not come within range
+      // before the next rebuild (the gap between the boxes bounds the gap
+      // between the outlines from below).
+      const glm::dvec2 hi = half_extent(now_[i]);
+      std::erase_if(lists_[i], [&](std::size_t k) {
+        const glm::dvec2 apart = glm::abs(now_[k].center_px - now_[i].center_px) - hi - half_extent(now_[k]);
+        return std::max(apart.x, apart.y) >= range_ + skin_;
+      });
     }
     stale_ = false;
   }
@@ -852,7 +862,7 @@ class Physics {
     for (std::size_t i = 0; i < fr_.n; ++i) {
       if (!at_rest[i] || items_[i].pinned) continue;
       grid.near(now_[i], near, i);
-      rest_force_[i] = forces_on(i, now_, near, items_, fr_.hull, fr_.w, fr_.h, fr_.diag, range_, p_);
+      rest_force_[i] = forces_on(i, now_, near, items_, fr_.hull, fr_.w, fr_.h, fr_.diag, range_, p_, hull_edge_[i]);
     }
   }
 
@@ -861,7 +871,7 @@ class Physics {
     for (std::size_t i = 0; i < fr_.n; ++i) {
       if (items_[i].pinned || !body_[i]->IsAwake()) continue;
       const glm::dvec2 f = temperature * (forces_on(i, now_, lists_[i], items_, fr_.hull, fr_.w, fr_.h, fr_.diag,
-                                                    range_, p_) - rest_force_[i]);
+                                                    range_, p_, hull_edge_[i]) - rest_force_[i]);
       body_[i]->ApplyForceToCenter(b2Vec2(float(f.x * k), float(f.y * k)), false);
     }
   }
@@ -903,6 +913,7 @@ class Physics {
   std::vector<std::vector<std::size_t>> lists_;
   std::vector<glm::dvec2> listed_at_;
   std::vector<glm::dvec2> rest_force_;  // per closeup: the forces at its start when it started at rest
+  std::vector<std::size_t> hull_edge_;  // per closeup: its nearest silhouette edge at the last force step
   bool stale_ = true;
 };
 

@@ -1,6 +1,7 @@
 // The force layout (paper 3.2), its interaction API (3.3) and its quality
 // figures: no overlaps, nothing outside the image, no NaN, deterministic,
 // coherent, importance-weighted, pinned closeups stay.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -169,6 +170,34 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
 constexpr std::uint64_t kBodyScene24Seed42Hash = 0x50831cbd808fc673ull;
+
+// The hinted distance to the silhouette (the force loop keeps each
+// closeup's nearest edge from step to step) against a reference written
+// here: the nearest point over all edges, signed by the side of every edge.
+TEST(Layout, HintedSilhouetteDistanceMatchesEveryEdge) {
+  const std::vector<glm::dvec2> hull = convex_hull(ellipse_hull({512, 512}, {230, 410}, 48));
+  SceneRng rng(5);
+  std::size_t hint = SIZE_MAX;
+  glm::dvec2 p(0.0, 0.0);
+  for (int k = 0; k < 4000; ++k) {
+    // A walk of small steps (the hint mostly holds) with a jump now and then.
+    p = k % 97 == 0 ? glm::dvec2(1024.0 * rng.uniform(), 1024.0 * rng.uniform())
+                    : glm::clamp(p + glm::dvec2(8.0 * rng.uniform() - 4.0, 8.0 * rng.uniform() - 4.0), 0.0, 1024.0);
+    double best = std::numeric_limits<double>::infinity();
+    bool inside = true;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      const glm::dvec2 a = hull[i], b = hull[(i + 1) % hull.size()], e = b - a;
+      const double t = std::clamp(glm::dot(p - a, e) / glm::dot(e, e), 0.0, 1.0);
+      best = std::min(best, glm::length(p - (a + t * e)));
+      inside = inside && e.x * (p.y - a.y) - e.y * (p.x - a.x) >= 0.0;
+    }
+    const PolygonDistance d = distance_to_convex(hull, p, hint);
+    ASSERT_NEAR(d.distance_px, inside ? -best : best, 1e-9) << "point " << p.x << ", " << p.y;
+    ASSERT_LT(hint, hull.size());
+    const PolygonDistance plain = distance_to_convex(hull, p);
+    EXPECT_NEAR(glm::length(d.outward - plain.outward), 0.0, 1e-9);
+  }
+}
 
 TEST(Layout, DeterministicBitForBit) {
   Scene s = body_scene(24, 42);

@@ -349,7 +349,9 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
   // The pairs within margin + slack; a pair that comes within the margin
   // later must have moved by more than slack / 2 on one side, and then the
   // list is rebuilt before the next pair is looked at. So the sweep treats
-  // exactly the pairs a sweep over all pairs in (i, j) order would.
+  // exactly the pairs a sweep over all pairs in (i, j) order would, and the
+  // next sweep of the round can go on with the same list (a crowd takes a
+  // few hundred sweeps of small pushes).
   std::vector<glm::dvec2> built_at(n);
   std::vector<std::pair<std::size_t, std::size_t>> cand;
   double slack = 1.0;
@@ -363,7 +365,7 @@ void separate(std::vector<Outline>& o, const std::vector<Item>& items, int w, in
     clamp_all();
     for (int iter = 0; iter < max_iters; ++iter) {
       bool moved = false;
-      rebuild();
+      if (iter == 0) rebuild();
       for (std::size_t c = 0; c < cand.size(); ++c) {
         const auto [i, j] = cand[c];
         const Gap g = pair_gap(o, i, j);

@@ -29,7 +29,7 @@ namespace closeup::layout {
 namespace {
 
 constexpr int kPlateauWindow = 25;  // steps per window of the cooling's plateau test
-constexpr int kDragSteps = 60;      // physics steps of a drag step after its move (1 s)
+constexpr double kDragSeconds = 1.0;  // simulated time of a drag step after its move
 constexpr double kJamShrink = 0.92;        // a jammed closeup shrinks by this factor per relief
 constexpr double kJamDepthM = 0.04;        // jammed: pressed this deep (Box2D m, 8 slops: ~1 px at 1024 px)
 constexpr double kWorldSizeM = 40.0;       // the image's longer side in Box2D metres
@@ -1023,10 +1023,11 @@ Result detail::run_layout(const Input& in, const std::vector<glm::dvec2>& sweep_
     // viewer lays out again at the next mouse event, from where this one
     // ended, so the motion goes on over the following steps.
     const bool dragging = physics.sweep_total() > 0;
-    const int budget = dragging ? std::min(p.max_steps, physics.sweep_total() + kDragSteps) : p.max_steps;
+    const int drag_steps = int(std::ceil(kDragSeconds / p.time_step_s));
+    const int budget = dragging ? std::min(p.max_steps, physics.sweep_total() + drag_steps) : p.max_steps;
     res.settled = physics.simulate(budget, p.cool_after_steps);
     physics.read_back();
-    const int relief_steps = dragging ? kDragSteps : std::max(200, p.max_steps / 4);
+    const int relief_steps = dragging ? drag_steps : std::max(200, p.max_steps / 4);
     res.settled = physics.relieve_jams(relief_steps, res.settled);
   } else {
     res.settled = true;

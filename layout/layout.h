@@ -121,12 +121,14 @@ struct Params {
   double anchor_taper_radii = 0.5;
   double damping = 4.0;  // linear damping, 1/s
 
-  // Simulation: fixed step and iteration counts (determinism). Twenty velocity
-  // iterations: ten halve the contact solver's cost, but with the crossing
-  // pairs' trade pass they leave body-32 one crossing above its bound and
-  // body-256 a third more crossings (bench/README.md, layout sixth pass).
-  double time_step_s = 1.0 / 60.0;
-  int velocity_iterations = 20;
+  // Simulation: fixed step and iteration counts (determinism). A fortieth
+  // of a second: a layout takes a fifth fewer steps than at 1/60 s, and
+  // sixteen velocity iterations keep 1/60 s's crossings and labels (at
+  // 1/40 s twelve put body-32's labels farther after their room step, and
+  // at 1/30 s the others move more when one closeup is added;
+  // bench/README.md, layout, physics pass).
+  double time_step_s = 1.0 / 40.0;
+  int velocity_iterations = 16;
   int position_iterations = 8;
   // After cool_after_steps, or as soon as the kinetic energy stops falling
   // (a 25-step window's mean above 0.8 times the previous one), all forces

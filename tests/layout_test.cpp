@@ -169,7 +169,7 @@ TEST(Layout, CloseupsTooLargeForTheFreeSpaceShrinkButStayValid) {
 // changes it; such a change must be deliberate: check the layout figures
 // (closeup-bench layout), then regenerate by running this test and copying
 // the hash it reports.
-constexpr std::uint64_t kBodyScene24Seed42Hash = 0x50831cbd808fc673ull;
+constexpr std::uint64_t kBodyScene24Seed42Hash = 0x4f59dee274ee6474ull;
 
 // The hinted distance to the silhouette (the force loop keeps each
 // closeup's nearest edge from step to step) against a reference written

@@ -1,6 +1,6 @@
 # closeup-bench: benchmarks that print figures and save CSV (they use the
 # double-precision reference from tests/reference for their error columns).
-add_executable(closeup-bench bench_main.cpp bench_common.cpp bench_overview.cpp bench_closeups.cpp bench_layout.cpp
+add_executable(closeup-bench bench_main.cpp bench_common.cpp bench_overview.cpp bench_closeups.cpp bench_layout.cpp bench_insert.cpp
                bench_interaction.cpp bench_accuracy.cpp bench_accuracy_closeups.cpp bench_table1.cpp
                bench_follow_up.cpp)
 target_link_libraries(closeup-bench PRIVATE closeup_app closeup_reference closeup_warnings)

@@ -82,6 +82,7 @@ void mark_front(std::vector<Row>& rows) {
 int bench_overview(const Options& opt);
 int bench_closeups(const Options& opt);
 int bench_layout(const Options& opt);
+int bench_insert(const Options& opt);  // a closeup added to a laid-out set: its start and end
 int bench_accuracy(const Options& opt);
 // accuracy's closeup passes (bench_accuracy_closeups.cpp): DIR/closeup_<style>.csv.
 void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph);

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // rows appear as they are measured
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|interaction|accuracy|table1|follow-up [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--volume V] [--target] [--shading] [--ct-only] [--camera-out FILE] [--out DIR]\n");
+      std::fprintf(stderr, "usage: closeup-bench overview|closeups|layout|insert|interaction|accuracy|table1|follow-up [--size N] [--runs N] [--scale S] [--device D] [--packet N] [--csv FILE] [--quick] [--style S] [--volume V] [--target] [--shading] [--ct-only] [--camera-out FILE] [--out DIR]\n");
       return 2;
     }
     const std::string what = argv[1];
@@ -39,11 +39,12 @@ int main(int argc, char** argv) {
     if (what == "overview") return bench::bench_overview(opt);
     if (what == "closeups") return bench::bench_closeups(opt);
     if (what == "layout") return bench::bench_layout(opt);
+    if (what == "insert") return bench::bench_insert(opt);
     if (what == "interaction") return bench::bench_interaction(opt);
     if (what == "accuracy") return bench::bench_accuracy(opt);
     if (what == "table1") return bench::bench_table1(opt);
     if (what == "follow-up") return bench::bench_follow_up(opt);
-    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, interaction, accuracy, table1, follow-up)");
+    throw Error("unknown benchmark '" + what + "' (overview, closeups, layout, insert, interaction, accuracy, table1, follow-up)");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "closeup-bench: error: %s\n", e.what());
     return 1;

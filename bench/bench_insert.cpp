@@ -6,7 +6,8 @@
 // foreground pixel, importance 0.2..1, a 3D closeup), every one into the same
 // laid-out set: the new closeup's crossing fans and anchor distance at its
 // start (the layout with no physics steps) and after the full layout, the
-// crossings of the whole layout after, and how far the others moved.
+// crossings of the whole layout after, and how far the others moved; and
+// how many of them had a free spot anywhere whose fan crosses none.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -17,6 +18,7 @@
 #include "host/scene/closeup_geometry.h"
 #include "layout/fan.h"
 #include "layout/fan_order.h"
+#include "layout/geometry.h"
 #include "layout/layout.h"
 #include "layout/quality.h"
 #include "layout/scenes.h"
@@ -31,6 +33,7 @@ struct Base {
   layout::Input input;
   std::vector<std::uint8_t> alpha;  // foreground mask (> threshold: body), width*height
   int threshold = 0;
+  OverviewCamera camera;  // the frame's (frame bases only)
 };
 
 // The demo scene's frame (or its hotspot session's) as the viewer holds it
@@ -44,6 +47,7 @@ Base frame_base(const char* name, Scene s, const SceneVolumes& vols, ClContext& 
   b.name = name;
   b.alpha = fr.foreground();
   b.threshold = kForegroundThreshold;
+  b.camera = f.camera;
   b.input.width = W;
   b.input.height = H;
   b.input.overview_hull = layout::convex_hull_of_mask(b.alpha.data(), W, H, kForegroundThreshold);
@@ -52,8 +56,8 @@ Base frame_base(const char* name, Scene s, const SceneVolumes& vols, ClContext& 
   return b;
 }
 
-Base body_base(int n) {
-  const layout::Scene sc = layout::body_scene(n, 7, 1024, 1024, true);
+Base body_base(int n, int size) {
+  const layout::Scene sc = layout::body_scene(n, 7, size, size, true);
   Base b;
   b.name = "body-" + std::to_string(n);
   b.alpha = sc.alpha;
@@ -82,11 +86,70 @@ int all_crossings(const std::vector<layout::Item>& items) {
   return layout::detail::crossing_pairs(o, a);
 }
 
+// Whether the last item (at its size) has a free spot anywhere in the image
+// (8 px grid: inside, off the hull, off the others) where its fan crosses
+// none of the others'.
+bool crossing_free_spot(const Base& b, std::vector<layout::Item> items) {
+  const size_t k = items.size() - 1;
+  layout::Outline c = layout::outline_of(items[k]);
+  const glm::dvec2 he = layout::half_extent(c);
+  const std::vector<glm::dvec2> hull = layout::convex_hull(b.input.overview_hull);
+  for (double y = he.y; y <= b.input.height - he.y; y += 8.0)
+    for (double x = he.x; x <= b.input.width - he.x; x += 8.0) {
+      c.center_px = {x, y};
+      if (!hull.empty() && layout::gap_to_convex(c, hull).distance_px < 0.0) continue;
+      bool free = true;
+      for (size_t j = 0; j < k && free; ++j) free = layout::gap_between(c, layout::outline_of(items[j])).distance_px >= 0.0;
+      if (!free) continue;
+      items[k].center_px = c.center_px;
+      if (crossings_of(items, k) == 0) return true;
+    }
+  return false;
+}
+
 struct Tally {
-  int runs = 0, crossed_start = 0, crossed_after = 0;
+  int runs = 0, crossed_start = 0, crossed_after = 0, avoidable = 0;
   double start_cross = 0, after_cross = 0, start_dist = 0, after_dist = 0, total_after = 0, moved = 0, ms = 0;
   double start_dist_radii = 0, after_dist_radii = 0;
 };
+
+// One insertion: the new closeup at its start and after the layout.
+struct Insertion {
+  layout::Result start, after;
+  int start_crossings = 0, after_crossings = 0;
+  double start_px = 0, after_px = 0;  // anchor distance
+};
+Insertion insert_one(const Base& b, const layout::Item& extra) {
+  layout::Input in = b.input;
+  in.items.push_back(extra);
+  layout::Input start = in;
+  start.params.max_steps = 0;  // the start (and the separation) alone
+  Insertion r;
+  r.start = layout::run_layout(start);
+  r.after = layout::run_layout(in);
+  const size_t k = in.items.size() - 1;
+  r.start_crossings = crossings_of(r.start.items, k);
+  r.after_crossings = crossings_of(r.after.items, k);
+  r.start_px = glm::distance(r.start.items[k].center_px, extra.anchor_px);
+  r.after_px = glm::distance(r.after.items[k].center_px, extra.anchor_px);
+  return r;
+}
+
+// The viewer's default closeup (ui default_closeup: importance 0.5, a 3D
+// closeup of 60 mm) at a named organ of the demo, as a double-click adds it.
+void insert_at_organ(const Base& b, const char* organ) {
+  layout::Item extra;
+  extra.shape = layout::Shape::Circle;
+  extra.anchor_px = b.camera.project(phantom_organ_center_mm(organ));
+  extra.importance = 0.5;
+  extra.shows_radius_px = 0.5 * 60.0 / b.camera.pixel_mm;
+  extra.id = int(b.input.items.size());
+  const Insertion r = insert_one(b, extra);
+  std::printf("%-9s + %-6s new fan crossing: start %d  after %d  anchor distance start %6.1f px  after %6.1f px  "
+              "all crossings after %d\n",
+              b.name.c_str(), organ, r.start_crossings, r.after_crossings, r.start_px, r.after_px,
+              all_crossings(r.after.items));
+}
 
 void insert_into(const Base& b, int runs, std::uint64_t seed, CsvWriter& csv) {
   const int W = b.input.width, H = b.input.height;
@@ -103,21 +166,19 @@ void insert_into(const Base& b, int runs, std::uint64_t seed, CsvWriter& csv) {
     extra.anchor_px = glm::dvec2(p % W + 0.5, p / W + 0.5);
     extra.importance = 0.2 + 0.8 * rng.uniform();
     extra.id = int(b.input.items.size());
-    layout::Input in = b.input;
-    in.items.push_back(extra);
-    layout::Input start = in;
-    start.params.max_steps = 0;  // the start (and the separation) alone
-    const layout::Result s = layout::run_layout(start);
-    const layout::Result a = layout::run_layout(in);
-    const size_t k = in.items.size() - 1;
+    const Insertion ins = insert_one(b, extra);
+    const layout::Result& s = ins.start;
+    const layout::Result& a = ins.after;
+    const size_t k = b.input.items.size();
     const double radius = std::max(1.0, a.items[k].radius_px);
-    const int cs = crossings_of(s.items, k), ca = crossings_of(a.items, k);
-    const double ds = glm::distance(s.items[k].center_px, extra.anchor_px);
-    const double da = glm::distance(a.items[k].center_px, extra.anchor_px);
+    const int cs = ins.start_crossings, ca = ins.after_crossings;
+    const double ds = ins.start_px, da = ins.after_px;
     std::vector<layout::Item> others(a.items.begin(), a.items.end() - 1);
     const double moved = layout::mean_displacement(b.input.items, others);
+    const bool avoidable = cs == 0 || crossing_free_spot(b, s.items);
     ++t.runs;
     t.crossed_start += cs > 0 ? 1 : 0;
+    t.avoidable += avoidable ? 1 : 0;
     t.crossed_after += ca > 0 ? 1 : 0;
     t.start_cross += cs;
     t.after_cross += ca;
@@ -128,14 +189,14 @@ void insert_into(const Base& b, int runs, std::uint64_t seed, CsvWriter& csv) {
     t.total_after += all_crossings(a.items);
     t.moved += moved;
     t.ms += a.ms;
-    csv.row({b.name, std::to_string(r), std::to_string(cs), std::to_string(ca), fmt(ds), fmt(da),
+    csv.row({b.name, std::to_string(r), std::to_string(avoidable ? 1 : 0), std::to_string(cs), std::to_string(ca), fmt(ds), fmt(da),
              std::to_string(all_crossings(a.items)), fmt(moved), fmt(a.ms)});
   }
   const double n = std::max(1, t.runs);
-  std::printf("%-9s %2zu+1  %3d insertions  new fan crossing: start %3d (mean %.2f)  after %3d (mean %.2f)  "
+  std::printf("%-9s %2zu+1  %3d insertions (%3d with a free spot crossing no fan)  new fan crossing: start %3d (mean %.2f)  after %3d (mean %.2f)  "
               "anchor distance start %6.1f px (%.2f radii)  after %6.1f px (%.2f radii)  "
               "all crossings %d -> %.2f  others moved %5.1f px  layout %6.1f ms\n",
-              b.name.c_str(), b.input.items.size(), t.runs, t.crossed_start, t.start_cross / n, t.crossed_after,
+              b.name.c_str(), b.input.items.size(), t.runs, t.avoidable, t.crossed_start, t.start_cross / n, t.crossed_after,
               t.after_cross / n, t.start_dist / n, t.start_dist_radii / n, t.after_dist / n, t.after_dist_radii / n,
               base_crossings, t.total_after / n, t.moved / n, t.ms / n);
 }
@@ -143,21 +204,23 @@ void insert_into(const Base& b, int runs, std::uint64_t seed, CsvWriter& csv) {
 }  // namespace
 
 int bench_insert(const Options& opt) {
-  CsvWriter csv(opt.csv, "scene,run,start_crossings,after_crossings,start_anchor_px,after_anchor_px,"
+  CsvWriter csv(opt.csv, "scene,run,crossing_free_spot,start_crossings,after_crossings,start_anchor_px,after_anchor_px,"
                          "all_crossings_after,others_moved_px,layout_ms");
-  std::printf("one closeup added to a laid-out set, %d insertions per scene (means per insertion)\n", opt.runs);
+  std::printf("one closeup added to a laid-out set, %dx%d, %d insertions per scene (means per insertion)\n", opt.size,
+              opt.size, opt.runs);
   const Phantom ph = make_phantom(opt.scale);
   PhantomFrame pf(ph);
   pf.vols.by_index[2] = std::make_unique<Volume>(ph.mr);  // the demo's MR closeup
   ClContext cl(ClOptions{opt.device, opt.packet});
   Scene s = pf.scene;
-  s.image = {1024, 1024};
+  s.image = {opt.size, opt.size};
   std::vector<Base> bases;
   bases.push_back(frame_base("demo", s, pf.vols, cl));
   s.closeups = hotspot_closeups(find_hotspots(ph.pet), s, "PET");
   bases.push_back(frame_base("hotspots", s, pf.vols, cl));
-  bases.push_back(body_base(16));
-  bases.push_back(body_base(32));
+  bases.push_back(body_base(16, opt.size));
+  bases.push_back(body_base(32, opt.size));
+  for (const char* organ : {"heart", "liver", "bladder", "brain"}) insert_at_organ(bases[0], organ);
   for (size_t i = 0; i < bases.size(); ++i) insert_into(bases[i], opt.runs, 101 + i, csv);
   return 0;
 }

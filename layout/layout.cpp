@@ -7,18 +7,21 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <unordered_map>
 #include <cstdint>
 
 #include <box2d/box2d.h>
 
 #include "layout/boundary_order.h"
+#include "layout/fan.h"
 #include "layout/fan_order.h"
 #include "layout/layout_internal.h"
 #include "layout/neighbour_grid.h"
@@ -40,6 +43,9 @@ constexpr double kCornerBlendFrac = 0.02;  // softmin length of the image edges'
 constexpr int kFreshCandidates = 400, kAddCandidates = 25600;
 constexpr double kFreshStepRadii = 0.5, kAddStepRadii = 0.125;
 constexpr double kFreshDistanceWeight = 0.02, kAddDistanceWeight = 0.002;
+// An added closeup goes up to this many of its radii beyond the nearest
+// free spot to find one where its fan crosses no other.
+constexpr double kAddUncrossReachRadii = 4.0;
 constexpr double kSeparationShrink = 0.9;  // the separation's common shrink per round it cannot clear
 constexpr double kRingGapFrac = 0.02;  // boundary-order starts: gap between neighbours, image diagonals
 constexpr double kUncrossGapPx = 1.0;      // a closeup moved off a crossing keeps this far from the others, px
@@ -500,60 +506,126 @@ std::vector<Outline> fit_sizes(const Run& fr, Result& res, std::vector<Outline>&
 // Step 2, a closeup without a position: the spot nearest to `start` on a
 // golden-angle spiral around it, free of the overview and of the closeups
 // that had positions (given_grid), away from coincident centres; with no
-// free spot, the least overlapping.
+// free spot, the least overlapping. A closeup added to a laid-out set
+// prefers, among the free spots out to kAddUncrossReachRadii of its size
+// beyond the nearest one, the nearest whose fan crosses none of the fans
+// placed so far (layout/fan.h fans_cross, as quality counts them); where
+// every such spot crosses, the one that crosses fewest.
 class SpiralSearch {
  public:
   SpiralSearch(const Run& fr, const std::vector<Outline>& o, const std::vector<bool>& given, bool adding)
       : fr_(fr), o_(o), adding_(adding) {
     given_grid_.build(o, 0.0, given);
     for (std::size_t j = 0; j < o.size(); ++j)
-      if (given[j]) centres_.emplace(key(o[j].center_px, 0, 0), j);
+      if (given[j]) {
+        centres_.emplace(key(o[j].center_px, 0, 0), j);
+        if (adding_) place_fan(j, o[j]);
+      }
   }
   glm::dvec2 find(std::size_t i, glm::dvec2 start) {
-    // A closeup added to a laid-out set starts at the free spot nearest to
-    // its anchor, so it lands beside what it shows: the search reaches 20
-    // sizes out in steps fine enough to find narrow gaps, and free spots win
-    // over any overlap. In a fresh layout it starts from its point on the
-    // ring (initial_position).
+    // A closeup added to a laid-out set starts near its anchor, so it lands
+    // beside what it shows: the search reaches 20 sizes out in steps fine
+    // enough to find narrow gaps. In a fresh layout it starts from its
+    // point on the ring (initial_position).
     const double distance_weight = adding_ ? kAddDistanceWeight : kFreshDistanceWeight;
     const int candidates = adding_ ? kAddCandidates : kFreshCandidates;
-    const double step = (adding_ ? kAddStepRadii : kFreshStepRadii) * std::max(rho(o_[i]), 1.0);
+    const double size = std::max(rho(o_[i]), 1.0);
+    const double step = (adding_ ? kAddStepRadii : kFreshStepRadii) * size;
     double best_score = std::numeric_limits<double>::infinity();
     glm::dvec2 best = start;
+    // An added closeup: the free spots, the nearest one's distance and
+    // the best so far.
+    double first = -1.0;
+    Spot chosen;
     for (int m = 0; m <= candidates; ++m) {
       const double rad = step * std::sqrt(double(m));
-      // Score: px of overlap with the placed closeups and with the
-      // overview, plus the weighted distance from the start point.
-      if (distance_weight * rad >= best_score) break;  // no later candidate can win
+      if (first < 0.0) {
+        if (distance_weight * rad >= best_score) break;  // no later candidate can win
+      } else if (rad > first + kAddUncrossReachRadii * size || (chosen.crossings == 0 && rad >= chosen.distance)) {
+        break;  // beyond reach, or no later spot can win
+      }
       Outline cand = o_[i];
       cand.center_px = start + rad * golden_direction(m);
       clamp_into_image(cand, fr_.w, fr_.h);
-      double score = distance_weight * glm::distance(cand.center_px, start);
-      if (!fr_.hull.empty()) score += std::max(0.0, -gap_to_convex(cand, fr_.hull).distance_px);
-      given_grid_.near(cand, near_);
-      for (const std::size_t j : near_) score += std::max(0.0, -gap_between(cand, o_[j]).distance_px);
-      // Coincident centres would leave the contact normal undefined.
-      int coincident = 0;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const auto range = centres_.equal_range(key(cand.center_px, dx, dy));
-          for (auto it = range.first; it != range.second; ++it)
-            if (glm::distance(cand.center_px, o_[it->second].center_px) < 1.0) ++coincident;
-        }
-      for (int c = 0; c < coincident; ++c) score += 1.0;
+      const double dist = glm::distance(cand.center_px, start);
+      const Overlap ov = overlap_of(cand);
+      // Score: px of overlap with the placed closeups and with the
+      // overview, plus the weighted distance from the start point.
+      const double score = distance_weight * dist + ov.hull_px + ov.closeups_px + ov.coincident;
       if (score < best_score) {
         best_score = score;
         best = cand.center_px;
       }
+      if (!adding_ || ov.hull_px + ov.closeups_px + ov.coincident > 0.0) continue;
+      const Spot sp{crossings(cand, fr_.in.items[i].anchor_px, first < 0.0 ? INT_MAX : chosen.crossings), dist,
+                    cand.center_px};
+      if (first < 0.0 || sp.better_than(chosen)) chosen = sp;
+      if (first < 0.0) first = dist;
     }
+    if (first >= 0.0) best = chosen.at;
     centres_.emplace(key(best, 0, 0), i);
+    if (adding_) {
+      Outline at = o_[i];
+      at.center_px = best;
+      place_fan(i, at);
+    }
     return best;
   }
 
  private:
+  // A free spot where an added closeup may start, ranked by the crossings
+  // of its fan, then by its distance.
+  struct Spot {
+    int crossings = 0;
+    double distance = 0.0;
+    glm::dvec2 at{0.0};
+    bool better_than(const Spot& o) const {
+      return std::tie(crossings, distance) < std::tie(o.crossings, o.distance);
+    }
+  };
+  // Px of overlap of a candidate with the overview and with the closeups
+  // that had positions, and its coincident centres (they would leave the
+  // contact normal undefined).
+  struct Overlap {
+    double hull_px = 0.0, closeups_px = 0.0;
+    int coincident = 0;
+  };
   // Centres on a 1-px grid, to find coincident ones.
   static std::int64_t key(glm::dvec2 c, int dx, int dy) {
     return (std::int64_t(std::floor(c.x)) + dx) * 4294967311LL + (std::int64_t(std::floor(c.y)) + dy);
+  }
+  Overlap overlap_of(const Outline& cand) {
+    Overlap ov;
+    if (!fr_.hull.empty()) ov.hull_px = std::max(0.0, -gap_to_convex(cand, fr_.hull).distance_px);
+    given_grid_.near(cand, near_);
+    for (const std::size_t j : near_) ov.closeups_px += std::max(0.0, -gap_between(cand, o_[j]).distance_px);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const auto range = centres_.equal_range(key(cand.center_px, dx, dy));
+        for (auto it = range.first; it != range.second; ++it)
+          if (glm::distance(cand.center_px, o_[it->second].center_px) < 1.0) ++ov.coincident;
+      }
+    return ov;
+  }
+  // The fans placed so far (closeups with positions and those found).
+  void place_fan(std::size_t j, const Outline& at) {
+    const Fan f = fan_for(at, fr_.in.items[j].anchor_px);
+    if (!f.visible) return;
+    fans_.push_back(f);
+    fan_lo_.push_back(glm::min(f.anchor_px, glm::min(f.p0, f.p1)));
+    fan_hi_.push_back(glm::max(f.anchor_px, glm::max(f.p0, f.p1)));
+  }
+  // Crossings of the candidate's fan with the placed fans, counted up to
+  // `limit` (a candidate that reaches it cannot win).
+  int crossings(const Outline& cand, glm::dvec2 anchor, int limit) const {
+    const Fan f = fan_for(cand, anchor);
+    if (!f.visible) return 0;
+    const glm::dvec2 lo = glm::min(f.anchor_px, glm::min(f.p0, f.p1)), hi = glm::max(f.anchor_px, glm::max(f.p0, f.p1));
+    int c = 0;
+    for (std::size_t k = 0; k < fans_.size() && c <= limit; ++k)
+      if (lo.x <= fan_hi_[k].x && fan_lo_[k].x <= hi.x && lo.y <= fan_hi_[k].y && fan_lo_[k].y <= hi.y)
+        c += fans_cross(f, fans_[k]) ? 1 : 0;
+    return c;
   }
   const Run& fr_;
   const std::vector<Outline>& o_;
@@ -561,6 +633,8 @@ class SpiralSearch {
   NeighbourGrid given_grid_;
   std::unordered_multimap<std::int64_t, std::size_t> centres_;
   std::vector<std::size_t> near_;
+  std::vector<Fan> fans_;
+  std::vector<glm::dvec2> fan_lo_, fan_hi_;
 };
 
 // Step 2: start positions. Current ones where known (coherence); a fresh

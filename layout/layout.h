@@ -17,9 +17,11 @@
 //     centre, spread so that neighbours keep a gap (layout/boundary_order.h),
 //     and pairs whose fans still cross swap places where that lowers the
 //     crossings (layout/fan_order.h). Otherwise a new closeup starts at the
-//     free spot nearest to its anchor (added to a laid-out set) or to its
-//     point on the ring (no silhouette: its anchor); new ones take their
-//     spots in order of importance.
+//     free spot nearest to its point on the ring (no silhouette: its
+//     anchor), or, added to a laid-out set, near its anchor: at the nearest
+//     free spot whose fan crosses no other, out to four of its sizes beyond
+//     the nearest free spot, else where it crosses fewest; new ones take
+//     their spots in order of importance.
 //  3. Physics: the image border and the silhouette are static one-sided
 //     chains (a closeup can leave the body but not enter it); each step
 //     applies, in item order,

@@ -197,6 +197,12 @@ add_test(NAME bench_layout_smoke
                  ${CMAKE_BINARY_DIR}/bench_layout_smoke --size 256 --scale 0.25 --runs 1)
 set_tests_properties(bench_layout_smoke PROPERTIES
   ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_layout_smoke" TIMEOUT 300)
+# closeup-bench insert at a small size: its rows and CSV (tests/bench_insert_smoke.py; no timing).
+add_test(NAME bench_insert_smoke
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_insert_smoke.py $<TARGET_FILE:closeup-bench>
+                 ${CMAKE_BINARY_DIR}/bench_insert_smoke --size 256 --scale 0.25 --runs 3)
+set_tests_properties(bench_insert_smoke PROPERTIES
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache/bench_insert_smoke" TIMEOUT 300)
 
 closeup_cache_family(packets overview_test closeups_test shading_test stress_test stats_test determinism_test
                      exact_mip_test)

@@ -308,14 +308,29 @@ TEST(Layout, AddingOneCloseupMovesTheOthersLittle) {
   EXPECT_LT(coherent_sum, 0.6 * scratch_sum);
 }
 
-// A closeup added to a laid-out set starts beside its anchor: at most 1.5
-// of its radii from the free spot nearest to its anchor (found here by brute
-// force on a 4 px grid: inside the image, off the overview's hull, off the
-// other closeups). max_steps = 0 shows the start (the separation still runs).
-TEST(Layout, AddedCloseupStartsNearTheNearestFreeSpotToItsAnchor) {
-  int checked = 0;
-  for (const int n : {8, 16}) {
-    for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u, 6u}) {
+// Crossings of a fan with the fans of these items, as drawn.
+int crossings_with(const Fan& f, const std::vector<Item>& items) {
+  int c = 0;
+  for (const Item& it : items) c += fans_cross(f, fan_for(outline_of(it), it.anchor_px)) ? 1 : 0;
+  return c;
+}
+
+// A closeup added to a laid-out set starts beside its anchor where its fan
+// crosses no other. Found here by brute force on a 4 px grid: the free
+// spots (inside the image, off the overview's hull, off the other
+// closeups), the nearest one to the anchor and the nearest whose fan
+// crosses none of the others'. Where the nearest free spot crosses none,
+// the start lies within 1.5 of its radii of it; where a crossing-free spot
+// lies within reach (four radii beyond the nearest free spot, less half a
+// radius for the grids), the start crosses none and is at most half a
+// radius farther from the anchor than that spot; else it crosses no more
+// than the nearest free spot and stays within reach. max_steps = 0 shows
+// the start (the separation still runs). Some of these scenes' nearest
+// free spot crosses (where the search without fans started).
+TEST(Layout, AddedCloseupStartsNearItsAnchorWhereItsFanCrossesNone) {
+  int checked = 0, nearest_crossed = 0;
+  for (const int n : {8, 12, 16}) {
+    for (std::uint64_t seed = 1; seed <= 16; ++seed) {
       Scene s = body_scene(n + 1, seed);
       const Item extra = s.input.items.back();
       s.input.items.pop_back();
@@ -325,29 +340,48 @@ TEST(Layout, AddedCloseupStartsNearTheNearestFreeSpotToItsAnchor) {
       add.items.push_back(extra);
       add.params.max_steps = 0;
       const Outline started = outline_of(run_layout(add).items.back());
-      double nearest = std::numeric_limits<double>::infinity();
+      double nearest = std::numeric_limits<double>::infinity(), nearest_free_of_fans = nearest;
       glm::dvec2 spot(0.0);
+      int spot_crossings = 0;
       const glm::dvec2 he = half_extent(started);
-      for (double y = he.y; y <= 1024.0 - he.y; y += 4.0)
-        for (double x = he.x; x <= 1024.0 - he.x; x += 4.0) {
+      for (double y = he.y; y <= 1024.0 - he.y; y += 8.0)
+        for (double x = he.x; x <= 1024.0 - he.x; x += 8.0) {
           Outline c = started;
           c.center_px = {x, y};
           const double d = glm::distance(c.center_px, extra.anchor_px);
-          if (d >= nearest || gap_to_convex(c, s.input.overview_hull).distance_px < 0.0) continue;
+          if (d >= nearest && d >= nearest_free_of_fans) continue;
+          if (gap_to_convex(c, s.input.overview_hull).distance_px < 0.0) continue;
           bool free = true;
           for (const Item& it : before.items) free = free && gap_between(c, outline_of(it)).distance_px >= 0.0;
-          if (free) {
+          if (!free) continue;
+          const int crossings = crossings_with(fan_for(c, extra.anchor_px), before.items);
+          if (d < nearest) {
             nearest = d;
             spot = c.center_px;
+            spot_crossings = crossings;
           }
+          if (crossings == 0) nearest_free_of_fans = std::min(nearest_free_of_fans, d);
         }
       if (!std::isfinite(nearest)) continue;  // no free spot at all
       ++checked;
+      const std::string what = "n=" + std::to_string(n) + " seed=" + std::to_string(seed);
       const double radius = std::sqrt(area(started) / std::numbers::pi);
-      EXPECT_LE(glm::distance(started.center_px, spot), 1.5 * radius) << "n=" << n << " seed=" << seed;
+      const double start_d = glm::distance(started.center_px, extra.anchor_px);
+      const int start_crossings = crossings_with(fan_for(started, extra.anchor_px), before.items);
+      if (spot_crossings == 0) {
+        EXPECT_LE(glm::distance(started.center_px, spot), 1.5 * radius) << what;
+      } else if (nearest_free_of_fans <= nearest + 3.5 * radius) {
+        ++nearest_crossed;
+        EXPECT_EQ(start_crossings, 0) << what;
+        EXPECT_LE(start_d, nearest_free_of_fans + 0.5 * radius) << what;
+      } else {
+        EXPECT_LE(start_crossings, spot_crossings) << what;
+        EXPECT_LE(start_d, nearest + 4.5 * radius) << what;
+      }
     }
   }
-  EXPECT_GE(checked, 10);
+  EXPECT_GE(checked, 16);
+  EXPECT_GE(nearest_crossed, 1);
 }
 
 TEST(Layout, MoreImportantCloseupsEndNearerTheirAnchorsWhenCrowded) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -166,30 +167,102 @@ TEST(FrameLabels, HotspotSessionLabelsCoverNothing) {
   EXPECT_GE(c.touching, int(f.closeups.size()) - 1) << "hotspot labels touching their closeups";
 }
 
-// A label's forms: its text as it is, then broken at spaces onto fewer
-// columns, each narrower, every word kept in order.
-TEST(FrameLabels, LongLabelsWrapAtSpaces) {
-  const std::string text = "CT+PT  2.0x  physiological uptake only (bladder)\nspot beside bladder";
-  const int font = label_font_px(1024, 1024);
-  const std::vector<std::string> forms = label_forms(text, font);
-  ASSERT_GE(forms.size(), 2u);
-  ASSERT_LE(forms.size(), 3u);
-  EXPECT_EQ(forms[0], text);
-  auto words = [](std::string s) {
-    std::replace(s.begin(), s.end(), '\n', ' ');
-    std::vector<std::string> w;
-    for (size_t k = 0; (k = s.find_first_not_of(' ', k)) != std::string::npos;) {
-      const size_t e = std::min(s.find(' ', k), s.size());
-      w.push_back(s.substr(k, e - k));
-      k = e;
-    }
-    return w;
-  };
-  for (size_t f = 1; f < forms.size(); ++f) {
-    EXPECT_LT(text_box(forms[f], font).x, text_box(forms[f - 1], font).x) << "form " << f;
-    EXPECT_GT(std::count(forms[f].begin(), forms[f].end(), '\n'), std::count(text.begin(), text.end(), '\n'));
-    EXPECT_EQ(words(forms[f]), words(text)) << "form " << f;
+// The words of a text in order (lines and spaces dropped).
+std::vector<std::string> words_of(std::string s) {
+  std::replace(s.begin(), s.end(), '\n', ' ');
+  std::vector<std::string> w;
+  for (size_t k = 0; (k = s.find_first_not_of(' ', k)) != std::string::npos;) {
+    const size_t e = std::min(s.find(' ', k), s.size());
+    w.push_back(s.substr(k, e - k));
+    k = e;
   }
+  return w;
+}
+
+// Reference for the balanced wrap: over every way of breaking the text's
+// lines at spaces onto at most max_lines lines (a break drops the spaces
+// there), the smallest width (text_box) of the widest line.
+int narrowest_on(const std::string& text, size_t max_lines, int font) {
+  std::vector<std::string> lines;
+  size_t start = 0;
+  for (size_t nl; (nl = text.find('\n', start)) != std::string::npos; start = nl + 1) lines.push_back(text.substr(start, nl - start));
+  lines.push_back(text.substr(start));
+  // Each line as (gap before, word) pairs; the break points are the gaps
+  // between its words.
+  struct Part {
+    std::string gap, word;
+  };
+  std::vector<std::vector<Part>> parts;
+  size_t gaps = 0;
+  for (const std::string& line : lines) {
+    parts.emplace_back();
+    for (size_t k = 0; k < line.size();) {
+      const size_t ws = line.find_first_not_of(' ', k);
+      if (ws == std::string::npos) break;
+      const size_t we = std::min(line.find(' ', ws), line.size());
+      parts.back().push_back({line.substr(k, ws - k), line.substr(ws, we - ws)});
+      k = we;
+    }
+    gaps += parts.back().empty() ? 0 : parts.back().size() - 1;
+  }
+  int best = std::numeric_limits<int>::max();
+  for (std::uint64_t breaks = 0; breaks < (std::uint64_t(1) << gaps); ++breaks) {
+    size_t bit = 0, count = 0;
+    int widest = 0;
+    for (const std::vector<Part>& ps : parts) {
+      std::string cur = ps.empty() ? "" : ps[0].gap + ps[0].word;
+      for (size_t w = 1; w < ps.size(); ++w, ++bit) {
+        if (breaks >> bit & 1) {
+          widest = std::max(widest, text_box(cur, font).x);
+          ++count;
+          cur = ps[w].word;
+        } else {
+          cur += ps[w].gap + ps[w].word;
+        }
+      }
+      widest = std::max(widest, text_box(cur, font).x);
+      ++count;
+    }
+    if (count <= max_lines) best = std::min(best, widest);
+  }
+  return best;
+}
+
+// A label's forms: its text as it is, then broken at spaces onto one or
+// two more lines (three lines at most; a label of three lines takes one
+// more), each as narrow as its line count allows (against the exhaustive
+// reference above), every word kept in order; a line already that narrow
+// stays whole.
+TEST(FrameLabels, LongLabelsWrapBalancedOntoFewLines) {
+  const int font = label_font_px(1024, 1024);
+  const std::vector<std::string> texts = {
+      "CT+PT  2.0x  physiological uptake only (bladder)\nspot beside bladder",
+      "CT+PT  3.1x\nH9 SUVmax 3.9 MTV 0.6 ml",
+      "CT+PT  0.7x  H8 SUVmax 5.3 MTV 139.8 ml (myocardium)",
+      "CT+PT  2.0x  SUVmax 10.0\nPR (SULpeak -45%)\nsuspicious focus, follow up in 3 months"};
+  for (const std::string& text : texts) {
+    const std::vector<std::string> forms = label_forms(text, font);
+    const size_t lines = size_t(std::count(text.begin(), text.end(), '\n')) + 1;
+    const size_t most = std::max<size_t>(3, lines + 1);
+    ASSERT_GE(forms.size(), 2u) << text;
+    EXPECT_EQ(forms[0], text);
+    for (size_t f = 1; f < forms.size(); ++f) {
+      const size_t n = size_t(std::count(forms[f].begin(), forms[f].end(), '\n')) + 1;
+      const size_t before = size_t(std::count(forms[f - 1].begin(), forms[f - 1].end(), '\n')) + 1;
+      EXPECT_GT(n, before) << forms[f];
+      EXPECT_LE(n, most) << forms[f];
+      EXPECT_LT(text_box(forms[f], font).x, text_box(forms[f - 1], font).x) << forms[f];
+      // The box spans the lines' glyphs, whose left bearings differ by a
+      // pixel or two: the reference compares line widths.
+      EXPECT_NEAR(text_box(forms[f], font).x, narrowest_on(text, n, font), 2) << forms[f];
+      EXPECT_EQ(words_of(forms[f]), words_of(text)) << forms[f];
+    }
+  }
+  // The hotspot session's H9 label: its first line stays whole and its
+  // second breaks once (not onto five short lines).
+  const std::vector<std::string> h9 = label_forms(texts[1], font);
+  ASSERT_EQ(h9.size(), 2u);
+  EXPECT_EQ(h9[1].rfind("CT+PT  3.1x\n", 0), 0u) << h9[1];
   // A short label stays on one line.
   EXPECT_EQ(label_forms("CT  2.0x", font).size(), 1u);
 }

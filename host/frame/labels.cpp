@@ -95,8 +95,8 @@ int label_font_px(int width, int height) {
 namespace {
 
 // What layout::place_labels reads for the frame's labels: each label's
-// forms (its text as it is, then each of its lines broken to a half or a
-// third of the label's width: label_forms) and their boxes, the
+// forms (its text as it is, then wrapped onto one or two more lines, as
+// narrow as each line count allows: label_forms) and their boxes, the
 // closeups' outlines and the obstacles (foreground, fans as drawn, the
 // overview's scale bar and orientation letters).
 struct LabelInputs {
@@ -220,10 +220,11 @@ std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const st
 
 namespace {
 
-// A label tries its text on up to this many times fewer columns (label_forms),
-// when it is wider than this many font sizes.
-constexpr int kMaxLabelLines = 3;
+// A label wider than this many font sizes may wrap (label_forms): onto one
+// more line than it has, then two, up to this many lines in all (a label
+// of more lines already takes one more).
 constexpr double kWrapMinEms = 10.0;
+constexpr int kMaxLabelLines = 3;
 
 // A text's lines, and its words with the spaces before each ("  " between
 // a label's fields, " " within one).
@@ -236,7 +237,8 @@ std::vector<std::string> split_lines(const std::string& text) {
 }
 
 // Line `line` broken at spaces into lines no wider than max_px where the
-// words allow (a longer word keeps a line of its own).
+// words allow (a longer word keeps a line of its own): greedily, so it
+// takes the fewest lines that width allows.
 std::vector<std::string> break_line(const std::string& line, double max_px, int font_px) {
   std::vector<std::string> out;
   std::string cur, gap;
@@ -259,17 +261,39 @@ std::vector<std::string> break_line(const std::string& line, double max_px, int 
   return out;
 }
 
+// Every line of the text broken at max_px, joined again.
+std::string wrap_at(const std::vector<std::string>& lines, double max_px, int font_px) {
+  std::string wrapped;
+  for (const std::string& line : lines)
+    for (const std::string& part : break_line(line, max_px, font_px)) wrapped += (wrapped.empty() ? "" : "\n") + part;
+  return wrapped;
+}
+
+size_t line_count(const std::string& text) { return size_t(std::count(text.begin(), text.end(), '\n')) + 1; }
+
+// The text on at most `lines` lines, as narrow as that allows: the smallest
+// width (whole px) at which the greedy breaks take no more lines, found by
+// bisection (the line count only falls as the width grows). Lines already
+// narrower stay whole.
+std::string balanced_wrap(const std::vector<std::string>& lines, size_t max_lines, int width_px, int font_px) {
+  int lo = 0, hi = width_px;  // hi: the text as it is fits
+  while (hi - lo > 1) {
+    const int mid = lo + (hi - lo) / 2;
+    (line_count(wrap_at(lines, mid, font_px)) <= max_lines ? hi : lo) = mid;
+  }
+  return wrap_at(lines, hi, font_px);
+}
+
 }  // namespace
 
 std::vector<std::string> label_forms(const std::string& text, int font_px) {
   std::vector<std::string> forms = {text};
+  const int width = text_box(text, font_px).x;
+  if (width <= kWrapMinEms * font_px) return forms;
   const std::vector<std::string> lines = split_lines(text);
-  const double width = text_box(text, font_px).x;
-  for (int k = 2; k <= kMaxLabelLines && width > kWrapMinEms * font_px; ++k) {
-    std::string wrapped;
-    for (const std::string& line : lines)
-      for (const std::string& part : break_line(line, std::ceil(width / k), font_px))
-        wrapped += (wrapped.empty() ? "" : "\n") + part;
+  const size_t most = std::max(size_t(kMaxLabelLines), lines.size() + 1);
+  for (size_t n = lines.size() + 1; n <= most; ++n) {
+    const std::string wrapped = balanced_wrap(lines, n, width, font_px);
     // Only a form narrower than the last one is worth a try.
     if (text_box(wrapped, font_px).x < text_box(forms.back(), font_px).x) forms.push_back(wrapped);
   }

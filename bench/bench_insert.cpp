@@ -110,7 +110,7 @@ bool crossing_free_spot(const Base& b, std::vector<layout::Item> items) {
 struct Tally {
   int runs = 0, crossed_start = 0, crossed_after = 0, avoidable = 0;
   double start_cross = 0, after_cross = 0, start_dist = 0, after_dist = 0, total_after = 0, moved = 0, ms = 0;
-  double start_dist_radii = 0, after_dist_radii = 0;
+  double start_dist_radii = 0, after_dist_radii = 0, start_ms = 0;
 };
 
 // One insertion: the new closeup at its start and after the layout.
@@ -189,16 +189,17 @@ void insert_into(const Base& b, int runs, std::uint64_t seed, CsvWriter& csv) {
     t.total_after += all_crossings(a.items);
     t.moved += moved;
     t.ms += a.ms;
+    t.start_ms += a.stage_ms.start;
     csv.row({b.name, std::to_string(r), std::to_string(avoidable ? 1 : 0), std::to_string(cs), std::to_string(ca), fmt(ds), fmt(da),
              std::to_string(all_crossings(a.items)), fmt(moved), fmt(a.ms)});
   }
   const double n = std::max(1, t.runs);
   std::printf("%-9s %2zu+1  %3d insertions (%3d with a free spot crossing no fan)  new fan crossing: start %3d (mean %.2f)  after %3d (mean %.2f)  "
               "anchor distance start %6.1f px (%.2f radii)  after %6.1f px (%.2f radii)  "
-              "all crossings %d -> %.2f  others moved %5.1f px  layout %6.1f ms\n",
+              "all crossings %d -> %.2f  others moved %5.1f px  layout %6.1f ms (start %.2f ms)\n",
               b.name.c_str(), b.input.items.size(), t.runs, t.avoidable, t.crossed_start, t.start_cross / n, t.crossed_after,
               t.after_cross / n, t.start_dist / n, t.start_dist_radii / n, t.after_dist / n, t.after_dist_radii / n,
-              base_crossings, t.total_after / n, t.moved / n, t.ms / n);
+              base_crossings, t.total_after / n, t.moved / n, t.ms / n, t.start_ms / n);
 }
 
 }  // namespace

@@ -384,6 +384,37 @@ TEST(Layout, AddedCloseupStartsNearItsAnchorWhereItsFanCrossesNone) {
   EXPECT_GE(nearest_crossed, 1);
 }
 
+// The viewer's path: a laid-out session, one closeup added (no position)
+// and laid out again. In these seeded scenes the free spot nearest the new
+// anchor crosses a fan while a crossing-free one lies within reach (found by
+// the brute force above): the new closeup ends crossing no fan, the layout
+// stays valid, and the others move little.
+TEST(LayoutSession, AnAddedCloseupEndsWhereItsFanCrossesNone) {
+  const std::pair<int, std::uint64_t> scenes[] = {{8, 14}, {8, 15}, {12, 10}, {12, 11}, {12, 14}};
+  for (const auto& [n, seed] : scenes) {
+    Scene s = body_scene(n + 1, seed);
+    const Item extra = s.input.items.back();
+    s.input.items.pop_back();
+    LayoutSession session(s.input.width, s.input.height);
+    session.set_overview_hull(s.input.overview_hull);
+    for (const Item& it : s.input.items) session.add(it);
+    const std::vector<Item> before = session.relayout().items;
+    const LayoutSession::Handle h = session.add(extra);
+    const Result& r = session.relayout();
+    const std::string what = "n=" + std::to_string(n) + " seed=" + std::to_string(seed);
+    expect_valid(s.input.width, s.input.height, r, what);
+    std::vector<Item> others;
+    const Item* added = nullptr;
+    for (const Item& it : r.items) {
+      if (it.id == h) added = &it;
+      else others.push_back(it);
+    }
+    ASSERT_NE(added, nullptr) << what;
+    EXPECT_EQ(crossings_with(fan_for(outline_of(*added), added->anchor_px), others), 0) << what;
+    EXPECT_LT(mean_displacement(before, others), 0.04 * std::hypot(1024.0, 1024.0)) << what;
+  }
+}
+
 TEST(Layout, MoreImportantCloseupsEndNearerTheirAnchorsWhenCrowded) {
   for (const bool body : {false, true}) {
     // 16 equal closeups (so only the forces differ) with one shared anchor.

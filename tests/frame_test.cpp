@@ -877,7 +877,10 @@ TEST(Frame, DemoLabelsStayOffTheForeground) {
   const std::vector<TextRun> runs = label_runs(texts, f.closeups, W, H, fr.foreground(), f.camera);
   ASSERT_EQ(runs.size(), f.closeups.size());
   std::vector<layout::PlacedLabel> placed;
-  for (const TextRun& r : runs) placed.push_back({r.origin_px, layout::LabelSide::Below});
+  for (size_t i = 0; i < runs.size(); ++i) {
+    sizes[i] = glm::dvec2(text_box(runs[i].text, label_font_px(W, H)));  // as placed: maybe wrapped
+    placed.push_back({runs[i].origin_px, layout::LabelSide::Below});
+  }
   EXPECT_EQ(layout::measure_labels(sizes, cs, placed, W, H, obs).foreground_px, 0);
   for (size_t i = 0; i < runs.size(); ++i)
     for (size_t j = 0; j < i; ++j) {

@@ -229,10 +229,9 @@ int narrowest_on(const std::string& text, size_t max_lines, int font) {
 }
 
 // A label's forms: its text as it is, then broken at spaces onto one or
-// two more lines (three lines at most; a label of three lines takes one
-// more), each as narrow as its line count allows (against the exhaustive
-// reference above), every word kept in order; a line already that narrow
-// stays whole.
+// two more lines, each as narrow as its line count allows (against the
+// exhaustive reference above), every word kept in order; a line already
+// that narrow stays whole.
 TEST(FrameLabels, LongLabelsWrapBalancedOntoFewLines) {
   const int font = label_font_px(1024, 1024);
   const std::vector<std::string> texts = {
@@ -243,7 +242,7 @@ TEST(FrameLabels, LongLabelsWrapBalancedOntoFewLines) {
   for (const std::string& text : texts) {
     const std::vector<std::string> forms = label_forms(text, font);
     const size_t lines = size_t(std::count(text.begin(), text.end(), '\n')) + 1;
-    const size_t most = std::max<size_t>(3, lines + 1);
+    const size_t most = lines + 2;
     ASSERT_GE(forms.size(), 2u) << text;
     EXPECT_EQ(forms[0], text);
     for (size_t f = 1; f < forms.size(); ++f) {
@@ -259,10 +258,10 @@ TEST(FrameLabels, LongLabelsWrapBalancedOntoFewLines) {
     }
   }
   // The hotspot session's H9 label: its first line stays whole and its
-  // second breaks once (not onto five short lines).
+  // second breaks once, then twice (not onto five short lines).
   const std::vector<std::string> h9 = label_forms(texts[1], font);
-  ASSERT_EQ(h9.size(), 2u);
-  EXPECT_EQ(h9[1].rfind("CT+PT  3.1x\n", 0), 0u) << h9[1];
+  ASSERT_EQ(h9.size(), 3u);
+  for (size_t f = 1; f < h9.size(); ++f) EXPECT_EQ(h9[f].rfind("CT+PT  3.1x\n", 0), 0u) << h9[f];
   // A short label stays on one line.
   EXPECT_EQ(label_forms("CT  2.0x", font).size(), 1u);
 }

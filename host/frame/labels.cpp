@@ -220,11 +220,10 @@ std::vector<TextRun> label_runs(const std::vector<std::string>& labels, const st
 
 namespace {
 
-// A label wider than this many font sizes may wrap (label_forms): onto one
-// more line than it has, then two, up to this many lines in all (a label
-// of more lines already takes one more).
+// A label wider than this many font sizes may wrap (label_forms), onto up
+// to this many more lines than it has.
 constexpr double kWrapMinEms = 10.0;
-constexpr int kMaxLabelLines = 3;
+constexpr int kMaxExtraLines = 2;
 
 // A text's lines, and its words with the spaces before each ("  " between
 // a label's fields, " " within one).
@@ -291,8 +290,7 @@ std::vector<std::string> label_forms(const std::string& text, int font_px) {
   const int width = text_box(text, font_px).x;
   if (width <= kWrapMinEms * font_px) return forms;
   const std::vector<std::string> lines = split_lines(text);
-  const size_t most = std::max(size_t(kMaxLabelLines), lines.size() + 1);
-  for (size_t n = lines.size() + 1; n <= most; ++n) {
+  for (size_t n = lines.size() + 1; n <= lines.size() + kMaxExtraLines; ++n) {
     const std::string wrapped = balanced_wrap(lines, n, width, font_px);
     // Only a form narrower than the last one is worth a try.
     if (text_box(wrapped, font_px).x < text_box(forms.back(), font_px).x) forms.push_back(wrapped);

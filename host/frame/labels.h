@@ -61,10 +61,9 @@ class LabelRoom {
 
 // A label's forms, as layout::place_labels tries them: the text as it is,
 // then, when it is wider than ten font sizes, broken at spaces onto one
-// more line, then two, up to three lines in all (a label of three or more
-// lines: one more), each as narrow as its line count allows (the balanced
-// break: lines already that narrow stay whole) and kept only when narrower
-// than the form before.
+// more line, then two more, each as narrow as its line count allows (the
+// balanced break: lines already that narrow stay whole) and kept only when
+// narrower than the form before.
 std::vector<std::string> label_forms(const std::string& text, int font_px);
 
 // The boxes of what the text layer draws over the overview besides labels

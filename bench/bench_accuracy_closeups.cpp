@@ -167,7 +167,7 @@ struct Setting {
   bool skip = true;
   int packet = 0;    // 0: the device's choice
   float cutoff = kOpacityCutoff;
-  float refine = CU_DEFAULT_REFINE_BOUND;  // CuCloseup::refine_bound (0: the fixed step)
+  float refine = CU_DEFAULT_REFINE_BOUND;  // CuCloseup::refine_bound (0: the fixed step; only styles that composite)
   bool is_default() const {
     return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff && refine == CU_DEFAULT_REFINE_BOUND;
   }
@@ -202,12 +202,21 @@ std::vector<ShownVolume> shown_volumes(const Phantom& ph) {
   return shown;
 }
 
-// What every style sweeps: the step, skipping off, the other packet widths.
-std::vector<Setting> common_settings(const Options& opt, const ClContext& cl) {
+// What a style sweeps: the fixed step; for the compositing styles the
+// adaptive step (kernels/shared/classify.h) at a few bounds, the default
+// among them, and the early termination threshold; skipping off; the other
+// packet widths (after the default, whose colours they are compared with).
+std::vector<Setting> settings_for(const Options& opt, const ClContext& cl, bool composites) {
   std::vector<Setting> settings;
   for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
                              : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
-    settings.push_back({"step", st, true, 0, kOpacityCutoff, 0.0f});
+    settings.push_back({"step", st, true, 0, kOpacityCutoff, composites ? 0.0f : CU_DEFAULT_REFINE_BOUND});
+  if (composites) {
+    for (double st : {0.5, 1.0})
+      for (float b : {0.0025f, CU_DEFAULT_REFINE_BOUND, 0.01f, 0.02f})
+        settings.push_back({"adaptive", st, true, 0, kOpacityCutoff, b});
+    for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) settings.push_back({"cutoff", kDefaultStep, true, 0, c});
+  }
   settings.push_back({"skip", kDefaultStep, false});
   if (!cl.info().is_gpu)
     for (int p : {1, 4, 8, 16})
@@ -257,9 +266,9 @@ void write_rows(const Options& opt, const StyleCase& sc, const std::vector<Row>&
   for (const Row& r : rows) {
     const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
     std::printf("%-8s %6.3f %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
-                r.s.step, double(r.s.refine), r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
+                r.s.step, sc.composites() ? double(r.s.refine) : 0.0, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
                 r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
-    csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), fmt(r.s.refine), std::to_string(r.packet),
+    csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), fmt(sc.composites() ? r.s.refine : 0.0f), std::to_string(r.packet),
              r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
              fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
              fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
@@ -287,7 +296,6 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
   if (!any)
     throw Error("accuracy: --style must be overview, closeups, mip, dvr, iso, fusion, pet-modulated-ct, ghosting, slab-mip or "
                 "slab-mean, got '" + opt.style + "'");
-  const std::vector<Setting> settings = common_settings(opt, cl);
   std::printf("\ncloseups, time against colour error, %dx%d, 4 closeups of r = %d px over 62.5 mm, %d runs (median)\n",
               size, size, size / 4 - 2, opt.runs);
   for (const StyleCase& sc : cases) {
@@ -306,13 +314,7 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
                 std::chrono::duration<double>(Clock::now() - t_ref).count());
     std::printf("%-8s %6s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "refine", "skip", "packet",
                 "cutoff", "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "vs ref@step", "front");
-    std::vector<Setting> ss = settings;
-    if (sc.composites()) {
-      for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) ss.push_back({"cutoff", kDefaultStep, true, 0, c});
-      // The adaptive step (kernels/shared/classify.h) at a few bounds.
-      for (double st : {0.5, 1.0})
-        for (float b : {0.0025f, CU_ADAPTIVE_BOUND, 0.01f, 0.02f}) ss.push_back({"adaptive", st, true, 0, kOpacityCutoff, b});
-    }
+    const std::vector<Setting> ss = settings_for(opt, cl, sc.composites());
     std::vector<Row> rows;
     std::vector<glm::vec4> base_rgba;  // the default setting's colours (packet differences)
     for (const Setting& st : ss) rows.push_back(measure(opt, cl, dv, shown, sc, cs, vols, sh, ref, size, st, base_rgba));

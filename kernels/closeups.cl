@@ -185,7 +185,8 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
     const int step_tf[CU_MAX_CLOSEUP_VOLUMES] = {cu->tf_step_offsets.x, cu->tf_step_offsets.y, cu->tf_step_offsets.z,
                                                  cu->tf_step_offsets.w};
     multi_march(style, n, vols, sts, step_tf, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx, pr.dy, pr.dz,
-                pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu, pr.rho2, r, g, b, a CU_STATS_ARG);
+                pr.k0, pr.k1, pr.t0, pr.t1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu, pr.rho2, r, g, b,
+                a CU_STATS_ARG);
 #endif
 #if CU_HAS(CU_MARCH_MIP)
   } else if (style == CU_3D_MIP) {
@@ -213,8 +214,8 @@ void shade_packet(const CuFrame* frame, const CuCloseup* cu, int id, const int* 
 #if CU_HAS(CU_MARCH_DVR)
   } else {
     dvr_march(&vols[0], &sts[0], cu->tf_step_offsets.x, voxels, bricks, tf, tf_prefix, pr.ox, pr.oy, pr.oz, pr.dx,
-              pr.dy, pr.dz, pr.k0, pr.k1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->refine_bound, cu->forward.xyz, r, g,
-              b, a CU_STATS_ARG);
+              pr.dy, pr.dz, pr.k0, pr.k1, pr.t0, pr.t1, pr.kmin, pr.kmax, dt, cu->opacity_cutoff, cu->refine_bound,
+              cu->forward.xyz, r, g, b, a CU_STATS_ARG);
 #endif
   }
   store_over_background(out, px0, py0, frame->preview_shift, id_a, id, frame->background.xyz, r, g, b, a);

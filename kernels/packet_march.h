@@ -390,6 +390,30 @@ intv packet_tf_transparent(__global const float* tf_prefix, const CuStyle* st, r
   return GATHERF(PREFIX, eb + 1) - GATHERF(PREFIX, ea) == 0.0f;
 }
 
+// The physical range [lo, hi] of each lane's cell c: its corners' min and
+// max, which bound the trilinear interpolant anywhere in the cell.
+void packet_cell_range(const PacketVolume* v, const CellCorners* c, realv* lo, realv* hi) {
+  const realv mn = fmin(fmin(fmin(c->v000, c->v100), fmin(c->v010, c->v110)),
+                        fmin(fmin(c->v001, c->v101), fmin(c->v011, c->v111)));
+  const realv mx = fmax(fmax(fmax(c->v000, c->v100), fmax(c->v010, c->v110)),
+                        fmax(fmax(c->v001, c->v101), fmax(c->v011, c->v111)));
+  const realv a = v->value_offset + v->value_scale * mn, b = v->value_offset + v->value_scale * mx;
+  *lo = fmin(a, b);
+  *hi = fmax(a, b);
+}
+
+// The adaptive step's measure (shared/classify.h) per lane: how much the
+// premultiplied colour or opacity of the step table at `offset` can change
+// over the values [lo, hi] (its variation prefix, one table after the
+// style tables' prefix counts: host/gpu/closeup_pass.cpp).
+realv packet_tf_variation(__global const float* tf_prefix, int offset, const CuStyle* st, realv lo, realv hi) {
+  __global const float* var = tf_prefix + (offset / CU_TF_ENTRIES) * (CU_TF_ENTRIES + 1);
+  const intv ea = TO_INT(packet_tf_coord(lo, st->tf_lo, st->tf_hi));
+  const intv eb = min(TO_INT(packet_tf_coord(hi, st->tf_lo, st->tf_hi)) + 1, (intv)CU_TF_ENTRIES);
+#define VARIATION(i) var[i]
+  return GATHERF(VARIATION, eb) - GATHERF(VARIATION, ea);
+}
+
 // The TF table at `offset` (opacity per mm, or a copy corrected for the
 // closeup's step) at each lane's value: straight rgb and opacity.
 void packet_tf(__global const float4* tf, int offset, const CuStyle* st, realv value, realv* r, realv* g, realv* b,
@@ -634,57 +658,143 @@ void packet_composite(intv m, realv r, realv g, realv b, realv a, realv* ar, rea
   *aa += keep * a;
 }
 
-// The adaptive step's test (shared/classify.h): lanes whose premultiplied
-// sample (r, g, b, a) differs from the previous one (pr, pg, pb, pa) by
-// more than `bound` on a channel.
-intv packet_changes_fast(realv r, realv g, realv b, realv a, realv pr, realv pg, realv pb, realv pa, float bound) {
-  const realv d = fmax(fmax(fabs(r - pr), fabs(g - pg)), fmax(fabs(b - pb), fabs(a - pa)));
-  return d > bound;
-}
-
-// A lattice sample waiting for the adaptive step's test on both sides of
-// its step (the next sample decides too): premultiplied (r, g, b, a) of
-// lattice index k - 1 for the lanes `on`, and `fine`: its step is refined.
+// A lattice sample waiting for the adaptive step's test of the next one
+// (shared/classify.h): premultiplied (r, g, b, a) of lattice index k - 1 for
+// the lanes `on`; `varies`: its own cell varies fast; `fine`: its step is
+// refined.
 typedef struct {
   realv r, g, b, a;
-  intv on, fine;
+  intv on, varies, fine;
 } PendingSample;
 
 void pending_clear(PendingSample* q) {
   q->r = q->g = q->b = q->a = (realv)0.0f;
-  q->on = q->fine = (intv)0;
+  q->on = q->varies = q->fine = (intv)0;
 }
 
-// One DVR sample of volume v at s, classified by the TF table at `offset`
-// (opacity for a step of dt) and shaded: premultiplied (r, g, b, a) over a
-// step of dt, or over a sub-step of it (`sub`: dt / CU_SUB_STEPS).
-void dvr_sample(const PacketVolume* v, const CuVolume* volp, const CuStyle* st, __global const float4* tf, int offset,
-                const PacketSample* s, float dt, bool sub, float3 forward, intv live, realv* r, realv* g, realv* b,
-                realv* a) {
-  const CellCorners c = packet_sample_corners(v, s);
-  packet_tf(tf, offset, st, packet_corners_physical(v, s, &c), r, g, b, a);
-  if (sub) *a = packet_sub_step_opacity(*a);
-  packet_shade(v, volp, st, s, &c, forward, live, false, 0.0f, 1.0f, (realv)0.0f, sub ? dt / CU_SUB_STEPS : dt, r, g,
-               b, a);
+// The pending sample q's coarse opacity joins ac, the lattice samples'
+// opacity accumulated front to back, on which the lanes terminate early.
+// At the fixed step it is the accumulated opacity itself; with refined
+// steps it is the same at every packet width, where the refined opacity
+// may differ by float rounding (a lane near the cutoff would then stop a
+// sample apart at different widths, a colour difference of up to 1 -
+// cutoff).
+void pending_settled(const PendingSample* q, realv* ac) {
+  *ac += select((realv)0.0f, (1.0f - *ac) * q->a, q->on);
+}
+
+// The lanes whose lattice sample's cell varies fast (shared/classify.h):
+// m, where the variation exceeds `bound` (none when bound is 0).
+intv packet_varies(intv m, realv variation, float bound) {
+  return bound > 0.0f ? m & (variation > bound) : (intv)0;
+}
+
+// The lattice sample (r, g, b, a) of the lanes `on` becomes the pending
+// sample q, once q's step has been told whether this sample's cell
+// `varies` (q->fine |= varies) and settled: its step is refined where its
+// own cell or the previous sample's varies.
+void pending_take(PendingSample* q, intv on, intv varies, realv r, realv g, realv b, realv a) {
+  q->fine = varies | q->varies;
+  q->r = r, q->g = g, q->b = b, q->a = a, q->on = on, q->varies = varies;
+}
+
+// Each lane's chord: its lattice range [k0, k1] and the ends [t0, t1] of
+// the stretch it integrates. With exact_ends (the adaptive step,
+// shared/classify.h) the first and last samples stand for their steps
+// clipped to the chord, [t0, (k0 + 1/2) dt] and [(k1 - 1/2) dt, t1], in
+// place of whole steps, so the chord's ends (the sphere's surface, the
+// volume's box) cost no error of up to half a step of what lies there.
+typedef struct {
+  intv k0, k1;
+  realv t0, t1;
+  bool exact_ends;
+} PacketChords;
+
+PacketChords packet_chords(const int* k0a, const int* k1a, const float* t0a, const float* t1a, bool exact_ends) {
+  PacketChords ch;
+  ch.k0 = LOADI(k0a), ch.k1 = LOADI(k1a);
+  ch.t0 = LOADF(t0a), ch.t1 = LOADF(t1a);
+  ch.exact_ends = exact_ends;
+  return ch;
+}
+
+// Lattice sample k's step per lane: the stretch [a, b] it stands for and
+// its length in steps (1 inside the chord).
+realv packet_step_stretch(const PacketChords* ch, int k, float dt, realv* a, realv* b) {
+  const realv kf = (realv)((float)k);
+  *a = (kf - 0.5f) * dt;
+  *b = (kf + 0.5f) * dt;
+  if (!ch->exact_ends) return (realv)1.0f;
+  const intv first = (intv)k == ch->k0, last = (intv)k == ch->k1;
+  *a = select(*a, ch->t0, first);
+  *b = select(*b, ch->t1, last);
+  return select((realv)1.0f, (*b - *a) / dt, first | last);
+}
+
+// Sub-step j's midpoint in the stretch [a, b].
+realv packet_sub_step_at(realv a, realv b, int j) {
+  return a + (b - a) * ((float)(2 * j + 1) / (2.0f * CU_SUB_STEPS));
+}
+
+// The opacity a of a whole step of a TF table corrected for dt, over a
+// step of `share` steps, or over one of its CU_SUB_STEPS sub-steps (`sub`).
+realv packet_share_opacity(realv a, realv share, bool sub) {
+  const realv as = packet_scale_extinction(a, share);
+  return sub ? packet_sub_step_opacity(as) : as;
+}
+
+// One volume of DVR and what classifies it: its TF table at `offset`
+// (opacity for a step of dt), the variation prefixes, the adaptive step's
+// bound (0: the fixed step).
+typedef struct {
+  const PacketVolume* v;
+  const CuVolume* volp;
+  const CuStyle* st;
+  __global const float4* tf;
+  __global const float* tf_prefix;
+  int offset;
+  float bound;
+  float3 forward;
+} DvrRays;
+
+// One DVR sample at s, classified and shaded: premultiplied (r, g, b, a)
+// over a step of `share` steps of dt, or over a sub-step of it (`sub`);
+// for a lattice sample (!sub, with a bound) also the TF's variation over
+// its cell.
+void dvr_sample(const DvrRays* d, const PacketSample* s, float dt, realv share, bool sub, intv live,
+                realv* variation, realv* r, realv* g, realv* b, realv* a) {
+  const CellCorners c = packet_sample_corners(d->v, s);
+  packet_tf(d->tf, d->offset, d->st, packet_corners_physical(d->v, s, &c), r, g, b, a);
+  if (!sub && d->bound > 0.0f) {
+    realv lo, hi;
+    packet_cell_range(d->v, &c, &lo, &hi);
+    *variation = packet_tf_variation(d->tf_prefix, d->offset, d->st, lo, hi);
+  }
+  *a = packet_share_opacity(*a, share, sub);
+  packet_shade(d->v, d->volp, d->st, s, &c, d->forward, live, false, 0.0f, 1.0f, (realv)0.0f,
+               sub ? dt / CU_SUB_STEPS : dt, r, g, b, a);
 }
 
 // DVR's pending sample q of lattice index kq joins the accumulation (ar,
 // ag, ab, aa): as it is where q->fine is clear, else its step again at the
-// midpoints of its CU_SUB_STEPS sub-steps (shared/classify.h). Lanes at the
-// opacity cutoff take nothing. The counters count lattice samples only.
-void dvr_settle(const PacketVolume* v, const CuVolume* volp, const CuStyle* st, __global const float4* tf, int offset,
-                float3 forward, int kq, float dt, float cutoff, const PendingSample* q, realv* ar, realv* ag,
-                realv* ab, realv* aa) {
+// midpoints of its CU_SUB_STEPS sub-steps (shared/classify.h). Only lanes
+// that were alive at kq take it; ac accumulates its coarse opacity
+// (pending_settled). The counters count lattice samples only.
+void dvr_settle(const DvrRays* d, const PacketChords* ch, int kq, float dt, const PendingSample* q, realv* ac,
+                realv* ar, realv* ag, realv* ab, realv* aa) {
   const intv fine = q->on & q->fine;
-  if (ANY(fine))
+  if (ANY(fine)) {
+    realv a0, b0;
+    const realv share = packet_step_stretch(ch, kq, dt, &a0, &b0);
     for (int j = 0; j < CU_SUB_STEPS; ++j) {
-      const PacketSample sj = packet_sample(v, (realv)(((float)kq + sub_step_offset(j)) * dt));
-      const intv mj = fine & (*aa < cutoff);
-      realv r, g, b, a;
-      dvr_sample(v, volp, st, tf, offset, &sj, dt, true, forward, mj, &r, &g, &b, &a);
-      packet_composite(mj, r, g, b, a, ar, ag, ab, aa);
+      const PacketSample sj = packet_sample(d->v, packet_sub_step_at(a0, b0, j));
+      realv r, g, b, a, unused;
+      dvr_sample(d, &sj, dt, share, true, fine, &unused, &r, &g, &b, &a);
+      packet_composite(fine, r, g, b, a, ar, ag, ab, aa);
     }
-  packet_composite(q->on & (!fine) & (*aa < cutoff), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+  }
+  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+  pending_settled(q, ac);
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume
@@ -692,26 +802,30 @@ void dvr_settle(const PacketVolume* v, const CuVolume* volp, const CuStyle* st, 
 // termination at `cutoff` per lane and the packet ending when every lane has
 // terminated. Bricks whose value range the TF maps to full transparency are
 // skipped for the packet. Same inputs as mip_march_until, and the closeup's
-// forward axis for shading (packet_shade) and adaptive step bound
-// (shared/classify.h; 0: fixed step); returns premultiplied rgba per lane.
+// forward axis for shading (packet_shade), each lane's chord [t0a, t1a]
+// and the adaptive step's bound (shared/classify.h; 0: the fixed step, whole
+// steps at the chord's ends too); returns premultiplied rgba per lane.
 void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __global const ushort* voxels,
                __global const ushort2* bricks, __global const float4* tf, __global const float* tf_prefix,
                const float* ox, const float* oy, const float* oz, const float* dx, const float* dy, const float* dz,
-               const int* k0a, const int* k1a, int kmin, int kmax, float dt, float cutoff, float refine_bound,
-               float3 forward, float* r_out, float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
+               const int* k0a, const int* k1a, const float* t0a, const float* t1a, int kmin, int kmax, float dt,
+               float cutoff, float refine_bound, float3 forward, float* r_out, float* g_out, float* b_out,
+               float* a_out CU_STATS_PARAM) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
-  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  const DvrRays d = {&v, volp, &st, tf, tf_prefix, step_tf_offset, refine_bound, forward};
+  const PacketChords ch = packet_chords(k0a, k1a, t0a, t1a, refine_bound > 0.0f);
+  const intv k0v = ch.k0, k1v = ch.k1;
   CU_COUNT_RAYS(k0a, k1a);
 
-  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f, ac = (realv)0.0f;
   PendingSample q;  // the previous lattice sample (index kq), composited once the next one has been tested
   pending_clear(&q);
   int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    // Early termination as if the pending sample were composited (it is,
-    // at the coarse step: the same opacity as compositing it at once).
-    const intv alive = packet_alive(k0v, k1v, k, aa + select((realv)0.0f, 1.0f - aa, q.on) * q.a, cutoff);
+    // Early termination on the coarse samples' opacity, the pending one's
+    // included (pending_settled).
+    const intv alive = packet_alive(k0v, k1v, k, ac + select((realv)0.0f, 1.0f - ac, q.on) * q.a, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
@@ -719,10 +833,8 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       realv lo, hi;
       const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
       if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
-        // What is skipped is transparent: the pending sample's test against it.
-        if (refine_bound > 0.0f) q.fine |= packet_changes_fast(q.r, q.g, q.b, q.a, (realv)0.0f, (realv)0.0f, (realv)0.0f, (realv)0.0f,
-                                                             refine_bound);
-        dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+        // What is skipped is transparent: its cells vary by nothing.
+        dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
         pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
@@ -731,19 +843,17 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       k_same = kn;
     }
 #endif
-    realv cr, cg, cb, a;
-    dvr_sample(&v, volp, &st, tf, step_tf_offset, &s, dt, false, forward, alive, &cr, &cg, &cb, &a);
+    realv cr, cg, cb, a, variation = (realv)0.0f, ta, tb;
+    dvr_sample(&d, &s, dt, packet_step_stretch(&ch, k, dt, &ta, &tb), false, alive, &variation, &cr, &cg, &cb, &a);
     CU_COUNT_TAKEN(alive);
-    // A fast change refines the steps on both of its sides.
-    const intv fast = refine_bound > 0.0f ? alive & ((intv)k > k0v) &
-                                               packet_changes_fast(cr, cg, cb, a, q.r, q.g, q.b, q.a, refine_bound)
-                                         : (intv)0;
-    q.fine |= fast;
-    dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
-    q.r = cr, q.g = cg, q.b = cb, q.a = a, q.on = alive, q.fine = fast;
+    // A fast cell refines the steps of its sample and of both neighbours.
+    const intv varies = packet_varies(alive, variation, refine_bound);
+    q.fine |= varies;
+    dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+    pending_take(&q, alive, varies, cr, cg, cb, a);
     kq = k++;
   }
-  dvr_settle(&v, volp, &st, tf, step_tf_offset, forward, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+  dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);
@@ -769,8 +879,10 @@ typedef struct {
   const CuStyle* sts;
   const int* step_tf;
   __global const float4* tf;
+  __global const float* tf_prefix;
   const CuCloseup* cu;
   PacketVolume v[CU_MAX_CLOSEUP_VOLUMES];
+  PacketChords ch;
   realv rho2;  // each lane's squared distance from the closeup's centre across the ray (mm^2)
 } MultiRays;
 
@@ -779,19 +891,37 @@ typedef struct {
 // TF per mm, its extinction scaled by the PET's windowed uptake (none
 // outside the PET's box) and integrated over the step; tinted by the PET's
 // fused LUT; shaded by the CT's gradient, its extinction modulated by the
-// gradient's magnitude.
-void pet_ct_sample(const MultiRays* m, const PacketSample* s, float dt, intv live, realv* sr, realv* sg, realv* sb,
-                   realv* sa) {
+// gradient's magnitude. With `variation` (a lattice sample): a bound on
+// how much the step's optical depth changes over the sample's cells
+// (pet_ct_variation).
+void pet_ct_sample(const MultiRays* m, const PacketSample* s, float dt, realv share, intv live, realv* variation,
+                   realv* sr, realv* sg, realv* sb, realv* sa) {
   const int ct = m->ct, pt = m->pt;
   const CuStyle* sts = m->sts;
   realv cr, cg, cb, ca;
   const CellCorners c = packet_sample_corners(&m->v[ct], &s[ct]);
   packet_tf(m->tf, sts[ct].tf_offset, &sts[ct], packet_corners_physical(&m->v[ct], &s[ct], &c), &cr, &cg, &cb, &ca);
-  realv u = (realv)1.0f;
-  if (pt >= 0)
-    u = select((realv)0.0f, packet_window_unit(packet_value(&m->v[pt], &s[pt]), sts[pt].window_lo, sts[pt].window_hi),
-               packet_present(&m->v[pt], &s[pt]));
-  realv tau = packet_pet_modulated_depth(ca, u, dt);
+  realv u = (realv)1.0f, u_lo = (realv)1.0f, u_hi = (realv)1.0f;
+  if (pt >= 0) {
+    const CellCorners cp = packet_sample_corners(&m->v[pt], &s[pt]);
+    const intv in = packet_present(&m->v[pt], &s[pt]);
+    u = select((realv)0.0f,
+               packet_window_unit(packet_corners_physical(&m->v[pt], &s[pt], &cp), sts[pt].window_lo, sts[pt].window_hi),
+               in);
+    if (variation) {
+      realv lo, hi;
+      packet_cell_range(&m->v[pt], &cp, &lo, &hi);
+      u_lo = select((realv)0.0f, packet_window_unit(lo, sts[pt].window_lo, sts[pt].window_hi), in);
+      u_hi = select((realv)0.0f, packet_window_unit(hi, sts[pt].window_lo, sts[pt].window_hi), in);
+    }
+  }
+  if (variation) {
+    realv lo, hi;
+    packet_cell_range(&m->v[ct], &c, &lo, &hi);
+    *variation = packet_pet_ct_variation(packet_tf_variation(m->tf_prefix, m->step_tf[ct], &sts[ct], lo, hi), ca, u_lo,
+                                         u_hi, dt);
+  }
+  realv tau = packet_pet_modulated_depth(ca, u, dt) * share;
   realv lr, lg, lb;
   packet_lut_channels(sts[pt >= 0 ? pt : ct].fused_lut, u, &lr, &lg, &lb);
   *sr = mix(cr, lr, u);
@@ -817,17 +947,19 @@ void pet_ct_sample(const MultiRays* m, const PacketSample* s, float dt, intv liv
 }
 
 // A multimodal sample at s (per volume slot), ray parameter t: premultiplied
-// (r, g, b, a) over a step of dt, or over a sub-step of it (`sub`: dt /
-// CU_SUB_STEPS). PET-modulated CT as pet_ct_sample; the others take every
+// (r, g, b, a) over a step of `share` steps of dt, or over a sub-step of it
+// (`sub`). PET-modulated CT as pet_ct_sample; the others take every
 // volume by its own step-corrected TF, shaded, ghosting ghosting the
 // context (everything but PET), and mix them by opacity.
-void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, bool sub, intv live, realv* sr,
-                  realv* sg, realv* sb, realv* sa) {
+void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, realv share, bool sub, intv live,
+                  realv* variation, realv* sr, realv* sg, realv* sb, realv* sa) {
   const float dts = sub ? dt / CU_SUB_STEPS : dt;
+  const bool measure = !sub && m->cu->refine_bound > 0.0f;
   if (m->style == CU_3D_PET_CT) {
-    pet_ct_sample(m, s, dts, live, sr, sg, sb, sa);
+    pet_ct_sample(m, s, dts, share, live, measure ? variation : 0, sr, sg, sb, sa);
     return;
   }
+  if (measure) *variation = (realv)0.0f;
   const CuCloseup* cu = m->cu;
   realv keep = (realv)1.0f, sum_r = (realv)0.0f, sum_g = (realv)0.0f, sum_b = (realv)0.0f, asum = (realv)0.0f;
   const realv d2 = m->rho2 + t * t;
@@ -836,8 +968,15 @@ void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, 
     realv cr, cg, cb, a;
     const CellCorners c = packet_sample_corners(&m->v[j], &s[j]);
     packet_tf(m->tf, m->step_tf[j], st, packet_corners_physical(&m->v[j], &s[j], &c), &cr, &cg, &cb, &a);
-    if (sub) a = packet_sub_step_opacity(a);
-    a = select((realv)0.0f, a, packet_present(&m->v[j], &s[j]));
+    a = packet_share_opacity(a, share, sub);
+    const intv present = packet_present(&m->v[j], &s[j]);
+    a = select((realv)0.0f, a, present);
+    if (measure) {
+      realv lo, hi;
+      packet_cell_range(&m->v[j], &c, &lo, &hi);
+      *variation = fmax(*variation, select((realv)0.0f, packet_tf_variation(m->tf_prefix, m->step_tf[j], st, lo, hi),
+                                           present));
+    }
     const bool ghost = m->style == CU_3D_GHOSTING && st->modality != CU_MOD_PT;
     packet_shade(&m->v[j], &m->vols[j], st, &s[j], &c, cu->forward.xyz, live, ghost, cu->ghost_kappa,
                  cu->ghost_falloff_mm, d2, dts, &cr, &cg, &cb, &a);  // premultiplied from here
@@ -857,20 +996,23 @@ void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, 
 
 // The multimodal pending sample q of lattice index kq joins the
 // accumulation, as dvr_settle.
-void multi_settle(const MultiRays* m, int kq, float dt, float cutoff, const PendingSample* q, realv* ar, realv* ag,
+void multi_settle(const MultiRays* m, int kq, float dt, const PendingSample* q, realv* ac, realv* ar, realv* ag,
                   realv* ab, realv* aa) {
   const intv fine = q->on & q->fine;
-  if (ANY(fine))
+  if (ANY(fine)) {
+    realv a0, b0;
+    const realv share = packet_step_stretch(&m->ch, kq, dt, &a0, &b0);
     for (int i = 0; i < CU_SUB_STEPS; ++i) {
-      const realv ti = (realv)(((float)kq + sub_step_offset(i)) * dt);
+      const realv ti = packet_sub_step_at(a0, b0, i);
       PacketSample si[CU_MAX_CLOSEUP_VOLUMES];
       for (int j = 0; j < m->n; ++j) si[j] = packet_sample(&m->v[j], ti);
-      const intv mi = fine & (*aa < cutoff);
-      realv r, g, b, a;
-      multi_sample(m, si, ti, dt, true, mi, &r, &g, &b, &a);
-      packet_composite(mi, r, g, b, a, ar, ag, ab, aa);
+      realv r, g, b, a, unused;
+      multi_sample(m, si, ti, dt, share, true, fine, &unused, &r, &g, &b, &a);
+      packet_composite(fine, r, g, b, a, ar, ag, ab, aa);
     }
-  packet_composite(q->on & (!fine) & (*aa < cutoff), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+  }
+  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
+  pending_settled(q, ac);
 }
 
 // Front-to-back emission-absorption of LANES rays through all n volumes of a
@@ -880,22 +1022,24 @@ void multi_settle(const MultiRays* m, int kq, float dt, float cutoff, const Pend
 // nothing) where a sample lies outside its box.
 // A brick crossing is skipped for the packet only where every volume allows
 // it for every live lane; the packet resumes at the
-// nearest brick exit over the volumes. The step adapts as in dvr_march
-// (CuCloseup::refine_bound). Returns premultiplied rgba per lane.
+// nearest brick exit over the volumes. The step adapts, and the chord's
+// ends [t0a, t1a] count, as in dvr_march (CuCloseup::refine_bound). Returns premultiplied rgba per lane.
 void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, const int* step_tf,
                  __global const ushort* voxels, __global const ushort2* bricks, __global const float4* tf,
                  __global const float* tf_prefix, const float* ox, const float* oy, const float* oz, const float* dx,
-                 const float* dy, const float* dz, const int* k0a, const int* k1a, int kmin, int kmax, float dt,
-                 float cutoff, const CuCloseup* cu, const float* rho2, float* r_out, float* g_out, float* b_out,
-                 float* a_out CU_STATS_PARAM) {
+                 const float* dy, const float* dz, const int* k0a, const int* k1a, const float* t0a,
+                 const float* t1a, int kmin, int kmax, float dt, float cutoff, const CuCloseup* cu, const float* rho2,
+                 float* r_out, float* g_out, float* b_out, float* a_out CU_STATS_PARAM) {
   MultiRays mr;
   mr.style = style, mr.n = n, mr.vols = vols, mr.sts = sts, mr.step_tf = step_tf, mr.tf = tf, mr.cu = cu;
+  mr.tf_prefix = tf_prefix;
   for (int j = 0; j < n; ++j)
     mr.v[j] = packet_volume(&vols[j], voxels, bricks, ox + j * LANES, oy + j * LANES, oz + j * LANES, dx + j * LANES,
                             dy + j * LANES, dz + j * LANES);
   mr.rho2 = LOADF(rho2);
+  mr.ch = packet_chords(k0a, k1a, t0a, t1a, cu->refine_bound > 0.0f);
   const PacketVolume* v = mr.v;
-  const intv k0v = LOADI(k0a), k1v = LOADI(k1a);
+  const intv k0v = mr.ch.k0, k1v = mr.ch.k1;
   CU_COUNT_RAYS(k0a, k1a);
   const bool pet_ct = style == CU_3D_PET_CT;
   int ct, pt;
@@ -903,14 +1047,14 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   mr.ct = ct, mr.pt = pt;
   const float bound = cu->refine_bound;
 
-  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f, ac = (realv)0.0f;
   PendingSample q;  // the previous lattice sample (index kq), as in dvr_march
   pending_clear(&q);
   int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    // Early termination as if the pending sample were composited (it is,
-    // at the coarse step: the same opacity as compositing it at once).
-    const intv alive = packet_alive(k0v, k1v, k, aa + select((realv)0.0f, 1.0f - aa, q.on) * q.a, cutoff);
+    // Early termination on the coarse samples' opacity, the pending one's
+    // included (pending_settled).
+    const intv alive = packet_alive(k0v, k1v, k, ac + select((realv)0.0f, 1.0f - ac, q.on) * q.a, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const realv t = (realv)((float)k * dt);
     PacketSample s[CU_MAX_CLOSEUP_VOLUMES];
@@ -939,10 +1083,8 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
         }
       }
       if (ALL(transparent | (!alive))) {
-        // What is skipped is transparent: the pending sample's test against it.
-        if (bound > 0.0f) q.fine |= packet_changes_fast(q.r, q.g, q.b, q.a, (realv)0.0f, (realv)0.0f, (realv)0.0f, (realv)0.0f,
-                                                             bound);
-        multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+        // What is skipped is transparent: its cells vary by nothing.
+        multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
         pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
@@ -951,18 +1093,19 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
       k_same = kn;
     }
 #endif
-    realv sr, sg, sb, sa;  // the sample's premultiplied colour
+    realv sr, sg, sb, sa, variation = (realv)0.0f;  // the sample's premultiplied colour
     CU_COUNT_TAKEN(alive);
-    multi_sample(&mr, s, t, dt, false, alive, &sr, &sg, &sb, &sa);
-    // A fast change refines the steps on both of its sides.
-    const intv fast = bound > 0.0f ? alive & ((intv)k > k0v) & packet_changes_fast(sr, sg, sb, sa, q.r, q.g, q.b, q.a, bound)
-                                   : (intv)0;
-    q.fine |= fast;
-    multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
-    q.r = sr, q.g = sg, q.b = sb, q.a = sa, q.on = alive, q.fine = fast;
+    realv ta, tb;
+    multi_sample(&mr, s, t, dt, packet_step_stretch(&mr.ch, k, dt, &ta, &tb), false, alive, &variation, &sr, &sg, &sb,
+                 &sa);
+    // A fast cell refines the steps of its sample and of both neighbours.
+    const intv varies = packet_varies(alive, variation, bound);
+    q.fine |= varies;
+    multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+    pending_take(&q, alive, varies, sr, sg, sb, sa);
     kq = k++;
   }
-  multi_settle(&mr, kq, dt, cutoff, &q, &ar, &ag, &ab, &aa);
+  multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);

@@ -434,7 +434,7 @@ TEST(Closeups, TheAdaptiveStepFollowsAFineReferenceOnASharpEdge) {
       double p99[2];
       for (int adaptive = 0; adaptive < 2; ++adaptive) {
         CuCloseup cu = make_cu_closeup(c, set, dv, fx.shown, step);
-        cu.refine_bound = adaptive ? CU_ADAPTIVE_BOUND : 0.0f;
+        cu.refine_bound = adaptive ? CU_DEFAULT_REFINE_BOUND : 0.0f;
         CloseupPass pass(cl, true, packet);
         pass.run({cu}, dv, fx.shown, w, h);
         const auto ids = pass.read_ids();

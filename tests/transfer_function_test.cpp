@@ -82,5 +82,21 @@ TEST(TransferFunction, PrefixCountsTheVisibleEntries) {
   for (int i = 0; i <= CU_TF_ENTRIES; ++i) EXPECT_EQ(t.prefix[size_t(i)], float(std::max(0, i - 128))) << i;
 }
 
+// The variation prefix (the adaptive step's measure) on a table that is
+// transparent up to value 50, then a grey ramp whose opacity rises from 0
+// to 1 (straight colour 0.5): the interpolated premultiplied grey 0.5 a
+// changes by half as much as the opacity, so each interval adds its
+// opacity change and v[i] sums to entry i's opacity: 0 over the
+// transparent entries (up to 127, value 49.8), the last value repeated.
+TEST(TransferFunction, VariationPrefixBoundsTheChangeOverEntries) {
+  const TfTable t = make_tf_table({{0, 0.5f, 0.5f, 0.5f, 0.0f}, {50, 0.5f, 0.5f, 0.5f, 0.0f}, {100, 0.5f, 0.5f, 0.5f, 1.0f}});
+  const std::vector<float> v = variation_prefix(t.entries);
+  ASSERT_EQ(v.size(), size_t(CU_TF_ENTRIES + 1));
+  for (int i = 0; i <= 127; ++i) EXPECT_EQ(v[size_t(i)], 0.0f) << i;
+  for (int i = 128; i < CU_TF_ENTRIES; ++i) EXPECT_NEAR(v[size_t(i)], t.entries[size_t(i)].w, 1e-5) << i;
+  EXPECT_EQ(v[CU_TF_ENTRIES], v[CU_TF_ENTRIES - 1]);
+  EXPECT_NEAR(v[CU_TF_ENTRIES], 1.0, 1e-5);
+}
+
 }  // namespace
 }  // namespace closeup

@@ -58,7 +58,7 @@ CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const D
   p.opacity_cutoff = kOpacityCutoff;
   p.ghost_kappa = float(c.ghosting.kappa.value_or(kGhostKappa));
   p.ghost_falloff_mm = float(c.ghosting.falloff_mm.value_or(kGhostFalloffOfDiameter * c.size_mm));
-  p.refine_bound = CU_DEFAULT_REFINE_BOUND;  // the fixed step (kernels/shared/classify.h)
+  p.refine_bound = CU_DEFAULT_REFINE_BOUND;  // the adaptive step (kernels/shared/classify.h)
   return p;
 }
 
@@ -182,7 +182,10 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
   // Styles and the TF pool: one style per device volume, then the closeups'
   // own displays (CuCloseup::styles); first each style's table with opacity
   // per mm, then one copy per (style, step)
-  // that the closeups use, with opacity corrected for that step.
+  // that the closeups use, with opacity corrected for that step. The prefix
+  // pool holds CU_TF_ENTRIES + 1 values per table in the same order: a
+  // style table's non-transparent entry counts, a step table's variation
+  // (variation_prefix, the adaptive step's test).
   std::vector<CuStyle> st(shown.size());
   std::vector<glm::vec4> tf;
   std::vector<float> prefix;
@@ -206,7 +209,10 @@ void CloseupPass::upload(const std::vector<CuCloseup>& cus, const std::vector<Sh
       auto it = corrected.find(key);
       if (it == corrected.end()) {
         it = corrected.emplace(key, int(tf.size())).first;
-        for (const glm::vec4& e : step_corrected(shown[size_t(style_of[j])].tf, c.step_mm)) tf.push_back(e);
+        const std::vector<glm::vec4> step_tf = step_corrected(shown[size_t(style_of[j])].tf, c.step_mm);
+        tf.insert(tf.end(), step_tf.begin(), step_tf.end());
+        const std::vector<float> variation = variation_prefix(step_tf);
+        prefix.insert(prefix.end(), variation.begin(), variation.end());
       }
       *slots[j] = it->second;
     }

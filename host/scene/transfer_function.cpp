@@ -1,6 +1,7 @@
 #include "host/scene/transfer_function.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "host/core/error.h"
 #include "kernels/shared/classify.h"
@@ -36,6 +37,21 @@ std::vector<glm::vec4> step_corrected(const TfTable& t, double dt_mm) {
   std::vector<glm::vec4> out = t.entries;
   for (glm::vec4& e : out) e.w = opacity_for_step(e.w, float(dt_mm));
   return out;
+}
+
+std::vector<float> variation_prefix(const std::vector<glm::vec4>& e) {
+  std::vector<float> v(e.size() + 1, 0.0f);
+  double sum = 0;
+  for (size_t i = 0; i + 1 < e.size(); ++i) {
+    const glm::dvec4 a(e[i]), b(e[i + 1]), d = b - a;
+    double change = std::fabs(d.w);
+    for (int c = 0; c < 3; ++c)
+      change = std::max(change, std::fabs(a[c] * d.w) + std::fabs(a.w * d[c]) + std::fabs(d[c] * d.w));
+    sum += change;
+    v[i + 1] = float(sum);
+  }
+  if (e.size() > 0) v[e.size()] = float(sum);
+  return v;
 }
 
 std::vector<TfPoint> default_tf(Modality m, glm::dvec2 w) {

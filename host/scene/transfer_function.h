@@ -28,6 +28,15 @@ TfTable make_tf_table(const std::vector<TfPoint>& points);
 // interpolate corrected entries.
 std::vector<glm::vec4> step_corrected(const TfTable& t, double dt_mm);
 
+// The variation prefix of a (step-corrected) table, CU_TF_ENTRIES + 1
+// values: v[i] sums, over the entry intervals before i, a bound on how much
+// the interpolated premultiplied colour (r a, g a, b a) or opacity a changes
+// across the interval (the largest channel; for a product of two linear
+// ramps |c0 da| + |a0 dc| + |dc da|). v[j + 1] - v[i] bounds the change over
+// entries i..j: the adaptive step's test (kernels/shared/classify.h). Zero
+// wherever the table is transparent.
+std::vector<float> variation_prefix(const std::vector<glm::vec4>& entries);
+
 // CT: soft tissue faint, bone opaque; PT: transparent below 20% of the
 // window, then hot colours rising to opaque at the window's top; MR/other: a
 // grey ramp over the window.

@@ -37,26 +37,29 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
 
 // The adaptive step of the compositing styles (docs/design.md "Adaptive
 // step"): the ray samples the lattice t = k dt, each sample standing for
-// the step [t - dt / 2, t + dt / 2] (the midpoint rule). Where two
-// consecutive samples' premultiplied colour or opacity differ by more than
-// CuCloseup::refine_bound (on any channel; a skipped, transparent brick
-// counts as a sample of 0), the steps of both are sampled again at the
-// midpoints of CU_SUB_STEPS sub-steps, each with its sub-step's opacity, in
-// place of the samples: a march holds each sample back until the next one
-// has been tested. Refining a step keeps the midpoint rule, so a partly
-// refined ray gains no bias; refining both sides of a change keeps the
-// coarse samples' errors from losing their partner. Uniform or transparent
-// stretches keep the coarse step. CU_ADAPTIVE_BOUND is the bound the
-// accuracy benchmark measures; the closeups default to CU_DEFAULT_REFINE_BOUND,
-// the fixed step: whether a step refines is a threshold on a float
-// difference, so rays near it refine at one packet width and not another
-// (colours then differ by up to the coarse step's error), and at this bound
-// DVR, fusion and ghosting still exceed 0.5% p99 (bench/README.md).
+// the step [t - dt / 2, t + dt / 2] (the midpoint rule). Where the TF can
+// change fast within a lattice sample's cell, the steps of that sample and
+// of both its neighbours are sampled again at the midpoints of CU_SUB_STEPS
+// sub-steps, each with its sub-step's opacity, in place of the samples. The
+// measure is the variation of the step table's premultiplied colour and
+// opacity over the cell's value range (its eight corners' min and max,
+// which bound the interpolant; a prefix table per step table,
+// host/scene/transfer_function.h variation_prefix), the largest over the
+// volumes a sample classifies (PET-modulated CT: pet_ct_variation); a cell
+// varies fast where it exceeds CuCloseup::refine_bound. The decision reads
+// only stored voxels and tables, never a difference of computed colours, so
+// every packet width refines the same steps; a transparent (skipped)
+// brick's cells vary by nothing. Refining a step keeps the midpoint rule,
+// so a partly refined ray gains no bias. Uniform or transparent stretches
+// keep the coarse step. The first and last samples of a chord stand for
+// their steps clipped to the chord (packet_march.h PacketChords), which the
+// whole-step lattice gets wrong by up to half a step of what the sphere's
+// surface cuts. refine_bound 0 is the fixed step (whole steps at the ends
+// too, as the same-step references integrate); the closeups
+// default to CU_DEFAULT_REFINE_BOUND (bench/README.md "The adaptive step"
+// measures it against the fixed steps).
 #define CU_SUB_STEPS 4
-#define CU_ADAPTIVE_BOUND 0.005f
-#define CU_DEFAULT_REFINE_BOUND 0.0f
-// Sub-step j's midpoint from its sample, in steps: (2 j + 1 - CU_SUB_STEPS) / (2 CU_SUB_STEPS).
-CU_FN float sub_step_offset(int j) { return (float)(2 * j + 1 - CU_SUB_STEPS) / (2.0f * CU_SUB_STEPS); }
+#define CU_DEFAULT_REFINE_BOUND 0.005f
 
 #include "lane_scalar.h"
 #include "classify_lanes.h"

@@ -29,6 +29,18 @@ CU_FN CU_LANE_REAL CU_LANE_FN(pet_modulated_depth)(CU_LANE_REAL ct_alpha_per_mm,
   return fmax(ct_alpha_per_mm, (CU_LANE_REAL)0.0f) * (CU_PET_MODULATION_GAIN * dt) * u * u;
 }
 
+// The adaptive step's measure for PET-modulated CT (shared/classify.h): a
+// bound on how much a step's optical depth changes over a sample's cells,
+// from the CT step table's variation v over the CT cell (about the change
+// of the TF opacity per mm times dt), the sample's CT opacity per mm a and
+// the PET cell's windowed uptake range [u_lo, u_hi]: the gain times
+// u_hi^2 v + (a dt + v)(u_hi^2 - u_lo^2).
+CU_FN CU_LANE_REAL CU_LANE_FN(pet_ct_variation)(CU_LANE_REAL v, CU_LANE_REAL a, CU_LANE_REAL u_lo, CU_LANE_REAL u_hi,
+                                                float dt) {
+  const CU_LANE_REAL hi2 = u_hi * u_hi;
+  return CU_PET_MODULATION_GAIN * (hi2 * v + (fmax(a, (CU_LANE_REAL)0.0f) * dt + v) * (hi2 - u_lo * u_lo));
+}
+
 // The opacity over one of CU_SUB_STEPS (4) sub-steps of a step whose
 // opacity is a: 1 - (1 - a)^(1/4), as a / ((1 + x)(1 + x^2)) with
 // x = (1 - a)^(1/4), free of the cancellation of 1 - x for faint samples.

@@ -167,9 +167,9 @@ typedef struct CuCloseup {
   // closeup's centre over ghost_falloff_mm.
   float ghost_kappa;
   float ghost_falloff_mm;
-  // The compositing styles' adaptive step (shared/classify.h): the change
-  // between consecutive samples above which their interval is sampled again
-  // at CU_SUB_STEPS sub-steps; 0: the fixed step.
+  // The compositing styles' adaptive step (shared/classify.h): the TF's
+  // variation over a sample's cell above which its step and its neighbours'
+  // are sampled again at CU_SUB_STEPS sub-steps; 0: the fixed step.
   float refine_bound;
   float pad1, pad2, pad3;
 } CuCloseup;

@@ -649,13 +649,23 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
 }
 
 // Lanes m add the premultiplied sample (r, g, b, a) behind what they hold
-// (ar, ag, ab, aa), front to back.
-void packet_composite(intv m, realv r, realv g, realv b, realv a, realv* ar, realv* ag, realv* ab, realv* aa) {
+// (ar, ag, ab, aa), front to back, up to the opacity `cutoff`: the ray ends
+// where its accumulated opacity reaches the cutoff, so a sample that would
+// cross it counts only for the part of its step before that point (the
+// step's extinction taken as constant, that part adds its straight colour
+// times the opacity left to the cutoff) and aa becomes exactly the cutoff.
+// Early termination then costs the same at every step, not up to a whole
+// step's opacity behind the cutoff.
+void packet_composite(intv m, realv r, realv g, realv b, realv a, float cutoff, realv* ar, realv* ag, realv* ab,
+                      realv* aa) {
   const realv keep = select((realv)0.0f, 1.0f - *aa, m);
-  *ar += keep * r;
-  *ag += keep * g;
-  *ab += keep * b;
-  *aa += keep * a;
+  const realv room = fmax(cutoff - *aa, (realv)0.0f), add = keep * a;
+  const intv crossing = add > room;
+  const realv f = select(keep, room / a, crossing);
+  *ar += f * r;
+  *ag += f * g;
+  *ab += f * b;
+  *aa = select(*aa + add, (realv)cutoff, crossing);
 }
 
 // A lattice sample waiting for the adaptive step's test of the next one
@@ -670,17 +680,6 @@ typedef struct {
 void pending_clear(PendingSample* q) {
   q->r = q->g = q->b = q->a = (realv)0.0f;
   q->on = q->varies = q->fine = (intv)0;
-}
-
-// The pending sample q's coarse opacity joins ac, the lattice samples'
-// opacity accumulated front to back, on which the lanes terminate early.
-// At the fixed step it is the accumulated opacity itself; with refined
-// steps it is the same at every packet width, where the refined opacity
-// may differ by float rounding (a lane near the cutoff would then stop a
-// sample apart at different widths, a colour difference of up to 1 -
-// cutoff).
-void pending_settled(const PendingSample* q, realv* ac) {
-  *ac += select((realv)0.0f, (1.0f - *ac) * q->a, q->on);
 }
 
 // The lanes whose lattice sample's cell varies fast (shared/classify.h):
@@ -745,7 +744,7 @@ realv packet_share_opacity(realv a, realv share, bool sub) {
 
 // One volume of DVR and what classifies it: its TF table at `offset`
 // (opacity for a step of dt), the variation prefixes, the adaptive step's
-// bound (0: the fixed step).
+// bound (0: the fixed step), the opacity at which a ray ends.
 typedef struct {
   const PacketVolume* v;
   const CuVolume* volp;
@@ -753,7 +752,7 @@ typedef struct {
   __global const float4* tf;
   __global const float* tf_prefix;
   int offset;
-  float bound;
+  float bound, cutoff;
   float3 forward;
 } DvrRays;
 
@@ -778,10 +777,10 @@ void dvr_sample(const DvrRays* d, const PacketSample* s, float dt, realv share, 
 // DVR's pending sample q of lattice index kq joins the accumulation (ar,
 // ag, ab, aa): as it is where q->fine is clear, else its step again at the
 // midpoints of its CU_SUB_STEPS sub-steps (shared/classify.h). Only lanes
-// that were alive at kq take it; ac accumulates its coarse opacity
-// (pending_settled). The counters count lattice samples only.
-void dvr_settle(const DvrRays* d, const PacketChords* ch, int kq, float dt, const PendingSample* q, realv* ac,
-                realv* ar, realv* ag, realv* ab, realv* aa) {
+// that were alive at kq take it, up to the cutoff (packet_composite). The
+// counters count lattice samples only.
+void dvr_settle(const DvrRays* d, const PacketChords* ch, int kq, float dt, const PendingSample* q, realv* ar,
+                realv* ag, realv* ab, realv* aa) {
   const intv fine = q->on & q->fine;
   if (ANY(fine)) {
     realv a0, b0;
@@ -790,11 +789,10 @@ void dvr_settle(const DvrRays* d, const PacketChords* ch, int kq, float dt, cons
       const PacketSample sj = packet_sample(d->v, packet_sub_step_at(a0, b0, j));
       realv r, g, b, a, unused;
       dvr_sample(d, &sj, dt, share, true, fine, &unused, &r, &g, &b, &a);
-      packet_composite(fine, r, g, b, a, ar, ag, ab, aa);
+      packet_composite(fine, r, g, b, a, d->cutoff, ar, ag, ab, aa);
     }
   }
-  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
-  pending_settled(q, ac);
+  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, d->cutoff, ar, ag, ab, aa);
 }
 
 // Front-to-back emission-absorption of LANES rays through one volume
@@ -813,19 +811,19 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
                float* a_out CU_STATS_PARAM) {
   const CuStyle st = *stp;
   const PacketVolume v = packet_volume(volp, voxels, bricks, ox, oy, oz, dx, dy, dz);
-  const DvrRays d = {&v, volp, &st, tf, tf_prefix, step_tf_offset, refine_bound, forward};
+  const DvrRays d = {&v, volp, &st, tf, tf_prefix, step_tf_offset, refine_bound, cutoff, forward};
   const PacketChords ch = packet_chords(k0a, k1a, t0a, t1a, refine_bound > 0.0f);
   const intv k0v = ch.k0, k1v = ch.k1;
   CU_COUNT_RAYS(k0a, k1a);
 
-  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f, ac = (realv)0.0f;
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   PendingSample q;  // the previous lattice sample (index kq), composited once the next one has been tested
   pending_clear(&q);
   int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    // Early termination on the coarse samples' opacity, the pending one's
-    // included (pending_settled).
-    const intv alive = packet_alive(k0v, k1v, k, ac + select((realv)0.0f, 1.0f - ac, q.on) * q.a, cutoff);
+    // Early termination where what is composited (all but the pending
+    // sample) reaches the cutoff: exactly the cutoff at every width.
+    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const PacketSample s = packet_sample(&v, (realv)((float)k * dt));
 #if BRICK_SKIP
@@ -834,7 +832,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
       const int kn = packet_brick(&v, &s, alive, k0v, k, dt, kmax, &lo, &hi);
       if (ALL(packet_tf_transparent(tf_prefix, &st, lo, hi) | (!alive))) {
         // What is skipped is transparent: its cells vary by nothing.
-        dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+        dvr_settle(&d, &ch, kq, dt, &q, &ar, &ag, &ab, &aa);
         pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
@@ -849,11 +847,11 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     // A fast cell refines the steps of its sample and of both neighbours.
     const intv varies = packet_varies(alive, variation, refine_bound);
     q.fine |= varies;
-    dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+    dvr_settle(&d, &ch, kq, dt, &q, &ar, &ag, &ab, &aa);
     pending_take(&q, alive, varies, cr, cg, cb, a);
     kq = k++;
   }
-  dvr_settle(&d, &ch, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+  dvr_settle(&d, &ch, kq, dt, &q, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);
@@ -996,8 +994,8 @@ void multi_sample(const MultiRays* m, const PacketSample* s, realv t, float dt, 
 
 // The multimodal pending sample q of lattice index kq joins the
 // accumulation, as dvr_settle.
-void multi_settle(const MultiRays* m, int kq, float dt, const PendingSample* q, realv* ac, realv* ar, realv* ag,
-                  realv* ab, realv* aa) {
+void multi_settle(const MultiRays* m, int kq, float dt, const PendingSample* q, realv* ar, realv* ag, realv* ab,
+                  realv* aa) {
   const intv fine = q->on & q->fine;
   if (ANY(fine)) {
     realv a0, b0;
@@ -1008,11 +1006,10 @@ void multi_settle(const MultiRays* m, int kq, float dt, const PendingSample* q, 
       for (int j = 0; j < m->n; ++j) si[j] = packet_sample(&m->v[j], ti);
       realv r, g, b, a, unused;
       multi_sample(m, si, ti, dt, share, true, fine, &unused, &r, &g, &b, &a);
-      packet_composite(fine, r, g, b, a, ar, ag, ab, aa);
+      packet_composite(fine, r, g, b, a, m->cu->opacity_cutoff, ar, ag, ab, aa);
     }
   }
-  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, ar, ag, ab, aa);
-  pending_settled(q, ac);
+  packet_composite(q->on & (!fine), q->r, q->g, q->b, q->a, m->cu->opacity_cutoff, ar, ag, ab, aa);
 }
 
 // Front-to-back emission-absorption of LANES rays through all n volumes of a
@@ -1047,14 +1044,14 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
   mr.ct = ct, mr.pt = pt;
   const float bound = cu->refine_bound;
 
-  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f, ac = (realv)0.0f;
+  realv ar = (realv)0.0f, ag = (realv)0.0f, ab = (realv)0.0f, aa = (realv)0.0f;
   PendingSample q;  // the previous lattice sample (index kq), as in dvr_march
   pending_clear(&q);
   int k_same = kmin - 1, kq = kmin - 1;
   for (int k = kmin; k <= kmax;) {
-    // Early termination on the coarse samples' opacity, the pending one's
-    // included (pending_settled).
-    const intv alive = packet_alive(k0v, k1v, k, ac + select((realv)0.0f, 1.0f - ac, q.on) * q.a, cutoff);
+    // Early termination where what is composited (all but the pending
+    // sample) reaches the cutoff: exactly the cutoff at every width.
+    const intv alive = packet_alive(k0v, k1v, k, aa, cutoff);
     if (!ANY(alive) && k >= hmax_i(k0v)) break;  // every lane done
     const realv t = (realv)((float)k * dt);
     PacketSample s[CU_MAX_CLOSEUP_VOLUMES];
@@ -1084,7 +1081,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
       }
       if (ALL(transparent | (!alive))) {
         // What is skipped is transparent: its cells vary by nothing.
-        multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+        multi_settle(&mr, kq, dt, &q, &ar, &ag, &ab, &aa);
         pending_clear(&q);
         CU_COUNT_SKIP(alive, k, max(k + 1, kn), k0v, k1v);
         k = max(k + 1, kn);
@@ -1101,11 +1098,11 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
     // A fast cell refines the steps of its sample and of both neighbours.
     const intv varies = packet_varies(alive, variation, bound);
     q.fine |= varies;
-    multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+    multi_settle(&mr, kq, dt, &q, &ar, &ag, &ab, &aa);
     pending_take(&q, alive, varies, sr, sg, sb, sa);
     kq = k++;
   }
-  multi_settle(&mr, kq, dt, &q, &ac, &ar, &ag, &ab, &aa);
+  multi_settle(&mr, kq, dt, &q, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);

@@ -327,6 +327,15 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
       const double a = 1 - keep;
       s = asum > 0 ? glm::dvec4(sum * (a / asum), a) : glm::dvec4(0);
     }
+    // The ray ends where its opacity reaches the cut-off: a sample that
+    // would cross it counts for the part of its step before that point
+    // (constant extinction over the step: its straight colour times the
+    // opacity left), so the cut-off does not depend on the step.
+    if (acc.w + (1 - acc.w) * s.w > double(kOpacityCutoff)) {
+      acc += glm::dvec4(glm::dvec3(s) * ((double(kOpacityCutoff) - acc.w) / s.w), 0);
+      acc.w = double(kOpacityCutoff);
+      break;
+    }
     acc += (1 - acc.w) * s;
     if (acc.w >= kOpacityCutoff) break;
   }

@@ -653,9 +653,10 @@ void packet_shade(const PacketVolume* v, const CuVolume* vol, const CuStyle* st,
 // where its accumulated opacity reaches the cutoff, so a sample that would
 // cross it counts only for the part of its step before that point (the
 // step's extinction taken as constant, that part adds its straight colour
-// times the opacity left to the cutoff) and aa becomes exactly the cutoff.
-// Early termination then costs the same at every step, not up to a whole
-// step's opacity behind the cutoff.
+// times the opacity left to the cutoff) and aa becomes exactly the cutoff
+// (packet_end_ray then makes the ray opaque). Early termination then costs
+// the same at every step, not up to a whole step's opacity behind the
+// cutoff.
 void packet_composite(intv m, realv r, realv g, realv b, realv a, float cutoff, realv* ar, realv* ag, realv* ab,
                       realv* aa) {
   const realv keep = select((realv)0.0f, 1.0f - *aa, m);
@@ -666,6 +667,18 @@ void packet_composite(intv m, realv r, realv g, realv b, realv a, float cutoff, 
   *ag += f * g;
   *ab += f * b;
   *aa = select(*aa + add, (realv)cutoff, crossing);
+}
+
+// A ray that reached the cutoff ends opaque: what lies behind the cutoff is
+// taken to look like what it accumulated, its colour divided by the cutoff
+// (an opaque sample shows exactly its colour, as without termination).
+void packet_end_ray(float cutoff, realv* ar, realv* ag, realv* ab, realv* aa) {
+  const intv ended = *aa >= cutoff;
+  const realv k = select((realv)1.0f, (realv)(1.0f / cutoff), ended);
+  *ar *= k;
+  *ag *= k;
+  *ab *= k;
+  *aa = select(*aa, (realv)1.0f, ended);
 }
 
 // A lattice sample waiting for the adaptive step's test of the next one
@@ -852,6 +865,7 @@ void dvr_march(const CuVolume* volp, const CuStyle* stp, int step_tf_offset, __g
     kq = k++;
   }
   dvr_settle(&d, &ch, kq, dt, &q, &ar, &ag, &ab, &aa);
+  packet_end_ray(cutoff, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);
@@ -1103,6 +1117,7 @@ void multi_march(int style, int n, const CuVolume* vols, const CuStyle* sts, con
     kq = k++;
   }
   multi_settle(&mr, kq, dt, &q, &ar, &ag, &ab, &aa);
+  packet_end_ray(cutoff, &ar, &ag, &ab, &aa);
   STOREF(ar, r_out);
   STOREF(ag, g_out);
   STOREF(ab, b_out);

@@ -330,14 +330,15 @@ glm::dvec4 render3d(const Closeup& c, const std::vector<Ref>& r, double dt, doub
     // The ray ends where its opacity reaches the cut-off: a sample that
     // would cross it counts for the part of its step before that point
     // (constant extinction over the step: its straight colour times the
-    // opacity left), so the cut-off does not depend on the step.
-    if (acc.w + (1 - acc.w) * s.w > double(kOpacityCutoff)) {
-      acc += glm::dvec4(glm::dvec3(s) * ((double(kOpacityCutoff) - acc.w) / s.w), 0);
-      acc.w = double(kOpacityCutoff);
-      break;
+    // opacity left), so the cut-off does not depend on the step. The ray
+    // then ends opaque, what lies behind taken to look like what it
+    // accumulated (its colour over the cut-off).
+    const double cut = double(kOpacityCutoff);
+    if (acc.w + (1 - acc.w) * s.w >= cut) {
+      acc += glm::dvec4(glm::dvec3(s) * ((cut - acc.w) / s.w), 0);
+      return glm::dvec4(glm::dvec3(acc) / cut, 1);
     }
     acc += (1 - acc.w) * s;
-    if (acc.w >= kOpacityCutoff) break;
   }
   return acc;
 }

@@ -1,9 +1,11 @@
 // Double-precision CPU reference of the closeup pass: the same conventions
 // (docs/design.md "3D closeup", "2D closeup") and style definitions as
 // kernels/closeups.cl, without any skipping or early termination shortcut
-// other than the style's own opacity cut-off. Its closeup axes, slice bases
-// and mm per pixel are derived here from docs/design.md, not taken from
-// host/scene/closeup_geometry.h, so a mistake there cannot cancel out.
+// other than the style's own opacity cut-off (the ray ends where its
+// accumulated opacity reaches it, docs/design.md "Accuracy"). Its closeup
+// axes, slice bases and mm per pixel are derived here from docs/design.md,
+// not taken from host/scene/closeup_geometry.h, so a mistake there cannot
+// cancel out.
 #pragma once
 
 #include <vector>

@@ -20,7 +20,9 @@
 // reference is the one place where a shading term enters the styles'
 // definitions (its render3d); the bench only calls it. Errors: colour 0-1
 // per channel, RMSE over channels, 99th percentile and max of each pixel's
-// largest channel error, PSNR = 10 log10(1 / MSE).
+// largest channel error, PSNR = 10 log10(1 / MSE). Times: the wall and the
+// process CPU medians of warm runs; "x fix" is the CPU time over the fixed
+// step 0.5's (the steadier of the two on a shared machine).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -168,15 +170,19 @@ struct Setting {
   int packet = 0;    // 0: the device's choice
   float cutoff = kOpacityCutoff;
   float refine = CU_DEFAULT_REFINE_BOUND;  // CuCloseup::refine_bound (0: the fixed step; only styles that composite)
-  bool is_default() const {
-    return step == kDefaultStep && skip && packet == 0 && cutoff == kOpacityCutoff && refine == CU_DEFAULT_REFINE_BOUND;
+  bool is_default(bool composites) const {
+    return step == default_step(composites) && skip && packet == 0 && cutoff == kOpacityCutoff &&
+           refine == CU_DEFAULT_REFINE_BOUND;
   }
+  // The lattice step a frame at step kDefaultStep casts a style at
+  // (closeup_step: the compositing styles' adaptive lattice is coarser).
+  static double default_step(bool composites) { return composites ? kAdaptiveLatticeOfStep * kDefaultStep : kDefaultStep; }
 };
 
 struct Row {
   Setting s;
   int packet = 0;
-  double ms = 0;
+  double ms = 0, cpu_ms = 0;  // wall and process CPU medians (bench_common.h warm_median_wall_cpu)
   Errors err;
   double packet_diff = 0;  // largest colour difference from the device's packet width (same settings)
   // Largest colour difference from the reference at the row's own step, at
@@ -203,24 +209,26 @@ std::vector<ShownVolume> shown_volumes(const Phantom& ph) {
 }
 
 // What a style sweeps: the fixed step; for the compositing styles the
-// adaptive step (kernels/shared/classify.h) at a few bounds, the default
-// among them, and the early termination threshold; skipping off; the other
-// packet widths (after the default, whose colours they are compared with).
+// adaptive step (kernels/shared/classify.h) on lattices of 0.5, 1 (the
+// default, closeup_step) and 2 at a few bounds, the default among them, and
+// the early termination threshold; skipping off; the other packet widths
+// (after the default, whose colours they are compared with).
 std::vector<Setting> settings_for(const Options& opt, const ClContext& cl, bool composites) {
   std::vector<Setting> settings;
+  const double base = Setting::default_step(composites);
   for (double st : opt.quick ? std::vector<double>{0.25, 0.5, 1.0, 2.0}
                              : std::vector<double>{0.125, 0.25, 0.5, 1.0, 2.0, 4.0})
     settings.push_back({"step", st, true, 0, kOpacityCutoff, composites ? 0.0f : CU_DEFAULT_REFINE_BOUND});
   if (composites) {
-    for (double st : {0.5, 1.0})
-      for (float b : {0.0025f, CU_DEFAULT_REFINE_BOUND, 0.01f, 0.02f})
+    for (double st : {0.5, 1.0, 2.0})
+      for (float b : {0.0025f, 0.005f, CU_DEFAULT_REFINE_BOUND, 0.02f})
         settings.push_back({"adaptive", st, true, 0, kOpacityCutoff, b});
-    for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) settings.push_back({"cutoff", kDefaultStep, true, 0, c});
+    for (float c : {0.9f, 0.95f, 0.999f, 1.0f}) settings.push_back({"cutoff", base, true, 0, c});
   }
-  settings.push_back({"skip", kDefaultStep, false});
+  settings.push_back({"skip", base, false});
   if (!cl.info().is_gpu)
     for (int p : {1, 4, 8, 16})
-      if (p != cl.packet()) settings.push_back({"packet", kDefaultStep, true, p});
+      if (p != cl.packet()) settings.push_back({"packet", base, true, p});
   return settings;
 }
 
@@ -238,12 +246,14 @@ Row measure(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const st
     cus.back().refine_bound = sc.composites() ? st.refine : 0.0f;
   }
   Row row;
-  row.ms = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
+  const WallCpu t = warm_median_wall_cpu(opt.runs, [&] { pass.run(cus, dv, shown, size, size); });
+  row.ms = t.wall;
+  row.cpu_ms = t.cpu;
   const auto rgba = pass.read_rgba();
   row.s = st;
   row.packet = pass.packet();
   row.err = errors(rgba, size, ref);
-  if (st.is_default()) base_rgba = rgba;
+  if (st.is_default(sc.composites())) base_rgba = rgba;
   if (st.knob == "step")
     for (const RefPixel& p : ref.pixels) {
       const glm::dvec3 v(reference::closeup_pixel(cs[size_t(p.id)], vols, sh, st.step, p.x, p.y, kBackground));
@@ -258,20 +268,26 @@ Row measure(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const st
   return row;
 }
 
-// The table on stdout and DIR/closeup_<style>.csv.
+// The table on stdout and DIR/closeup_<style>.csv; each row's CPU time
+// also as a ratio to the fixed step kDefaultStep's (cpu_x_fixed).
 void write_rows(const Options& opt, const StyleCase& sc, const std::vector<Row>& rows) {
   CsvWriter csv((fs::path(opt.out) / ("closeup_" + sc.name() + ".csv")).string(),
                 "pass,style,knob,mode,step,refine,packet,skip,cutoff,ms_median,rmse,p99,max,psnr_db,rmse_pct,p99_pct,"
-                "max_pct,packet_diff,same_step_diff,front,default");
+                "max_pct,packet_diff,same_step_diff,front,default,cpu_ms,cpu_x_fixed");
+  double fixed_cpu = 0;
+  for (const Row& r : rows)
+    if (r.s.knob == "step" && r.s.step == kDefaultStep) fixed_cpu = r.cpu_ms;
   for (const Row& r : rows) {
     const std::string same = r.same_step_diff < 0 ? "" : fmt(r.same_step_diff);
-    std::printf("%-8s %6.3f %6.3f %5s %6d %7.3f %10.1f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
-                r.s.step, sc.composites() ? double(r.s.refine) : 0.0, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.err.rmse, r.err.p99,
-                r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", r.s.is_default() ? "  (default)" : "");
+    const double x = fixed_cpu > 0 ? r.cpu_ms / fixed_cpu : 0.0;
+    const bool is_default = r.s.is_default(sc.composites());
+    std::printf("%-8s %6.3f %6.3f %5s %6d %7.3f %10.1f %8.1f %6.2f %10.3g %10.3g %10.3g %8.1f %12.3g %10s %6s%s\n", r.s.knob.c_str(),
+                r.s.step, sc.composites() ? double(r.s.refine) : 0.0, r.s.skip ? "on" : "off", r.packet, double(r.s.cutoff), r.ms, r.cpu_ms, x, r.err.rmse, r.err.p99,
+                r.err.max, r.err.psnr, r.packet_diff, same.c_str(), r.front ? "yes" : "", is_default ? "  (default)" : "");
     csv.row({"closeup", sc.name(), r.s.knob, r.s.knob, fmt(r.s.step), fmt(sc.composites() ? r.s.refine : 0.0f), std::to_string(r.packet),
              r.s.skip ? "1" : "0", fmt(r.s.cutoff), fmt(r.ms), fmt(r.err.rmse), fmt(r.err.p99), fmt(r.err.max),
              fmt(r.err.psnr), fmt(100 * r.err.rmse), fmt(100 * r.err.p99), fmt(100 * r.err.max),
-             fmt(r.packet_diff), same, r.front ? "1" : "0", r.s.is_default() ? "1" : "0"});
+             fmt(r.packet_diff), same, r.front ? "1" : "0", is_default ? "1" : "0", fmt(r.cpu_ms), fmt(x)});
   }
 }
 
@@ -312,8 +328,8 @@ void closeup_accuracy(const Options& opt, ClContext& cl, const Phantom& ph) {
     std::printf("\n%s: converged reference at %zu pixels (finest step 1/%.0f voxel, %d unconverged, %.1f s)\n",
                 sc.name().c_str(), ref.pixels.size(), 1.0 / ref.finest_step, ref.unconverged,
                 std::chrono::duration<double>(Clock::now() - t_ref).count());
-    std::printf("%-8s %6s %6s %5s %6s %7s %10s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "refine", "skip", "packet",
-                "cutoff", "ms/frame", "rmse", "p99", "max", "psnr dB", "packet diff", "vs ref@step", "front");
+    std::printf("%-8s %6s %6s %5s %6s %7s %10s %8s %6s %10s %10s %10s %8s %12s %10s %6s\n", "knob", "step", "refine", "skip", "packet",
+                "cutoff", "ms/frame", "cpu ms", "x fix", "rmse", "p99", "max", "psnr dB", "packet diff", "vs ref@step", "front");
     const std::vector<Setting> ss = settings_for(opt, cl, sc.composites());
     std::vector<Row> rows;
     std::vector<glm::vec4> base_rgba;  // the default setting's colours (packet differences)

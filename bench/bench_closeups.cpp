@@ -115,26 +115,6 @@ void skip_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const
 // ghosting, whose factor needs the gradient even unshaded, its unshaded form
 // is fusion of the same volumes. The target: shaded <= 1.5x unshaded.
 constexpr double kShadingTarget = 1.5;
-// Median wall and process CPU time (ms, every thread of the process: PoCL's
-// workers run in it) of `runs` warm runs. On a shared machine the CPU time
-// is the steadier of the two: another process's load stretches the wall
-// time, not the work done.
-struct WallCpu {
-  double wall, cpu;
-};
-template <class Run>
-WallCpu warm_median_wall_cpu(int runs, Run&& run) {
-  run();
-  std::vector<double> wall, cpu;
-  for (int r = 0; r < runs; ++r) {
-    const std::clock_t c0 = std::clock();
-    const auto t0 = Clock::now();
-    run();
-    wall.push_back(ms_since(t0));
-    cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
-  }
-  return {median(wall), median(cpu)};
-}
 void shading_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, const std::vector<ShownVolume>& shown,
                   const Phantom& ph, const std::vector<StyleCase>& styles) {
   std::vector<ShownVolume> flat = shown;
@@ -147,9 +127,9 @@ void shading_rows(const Options& opt, ClContext& cl, const DeviceVolumes& dv, co
     std::vector<CuCloseup> lit, unlit;
     const double domain = 64 * ph.ct.min_spacing();
     for (const Closeup& c : grid_closeups(16, opt.size, sc, ph, domain, 120.0))
-      lit.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+      lit.push_back(make_cu_closeup(c, sc.dev, dv, shown, closeup_step(c, 0.5)));
     for (const Closeup& c : grid_closeups(16, opt.size, plain, ph, domain, 120.0))
-      unlit.push_back(make_cu_closeup(c, plain.dev, dv, flat, 0.5));
+      unlit.push_back(make_cu_closeup(c, plain.dev, dv, flat, closeup_step(c, 0.5)));
     const WallCpu shaded = warm_median_wall_cpu(opt.runs, [&] { pass.run(lit, dv, shown, opt.size, opt.size); });
     const WallCpu unshaded = warm_median_wall_cpu(opt.runs, [&] { pass.run(unlit, dv, flat, opt.size, opt.size); });
     const double ratio = shaded.wall / unshaded.wall, cpu_ratio = shaded.cpu / unshaded.cpu;
@@ -196,7 +176,7 @@ int bench_closeups(const Options& opt) {
     if (!opt.style.empty() && opt.style != sc.name()) return;
     const auto cs = grid_closeups(n, opt.size, sc, ph, domain_mm, radius);
     std::vector<CuCloseup> cus;
-    for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+    for (const Closeup& c : cs) cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, closeup_step(c, 0.5)));
     const double med = warm_median_ms(opt.runs, [&] { pass.run(cus, dv, shown, opt.size, opt.size); });
     // Error of a sample of pixels against the double-precision reference.
     const auto rgba = pass.read_rgba();
@@ -248,7 +228,7 @@ int bench_closeups(const Options& opt) {
     if (!opt.style.empty() && opt.style != sc.name()) continue;
     std::vector<CuCloseup> cus;
     for (const Closeup& c : grid_closeups(16, opt.size, sc, ph, 64 * ph.ct.min_spacing(), 120.0))
-      cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, 0.5));
+      cus.push_back(make_cu_closeup(c, sc.dev, dv, shown, closeup_step(c, 0.5)));
     skip_rows(opt, cl, dv, shown, cus, sc.name());
   }
   if (!opt.csv.empty()) std::printf("wrote %s\n", opt.csv.c_str());

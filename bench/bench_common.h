@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 #include <string>
 #include <vector>
@@ -53,6 +54,26 @@ double warm_median_ms(int runs, Run&& run) {
   return median(ms);
 }
 std::string fmt(double v);
+// Median wall and process CPU time (ms, every thread of the process: PoCL's
+// workers run in it) of `runs` warm runs. On a shared machine the CPU time
+// is the steadier of the two: another process's load stretches the wall
+// time, not the work done.
+struct WallCpu {
+  double wall, cpu;
+};
+template <class Run>
+WallCpu warm_median_wall_cpu(int runs, Run&& run) {
+  run();
+  std::vector<double> wall, cpu;
+  for (int r = 0; r < runs; ++r) {
+    const std::clock_t c0 = std::clock();
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    wall.push_back(ms_since(t0));
+    cpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
+  }
+  return {median(wall), median(cpu)};
+}
 
 class CsvWriter {
  public:

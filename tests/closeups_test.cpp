@@ -395,11 +395,12 @@ TEST(Closeups, DvrOfAUniformBlockMatchesTheClosedForm) {
 // The adaptive step (kernels/shared/classify.h) on a sharp-edged volume: a
 // CT ball of bone-like 200 in a 4 mm shell of 60, in air, voxels of
 // 1.5-1.6 mm, seen by DVR, fusion (with the analytic PET) and PET-modulated
-// CT at step 0.5 with the default bound, against the reference at step 0.05
-// (converged: its own error there is far below the tolerance). Tolerance:
-// the 99th percentile of the colour distance 0.006 (the fixed step's is
-// 0.010-0.022 here), and at most half the fixed step's at the same step
-// (what the sub-steps are for), at every packet width.
+// CT as a frame at step 0.5 casts them (closeup_step: the lattice at twice
+// the step, refined where the opacity changes fast, the default bound),
+// against the reference at step 0.05 (converged: it differs from step
+// 0.0125 by 2e-4 at p99 here). Tolerance: the 99th percentile of the
+// colour distance (three channels) 0.006, and at most half the fixed step
+// 0.5's (0.010-0.021 here; the default 0.0037-0.0045), at every packet width.
 TEST(Closeups, TheAdaptiveStepFollowsAFineReferenceOnASharpEdge) {
   ClContext& cl = test_context();
   Fixture fx;
@@ -433,8 +434,8 @@ TEST(Closeups, TheAdaptiveStepFollowsAFineReferenceOnASharpEdge) {
       SCOPED_TRACE(std::string(style3d_name(style)) + " packet " + std::to_string(packet));
       double p99[2];
       for (int adaptive = 0; adaptive < 2; ++adaptive) {
-        CuCloseup cu = make_cu_closeup(c, set, dv, fx.shown, step);
-        cu.refine_bound = adaptive ? CU_DEFAULT_REFINE_BOUND : 0.0f;
+        CuCloseup cu = make_cu_closeup(c, set, dv, fx.shown, adaptive ? closeup_step(c, step) : step);
+        if (!adaptive) cu.refine_bound = 0.0f;
         CloseupPass pass(cl, true, packet);
         pass.run({cu}, dv, fx.shown, w, h);
         const auto ids = pass.read_ids();

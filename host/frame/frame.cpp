@@ -473,7 +473,7 @@ std::vector<CuCloseup> FrameRenderer::device_closeups(const Scene& scene, const 
     std::vector<int> dev;
     for (const std::string& n : c.volumes) dev.push_back(device_index(scene, n));
     try {
-      cus.push_back(make_cu_closeup(c, dev, *device_, displays_.shown, scene.overview.step));
+      cus.push_back(make_cu_closeup(c, dev, *device_, displays_.shown, closeup_step(c, scene.overview.step)));
     } catch (const Error& e) {
       throw Error("closeups[" + std::to_string(i) + "]: " + e.what());
     }

@@ -17,6 +17,11 @@ namespace {
 cu_float4 f4(glm::dvec3 v) { return cu_float4{float(v.x), float(v.y), float(v.z), 0.0f}; }
 }  // namespace
 
+double closeup_step(const Closeup& c, double step) {
+  const bool composites = c.kind == CloseupKind::Volume3D && c.style3d != Style3D::Mip && c.style3d != Style3D::Iso;
+  return composites ? kAdaptiveLatticeOfStep * step : step;
+}
+
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& dev, const DeviceVolumes& vols,
                           const std::vector<ShownVolume>& shown, double step) {
   if (dev.empty() || dev.size() > CU_MAX_CLOSEUP_VOLUMES)

@@ -27,8 +27,20 @@ constexpr float kOpacityCutoff = 0.99f;
 constexpr double kGhostKappa = 2.0;
 constexpr double kGhostFalloffOfDiameter = 1.0;
 
+// The lattice step (in voxels of the closeup's finest volume) at which
+// closeup `c` marches at a frame's step `step`. The compositing 3D styles
+// (DVR, fusion, PET-modulated CT, ghosting) take the adaptive step
+// (kernels/shared/classify.h): their lattice is kAdaptiveLatticeOfStep
+// times the step and refines to CU_SUB_STEPS sub-steps where the opacity
+// can change fast, so a uniform stretch is marched at twice the step and a
+// fast one at half of it (bench/README.md "The adaptive step" measures
+// both against the fixed steps). The others march at `step`.
+constexpr double kAdaptiveLatticeOfStep = 2.0;
+double closeup_step(const Closeup& c, double step);
+
 // The parameter-buffer entry of one closeup (screen domain must be set).
-// `device_volumes` are the device indices of its volumes, primary first.
+// `device_volumes` are the device indices of its volumes, primary first;
+// `step` is its lattice step (closeup_step).
 CuCloseup make_cu_closeup(const Closeup& c, const std::vector<int>& device_volumes, const DeviceVolumes& vols,
                           const std::vector<ShownVolume>& shown, double step);
 

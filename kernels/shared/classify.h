@@ -56,10 +56,14 @@ CU_FN float opacity_for_step(float alpha_per_mm, float dt_mm) {
 // whole-step lattice gets wrong by up to half a step of what the sphere's
 // surface cuts. refine_bound 0 is the fixed step (whole steps at the ends
 // too, as the same-step references integrate); the closeups
-// default to CU_DEFAULT_REFINE_BOUND (bench/README.md "The adaptive step"
-// measures it against the fixed steps).
+// default to CU_DEFAULT_REFINE_BOUND on a lattice of twice the frame's step
+// (host/gpu/closeup_pass.h closeup_step), so uniform stretches take twice
+// the step and fast ones half of it (bench/README.md "The adaptive step"
+// measures it against the fixed steps). At every step the ray ends where
+// its accumulated opacity reaches the cutoff (packet_composite, then
+// opaque: packet_end_ray), so early termination costs no step error either.
 #define CU_SUB_STEPS 4
-#define CU_DEFAULT_REFINE_BOUND 0.005f
+#define CU_DEFAULT_REFINE_BOUND 0.01f
 
 #include "lane_scalar.h"
 #include "classify_lanes.h"

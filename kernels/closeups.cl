@@ -291,7 +291,10 @@ __kernel void closeups(__global const CuFrame* frame_in, __global const CuCloseu
     bool first = id >= 0;
     for (int e = 0; e < l; ++e) first = first && id_a[e] != id;
     if (!first) continue;
-    const CuCloseup cu = closeups[id];
+    CuCloseup cu = closeups[id];
+    // A preview marches the plain lattice: the adaptive step's refinement
+    // is for the image at rest, which replaces it.
+    if (frame.preview_shift > 0) cu.refine_bound = 0.0f;
     shade_packet(&frame, &cu, id, id_a, px0, py0, volumes, styles_in, voxels, bricks, tf, tf_prefix, target CU_STATS_ARG);
   }
   CU_STATS_FLUSH;

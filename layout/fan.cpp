@@ -70,6 +70,14 @@ Fan fan_for(const Outline& o, glm::dvec2 anchor) {
                                   : fan_for_rect(o.center_px, 2.0 * o.half_px, anchor);
 }
 
+FanBox box_of(const Fan& f) {
+  return {glm::min(f.anchor_px, glm::min(f.p0, f.p1)), glm::max(f.anchor_px, glm::max(f.p0, f.p1))};
+}
+
+bool boxes_meet(const FanBox& a, const FanBox& b) {
+  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y;
+}
+
 bool fans_cross(const Fan& a, const Fan& b) {
   if (!a.visible || !b.visible) return false;
   // segments_cross(A, pa, B, pb) for the four pairs of leader edges, with

@@ -42,6 +42,14 @@ Fan fan_for(const Outline& o, glm::dvec2 anchor_px);
 // both. Invisible fans cross nothing; fans that only touch do not cross.
 bool fans_cross(const Fan& a, const Fan& b);
 
+// A fan's bounding box (anchor and both tangent points): fans whose boxes
+// do not meet cannot cross, so the exact test runs only where they do.
+struct FanBox {
+  glm::dvec2 lo, hi;
+};
+FanBox box_of(const Fan& f);
+bool boxes_meet(const FanBox& a, const FanBox& b);
+
 // Signed distance (px, negative inside) from p to the fan triangle; +inf for
 // an invisible fan.
 double fan_signed_distance(const Fan& fan, glm::dvec2 p);

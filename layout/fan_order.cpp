@@ -14,17 +14,6 @@ namespace closeup::layout::detail {
 
 namespace {
 
-// Bounding boxes of fans, to skip the exact test for fans far apart.
-struct FanBox {
-  glm::dvec2 lo, hi;
-};
-FanBox box_of(const Fan& f) {
-  return {glm::min(f.anchor_px, glm::min(f.p0, f.p1)), glm::max(f.anchor_px, glm::max(f.p0, f.p1))};
-}
-bool boxes_meet(const FanBox& a, const FanBox& b) {
-  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y;
-}
-
 // Every closeup's fan and its box, and whether two fans cross now
 // (boxes_meet and fans_cross: fans whose boxes do not meet cannot cross),
 // remembered until either changes.

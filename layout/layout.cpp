@@ -615,19 +615,17 @@ class SpiralSearch {
     const Fan f = fan_for(at, fr_.in.items[j].anchor_px);
     if (!f.visible) return;
     fans_.push_back(f);
-    fan_lo_.push_back(glm::min(f.anchor_px, glm::min(f.p0, f.p1)));
-    fan_hi_.push_back(glm::max(f.anchor_px, glm::max(f.p0, f.p1)));
+    boxes_.push_back(box_of(f));
   }
   // Crossings of the candidate's fan with the placed fans, counted up to
   // `limit` (a candidate that reaches it cannot win).
   int crossings(const Outline& cand, glm::dvec2 anchor, int limit) const {
     const Fan f = fan_for(cand, anchor);
     if (!f.visible) return 0;
-    const glm::dvec2 lo = glm::min(f.anchor_px, glm::min(f.p0, f.p1)), hi = glm::max(f.anchor_px, glm::max(f.p0, f.p1));
+    const FanBox b = box_of(f);
     int c = 0;
     for (std::size_t k = 0; k < fans_.size() && c <= limit; ++k)
-      if (lo.x <= fan_hi_[k].x && fan_lo_[k].x <= hi.x && lo.y <= fan_hi_[k].y && fan_lo_[k].y <= hi.y)
-        c += fans_cross(f, fans_[k]) ? 1 : 0;
+      if (boxes_meet(b, boxes_[k])) c += fans_cross(f, fans_[k]) ? 1 : 0;
     return c;
   }
   const Run& fr_;
@@ -637,7 +635,7 @@ class SpiralSearch {
   std::unordered_multimap<std::int64_t, std::size_t> centres_;
   std::vector<std::size_t> near_;
   std::vector<Fan> fans_;
-  std::vector<glm::dvec2> fan_lo_, fan_hi_;
+  std::vector<FanBox> boxes_;
 };
 
 // Step 2: start positions. Current ones where known (coherence); a fresh
